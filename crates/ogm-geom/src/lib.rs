@@ -1,0 +1,34 @@
+//! Curve and patch mathematics for gradient meshes.
+//!
+//! - [`hermite`]: the cubic Hermite basis (paper Eq. 2, erratum 1 corrected) and
+//!   [`Hermite`] segments, with exact conversion to and from cubic Béziers.
+//! - [`FergusonPatch`]: the bicubic Hermite patch (Eq. 2–3), generic over what it carries
+//!   ([`Vector`]: positions, colours), its Jacobian weights ([`PatchWeights`]) and exact
+//!   conversion to and from tensor-product Bézier patches ([`BezierPatch`]).
+//!
+//! This crate depends on no other ogm crate.
+//!
+//! ```
+//! use glam::DVec2;
+//! use ogm_geom::{Corner, FergusonPatch};
+//! let c = |x: f64, y: f64| Corner { p: DVec2::new(x, y), du: DVec2::X, dv: DVec2::Y, twist: DVec2::ZERO };
+//! let patch = FergusonPatch::new([c(0.0, 0.0), c(1.0, 0.0), c(0.0, 1.0), c(1.0, 1.0)]);
+//! assert_eq!(patch.eval(1.0, 1.0), DVec2::new(1.0, 1.0));
+//! assert!((patch.eval(0.5, 0.25) - DVec2::new(0.5, 0.25)).length() < 1e-12);
+//! ```
+
+pub mod hermite;
+
+mod ferguson;
+mod surface;
+mod vector;
+
+pub use crate::ferguson::{
+    bernstein, BezierPatch, Corner, FergusonPatch, PatchWeights, PowerPatch,
+};
+pub use crate::hermite::Hermite;
+pub use crate::surface::Surface;
+pub use crate::vector::{from_point, from_vec2, to_point, Vector};
+
+pub use glam;
+pub use kurbo;

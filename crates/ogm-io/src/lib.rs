@@ -1,0 +1,1 @@
+//! ogm-io (work in progress).

@@ -1,0 +1,1 @@
+//! ogm-mesh (work in progress).

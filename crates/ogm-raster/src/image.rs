@@ -1,0 +1,201 @@
+//! [`Image`]: a float image with explicit dimensions, channel count and row stride.
+
+use std::path::Path;
+
+use crate::RasterError;
+
+/// A float image: `height` rows of `width` pixels, each pixel `channels` interleaved
+/// `f32` samples (1 = grey, 3 = RGB, 4 = RGBA with straight, non-premultiplied alpha).
+///
+/// Sample `(x, y, c)` lives at `data[y * stride + x * channels + c]`; `stride` is
+/// `width * channels` for every image this crate makes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    width: usize,
+    height: usize,
+    channels: usize,
+    data: Vec<f32>,
+}
+
+impl Image {
+    /// A `width × height` image with `channels` channels, every sample zero.
+    ///
+    /// # Panics
+    /// If `channels` is zero.
+    #[track_caller]
+    pub fn new(width: usize, height: usize, channels: usize) -> Self {
+        assert!(channels > 0, "an image needs at least one channel");
+        Self {
+            width,
+            height,
+            channels,
+            data: vec![0.0; width * height * channels],
+        }
+    }
+
+    /// Wraps `data` (interleaved, row-major) as an image.
+    pub fn try_from_vec(
+        width: usize,
+        height: usize,
+        channels: usize,
+        data: Vec<f32>,
+    ) -> Result<Self, RasterError> {
+        if channels == 0 || data.len() != width * height * channels {
+            return Err(RasterError::Size(format!(
+                "{} samples do not make a {width}x{height} image with {channels} channels",
+                data.len()
+            )));
+        }
+        Ok(Self {
+            width,
+            height,
+            channels,
+            data,
+        })
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Samples per pixel.
+    pub fn channels(&self) -> usize {
+        self.channels
+    }
+
+    /// Samples per row.
+    pub fn stride(&self) -> usize {
+        self.width * self.channels
+    }
+
+    /// All samples, row-major and interleaved.
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+
+    /// All samples, mutable.
+    pub fn data_mut(&mut self) -> &mut [f32] {
+        &mut self.data
+    }
+
+    /// The samples of pixel `(x, y)`.
+    #[track_caller]
+    pub fn pixel(&self, x: usize, y: usize) -> &[f32] {
+        debug_assert!(x < self.width && y < self.height);
+        let i = y * self.stride() + x * self.channels;
+        &self.data[i..i + self.channels]
+    }
+
+    /// The samples of pixel `(x, y)`, mutable.
+    #[track_caller]
+    pub fn pixel_mut(&mut self, x: usize, y: usize) -> &mut [f32] {
+        debug_assert!(x < self.width && y < self.height);
+        let c = self.channels;
+        let i = y * self.stride() + x * c;
+        &mut self.data[i..i + c]
+    }
+
+    /// Row `y`, all its samples.
+    pub fn row(&self, y: usize) -> &[f32] {
+        let s = self.stride();
+        &self.data[y * s..(y + 1) * s]
+    }
+
+    /// Loads an image file (PNG 8/16-bit, JPEG) through the `image` crate.
+    ///
+    /// Grey stays 1 channel, grey+alpha becomes RGBA, RGB stays 3, RGBA stays 4; samples are
+    /// the stored (sRGB-encoded) values scaled to `[0, 1]`.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, RasterError> {
+        let path = path.as_ref();
+        let decoded = image::open(path).map_err(|e| RasterError::Decode {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        Ok(Self::from_dynamic(&decoded))
+    }
+
+    /// Decodes an in-memory encoded image (PNG or JPEG bytes).
+    pub fn decode(bytes: &[u8]) -> Result<Self, RasterError> {
+        let decoded = image::load_from_memory(bytes).map_err(|e| RasterError::Decode {
+            path: "<memory>".into(),
+            reason: e.to_string(),
+        })?;
+        Ok(Self::from_dynamic(&decoded))
+    }
+
+    /// Converts a decoded `image` crate image.
+    pub fn from_dynamic(img: &image::DynamicImage) -> Self {
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let color = img.color();
+        let (channels, data) = if !color.has_color() && !color.has_alpha() {
+            (1, img.to_luma32f().into_raw())
+        } else if color.has_alpha() {
+            (4, img.to_rgba32f().into_raw())
+        } else {
+            (3, img.to_rgb32f().into_raw())
+        };
+        Self {
+            width: w,
+            height: h,
+            channels,
+            data,
+        }
+    }
+
+    /// The alpha channel of an RGBA image, as a one-channel image.
+    pub fn alpha(&self) -> Option<Image> {
+        (self.channels == 4).then(|| self.extract_channel(3))
+    }
+
+    /// Channel `c` as a one-channel image.
+    #[track_caller]
+    pub fn extract_channel(&self, c: usize) -> Image {
+        assert!(c < self.channels);
+        let data = self
+            .data
+            .chunks_exact(self.channels)
+            .map(|p| p[c])
+            .collect();
+        Image {
+            width: self.width,
+            height: self.height,
+            channels: 1,
+            data,
+        }
+    }
+
+    /// The first three channels as RGB (grey is replicated, alpha dropped).
+    pub fn to_rgb(&self) -> Image {
+        let data = match self.channels {
+            1 => self.data.iter().flat_map(|&g| [g, g, g]).collect(),
+            3 => self.data.clone(),
+            n => self
+                .data
+                .chunks_exact(n)
+                .flat_map(|p| [p[0], p[1], p[2]])
+                .collect(),
+        };
+        Image {
+            width: self.width,
+            height: self.height,
+            channels: 3,
+            data,
+        }
+    }
+
+    /// Quantises to 8 bits per sample (round to nearest, clamped to `[0, 255]`).
+    pub fn to_u8(&self) -> Vec<u8> {
+        self.data.iter().map(|&s| quantize_u8(s)).collect()
+    }
+}
+
+/// Rounds a `[0, 1]` sample to the nearest 8-bit level, clamping out-of-range values.
+pub fn quantize_u8(s: f32) -> u8 {
+    (s.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+}

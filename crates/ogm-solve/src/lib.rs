@@ -1,0 +1,1 @@
+//! ogm-solve (work in progress).
