@@ -4,7 +4,14 @@
 //!   [`Hermite`] segments, with exact conversion to and from cubic Béziers.
 //! - [`FergusonPatch`]: the bicubic Hermite patch (Eq. 2–3), generic over what it carries
 //!   ([`Vector`]: positions, colours), its Jacobian weights ([`PatchWeights`]) and exact
-//!   conversion to and from tensor-product Bézier patches ([`BezierPatch`]).
+//!   conversion to and from tensor-product Bézier patches ([`BezierPatch`]) and the power
+//!   basis ([`PowerPatch`]).
+//! - [`BezierSpline`]: chains of kurbo cubic Béziers over one parameter `t ∈ [0, 1]`
+//!   (evaluation, derivatives, nearest point, arc length, exact subdivision).
+//! - [`CoonsPatch`]: the bilinearly blended Coons patch bounded by four splines (Sec. 4.3).
+//! - [`Surface`]: the capability `(u, v) ↦ point, ∂/∂u, ∂/∂v` shared by both patch kinds,
+//!   and point inversion on it ([`invert`], [`Inverter`]), which reports failure
+//!   ([`GeomError`]) instead of returning garbage.
 //!
 //! This crate depends on no other ogm crate.
 //!
@@ -19,9 +26,18 @@
 
 pub mod hermite;
 
+mod coons;
+mod error;
 mod ferguson;
+mod invert;
+mod spline;
 mod surface;
 mod vector;
+
+pub use crate::coons::CoonsPatch;
+pub use crate::error::GeomError;
+pub use crate::invert::{invert, InvertOptions, Inverter};
+pub use crate::spline::BezierSpline;
 
 pub use crate::ferguson::{
     bernstein, BezierPatch, Corner, FergusonPatch, PatchWeights, PowerPatch,

@@ -1,0 +1,3 @@
+//! Criterion benchmarks of patch evaluation and point inversion.
+
+fn main() {}
