@@ -1,0 +1,253 @@
+//! The Levenberg–Marquardt iteration.
+
+use core::ops::ControlFlow;
+
+use crate::{
+    BlockSymMatrix, Iteration, NormalProblem, Options, Report, SolveError, SparseCholesky,
+    Termination,
+};
+
+/// Levenberg–Marquardt solver for [`NormalProblem`]s.
+///
+/// Each iteration solves the damped normal equations
+/// `(JᵀJ + μ·D) h = −Jᵀr` by sparse Cholesky, with Marquardt's scaling
+/// `D = diag(JᵀJ)` (kept monotone as in Moré 1978 by default, clamped below by
+/// `min_scaling`), and judges the step by the gain ratio
+/// `ρ = (F(x) − F(x+h)) / (L(0) − L(h))`, `L(0) − L(h) = ½ hᵀ(μ D h − Jᵀr)`.
+/// Damping update (Nielsen 1999; Madsen, Nielsen & Tingleff 2004, Alg. 3.16):
+/// accepted (`ρ > 0`): `μ ← μ·max(⅓, 1 − (2ρ − 1)³)`, `ν ← 2`; rejected:
+/// `μ ← μ·ν`, `ν ← 2ν`. A rejected step is also one whose trial point is invalid
+/// (`cost` returned `None` or a non-finite value) or whose factorisation is not
+/// positive definite.
+///
+/// Guarantees: the returned parameters have cost `<=` the starting cost and are
+/// finite (a step is only taken when its cost is lower and finite); the step is
+/// judged against the cost returned by the very
+/// [`normal_equations`](NormalProblem::normal_equations) call that built the model.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LevenbergMarquardt {
+    /// The options.
+    pub options: Options,
+}
+
+impl LevenbergMarquardt {
+    /// A solver with these options.
+    pub fn new(options: Options) -> Self {
+        Self { options }
+    }
+
+    /// Minimises the problem from `x`, overwriting `x` with the result.
+    pub fn solve<P: NormalProblem + ?Sized>(
+        &self,
+        problem: &mut P,
+        x: &mut [f64],
+    ) -> Result<Report, SolveError> {
+        self.solve_with_observer(problem, x, |_| ControlFlow::Continue(()))
+    }
+
+    /// Like [`solve`](Self::solve), calling `observer` after every iteration; it may
+    /// return [`ControlFlow::Break`] to stop ([`Termination::UserStop`]).
+    pub fn solve_with_observer<P, O>(
+        &self,
+        problem: &mut P,
+        x: &mut [f64],
+        mut observer: O,
+    ) -> Result<Report, SolveError>
+    where
+        P: NormalProblem + ?Sized,
+        O: FnMut(&Iteration) -> ControlFlow<()>,
+    {
+        let opts = &self.options;
+        opts.validate()?;
+        let pattern = problem.pattern().clone();
+        let n = pattern.dim();
+        if x.len() != n {
+            return Err(SolveError::DimensionMismatch {
+                expected: n,
+                found: x.len(),
+            });
+        }
+        if !all_finite(x) {
+            return Err(SolveError::InvalidStart);
+        }
+        let mut chol = SparseCholesky::new(&pattern, opts.linear_solver_threads)?;
+        let mut a = BlockSymMatrix::zeros(pattern);
+        let mut g = vec![0.0; n];
+        let mut report = Report {
+            termination: Termination::IterationLimit,
+            iterations: 0,
+            accepted: 0,
+            cost_evaluations: 0,
+            normal_evaluations: 1,
+            factorization_failures: 0,
+            initial_cost: f64::NAN,
+            final_cost: f64::NAN,
+            cost_history: Vec::new(),
+        };
+        let mut f = build(problem, x, &mut a, &mut g).ok_or(SolveError::InvalidStart)?;
+        report.initial_cost = f;
+        report.cost_history.push(f);
+        let mut diag = a.diagonal();
+        let mut scale = vec![0.0; n];
+        update_scaling(&diag, &mut scale, opts, true);
+
+        let mut mu = opts.initial_damping;
+        let mut nu = 2.0_f64;
+        let mut shift = vec![0.0; n];
+        let mut h = vec![0.0; n];
+        let mut x_new = vec![0.0; n];
+
+        for it in 0..opts.max_iterations {
+            if gradient_cosine(&g, &diag, f) <= opts.gradient_tolerance {
+                report.termination = Termination::ConvergedGradient;
+                break;
+            }
+            for (sh, &s) in shift.iter_mut().zip(&scale) {
+                *sh = mu * s;
+            }
+            let solved = chol.factor(&a, &shift).is_ok() && {
+                for (hj, gj) in h.iter_mut().zip(&g) {
+                    *hj = -gj;
+                }
+                chol.solve_in_place(&mut h).is_ok() && all_finite(&h)
+            };
+            let mut info = Iteration {
+                iteration: it,
+                cost: f,
+                damping: mu,
+                accepted: false,
+                trial_cost: None,
+                step_norm: 0.0,
+            };
+            let mut converged_cost = false;
+            let mut failure = false;
+            if solved {
+                let step_norm = scaled_norm(&h, &scale);
+                let x_norm = scaled_norm(x, &scale);
+                info.step_norm = step_norm;
+                if step_norm <= opts.step_tolerance * (x_norm + opts.step_tolerance) {
+                    report.termination = Termination::ConvergedStep;
+                    break;
+                }
+                // L(0) − L(h) = ½ hᵀ(μ D h − g)
+                let predicted: f64 = 0.5
+                    * h.iter()
+                        .zip(&shift)
+                        .zip(&g)
+                        .map(|((&hj, &sj), &gj)| hj * (sj * hj - gj))
+                        .sum::<f64>();
+                for ((xn, &xj), &hj) in x_new.iter_mut().zip(x.iter()).zip(&h) {
+                    *xn = xj + hj;
+                }
+                report.cost_evaluations += 1;
+                let trial = problem.cost(&x_new).filter(|c| c.is_finite());
+                info.trial_cost = trial;
+                if let Some(ft) = trial.filter(|&ft| ft < f && predicted > 0.0) {
+                    let rho = (f - ft) / predicted;
+                    let actual_rel = (f - ft) / f;
+                    let predicted_rel = predicted / f;
+                    x.copy_from_slice(&x_new);
+                    report.accepted += 1;
+                    info.accepted = true;
+                    a.set_zero();
+                    g.fill(0.0);
+                    report.normal_evaluations += 1;
+                    match build(problem, x, &mut a, &mut g) {
+                        Some(fr) => {
+                            f = fr;
+                            diag = a.diagonal();
+                            update_scaling(&diag, &mut scale, opts, false);
+                            mu *= (1.0 / 3.0_f64).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                            mu = mu.max(f64::MIN_POSITIVE);
+                            nu = 2.0;
+                            converged_cost = actual_rel <= opts.cost_tolerance
+                                && predicted_rel <= opts.cost_tolerance;
+                        }
+                        None => {
+                            // The problem accepted `x` in `cost` but not in
+                            // `normal_equations`: keep the (lower-cost) point, stop.
+                            f = ft;
+                            failure = true;
+                        }
+                    }
+                    info.cost = f;
+                }
+            } else {
+                report.factorization_failures += 1;
+            }
+            if !info.accepted {
+                mu *= nu;
+                nu = (nu * 2.0).min(1e16);
+                if mu > opts.max_damping {
+                    failure = true;
+                }
+            }
+            report.iterations += 1;
+            report.cost_history.push(f);
+            let stop = observer(&info).is_break();
+            if failure {
+                report.termination = Termination::NumericalFailure;
+                break;
+            }
+            if converged_cost {
+                report.termination = Termination::ConvergedCost;
+                break;
+            }
+            if stop {
+                report.termination = Termination::UserStop;
+                break;
+            }
+        }
+        report.final_cost = f;
+        Ok(report)
+    }
+}
+
+/// Builds the normal equations; `None` if invalid or non-finite.
+fn build<P: NormalProblem + ?Sized>(
+    problem: &mut P,
+    x: &[f64],
+    a: &mut BlockSymMatrix,
+    g: &mut [f64],
+) -> Option<f64> {
+    let f = problem.normal_equations(x, a, g)?;
+    (f.is_finite() && f >= 0.0 && all_finite(a.values()) && all_finite(g)).then_some(f)
+}
+
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// Marquardt scaling `Dⱼ = max(min_scaling, diag(JᵀJ)ⱼ)`, monotone if asked.
+fn update_scaling(diag: &[f64], scale: &mut [f64], opts: &Options, first: bool) {
+    for (s, &d) in scale.iter_mut().zip(diag) {
+        let d = d.max(opts.min_scaling);
+        *s = if opts.monotone_scaling && !first {
+            s.max(d)
+        } else {
+            d
+        };
+    }
+}
+
+/// `‖D^½ v‖₂`.
+fn scaled_norm(v: &[f64], scale: &[f64]) -> f64 {
+    v.iter()
+        .zip(scale)
+        .map(|(&vj, &sj)| sj * vj * vj)
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// `maxⱼ |gⱼ| / (‖Jⱼ‖ ‖r‖)` with `‖Jⱼ‖² = (JᵀJ)ⱼⱼ`, `‖r‖² = 2F` (MINPACK's `gnorm`).
+fn gradient_cosine(g: &[f64], diag: &[f64], f: f64) -> f64 {
+    if f <= 0.0 {
+        return 0.0;
+    }
+    let rnorm = (2.0 * f).sqrt();
+    g.iter()
+        .zip(diag)
+        .filter(|(_, &d)| d > 0.0)
+        .map(|(&gj, &d)| gj.abs() / (d.sqrt() * rnorm))
+        .fold(0.0, f64::max)
+}
