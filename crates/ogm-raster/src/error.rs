@@ -16,4 +16,32 @@ pub enum RasterError {
     /// Image dimensions do not fit what was asked (zero size, mismatched sizes, …).
     #[error("{0}")]
     Size(String),
+    /// A mask and the image it belongs to have different sizes.
+    #[error(
+        "mask is {mask_width}x{mask_height} pixels but the image is {image_width}x{image_height}"
+    )]
+    MaskSize {
+        /// Mask width in pixels.
+        mask_width: usize,
+        /// Mask height in pixels.
+        mask_height: usize,
+        /// Image width in pixels.
+        image_width: usize,
+        /// Image height in pixels.
+        image_height: usize,
+    },
+    /// An image has a channel count the operation cannot use.
+    #[error("expected {expected}, found an image with {found} channels")]
+    Channels {
+        /// What the operation needs, in words ("an alpha channel", "3 channels", …).
+        expected: &'static str,
+        /// The channel count found.
+        found: usize,
+    },
+    /// The mask has no object pixel where one is needed (e.g. to trace a contour).
+    #[error("the mask has no object pixel")]
+    EmptyMask,
+    /// An option is out of its valid range (negative sigma, zero levels, …).
+    #[error("invalid parameter: {0}")]
+    Parameter(String),
 }

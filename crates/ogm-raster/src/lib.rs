@@ -3,9 +3,23 @@
 //! Images are stored as interleaved `f32` samples in `[0, 1]`, in the image's own stored
 //! (sRGB-encoded) values: the energy works on what the file holds, as the paper does.
 //! See `docs/color.md`.
+//!
+//! Pixel-centre convention (the whole project uses it): pixel `(i, j)` covers
+//! `[i, i+1) × [j, j+1)` with its centre, where its sample lives, at `(i + 0.5, j + 0.5)`;
+//! `x` grows to the right, `y` downwards. Pyramid level `k` maps `x ↦ x / 2^k` exactly.
+//! Borders are clamp-to-edge everywhere (filters and samplers). See `docs/raster.md`.
 
 mod error;
+mod filter;
+mod gradient;
 mod image;
+mod kernel;
+mod pyramid;
+mod sample;
 
 pub use crate::error::RasterError;
+pub use crate::filter::{derivatives, gaussian_blur};
+pub use crate::gradient::{GradientImage, GradientOptions, Sample};
 pub use crate::image::{quantize_u8, Image};
+pub use crate::kernel::{Kernel, DEFAULT_TRUNCATE};
+pub use crate::pyramid::{GradientPyramid, Pyramid, PyramidOptions};
