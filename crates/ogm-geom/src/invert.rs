@@ -197,8 +197,9 @@ impl<'a, S: Surface + ?Sized> Inverter<'a, S> {
             } else {
                 ring_distance(&cell.ring, target)
             };
-            closest = closest.min((d - cell.margin + self.tolerance).max(0.0));
             if d > cell.margin {
+                // A lower estimate of the distance to this cell's image.
+                closest = closest.min(d - (cell.margin - self.tolerance));
                 continue;
             }
             tried += 1;

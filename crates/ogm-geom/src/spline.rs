@@ -183,10 +183,22 @@ impl BezierSpline {
     }
 
     /// The arc length `∫₀¹ |S'(t)| dt`, the sum of the segments' lengths, each by kurbo's
-    /// adaptive Gauss–Legendre quadrature to `accuracy / n`.
+    /// adaptive Gauss–Legendre quadrature to `accuracy / n`. A segment whose control polygon
+    /// is shorter than that (a point, or nearly) counts as the mean of its chord and polygon
+    /// lengths, which bracket its arc length (and kurbo's quadrature divides by zero there).
     pub fn arc_length(&self, accuracy: f64) -> f64 {
         let acc = accuracy / self.segments.len() as f64;
-        self.segments.iter().map(|c| c.arclen(acc)).sum()
+        self.segments
+            .iter()
+            .map(|c| {
+                let poly = c.p0.distance(c.p1) + c.p1.distance(c.p2) + c.p2.distance(c.p3);
+                if poly <= acc {
+                    0.5 * (poly + c.p0.distance(c.p3))
+                } else {
+                    c.arclen(acc)
+                }
+            })
+            .sum()
     }
 
     /// The part of the spline over `[t0, t1]` (clamped to `[0, 1]`), as a spline of its own:
