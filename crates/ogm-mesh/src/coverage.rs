@@ -1,0 +1,166 @@
+//! Exact area coverage of a polygon on the pixel grid, by signed-area accumulation.
+//!
+//! Each polygon edge adds, to every pixel row it crosses, the signed area between itself and
+//! the row's right end, spread over the cells it passes (the accumulation scheme of
+//! Raph Levien's font-rs); a running sum along each row then gives, per pixel, the
+//! polygon's winding-weighted area inside that pixel. `|sum|` clamped to 1 is the coverage
+//! of a simple polygon, whatever its orientation.
+
+use glam::DVec2;
+
+/// A coverage accumulator for rows `y0 .. y0 + height` of a `width`-pixel-wide image.
+pub(crate) struct Coverage {
+    width: usize,
+    y0: usize,
+    height: usize,
+    acc: Vec<f32>,
+}
+
+impl Coverage {
+    /// An empty accumulator for the band of rows `y0 .. y0 + height`.
+    pub(crate) fn new(width: usize, y0: usize, height: usize) -> Self {
+        Self {
+            width,
+            y0,
+            height,
+            acc: vec![0.0; (width + 2) * height],
+        }
+    }
+
+    /// Adds the closed polygon `pts` (last point joins the first).
+    pub(crate) fn add_polygon(&mut self, pts: &[DVec2]) {
+        for k in 0..pts.len() {
+            self.add_line(pts[k], pts[(k + 1) % pts.len()]);
+        }
+    }
+
+    /// Adds one edge, clipped to the band.
+    fn add_line(&mut self, p: DVec2, q: DVec2) {
+        if p.y == q.y {
+            return;
+        }
+        let (dir, a, b) = if p.y < q.y { (1.0, p, q) } else { (-1.0, q, p) };
+        let dxdy = (b.x - a.x) / (b.y - a.y);
+        let band_lo = self.y0 as f64;
+        let band_hi = (self.y0 + self.height) as f64;
+        let ya = a.y.max(band_lo);
+        let yb = b.y.min(band_hi);
+        if ya >= yb {
+            return;
+        }
+        let stride = self.width + 2;
+        let wmax = self.width as f64;
+        let mut y = ya.floor();
+        while y < yb {
+            let row = (y as usize) - self.y0;
+            let top = y.max(ya);
+            let bot = (y + 1.0).min(yb);
+            let dy = bot - top;
+            let xt = (a.x + dxdy * (top - a.y)).clamp(0.0, wmax);
+            let xb = (a.x + dxdy * (bot - a.y)).clamp(0.0, wmax);
+            let d = (dy * dir) as f32;
+            let line = &mut self.acc[row * stride..(row + 1) * stride];
+            accumulate(line, xt, xb, d);
+            y += 1.0;
+        }
+    }
+
+    /// The coverage of pixel `x` in band row `row`, after all polygons were added: walks
+    /// the row's running sum. Call [`Coverage::row`] for a whole row.
+    pub(crate) fn row(&self, row: usize, out: &mut [f32]) {
+        let stride = self.width + 2;
+        let line = &self.acc[row * stride..row * stride + self.width];
+        let mut sum = 0.0f32;
+        for (o, &a) in out.iter_mut().zip(line) {
+            sum += a;
+            *o = sum.abs().min(1.0);
+        }
+    }
+}
+
+/// One row's share of an edge running from `x = x0` at the row's top to `x = x1` at its
+/// bottom, carrying signed height `d`: the cell areas right of the edge.
+fn accumulate(line: &mut [f32], xt: f64, xb: f64, d: f32) {
+    let (x0, x1) = if xt < xb { (xt, xb) } else { (xb, xt) };
+    let x0f = x0.floor();
+    let x0i = x0f as usize;
+    let x1c = x1.ceil();
+    let x1i = x1c as usize;
+    if x1i <= x0i + 1 {
+        // The edge stays within one cell: split d by the edge's mean x in that cell.
+        let xm = (0.5 * (xt + xb) - x0f) as f32;
+        line[x0i] += d - d * xm;
+        line[x0i + 1] += d * xm;
+    } else {
+        let s = (1.0 / (x1 - x0)) as f32;
+        let x0frac = (x0 - x0f) as f32;
+        let a0 = 0.5 * s * (1.0 - x0frac) * (1.0 - x0frac);
+        let x1frac = (x1 - x1c + 1.0) as f32;
+        let am = 0.5 * s * x1frac * x1frac;
+        line[x0i] += d * a0;
+        if x1i == x0i + 2 {
+            line[x0i + 1] += d * (1.0 - a0 - am);
+        } else {
+            let a1 = s * (1.5 - x0frac);
+            line[x0i + 1] += d * (a1 - a0);
+            for cell in &mut line[x0i + 2..x1i - 1] {
+                *cell += d * s;
+            }
+            let a2 = a1 + (x1i - x0i - 3) as f32 * s;
+            line[x1i - 1] += d * (1.0 - a2 - am);
+        }
+        line[x1i] += d * am;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn coverage_of(pts: &[DVec2], w: usize, h: usize) -> Vec<f32> {
+        let mut c = Coverage::new(w, 0, h);
+        c.add_polygon(pts);
+        let mut out = vec![0.0; w * h];
+        for r in 0..h {
+            c.row(r, &mut out[r * w..(r + 1) * w]);
+        }
+        out
+    }
+
+    #[test]
+    fn axis_aligned_square_is_exact() {
+        let sq = [
+            DVec2::new(1.25, 1.5),
+            DVec2::new(3.75, 1.5),
+            DVec2::new(3.75, 3.0),
+            DVec2::new(1.25, 3.0),
+        ];
+        let c = coverage_of(&sq, 5, 4);
+        let at = |x: usize, y: usize| c[y * 5 + x];
+        assert!((at(1, 1) - 0.75 * 0.5).abs() < 1e-6);
+        assert!((at(2, 1) - 0.5).abs() < 1e-6);
+        assert!((at(2, 2) - 1.0).abs() < 1e-6);
+        assert!((at(3, 2) - 0.75).abs() < 1e-6);
+        assert_eq!(at(0, 2), 0.0);
+        assert_eq!(at(4, 2), 0.0);
+        // Total area is the polygon's area, whichever way it winds.
+        let total: f32 = c.iter().sum();
+        assert!((total - 2.5 * 1.5).abs() < 1e-5);
+        let rev: Vec<DVec2> = sq.iter().rev().copied().collect();
+        assert_eq!(coverage_of(&rev, 5, 4), c);
+    }
+
+    #[test]
+    fn slanted_triangle_area_is_preserved() {
+        let tri = [
+            DVec2::new(0.3, 0.2),
+            DVec2::new(7.9, 2.1),
+            DVec2::new(2.2, 6.7),
+        ];
+        let c = coverage_of(&tri, 9, 8);
+        let area = 0.5 * ((tri[1] - tri[0]).perp_dot(tri[2] - tri[0])).abs();
+        let total: f32 = c.iter().sum();
+        assert!((total as f64 - area).abs() < 1e-4, "{total} vs {area}");
+        assert!(c.iter().all(|&v| (0.0..=1.0).contains(&v)));
+    }
+}

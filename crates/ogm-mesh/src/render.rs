@@ -1,0 +1,531 @@
+//! The renderer: rasterises gradient meshes into an RGBA float image with the exact Hermite
+//! colour of the patch point under each pixel centre (paper Eq. 3).
+//!
+//! How it works, per mesh:
+//!
+//! 1. **Tessellate.** Each patch column is cut into `n_c` steps of `u` and each patch row
+//!    into `n_r` steps of `v`, so that no cell is longer than about
+//!    [`RenderOptions::cell_size`] pixels; the counts are shared along whole columns/rows, so
+//!    neighbouring patches cut their shared edge at the same parameters, and every grid
+//!    vertex is evaluated once: the triangles of two patches share bit-identical edges and
+//!    no crack or double seam can appear.
+//! 2. **Cover.** Pixel centres inside a cell's two triangles (an antisymmetric tie rule on
+//!    edges, edge functions evaluated in a canonical vertex order) get a first `(u, v)` by
+//!    barycentric interpolation, refined by Newton's method on the true patch map
+//!    `m(u, v) = centre` (2×2 Jacobian; kept only if it converges near the cell).
+//! 3. **Folds.** Where a mesh covers a pixel more than once, PDF's rule for shading types
+//!    6 and 7 decides (ISO 32000-1, 8.7.4.5.7): a later patch paints over an earlier one
+//!    and, within a patch, the larger `v` wins, then the larger `u`. Each pixel keeps the
+//!    largest key `(patch index, v, u)`, so the result does not depend on visiting order.
+//! 4. **Colour** is the patch's colour Ferguson patch at the final `(u, v)`.
+//! 5. **Anti-aliasing** (optional): the exact area coverage of the mesh's outer boundary
+//!    polygon (the tessellation's outer ring) becomes alpha; boundary pixels whose centre
+//!    lies just outside the mesh take the mean colour of covered neighbours.
+//!
+//! Meshes composite with the `over` operator in the given order. Work is split in bands of
+//! rows processed in parallel (rayon); each band's pixels depend only on the input, so the
+//! output is the same bytes for any thread count.
+
+use glam::{DVec2, DVec3};
+use ogm_geom::PowerPatch;
+use ogm_raster::Image;
+use rayon::prelude::*;
+
+use crate::coverage::Coverage;
+use crate::{GradientMesh, MeshError};
+
+/// Rows per parallel work unit.
+const BAND: usize = 16;
+/// Extra rows a band's layer covers above and below it, for the fringe colour fill.
+const MARGIN: usize = 2;
+/// Largest output side accepted, in pixels.
+pub const MAX_RENDER_SIDE: usize = 1 << 15;
+
+/// How to render: output size and the map from mesh coordinates to pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// Output width in pixels.
+    pub width: usize,
+    /// Output height in pixels.
+    pub height: usize,
+    /// Pixels per mesh unit along `x` and `y` (mesh point `p` lands at `p·scale`).
+    pub scale: DVec2,
+    /// Anti-alias the outer boundary by exact area coverage.
+    pub antialias: bool,
+    /// Target tessellation cell size in pixels (smaller is slower, not more exact: colour is
+    /// always exact; the cell size bounds how far the flat-cell outline of a curved mesh
+    /// boundary can be from the true curve).
+    pub cell_size: f64,
+}
+
+impl RenderOptions {
+    /// Renders a `width × height` canvas at scale `s` (output `⌈s·width⌉ × ⌈s·height⌉`).
+    pub fn at_scale(width: usize, height: usize, s: f64) -> Self {
+        Self {
+            width: (width as f64 * s).ceil() as usize,
+            height: (height as f64 * s).ceil() as usize,
+            scale: DVec2::splat(s),
+            ..Self::default()
+        }
+    }
+
+    /// Renders a `canvas_w × canvas_h` canvas stretched to exactly `width × height` pixels.
+    pub fn fit(canvas_w: f64, canvas_h: f64, width: usize, height: usize) -> Self {
+        Self {
+            width,
+            height,
+            scale: DVec2::new(width as f64 / canvas_w, height as f64 / canvas_h),
+            ..Self::default()
+        }
+    }
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self {
+            width: 0,
+            height: 0,
+            scale: DVec2::ONE,
+            antialias: true,
+            cell_size: 3.0,
+        }
+    }
+}
+
+/// Renders `meshes` in paint order into a straight-alpha RGBA image (transparent where no
+/// mesh is).
+pub fn render(meshes: &[GradientMesh], opts: &RenderOptions) -> Result<Image, MeshError> {
+    let (w, h) = (opts.width, opts.height);
+    if w == 0 || h == 0 || w > MAX_RENDER_SIDE || h > MAX_RENDER_SIDE {
+        return Err(MeshError::RenderSize(format!(
+            "{w}x{h} pixels (each side must be 1 to {MAX_RENDER_SIDE})"
+        )));
+    }
+    if !(opts.scale.is_finite() && opts.scale.x > 0.0 && opts.scale.y > 0.0) {
+        return Err(MeshError::RenderSize(format!(
+            "scale {} must be positive",
+            opts.scale
+        )));
+    }
+    let cell = if opts.cell_size.is_finite() && opts.cell_size > 0.0 {
+        opts.cell_size
+    } else {
+        3.0
+    };
+    let tess: Vec<Tessellation> = meshes
+        .iter()
+        .map(|m| Tessellation::new(m, opts.scale, cell, h))
+        .collect();
+    let mut data = vec![0.0f32; w * h * 4];
+    data.par_chunks_mut(w * 4 * BAND)
+        .enumerate()
+        .for_each(|(b, out)| {
+            let y0 = b * BAND;
+            let rows = out.len() / (w * 4);
+            let mut layer = Layer::new(w, h, y0, rows);
+            for t in &tess {
+                layer.clear();
+                t.rasterize(b, &mut layer);
+                layer.resolve_colors(&t.color);
+                if opts.antialias {
+                    let mut cov = Coverage::new(w, y0, rows);
+                    cov.add_polygon(&t.outline);
+                    layer.composite_over(out, Some(&cov));
+                } else {
+                    layer.composite_over(out, None);
+                }
+            }
+        });
+    Image::try_from_vec(w, h, 4, data).map_err(|e| MeshError::RenderSize(e.to_string()))
+}
+
+/// A mesh cut into cells, in pixel space.
+struct Tessellation {
+    /// First grid index of each patch column (len `cols + 1`), likewise rows.
+    starts_u: Vec<usize>,
+    starts_v: Vec<usize>,
+    /// Grid vertices, `(NU + 1) × (NV + 1)`, row-major.
+    verts: Vec<DVec2>,
+    geometry: Vec<PowerPatch<DVec2>>,
+    color: Vec<PowerPatch<DVec3>>,
+    cols: usize,
+    /// Cell ids (`J · NU + I`) whose bounding box meets each band.
+    bands: Vec<Vec<u32>>,
+    /// The outer ring of the grid, clockwise in parameter order.
+    outline: Vec<DVec2>,
+}
+
+impl Tessellation {
+    fn new(mesh: &GradientMesh, scale: DVec2, cell: f64, height: usize) -> Self {
+        let (cols, rows) = (mesh.cols(), mesh.rows());
+        let mut geometry = Vec::with_capacity(cols * rows);
+        let mut color = Vec::with_capacity(cols * rows);
+        let mut len_u = vec![0.0f64; cols];
+        let mut len_v = vec![0.0f64; rows];
+        for r in 0..rows {
+            for c in 0..cols {
+                let mut g = mesh.patch_geometry(c, r);
+                for k in &mut g.corners {
+                    k.p *= scale;
+                    k.du *= scale;
+                    k.dv *= scale;
+                    k.twist *= scale;
+                }
+                let b = g.to_bezier().points;
+                for i in 0..4 {
+                    let lu: f64 = (0..3).map(|k| (b[i][k + 1] - b[i][k]).length()).sum();
+                    let lv: f64 = (0..3).map(|k| (b[k + 1][i] - b[k][i]).length()).sum();
+                    len_u[c] = len_u[c].max(lu);
+                    len_v[r] = len_v[r].max(lv);
+                }
+                geometry.push(g.to_power());
+                color.push(mesh.patch_color(c, r).to_power());
+            }
+        }
+        let steps = |len: &[f64]| -> Vec<usize> {
+            let mut s = vec![0usize];
+            for &l in len {
+                let n = if l.is_finite() {
+                    (l / cell).ceil().clamp(1.0, 1024.0) as usize
+                } else {
+                    1
+                };
+                s.push(s.last().unwrap() + n);
+            }
+            s
+        };
+        let starts_u = steps(&len_u);
+        let starts_v = steps(&len_v);
+        let (nu, nv) = (starts_u[cols], starts_v[rows]);
+        let mut verts = Vec::with_capacity((nu + 1) * (nv + 1));
+        for jj in 0..=nv {
+            let (r, v) = locate(&starts_v, jj);
+            for ii in 0..=nu {
+                let (c, u) = locate(&starts_u, ii);
+                verts.push(geometry[r * cols + c].eval(u, v));
+            }
+        }
+        let nbands = height.div_ceil(BAND);
+        let mut bands = vec![Vec::new(); nbands];
+        for jj in 0..nv {
+            for ii in 0..nu {
+                let k = jj * (nu + 1) + ii;
+                let q = [verts[k], verts[k + 1], verts[k + nu + 1], verts[k + nu + 2]];
+                let lo = q.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+                let hi = q.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max);
+                if !(lo.is_finite() && hi.is_finite()) || hi < 0.0 || lo > height as f64 {
+                    continue;
+                }
+                // A band's layer reaches MARGIN rows past the band (for the fringe fill).
+                let reach = MARGIN as f64 + 0.5;
+                let b0 = ((lo - reach).max(0.0) / BAND as f64) as usize;
+                let b1 = (((hi + reach).max(0.0) / BAND as f64) as usize).min(nbands - 1);
+                for band in &mut bands[b0..=b1] {
+                    band.push((jj * nu + ii) as u32);
+                }
+            }
+        }
+        let at = |ii: usize, jj: usize| verts[jj * (nu + 1) + ii];
+        let mut outline = Vec::with_capacity(2 * (nu + nv));
+        outline.extend((0..nu).map(|ii| at(ii, 0)));
+        outline.extend((0..nv).map(|jj| at(nu, jj)));
+        outline.extend((1..=nu).rev().map(|ii| at(ii, nv)));
+        outline.extend((1..=nv).rev().map(|jj| at(0, jj)));
+        Self {
+            starts_u,
+            starts_v,
+            verts,
+            geometry,
+            color,
+            cols,
+            bands,
+            outline,
+        }
+    }
+
+    /// Covers the pixel centres of band `b` and records colour and fold key.
+    fn rasterize(&self, b: usize, layer: &mut Layer) {
+        let nu = self.starts_u[self.cols];
+        for &id in &self.bands[b] {
+            let (ii, jj) = (id as usize % nu, id as usize / nu);
+            let (c, uc) = locate_cell(&self.starts_u, ii);
+            let (r, vc) = locate_cell(&self.starts_v, jj);
+            let patch = r * self.cols + c;
+            let k = jj * (nu + 1) + ii;
+            let ids = [k, k + 1, k + nu + 1, k + nu + 2];
+            let params = [
+                DVec2::new(uc.0, vc.0),
+                DVec2::new(uc.1, vc.0),
+                DVec2::new(uc.0, vc.1),
+                DVec2::new(uc.1, vc.1),
+            ];
+            let cell = Cell {
+                patch,
+                lo: DVec2::new(uc.0, vc.0),
+                hi: DVec2::new(uc.1, vc.1),
+            };
+            for tri in [[0, 1, 3], [0, 3, 2]] {
+                self.triangle(&cell, tri.map(|t| (ids[t], params[t])), layer);
+            }
+        }
+    }
+
+    fn triangle(&self, cell: &Cell, tri: [(usize, DVec2); 3], layer: &mut Layer) {
+        let p = tri.map(|(id, _)| self.verts[id]);
+        let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
+        if !(area.abs() > 0.0) {
+            return;
+        }
+        // Orient so that the edge functions are positive inside.
+        let tri = if area < 0.0 {
+            [tri[0], tri[2], tri[1]]
+        } else {
+            tri
+        };
+        let p = tri.map(|(id, _)| self.verts[id]);
+        let area = area.abs();
+        let xmin = p.iter().map(|q| q.x).fold(f64::INFINITY, f64::min);
+        let xmax = p.iter().map(|q| q.x).fold(f64::NEG_INFINITY, f64::max);
+        let ymin = p.iter().map(|q| q.y).fold(f64::INFINITY, f64::min);
+        let ymax = p.iter().map(|q| q.y).fold(f64::NEG_INFINITY, f64::max);
+        let (w, y0, y1) = (layer.width, layer.ly0, layer.ly0 + layer.lrows);
+        let px0 = ((xmin - 0.5).ceil().max(0.0)) as usize;
+        let px1 = ((xmax - 0.5).floor().min(w as f64 - 1.0)) as i64;
+        let py0 = ((ymin - 0.5).ceil().max(y0 as f64)) as usize;
+        let py1 = ((ymax - 0.5).floor().min(y1 as f64 - 1.0)) as i64;
+        if px1 < px0 as i64 || py1 < py0 as i64 {
+            return;
+        }
+        let edges = [(1, 2), (2, 0), (0, 1)];
+        let geom = &self.geometry[cell.patch];
+        let slack = (cell.hi - cell.lo).max_element();
+        for py in py0..=py1 as usize {
+            let cy = py as f64 + 0.5;
+            for px in px0..=px1 as usize {
+                let centre = DVec2::new(px as f64 + 0.5, cy);
+                let mut w_ = [0.0; 3];
+                let mut inside = true;
+                for (e, &(a, b)) in edges.iter().enumerate() {
+                    let v = edge_function(tri[a].0, p[a], tri[b].0, p[b], centre);
+                    let d = p[b] - p[a];
+                    if v < 0.0 || (v == 0.0 && !(d.y > 0.0 || (d.y == 0.0 && d.x > 0.0))) {
+                        inside = false;
+                        break;
+                    }
+                    w_[e] = v;
+                }
+                if !inside {
+                    continue;
+                }
+                let guess = (tri[0].1 * w_[0] + tri[1].1 * w_[1] + tri[2].1 * w_[2]) / area;
+                let uv = newton(geom, centre, guess, cell.lo - slack, cell.hi + slack)
+                    .unwrap_or(guess)
+                    .clamp(DVec2::ZERO, DVec2::ONE);
+                let key = (cell.patch as u32, uv.y, uv.x);
+                let i = (py - y0) * w + px;
+                if layer.key[i].is_none_or(|k| key >= k) {
+                    layer.key[i] = Some(key);
+                }
+            }
+        }
+    }
+}
+
+/// One tessellation cell: its patch and its parameter box.
+struct Cell {
+    patch: usize,
+    lo: DVec2,
+    hi: DVec2,
+}
+
+/// The edge function `(b − a) × (x − a)`, always computed from the endpoint with the
+/// smaller id so that two triangles sharing an edge get exactly opposite values.
+#[inline]
+fn edge_function(ia: usize, a: DVec2, ib: usize, b: DVec2, x: DVec2) -> f64 {
+    if ia < ib {
+        (b - a).perp_dot(x - a)
+    } else {
+        -(a - b).perp_dot(x - b)
+    }
+}
+
+/// Newton's method for `m(u, v) = target`, started at `guess`; `None` unless it converges
+/// inside the box `[lo, hi]`.
+#[inline]
+fn newton(
+    g: &PowerPatch<DVec2>,
+    target: DVec2,
+    guess: DVec2,
+    lo: DVec2,
+    hi: DVec2,
+) -> Option<DVec2> {
+    let mut uv = guess;
+    for _ in 0..4 {
+        let (m, mu, mv) = g.eval_with_derivs(uv.x, uv.y);
+        let r = target - m;
+        let det = mu.perp_dot(mv);
+        if !(det.abs() > 1e-12) {
+            return None;
+        }
+        let step = DVec2::new(r.perp_dot(mv), mu.perp_dot(r)) / det;
+        uv += step;
+        if !(uv.cmpge(lo).all() && uv.cmple(hi).all()) {
+            return None;
+        }
+        if step.abs().max_element() < 1e-9 {
+            return Some(uv);
+        }
+    }
+    let (m, _, _) = g.eval_with_derivs(uv.x, uv.y);
+    ((target - m).length() < 1e-3).then_some(uv)
+}
+
+/// The patch containing grid line `k` and the local parameter there (the last line of a
+/// patch belongs to that patch, at parameter 1).
+fn locate(starts: &[usize], k: usize) -> (usize, f64) {
+    let n = starts.len() - 1;
+    let p = match starts.binary_search(&k) {
+        Ok(i) => i.min(n - 1),
+        Err(i) => i - 1,
+    };
+    let (s, e) = (starts[p], starts[p + 1]);
+    (
+        p,
+        if k == e {
+            1.0
+        } else {
+            (k - s) as f64 / (e - s) as f64
+        },
+    )
+}
+
+/// The patch containing cell `k` and the cell's local parameter interval.
+fn locate_cell(starts: &[usize], k: usize) -> (usize, (f64, f64)) {
+    let p = match starts.binary_search(&k) {
+        Ok(i) => i,
+        Err(i) => i - 1,
+    };
+    let (s, e) = (starts[p], starts[p + 1]);
+    let n = (e - s) as f64;
+    let hi = if k + 1 == e {
+        1.0
+    } else {
+        (k + 1 - s) as f64 / n
+    };
+    (p, ((k - s) as f64 / n, hi))
+}
+
+/// Fold key of a covered pixel: `(patch index, v, u)`; the largest wins.
+type Key = (u32, f64, f64);
+
+/// One mesh's pixels for one band, plus [`MARGIN`] rows either side.
+struct Layer {
+    width: usize,
+    /// The band's own rows.
+    y0: usize,
+    rows: usize,
+    /// The layer's rows (band plus margins, clipped to the image).
+    ly0: usize,
+    lrows: usize,
+    key: Vec<Option<Key>>,
+    rgb: Vec<[f32; 3]>,
+}
+
+impl Layer {
+    fn new(width: usize, height: usize, y0: usize, rows: usize) -> Self {
+        let ly0 = y0.saturating_sub(MARGIN);
+        let lrows = (y0 + rows + MARGIN).min(height) - ly0;
+        let n = width * lrows;
+        Self {
+            width,
+            y0,
+            rows,
+            ly0,
+            lrows,
+            key: vec![None; n],
+            rgb: vec![[0.0; 3]; n],
+        }
+    }
+
+    fn clear(&mut self) {
+        self.key.fill(None);
+    }
+
+    /// Evaluates the colour patch of every covered pixel at its winning `(u, v)`.
+    fn resolve_colors(&mut self, color: &[PowerPatch<DVec3>]) {
+        for (k, rgb) in self.key.iter().zip(&mut self.rgb) {
+            if let Some((patch, v, u)) = *k {
+                let c = color[patch as usize].eval(u, v);
+                *rgb = [c.x as f32, c.y as f32, c.z as f32];
+            }
+        }
+    }
+
+    /// The mean colour of covered pixels within `radius` of layer pixel `(x, ly)`.
+    fn neighbour_color(&self, x: usize, ly: usize, radius: usize) -> Option<[f32; 3]> {
+        // f64 sums: the mean of equal colours is that colour exactly.
+        let (mut sum, mut n) = ([0.0f64; 3], 0u32);
+        for yy in ly.saturating_sub(radius)..(ly + radius + 1).min(self.lrows) {
+            for xx in x.saturating_sub(radius)..(x + radius + 1).min(self.width) {
+                let i = yy * self.width + xx;
+                if self.key[i].is_some() {
+                    for c in 0..3 {
+                        sum[c] += self.rgb[i][c] as f64;
+                    }
+                    n += 1;
+                }
+            }
+        }
+        (n > 0).then(|| sum.map(|s| (s / n as f64) as f32))
+    }
+
+    /// Composites this layer over the band's output pixels (straight-alpha RGBA), with
+    /// alpha from `coverage` (anti-aliased) or from centre coverage alone.
+    fn composite_over(&self, out: &mut [f32], coverage: Option<&Coverage>) {
+        let w = self.width;
+        let mut cov_row = vec![0.0f32; w];
+        for row in 0..self.rows {
+            let ly = self.y0 + row - self.ly0;
+            if let Some(cov) = coverage {
+                cov.row(row, &mut cov_row);
+            }
+            for x in 0..w {
+                let i = ly * w + x;
+                let covered = self.key[i].is_some();
+                let (rgb, a) = match coverage {
+                    None if covered => (self.rgb[i], 1.0),
+                    None => continue,
+                    Some(_) => {
+                        let a = cov_row[x];
+                        if covered {
+                            // A fold reaching outside the outline still paints.
+                            (self.rgb[i], if a > 0.0 { a } else { 1.0 })
+                        } else if a > 0.0 {
+                            match self
+                                .neighbour_color(x, ly, 1)
+                                .or_else(|| self.neighbour_color(x, ly, MARGIN))
+                            {
+                                Some(rgb) => (rgb, a),
+                                None => continue,
+                            }
+                        } else {
+                            continue;
+                        }
+                    }
+                };
+                let o = &mut out[(row * w + x) * 4..(row * w + x) * 4 + 4];
+                if o[3] == 0.0 || a == 1.0 {
+                    o.copy_from_slice(&[rgb[0], rgb[1], rgb[2], a]);
+                    continue;
+                }
+                // Straight-alpha `over`: α = a + α_o(1 − a), C = (a·c + α_o(1 − a)·C_o)/α.
+                let ob = o[3] * (1.0 - a);
+                let oa = a + ob;
+                for c in 0..3 {
+                    o[c] = (rgb[c] * a + o[c] * ob) / oa;
+                }
+                o[3] = oa;
+            }
+        }
+    }
+}
