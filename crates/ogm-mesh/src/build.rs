@@ -136,7 +136,9 @@ fn check_knots(name: &str, k: &[f64]) -> Result<(), MeshError> {
             "{name} mesh lines must start at 0 and end at 1 (got {k:?})"
         )));
     }
-    if k.windows(2).any(|w| !(w[1] > w[0])) {
+    if k.windows(2)
+        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+    {
         return Err(MeshError::Parameter(format!(
             "{name} mesh lines must be strictly increasing (got {k:?})"
         )));

@@ -273,7 +273,7 @@ impl Tessellation {
     fn triangle(&self, cell: &Cell, tri: [(usize, DVec2); 3], layer: &mut Layer) {
         let p = tri.map(|(id, _)| self.verts[id]);
         let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
-        if !(area.abs() > 0.0) {
+        if area == 0.0 || area.is_nan() {
             return;
         }
         // Orient so that the edge functions are positive inside.
@@ -364,7 +364,7 @@ fn newton(
         let (m, mu, mv) = g.eval_with_derivs(uv.x, uv.y);
         let r = target - m;
         let det = mu.perp_dot(mv);
-        if !(det.abs() > 1e-12) {
+        if det.is_nan() || det.abs() <= 1e-12 {
             return None;
         }
         let step = DVec2::new(r.perp_dot(mv), mu.perp_dot(r)) / det;
