@@ -410,6 +410,37 @@ mod tests {
         assert_eq!(invert(&c, DVec2::new(0.0, 0.0), &o), Ok((0.0, 0.0)));
     }
 
+    /// Regression: a target inside a seeding cell's polygon but outside the curved border
+    /// was reported as `Outside { distance: 0 }`.
+    #[test]
+    fn outside_between_cell_polygon_and_curved_border_has_a_distance() {
+        let c = |x: f64, y: f64, dvx: f64| Corner {
+            p: DVec2::new(x, y),
+            du: DVec2::new(10.0, 0.0),
+            dv: DVec2::new(dvx, 10.0),
+            twist: DVec2::ZERO,
+        };
+        // Right side x(v) = 10 − 6v(1 − v): bowed in to x = 8.5 at v = ½.
+        let p = FergusonPatch::new([
+            c(0.0, 0.0, 0.0),
+            c(10.0, 0.0, -6.0),
+            c(0.0, 10.0, 0.0),
+            c(10.0, 10.0, 6.0),
+        ]);
+        let v = 0.46875;
+        let border = 10.0 - 6.0 * v * (1.0 - v);
+        let target = DVec2::new(border + 0.003, p.eval(1.0, v).y);
+        match invert(&p, target, &InvertOptions::default()) {
+            Err(GeomError::Outside { distance }) => {
+                assert!(distance > 1e-3 && distance <= 0.003 + 1e-12, "{distance}")
+            }
+            other => panic!("expected Outside, got {other:?}"),
+        }
+        let inside = DVec2::new(border - 0.003, target.y);
+        let (u, v) = invert(&p, inside, &InvertOptions::default()).unwrap();
+        assert!((p.eval(u, v) - inside).length() <= 1e-9);
+    }
+
     #[test]
     fn degenerate_surface_and_bad_input() {
         let c = CoonsPatch::from_corners([DVec2::ONE; 4]);
