@@ -1,0 +1,245 @@
+//! Connected components of a [`Mask`] and its holes (background regions enclosed by the
+//! object, which a gradient mesh cannot represent).
+
+use crate::Mask;
+
+/// Pixel adjacency used for labelling.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Connectivity {
+    /// Edge neighbours only.
+    Four,
+    /// Edge and corner neighbours (default for objects; their holes then use
+    /// [`Connectivity::Four`], the dual adjacency, so that boundaries are Jordan curves).
+    #[default]
+    Eight,
+}
+
+/// An axis-aligned pixel rectangle `[x0, x1) × [y0, y1)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PixelRect {
+    /// First column.
+    pub x0: usize,
+    /// First row.
+    pub y0: usize,
+    /// One past the last column.
+    pub x1: usize,
+    /// One past the last row.
+    pub y1: usize,
+}
+
+/// One connected region.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Region {
+    /// Its label in [`Components::labels`] (1-based).
+    pub label: u32,
+    /// Number of pixels.
+    pub area: usize,
+    /// Bounding box.
+    pub bbox: PixelRect,
+    /// The first pixel in row-major order (a seed for flood fills).
+    pub seed: (usize, usize),
+    /// True if the region touches the image border.
+    pub touches_border: bool,
+}
+
+/// A labelling of the object pixels of a mask.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Components {
+    width: usize,
+    height: usize,
+    labels: Vec<u32>,
+    regions: Vec<Region>,
+}
+
+impl Components {
+    /// Label per pixel, row-major: 0 for background, `1..=len()` for regions.
+    pub fn labels(&self) -> &[u32] {
+        &self.labels
+    }
+
+    /// The regions, ordered by label (label `k` is `regions()[k - 1]`).
+    pub fn regions(&self) -> &[Region] {
+        &self.regions
+    }
+
+    /// Number of regions.
+    pub fn len(&self) -> usize {
+        self.regions.len()
+    }
+
+    /// True if there is no region.
+    pub fn is_empty(&self) -> bool {
+        self.regions.is_empty()
+    }
+
+    /// The region with the most pixels (lowest label on ties).
+    pub fn largest(&self) -> Option<&Region> {
+        self.regions
+            .iter()
+            .reduce(|a, b| if b.area > a.area { b } else { a })
+    }
+
+    /// The mask of region `label`.
+    pub fn mask(&self, label: u32) -> Mask {
+        let data = self.labels.iter().map(|&l| l == label).collect();
+        Mask::try_from_vec(self.width, self.height, data).expect("sizes match")
+    }
+}
+
+impl Mask {
+    /// Labels the connected components of the object pixels (flood fill, row-major seed
+    /// order, so labels are deterministic).
+    pub fn components(&self, connectivity: Connectivity) -> Components {
+        label(self, true, connectivity)
+    }
+
+    /// The holes: connected background regions (4-connected, dual to the objects'
+    /// 8-connectivity) that do not touch the image border, i.e. are enclosed by object.
+    pub fn holes(&self) -> Vec<Region> {
+        let bg = label(self, false, Connectivity::Four);
+        bg.regions
+            .into_iter()
+            .filter(|r| !r.touches_border)
+            .collect()
+    }
+
+    /// The mask with every hole filled.
+    pub fn fill_holes(&self) -> Mask {
+        let bg = label(self, false, Connectivity::Four);
+        let enclosed: Vec<bool> = bg.regions.iter().map(|r| !r.touches_border).collect();
+        let data = self
+            .data()
+            .iter()
+            .zip(&bg.labels)
+            .map(|(&m, &l)| m || (l > 0 && enclosed[l as usize - 1]))
+            .collect();
+        Mask::try_from_vec(self.width(), self.height(), data).expect("sizes match")
+    }
+}
+
+/// Labels the pixels equal to `value`.
+fn label(mask: &Mask, value: bool, connectivity: Connectivity) -> Components {
+    let (w, h) = (mask.width(), mask.height());
+    let mut labels = vec![0u32; w * h];
+    let mut regions = Vec::new();
+    let mut stack = Vec::new();
+    let neighbours: &[(isize, isize)] = match connectivity {
+        Connectivity::Four => &[(1, 0), (-1, 0), (0, 1), (0, -1)],
+        Connectivity::Eight => &[
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (1, -1),
+            (-1, 1),
+            (-1, -1),
+        ],
+    };
+    let data = mask.data();
+    for start in 0..w * h {
+        if data[start] != value || labels[start] != 0 {
+            continue;
+        }
+        let l = regions.len() as u32 + 1;
+        let (sx, sy) = (start % w, start / w);
+        let mut r = Region {
+            label: l,
+            area: 0,
+            bbox: PixelRect {
+                x0: sx,
+                y0: sy,
+                x1: sx + 1,
+                y1: sy + 1,
+            },
+            seed: (sx, sy),
+            touches_border: false,
+        };
+        labels[start] = l;
+        stack.push(start);
+        while let Some(p) = stack.pop() {
+            let (x, y) = (p % w, p / w);
+            r.area += 1;
+            r.bbox.x0 = r.bbox.x0.min(x);
+            r.bbox.x1 = r.bbox.x1.max(x + 1);
+            r.bbox.y0 = r.bbox.y0.min(y);
+            r.bbox.y1 = r.bbox.y1.max(y + 1);
+            if x == 0 || y == 0 || x + 1 == w || y + 1 == h {
+                r.touches_border = true;
+            }
+            for &(dx, dy) in neighbours {
+                let (nx, ny) = (x as isize + dx, y as isize + dy);
+                if nx < 0 || ny < 0 || nx >= w as isize || ny >= h as isize {
+                    continue;
+                }
+                let q = ny as usize * w + nx as usize;
+                if data[q] == value && labels[q] == 0 {
+                    labels[q] = l;
+                    stack.push(q);
+                }
+            }
+        }
+        regions.push(r);
+    }
+    Components {
+        width: w,
+        height: h,
+        labels,
+        regions,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(rows: &[&str]) -> Mask {
+        Mask::from_fn(rows[0].len(), rows.len(), |x, y| {
+            rows[y].as_bytes()[x] == b'#'
+        })
+    }
+
+    #[test]
+    fn eight_and_four_connectivity() {
+        let m = parse(&["#....", ".#..#", "....#", "##..."]);
+        let c8 = m.components(Connectivity::Eight);
+        assert_eq!(c8.len(), 3);
+        let c4 = m.components(Connectivity::Four);
+        assert_eq!(c4.len(), 4);
+        let big = c8.largest().unwrap();
+        assert_eq!(big.area, 2);
+        assert_eq!(big.label, 1); // the diagonal pair comes first in row-major order
+        assert_eq!(
+            c8.regions()[1].bbox,
+            PixelRect {
+                x0: 4,
+                y0: 1,
+                x1: 5,
+                y1: 3
+            }
+        );
+        assert_eq!(c8.mask(2).count(), 2);
+        assert!(c8.regions().iter().all(|r| r.touches_border));
+    }
+
+    #[test]
+    fn holes_are_found_and_filled() {
+        let m = parse(&[
+            ".......", ".#####.", ".#..##.", ".#####.", ".##.##.", ".#####.", ".......",
+        ]);
+        let holes = m.holes();
+        assert_eq!(holes.len(), 2);
+        assert_eq!(holes[0].area, 2);
+        assert_eq!(holes[1].area, 1);
+        assert_eq!(holes[1].seed, (3, 4));
+        let filled = m.fill_holes();
+        assert!(filled.holes().is_empty());
+        assert_eq!(filled.count(), m.count() + 3);
+        // a background region that reaches the border is not a hole
+        let open = parse(&["#####", "#...#", "#.###"]);
+        assert!(open.holes().is_empty());
+        // a diagonal gap does not open a hole: background is 4-connected
+        let diag = parse(&[".###.", "#...#", "#...#", ".###."]);
+        assert_eq!(diag.holes().len(), 1);
+    }
+}

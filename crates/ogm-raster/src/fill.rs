@@ -1,0 +1,382 @@
+//! Harmonic (membrane) filling: inpainting masked-out regions from their surroundings
+//! (paper Sec. 5 inpaints an occluded shadow) and estimating foreground colours in a band
+//! along an object's boundary by extrapolating interior colours outward (stand-in for the
+//! paper's coherent matting, Sec. 4.1).
+
+use rayon::prelude::*;
+
+use crate::{Image, Mask, RasterError};
+
+/// Options of the harmonic solve shared by [`inpaint`] and [`foreground_colors`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FillOptions {
+    /// Stop when the residual norm falls below `tolerance` times the right-hand side's.
+    /// Default 1e-7.
+    pub tolerance: f64,
+    /// Iteration cap of the conjugate-gradient solve per channel. Default 20 000.
+    pub max_iterations: usize,
+}
+
+impl Default for FillOptions {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-7,
+            max_iterations: 20_000,
+        }
+    }
+}
+
+/// Options of [`foreground_colors`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ForegroundOptions {
+    /// Object pixels farther than this (pixels, Euclidean) from every background pixel are
+    /// trusted as pure foreground; the ones closer are re-estimated. Default 2.0.
+    pub inner_margin: f32,
+    /// Width (pixels) of the band outside the object that receives extrapolated colours.
+    /// Default 3.0.
+    pub outer_band: f32,
+    /// The harmonic solve.
+    pub fill: FillOptions,
+}
+
+impl Default for ForegroundOptions {
+    fn default() -> Self {
+        Self {
+            inner_margin: 2.0,
+            outer_band: 3.0,
+            fill: FillOptions::default(),
+        }
+    }
+}
+
+/// Fills the pixels of `region` smoothly from the rest of `image`: every channel of the
+/// filled pixels solves the discrete Laplace equation `Δu = 0` (5-point stencil) with the
+/// surrounding pixels as Dirichlet data and no-flux (Neumann) conditions at the image
+/// border. Pixels outside `region` are unchanged. A connected part of `region` that
+/// covers the whole image (no known neighbour) keeps the mean of the known pixels, or 0.
+///
+/// A linear ramp is harmonic, so a hole in a ramp is filled with the ramp itself.
+///
+/// # Errors
+/// [`RasterError::MaskSize`] if `region` and `image` differ in size.
+pub fn inpaint(image: &Image, region: &Mask, options: &FillOptions) -> Result<Image, RasterError> {
+    region.check_size(image)?;
+    let domain = Mask::filled(image.width(), image.height(), true);
+    Ok(harmonic_fill(image, &region.inverted(), &domain, options))
+}
+
+/// Foreground colours along an object boundary: the colours of object pixels deeper than
+/// `inner_margin` are kept and extended harmonically over the rest of the object and over
+/// a band of width `outer_band` outside it (Dirichlet on the trusted pixels, no flux at the
+/// band's outer edge), so that boundary samples take the object's colour instead of a mix
+/// with the background. Returns an image of the input's size: estimated colours on the
+/// object and band, the input elsewhere; and the mask of re-estimated pixels.
+///
+/// If no object pixel is deeper than `inner_margin`, the deepest object pixels are
+/// trusted instead.
+///
+/// # Errors
+/// [`RasterError::MaskSize`] on a size mismatch, [`RasterError::EmptyMask`] if the mask
+/// has no object pixel.
+pub fn foreground_colors(
+    image: &Image,
+    mask: &Mask,
+    options: &ForegroundOptions,
+) -> Result<(Image, Mask), RasterError> {
+    mask.check_size(image)?;
+    if mask.is_empty() {
+        return Err(RasterError::EmptyMask);
+    }
+    let depth = mask.distance_to_background();
+    let deepest = mask
+        .data()
+        .iter()
+        .zip(&depth)
+        .filter(|(&m, _)| m)
+        .map(|(_, &d)| d)
+        .fold(0.0f32, f32::max);
+    // On an all-object mask every depth is infinite: everything is trusted.
+    let margin = options.inner_margin.min(deepest * 0.999);
+    let trusted_data = mask
+        .data()
+        .iter()
+        .zip(&depth)
+        .map(|(&m, &d)| m && (d > margin || d.is_infinite()))
+        .collect();
+    let trusted = Mask::try_from_vec(mask.width(), mask.height(), trusted_data)?;
+    let domain = mask.dilate(options.outer_band);
+    let estimated = domain.minus(&trusted);
+    Ok((
+        harmonic_fill(image, &trusted, &domain, &options.fill),
+        estimated,
+    ))
+}
+
+/// Solves `Δu = 0` on the unknown pixels `domain \ known` for every channel, with the
+/// values of `known` pixels as Dirichlet data and edges to pixels outside
+/// `domain ∪ known` dropped (Neumann). Matrix-free Jacobi-preconditioned conjugate
+/// gradient on the graph Laplacian (symmetric positive definite on every part of the
+/// unknown set that touches a known pixel).
+fn harmonic_fill(image: &Image, known: &Mask, domain: &Mask, options: &FillOptions) -> Image {
+    let (w, h, nc) = (image.width(), image.height(), image.channels());
+    let kd = known.data();
+    let dd = domain.data();
+    let mut index = vec![u32::MAX; w * h];
+    let mut pixels = Vec::new();
+    for p in 0..w * h {
+        if dd[p] && !kd[p] {
+            index[p] = pixels.len() as u32;
+            pixels.push(p);
+        }
+    }
+    let mut out = image.clone();
+    if pixels.is_empty() {
+        return out;
+    }
+    // Graph: up to 4 unknown neighbours, the degree, and the known neighbours' pixels.
+    let n = pixels.len();
+    let mut nbrs = vec![[u32::MAX; 4]; n];
+    let mut degree = vec![0.0f64; n];
+    let mut known_nbrs: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (i, &p) in pixels.iter().enumerate() {
+        let (x, y) = (p % w, p / w);
+        let cand = [
+            (x > 0).then(|| p - 1),
+            (x + 1 < w).then(|| p + 1),
+            (y > 0).then(|| p - w),
+            (y + 1 < h).then(|| p + w),
+        ];
+        for (k, q) in cand.into_iter().enumerate() {
+            let Some(q) = q else { continue };
+            if kd[q] {
+                degree[i] += 1.0;
+                known_nbrs[i].push(q);
+            } else if dd[q] {
+                degree[i] += 1.0;
+                nbrs[i][k] = index[q];
+            }
+        }
+    }
+    // Initial guess: the mean of the known pixels (what a part without Dirichlet data keeps).
+    let known_count = kd.iter().filter(|&&b| b).count();
+    let solved: Vec<Vec<f64>> = (0..nc)
+        .into_par_iter()
+        .map(|c| {
+            let src = image.data();
+            let mean = if known_count > 0 {
+                kd.iter()
+                    .enumerate()
+                    .filter(|(_, &b)| b)
+                    .map(|(p, _)| f64::from(src[p * nc + c]))
+                    .sum::<f64>()
+                    / known_count as f64
+            } else {
+                0.0
+            };
+            let b: Vec<f64> = known_nbrs
+                .iter()
+                .map(|qs| qs.iter().map(|&q| f64::from(src[q * nc + c])).sum())
+                .collect();
+            let mut u = vec![mean; n];
+            pcg(&nbrs, &degree, &b, &mut u, options);
+            u
+        })
+        .collect();
+    let data = out.data_mut();
+    for (c, u) in solved.iter().enumerate() {
+        for (i, &p) in pixels.iter().enumerate() {
+            data[p * nc + c] = u[i] as f32;
+        }
+    }
+    out
+}
+
+/// `y = L x` with `L_ii = degree_i` and `L_ij = -1` for unknown neighbours.
+fn apply(nbrs: &[[u32; 4]], degree: &[f64], x: &[f64], y: &mut [f64]) {
+    for i in 0..x.len() {
+        let mut s = degree[i] * x[i];
+        for &j in &nbrs[i] {
+            if j != u32::MAX {
+                s -= x[j as usize];
+            }
+        }
+        y[i] = s;
+    }
+}
+
+/// Jacobi-preconditioned conjugate gradient for `L u = b`, starting from `u`.
+fn pcg(nbrs: &[[u32; 4]], degree: &[f64], b: &[f64], u: &mut [f64], options: &FillOptions) {
+    let n = b.len();
+    let mut r = vec![0.0; n];
+    apply(nbrs, degree, u, &mut r);
+    for i in 0..n {
+        r[i] = b[i] - r[i];
+    }
+    let inv = |i: usize| {
+        if degree[i] > 0.0 {
+            1.0 / degree[i]
+        } else {
+            0.0
+        }
+    };
+    let bnorm = b.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
+    let mut z: Vec<f64> = (0..n).map(|i| r[i] * inv(i)).collect();
+    let mut p = z.clone();
+    let mut q = vec![0.0; n];
+    let mut rz: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
+    for _ in 0..options.max_iterations {
+        let rnorm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if rnorm <= options.tolerance * bnorm {
+            break;
+        }
+        apply(nbrs, degree, &p, &mut q);
+        let pq: f64 = p.iter().zip(&q).map(|(a, b)| a * b).sum();
+        if pq <= 0.0 {
+            break;
+        }
+        let alpha = rz / pq;
+        for i in 0..n {
+            u[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+            z[i] = r[i] * inv(i);
+        }
+        let rz_new: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
+        let beta = rz_new / rz;
+        rz = rz_new;
+        for i in 0..n {
+            p[i] = z[i] + beta * p[i];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An anti-aliased disk of `fg` over `bg` (16×16 supersampled coverage per pixel).
+    fn disk_image(n: usize, cx: f64, cy: f64, r: f64, fg: [f32; 3], bg: [f32; 3]) -> Image {
+        let mut img = Image::new(n, n, 3);
+        for y in 0..n {
+            for x in 0..n {
+                let mut cov = 0.0;
+                for sy in 0..16 {
+                    for sx in 0..16 {
+                        let px = x as f64 + (sx as f64 + 0.5) / 16.0;
+                        let py = y as f64 + (sy as f64 + 0.5) / 16.0;
+                        if (px - cx).hypot(py - cy) <= r {
+                            cov += 1.0 / 256.0;
+                        }
+                    }
+                }
+                let a = cov as f32;
+                let p = img.pixel_mut(x, y);
+                for c in 0..3 {
+                    p[c] = a * fg[c] + (1.0 - a) * bg[c];
+                }
+            }
+        }
+        img
+    }
+
+    #[test]
+    fn foreground_band_keeps_the_disk_colour() {
+        let fg = [0.85, 0.2, 0.1];
+        let img = disk_image(48, 24.3, 23.6, 14.2, fg, [0.05, 0.3, 0.9]);
+        // mask as a matte would give it: coverage >= 1/2, from the red channel
+        let mask = Mask::from_fn(48, 48, |x, y| img.pixel(x, y)[0] >= 0.45);
+        let (est, band) = foreground_colors(&img, &mask, &ForegroundOptions::default()).unwrap();
+        // the band reaches outside the object, and mixed pixels are in it
+        assert!(band.minus(&mask).count() > 100);
+        let mut mixed = 0;
+        for y in 0..48 {
+            for x in 0..48 {
+                if !band.get(x, y) {
+                    continue;
+                }
+                let p = est.pixel(x, y);
+                for c in 0..3 {
+                    assert!((p[c] - fg[c]).abs() <= 2.0 / 255.0, "({x},{y}) {p:?}");
+                }
+                if (img.pixel(x, y)[0] - fg[0]).abs() > 0.05 {
+                    mixed += 1;
+                }
+            }
+        }
+        assert!(
+            mixed > 50,
+            "the test must exercise contaminated pixels, saw {mixed}"
+        );
+        // far background untouched
+        assert_eq!(est.pixel(0, 0), img.pixel(0, 0));
+    }
+
+    #[test]
+    fn inpainting_a_hole_in_a_ramp_restores_the_ramp() {
+        let (w, h) = (64, 48);
+        let ramp = |x: usize, y: usize| {
+            let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
+            [
+                0.1 + 0.01 * cx,
+                0.9 - 0.012 * cy,
+                0.3 + 0.004 * cx + 0.005 * cy,
+            ]
+        };
+        let mut img = Image::new(w, h, 3);
+        let hole = Mask::from_fn(w, h, |x, y| {
+            (x as f64 - 30.0).hypot((y as f64 - 22.0) * 1.3) < 15.0
+                || (40..52).contains(&x) && (5..40).contains(&y)
+        });
+        for y in 0..h {
+            for x in 0..w {
+                let v = if hole.get(x, y) {
+                    [0.0, 1.0, 0.5]
+                } else {
+                    ramp(x, y)
+                };
+                img.pixel_mut(x, y).copy_from_slice(&v);
+            }
+        }
+        let out = inpaint(&img, &hole, &FillOptions::default()).unwrap();
+        let mut worst = 0.0f32;
+        for y in 0..h {
+            for x in 0..w {
+                let want = ramp(x, y);
+                for c in 0..3 {
+                    worst = worst.max((out.pixel(x, y)[c] - want[c]).abs());
+                }
+            }
+        }
+        assert!(worst <= 1.0 / 255.0, "worst error {worst}");
+        assert!(hole.count() > 500);
+    }
+
+    #[test]
+    fn inpainting_at_the_border_is_smooth_and_bounded() {
+        // Neumann at the border: a hole touching the left edge takes values within the
+        // range of its Dirichlet data (maximum principle).
+        let mut img = Image::new(20, 10, 1);
+        for y in 0..10 {
+            for x in 0..20 {
+                img.pixel_mut(x, y)[0] = (x as f32 * 0.3).sin() * 0.5 + 0.5;
+            }
+        }
+        let hole = Mask::from_fn(20, 10, |x, y| x < 6 && (2..8).contains(&y));
+        let out = inpaint(&img, &hole, &FillOptions::default()).unwrap();
+        let (lo, hi) = img
+            .data()
+            .iter()
+            .enumerate()
+            .filter(|(p, _)| !hole.data()[*p])
+            .fold((f32::MAX, f32::MIN), |(a, b), (_, &v)| (a.min(v), b.max(v)));
+        for y in 2..8 {
+            for x in 0..6 {
+                let v = out.pixel(x, y)[0];
+                assert!(v >= lo - 1e-6 && v <= hi + 1e-6);
+            }
+        }
+        assert!(matches!(
+            inpaint(&img, &Mask::filled(3, 3, false), &FillOptions::default()),
+            Err(RasterError::MaskSize { .. })
+        ));
+    }
+}

@@ -1,0 +1,360 @@
+//! [`Mask`]: a binary object mask (one `bool` per pixel), loading and size checks.
+
+use std::path::Path;
+
+use crate::{Image, RasterError};
+
+/// A binary mask: `true` marks object pixels. Same pixel grid and centre convention as
+/// [`Image`]; pixel `(x, y)` is `data[y * width + x]`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Mask {
+    width: usize,
+    height: usize,
+    data: Vec<bool>,
+}
+
+impl Mask {
+    /// A `width × height` mask with every pixel `value`.
+    pub fn filled(width: usize, height: usize, value: bool) -> Self {
+        Self {
+            width,
+            height,
+            data: vec![value; width * height],
+        }
+    }
+
+    /// A mask with pixel `(x, y)` set to `f(x, y)`.
+    pub fn from_fn(width: usize, height: usize, mut f: impl FnMut(usize, usize) -> bool) -> Self {
+        let mut data = Vec::with_capacity(width * height);
+        for y in 0..height {
+            for x in 0..width {
+                data.push(f(x, y));
+            }
+        }
+        Self {
+            width,
+            height,
+            data,
+        }
+    }
+
+    /// Wraps row-major `data` as a mask.
+    ///
+    /// # Errors
+    /// [`RasterError::Size`] if `data.len() != width * height`.
+    pub fn try_from_vec(width: usize, height: usize, data: Vec<bool>) -> Result<Self, RasterError> {
+        if data.len() != width * height {
+            return Err(RasterError::Size(format!(
+                "{} pixels do not make a {width}x{height} mask",
+                data.len()
+            )));
+        }
+        Ok(Self {
+            width,
+            height,
+            data,
+        })
+    }
+
+    /// Loads a mask file: a pixel is object when its grey level is `>= 128` (of 255).
+    ///
+    /// The grey level is the `image` crate's luma of the stored values (Rec. 709 weights
+    /// for colour files), multiplied by alpha when the file has one, so both white-on-black
+    /// masks and opaque-on-transparent cut-outs load as expected. 16-bit files are compared
+    /// at the same relative level (`>= 128/255`).
+    ///
+    /// # Errors
+    /// [`RasterError::Decode`] if the file cannot be read.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, RasterError> {
+        let path = path.as_ref();
+        let img = image::open(path).map_err(|e| RasterError::Decode {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        Ok(Self::from_dynamic(&img))
+    }
+
+    /// Decodes an in-memory mask file (PNG or JPEG bytes); rule as [`Mask::load`].
+    ///
+    /// # Errors
+    /// [`RasterError::Decode`] if the bytes cannot be decoded.
+    pub fn decode(bytes: &[u8]) -> Result<Self, RasterError> {
+        let img = image::load_from_memory(bytes).map_err(|e| RasterError::Decode {
+            path: "<memory>".into(),
+            reason: e.to_string(),
+        })?;
+        Ok(Self::from_dynamic(&img))
+    }
+
+    /// Loads a mask file and checks it has the size of `image`.
+    ///
+    /// # Errors
+    /// As [`Mask::load`], and [`RasterError::MaskSize`] on a size mismatch.
+    pub fn load_for(path: impl AsRef<Path>, image: &Image) -> Result<Self, RasterError> {
+        let m = Self::load(path)?;
+        m.check_size(image)?;
+        Ok(m)
+    }
+
+    /// Converts a decoded image with the rule of [`Mask::load`].
+    pub fn from_dynamic(img: &image::DynamicImage) -> Self {
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let la = img.to_luma_alpha32f();
+        let data = la.pixels().map(|p| p.0[0] * p.0[1] >= THRESHOLD).collect();
+        Self {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+
+    /// The mask of an RGBA image's alpha channel: object where `alpha >= 128/255`.
+    ///
+    /// # Errors
+    /// [`RasterError::Channels`] if the image has no alpha channel (not 4 channels).
+    pub fn from_alpha(image: &Image) -> Result<Self, RasterError> {
+        if image.channels() != 4 {
+            return Err(RasterError::Channels {
+                expected: "an alpha channel (4 channels)",
+                found: image.channels(),
+            });
+        }
+        Ok(Self::from_channel(image, 3, THRESHOLD))
+    }
+
+    /// Object where channel `c` of `image` is `>= threshold`.
+    ///
+    /// # Panics
+    /// If `c >= image.channels()`.
+    #[track_caller]
+    pub fn from_channel(image: &Image, c: usize, threshold: f32) -> Self {
+        assert!(c < image.channels(), "channel {c} out of range");
+        let data = image
+            .data()
+            .chunks_exact(image.channels())
+            .map(|p| p[c] >= threshold)
+            .collect();
+        Self {
+            width: image.width(),
+            height: image.height(),
+            data,
+        }
+    }
+
+    /// Checks that the mask has the size of `image`.
+    ///
+    /// # Errors
+    /// [`RasterError::MaskSize`] naming both sizes.
+    pub fn check_size(&self, image: &Image) -> Result<(), RasterError> {
+        if self.width != image.width() || self.height != image.height() {
+            return Err(RasterError::MaskSize {
+                mask_width: self.width,
+                mask_height: self.height,
+                image_width: image.width(),
+                image_height: image.height(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// All pixels, row-major.
+    pub fn data(&self) -> &[bool] {
+        &self.data
+    }
+
+    /// All pixels, mutable.
+    pub fn data_mut(&mut self) -> &mut [bool] {
+        &mut self.data
+    }
+
+    /// Pixel `(x, y)`.
+    #[track_caller]
+    #[inline]
+    pub fn get(&self, x: usize, y: usize) -> bool {
+        debug_assert!(x < self.width && y < self.height);
+        self.data[y * self.width + x]
+    }
+
+    /// Pixel `(x, y)`, or `false` outside the mask.
+    #[inline]
+    pub fn get_or_false(&self, x: isize, y: isize) -> bool {
+        x >= 0
+            && y >= 0
+            && (x as usize) < self.width
+            && (y as usize) < self.height
+            && self.data[y as usize * self.width + x as usize]
+    }
+
+    /// Sets pixel `(x, y)`.
+    #[track_caller]
+    pub fn set(&mut self, x: usize, y: usize, value: bool) {
+        assert!(x < self.width && y < self.height);
+        self.data[y * self.width + x] = value;
+    }
+
+    /// Number of object pixels.
+    pub fn count(&self) -> usize {
+        self.data.iter().filter(|&&b| b).count()
+    }
+
+    /// True if no pixel is object.
+    pub fn is_empty(&self) -> bool {
+        !self.data.iter().any(|&b| b)
+    }
+
+    /// The complement: object and background swapped.
+    pub fn inverted(&self) -> Self {
+        Self {
+            width: self.width,
+            height: self.height,
+            data: self.data.iter().map(|&b| !b).collect(),
+        }
+    }
+
+    /// Pixel-wise `self && other`.
+    ///
+    /// # Panics
+    /// If the sizes differ.
+    #[track_caller]
+    pub fn and(&self, other: &Mask) -> Self {
+        self.zip(other, |a, b| a && b)
+    }
+
+    /// Pixel-wise `self || other`.
+    ///
+    /// # Panics
+    /// If the sizes differ.
+    #[track_caller]
+    pub fn or(&self, other: &Mask) -> Self {
+        self.zip(other, |a, b| a || b)
+    }
+
+    /// Pixel-wise `self && !other`.
+    ///
+    /// # Panics
+    /// If the sizes differ.
+    #[track_caller]
+    pub fn minus(&self, other: &Mask) -> Self {
+        self.zip(other, |a, b| a && !b)
+    }
+
+    #[track_caller]
+    fn zip(&self, other: &Mask, f: impl Fn(bool, bool) -> bool) -> Self {
+        assert!(
+            self.width == other.width && self.height == other.height,
+            "mask sizes differ: {}x{} vs {}x{}",
+            self.width,
+            self.height,
+            other.width,
+            other.height
+        );
+        Self {
+            width: self.width,
+            height: self.height,
+            data: self
+                .data
+                .iter()
+                .zip(&other.data)
+                .map(|(&a, &b)| f(a, b))
+                .collect(),
+        }
+    }
+
+    /// The mask as a grey image, 1.0 for object and 0.0 for background.
+    pub fn to_image(&self) -> Image {
+        let data = self
+            .data
+            .iter()
+            .map(|&b| if b { 1.0 } else { 0.0 })
+            .collect();
+        Image::try_from_vec(self.width, self.height, 1, data).expect("sizes match")
+    }
+}
+
+/// `128 / 255` minus half a level, so that 8-bit 128 passes and 127 does not.
+const THRESHOLD: f32 = 127.5 / 255.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn png(img: image::DynamicImage) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        img.write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .unwrap();
+        bytes
+    }
+
+    #[test]
+    fn png_threshold_is_128() {
+        let grey =
+            image::GrayImage::from_fn(4, 1, |x, _| image::Luma([[0, 127, 128, 255][x as usize]]));
+        let m = Mask::decode(&png(grey.into())).unwrap();
+        assert_eq!(m.data(), &[false, false, true, true]);
+        // 16-bit at the same relative level
+        let g16 = image::ImageBuffer::<image::Luma<u16>, _>::from_fn(2, 1, |x, _| {
+            image::Luma([[32_638u16, 32_896][x as usize]])
+        });
+        let m = Mask::decode(&png(image::DynamicImage::ImageLuma16(g16))).unwrap();
+        assert_eq!(m.data(), &[false, true]);
+    }
+
+    #[test]
+    fn transparent_cutout_loads_as_its_alpha() {
+        let rgba = image::RgbaImage::from_fn(3, 1, |x, _| {
+            image::Rgba([[255, 255, 255, 0], [255, 255, 255, 200], [0, 0, 0, 255]][x as usize])
+        });
+        let m = Mask::decode(&png(rgba.into())).unwrap();
+        assert_eq!(m.data(), &[false, true, false]);
+    }
+
+    #[test]
+    fn from_alpha_and_size_check() {
+        let mut img = Image::new(3, 2, 4);
+        img.pixel_mut(1, 1)[3] = 0.6;
+        img.pixel_mut(2, 0)[3] = 0.4;
+        let m = Mask::from_alpha(&img).unwrap();
+        assert_eq!(m.count(), 1);
+        assert!(m.get(1, 1));
+        assert!(m.check_size(&img).is_ok());
+        let err = m.check_size(&Image::new(4, 2, 3)).unwrap_err();
+        assert!(matches!(
+            err,
+            RasterError::MaskSize {
+                mask_width: 3,
+                image_width: 4,
+                ..
+            }
+        ));
+        assert!(err.to_string().contains("3x2") && err.to_string().contains("4x2"));
+        assert!(matches!(
+            Mask::from_alpha(&Image::new(3, 2, 3)),
+            Err(RasterError::Channels { found: 3, .. })
+        ));
+    }
+
+    #[test]
+    fn set_operations() {
+        let a = Mask::from_fn(4, 1, |x, _| x < 2);
+        let b = Mask::from_fn(4, 1, |x, _| x % 2 == 0);
+        assert_eq!(a.and(&b).data(), &[true, false, false, false]);
+        assert_eq!(a.or(&b).data(), &[true, true, true, false]);
+        assert_eq!(a.minus(&b).data(), &[false, true, false, false]);
+        assert_eq!(a.inverted().count(), 2);
+        assert!(!a.get_or_false(-1, 0) && a.get_or_false(0, 0) && !a.get_or_false(0, 1));
+        assert_eq!(a.to_image().data(), &[1.0, 1.0, 0.0, 0.0]);
+    }
+}
