@@ -23,6 +23,22 @@
 //! assert_eq!(patch.eval(1.0, 1.0), DVec2::new(1.0, 1.0));
 //! assert!((patch.eval(0.5, 0.25) - DVec2::new(0.5, 0.25)).length() < 1e-12);
 //! ```
+//!
+//! A Coons patch from four sides, and point inversion on it:
+//!
+//! ```
+//! use glam::DVec2;
+//! use ogm_geom::{invert, BezierSpline, CoonsPatch, InvertOptions, Surface};
+//! let [p00, p10, p01, p11] = [(0.0, 0.0), (4.0, 0.0), (0.0, 3.0), (4.0, 3.0)].map(DVec2::from);
+//! let line = BezierSpline::line;
+//! let patch = CoonsPatch::try_new(line(p00, p10), line(p10, p11), line(p01, p11), line(p00, p01), 1e-9)?;
+//! let target = patch.point(0.25, 0.5);
+//! let (u, v) = invert(&patch, target, &InvertOptions::default())?;
+//! assert!((u - 0.25).abs() < 1e-9 && (v - 0.5).abs() < 1e-9);
+//! // A point off the patch is an error, not a guess.
+//! assert!(invert(&patch, DVec2::new(5.0, 1.0), &InvertOptions::default()).is_err());
+//! # Ok::<(), ogm_geom::GeomError>(())
+//! ```
 
 pub mod hermite;
 
