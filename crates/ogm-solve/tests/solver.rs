@@ -1,0 +1,333 @@
+//! Behaviour of the pattern, the Cholesky, the LM iteration and the adapters.
+
+mod support;
+
+use std::ops::ControlFlow;
+
+use ogm_solve::{
+    BlockPattern, BlockSymMatrix, DenseLeastSquares, DenseProblem, LevenbergMarquardt,
+    NormalProblem, Options, ResidualBlocks, SolveError, SparseCholesky, SparseLeastSquares,
+    Termination,
+};
+use support::grid::{noise, Grid};
+
+#[test]
+fn pattern_merges_pairs_and_finds_blocks() {
+    let p = BlockPattern::new(&[2, 3, 1], [(1, 0), (0, 1), (2, 0)]).unwrap();
+    assert_eq!(p.dim(), 6);
+    assert_eq!(p.num_stored_blocks(), 5); // 3 diagonal + (0,1) + (0,2)
+    assert_eq!(p.num_values(), 4 + 9 + 1 + 6 + 2);
+    let k = p.block_index(0, 1).unwrap();
+    assert_eq!(p.block_coords(k), (0, 1));
+    assert_eq!(p.value_range(k).len(), 6);
+    assert_eq!(p.block_index(1, 0), None);
+    assert_eq!(p.block_index(1, 2), None);
+    assert_eq!(
+        BlockPattern::new(&[2, 0], []),
+        Err(SolveError::EmptyBlock { block: 1 })
+    );
+    assert!(matches!(
+        BlockPattern::new(&[2], [(0, 3)]),
+        Err(SolveError::BlockOutOfRange { .. })
+    ));
+}
+
+/// A random SPD block matrix: `A = BᵀB + I` restricted to a pattern by building it
+/// from per-pair outer products.
+fn random_spd(pattern: &BlockPattern, seed: u64) -> BlockSymMatrix {
+    let n = pattern.dim();
+    let mut a = BlockSymMatrix::zeros(pattern.clone());
+    let mut seed = seed;
+    for k in 0..pattern.num_stored_blocks() {
+        let (i, j) = pattern.block_coords(k);
+        let si = pattern.block_size(i);
+        let blk = &mut a.values_mut()[pattern.value_range(k)];
+        for (e, v) in blk.iter_mut().enumerate() {
+            seed += 1;
+            *v = 0.3 * noise(seed);
+            let (r, c) = (e % si, e / si);
+            if i == j && r == c {
+                *v = n as f64; // diagonally dominant
+            }
+        }
+    }
+    a
+}
+
+#[test]
+fn cholesky_solves_block_system_with_shift() {
+    let p = BlockPattern::new(&[3, 2, 4, 1], [(0, 1), (1, 2), (0, 3), (2, 3)]).unwrap();
+    let a = random_spd(&p, 7);
+    let n = p.dim();
+    let shift: Vec<f64> = (0..n).map(|i| 0.5 + i as f64 * 0.1).collect();
+    let x_true: Vec<f64> = (0..n).map(|i| noise(100 + i as u64)).collect();
+    let mut b = vec![0.0; n];
+    a.mul_vec(&x_true, &mut b).unwrap();
+    for i in 0..n {
+        b[i] += shift[i] * x_true[i];
+    }
+    // mul_vec agrees with entrywise get()
+    for r in 0..n {
+        let s: f64 = (0..n).map(|c| a.get(r, c) * x_true[c]).sum::<f64>() + shift[r] * x_true[r];
+        assert!((s - b[r]).abs() < 1e-12);
+    }
+    let mut chol = SparseCholesky::new(&p, 1).unwrap();
+    chol.factor(&a, &shift).unwrap();
+    chol.solve_in_place(&mut b).unwrap();
+    for i in 0..n {
+        assert!(
+            (b[i] - x_true[i]).abs() < 1e-12,
+            "{i}: {} vs {}",
+            b[i],
+            x_true[i]
+        );
+    }
+}
+
+#[test]
+fn cholesky_reports_indefinite_matrix() {
+    let p = BlockPattern::dense(2).unwrap();
+    let mut a = BlockSymMatrix::zeros(p.clone());
+    a.values_mut().copy_from_slice(&[1.0, 0.0, 2.0, 1.0]); // [[1, 2], [2, 1]]
+    let mut chol = SparseCholesky::new(&p, 1).unwrap();
+    assert!(matches!(
+        chol.factor(&a, &[0.0, 0.0]),
+        Err(SolveError::NotPositiveDefinite { .. })
+    ));
+    let mut rhs = [1.0, 1.0];
+    assert!(chol.solve_in_place(&mut rhs).is_err());
+    chol.factor(&a, &[2.0, 2.0]).unwrap(); // [[3, 2], [2, 3]]
+    chol.solve_in_place(&mut rhs).unwrap();
+    assert!((rhs[0] - 0.2).abs() < 1e-15 && (rhs[1] - 0.2).abs() < 1e-15);
+}
+
+/// `r(x) = x² − 4`, declared invalid for `x > 3`, from `x = 0.5`: the first
+/// Gauss–Newton step lands at 4.25.
+struct Fenced;
+impl DenseProblem for Fenced {
+    fn num_params(&self) -> usize {
+        1
+    }
+    fn num_residuals(&self) -> usize {
+        1
+    }
+    fn residuals(&mut self, x: &[f64], r: &mut [f64]) -> bool {
+        r[0] = x[0] * x[0] - 4.0;
+        x[0] <= 3.0
+    }
+    fn jacobian(&mut self, x: &[f64], j: &mut [f64]) -> bool {
+        j[0] = 2.0 * x[0];
+        x[0] <= 3.0
+    }
+}
+
+#[test]
+fn invalid_trial_points_are_rejected_steps() {
+    let mut p = DenseLeastSquares::new(Fenced).unwrap();
+    let mut x = [0.5];
+    let mut invalid = 0;
+    let solver = LevenbergMarquardt::new(Options {
+        initial_damping: 1e-8,
+        ..Options::default()
+    });
+    let report = solver
+        .solve_with_observer(&mut p, &mut x, |it| {
+            if !it.accepted && it.trial_cost.is_none() {
+                invalid += 1;
+            }
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+    assert!(invalid >= 1, "the first step must hit the fence");
+    assert!(report.termination.converged(), "{:?}", report.termination);
+    assert!((x[0] - 2.0).abs() < 1e-10);
+    assert!(report.cost_history.windows(2).all(|w| w[1] <= w[0]));
+}
+
+#[test]
+fn observer_can_stop_early() {
+    let mut p = DenseLeastSquares::new(Fenced).unwrap();
+    let mut x = [0.5];
+    let report = LevenbergMarquardt::default()
+        .solve_with_observer(&mut p, &mut x, |it| {
+            if it.iteration == 1 {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+        .unwrap();
+    assert_eq!(report.termination, Termination::UserStop);
+    assert_eq!(report.iterations, 2);
+    assert_eq!(report.cost_history.len(), 3);
+}
+
+#[test]
+fn invalid_start_is_an_error_not_a_crash() {
+    let mut p = DenseLeastSquares::new(Fenced).unwrap();
+    let mut x = [5.0];
+    assert_eq!(
+        LevenbergMarquardt::default().solve(&mut p, &mut x),
+        Err(SolveError::InvalidStart)
+    );
+    let mut x = [f64::NAN];
+    assert!(LevenbergMarquardt::default().solve(&mut p, &mut x).is_err());
+    let mut x = [1.0, 2.0];
+    assert!(matches!(
+        LevenbergMarquardt::default().solve(&mut p, &mut x),
+        Err(SolveError::DimensionMismatch { .. })
+    ));
+}
+
+/// A `NormalProblem` lying about its curvature (an indefinite `JᵀJ`) while the cost
+/// is `½(x₀² + x₁²)`: factorisations fail until the damping dominates.
+struct Indefinite {
+    pattern: BlockPattern,
+}
+impl NormalProblem for Indefinite {
+    fn pattern(&self) -> &BlockPattern {
+        &self.pattern
+    }
+    fn cost(&mut self, x: &[f64]) -> Option<f64> {
+        Some(0.5 * (x[0] * x[0] + x[1] * x[1]))
+    }
+    fn normal_equations(
+        &mut self,
+        x: &[f64],
+        jtj: &mut BlockSymMatrix,
+        jtr: &mut [f64],
+    ) -> Option<f64> {
+        jtj.block_mut(0, 0)?.copy_from_slice(&[1.0, 0.0, 3.0, 1.0]);
+        jtr.copy_from_slice(x);
+        self.cost(x)
+    }
+}
+
+#[test]
+fn indefinite_model_raises_damping_and_still_descends() {
+    let mut p = Indefinite {
+        pattern: BlockPattern::dense(2).unwrap(),
+    };
+    let mut x = [1.0, -2.0];
+    let report = LevenbergMarquardt::new(Options {
+        max_iterations: 50,
+        ..Options::default()
+    })
+    .solve(&mut p, &mut x)
+    .unwrap();
+    assert!(report.factorization_failures > 0);
+    assert!(report.accepted > 0);
+    assert!(report.final_cost < report.initial_cost);
+    assert!(x.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn grid_10k_unknowns_recovers_planted_solution() {
+    let grid = Grid::new(71, 71); // 10 082 unknowns
+    let truth = grid.truth().to_vec();
+    let mut x = grid.start();
+    let mut p = SparseLeastSquares::new(grid).unwrap();
+    assert_eq!(p.pattern().dim(), 10_082);
+    let report = LevenbergMarquardt::default().solve(&mut p, &mut x).unwrap();
+    assert!(report.termination.converged(), "{report:?}");
+    let err = x
+        .iter()
+        .zip(&truth)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(err < 1e-9, "max error {err:e}");
+    assert!(report.final_cost < 1e-20 * report.initial_cost);
+    assert!(report.iterations < 30, "{} iterations", report.iterations);
+}
+
+#[test]
+fn results_are_bit_identical_across_thread_counts() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let grid = Grid::new(30, 20);
+            let mut x = grid.start();
+            let mut p = SparseLeastSquares::new(grid).unwrap();
+            let r = LevenbergMarquardt::default().solve(&mut p, &mut x).unwrap();
+            (x, r.cost_history)
+        })
+    };
+    let (x1, h1) = run(1);
+    let (x2, h2) = run(2);
+    let (x3, h3) = run(3);
+    assert!(x1.iter().zip(&x2).all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert!(x1.iter().zip(&x3).all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert_eq!(h1, h2);
+    assert_eq!(h1, h3);
+}
+
+/// The grid seen as a dense problem, to cross-check the sparse assembly.
+struct DenseGrid(Grid);
+impl DenseProblem for DenseGrid {
+    fn num_params(&self) -> usize {
+        2 * self.0.nx * self.0.ny
+    }
+    fn num_residuals(&self) -> usize {
+        2 * self.0.num_residual_blocks()
+    }
+    fn residuals(&mut self, x: &[f64], r: &mut [f64]) -> bool {
+        let g = &self.0;
+        let mut ok = true;
+        for k in 0..g.num_residual_blocks() {
+            let (_, blocks) = g.residual_block(k);
+            let xl: Vec<f64> = blocks
+                .iter()
+                .flat_map(|&b| [x[2 * b], x[2 * b + 1]])
+                .collect();
+            ok &= g.evaluate(k, &xl, &mut r[2 * k..2 * k + 2], None);
+        }
+        ok
+    }
+    fn jacobian(&mut self, x: &[f64], jac: &mut [f64]) -> bool {
+        let g = &self.0;
+        let m = self.num_residuals();
+        jac.fill(0.0);
+        for k in 0..g.num_residual_blocks() {
+            let (_, blocks) = g.residual_block(k);
+            let xl: Vec<f64> = blocks
+                .iter()
+                .flat_map(|&b| [x[2 * b], x[2 * b + 1]])
+                .collect();
+            let mut r = [0.0; 2];
+            let mut jl = vec![0.0; 2 * xl.len()];
+            g.evaluate(k, &xl, &mut r, Some(&mut jl));
+            for (s, &b) in blocks.iter().enumerate() {
+                for c in 0..2 {
+                    for rr in 0..2 {
+                        jac[2 * k + rr + m * (2 * b + c)] = jl[rr + 2 * (2 * s + c)];
+                    }
+                }
+            }
+        }
+        true
+    }
+}
+
+#[test]
+fn sparse_assembly_matches_dense_assembly() {
+    let grid = Grid::new(4, 3);
+    let x = grid.start();
+    let mut sparse = SparseLeastSquares::new(grid.clone()).unwrap();
+    let mut dense = DenseLeastSquares::new(DenseGrid(grid)).unwrap();
+    let n = x.len();
+    let mut a_s = BlockSymMatrix::zeros(sparse.pattern().clone());
+    let mut a_d = BlockSymMatrix::zeros(dense.pattern().clone());
+    let (mut g_s, mut g_d) = (vec![0.0; n], vec![0.0; n]);
+    let f_s = sparse.normal_equations(&x, &mut a_s, &mut g_s).unwrap();
+    let f_d = dense.normal_equations(&x, &mut a_d, &mut g_d).unwrap();
+    assert!((f_s - f_d).abs() <= 1e-14 * f_d);
+    assert_eq!(sparse.cost(&x), Some(f_s));
+    for r in 0..n {
+        assert!((g_s[r] - g_d[r]).abs() < 1e-12);
+        for c in 0..n {
+            assert!((a_s.get(r, c) - a_d.get(r, c)).abs() < 1e-12, "({r}, {c})");
+        }
+    }
+}
