@@ -87,7 +87,7 @@ impl Default for RenderOptions {
             height: 0,
             scale: DVec2::ONE,
             antialias: true,
-            cell_size: 3.0,
+            cell_size: 8.0,
         }
     }
 }
@@ -110,7 +110,7 @@ pub fn render(meshes: &[GradientMesh], opts: &RenderOptions) -> Result<Image, Me
     let cell = if opts.cell_size.is_finite() && opts.cell_size > 0.0 {
         opts.cell_size
     } else {
-        3.0
+        8.0
     };
     let tess: Vec<Tessellation> = meshes
         .iter()
@@ -321,10 +321,10 @@ impl Tessellation {
                 let uv = newton(geom, centre, guess, cell.lo - slack, cell.hi + slack)
                     .unwrap_or(guess)
                     .clamp(DVec2::ZERO, DVec2::ONE);
-                let key = (cell.patch as u32, uv.y, uv.x);
+                let key = pack_key(cell.patch, uv);
                 let i = (py - y0) * w + px;
-                if layer.key[i].is_none_or(|k| key >= k) {
-                    layer.key[i] = Some(key);
+                if key >= layer.key[i] {
+                    layer.key[i] = key;
                 }
             }
         }
@@ -349,8 +349,8 @@ fn edge_function(ia: usize, a: DVec2, ib: usize, b: DVec2, x: DVec2) -> f64 {
     }
 }
 
-/// Newton's method for `m(u, v) = target`, started at `guess`; `None` unless it converges
-/// inside the box `[lo, hi]`.
+/// Newton's method for `m(u, v) = target`, started at `guess`: `(u, v) ← (u, v) + J⁻¹(target −
+/// m(u, v))` with `J = [∂m/∂u ∂m/∂v]`; `None` unless it converges inside the box `[lo, hi]`.
 #[inline]
 fn newton(
     g: &PowerPatch<DVec2>,
@@ -372,12 +372,14 @@ fn newton(
         if !(uv.cmpge(lo).all() && uv.cmple(hi).all()) {
             return None;
         }
-        if step.abs().max_element() < 1e-9 {
+        // Newton converges quadratically: after a step of size s the error left is about
+        // K·s², K ~ |m''|/|m'| = O(1..10) on a patch; s < 1e-4 leaves < 1e-7 in (u, v),
+        // far below what changes an 8-bit colour (or a 16-bit one).
+        if step.abs().max_element() < 1e-4 {
             return Some(uv);
         }
     }
-    let (m, _, _) = g.eval_with_derivs(uv.x, uv.y);
-    ((target - m).length() < 1e-3).then_some(uv)
+    None
 }
 
 /// The patch containing grid line `k` and the local parameter there (the last line of a
@@ -415,8 +417,27 @@ fn locate_cell(starts: &[usize], k: usize) -> (usize, (f64, f64)) {
     (p, ((k - s) as f64 / n, hi))
 }
 
-/// Fold key of a covered pixel: `(patch index, v, u)`; the largest wins.
-type Key = (u32, f64, f64);
+/// Fold key of a covered pixel: `(patch index + 1, v, u)` packed so that integer order is
+/// lexicographic order (non-negative `f32`s order like their bit patterns); the largest
+/// wins, and 0 means "not covered".
+type Key = u128;
+
+#[inline]
+fn pack_key(patch: usize, uv: DVec2) -> Key {
+    ((patch as u128 + 1) << 64)
+        | ((uv.y as f32).to_bits() as u128) << 32
+        | (uv.x as f32).to_bits() as u128
+}
+
+#[inline]
+fn unpack_key(k: Key) -> Option<(usize, f64, f64)> {
+    (k != 0).then(|| {
+        let patch = (k >> 64) as usize - 1;
+        let v = f32::from_bits((k >> 32) as u32) as f64;
+        let u = f32::from_bits(k as u32) as f64;
+        (patch, v, u)
+    })
+}
 
 /// One mesh's pixels for one band, plus [`MARGIN`] rows either side.
 struct Layer {
@@ -427,7 +448,7 @@ struct Layer {
     /// The layer's rows (band plus margins, clipped to the image).
     ly0: usize,
     lrows: usize,
-    key: Vec<Option<Key>>,
+    key: Vec<Key>,
     rgb: Vec<[f32; 3]>,
 }
 
@@ -442,20 +463,20 @@ impl Layer {
             rows,
             ly0,
             lrows,
-            key: vec![None; n],
+            key: vec![0; n],
             rgb: vec![[0.0; 3]; n],
         }
     }
 
     fn clear(&mut self) {
-        self.key.fill(None);
+        self.key.fill(0);
     }
 
     /// Evaluates the colour patch of every covered pixel at its winning `(u, v)`.
     fn resolve_colors(&mut self, color: &[PowerPatch<DVec3>]) {
         for (k, rgb) in self.key.iter().zip(&mut self.rgb) {
-            if let Some((patch, v, u)) = *k {
-                let c = color[patch as usize].eval(u, v);
+            if let Some((patch, v, u)) = unpack_key(*k) {
+                let c = color[patch].eval(u, v);
                 *rgb = [c.x as f32, c.y as f32, c.z as f32];
             }
         }
@@ -468,7 +489,7 @@ impl Layer {
         for yy in ly.saturating_sub(radius)..(ly + radius + 1).min(self.lrows) {
             for xx in x.saturating_sub(radius)..(x + radius + 1).min(self.width) {
                 let i = yy * self.width + xx;
-                if self.key[i].is_some() {
+                if self.key[i] != 0 {
                     for c in 0..3 {
                         sum[c] += self.rgb[i][c] as f64;
                     }
@@ -491,7 +512,7 @@ impl Layer {
             }
             for x in 0..w {
                 let i = ly * w + x;
-                let covered = self.key[i].is_some();
+                let covered = self.key[i] != 0;
                 let (rgb, a) = match coverage {
                     None if covered => (self.rgb[i], 1.0),
                     None => continue,
