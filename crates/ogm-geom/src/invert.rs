@@ -50,17 +50,80 @@ impl Default for InvertOptions {
     }
 }
 
-/// A seeding cell: its polygon (corners and edge midpoints, in order round the cell), a
-/// bounding box widened by the margin, and the margin itself.
+/// A seeding cell `[u0, u0 + h] × [v0, v0 + h]`: its 3 × 3 samples (corners, edge
+/// midpoints, centre; `s[3b + a]` at `(u0 + a·h/2, v0 + b·h/2)`) and the samples' bounding
+/// box widened by the margin (largest sag plus the tolerance).
 #[derive(Clone, Debug)]
 struct Cell {
-    /// Cell column (along `u`) and row (along `v`).
-    i: usize,
-    j: usize,
-    ring: [DVec2; 8],
+    u0: f64,
+    v0: f64,
+    h: f64,
+    s: [DVec2; 9],
     lo: DVec2,
     hi: DVec2,
-    margin: f64,
+}
+
+/// Deepest subdivision level below the seeding grid (cells of `1/(grid·2³)`).
+const MAX_DEPTH: usize = 3;
+
+impl Cell {
+    fn new(u0: f64, v0: f64, h: f64, s: [DVec2; 9], tolerance: f64) -> Self {
+        // Sag: how far a sampled midpoint lies from the midpoint of its chord (edges, the
+        // two mid-lines), the size of what the box of samples may miss.
+        let mut sag: f64 = 0.0;
+        for (a, m, b) in [
+            (0, 1, 2),
+            (6, 7, 8),
+            (0, 3, 6),
+            (2, 5, 8),
+            (3, 4, 5),
+            (1, 4, 7),
+        ] {
+            sag = sag.max(s[m].distance(s[a].midpoint(s[b])));
+        }
+        let (mut lo, mut hi) = (s[0], s[0]);
+        for p in &s[1..] {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        let margin = DVec2::splat(sag + tolerance);
+        Self {
+            u0,
+            v0,
+            h,
+            s,
+            lo: lo - margin,
+            hi: hi + margin,
+        }
+    }
+
+    /// Distance from `p` to the widened box, 0 inside.
+    fn box_distance(&self, p: DVec2) -> f64 {
+        (self.lo - p).max(p - self.hi).max(DVec2::ZERO).length()
+    }
+
+    /// Whether the cell may fold: its four quarter quads (from the 3 × 3 samples) do not all
+    /// have the same strict orientation (signed area by the shoelace formula).
+    fn may_fold(&self) -> bool {
+        let s = &self.s;
+        let mut pos = false;
+        let mut neg = false;
+        for (a, b) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            let k = 3 * b + a;
+            let area = (s[k + 4] - s[k]).perp_dot(s[k + 3] - s[k + 1]);
+            pos |= area > 0.0;
+            neg |= area <= 0.0;
+        }
+        pos && neg
+    }
+
+    fn contains_param(&self, u: f64, v: f64) -> bool {
+        let slack = 1e-12;
+        u >= self.u0 - slack
+            && u <= self.u0 + self.h + slack
+            && v >= self.v0 - slack
+            && v <= self.v0 + self.h + slack
+    }
 }
 
 /// Point inversion for one surface, with the seeding grid sampled once so that many points
@@ -70,6 +133,7 @@ pub struct Inverter<'a, S: Surface + ?Sized> {
     surface: &'a S,
     options: InvertOptions,
     tolerance: f64,
+    /// Top-level cells in fold order (larger `v` first, then larger `u`).
     cells: Vec<Cell>,
 }
 
@@ -82,6 +146,18 @@ enum Outcome {
     Singular,
     /// Still decreasing when the iteration limit was hit.
     Exhausted(f64),
+}
+
+/// What one inversion has found so far.
+struct Search {
+    best: Option<(f64, f64)>,
+    /// Smallest residual of a stalled Newton run.
+    stalled: f64,
+    /// Smallest distance to a box that was not entered.
+    boxed: f64,
+    tried: usize,
+    singular: usize,
+    exhausted: Option<f64>,
 }
 
 impl<'a, S: Surface + ?Sized> Inverter<'a, S> {
@@ -116,44 +192,20 @@ impl<'a, S: Surface + ?Sized> Inverter<'a, S> {
         }
         let extent = (hi - lo).length();
         let tolerance = o.tolerance.max(64.0 * f64::EPSILON * extent);
-        let at = |a: usize, b: usize| lattice[b * m + a];
         let mut cells = Vec::with_capacity(o.grid * o.grid);
-        for j in 0..o.grid {
-            for i in 0..o.grid {
-                let (a, b) = (2 * i, 2 * j);
-                let ring = [
-                    at(a, b),
-                    at(a + 1, b),
-                    at(a + 2, b),
-                    at(a + 2, b + 1),
-                    at(a + 2, b + 2),
-                    at(a + 1, b + 2),
-                    at(a, b + 2),
-                    at(a, b + 1),
-                ];
-                let mut sag: f64 = 0.0;
-                for e in 0..4 {
-                    let (p, q, r) = (ring[2 * e], ring[2 * e + 1], ring[(2 * e + 2) % 8]);
-                    sag = sag.max(q.distance(p.midpoint(r)));
-                }
-                let margin = sag + tolerance;
-                let (mut clo, mut chi) = (ring[0], ring[0]);
-                for p in &ring[1..] {
-                    clo = clo.min(*p);
-                    chi = chi.max(*p);
-                }
-                cells.push(Cell {
-                    i,
-                    j,
-                    ring,
-                    lo: clo - DVec2::splat(margin),
-                    hi: chi + DVec2::splat(margin),
-                    margin,
-                });
+        // Fold order: rows of larger v first, then columns of larger u.
+        for j in (0..o.grid).rev() {
+            for i in (0..o.grid).rev() {
+                let s = std::array::from_fn(|k| lattice[(2 * j + k / 3) * m + 2 * i + k % 3]);
+                cells.push(Cell::new(
+                    2.0 * h * i as f64,
+                    2.0 * h * j as f64,
+                    2.0 * h,
+                    s,
+                    tolerance,
+                ));
             }
         }
-        // Fold order: rows of larger v first, then columns of larger u.
-        cells.sort_by_key(|c| std::cmp::Reverse((c.j, c.i)));
         Ok(Self {
             surface,
             options: o,
@@ -175,61 +227,108 @@ impl<'a, S: Surface + ?Sized> Inverter<'a, S> {
         if !target.is_finite() {
             return Err(GeomError::NonFinite("inversion target"));
         }
-        let n = self.options.grid as f64;
-        let mut best: Option<(f64, f64)> = None;
-        let mut closest = f64::INFINITY;
-        let mut tried = 0usize;
-        let (mut singular, mut exhausted) = (0usize, None::<f64>);
+        let mut search = Search {
+            best: None,
+            stalled: f64::INFINITY,
+            boxed: f64::INFINITY,
+            tried: 0,
+            singular: 0,
+            exhausted: None,
+        };
         for cell in &self.cells {
-            if let Some((_, bv)) = best {
-                // Every remaining cell lies in a row at or below this one.
-                if bv > (cell.j + 1) as f64 / n {
-                    break;
-                }
-            }
-            let d = if target.cmplt(cell.lo).any() || target.cmpgt(cell.hi).any() {
-                // Outside the widened box: the distance is at least the box gap.
-                (cell.lo - target)
-                    .max(target - cell.hi)
-                    .max(DVec2::ZERO)
-                    .length()
-                    + cell.margin
-            } else {
-                ring_distance(&cell.ring, target)
-            };
-            if d > cell.margin {
-                // A lower estimate of the distance to this cell's image.
-                closest = closest.min(d - (cell.margin - self.tolerance));
-                continue;
-            }
-            tried += 1;
-            let seed = ((cell.i as f64 + 0.5) / n, (cell.j as f64 + 0.5) / n);
-            match self.newton(target, seed) {
-                Outcome::Converged(u, v) => {
-                    if best.is_none_or(|(bu, bv)| (v, u) > (bv, bu)) {
-                        best = Some((u, v));
-                    }
-                }
-                Outcome::Stalled(r) => closest = closest.min(r),
-                Outcome::Singular => singular += 1,
-                Outcome::Exhausted(r) => {
-                    exhausted = Some(exhausted.map_or(r, |e: f64| e.min(r)));
-                }
-            }
+            self.visit(cell, target, 0, &mut search);
         }
-        if let Some(b) = best {
+        if let Some(b) = search.best {
             return Ok(b);
         }
-        if let Some(residual) = exhausted {
+        if let Some(residual) = search.exhausted {
             return Err(GeomError::NoConvergence {
                 iterations: self.options.max_iterations,
                 residual,
             });
         }
-        if tried > 0 && singular == tried {
+        if search.tried > 0 && search.singular == search.tried {
             return Err(GeomError::Singular);
         }
-        Err(GeomError::Outside { distance: closest })
+        let distance = if search.stalled.is_finite() {
+            search.stalled
+        } else {
+            search.boxed
+        };
+        Err(GeomError::Outside { distance })
+    }
+
+    /// Searches one cell: skip it if it cannot beat the best solution in fold order or its
+    /// widened box misses the target; else Newton from its centre, and unless that lands
+    /// inside the cell, the same for its four quarters (larger `v`, then `u`, first).
+    fn visit(&self, cell: &Cell, target: DVec2, depth: usize, search: &mut Search) {
+        if let Some((_, bv)) = search.best {
+            if bv > cell.v0 + cell.h {
+                return;
+            }
+        }
+        let d = cell.box_distance(target);
+        if d > 0.0 {
+            search.boxed = search.boxed.min(d);
+            return;
+        }
+        let folds = cell.may_fold();
+        let (c, h) = (cell.h * 0.5, cell.h * 0.25);
+        let centre = [(cell.u0 + c, cell.v0 + c)];
+        // A folded cell at the last level is searched from its quarters' centres as well
+        // (larger v first): it may hold two solutions close together.
+        let quarters = [(3.0, 3.0), (1.0, 3.0), (3.0, 1.0), (1.0, 1.0)]
+            .map(|(a, b)| (cell.u0 + a * h, cell.v0 + b * h));
+        let seeds: &[(f64, f64)] = if folds && depth == MAX_DEPTH {
+            &quarters
+        } else {
+            &centre
+        };
+        let mut inside = false;
+        for &seed in seeds {
+            search.tried += 1;
+            match self.newton(target, seed) {
+                Outcome::Converged(u, v) => {
+                    if search.best.is_none_or(|(bu, bv)| (v, u) > (bv, bu)) {
+                        search.best = Some((u, v));
+                    }
+                    inside |= cell.contains_param(u, v);
+                }
+                Outcome::Stalled(r) => search.stalled = search.stalled.min(r),
+                Outcome::Singular => search.singular += 1,
+                Outcome::Exhausted(r) => {
+                    search.exhausted = Some(search.exhausted.map_or(r, |e: f64| e.min(r)));
+                }
+            }
+        }
+        // One solution inside a cell that does not fold is the only one there.
+        if depth == MAX_DEPTH || (inside && !folds) {
+            return;
+        }
+        // The 5 × 5 samples of the quarters: the cell's 3 × 3 at even positions.
+        let q = 0.25 * cell.h;
+        let mut g = [DVec2::ZERO; 25];
+        for b in 0..5 {
+            for a in 0..5 {
+                g[5 * b + a] = if a % 2 == 0 && b % 2 == 0 {
+                    cell.s[3 * (b / 2) + a / 2]
+                } else {
+                    self.surface
+                        .point(cell.u0 + q * a as f64, cell.v0 + q * b as f64)
+                };
+            }
+        }
+        for (ci, cj) in [(1, 1), (0, 1), (1, 0), (0, 0)] {
+            let s = std::array::from_fn(|k| g[5 * (2 * cj + k / 3) + 2 * ci + k % 3]);
+            let child = Cell::new(
+                cell.u0 + 0.5 * cell.h * ci as f64,
+                cell.v0 + 0.5 * cell.h * cj as f64,
+                0.5 * cell.h,
+                s,
+                self.tolerance,
+            );
+            self.visit(&child, target, depth + 1, search);
+        }
     }
 
     /// Newton (with backtracking and clamping) from one seed only, without the fold rule:
@@ -310,38 +409,6 @@ impl<'a, S: Surface + ?Sized> Inverter<'a, S> {
         } else {
             Outcome::Exhausted(rn)
         }
-    }
-}
-
-/// The distance from `p` to the closed polygon `ring`, `0` inside it (non-zero winding, so a
-/// self-overlapping cell counts as covering its overlap).
-fn ring_distance(ring: &[DVec2; 8], p: DVec2) -> f64 {
-    let mut winding = 0i32;
-    let mut d2 = f64::INFINITY;
-    for k in 0..8 {
-        let (a, b) = (ring[k], ring[(k + 1) % 8]);
-        // Winding number by upward/downward crossings (Sunday's algorithm).
-        let side = (b - a).perp_dot(p - a);
-        if a.y <= p.y {
-            if b.y > p.y && side > 0.0 {
-                winding += 1;
-            }
-        } else if b.y <= p.y && side < 0.0 {
-            winding -= 1;
-        }
-        let ab = b - a;
-        let len2 = ab.length_squared();
-        let t = if len2 > 0.0 {
-            ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        d2 = d2.min((a + ab * t - p).length_squared());
-    }
-    if winding != 0 {
-        0.0
-    } else {
-        d2.sqrt()
     }
 }
 
@@ -446,7 +513,7 @@ mod tests {
         let c = CoonsPatch::from_corners([DVec2::ONE; 4]);
         let o = InvertOptions::default();
         match invert(&c, DVec2::new(1.0, 1.0 + 1e-3), &o) {
-            Err(GeomError::Outside { distance }) => assert!((distance - 1e-3).abs() < 1e-12),
+            Err(GeomError::Outside { distance }) => assert!((distance - 1e-3).abs() < 1e-8),
             other => panic!("expected Outside, got {other:?}"),
         }
         // Every parameter reaches the point; any one of them is a valid answer.

@@ -372,3 +372,19 @@ fn colour_patches_carry_dvec3() {
         assert_close3(c.eval(u, v), DVec3::splat(0.5), 1e-15, "constant colour");
     }
 }
+
+proptest! {
+    #![proptest_config(config(200))]
+
+    /// On any patch, folded or not, `S(u, v)` has `(u, v)` among its preimages, so the
+    /// returned preimage must come at or after it in the fold order (larger `v`, then `u`).
+    #[test]
+    fn inversion_follows_the_fold_rule(p in ferguson(), u in unit(), v in unit()) {
+        let target = p.eval(u, v);
+        let got = invert(&p, target, &InvertOptions::default());
+        let (iu, iv) = got.unwrap_or_else(|e| panic!("{e} for ({u}, {v})"));
+        assert!((p.eval(iu, iv) - target).length() <= 1e-9);
+        assert!(iv > v - 1e-7 || ((iv - v).abs() <= 1e-7 && iu > u - 1e-7),
+            "returned ({iu}, {iv}) comes before ({u}, {v})");
+    }
+}
