@@ -1,5 +1,8 @@
 //! Residual blocks with a block-sparse Jacobian, evaluated in parallel.
 
+use faer::linalg::matmul::matmul;
+use faer::reborrow::ReborrowMut;
+use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
 use crate::dense::{dot, half_squared_norm};
@@ -230,17 +233,17 @@ impl<P: ResidualBlocks> NormalProblem for SparseLeastSquares<P> {
         blocks_out.into_par_iter().enumerate().for_each(|(s, out)| {
             let (bi, bj) = pattern.block_coords(s);
             let (si, sj) = (pattern.block_size(bi), pattern.block_size(bj));
+            let mut dst = MatMut::from_column_major_slice_mut(out, si, sj);
             for t in &terms[terms_ptr[s]..terms_ptr[s + 1]] {
                 let mk = m[t.k];
                 let jk = &jac[jac_ptr[t.k]..jac_ptr[t.k + 1]];
-                for c in 0..sj {
-                    let jb = &jk[(t.col_b + c) * mk..(t.col_b + c + 1) * mk];
-                    let rows = if bi == bj { c + 1 } else { si };
-                    for rr in 0..rows {
-                        let ja = &jk[(t.col_a + rr) * mk..(t.col_a + rr + 1) * mk];
-                        out[rr + c * si] += dot(ja, jb);
-                    }
-                }
+                let ja =
+                    MatRef::from_column_major_slice(&jk[t.col_a * mk..(t.col_a + si) * mk], mk, si);
+                let jb =
+                    MatRef::from_column_major_slice(&jk[t.col_b * mk..(t.col_b + sj) * mk], mk, sj);
+                // out += J_aᵀ J_b (a diagonal block is formed in full; only its upper
+                // triangle is read). Sequential GEMM: same summation order on every run.
+                matmul(dst.rb_mut(), Accum::Add, ja.transpose(), jb, 1.0, Par::Seq);
             }
         });
         let (grad_terms, gptr) = (&self.grad_terms, &self.grad_ptr);
