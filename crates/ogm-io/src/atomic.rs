@@ -1,0 +1,37 @@
+//! Writing a file all at once or not at all.
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::IoError;
+
+/// Writes `path` through `fill`: the bytes go to a temporary file in the same directory,
+/// which is flushed and renamed over `path` only if `fill` succeeds. On any error the target
+/// is untouched and the temporary file is removed.
+pub fn write_atomic(
+    path: impl AsRef<Path>,
+    fill: impl FnOnce(&mut dyn Write) -> Result<(), IoError>,
+) -> Result<(), IoError> {
+    let path = path.as_ref();
+    let io = |source| IoError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".ogm-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(io)?;
+    {
+        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+        fill(&mut w)?;
+        w.flush().map_err(io)?;
+    }
+    tmp.as_file().sync_all().map_err(io)?;
+    tmp.persist(path).map_err(|e| io(e.error))?;
+    Ok(())
+}
