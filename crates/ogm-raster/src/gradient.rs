@@ -6,7 +6,7 @@ use std::borrow::Cow;
 
 use rayon::prelude::*;
 
-use crate::filter::{check_sigma, col_pass, pad_row, row_pass};
+use crate::filter::{check_sigma, pad_row};
 use crate::sample::linear_axis;
 use crate::{Image, Kernel, RasterError, DEFAULT_TRUNCATE};
 
@@ -107,48 +107,7 @@ impl GradientImage {
         };
         let g = Kernel::gaussian(options.sigma, options.truncate);
         let d = Kernel::gaussian_derivative(options.sigma, options.truncate);
-        let stride = 3 * w;
-
-        // Horizontal pass: hg = G(x) * I, hd = G'(x) * I.
-        let mut hg = Image::new(w, h, 3);
-        let mut hd = Image::new(w, h, 3);
-        hg.data_mut()
-            .par_chunks_mut(stride)
-            .zip(hd.data_mut().par_chunks_mut(stride))
-            .zip(rgb.data().par_chunks(stride))
-            .for_each_init(Vec::new, |pad, ((og, od), s)| {
-                pad_row(s, 3, g.radius().max(d.radius()), pad);
-                // Both kernels have the same radius (same σ and truncate), so one pad serves.
-                row_pass(pad, og, 3, &g);
-                row_pass(pad, od, 3, &d);
-            });
-
-        // Vertical pass: dx = G(y) * hd, dy = G'(y) * hg, value = G(y) * hg or I.
-        let mut data = vec![0.0f32; w * h * PACK];
-        data.par_chunks_mut(w * PACK).enumerate().for_each_init(
-            || {
-                (
-                    vec![0.0f32; stride],
-                    vec![0.0f32; stride],
-                    vec![0.0f32; stride],
-                )
-            },
-            |(bv, bx, by), (y, out)| {
-                col_pass(&hd, y, bx, &g);
-                col_pass(&hg, y, by, &d);
-                let value: &[f32] = if options.smooth_value {
-                    col_pass(&hg, y, bv, &g);
-                    bv
-                } else {
-                    rgb.row(y)
-                };
-                for (x, p) in out.chunks_exact_mut(PACK).enumerate() {
-                    p[0..3].copy_from_slice(&value[3 * x..3 * x + 3]);
-                    p[3..6].copy_from_slice(&bx[3 * x..3 * x + 3]);
-                    p[6..9].copy_from_slice(&by[3 * x..3 * x + 3]);
-                }
-            },
-        );
+        let data = build_packed(&rgb, &g, &d, options.smooth_value);
         Ok(Self {
             width: w,
             height: h,
@@ -244,6 +203,135 @@ impl GradientImage {
             .flat_map(|p| [p[first], p[first + 1], p[first + 2]])
             .collect();
         Image::try_from_vec(self.width, self.height, 3, data).expect("sizes match")
+    }
+}
+
+/// Output rows per parallel task (each task streams its rows through a ring buffer).
+const BAND: usize = 32;
+
+/// The packed value/∂x/∂y planes of an RGB image, in one streaming pass.
+///
+/// Output rows are split into bands processed in parallel; inside a band the rows of
+/// `G(x) * I` and `G'(x) * I` live in a ring buffer of `2r + 1` rows, so every
+/// horizontal row is computed once per band (plus a `2r` halo) and no full-size
+/// intermediate image is allocated. Both kernels use their (anti)symmetry:
+/// `Σ_t g_t f[j+t] = g_0 f[j] + Σ_{t>0} g_t (f[j+t] + f[j-t])`,
+/// `Σ_t d_t f[j+t] = Σ_{t>0} d_t (f[j+t] - f[j-t])`.
+fn build_packed(rgb: &Image, g: &Kernel, d: &Kernel, smooth_value: bool) -> Vec<f32> {
+    let (w, h) = (rgb.width(), rgb.height());
+    let r = g.radius();
+    debug_assert_eq!(
+        r,
+        d.radius(),
+        "same sigma and truncate give the same radius"
+    );
+    let stride = 3 * w;
+    let ring = 2 * r + 1;
+    let gt: Vec<f32> = (0..=r as isize).map(|t| g.tap(t)).collect();
+    let dt: Vec<f32> = (0..=r as isize).map(|t| d.tap(t)).collect();
+    let mut data = vec![0.0f32; w * h * PACK];
+    let scratch = || {
+        (
+            vec![0.0f32; ring * stride],
+            vec![0.0f32; ring * stride],
+            Vec::new(),
+            [
+                vec![0.0f32; stride],
+                vec![0.0f32; stride],
+                vec![0.0f32; stride],
+            ],
+        )
+    };
+    data.par_chunks_mut(BAND * w * PACK)
+        .enumerate()
+        .for_each_init(scratch, |(hg, hd, pad, [bv, bx, by]), (band, out)| {
+            let y0 = (band * BAND) as isize;
+            let rows = out.len() / (w * PACK);
+            let slot = |yy: isize| yy.rem_euclid(ring as isize) as usize * stride;
+            let mut fill = |yy: isize, hg: &mut [f32], hd: &mut [f32]| {
+                let src = rgb.row(yy.clamp(0, h as isize - 1) as usize);
+                pad_row(src, 3, r, pad);
+                let s = slot(yy);
+                hpass_pair(
+                    pad,
+                    &mut hg[s..s + stride],
+                    &mut hd[s..s + stride],
+                    r,
+                    &gt,
+                    &dt,
+                );
+            };
+            for yy in y0 - r as isize..y0 + r as isize {
+                fill(yy, hg, hd);
+            }
+            for (k, orow) in out.chunks_exact_mut(w * PACK).enumerate().take(rows) {
+                let y = y0 + k as isize;
+                fill(y + r as isize, hg, hd);
+                // Vertical: bx = G(y) * hd, by = G'(y) * hg, bv = G(y) * hg.
+                let c0 = slot(y);
+                let (g0, d0) = (&hg[c0..c0 + stride], &hd[c0..c0 + stride]);
+                let w0 = gt[0]; // a local, so the loop need not reload it
+                for (o, &a) in bx.iter_mut().zip(d0) {
+                    *o = w0 * a;
+                }
+                by.fill(0.0);
+                if smooth_value {
+                    for (o, &a) in bv.iter_mut().zip(g0) {
+                        *o = w0 * a;
+                    }
+                }
+                for t in 1..=r {
+                    let (p, m) = (slot(y + t as isize), slot(y - t as isize));
+                    let (wg, wd) = (gt[t], dt[t]);
+                    let (gp, gm) = (&hg[p..p + stride], &hg[m..m + stride]);
+                    let (dp, dm) = (&hd[p..p + stride], &hd[m..m + stride]);
+                    if smooth_value {
+                        for (vv, (&a, &b)) in bv.iter_mut().zip(gp.iter().zip(gm)) {
+                            *vv += wg * (a + b);
+                        }
+                    }
+                    for ((vx, vy), ((&a, &b), (&c, &e))) in bx
+                        .iter_mut()
+                        .zip(by.iter_mut())
+                        .zip(dp.iter().zip(dm).zip(gp.iter().zip(gm)))
+                    {
+                        *vx += wg * (a + b);
+                        *vy += wd * (c - e);
+                    }
+                }
+                let value: &[f32] = if smooth_value {
+                    bv
+                } else {
+                    rgb.row(y as usize)
+                };
+                for (x, o) in orow.chunks_exact_mut(PACK).enumerate() {
+                    o[0..3].copy_from_slice(&value[3 * x..3 * x + 3]);
+                    o[3..6].copy_from_slice(&bx[3 * x..3 * x + 3]);
+                    o[6..9].copy_from_slice(&by[3 * x..3 * x + 3]);
+                }
+            }
+        });
+    data
+}
+
+/// One padded row (`r` edge copies each side, 3 channels) correlated along x with the
+/// Gaussian (half-taps `gt`) into `og` and with its derivative (half-taps `dt`) into `od`.
+fn hpass_pair(pad: &[f32], og: &mut [f32], od: &mut [f32], r: usize, gt: &[f32], dt: &[f32]) {
+    let n = og.len();
+    let centre = &pad[3 * r..3 * r + n];
+    let w0 = gt[0];
+    for (a, &v) in og.iter_mut().zip(centre) {
+        *a = w0 * v;
+    }
+    od.fill(0.0);
+    for t in 1..=r {
+        let plus = &pad[3 * (r + t)..3 * (r + t) + n];
+        let minus = &pad[3 * (r - t)..3 * (r - t) + n];
+        let (wg, wd) = (gt[t], dt[t]);
+        for (((a, b), &p), &m) in og.iter_mut().zip(od.iter_mut()).zip(plus).zip(minus) {
+            *a += wg * (p + m);
+            *b += wd * (p - m);
+        }
     }
 }
 

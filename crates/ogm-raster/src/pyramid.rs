@@ -7,7 +7,7 @@
 
 use rayon::prelude::*;
 
-use crate::filter::{check_sigma, pad_row};
+use crate::filter::check_sigma;
 use crate::{GradientImage, GradientOptions, Image, RasterError, DEFAULT_TRUNCATE};
 
 /// Options of [`Pyramid::new`].
@@ -113,7 +113,21 @@ impl GradientPyramid {
         pyramid: &PyramidOptions,
         gradient: &GradientOptions,
     ) -> Result<Self, RasterError> {
-        Self::from_pyramid(&Pyramid::new(image, pyramid)?, gradient)
+        check_options(pyramid)?;
+        // Level 0 is the caller's image: no copy is made of it.
+        let taps = half_shift_taps(pyramid.sigma, pyramid.truncate);
+        let mut levels = vec![GradientImage::new(image, gradient)?];
+        let mut current: Option<Image> = None;
+        while levels.len() < pyramid.levels {
+            let src = current.as_ref().unwrap_or(image);
+            if src.width() == 1 && src.height() == 1 {
+                break;
+            }
+            let next = downsample(src, &taps);
+            levels.push(GradientImage::new(&next, gradient)?);
+            current = Some(next);
+        }
+        Ok(Self { levels })
     }
 
     /// The gradient planes of every level of an existing pyramid.
@@ -186,48 +200,64 @@ fn half_shift_taps(sigma: f32, truncate: f32) -> Vec<f32> {
     raw.iter().map(|w| (w / sum) as f32).collect()
 }
 
-/// One pyramid step: vertical then horizontal half-shifted Gaussian decimation,
-/// clamp-to-edge.
+/// One pyramid step: per output row, the vertical half-shifted Gaussian combines rows
+/// `2j + 1 - r ..= 2j + r` of the finer level (clamp-to-edge) into one row buffer, then the
+/// horizontal one decimates it. With the taps' symmetry `w_k = w_{1-k}`,
+/// `out_j = Σ_{k=1}^{r} w_k (f[2j + k] + f[2j + 1 - k])` along each axis.
+///
+/// The horizontal pass splits the padded row into even and odd pixels so that every tap
+/// is a contiguous multiply-add over the output row.
 fn downsample(src: &Image, taps: &[f32]) -> Image {
     let (w, h, c) = (src.width(), src.height(), src.channels());
     let (w2, h2) = (w.div_ceil(2), h.div_ceil(2));
-    let r = taps.len() / 2; // offsets run 1-r ..= r
+    let r = taps.len() / 2; // offsets k run 1-r ..= r; taps[k - 1 + r]
+    let half: Vec<f32> = (1..=r).map(|k| taps[k - 1 + r]).collect(); // w_1 ..= w_r
     let stride = w * c;
-
-    // Vertical: h2 rows of full width.
-    let mut mid = Image::new(w, h2, c);
-    mid.data_mut()
-        .par_chunks_mut(stride)
-        .enumerate()
-        .for_each(|(j, out)| {
-            out.fill(0.0);
-            for (t, &wt) in taps.iter().enumerate() {
-                let yy = (2 * j as isize + t as isize + 1 - r as isize).clamp(0, h as isize - 1);
-                for (o, &v) in out.iter_mut().zip(src.row(yy as usize)) {
-                    *o += wt * v;
-                }
-            }
-        });
-
-    // Horizontal: pad each row by r pixels, then gather at 2i + k.
     let mut dst = Image::new(w2, h2, c);
     dst.data_mut()
         .par_chunks_mut(w2 * c)
-        .zip(mid.data().par_chunks(stride))
-        .for_each_init(Vec::new, |pad, (out, row)| {
-            pad_row(row, c, r, pad);
-            out.fill(0.0);
-            for (i, o) in out.chunks_exact_mut(c).enumerate() {
-                // padded index of fine pixel 2i + k is 2i + k + r; k starts at 1 - r
-                let base = (2 * i + 1) * c;
-                for (t, &wt) in taps.iter().enumerate() {
-                    let s = &pad[base + t * c..base + t * c + c];
-                    for (a, &b) in o.iter_mut().zip(s) {
-                        *a += wt * b;
+        .enumerate()
+        .for_each_init(
+            || (vec![0.0f32; stride], Vec::new(), Vec::new()),
+            |(buf, even, odd), (j, out)| {
+                let row = |yy: isize| src.row(yy.clamp(0, h as isize - 1) as usize);
+                buf.fill(0.0);
+                for (k, &wk) in (1..=r as isize).zip(&half) {
+                    let (a, b) = (row(2 * j as isize + k), row(2 * j as isize + 1 - k));
+                    for ((o, &p), &q) in buf.iter_mut().zip(a).zip(b) {
+                        *o += wk * (p + q);
                     }
                 }
-            }
-        });
+                // Padded pixel P = fine pixel (P - r), clamped; split by parity of P.
+                let npad = w + 2 * r + 2;
+                even.clear();
+                odd.clear();
+                for pp in 0..npad {
+                    let x = (pp as isize - r as isize).clamp(0, w as isize - 1) as usize;
+                    let px = &buf[x * c..x * c + c];
+                    if pp % 2 == 0 {
+                        even.extend_from_slice(px);
+                    } else {
+                        odd.extend_from_slice(px);
+                    }
+                }
+                // fine pixel 2i + k sits at padded 2i + k + r.
+                let n = out.len();
+                out.fill(0.0);
+                for (k, &wk) in (1..=r).zip(&half) {
+                    let (pa, pb) = (k + r, 1 + r - k); // padded offsets of 2i+k and 2i+1-k
+                    let sa = if pa % 2 == 0 { &even[..] } else { &odd[..] };
+                    let sb = if pb % 2 == 0 { &even[..] } else { &odd[..] };
+                    let (sa, sb) = (
+                        &sa[pa / 2 * c..pa / 2 * c + n],
+                        &sb[pb / 2 * c..pb / 2 * c + n],
+                    );
+                    for ((o, &p), &q) in out.iter_mut().zip(sa).zip(sb) {
+                        *o += wk * (p + q);
+                    }
+                }
+            },
+        );
     dst
 }
 
@@ -332,6 +362,12 @@ mod tests {
         )
         .unwrap();
         assert_eq!(gp.len(), 4);
+        let via = GradientPyramid::from_pyramid(
+            &Pyramid::new(&img, &PyramidOptions::default()).unwrap(),
+            &GradientOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(gp, via);
         for k in 0..gp.len() {
             let l = gp.level(k);
             let s = l.sample(l.width() as f64 / 2.0, l.height() as f64 / 2.0);
