@@ -1,10 +1,9 @@
 //! Point inversion: the `(u, v) ∈ [0, 1]²` at which a [`Surface`] reaches a given point
 //! (paper Sec. 4.3: a user's click on the Coons patch is mapped to mesh parameters).
 //!
-//! Method: the square is cut into `grid × grid` cells; each cell's image is approximated by
-//! the polygon through its corners and edge midpoints, widened by the edges' sag (the
-//! distance between a sampled midpoint and its chord) plus the tolerance. Every cell whose
-//! widened polygon holds the target seeds a Newton iteration at its centre,
+//! Method: the square is cut into `grid × grid` cells sampled at 3 × 3 points; a cell whose
+//! sample box, widened by its sag (a sampled midpoint's distance from its chord) plus the
+//! tolerance, holds the target seeds a Newton iteration at its centre,
 //!
 //! ```text
 //! J(u, v)·δ = −(S(u, v) − target),   J = [∂S/∂u  ∂S/∂v]   (2×2),
@@ -13,14 +12,17 @@
 //!
 //! with backtracking on `λ ∈ {1, ½, ¼, …}` so that `|S − target|` decreases, and a
 //! Levenberg–Marquardt step `(JᵀJ + μI)·δ = −Jᵀ(S − target)` where `J` is (nearly) singular
-//! (Nocedal & Wright, *Numerical Optimization*, ch. 10–11). A seed succeeds when
-//! `|S(u, v) − target| ≤ tolerance`; because iterates are clamped to the square, a target
-//! just outside the border (within the tolerance) is accepted at the border.
+//! (Nocedal & Wright, *Numerical Optimization*, ch. 10–11). Unless Newton lands inside a
+//! cell that does not fold, the cell is split into quarters, searched alike, down to three
+//! levels. A run succeeds when `|S(u, v) − target| ≤ tolerance`; because iterates are
+//! clamped to the square, a target just outside the border (within the tolerance) is
+//! accepted at the border.
 //!
 //! **Folds.** Where a patch folds over itself several `(u, v)` reach the target; the one
 //! returned has the largest `v`, then the largest `u` — the order in which PDF shading types
 //! 6/7 paint a patch (ISO 32000-1, 8.7.4.5.7), so it is the parameter whose colour a PDF
-//! viewer shows there.
+//! viewer shows there. The search samples the surface, so on wildly folded patches it can
+//! miss the last solution near the border (see `docs/geom.md`, known limitation).
 
 use glam::DVec2;
 

@@ -113,8 +113,8 @@ pub fn spline() -> impl Strategy<Value = BezierSpline> {
         .prop_map(|pts| spline_from_points(&pts))
 }
 
-/// A side from `a` to `b` of `n` segments: control points evenly along the chord, each
-/// moved by up to `wobble` (the end points stay).
+/// A C1 side from `a` to `b`: control points evenly along the chord, moved by `offsets`
+/// (the end points stay; the handle after each join mirrors the one before it).
 fn wobbly_side(a: DVec2, b: DVec2, offsets: &[DVec2]) -> BezierSpline {
     let m = offsets.len() + 1;
     let pts: Vec<DVec2> = (0..=m)
@@ -127,10 +127,16 @@ fn wobbly_side(a: DVec2, b: DVec2, offsets: &[DVec2]) -> BezierSpline {
             }
         })
         .collect();
+    // Make the chain C1: mirror the handle after each join through the join, so that a
+    // kink cannot fold the Coons patch into a thin sliver along the join's parameter line.
+    let mut pts = pts;
+    for j in (3..m).step_by(3) {
+        pts[j + 1] = pts[j] * 2.0 - pts[j - 1];
+    }
     spline_from_points(&pts)
 }
 
-/// A Coons patch on the `SIDE × SIDE` square whose four sides (1–3 segments each) are
+/// A Coons patch on the `SIDE × SIDE` square whose four C1 sides (1–3 segments each) are
 /// wobbled by up to 0.8, kept only when it does not fold.
 pub fn non_folding_coons() -> impl Strategy<Value = CoonsPatch> {
     let side = || (1usize..=3).prop_flat_map(|n| prop::collection::vec(vec2(0.8), 3 * n - 1));
