@@ -28,6 +28,9 @@ pub trait ResidualBlocks: Sync {
     fn evaluate(&self, k: usize, x_local: &[f64], r: &mut [f64], jac: Option<&mut [f64]>) -> bool;
 }
 
+/// Smallest block side for which `J_aᵀ J_b` is formed by GEMM.
+const GEMM_MIN_BLOCK: usize = 4;
+
 /// One term `J_aᵀ J_b` of a stored `JᵀJ` block: residual block and local column offsets.
 #[derive(Debug, Clone, Copy)]
 struct Term {
@@ -241,9 +244,22 @@ impl<P: ResidualBlocks> NormalProblem for SparseLeastSquares<P> {
                     MatRef::from_column_major_slice(&jk[t.col_a * mk..(t.col_a + si) * mk], mk, si);
                 let jb =
                     MatRef::from_column_major_slice(&jk[t.col_b * mk..(t.col_b + sj) * mk], mk, sj);
-                // out += J_aᵀ J_b (a diagonal block is formed in full; only its upper
-                // triangle is read). Sequential GEMM: same summation order on every run.
-                matmul(dst.rb_mut(), Accum::Add, ja.transpose(), jb, 1.0, Par::Seq);
+                // out += J_aᵀ J_b. Large blocks: sequential GEMM (a diagonal block is
+                // formed in full, only its upper triangle is read); small blocks (where
+                // GEMM's overhead dominates): column dot products, upper triangle only.
+                // Either way the summation order is fixed, whatever the thread count.
+                if si >= GEMM_MIN_BLOCK && sj >= GEMM_MIN_BLOCK {
+                    matmul(dst.rb_mut(), Accum::Add, ja.transpose(), jb, 1.0, Par::Seq);
+                } else {
+                    for c in 0..sj {
+                        let rows = if bi == bj { c + 1 } else { si };
+                        for rr in 0..rows {
+                            let ca = &jk[(t.col_a + rr) * mk..(t.col_a + rr + 1) * mk];
+                            let cb = &jk[(t.col_b + c) * mk..(t.col_b + c + 1) * mk];
+                            dst[(rr, c)] += dot(ca, cb);
+                        }
+                    }
+                }
             }
         });
         let (grad_terms, gptr) = (&self.grad_terms, &self.grad_ptr);
