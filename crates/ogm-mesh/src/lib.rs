@@ -13,6 +13,7 @@ mod artwork;
 mod build;
 mod coverage;
 mod error;
+mod init;
 mod insert;
 mod mesh;
 pub mod metrics;
@@ -23,6 +24,7 @@ pub mod samples;
 
 pub use crate::artwork::Artwork;
 pub use crate::error::MeshError;
+pub use crate::init::{initial_mesh, mask_bounds};
 pub use crate::mesh::GradientMesh;
 pub use crate::monotone::monotone_slopes;
 pub use crate::point::ControlPoint;

@@ -1,0 +1,118 @@
+//! `ogm vectorize [IMAGE] [--mask MASK.png] [--grid CxR] [-o OUT.ogm.json] [--png OUT.png]`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use ogm_mesh::{metrics, Artwork};
+use ogm_raster::{Image, Mask};
+
+use crate::CliError;
+
+/// The bundled sample photo (`fixtures/coffee.png`, CC0; see `fixtures/PROVENANCE.md`).
+const SAMPLE: &[u8] = include_bytes!("../../../fixtures/coffee.png");
+const SAMPLE_STEM: &str = "coffee";
+
+/// Arguments of `ogm vectorize`.
+#[derive(clap::Args, Debug)]
+pub(crate) struct Args {
+    /// The image (PNG or JPEG); the bundled sample photo when omitted.
+    image: Option<PathBuf>,
+    /// Object mask (PNG, grey >= 128 = object), same size as the image.
+    #[arg(long)]
+    mask: Option<PathBuf>,
+    /// Patches, columns x rows.
+    #[arg(long, default_value = "10x10", value_parser = crate::render::parse_size)]
+    grid: (usize, usize),
+    /// The mesh file to write (default: <image stem>.ogm.json in the current directory).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// The rendered PNG to write (default: <image stem>.ogm.png in the current directory).
+    #[arg(long)]
+    png: Option<PathBuf>,
+}
+
+#[allow(clippy::print_stdout)]
+pub(crate) fn run(args: Args) -> Result<(), CliError> {
+    let start = Instant::now();
+    let (image, stem) = match &args.image {
+        Some(p) => (Image::load(p)?, stem_of(p)?),
+        None => (Image::decode(SAMPLE)?, SAMPLE_STEM.to_string()),
+    };
+    let (cols, rows) = args.grid;
+    if cols > 1000 || rows > 1000 {
+        return Err(CliError(format!(
+            "--grid {cols}x{rows} is larger than 1000x1000"
+        )));
+    }
+    let object = match (&args.mask, image.channels()) {
+        (Some(p), _) => {
+            Some(Mask::load_for(p, &image).map_err(|e| CliError(format!("{}: {e}", p.display())))?)
+        }
+        (None, 4) => Some(Mask::from_alpha(&image)?),
+        (None, _) => None,
+    };
+    let json = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{stem}.ogm.json")));
+    let png = args
+        .png
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{stem}.ogm.png")));
+    for out in [&json, &png] {
+        if let Some(input) = args
+            .image
+            .iter()
+            .chain(args.mask.iter())
+            .find(|i| same_file(i, out))
+        {
+            return Err(CliError(format!(
+                "refusing to overwrite the input {}",
+                input.display()
+            )));
+        }
+    }
+    if same_file(&json, &png) {
+        return Err(CliError(
+            "the mesh and the PNG would be the same file".into(),
+        ));
+    }
+
+    let mesh = ogm_mesh::initial_mesh(&image, object.as_ref(), cols, rows)?;
+    let art = Artwork::single(image.width() as u32, image.height() as u32, mesh);
+    let rendered = art.render_at_scale(1.0)?;
+    ogm_io::write_json(&json, &art)?;
+    ogm_io::write_png(&png, &rendered)?;
+    let elapsed = start.elapsed().as_secs_f64();
+    let m = metrics::compare(&image, &rendered, object.as_ref().map(|m| m.data()))?;
+    println!(
+        "{stem}: {cols}x{rows} mesh ({} points) in {elapsed:.2} s; E_px {:.2}, PSNR {:.2} dB on {} pixels; wrote {} and {}",
+        art.point_count(),
+        m.e_px,
+        m.psnr,
+        m.pixels,
+        json.display(),
+        png.display()
+    );
+    Ok(())
+}
+
+fn stem_of(p: &Path) -> Result<String, CliError> {
+    p.file_stem()
+        .and_then(|s| s.to_str())
+        .map(|s| s.to_string())
+        .ok_or_else(|| {
+            CliError(format!(
+                "{}: cannot name outputs after this file",
+                p.display()
+            ))
+        })
+}
+
+/// Whether two paths name the same file (by canonical path when both exist).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    }
+}
