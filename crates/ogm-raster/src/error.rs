@@ -13,6 +13,14 @@ pub enum RasterError {
         /// What the decoder said.
         reason: String,
     },
+    /// A file could not be written.
+    #[error("cannot write {path}: {reason}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        reason: String,
+    },
     /// Image dimensions do not fit what was asked (zero size, mismatched sizes, …).
     #[error("{0}")]
     Size(String),

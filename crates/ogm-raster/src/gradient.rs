@@ -139,10 +139,10 @@ impl GradientImage {
         let (x0, x1, tx) = linear_axis(x, self.width);
         let (y0, y1, ty) = linear_axis(y, self.height);
         let w = self.width;
-        let p00 = &self.data[(y0 * w + x0) * PACK..][..PACK];
-        let p10 = &self.data[(y0 * w + x1) * PACK..][..PACK];
-        let p01 = &self.data[(y1 * w + x0) * PACK..][..PACK];
-        let p11 = &self.data[(y1 * w + x1) * PACK..][..PACK];
+        let p00 = self.record(y0 * w + x0);
+        let p10 = self.record(y0 * w + x1);
+        let p01 = self.record(y1 * w + x0);
+        let p11 = self.record(y1 * w + x1);
         let (w00, w10) = ((1.0 - tx) * (1.0 - ty), tx * (1.0 - ty));
         let (w01, w11) = ((1.0 - tx) * ty, tx * ty);
         let mut o = [0.0f32; PACK];
@@ -150,6 +150,15 @@ impl GradientImage {
             o[k] = w00 * p00[k] + w10 * p10[k] + w01 * p01[k] + w11 * p11[k];
         }
         unpack(&o)
+    }
+
+    /// The packed record of pixel index `i` (a fixed-size array, so the sampler's loops
+    /// unroll without bounds checks).
+    #[inline]
+    fn record(&self, i: usize) -> &[f32; PACK] {
+        self.data[i * PACK..i * PACK + PACK]
+            .try_into()
+            .expect("PACK floats per pixel")
     }
 
     /// Only the RGB value at `(x, y)` (bilinear, clamp-to-edge).

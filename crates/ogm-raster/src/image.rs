@@ -195,7 +195,105 @@ impl Image {
     }
 }
 
+impl Image {
+    /// Encodes as an 8-bit PNG (grey, RGB or RGBA by channel count), samples quantised by
+    /// [`quantize_u8`]: the inverse of [`Image::decode`] up to quantisation.
+    ///
+    /// # Errors
+    /// [`RasterError::Channels`] for a channel count other than 1, 3 or 4;
+    /// [`RasterError::Size`] if the image is too large for PNG.
+    pub fn encode_png(&self) -> Result<Vec<u8>, RasterError> {
+        let color = match self.channels {
+            1 => image::ExtendedColorType::L8,
+            3 => image::ExtendedColorType::Rgb8,
+            4 => image::ExtendedColorType::Rgba8,
+            n => {
+                return Err(RasterError::Channels {
+                    expected: "1, 3 or 4 channels",
+                    found: n,
+                })
+            }
+        };
+        let (w, h) = (
+            u32::try_from(self.width).map_err(|_| RasterError::Size("image too wide".into()))?,
+            u32::try_from(self.height).map_err(|_| RasterError::Size("image too tall".into()))?,
+        );
+        let mut bytes = Vec::new();
+        image::ImageEncoder::write_image(
+            image::codecs::png::PngEncoder::new(&mut bytes),
+            &self.to_u8(),
+            w,
+            h,
+            color,
+        )
+        .map_err(|e| RasterError::Size(format!("cannot encode PNG: {e}")))?;
+        Ok(bytes)
+    }
+
+    /// Writes [`Image::encode_png`] to `path`.
+    ///
+    /// # Errors
+    /// As [`Image::encode_png`], and [`RasterError::Write`] if the file cannot be written.
+    pub fn save_png(&self, path: impl AsRef<Path>) -> Result<(), RasterError> {
+        let path = path.as_ref();
+        std::fs::write(path, self.encode_png()?).map_err(|e| RasterError::Write {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })
+    }
+}
+
 /// Rounds a `[0, 1]` sample to the nearest 8-bit level, clamping out-of-range values.
 pub fn quantize_u8(s: f32) -> u8 {
     (s.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn png_round_trip_keeps_stored_values() {
+        let mut img = Image::new(3, 2, 4);
+        for (i, v) in img.data_mut().iter_mut().enumerate() {
+            *v = (i * 10) as f32 / 255.0;
+        }
+        let back = Image::decode(&img.encode_png().unwrap()).unwrap();
+        assert_eq!((back.width(), back.height(), back.channels()), (3, 2, 4));
+        for (a, b) in back.data().iter().zip(img.data()) {
+            assert!(
+                (a - b).abs() < 1e-6,
+                "no gamma is applied on the way in or out"
+            );
+        }
+        let grey = Image::new(2, 2, 1);
+        assert_eq!(
+            Image::decode(&grey.encode_png().unwrap())
+                .unwrap()
+                .channels(),
+            1
+        );
+        assert!(matches!(
+            Image::new(2, 2, 2).encode_png(),
+            Err(RasterError::Channels { found: 2, .. })
+        ));
+    }
+
+    #[test]
+    fn sixteen_bit_png_scales_to_unit_range() {
+        let buf = image::ImageBuffer::<image::Rgb<u16>, _>::from_fn(2, 1, |x, _| {
+            image::Rgb([[0u16, 32_768, 65_535], [65_535, 1, 0]][x as usize])
+        });
+        let mut bytes = Vec::new();
+        image::DynamicImage::ImageRgb16(buf)
+            .write_to(
+                &mut std::io::Cursor::new(&mut bytes),
+                image::ImageFormat::Png,
+            )
+            .unwrap();
+        let img = Image::decode(&bytes).unwrap();
+        assert_eq!(img.channels(), 3);
+        assert!((img.pixel(0, 0)[1] - 32_768.0 / 65_535.0).abs() < 1e-6);
+        assert_eq!(img.pixel(1, 0)[0], 1.0);
+    }
 }

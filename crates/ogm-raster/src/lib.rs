@@ -8,6 +8,35 @@
 //! `[i, i+1) × [j, j+1)` with its centre, where its sample lives, at `(i + 0.5, j + 0.5)`;
 //! `x` grows to the right, `y` downwards. Pyramid level `k` maps `x ↦ x / 2^k` exactly.
 //! Borders are clamp-to-edge everywhere (filters and samplers). See `docs/raster.md`.
+//!
+//! ```
+//! use ogm_raster::{GradientOptions, GradientPyramid, Image, Mask, PyramidOptions};
+//!
+//! // A 64×64 horizontal ramp, R = 0.01·x at pixel centres.
+//! let mut img = Image::new(64, 64, 3);
+//! for y in 0..64 {
+//!     for x in 0..64 {
+//!         let v = 0.01 * (x as f32 + 0.5);
+//!         img.pixel_mut(x, y).copy_from_slice(&[v, 0.5, 0.5]);
+//!     }
+//! }
+//! let pyr = GradientPyramid::new(&img, &PyramidOptions::default(), &GradientOptions::default())?;
+//! // Level 1 sees the point (30, 20) of level 0 at (15, 10); gradients are per level pixel.
+//! let s = pyr.level(1).sample(15.0, 10.0);
+//! assert!((s.value[0] - 0.30).abs() < 1e-4 && (s.dx[0] - 0.02).abs() < 1e-4);
+//! let [jxx, _jxy, jyy] = s.structure_tensor();
+//! assert!(jxx > 0.0 && jyy.abs() < 1e-9);
+//!
+//! // Masks: a disk, eroded by 2 px, and its sub-pixel outer contour.
+//! let disk = Mask::from_fn(64, 64, |x, y| {
+//!     (x as f64 + 0.5 - 32.0).hypot(y as f64 + 0.5 - 32.0) < 20.0
+//! });
+//! disk.check_size(&img)?;
+//! assert!(disk.erode(2.0).count() < disk.count());
+//! let contour = disk.outer_contour(&Default::default())?;
+//! assert!(contour.signed_area() > 0.0);
+//! # Ok::<(), ogm_raster::RasterError>(())
+//! ```
 
 mod components;
 mod contour;

@@ -270,6 +270,39 @@ impl Mask {
         }
     }
 
+    /// The mask at half resolution, aligned like [`crate::Pyramid`] levels: coarse pixel
+    /// `(i, j)` covers fine pixels `2i..2i+2 × 2j..2j+2` and is object iff at least half of
+    /// those inside the fine mask are object. Size `ceil(w/2) × ceil(h/2)`.
+    pub fn downsample(&self) -> Mask {
+        let (w2, h2) = (self.width.div_ceil(2), self.height.div_ceil(2));
+        Mask::from_fn(w2, h2, |i, j| {
+            let (mut obj, mut all) = (0, 0);
+            for y in 2 * j..(2 * j + 2).min(self.height) {
+                for x in 2 * i..(2 * i + 2).min(self.width) {
+                    all += 1;
+                    obj += usize::from(self.get(x, y));
+                }
+            }
+            2 * obj >= all
+        })
+    }
+
+    /// `levels` masks, level 0 a copy of this one, each next level [`Mask::downsample`]d,
+    /// matching a [`crate::Pyramid`] built with the same number of levels (it also stops
+    /// at 1×1).
+    pub fn pyramid(&self, levels: usize) -> Vec<Mask> {
+        let mut out = vec![self.clone()];
+        while out.len() < levels {
+            let last = out.last().expect("level 0 exists");
+            if last.width <= 1 && last.height <= 1 {
+                break;
+            }
+            let next = last.downsample();
+            out.push(next);
+        }
+        out
+    }
+
     /// The mask as a grey image, 1.0 for object and 0.0 for background.
     pub fn to_image(&self) -> Image {
         let data = self
@@ -344,6 +377,38 @@ mod tests {
             Mask::from_alpha(&Image::new(3, 2, 3)),
             Err(RasterError::Channels { found: 3, .. })
         ));
+    }
+
+    #[test]
+    fn downsample_is_aligned_with_the_pyramid() {
+        // object = x < 6 on a 13-wide mask: coarse pixels 0..3 cover fine 0..6
+        let m = Mask::from_fn(13, 5, |x, _| x < 6);
+        let d = m.downsample();
+        assert_eq!((d.width(), d.height()), (7, 3));
+        assert_eq!(d.count(), 3 * 3);
+        assert!(d.get(2, 2) && !d.get(3, 0));
+        // half coverage counts as object; the odd last column has only itself
+        let half = Mask::from_fn(2, 2, |x, _| x == 0);
+        assert_eq!(half.downsample().data(), &[true]);
+        let sizes: Vec<_> = m
+            .pyramid(9)
+            .iter()
+            .map(|l| (l.width(), l.height()))
+            .collect();
+        let img = crate::Pyramid::new(
+            &Image::new(13, 5, 1),
+            &crate::PyramidOptions {
+                levels: 9,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let want: Vec<_> = img
+            .levels()
+            .iter()
+            .map(|l| (l.width(), l.height()))
+            .collect();
+        assert_eq!(sizes, want);
     }
 
     #[test]

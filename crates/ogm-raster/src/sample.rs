@@ -12,15 +12,24 @@ use crate::Image;
 #[inline]
 pub(crate) fn linear_axis(p: f64, n: usize) -> (usize, usize, f32) {
     let u = p - 0.5;
-    let f = u.floor();
-    let t = (u - f) as f32;
-    let i = f as isize;
+    let (i, t) = floor_frac(u);
     let last = n as isize - 1;
     (
         i.clamp(0, last) as usize,
         (i + 1).clamp(0, last) as usize,
         t,
     )
+}
+
+/// `(⌊u⌋, u - ⌊u⌋)` without a libm call (`f64::floor` is one on baseline x86-64); the
+/// fraction is clamped to `[0, 1]` so that saturated far-away positions stay finite.
+#[inline]
+fn floor_frac(u: f64) -> (isize, f32) {
+    // Bounded so that `i ± 2` cannot overflow; far outside any image either way.
+    let u = u.clamp(-1e15, 1e15);
+    let i = u as isize; // truncates toward zero, NaN -> 0
+    let i = if (i as f64) > u { i - 1 } else { i };
+    (i, ((u - i as f64) as f32).clamp(0.0, 1.0))
 }
 
 /// Catmull-Rom weights `w_k(t)` for samples `-1, 0, 1, 2` and their derivatives `w_k'(t)`
@@ -50,9 +59,7 @@ fn catmull_rom(t: f32) -> ([f32; 4], [f32; 4]) {
 #[inline]
 fn cubic_axis(p: f64, n: usize) -> ([usize; 4], f32) {
     let u = p - 0.5;
-    let f = u.floor();
-    let t = (u - f) as f32;
-    let i = f as isize;
+    let (i, t) = floor_frac(u);
     let last = n as isize - 1;
     let idx = [-1, 0, 1, 2].map(|k| (i + k).clamp(0, last) as usize);
     (idx, t)
@@ -285,5 +292,9 @@ mod tests {
         let mut c = [0.0f32];
         img.sample_bicubic(-50.0, 1e6, &mut c);
         assert!((c[0] - img.pixel(0, 3)[0]).abs() < 1e-6);
+        // positions beyond isize range stay finite
+        img.sample_bilinear_grad(1e300, -1e300, &mut v, &mut dx, &mut dy);
+        assert_eq!(v[0], img.pixel(5, 0)[0]);
+        assert_eq!((dx[0], dy[0]), (0.0, 0.0));
     }
 }
