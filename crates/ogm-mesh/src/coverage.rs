@@ -14,6 +14,9 @@ pub(crate) struct Coverage {
     y0: usize,
     height: usize,
     acc: Vec<f32>,
+    /// Pixels some edge passes through: only there is coverage fractional; elsewhere it is
+    /// exactly 0 or 1 (up to the rounding of the running sums).
+    touched: Vec<bool>,
 }
 
 impl Coverage {
@@ -24,6 +27,7 @@ impl Coverage {
             y0,
             height,
             acc: vec![0.0; (width + 2) * height],
+            touched: vec![false; width * height],
         }
     }
 
@@ -37,6 +41,11 @@ impl Coverage {
     /// Adds one edge, clipped to the band.
     fn add_line(&mut self, p: DVec2, q: DVec2) {
         if p.y == q.y {
+            // No area to add, but the pixels it runs through are partly covered.
+            let y = p.y.floor();
+            if y >= self.y0 as f64 && y < (self.y0 + self.height) as f64 {
+                self.mark(y as usize - self.y0, p.x, q.x);
+            }
             return;
         }
         let (dir, a, b) = if p.y < q.y { (1.0, p, q) } else { (-1.0, q, p) };
@@ -61,12 +70,30 @@ impl Coverage {
             let d = (dy * dir) as f32;
             let line = &mut self.acc[row * stride..(row + 1) * stride];
             accumulate(line, xt, xb, d);
+            self.mark(row, xt, xb);
             y += 1.0;
         }
     }
 
-    /// The coverage of pixel `x` in band row `row`, after all polygons were added: walks
-    /// the row's running sum. Call [`Coverage::row`] for a whole row.
+    /// Marks the pixels of band row `row` between `x = a` and `x = b` as touched.
+    fn mark(&mut self, row: usize, a: f64, b: f64) {
+        if self.width == 0 {
+            return;
+        }
+        let last = self.width as f64 - 1.0;
+        let first = a.min(b).floor().clamp(0.0, last) as usize;
+        let end = ((a.max(b).ceil() - 1.0).clamp(first as f64, last)) as usize;
+        let base = row * self.width;
+        self.touched[base + first..=base + end].fill(true);
+    }
+
+    /// Whether an edge passes through pixel `x` of band row `row`.
+    pub(crate) fn touched(&self, row: usize, x: usize) -> bool {
+        self.touched[row * self.width + x]
+    }
+
+    /// The coverage of the pixels of band row `row`, after all polygons were added: the
+    /// row's running sum, `|sum|` clamped to 1.
     pub(crate) fn row(&self, row: usize, out: &mut [f32]) {
         let stride = self.width + 2;
         let line = &self.acc[row * stride..row * stride + self.width];

@@ -36,6 +36,9 @@ use crate::{GradientMesh, MeshError};
 
 /// Rows per parallel work unit.
 const BAND: usize = 16;
+/// How far (in patch parameter) a pixel may be evaluated beyond its patch's border: enough
+/// for the flat cells' chord error along a curved border between patches.
+const OVERSHOOT: f64 = 0.02;
 /// Extra rows a band's layer covers above and below it, for the fringe colour fill.
 const MARGIN: usize = 2;
 /// Largest output side accepted, in pixels.
@@ -318,9 +321,14 @@ impl Tessellation {
                     continue;
                 }
                 let guess = (tri[0].1 * w_[0] + tri[1].1 * w_[1] + tri[2].1 * w_[2]) / area;
-                let uv = newton(geom, centre, guess, cell.lo - slack, cell.hi + slack)
-                    .unwrap_or(guess)
-                    .clamp(DVec2::ZERO, DVec2::ONE);
+                // Not clamped to the patch: where the flat cells of two patches meet, a
+                // pixel just across the true (curved) border is evaluated on this patch's
+                // smooth extension, which agrees with the neighbour to second order in the
+                // tiny overshoot (the cells' chord error).
+                let lo = (cell.lo - slack).max(DVec2::splat(-OVERSHOOT));
+                let hi = (cell.hi + slack).min(DVec2::splat(1.0 + OVERSHOOT));
+                let uv = newton(geom, centre, guess, lo, hi)
+                    .unwrap_or_else(|| guess.clamp(DVec2::ZERO, DVec2::ONE));
                 let key = pack_key(cell.patch, uv);
                 let i = (py - y0) * w + px;
                 if key >= layer.key[i] {
@@ -417,24 +425,24 @@ fn locate_cell(starts: &[usize], k: usize) -> (usize, (f64, f64)) {
     (p, ((k - s) as f64 / n, hi))
 }
 
-/// Fold key of a covered pixel: `(patch index + 1, v, u)` packed so that integer order is
-/// lexicographic order (non-negative `f32`s order like their bit patterns); the largest
-/// wins, and 0 means "not covered".
+/// Fold key of a covered pixel: `(patch index + 1, v + 1, u + 1)` packed so that integer
+/// order is lexicographic order (positive `f32`s order like their bit patterns; `u`, `v`
+/// stay above −1 as Newton's box allows at most one cell of overshoot); the largest wins,
+/// and 0 means "not covered".
 type Key = u128;
 
 #[inline]
 fn pack_key(patch: usize, uv: DVec2) -> Key {
-    ((patch as u128 + 1) << 64)
-        | ((uv.y as f32).to_bits() as u128) << 32
-        | (uv.x as f32).to_bits() as u128
+    let (u, v) = ((uv.x + 1.0).max(0.0) as f32, (uv.y + 1.0).max(0.0) as f32);
+    ((patch as u128 + 1) << 64) | (v.to_bits() as u128) << 32 | u.to_bits() as u128
 }
 
 #[inline]
 fn unpack_key(k: Key) -> Option<(usize, f64, f64)> {
     (k != 0).then(|| {
         let patch = (k >> 64) as usize - 1;
-        let v = f32::from_bits((k >> 32) as u32) as f64;
-        let u = f32::from_bits(k as u32) as f64;
+        let v = f32::from_bits((k >> 32) as u32) as f64 - 1.0;
+        let u = f32::from_bits(k as u32) as f64 - 1.0;
         (patch, v, u)
     })
 }
@@ -516,10 +524,18 @@ impl Layer {
                 let (rgb, a) = match coverage {
                     None if covered => (self.rgb[i], 1.0),
                     None => continue,
-                    Some(_) => {
-                        let a = cov_row[x];
+                    Some(cov) => {
+                        // Away from the outline coverage is exactly 0 or 1: trust the centre
+                        // sample there (folds can paint outside the outline polygon, whose
+                        // winding there is 0). On the outline, the area coverage is alpha.
+                        let a = if cov.touched(row, x) {
+                            cov_row[x]
+                        } else if covered {
+                            1.0
+                        } else {
+                            0.0
+                        };
                         if covered {
-                            // A fold reaching outside the outline still paints.
                             (self.rgb[i], if a > 0.0 { a } else { 1.0 })
                         } else if a > 0.0 {
                             match self
