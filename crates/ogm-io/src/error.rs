@@ -27,9 +27,27 @@ pub enum IoError {
     /// An image could not be encoded.
     #[error("cannot encode image: {0}")]
     Encode(String),
+    /// The bytes are not well-formed XML.
+    #[error("not well-formed XML: {0}")]
+    Xml(String),
+    /// The XML is well-formed but its mesh gradients cannot be read; names the element.
+    #[error("{element}: {message}")]
+    Svg {
+        /// Where, such as `meshgradient#m0 meshrow[1] meshpatch[0] stop[2]`.
+        element: String,
+        /// What is wrong.
+        message: String,
+    },
 }
 
 impl IoError {
+    pub(crate) fn svg(element: impl Into<String>, message: impl Into<String>) -> Self {
+        IoError::Svg {
+            element: element.into(),
+            message: message.into(),
+        }
+    }
+
     pub(crate) fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
         IoError::Invalid {
             field: field.into(),

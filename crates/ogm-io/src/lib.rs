@@ -1,17 +1,46 @@
 //! File formats for gradient meshes: the native `*.ogm.json` format ([`read_json`],
-//! [`write_json`]), PNG output ([`write_png`]) and atomic file writing ([`write_atomic`]).
+//! [`write_json`]), PNG output ([`write_png`]), the formats real vector tools open — PDF
+//! and EPS mesh shadings ([`write_pdf`], [`write_eps`]) and SVG 2 mesh gradients
+//! ([`write_svg`], read back by [`read_svg`]) — and atomic file writing ([`write_atomic`]).
+//!
+//! PDF, EPS and SVG interpolate colour bilinearly per patch; ogm's colour is bicubic, so
+//! those writers split every patch into sub-patches until the colour error is within
+//! [`SplitOptions::tolerance`] ([`split_patches`], [`split_grid`]) and report what they
+//! achieved ([`SplitReport`]). `docs/formats.md` describes every format.
 //!
 //! Every writer here writes to a temporary file beside the target and renames it into
 //! place, so a failed write never leaves a half-written file.
+//!
+//! ```
+//! use ogm_io::{to_pdf, SplitOptions};
+//! use ogm_mesh::{samples, Artwork};
+//! let art = Artwork::single(64, 64, samples::curved(2, 2, 64.0));
+//! let (pdf, report) = to_pdf(&art, &SplitOptions::default());
+//! assert!(pdf.starts_with(b"%PDF-1.4"));
+//! assert!(report.max_error <= 1.0 / 255.0);
+//! ```
 
 mod atomic;
+mod eps;
 mod error;
 mod json;
+mod pdf;
 mod png;
+mod subdivide;
+mod svg;
+mod svg_import;
 
 pub use crate::atomic::write_atomic;
+pub use crate::eps::{to_eps, write_eps, PATCHES_PER_SHFILL};
 pub use crate::error::IoError;
 pub use crate::json::{
     from_json_str, read_json, to_json_string, write_json, FORMAT_NAME, FORMAT_VERSION,
 };
+pub use crate::pdf::{to_pdf, write_pdf};
 pub use crate::png::{encode_png, write_png};
+pub use crate::subdivide::{
+    choose_split, split_artwork, split_error, split_grid, split_patches, MeshPatch, PatchGrid,
+    SplitOptions, SplitReport,
+};
+pub use crate::svg::{to_svg, write_svg};
+pub use crate::svg_import::{from_svg_str, read_svg, ImportReport, SvgImport};
