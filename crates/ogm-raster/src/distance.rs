@@ -14,43 +14,61 @@ impl Mask {
     /// pixel whose value is `target`; 0 on such pixels, `f32::INFINITY` everywhere if there
     /// is none. Pixels outside the image never count as targets.
     ///
-    /// Exact: `d(p) = min_q |p - q|` over target pixels `q`, computed as two 1-D lower
-    /// envelopes of parabolas `(x - q)² + f(q)` (columns, then rows); O(width·height).
+    /// Exact: `d(p) = min_q |p - q|` over target pixels `q`. Columns first (the distance to
+    /// the nearest target in the column, by two linear scans), then along each row the
+    /// lower envelope of parabolas `(x - q)² + g(q)²`; O(width·height).
     pub fn distance_to(&self, target: bool) -> Vec<f32> {
         let (w, h) = (self.width(), self.height());
         if w == 0 || h == 0 {
             return Vec::new();
         }
-        let mut f: Vec<f64> = self
-            .data()
-            .iter()
-            .map(|&b| if b == target { 0.0 } else { FAR })
-            .collect();
-        // Columns: transpose into a column-major buffer so each column is contiguous.
-        let mut cols = vec![0.0f64; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                cols[x * h + y] = f[y * w + x];
+        // Columns: for a binary image the 1-D transform is the distance to the nearest
+        // target in the same column, two row-major linear scans (vectorised over x).
+        let none = u32::MAX / 2;
+        let data = self.data();
+        let mut g = vec![0u32; w * h];
+        for (o, &b) in g[..w].iter_mut().zip(&data[..w]) {
+            *o = if b == target { 0 } else { none };
+        }
+        for y in 1..h {
+            let (prev, cur) = g[(y - 1) * w..(y + 1) * w].split_at_mut(w);
+            for ((o, &p), &b) in cur
+                .iter_mut()
+                .zip(prev.iter())
+                .zip(&data[y * w..(y + 1) * w])
+            {
+                *o = if b == target { 0 } else { (p + 1).min(none) };
             }
         }
-        cols.par_chunks_mut(h)
-            .for_each_init(|| Scratch::new(h), |s, col| envelope_1d(col, s));
-        for y in 0..h {
-            for x in 0..w {
-                f[y * w + x] = cols[x * h + y];
+        for y in (0..h - 1).rev() {
+            let (cur, next) = g[y * w..(y + 2) * w].split_at_mut(w);
+            for (o, &n) in cur.iter_mut().zip(next.iter()) {
+                *o = (*o).min(n + 1);
             }
         }
-        f.par_chunks_mut(w)
-            .for_each_init(|| Scratch::new(w), |s, row| envelope_1d(row, s));
-        f.iter()
-            .map(|&d2| {
-                if d2 >= FAR * 0.5 {
-                    f32::INFINITY
-                } else {
-                    d2.sqrt() as f32
+        // Rows: lower envelope of parabolas (x - q)² + g(q)².
+        let mut out = vec![0.0f32; w * h];
+        out.par_chunks_mut(w).zip(g.par_chunks(w)).for_each_init(
+            || (Scratch::new(w), vec![0.0f64; w]),
+            |(s, f), (o, gr)| {
+                for (fv, &gv) in f.iter_mut().zip(gr) {
+                    *fv = if gv >= none {
+                        FAR
+                    } else {
+                        f64::from(gv) * f64::from(gv)
+                    };
                 }
-            })
-            .collect()
+                envelope_1d(f, s);
+                for (ov, &d2) in o.iter_mut().zip(f.iter()) {
+                    *ov = if d2 >= FAR * 0.5 {
+                        f32::INFINITY
+                    } else {
+                        d2.sqrt() as f32
+                    };
+                }
+            },
+        );
+        out
     }
 
     /// Distance of each pixel to the nearest background pixel (0 on background).
