@@ -8,7 +8,7 @@ use glam::{DVec2, DVec3};
 use ogm_geom::CoonsPatch;
 use ogm_raster::{Image, Mask};
 
-use crate::{GradientMesh, MeshError};
+use crate::{GradientMesh, MeshError, MeshObject};
 
 /// The rectangle `(x0, y0, x1, y1)` spanned by a mask's object pixels (pixel edges, so a
 /// one-pixel mask spans one unit), or `None` for an empty mask.
@@ -33,6 +33,16 @@ pub fn initial_mesh(
     cols: usize,
     rows: usize,
 ) -> Result<GradientMesh, MeshError> {
+    initial_object(image, object, cols, rows).map(|o| o.mesh)
+}
+
+/// [`initial_mesh`] with its boundary, ready for the fit.
+pub fn initial_object(
+    image: &Image,
+    object: Option<&Mask>,
+    cols: usize,
+    rows: usize,
+) -> Result<MeshObject, MeshError> {
     let (w, h) = (image.width(), image.height());
     if w == 0 || h == 0 {
         return Err(MeshError::SizeMismatch("the image is empty".into()));
@@ -56,5 +66,14 @@ pub fn initial_mesh(
         rgb.sample_bilinear(p.x, p.y, &mut s);
         DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64)
     };
-    GradientMesh::even(&CoonsPatch::rect(x0, y0, x1, y1), cols, rows, color_at)
+    let boundary = CoonsPatch::rect(x0, y0, x1, y1);
+    let mesh = GradientMesh::even(&boundary, cols, rows, color_at)?;
+    let us = (0..=cols).map(|i| i as f64 / cols as f64).collect();
+    let vs = (0..=rows).map(|j| j as f64 / rows as f64).collect();
+    Ok(MeshObject {
+        mesh,
+        boundary,
+        us,
+        vs,
+    })
 }

@@ -18,15 +18,17 @@ mod insert;
 mod mesh;
 pub mod metrics;
 mod monotone;
+mod object;
 mod point;
 mod render;
 pub mod samples;
 
 pub use crate::artwork::Artwork;
 pub use crate::error::MeshError;
-pub use crate::init::{initial_mesh, mask_bounds};
+pub use crate::init::{initial_mesh, initial_object, mask_bounds};
 pub use crate::mesh::GradientMesh;
 pub use crate::monotone::monotone_slopes;
+pub use crate::object::MeshObject;
 pub use crate::point::ControlPoint;
 pub use crate::render::{render, RenderOptions, MAX_RENDER_SIDE};
 
