@@ -313,10 +313,15 @@ fn build_packed(rgb: &Image, g: &Kernel, d: &Kernel, smooth_value: bool) -> Vec<
                 } else {
                     rgb.row(y as usize)
                 };
-                for (x, o) in orow.chunks_exact_mut(PACK).enumerate() {
-                    o[0..3].copy_from_slice(&value[3 * x..3 * x + 3]);
-                    o[3..6].copy_from_slice(&bx[3 * x..3 * x + 3]);
-                    o[6..9].copy_from_slice(&by[3 * x..3 * x + 3]);
+                for (((o, v), a), b) in orow
+                    .chunks_exact_mut(PACK)
+                    .zip(value.chunks_exact(3))
+                    .zip(bx.chunks_exact(3))
+                    .zip(by.chunks_exact(3))
+                {
+                    o[0..3].copy_from_slice(v);
+                    o[3..6].copy_from_slice(a);
+                    o[6..9].copy_from_slice(b);
                 }
             }
         });
