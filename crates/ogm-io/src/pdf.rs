@@ -159,10 +159,11 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
             num(hi.y, 4)
         );
         objs.push(stream(&dict, &data, true));
+        // The shading just pushed is object number objs.len() (numbers start at 1).
         objs.push(
             format!(
                 "<< /PatternType 2 /Shading {} 0 R /Matrix [1 0 0 -1 0 {}] >>",
-                objs.len() + 1,
+                objs.len(),
                 num(h, 4)
             )
             .into_bytes(),

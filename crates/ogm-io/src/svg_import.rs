@@ -311,7 +311,7 @@ fn parse_transform(s: &str) -> Result<DAffine2, String> {
                 ))
             }
         };
-        m = m * t;
+        m *= t;
         rest = rest[close + 1..].trim();
     }
     Ok(m)
