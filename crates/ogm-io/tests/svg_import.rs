@@ -1,0 +1,169 @@
+//! Reading SVG mesh gradients: round trips through the writer, a file saved by Inkscape,
+//! hand-written meshes with a planted answer, and clear errors for malformed input.
+
+mod common;
+
+use glam::{DVec2, DVec3};
+use ogm_io::{from_svg_str, read_svg, to_svg, IoError, SplitOptions};
+use ogm_mesh::{samples, Artwork};
+
+/// Mean absolute difference (levels) between two renders over pixels both cover fully.
+fn mean_render_diff(a: &Artwork, b: &Artwork) -> f64 {
+    let (x, y) = (
+        a.render_at_scale(1.0).unwrap(),
+        b.render_at_scale(1.0).unwrap(),
+    );
+    let (mut sum, mut n) = (0.0, 0usize);
+    for py in 0..x.height() {
+        for px in 0..x.width() {
+            let (p, q) = (x.pixel(px, py), y.pixel(px, py));
+            if p[3] >= 0.999 && q[3] >= 0.999 {
+                for c in 0..3 {
+                    sum += (p[c] - q[c]).abs() as f64 * 255.0;
+                }
+                n += 3;
+            }
+        }
+    }
+    assert!(n > 3000, "renders barely overlap");
+    sum / n as f64
+}
+
+#[test]
+fn written_svg_reads_back_close_to_the_mesh() {
+    let art = Artwork::single(256, 256, samples::curved(3, 3, 256.0));
+    let (svg, split) = to_svg(&art, &SplitOptions::default());
+    let back = from_svg_str(std::str::from_utf8(&svg).unwrap()).unwrap();
+    let r = back.report;
+    assert_eq!((r.meshes, r.patches), (1, split.subpatches));
+    assert_eq!((back.artwork.width, back.artwork.height), (256, 256));
+    // Geometry: exact up to the 3 decimals written (and the α projection, exact here).
+    assert!(r.max_geometry_error < 5e-3, "{r:?}");
+    // Colour: within two 8-bit levels of the bilinear sub-patches.
+    assert!(r.max_color_error < 2.0 / 255.0, "{r:?}");
+    let d = mean_render_diff(&art, &back.artwork);
+    assert!(d < 0.5, "mean render difference {d}");
+}
+
+#[test]
+fn a_file_saved_by_inkscape_reads() {
+    // fixtures/meshes/inkscape-1.2.2-saved.svg: `write_svg` of samples::curved(2, 1, 64)
+    // at tolerance 0.05, opened and saved by Inkscape 1.2.2 (ids, namespaces, its mesh
+    // polyfill script); see fixtures/meshes/inkscape-1.2.2-saved.md.
+    let path = common::root().join("fixtures/meshes/inkscape-1.2.2-saved.svg");
+    let got = read_svg(&path).unwrap();
+    assert_eq!((got.artwork.width, got.artwork.height), (64, 32));
+    let art = Artwork::single(64, 32, samples::curved(2, 1, 64.0));
+    assert_eq!(got.report.meshes, 1);
+    assert!(got.report.max_geometry_error < 5e-3, "{:?}", got.report);
+    let d = mean_render_diff(&art, &got.artwork);
+    // The file holds bilinear sub-patches at a loose tolerance (0.05 = 12.75 levels).
+    assert!(d < 4.0, "mean render difference {d}");
+    let corner = got.artwork.meshes[0].point(0, 0);
+    assert!((corner.pos - art.meshes[0].point(0, 0).pos).length() < 1e-3);
+}
+
+/// A 2x1 mesh of straight-sided patches, hand-written the way a person edits XML: styles,
+/// short colours, `l`/`L`/`C` paths, a transformed group, an href chain.
+const HAND: &str = r##"<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="100" height="50">
+<defs>
+  <meshgradient id="rows" x="0" y="0" gradientUnits="userSpaceOnUse">
+    <meshrow>
+      <meshpatch>
+        <stop path="l 40,0" style="stop-color:#f00;stop-opacity:1"/>
+        <stop path="L 40,40" stop-color="#00ff00"/>
+        <stop path="c -13.333,0 -26.667,0 -40,0" stop-color="rgb(0,0,255)"/>
+        <stop path="l 0,-40" stop-color="black"/>
+      </meshpatch>
+      <meshpatch>
+        <stop path="l 40,0" stop-color="#123456"/>
+        <stop path="C 80,13.333 80,26.667 80,40" stop-color="white"/>
+        <stop path="l -40,0" stop-color="#808080"/>
+      </meshpatch>
+    </meshrow>
+  </meshgradient>
+  <meshgradient id="used" xlink:href="#rows"/>
+</defs>
+<g transform="translate(10,5)"><rect width="80" height="40" style="fill:url(#used);stroke:none"/></g>
+</svg>"##;
+
+#[test]
+fn hand_written_mesh_has_the_planted_corners() {
+    let got = from_svg_str(HAND).unwrap();
+    let m = &got.artwork.meshes[0];
+    assert_eq!((m.cols(), m.rows()), (2, 1));
+    let want = [
+        ((0, 0), (10.0, 5.0), [1.0, 0.0, 0.0]),
+        ((1, 0), (50.0, 5.0), [0.0, 1.0, 0.0]), // the shared top stop's colour is ignored
+        ((2, 0), (90.0, 5.0), [1.0, 1.0, 1.0]),
+        ((0, 1), (10.0, 45.0), [0.0, 0.0, 0.0]),
+        ((1, 1), (50.0, 45.0), [0.0, 0.0, 1.0]),
+        ((2, 1), (90.0, 45.0), [128.0 / 255.0; 3]),
+    ];
+    for ((i, j), pos, col) in want {
+        let q = m.point(i, j);
+        assert!(
+            (q.pos - DVec2::from(pos)).length() < 1e-9,
+            "({i},{j}) at {}",
+            q.pos
+        );
+        assert!(
+            (q.color - DVec3::from(col)).length() < 1e-9,
+            "({i},{j}) {}",
+            q.color
+        );
+    }
+    // Straight sides of a rectangle: geometry exact; the middle column's u-differences
+    // disagree between the two patches, so colour is approximate, and reported.
+    // (The file's handles are written to 3 decimals: -13.333 for -40/3.)
+    assert!(got.report.max_geometry_error < 1e-4, "{:?}", got.report);
+    assert!(got.report.max_color_error > 0.01);
+    assert!(got.report.max_color_error < 0.5);
+    // A single bilinear patch is represented exactly.
+    let one = HAND.replace(
+        r##"      <meshpatch>
+        <stop path="l 40,0" stop-color="#123456"/>
+        <stop path="C 80,13.333 80,26.667 80,40" stop-color="white"/>
+        <stop path="l -40,0" stop-color="#808080"/>
+      </meshpatch>
+"##,
+        "",
+    );
+    let got = from_svg_str(&one).unwrap();
+    assert_eq!(got.artwork.meshes[0].cols(), 1);
+    assert!(got.report.max_color_error < 1e-12, "{:?}", got.report);
+}
+
+fn err(text: &str) -> String {
+    match from_svg_str(text) {
+        Err(e @ (IoError::Svg { .. } | IoError::Xml(_))) => e.to_string(),
+        other => panic!("expected an SVG error, got {other:?}"),
+    }
+}
+
+#[test]
+fn malformed_input_gets_a_clear_error() {
+    assert!(err("<svg").starts_with("not well-formed XML"));
+    assert!(
+        err(r##"<svg xmlns="http://www.w3.org/2000/svg" width="10" height="10"/>"##)
+            .contains("no element is painted with a <meshgradient>")
+    );
+    let e = err(&HAND.replace(r##"<stop path="l -40,0" stop-color="#808080"/>"##, ""));
+    assert!(
+        e.contains("meshrow[0] meshpatch[1]") && e.contains("has 2 stops"),
+        "{e}"
+    );
+    let e = err(&HAND.replace("L 40,40", "Q 40,40"));
+    assert!(e.contains("stop[1]") && e.contains("not supported"), "{e}");
+    let e = err(&HAND.replace("rgb(0,0,255)", "hsl(0,0,0)"));
+    assert!(e.contains("stop[2]") && e.contains("not a colour"), "{e}");
+    let e = err(&HAND.replace(r##" gradientUnits="userSpaceOnUse""##, ""));
+    assert!(e.contains("objectBoundingBox"), "{e}");
+    let e = err(&HAND.replace("translate(10,5)", "translate(10,5"));
+    assert!(e.contains("transform"), "{e}");
+    let e = err(&HAND.replace(r##"x="0" y="0""##, r##"x="zero" y="0""##));
+    assert!(
+        e.contains("meshgradient#used x: 'zero' is not a number"),
+        "{e}"
+    );
+}
