@@ -281,6 +281,19 @@ mod tests {
     }
 
     #[test]
+    fn component_touching_the_image_border_is_closed_along_it() {
+        // the left 6 columns are object: the contour runs along x = 6 and closes outside
+        // the image on the left (outside counts as background for contouring)
+        let m = Mask::from_fn(16, 10, |x, _| x < 6);
+        let c = m.outer_contour(&ContourOptions::default()).unwrap();
+        assert!(c.signed_area() > 0.0);
+        assert!((c.signed_area() - 60.0).abs() < 2.0, "{}", c.signed_area());
+        let xs = c.points.iter().map(|p| p[0]);
+        let (lo, hi) = xs.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+        assert!(lo.abs() < 1e-3 && (hi - 6.0).abs() < 1e-3, "{lo}..{hi}");
+    }
+
+    #[test]
     fn saddle_joins_diagonal_pixels_into_one_curve() {
         // two pixels touching at a corner are one 8-connected component; with a small σ
         // the smoothed field stays above ½ at the shared corner, so one curve encloses both

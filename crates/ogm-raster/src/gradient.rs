@@ -462,6 +462,23 @@ mod tests {
     }
 
     #[test]
+    fn can_be_shared_across_threads() {
+        fn shared<T: Send + Sync>() {}
+        shared::<GradientImage>();
+        shared::<crate::GradientPyramid>();
+        let img = test_image(9, 9);
+        let g = GradientImage::new(&img, &GradientOptions::default()).unwrap();
+        let total: f32 = rayon::iter::ParallelIterator::sum(
+            rayon::iter::IntoParallelIterator::into_par_iter(0..8)
+                .map(|k| g.sample(1.0 + f64::from(k), 4.5).value[1]),
+        );
+        let serial: f32 = (0..8)
+            .map(|k| g.sample(1.0 + f64::from(k), 4.5).value[1])
+            .sum();
+        assert!((total - serial).abs() < 1e-6);
+    }
+
+    #[test]
     fn grey_is_replicated_and_errors_are_reported() {
         let mut grey = Image::new(5, 5, 1);
         grey.pixel_mut(2, 2)[0] = 1.0;
