@@ -1,5 +1,6 @@
 //! The `ogm` command: vectorize an image into a gradient mesh, render a mesh file.
 
+mod export;
 mod render;
 mod vectorize;
 
@@ -25,6 +26,8 @@ enum Command {
     Vectorize(vectorize::Args),
     /// Render a mesh file to PNG.
     Render(render::Args),
+    /// Export a mesh file as PDF, EPS or SVG (or read an SVG mesh gradient back).
+    Export(export::Args),
 }
 
 /// A failure to report: one line on stderr, exit status 2.
@@ -68,6 +71,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Vectorize(a) => vectorize::run(a),
         Command::Render(a) => render::run(a),
+        Command::Export(a) => export::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

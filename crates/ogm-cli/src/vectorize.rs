@@ -1,4 +1,5 @@
-//! `ogm vectorize [IMAGE] [--mask MASK.png] [--grid CxR] [-o OUT.ogm.json] [--png OUT.png]`.
+//! `ogm vectorize [IMAGE] [--mask MASK.png] [--grid CxR] [-o OUT.ogm.json] [--png OUT.png]
+//! [--pdf OUT.pdf] [--eps OUT.eps] [--svg OUT.svg] [--tolerance LEVELS]`.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -29,6 +30,18 @@ pub(crate) struct Args {
     /// The rendered PNG to write (default: <image stem>.ogm.png in the current directory).
     #[arg(long)]
     png: Option<PathBuf>,
+    /// Also write the mesh as PDF (type-7 mesh shading).
+    #[arg(long)]
+    pdf: Option<PathBuf>,
+    /// Also write the mesh as EPS (LanguageLevel 3 shfill).
+    #[arg(long)]
+    eps: Option<PathBuf>,
+    /// Also write the mesh as SVG 2 mesh gradients (Inkscape).
+    #[arg(long)]
+    svg: Option<PathBuf>,
+    /// Colour tolerance of the PDF/EPS/SVG sub-patches, in 8-bit levels.
+    #[arg(long, default_value_t = 1.0)]
+    tolerance: f64,
 }
 
 #[allow(clippy::print_stdout)]
@@ -59,7 +72,16 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         .png
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{stem}.ogm.png")));
-    for out in [&json, &png] {
+    let split = crate::export::split_options(args.tolerance)?;
+    let exports: Vec<(&PathBuf, crate::export::Format)> = [
+        (&args.pdf, crate::export::Format::Pdf),
+        (&args.eps, crate::export::Format::Eps),
+        (&args.svg, crate::export::Format::Svg),
+    ]
+    .into_iter()
+    .filter_map(|(p, f)| p.as_ref().map(|p| (p, f)))
+    .collect();
+    for out in [&json, &png].into_iter().chain(exports.iter().map(|e| e.0)) {
         if let Some(input) = args
             .image
             .iter()
@@ -83,6 +105,15 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let rendered = art.render_at_scale(1.0)?;
     ogm_io::write_json(&json, &art)?;
     ogm_io::write_png(&png, &rendered)?;
+    for (path, format) in &exports {
+        if let Some(rep) = crate::export::write(&art, path, *format, &split)? {
+            println!(
+                "wrote {}: {}",
+                path.display(),
+                crate::export::describe(&rep)
+            );
+        }
+    }
     let elapsed = start.elapsed().as_secs_f64();
     let m = metrics::compare(&image, &rendered, object.as_ref().map(|m| m.data()))?;
     println!(

@@ -31,7 +31,7 @@ pub struct SplitOptions {
     /// Largest accepted colour error, per channel, components in `[0, 1]` (default 1/255,
     /// one 8-bit level).
     pub tolerance: f64,
-    /// Largest split per patch side (default 16); a patch that needs more is split this
+    /// Largest split per patch side (default 32); a patch that needs more is split this
     /// much and its error is reported as it is.
     pub max_split: usize,
     /// Samples per sub-patch side used to measure the error (default 5, edges included).
@@ -42,7 +42,7 @@ impl Default for SplitOptions {
     fn default() -> Self {
         Self {
             tolerance: 1.0 / 255.0,
-            max_split: 16,
+            max_split: 32,
             samples: 5,
         }
     }

@@ -1,0 +1,129 @@
+//! `ogm export MESH -o OUT.{pdf,eps,svg,ogm.json} [--tolerance T]`: write a mesh in the
+//! formats vector tools open (or read an SVG mesh gradient back into ogm's format).
+
+use std::path::{Path, PathBuf};
+
+use ogm_io::{SplitOptions, SplitReport};
+use ogm_mesh::Artwork;
+
+use crate::CliError;
+
+/// Arguments of `ogm export`.
+#[derive(clap::Args, Debug)]
+pub(crate) struct Args {
+    /// The mesh file: *.ogm.json, or an SVG with mesh gradients (e.g. saved by Inkscape).
+    mesh: PathBuf,
+    /// The file to write; its extension picks the format: .pdf, .eps, .svg or .ogm.json.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Largest colour error of the bilinear sub-patches, in 8-bit levels (PDF/EPS/SVG).
+    #[arg(long, default_value_t = 1.0)]
+    tolerance: f64,
+}
+
+/// The output formats.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Format {
+    Pdf,
+    Eps,
+    Svg,
+    Json,
+}
+
+/// The format named by a path's extension.
+pub(crate) fn format_of(p: &Path) -> Result<Format, CliError> {
+    let name = p.to_string_lossy().to_ascii_lowercase();
+    match () {
+        _ if name.ends_with(".pdf") => Ok(Format::Pdf),
+        _ if name.ends_with(".eps") => Ok(Format::Eps),
+        _ if name.ends_with(".svg") => Ok(Format::Svg),
+        _ if name.ends_with(".json") => Ok(Format::Json),
+        _ => Err(CliError(format!(
+            "{}: unknown output format (use .pdf, .eps, .svg or .ogm.json)",
+            p.display()
+        ))),
+    }
+}
+
+/// Split options from a tolerance in levels.
+pub(crate) fn split_options(levels: f64) -> Result<SplitOptions, CliError> {
+    if !(levels.is_finite() && levels > 0.0) {
+        return Err(CliError(format!(
+            "--tolerance {levels} must be a positive number of levels"
+        )));
+    }
+    Ok(SplitOptions {
+        tolerance: levels / 255.0,
+        ..SplitOptions::default()
+    })
+}
+
+/// Writes `art` to `out` in `format`; the split report for the mesh formats.
+pub(crate) fn write(
+    art: &Artwork,
+    out: &Path,
+    format: Format,
+    opts: &SplitOptions,
+) -> Result<Option<SplitReport>, CliError> {
+    Ok(match format {
+        Format::Pdf => Some(ogm_io::write_pdf(out, art, opts)?),
+        Format::Eps => Some(ogm_io::write_eps(out, art, opts)?),
+        Format::Svg => Some(ogm_io::write_svg(out, art, opts)?),
+        Format::Json => {
+            ogm_io::write_json(out, art)?;
+            None
+        }
+    })
+}
+
+/// One line describing a split.
+pub(crate) fn describe(rep: &SplitReport) -> String {
+    format!(
+        "{} patches as {} sub-patches (k <= {}), colour error <= {:.3} levels{}",
+        rep.patches,
+        rep.subpatches,
+        rep.max_k,
+        rep.max_error * 255.0,
+        if rep.over_tolerance > 0 {
+            format!(" ({} patches over the tolerance)", rep.over_tolerance)
+        } else {
+            String::new()
+        }
+    )
+}
+
+#[allow(clippy::print_stdout)]
+pub(crate) fn run(args: Args) -> Result<(), CliError> {
+    let opts = split_options(args.tolerance)?;
+    let format = format_of(&args.output)?;
+    let input = args.mesh.to_string_lossy().to_ascii_lowercase();
+    let art = if input.ends_with(".svg") {
+        let got = ogm_io::read_svg(&args.mesh)
+            .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
+        println!(
+            "{}: {} meshes, {} patches; as ogm meshes within {:.4} px and {:.2} levels",
+            args.mesh.display(),
+            got.report.meshes,
+            got.report.patches,
+            got.report.max_geometry_error,
+            got.report.max_color_error * 255.0
+        );
+        got.artwork
+    } else {
+        ogm_io::read_json(&args.mesh)
+            .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?
+    };
+    if let (Ok(a), Ok(b)) = (args.mesh.canonicalize(), args.output.canonicalize()) {
+        if a == b {
+            return Err(CliError(format!(
+                "refusing to overwrite the input {}",
+                args.mesh.display()
+            )));
+        }
+    }
+    match write(&art, &args.output, format, &opts)? {
+        Some(rep) => println!("wrote {}: {}", args.output.display(), describe(&rep)),
+        None => println!("wrote {}", args.output.display()),
+    }
+    Ok(())
+}
