@@ -63,7 +63,9 @@ impl Mask {
     /// are ignored), as a sub-pixel polygon: the component is padded, smoothed with `G_σ`
     /// and contoured at `level` by marching squares on the pixel-centre grid (saddles
     /// resolved by the cell-centre average); of the closed curves found, the one of largest
-    /// area is returned, oriented as documented on [`Contour`].
+    /// area is returned, oriented as documented on [`Contour`]. Parts thinner than about
+    /// 1.5σ vanish in the smoothing; a component that vanishes entirely (a lone pixel) is
+    /// contoured unsmoothed (a lone pixel gives the diamond through its edge midpoints).
     ///
     /// For another component, contour its own mask: `components.mask(label)`.
     ///
@@ -93,8 +95,13 @@ impl Mask {
         }
         // Fill holes: the outer contour must not depend on them.
         let filled = Mask::from_channel(&field, 0, 0.5).fill_holes();
-        let field = gaussian_blur(&filled.to_image(), options.sigma)?;
-        let loops = march(&field, options.level);
+        let raw = filled.to_image();
+        let mut loops = march(&gaussian_blur(&raw, options.sigma)?, options.level);
+        if loops.is_empty() {
+            // A component thinner than the smoothing everywhere (a lone pixel, a 1-px line)
+            // vanishes below the level: contour the unsmoothed mask instead.
+            loops = march(&raw, options.level);
+        }
         let ox = b.x0 as f64 - pad as f64 + 0.5;
         let oy = b.y0 as f64 - pad as f64 + 0.5;
         let best = loops
@@ -291,6 +298,20 @@ mod tests {
         let xs = c.points.iter().map(|p| p[0]);
         let (lo, hi) = xs.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
         assert!(lo.abs() < 1e-3 && (hi - 6.0).abs() < 1e-3, "{lo}..{hi}");
+    }
+
+    #[test]
+    fn lone_pixel_falls_back_to_the_unsmoothed_mask() {
+        let mut m = Mask::filled(5, 5, false);
+        m.set(2, 3, true);
+        let c = m.outer_contour(&ContourOptions::default()).unwrap();
+        assert_eq!(c.points.len(), 4);
+        assert!((c.signed_area() - 0.5).abs() < 1e-9);
+        let (cx, cy) = c
+            .points
+            .iter()
+            .fold((0.0, 0.0), |(a, b), p| (a + p[0] / 4.0, b + p[1] / 4.0));
+        assert!((cx - 2.5).abs() < 1e-9 && (cy - 3.5).abs() < 1e-9);
     }
 
     #[test]

@@ -96,3 +96,48 @@ proptest! {
         prop_assert!(m.erode(r).minus(&m).is_empty());
     }
 }
+
+/// Degenerate sizes must not panic anywhere in the pipeline.
+#[test]
+fn tiny_images_work_everywhere() {
+    use ogm_raster::{
+        foreground_colors, inpaint, ContourOptions, FillOptions, ForegroundOptions,
+        GradientPyramid, PyramidOptions,
+    };
+    for &(w, h) in &[(1usize, 1usize), (1, 5), (7, 1), (2, 3)] {
+        let img = smooth(w, h);
+        let pyr = GradientPyramid::new(
+            &img,
+            &PyramidOptions {
+                levels: 6,
+                ..Default::default()
+            },
+            &GradientOptions::default(),
+        )
+        .unwrap();
+        let last = pyr.level(pyr.len() - 1);
+        assert_eq!((last.width(), last.height()), (1, 1));
+        let s = pyr.level(0).sample(0.3, 0.7);
+        assert!(s
+            .value
+            .iter()
+            .chain(&s.dx)
+            .chain(&s.dy)
+            .all(|v| v.is_finite()));
+        let m = Mask::filled(w, h, true);
+        assert_eq!(m.erode(2.0), m);
+        let c = m.outer_contour(&ContourOptions::default()).unwrap();
+        // 1-px-wide objects thin out under the smoothing: only ask for a positive, bounded area
+        let area = c.signed_area();
+        assert!(
+            area > 0.0 && area <= (w * h) as f64 + 0.5,
+            "{w}x{h}: {area}"
+        );
+        let (fg, _) = foreground_colors(&img, &m, &ForegroundOptions::default()).unwrap();
+        assert_eq!(fg, img, "an all-object mask trusts every pixel");
+        let mut hole = Mask::filled(w, h, false);
+        hole.set(0, 0, true);
+        let filled = inpaint(&img, &hole, &FillOptions::default()).unwrap();
+        assert!(filled.data().iter().all(|v| v.is_finite()));
+    }
+}
