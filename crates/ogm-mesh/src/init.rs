@@ -70,10 +70,5 @@ pub fn initial_object(
     let mesh = GradientMesh::even(&boundary, cols, rows, color_at)?;
     let us = (0..=cols).map(|i| i as f64 / cols as f64).collect();
     let vs = (0..=rows).map(|j| j as f64 / rows as f64).collect();
-    Ok(MeshObject {
-        mesh,
-        boundary,
-        us,
-        vs,
-    })
+    Ok(MeshObject::new(mesh, boundary, us, vs))
 }

@@ -13,6 +13,7 @@ mod artwork;
 mod build;
 mod coverage;
 mod error;
+pub mod fit;
 mod init;
 mod insert;
 mod mesh;

@@ -1,0 +1,606 @@
+//! The fit's energy at one pyramid level, as an `ogm_solve::NormalProblem`:
+//! data term `E` (paper Eq. 4) plus smoothness `λ·E_s` (Eq. 5, erratum 2).
+//!
+//! **Data term.** For every patch, a fixed `n × n` grid of parameter samples (cell centres,
+//! `n` from the patch's size in pixels at this level); residual `r = I(m(u,v)) − f(u,v)` per
+//! channel, `F_data = ½·(1/N)·Σ|r|²` over all `N` samples.
+//!
+//! **Structure.** With `w` the 12 Hermite weights of a sample (value, `∂/∂u`, `∂/∂v` data of
+//! the 4 corners, Eq. 2) and `q` the corners' data (positions and tangents `P, DU, DV`,
+//! colours `C, CU, CV`), `m = Σ w·(P|DU|DV)` and `f = Σ w·(C|CU|CV)`, so
+//! `∂r_c/∂q_geo = w·∇I_c(m)` and `∂r_c/∂q_col = −w`. The Gauss–Newton matrix in `q` is then
+//! `Σ (wwᵀ) ⊗ [T, −Gᵀ; −G, I₃]` with the structure tensor `T = Σ_c ∇I_c∇I_cᵀ` and
+//! `G = [∇I_r ∇I_g ∇I_b]ᵀ`: per sample only the 78 products `w_i w_j` times `T` (3), `G` (6)
+//! and 1 are accumulated, and the chain rule to the unknowns (`q` as [`Lin`] forms of the
+//! unknowns, `docs/fit.md`) is applied once per patch.
+//!
+//! **Smoothness.** At a 4×4 grid of `(s, t)` per patch, the second differences
+//! `m(s−Δs,t) − 2m(s,t) + m(s+Δs,t)` and `m(s,t−Δt) − 2m(s,t) + m(s,t+Δt)` (the paper
+//! prints `t−Δt` twice; NOTES.md erratum 2), `Δ = 5×` the data sample spacing, continued into
+//! the neighbouring patch across borders (`m_p(−Δs, t) = m_{p−1}(1 − Δs, t)`), skipped where
+//! they would leave the mesh. `F_smooth = ½·λ·(1/N_s)·Σ|r_s/D|²` with `D` the image diagonal
+//! in pixels, so `λ` means the same at every level and image size.
+//!
+//! **Folds.** A point where `det[∂m/∂u ∂m/∂v] ≤ 0` at any data sample, or whose border
+//! parameters are out of order, is inadmissible (`None`): the solver rejects the step.
+
+use glam::DVec2;
+use ogm_geom::{CoonsPatch, PatchWeights};
+use ogm_solve::{BlockPattern, BlockSymMatrix, NormalProblem};
+use rayon::prelude::*;
+
+use super::field::Field;
+use super::layout::{CornerData, Layout};
+use super::lin::Lin;
+use crate::GradientMesh;
+
+/// One smoothness residual: `Σ coef·m(patch, u, v)` over three parameter points.
+#[derive(Clone, Copy, Debug)]
+struct Stencil {
+    taps: [(usize, f64, f64, f64); 3],
+}
+
+/// The energy of one level.
+pub(crate) struct Energy<'a> {
+    pub(crate) layout: &'a Layout,
+    pub(crate) boundary: &'a CoonsPatch,
+    /// The image the data term compares with.
+    pub(crate) image: &'a dyn Field,
+    /// Where point colours `c = I(x, y)` are sampled (the image, or its foreground estimate).
+    pub(crate) colors: &'a dyn Field,
+    /// Samples per patch side, per patch.
+    samples: Vec<usize>,
+    stencils: Vec<Stencil>,
+    data_weight: f64,
+    smooth_weight: f64,
+    pattern: BlockPattern,
+}
+
+/// Per-patch accumulation of the data term in `q` space.
+struct PatchSums {
+    s1: [[f64; 12]; 12],
+    st: [[[f64; 3]; 12]; 12],
+    sg: [[[f64; 6]; 12]; 12],
+    g_geo: [[f64; 2]; 12],
+    g_col: [[f64; 3]; 12],
+    cost: f64,
+}
+
+impl<'a> Energy<'a> {
+    /// Sets up the energy for `mesh` (its current shape fixes the sampling density):
+    /// about one sample per `spacing` pixels at this level (`level_scale = 2^−k`), between
+    /// 3 and `max_samples` per patch side.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn new(
+        layout: &'a Layout,
+        boundary: &'a CoonsPatch,
+        image: &'a dyn Field,
+        colors: &'a dyn Field,
+        mesh: &GradientMesh,
+        level_scale: f64,
+        lambda: f64,
+        diagonal: f64,
+    ) -> Self {
+        let (cols, rows) = (layout.cols, layout.rows);
+        let spacing = 1.5;
+        let max_samples = 24;
+        let mut samples = Vec::with_capacity(cols * rows);
+        for r in 0..rows {
+            for c in 0..cols {
+                let b = mesh.patch_geometry(c, r).to_bezier().points;
+                let mut ext = 0.0f64;
+                for k in 0..4 {
+                    let lu: f64 = (0..3).map(|i| (b[k][i + 1] - b[k][i]).length()).sum();
+                    let lv: f64 = (0..3).map(|i| (b[i + 1][k] - b[i][k]).length()).sum();
+                    ext = ext.max(lu).max(lv);
+                }
+                let n = (ext * level_scale / spacing).ceil();
+                samples.push(if n.is_finite() {
+                    (n as usize).clamp(3, max_samples)
+                } else {
+                    3
+                });
+            }
+        }
+        let n_data: usize = samples.iter().map(|n| n * n).sum();
+        // Smoothness stencils.
+        let mut stencils = Vec::new();
+        let grid = 4;
+        for r in 0..rows {
+            for c in 0..cols {
+                let n = samples[r * cols + c] as f64;
+                let delta = (5.0 / n).min(0.5);
+                for a in 0..grid {
+                    for b in 0..grid {
+                        let (s, t) = (
+                            (a as f64 + 0.5) / grid as f64,
+                            (b as f64 + 0.5) / grid as f64,
+                        );
+                        let here = (r * cols + c, s, t);
+                        // Along u: neighbours in this patch or the one left/right.
+                        let left = shift(c, s - delta, cols).map(|(cc, ss)| (r * cols + cc, ss, t));
+                        let right =
+                            shift(c, s + delta, cols).map(|(cc, ss)| (r * cols + cc, ss, t));
+                        if let (Some(l), Some(rt)) = (left, right) {
+                            stencils.push(Stencil {
+                                taps: [
+                                    (l.0, l.1, l.2, 1.0),
+                                    (here.0, s, t, -2.0),
+                                    (rt.0, rt.1, rt.2, 1.0),
+                                ],
+                            });
+                        }
+                        let up = shift(r, t - delta, rows).map(|(rr, tt)| (rr * cols + c, s, tt));
+                        let down = shift(r, t + delta, rows).map(|(rr, tt)| (rr * cols + c, s, tt));
+                        if let (Some(u), Some(d)) = (up, down) {
+                            stencils.push(Stencil {
+                                taps: [
+                                    (u.0, u.1, u.2, 1.0),
+                                    (here.0, s, t, -2.0),
+                                    (d.0, d.1, d.2, 1.0),
+                                ],
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        let smooth_weight = if stencils.is_empty() {
+            0.0
+        } else {
+            lambda / (stencils.len() as f64 * diagonal * diagonal)
+        };
+        // Block pattern: the four corners of each patch, and the points of two
+        // neighbouring patches (smoothness stencils cross borders).
+        let mut pairs = Vec::new();
+        let corners = |p: usize| {
+            let (c, r) = (p % cols, p / cols);
+            [
+                layout.index(c, r),
+                layout.index(c + 1, r),
+                layout.index(c, r + 1),
+                layout.index(c + 1, r + 1),
+            ]
+        };
+        for p in 0..cols * rows {
+            let k = corners(p);
+            for &a in &k {
+                for &b in &k {
+                    pairs.push((a, b));
+                }
+            }
+        }
+        for s in &stencils {
+            let mut pts: Vec<usize> = s.taps.iter().flat_map(|t| corners(t.0)).collect();
+            pts.sort_unstable();
+            pts.dedup();
+            for &a in &pts {
+                for &b in &pts {
+                    pairs.push((a, b));
+                }
+            }
+        }
+        let pattern = BlockPattern::new(&layout.block_sizes(), pairs).expect("valid blocks");
+        Self {
+            layout,
+            boundary,
+            image,
+            colors,
+            samples,
+            stencils,
+            data_weight: 1.0 / n_data as f64,
+            smooth_weight,
+            pattern,
+        }
+    }
+
+    /// The corner data of patch `p` (order `(0,0) (1,0) (0,1) (1,1)`) and its 4 point ids.
+    fn patch_corners(&self, x: &[f64], p: usize) -> ([CornerData; 4], [usize; 4]) {
+        let cols = self.layout.cols;
+        let (c, r) = (p % cols, p / cols);
+        let q = |a: usize, b: usize| {
+            self.layout
+                .corner(x, self.boundary, self.colors, c + a, r + b, a, b)
+        };
+        let ids = [
+            self.layout.index(c, r),
+            self.layout.index(c + 1, r),
+            self.layout.index(c, r + 1),
+            self.layout.index(c + 1, r + 1),
+        ];
+        ([q(0, 0), q(1, 0), q(0, 1), q(1, 1)], ids)
+    }
+
+    /// Data-term sums of patch `p`, or `None` if the patch folds at a sample.
+    fn patch_sums(&self, q: &[CornerData; 4], p: usize, with_jacobian: bool) -> Option<PatchSums> {
+        let n = self.samples[p];
+        let mut s = PatchSums {
+            s1: [[0.0; 12]; 12],
+            st: [[[0.0; 3]; 12]; 12],
+            sg: [[[0.0; 6]; 12]; 12],
+            g_geo: [[0.0; 2]; 12],
+            g_col: [[0.0; 3]; 12],
+            cost: 0.0,
+        };
+        // Corner data values, grouped per weight index 3k + g.
+        let mut geo = [DVec2::ZERO; 12];
+        let mut col = [[0.0f64; 3]; 12];
+        for k in 0..4 {
+            for g in 0..3 {
+                geo[3 * k + g] = DVec2::new(q[k][2 * g].value, q[k][2 * g + 1].value);
+                for ch in 0..3 {
+                    col[3 * k + g][ch] = q[k][6 + 3 * g + ch].value;
+                }
+            }
+        }
+        let weights = |pw: &PatchWeights| {
+            let mut w = [0.0; 12];
+            for k in 0..4 {
+                w[3 * k] = pw.p[k];
+                w[3 * k + 1] = pw.du[k];
+                w[3 * k + 2] = pw.dv[k];
+            }
+            w
+        };
+        for a in 0..n {
+            for b in 0..n {
+                let (u, v) = ((a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64);
+                let w = weights(&PatchWeights::value(u, v));
+                let (wu, wv) = (
+                    weights(&PatchWeights::deriv_u(u, v)),
+                    weights(&PatchWeights::deriv_v(u, v)),
+                );
+                let (mut m, mut mu, mut mv) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
+                let mut f = [0.0f64; 3];
+                for i in 0..12 {
+                    m += geo[i] * w[i];
+                    mu += geo[i] * wu[i];
+                    mv += geo[i] * wv[i];
+                    for ch in 0..3 {
+                        f[ch] += col[i][ch] * w[i];
+                    }
+                }
+                if mu.perp_dot(mv).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                    return None;
+                }
+                let (val, gx, gy) = self.image.sample(m);
+                let r = [val.x - f[0], val.y - f[1], val.z - f[2]];
+                s.cost += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+                if !with_jacobian {
+                    continue;
+                }
+                let gxa = gx.to_array();
+                let gya = gy.to_array();
+                let t = [
+                    gxa.iter().map(|g| g * g).sum::<f64>(),
+                    gxa.iter().zip(&gya).map(|(a, b)| a * b).sum::<f64>(),
+                    gya.iter().map(|g| g * g).sum::<f64>(),
+                ];
+                let gr = [
+                    gxa[0] * r[0] + gxa[1] * r[1] + gxa[2] * r[2],
+                    gya[0] * r[0] + gya[1] * r[1] + gya[2] * r[2],
+                ];
+                let gmat = [gxa[0], gya[0], gxa[1], gya[1], gxa[2], gya[2]];
+                for i in 0..12 {
+                    let wi = w[i];
+                    if wi == 0.0 {
+                        continue;
+                    }
+                    s.g_geo[i][0] += wi * gr[0];
+                    s.g_geo[i][1] += wi * gr[1];
+                    for ch in 0..3 {
+                        s.g_col[i][ch] += wi * r[ch];
+                    }
+                    for j in i..12 {
+                        let ww = wi * w[j];
+                        s.s1[i][j] += ww;
+                        for e in 0..3 {
+                            s.st[i][j][e] += ww * t[e];
+                        }
+                        for e in 0..6 {
+                            s.sg[i][j][e] += ww * gmat[e];
+                        }
+                    }
+                }
+            }
+        }
+        Some(s)
+    }
+
+    /// The Gauss–Newton matrix and gradient of one patch in `q` space (60 corner scalars:
+    /// 15 per corner, `[P DU DV C CU CV]`), from its sums.
+    fn q_system(s: &PatchSums) -> (Vec<f64>, [f64; 60]) {
+        let mut h = vec![0.0; 60 * 60];
+        let mut g = [0.0; 60];
+        let geo = |i: usize, d: usize| 15 * (i / 3) + 2 * (i % 3) + d;
+        let col = |i: usize, c: usize| 15 * (i / 3) + 6 + 3 * (i % 3) + c;
+        for i in 0..12 {
+            for d in 0..2 {
+                g[geo(i, d)] = s.g_geo[i][d];
+            }
+            for c in 0..3 {
+                g[col(i, c)] = -s.g_col[i][c];
+            }
+            for j in 0..12 {
+                let (lo, hi) = if i <= j { (i, j) } else { (j, i) };
+                let st = s.st[lo][hi];
+                let tm = [[st[0], st[1]], [st[1], st[2]]];
+                for d in 0..2 {
+                    for e in 0..2 {
+                        h[geo(i, d) * 60 + geo(j, e)] = tm[d][e];
+                    }
+                    for c in 0..3 {
+                        // ∂r_c/∂geo(i,d) · ∂r_c/∂col(j,c) = w_i G[c][d] · (−w_j).
+                        let v = -s.sg[lo][hi][2 * c + d];
+                        h[geo(i, d) * 60 + col(j, c)] = v;
+                        h[col(j, c) * 60 + geo(i, d)] = v;
+                    }
+                }
+                for c in 0..3 {
+                    h[col(i, c) * 60 + col(j, c)] = s.s1[lo][hi];
+                }
+            }
+        }
+        (h, g)
+    }
+
+    /// `Σ` data cost over patches (in patch order: deterministic), or `None` on a fold.
+    fn data_cost(&self, x: &[f64]) -> Option<f64> {
+        let n = self.layout.cols * self.layout.rows;
+        let costs: Option<Vec<f64>> = (0..n)
+            .into_par_iter()
+            .map(|p| {
+                let (q, _) = self.patch_corners(x, p);
+                self.patch_sums(&q, p, false).map(|s| s.cost)
+            })
+            .collect();
+        costs.map(|c| 0.5 * self.data_weight * c.iter().sum::<f64>())
+    }
+
+    /// The geometry of a stencil tap as `[Lin; 2]` over the unknowns.
+    fn tap_point(&self, x: &[f64], patch: usize, u: f64, v: f64) -> [Vec<(usize, f64)>; 2] {
+        let (q, _) = self.patch_corners(x, patch);
+        let w = PatchWeights::value(u, v);
+        let mut out = [Vec::new(), Vec::new()];
+        for k in 0..4 {
+            let ws = [w.p[k], w.du[k], w.dv[k]];
+            for g in 0..3 {
+                for d in 0..2 {
+                    let lin: Lin = q[k][2 * g + d];
+                    out[d].push((usize::MAX, ws[g] * lin.value));
+                    for (var, c) in lin.terms() {
+                        out[d].push((var, ws[g] * c));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Smoothness residuals (2 per stencil) as value and sparse gradient.
+    fn smooth_residuals(&self, x: &[f64]) -> Vec<(f64, Vec<(usize, f64)>)> {
+        self.stencils
+            .par_iter()
+            .flat_map_iter(|s| {
+                let mut comps = [Vec::new(), Vec::new()];
+                for &(patch, u, v, coef) in &s.taps {
+                    let t = self.tap_point(x, patch, u, v);
+                    for d in 0..2 {
+                        comps[d].extend(t[d].iter().map(|&(var, c)| (var, c * coef)));
+                    }
+                }
+                comps.into_iter().map(|mut terms| {
+                    terms.sort_unstable_by_key(|t| t.0);
+                    let mut merged: Vec<(usize, f64)> = Vec::new();
+                    for (var, c) in terms {
+                        match merged.last_mut() {
+                            Some(last) if last.0 == var => last.1 += c,
+                            _ => merged.push((var, c)),
+                        }
+                    }
+                    let value = merged
+                        .iter()
+                        .filter(|t| t.0 == usize::MAX)
+                        .map(|t| t.1)
+                        .sum();
+                    merged.retain(|t| t.0 != usize::MAX);
+                    (value, merged)
+                })
+            })
+            .collect()
+    }
+
+    fn smooth_cost(&self, x: &[f64]) -> f64 {
+        let r = self.smooth_residuals(x);
+        0.5 * self.smooth_weight * r.iter().map(|(v, _)| v * v).sum::<f64>()
+    }
+
+    /// Unknown index → (point block, index inside the block).
+    fn locate(&self, var: usize) -> (usize, usize) {
+        let mut lo = 0;
+        let mut hi = self.layout.points();
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if self.layout.offset(mid) <= var {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        (lo, var - self.layout.offset(lo))
+    }
+
+    /// Adds `h·a·b` at unknowns `(va, vb)` of `JᵀJ` (upper block storage, column-major).
+    fn add(&self, jtj: &mut BlockSymMatrix, va: usize, vb: usize, v: f64) {
+        let ((ba, la), (bb, lb)) = (self.locate(va), self.locate(vb));
+        if ba > bb || (ba == bb && la > lb) {
+            return; // the symmetric twin is added too; store each pair once
+        }
+        let rows = self.layout.block_size(ba);
+        if let Some(block) = jtj.block_mut(ba, bb) {
+            block[lb * rows + la] += v;
+        }
+    }
+}
+
+/// Where parameter `s` (possibly outside `[0, 1]`) of patch index `c` lands: the same
+/// patch, or a neighbour (`(c ± 1, s ∓ 1)`), or `None` outside the mesh.
+fn shift(c: usize, s: f64, n: usize) -> Option<(usize, f64)> {
+    if (0.0..=1.0).contains(&s) {
+        Some((c, s))
+    } else if s < 0.0 && c > 0 {
+        Some((c - 1, s + 1.0))
+    } else if s > 1.0 && c + 1 < n {
+        Some((c + 1, s - 1.0))
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+impl Energy<'_> {
+    /// Every residual, weighted so that `F = ½‖r‖²` (data, then smoothness), for tests.
+    pub(crate) fn residuals(&self, x: &[f64]) -> Vec<f64> {
+        let mut out = Vec::new();
+        let sd = self.data_weight.sqrt();
+        for p in 0..self.layout.cols * self.layout.rows {
+            let (q, _) = self.patch_corners(x, p);
+            let c = |k: usize, i: usize| q[k][i].value;
+            let n = self.samples[p];
+            for a in 0..n {
+                for b in 0..n {
+                    let (u, v) = ((a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64);
+                    let w = PatchWeights::value(u, v);
+                    let mut m = DVec2::ZERO;
+                    let mut f = [0.0; 3];
+                    for k in 0..4 {
+                        let ws = [w.p[k], w.du[k], w.dv[k]];
+                        for g in 0..3 {
+                            m += DVec2::new(c(k, 2 * g), c(k, 2 * g + 1)) * ws[g];
+                            for ch in 0..3 {
+                                f[ch] += c(k, 6 + 3 * g + ch) * ws[g];
+                            }
+                        }
+                    }
+                    let (val, _, _) = self.image.sample(m);
+                    out.extend([
+                        (val.x - f[0]) * sd,
+                        (val.y - f[1]) * sd,
+                        (val.z - f[2]) * sd,
+                    ]);
+                }
+            }
+        }
+        let ss = self.smooth_weight.sqrt();
+        out.extend(self.smooth_residuals(x).iter().map(|(v, _)| v * ss));
+        out
+    }
+}
+
+impl NormalProblem for Energy<'_> {
+    fn pattern(&self) -> &BlockPattern {
+        &self.pattern
+    }
+
+    fn cost(&mut self, x: &[f64]) -> Option<f64> {
+        if !self.layout.border_ordered(x) || x.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        Some(self.data_cost(x)? + self.smooth_cost(x))
+    }
+
+    fn normal_equations(
+        &mut self,
+        x: &[f64],
+        jtj: &mut BlockSymMatrix,
+        jtr: &mut [f64],
+    ) -> Option<f64> {
+        if !self.layout.border_ordered(x) || x.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let n = self.layout.cols * self.layout.rows;
+        let dw = self.data_weight;
+        // Per patch, in parallel: the local system over the patch's unknowns.
+        let locals: Option<Vec<(Vec<usize>, Vec<f64>, Vec<f64>, f64)>> = (0..n)
+            .into_par_iter()
+            .map(|p| {
+                let (q, ids) = self.patch_corners(x, p);
+                let sums = self.patch_sums(&q, p, true)?;
+                let (hq, gq) = Self::q_system(&sums);
+                // Local unknowns: the four corner blocks, concatenated.
+                let vars: Vec<usize> = ids
+                    .iter()
+                    .flat_map(|&id| {
+                        self.layout.offset(id)..self.layout.offset(id) + self.layout.block_size(id)
+                    })
+                    .collect();
+                let local = |var: usize| {
+                    vars.iter()
+                        .position(|&v| v == var)
+                        .expect("a patch's data depend on its corners")
+                };
+                let flat: Vec<&Lin> = q.iter().flat_map(|c| c.iter()).collect();
+                let terms: Vec<Vec<(usize, f64)>> = flat
+                    .iter()
+                    .map(|l| l.terms().map(|(v, c)| (local(v), c)).collect())
+                    .collect();
+                let nl = vars.len();
+                // M = Lᵀ Hq (nl × 60), then H = M L.
+                let mut m = vec![0.0; nl * 60];
+                for i in 0..60 {
+                    for &(a, ca) in &terms[i] {
+                        for j in 0..60 {
+                            m[a * 60 + j] += ca * hq[i * 60 + j];
+                        }
+                    }
+                }
+                let mut h = vec![0.0; nl * nl];
+                for j in 0..60 {
+                    for &(b, cb) in &terms[j] {
+                        for a in 0..nl {
+                            h[a * nl + b] += m[a * 60 + j] * cb;
+                        }
+                    }
+                }
+                let mut g = vec![0.0; nl];
+                for i in 0..60 {
+                    for &(a, ca) in &terms[i] {
+                        g[a] += ca * gq[i];
+                    }
+                }
+                Some((vars, h, g, sums.cost))
+            })
+            .collect();
+        let locals = locals?;
+        let mut cost = 0.0;
+        for (vars, h, g, c) in &locals {
+            cost += c;
+            let nl = vars.len();
+            for a in 0..nl {
+                jtr[vars[a]] += dw * g[a];
+                for b in 0..nl {
+                    let v = h[a * nl + b];
+                    if v != 0.0 {
+                        self.add(jtj, vars[a], vars[b], dw * v);
+                    }
+                }
+            }
+        }
+        let mut f = 0.5 * dw * cost;
+        // Smoothness.
+        let sw = self.smooth_weight;
+        if sw > 0.0 {
+            let res = self.smooth_residuals(x);
+            for (value, grad) in &res {
+                f += 0.5 * sw * value * value;
+                for &(a, ca) in grad {
+                    jtr[a] += sw * ca * value;
+                    for &(b, cb) in grad {
+                        self.add(jtj, a, b, sw * ca * cb);
+                    }
+                }
+            }
+        }
+        Some(f)
+    }
+}

@@ -1,0 +1,187 @@
+//! The fit: optimised gradient meshes by coarse-to-fine sparse Levenberg–Marquardt
+//! (paper Sec. 4.1). `docs/fit.md` gives the conventions.
+
+mod energy;
+mod field;
+mod layout;
+mod lin;
+#[cfg(test)]
+mod tests;
+
+use std::ops::ControlFlow;
+
+use ogm_raster::{GradientOptions, GradientPyramid, Image, PyramidOptions};
+use ogm_solve::{Iteration, LevenbergMarquardt, Options, Termination};
+
+use self::energy::Energy;
+pub use self::field::{Field, LevelField};
+use self::layout::Layout;
+use crate::{MeshError, MeshObject};
+
+/// Options of [`fit`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitOptions {
+    /// Most LM iterations per pyramid level; 0 returns the initial mesh.
+    pub iterations: usize,
+    /// Smoothness weight `λ` (Eq. 5); the paper's default is 50.
+    pub lambda: f64,
+    /// Colours as unknowns instead of `c = I(x, y)`.
+    pub free_colors: bool,
+    /// Pyramid levels (coarsest first in the solve); `None` picks enough levels that the
+    /// coarsest image is about 64 pixels across, at most 5.
+    pub levels: Option<usize>,
+    /// σ of the derivative-of-Gaussian image gradient, pixels of each level.
+    pub gradient_sigma: f32,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self {
+            iterations: 10,
+            lambda: 50.0,
+            free_colors: false,
+            levels: None,
+            gradient_sigma: 1.0,
+        }
+    }
+}
+
+/// What the fit did at one level.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LevelReport {
+    /// Pyramid level (0 = full resolution).
+    pub level: usize,
+    /// LM iterations run.
+    pub iterations: usize,
+    /// Energy before and after.
+    pub initial_cost: f64,
+    /// Energy after.
+    pub final_cost: f64,
+    /// Why the solve stopped.
+    pub termination: Termination,
+}
+
+/// Progress of the fit, given to the observer after each LM iteration.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress<'a> {
+    /// Pyramid level.
+    pub level: usize,
+    /// The solver's iteration record.
+    pub iteration: &'a Iteration,
+}
+
+/// Fits `object`'s mesh to `image` (RGB or RGBA; alpha ignored), coarse to fine. Point
+/// colours are sampled from `colors` (e.g. a foreground estimate near object borders) or,
+/// if `None`, from the image.
+pub fn fit(
+    object: &MeshObject,
+    image: &Image,
+    colors: Option<&Image>,
+    opts: &FitOptions,
+    mut observer: impl FnMut(Progress<'_>) -> ControlFlow<()>,
+) -> Result<(MeshObject, Vec<LevelReport>), MeshError> {
+    let (w, h) = (image.width(), image.height());
+    let levels = opts.levels.unwrap_or_else(|| {
+        let mut n = 1;
+        while n < 5 && (w.min(h) >> n) >= 64 {
+            n += 1;
+        }
+        n
+    });
+    let pyr_opts = PyramidOptions {
+        levels,
+        ..PyramidOptions::default()
+    };
+    let grad = GradientOptions {
+        sigma: opts.gradient_sigma,
+        ..GradientOptions::default()
+    };
+    let err = |e: ogm_raster::RasterError| MeshError::SizeMismatch(e.to_string());
+    let pyramid = GradientPyramid::new(image, &pyr_opts, &grad).map_err(err)?;
+    let color_pyramid = match colors {
+        Some(c) => Some(GradientPyramid::new(c, &pyr_opts, &grad).map_err(err)?),
+        None => None,
+    };
+    let layout = Layout::new(object.mesh.cols(), object.mesh.rows(), opts.free_colors);
+    let diagonal = ((w * w + h * h) as f64).sqrt();
+    let mut x = layout.pack(object)?;
+    let mut reports = Vec::new();
+    if opts.iterations == 0 {
+        return Ok((object.clone(), reports));
+    }
+    // The unknowns carry over from level to level (they are in level-0 units); each level
+    // fixes its own sampling from the mesh as it stands.
+    let mut stopped = false;
+    for level in (0..pyramid.len()).rev() {
+        let scale = 0.5f64.powi(level as i32);
+        let field = LevelField {
+            image: pyramid.level(level),
+            scale,
+        };
+        let cfield = color_pyramid.as_ref().map(|p| LevelField {
+            image: p.level(level),
+            scale,
+        });
+        let cf: &dyn Field = cfield.as_ref().map_or(&field, |c| c as &dyn Field);
+        let mesh = layout.unpack(&x, &object.boundary, cf);
+        let mut energy = Energy::new(
+            &layout,
+            &object.boundary,
+            &field,
+            cf,
+            &mesh,
+            scale,
+            opts.lambda,
+            diagonal,
+        );
+        let solver = LevenbergMarquardt::new(Options {
+            max_iterations: opts.iterations,
+            ..Options::default()
+        });
+        let report = solver
+            .solve_with_observer(&mut energy, &mut x, |it: &Iteration| {
+                let flow = observer(Progress {
+                    level,
+                    iteration: it,
+                });
+                if flow.is_break() {
+                    stopped = true;
+                }
+                flow
+            })
+            .map_err(|e| MeshError::Grid(format!("the solver failed: {e}")))?;
+        reports.push(LevelReport {
+            level,
+            iterations: report.iterations,
+            initial_cost: report.initial_cost,
+            final_cost: report.final_cost,
+            termination: report.termination,
+        });
+        if stopped {
+            break;
+        }
+    }
+    // Colours c = I(x, y) from the full-resolution image.
+    let fine = LevelField {
+        image: pyramid.level(0),
+        scale: 1.0,
+    };
+    let cfine = color_pyramid.as_ref().map(|p| LevelField {
+        image: p.level(0),
+        scale: 1.0,
+    });
+    let cf: &dyn Field = cfine.as_ref().map_or(&fine, |c| c as &dyn Field);
+    let mesh = layout.unpack(&x, &object.boundary, cf);
+    let [us, us_bottom, vs, vs_right] = layout.border_params(&x);
+    Ok((
+        MeshObject {
+            mesh,
+            boundary: object.boundary.clone(),
+            us,
+            vs,
+            us_bottom,
+            vs_right,
+        },
+        reports,
+    ))
+}

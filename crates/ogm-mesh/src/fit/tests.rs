@@ -1,0 +1,183 @@
+//! Unit tests of the fit's unknowns and energy: analytic derivatives against finite
+//! differences, and the packing round trip.
+
+use glam::{DVec2, DVec3};
+use kurbo::{CubicBez, Point};
+use ogm_geom::{BezierSpline, CoonsPatch};
+use ogm_solve::{BlockSymMatrix, NormalProblem};
+
+use super::energy::Energy;
+use super::field::Field;
+use super::layout::Layout;
+use crate::{GradientMesh, MeshObject};
+
+/// A smooth analytic image with exact gradients.
+struct Waves;
+
+impl Field for Waves {
+    fn sample(&self, p: DVec2) -> (DVec3, DVec3, DVec3) {
+        let (a, b) = (0.05 * p.x + 0.03 * p.y, 0.04 * p.y);
+        (
+            DVec3::new(
+                0.5 + 0.3 * a.sin(),
+                0.5 + 0.2 * b.cos(),
+                0.4 + 0.001 * p.x * p.y / 50.0,
+            ),
+            DVec3::new(0.3 * 0.05 * a.cos(), 0.0, 0.001 * p.y / 50.0),
+            DVec3::new(
+                0.3 * 0.03 * a.cos(),
+                -0.2 * 0.04 * b.sin(),
+                0.001 * p.x / 50.0,
+            ),
+        )
+    }
+}
+
+fn cubic(p: [(f64, f64); 4]) -> BezierSpline {
+    let q = p.map(|(x, y)| Point::new(x, y));
+    BezierSpline::from_cubic(CubicBez::new(q[0], q[1], q[2], q[3]))
+}
+
+/// A curved object: Coons patch with bent sides, uneven mesh lines.
+fn object() -> MeshObject {
+    let top = cubic([(10.0, 10.0), (35.0, 4.0), (65.0, 16.0), (90.0, 12.0)]);
+    let bottom = cubic([(8.0, 85.0), (40.0, 92.0), (60.0, 80.0), (92.0, 88.0)]);
+    let left = cubic([(10.0, 10.0), (4.0, 35.0), (14.0, 60.0), (8.0, 85.0)]);
+    let right = cubic([(90.0, 12.0), (96.0, 40.0), (86.0, 65.0), (92.0, 88.0)]);
+    let coons = CoonsPatch::try_new(top, right, bottom, left, 1e-9).unwrap();
+    let us = vec![0.0, 0.3, 0.55, 1.0];
+    let vs = vec![0.0, 0.4, 1.0];
+    let mesh = GradientMesh::from_surface(&coons, &us, &vs, |p| Waves.sample(p).0).unwrap();
+    MeshObject::new(mesh, coons, us, vs)
+}
+
+fn energy<'a>(layout: &'a Layout, obj: &'a MeshObject, lambda: f64) -> Energy<'a> {
+    Energy::new(
+        layout,
+        &obj.boundary,
+        &Waves,
+        &Waves,
+        &obj.mesh,
+        0.5,
+        lambda,
+        140.0,
+    )
+}
+
+#[test]
+fn pack_then_unpack_reproduces_the_mesh() {
+    let obj = object();
+    for free in [false, true] {
+        let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), free);
+        let x = layout.pack(&obj).unwrap();
+        let back = layout.unpack(&x, &obj.boundary, &Waves);
+        for (a, b) in obj.mesh.points().iter().zip(back.points()) {
+            assert!((a.pos - b.pos).length() < 1e-9);
+            assert!(
+                (a.m_u - b.m_u).length() < 1e-9,
+                "{:?} vs {:?}",
+                a.m_u,
+                b.m_u
+            );
+            assert!((a.m_v - b.m_v).length() < 1e-9);
+            assert!((a.alpha_u - b.alpha_u).abs() < 1e-9 && (a.alpha_v - b.alpha_v).abs() < 1e-9);
+            assert!((a.color - b.color).length() < 1e-9);
+            assert!((a.c_u - b.c_u).length() < 1e-9 && (a.c_v - b.c_v).length() < 1e-9);
+        }
+        // And the patches the fit sees are the mesh's patches.
+        for r in 0..obj.mesh.rows() {
+            for c in 0..obj.mesh.cols() {
+                let (g0, g1) = (obj.mesh.patch_geometry(c, r), back.patch_geometry(c, r));
+                for k in 0..4 {
+                    assert!((g0.corners[k].du - g1.corners[k].du).length() < 1e-9);
+                    assert!((g0.corners[k].dv - g1.corners[k].dv).length() < 1e-9);
+                }
+            }
+        }
+    }
+}
+
+/// Perturbs the unknowns a little so that no derivative is accidentally zero.
+fn perturbed(x: &[f64]) -> Vec<f64> {
+    x.iter()
+        .enumerate()
+        .map(|(i, v)| v + 1e-3 * ((i as f64 * 0.7).sin()) * (1.0 + v.abs()) * 0.1)
+        .collect()
+}
+
+#[test]
+fn jacobian_matches_finite_differences() {
+    let obj = object();
+    for free in [false, true] {
+        let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), free);
+        let mut e = energy(&layout, &obj, 50.0);
+        let x = perturbed(&layout.pack(&obj).unwrap());
+        let mut jtj = BlockSymMatrix::zeros(e.pattern().clone());
+        let mut jtr = vec![0.0; x.len()];
+        let f = e.normal_equations(&x, &mut jtj, &mut jtr).unwrap();
+        let r0 = e.residuals(&x);
+        assert!(
+            (0.5 * r0.iter().map(|r| r * r).sum::<f64>() - f).abs() < 1e-12 * f.max(1e-12),
+            "cost matches residuals"
+        );
+        assert!((e.cost(&x).unwrap() - f).abs() < 1e-12 * f.max(1e-12));
+        // Column by column: J e_i by central differences of the residuals.
+        let h = 1e-6;
+        let mut jcols = Vec::new();
+        for i in 0..x.len() {
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            let step = h * (1.0 + x[i].abs());
+            xp[i] += step;
+            xm[i] -= step;
+            let (rp, rm) = (e.residuals(&xp), e.residuals(&xm));
+            jcols.push(
+                rp.iter()
+                    .zip(&rm)
+                    .map(|(a, b)| (a - b) / (2.0 * step))
+                    .collect::<Vec<f64>>(),
+            );
+        }
+        // Jᵀr and JᵀJ from the columns against the problem's own.
+        let mut worst_g = 0.0f64;
+        let scale_g = jtr.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        for i in 0..x.len() {
+            let g: f64 = jcols[i].iter().zip(&r0).map(|(a, b)| a * b).sum();
+            worst_g = worst_g.max((g - jtr[i]).abs());
+        }
+        assert!(
+            worst_g < 1e-5 * scale_g,
+            "Jᵀr off by {worst_g} (scale {scale_g}), free colours {free}"
+        );
+        let mut worst_h = 0.0f64;
+        let mut scale_h = 0.0f64;
+        for i in 0..x.len() {
+            for j in i..x.len() {
+                let h_fd: f64 = jcols[i].iter().zip(&jcols[j]).map(|(a, b)| a * b).sum();
+                scale_h = scale_h.max(h_fd.abs());
+                worst_h = worst_h.max((h_fd - jtj.get(i, j)).abs());
+            }
+        }
+        assert!(
+            worst_h < 1e-5 * scale_h,
+            "JᵀJ off by {worst_h} (scale {scale_h}), free colours {free}"
+        );
+    }
+}
+
+#[test]
+fn folding_steps_are_inadmissible() {
+    let obj = object();
+    let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), false);
+    let mut e = energy(&layout, &obj, 0.0);
+    let mut x = layout.pack(&obj).unwrap();
+    assert!(e.cost(&x).is_some());
+    // Drag interior point (1, 1) across its right neighbour: the patch flips.
+    let o = layout.offset(layout.index(1, 1));
+    x[o] += 60.0;
+    assert!(e.cost(&x).is_none());
+    // Border parameters out of order are refused too.
+    let mut y = layout.pack(&obj).unwrap();
+    let t = layout.offset(layout.index(1, 0));
+    y[t] = 0.9;
+    assert!(e.cost(&y).is_none());
+}
