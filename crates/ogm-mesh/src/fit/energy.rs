@@ -56,6 +56,10 @@ pub(crate) struct Energy<'a> {
     pattern: BlockPattern,
 }
 
+/// One patch's data term over its own unknowns: (unknown indices, `JᵀJ` dense, `Jᵀr`,
+/// `Σ|r|²`).
+type LocalSystem = (Vec<usize>, Vec<f64>, Vec<f64>, f64);
+
 /// Per-patch accumulation of the data term in `q` space.
 struct PatchSums {
     s1: [[f64; 12]; 12],
@@ -521,7 +525,7 @@ impl NormalProblem for Energy<'_> {
         let n = self.layout.cols * self.layout.rows;
         let dw = self.data_weight;
         // Per patch, in parallel: the local system over the patch's unknowns.
-        let locals: Option<Vec<(Vec<usize>, Vec<f64>, Vec<f64>, f64)>> = (0..n)
+        let locals: Option<Vec<LocalSystem>> = (0..n)
             .into_par_iter()
             .map(|p| {
                 let (q, ids) = self.patch_corners(x, p);

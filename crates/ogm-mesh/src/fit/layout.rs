@@ -243,6 +243,7 @@ impl Layout {
 
     /// The data of point `(i, j)` as corner `(a, b)` of a patch (`a = 1`: the point is
     /// the patch's `u = 1` corner, so it shows its `−u` side), with derivatives.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn corner(
         &self,
         x: &[f64],
@@ -259,7 +260,8 @@ impl Layout {
         let v2 = |n: usize| [v(n), v(n + 1)];
         let v3 = |n: usize| [v(n), v(n + 1), v(n + 2)];
         let c = Lin::constant;
-        let (pos, du, dv, cu, cv): ([Lin; 2], [Lin; 2], [Lin; 2], [Lin; 3], [Lin; 3]);
+        let (pos, du, dv): ([Lin; 2], [Lin; 2], [Lin; 2]);
+        let (cu, cv): ([Lin; 3], [Lin; 3]);
         match self.kinds[k] {
             Kind::Interior => {
                 pos = v2(0);
