@@ -1,36 +1,47 @@
 //! Sparse Cholesky of `A + diag(shift)` for a [`BlockSymMatrix`], via faer.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt::factor::LltError;
-use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
-    SymmetricOrdering,
+use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
+use faer::sparse::linalg::cholesky::simplicial::prefactorize_symbolic_cholesky;
+use faer::sparse::linalg::cholesky::supernodal::{
+    factorize_supernodal_numeric_llt, factorize_supernodal_numeric_llt_scratch,
+    factorize_supernodal_symbolic_cholesky, factorize_supernodal_symbolic_cholesky_scratch,
+    SupernodalLltRef, SymbolicSupernodalCholesky,
 };
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par, Side};
+use faer::sparse::linalg::SymbolicSupernodalParams;
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par};
 
+use crate::ordering::{block_ordering, BlockGraph};
 use crate::{BlockPattern, BlockSymMatrix, SolveError};
 
 /// Sparse `LLᵀ` factorisation of `A + diag(shift)` with a fixed pattern.
 ///
-/// The symbolic analysis (AMD fill-reducing ordering, elimination tree, supernodes)
-/// is done once in [`new`](Self::new); each [`factor`](Self::factor) refills the
-/// values of the scalar upper-triangular CSC matrix in place and refactorises
-/// numerically, reusing all memory (George & Liu; faer's simplicial / supernodal
-/// Cholesky).
+/// The symbolic analysis is done once in [`new`](Self::new): a fill-reducing ordering
+/// of the *block* graph (the cheaper of approximate minimum degree and nested
+/// dissection by the predicted flop count), expanded to the unknowns with each
+/// block kept consecutive; the lower triangle of the permuted matrix `PAPᵀ` as a
+/// scalar CSC with a map from the block storage; faer's supernodal symbolic
+/// factorisation (elimination tree, supernodes). Each [`factor`](Self::factor) then
+/// gathers the values through the map, adds the shift on the diagonal and runs faer's
+/// left-looking supernodal numeric factorisation (George & Liu 1981; Ng & Peyton
+/// 1993), with all memory allocated once.
 pub struct SparseCholesky {
     n: usize,
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
+    /// Scalar permutation: `perm[new] = old`.
+    perm: Vec<usize>,
+    /// Lower CSC of `PAPᵀ`: structure (rows sorted, checked once) and values.
+    lower: SymbolicSparseColMat<usize>,
+    csc_val: Vec<f64>,
     /// For each CSC entry, its index in the block value array.
     gather: Vec<usize>,
-    /// Position of each diagonal entry in the CSC arrays.
+    /// CSC position of the diagonal entry of each unknown (original numbering).
     diag_pos: Vec<usize>,
-    csc_val: Vec<f64>,
     num_values: usize,
-    symbolic: SymbolicCholesky<usize>,
+    symbolic: SymbolicSupernodalCholesky<usize>,
     l_values: Vec<f64>,
+    /// Permuted right-hand side.
+    work: Vec<f64>,
     mem: MemBuffer,
     par: Par,
     factored: bool,
@@ -40,11 +51,16 @@ impl core::fmt::Debug for SparseCholesky {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("SparseCholesky")
             .field("dim", &self.n)
-            .field("matrix_nnz", &self.row_idx.len())
+            .field("matrix_nnz", &self.csc_val.len())
             .field("factor_nnz", &self.l_values.len())
+            .field("supernodes", &self.symbolic.n_supernodes())
             .field("factored", &self.factored)
             .finish_non_exhaustive()
     }
+}
+
+fn symbolic_error(e: impl core::fmt::Debug) -> SolveError {
+    SolveError::Symbolic(format!("{e:?}"))
 }
 
 impl SparseCholesky {
@@ -53,59 +69,117 @@ impl SparseCholesky {
     /// `0` uses rayon's global pool, `t > 1` uses `t` threads.
     pub fn new(pattern: &BlockPattern, threads: usize) -> Result<Self, SolveError> {
         let n = pattern.dim();
+        let nb = pattern.num_blocks();
+        let block_perm = block_ordering(&BlockGraph::new(pattern))?;
+        let mut block_inv = vec![0; nb];
+        for (new, &old) in block_perm.iter().enumerate() {
+            block_inv[old] = new;
+        }
+        // New offsets of the blocks and the scalar permutation.
+        let mut new_offset = vec![0; nb];
+        let mut perm = Vec::with_capacity(n);
+        for &b in &block_perm {
+            new_offset[b] = perm.len();
+            perm.extend(pattern.offset(b)..pattern.offset(b + 1));
+        }
+        // Block neighbours (both triangles) with their stored block, per block.
+        let mut nbrs: Vec<Vec<(usize, usize)>> = vec![Vec::new(); nb];
+        for j in 0..nb {
+            for k in pattern.column_blocks(j) {
+                let i = pattern.block_row(k);
+                nbrs[j].push((i, k));
+                if i != j {
+                    nbrs[i].push((j, k));
+                }
+            }
+        }
+        for list in &mut nbrs {
+            list.sort_unstable_by_key(|&(i, _)| block_inv[i]);
+        }
+        // Lower CSC of PAPᵀ, block column by block column in the new order.
         let mut col_ptr = Vec::with_capacity(n + 1);
         let mut row_idx = Vec::new();
         let mut gather = Vec::new();
-        let mut diag_pos = Vec::with_capacity(n);
+        let mut diag_pos = vec![0; n];
         col_ptr.push(0);
-        for j in 0..pattern.num_blocks() {
+        for &j in &block_perm {
             let sj = pattern.block_size(j);
             for c in 0..sj {
-                for k in pattern.column_blocks(j) {
-                    let i = pattern.block_row(k);
-                    let (oi, si) = (pattern.offset(i), pattern.block_size(i));
-                    let base = pattern.value_range(k).start + c * si;
-                    let rows = if i == j { c + 1 } else { si };
-                    for r in 0..rows {
+                for &(i, k) in &nbrs[j] {
+                    if block_inv[i] < block_inv[j] {
+                        continue;
+                    }
+                    let si = pattern.block_size(i);
+                    let base = pattern.value_range(k).start;
+                    // Entry (row r of block i, column c of block j) of the full matrix.
+                    let first = if i == j { c } else { 0 };
+                    for r in first..si {
                         if i == j && r == c {
-                            diag_pos.push(row_idx.len());
+                            diag_pos[pattern.offset(j) + c] = row_idx.len();
                         }
-                        row_idx.push(oi + r);
-                        gather.push(base + r);
+                        row_idx.push(new_offset[i] + r);
+                        gather.push(match i.cmp(&j) {
+                            // stored (i, j): rows of i, columns of j
+                            core::cmp::Ordering::Less => base + r + c * si,
+                            // stored (j, i) or the diagonal block's upper part
+                            _ => base + c + r * sj,
+                        });
                     }
                 }
                 col_ptr.push(row_idx.len());
             }
         }
-        let csc_val = vec![0.0; row_idx.len()];
-        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let symbolic = factorize_symbolic_cholesky(
-            sym,
-            Side::Upper,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
+        // faer's symbolic analysis reads the upper triangle: the transpose.
+        let (up_ptr, up_idx) = transpose_pattern(n, &col_ptr, &row_idx);
+        let upper = SymbolicSparseColMatRef::new_checked(n, n, &up_ptr, None, &up_idx);
+        let mut etree = vec![0isize; n];
+        let mut col_counts = vec![0usize; n];
+        let mut sym_mem = MemBuffer::try_new(StackReq::any_of(&[
+            faer::sparse::linalg::cholesky::simplicial::prefactorize_symbolic_cholesky_scratch::<
+                usize,
+            >(n, up_idx.len()),
+            factorize_supernodal_symbolic_cholesky_scratch::<usize>(n),
+        ]))
+        .map_err(symbolic_error)?;
+        let etree = prefactorize_symbolic_cholesky(
+            &mut etree,
+            &mut col_counts,
+            upper,
+            MemStack::new(&mut sym_mem),
+        );
+        let symbolic = factorize_supernodal_symbolic_cholesky(
+            upper,
+            etree,
+            &col_counts,
+            MemStack::new(&mut sym_mem),
+            SymbolicSupernodalParams::default(),
         )
-        .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
+        .map_err(symbolic_error)?;
         let par = match threads {
             1 => Par::Seq,
             t => Par::rayon(t),
         };
         let req = StackReq::any_of(&[
-            symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+            factorize_supernodal_numeric_llt_scratch::<usize, f64>(
+                &symbolic,
+                par,
+                Default::default(),
+            ),
             symbolic.solve_in_place_scratch::<f64>(1, par),
         ]);
-        let mem = MemBuffer::try_new(req).map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
+        let mem = MemBuffer::try_new(req).map_err(symbolic_error)?;
         let l_values = vec![0.0; symbolic.len_val()];
         Ok(Self {
             n,
-            col_ptr,
-            row_idx,
+            perm,
+            csc_val: vec![0.0; row_idx.len()],
+            lower: SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx),
             gather,
             diag_pos,
-            csc_val,
             num_values: pattern.num_values(),
             symbolic,
             l_values,
+            work: vec![0.0; n],
             mem,
             par,
             factored: false,
@@ -117,7 +191,7 @@ impl SparseCholesky {
         self.n
     }
 
-    /// Number of nonzeros of the factor `L`.
+    /// Number of nonzeros of the factor `L` (supernodal storage).
     pub fn factor_nnz(&self) -> usize {
         self.l_values.len()
     }
@@ -146,22 +220,14 @@ impl SparseCholesky {
         for (&p, &s) in self.diag_pos.iter().zip(shift) {
             self.csc_val[p] += s;
         }
-        let sym = SymbolicSparseColMatRef::new_checked(
-            self.n,
-            self.n,
-            &self.col_ptr,
-            None,
-            &self.row_idx,
-        );
-        let mat = SparseColMatRef::new(sym, &self.csc_val);
-        let stack = MemStack::new(&mut self.mem);
-        let res = self.symbolic.factorize_numeric_llt(
+        let mat = SparseColMatRef::new(self.lower.as_ref(), &self.csc_val);
+        let res = factorize_supernodal_numeric_llt(
             &mut self.l_values,
             mat,
-            Side::Upper,
             LltRegularization::default(),
+            &self.symbolic,
             self.par,
-            stack,
+            MemStack::new(&mut self.mem),
             Default::default(),
         );
         match res {
@@ -186,11 +252,35 @@ impl SparseCholesky {
         if !self.factored {
             return Err(SolveError::NotPositiveDefinite { pivot: 0 });
         }
-        let llt = LltRef::new(&self.symbolic, &self.l_values);
-        let n = self.n;
-        let rhs = MatMut::from_column_major_slice_mut(rhs, n, 1);
-        let stack = MemStack::new(&mut self.mem);
-        llt.solve_in_place_with_conj(Conj::No, rhs, self.par, stack);
+        for (w, &p) in self.work.iter_mut().zip(&self.perm) {
+            *w = rhs[p];
+        }
+        let llt = SupernodalLltRef::new(&self.symbolic, &self.l_values);
+        let x = MatMut::from_column_major_slice_mut(&mut self.work, self.n, 1);
+        llt.solve_in_place_with_conj(Conj::No, x, self.par, MemStack::new(&mut self.mem));
+        for (&w, &p) in self.work.iter().zip(&self.perm) {
+            rhs[p] = w;
+        }
         Ok(())
     }
+}
+
+/// Pattern of the transpose of an `n × n` CSC pattern (rows come out sorted).
+fn transpose_pattern(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    let mut count = vec![0usize; n + 1];
+    for &r in row_idx {
+        count[r + 1] += 1;
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let mut fill = count[..n].to_vec();
+    let mut idx = vec![0; row_idx.len()];
+    for j in 0..n {
+        for &r in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+            idx[fill[r]] = j;
+            fill[r] += 1;
+        }
+    }
+    (count, idx)
 }

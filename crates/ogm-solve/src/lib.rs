@@ -54,6 +54,7 @@ mod error;
 mod lm;
 mod matrix;
 mod options;
+mod ordering;
 mod pattern;
 mod problem;
 mod sparse;

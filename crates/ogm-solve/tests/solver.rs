@@ -84,6 +84,49 @@ fn cholesky_solves_block_system_with_shift() {
     }
 }
 
+/// The 9-point (king) block stencil on a `k × k` grid of blocks with the given sizes.
+fn king_pattern(k: usize, sizes: &[usize]) -> BlockPattern {
+    let mut pairs = Vec::new();
+    for y in 0..k {
+        for x in 0..k {
+            let v = x + k * y;
+            for (dx, dy) in [(1, 0), (0, 1), (1, 1)] {
+                if x + dx < k && y + dy < k {
+                    pairs.push((v, x + dx + k * (y + dy)));
+                }
+            }
+            if x > 0 && y + 1 < k {
+                pairs.push((v, x - 1 + k * (y + 1)));
+            }
+        }
+    }
+    let sizes: Vec<usize> = (0..k * k).map(|b| sizes[b % sizes.len()]).collect();
+    BlockPattern::new(&sizes, pairs).unwrap()
+}
+
+#[test]
+fn cholesky_solves_reordered_king_stencil_with_mixed_blocks() {
+    // Large enough for the block ordering to permute heavily (and nested dissection
+    // to be considered), block sizes mixed so offsets differ from block indices.
+    for k in [5, 14] {
+        let p = king_pattern(k, &[3, 1, 2]);
+        let a = random_spd(&p, 11);
+        let n = p.dim();
+        let shift: Vec<f64> = (0..n).map(|i| 0.1 * (i % 7) as f64).collect();
+        let x_true: Vec<f64> = (0..n).map(|i| noise(500 + i as u64)).collect();
+        let mut b = vec![0.0; n];
+        a.mul_vec(&x_true, &mut b).unwrap();
+        for i in 0..n {
+            b[i] += shift[i] * x_true[i];
+        }
+        let mut chol = SparseCholesky::new(&p, 1).unwrap();
+        chol.factor(&a, &shift).unwrap();
+        chol.solve_in_place(&mut b).unwrap();
+        let err = (0..n).map(|i| (b[i] - x_true[i]).abs()).fold(0.0, f64::max);
+        assert!(err < 1e-12, "k = {k}: max error {err}");
+    }
+}
+
 #[test]
 fn cholesky_reports_indefinite_matrix() {
     let p = BlockPattern::dense(2).unwrap();
