@@ -1,7 +1,6 @@
 //! Residual blocks with a block-sparse Jacobian, evaluated in parallel.
 
-use faer::linalg::matmul::matmul;
-use faer::reborrow::ReborrowMut;
+use faer::linalg::matmul::triangular::{matmul, BlockStructure};
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
@@ -28,23 +27,43 @@ pub trait ResidualBlocks: Sync {
     fn evaluate(&self, k: usize, x_local: &[f64], r: &mut [f64], jac: Option<&mut [f64]>) -> bool;
 }
 
-/// Smallest block side for which `J_aᵀ J_b` is formed by GEMM.
-const GEMM_MIN_BLOCK: usize = 4;
+/// Smallest local parameter count for which a residual block's `JₖᵀJₖ` is formed by
+/// one (upper-triangular) GEMM rather than column dot products.
+const GEMM_MIN_LOCAL: usize = 8;
 
-/// One term `J_aᵀ J_b` of a stored `JᵀJ` block: residual block and local column offsets.
+/// Where one parameter-block pair `(a, b)` of a residual block goes in `JᵀJ`.
 #[derive(Debug, Clone, Copy)]
-struct Term {
-    k: usize,
+struct Target {
+    /// Index of the stored block among those its colour touches.
+    slot: usize,
+    /// Local column offsets and sizes of blocks `a` and `b` (`a` before `b` locally).
     col_a: usize,
+    size_a: usize,
     col_b: usize,
+    size_b: usize,
+    kind: TargetKind,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TargetKind {
+    /// `a == b`: a diagonal block, upper triangle.
+    Diagonal,
+    /// Stored block `(a, b)`: `J_aᵀ J_b`.
+    Direct,
+    /// Stored block `(b, a)` (`b < a` globally): `(J_aᵀ J_b)ᵀ`.
+    Transposed,
 }
 
 /// Adapts [`ResidualBlocks`] to [`NormalProblem`].
 ///
-/// Residual blocks are evaluated in parallel (rayon); `JᵀJ` is then accumulated in
-/// parallel *per stored block*, each summing its terms in increasing residual-block
-/// order, and the cost is summed sequentially: the result is bit-for-bit the same
-/// for every thread count.
+/// Residual blocks are evaluated in parallel (rayon). `JᵀJ` and `Jᵀr` are then
+/// accumulated residual block by residual block (`JₖᵀJₖ` by one upper-triangular
+/// GEMM when the block has at least 8 local parameters), in parallel *within a
+/// colour*: residual blocks are greedily coloured (in increasing index) so that two
+/// blocks of one colour share no parameter block, hence write disjoint parts of
+/// `JᵀJ` and `Jᵀr`; colours run one after the other. Every entry thus sums its terms
+/// in colour order, and the cost is summed sequentially: the result is bit-for-bit
+/// the same for every thread count.
 #[derive(Debug, Clone)]
 pub struct SparseLeastSquares<P> {
     problem: P,
@@ -52,7 +71,7 @@ pub struct SparseLeastSquares<P> {
     /// Parameter blocks of each residual block (flattened) and their pointers.
     blocks: Vec<usize>,
     blocks_ptr: Vec<usize>,
-    /// Per residual block: residual count, local parameter count.
+    /// Per residual block: residual count.
     m: Vec<usize>,
     r: Vec<f64>,
     r_ptr: Vec<usize>,
@@ -61,16 +80,27 @@ pub struct SparseLeastSquares<P> {
     xloc: Vec<f64>,
     xloc_ptr: Vec<usize>,
     partial: Vec<Option<f64>>,
-    /// `JᵀJ` terms per stored block.
-    terms: Vec<Term>,
-    terms_ptr: Vec<usize>,
-    /// Gradient terms per parameter block: (residual block, local column offset).
-    grad_terms: Vec<(usize, usize)>,
-    grad_ptr: Vec<usize>,
+    /// Residual blocks by colour (increasing within a colour).
+    color_res: Vec<usize>,
+    color_ptr: Vec<usize>,
+    /// Stored blocks touched by each colour (sorted) and their pointers.
+    color_blocks: Vec<usize>,
+    color_blocks_ptr: Vec<usize>,
+    /// Parameter blocks touched by each colour (sorted) and their pointers.
+    color_params: Vec<usize>,
+    color_params_ptr: Vec<usize>,
+    /// `JᵀJ` targets of each residual block and their pointers.
+    targets: Vec<Target>,
+    targets_ptr: Vec<usize>,
+    /// Gradient targets of each residual block: (slot among its colour's parameter
+    /// blocks, local column offset, size).
+    grad_targets: Vec<(usize, usize, usize)>,
     /// Start of each stored block in the value array, plus the end.
     value_ptr: Vec<usize>,
     /// Start of each parameter block, plus the end.
     param_ptr: Vec<usize>,
+    /// Largest local parameter count (scratch size of `JₖᵀJₖ`).
+    max_local: usize,
 }
 
 impl<P: ResidualBlocks> SparseLeastSquares<P> {
@@ -110,35 +140,6 @@ impl<P: ResidualBlocks> SparseLeastSquares<P> {
             xloc_ptr.push(xloc_ptr[k] + nk);
         }
         let pattern = BlockPattern::new(&sizes, pairs)?;
-        // Terms of each stored block, in increasing k.
-        let mut per_block: Vec<Vec<Term>> = vec![Vec::new(); pattern.num_stored_blocks()];
-        let mut per_param: Vec<Vec<(usize, usize)>> = vec![Vec::new(); nb];
-        for k in 0..nres {
-            let pk = &blocks[blocks_ptr[k]..blocks_ptr[k + 1]];
-            let mut col = Vec::with_capacity(pk.len());
-            let mut c = 0;
-            for &b in pk {
-                col.push(c);
-                c += sizes[b];
-            }
-            for (a, &ba) in pk.iter().enumerate() {
-                per_param[ba].push((k, col[a]));
-                for (b, &bb) in pk.iter().enumerate() {
-                    if ba <= bb {
-                        let s = pattern
-                            .block_index(ba, bb)
-                            .unwrap_or_else(|| unreachable!("pair added above"));
-                        per_block[s].push(Term {
-                            k,
-                            col_a: col[a],
-                            col_b: col[b],
-                        });
-                    }
-                }
-            }
-        }
-        let (terms, terms_ptr) = flatten(per_block);
-        let (grad_terms, grad_ptr) = flatten(per_param);
         let value_ptr: Vec<usize> = (0..pattern.num_stored_blocks())
             .map(|s| pattern.value_range(s).start)
             .chain([pattern.num_values()])
@@ -146,6 +147,102 @@ impl<P: ResidualBlocks> SparseLeastSquares<P> {
         let param_ptr: Vec<usize> = (0..=pattern.num_blocks())
             .map(|b| pattern.offset(b))
             .collect();
+        // Greedy colouring: the smallest colour no residual block sharing a
+        // parameter block already has.
+        let mut param_colors: Vec<Vec<usize>> = vec![Vec::new(); nb];
+        let mut color_of = Vec::with_capacity(nres);
+        let mut used = Vec::new();
+        for k in 0..nres {
+            used.clear();
+            for &b in &blocks[blocks_ptr[k]..blocks_ptr[k + 1]] {
+                used.extend_from_slice(&param_colors[b]);
+            }
+            used.sort_unstable();
+            used.dedup();
+            let c = used
+                .iter()
+                .enumerate()
+                .find(|&(i, &u)| i != u)
+                .map_or(used.len(), |(i, _)| i);
+            for &b in &blocks[blocks_ptr[k]..blocks_ptr[k + 1]] {
+                param_colors[b].push(c);
+            }
+            color_of.push(c);
+        }
+        let ncolors = color_of.iter().map(|&c| c + 1).max().unwrap_or(0);
+        let mut by_color: Vec<Vec<usize>> = vec![Vec::new(); ncolors];
+        for (k, &c) in color_of.iter().enumerate() {
+            by_color[c].push(k);
+        }
+        let mut targets = Vec::new();
+        let mut targets_ptr = vec![0; nres + 1];
+        let mut grad_targets = Vec::new();
+        let mut color_blocks = Vec::new();
+        let mut color_blocks_ptr = vec![0];
+        let mut color_params = Vec::new();
+        let mut color_params_ptr = vec![0];
+        let mut per_res_targets: Vec<Vec<Target>> = vec![Vec::new(); nres];
+        let mut per_res_grad: Vec<Vec<(usize, usize, usize)>> = vec![Vec::new(); nres];
+        let mut max_local = 0;
+        for list in &by_color {
+            // Stored blocks and parameter blocks of this colour, sorted.
+            let mut touched = Vec::new();
+            let mut params = Vec::new();
+            for &k in list {
+                let pk = &blocks[blocks_ptr[k]..blocks_ptr[k + 1]];
+                params.extend_from_slice(pk);
+                for (a, &ba) in pk.iter().enumerate() {
+                    for &bb in &pk[a..] {
+                        touched.push(stored_block(&pattern, ba, bb));
+                    }
+                }
+            }
+            touched.sort_unstable();
+            params.sort_unstable();
+            for &k in list {
+                let pk = &blocks[blocks_ptr[k]..blocks_ptr[k + 1]];
+                let mut col = Vec::with_capacity(pk.len());
+                let mut c = 0;
+                for &b in pk {
+                    col.push(c);
+                    c += sizes[b];
+                }
+                max_local = max_local.max(c);
+                for (a, &ba) in pk.iter().enumerate() {
+                    let gslot = params.binary_search(&ba).unwrap_or_else(|_| unreachable!());
+                    per_res_grad[k].push((gslot, col[a], sizes[ba]));
+                    for (b, &bb) in pk.iter().enumerate().skip(a) {
+                        let st = stored_block(&pattern, ba, bb);
+                        let slot = touched
+                            .binary_search(&st)
+                            .unwrap_or_else(|_| unreachable!());
+                        let kind = match ba.cmp(&bb) {
+                            core::cmp::Ordering::Equal => TargetKind::Diagonal,
+                            core::cmp::Ordering::Less => TargetKind::Direct,
+                            core::cmp::Ordering::Greater => TargetKind::Transposed,
+                        };
+                        per_res_targets[k].push(Target {
+                            slot,
+                            col_a: col[a],
+                            size_a: sizes[ba],
+                            col_b: col[b],
+                            size_b: sizes[bb],
+                            kind,
+                        });
+                    }
+                }
+            }
+            color_blocks.extend(touched);
+            color_blocks_ptr.push(color_blocks.len());
+            color_params.extend(params);
+            color_params_ptr.push(color_params.len());
+        }
+        for k in 0..nres {
+            targets.extend_from_slice(&per_res_targets[k]);
+            targets_ptr[k + 1] = targets.len();
+            grad_targets.extend_from_slice(&per_res_grad[k]);
+        }
+        let (color_res, color_ptr) = flatten(by_color);
         Ok(Self {
             r: vec![0.0; r_ptr[nres]],
             jac: vec![0.0; jac_ptr[nres]],
@@ -161,10 +258,16 @@ impl<P: ResidualBlocks> SparseLeastSquares<P> {
             r_ptr,
             jac_ptr,
             xloc_ptr,
-            terms,
-            terms_ptr,
-            grad_terms,
-            grad_ptr,
+            color_res,
+            color_ptr,
+            color_blocks,
+            color_blocks_ptr,
+            color_params,
+            color_params_ptr,
+            targets,
+            targets_ptr,
+            grad_targets,
+            max_local,
         })
     }
 
@@ -229,55 +332,155 @@ impl<P: ResidualBlocks> NormalProblem for SparseLeastSquares<P> {
         jtr: &mut [f64],
     ) -> Option<f64> {
         let f = self.evaluate(x, true)?;
-        let pattern = &self.pattern;
         let (jac, jac_ptr, m, r, r_ptr) = (&self.jac, &self.jac_ptr, &self.m, &self.r, &self.r_ptr);
-        let (terms, terms_ptr) = (&self.terms, &self.terms_ptr);
-        let blocks_out = split(jtj.values_mut(), &self.value_ptr);
-        blocks_out.into_par_iter().enumerate().for_each(|(s, out)| {
-            let (bi, bj) = pattern.block_coords(s);
-            let (si, sj) = (pattern.block_size(bi), pattern.block_size(bj));
-            let mut dst = MatMut::from_column_major_slice_mut(out, si, sj);
-            for t in &terms[terms_ptr[s]..terms_ptr[s + 1]] {
-                let mk = m[t.k];
-                let jk = &jac[jac_ptr[t.k]..jac_ptr[t.k + 1]];
-                let ja =
-                    MatRef::from_column_major_slice(&jk[t.col_a * mk..(t.col_a + si) * mk], mk, si);
-                let jb =
-                    MatRef::from_column_major_slice(&jk[t.col_b * mk..(t.col_b + sj) * mk], mk, sj);
-                // out += J_aᵀ J_b. Large blocks: sequential GEMM (a diagonal block is
-                // formed in full, only its upper triangle is read); small blocks (where
-                // GEMM's overhead dominates): column dot products, upper triangle only.
-                // Either way the summation order is fixed, whatever the thread count.
-                if si >= GEMM_MIN_BLOCK && sj >= GEMM_MIN_BLOCK {
-                    matmul(dst.rb_mut(), Accum::Add, ja.transpose(), jb, 1.0, Par::Seq);
-                } else {
-                    for c in 0..sj {
-                        let rows = if bi == bj { c + 1 } else { si };
-                        for rr in 0..rows {
-                            let ca = &jk[(t.col_a + rr) * mk..(t.col_a + rr + 1) * mk];
-                            let cb = &jk[(t.col_b + c) * mk..(t.col_b + c + 1) * mk];
-                            dst[(rr, c)] += dot(ca, cb);
+        let (targets, targets_ptr) = (&self.targets, &self.targets_ptr);
+        let xloc_ptr = &self.xloc_ptr;
+        let (grad_targets, blocks_ptr) = (&self.grad_targets, &self.blocks_ptr);
+        let max_local = self.max_local;
+        for c in 0..self.color_ptr.len() - 1 {
+            let res = &self.color_res[self.color_ptr[c]..self.color_ptr[c + 1]];
+            let sblocks =
+                &self.color_blocks[self.color_blocks_ptr[c]..self.color_blocks_ptr[c + 1]];
+            let params = &self.color_params[self.color_params_ptr[c]..self.color_params_ptr[c + 1]];
+            let vp = &self.value_ptr;
+            let pp = &self.param_ptr;
+            let mut outs =
+                split_ranges(jtj.values_mut(), sblocks.iter().map(|&s| vp[s]..vp[s + 1]));
+            let mut gouts = split_ranges(jtr, params.iter().map(|&b| pp[b]..pp[b + 1]));
+            let jobs: Vec<_> = res
+                .iter()
+                .map(|&k| {
+                    let ts = &targets[targets_ptr[k]..targets_ptr[k + 1]];
+                    let gs = &grad_targets[blocks_ptr[k]..blocks_ptr[k + 1]];
+                    let o: Vec<&mut [f64]> = ts.iter().map(|t| take(&mut outs[t.slot])).collect();
+                    let g: Vec<&mut [f64]> = gs.iter().map(|t| take(&mut gouts[t.0])).collect();
+                    (k, o, g)
+                })
+                .collect();
+            jobs.into_par_iter().for_each_init(
+                || vec![0.0; max_local * max_local],
+                |gram, (k, mut o, mut g)| {
+                    let mk = m[k];
+                    let jk = &jac[jac_ptr[k]..jac_ptr[k + 1]];
+                    let rk = &r[r_ptr[k]..r_ptr[k + 1]];
+                    let nk = xloc_ptr[k + 1] - xloc_ptr[k];
+                    let ts = &targets[targets_ptr[k]..targets_ptr[k + 1]];
+                    add_gram(jk, mk, nk, ts, &mut o, gram);
+                    let gs = &grad_targets[blocks_ptr[k]..blocks_ptr[k + 1]];
+                    for (&(_, col, size), out) in gs.iter().zip(g.iter_mut()) {
+                        for (cc, o) in out.iter_mut().enumerate().take(size) {
+                            *o += dot(&jk[(col + cc) * mk..(col + cc + 1) * mk], rk);
+                        }
+                    }
+                },
+            );
+        }
+        Some(f)
+    }
+}
+
+/// Adds the blocks of `JₖᵀJₖ` (`J = jk`, `mk × nk` column-major) to their stored
+/// blocks `outs` (one per target, same order). With `nk >= GEMM_MIN_LOCAL` the upper
+/// triangle of `JₖᵀJₖ` is formed by one GEMM in `gram` and copied out; otherwise each
+/// needed entry is a column dot product. Summation order is fixed either way.
+fn add_gram(
+    jk: &[f64],
+    mk: usize,
+    nk: usize,
+    targets: &[Target],
+    outs: &mut [&mut [f64]],
+    gram: &mut [f64],
+) {
+    let col = |c: usize| &jk[c * mk..(c + 1) * mk];
+    if nk >= GEMM_MIN_LOCAL && mk > 0 {
+        let j = MatRef::from_column_major_slice(jk, mk, nk);
+        let mut g = MatMut::from_column_major_slice_mut(&mut gram[..nk * nk], nk, nk);
+        matmul(
+            g.as_mut(),
+            BlockStructure::TriangularUpper,
+            Accum::Replace,
+            j.transpose(),
+            BlockStructure::Rectangular,
+            j,
+            BlockStructure::Rectangular,
+            1.0,
+            Par::Seq,
+        );
+        let g = g.as_ref();
+        for (t, out) in targets.iter().zip(outs.iter_mut()) {
+            let (sa, sb) = (t.size_a, t.size_b);
+            match t.kind {
+                TargetKind::Diagonal => {
+                    for c in 0..sb {
+                        for rr in 0..=c {
+                            out[rr + c * sa] += g[(t.col_a + rr, t.col_b + c)];
+                        }
+                    }
+                }
+                TargetKind::Direct => {
+                    for c in 0..sb {
+                        for rr in 0..sa {
+                            out[rr + c * sa] += g[(t.col_a + rr, t.col_b + c)];
+                        }
+                    }
+                }
+                TargetKind::Transposed => {
+                    for c in 0..sb {
+                        for rr in 0..sa {
+                            out[c + rr * sb] += g[(t.col_a + rr, t.col_b + c)];
                         }
                     }
                 }
             }
-        });
-        let (grad_terms, gptr) = (&self.grad_terms, &self.grad_ptr);
-        split(jtr, &self.param_ptr)
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(b, out)| {
-                for &(k, col) in &grad_terms[gptr[b]..gptr[b + 1]] {
-                    let mk = m[k];
-                    let jk = &jac[jac_ptr[k]..jac_ptr[k + 1]];
-                    let rk = &r[r_ptr[k]..r_ptr[k + 1]];
-                    for (c, o) in out.iter_mut().enumerate() {
-                        *o += dot(&jk[(col + c) * mk..(col + c + 1) * mk], rk);
+        }
+    } else {
+        for (t, out) in targets.iter().zip(outs.iter_mut()) {
+            let (sa, sb) = (t.size_a, t.size_b);
+            for c in 0..sb {
+                let rows = if t.kind == TargetKind::Diagonal {
+                    c + 1
+                } else {
+                    sa
+                };
+                for rr in 0..rows {
+                    let v = dot(col(t.col_a + rr), col(t.col_b + c));
+                    match t.kind {
+                        TargetKind::Transposed => out[c + rr * sb] += v,
+                        _ => out[rr + c * sa] += v,
                     }
                 }
-            });
-        Some(f)
+            }
+        }
     }
+}
+
+/// Index of the stored block holding the pair `(a, b)` in either orientation.
+fn stored_block(pattern: &BlockPattern, a: usize, b: usize) -> usize {
+    pattern
+        .block_index(a.min(b), a.max(b))
+        .unwrap_or_else(|| unreachable!("pair is in the pattern"))
+}
+
+fn take<'a>(slot: &mut Option<&'a mut [f64]>) -> &'a mut [f64] {
+    slot.take()
+        .unwrap_or_else(|| unreachable!("a colour touches each block once"))
+}
+
+/// Disjoint mutable sub-slices `v[range]` for increasing, non-overlapping ranges.
+fn split_ranges(
+    mut v: &mut [f64],
+    ranges: impl Iterator<Item = core::ops::Range<usize>>,
+) -> Vec<Option<&mut [f64]>> {
+    let mut out = Vec::new();
+    let mut at = 0;
+    for rg in ranges {
+        let (_, tail) = v.split_at_mut(rg.start - at);
+        let (head, tail) = tail.split_at_mut(rg.len());
+        out.push(Some(head));
+        v = tail;
+        at = rg.end;
+    }
+    out
 }
 
 fn flatten<T>(lists: Vec<Vec<T>>) -> (Vec<T>, Vec<usize>) {

@@ -10,6 +10,7 @@ use ogm_solve::{
     Termination,
 };
 use support::grid::{noise, Grid};
+use support::meshlike::{MeshLike, UNKNOWNS};
 
 #[test]
 fn pattern_merges_pairs_and_finds_blocks() {
@@ -371,6 +372,87 @@ fn sparse_assembly_matches_dense_assembly() {
         assert!((g_s[r] - g_d[r]).abs() < 1e-12);
         for c in 0..n {
             assert!((a_s.get(r, c) - a_d.get(r, c)).abs() < 1e-12, "({r}, {c})");
+        }
+    }
+}
+
+/// A mesh-like problem whose odd residual blocks list their parameter blocks in
+/// reverse (so some local pairs map to transposed stored blocks).
+struct Reversed(MeshLike);
+impl Reversed {
+    fn flip(k: usize, local: &[f64], stride: usize, out: &mut [f64]) {
+        // Block `a` of `local` (each block `stride` values) goes to block `3 - a`.
+        for a in 0..4 {
+            let src = &local[a * stride..(a + 1) * stride];
+            let d = if k % 2 == 1 { 3 - a } else { a };
+            out[d * stride..(d + 1) * stride].copy_from_slice(src);
+        }
+    }
+}
+impl ResidualBlocks for Reversed {
+    fn param_block_sizes(&self) -> Vec<usize> {
+        self.0.param_block_sizes()
+    }
+    fn num_residual_blocks(&self) -> usize {
+        self.0.num_residual_blocks()
+    }
+    fn residual_block(&self, k: usize) -> (usize, Vec<usize>) {
+        let (m, mut blocks) = self.0.residual_block(k);
+        if k % 2 == 1 {
+            blocks.reverse();
+        }
+        (m, blocks)
+    }
+    fn evaluate(&self, k: usize, x: &[f64], r: &mut [f64], jac: Option<&mut [f64]>) -> bool {
+        let mut xo = vec![0.0; x.len()];
+        Self::flip(k, x, UNKNOWNS, &mut xo);
+        let Some(jac) = jac else {
+            return self.0.evaluate(k, &xo, r, None);
+        };
+        let mut jo = vec![0.0; jac.len()];
+        let ok = self.0.evaluate(k, &xo, r, Some(&mut jo));
+        Self::flip(k, &jo, UNKNOWNS * r.len(), jac);
+        ok
+    }
+}
+
+#[test]
+fn gemm_assembly_with_transposed_pairs_matches_direct_sums() {
+    let p = Reversed(MeshLike::new(3, 10));
+    let x = p.0.start();
+    let n = x.len();
+    // Reference: Σₖ JₖᵀJₖ and Σₖ Jₖᵀrₖ scattered into dense storage.
+    let (mut a_ref, mut g_ref) = (vec![0.0; n * n], vec![0.0; n]);
+    for k in 0..p.num_residual_blocks() {
+        let (m, blocks) = p.residual_block(k);
+        let idx: Vec<usize> = blocks
+            .iter()
+            .flat_map(|&b| b * UNKNOWNS..(b + 1) * UNKNOWNS)
+            .collect();
+        let xl: Vec<f64> = idx.iter().map(|&i| x[i]).collect();
+        let (mut r, mut j) = (vec![0.0; m], vec![0.0; m * idx.len()]);
+        assert!(p.evaluate(k, &xl, &mut r, Some(&mut j)));
+        for (a, &ia) in idx.iter().enumerate() {
+            g_ref[ia] += (0..m).map(|t| j[t + m * a] * r[t]).sum::<f64>();
+            for (b, &ib) in idx.iter().enumerate() {
+                a_ref[ia + n * ib] += (0..m).map(|t| j[t + m * a] * j[t + m * b]).sum::<f64>();
+            }
+        }
+    }
+    let mut sparse = SparseLeastSquares::new(p).unwrap();
+    let mut a = BlockSymMatrix::zeros(sparse.pattern().clone());
+    let mut g = vec![0.0; n];
+    sparse.normal_equations(&x, &mut a, &mut g).unwrap();
+    for r in 0..n {
+        assert!((g[r] - g_ref[r]).abs() < 1e-12, "gradient {r}");
+        for c in 0..n {
+            let d = (a.get(r, c) - a_ref[r + n * c]).abs();
+            assert!(
+                d < 1e-12,
+                "({r}, {c}): {} vs {}",
+                a.get(r, c),
+                a_ref[r + n * c]
+            );
         }
     }
 }
