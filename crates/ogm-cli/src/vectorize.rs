@@ -4,6 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use std::ops::ControlFlow;
+
+use ogm_mesh::fit::{self, FitOptions};
 use ogm_mesh::{metrics, Artwork};
 use ogm_raster::{Image, Mask};
 
@@ -39,6 +42,15 @@ pub(crate) struct Args {
     /// Also write the mesh as SVG 2 mesh gradients (Inkscape).
     #[arg(long)]
     svg: Option<PathBuf>,
+    /// Most Levenberg–Marquardt iterations per pyramid level (0: the initial mesh, unfitted).
+    #[arg(long, default_value_t = 10)]
+    iterations: usize,
+    /// Smoothness weight λ (paper Eq. 5).
+    #[arg(long, default_value_t = 50.0)]
+    lambda: f64,
+    /// Fit point colours as unknowns instead of sampling them from the image.
+    #[arg(long)]
+    free_colors: bool,
     /// Colour tolerance of the PDF/EPS/SVG sub-patches, in 8-bit levels.
     #[arg(long, default_value_t = 1.0)]
     tolerance: f64,
@@ -100,8 +112,25 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         ));
     }
 
-    let mesh = ogm_mesh::initial_mesh(&image, object.as_ref(), cols, rows)?;
-    let art = Artwork::single(image.width() as u32, image.height() as u32, mesh);
+    if !(args.lambda.is_finite() && args.lambda >= 0.0) {
+        return Err(CliError(format!(
+            "--lambda {} must be a non-negative number",
+            args.lambda
+        )));
+    }
+    let initial = ogm_mesh::initial_object(&image, object.as_ref(), cols, rows)?;
+    let opts = FitOptions {
+        iterations: args.iterations,
+        lambda: args.lambda,
+        free_colors: args.free_colors,
+        ..FitOptions::default()
+    };
+    let mut iterations = 0usize;
+    let (fitted, _) = fit::fit(&initial, &image, None, &opts, |_| {
+        iterations += 1;
+        ControlFlow::Continue(())
+    })?;
+    let art = Artwork::single(image.width() as u32, image.height() as u32, fitted.mesh);
     let rendered = art.render_at_scale(1.0)?;
     ogm_io::write_json(&json, &art)?;
     ogm_io::write_png(&png, &rendered)?;
@@ -117,7 +146,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let elapsed = start.elapsed().as_secs_f64();
     let m = metrics::compare(&image, &rendered, object.as_ref().map(|m| m.data()))?;
     println!(
-        "{stem}: {cols}x{rows} mesh ({} points) in {elapsed:.2} s; E_px {:.2}, PSNR {:.2} dB on {} pixels; wrote {} and {}",
+        "{stem}: {cols}x{rows} mesh ({} points), {iterations} LM iterations, {elapsed:.2} s; E_px {:.2}, PSNR {:.2} dB on {} pixels; wrote {} and {}",
         art.point_count(),
         m.e_px,
         m.psnr,

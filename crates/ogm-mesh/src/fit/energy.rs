@@ -348,22 +348,27 @@ impl<'a> Energy<'a> {
         (h, g)
     }
 
-    /// `Σ` data cost over patches (in patch order: deterministic), or `None` on a fold.
-    fn data_cost(&self, x: &[f64]) -> Option<f64> {
+    /// The corner data of every patch, computed once per evaluation.
+    fn all_corners(&self, x: &[f64]) -> Vec<([CornerData; 4], [usize; 4])> {
         let n = self.layout.cols * self.layout.rows;
-        let costs: Option<Vec<f64>> = (0..n)
+        (0..n)
             .into_par_iter()
-            .map(|p| {
-                let (q, _) = self.patch_corners(x, p);
-                self.patch_sums(&q, p, false).map(|s| s.cost)
-            })
+            .map(|p| self.patch_corners(x, p))
+            .collect()
+    }
+
+    /// `Σ` data cost over patches (in patch order: deterministic), or `None` on a fold.
+    fn data_cost(&self, corners: &[([CornerData; 4], [usize; 4])]) -> Option<f64> {
+        let costs: Option<Vec<f64>> = corners
+            .par_iter()
+            .enumerate()
+            .map(|(p, (q, _))| self.patch_sums(q, p, false).map(|s| s.cost))
             .collect();
         costs.map(|c| 0.5 * self.data_weight * c.iter().sum::<f64>())
     }
 
     /// The geometry of a stencil tap as `[Lin; 2]` over the unknowns.
-    fn tap_point(&self, x: &[f64], patch: usize, u: f64, v: f64) -> [Vec<(usize, f64)>; 2] {
-        let (q, _) = self.patch_corners(x, patch);
+    fn tap_point(q: &[CornerData; 4], u: f64, v: f64) -> [Vec<(usize, f64)>; 2] {
         let w = PatchWeights::value(u, v);
         let mut out = [Vec::new(), Vec::new()];
         for k in 0..4 {
@@ -382,13 +387,16 @@ impl<'a> Energy<'a> {
     }
 
     /// Smoothness residuals (2 per stencil) as value and sparse gradient.
-    fn smooth_residuals(&self, x: &[f64]) -> Vec<(f64, Vec<(usize, f64)>)> {
+    fn smooth_residuals(
+        &self,
+        corners: &[([CornerData; 4], [usize; 4])],
+    ) -> Vec<(f64, Vec<(usize, f64)>)> {
         self.stencils
             .par_iter()
             .flat_map_iter(|s| {
                 let mut comps = [Vec::new(), Vec::new()];
                 for &(patch, u, v, coef) in &s.taps {
-                    let t = self.tap_point(x, patch, u, v);
+                    let t = Self::tap_point(&corners[patch].0, u, v);
                     for d in 0..2 {
                         comps[d].extend(t[d].iter().map(|&(var, c)| (var, c * coef)));
                     }
@@ -414,8 +422,8 @@ impl<'a> Energy<'a> {
             .collect()
     }
 
-    fn smooth_cost(&self, x: &[f64]) -> f64 {
-        let r = self.smooth_residuals(x);
+    fn smooth_cost(&self, corners: &[([CornerData; 4], [usize; 4])]) -> f64 {
+        let r = self.smooth_residuals(corners);
         0.5 * self.smooth_weight * r.iter().map(|(v, _)| v * v).sum::<f64>()
     }
 
@@ -434,15 +442,33 @@ impl<'a> Energy<'a> {
         (lo, var - self.layout.offset(lo))
     }
 
-    /// Adds `h·a·b` at unknowns `(va, vb)` of `JᵀJ` (upper block storage, column-major).
-    fn add(&self, jtj: &mut BlockSymMatrix, va: usize, vb: usize, v: f64) {
-        let ((ba, la), (bb, lb)) = (self.locate(va), self.locate(vb));
-        if ba > bb || (ba == bb && la > lb) {
-            return; // the symmetric twin is added too; store each pair once
-        }
-        let rows = self.layout.block_size(ba);
-        if let Some(block) = jtj.block_mut(ba, bb) {
-            block[lb * rows + la] += v;
+    /// Adds the dense symmetric matrix `h` (`n × n`, over unknowns `vars`, which come in
+    /// runs of whole point blocks `groups`) scaled by `k` into `JᵀJ` (upper block storage,
+    /// column-major blocks), one block lookup per pair of groups.
+    fn add_dense(
+        &self,
+        jtj: &mut BlockSymMatrix,
+        groups: &[(usize, usize)],
+        h: &[f64],
+        n: usize,
+        k: f64,
+    ) {
+        for &(ba, sa) in groups {
+            for &(bb, sb) in groups {
+                if ba > bb {
+                    continue;
+                }
+                let rows = self.layout.block_size(ba);
+                let cols = self.layout.block_size(bb);
+                let block = jtj
+                    .block_mut(ba, bb)
+                    .expect("the pattern holds every coupled pair");
+                for lb in 0..cols {
+                    for la in 0..rows {
+                        block[lb * rows + la] += k * h[(sa + la) * n + sb + lb];
+                    }
+                }
+            }
         }
     }
 }
@@ -496,7 +522,11 @@ impl Energy<'_> {
             }
         }
         let ss = self.smooth_weight.sqrt();
-        out.extend(self.smooth_residuals(x).iter().map(|(v, _)| v * ss));
+        out.extend(
+            self.smooth_residuals(&self.all_corners(x))
+                .iter()
+                .map(|(v, _)| v * ss),
+        );
         out
     }
 }
@@ -510,7 +540,8 @@ impl NormalProblem for Energy<'_> {
         if !self.layout.border_ordered(x) || x.iter().any(|v| !v.is_finite()) {
             return None;
         }
-        Some(self.data_cost(x)? + self.smooth_cost(x))
+        let corners = self.all_corners(x);
+        Some(self.data_cost(&corners)? + self.smooth_cost(&corners))
     }
 
     fn normal_equations(
@@ -522,14 +553,14 @@ impl NormalProblem for Energy<'_> {
         if !self.layout.border_ordered(x) || x.iter().any(|v| !v.is_finite()) {
             return None;
         }
-        let n = self.layout.cols * self.layout.rows;
         let dw = self.data_weight;
+        let corners = self.all_corners(x);
         // Per patch, in parallel: the local system over the patch's unknowns.
-        let locals: Option<Vec<LocalSystem>> = (0..n)
-            .into_par_iter()
-            .map(|p| {
-                let (q, ids) = self.patch_corners(x, p);
-                let sums = self.patch_sums(&q, p, true)?;
+        let locals: Option<Vec<LocalSystem>> = corners
+            .par_iter()
+            .enumerate()
+            .map(|(p, (q, ids))| {
+                let sums = self.patch_sums(q, p, true)?;
                 let (hq, gq) = Self::q_system(&sums);
                 // Local unknowns: the four corner blocks, concatenated.
                 let vars: Vec<usize> = ids
@@ -577,32 +608,59 @@ impl NormalProblem for Energy<'_> {
             .collect();
         let locals = locals?;
         let mut cost = 0.0;
-        for (vars, h, g, c) in &locals {
+        for ((vars, h, g, c), (_, ids)) in locals.iter().zip(&corners) {
             cost += c;
             let nl = vars.len();
             for a in 0..nl {
                 jtr[vars[a]] += dw * g[a];
-                for b in 0..nl {
-                    let v = h[a * nl + b];
-                    if v != 0.0 {
-                        self.add(jtj, vars[a], vars[b], dw * v);
-                    }
-                }
             }
+            let mut groups = [(0, 0); 4];
+            let mut start = 0;
+            for (k, &id) in ids.iter().enumerate() {
+                groups[k] = (id, start);
+                start += self.layout.block_size(id);
+            }
+            self.add_dense(jtj, &groups, h, nl, dw);
         }
         let mut f = 0.5 * dw * cost;
         // Smoothness.
         let sw = self.smooth_weight;
         if sw > 0.0 {
-            let res = self.smooth_residuals(x);
+            let res = self.smooth_residuals(&corners);
+            let mut h = Vec::new();
             for (value, grad) in &res {
                 f += 0.5 * sw * value * value;
-                for &(a, ca) in grad {
-                    jtr[a] += sw * ca * value;
-                    for &(b, cb) in grad {
-                        self.add(jtj, a, b, sw * ca * cb);
+                // Expand the gradient to whole point blocks (it is sorted by unknown).
+                let mut groups: Vec<(usize, usize)> = Vec::new();
+                let mut vars: Vec<usize> = Vec::new();
+                for &(a, _) in grad {
+                    let (b, _) = self.locate(a);
+                    if groups.last().is_none_or(|g| g.0 != b) {
+                        groups.push((b, vars.len()));
+                        vars.extend(
+                            self.layout.offset(b)
+                                ..self.layout.offset(b) + self.layout.block_size(b),
+                        );
                     }
                 }
+                let n = vars.len();
+                let mut dense = vec![0.0; n];
+                for &(a, ca) in grad {
+                    let (b, l) = self.locate(a);
+                    let g = groups.iter().find(|g| g.0 == b).expect("grouped above");
+                    dense[g.1 + l] = ca;
+                    jtr[a] += sw * ca * value;
+                }
+                h.clear();
+                h.resize(n * n, 0.0);
+                for i in 0..n {
+                    if dense[i] != 0.0 {
+                        for j in 0..n {
+                            h[i * n + j] = dense[i] * dense[j];
+                        }
+                    }
+                }
+                self.add_dense(jtj, &groups, &h, n, sw);
             }
         }
         Some(f)

@@ -1,0 +1,129 @@
+//! The `ogm` command end to end: outputs, summary line, exit codes, no half-written files.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn ogm(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ogm"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("ogm runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A failure: exit status 2 and exactly one line on stderr, starting `error: `.
+fn assert_clean_failure(o: &Output) {
+    assert_eq!(o.status.code(), Some(2), "stderr: {}", stderr(o));
+    let err = stderr(o);
+    assert_eq!(err.lines().count(), 1, "one line: {err:?}");
+    assert!(err.starts_with("error: "), "{err:?}");
+    assert!(!err.contains("panicked"), "{err:?}");
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn vectorize_without_arguments_uses_the_bundled_sample() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = ogm(dir.path(), &["vectorize"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(out.lines().count(), 1, "one summary line: {out:?}");
+    assert!(out.starts_with("coffee: 10x10 mesh (121 points)"), "{out}");
+    assert!(out.contains("E_px") && out.contains("PSNR"), "{out}");
+    assert_eq!(files_in(dir.path()), ["coffee.ogm.json", "coffee.ogm.png"]);
+    let art = ogm_io::read_json(dir.path().join("coffee.ogm.json")).unwrap();
+    assert_eq!((art.width, art.height, art.meshes.len()), (600, 400, 1));
+    let png = ogm_raster::Image::load(dir.path().join("coffee.ogm.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (600, 400));
+}
+
+#[test]
+fn vectorize_and_render_named_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("in.png");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/coffee.png"),
+        &src,
+    )
+    .unwrap();
+    let o = ogm(
+        dir.path(),
+        &[
+            "vectorize",
+            "in.png",
+            "--grid",
+            "4x3",
+            "-o",
+            "m.ogm.json",
+            "--png",
+            "r.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let art = ogm_io::read_json(dir.path().join("m.ogm.json")).unwrap();
+    assert_eq!((art.meshes[0].cols(), art.meshes[0].rows()), (4, 3));
+    let o = ogm(
+        dir.path(),
+        &["render", "m.ogm.json", "-o", "x2.png", "--scale", "2"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = ogm_raster::Image::load(dir.path().join("x2.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (1200, 800));
+    let o = ogm(
+        dir.path(),
+        &["render", "m.ogm.json", "-o", "s.png", "--size", "300x100"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = ogm_raster::Image::load(dir.path().join("s.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (300, 100));
+}
+
+#[test]
+fn bad_input_fails_cleanly_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("broken.png"), b"not a png").unwrap();
+    std::fs::write(
+        dir.path().join("bad.ogm.json"),
+        br#"{"format":"ogm","version":7}"#,
+    )
+    .unwrap();
+    std::fs::copy(
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/golden/fold-x2.png"
+        ),
+        dir.path().join("small.png"),
+    )
+    .unwrap();
+    let before = files_in(dir.path());
+    for args in [
+        &["vectorize", "missing.png"][..],
+        &["vectorize", "broken.png"],
+        &["vectorize", "--grid", "0x3"],
+        &["vectorize", "--grid", "ten"],
+        &["vectorize", "--mask", "small.png"],
+        &["vectorize", "small.png", "-o", "small.png"],
+        &["render", "bad.ogm.json", "-o", "out.png"],
+        &["render", "missing.ogm.json", "-o", "out.png"],
+        &["render", "bad.ogm.json", "-o", "out.png", "--scale", "-1"],
+        &["frobnicate"],
+    ] {
+        let o = ogm(dir.path(), args);
+        assert_clean_failure(&o);
+        assert_eq!(files_in(dir.path()), before, "{args:?} left files behind");
+    }
+    let o = ogm(dir.path(), &["render", "bad.ogm.json", "-o", "out.png"]);
+    assert!(stderr(&o).contains("version"), "{}", stderr(&o));
+}
