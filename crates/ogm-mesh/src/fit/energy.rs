@@ -21,7 +21,8 @@
 //! they would leave the mesh. `F_smooth = ½·λ·(1/N_s)·Σ|r_s/D|²` with `D` the image diagonal
 //! in pixels, so `λ` means the same at every level and image size.
 //!
-//! **Folds.** A point where `det[∂m/∂u ∂m/∂v] ≤ 0` at any data sample, or whose border
+//! **Folds.** A point where `det[∂m/∂u ∂m/∂v] ≤ 0` anywhere on a fixed 13×13 grid of a patch
+//! (the same at every level, so what a coarse level accepts the next accepts too), or whose border
 //! parameters are out of order, is inadmissible (`None`): the solver rejects the step.
 
 use glam::DVec2;
@@ -33,6 +34,10 @@ use super::field::Field;
 use super::layout::{CornerData, Layout};
 use super::lin::Lin;
 use crate::GradientMesh;
+
+/// Intervals of the fixed grid (per patch side, corners included) on which the fold guard
+/// checks `det[∂m/∂u ∂m/∂v] > 0`.
+const FOLD_GRID: usize = 12;
 
 /// One smoothness residual: `Σ coef·m(patch, u, v)` over three parameter points.
 #[derive(Clone, Copy, Debug)]
@@ -246,26 +251,36 @@ impl<'a> Energy<'a> {
             }
             w
         };
-        for a in 0..n {
-            for b in 0..n {
-                let (u, v) = ((a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64);
-                let w = weights(&PatchWeights::value(u, v));
+        // The fold guard, on a grid that is the same at every level (so a mesh admissible
+        // at a coarse level stays admissible at the next).
+        for a in 0..=FOLD_GRID {
+            for b in 0..=FOLD_GRID {
+                let (u, v) = (a as f64 / FOLD_GRID as f64, b as f64 / FOLD_GRID as f64);
                 let (wu, wv) = (
                     weights(&PatchWeights::deriv_u(u, v)),
                     weights(&PatchWeights::deriv_v(u, v)),
                 );
-                let (mut m, mut mu, mut mv) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
-                let mut f = [0.0f64; 3];
+                let (mut mu, mut mv) = (DVec2::ZERO, DVec2::ZERO);
                 for i in 0..12 {
-                    m += geo[i] * w[i];
                     mu += geo[i] * wu[i];
                     mv += geo[i] * wv[i];
-                    for ch in 0..3 {
-                        f[ch] += col[i][ch] * w[i];
-                    }
                 }
                 if mu.perp_dot(mv).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
                     return None;
+                }
+            }
+        }
+        for a in 0..n {
+            for b in 0..n {
+                let (u, v) = ((a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64);
+                let w = weights(&PatchWeights::value(u, v));
+                let mut m = DVec2::ZERO;
+                let mut f = [0.0f64; 3];
+                for i in 0..12 {
+                    m += geo[i] * w[i];
+                    for ch in 0..3 {
+                        f[ch] += col[i][ch] * w[i];
+                    }
                 }
                 let (val, gx, gy) = self.image.sample(m);
                 let r = [val.x - f[0], val.y - f[1], val.z - f[2]];
@@ -346,6 +361,34 @@ impl<'a> Energy<'a> {
             }
         }
         (h, g)
+    }
+
+    /// Why `x` is not admissible, if it is not: for a clear error on a bad starting mesh.
+    pub(crate) fn diagnose(&self, x: &[f64]) -> Result<(), String> {
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(format!("unknown {i} is not finite"));
+        }
+        if !self.layout.border_ordered(x) {
+            return Err("border points are out of order along a side".into());
+        }
+        let corners = self.all_corners(x);
+        for (p, (q, _)) in corners.iter().enumerate() {
+            match self.patch_sums(q, p, false) {
+                None => {
+                    let cols = self.layout.cols;
+                    return Err(format!(
+                        "patch ({}, {}) folds (its Jacobian is not positive)",
+                        p % cols,
+                        p / cols
+                    ));
+                }
+                Some(s) if !s.cost.is_finite() => {
+                    return Err(format!("patch {p} has a non-finite error"))
+                }
+                Some(_) => {}
+            }
+        }
+        Ok(())
     }
 
     /// The corner data of every patch, computed once per evaluation.
@@ -627,40 +670,35 @@ impl NormalProblem for Energy<'_> {
         let sw = self.smooth_weight;
         if sw > 0.0 {
             let res = self.smooth_residuals(&corners);
-            let mut h = Vec::new();
             for (value, grad) in &res {
                 f += 0.5 * sw * value * value;
-                // Expand the gradient to whole point blocks (it is sorted by unknown).
-                let mut groups: Vec<(usize, usize)> = Vec::new();
-                let mut vars: Vec<usize> = Vec::new();
-                for &(a, _) in grad {
-                    let (b, _) = self.locate(a);
-                    if groups.last().is_none_or(|g| g.0 != b) {
-                        groups.push((b, vars.len()));
-                        vars.extend(
-                            self.layout.offset(b)
-                                ..self.layout.offset(b) + self.layout.block_size(b),
-                        );
+                // The gradient is sorted by unknown, so by point block: one block lookup
+                // per pair of blocks, then only the non-zero products.
+                let mut groups: Vec<(usize, Vec<(usize, f64)>)> = Vec::new();
+                for &(a, ca) in grad {
+                    jtr[a] += sw * ca * value;
+                    let (blk, l) = self.locate(a);
+                    match groups.last_mut() {
+                        Some(g) if g.0 == blk => g.1.push((l, ca)),
+                        _ => groups.push((blk, vec![(l, ca)])),
                     }
                 }
-                let n = vars.len();
-                let mut dense = vec![0.0; n];
-                for &(a, ca) in grad {
-                    let (b, l) = self.locate(a);
-                    let g = groups.iter().find(|g| g.0 == b).expect("grouped above");
-                    dense[g.1 + l] = ca;
-                    jtr[a] += sw * ca * value;
-                }
-                h.clear();
-                h.resize(n * n, 0.0);
-                for i in 0..n {
-                    if dense[i] != 0.0 {
-                        for j in 0..n {
-                            h[i * n + j] = dense[i] * dense[j];
+                for (ga, ea) in &groups {
+                    for (gb, eb) in &groups {
+                        if ga > gb {
+                            continue;
+                        }
+                        let rows = self.layout.block_size(*ga);
+                        let block = jtj
+                            .block_mut(*ga, *gb)
+                            .expect("the pattern holds every coupled pair");
+                        for &(lb, cb) in eb {
+                            for &(la, ca) in ea {
+                                block[lb * rows + la] += sw * ca * cb;
+                            }
                         }
                     }
                 }
-                self.add_dense(jtj, &groups, &h, n, sw);
             }
         }
         Some(f)

@@ -134,6 +134,9 @@ pub fn fit(
             opts.lambda,
             diagonal,
         );
+        energy.diagnose(&x).map_err(|why| {
+            MeshError::Grid(format!("cannot fit this mesh at level {level}: {why}"))
+        })?;
         let solver = LevenbergMarquardt::new(Options {
             max_iterations: opts.iterations,
             ..Options::default()
