@@ -4,6 +4,8 @@
 //! `fixtures/synthetic/synth_a.png` is a 4×4-patch mesh (`synth_a.scene.json`: bicubic
 //! Bézier patches, bilinear colours, PDF type-7 conventions) rendered at 512×512 on white.
 
+#![allow(clippy::print_stderr)] // the tests print the figures they assert on
+
 use std::ops::ControlFlow;
 
 use glam::DVec3;
