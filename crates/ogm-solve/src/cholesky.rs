@@ -12,6 +12,7 @@ use faer::sparse::linalg::SymbolicSupernodalParams;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par};
 
+use crate::multifrontal::Multifrontal;
 use crate::ordering::{block_ordering, BlockGraph};
 use crate::{BlockPattern, BlockSymMatrix, SolveError};
 
@@ -22,10 +23,12 @@ use crate::{BlockPattern, BlockSymMatrix, SolveError};
 /// dissection by the predicted flop count), expanded to the unknowns with each
 /// block kept consecutive; the lower triangle of the permuted matrix `PAPᵀ` as a
 /// scalar CSC with a map from the block storage; faer's supernodal symbolic
-/// factorisation (elimination tree, supernodes). Each [`factor`](Self::factor) then
-/// gathers the values through the map, adds the shift on the diagonal and runs faer's
-/// left-looking supernodal numeric factorisation (George & Liu 1981; Ng & Peyton
-/// 1993), with all memory allocated once.
+/// factorisation (elimination tree, relaxed supernodes). Each
+/// [`factor`](Self::factor) then gathers the values through the map straight into
+/// the factor's storage, adds the shift on the diagonal and runs a multifrontal
+/// numeric factorisation on faer's dense kernels (Duff & Reid 1983; Liu 1992), with
+/// all memory allocated once; faer's left-looking supernodal factorisation (Ng &
+/// Peyton 1993) is the fallback should the supernodes not be postordered.
 pub struct SparseCholesky {
     n: usize,
     /// Scalar permutation: `perm[new] = old`.
@@ -39,6 +42,10 @@ pub struct SparseCholesky {
     diag_pos: Vec<usize>,
     num_values: usize,
     symbolic: SymbolicSupernodalCholesky<usize>,
+    /// Multifrontal plan (`None`: faer's left-looking factorisation).
+    multifrontal: Option<Multifrontal>,
+    /// For each CSC entry, its index in `l_values`.
+    l_dest: Vec<usize>,
     l_values: Vec<f64>,
     /// Permuted right-hand side.
     work: Vec<f64>,
@@ -68,6 +75,15 @@ impl SparseCholesky {
     /// numeric factorisation and solves: `1` is sequential (bit-for-bit reproducible),
     /// `0` uses rayon's global pool, `t > 1` uses `t` threads.
     pub fn new(pattern: &BlockPattern, threads: usize) -> Result<Self, SolveError> {
+        Self::with_method(pattern, threads, true)
+    }
+
+    /// [`new`](Self::new), with faer's left-looking factorisation if not `multifrontal`.
+    fn with_method(
+        pattern: &BlockPattern,
+        threads: usize,
+        multifrontal: bool,
+    ) -> Result<Self, SolveError> {
         let n = pattern.dim();
         let nb = pattern.num_blocks();
         let block_perm = block_ordering(&BlockGraph::new(pattern))?;
@@ -159,12 +175,17 @@ impl SparseCholesky {
             1 => Par::Seq,
             t => Par::rayon(t),
         };
+        let multifrontal = Multifrontal::new(&symbolic).filter(|_| multifrontal);
+        let l_dest = l_positions(&symbolic, &col_ptr, &row_idx);
         let req = StackReq::any_of(&[
-            factorize_supernodal_numeric_llt_scratch::<usize, f64>(
-                &symbolic,
-                par,
-                Default::default(),
-            ),
+            match &multifrontal {
+                Some(mf) => mf.scratch(par),
+                None => factorize_supernodal_numeric_llt_scratch::<usize, f64>(
+                    &symbolic,
+                    par,
+                    Default::default(),
+                ),
+            },
             symbolic.solve_in_place_scratch::<f64>(1, par),
         ]);
         let mem = MemBuffer::try_new(req).map_err(symbolic_error)?;
@@ -178,6 +199,8 @@ impl SparseCholesky {
             diag_pos,
             num_values: pattern.num_values(),
             symbolic,
+            multifrontal,
+            l_dest,
             l_values,
             work: vec![0.0; n],
             mem,
@@ -214,6 +237,39 @@ impl SparseCholesky {
         }
         self.factored = false;
         let vals = a.values();
+        if let Some(mf) = &mut self.multifrontal {
+            let (begin, end) = (
+                self.symbolic.supernode_begin(),
+                self.symbolic.supernode_end(),
+            );
+            let val_ptr = self.symbolic.col_ptr_for_val();
+            let col_ptr = self.lower.col_ptr();
+            let (l_dest, gather, perm) = (&self.l_dest, &self.gather, &self.perm);
+            let assemble = |s: usize, panel: &mut [f64]| {
+                let base = val_ptr[s];
+                let range = col_ptr[begin[s]]..col_ptr[end[s]];
+                for (&d, &src) in l_dest[range.clone()].iter().zip(&gather[range]) {
+                    panel[d - base] = vals[src];
+                }
+                let rows = panel.len() / (end[s] - begin[s]);
+                for j in begin[s]..end[s] {
+                    let t = j - begin[s];
+                    panel[t + t * rows] += shift[perm[j]];
+                }
+            };
+            return match mf.factor(
+                &mut self.l_values,
+                assemble,
+                self.par,
+                MemStack::new(&mut self.mem),
+            ) {
+                Ok(()) => {
+                    self.factored = true;
+                    Ok(())
+                }
+                Err(pivot) => Err(SolveError::NotPositiveDefinite { pivot }),
+            };
+        }
         for (dst, &src) in self.csc_val.iter_mut().zip(&self.gather) {
             *dst = vals[src];
         }
@@ -265,6 +321,37 @@ impl SparseCholesky {
     }
 }
 
+/// Index in the supernodal value array of each lower-CSC entry (`col_ptr`, `row_idx`
+/// of the permuted matrix).
+fn l_positions(
+    symbolic: &SymbolicSupernodalCholesky<usize>,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+) -> Vec<usize> {
+    let (begin, end) = (symbolic.supernode_begin(), symbolic.supernode_end());
+    let mut dest = vec![0; row_idx.len()];
+    for s in 0..symbolic.n_supernodes() {
+        let pat = symbolic.supernode(s).pattern();
+        let nc = end[s] - begin[s];
+        let rows = nc + pat.len();
+        let val = symbolic.col_ptr_for_val()[s];
+        for j in begin[s]..end[s] {
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                let i = row_idx[p];
+                let local = if i < end[s] {
+                    i - begin[s]
+                } else {
+                    nc + pat
+                        .binary_search(&i)
+                        .unwrap_or_else(|_| unreachable!("A's pattern is inside L's"))
+                };
+                dest[p] = val + local + (j - begin[s]) * rows;
+            }
+        }
+    }
+    dest
+}
+
 /// Pattern of the transpose of an `n × n` CSC pattern (rows come out sorted).
 fn transpose_pattern(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> (Vec<usize>, Vec<usize>) {
     let mut count = vec![0usize; n + 1];
@@ -283,4 +370,81 @@ fn transpose_pattern(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> (Vec<usi
         }
     }
     (count, idx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 9-point block stencil on `k × k` blocks of `s`, SPD by diagonal dominance.
+    fn king_system(k: usize, s: usize) -> BlockSymMatrix {
+        let mut pairs = Vec::new();
+        for y in 0..k {
+            for x in 0..k {
+                let v = x + k * y;
+                if x + 1 < k {
+                    pairs.push((v, v + 1));
+                }
+                if y + 1 < k {
+                    pairs.extend([(v, v + k)]);
+                    if x + 1 < k {
+                        pairs.push((v, v + k + 1));
+                    }
+                    if x > 0 {
+                        pairs.push((v, v + k - 1));
+                    }
+                }
+            }
+        }
+        let p = BlockPattern::new(&vec![s; k * k], pairs).unwrap();
+        let mut a = BlockSymMatrix::zeros(p.clone());
+        let mut seed = 1u64;
+        for b in 0..p.num_stored_blocks() {
+            let (bi, bj) = p.block_coords(b);
+            for (e, v) in a.values_mut()[p.value_range(b)].iter_mut().enumerate() {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                *v = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                if bi == bj && e % s == e / s {
+                    *v = (9 * s) as f64;
+                }
+            }
+        }
+        a
+    }
+
+    #[test]
+    fn multifrontal_matches_left_looking_and_detects_indefinite() {
+        let a = king_system(9, 4);
+        let p = a.pattern().clone();
+        let n = p.dim();
+        let shift: Vec<f64> = (0..n).map(|i| 0.01 * (i % 5) as f64).collect();
+        let rhs: Vec<f64> = (0..n).map(|i| ((i * 7) % 11) as f64 - 5.0).collect();
+        let mut mf = SparseCholesky::new(&p, 1).unwrap();
+        assert!(mf.multifrontal.is_some());
+        let mut ll = SparseCholesky::with_method(&p, 1, false).unwrap();
+        assert!(ll.multifrontal.is_none());
+        let (mut x1, mut x2) = (rhs.clone(), rhs.clone());
+        mf.factor(&a, &shift).unwrap();
+        mf.solve_in_place(&mut x1).unwrap();
+        ll.factor(&a, &shift).unwrap();
+        ll.solve_in_place(&mut x2).unwrap();
+        let mut ax = vec![0.0; n];
+        a.mul_vec(&x1, &mut ax).unwrap();
+        for i in 0..n {
+            assert!((x1[i] - x2[i]).abs() < 1e-13, "{i}: {} vs {}", x1[i], x2[i]);
+            assert!(
+                (ax[i] + shift[i] * x1[i] - rhs[i]).abs() < 1e-11,
+                "residual {i}"
+            );
+        }
+        // A negative shift large enough to break positive definiteness.
+        let bad = vec![-100.0; n];
+        assert!(matches!(
+            mf.factor(&a, &bad),
+            Err(SolveError::NotPositiveDefinite { .. })
+        ));
+        assert!(mf.solve_in_place(&mut x1).is_err());
+    }
 }

@@ -53,6 +53,7 @@ mod dense;
 mod error;
 mod lm;
 mod matrix;
+mod multifrontal;
 mod options;
 mod ordering;
 mod pattern;

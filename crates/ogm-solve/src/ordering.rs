@@ -84,23 +84,34 @@ impl BlockGraph {
 }
 
 /// The cheaper of approximate minimum degree and nested dissection on the block
-/// graph, judged by [`factor_cost`]; returns `perm` with `perm[new] = old`.
+/// graph, judged by [`factor_cost`], then postordered (children before parents,
+/// subtrees contiguous; same fill); returns `perm` with `perm[new] = old`.
 pub(crate) fn block_ordering(g: &BlockGraph) -> Result<Vec<usize>, SolveError> {
     let amd = amd_order(g)?;
     let nd = nested_dissection(g);
-    Ok(if factor_cost(g, &nd) < factor_cost(g, &amd) {
-        nd
+    let (amd_parent, amd_cost) = block_elimination(g, &amd);
+    let (nd_parent, nd_cost) = block_elimination(g, &nd);
+    Ok(if nd_cost < amd_cost {
+        postorder(&nd, &nd_parent)
     } else {
-        amd
+        postorder(&amd, &amd_parent)
     })
 }
 
 /// Multiply–add count of the scalar Cholesky factorisation under the block order
-/// `perm` (`perm[new] = old`), from the block elimination:
-/// `Σ_cols c(c+1)/2` with `c` the below-diagonal count of each scalar column
-/// (George & Liu 1981, §2.2). Block column structures come from the elimination tree:
-/// `struct(L_j) = adj⁺(j) ∪ ⋃_{children c} struct(L_c) \ {j}`.
+/// `perm` (`perm[new] = old`); see [`block_elimination`].
+#[cfg(test)]
 pub(crate) fn factor_cost(g: &BlockGraph, perm: &[usize]) -> f64 {
+    block_elimination(g, perm).1
+}
+
+/// Block elimination tree (`parent[j]` in the new numbering, `usize::MAX` for a root)
+/// and the multiply–add count of the scalar Cholesky factorisation under the block
+/// order `perm` (`perm[new] = old`): `Σ_cols c(c+1)/2` with `c` the below-diagonal
+/// count of each scalar column (George & Liu 1981, §2.2). Block column structures
+/// come from the elimination tree:
+/// `struct(L_j) = adj⁺(j) ∪ ⋃_{children c} struct(L_c) \ {j}`.
+fn block_elimination(g: &BlockGraph, perm: &[usize]) -> (Vec<usize>, f64) {
     let n = g.len();
     let mut inv = vec![0; n];
     for (new, &old) in perm.iter().enumerate() {
@@ -108,6 +119,7 @@ pub(crate) fn factor_cost(g: &BlockGraph, perm: &[usize]) -> f64 {
     }
     let mut structs: Vec<Vec<usize>> = vec![Vec::new(); n];
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let mut parent = vec![usize::MAX; n];
     let mut mark = vec![usize::MAX; n];
     let mut cost = 0.0;
     for j in 0..n {
@@ -136,10 +148,40 @@ pub(crate) fn factor_cost(g: &BlockGraph, perm: &[usize]) -> f64 {
         }
         if let Some(&p) = s.iter().min() {
             children[p].push(j);
+            parent[j] = p;
         }
         structs[j] = s;
     }
-    cost
+    (parent, cost)
+}
+
+/// Renumbers `perm` in a depth-first postorder of its elimination forest `parent`
+/// (children and roots visited in increasing order).
+fn postorder(perm: &[usize], parent: &[usize]) -> Vec<usize> {
+    let n = perm.len();
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let mut roots = Vec::new();
+    for j in 0..n {
+        match parent[j] {
+            usize::MAX => roots.push(j),
+            p => children[p].push(j),
+        }
+    }
+    let mut out = Vec::with_capacity(n);
+    let mut stack: Vec<(usize, usize)> = Vec::new();
+    for &r in &roots {
+        stack.push((r, 0));
+        while let Some(&mut (v, ref mut next)) = stack.last_mut() {
+            if let Some(&c) = children[v].get(*next) {
+                *next += 1;
+                stack.push((c, 0));
+            } else {
+                out.push(perm[v]);
+                stack.pop();
+            }
+        }
+    }
+    out
 }
 
 /// Approximate minimum degree (Amestoy, Davis & Duff 1996; faer's implementation) on
@@ -417,6 +459,8 @@ mod tests {
     #[test]
     fn orderings_are_permutations_and_beat_natural_order() {
         let g = BlockGraph::new(&king(21, 3));
+        let best = block_ordering(&g).unwrap();
+        assert!(is_permutation(&best));
         let natural: Vec<usize> = (0..g.len()).collect();
         let amd = amd_order(&g).unwrap();
         let nd = nested_dissection(&g);
@@ -427,6 +471,8 @@ mod tests {
             factor_cost(&g, &nd),
         );
         assert!(ca < cn && cd < cn, "natural {cn}, amd {ca}, nd {cd}");
+        // Postordering keeps the fill.
+        assert_eq!(factor_cost(&g, &best), ca.min(cd));
     }
 
     #[test]
