@@ -113,9 +113,15 @@ impl SparseCholesky {
             list.sort_unstable_by_key(|&(i, _)| block_inv[i]);
         }
         // Lower CSC of PAPᵀ, block column by block column in the new order.
+        // Entries of the lower triangle: off-diagonal blocks whole, diagonal blocks
+        // as triangles.
+        let nnz = pattern.num_values()
+            - (0..nb)
+                .map(|b| pattern.block_size(b) * (pattern.block_size(b) - 1) / 2)
+                .sum::<usize>();
         let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut row_idx = Vec::new();
-        let mut gather = Vec::new();
+        let mut row_idx = Vec::with_capacity(nnz);
+        let mut gather = Vec::with_capacity(nnz);
         let mut diag_pos = vec![0; n];
         col_ptr.push(0);
         for &j in &block_perm {
@@ -145,6 +151,7 @@ impl SparseCholesky {
                 col_ptr.push(row_idx.len());
             }
         }
+        debug_assert_eq!(row_idx.len(), nnz);
         // faer's symbolic analysis reads the upper triangle: the transpose.
         let (up_ptr, up_idx) = transpose_pattern(n, &col_ptr, &row_idx);
         let upper = SymbolicSparseColMatRef::new_checked(n, n, &up_ptr, None, &up_idx);
