@@ -1,1 +1,35 @@
-fn main() {}
+//! Project chores: `cargo xtask golden [--bless]` (golden-image regression) and
+//! `cargo xtask fixtures` (rewrite the sample mesh fixtures), `cargo xtask fit-report`
+//! (the fit's quality and speed table over sample photos).
+
+mod golden;
+mod report;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The workspace root (xtask lives one level below it).
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask sits in the workspace")
+        .to_path_buf()
+}
+
+#[allow(clippy::print_stderr)]
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("golden") => golden::run(&root(), args[1..].iter().any(|a| a == "--bless")),
+        Some("fixtures") => golden::write_fixtures(&root()),
+        Some("fit-report") => report::run(&PathBuf::from(args.get(1).map_or("../shared/images", String::as_str))),
+        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR]".to_string()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

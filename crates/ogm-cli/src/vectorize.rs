@@ -126,7 +126,20 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         ..FitOptions::default()
     };
     let mut iterations = 0usize;
-    let (fitted, _) = fit::fit(&initial, &image, None, &opts, |_| {
+    // Object pixels at the border mix with the background: fit (and take point colours
+    // from) the foreground estimate there, as the paper does with coherent matting.
+    let target = match &object {
+        Some(m) => {
+            ogm_raster::foreground_colors(
+                &image.to_rgb(),
+                m,
+                &ogm_raster::ForegroundOptions::default(),
+            )?
+            .0
+        }
+        None => image.to_rgb(),
+    };
+    let (fitted, _) = fit::fit(&initial, &target, None, &opts, |_| {
         iterations += 1;
         ControlFlow::Continue(())
     })?;

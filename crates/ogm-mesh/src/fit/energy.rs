@@ -56,6 +56,10 @@ pub(crate) struct Energy<'a> {
     /// Samples per patch side, per patch.
     samples: Vec<usize>,
     stencils: Vec<Stencil>,
+    /// The smoothness energy as a constant quadratic form in the corner geometry of
+    /// patch pairs: `(a, b, S_ab)` with `a ≤ b`, `S_ab = Σ_stencils W_a W_bᵀ` (12×12, the
+    /// same for x and y).
+    smooth_pairs: Vec<(usize, usize, [[f64; 12]; 12])>,
     data_weight: f64,
     smooth_weight: f64,
     pattern: BlockPattern,
@@ -190,6 +194,41 @@ impl<'a> Energy<'a> {
             }
         }
         let pattern = BlockPattern::new(&layout.block_sizes(), pairs).expect("valid blocks");
+        let mut forms: std::collections::BTreeMap<(usize, usize), [[f64; 12]; 12]> =
+            Default::default();
+        for st in &stencils {
+            // W per patch: the stencil's residual is Σ_patch W_patch · q_geo(patch).
+            let mut ws: Vec<(usize, [f64; 12])> = Vec::new();
+            for &(patch, u, v, coef) in &st.taps {
+                let pw = PatchWeights::value(u, v);
+                let w = match ws.iter_mut().find(|e| e.0 == patch) {
+                    Some(e) => &mut e.1,
+                    None => {
+                        ws.push((patch, [0.0; 12]));
+                        &mut ws.last_mut().unwrap().1
+                    }
+                };
+                for k in 0..4 {
+                    w[3 * k] += coef * pw.p[k];
+                    w[3 * k + 1] += coef * pw.du[k];
+                    w[3 * k + 2] += coef * pw.dv[k];
+                }
+            }
+            for (pa, wa) in &ws {
+                for (pb, wb) in &ws {
+                    if pa > pb {
+                        continue;
+                    }
+                    let m = forms.entry((*pa, *pb)).or_insert([[0.0; 12]; 12]);
+                    for i in 0..12 {
+                        for j in 0..12 {
+                            m[i][j] += wa[i] * wb[j];
+                        }
+                    }
+                }
+            }
+        }
+        let smooth_pairs = forms.into_iter().map(|((a, b), m)| (a, b, m)).collect();
         Self {
             layout,
             boundary,
@@ -197,6 +236,7 @@ impl<'a> Energy<'a> {
             colors,
             samples,
             stencils,
+            smooth_pairs,
             data_weight: 1.0 / n_data as f64,
             smooth_weight,
             pattern,
@@ -411,6 +451,7 @@ impl<'a> Energy<'a> {
     }
 
     /// The geometry of a stencil tap as `[Lin; 2]` over the unknowns.
+    #[cfg(test)]
     fn tap_point(q: &[CornerData; 4], u: f64, v: f64) -> [Vec<(usize, f64)>; 2] {
         let w = PatchWeights::value(u, v);
         let mut out = [Vec::new(), Vec::new()];
@@ -430,6 +471,7 @@ impl<'a> Energy<'a> {
     }
 
     /// Smoothness residuals (2 per stencil) as value and sparse gradient.
+    #[cfg(test)]
     fn smooth_residuals(
         &self,
         corners: &[([CornerData; 4], [usize; 4])],
@@ -465,9 +507,23 @@ impl<'a> Energy<'a> {
             .collect()
     }
 
+    /// `F_smooth = ½·w_s·(Σ_a q_aᵀS_aa q_a + 2Σ_{a<b} q_aᵀS_ab q_b)` per coordinate.
     fn smooth_cost(&self, corners: &[([CornerData; 4], [usize; 4])]) -> f64 {
-        let r = self.smooth_residuals(corners);
-        0.5 * self.smooth_weight * r.iter().map(|(v, _)| v * v).sum::<f64>()
+        let geo = |p: usize, i: usize, d: usize| corners[p].0[i / 3][2 * (i % 3) + d].value;
+        let mut total = 0.0;
+        for (a, b, m) in &self.smooth_pairs {
+            let mut e = 0.0;
+            for d in 0..2 {
+                for i in 0..12 {
+                    let qa = geo(*a, i, d);
+                    for j in 0..12 {
+                        e += qa * m[i][j] * geo(*b, j, d);
+                    }
+                }
+            }
+            total += if a == b { e } else { 2.0 * e };
+        }
+        0.5 * self.smooth_weight * total
     }
 
     /// Unknown index → (point block, index inside the block).
@@ -669,36 +725,63 @@ impl NormalProblem for Energy<'_> {
         // Smoothness.
         let sw = self.smooth_weight;
         if sw > 0.0 {
-            let res = self.smooth_residuals(&corners);
-            for (value, grad) in &res {
-                f += 0.5 * sw * value * value;
-                // The gradient is sorted by unknown, so by point block: one block lookup
-                // per pair of blocks, then only the non-zero products.
-                let mut groups: Vec<(usize, Vec<(usize, f64)>)> = Vec::new();
-                for &(a, ca) in grad {
-                    jtr[a] += sw * ca * value;
-                    let (blk, l) = self.locate(a);
-                    match groups.last_mut() {
-                        Some(g) if g.0 == blk => g.1.push((l, ca)),
-                        _ => groups.push((blk, vec![(l, ca)])),
+            f += self.smooth_cost(&corners);
+            let geo = |p: usize, i: usize, d: usize| corners[p].0[i / 3][2 * (i % 3) + d];
+            for (pa, pb, m) in &self.smooth_pairs {
+                // Local unknowns: the union of both patches' point blocks.
+                let mut groups: Vec<(usize, usize)> = Vec::new();
+                let mut n = 0;
+                for &id in corners[*pa].1.iter().chain(&corners[*pb].1) {
+                    if !groups.iter().any(|g| g.0 == id) {
+                        groups.push((id, n));
+                        n += self.layout.block_size(id);
                     }
                 }
-                for (ga, ea) in &groups {
-                    for (gb, eb) in &groups {
-                        if ga > gb {
-                            continue;
+                let local = |var: usize| {
+                    let (blk, l) = self.locate(var);
+                    groups
+                        .iter()
+                        .find(|g| g.0 == blk)
+                        .expect("a corner's unknowns")
+                        .1
+                        + l
+                };
+                let mut h = vec![0.0; n * n];
+                for d in 0..2 {
+                    for i in 0..12 {
+                        let la = geo(*pa, i, d);
+                        // Gradient: S_ab q_b on a's side, S_abᵀ q_a on b's side.
+                        let sq: f64 = (0..12).map(|j| m[i][j] * geo(*pb, j, d).value).sum();
+                        for (va, ca) in la.terms() {
+                            jtr[va] += sw * ca * sq;
                         }
-                        let rows = self.layout.block_size(*ga);
-                        let block = jtj
-                            .block_mut(*ga, *gb)
-                            .expect("the pattern holds every coupled pair");
-                        for &(lb, cb) in eb {
-                            for &(la, ca) in ea {
-                                block[lb * rows + la] += sw * ca * cb;
+                        if pa != pb {
+                            let lb = geo(*pb, i, d);
+                            let sq: f64 = (0..12).map(|j| m[j][i] * geo(*pa, j, d).value).sum();
+                            for (vb, cb) in lb.terms() {
+                                jtr[vb] += sw * cb * sq;
+                            }
+                        }
+                        for j in 0..12 {
+                            if m[i][j] == 0.0 {
+                                continue;
+                            }
+                            let lb = geo(*pb, j, d);
+                            for (va, ca) in la.terms() {
+                                let ia = local(va);
+                                for (vb, cb) in lb.terms() {
+                                    let ib = local(vb);
+                                    let v = m[i][j] * ca * cb;
+                                    h[ia * n + ib] += v;
+                                    if pa != pb {
+                                        h[ib * n + ia] += v;
+                                    }
+                                }
                             }
                         }
                     }
                 }
+                self.add_dense(jtj, &groups, &h, n, sw);
             }
         }
         Some(f)

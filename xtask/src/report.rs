@@ -1,0 +1,178 @@
+//! `cargo xtask fit-report [IMAGES_DIR]`: the fit's quality and speed table over sample
+//! photos (issue 6). For every photo with a mask (`photos/X.png` + `masks/X_mask.png`) and
+//! every crop (`crops/*.png`, full frame), at grids 10×10 and 20×20, it prints E_px and PSNR
+//! on the object (and on the object eroded by 2 px) for: the initial mesh, the fitted mesh,
+//! and a smooth baseline with as many vertices (the image box-averaged onto the mesh's
+//! `(cols+1) × (rows+1)` vertex grid, then upsampled with Catmull-Rom bicubic), plus the
+//! fit's wall time (image decoded to mesh written, release build) and LM iterations.
+
+use std::ops::ControlFlow;
+use std::path::Path;
+use std::time::Instant;
+
+use ogm_mesh::fit::{fit, FitOptions};
+use ogm_mesh::{initial_object, metrics, Artwork};
+use ogm_raster::{foreground_colors, ForegroundOptions, Image, Mask};
+
+/// The smooth baseline: box average onto a `gw × gh` grid, Catmull-Rom back up.
+fn baseline(img: &Image, gw: usize, gh: usize) -> Image {
+    let rgb = img.to_rgb();
+    let (w, h) = (rgb.width(), rgb.height());
+    let mut small = image::Rgb32FImage::new(gw as u32, gh as u32);
+    for j in 0..gh {
+        for i in 0..gw {
+            let (x0, x1) = (i * w / gw, ((i + 1) * w / gw).max(i * w / gw + 1));
+            let (y0, y1) = (j * h / gh, ((j + 1) * h / gh).max(j * h / gh + 1));
+            let mut s = [0.0f32; 3];
+            for y in y0..y1.min(h) {
+                for x in x0..x1.min(w) {
+                    for c in 0..3 {
+                        s[c] += rgb.pixel(x, y)[c];
+                    }
+                }
+            }
+            let n = ((x1.min(w) - x0) * (y1.min(h) - y0)) as f32;
+            small.put_pixel(i as u32, j as u32, image::Rgb(s.map(|v| v / n)));
+        }
+    }
+    let up = image::imageops::resize(
+        &small,
+        w as u32,
+        h as u32,
+        image::imageops::FilterType::CatmullRom,
+    );
+    Image::try_from_vec(w, h, 3, up.into_raw()).expect("sizes match")
+}
+
+struct Row {
+    name: String,
+    grid: usize,
+    initial: (metrics::Metrics, metrics::Metrics),
+    fitted: (metrics::Metrics, metrics::Metrics),
+    base: (metrics::Metrics, metrics::Metrics),
+    seconds: f64,
+    iterations: usize,
+}
+
+fn run_one(name: &str, path: &Path, mask: Option<&Path>, grid: usize) -> Result<Row, String> {
+    let e = |x: &dyn std::fmt::Display| format!("{name}: {x}");
+    let start = Instant::now();
+    let image = Image::load(path).map_err(|x| e(&x))?;
+    let mask = match mask {
+        Some(m) => Some(Mask::load_for(m, &image).map_err(|x| e(&x))?),
+        None => None,
+    };
+    let initial = initial_object(&image, mask.as_ref(), grid, grid).map_err(|x| e(&x))?;
+    let target = match &mask {
+        Some(m) => {
+            foreground_colors(&image.to_rgb(), m, &ForegroundOptions::default())
+                .map_err(|x| e(&x))?
+                .0
+        }
+        None => image.to_rgb(),
+    };
+    let mut iterations = 0;
+    let (fitted, _) = fit(&initial, &target, None, &FitOptions::default(), |_| {
+        iterations += 1;
+        ControlFlow::Continue(())
+    })
+    .map_err(|x| e(&x))?;
+    let (w, h) = (image.width() as u32, image.height() as u32);
+    let art = Artwork::single(w, h, fitted.mesh.clone());
+    let out = std::env::temp_dir().join(format!("ogm-report-{name}-{grid}.ogm.json"));
+    ogm_io::write_json(&out, &art).map_err(|x| e(&x))?;
+    let seconds = start.elapsed().as_secs_f64();
+    let full = Mask::filled(image.width(), image.height(), true);
+    let m = mask.unwrap_or(full);
+    let eroded = m.erode(2.0);
+    let score = |img: &Image| -> Result<(metrics::Metrics, metrics::Metrics), String> {
+        Ok((
+            metrics::compare(&image, img, Some(m.data())).map_err(|x| e(&x))?,
+            metrics::compare(&image, img, Some(eroded.data())).map_err(|x| e(&x))?,
+        ))
+    };
+    let render = |mesh: &ogm_mesh::GradientMesh| {
+        Artwork::single(w, h, mesh.clone())
+            .render_at_scale(1.0)
+            .map_err(|x| e(&x))
+    };
+    Ok(Row {
+        name: name.to_string(),
+        grid,
+        initial: score(&render(&initial.mesh)?)?,
+        fitted: score(&render(&fitted.mesh)?)?,
+        base: score(&baseline(&image, grid + 1, grid + 1))?,
+        seconds,
+        iterations,
+    })
+}
+
+#[allow(clippy::print_stdout)]
+pub(crate) fn run(dir: &Path) -> Result<(), String> {
+    let mut cases: Vec<(String, std::path::PathBuf, Option<std::path::PathBuf>)> = Vec::new();
+    let list = |sub: &str| -> Vec<std::path::PathBuf> {
+        let mut v: Vec<_> = std::fs::read_dir(dir.join(sub))
+            .map(|r| {
+                r.filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.extension().is_some_and(|x| x == "png"))
+                    .collect()
+            })
+            .unwrap_or_default();
+        v.sort();
+        v
+    };
+    for photo in list("photos") {
+        let stem = photo.file_stem().unwrap().to_string_lossy().into_owned();
+        let mask = dir.join("masks").join(format!("{stem}_mask.png"));
+        if mask.exists() {
+            cases.push((stem, photo, Some(mask)));
+        }
+    }
+    for crop in list("crops") {
+        cases.push((
+            crop.file_stem().unwrap().to_string_lossy().into_owned(),
+            crop,
+            None,
+        ));
+    }
+    if cases.is_empty() {
+        return Err(format!(
+            "no photos with masks or crops under {}",
+            dir.display()
+        ));
+    }
+    println!("| image | grid | initial E_px / PSNR | fitted E_px / PSNR | baseline E_px / PSNR | fitted, eroded 2 px | fitted − baseline PSNR | time s | LM its |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut wins = 0;
+    let mut total = 0;
+    for (name, path, mask) in &cases {
+        for grid in [10, 20] {
+            let r = run_one(name, path, mask.as_deref(), grid)?;
+            let d = r.fitted.0.psnr - r.base.0.psnr;
+            total += 1;
+            if r.fitted.0.psnr > r.base.0.psnr && r.fitted.0.psnr > r.initial.0.psnr {
+                wins += 1;
+            }
+            println!(
+                "| {} | {g}×{g} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:+.2} dB | {:.2} | {} |",
+                r.name,
+                r.initial.0.e_px,
+                r.initial.0.psnr,
+                r.fitted.0.e_px,
+                r.fitted.0.psnr,
+                r.base.0.e_px,
+                r.base.0.psnr,
+                r.fitted.1.e_px,
+                r.fitted.1.psnr,
+                d,
+                r.seconds,
+                r.iterations,
+                g = r.grid
+            );
+        }
+    }
+    println!(
+        "\nfitted beats both initial and baseline (PSNR on the object) in {wins} of {total} cases"
+    );
+    Ok(())
+}
