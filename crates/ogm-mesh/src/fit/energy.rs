@@ -55,6 +55,8 @@ pub(crate) struct Energy<'a> {
     pub(crate) colors: &'a dyn Field,
     /// Samples per patch side, per patch.
     samples: Vec<usize>,
+    /// The stencils themselves, kept for the tests' residual vector.
+    #[cfg_attr(not(test), allow(dead_code))]
     stencils: Vec<Stencil>,
     /// The smoothness energy as a constant quadratic form in the corner geometry of
     /// patch pairs: `(a, b, S_ab)` with `a ≤ b`, `S_ab = Σ_stencils W_a W_bᵀ` (12×12, the
