@@ -22,7 +22,9 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("golden") => golden::run(&root(), args[1..].iter().any(|a| a == "--bless")),
         Some("fixtures") => golden::write_fixtures(&root()),
-        Some("fit-report") => report::run(&PathBuf::from(args.get(1).map_or("../shared/images", String::as_str))),
+        Some("fit-report") => {
+            report::run(&PathBuf::from(args.get(1).map_or("../shared/images", String::as_str))).and_then(|()| report::ablation(&root()))
+        }
         _ => Err("usage: cargo xtask golden [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR]".to_string()),
     };
     match result {

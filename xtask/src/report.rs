@@ -176,3 +176,91 @@ pub(crate) fn run(dir: &Path) -> Result<(), String> {
     );
     Ok(())
 }
+
+/// A deterministic standard normal sample stream (xorshift64* + Box–Muller).
+struct Noise(u64);
+
+impl Noise {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn normal(&mut self) -> f64 {
+        let (a, b) = (self.uniform(), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
+}
+
+/// Fits a synthetic scene from its true boundary; `(error vs clean, error vs target)` on the
+/// mask eroded by 2 px, for the given options and target image.
+fn fit_scene(
+    root: &Path,
+    clean: &Image,
+    target: &Image,
+    opts: &FitOptions,
+) -> Result<(metrics::Metrics, metrics::Metrics), String> {
+    let dir = root.join("fixtures/synthetic");
+    let mask = Mask::load_for(dir.join("synth_a_mask.png"), clean).map_err(|e| e.to_string())?;
+    let (coons, cols, rows) =
+        ogm_io::read_scene_boundary(dir.join("synth_a.scene.json")).map_err(|e| e.to_string())?;
+    let (fg, _) = foreground_colors(target, &mask, &ForegroundOptions::default())
+        .map_err(|e| e.to_string())?;
+    let sample = |p: glam::DVec2| {
+        let mut s = [0.0f32; 3];
+        fg.sample_bilinear(p.x, p.y, &mut s);
+        glam::DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64)
+    };
+    let mesh =
+        ogm_mesh::GradientMesh::even(&coons, cols, rows, sample).map_err(|e| e.to_string())?;
+    let us = (0..=cols).map(|i| i as f64 / cols as f64).collect();
+    let vs = (0..=rows).map(|j| j as f64 / rows as f64).collect();
+    let initial = ogm_mesh::MeshObject::new(mesh, coons, us, vs);
+    let (fitted, _) =
+        fit(&initial, &fg, None, opts, |_| ControlFlow::Continue(())).map_err(|e| e.to_string())?;
+    let render = Artwork::single(clean.width() as u32, clean.height() as u32, fitted.mesh)
+        .render_at_scale(1.0)
+        .map_err(|e| e.to_string())?;
+    let eroded = mask.erode(2.0);
+    Ok((
+        metrics::compare(clean, &render, Some(eroded.data())).map_err(|e| e.to_string())?,
+        metrics::compare(target, &render, Some(eroded.data())).map_err(|e| e.to_string())?,
+    ))
+}
+
+/// Ablations on the ground-truth scene: smoothness on/off on a noisy copy (the paper's
+/// Fig. 5), and free vs sampled colours.
+#[allow(clippy::print_stdout)]
+pub(crate) fn ablation(root: &Path) -> Result<(), String> {
+    let clean = Image::load(root.join("fixtures/synthetic/synth_a.png"))
+        .map_err(|e| e.to_string())?
+        .to_rgb();
+    let mut noisy = clean.clone();
+    let mut noise = Noise(0x9E37_79B9_7F4A_7C15);
+    for v in noisy.data_mut() {
+        *v = (*v + (12.0 / 255.0) * noise.normal() as f32).clamp(0.0, 1.0);
+    }
+    println!("\nAblations on synth_a (4×4 patches from its true boundary, 512×512), errors on the mask eroded by 2 px:\n");
+    println!("| target | λ | colours | E_px / PSNR vs clean | E_px / PSNR vs target |");
+    println!("|---|---|---|---|---|");
+    for (name, target) in [("clean", &clean), ("noisy (σ = 12 levels)", &noisy)] {
+        for (lambda, free) in [(50.0, false), (0.0, false), (50.0, true)] {
+            let opts = FitOptions {
+                lambda,
+                free_colors: free,
+                ..FitOptions::default()
+            };
+            let (c, t) = fit_scene(root, &clean, target, &opts)?;
+            println!(
+                "| {name} | {lambda} | {} | {:.2} / {:.2} | {:.2} / {:.2} |",
+                if free { "free" } else { "sampled" },
+                c.e_px,
+                c.psnr,
+                t.e_px,
+                t.psnr
+            );
+        }
+    }
+    Ok(())
+}

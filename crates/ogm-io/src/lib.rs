@@ -26,6 +26,7 @@ mod error;
 mod json;
 mod pdf;
 mod png;
+mod scene;
 mod subdivide;
 mod svg;
 mod svg_import;
@@ -38,6 +39,7 @@ pub use crate::json::{
 };
 pub use crate::pdf::{to_pdf, write_pdf};
 pub use crate::png::{encode_png, write_png};
+pub use crate::scene::{read_scene_boundary, scene_boundary};
 pub use crate::subdivide::{
     choose_split, split_artwork, split_error, split_grid, split_patches, MeshPatch, PatchGrid,
     SplitOptions, SplitReport,
