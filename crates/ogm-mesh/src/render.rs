@@ -528,7 +528,20 @@ impl Layer {
                         // Away from the outline coverage is exactly 0 or 1: trust the centre
                         // sample there (folds can paint outside the outline polygon, whose
                         // winding there is 0). On the outline, the area coverage is alpha.
-                        let a = if cov.touched(row, x) {
+                        let interior = |x: usize, ly: usize| {
+                            // All four neighbours covered: the outline passing here is a
+                            // fold's inner edge, not the mesh's silhouette.
+                            let k = |xx: usize, yy: usize| self.key[yy * w + xx] != 0;
+                            x > 0
+                                && x + 1 < w
+                                && ly > 0
+                                && ly + 1 < self.lrows
+                                && k(x - 1, ly)
+                                && k(x + 1, ly)
+                                && k(x, ly - 1)
+                                && k(x, ly + 1)
+                        };
+                        let a = if cov.touched(row, x) && !(covered && interior(x, ly)) {
                             cov_row[x]
                         } else if covered {
                             1.0
