@@ -9,6 +9,20 @@ pub enum MeshError {
     /// Mesh-line parameters must be strictly increasing inside `(0, 1)`.
     #[error("invalid mesh-line parameter: {0}")]
     Parameter(String),
+    /// An object mask or boundary cannot seed a mesh: empty, too small or too thin for the
+    /// grid, with holes when filling is refused, or a boundary that cannot be split into
+    /// four sides.
+    #[error("{0}")]
+    Object(String),
+    /// A guidance file (SVG or JSON) is malformed; the message names the element.
+    #[error("guides: {0}")]
+    Guides(String),
+    /// A geometric construction failed (a Coons patch, a point inversion).
+    #[error("geometry: {0}")]
+    Geometry(#[from] ogm_geom::GeomError),
+    /// A pixel operation failed (contour tracing, foreground estimation).
+    #[error("raster: {0}")]
+    Raster(#[from] ogm_raster::RasterError),
     /// A render was asked for a size that cannot be made.
     #[error("invalid render size: {0}")]
     RenderSize(String),

@@ -1,13 +1,19 @@
-//! The initial mesh of an object: a Coons patch around it, divided evenly, coloured from the
-//! image (paper Sec. 4.3).
+//! The initial mesh of an object (paper Sec. 4.3): its boundary in four fitted sides
+//! bounds a Coons patch, divided evenly in `(u, v)` and/or through the user's clicks,
+//! coloured from the foreground estimate of the image.
 //!
-//! For now the Coons patch is the object's bounding rectangle (the whole frame when there is
-//! no mask); fitting the object's own boundary with Bézier sides replaces it (issue 5).
+//! Without a mask (and without a guide boundary) the Coons patch is the whole frame.
+//! The rules (corners, limits, warnings) are in `docs/init.md`.
+
+use std::fmt;
 
 use glam::{DVec2, DVec3};
-use ogm_geom::CoonsPatch;
+use ogm_geom::{CoonsPatch, InvertOptions, Inverter};
+use ogm_raster::{foreground_colors, inpaint, Connectivity, FillOptions, ForegroundOptions};
 use ogm_raster::{Image, Mask};
 
+use crate::boundary::{fit_boundary, trace_boundary, BoundaryFit, BoundaryOptions};
+use crate::guides::{Guides, LineKind};
 use crate::{GradientMesh, MeshError, MeshObject};
 
 /// The rectangle `(x0, y0, x1, y1)` spanned by a mask's object pixels (pixel edges, so a
@@ -24,9 +30,135 @@ pub fn mask_bounds(mask: &Mask) -> Option<(f64, f64, f64, f64)> {
     (x0 != usize::MAX).then_some((x0 as f64, y0 as f64, x1 as f64, y1 as f64))
 }
 
+/// Options of [`initial_object_with`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct InitOptions {
+    /// Evenly spaced patches along `u` (clicks add lines). Default 10.
+    pub cols: usize,
+    /// Evenly spaced patches along `v`. Default 10.
+    pub rows: usize,
+    /// Tracing, smoothing, splitting and fitting of the boundary.
+    pub boundary: BoundaryOptions,
+    /// Fill a mask's holes (and inpaint the image there) with a warning; `false` refuses
+    /// a mask with holes. Default true.
+    pub fill_holes: bool,
+    /// Smallest object, in pixels. Default 16.
+    pub min_area: usize,
+    /// Smallest mean patch side along the boundary, in pixels: a side of length `L` carries
+    /// at most `L / min_patch_size` patches. Default 2.0.
+    pub min_patch_size: f64,
+    /// Smallest inscribed radius of the object (largest distance of an object pixel centre
+    /// to a background pixel centre), in pixels. Default 1.5: one- and two-pixel-wide
+    /// objects are refused.
+    pub min_thickness: f32,
+    /// Foreground colour estimation near the boundary.
+    pub foreground: ForegroundOptions,
+}
+
+impl Default for InitOptions {
+    fn default() -> Self {
+        Self {
+            cols: 10,
+            rows: 10,
+            boundary: BoundaryOptions::default(),
+            fill_holes: true,
+            min_area: 16,
+            min_patch_size: 2.0,
+            min_thickness: 1.5,
+            foreground: ForegroundOptions::default(),
+        }
+    }
+}
+
+/// Something the initialisation did that the user should know about.
+#[derive(Clone, Debug, PartialEq)]
+pub enum InitWarning {
+    /// The mask had holes; they were filled and the image inpainted there.
+    HolesFilled {
+        /// Number of holes.
+        holes: usize,
+        /// Pixels filled.
+        pixels: usize,
+    },
+    /// The object touches the image border; its boundary follows the image edge there.
+    TouchesBorder,
+    /// Components smaller than the minimum area were dropped.
+    SmallPartsDropped {
+        /// Number of components dropped.
+        parts: usize,
+        /// Their pixels.
+        pixels: usize,
+    },
+    /// A side could not be fitted within the tolerance with the allowed segments.
+    Tolerance {
+        /// `"top"`, `"right"`, `"bottom"` or `"left"`.
+        side: &'static str,
+        /// The error reached, pixels.
+        max_error: f64,
+    },
+    /// The Coons patch folds (its Jacobian changes sign): the object is far from convex,
+    /// consider other corners or sub-objects.
+    Folded {
+        /// Smallest `det(∂C/∂u, ∂C/∂v)` sampled, relative to its mean.
+        min_jacobian: f64,
+    },
+    /// A click could not be placed (outside the patch, or too close to an existing line).
+    ClickIgnored {
+        /// The click.
+        at: DVec2,
+        /// Why.
+        reason: String,
+    },
+}
+
+impl fmt::Display for InitWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::HolesFilled { holes, pixels } => write!(
+                f,
+                "the mask has {holes} hole(s) ({pixels} px): filled, image inpainted there"
+            ),
+            Self::TouchesBorder => write!(
+                f,
+                "the object touches the image border: its boundary follows the image edge"
+            ),
+            Self::SmallPartsDropped { parts, pixels } => {
+                write!(
+                    f,
+                    "dropped {parts} part(s) below the minimum area ({pixels} px)"
+                )
+            }
+            Self::Tolerance { side, max_error } => write!(
+                f,
+                "{side} side fitted to {max_error:.2} px only (tolerance not met)"
+            ),
+            Self::Folded { min_jacobian } => write!(
+                f,
+                "the Coons patch folds (min relative Jacobian {min_jacobian:.3}); give corners \
+                 or split the object"
+            ),
+            Self::ClickIgnored { at, reason } => {
+                write!(f, "click at ({:.1}, {:.1}) ignored: {reason}", at.x, at.y)
+            }
+        }
+    }
+}
+
+/// An initialised object: the mesh with its boundary, the boundary fit, and warnings.
+#[derive(Clone, Debug)]
+pub struct Initial {
+    /// The mesh and its boundary.
+    pub object: MeshObject,
+    /// The boundary fit (`None` for the whole-frame rectangle).
+    pub fit: Option<BoundaryFit>,
+    /// The object's mask (holes filled) the colours were estimated on.
+    pub mask: Option<Mask>,
+    /// What the user should know.
+    pub warnings: Vec<InitWarning>,
+}
+
 /// An evenly divided `cols × rows` mesh over the object (`object` mask, or the whole frame),
-/// with colours sampled bilinearly from `image` at the mesh points and monotone colour
-/// derivatives along the mesh lines (Sec. 3.1).
+/// see [`initial_object`].
 pub fn initial_mesh(
     image: &Image,
     object: Option<&Mask>,
@@ -36,44 +168,310 @@ pub fn initial_mesh(
     initial_object(image, object, cols, rows).map(|o| o.mesh)
 }
 
-/// [`initial_mesh`] with its boundary, ready for the fit.
+/// [`initial_mesh`] with its boundary, ready for the fit: [`initial_object_with`] with
+/// default options and no guides (warnings are dropped).
 pub fn initial_object(
     image: &Image,
     object: Option<&Mask>,
     cols: usize,
     rows: usize,
 ) -> Result<MeshObject, MeshError> {
+    let options = InitOptions {
+        cols,
+        rows,
+        ..InitOptions::default()
+    };
+    initial_object_with(image, object, &Guides::default(), &options).map(|i| i.object)
+}
+
+/// The mask of the pixels whose centres lie inside `polygon` (even–odd rule, scanlines).
+pub fn polygon_mask(width: usize, height: usize, polygon: &[DVec2]) -> Mask {
+    let mut m = Mask::filled(width, height, false);
+    let n = polygon.len();
+    let mut xs = Vec::new();
+    for y in 0..height {
+        let yc = y as f64 + 0.5;
+        xs.clear();
+        for i in 0..n {
+            let (a, b) = (polygon[i], polygon[(i + 1) % n]);
+            if (a.y <= yc) != (b.y <= yc) {
+                xs.push(a.x + (yc - a.y) / (b.y - a.y) * (b.x - a.x));
+            }
+        }
+        xs.sort_by(f64::total_cmp);
+        for pair in xs.chunks_exact(2) {
+            // Pixel centres x + 0.5 in [pair[0], pair[1]).
+            let x0 = (pair[0] - 0.5).ceil().max(0.0) as usize;
+            let x1 = ((pair[1] - 0.5).ceil().max(0.0) as usize).min(width);
+            for x in x0..x1 {
+                m.set(x, y, true);
+            }
+        }
+    }
+    m
+}
+
+/// Checks a single-component object mask against the limits of `options`, fills its holes
+/// (or refuses them), and returns the mask to use with the image to sample (inpainted in
+/// the holes) and warnings.
+fn prepare_mask(
+    image: &Image,
+    mask: &Mask,
+    options: &InitOptions,
+    warnings: &mut Vec<InitWarning>,
+) -> Result<(Mask, Image), MeshError> {
+    if mask.is_empty() {
+        return Err(MeshError::Object("the mask is empty".into()));
+    }
+    let comps = mask.components(Connectivity::Eight);
+    if comps.len() > 1 {
+        return Err(MeshError::Object(format!(
+            "the mask has {} separate parts; one mesh covers one part (initial_objects makes \
+             one mesh per part)",
+            comps.len()
+        )));
+    }
+    let holes = mask.holes();
+    let mut rgb = image.to_rgb();
+    let mut m = mask.clone();
+    if !holes.is_empty() {
+        let pixels: usize = holes.iter().map(|h| h.area).sum();
+        if !options.fill_holes {
+            return Err(MeshError::Object(format!(
+                "the mask has {} hole(s) ({pixels} px) and filling is refused; a gradient mesh \
+                 cannot have holes (fill them, or split the object into parts without holes)",
+                holes.len()
+            )));
+        }
+        let filled = mask.fill_holes();
+        rgb = inpaint(&rgb, &filled.minus(mask), &FillOptions::default())?;
+        warnings.push(InitWarning::HolesFilled {
+            holes: holes.len(),
+            pixels,
+        });
+        m = filled;
+    }
+    let area = m.count();
+    if area < options.min_area {
+        return Err(MeshError::Object(format!(
+            "the object has {area} px, fewer than the minimum of {}",
+            options.min_area
+        )));
+    }
+    let depth = m
+        .distance_to_background()
+        .into_iter()
+        .fold(0.0f32, f32::max);
+    if depth < options.min_thickness {
+        return Err(MeshError::Object(format!(
+            "the object is too thin: its inscribed radius is {depth:.1} px, less than {} px",
+            options.min_thickness
+        )));
+    }
+    if comps.regions()[0].touches_border {
+        warnings.push(InitWarning::TouchesBorder);
+    }
+    Ok((m, rgb))
+}
+
+/// The initial mesh of one object, with options and user guidance.
+///
+/// 1. The object: `mask` (one 8-connected part; holes filled and inpainted with a
+///    warning, or refused), or `guides.boundary` rasterised, or (neither) the whole frame.
+/// 2. Its boundary traced, smoothed, split into four sides at `guides.corners` or by the
+///    automatic rule, each side fitted to `options.boundary.tolerance`
+///    ([`fit_boundary`]); the sides bound a Coons patch.
+/// 3. Mesh lines at `u = i/cols`, `v = j/rows`, plus one through each click
+///    (`(u, v)` by [`Inverter`]; `U` clicks add `v = v_click`, `V` clicks `u = u_click`).
+/// 4. Colours sampled bilinearly from the foreground estimate
+///    ([`ogm_raster::foreground_colors`]), so points on the boundary take the object's
+///    colour rather than a mix with the background; colour derivatives by monotone
+///    interpolation along the mesh lines.
+///
+/// # Errors
+/// [`MeshError::SizeMismatch`] for an empty image or a mask of another size;
+/// [`MeshError::Object`] for an empty, several-part, too small or too thin object, refused
+/// holes, a boundary that cannot be split, or sides too short for the grid;
+/// [`MeshError::Grid`] for a zero grid.
+pub fn initial_object_with(
+    image: &Image,
+    mask: Option<&Mask>,
+    guides: &Guides,
+    options: &InitOptions,
+) -> Result<Initial, MeshError> {
     let (w, h) = (image.width(), image.height());
     if w == 0 || h == 0 {
         return Err(MeshError::SizeMismatch("the image is empty".into()));
     }
-    let (x0, y0, x1, y1) = match object {
-        None => (0.0, 0.0, w as f64, h as f64),
-        Some(m) => {
-            if m.width() != w || m.height() != h {
-                return Err(MeshError::SizeMismatch(format!(
-                    "mask is {}x{}, image {w}x{h}",
-                    m.width(),
-                    m.height()
-                )));
-            }
-            mask_bounds(m).ok_or_else(|| MeshError::SizeMismatch("the mask is empty".into()))?
+    let (cols, rows) = (options.cols, options.rows);
+    if cols == 0 || rows == 0 {
+        return Err(MeshError::Grid(format!(
+            "a mesh needs at least 1x1 patches, got {cols}x{rows}"
+        )));
+    }
+    if let Some(m) = mask {
+        if m.width() != w || m.height() != h {
+            return Err(MeshError::SizeMismatch(format!(
+                "mask is {}x{}, image {w}x{h}",
+                m.width(),
+                m.height()
+            )));
+        }
+    }
+    let mut warnings = Vec::new();
+    let (patch, fit, used_mask, rgb) = match (mask, &guides.boundary) {
+        (Some(_), Some(_)) => {
+            return Err(MeshError::Object(
+                "give either a mask or a guide boundary, not both".into(),
+            ))
+        }
+        (None, None) => {
+            let patch = match guides.corners {
+                None => CoonsPatch::rect(0.0, 0.0, w as f64, h as f64),
+                Some(_) => {
+                    return Err(MeshError::Object(
+                        "corners need an object (a mask or a guide boundary)".into(),
+                    ))
+                }
+            };
+            (patch, None, None, image.to_rgb())
+        }
+        (Some(m), None) => {
+            let (m, rgb) = prepare_mask(image, m, options, &mut warnings)?;
+            let contour = trace_boundary(&m, &options.boundary.contour)?;
+            let fit = fit_boundary(&contour, guides.corners, &options.boundary)?;
+            (fit.patch.clone(), Some(fit), Some(m), rgb)
+        }
+        (None, Some(poly)) => {
+            let m = polygon_mask(w, h, poly);
+            let (m, rgb) = prepare_mask(image, &m, options, &mut warnings)?;
+            let fit = fit_boundary(poly, guides.corners, &options.boundary)?;
+            (fit.patch.clone(), Some(fit), Some(m), rgb)
         }
     };
-    let rgb = image.to_rgb();
+    if let Some(fit) = &fit {
+        const NAMES: [&str; 4] = ["top", "right", "bottom", "left"];
+        for (k, s) in fit.sides.iter().enumerate() {
+            let len = s.spline.arc_length(1e-3);
+            let patches = if k % 2 == 0 { cols } else { rows };
+            if len < patches as f64 * options.min_patch_size {
+                return Err(MeshError::Object(format!(
+                    "the {} side is {len:.1} px long, too short for {patches} patches of at \
+                     least {} px: use a coarser grid",
+                    NAMES[k], options.min_patch_size
+                )));
+            }
+            if s.max_error > options.boundary.tolerance {
+                warnings.push(InitWarning::Tolerance {
+                    side: NAMES[k],
+                    max_error: s.max_error,
+                });
+            }
+        }
+        if let Some(min_jacobian) = fold_check(&patch) {
+            warnings.push(InitWarning::Folded { min_jacobian });
+        }
+    }
+    let (us, vs) = mesh_lines(&patch, cols, rows, guides, &mut warnings)?;
+    let colors = match &used_mask {
+        Some(m) => foreground_colors(&rgb, m, &options.foreground)?.0,
+        None => rgb,
+    };
     let color_at = |p: DVec2| {
         let mut s = [0.0f32; 3];
-        rgb.sample_bilinear(p.x, p.y, &mut s);
+        colors.sample_bilinear(p.x, p.y, &mut s);
         DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64)
     };
-    let boundary = CoonsPatch::rect(x0, y0, x1, y1);
-    let mesh = GradientMesh::even(&boundary, cols, rows, color_at)?;
-    let us = (0..=cols).map(|i| i as f64 / cols as f64).collect();
-    let vs = (0..=rows).map(|j| j as f64 / rows as f64).collect();
-    Ok(MeshObject {
-        mesh,
-        boundary,
-        us,
-        vs,
+    let even = us.len() == cols + 1 && vs.len() == rows + 1;
+    let mesh = if even {
+        GradientMesh::even(&patch, cols, rows, color_at)?
+    } else {
+        GradientMesh::from_surface(&patch, &us, &vs, color_at)?
+    };
+    Ok(Initial {
+        object: MeshObject {
+            mesh,
+            boundary: patch,
+            us,
+            vs,
+        },
+        fit,
+        mask: used_mask,
+        warnings,
     })
+}
+
+/// Smallest relative Jacobian `det(∂C/∂u, ∂C/∂v) / mean` at the 32 × 32 cell centres of
+/// the parameter square, if it is ≤ 0. (Not at the corners: where a smooth boundary is
+/// split, the two sides are tangent and the determinant is 0.)
+fn fold_check(patch: &CoonsPatch) -> Option<f64> {
+    let n = 32;
+    let mut dets = Vec::with_capacity(n * n);
+    for j in 0..n {
+        for i in 0..n {
+            let (u, v) = ((i as f64 + 0.5) / n as f64, (j as f64 + 0.5) / n as f64);
+            let (_, du, dv) = patch.eval_with_derivs(u, v);
+            dets.push(du.perp_dot(dv));
+        }
+    }
+    let mean = dets.iter().sum::<f64>() / dets.len() as f64;
+    let min = dets.iter().copied().fold(f64::INFINITY, f64::min);
+    (min <= 0.0 || mean <= 0.0).then_some(if mean != 0.0 { min / mean.abs() } else { min })
+}
+
+/// Mesh-line parameters: the even ones and one per click direction (clicks closer than
+/// 1/(4·count) in parameter to an existing line are ignored with a warning).
+fn mesh_lines(
+    patch: &CoonsPatch,
+    cols: usize,
+    rows: usize,
+    guides: &Guides,
+    warnings: &mut Vec<InitWarning>,
+) -> Result<(Vec<f64>, Vec<f64>), MeshError> {
+    let mut us: Vec<f64> = (0..=cols).map(|i| i as f64 / cols as f64).collect();
+    let mut vs: Vec<f64> = (0..=rows).map(|j| j as f64 / rows as f64).collect();
+    if guides.clicks.is_empty() {
+        return Ok((us, vs));
+    }
+    let inv = Inverter::new(
+        patch,
+        &InvertOptions {
+            tolerance: 1e-6,
+            ..InvertOptions::default()
+        },
+    )?;
+    let min_gap = |k: &[f64]| 0.25 / (k.len() - 1 + 4) as f64;
+    for c in &guides.clicks {
+        let (u, v) = match inv.invert(c.at) {
+            Ok(uv) => uv,
+            Err(e) => {
+                warnings.push(InitWarning::ClickIgnored {
+                    at: c.at,
+                    reason: e.to_string(),
+                });
+                continue;
+            }
+        };
+        let mut add = |k: &mut Vec<f64>, t: f64| {
+            let gap = min_gap(k);
+            if k.iter().any(|&x| (x - t).abs() < gap) {
+                warnings.push(InitWarning::ClickIgnored {
+                    at: c.at,
+                    reason: format!("parameter {t:.3} is within {gap:.3} of an existing line"),
+                });
+            } else {
+                k.push(t);
+                k.sort_by(f64::total_cmp);
+            }
+        };
+        match c.kind {
+            LineKind::U => add(&mut vs, v),
+            LineKind::V => add(&mut us, u),
+            LineKind::UV => {
+                add(&mut vs, v);
+                add(&mut us, u);
+            }
+        }
+    }
+    Ok((us, vs))
 }

@@ -1,0 +1,192 @@
+//! Several objects, several meshes (paper Sec. 4.3, 5): masks or a label image become
+//! initial mesh objects in paint order.
+//!
+//! Paint order: the masks in the order given (later ones paint over earlier ones); within
+//! one mask its 8-connected parts in label order (row-major order of their first pixel).
+//! A label image gives one mask per non-zero label, in increasing label order.
+
+use glam::DVec2;
+use ogm_raster::{quantize_u8, Connectivity, Image, Mask};
+
+use crate::guides::Guides;
+use crate::init::{initial_object_with, InitOptions, InitWarning, Initial};
+use crate::MeshError;
+
+/// One mask per non-zero label of a label image, in increasing label order. A pixel's label
+/// is its 8-bit grey value, or for colour images the packed `0xRRGGBB` of its 8-bit
+/// channels (alpha ignored), so both grey-coded and colour-coded label images work.
+pub fn masks_from_labels(labels: &Image) -> Vec<(u32, Mask)> {
+    let (w, h, c) = (labels.width(), labels.height(), labels.channels());
+    let label_of = |px: &[f32]| -> u32 {
+        if c < 3 {
+            quantize_u8(px[0]) as u32
+        } else {
+            let [r, g, b] = [px[0], px[1], px[2]].map(|s| quantize_u8(s) as u32);
+            if r == g && g == b {
+                r
+            } else {
+                (r << 16) | (g << 8) | b
+            }
+        }
+    };
+    let mut ids: Vec<u32> = Vec::new();
+    let mut map = vec![0u32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let l = label_of(labels.pixel(x, y));
+            map[y * w + x] = l;
+            if l != 0 {
+                ids.push(l);
+            }
+        }
+    }
+    ids.sort_unstable();
+    ids.dedup();
+    ids.into_iter()
+        .map(|id| {
+            let data = map.iter().map(|&l| l == id).collect();
+            (id, Mask::try_from_vec(w, h, data).expect("sizes match"))
+        })
+        .collect()
+}
+
+/// The initial objects of several masks, in paint order (module docs): every 8-connected
+/// part of every mask becomes one object ([`initial_object_with`]); parts smaller than
+/// `options.min_area` are dropped with a warning on the mask's first object.
+///
+/// Guides: each click goes to the last-painted object whose mask contains it (clicks in no
+/// object are ignored with a warning on the first object); each corner goes to the object
+/// whose mask is nearest to it, and an object must receive none or four. A guide boundary
+/// replaces the masks and allows none.
+///
+/// # Errors
+/// As [`initial_object_with`]; also [`MeshError::Object`] for no mask, a mask whose parts
+/// are all too small, or corners that do not come in fours per object.
+pub fn initial_objects(
+    image: &Image,
+    masks: &[Mask],
+    guides: &Guides,
+    options: &InitOptions,
+) -> Result<Vec<Initial>, MeshError> {
+    if guides.boundary.is_some() {
+        if !masks.is_empty() {
+            return Err(MeshError::Object(
+                "give either masks or a guide boundary, not both".into(),
+            ));
+        }
+        return Ok(vec![initial_object_with(image, None, guides, options)?]);
+    }
+    if masks.is_empty() {
+        return Ok(vec![initial_object_with(image, None, guides, options)?]);
+    }
+    // Split every mask into parts, in paint order.
+    let mut parts: Vec<(usize, Mask)> = Vec::new();
+    let mut dropped: Vec<(usize, usize, usize)> = Vec::new();
+    for (k, m) in masks.iter().enumerate() {
+        if m.is_empty() {
+            return Err(MeshError::Object(format!("mask {} is empty", k + 1)));
+        }
+        let comps = m.components(Connectivity::Eight);
+        let mut kept = 0;
+        let (mut nd, mut pd) = (0, 0);
+        for r in comps.regions() {
+            if r.area < options.min_area {
+                nd += 1;
+                pd += r.area;
+            } else {
+                parts.push((k, comps.mask(r.label)));
+                kept += 1;
+            }
+        }
+        if kept == 0 {
+            return Err(MeshError::Object(format!(
+                "mask {}: every part is smaller than the minimum of {} px",
+                k + 1,
+                options.min_area
+            )));
+        }
+        if nd > 0 {
+            dropped.push((k, nd, pd));
+        }
+    }
+    // Distribute the guides.
+    let filled: Vec<Mask> = parts.iter().map(|(_, m)| m.fill_holes()).collect();
+    let mut per: Vec<Guides> = vec![Guides::default(); parts.len()];
+    let mut stray = Vec::new();
+    for c in &guides.clicks {
+        let (x, y) = (c.at.x.floor(), c.at.y.floor());
+        let owner = (0..parts.len())
+            .rev()
+            .find(|&i| x >= 0.0 && y >= 0.0 && filled[i].get_or_false(x as isize, y as isize));
+        match owner {
+            Some(i) => per[i].clicks.push(*c),
+            None => stray.push(InitWarning::ClickIgnored {
+                at: c.at,
+                reason: "not inside any object".into(),
+            }),
+        }
+    }
+    if let Some(corners) = guides.corners {
+        let mut got: Vec<Vec<DVec2>> = vec![Vec::new(); parts.len()];
+        for p in corners {
+            let owner = nearest_part(&filled, p);
+            got[owner].push(p);
+        }
+        for (i, g) in got.into_iter().enumerate() {
+            match g.len() {
+                0 => {}
+                4 => per[i].corners = Some([g[0], g[1], g[2], g[3]]),
+                n => {
+                    return Err(MeshError::Object(format!(
+                        "object {} (mask {}) is nearest to {n} of the corners; each object \
+                         needs none or four",
+                        i + 1,
+                        parts[i].0 + 1
+                    )))
+                }
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(parts.len());
+    for (i, (k, m)) in parts.iter().enumerate() {
+        let mut init = initial_object_with(image, Some(m), &per[i], options).map_err(|e| {
+            if parts.len() > 1 {
+                MeshError::Object(format!("object {} (mask {}): {e}", i + 1, k + 1))
+            } else {
+                e
+            }
+        })?;
+        let first_of_mask = i == 0 || parts[i - 1].0 != *k;
+        if first_of_mask {
+            for &(_, nd, pd) in dropped.iter().filter(|d| d.0 == *k) {
+                init.warnings.push(InitWarning::SmallPartsDropped {
+                    parts: nd,
+                    pixels: pd,
+                });
+            }
+        }
+        if i == 0 {
+            init.warnings.append(&mut stray);
+        }
+        out.push(init);
+    }
+    Ok(out)
+}
+
+/// The part whose mask has a pixel centre nearest to `p` (first on ties).
+fn nearest_part(masks: &[Mask], p: DVec2) -> usize {
+    let mut best = (f64::INFINITY, 0);
+    for (i, m) in masks.iter().enumerate() {
+        for y in 0..m.height() {
+            for x in 0..m.width() {
+                if m.get(x, y) {
+                    let d = p.distance_squared(DVec2::new(x as f64 + 0.5, y as f64 + 0.5));
+                    if d < best.0 {
+                        best = (d, i);
+                    }
+                }
+            }
+        }
+    }
+    best.1
+}

@@ -1,0 +1,371 @@
+//! Initialisation from masks: boundary fit against the true curve, corners, the Coons
+//! patch's sides and orientation, limits and errors.
+
+use glam::DVec2;
+use ogm_mesh::geom::Surface;
+use ogm_mesh::raster::{Image, Mask};
+use ogm_mesh::{
+    fit_boundary, initial_object, initial_object_with, trace_boundary, BoundaryOptions, Guides,
+    InitOptions, InitWarning, MeshError,
+};
+
+/// A mask of the pixels whose centres satisfy `inside`.
+fn mask(w: usize, h: usize, inside: impl Fn(f64, f64) -> bool) -> Mask {
+    Mask::from_fn(w, h, |x, y| inside(x as f64 + 0.5, y as f64 + 0.5))
+}
+
+/// A smooth test image (a ramp in R, constant G and B).
+fn ramp(w: usize, h: usize) -> Image {
+    let mut img = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let r = (x as f32 + 0.5) / w as f32;
+            img.pixel_mut(x, y).copy_from_slice(&[r, 0.5, 0.25]);
+        }
+    }
+    img
+}
+
+/// An ellipse with centre `c`, semi-axes `a` (along angle `th`) and `b`.
+#[derive(Clone, Copy)]
+struct Ellipse {
+    c: DVec2,
+    a: f64,
+    b: f64,
+    th: f64,
+}
+
+impl Ellipse {
+    fn local(&self, p: DVec2) -> DVec2 {
+        let d = p - self.c;
+        let (s, c) = self.th.sin_cos();
+        DVec2::new(d.x * c + d.y * s, -d.x * s + d.y * c)
+    }
+    fn inside(&self, x: f64, y: f64) -> bool {
+        let q = self.local(DVec2::new(x, y));
+        (q.x / self.a).powi(2) + (q.y / self.b).powi(2) < 1.0
+    }
+    /// Distance from `p` to the ellipse, by Newton on the parametric angle from the
+    /// radial guess (exact to rounding for the sub-pixel distances tested here).
+    fn distance(&self, p: DVec2) -> f64 {
+        let q = self.local(p);
+        let mut t = (q.y * self.a).atan2(q.x * self.b);
+        for _ in 0..30 {
+            let (s, c) = t.sin_cos();
+            let e = DVec2::new(self.a * c, self.b * s);
+            let d1 = DVec2::new(-self.a * s, self.b * c);
+            let d2 = -e;
+            let r = e - q;
+            let g = r.dot(d1);
+            let hh = d1.length_squared() + r.dot(d2);
+            if hh.abs() < 1e-15 {
+                break;
+            }
+            t -= g / hh;
+        }
+        let (s, c) = t.sin_cos();
+        DVec2::new(self.a * c, self.b * s).distance(q)
+    }
+    fn point(&self, t: f64) -> DVec2 {
+        let (s, c) = self.th.sin_cos();
+        let l = DVec2::new(self.a * t.cos(), self.b * t.sin());
+        self.c + DVec2::new(l.x * c - l.y * s, l.x * s + l.y * c)
+    }
+}
+
+/// Largest distance from the fitted sides (sampled densely) to the true ellipse.
+fn fit_error(fit: &ogm_mesh::BoundaryFit, e: &Ellipse) -> f64 {
+    let mut worst: f64 = 0.0;
+    for s in &fit.sides {
+        for k in 0..=400 {
+            let p = s.spline.eval(k as f64 / 400.0);
+            worst = worst.max(e.distance(p));
+        }
+    }
+    worst
+}
+
+fn check_ellipse(e: Ellipse, corner_tol: f64) {
+    let m = mask(160, 140, |x, y| e.inside(x, y));
+    let contour = trace_boundary(&m, &Default::default()).unwrap();
+    let fit = fit_boundary(&contour, None, &BoundaryOptions::default()).unwrap();
+    let err = fit_error(&fit, &e);
+    assert!(err < 0.5, "fit is {err:.3} px from the true curve");
+    for s in &fit.sides {
+        assert!(s.max_error <= 0.5, "side error {}", s.max_error);
+    }
+    // Corners: at parametric angles −135°, −45°, 45°, 135° in the (u, v) frame; u is the
+    // principal axis closer to the image x.
+    let q = std::f64::consts::FRAC_PI_4;
+    let expect = [-3.0 * q, -q, q, 3.0 * q].map(|t| e.point(t));
+    for (k, (&got, &want)) in fit.corners.iter().zip(&expect).enumerate() {
+        assert!(
+            got.distance(want) < corner_tol,
+            "corner {k} at {got:?}, expected {want:?}"
+        );
+    }
+    // The Coons patch interpolates its four sides and is not mirrored.
+    let p = &fit.patch;
+    for k in 0..=20 {
+        let t = k as f64 / 20.0;
+        assert!(p.point(t, 0.0).distance(p.top().eval(t)) < 1e-9);
+        assert!(p.point(t, 1.0).distance(p.bottom().eval(t)) < 1e-9);
+        assert!(p.point(0.0, t).distance(p.left().eval(t)) < 1e-9);
+        assert!(p.point(1.0, t).distance(p.right().eval(t)) < 1e-9);
+        // Inside (at a corner of a smooth curve the sides are tangent: det = 0 there).
+        for j in 0..20 {
+            let (u, v) = ((k.min(19) as f64 + 0.5) / 20.0, (j as f64 + 0.5) / 20.0);
+            let (_, du, dv) = p.eval_with_derivs(u, v);
+            assert!(du.perp_dot(dv) > 0.0, "Jacobian not positive at ({u}, {v})");
+        }
+    }
+}
+
+#[test]
+fn disk_fit_within_half_a_pixel_corners_on_the_diagonals() {
+    check_ellipse(
+        Ellipse {
+            c: DVec2::new(80.3, 70.1),
+            a: 40.0,
+            b: 40.0,
+            th: 0.0,
+        },
+        1.0,
+    );
+}
+
+#[test]
+fn ellipse_fit_within_half_a_pixel_corners_on_the_axes_box_diagonals() {
+    check_ellipse(
+        Ellipse {
+            c: DVec2::new(79.6, 70.2),
+            a: 60.0,
+            b: 32.0,
+            th: 0.0,
+        },
+        1.0,
+    );
+}
+
+#[test]
+fn rotated_ellipse_corners_turn_with_its_axes() {
+    check_ellipse(
+        Ellipse {
+            c: DVec2::new(80.0, 70.0),
+            a: 58.0,
+            b: 30.0,
+            th: 30f64.to_radians(),
+        },
+        1.0,
+    );
+}
+
+fn disk(w: usize, h: usize, c: (f64, f64), r: f64) -> Mask {
+    mask(w, h, |x, y| (x - c.0).hypot(y - c.1) < r)
+}
+
+#[test]
+fn mesh_border_points_sit_on_the_sides_at_their_parameters() {
+    let img = ramp(96, 80);
+    let m = disk(96, 80, (48.0, 40.0), 30.0);
+    let o = initial_object(&img, Some(&m), 5, 4).unwrap();
+    let (cols, rows) = (o.mesh.cols(), o.mesh.rows());
+    assert_eq!((cols, rows, o.us.len(), o.vs.len()), (5, 4, 6, 5));
+    let b = &o.boundary;
+    for i in 0..=cols {
+        assert!(o.mesh.point(i, 0).pos.distance(b.top().eval(o.us[i])) < 1e-9);
+        assert!(o.mesh.point(i, rows).pos.distance(b.bottom().eval(o.us[i])) < 1e-9);
+    }
+    for j in 0..=rows {
+        assert!(o.mesh.point(0, j).pos.distance(b.left().eval(o.vs[j])) < 1e-9);
+        assert!(o.mesh.point(cols, j).pos.distance(b.right().eval(o.vs[j])) < 1e-9);
+    }
+    // Every mesh point lies in or on the disk (within the fit tolerance).
+    for q in o.mesh.points() {
+        assert!(
+            (q.pos - DVec2::new(48.0, 40.0)).length() < 30.5,
+            "{:?}",
+            q.pos
+        );
+    }
+}
+
+#[test]
+fn boundary_colours_come_from_the_foreground_not_the_background() {
+    // Red object on a blue background: a boundary point sampled from the raw image mixes
+    // in blue; from the foreground estimate it stays red.
+    let (w, h) = (80, 80);
+    let m = disk(w, h, (40.0, 40.0), 25.0);
+    let mut img = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let c = if m.get(x, y) {
+                [0.9, 0.1, 0.1]
+            } else {
+                [0.0, 0.0, 1.0]
+            };
+            img.pixel_mut(x, y).copy_from_slice(&c);
+        }
+    }
+    let o = initial_object(&img, Some(&m), 4, 4).unwrap();
+    let red = glam::DVec3::new(0.9, 0.1, 0.1);
+    let mut raw_blue: f32 = 0.0;
+    for j in [0, 4] {
+        for i in 0..=4 {
+            let q = o.mesh.point(i, j);
+            assert!(
+                q.color.distance(red) < 0.02,
+                "border point ({i}, {j}) colour {:?}",
+                q.color
+            );
+            let mut s = [0.0f32; 3];
+            img.sample_bilinear(q.pos.x, q.pos.y, &mut s);
+            raw_blue = raw_blue.max(s[2]);
+        }
+    }
+    // The raw image does mix in the background there.
+    assert!(raw_blue > 0.3, "raw samples are not mixed ({raw_blue})");
+}
+
+#[test]
+fn holes_are_filled_with_a_warning_or_refused() {
+    let img = ramp(80, 80);
+    let ring = mask(80, 80, |x, y| {
+        let r = (x - 40.0).hypot(y - 40.0);
+        r < 30.0 && r > 8.0
+    });
+    let init = initial_object_with(
+        &img,
+        Some(&ring),
+        &Guides::default(),
+        &InitOptions::default(),
+    )
+    .unwrap();
+    assert!(matches!(
+        init.warnings.as_slice(),
+        [InitWarning::HolesFilled { holes: 1, pixels }] if *pixels > 150
+    ));
+    assert_eq!(init.mask.unwrap().holes().len(), 0);
+    let refuse = InitOptions {
+        fill_holes: false,
+        ..InitOptions::default()
+    };
+    let err = initial_object_with(&img, Some(&ring), &Guides::default(), &refuse).unwrap_err();
+    assert!(
+        matches!(err, MeshError::Object(ref m) if m.contains("hole")),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_mask_touching_the_border_warns_and_follows_the_edge() {
+    let img = ramp(80, 60);
+    let m = mask(80, 60, |x, y| (x - 10.0).hypot(y - 30.0) < 40.0);
+    let init =
+        initial_object_with(&img, Some(&m), &Guides::default(), &InitOptions::default()).unwrap();
+    assert!(init.warnings.contains(&InitWarning::TouchesBorder));
+    // The boundary never leaves the image by more than the fit tolerance.
+    let fit = init.fit.unwrap();
+    for s in &fit.sides {
+        for k in 0..=100 {
+            let p = s.spline.eval(k as f64 / 100.0);
+            assert!(p.x > -0.5 && p.y > -0.5 && p.y < 60.5, "{p:?}");
+        }
+    }
+}
+
+#[test]
+fn too_small_too_thin_and_several_parts_are_clear_errors() {
+    let img = ramp(60, 60);
+    let opts = InitOptions::default();
+    let g = Guides::default();
+    let tiny = disk(60, 60, (30.0, 30.0), 2.0);
+    let e = initial_object_with(&img, Some(&tiny), &g, &opts).unwrap_err();
+    assert!(e.to_string().contains("minimum"), "{e}");
+    let thin = mask(60, 60, |x, y| {
+        (10.0..50.0).contains(&x) && (29.0..31.0).contains(&y)
+    });
+    let e = initial_object_with(&img, Some(&thin), &g, &opts).unwrap_err();
+    assert!(e.to_string().contains("too thin"), "{e}");
+    // A small disk is fine for 2x2 but not for 40x40 patches.
+    let small = disk(60, 60, (30.0, 30.0), 8.0);
+    assert!(initial_object(&img, Some(&small), 2, 2).is_ok());
+    let e = initial_object(&img, Some(&small), 40, 40).unwrap_err();
+    assert!(e.to_string().contains("coarser grid"), "{e}");
+    let two = mask(60, 60, |x, y| {
+        (x - 15.0).hypot(y - 30.0) < 10.0 || (x - 45.0).hypot(y - 30.0) < 10.0
+    });
+    let e = initial_object(&img, Some(&two), 4, 4).unwrap_err();
+    assert!(e.to_string().contains("2 separate parts"), "{e}");
+    let empty = Mask::filled(60, 60, false);
+    let e = initial_object(&img, Some(&empty), 4, 4).unwrap_err();
+    assert!(e.to_string().contains("empty"), "{e}");
+}
+
+#[test]
+fn near_circles_keep_their_corners_on_the_image_diagonals() {
+    // A disk stretched by 2 %: its principal axes are well defined in theory but the rule
+    // keeps the image axes, so the split does not spin with the stretch direction.
+    for th in [0.0f64, 0.4, 1.1] {
+        let e = Ellipse {
+            c: DVec2::new(60.0, 60.0),
+            a: 40.8,
+            b: 40.0,
+            th,
+        };
+        let m = mask(120, 120, |x, y| e.inside(x, y));
+        let c = trace_boundary(&m, &Default::default()).unwrap();
+        let fit = fit_boundary(&c, None, &BoundaryOptions::default()).unwrap();
+        assert_eq!(fit.axes.u, DVec2::X);
+        let dirs = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
+        for (p, d) in fit.corners.iter().zip(dirs) {
+            let dir = (*p - e.c).normalize();
+            let want = DVec2::new(d.0, d.1).normalize();
+            assert!(
+                dir.dot(want) > 0.999,
+                "corner {p:?} off the diagonal (θ = {th})"
+            );
+        }
+    }
+}
+
+#[test]
+fn user_corners_and_clicks_shape_the_mesh() {
+    let img = ramp(100, 100);
+    let m = disk(100, 100, (50.0, 50.0), 40.0);
+    // Corners at the axis ends (given out of order): the diamond split.
+    let corners =
+        [(50.0, 90.0), (10.0, 50.0), (50.0, 10.0), (90.0, 50.0)].map(|(x, y)| DVec2::new(x, y));
+    let g = Guides {
+        corners: Some(corners),
+        clicks: vec![ogm_mesh::Click {
+            at: DVec2::new(55.0, 45.0),
+            kind: ogm_mesh::LineKind::UV,
+        }],
+        ..Guides::default()
+    };
+    let opts = InitOptions {
+        cols: 3,
+        rows: 3,
+        ..InitOptions::default()
+    };
+    let init = initial_object_with(&img, Some(&m), &g, &opts).unwrap();
+    let o = &init.object;
+    // Smallest x + y is (10, 50) or (50, 10): tie broken by smaller y → (50, 10) is TL.
+    let [p00, p10, p01, p11] = o.boundary.corners();
+    assert!(p00.distance(DVec2::new(50.0, 10.0)) < 1.0, "{p00:?}");
+    assert!(p10.distance(DVec2::new(90.0, 50.0)) < 1.0, "{p10:?}");
+    assert!(p11.distance(DVec2::new(50.0, 90.0)) < 1.0, "{p11:?}");
+    assert!(p01.distance(DVec2::new(10.0, 50.0)) < 1.0, "{p01:?}");
+    // The click added one u and one v line through it.
+    assert_eq!((o.us.len(), o.vs.len()), (5, 5), "{:?}", init.warnings);
+    let i =
+        o.us.iter()
+            .position(|&u| u != 0.0 && (u * 3.0).fract().abs() > 1e-9)
+            .unwrap();
+    let j =
+        o.vs.iter()
+            .position(|&v| v != 0.0 && (v * 3.0).fract().abs() > 1e-9)
+            .unwrap();
+    assert!(o.mesh.point(i, j).pos.distance(DVec2::new(55.0, 45.0)) < 1e-4);
+}
