@@ -1,9 +1,11 @@
-//! `ogm vectorize [IMAGE] [--mask MASK.png] [--grid CxR] [-o OUT.ogm.json] [--png OUT.png]`.
+//! `ogm vectorize [IMAGE] [--mask MASK.png]... [--labels LABELS.png] [--guides G.svg|G.json]
+//! [--corners X,Y,X,Y,X,Y,X,Y] [--no-fill-holes] [--grid CxR] [-o OUT.ogm.json] [--png OUT.png]`.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use ogm_mesh::{metrics, Artwork};
+use ogm_mesh::geom::glam::DVec2;
+use ogm_mesh::{initial_objects, masks_from_labels, metrics, Artwork, Guides, InitOptions};
 use ogm_raster::{Image, Mask};
 
 use crate::CliError;
@@ -17,9 +19,24 @@ const SAMPLE_STEM: &str = "coffee";
 pub(crate) struct Args {
     /// The image (PNG or JPEG); the bundled sample photo when omitted.
     image: Option<PathBuf>,
-    /// Object mask (PNG, grey >= 128 = object), same size as the image.
+    /// Object mask (PNG, grey >= 128 = object), same size as the image. Repeat for
+    /// several objects: later masks paint over earlier ones; each separate part of a mask
+    /// gets its own mesh.
     #[arg(long)]
-    mask: Option<PathBuf>,
+    mask: Vec<PathBuf>,
+    /// Label image (PNG): one mesh per non-zero label, in increasing label order.
+    #[arg(long, conflicts_with = "mask")]
+    labels: Option<PathBuf>,
+    /// Guide file (SVG or JSON): corners, mesh-line clicks, vector lines, boundary
+    /// (see docs/init.md).
+    #[arg(long)]
+    guides: Option<PathBuf>,
+    /// The four boundary corners, `x,y,x,y,x,y,x,y` in pixels (overrides the guides').
+    #[arg(long, value_parser = parse_corners, allow_hyphen_values = true)]
+    corners: Option<[DVec2; 4]>,
+    /// Refuse masks with holes instead of filling them (with a warning).
+    #[arg(long)]
+    no_fill_holes: bool,
     /// Patches, columns x rows.
     #[arg(long, default_value = "10x10", value_parser = crate::render::parse_size)]
     grid: (usize, usize),
@@ -31,7 +48,7 @@ pub(crate) struct Args {
     png: Option<PathBuf>,
 }
 
-#[allow(clippy::print_stdout)]
+#[allow(clippy::print_stdout, clippy::print_stderr)]
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let start = Instant::now();
     let (image, stem) = match &args.image {
@@ -44,13 +61,42 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             "--grid {cols}x{rows} is larger than 1000x1000"
         )));
     }
-    let object = match (&args.mask, image.channels()) {
-        (Some(p), _) => {
-            Some(Mask::load_for(p, &image).map_err(|e| CliError(format!("{}: {e}", p.display())))?)
+    let mut masks = Vec::new();
+    for p in &args.mask {
+        masks.push(
+            Mask::load_for(p, &image).map_err(|e| CliError(format!("{}: {e}", p.display())))?,
+        );
+    }
+    if let Some(p) = &args.labels {
+        let labels = Image::load(p).map_err(|e| CliError(format!("{}: {e}", p.display())))?;
+        if (labels.width(), labels.height()) != (image.width(), image.height()) {
+            return Err(CliError(format!(
+                "{}: the label image is {}x{}, the image {}x{}",
+                p.display(),
+                labels.width(),
+                labels.height(),
+                image.width(),
+                image.height()
+            )));
         }
-        (None, 4) => Some(Mask::from_alpha(&image)?),
-        (None, _) => None,
+        masks = masks_from_labels(&labels)
+            .into_iter()
+            .map(|(_, m)| m)
+            .collect();
+        if masks.is_empty() {
+            return Err(CliError(format!("{}: no non-zero label", p.display())));
+        }
+    }
+    let mut guides = match &args.guides {
+        Some(p) => Guides::load(p)?,
+        None => Guides::default(),
     };
+    if args.corners.is_some() {
+        guides.corners = args.corners;
+    }
+    if masks.is_empty() && guides.boundary.is_none() && image.channels() == 4 {
+        masks.push(Mask::from_alpha(&image)?);
+    }
     let json = args
         .output
         .clone()
@@ -64,6 +110,8 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             .image
             .iter()
             .chain(args.mask.iter())
+            .chain(args.labels.iter())
+            .chain(args.guides.iter())
             .find(|i| same_file(i, out))
         {
             return Err(CliError(format!(
@@ -78,15 +126,49 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         ));
     }
 
-    let mesh = ogm_mesh::initial_mesh(&image, object.as_ref(), cols, rows)?;
-    let art = Artwork::single(image.width() as u32, image.height() as u32, mesh);
+    let options = InitOptions {
+        cols,
+        rows,
+        fill_holes: !args.no_fill_holes,
+        ..InitOptions::default()
+    };
+    let inits = initial_objects(&image, &masks, &guides, &options)?;
+    let several = inits.len() > 1;
+    let mut union: Option<Mask> = None;
+    let mut meshes = Vec::with_capacity(inits.len());
+    for (k, init) in inits.into_iter().enumerate() {
+        for w in &init.warnings {
+            if several {
+                eprintln!("warning: object {}: {w}", k + 1);
+            } else {
+                eprintln!("warning: {w}");
+            }
+        }
+        if let Some(m) = &init.mask {
+            union = Some(match union {
+                Some(u) => u.or(m),
+                None => m.clone(),
+            });
+        }
+        meshes.push(init.object.mesh);
+    }
+    let art = Artwork {
+        width: image.width() as u32,
+        height: image.height() as u32,
+        meshes,
+    };
+    let object = union;
     let rendered = art.render_at_scale(1.0)?;
     ogm_io::write_json(&json, &art)?;
     ogm_io::write_png(&png, &rendered)?;
     let elapsed = start.elapsed().as_secs_f64();
     let m = metrics::compare(&image, &rendered, object.as_ref().map(|m| m.data()))?;
+    let what = match art.meshes.len() {
+        1 => format!("{cols}x{rows} mesh"),
+        n => format!("{n} {cols}x{rows} meshes"),
+    };
     println!(
-        "{stem}: {cols}x{rows} mesh ({} points) in {elapsed:.2} s; E_px {:.2}, PSNR {:.2} dB on {} pixels; wrote {} and {}",
+        "{stem}: {what} ({} points) in {elapsed:.2} s; E_px {:.2}, PSNR {:.2} dB on {} pixels; wrote {} and {}",
         art.point_count(),
         m.e_px,
         m.psnr,
@@ -115,4 +197,20 @@ fn same_file(a: &Path, b: &Path) -> bool {
         (Ok(x), Ok(y)) => x == y,
         _ => a == b,
     }
+}
+
+/// Parses `x,y,x,y,x,y,x,y` (four corners, pixels).
+fn parse_corners(s: &str) -> Result<[DVec2; 4], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
+        .collect::<Option<_>>()
+        .ok_or_else(|| format!("'{s}' is not a list of numbers x,y,x,y,x,y,x,y"))?;
+    if v.len() != 8 {
+        return Err(format!(
+            "'{s}' has {} numbers, need 8 (four corners x,y)",
+            v.len()
+        ));
+    }
+    Ok([0, 1, 2, 3].map(|k| DVec2::new(v[2 * k], v[2 * k + 1])))
 }

@@ -25,7 +25,7 @@ pub struct BoundaryOptions {
     /// Default 1.0.
     pub spacing: f64,
     /// σ (pixels of arc length) of the Gaussian that smooths the resampled polygon; 0 keeps
-    /// it. A circle of radius `R` shrinks by about `σ²/(2R)`. Default 1.5.
+    /// it. A circle of radius `R` shrinks by about `σ²/(2R)`. Default 2.0.
     pub smooth_sigma: f64,
     /// Largest distance (pixels) from a smoothed boundary point to its side's fitted
     /// spline. Default 0.5.
@@ -44,7 +44,7 @@ impl Default for BoundaryOptions {
         Self {
             contour: ContourOptions::default(),
             spacing: 1.0,
-            smooth_sigma: 1.5,
+            smooth_sigma: 2.0,
             tolerance: 0.5,
             max_segments: 48,
             isotropy: 0.05,

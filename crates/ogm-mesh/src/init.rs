@@ -96,11 +96,12 @@ pub enum InitWarning {
         /// The error reached, pixels.
         max_error: f64,
     },
-    /// The Coons patch folds (its Jacobian changes sign): the object is far from convex,
-    /// consider other corners or sub-objects.
+    /// The Coons patch folds (its Jacobian changes sign) away from its corners (see
+    /// [`CORNER_ZONE`]): the object is far from convex, consider other corners or
+    /// sub-objects.
     Folded {
-        /// Smallest `det(∂C/∂u, ∂C/∂v)` sampled, relative to its mean.
-        min_jacobian: f64,
+        /// The folded fraction of the parameter square (corner zones excluded).
+        fraction: f64,
     },
     /// A click could not be placed (outside the patch, or too close to an existing line).
     ClickIgnored {
@@ -132,10 +133,11 @@ impl fmt::Display for InitWarning {
                 f,
                 "{side} side fitted to {max_error:.2} px only (tolerance not met)"
             ),
-            Self::Folded { min_jacobian } => write!(
+            Self::Folded { fraction } => write!(
                 f,
-                "the Coons patch folds (min relative Jacobian {min_jacobian:.3}); give corners \
-                 or split the object"
+                "the Coons patch folds over {:.1} % of its parameters; give corners or split \
+                 the object",
+                fraction * 100.0
             ),
             Self::ClickIgnored { at, reason } => {
                 write!(f, "click at ({:.1}, {:.1}) ignored: {reason}", at.x, at.y)
@@ -368,8 +370,8 @@ pub fn initial_object_with(
                 });
             }
         }
-        if let Some(min_jacobian) = fold_check(&patch) {
-            warnings.push(InitWarning::Folded { min_jacobian });
+        if let Some(fraction) = fold_check(&patch) {
+            warnings.push(InitWarning::Folded { fraction });
         }
     }
     let (us, vs) = mesh_lines(&patch, cols, rows, guides, &mut warnings)?;
@@ -401,23 +403,33 @@ pub fn initial_object_with(
     })
 }
 
-/// Smallest relative Jacobian `det(∂C/∂u, ∂C/∂v) / mean` at the 32 × 32 cell centres of
-/// the parameter square, if it is ≤ 0. (Not at the corners: where a smooth boundary is
-/// split, the two sides are tangent and the determinant is 0.)
+/// The fraction of the parameter square where the Coons patch folds
+/// (`det(∂C/∂u, ∂C/∂v) ≤ 0`), sampled at the 64 × 64 cell centres away from the corners,
+/// if any sample there folds. Near a corner (`(u, v)` within [`CORNER_ZONE`] of it in
+/// both coordinates) folds are expected and not counted: where a smooth boundary is split
+/// the two sides are tangent at the corner, the determinant is 0 there, and the slightest
+/// curvature difference between the sides makes it change sign in a sliver.
 fn fold_check(patch: &CoonsPatch) -> Option<f64> {
-    let n = 32;
-    let mut dets = Vec::with_capacity(n * n);
+    let n = 64;
+    let mut folded = 0;
+    let near = |t: f64| !(CORNER_ZONE..=1.0 - CORNER_ZONE).contains(&t);
     for j in 0..n {
         for i in 0..n {
             let (u, v) = ((i as f64 + 0.5) / n as f64, (j as f64 + 0.5) / n as f64);
+            if near(u) && near(v) {
+                continue;
+            }
             let (_, du, dv) = patch.eval_with_derivs(u, v);
-            dets.push(du.perp_dot(dv));
+            if du.perp_dot(dv) <= 0.0 {
+                folded += 1;
+            }
         }
     }
-    let mean = dets.iter().sum::<f64>() / dets.len() as f64;
-    let min = dets.iter().copied().fold(f64::INFINITY, f64::min);
-    (min <= 0.0 || mean <= 0.0).then_some(if mean != 0.0 { min / mean.abs() } else { min })
+    (folded > 0).then_some(folded as f64 / (n * n) as f64)
 }
+
+/// Parameter distance from a corner within which [`fold_check`] ignores folds.
+pub const CORNER_ZONE: f64 = 0.125;
 
 /// Mesh-line parameters: the even ones and one per click direction (clicks closer than
 /// 1/(4·count) in parameter to an existing line are ignored with a warning).

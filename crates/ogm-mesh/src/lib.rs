@@ -41,7 +41,7 @@ pub use crate::error::MeshError;
 pub use crate::guides::{Click, Guides, LineKind, MAX_GUIDES_BYTES};
 pub use crate::init::{
     initial_mesh, initial_object, initial_object_with, mask_bounds, polygon_mask, InitOptions,
-    InitWarning, Initial,
+    InitWarning, Initial, CORNER_ZONE,
 };
 pub use crate::mesh::GradientMesh;
 pub use crate::monotone::monotone_slopes;

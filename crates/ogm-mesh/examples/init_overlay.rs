@@ -1,0 +1,46 @@
+//! Initial mesh of a masked photo drawn over it (the picture in `docs/init.md`).
+//!
+//! `cargo run --release -p ogm-mesh --example init_overlay -- IMAGE MASK OUT.png [CxR]`
+#![allow(clippy::print_stdout)]
+
+use ogm_mesh::raster::{Image, Mask};
+use ogm_mesh::{initial_object_with, overlay, Guides, InitOptions, OverlayOptions};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let a: Vec<String> = std::env::args().collect();
+    if a.len() < 4 {
+        return Err("usage: init_overlay IMAGE MASK OUT.png [CxR] [GUIDES]".into());
+    }
+    let image = Image::load(&a[1])?;
+    let mask = Mask::load_for(&a[2], &image)?;
+    let (cols, rows) = match a.get(4) {
+        Some(s) => {
+            let (c, r) = s.split_once('x').ok_or("grid is CxR")?;
+            (c.parse()?, r.parse()?)
+        }
+        None => (8, 8),
+    };
+    let guides = match a.get(5) {
+        Some(p) => Guides::load(p)?,
+        None => Guides::default(),
+    };
+    let opts = InitOptions {
+        cols,
+        rows,
+        ..InitOptions::default()
+    };
+    let init = initial_object_with(&image, Some(&mask), &guides, &opts)?;
+    for w in &init.warnings {
+        println!("warning: {w}");
+    }
+    if let Some(fit) = &init.fit {
+        println!(
+            "corners {:?}, {} segments",
+            fit.corners,
+            fit.segment_count()
+        );
+    }
+    let out = overlay(&image, &[init.object.mesh], &OverlayOptions::default());
+    out.save_png(&a[3])?;
+    Ok(())
+}

@@ -1,0 +1,110 @@
+//! Guide files: the example fixtures parse to the same guidance; malformed files fail with
+//! messages naming the element.
+
+use glam::DVec2;
+use ogm_mesh::raster::{Image, Mask};
+use ogm_mesh::{initial_object_with, Guides, InitOptions, LineKind, MeshError};
+
+fn fixture(name: &str) -> String {
+    let p = format!(
+        "{}/../../fixtures/guides/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{p}: {e}"))
+}
+
+fn err(text: &str) -> String {
+    match Guides::parse(text) {
+        Err(MeshError::Guides(m)) => m,
+        other => panic!("expected a guides error, got {other:?}"),
+    }
+}
+
+#[test]
+fn example_svg_and_json_say_the_same() {
+    let svg = Guides::parse(&fixture("apple.guides.svg")).unwrap();
+    let json = Guides::parse(&fixture("apple.guides.json")).unwrap();
+    assert_eq!(svg.corners, json.corners);
+    assert_eq!(svg.corners.unwrap()[0], DVec2::new(70.0, 118.0));
+    // The group's translate(10 0) moved the click.
+    assert_eq!(svg.clicks.len(), 1);
+    assert_eq!(svg.clicks[0].at, DVec2::new(355.0, 255.0));
+    assert_eq!(svg.clicks[0].kind, LineKind::UV);
+    assert_eq!(svg.clicks, json.clicks);
+    assert_eq!((svg.u_lines.len(), svg.v_lines.len()), (1, 0));
+    assert_eq!(svg.u_lines[0].start(), DVec2::new(90.0, 300.0));
+    assert_eq!(svg.u_lines[0].end(), json.u_lines[0].end());
+}
+
+#[test]
+fn malformed_svg_errors_name_the_element() {
+    let wrap = |body: &str| format!("<svg xmlns=\"http://www.w3.org/2000/svg\">\n{body}\n</svg>");
+    let m = err(&wrap(r#"<circle id="c7" class="corners" cx="1" cy="2"/>"#));
+    assert!(
+        m.contains("<circle id=\"c7\"> (line 2)") && m.contains("corners"),
+        "{m}"
+    );
+    let m = err(&wrap(r#"<circle class="corner" cx="abc" cy="2"/>"#));
+    assert!(
+        m.contains("<circle> (line 2)") && m.contains("cx=\"abc\""),
+        "{m}"
+    );
+    let m = err(&wrap(r#"<path id="p" class="u" d="M 0 0 L 5"/>"#));
+    assert!(
+        m.contains("<path id=\"p\">") && m.contains("path data"),
+        "{m}"
+    );
+    let m = err(&wrap(r#"<path id="q" class="v"/>"#));
+    assert!(m.contains("<path id=\"q\">") && m.contains("no d"), "{m}");
+    let m = err(&wrap(
+        r#"<g transform="spin(3)"><circle id="k" class="uline" cx="1" cy="1"/></g>"#,
+    ));
+    assert!(
+        m.contains("<circle id=\"k\">") && m.contains("transform"),
+        "{m}"
+    );
+    let m = err(&wrap(
+        r#"<path id="b" class="boundary" d="M 0 0 L 9 0 Z M 1 1 L 2 2 Z"/>"#,
+    ));
+    assert!(
+        m.contains("<path id=\"b\">") && m.contains("one closed sub-path"),
+        "{m}"
+    );
+    let m = err(&wrap(r#"<circle class="corner" cx="1" cy="1"/>"#));
+    assert!(m.contains("1 corners given, need exactly 4"), "{m}");
+    let m = err("<svg><circle");
+    assert!(m.contains("not well-formed"), "{m}");
+    let m = err("<html/>");
+    assert!(m.contains("not <svg>"), "{m}");
+}
+
+#[test]
+fn malformed_json_errors_name_the_field() {
+    let m = err(r#"{"corner": [[1, 2]]}"#);
+    assert!(m.contains("unknown field `corner`"), "{m}");
+    let m = err(r#"{"clicks": [{"at": [1, 2], "lines": "w"}]}"#);
+    assert!(m.contains("\"clicks\"[0]") && m.contains("\"w\""), "{m}");
+    let m = err(r#"{"corners": [[1, 2], [3, 4]]}"#);
+    assert!(m.contains("2 corners given"), "{m}");
+    let m = err(r#"{"u_lines": [[[1, 2]]]}"#);
+    assert!(m.contains("\"u_lines\"[0]"), "{m}");
+}
+
+#[test]
+fn a_guide_boundary_replaces_the_mask() {
+    let img = Image::new(100, 100, 3);
+    let svg = r#"<svg xmlns="http://www.w3.org/2000/svg">
+      <path class="boundary" id="blob" d="M 20 20 L 80 20 L 80 80 L 20 80 Z"/>
+    </svg>"#;
+    let g = Guides::parse(svg).unwrap();
+    let init = initial_object_with(&img, None, &g, &InitOptions::default()).unwrap();
+    // The square's corners become the patch's corners.
+    let want = [(20.0, 20.0), (80.0, 20.0), (20.0, 80.0), (80.0, 80.0)];
+    for (c, w) in init.object.boundary.corners().iter().zip(want) {
+        assert!(c.distance(DVec2::new(w.0, w.1)) < 2.5, "{c:?} vs {w:?}");
+    }
+    assert_eq!(init.mask.as_ref().unwrap().count(), 60 * 60);
+    // And a mask together with a boundary is refused.
+    let m = Mask::filled(100, 100, true);
+    assert!(initial_object_with(&img, Some(&m), &g, &InitOptions::default()).is_err());
+}

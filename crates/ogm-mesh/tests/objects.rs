@@ -1,0 +1,112 @@
+//! Several objects: masks and label images become meshes in paint order.
+
+use glam::DVec2;
+use ogm_mesh::raster::{Image, Mask};
+use ogm_mesh::{initial_objects, masks_from_labels, Guides, InitOptions, InitWarning};
+
+fn disk(c: (f64, f64), r: f64) -> Mask {
+    Mask::from_fn(120, 80, |x, y| {
+        (x as f64 + 0.5 - c.0).hypot(y as f64 + 0.5 - c.1) < r
+    })
+}
+
+fn centre(init: &ogm_mesh::Initial) -> DVec2 {
+    let pts = init.object.mesh.points();
+    pts.iter().map(|q| q.pos).sum::<DVec2>() / pts.len() as f64
+}
+
+fn opts() -> InitOptions {
+    InitOptions {
+        cols: 3,
+        rows: 3,
+        ..InitOptions::default()
+    }
+}
+
+#[test]
+fn several_masks_and_parts_give_meshes_in_paint_order() {
+    let img = Image::new(120, 80, 3);
+    // Mask 1 has two parts (right one first in row-major order: it starts higher), mask 2
+    // one part and a speck that is dropped.
+    let m1 = disk((90.0, 30.0), 15.0).or(&disk((30.0, 45.0), 15.0));
+    let m2 = disk((60.0, 60.0), 12.0).or(&Mask::from_fn(120, 80, |x, y| x < 2 && y < 2));
+    let out = initial_objects(&img, &[m1, m2], &Guides::default(), &opts()).unwrap();
+    let want = [(90.0, 30.0), (30.0, 45.0), (60.0, 60.0)];
+    assert_eq!(out.len(), 3);
+    for (o, w) in out.iter().zip(want) {
+        assert!(
+            centre(o).distance(DVec2::new(w.0, w.1)) < 1.0,
+            "{:?}",
+            centre(o)
+        );
+    }
+    assert!(out[2].warnings.contains(&InitWarning::SmallPartsDropped {
+        parts: 1,
+        pixels: 4
+    }));
+}
+
+#[test]
+fn label_images_give_one_mask_per_label_in_label_order() {
+    let mut labels = Image::new(120, 80, 1);
+    let (right, left) = (disk((90.0, 40.0), 20.0), disk((30.0, 40.0), 20.0));
+    for y in 0..80 {
+        for x in 0..120 {
+            let l = if right.get(x, y) {
+                7.0
+            } else if left.get(x, y) {
+                200.0
+            } else {
+                0.0
+            };
+            labels.pixel_mut(x, y)[0] = l / 255.0;
+        }
+    }
+    let masks = masks_from_labels(&labels);
+    assert_eq!(masks.iter().map(|m| m.0).collect::<Vec<_>>(), [7, 200]);
+    let img = Image::new(120, 80, 3);
+    let ms: Vec<Mask> = masks.into_iter().map(|m| m.1).collect();
+    let out = initial_objects(&img, &ms, &Guides::default(), &opts()).unwrap();
+    assert!(centre(&out[0]).x > 80.0 && centre(&out[1]).x < 40.0);
+}
+
+#[test]
+fn clicks_go_to_the_object_that_contains_them() {
+    let img = Image::new(120, 80, 3);
+    let masks = [disk((30.0, 40.0), 20.0), disk((90.0, 40.0), 20.0)];
+    let g = Guides {
+        clicks: vec![ogm_mesh::Click {
+            at: DVec2::new(95.0, 37.0),
+            kind: ogm_mesh::LineKind::V,
+        }],
+        ..Guides::default()
+    };
+    let out = initial_objects(&img, &masks, &g, &opts()).unwrap();
+    assert_eq!(out[0].object.us.len(), 4);
+    assert_eq!(out[1].object.us.len(), 5);
+}
+
+#[test]
+fn an_empty_or_all_speck_mask_is_an_error() {
+    let img = Image::new(120, 80, 3);
+    let e = initial_objects(
+        &img,
+        &[Mask::filled(120, 80, false)],
+        &Guides::default(),
+        &opts(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("mask 1 is empty"), "{e}");
+    let speck = Mask::from_fn(120, 80, |x, y| x < 2 && y < 2);
+    let e = initial_objects(
+        &img,
+        &[disk((30.0, 40.0), 20.0), speck],
+        &Guides::default(),
+        &opts(),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("mask 2: every part is smaller"),
+        "{e}"
+    );
+}
