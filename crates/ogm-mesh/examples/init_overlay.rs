@@ -1,4 +1,5 @@
-//! Initial mesh of a masked photo drawn over it (the picture in `docs/init.md`).
+//! Initial mesh of a masked photo drawn over it, at half size (the picture in
+//! `docs/init.md`).
 //!
 //! `cargo run --release -p ogm-mesh --example init_overlay -- IMAGE MASK OUT.png [CxR]`
 #![allow(clippy::print_stdout)]
@@ -41,6 +42,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     let out = overlay(&image, &[init.object.mesh], &OverlayOptions::default());
-    out.save_png(&a[3])?;
+    // Written at half size (2×2 box filter) to keep the docs light.
+    let (w, h) = (out.width() / 2, out.height() / 2);
+    let mut small = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            for c in 0..3 {
+                let s: f32 = [(0, 0), (1, 0), (0, 1), (1, 1)]
+                    .iter()
+                    .map(|&(dx, dy)| out.pixel(2 * x + dx, 2 * y + dy)[c])
+                    .sum();
+                small.pixel_mut(x, y)[c] = 0.25 * s;
+            }
+        }
+    }
+    small.save_png(&a[3])?;
     Ok(())
 }
