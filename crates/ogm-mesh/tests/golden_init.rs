@@ -41,17 +41,28 @@ fn apple_init_overlay_matches_the_golden_image() {
     if std::env::var_os("OGM_BLESS").is_some() {
         std::fs::create_dir_all(reference.parent().unwrap()).unwrap();
         actual.save_png(&reference).unwrap();
-        panic!("blessed {}; review it, commit, re-run without OGM_BLESS", reference.display());
+        panic!(
+            "blessed {}; review it, commit, re-run without OGM_BLESS",
+            reference.display()
+        );
     }
     let expected = Image::load(&reference)
         .unwrap_or_else(|e| panic!("no reference ({e}); run with OGM_BLESS=1"))
         .to_rgb();
-    assert_eq!((expected.width(), expected.height()), (actual.width(), actual.height()));
+    assert_eq!(
+        (expected.width(), expected.height()),
+        (actual.width(), actual.height())
+    );
     let (e, a) = (expected.to_u8(), actual.to_u8());
     let mut differing = 0;
     let mut worst = 0u8;
     for (pe, pa) in e.chunks_exact(3).zip(a.chunks_exact(3)) {
-        let d = pe.iter().zip(pa).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+        let d = pe
+            .iter()
+            .zip(pa)
+            .map(|(x, y)| x.abs_diff(*y))
+            .max()
+            .unwrap();
         worst = worst.max(d);
         differing += usize::from(d > 2);
     }
@@ -64,6 +75,13 @@ fn apple_init_overlay_matches_the_golden_image() {
     }
     // The overlay really drew lines: the reference is not the plain photo.
     let plain = half(&image.to_rgb()).to_u8();
-    let changed = plain.iter().zip(&e).filter(|(p, q)| p.abs_diff(**q) > 20).count();
-    assert!(changed > 1000, "only {changed} samples differ from the plain photo");
+    let changed = plain
+        .iter()
+        .zip(&e)
+        .filter(|(p, q)| p.abs_diff(**q) > 20)
+        .count();
+    assert!(
+        changed > 1000,
+        "only {changed} samples differ from the plain photo"
+    );
 }
