@@ -23,7 +23,7 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Vectorize an image (the bundled sample photo when none is given) into a gradient mesh.
-    Vectorize(vectorize::Args),
+    Vectorize(Box<vectorize::Args>),
     /// Render a mesh file to PNG.
     Render(render::Args),
     /// Export a mesh file as PDF, EPS or SVG (or read an SVG mesh gradient back).
@@ -69,7 +69,7 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Vectorize(a) => vectorize::run(a),
+        Command::Vectorize(a) => vectorize::run(*a),
         Command::Render(a) => render::run(a),
         Command::Export(a) => export::run(a),
     };

@@ -27,43 +27,27 @@ pub trait ResidualBlocks: Sync {
     fn evaluate(&self, k: usize, x_local: &[f64], r: &mut [f64], jac: Option<&mut [f64]>) -> bool;
 }
 
-/// Smallest local parameter count for which a residual block's `JₖᵀJₖ` is formed by
-/// one (upper-triangular) GEMM rather than column dot products.
+/// Smallest local parameter count for which a residual block's `JₖᵀJₖ` is formed
+/// by one (upper-triangular) GEMM rather than per-block column dot products.
 const GEMM_MIN_LOCAL: usize = 8;
 
-/// Where one parameter-block pair `(a, b)` of a residual block goes in `JᵀJ`.
+/// One term `J_aᵀ J_b` of a stored `JᵀJ` block: residual block and local column offsets.
 #[derive(Debug, Clone, Copy)]
-struct Target {
-    /// Index of the stored block among those its colour touches.
-    slot: usize,
-    /// Local column offsets and sizes of blocks `a` and `b` (`a` before `b` locally).
+struct Term {
+    k: usize,
     col_a: usize,
-    size_a: usize,
     col_b: usize,
-    size_b: usize,
-    kind: TargetKind,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum TargetKind {
-    /// `a == b`: a diagonal block, upper triangle.
-    Diagonal,
-    /// Stored block `(a, b)`: `J_aᵀ J_b`.
-    Direct,
-    /// Stored block `(b, a)` (`b < a` globally): `(J_aᵀ J_b)ᵀ`.
-    Transposed,
 }
 
 /// Adapts [`ResidualBlocks`] to [`NormalProblem`].
 ///
-/// Residual blocks are evaluated in parallel (rayon). `JᵀJ` and `Jᵀr` are then
-/// accumulated residual block by residual block (`JₖᵀJₖ` by one upper-triangular
-/// GEMM when the block has at least 8 local parameters), in parallel *within a
-/// colour*: residual blocks are greedily coloured (in increasing index) so that two
-/// blocks of one colour share no parameter block, hence write disjoint parts of
-/// `JᵀJ` and `Jᵀr`; colours run one after the other. Every entry thus sums its terms
-/// in colour order, and the cost is summed sequentially: the result is bit-for-bit
-/// the same for every thread count.
+/// Residual blocks are evaluated in parallel (rayon), and so are the local
+/// `JₖᵀJₖ` of residual blocks with at least 8 local parameters (one upper-triangular
+/// GEMM each, kept in a buffer); `JᵀJ` is then accumulated in parallel *per stored
+/// block*, each summing its terms `J_aᵀJ_b` (read from that buffer, or column dot
+/// products for small residual blocks) in increasing residual-block order, and the
+/// cost is summed sequentially: the result is bit-for-bit the same for every thread
+/// count.
 #[derive(Debug, Clone)]
 pub struct SparseLeastSquares<P> {
     problem: P,
@@ -71,7 +55,7 @@ pub struct SparseLeastSquares<P> {
     /// Parameter blocks of each residual block (flattened) and their pointers.
     blocks: Vec<usize>,
     blocks_ptr: Vec<usize>,
-    /// Per residual block: residual count.
+    /// Per residual block: residual count, local parameter count.
     m: Vec<usize>,
     r: Vec<f64>,
     r_ptr: Vec<usize>,
@@ -80,27 +64,20 @@ pub struct SparseLeastSquares<P> {
     xloc: Vec<f64>,
     xloc_ptr: Vec<usize>,
     partial: Vec<Option<f64>>,
-    /// Residual blocks by colour (increasing within a colour).
-    color_res: Vec<usize>,
-    color_ptr: Vec<usize>,
-    /// Stored blocks touched by each colour (sorted) and their pointers.
-    color_blocks: Vec<usize>,
-    color_blocks_ptr: Vec<usize>,
-    /// Parameter blocks touched by each colour (sorted) and their pointers.
-    color_params: Vec<usize>,
-    color_params_ptr: Vec<usize>,
-    /// `JᵀJ` targets of each residual block and their pointers.
-    targets: Vec<Target>,
-    targets_ptr: Vec<usize>,
-    /// Gradient targets of each residual block: (slot among its colour's parameter
-    /// blocks, local column offset, size).
-    grad_targets: Vec<(usize, usize, usize)>,
+    /// Local `JₖᵀJₖ` (`nₖ × nₖ`, upper triangle) of the residual blocks with
+    /// `nₖ >= GEMM_MIN_LOCAL` (empty for the others) and their pointers.
+    gram: Vec<f64>,
+    gram_ptr: Vec<usize>,
+    /// `JᵀJ` terms per stored block.
+    terms: Vec<Term>,
+    terms_ptr: Vec<usize>,
+    /// Gradient terms per parameter block: (residual block, local column offset).
+    grad_terms: Vec<(usize, usize)>,
+    grad_ptr: Vec<usize>,
     /// Start of each stored block in the value array, plus the end.
     value_ptr: Vec<usize>,
     /// Start of each parameter block, plus the end.
     param_ptr: Vec<usize>,
-    /// Largest local parameter count (scratch size of `JₖᵀJₖ`).
-    max_local: usize,
 }
 
 impl<P: ResidualBlocks> SparseLeastSquares<P> {
@@ -140,6 +117,35 @@ impl<P: ResidualBlocks> SparseLeastSquares<P> {
             xloc_ptr.push(xloc_ptr[k] + nk);
         }
         let pattern = BlockPattern::new(&sizes, pairs)?;
+        // Terms of each stored block, in increasing k.
+        let mut per_block: Vec<Vec<Term>> = vec![Vec::new(); pattern.num_stored_blocks()];
+        let mut per_param: Vec<Vec<(usize, usize)>> = vec![Vec::new(); nb];
+        for k in 0..nres {
+            let pk = &blocks[blocks_ptr[k]..blocks_ptr[k + 1]];
+            let mut col = Vec::with_capacity(pk.len());
+            let mut c = 0;
+            for &b in pk {
+                col.push(c);
+                c += sizes[b];
+            }
+            for (a, &ba) in pk.iter().enumerate() {
+                per_param[ba].push((k, col[a]));
+                for (b, &bb) in pk.iter().enumerate() {
+                    if ba <= bb {
+                        let s = pattern
+                            .block_index(ba, bb)
+                            .unwrap_or_else(|| unreachable!("pair added above"));
+                        per_block[s].push(Term {
+                            k,
+                            col_a: col[a],
+                            col_b: col[b],
+                        });
+                    }
+                }
+            }
+        }
+        let (terms, terms_ptr) = flatten(per_block);
+        let (grad_terms, grad_ptr) = flatten(per_param);
         let value_ptr: Vec<usize> = (0..pattern.num_stored_blocks())
             .map(|s| pattern.value_range(s).start)
             .chain([pattern.num_values()])
@@ -147,103 +153,15 @@ impl<P: ResidualBlocks> SparseLeastSquares<P> {
         let param_ptr: Vec<usize> = (0..=pattern.num_blocks())
             .map(|b| pattern.offset(b))
             .collect();
-        // Greedy colouring: the smallest colour no residual block sharing a
-        // parameter block already has.
-        let mut param_colors: Vec<Vec<usize>> = vec![Vec::new(); nb];
-        let mut color_of = Vec::with_capacity(nres);
-        let mut used = Vec::new();
+        let mut gram_ptr = vec![0];
         for k in 0..nres {
-            used.clear();
-            for &b in &blocks[blocks_ptr[k]..blocks_ptr[k + 1]] {
-                used.extend_from_slice(&param_colors[b]);
-            }
-            used.sort_unstable();
-            used.dedup();
-            let c = used
-                .iter()
-                .enumerate()
-                .find(|&(i, &u)| i != u)
-                .map_or(used.len(), |(i, _)| i);
-            for &b in &blocks[blocks_ptr[k]..blocks_ptr[k + 1]] {
-                param_colors[b].push(c);
-            }
-            color_of.push(c);
+            let nk = xloc_ptr[k + 1] - xloc_ptr[k];
+            let len = if nk >= GEMM_MIN_LOCAL { nk * nk } else { 0 };
+            gram_ptr.push(gram_ptr[k] + len);
         }
-        let ncolors = color_of.iter().map(|&c| c + 1).max().unwrap_or(0);
-        let mut by_color: Vec<Vec<usize>> = vec![Vec::new(); ncolors];
-        for (k, &c) in color_of.iter().enumerate() {
-            by_color[c].push(k);
-        }
-        let mut targets = Vec::new();
-        let mut targets_ptr = vec![0; nres + 1];
-        let mut grad_targets = Vec::new();
-        let mut color_blocks = Vec::new();
-        let mut color_blocks_ptr = vec![0];
-        let mut color_params = Vec::new();
-        let mut color_params_ptr = vec![0];
-        let mut per_res_targets: Vec<Vec<Target>> = vec![Vec::new(); nres];
-        let mut per_res_grad: Vec<Vec<(usize, usize, usize)>> = vec![Vec::new(); nres];
-        let mut max_local = 0;
-        for list in &by_color {
-            // Stored blocks and parameter blocks of this colour, sorted.
-            let mut touched = Vec::new();
-            let mut params = Vec::new();
-            for &k in list {
-                let pk = &blocks[blocks_ptr[k]..blocks_ptr[k + 1]];
-                params.extend_from_slice(pk);
-                for (a, &ba) in pk.iter().enumerate() {
-                    for &bb in &pk[a..] {
-                        touched.push(stored_block(&pattern, ba, bb));
-                    }
-                }
-            }
-            touched.sort_unstable();
-            params.sort_unstable();
-            for &k in list {
-                let pk = &blocks[blocks_ptr[k]..blocks_ptr[k + 1]];
-                let mut col = Vec::with_capacity(pk.len());
-                let mut c = 0;
-                for &b in pk {
-                    col.push(c);
-                    c += sizes[b];
-                }
-                max_local = max_local.max(c);
-                for (a, &ba) in pk.iter().enumerate() {
-                    let gslot = params.binary_search(&ba).unwrap_or_else(|_| unreachable!());
-                    per_res_grad[k].push((gslot, col[a], sizes[ba]));
-                    for (b, &bb) in pk.iter().enumerate().skip(a) {
-                        let st = stored_block(&pattern, ba, bb);
-                        let slot = touched
-                            .binary_search(&st)
-                            .unwrap_or_else(|_| unreachable!());
-                        let kind = match ba.cmp(&bb) {
-                            core::cmp::Ordering::Equal => TargetKind::Diagonal,
-                            core::cmp::Ordering::Less => TargetKind::Direct,
-                            core::cmp::Ordering::Greater => TargetKind::Transposed,
-                        };
-                        per_res_targets[k].push(Target {
-                            slot,
-                            col_a: col[a],
-                            size_a: sizes[ba],
-                            col_b: col[b],
-                            size_b: sizes[bb],
-                            kind,
-                        });
-                    }
-                }
-            }
-            color_blocks.extend(touched);
-            color_blocks_ptr.push(color_blocks.len());
-            color_params.extend(params);
-            color_params_ptr.push(color_params.len());
-        }
-        for k in 0..nres {
-            targets.extend_from_slice(&per_res_targets[k]);
-            targets_ptr[k + 1] = targets.len();
-            grad_targets.extend_from_slice(&per_res_grad[k]);
-        }
-        let (color_res, color_ptr) = flatten(by_color);
         Ok(Self {
+            gram: vec![0.0; gram_ptr[nres]],
+            gram_ptr,
             r: vec![0.0; r_ptr[nres]],
             jac: vec![0.0; jac_ptr[nres]],
             xloc: vec![0.0; xloc_ptr[nres]],
@@ -258,16 +176,10 @@ impl<P: ResidualBlocks> SparseLeastSquares<P> {
             r_ptr,
             jac_ptr,
             xloc_ptr,
-            color_res,
-            color_ptr,
-            color_blocks,
-            color_blocks_ptr,
-            color_params,
-            color_params_ptr,
-            targets,
-            targets_ptr,
-            grad_targets,
-            max_local,
+            terms,
+            terms_ptr,
+            grad_terms,
+            grad_ptr,
         })
     }
 
@@ -333,154 +245,80 @@ impl<P: ResidualBlocks> NormalProblem for SparseLeastSquares<P> {
     ) -> Option<f64> {
         let f = self.evaluate(x, true)?;
         let (jac, jac_ptr, m, r, r_ptr) = (&self.jac, &self.jac_ptr, &self.m, &self.r, &self.r_ptr);
-        let (targets, targets_ptr) = (&self.targets, &self.targets_ptr);
         let xloc_ptr = &self.xloc_ptr;
-        let (grad_targets, blocks_ptr) = (&self.grad_targets, &self.blocks_ptr);
-        let max_local = self.max_local;
-        for c in 0..self.color_ptr.len() - 1 {
-            let res = &self.color_res[self.color_ptr[c]..self.color_ptr[c + 1]];
-            let sblocks =
-                &self.color_blocks[self.color_blocks_ptr[c]..self.color_blocks_ptr[c + 1]];
-            let params = &self.color_params[self.color_params_ptr[c]..self.color_params_ptr[c + 1]];
-            let vp = &self.value_ptr;
-            let pp = &self.param_ptr;
-            let mut outs =
-                split_ranges(jtj.values_mut(), sblocks.iter().map(|&s| vp[s]..vp[s + 1]));
-            let mut gouts = split_ranges(jtr, params.iter().map(|&b| pp[b]..pp[b + 1]));
-            let jobs: Vec<_> = res
-                .iter()
-                .map(|&k| {
-                    let ts = &targets[targets_ptr[k]..targets_ptr[k + 1]];
-                    let gs = &grad_targets[blocks_ptr[k]..blocks_ptr[k + 1]];
-                    let o: Vec<&mut [f64]> = ts.iter().map(|t| take(&mut outs[t.slot])).collect();
-                    let g: Vec<&mut [f64]> = gs.iter().map(|t| take(&mut gouts[t.0])).collect();
-                    (k, o, g)
-                })
-                .collect();
-            jobs.into_par_iter().for_each_init(
-                || vec![0.0; max_local * max_local],
-                |gram, (k, mut o, mut g)| {
+        // Local Gram matrices of the large residual blocks.
+        split(&mut self.gram, &self.gram_ptr)
+            .into_par_iter()
+            .enumerate()
+            .filter(|(_, g)| !g.is_empty())
+            .for_each(|(k, g)| {
+                let (mk, nk) = (m[k], xloc_ptr[k + 1] - xloc_ptr[k]);
+                let j = MatRef::from_column_major_slice(&jac[jac_ptr[k]..jac_ptr[k + 1]], mk, nk);
+                matmul(
+                    MatMut::from_column_major_slice_mut(g, nk, nk),
+                    BlockStructure::TriangularUpper,
+                    Accum::Replace,
+                    j.transpose(),
+                    BlockStructure::Rectangular,
+                    j,
+                    BlockStructure::Rectangular,
+                    1.0,
+                    Par::Seq,
+                );
+            });
+        let pattern = &self.pattern;
+        let (gram, gram_ptr) = (&self.gram, &self.gram_ptr);
+        let (terms, terms_ptr) = (&self.terms, &self.terms_ptr);
+        let blocks_out = split(jtj.values_mut(), &self.value_ptr);
+        blocks_out.into_par_iter().enumerate().for_each(|(s, out)| {
+            let (bi, bj) = pattern.block_coords(s);
+            let (si, sj) = (pattern.block_size(bi), pattern.block_size(bj));
+            for t in &terms[terms_ptr[s]..terms_ptr[s + 1]] {
+                // out += J_aᵀ J_b, summed in increasing k (fixed order, any thread
+                // count); of a diagonal block only the upper triangle.
+                let g = &gram[gram_ptr[t.k]..gram_ptr[t.k + 1]];
+                let mk = m[t.k];
+                let jk = &jac[jac_ptr[t.k]..jac_ptr[t.k + 1]];
+                let nk = xloc_ptr[t.k + 1] - xloc_ptr[t.k];
+                for c in 0..sj {
+                    let rows = if bi == bj { c + 1 } else { si };
+                    let (ca, cb) = (t.col_a, t.col_b + c);
+                    let dst = &mut out[c * si..c * si + rows];
+                    if g.is_empty() {
+                        let cb_col = &jk[cb * mk..(cb + 1) * mk];
+                        for (rr, o) in dst.iter_mut().enumerate() {
+                            *o += dot(&jk[(ca + rr) * mk..(ca + rr + 1) * mk], cb_col);
+                        }
+                    } else if ca <= cb {
+                        // Upper triangle of JₖᵀJₖ: column cb, rows ca.. (contiguous).
+                        for (o, &v) in dst.iter_mut().zip(&g[cb * nk + ca..cb * nk + ca + rows]) {
+                            *o += v;
+                        }
+                    } else {
+                        // Below the diagonal: read the mirrored entries (row cb).
+                        for (rr, o) in dst.iter_mut().enumerate() {
+                            *o += g[cb + (ca + rr) * nk];
+                        }
+                    }
+                }
+            }
+        });
+        let (grad_terms, gptr) = (&self.grad_terms, &self.grad_ptr);
+        split(jtr, &self.param_ptr)
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(b, out)| {
+                for &(k, col) in &grad_terms[gptr[b]..gptr[b + 1]] {
                     let mk = m[k];
                     let jk = &jac[jac_ptr[k]..jac_ptr[k + 1]];
                     let rk = &r[r_ptr[k]..r_ptr[k + 1]];
-                    let nk = xloc_ptr[k + 1] - xloc_ptr[k];
-                    let ts = &targets[targets_ptr[k]..targets_ptr[k + 1]];
-                    add_gram(jk, mk, nk, ts, &mut o, gram);
-                    let gs = &grad_targets[blocks_ptr[k]..blocks_ptr[k + 1]];
-                    for (&(_, col, size), out) in gs.iter().zip(g.iter_mut()) {
-                        for (cc, o) in out.iter_mut().enumerate().take(size) {
-                            *o += dot(&jk[(col + cc) * mk..(col + cc + 1) * mk], rk);
-                        }
+                    for (c, o) in out.iter_mut().enumerate() {
+                        *o += dot(&jk[(col + c) * mk..(col + c + 1) * mk], rk);
                     }
-                },
-            );
-        }
+                }
+            });
         Some(f)
     }
-}
-
-/// Adds the blocks of `JₖᵀJₖ` (`J = jk`, `mk × nk` column-major) to their stored
-/// blocks `outs` (one per target, same order). With `nk >= GEMM_MIN_LOCAL` the upper
-/// triangle of `JₖᵀJₖ` is formed by one GEMM in `gram` and copied out; otherwise each
-/// needed entry is a column dot product. Summation order is fixed either way.
-fn add_gram(
-    jk: &[f64],
-    mk: usize,
-    nk: usize,
-    targets: &[Target],
-    outs: &mut [&mut [f64]],
-    gram: &mut [f64],
-) {
-    let col = |c: usize| &jk[c * mk..(c + 1) * mk];
-    if nk >= GEMM_MIN_LOCAL && mk > 0 {
-        let j = MatRef::from_column_major_slice(jk, mk, nk);
-        let mut g = MatMut::from_column_major_slice_mut(&mut gram[..nk * nk], nk, nk);
-        matmul(
-            g.as_mut(),
-            BlockStructure::TriangularUpper,
-            Accum::Replace,
-            j.transpose(),
-            BlockStructure::Rectangular,
-            j,
-            BlockStructure::Rectangular,
-            1.0,
-            Par::Seq,
-        );
-        let g = g.as_ref();
-        for (t, out) in targets.iter().zip(outs.iter_mut()) {
-            let (sa, sb) = (t.size_a, t.size_b);
-            match t.kind {
-                TargetKind::Diagonal => {
-                    for c in 0..sb {
-                        for rr in 0..=c {
-                            out[rr + c * sa] += g[(t.col_a + rr, t.col_b + c)];
-                        }
-                    }
-                }
-                TargetKind::Direct => {
-                    for c in 0..sb {
-                        for rr in 0..sa {
-                            out[rr + c * sa] += g[(t.col_a + rr, t.col_b + c)];
-                        }
-                    }
-                }
-                TargetKind::Transposed => {
-                    for c in 0..sb {
-                        for rr in 0..sa {
-                            out[c + rr * sb] += g[(t.col_a + rr, t.col_b + c)];
-                        }
-                    }
-                }
-            }
-        }
-    } else {
-        for (t, out) in targets.iter().zip(outs.iter_mut()) {
-            let (sa, sb) = (t.size_a, t.size_b);
-            for c in 0..sb {
-                let rows = if t.kind == TargetKind::Diagonal {
-                    c + 1
-                } else {
-                    sa
-                };
-                for rr in 0..rows {
-                    let v = dot(col(t.col_a + rr), col(t.col_b + c));
-                    match t.kind {
-                        TargetKind::Transposed => out[c + rr * sb] += v,
-                        _ => out[rr + c * sa] += v,
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// Index of the stored block holding the pair `(a, b)` in either orientation.
-fn stored_block(pattern: &BlockPattern, a: usize, b: usize) -> usize {
-    pattern
-        .block_index(a.min(b), a.max(b))
-        .unwrap_or_else(|| unreachable!("pair is in the pattern"))
-}
-
-fn take<'a>(slot: &mut Option<&'a mut [f64]>) -> &'a mut [f64] {
-    slot.take()
-        .unwrap_or_else(|| unreachable!("a colour touches each block once"))
-}
-
-/// Disjoint mutable sub-slices `v[range]` for increasing, non-overlapping ranges.
-fn split_ranges(
-    mut v: &mut [f64],
-    ranges: impl Iterator<Item = core::ops::Range<usize>>,
-) -> Vec<Option<&mut [f64]>> {
-    let mut out = Vec::new();
-    let mut at = 0;
-    for rg in ranges {
-        let (_, tail) = v.split_at_mut(rg.start - at);
-        let (head, tail) = tail.split_at_mut(rg.len());
-        out.push(Some(head));
-        v = tail;
-        at = rg.end;
-    }
-    out
 }
 
 fn flatten<T>(lists: Vec<Vec<T>>) -> (Vec<T>, Vec<usize>) {
