@@ -66,6 +66,9 @@ pub(crate) struct Args {
     /// Smoothness weight λ (paper Eq. 5).
     #[arg(long, default_value_t = 50.0)]
     lambda: f64,
+    /// Print the fit's progress (one line per LM iteration) on stderr.
+    #[arg(short, long)]
+    verbose: bool,
     /// Fit point colours as unknowns instead of sampling them from the image.
     #[arg(long)]
     free_colors: bool,
@@ -180,6 +183,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         free_colors: args.free_colors,
         ..FitOptions::default()
     };
+    let verbose = args.verbose;
     let several = inits.len() > 1;
     let mut union: Option<Mask> = None;
     let mut meshes = Vec::with_capacity(inits.len());
@@ -206,7 +210,18 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             }
             None => image.to_rgb(),
         };
-        let (fitted, _) = fit::fit(&init.object, &target, None, &fit_options, |_| {
+        let (fitted, _) = fit::fit(&init.object, &target, None, &fit_options, |p| {
+            if verbose {
+                let it = p.iteration;
+                eprintln!(
+                    "level {} iteration {}: energy {:.6e}, step {}, damping {:.1e}",
+                    p.level,
+                    it.iteration,
+                    it.cost,
+                    if it.accepted { "accepted" } else { "rejected" },
+                    it.damping
+                );
+            }
             iterations += 1;
             ControlFlow::Continue(())
         })?;

@@ -21,7 +21,8 @@
 //! they would leave the mesh. `F_smooth = ½·λ·(1/N_s)·Σ|r_s/D|²` with `D` the image diagonal
 //! in pixels, so `λ` means the same at every level and image size.
 //!
-//! **Folds.** A point where `det[∂m/∂u ∂m/∂v] ≤ 0` anywhere on a fixed 13×13 grid of a patch
+//! **Folds.** A point where `det[∂m/∂u ∂m/∂v] ≤ 0` anywhere on a fixed 13×13 grid of a patch,
+//! except where the level's starting mesh was already degenerate there
 //! (the same at every level, so what a coarse level accepts the next accepts too), or whose border
 //! parameters are out of order, is inadmissible (`None`): the solver rejects the step.
 
@@ -55,6 +56,11 @@ pub(crate) struct Energy<'a> {
     pub(crate) colors: &'a dyn Field,
     /// Samples per patch side, per patch.
     samples: Vec<usize>,
+    /// Fold-guard points (per patch, row-major over the `(FOLD_GRID + 1)²` grid) where the
+    /// starting mesh is already degenerate or folded — e.g. at a corner splitting a smooth
+    /// boundary, where the two sides' tangents are parallel: the guard rejects only steps
+    /// that *flip* the Jacobian sign, so these are exempt.
+    exempt: Vec<Vec<bool>>,
     /// The stencils themselves, kept for the tests' residual vector.
     #[cfg_attr(not(test), allow(dead_code))]
     stencils: Vec<Stencil>,
@@ -231,8 +237,31 @@ impl<'a> Energy<'a> {
             }
         }
         let smooth_pairs = forms.into_iter().map(|((a, b), m)| (a, b, m)).collect();
+        let exempt = (0..cols * rows)
+            .map(|p| {
+                let g = mesh.patch_geometry(p % cols, p / cols);
+                let mut dets = Vec::with_capacity((FOLD_GRID + 1) * (FOLD_GRID + 1));
+                for a in 0..=FOLD_GRID {
+                    for b in 0..=FOLD_GRID {
+                        let (u, v) = (a as f64 / FOLD_GRID as f64, b as f64 / FOLD_GRID as f64);
+                        dets.push(g.deriv_u(u, v).perp_dot(g.deriv_v(u, v)));
+                    }
+                }
+                let mut sorted = dets.clone();
+                sorted.sort_by(f64::total_cmp);
+                let median = sorted[sorted.len() / 2];
+                // Only points whose Jacobian is healthy (at least 5% of the patch's median)
+                // must keep its sign; near-degenerate ones — at a corner splitting a smooth
+                // boundary, where the two sides' tangents are parallel, or where a Coons
+                // patch of a concave outline folds — are free.
+                dets.iter()
+                    .map(|&d| d.is_nan() || d <= 0.05 * median.max(0.0))
+                    .collect()
+            })
+            .collect();
         Self {
             layout,
+            exempt,
             boundary,
             image,
             colors,
@@ -307,7 +336,9 @@ impl<'a> Energy<'a> {
                     mu += geo[i] * wu[i];
                     mv += geo[i] * wv[i];
                 }
-                if mu.perp_dot(mv).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                let exempt = self.exempt[p][a * (FOLD_GRID + 1) + b];
+                if !exempt && mu.perp_dot(mv).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+                {
                     return None;
                 }
             }

@@ -139,6 +139,8 @@ pub fn fit(
         })?;
         let solver = LevenbergMarquardt::new(Options {
             max_iterations: opts.iterations,
+            // Full Gauss–Newton steps from a fresh mesh mostly fold it: start damped.
+            initial_damping: 1.0,
             ..Options::default()
         });
         let report = solver
