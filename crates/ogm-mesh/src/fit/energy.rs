@@ -247,15 +247,13 @@ impl<'a> Energy<'a> {
                         dets.push(g.deriv_u(u, v).perp_dot(g.deriv_v(u, v)));
                     }
                 }
-                let mut sorted = dets.clone();
-                sorted.sort_by(f64::total_cmp);
-                let median = sorted[sorted.len() / 2];
-                // Only points whose Jacobian is healthy (at least 5% of the patch's median)
+                let largest = dets.iter().copied().fold(0.0f64, f64::max);
+                // Only points whose Jacobian is healthy (at least 10% of the patch's largest)
                 // must keep its sign; near-degenerate ones — at a corner splitting a smooth
                 // boundary, where the two sides' tangents are parallel, or where a Coons
                 // patch of a concave outline folds — are free.
                 dets.iter()
-                    .map(|&d| d.is_nan() || d <= 0.05 * median.max(0.0))
+                    .map(|&d| d.is_nan() || d <= 0.1 * largest)
                     .collect()
             })
             .collect();
