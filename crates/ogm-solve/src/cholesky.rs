@@ -50,7 +50,11 @@ pub struct SparseCholesky {
     /// Permuted right-hand side.
     work: Vec<f64>,
     mem: MemBuffer,
+    /// faer's parallelism (fallback factorisation and solves): sequential.
     par: Par,
+    /// Threads asked for, and the pool for `threads > 1` (multifrontal subtrees).
+    threads: usize,
+    pool: Option<rayon::ThreadPool>,
     factored: bool,
 }
 
@@ -71,9 +75,10 @@ fn symbolic_error(e: impl core::fmt::Debug) -> SolveError {
 }
 
 impl SparseCholesky {
-    /// Symbolic analysis of the pattern. `threads` is faer's parallelism for the
-    /// numeric factorisation and solves: `1` is sequential (bit-for-bit reproducible),
-    /// `0` uses rayon's global pool, `t > 1` uses `t` threads.
+    /// Symbolic analysis of the pattern. `threads` is the parallelism of the numeric
+    /// factorisation (independent subtrees of the elimination tree, sequential dense
+    /// kernels): `1` is sequential, `0` uses rayon's current pool, `t > 1` a pool of
+    /// `t` threads; the factor is bit-for-bit the same for every choice.
     pub fn new(pattern: &BlockPattern, threads: usize) -> Result<Self, SolveError> {
         Self::with_method(pattern, threads, true)
     }
@@ -178,15 +183,23 @@ impl SparseCholesky {
             SymbolicSupernodalParams::default(),
         )
         .map_err(symbolic_error)?;
-        let par = match threads {
-            1 => Par::Seq,
-            t => Par::rayon(t),
-        };
         let multifrontal = Multifrontal::new(&symbolic).filter(|_| multifrontal);
+        // The multifrontal path parallelises over subtrees; faer's kernels (and the
+        // left-looking fallback) stay sequential, so results never depend on threads.
+        let par = Par::Seq;
+        let pool = match threads {
+            0 | 1 => None,
+            t => Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build()
+                    .map_err(symbolic_error)?,
+            ),
+        };
         let l_dest = l_positions(&symbolic, &col_ptr, &row_idx);
         let req = StackReq::any_of(&[
             match &multifrontal {
-                Some(mf) => mf.scratch(par),
+                Some(_) => StackReq::EMPTY,
                 None => factorize_supernodal_numeric_llt_scratch::<usize, f64>(
                     &symbolic,
                     par,
@@ -212,6 +225,8 @@ impl SparseCholesky {
             work: vec![0.0; n],
             mem,
             par,
+            threads,
+            pool,
             factored: false,
         })
     }
@@ -264,12 +279,13 @@ impl SparseCholesky {
                     panel[t + t * rows] += shift[perm[j]];
                 }
             };
-            return match mf.factor(
-                &mut self.l_values,
-                assemble,
-                self.par,
-                MemStack::new(&mut self.mem),
-            ) {
+            let l_values = &mut self.l_values;
+            let parallel = self.threads != 1;
+            let res = match &self.pool {
+                Some(pool) => pool.install(|| mf.factor(l_values, &assemble, parallel)),
+                None => mf.factor(l_values, &assemble, parallel),
+            };
+            return match res {
                 Ok(()) => {
                     self.factored = true;
                     Ok(())
@@ -419,6 +435,25 @@ mod tests {
             }
         }
         a
+    }
+
+    #[test]
+    fn subtree_parallel_factor_is_bit_identical_for_any_thread_count() {
+        let a = king_system(16, 3);
+        let p = a.pattern().clone();
+        let shift = vec![0.5; p.dim()];
+        let factor = |threads: usize| {
+            let mut c = SparseCholesky::new(&p, threads).unwrap();
+            let tasks = c.multifrontal.as_ref().map_or(0, |m| m.num_tasks());
+            c.factor(&a, &shift).unwrap();
+            let bits: Vec<u64> = c.l_values.iter().map(|v| v.to_bits()).collect();
+            (tasks, bits)
+        };
+        let (tasks, seq) = factor(1);
+        assert!(tasks > 1, "the tree should be cut into several subtrees");
+        for threads in [0, 2, 3] {
+            assert!(factor(threads).1 == seq, "{threads} threads");
+        }
     }
 
     #[test]

@@ -12,11 +12,11 @@
 //! - [`DenseProblem`] + [`DenseLeastSquares`]: residuals and a dense Jacobian, for
 //!   small problems.
 //!
-//! Determinism: with `linear_solver_threads = 1` (the default) a solve gives
-//! bit-identical results whatever the size of rayon's pool, as long as the problem's
-//! own accumulation is order-fixed (the adapters here are). With more linear-solver
-//! threads, faer's supernodal factorisation may sum in a different order, so the last
-//! bits of the steps (and hence the iterates) may vary with the thread count.
+//! Determinism: a solve gives bit-identical results whatever the size of rayon's
+//! pool and whatever `linear_solver_threads`, as long as the problem's own
+//! accumulation is order-fixed (the adapters here are): the multifrontal Cholesky
+//! runs independent subtrees in parallel but computes every front by the same
+//! sequential operations.
 //!
 //! ```
 //! use ogm_solve::{DenseLeastSquares, DenseProblem, LevenbergMarquardt};

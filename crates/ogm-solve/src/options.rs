@@ -27,7 +27,8 @@ pub struct Options {
     pub max_damping: f64,
     /// Lower clamp of the scaling `D`, so that columns with no curvature still damp.
     pub min_scaling: f64,
-    /// Threads for the sparse Cholesky (1: sequential and bit-reproducible; 0: rayon's pool).
+    /// Threads for the sparse Cholesky (1: sequential; 0: rayon's pool; `t`: `t`
+    /// threads over independent subtrees; results are bit-identical for all).
     pub linear_solver_threads: usize,
     /// Keep the largest `diag(JᵀJ)` seen so far as scaling (Moré's choice, robust
     /// on badly scaled problems) instead of the current one.
