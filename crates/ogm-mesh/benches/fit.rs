@@ -1,0 +1,36 @@
+//! Criterion benchmark: the fit on a 512×512 image (issue 6): one LM iteration at full
+//! resolution (set-up included: gradient planes, sampling, symbolic factorisation), and a
+//! whole default 10×10 fit.
+
+use std::ops::ControlFlow;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use ogm_mesh::fit::{fit, FitOptions};
+use ogm_mesh::{initial_object, render, samples, RenderOptions};
+
+fn bench_fit(c: &mut Criterion) {
+    // A planted image: a curved mesh rendered at 512×512, on white.
+    let truth = samples::curved(6, 6, 512.0);
+    let rgba = render(&[truth], &RenderOptions::at_scale(512, 512, 1.0)).unwrap();
+    let mut rgb = rgba.to_rgb();
+    for (p, a) in rgb.data_mut().chunks_exact_mut(3).zip(rgba.data().chunks_exact(4)) {
+        for v in p.iter_mut() {
+            *v = *v * a[3] + (1.0 - a[3]);
+        }
+    }
+    let object = initial_object(&rgb, None, 10, 10).unwrap();
+    let mut group = c.benchmark_group("fit 512x512");
+    group.sample_size(10);
+    let one = FitOptions { iterations: 1, levels: Some(1), ..FitOptions::default() };
+    group.bench_function("one LM iteration, 10x10, level 0 (with set-up)", |b| {
+        b.iter(|| fit(&object, &rgb, None, &one, |_| ControlFlow::Continue(())).unwrap())
+    });
+    let full = FitOptions::default();
+    group.bench_function("default fit, 10x10 (3 levels x 10 iterations)", |b| {
+        b.iter(|| fit(&object, &rgb, None, &full, |_| ControlFlow::Continue(())).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_fit);
+criterion_main!(benches);
