@@ -69,3 +69,38 @@ fn synth_b_is_recovered_to_the_issue_bound() {
     assert!(after.e_px <= 1.5, "E_px {:.3}", after.e_px);
     assert!(after.psnr >= 42.0, "PSNR {:.2}", after.psnr);
 }
+
+#[test]
+fn the_fit_is_the_same_whatever_the_thread_count() {
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let image = Image::load(format!("{DIR}synth_b.png")).unwrap().to_rgb();
+                let (coons, cols, rows) =
+                    ogm_io::read_scene_boundary(format!("{DIR}synth_b.scene.json")).unwrap();
+                let sample = |p: glam::DVec2| {
+                    let mut s = [0.0f32; 3];
+                    image.sample_bilinear(p.x, p.y, &mut s);
+                    DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64)
+                };
+                let mesh = GradientMesh::even(&coons, cols, rows, sample).unwrap();
+                let us = (0..=cols).map(|i| i as f64 / cols as f64).collect();
+                let vs = (0..=rows).map(|j| j as f64 / rows as f64).collect();
+                let initial = MeshObject::new(mesh, coons, us, vs);
+                let opts = FitOptions {
+                    iterations: 4,
+                    ..FitOptions::default()
+                };
+                fit(&initial, &image, None, &opts, |_| ControlFlow::Continue(()))
+                    .unwrap()
+                    .0
+                    .mesh
+            })
+    };
+    let one = run(1);
+    assert_eq!(one, run(2), "same mesh, bit for bit, on 1 and 2 threads");
+    assert_eq!(one, run(3));
+}

@@ -13,7 +13,11 @@ fn bench_fit(c: &mut Criterion) {
     let truth = samples::curved(6, 6, 512.0);
     let rgba = render(&[truth], &RenderOptions::at_scale(512, 512, 1.0)).unwrap();
     let mut rgb = rgba.to_rgb();
-    for (p, a) in rgb.data_mut().chunks_exact_mut(3).zip(rgba.data().chunks_exact(4)) {
+    for (p, a) in rgb
+        .data_mut()
+        .chunks_exact_mut(3)
+        .zip(rgba.data().chunks_exact(4))
+    {
         for v in p.iter_mut() {
             *v = *v * a[3] + (1.0 - a[3]);
         }
@@ -21,7 +25,11 @@ fn bench_fit(c: &mut Criterion) {
     let object = initial_object(&rgb, None, 10, 10).unwrap();
     let mut group = c.benchmark_group("fit 512x512");
     group.sample_size(10);
-    let one = FitOptions { iterations: 1, levels: Some(1), ..FitOptions::default() };
+    let one = FitOptions {
+        iterations: 1,
+        levels: Some(1),
+        ..FitOptions::default()
+    };
     group.bench_function("one LM iteration, 10x10, level 0 (with set-up)", |b| {
         b.iter(|| fit(&object, &rgb, None, &one, |_| ControlFlow::Continue(())).unwrap())
     });

@@ -141,6 +141,9 @@ pub fn fit(
             max_iterations: opts.iterations,
             // Full Gauss–Newton steps from a fresh mesh mostly fold it: start damped.
             initial_damping: 1.0,
+            // The factorisation splits over rayon's pool; its results are bit-identical
+            // for any thread count (ogm-solve's guarantee), so the fit stays deterministic.
+            linear_solver_threads: 0,
             ..Options::default()
         });
         let report = solver
