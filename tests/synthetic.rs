@@ -15,7 +15,9 @@ use ogm_raster::{foreground_colors, ForegroundOptions, Image, Mask};
 
 const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures/synthetic/");
 
-fn fit_synthetic(name: &str) -> (metrics::Metrics, metrics::Metrics) {
+/// The scene's image, mask, foreground estimate, and the evenly divided mesh of its own
+/// topology inside its true boundary, coloured from the foreground estimate.
+fn scene(name: &str) -> (Image, Mask, Image, MeshObject) {
     let image = Image::load(format!("{DIR}{name}.png")).unwrap().to_rgb();
     let mask = Mask::load_for(format!("{DIR}{name}_mask.png"), &image).unwrap();
     let (coons, cols, rows) =
@@ -29,76 +31,60 @@ fn fit_synthetic(name: &str) -> (metrics::Metrics, metrics::Metrics) {
     let mesh = GradientMesh::even(&coons, cols, rows, sample).unwrap();
     let us = (0..=cols).map(|i| i as f64 / cols as f64).collect();
     let vs = (0..=rows).map(|j| j as f64 / rows as f64).collect();
-    let initial = MeshObject::new(mesh, coons, us, vs);
+    (image, mask, fg, MeshObject::new(mesh, coons, us, vs))
+}
+
+fn fit_mesh(object: &MeshObject, target: &Image, iterations: usize) -> GradientMesh {
     let opts = FitOptions {
-        iterations: 20,
+        iterations,
         ..FitOptions::default()
     };
-    let (fitted, _) = fit(&initial, &fg, None, &opts, |_| ControlFlow::Continue(())).unwrap();
+    fit(object, target, None, &opts, |_| ControlFlow::Continue(()))
+        .unwrap()
+        .0
+        .mesh
+}
+
+/// Fits scene `name` (20 LM iterations per level) and checks the issue's bound on the mask
+/// eroded by 2 px: `E_px ≤ 1.5` and PSNR ≥ 42 dB.
+fn assert_recovered(name: &str) {
+    let (image, mask, fg, initial) = scene(name);
+    let fitted = fit_mesh(&initial, &fg, 20);
     let eroded = mask.erode(2.0);
     let score = |m: &GradientMesh| {
-        let art = Artwork::single(512, 512, m.clone());
-        metrics::compare(
-            &image,
-            &art.render_at_scale(1.0).unwrap(),
-            Some(eroded.data()),
-        )
-        .unwrap()
+        let render = Artwork::single(512, 512, m.clone())
+            .render_at_scale(1.0)
+            .unwrap();
+        metrics::compare(&image, &render, Some(eroded.data())).unwrap()
     };
-    (score(&initial.mesh), score(&fitted.mesh))
+    let (before, after) = (score(&initial.mesh), score(&fitted));
+    eprintln!(
+        "{name}: initial E_px {:.2} PSNR {:.2}; fitted E_px {:.2} PSNR {:.2}",
+        before.e_px, before.psnr, after.e_px, after.psnr
+    );
+    assert!(after.e_px <= 1.5, "E_px {:.3}", after.e_px);
+    assert!(after.psnr >= 42.0, "PSNR {:.2}", after.psnr);
 }
 
 #[test]
 fn synth_a_is_recovered_to_the_issue_bound() {
-    let (before, after) = fit_synthetic("synth_a");
-    eprintln!(
-        "synth_a: initial E_px {:.2} PSNR {:.2}; fitted E_px {:.2} PSNR {:.2}",
-        before.e_px, before.psnr, after.e_px, after.psnr
-    );
-    assert!(after.e_px <= 1.5, "E_px {:.3}", after.e_px);
-    assert!(after.psnr >= 42.0, "PSNR {:.2}", after.psnr);
+    assert_recovered("synth_a");
 }
 
 #[test]
 fn synth_b_is_recovered_to_the_issue_bound() {
-    let (before, after) = fit_synthetic("synth_b");
-    eprintln!(
-        "synth_b: initial E_px {:.2} PSNR {:.2}; fitted E_px {:.2} PSNR {:.2}",
-        before.e_px, before.psnr, after.e_px, after.psnr
-    );
-    assert!(after.e_px <= 1.5, "E_px {:.3}", after.e_px);
-    assert!(after.psnr >= 42.0, "PSNR {:.2}", after.psnr);
+    assert_recovered("synth_b");
 }
 
 #[test]
 fn the_fit_is_the_same_whatever_the_thread_count() {
+    let (_, _, fg, initial) = scene("synth_b");
     let run = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
+        let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
-            .unwrap()
-            .install(|| {
-                let image = Image::load(format!("{DIR}synth_b.png")).unwrap().to_rgb();
-                let (coons, cols, rows) =
-                    ogm_io::read_scene_boundary(format!("{DIR}synth_b.scene.json")).unwrap();
-                let sample = |p: glam::DVec2| {
-                    let mut s = [0.0f32; 3];
-                    image.sample_bilinear(p.x, p.y, &mut s);
-                    DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64)
-                };
-                let mesh = GradientMesh::even(&coons, cols, rows, sample).unwrap();
-                let us = (0..=cols).map(|i| i as f64 / cols as f64).collect();
-                let vs = (0..=rows).map(|j| j as f64 / rows as f64).collect();
-                let initial = MeshObject::new(mesh, coons, us, vs);
-                let opts = FitOptions {
-                    iterations: 4,
-                    ..FitOptions::default()
-                };
-                fit(&initial, &image, None, &opts, |_| ControlFlow::Continue(()))
-                    .unwrap()
-                    .0
-                    .mesh
-            })
+            .unwrap();
+        pool.install(|| fit_mesh(&initial, &fg, 4))
     };
     let one = run(1);
     assert_eq!(one, run(2), "same mesh, bit for bit, on 1 and 2 threads");

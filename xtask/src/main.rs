@@ -25,7 +25,8 @@ fn main() -> ExitCode {
         Some("fit-report") => {
             report::run(&PathBuf::from(args.get(1).map_or("../shared/images", String::as_str))).and_then(|()| report::ablation(&root()))
         }
-        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR]".to_string()),
+        Some("size-report") => report::sizes(&PathBuf::from(args.get(1).map_or("../shared/images", String::as_str))),
+        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR]".to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

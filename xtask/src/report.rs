@@ -264,3 +264,98 @@ pub(crate) fn ablation(root: &Path) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// Bytes of `data` after DEFLATE at the highest level (gzip's payload).
+fn deflated(data: &[u8]) -> usize {
+    use std::io::Write;
+    let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+    e.write_all(data).expect("in memory");
+    e.finish().expect("in memory").len()
+}
+
+/// The smallest baseline JPEG (quality 1–100, `image`'s encoder) whose PSNR on `mask` is at
+/// least `psnr`: `(quality, bytes, its PSNR)`, or `None` if even quality 100 falls short.
+fn matching_jpeg(img: &Image, mask: &Mask, psnr: f64) -> Option<(u8, usize, f64)> {
+    let rgb = img.to_rgb();
+    let bytes: Vec<u8> = rgb.to_u8();
+    let (w, h) = (rgb.width() as u32, rgb.height() as u32);
+    let at = |q: u8| -> (usize, f64) {
+        let mut out = Vec::new();
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, q)
+            .encode(&bytes, w, h, image::ExtendedColorType::Rgb8)
+            .expect("in memory");
+        let back = Image::decode(&out).expect("our own JPEG decodes");
+        (
+            out.len(),
+            metrics::compare(&rgb, &back, Some(mask.data()))
+                .expect("same size")
+                .psnr,
+        )
+    };
+    let (mut lo, mut hi) = (1u8, 100u8);
+    if at(hi).1 < psnr {
+        return None;
+    }
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if at(mid).1 >= psnr {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    let (n, p) = at(lo);
+    Some((lo, n, p))
+}
+
+/// `cargo xtask size-report [IMAGES_DIR]`: bytes of the fitted 10×10 mesh of every masked
+/// photo in each format, beside the smallest JPEG of at least the same PSNR on the mask.
+#[allow(clippy::print_stdout)]
+pub(crate) fn sizes(dir: &Path) -> Result<(), String> {
+    println!("| photo | mesh PSNR on mask | .ogm.json | gzipped | PDF (tol. 1) | SVG (tol. 1) | SVG gzipped | JPEG of ≥ same PSNR |");
+    println!("|---|---|---|---|---|---|---|---|");
+    let mut photos: Vec<_> = std::fs::read_dir(dir.join("photos"))
+        .map_err(|e| e.to_string())?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    photos.sort();
+    for photo in photos {
+        let stem = photo.file_stem().unwrap().to_string_lossy().into_owned();
+        let mask_path = dir.join("masks").join(format!("{stem}_mask.png"));
+        if !mask_path.exists() {
+            continue;
+        }
+        let image = Image::load(&photo).map_err(|e| e.to_string())?;
+        let mask = Mask::load_for(&mask_path, &image).map_err(|e| e.to_string())?;
+        let initial = initial_object(&image, Some(&mask), 10, 10).map_err(|e| e.to_string())?;
+        let target = foreground_colors(&image.to_rgb(), &mask, &ForegroundOptions::default())
+            .map_err(|e| e.to_string())?
+            .0;
+        let (fitted, _) = fit(&initial, &target, None, &FitOptions::default(), |_| {
+            ControlFlow::Continue(())
+        })
+        .map_err(|e| e.to_string())?;
+        let art = Artwork::single(image.width() as u32, image.height() as u32, fitted.mesh);
+        let render = art.render_at_scale(1.0).map_err(|e| e.to_string())?;
+        let psnr = metrics::compare(&image, &render, Some(mask.data()))
+            .map_err(|e| e.to_string())?
+            .psnr;
+        let json = ogm_io::to_json_string(&art);
+        let split = ogm_io::SplitOptions::default();
+        let (pdf, _) = ogm_io::to_pdf(&art, &split);
+        let (svg, _) = ogm_io::to_svg(&art, &split);
+        let jpeg = match matching_jpeg(&image, &mask, psnr) {
+            Some((q, n, p)) => format!("{n} B (q {q}, {p:.2} dB)"),
+            None => "none reaches it".into(),
+        };
+        println!(
+            "| {stem} | {psnr:.2} dB | {} B | {} B | {} B | {} B | {} B | {jpeg} |",
+            json.len(),
+            deflated(json.as_bytes()),
+            pdf.len(),
+            svg.len(),
+            deflated(&svg)
+        );
+    }
+    Ok(())
+}
