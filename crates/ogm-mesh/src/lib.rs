@@ -1,4 +1,4 @@
-//! The gradient mesh: its model, its renderer, and (to come) the energies and the fit.
+//! The gradient mesh: its model, its renderer, object initialisation, and the fit.
 //!
 //! - [`GradientMesh`] / [`ControlPoint`]: a grid of Ferguson patches whose points carry the
 //!   paper's variables (Sec. 3.1); [`Artwork`]: several meshes on a canvas, in paint order.
@@ -13,6 +13,8 @@
 //!   [`overlay`] to look at them.
 //! - [`render`]: exact rasterisation with PDF's fold rule and anti-aliased outlines.
 //! - [`metrics`]: the project's image-space error measures (`docs/metrics.md`).
+//! - [`fit`]: optimised gradient meshes by coarse-to-fine sparse Levenberg–Marquardt
+//!   (Sec. 4.1; `docs/fit.md`), [`MeshObject`] being a mesh with its boundary splines.
 
 mod artwork;
 mod boundary;
