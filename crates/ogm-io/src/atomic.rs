@@ -1,4 +1,4 @@
-//! Writing a file all at once or not at all.
+//! Writing a file all at once or not at all, and reading a text file within a size limit.
 
 use std::io::Write;
 use std::path::Path;
@@ -44,4 +44,21 @@ pub fn write_atomic(
     }
     tmp.persist(path).map_err(|e| io(e.error))?;
     Ok(())
+}
+
+/// Reads a whole text file, refusing one larger than `max_bytes` (a resource limit on
+/// readers) with an error on the field `(file)`.
+pub(crate) fn read_text_limited(path: &Path, max_bytes: u64) -> Result<String, IoError> {
+    let io = |source| IoError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let len = std::fs::metadata(path).map_err(io)?.len();
+    if len > max_bytes {
+        return Err(IoError::invalid(
+            "(file)",
+            format!("{len} bytes is more than the {max_bytes} accepted"),
+        ));
+    }
+    std::fs::read_to_string(path).map_err(io)
 }

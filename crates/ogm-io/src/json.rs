@@ -26,19 +26,7 @@ const MAX_BYTES: u64 = 1 << 30;
 
 /// Reads an `*.ogm.json` file.
 pub fn read_json(path: impl AsRef<Path>) -> Result<Artwork, IoError> {
-    let path = path.as_ref();
-    let io = |source| IoError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let len = std::fs::metadata(path).map_err(io)?.len();
-    if len > MAX_BYTES {
-        return Err(IoError::invalid(
-            "(file)",
-            format!("{len} bytes is more than the {MAX_BYTES} accepted"),
-        ));
-    }
-    from_json_str(&std::fs::read_to_string(path).map_err(io)?)
+    from_json_str(&crate::atomic::read_text_limited(path.as_ref(), MAX_BYTES)?)
 }
 
 /// Writes an `*.ogm.json` file, atomically. A mesh holding a non-finite number is refused

@@ -75,19 +75,7 @@ pub struct SvgImport {
 
 /// Reads an SVG file's mesh gradients.
 pub fn read_svg(path: impl AsRef<Path>) -> Result<SvgImport, IoError> {
-    let path = path.as_ref();
-    let io = |source| IoError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let len = std::fs::metadata(path).map_err(io)?.len();
-    if len > MAX_BYTES {
-        return Err(IoError::svg(
-            "(file)",
-            format!("{len} bytes is more than the {MAX_BYTES} accepted"),
-        ));
-    }
-    from_svg_str(&std::fs::read_to_string(path).map_err(io)?)
+    from_svg_str(&crate::atomic::read_text_limited(path.as_ref(), MAX_BYTES)?)
 }
 
 /// One SVG patch: Bézier points `[row][col]` and corner colours `[row][col]`.
