@@ -24,6 +24,7 @@ fn main() -> ExitCode {
         Some("fixtures") => golden::write_fixtures(&root()),
         Some("fit-report") => {
             report::run(&PathBuf::from(args.get(1).map_or("../shared/images", String::as_str))).and_then(|()| report::ablation(&root()))
+                .and_then(|()| report::line_ablation())
         }
         Some("size-report") => report::sizes(&PathBuf::from(args.get(1).map_or("../shared/images", String::as_str))),
         _ => Err("usage: cargo xtask golden [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR]".to_string()),

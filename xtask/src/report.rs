@@ -359,3 +359,65 @@ pub(crate) fn sizes(dir: &Path) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// The vector-line ablation (paper Fig. 6): a 160×160 image split by a sharp curved edge
+/// `x = 80 + 18·sin(y/25)` (warm left, cool right, with gentle gradients), fitted full frame
+/// with a 4×4 mesh from the even grid, without and with one `v` vector line drawn along
+/// the edge; errors on the whole frame.
+#[allow(clippy::print_stdout)]
+pub(crate) fn line_ablation() -> Result<(), String> {
+    let (w, h) = (160usize, 160usize);
+    let edge = |y: f64| 80.0 + 18.0 * (y / 25.0).sin();
+    let mut img = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let (fx, fy) = (x as f64 + 0.5, y as f64 + 0.5);
+            // 4×4 supersampled coverage of the left side, for an anti-aliased sharp edge.
+            let mut left = 0.0;
+            for sy in 0..4 {
+                for sx in 0..4 {
+                    let (px, py) = (
+                        x as f64 + (sx as f64 + 0.5) / 4.0,
+                        y as f64 + (sy as f64 + 0.5) / 4.0,
+                    );
+                    if px < edge(py) {
+                        left += 1.0 / 16.0;
+                    }
+                }
+            }
+            let warm = [0.85 - 0.002 * fy, 0.35 + 0.001 * fx, 0.15];
+            let cool = [0.15, 0.30 + 0.002 * fy, 0.80 - 0.001 * fx];
+            for c in 0..3 {
+                img.pixel_mut(x, y)[c] = (left * warm[c] + (1.0 - left) * cool[c]) as f32;
+            }
+        }
+    }
+    let object = initial_object(&img, None, 4, 4).map_err(|e| e.to_string())?;
+    let line: Vec<glam::DVec2> = (0..=32)
+        .map(|k| glam::DVec2::new(edge(k as f64 * 5.0), k as f64 * 5.0))
+        .collect();
+    let lines = ogm_mesh::fit::VectorLines::from_polylines(&[], &[line]);
+    println!("\nVector lines (Fig. 6): 160×160, sharp curved edge, 4×4 mesh, whole frame:\n");
+    println!("| vector line | β | E_px / PSNR |");
+    println!("|---|---|---|");
+    for (name, beta, l) in [
+        ("none", 0.0, ogm_mesh::fit::VectorLines::none()),
+        ("along the edge", 20.0, lines.clone()),
+        ("along the edge", 200.0, lines),
+    ] {
+        let opts = FitOptions {
+            beta,
+            ..FitOptions::default()
+        };
+        let (fitted, _) = ogm_mesh::fit::fit_with_lines(&object, &img, None, &l, &opts, |_| {
+            ControlFlow::Continue(())
+        })
+        .map_err(|e| e.to_string())?;
+        let render = Artwork::single(w as u32, h as u32, fitted.mesh)
+            .render_at_scale(1.0)
+            .map_err(|e| e.to_string())?;
+        let m = metrics::compare(&img, &render, None).map_err(|e| e.to_string())?;
+        println!("| {name} | {beta} | {:.2} / {:.2} |", m.e_px, m.psnr);
+    }
+    Ok(())
+}

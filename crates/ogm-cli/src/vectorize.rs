@@ -66,6 +66,9 @@ pub(crate) struct Args {
     /// Smoothness weight λ (paper Eq. 5).
     #[arg(long, default_value_t = 50.0)]
     lambda: f64,
+    /// Weight β of the vector lines drawn in --guides (paper Eq. 6).
+    #[arg(long, default_value_t = 20.0)]
+    beta: f64,
     /// Print the fit's progress (one line per LM iteration) on stderr.
     #[arg(short, long)]
     verbose: bool,
@@ -164,6 +167,12 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         ));
     }
 
+    if !(args.beta.is_finite() && args.beta >= 0.0) {
+        return Err(CliError(format!(
+            "--beta {} must be a non-negative number",
+            args.beta
+        )));
+    }
     if !(args.lambda.is_finite() && args.lambda >= 0.0) {
         return Err(CliError(format!(
             "--lambda {} must be a non-negative number",
@@ -180,10 +189,12 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let fit_options = FitOptions {
         iterations: args.iterations,
         lambda: args.lambda,
+        beta: args.beta,
         free_colors: args.free_colors,
         ..FitOptions::default()
     };
     let verbose = args.verbose;
+    let lines = fit::VectorLines::from_splines(&guides.u_lines, &guides.v_lines);
     let several = inits.len() > 1;
     let mut union: Option<Mask> = None;
     let mut meshes = Vec::with_capacity(inits.len());
@@ -210,21 +221,22 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             }
             None => image.to_rgb(),
         };
-        let (fitted, _) = fit::fit(&init.object, &target, None, &fit_options, |p| {
-            if verbose {
-                let it = p.iteration;
-                eprintln!(
-                    "level {} iteration {}: energy {:.6e}, step {}, damping {:.1e}",
-                    p.level,
-                    it.iteration,
-                    it.cost,
-                    if it.accepted { "accepted" } else { "rejected" },
-                    it.damping
-                );
-            }
-            iterations += 1;
-            ControlFlow::Continue(())
-        })?;
+        let (fitted, _) =
+            fit::fit_with_lines(&init.object, &target, None, &lines, &fit_options, |p| {
+                if verbose {
+                    let it = p.iteration;
+                    eprintln!(
+                        "level {} iteration {}: energy {:.6e}, step {}, damping {:.1e}",
+                        p.level,
+                        it.iteration,
+                        it.cost,
+                        if it.accepted { "accepted" } else { "rejected" },
+                        it.damping
+                    );
+                }
+                iterations += 1;
+                ControlFlow::Continue(())
+            })?;
         if let Some(m) = &init.mask {
             union = Some(match union {
                 Some(u) => u.or(m),

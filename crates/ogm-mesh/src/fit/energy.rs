@@ -34,6 +34,7 @@ use rayon::prelude::*;
 use super::field::Field;
 use super::layout::{CornerData, Layout};
 use super::lin::Lin;
+use super::lines::VectorLines;
 use crate::GradientMesh;
 
 /// Intervals of the fixed grid (per patch side, corners included) on which the fold guard
@@ -70,6 +71,9 @@ pub(crate) struct Energy<'a> {
     smooth_pairs: Vec<(usize, usize, [[f64; 12]; 12])>,
     data_weight: f64,
     smooth_weight: f64,
+    /// The vector lines of the `E''` term and its weight `β·(1/N)·(max(cols, rows)/D)²`.
+    lines: &'a VectorLines,
+    line_weight: f64,
     pattern: BlockPattern,
 }
 
@@ -84,7 +88,12 @@ struct PatchSums {
     sg: [[[f64; 6]; 12]; 12],
     g_geo: [[f64; 2]; 12],
     g_col: [[f64; 3]; 12],
+    /// The `E''` term in corner geometry (12 weights × 2 coordinates), weighted.
+    line_h: Vec<f64>,
+    line_g: [f64; 24],
+    /// `Σ|r|²` of the data term, and the weighted `Σ r²` of the `E''` term.
     cost: f64,
+    line_cost: f64,
 }
 
 impl<'a> Energy<'a> {
@@ -101,6 +110,8 @@ impl<'a> Energy<'a> {
         level_scale: f64,
         lambda: f64,
         diagonal: f64,
+        lines: &'a VectorLines,
+        beta: f64,
     ) -> Self {
         let (cols, rows) = (layout.cols, layout.rows);
         let spacing = 1.5;
@@ -268,6 +279,8 @@ impl<'a> Energy<'a> {
             smooth_pairs,
             data_weight: 1.0 / n_data as f64,
             smooth_weight,
+            lines,
+            line_weight: beta * (cols.max(rows) as f64 / diagonal).powi(2),
             pattern,
         }
     }
@@ -298,7 +311,14 @@ impl<'a> Energy<'a> {
             sg: [[[0.0; 6]; 12]; 12],
             g_geo: [[0.0; 2]; 12],
             g_col: [[0.0; 3]; 12],
+            line_h: if with_jacobian && !self.lines.is_empty() {
+                vec![0.0; 24 * 24]
+            } else {
+                Vec::new()
+            },
+            line_g: [0.0; 24],
             cost: 0.0,
+            line_cost: 0.0,
         };
         // Corner data values, grouped per weight index 3k + g.
         let mut geo = [DVec2::ZERO; 12];
@@ -353,6 +373,9 @@ impl<'a> Energy<'a> {
                         f[ch] += col[i][ch] * w[i];
                     }
                 }
+                if !self.lines.is_empty() {
+                    self.line_terms(&mut s, &geo, &w, u, v, m, with_jacobian);
+                }
                 let (val, gx, gy) = self.image.sample(m);
                 let r = [val.x - f[0], val.y - f[1], val.z - f[2]];
                 s.cost += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
@@ -397,6 +420,60 @@ impl<'a> Energy<'a> {
         Some(s)
     }
 
+    /// The `E''` term (Eq. 6) at one sample: for each family, the residual
+    /// `r = √(β')·√w(m)·⟨∂m/∂u, ⊥V(m)⟩` (`∂m/∂v` for `v` lines), with its gradient in the
+    /// corner geometry: `√β'·[√w·w'_i·⊥V + ⟨∂m/∂u, ⊥V⟩·w_i·∇√w]` (the line direction is
+    /// constant along a segment; `√w` moves with `m`).
+    #[allow(clippy::too_many_arguments)]
+    fn line_terms(
+        &self,
+        s: &mut PatchSums,
+        geo: &[DVec2; 12],
+        w: &[f64; 12],
+        u: f64,
+        v: f64,
+        m: DVec2,
+        with_jacobian: bool,
+    ) {
+        let lw = self.line_weight.sqrt();
+        let pw = |pw: PatchWeights| {
+            let mut o = [0.0; 12];
+            for k in 0..4 {
+                o[3 * k] = pw.p[k];
+                o[3 * k + 1] = pw.du[k];
+                o[3 * k + 2] = pw.dv[k];
+            }
+            o
+        };
+        for (family, wd) in [
+            (0, pw(PatchWeights::deriv_u(u, v))),
+            (1, pw(PatchWeights::deriv_v(u, v))),
+        ] {
+            let Some(fs) = self.lines.sample(family, m) else {
+                continue;
+            };
+            let dm: DVec2 = (0..12).map(|i| geo[i] * wd[i]).sum();
+            let dn = dm.dot(fs.normal);
+            let r = lw * fs.sqrt_w * dn;
+            s.line_cost += r * r;
+            if !with_jacobian {
+                continue;
+            }
+            let mut g = [0.0; 24];
+            for i in 0..12 {
+                let gi = (fs.normal * (fs.sqrt_w * wd[i]) + fs.grad_sqrt_w * (dn * w[i])) * lw;
+                g[2 * i] = gi.x;
+                g[2 * i + 1] = gi.y;
+            }
+            for a in 0..24 {
+                s.line_g[a] += g[a] * r;
+                for b in 0..24 {
+                    s.line_h[a * 24 + b] += g[a] * g[b];
+                }
+            }
+        }
+    }
+
     /// The Gauss–Newton matrix and gradient of one patch in `q` space (60 corner scalars:
     /// 15 per corner, `[P DU DV C CU CV]`), from its sums.
     fn q_system(s: &PatchSums) -> (Vec<f64>, [f64; 60]) {
@@ -428,6 +505,15 @@ impl<'a> Energy<'a> {
                 }
                 for c in 0..3 {
                     h[col(i, c) * 60 + col(j, c)] = s.s1[lo][hi];
+                }
+            }
+        }
+        if !s.line_h.is_empty() {
+            for a in 0..24 {
+                let qa = geo(a / 2, a % 2);
+                g[qa] += s.line_g[a];
+                for b in 0..24 {
+                    h[qa * 60 + geo(b / 2, b % 2)] += s.line_h[a * 24 + b];
                 }
             }
         }
@@ -476,7 +562,7 @@ impl<'a> Energy<'a> {
         let costs: Option<Vec<f64>> = corners
             .par_iter()
             .enumerate()
-            .map(|(p, (q, _))| self.patch_sums(q, p, false).map(|s| s.cost))
+            .map(|(p, (q, _))| self.patch_sums(q, p, false).map(|s| s.cost + s.line_cost))
             .collect();
         costs.map(|c| 0.5 * self.data_weight * c.iter().sum::<f64>())
     }
@@ -648,6 +734,23 @@ impl Energy<'_> {
                         (val.y - f[1]) * sd,
                         (val.z - f[2]) * sd,
                     ]);
+                    for family in 0..2 {
+                        if let Some(fs) = self.lines.sample(family, m) {
+                            let wd = if family == 0 {
+                                PatchWeights::deriv_u(u, v)
+                            } else {
+                                PatchWeights::deriv_v(u, v)
+                            };
+                            let mut dm = DVec2::ZERO;
+                            for k in 0..4 {
+                                let ws = [wd.p[k], wd.du[k], wd.dv[k]];
+                                for g in 0..3 {
+                                    dm += DVec2::new(c(k, 2 * g), c(k, 2 * g + 1)) * ws[g];
+                                }
+                            }
+                            out.push(sd * self.line_weight.sqrt() * fs.sqrt_w * dm.dot(fs.normal));
+                        }
+                    }
                 }
             }
         }
@@ -733,7 +836,7 @@ impl NormalProblem for Energy<'_> {
                         g[a] += ca * gq[i];
                     }
                 }
-                Some((vars, h, g, sums.cost))
+                Some((vars, h, g, sums.cost + sums.line_cost))
             })
             .collect();
         let locals = locals?;

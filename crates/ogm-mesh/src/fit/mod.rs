@@ -5,6 +5,7 @@ mod energy;
 mod field;
 mod layout;
 mod lin;
+mod lines;
 #[cfg(test)]
 mod tests;
 
@@ -16,6 +17,7 @@ use ogm_solve::{Iteration, LevenbergMarquardt, Options, Termination};
 use self::energy::Energy;
 pub use self::field::{Field, LevelField};
 use self::layout::Layout;
+pub use self::lines::VectorLines;
 use crate::{MeshError, MeshObject};
 
 /// Options of [`fit`].
@@ -25,6 +27,9 @@ pub struct FitOptions {
     pub iterations: usize,
     /// Smoothness weight `λ` (Eq. 5); the paper's default is 50.
     pub lambda: f64,
+    /// Vector-line weight `β` (Eq. 6); the paper's default is 20. Used only by
+    /// [`fit_with_lines`].
+    pub beta: f64,
     /// Colours as unknowns instead of `c = I(x, y)`.
     pub free_colors: bool,
     /// Pyramid levels (coarsest first in the solve); `None` picks enough levels that the
@@ -39,6 +44,7 @@ impl Default for FitOptions {
         Self {
             iterations: 10,
             lambda: 50.0,
+            beta: 20.0,
             free_colors: false,
             levels: None,
             gradient_sigma: 1.0,
@@ -77,6 +83,19 @@ pub fn fit(
     object: &MeshObject,
     image: &Image,
     colors: Option<&Image>,
+    opts: &FitOptions,
+    observer: impl FnMut(Progress<'_>) -> ControlFlow<()>,
+) -> Result<(MeshObject, Vec<LevelReport>), MeshError> {
+    fit_with_lines(object, image, colors, &VectorLines::none(), opts, observer)
+}
+
+/// [`fit`] guided by the user's vector lines (paper Sec. 4.2: the `E''` term, Eq. 6, with
+/// weight [`FitOptions::beta`]).
+pub fn fit_with_lines(
+    object: &MeshObject,
+    image: &Image,
+    colors: Option<&Image>,
+    lines: &VectorLines,
     opts: &FitOptions,
     mut observer: impl FnMut(Progress<'_>) -> ControlFlow<()>,
 ) -> Result<(MeshObject, Vec<LevelReport>), MeshError> {
@@ -133,6 +152,8 @@ pub fn fit(
             scale,
             opts.lambda,
             diagonal,
+            lines,
+            opts.beta,
         );
         energy.diagnose(&x).map_err(|why| {
             MeshError::Grid(format!("cannot fit this mesh at level {level}: {why}"))

@@ -9,6 +9,7 @@ use ogm_solve::{BlockSymMatrix, NormalProblem};
 use super::energy::Energy;
 use super::field::Field;
 use super::layout::Layout;
+use super::lines::VectorLines;
 use crate::{GradientMesh, MeshObject};
 
 /// A smooth analytic image with exact gradients.
@@ -51,7 +52,12 @@ fn object() -> MeshObject {
     MeshObject::new(mesh, coons, us, vs)
 }
 
-fn energy<'a>(layout: &'a Layout, obj: &'a MeshObject, lambda: f64) -> Energy<'a> {
+fn energy<'a>(
+    layout: &'a Layout,
+    obj: &'a MeshObject,
+    lambda: f64,
+    lines: &'a VectorLines,
+) -> Energy<'a> {
     Energy::new(
         layout,
         &obj.boundary,
@@ -61,6 +67,20 @@ fn energy<'a>(layout: &'a Layout, obj: &'a MeshObject, lambda: f64) -> Energy<'a
         0.5,
         lambda,
         140.0,
+        lines,
+        20.0,
+    )
+}
+
+/// A `u` line across the object and a `v` line down it (both bands cover many samples).
+fn lines() -> VectorLines {
+    VectorLines::from_polylines(
+        &[vec![
+            DVec2::new(5.0, 40.0),
+            DVec2::new(50.0, 52.0),
+            DVec2::new(95.0, 45.0),
+        ]],
+        &[vec![DVec2::new(60.0, 5.0), DVec2::new(55.0, 95.0)]],
     )
 }
 
@@ -108,14 +128,25 @@ fn perturbed(x: &[f64]) -> Vec<f64> {
 #[test]
 fn jacobian_matches_finite_differences() {
     let obj = object();
-    for free in [false, true] {
+    let with_lines = lines();
+    assert!(!with_lines.is_empty());
+    for (free, lines) in [
+        (false, VectorLines::none()),
+        (true, VectorLines::none()),
+        (false, with_lines.clone()),
+    ] {
         let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), free);
-        let mut e = energy(&layout, &obj, 50.0);
+        let mut e = energy(&layout, &obj, 50.0, &lines);
         let x = perturbed(&layout.pack(&obj).unwrap());
         let mut jtj = BlockSymMatrix::zeros(e.pattern().clone());
         let mut jtr = vec![0.0; x.len()];
         let f = e.normal_equations(&x, &mut jtj, &mut jtr).unwrap();
         let r0 = e.residuals(&x);
+        if !lines.is_empty() {
+            let none = VectorLines::none();
+            let plain = energy(&layout, &obj, 50.0, &none).residuals(&x).len();
+            assert!(r0.len() > plain + 20, "the vector lines reach the samples");
+        }
         assert!(
             (0.5 * r0.iter().map(|r| r * r).sum::<f64>() - f).abs() < 1e-12 * f.max(1e-12),
             "cost matches residuals"
@@ -168,7 +199,8 @@ fn jacobian_matches_finite_differences() {
 fn folding_steps_are_inadmissible() {
     let obj = object();
     let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), false);
-    let mut e = energy(&layout, &obj, 0.0);
+    let none = VectorLines::none();
+    let mut e = energy(&layout, &obj, 0.0, &none);
     let mut x = layout.pack(&obj).unwrap();
     assert!(e.cost(&x).is_some());
     // Drag interior point (1, 1) across its right neighbour: the patch flips.
