@@ -16,20 +16,6 @@ use crate::boundary::{fit_boundary, trace_boundary, BoundaryFit, BoundaryOptions
 use crate::guides::{Guides, LineKind};
 use crate::{GradientMesh, MeshError, MeshObject};
 
-/// The rectangle `(x0, y0, x1, y1)` spanned by a mask's object pixels (pixel edges, so a
-/// one-pixel mask spans one unit), or `None` for an empty mask.
-pub fn mask_bounds(mask: &Mask) -> Option<(f64, f64, f64, f64)> {
-    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
-    for y in 0..mask.height() {
-        for x in 0..mask.width() {
-            if mask.get(x, y) {
-                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x + 1), y1.max(y + 1));
-            }
-        }
-    }
-    (x0 != usize::MAX).then_some((x0 as f64, y0 as f64, x1 as f64, y1 as f64))
-}
-
 /// Options of [`initial_object_with`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct InitOptions {

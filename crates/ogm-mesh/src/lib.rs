@@ -43,8 +43,8 @@ pub use crate::boundary::{
 pub use crate::error::MeshError;
 pub use crate::guides::{Click, Guides, LineKind, MAX_GUIDES_BYTES};
 pub use crate::init::{
-    initial_mesh, initial_object, initial_object_with, mask_bounds, polygon_mask, InitOptions,
-    InitWarning, Initial, CORNER_ZONE,
+    initial_mesh, initial_object, initial_object_with, polygon_mask, InitOptions, InitWarning,
+    Initial, CORNER_ZONE,
 };
 pub use crate::mesh::GradientMesh;
 pub use crate::monotone::monotone_slopes;

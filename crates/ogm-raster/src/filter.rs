@@ -119,17 +119,7 @@ pub(crate) fn check_sigma(sigma: f32, positive: bool) -> Result<(), RasterError>
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A grey image of `f` sampled at pixel centres `(i + 0.5, j + 0.5)`.
-    fn sampled(w: usize, h: usize, f: impl Fn(f64, f64) -> f64) -> Image {
-        let mut img = Image::new(w, h, 1);
-        for y in 0..h {
-            for x in 0..w {
-                img.pixel_mut(x, y)[0] = f(x as f64 + 0.5, y as f64 + 0.5) as f32;
-            }
-        }
-        img
-    }
+    use crate::test_support::sampled;
 
     /// Largest error against `want` over pixels at least `margin` from every edge.
     fn interior_error(img: &Image, margin: usize, want: impl Fn(f64, f64) -> f64) -> f64 {

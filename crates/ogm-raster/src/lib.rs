@@ -61,3 +61,20 @@ pub use crate::image::{quantize_u8, Image};
 pub use crate::kernel::{Kernel, DEFAULT_TRUNCATE};
 pub use crate::mask::Mask;
 pub use crate::pyramid::{GradientPyramid, Pyramid, PyramidOptions};
+
+/// Helpers shared by this crate's unit tests.
+#[cfg(test)]
+pub(crate) mod test_support {
+    use crate::Image;
+
+    /// A grey image of `f` sampled at pixel centres `(i + 0.5, j + 0.5)`.
+    pub(crate) fn sampled(w: usize, h: usize, f: impl Fn(f64, f64) -> f64) -> Image {
+        let mut img = Image::new(w, h, 1);
+        for y in 0..h {
+            for x in 0..w {
+                img.pixel_mut(x, y)[0] = f(x as f64 + 0.5, y as f64 + 0.5) as f32;
+            }
+        }
+        img
+    }
+}

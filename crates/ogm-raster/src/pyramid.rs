@@ -264,16 +264,7 @@ fn downsample(src: &Image, taps: &[f32]) -> Image {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn sampled(w: usize, h: usize, f: impl Fn(f64, f64) -> f64) -> Image {
-        let mut img = Image::new(w, h, 1);
-        for y in 0..h {
-            for x in 0..w {
-                img.pixel_mut(x, y)[0] = f(x as f64 + 0.5, y as f64 + 0.5) as f32;
-            }
-        }
-        img
-    }
+    use crate::test_support::sampled;
 
     #[test]
     fn sizes_round_up_and_stop_at_one_pixel() {

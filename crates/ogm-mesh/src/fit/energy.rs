@@ -219,7 +219,7 @@ impl<'a> Energy<'a> {
             // W per patch: the stencil's residual is Σ_patch W_patch · q_geo(patch).
             let mut ws: Vec<(usize, [f64; 12])> = Vec::new();
             for &(patch, u, v, coef) in &st.taps {
-                let pw = PatchWeights::value(u, v);
+                let tap = flat_weights(&PatchWeights::value(u, v));
                 let w = match ws.iter_mut().find(|e| e.0 == patch) {
                     Some(e) => &mut e.1,
                     None => {
@@ -227,10 +227,8 @@ impl<'a> Energy<'a> {
                         &mut ws.last_mut().unwrap().1
                     }
                 };
-                for k in 0..4 {
-                    w[3 * k] += coef * pw.p[k];
-                    w[3 * k + 1] += coef * pw.du[k];
-                    w[3 * k + 2] += coef * pw.dv[k];
+                for (wi, ti) in w.iter_mut().zip(tap) {
+                    *wi += coef * ti;
                 }
             }
             for (pa, wa) in &ws {
@@ -331,15 +329,7 @@ impl<'a> Energy<'a> {
                 }
             }
         }
-        let weights = |pw: &PatchWeights| {
-            let mut w = [0.0; 12];
-            for k in 0..4 {
-                w[3 * k] = pw.p[k];
-                w[3 * k + 1] = pw.du[k];
-                w[3 * k + 2] = pw.dv[k];
-            }
-            w
-        };
+        let weights = flat_weights;
         // The fold guard, on a grid that is the same at every level (so a mesh admissible
         // at a coarse level stays admissible at the next).
         for a in 0..=FOLD_GRID {
@@ -436,15 +426,7 @@ impl<'a> Energy<'a> {
         with_jacobian: bool,
     ) {
         let lw = self.line_weight.sqrt();
-        let pw = |pw: PatchWeights| {
-            let mut o = [0.0; 12];
-            for k in 0..4 {
-                o[3 * k] = pw.p[k];
-                o[3 * k + 1] = pw.du[k];
-                o[3 * k + 2] = pw.dv[k];
-            }
-            o
-        };
+        let pw = |w: PatchWeights| flat_weights(&w);
         for (family, wd) in [
             (0, pw(PatchWeights::deriv_u(u, v))),
             (1, pw(PatchWeights::deriv_v(u, v))),
@@ -687,6 +669,20 @@ impl<'a> Energy<'a> {
             }
         }
     }
+}
+
+/// The 12 Hermite weights of one `(u, v)` (Eq. 2) for the corners' value, `∂/∂u` and
+/// `∂/∂v` data, in the order `3k + g` (corner `k`; `g` = 0: `P`, 1: `DU`, 2: `DV`) that the
+/// energy's corner data use; twists are zero in the fit.
+#[inline]
+fn flat_weights(pw: &PatchWeights) -> [f64; 12] {
+    let mut w = [0.0; 12];
+    for k in 0..4 {
+        w[3 * k] = pw.p[k];
+        w[3 * k + 1] = pw.du[k];
+        w[3 * k + 2] = pw.dv[k];
+    }
+    w
 }
 
 /// Where parameter `s` (possibly outside `[0, 1]`) of patch index `c` lands: the same
