@@ -18,7 +18,9 @@ use crate::{
 /// accepted (`ρ > 0`): `μ ← μ·max(⅓, 1 − (2ρ − 1)³)`, `ν ← 2`; rejected:
 /// `μ ← μ·ν`, `ν ← 2ν`. A rejected step is also one whose trial point is invalid
 /// (`cost` returned `None` or a non-finite value) or whose factorisation is not
-/// positive definite.
+/// positive definite. A problem may shorten a step it cannot take whole
+/// ([`NormalProblem::limit_step`]); the shortened step is judged by the model
+/// `L(0) − L(h) = −hᵀJᵀr − ½hᵀJᵀJh`.
 ///
 /// Guarantees: the returned parameters have cost `<=` the starting cost and are
 /// finite (a step is only taken when its cost is lower and finite); the step is
@@ -129,13 +131,23 @@ impl LevenbergMarquardt {
                     report.termination = Termination::ConvergedStep;
                     break;
                 }
-                // L(0) − L(h) = ½ hᵀ(μ D h − g)
-                let predicted: f64 = 0.5
-                    * h.iter()
+                let predicted = if problem.limit_step(x, &mut h) {
+                    // A shortened step: L(0) − L(h) = −gᵀh − ½ hᵀ(JᵀJ)h.
+                    a.mul_vec(&h, &mut x_new)?;
+                    h.iter()
+                        .zip(&g)
+                        .zip(&x_new)
+                        .map(|((&hj, &gj), &ahj)| -hj * (gj + 0.5 * ahj))
+                        .sum::<f64>()
+                } else {
+                    // The damped step: L(0) − L(h) = ½ hᵀ(μ D h − g).
+                    0.5 * h
+                        .iter()
                         .zip(&shift)
                         .zip(&g)
                         .map(|((&hj, &sj), &gj)| hj * (sj * hj - gj))
-                        .sum::<f64>();
+                        .sum::<f64>()
+                };
                 for ((xn, &xj), &hj) in x_new.iter_mut().zip(x.iter()).zip(&h) {
                     *xn = xj + hj;
                 }

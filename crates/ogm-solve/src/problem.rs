@@ -30,4 +30,14 @@ pub trait NormalProblem {
         jtj: &mut BlockSymMatrix,
         jtr: &mut [f64],
     ) -> Option<f64>;
+
+    /// Shortens, in place, a trial step `h` from `x` that the problem cannot take whole
+    /// (e.g. one that would leave its admissible set in a few places), and returns whether
+    /// it changed `h`. The solver judges a changed step by its own quadratic model,
+    /// `L(0) − L(h) = −hᵀJᵀr − ½hᵀJᵀJh`, and still calls [`cost`](Self::cost) on
+    /// `x + h`. The default leaves every step whole.
+    fn limit_step(&mut self, x: &[f64], h: &mut [f64]) -> bool {
+        let _ = (x, h);
+        false
+    }
 }

@@ -265,6 +265,64 @@ fn indefinite_model_raises_damping_and_still_descends() {
     assert!(x.iter().all(|v| v.is_finite()));
 }
 
+/// `½((x₀ − 3)² + (x₁ − 1)²)`, admissible only for `x₀ < 2`; `limit_step` halves the
+/// `x₀` part of a step until it stays admissible (as the fit does per patch).
+struct HalfPlane {
+    pattern: BlockPattern,
+    inadmissible_trials: usize,
+}
+impl NormalProblem for HalfPlane {
+    fn pattern(&self) -> &BlockPattern {
+        &self.pattern
+    }
+    fn cost(&mut self, x: &[f64]) -> Option<f64> {
+        if x[0] >= 2.0 {
+            self.inadmissible_trials += 1;
+            return None;
+        }
+        Some(0.5 * ((x[0] - 3.0).powi(2) + (x[1] - 1.0).powi(2)))
+    }
+    fn normal_equations(
+        &mut self,
+        x: &[f64],
+        jtj: &mut BlockSymMatrix,
+        jtr: &mut [f64],
+    ) -> Option<f64> {
+        jtj.block_mut(0, 0)?.copy_from_slice(&[1.0, 0.0, 0.0, 1.0]);
+        jtr.copy_from_slice(&[x[0] - 3.0, x[1] - 1.0]);
+        self.cost(x)
+    }
+    fn limit_step(&mut self, x: &[f64], h: &mut [f64]) -> bool {
+        let mut changed = false;
+        while x[0] + h[0] >= 2.0 {
+            h[0] *= 0.5;
+            changed = true;
+        }
+        changed
+    }
+}
+
+#[test]
+fn limited_steps_stay_admissible_and_are_judged_by_the_model() {
+    let mut p = HalfPlane {
+        pattern: BlockPattern::dense(2).unwrap(),
+        inadmissible_trials: 0,
+    };
+    let mut x = [0.0, 5.0];
+    let report = LevenbergMarquardt::new(Options {
+        max_iterations: 60,
+        ..Options::default()
+    })
+    .solve(&mut p, &mut x)
+    .unwrap();
+    assert_eq!(p.inadmissible_trials, 0);
+    // The free unknown converges although every step of the fenced one is shortened;
+    // the fenced one approaches its fence.
+    assert!((x[1] - 1.0).abs() < 1e-9, "{x:?}");
+    assert!(x[0] > 1.99 && x[0] < 2.0, "{x:?}");
+    assert_eq!(report.accepted, report.iterations, "{report:?}");
+}
+
 #[test]
 fn grid_10k_unknowns_recovers_planted_solution() {
     let grid = Grid::new(71, 71); // 10 082 unknowns
