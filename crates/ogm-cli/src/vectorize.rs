@@ -225,13 +225,14 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             fit::fit_with_lines(&init.object, &target, None, &lines, &fit_options, |p| {
                 if verbose {
                     let it = p.iteration;
+                    let step = match (it.accepted, it.trial_cost) {
+                        (true, _) => "accepted".to_string(),
+                        (false, Some(t)) => format!("rejected (trial energy {t:.6e})"),
+                        (false, None) => "rejected (trial mesh folds)".to_string(),
+                    };
                     eprintln!(
-                        "level {} iteration {}: energy {:.6e}, step {}, damping {:.1e}",
-                        p.level,
-                        it.iteration,
-                        it.cost,
-                        if it.accepted { "accepted" } else { "rejected" },
-                        it.damping
+                        "level {} iteration {}: energy {:.6e}, step {step}, damping {:.1e}",
+                        p.level, it.iteration, it.cost, it.damping
                     );
                 }
                 iterations += 1;

@@ -33,6 +33,7 @@ use rayon::prelude::*;
 
 use super::field::Field;
 use super::layout::{CornerData, Layout};
+#[cfg(test)]
 use super::lin::Lin;
 use super::lines::VectorLines;
 use crate::GradientMesh;
@@ -62,6 +63,8 @@ pub(crate) struct Energy<'a> {
     /// boundary, where the two sides' tangents are parallel: the guard rejects only steps
     /// that *flip* the Jacobian sign, so these are exempt.
     exempt: Vec<Vec<bool>>,
+    /// The `∂/∂u` and `∂/∂v` Hermite weights ([`flat_weights`]) at each fold-grid point.
+    fold_weights: Vec<[[f64; 12]; 2]>,
     /// The stencils themselves, kept for the tests' residual vector.
     #[cfg_attr(not(test), allow(dead_code))]
     stencils: Vec<Stencil>,
@@ -79,13 +82,22 @@ pub(crate) struct Energy<'a> {
 
 /// One patch's data term over its own unknowns: (unknown indices, `JᵀJ` dense, `Jᵀr`,
 /// `Σ|r|²`).
-type LocalSystem = (Vec<usize>, Vec<f64>, Vec<f64>, f64);
+/// One patch's data-term system over its local unknowns ([`Energy::local_terms`]).
+struct LocalSystem {
+    vars: Vec<usize>,
+    terms: Vec<Vec<(usize, f64)>>,
+    /// `JᵀJ`, `vars.len()²`, row-major.
+    h: Vec<f64>,
+    /// `Jᵀr`.
+    g: Vec<f64>,
+    cost: f64,
+}
 
 /// Per-patch accumulation of the data term in `q` space.
 struct PatchSums {
-    s1: [[f64; 12]; 12],
-    st: [[[f64; 3]; 12]; 12],
-    sg: [[[f64; 6]; 12]; 12],
+    /// Per weight pair `(i, j)`, `j ≥ i`: `Σ w_i w_j·[1, T₀₀, T₀₁, T₁₁, G]` with `T` the
+    /// structure tensor and `G = [∂I_c/∂x, ∂I_c/∂y]_c` (packed so that one loop updates all).
+    acc: [[[f64; 10]; 12]; 12],
     g_geo: [[f64; 2]; 12],
     g_col: [[f64; 3]; 12],
     /// The `E''` term in corner geometry (12 weights × 2 coordinates), weighted.
@@ -119,14 +131,7 @@ impl<'a> Energy<'a> {
         let mut samples = Vec::with_capacity(cols * rows);
         for r in 0..rows {
             for c in 0..cols {
-                let b = mesh.patch_geometry(c, r).to_bezier().points;
-                let mut ext = 0.0f64;
-                for k in 0..4 {
-                    let lu: f64 = (0..3).map(|i| (b[k][i + 1] - b[k][i]).length()).sum();
-                    let lv: f64 = (0..3).map(|i| (b[i + 1][k] - b[i][k]).length()).sum();
-                    ext = ext.max(lu).max(lv);
-                }
-                let n = (ext * level_scale / spacing).ceil();
+                let n = (patch_extent(mesh, c, r) * level_scale / spacing).ceil();
                 samples.push(if n.is_finite() {
                     (n as usize).clamp(3, max_samples)
                 } else {
@@ -182,8 +187,10 @@ impl<'a> Energy<'a> {
         } else {
             lambda / (stencils.len() as f64 * diagonal * diagonal)
         };
-        // Block pattern: the four corners of each patch, and the points of two
-        // neighbouring patches (smoothness stencils cross borders).
+        // Block pattern: the four corners of each patch (3×3 point neighbourhoods). The
+        // smoothness stencils that cross a patch border also couple points two apart; their
+        // curvature is majorised onto this pattern (see `add_block`), which keeps the
+        // factorisation of a 20×20 mesh about 3× cheaper.
         let mut pairs = Vec::new();
         let corners = |p: usize| {
             let (c, r) = (p % cols, p / cols);
@@ -198,16 +205,6 @@ impl<'a> Energy<'a> {
             let k = corners(p);
             for &a in &k {
                 for &b in &k {
-                    pairs.push((a, b));
-                }
-            }
-        }
-        for s in &stencils {
-            let mut pts: Vec<usize> = s.taps.iter().flat_map(|t| corners(t.0)).collect();
-            pts.sort_unstable();
-            pts.dedup();
-            for &a in &pts {
-                for &b in &pts {
                     pairs.push((a, b));
                 }
             }
@@ -266,9 +263,20 @@ impl<'a> Energy<'a> {
                     .collect()
             })
             .collect();
+        let fold_weights = (0..=FOLD_GRID)
+            .flat_map(|a| (0..=FOLD_GRID).map(move |b| (a, b)))
+            .map(|(a, b)| {
+                let (u, v) = (a as f64 / FOLD_GRID as f64, b as f64 / FOLD_GRID as f64);
+                [
+                    flat_weights(&PatchWeights::deriv_u(u, v)),
+                    flat_weights(&PatchWeights::deriv_v(u, v)),
+                ]
+            })
+            .collect();
         Self {
             layout,
             exempt,
+            fold_weights,
             boundary,
             image,
             colors,
@@ -300,13 +308,48 @@ impl<'a> Energy<'a> {
         ([q(0, 0), q(1, 0), q(0, 1), q(1, 1)], ids)
     }
 
+    /// Whether patch `p` with corner geometry `geo` (the 12 `P`, `DU`, `DV` of its corners)
+    /// folds: `det[∂m/∂u ∂m/∂v] ≤ 0` at a point of the fold grid that is not exempt. The
+    /// grid is the same at every level, so a mesh admissible at a coarse level stays
+    /// admissible at the next.
+    fn folds(&self, geo: &[DVec2; 12], p: usize) -> bool {
+        for a in 0..=FOLD_GRID {
+            for b in 0..=FOLD_GRID {
+                if self.exempt[p][a * (FOLD_GRID + 1) + b] {
+                    continue;
+                }
+                let [wu, wv] = &self.fold_weights[a * (FOLD_GRID + 1) + b];
+                let (mut mu, mut mv) = (DVec2::ZERO, DVec2::ZERO);
+                for i in 0..12 {
+                    mu += geo[i] * wu[i];
+                    mv += geo[i] * wv[i];
+                }
+                // Not `det > 0` (NaN counts as folded).
+                if mu.perp_dot(mv).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// The corner geometry of patch `p` at `x`, grouped per weight index `3k + g`.
+    fn patch_geometry(&self, x: &[f64], p: usize) -> [DVec2; 12] {
+        let (q, _) = self.patch_corners(x, p);
+        let mut geo = [DVec2::ZERO; 12];
+        for k in 0..4 {
+            for g in 0..3 {
+                geo[3 * k + g] = DVec2::new(q[k][2 * g].value, q[k][2 * g + 1].value);
+            }
+        }
+        geo
+    }
+
     /// Data-term sums of patch `p`, or `None` if the patch folds at a sample.
     fn patch_sums(&self, q: &[CornerData; 4], p: usize, with_jacobian: bool) -> Option<PatchSums> {
         let n = self.samples[p];
         let mut s = PatchSums {
-            s1: [[0.0; 12]; 12],
-            st: [[[0.0; 3]; 12]; 12],
-            sg: [[[0.0; 6]; 12]; 12],
+            acc: [[[0.0; 10]; 12]; 12],
             g_geo: [[0.0; 2]; 12],
             g_col: [[0.0; 3]; 12],
             line_h: if with_jacobian && !self.lines.is_empty() {
@@ -329,32 +372,13 @@ impl<'a> Energy<'a> {
                 }
             }
         }
-        let weights = flat_weights;
-        // The fold guard, on a grid that is the same at every level (so a mesh admissible
-        // at a coarse level stays admissible at the next).
-        for a in 0..=FOLD_GRID {
-            for b in 0..=FOLD_GRID {
-                let (u, v) = (a as f64 / FOLD_GRID as f64, b as f64 / FOLD_GRID as f64);
-                let (wu, wv) = (
-                    weights(&PatchWeights::deriv_u(u, v)),
-                    weights(&PatchWeights::deriv_v(u, v)),
-                );
-                let (mut mu, mut mv) = (DVec2::ZERO, DVec2::ZERO);
-                for i in 0..12 {
-                    mu += geo[i] * wu[i];
-                    mv += geo[i] * wv[i];
-                }
-                let exempt = self.exempt[p][a * (FOLD_GRID + 1) + b];
-                if !exempt && mu.perp_dot(mv).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
-                {
-                    return None;
-                }
-            }
+        if self.folds(&geo, p) {
+            return None;
         }
         for a in 0..n {
             for b in 0..n {
                 let (u, v) = ((a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64);
-                let w = weights(&PatchWeights::value(u, v));
+                let w = flat_weights(&PatchWeights::value(u, v));
                 let mut m = DVec2::ZERO;
                 let mut f = [0.0f64; 3];
                 for i in 0..12 {
@@ -383,7 +407,9 @@ impl<'a> Energy<'a> {
                     gxa[0] * r[0] + gxa[1] * r[1] + gxa[2] * r[2],
                     gya[0] * r[0] + gya[1] * r[1] + gya[2] * r[2],
                 ];
-                let gmat = [gxa[0], gya[0], gxa[1], gya[1], gxa[2], gya[2]];
+                let vals = [
+                    1.0, t[0], t[1], t[2], gxa[0], gya[0], gxa[1], gya[1], gxa[2], gya[2],
+                ];
                 for i in 0..12 {
                     let wi = w[i];
                     if wi == 0.0 {
@@ -396,12 +422,8 @@ impl<'a> Energy<'a> {
                     }
                     for j in i..12 {
                         let ww = wi * w[j];
-                        s.s1[i][j] += ww;
-                        for e in 0..3 {
-                            s.st[i][j][e] += ww * t[e];
-                        }
-                        for e in 0..6 {
-                            s.sg[i][j][e] += ww * gmat[e];
+                        for (a, v) in s.acc[i][j].iter_mut().zip(&vals) {
+                            *a += ww * v;
                         }
                     }
                 }
@@ -472,7 +494,8 @@ impl<'a> Energy<'a> {
             }
             for j in 0..12 {
                 let (lo, hi) = if i <= j { (i, j) } else { (j, i) };
-                let st = s.st[lo][hi];
+                let acc = &s.acc[lo][hi];
+                let st = [acc[1], acc[2], acc[3]];
                 let tm = [[st[0], st[1]], [st[1], st[2]]];
                 for d in 0..2 {
                     for e in 0..2 {
@@ -480,13 +503,13 @@ impl<'a> Energy<'a> {
                     }
                     for c in 0..3 {
                         // ∂r_c/∂geo(i,d) · ∂r_c/∂col(j,c) = w_i G[c][d] · (−w_j).
-                        let v = -s.sg[lo][hi][2 * c + d];
+                        let v = -acc[4 + 2 * c + d];
                         h[geo(i, d) * 60 + col(j, c)] = v;
                         h[col(j, c) * 60 + geo(i, d)] = v;
                     }
                 }
                 for c in 0..3 {
-                    h[col(i, c) * 60 + col(j, c)] = s.s1[lo][hi];
+                    h[col(i, c) * 60 + col(j, c)] = acc[0];
                 }
             }
         }
@@ -549,6 +572,7 @@ impl<'a> Energy<'a> {
         costs.map(|c| 0.5 * self.data_weight * c.iter().sum::<f64>())
     }
 
+    #[cfg(test)]
     /// The geometry of a stencil tap as `[Lin; 2]` over the unknowns.
     #[cfg(test)]
     fn tap_point(q: &[CornerData; 4], u: f64, v: f64) -> [Vec<(usize, f64)>; 2] {
@@ -569,6 +593,7 @@ impl<'a> Energy<'a> {
         out
     }
 
+    #[cfg(test)]
     /// Smoothness residuals (2 per stencil) as value and sparse gradient.
     #[cfg(test)]
     fn smooth_residuals(
@@ -625,50 +650,151 @@ impl<'a> Energy<'a> {
         0.5 * self.smooth_weight * total
     }
 
-    /// Unknown index → (point block, index inside the block).
-    fn locate(&self, var: usize) -> (usize, usize) {
-        let mut lo = 0;
-        let mut hi = self.layout.points();
-        while hi - lo > 1 {
-            let mid = (lo + hi) / 2;
-            if self.layout.offset(mid) <= var {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
+    /// A patch's local unknowns (the blocks of its four corner points `ids`, concatenated)
+    /// and, for each of its 60 corner scalars (`q`, flattened corner by corner), the
+    /// scalar's linear terms in those local unknowns.
+    fn local_terms(
+        &self,
+        q: &[CornerData; 4],
+        ids: &[usize; 4],
+    ) -> (Vec<usize>, Vec<Vec<(usize, f64)>>) {
+        let mut starts = [0; 4];
+        let mut vars = Vec::with_capacity(4 * 17);
+        for (k, &id) in ids.iter().enumerate() {
+            starts[k] = vars.len();
+            let o = self.layout.offset(id);
+            vars.extend(o..o + self.layout.block_size(id));
         }
-        (lo, var - self.layout.offset(lo))
+        let local = |var: usize| {
+            (0..4)
+                .find_map(|k| {
+                    let o = self.layout.offset(ids[k]);
+                    (o..o + self.layout.block_size(ids[k]))
+                        .contains(&var)
+                        .then(|| starts[k] + var - o)
+                })
+                .expect("a patch's data depend on its corners")
+        };
+        let terms = q
+            .iter()
+            .flat_map(|c| c.iter())
+            .map(|l| l.terms().map(|(v, c)| (local(v), c)).collect())
+            .collect();
+        (vars, terms)
     }
 
-    /// Adds the dense symmetric matrix `h` (`n × n`, over unknowns `vars`, which come in
-    /// runs of whole point blocks `groups`) scaled by `k` into `JᵀJ` (upper block storage,
-    /// column-major blocks), one block lookup per pair of groups.
-    fn add_dense(
+    /// Adds `k·E_a H E_bᵀ` (and its transpose, unless `same`) into `JᵀJ` (upper block
+    /// storage, column-major blocks): `h` is `n_a × n_b` (row-major) over the local
+    /// unknowns of patches with corner points `ids_a` and `ids_b` ([`Self::local_terms`]).
+    /// With `same` (`a = b`), `h` is symmetric and added once.
+    ///
+    /// A block of two points outside the pattern (two apart, coupled by a smoothness
+    /// stencil across a patch border) is kept aside ([`Assembly`]).
+    fn add_block(
         &self,
-        jtj: &mut BlockSymMatrix,
-        groups: &[(usize, usize)],
+        asm: &mut Assembly<'_>,
+        ids_a: &[usize; 4],
+        ids_b: &[usize; 4],
         h: &[f64],
-        n: usize,
+        same: bool,
         k: f64,
     ) {
-        for &(ba, sa) in groups {
-            for &(bb, sb) in groups {
-                if ba > bb {
-                    continue;
-                }
-                let rows = self.layout.block_size(ba);
-                let cols = self.layout.block_size(bb);
-                let block = jtj
-                    .block_mut(ba, bb)
-                    .expect("the pattern holds every coupled pair");
-                for lb in 0..cols {
-                    for la in 0..rows {
-                        block[lb * rows + la] += k * h[(sa + la) * n + sb + lb];
+        let size = |id: usize| self.layout.block_size(id);
+        let nb: usize = ids_b.iter().map(|&id| size(id)).sum();
+        let mut sa = 0;
+        for &pa in ids_a {
+            let mut sb = 0;
+            for &pb in ids_b {
+                let (ra, rb) = (size(pa), size(pb));
+                let at = |r: usize, c: usize| h[(sa + r) * nb + sb + c];
+                if pa == pb {
+                    // The same point: its diagonal block (where, for two different patches,
+                    // H and Hᵀ meet).
+                    let block = asm.jtj.block_mut(pa, pa).expect("diagonal blocks exist");
+                    for c in 0..ra {
+                        for r in 0..ra {
+                            let v = if same { at(r, c) } else { at(r, c) + at(c, r) };
+                            block[c * ra + r] += k * v;
+                        }
                     }
+                } else if same && pa > pb {
+                    // The mirror of an upper block of a symmetric `h`.
+                } else if let Some(block) = asm.jtj.block_mut(pa.min(pb), pa.max(pb)) {
+                    for c in 0..rb {
+                        for r in 0..ra {
+                            let i = if pa < pb { c * ra + r } else { r * rb + c };
+                            block[i] += k * at(r, c);
+                        }
+                    }
+                } else {
+                    let (lo, hi) = (pa.min(pb), pa.max(pb));
+                    let block = asm
+                        .far
+                        .entry((lo, hi))
+                        .or_insert_with(|| vec![0.0; size(lo) * size(hi)]);
+                    for c in 0..rb {
+                        for r in 0..ra {
+                            let i = if pa < pb { c * ra + r } else { r * rb + c };
+                            block[i] += k * at(r, c);
+                        }
+                    }
+                }
+                sb += rb;
+            }
+            sa += size(pa);
+        }
+    }
+}
+
+/// `JᵀJ` under assembly: blocks inside the pattern go straight into the matrix; blocks
+/// outside it (points two apart, coupled by smoothness across a patch border) are summed
+/// aside, by `(lower, higher)` point, column-major, and majorised at the end.
+struct Assembly<'m> {
+    jtj: &'m mut BlockSymMatrix,
+    far: std::collections::BTreeMap<(usize, usize), Vec<f64>>,
+}
+
+impl Assembly<'_> {
+    /// Moves the blocks outside the pattern onto the diagonal: each entry `a` of a far
+    /// block (with its mirror) becomes `|a|` on both its diagonal entries, since
+    /// `[[|a|, 0], [0, |a|]] − [[0, a], [a, 0]] ⪰ 0`. The model `JᵀJ` then bounds the
+    /// exact Gauss–Newton matrix from above (steps come out a little shorter) and keeps
+    /// the pattern of 3×3 point neighbourhoods, while the cost and the gradient stay exact.
+    fn finish(self) {
+        let jtj = self.jtj;
+        for ((lo, hi), block) in self.far {
+            let (nl, nh) = (jtj.pattern().block_size(lo), jtj.pattern().block_size(hi));
+            let mut dl = vec![0.0; nl];
+            let mut dh = vec![0.0; nh];
+            for c in 0..nh {
+                for r in 0..nl {
+                    let v = block[c * nl + r].abs();
+                    dl[r] += v;
+                    dh[c] += v;
+                }
+            }
+            for (p, d) in [(lo, dl), (hi, dh)] {
+                let n = d.len();
+                let diag = jtj.block_mut(p, p).expect("diagonal blocks exist");
+                for (r, v) in d.into_iter().enumerate() {
+                    diag[r * n + r] += v;
                 }
             }
         }
     }
+}
+
+/// The extent of patch `(c, r)` in pixels: the longest of its eight Bézier control
+/// polygons (four along `u`, four along `v`), an upper bound of its curves' lengths.
+pub(crate) fn patch_extent(mesh: &GradientMesh, c: usize, r: usize) -> f64 {
+    let b = mesh.patch_geometry(c, r).to_bezier().points;
+    let mut ext = 0.0f64;
+    for k in 0..4 {
+        let lu: f64 = (0..3).map(|i| (b[k][i + 1] - b[k][i]).length()).sum();
+        let lv: f64 = (0..3).map(|i| (b[i + 1][k] - b[i][k]).length()).sum();
+        ext = ext.max(lu).max(lv);
+    }
+    ext
 }
 
 /// The 12 Hermite weights of one `(u, v)` (Eq. 2) for the corners' value, `∂/∂u` and
@@ -773,6 +899,49 @@ impl NormalProblem for Energy<'_> {
         Some(self.data_cost(&corners)? + self.smooth_cost(&corners))
     }
 
+    /// Shortens the step of the points of every patch the step would fold (and of every
+    /// border point it would push past a neighbour), halving their part of `h` until the
+    /// trial mesh is admissible: one patch near a tight spot then no longer blocks the
+    /// step of all the others (`docs/fit.md`, Folds).
+    fn limit_step(&mut self, x: &[f64], h: &mut [f64]) -> bool {
+        const HALVINGS: usize = 12;
+        let patches = self.layout.cols * self.layout.rows;
+        let mut trial: Vec<f64> = x.iter().zip(h.iter()).map(|(a, b)| a + b).collect();
+        let mut changed = false;
+        for round in 0..=HALVINGS {
+            let mut bad = self.layout.border_disorder(&trial);
+            let folded: Vec<usize> = (0..patches)
+                .into_par_iter()
+                .filter(|&p| self.folds(&self.patch_geometry(&trial, p), p))
+                .collect();
+            for p in folded {
+                let (c, r) = (p % self.layout.cols, p / self.layout.cols);
+                bad.extend([
+                    self.layout.index(c, r),
+                    self.layout.index(c + 1, r),
+                    self.layout.index(c, r + 1),
+                    self.layout.index(c + 1, r + 1),
+                ]);
+            }
+            if bad.is_empty() {
+                break;
+            }
+            bad.sort_unstable();
+            bad.dedup();
+            changed = true;
+            // The last round gives up on these points' steps altogether.
+            let factor = if round == HALVINGS { 0.0 } else { 0.5 };
+            for id in bad {
+                let o = self.layout.offset(id);
+                for k in o..o + self.layout.block_size(id) {
+                    h[k] *= factor;
+                    trial[k] = x[k] + h[k];
+                }
+            }
+        }
+        changed
+    }
+
     fn normal_equations(
         &mut self,
         x: &[f64],
@@ -791,23 +960,7 @@ impl NormalProblem for Energy<'_> {
             .map(|(p, (q, ids))| {
                 let sums = self.patch_sums(q, p, true)?;
                 let (hq, gq) = Self::q_system(&sums);
-                // Local unknowns: the four corner blocks, concatenated.
-                let vars: Vec<usize> = ids
-                    .iter()
-                    .flat_map(|&id| {
-                        self.layout.offset(id)..self.layout.offset(id) + self.layout.block_size(id)
-                    })
-                    .collect();
-                let local = |var: usize| {
-                    vars.iter()
-                        .position(|&v| v == var)
-                        .expect("a patch's data depend on its corners")
-                };
-                let flat: Vec<&Lin> = q.iter().flat_map(|c| c.iter()).collect();
-                let terms: Vec<Vec<(usize, f64)>> = flat
-                    .iter()
-                    .map(|l| l.terms().map(|(v, c)| (local(v), c)).collect())
-                    .collect();
+                let (vars, terms) = self.local_terms(q, ids);
                 let nl = vars.len();
                 // M = Lᵀ Hq (nl × 60), then H = M L.
                 let mut m = vec![0.0; nl * 60];
@@ -832,88 +985,95 @@ impl NormalProblem for Energy<'_> {
                         g[a] += ca * gq[i];
                     }
                 }
-                Some((vars, h, g, sums.cost + sums.line_cost))
+                Some(LocalSystem {
+                    vars,
+                    terms,
+                    h,
+                    g,
+                    cost: sums.cost + sums.line_cost,
+                })
             })
             .collect();
         let locals = locals?;
+        let mut asm = Assembly {
+            jtj,
+            far: Default::default(),
+        };
         let mut cost = 0.0;
-        for ((vars, h, g, c), (_, ids)) in locals.iter().zip(&corners) {
-            cost += c;
-            let nl = vars.len();
-            for a in 0..nl {
-                jtr[vars[a]] += dw * g[a];
+        for (l, (_, ids)) in locals.iter().zip(&corners) {
+            cost += l.cost;
+            for (&v, &g) in l.vars.iter().zip(&l.g) {
+                jtr[v] += dw * g;
             }
-            let mut groups = [(0, 0); 4];
-            let mut start = 0;
-            for (k, &id) in ids.iter().enumerate() {
-                groups[k] = (id, start);
-                start += self.layout.block_size(id);
-            }
-            self.add_dense(jtj, &groups, h, nl, dw);
+            self.add_block(&mut asm, ids, ids, &l.h, true, dw);
         }
         let mut f = 0.5 * dw * cost;
-        // Smoothness.
+        // Smoothness: per pair of patches `(a, b)`, `L_aᵀ S_ab L_b` (and the gradient
+        // `L_aᵀ S_ab q_b`, `L_bᵀ S_abᵀ q_a`) in the patches' local unknowns, in parallel by
+        // chunks, added in pair order.
         let sw = self.smooth_weight;
         if sw > 0.0 {
             f += self.smooth_cost(&corners);
-            let geo = |p: usize, i: usize, d: usize| corners[p].0[i / 3][2 * (i % 3) + d];
-            for (pa, pb, m) in &self.smooth_pairs {
-                // Local unknowns: the union of both patches' point blocks.
-                let mut groups: Vec<(usize, usize)> = Vec::new();
-                let mut n = 0;
-                for &id in corners[*pa].1.iter().chain(&corners[*pb].1) {
-                    if !groups.iter().any(|g| g.0 == id) {
-                        groups.push((id, n));
-                        n += self.layout.block_size(id);
-                    }
-                }
-                let local = |var: usize| {
-                    let (blk, l) = self.locate(var);
-                    groups
-                        .iter()
-                        .find(|g| g.0 == blk)
-                        .expect("a corner's unknowns")
-                        .1
-                        + l
-                };
-                let mut h = vec![0.0; n * n];
-                for d in 0..2 {
-                    for i in 0..12 {
-                        let la = geo(*pa, i, d);
-                        // Gradient: S_ab q_b on a's side, S_abᵀ q_a on b's side.
-                        let sq: f64 = (0..12).map(|j| m[i][j] * geo(*pb, j, d).value).sum();
-                        for (va, ca) in la.terms() {
-                            jtr[va] += sw * ca * sq;
-                        }
-                        if pa != pb {
-                            let lb = geo(*pb, i, d);
-                            let sq: f64 = (0..12).map(|j| m[j][i] * geo(*pa, j, d).value).sum();
-                            for (vb, cb) in lb.terms() {
-                                jtr[vb] += sw * cb * sq;
+            let geo = |i: usize, d: usize| 15 * (i / 3) + 2 * (i % 3) + d;
+            for chunk in self.smooth_pairs.chunks(256) {
+                let systems: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = chunk
+                    .par_iter()
+                    .map(|(pa, pb, s)| {
+                        let (la, lb) = (&locals[*pa], &locals[*pb]);
+                        let (qa, qb) = (&corners[*pa].0, &corners[*pb].0);
+                        let value = |q: &[CornerData; 4], i: usize, d: usize| {
+                            q[i / 3][2 * (i % 3) + d].value
+                        };
+                        let (na, nb) = (la.vars.len(), lb.vars.len());
+                        let mut m = vec![0.0; na * nb];
+                        let mut ga = vec![0.0; na];
+                        let mut gb = vec![0.0; nb];
+                        let mut t = vec![0.0; 12 * nb];
+                        for d in 0..2 {
+                            // T = S L_b (12 × nb), then M += L_aᵀ T.
+                            t.fill(0.0);
+                            for j in 0..12 {
+                                for &(b, cb) in &lb.terms[geo(j, d)] {
+                                    for i in 0..12 {
+                                        t[i * nb + b] += s[i][j] * cb;
+                                    }
+                                }
                             }
-                        }
-                        for j in 0..12 {
-                            if m[i][j] == 0.0 {
-                                continue;
-                            }
-                            let lb = geo(*pb, j, d);
-                            for (va, ca) in la.terms() {
-                                let ia = local(va);
-                                for (vb, cb) in lb.terms() {
-                                    let ib = local(vb);
-                                    let v = m[i][j] * ca * cb;
-                                    h[ia * n + ib] += v;
-                                    if pa != pb {
-                                        h[ib * n + ia] += v;
+                            for i in 0..12 {
+                                let sq: f64 = (0..12).map(|j| s[i][j] * value(qb, j, d)).sum();
+                                for &(a, ca) in &la.terms[geo(i, d)] {
+                                    ga[a] += ca * sq;
+                                    for b in 0..nb {
+                                        m[a * nb + b] += ca * t[i * nb + b];
+                                    }
+                                }
+                                if pa != pb {
+                                    let sq: f64 = (0..12).map(|j| s[j][i] * value(qa, j, d)).sum();
+                                    for &(b, cb) in &lb.terms[geo(i, d)] {
+                                        gb[b] += cb * sq;
                                     }
                                 }
                             }
                         }
+                        (m, ga, gb)
+                    })
+                    .collect();
+                for ((pa, pb, _), (m, ga, gb)) in chunk.iter().zip(systems) {
+                    let (la, lb) = (&locals[*pa], &locals[*pb]);
+                    for (&v, g) in la.vars.iter().zip(ga) {
+                        jtr[v] += sw * g;
                     }
+                    if pa != pb {
+                        for (&v, g) in lb.vars.iter().zip(gb) {
+                            jtr[v] += sw * g;
+                        }
+                    }
+                    let (ia, ib) = (&corners[*pa].1, &corners[*pb].1);
+                    self.add_block(&mut asm, ia, ib, &m, pa == pb, sw);
                 }
-                self.add_dense(jtj, &groups, &h, n, sw);
             }
         }
+        asm.finish();
         Some(f)
     }
 }

@@ -227,18 +227,28 @@ impl Layout {
     /// Whether the border parameters are strictly increasing inside `(0, 1)` along every
     /// side (a step that breaks this folds the border and is rejected).
     pub(crate) fn border_ordered(&self, x: &[f64]) -> bool {
-        let ok = |ts: Vec<f64>| ts.windows(2).all(|w| w[1] > w[0]);
+        self.border_disorder(x).is_empty()
+    }
+
+    /// The points on either side of every break in the border order (a pair of
+    /// neighbours along a side whose parameters do not increase).
+    pub(crate) fn border_disorder(&self, x: &[f64]) -> Vec<usize> {
+        let mut out = Vec::new();
         for j in [0, self.rows] {
-            if !ok((0..=self.cols).map(|i| self.t_u(x, i, j).value).collect()) {
-                return false;
+            for i in 0..self.cols {
+                if !increasing(self.t_u(x, i, j).value, self.t_u(x, i + 1, j).value) {
+                    out.extend([self.index(i, j), self.index(i + 1, j)]);
+                }
             }
         }
         for i in [0, self.cols] {
-            if !ok((0..=self.rows).map(|j| self.t_v(x, i, j).value).collect()) {
-                return false;
+            for j in 0..self.rows {
+                if !increasing(self.t_v(x, i, j).value, self.t_v(x, i, j + 1).value) {
+                    out.extend([self.index(i, j), self.index(i, j + 1)]);
+                }
             }
         }
-        true
+        out
     }
 
     /// The data of point `(i, j)` as corner `(a, b)` of a patch (`a = 1`: the point is
@@ -394,6 +404,11 @@ impl Layout {
 }
 
 /// `S(t)` per component, with `∂/∂t = S'(t)`.
+/// `a < b` (false if either is NaN).
+fn increasing(a: f64, b: f64) -> bool {
+    a < b
+}
+
 fn spline_point(s: &BezierSpline, t: Lin) -> [Lin; 2] {
     let (p, d) = (
         s.eval(t.value.clamp(0.0, 1.0)),

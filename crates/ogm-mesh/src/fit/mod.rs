@@ -32,8 +32,7 @@ pub struct FitOptions {
     pub beta: f64,
     /// Colours as unknowns instead of `c = I(x, y)`.
     pub free_colors: bool,
-    /// Pyramid levels (coarsest first in the solve); `None` picks enough levels that the
-    /// coarsest image is about 64 pixels across, at most 5.
+    /// Pyramid levels (coarsest first in the solve); `None` picks [`default_levels`].
     pub levels: Option<usize>,
     /// σ of the derivative-of-Gaussian image gradient, pixels of each level.
     pub gradient_sigma: f32,
@@ -50,6 +49,30 @@ impl Default for FitOptions {
             gradient_sigma: 1.0,
         }
     }
+}
+
+/// The smallest median patch extent, in pixels of a level, that the default pyramid
+/// still fits at.
+pub const MIN_PATCH_PIXELS: f64 = 8.0;
+
+/// The default number of pyramid levels for `mesh` on a `w × h` image: halve the image
+/// while the coarsest level stays at least 64 pixels across and the mesh's median patch
+/// extent there stays at least [`MIN_PATCH_PIXELS`], at most 5 levels. A patch smaller
+/// than that has too few pixels to say where its interior goes, and every level costs the
+/// solver the same (it factors the whole mesh's system), so such levels cost time for
+/// nothing.
+pub fn default_levels(w: usize, h: usize, mesh: &crate::GradientMesh) -> usize {
+    let mut extents: Vec<f64> = (0..mesh.rows())
+        .flat_map(|r| (0..mesh.cols()).map(move |c| (c, r)))
+        .map(|(c, r)| energy::patch_extent(mesh, c, r))
+        .collect();
+    extents.sort_by(f64::total_cmp);
+    let median = extents.get(extents.len() / 2).copied().unwrap_or(0.0);
+    let mut n = 1;
+    while n < 5 && (w.min(h) >> n) >= 64 && median / f64::from(1u32 << n) >= MIN_PATCH_PIXELS {
+        n += 1;
+    }
+    n
 }
 
 /// What the fit did at one level.
@@ -100,13 +123,9 @@ pub fn fit_with_lines(
     mut observer: impl FnMut(Progress<'_>) -> ControlFlow<()>,
 ) -> Result<(MeshObject, Vec<LevelReport>), MeshError> {
     let (w, h) = (image.width(), image.height());
-    let levels = opts.levels.unwrap_or_else(|| {
-        let mut n = 1;
-        while n < 5 && (w.min(h) >> n) >= 64 {
-            n += 1;
-        }
-        n
-    });
+    let levels = opts
+        .levels
+        .unwrap_or_else(|| default_levels(w, h, &object.mesh));
     let pyr_opts = PyramidOptions {
         levels,
         ..PyramidOptions::default()

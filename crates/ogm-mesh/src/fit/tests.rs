@@ -130,13 +130,15 @@ fn jacobian_matches_finite_differences() {
     let obj = object();
     let with_lines = lines();
     assert!(!with_lines.is_empty());
-    for (free, lines) in [
-        (false, VectorLines::none()),
-        (true, VectorLines::none()),
-        (false, with_lines.clone()),
+    // λ = 1e6 makes the smoothness term dominate `JᵀJ`, so that the check sees it.
+    for (free, lines, lambda) in [
+        (false, VectorLines::none(), 50.0),
+        (true, VectorLines::none(), 50.0),
+        (false, with_lines.clone(), 50.0),
+        (false, VectorLines::none(), 1e6),
     ] {
         let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), free);
-        let mut e = energy(&layout, &obj, 50.0, &lines);
+        let mut e = energy(&layout, &obj, lambda, &lines);
         let x = perturbed(&layout.pack(&obj).unwrap());
         let mut jtj = BlockSymMatrix::zeros(e.pattern().clone());
         let mut jtr = vec![0.0; x.len()];
@@ -179,15 +181,39 @@ fn jacobian_matches_finite_differences() {
             worst_g < 1e-5 * scale_g,
             "Jᵀr off by {worst_g} (scale {scale_g}), free colours {free}"
         );
+        // Inside the block pattern the model is JᵀJ itself; a pair outside it (points two
+        // apart, coupled by smoothness across a patch border) is majorised onto the
+        // diagonal: each `|(JᵀJ)_ij|` is added to entries `(i, i)` and `(j, j)`.
+        let block = |v: usize| {
+            (0..layout.points())
+                .rfind(|&b| layout.offset(b) <= v)
+                .unwrap()
+        };
+        let pattern = jtj.pattern().clone();
         let mut worst_h = 0.0f64;
         let mut scale_h = 0.0f64;
+        let mut excess = vec![0.0; x.len()];
+        let mut off_pattern = 0;
         for i in 0..x.len() {
             for j in i..x.len() {
                 let h_fd: f64 = jcols[i].iter().zip(&jcols[j]).map(|(a, b)| a * b).sum();
                 scale_h = scale_h.max(h_fd.abs());
-                worst_h = worst_h.max((h_fd - jtj.get(i, j)).abs());
+                let (bi, bj) = (block(i), block(j));
+                if pattern.block_index(bi.min(bj), bi.max(bj)).is_none() {
+                    excess[i] += h_fd.abs();
+                    excess[j] += h_fd.abs();
+                    off_pattern += 1;
+                    assert_eq!(jtj.get(i, j), 0.0);
+                } else if i != j {
+                    worst_h = worst_h.max((h_fd - jtj.get(i, j)).abs());
+                }
             }
         }
+        for i in 0..x.len() {
+            let h_fd: f64 = jcols[i].iter().map(|a| a * a).sum();
+            worst_h = worst_h.max((h_fd + excess[i] - jtj.get(i, i)).abs());
+        }
+        assert!(off_pattern > 0, "the smoothness couples points two apart");
         assert!(
             worst_h < 1e-5 * scale_h,
             "JᵀJ off by {worst_h} (scale {scale_h}), free colours {free}"
