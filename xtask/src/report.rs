@@ -360,19 +360,16 @@ pub(crate) fn sizes(dir: &Path) -> Result<(), String> {
     Ok(())
 }
 
-/// The vector-line ablation (paper Fig. 6): a 160×160 image split by a sharp curved edge
-/// `x = 80 + 18·sin(y/25)` (warm left, cool right, with gentle gradients), fitted full frame
-/// with a 4×4 mesh from the even grid, without and with one `v` vector line drawn along
-/// the edge; errors on the whole frame.
-#[allow(clippy::print_stdout)]
-pub(crate) fn line_ablation() -> Result<(), String> {
+/// The curved-edge scene of the vector-line ablation: a 160×160 image split by a sharp
+/// (4×4 supersampled) edge `x = 80 + 18·sin(y/25)` between two ramps, and that curve as a
+/// `v` line.
+fn edge_scene() -> (Image, ogm_mesh::fit::VectorLines) {
     let (w, h) = (160usize, 160usize);
     let edge = |y: f64| 80.0 + 18.0 * (y / 25.0).sin();
     let mut img = Image::new(w, h, 3);
     for y in 0..h {
         for x in 0..w {
             let (fx, fy) = (x as f64 + 0.5, y as f64 + 0.5);
-            // 4×4 supersampled coverage of the left side, for an anti-aliased sharp edge.
             let mut left = 0.0;
             for sy in 0..4 {
                 for sx in 0..4 {
@@ -392,32 +389,77 @@ pub(crate) fn line_ablation() -> Result<(), String> {
             }
         }
     }
-    let object = initial_object(&img, None, 4, 4).map_err(|e| e.to_string())?;
     let line: Vec<glam::DVec2> = (0..=32)
         .map(|k| glam::DVec2::new(edge(k as f64 * 5.0), k as f64 * 5.0))
         .collect();
-    let lines = ogm_mesh::fit::VectorLines::from_polylines(&[], &[line]);
-    println!("\nVector lines (Fig. 6): 160×160, sharp curved edge, 4×4 mesh, whole frame:\n");
-    println!("| vector line | β | E_px / PSNR |");
-    println!("|---|---|---|");
-    for (name, beta, l) in [
-        ("none", 0.0, ogm_mesh::fit::VectorLines::none()),
-        ("along the edge", 20.0, lines.clone()),
-        ("along the edge", 200.0, lines),
+    (
+        img,
+        ogm_mesh::fit::VectorLines::from_polylines(&[], &[line]),
+    )
+}
+
+/// The smooth-ridge scene: a dark Gaussian ridge (σ = 5 px) along
+/// `y = 80 + 25·sin(x/30)` on light ramps, 160×160, and that curve as a `u` line.
+fn ridge_scene() -> (Image, ogm_mesh::fit::VectorLines) {
+    let (w, h) = (160usize, 160usize);
+    let centre = |x: f64| 80.0 + 25.0 * (x / 30.0).sin();
+    let mut img = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let (fx, fy) = (x as f64 + 0.5, y as f64 + 0.5);
+            let d = fy - centre(fx);
+            let ridge = (-d * d / (2.0 * 25.0)).exp();
+            let base = [0.9 - 0.002 * fy, 0.8 - 0.001 * fy, 0.6 + 0.001 * fx];
+            let dark = [0.25, 0.1, 0.35];
+            for c in 0..3 {
+                img.pixel_mut(x, y)[c] = (base[c] * (1.0 - ridge) + dark[c] * ridge) as f32;
+            }
+        }
+    }
+    let line: Vec<glam::DVec2> = (0..=32)
+        .map(|k| glam::DVec2::new(k as f64 * 5.0, centre(k as f64 * 5.0)))
+        .collect();
+    (
+        img,
+        ogm_mesh::fit::VectorLines::from_polylines(&[line], &[]),
+    )
+}
+
+/// The vector-line ablation (the paper's Fig. 6): each scene fitted full frame with a 4×4
+/// mesh, without the line and with it at several β.
+#[allow(clippy::print_stdout)]
+pub(crate) fn line_ablation() -> Result<(), String> {
+    println!("\nVector lines (Fig. 6): 160×160 scenes, 4×4 mesh, whole frame, one line along the feature:\n");
+    println!("| scene | vector line | β | E_px / PSNR |");
+    println!("|---|---|---|---|");
+    for (scene, (img, lines)) in [
+        ("sharp curved edge", edge_scene()),
+        ("smooth curved ridge", ridge_scene()),
     ] {
-        let opts = FitOptions {
-            beta,
-            ..FitOptions::default()
-        };
-        let (fitted, _) = ogm_mesh::fit::fit_with_lines(&object, &img, None, &l, &opts, |_| {
-            ControlFlow::Continue(())
-        })
-        .map_err(|e| e.to_string())?;
-        let render = Artwork::single(w as u32, h as u32, fitted.mesh)
-            .render_at_scale(1.0)
+        let object = initial_object(&img, None, 4, 4).map_err(|e| e.to_string())?;
+        for (name, beta, l) in [
+            ("none", 0.0, ogm_mesh::fit::VectorLines::none()),
+            ("along the feature", 2.0, lines.clone()),
+            ("along the feature", 20.0, lines.clone()),
+            ("along the feature", 200.0, lines),
+        ] {
+            let opts = FitOptions {
+                beta,
+                ..FitOptions::default()
+            };
+            let (fitted, _) = ogm_mesh::fit::fit_with_lines(&object, &img, None, &l, &opts, |_| {
+                ControlFlow::Continue(())
+            })
             .map_err(|e| e.to_string())?;
-        let m = metrics::compare(&img, &render, None).map_err(|e| e.to_string())?;
-        println!("| {name} | {beta} | {:.2} / {:.2} |", m.e_px, m.psnr);
+            let render = Artwork::single(img.width() as u32, img.height() as u32, fitted.mesh)
+                .render_at_scale(1.0)
+                .map_err(|e| e.to_string())?;
+            let m = metrics::compare(&img, &render, None).map_err(|e| e.to_string())?;
+            println!(
+                "| {scene} | {name} | {beta} | {:.2} / {:.2} |",
+                m.e_px, m.psnr
+            );
+        }
     }
     Ok(())
 }

@@ -1,5 +1,5 @@
 //! `ogm vectorize [IMAGE] [--mask MASK.png]... [--labels LABELS.png] [--guides G.svg|G.json]
-//! [--corners X,Y,X,Y,X,Y,X,Y] [--no-fill-holes] [--grid CxR] [--iterations N] [--lambda L]
+//! [--corners X,Y,X,Y,X,Y,X,Y] [--no-fill-holes] [--grid CxR] [--iterations N] [--levels N] [--lambda L]
 //! [--free-colors] [-o OUT.ogm.json] [--png OUT.png] [--pdf OUT.pdf] [--eps OUT.eps]
 //! [--svg OUT.svg] [--tolerance LEVELS]`.
 
@@ -63,6 +63,10 @@ pub(crate) struct Args {
     /// Most Levenberg–Marquardt iterations per pyramid level (0: the initial mesh, unfitted).
     #[arg(long, default_value_t = 10)]
     iterations: usize,
+    /// Gaussian-pyramid levels of the coarse-to-fine fit, 1 to 8 (default: as many as keep
+    /// the mesh's median patch at least 8 pixels across, see docs/fit.md).
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
+    levels: Option<u8>,
     /// Smoothness weight λ (paper Eq. 5).
     #[arg(long, default_value_t = 50.0)]
     lambda: f64,
@@ -191,6 +195,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         lambda: args.lambda,
         beta: args.beta,
         free_colors: args.free_colors,
+        levels: args.levels.map(usize::from),
         ..FitOptions::default()
     };
     let verbose = args.verbose;

@@ -19,12 +19,20 @@
 //! prints `t−Δt` twice; NOTES.md erratum 2), `Δ = 5×` the data sample spacing, continued into
 //! the neighbouring patch across borders (`m_p(−Δs, t) = m_{p−1}(1 − Δs, t)`), skipped where
 //! they would leave the mesh. `F_smooth = ½·λ·(1/N_s)·Σ|r_s/D|²` with `D` the image diagonal
-//! in pixels, so `λ` means the same at every level and image size.
+//! in pixels, so `λ` means the same at every level and image size. The model `JᵀJ` of the
+//! stencils that couple points two apart is majorised onto the diagonal (`Assembly`).
+//!
+//! **Vector lines** (Eq. 6, with [`VectorLines`]). Per data sample inside a line's band,
+//! `r = √(β/D²)·√w(m)·⟨∂m/∂u, ⊥V(m)⟩` (`∂m/∂v` for `v` lines), in the data term's `1/N`
+//! mean: like the smoothness term, the tangents are measured in units of the image
+//! diagonal.
 //!
 //! **Folds.** A point where `det[∂m/∂u ∂m/∂v] ≤ 0` anywhere on a fixed 13×13 grid of a patch,
 //! except where the level's starting mesh was already degenerate there
 //! (the same at every level, so what a coarse level accepts the next accepts too), or whose border
-//! parameters are out of order, is inadmissible (`None`): the solver rejects the step.
+//! parameters are out of order, is inadmissible (`None`). `limit_step` shortens the step of
+//! the points of every patch a trial step would fold, so that the solver rarely has to reject
+//! a whole step.
 
 use glam::DVec2;
 use ogm_geom::{CoonsPatch, PatchWeights};
@@ -74,7 +82,8 @@ pub(crate) struct Energy<'a> {
     smooth_pairs: Vec<(usize, usize, [[f64; 12]; 12])>,
     data_weight: f64,
     smooth_weight: f64,
-    /// The vector lines of the `E''` term and its weight `β·(1/N)·(max(cols, rows)/D)²`.
+    /// The vector lines of the `E''` term and its weight `β/D²` (times the data weight
+    /// `1/N` where it is used).
     lines: &'a VectorLines,
     line_weight: f64,
     pattern: BlockPattern,
@@ -286,7 +295,7 @@ impl<'a> Energy<'a> {
             data_weight: 1.0 / n_data as f64,
             smooth_weight,
             lines,
-            line_weight: beta * (cols.max(rows) as f64 / diagonal).powi(2),
+            line_weight: beta / (diagonal * diagonal),
             pattern,
         }
     }

@@ -4,10 +4,9 @@
 //! lines of one family (`u` or `v`) should follow near it. Around a line of length `L` the
 //! paper's band has width `L/5` and its weight is the Gaussian falloff `w = exp(−d²/2σ²)` of
 //! the distance `d` to the line with `σ = (L/5)/3`; the direction is the nearest segment's.
-//! ogm evaluates the field out to `4σ` (where `√w` has fallen to 0.018) rather than cutting
-//! it at the band's edge `1.5σ` (where `√w` is still 0.57), so that the energy stays nearly
-//! continuous for the solver. Where several lines of one family are near, the nearest one
-//! counts.
+//! ogm keeps the band (`d ≤ R = L/10 = 1.5σ`) and tapers the Gaussian to zero at its edge,
+//! `√w = exp(−d²/4σ²)·(1 − d²/R²)`, so that the energy stays continuous for the solver.
+//! Where several lines of one family are near, the nearest one counts.
 
 use glam::DVec2;
 use ogm_geom::BezierSpline;
@@ -16,7 +15,7 @@ use ogm_geom::BezierSpline;
 #[derive(Clone, Debug, PartialEq)]
 struct Line {
     points: Vec<DVec2>,
-    /// How far from the line the field is evaluated (`4σ`).
+    /// The band's half-width `R = L/10`: how far from the line the field reaches.
     reach: f64,
     sigma: f64,
 }
@@ -66,7 +65,7 @@ impl VectorLines {
                     let len: f64 = p.windows(2).map(|w| (w[1] - w[0]).length()).sum();
                     (len >= 1.0).then(|| Line {
                         points: p.clone(),
-                        reach: 4.0 * len / 15.0,
+                        reach: len / 10.0,
                         sigma: len / 15.0,
                     })
                 })
@@ -108,9 +107,13 @@ impl VectorLines {
             return None;
         }
         let s2 = line.sigma * line.sigma;
-        // √w = exp(−d²/4σ²); ∇√w = −√w·(d/2σ²)·∇d with ∇d = (p − c)/d.
-        let sqrt_w = (-d * d / (4.0 * s2)).exp();
-        let grad_sqrt_w = (p - c) * (-sqrt_w / (2.0 * s2));
+        let r2 = line.reach * line.reach;
+        // √w = g·k with g = exp(−d²/4σ²) and the taper k = 1 − d²/R² (0 at the band's
+        // edge R); ∇√w = (g'k + gk')·∇d = −g·(d·k/2σ² + 2d/R²)·(p − c)/d.
+        let g = (-d * d / (4.0 * s2)).exp();
+        let k = 1.0 - d * d / r2;
+        let sqrt_w = g * k;
+        let grad_sqrt_w = (p - c) * (-g * (k / (2.0 * s2) + 2.0 / r2));
         Some(FieldSample {
             sqrt_w,
             grad_sqrt_w,
