@@ -1,6 +1,6 @@
 //! Criterion benchmark: the fit on a 512×512 image (issue 6): one LM iteration at full
 //! resolution (set-up included: gradient planes, sampling, symbolic factorisation), and a
-//! whole default 10×10 fit.
+//! whole default fit, for 10×10 and 20×20 meshes.
 
 use std::ops::ControlFlow;
 
@@ -22,7 +22,6 @@ fn bench_fit(c: &mut Criterion) {
             *v = *v * a[3] + (1.0 - a[3]);
         }
     }
-    let object = initial_object(&rgb, None, 10, 10).unwrap();
     let mut group = c.benchmark_group("fit 512x512");
     group.sample_size(10);
     let one = FitOptions {
@@ -30,13 +29,17 @@ fn bench_fit(c: &mut Criterion) {
         levels: Some(1),
         ..FitOptions::default()
     };
-    group.bench_function("one LM iteration, 10x10, level 0 (with set-up)", |b| {
-        b.iter(|| fit(&object, &rgb, None, &one, |_| ControlFlow::Continue(())).unwrap())
-    });
     let full = FitOptions::default();
-    group.bench_function("default fit, 10x10 (3 levels x 10 iterations)", |b| {
-        b.iter(|| fit(&object, &rgb, None, &full, |_| ControlFlow::Continue(())).unwrap())
-    });
+    for n in [10, 20] {
+        let object = initial_object(&rgb, None, n, n).unwrap();
+        group.bench_function(
+            format!("one LM iteration, {n}x{n}, level 0 (with set-up)"),
+            |b| b.iter(|| fit(&object, &rgb, None, &one, |_| ControlFlow::Continue(())).unwrap()),
+        );
+        group.bench_function(format!("default fit, {n}x{n}"), |b| {
+            b.iter(|| fit(&object, &rgb, None, &full, |_| ControlFlow::Continue(())).unwrap())
+        });
+    }
     group.finish();
 }
 
