@@ -10,9 +10,11 @@
 //! colours `C, CU, CV`), `m = Σ w·(P|DU|DV)` and `f = Σ w·(C|CU|CV)`, so
 //! `∂r_c/∂q_geo = w·∇I_c(m)` and `∂r_c/∂q_col = −w`. The Gauss–Newton matrix in `q` is then
 //! `Σ (wwᵀ) ⊗ [T, −Gᵀ; −G, I₃]` with the structure tensor `T = Σ_c ∇I_c∇I_cᵀ` and
-//! `G = [∇I_r ∇I_g ∇I_b]ᵀ`: per sample only the 78 products `w_i w_j` times `T` (3), `G` (6)
-//! and 1 are accumulated, and the chain rule to the unknowns (`q` as [`Lin`] forms of the
-//! unknowns, `docs/fit.md`) is applied once per patch.
+//! `G = [∇I_r ∇I_g ∇I_b]ᵀ`: only the sums of `w_i w_j` times `T` (3), `G` (6) and 1 are
+//! needed, accumulated separably over the tensor grid of samples (each weight is a product
+//! of a `u` and a `v` Hermite basis function: 100 products per sample instead of 780), and
+//! the chain rule to the unknowns (`q` as [`Lin`] forms of the unknowns, `docs/fit.md`) is
+//! applied once per patch.
 //!
 //! **Smoothness.** At a 4×4 grid of `(s, t)` per patch, the second differences
 //! `m(s−Δs,t) − 2m(s,t) + m(s+Δs,t)` and `m(s,t−Δt) − 2m(s,t) + m(s,t+Δt)` (the paper
@@ -35,7 +37,7 @@
 //! a whole step.
 
 use glam::DVec2;
-use ogm_geom::{CoonsPatch, PatchWeights};
+use ogm_geom::{hermite, CoonsPatch, PatchWeights};
 use ogm_solve::{BlockPattern, BlockSymMatrix, NormalProblem};
 use rayon::prelude::*;
 
@@ -91,10 +93,18 @@ pub(crate) struct Energy<'a> {
 
 /// One patch's data term over its own unknowns: (unknown indices, `JᵀJ` dense, `Jᵀr`,
 /// `Σ|r|²`).
+/// A patch's corner points and the local unknowns (sorted; all if `None`) that the rows
+/// (or columns) of a matrix given to `Energy::add_block` stand for.
+type Rows<'r> = (&'r [usize; 4], Option<&'r [usize]>);
+
 /// One patch's data-term system over its local unknowns ([`Energy::local_terms`]).
 struct LocalSystem {
     vars: Vec<usize>,
-    terms: Vec<Vec<(usize, f64)>>,
+    /// The local unknowns the corner geometry depends on (sorted), and the terms of each
+    /// geometry scalar (`2i + d`: weight index `i`, coordinate `d`) over them, by position
+    /// in `geo_rows`: what the smoothness term needs.
+    geo_rows: Vec<usize>,
+    geo_terms: Vec<Vec<(usize, f64)>>,
     /// `JᵀJ`, `vars.len()²`, row-major.
     h: Vec<f64>,
     /// `Jᵀr`.
@@ -384,9 +394,17 @@ impl<'a> Energy<'a> {
         if self.folds(&geo, p) {
             return None;
         }
+        // The products w_i·w_j are accumulated separably: the samples form a tensor grid and
+        // every weight is a product U_α(u)·V_β(v) of Hermite basis functions (Eq. 2), so per
+        // row of samples `y[q] = Σ_b V_q(v_b)·vals_b` over the 10 products `q` of two
+        // v-basis functions, then `z[p][q] += U_p(u_a)·y[q]`; `acc[i][j]` is
+        // `z[(α_i, α_j)][(β_i, β_j)]`. 100 instead of 780 products per sample.
+        let mut z = [[[0.0f64; 10]; 10]; 10];
         for a in 0..n {
+            let u = (a as f64 + 0.5) / n as f64;
+            let mut y = [[0.0f64; 10]; 10];
             for b in 0..n {
-                let (u, v) = ((a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64);
+                let v = (b as f64 + 0.5) / n as f64;
                 let w = flat_weights(&PatchWeights::value(u, v));
                 let mut m = DVec2::ZERO;
                 let mut f = [0.0f64; 3];
@@ -420,21 +438,36 @@ impl<'a> Energy<'a> {
                     1.0, t[0], t[1], t[2], gxa[0], gya[0], gxa[1], gya[1], gxa[2], gya[2],
                 ];
                 for i in 0..12 {
-                    let wi = w[i];
-                    if wi == 0.0 {
-                        continue;
-                    }
-                    s.g_geo[i][0] += wi * gr[0];
-                    s.g_geo[i][1] += wi * gr[1];
+                    s.g_geo[i][0] += w[i] * gr[0];
+                    s.g_geo[i][1] += w[i] * gr[1];
                     for ch in 0..3 {
-                        s.g_col[i][ch] += wi * r[ch];
+                        s.g_col[i][ch] += w[i] * r[ch];
                     }
-                    for j in i..12 {
-                        let ww = wi * w[j];
-                        for (a, v) in s.acc[i][j].iter_mut().zip(&vals) {
-                            *a += ww * v;
+                }
+                let vq = basis_pairs(hermite::basis(v));
+                for (yq, &c) in y.iter_mut().zip(&vq) {
+                    for (ye, v) in yq.iter_mut().zip(&vals) {
+                        *ye += c * v;
+                    }
+                }
+            }
+            if with_jacobian {
+                let up = basis_pairs(hermite::basis(u));
+                for (zp, &c) in z.iter_mut().zip(&up) {
+                    for (zq, yq) in zp.iter_mut().zip(&y) {
+                        for (ze, ye) in zq.iter_mut().zip(yq) {
+                            *ze += c * ye;
                         }
                     }
+                }
+            }
+        }
+        if with_jacobian {
+            for i in 0..12 {
+                for j in i..12 {
+                    let (ui, vi) = TENSOR_INDEX[i];
+                    let (uj, vj) = TENSOR_INDEX[j];
+                    s.acc[i][j] = z[PAIR[ui][uj]][PAIR[vi][vj]];
                 }
             }
         }
@@ -702,56 +735,72 @@ impl<'a> Energy<'a> {
     fn add_block(
         &self,
         asm: &mut Assembly<'_>,
-        ids_a: &[usize; 4],
-        ids_b: &[usize; 4],
+        a: Rows<'_>,
+        b: Rows<'_>,
         h: &[f64],
         same: bool,
         k: f64,
     ) {
         let size = |id: usize| self.layout.block_size(id);
-        let nb: usize = ids_b.iter().map(|&id| size(id)).sum();
-        let mut sa = 0;
-        for &pa in ids_a {
-            let mut sb = 0;
-            for &pb in ids_b {
+        let (sel_a, sel_b) = (self.corner_rows(a), self.corner_rows(b));
+        let nb = sel_b.iter().map(Vec::len).sum::<usize>();
+        for (ka, ea) in sel_a.iter().enumerate() {
+            for (kb, eb) in sel_b.iter().enumerate() {
+                let (pa, pb) = (a.0[ka], b.0[kb]);
                 let (ra, rb) = (size(pa), size(pb));
-                let at = |r: usize, c: usize| h[(sa + r) * nb + sb + c];
+                // Each entry `(r, c)` of the block with its value in `h`.
+                let entries = ea.iter().flat_map(|&(ia, r)| {
+                    eb.iter().map(move |&(ib, c)| (r, c, k * h[ia * nb + ib]))
+                });
                 if pa == pb {
-                    // The same point: its diagonal block (where, for two different patches,
-                    // H and Hᵀ meet).
+                    // The same point: its diagonal block (stored whole), where for two
+                    // different patches H and Hᵀ meet.
                     let block = asm.jtj.block_mut(pa, pa).expect("diagonal blocks exist");
-                    for c in 0..ra {
-                        for r in 0..ra {
-                            let v = if same { at(r, c) } else { at(r, c) + at(c, r) };
-                            block[c * ra + r] += k * v;
+                    for (r, c, v) in entries {
+                        block[c * ra + r] += v;
+                        if !same {
+                            block[r * ra + c] += v;
                         }
                     }
                 } else if same && pa > pb {
                     // The mirror of an upper block of a symmetric `h`.
-                } else if let Some(block) = asm.jtj.block_mut(pa.min(pb), pa.max(pb)) {
-                    for c in 0..rb {
-                        for r in 0..ra {
-                            let i = if pa < pb { c * ra + r } else { r * rb + c };
-                            block[i] += k * at(r, c);
-                        }
-                    }
                 } else {
                     let (lo, hi) = (pa.min(pb), pa.max(pb));
-                    let block = asm
-                        .far
-                        .entry((lo, hi))
-                        .or_insert_with(|| vec![0.0; size(lo) * size(hi)]);
-                    for c in 0..rb {
-                        for r in 0..ra {
-                            let i = if pa < pb { c * ra + r } else { r * rb + c };
-                            block[i] += k * at(r, c);
-                        }
+                    let block = match asm.jtj.block_mut(lo, hi) {
+                        Some(block) => block,
+                        None => asm
+                            .far
+                            .entry((lo, hi))
+                            .or_insert_with(|| vec![0.0; size(lo) * size(hi)]),
+                    };
+                    for (r, c, v) in entries {
+                        block[if pa < pb { c * ra + r } else { r * rb + c }] += v;
                     }
                 }
-                sb += rb;
             }
-            sa += size(pa);
         }
+    }
+
+    /// The rows of `h` that belong to each corner point: `(row of h, row in the point's
+    /// block)`, from the local unknowns listed (all of them if `None`).
+    fn corner_rows(&self, (ids, rows): Rows<'_>) -> [Vec<(usize, usize)>; 4] {
+        let mut out: [Vec<(usize, usize)>; 4] = Default::default();
+        let mut start = 0;
+        let mut at = 0;
+        for (k, &id) in ids.iter().enumerate() {
+            let n = self.layout.block_size(id);
+            match rows {
+                None => out[k].extend((0..n).map(|r| (start + r, r))),
+                Some(rows) => {
+                    while at < rows.len() && rows[at] < start + n {
+                        out[k].push((at, rows[at] - start));
+                        at += 1;
+                    }
+                }
+            }
+            start += n;
+        }
+        out
     }
 }
 
@@ -818,6 +867,52 @@ fn flat_weights(pw: &PatchWeights) -> [f64; 12] {
         w[3 * k + 2] = pw.dv[k];
     }
     w
+}
+
+/// The `u`- and `v`-basis indices `(α, β)` of weight `3k + g` ([`flat_weights`]; basis
+/// `[h00, h01, h10, h11]`, corner `k = a + 2b`): `P` is `h0a(u)·h0b(v)`, `DU` is
+/// `h1a(u)·h0b(v)`, `DV` is `h0a(u)·h1b(v)` ([`PatchWeights::tensor`]).
+const TENSOR_INDEX: [(usize, usize); 12] = {
+    let mut t = [(0, 0); 12];
+    let mut k = 0;
+    while k < 4 {
+        let (a, b) = (k & 1, k >> 1);
+        t[3 * k] = (a, b);
+        t[3 * k + 1] = (2 + a, b);
+        t[3 * k + 2] = (a, 2 + b);
+        k += 1;
+    }
+    t
+};
+
+/// Index of the product of basis functions `x` and `y` in [`basis_pairs`].
+const PAIR: [[usize; 4]; 4] = {
+    let mut p = [[0; 4]; 4];
+    let mut n = 0;
+    let mut x = 0;
+    while x < 4 {
+        let mut y = x;
+        while y < 4 {
+            p[x][y] = n;
+            p[y][x] = n;
+            n += 1;
+            y += 1;
+        }
+        x += 1;
+    }
+    p
+};
+
+/// The 10 products `b_x·b_y`, `x ≤ y`, of four basis values, in [`PAIR`] order.
+#[inline]
+fn basis_pairs(b: [f64; 4]) -> [f64; 10] {
+    let mut out = [0.0; 10];
+    for x in 0..4 {
+        for y in x..4 {
+            out[PAIR[x][y]] = b[x] * b[y];
+        }
+    }
+    out
 }
 
 /// Where parameter `s` (possibly outside `[0, 1]`) of patch index `c` lands: the same
@@ -914,24 +1009,29 @@ impl NormalProblem for Energy<'_> {
     /// step of all the others (`docs/fit.md`, Folds).
     fn limit_step(&mut self, x: &[f64], h: &mut [f64]) -> bool {
         const HALVINGS: usize = 12;
-        let patches = self.layout.cols * self.layout.rows;
+        let (cols, rows) = (self.layout.cols, self.layout.rows);
+        let corner_points = |p: usize| {
+            let (c, r) = (p % cols, p / cols);
+            [
+                self.layout.index(c, r),
+                self.layout.index(c + 1, r),
+                self.layout.index(c, r + 1),
+                self.layout.index(c + 1, r + 1),
+            ]
+        };
         let mut trial: Vec<f64> = x.iter().zip(h.iter()).map(|(a, b)| a + b).collect();
         let mut changed = false;
+        // Patches to (re)check: all at first, then those around the points just shortened
+        // (a patch's admissibility depends only on its four corners).
+        let mut candidates: Vec<usize> = (0..cols * rows).collect();
         for round in 0..=HALVINGS {
             let mut bad = self.layout.border_disorder(&trial);
-            let folded: Vec<usize> = (0..patches)
-                .into_par_iter()
+            let folded: Vec<usize> = candidates
+                .par_iter()
+                .copied()
                 .filter(|&p| self.folds(&self.patch_geometry(&trial, p), p))
                 .collect();
-            for p in folded {
-                let (c, r) = (p % self.layout.cols, p / self.layout.cols);
-                bad.extend([
-                    self.layout.index(c, r),
-                    self.layout.index(c + 1, r),
-                    self.layout.index(c, r + 1),
-                    self.layout.index(c + 1, r + 1),
-                ]);
-            }
+            bad.extend(folded.into_iter().flat_map(corner_points));
             if bad.is_empty() {
                 break;
             }
@@ -940,13 +1040,26 @@ impl NormalProblem for Energy<'_> {
             changed = true;
             // The last round gives up on these points' steps altogether.
             let factor = if round == HALVINGS { 0.0 } else { 0.5 };
-            for id in bad {
+            candidates.clear();
+            for &id in &bad {
                 let o = self.layout.offset(id);
                 for k in o..o + self.layout.block_size(id) {
                     h[k] *= factor;
                     trial[k] = x[k] + h[k];
                 }
+                // The (up to) four patches around point (i, j).
+                let (i, j) = (id % (cols + 1), id / (cols + 1));
+                for (c, r) in [(i, j), (i.wrapping_sub(1), j), (i, j.wrapping_sub(1))] {
+                    if c < cols && r < rows {
+                        candidates.push(r * cols + c);
+                    }
+                }
+                if i > 0 && j > 0 {
+                    candidates.push((j - 1) * cols + i - 1);
+                }
             }
+            candidates.sort_unstable();
+            candidates.dedup();
         }
         changed
     }
@@ -994,9 +1107,24 @@ impl NormalProblem for Energy<'_> {
                         g[a] += ca * gq[i];
                     }
                 }
+                let geo_q = |i: usize, d: usize| 15 * (i / 3) + 2 * (i % 3) + d;
+                let mut geo_rows: Vec<usize> = (0..24)
+                    .flat_map(|n| terms[geo_q(n / 2, n % 2)].iter().map(|t| t.0))
+                    .collect();
+                geo_rows.sort_unstable();
+                geo_rows.dedup();
+                let geo_terms = (0..24)
+                    .map(|n| {
+                        terms[geo_q(n / 2, n % 2)]
+                            .iter()
+                            .map(|&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c))
+                            .collect()
+                    })
+                    .collect();
                 Some(LocalSystem {
                     vars,
-                    terms,
+                    geo_rows,
+                    geo_terms,
                     h,
                     g,
                     cost: sums.cost + sums.line_cost,
@@ -1014,7 +1142,7 @@ impl NormalProblem for Energy<'_> {
             for (&v, &g) in l.vars.iter().zip(&l.g) {
                 jtr[v] += dw * g;
             }
-            self.add_block(&mut asm, ids, ids, &l.h, true, dw);
+            self.add_block(&mut asm, (ids, None), (ids, None), &l.h, true, dw);
         }
         let mut f = 0.5 * dw * cost;
         // Smoothness: per pair of patches `(a, b)`, `L_aᵀ S_ab L_b` (and the gradient
@@ -1023,7 +1151,6 @@ impl NormalProblem for Energy<'_> {
         let sw = self.smooth_weight;
         if sw > 0.0 {
             f += self.smooth_cost(&corners);
-            let geo = |i: usize, d: usize| 15 * (i / 3) + 2 * (i % 3) + d;
             for chunk in self.smooth_pairs.chunks(256) {
                 let systems: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = chunk
                     .par_iter()
@@ -1033,7 +1160,7 @@ impl NormalProblem for Energy<'_> {
                         let value = |q: &[CornerData; 4], i: usize, d: usize| {
                             q[i / 3][2 * (i % 3) + d].value
                         };
-                        let (na, nb) = (la.vars.len(), lb.vars.len());
+                        let (na, nb) = (la.geo_rows.len(), lb.geo_rows.len());
                         let mut m = vec![0.0; na * nb];
                         let mut ga = vec![0.0; na];
                         let mut gb = vec![0.0; nb];
@@ -1042,7 +1169,7 @@ impl NormalProblem for Energy<'_> {
                             // T = S L_b (12 × nb), then M += L_aᵀ T.
                             t.fill(0.0);
                             for j in 0..12 {
-                                for &(b, cb) in &lb.terms[geo(j, d)] {
+                                for &(b, cb) in &lb.geo_terms[2 * j + d] {
                                     for i in 0..12 {
                                         t[i * nb + b] += s[i][j] * cb;
                                     }
@@ -1050,7 +1177,7 @@ impl NormalProblem for Energy<'_> {
                             }
                             for i in 0..12 {
                                 let sq: f64 = (0..12).map(|j| s[i][j] * value(qb, j, d)).sum();
-                                for &(a, ca) in &la.terms[geo(i, d)] {
+                                for &(a, ca) in &la.geo_terms[2 * i + d] {
                                     ga[a] += ca * sq;
                                     for b in 0..nb {
                                         m[a * nb + b] += ca * t[i * nb + b];
@@ -1058,7 +1185,7 @@ impl NormalProblem for Energy<'_> {
                                 }
                                 if pa != pb {
                                     let sq: f64 = (0..12).map(|j| s[j][i] * value(qa, j, d)).sum();
-                                    for &(b, cb) in &lb.terms[geo(i, d)] {
+                                    for &(b, cb) in &lb.geo_terms[2 * i + d] {
                                         gb[b] += cb * sq;
                                     }
                                 }
@@ -1069,16 +1196,17 @@ impl NormalProblem for Energy<'_> {
                     .collect();
                 for ((pa, pb, _), (m, ga, gb)) in chunk.iter().zip(systems) {
                     let (la, lb) = (&locals[*pa], &locals[*pb]);
-                    for (&v, g) in la.vars.iter().zip(ga) {
-                        jtr[v] += sw * g;
+                    for (&row, g) in la.geo_rows.iter().zip(ga) {
+                        jtr[la.vars[row]] += sw * g;
                     }
                     if pa != pb {
-                        for (&v, g) in lb.vars.iter().zip(gb) {
-                            jtr[v] += sw * g;
+                        for (&row, g) in lb.geo_rows.iter().zip(gb) {
+                            jtr[lb.vars[row]] += sw * g;
                         }
                     }
-                    let (ia, ib) = (&corners[*pa].1, &corners[*pb].1);
-                    self.add_block(&mut asm, ia, ib, &m, pa == pb, sw);
+                    let a = (&corners[*pa].1, Some(la.geo_rows.as_slice()));
+                    let b = (&corners[*pb].1, Some(lb.geo_rows.as_slice()));
+                    self.add_block(&mut asm, a, b, &m, pa == pb, sw);
                 }
             }
         }
