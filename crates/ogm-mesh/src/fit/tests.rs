@@ -239,3 +239,72 @@ fn folding_steps_are_inadmissible() {
     y[t] = 0.9;
     assert!(e.cost(&y).is_none());
 }
+
+#[test]
+fn limit_step_shortens_only_the_points_of_folding_patches() {
+    let obj = object();
+    let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), false);
+    let none = VectorLines::none();
+    let mut e = energy(&layout, &obj, 50.0, &none);
+    let x = layout.pack(&obj).unwrap();
+    // A small step of border point (3, 1), on the right side, that folds nothing …
+    let far = layout.offset(layout.index(3, 1));
+    let mut h = vec![0.0; x.len()];
+    h[far] = 0.01;
+    let small = h.clone();
+    assert!(!e.limit_step(&x, &mut h), "an admissible step stays whole");
+    assert_eq!(h, small);
+    // … and interior point (1, 1) dragged across its right neighbour, which folds the four
+    // patches around it.
+    let near = layout.offset(layout.index(1, 1));
+    h[near] = 60.0;
+    h[near + 1] = 5.0;
+    let whole = h.clone();
+    let trial = |h: &[f64]| x.iter().zip(h).map(|(a, b)| a + b).collect::<Vec<_>>();
+    assert!(e.cost(&trial(&whole)).is_none());
+    assert!(e.limit_step(&x, &mut h));
+    assert!(
+        e.cost(&trial(&h)).is_some(),
+        "the shortened step is admissible"
+    );
+    // Point (3, 1) is no corner of a folding patch: its step is whole; (1, 1)'s is halved
+    // some number of times, in both coordinates alike.
+    assert_eq!(h[far], whole[far]);
+    let k = whole[near] / h[near];
+    assert!(k >= 2.0 && k.log2().fract() == 0.0, "shortened by {k}");
+    assert_eq!(whole[near + 1] / h[near + 1], k);
+}
+
+#[test]
+fn default_levels_keep_patches_at_least_min_patch_pixels() {
+    use crate::fit::{default_levels, MIN_PATCH_PIXELS};
+    let side = |a: (f64, f64), b: (f64, f64)| {
+        let (p, q) = (DVec2::from(a), DVec2::from(b));
+        let at = |t: f64| {
+            let m = p + (q - p) * t;
+            (m.x, m.y)
+        };
+        cubic([at(0.0), at(1.0 / 3.0), at(2.0 / 3.0), at(1.0)])
+    };
+    let (w, h) = (512.0, 384.0);
+    let coons = CoonsPatch::try_new(
+        side((0.0, 0.0), (w, 0.0)),
+        side((w, 0.0), (w, h)),
+        side((0.0, h), (w, h)),
+        side((0.0, 0.0), (0.0, h)),
+        1e-9,
+    )
+    .unwrap();
+    for (n, expected) in [(4, 3), (10, 3), (20, 2), (64, 1)] {
+        let mesh = GradientMesh::even(&coons, n, n, |_| DVec3::splat(0.5)).unwrap();
+        let levels = default_levels(512, 384, &mesh);
+        assert_eq!(levels, expected, "{n}×{n}");
+        // The rule: at the coarsest level the image is ≥ 64 px across and the median patch
+        // (here every patch: w/n across) ≥ MIN_PATCH_PIXELS; one level more would break it.
+        let coarsest = |k: usize| {
+            (384 >> k) >= 64 && (w / n as f64) / f64::from(1u32 << k) >= MIN_PATCH_PIXELS
+        };
+        assert!(coarsest(levels - 1));
+        assert!(levels == 5 || !coarsest(levels));
+    }
+}
