@@ -4,7 +4,8 @@
 //! on the object (and on the object eroded by 2 px) for: the initial mesh, the fitted mesh,
 //! and a smooth baseline with as many vertices (the image box-averaged onto the mesh's
 //! `(cols+1) × (rows+1)` vertex grid, then upsampled with Catmull-Rom bicubic), plus the
-//! fit's wall time (image decoded to mesh written, release build) and LM iterations.
+//! fit's wall time (image decoded to mesh written, release build) and LM iterations, and
+//! the PSNR and fit time with free colours (`--free-colors`).
 
 use std::ops::ControlFlow;
 use std::path::Path;
@@ -50,6 +51,8 @@ struct Row {
     initial: (metrics::Metrics, metrics::Metrics),
     fitted: (metrics::Metrics, metrics::Metrics),
     base: (metrics::Metrics, metrics::Metrics),
+    /// The fit with free colours (`--free-colors`): object PSNR, fit time.
+    free: (f64, f64),
     seconds: f64,
     iterations: usize,
 }
@@ -82,6 +85,16 @@ fn run_one(name: &str, path: &Path, mask: Option<&Path>, grid: usize) -> Result<
     let out = std::env::temp_dir().join(format!("ogm-report-{name}-{grid}.ogm.json"));
     ogm_io::write_json(&out, &art).map_err(|x| e(&x))?;
     let seconds = start.elapsed().as_secs_f64();
+    let free_opts = FitOptions {
+        free_colors: true,
+        ..FitOptions::default()
+    };
+    let free_start = Instant::now();
+    let (free, _) = fit(&initial, &target, None, &free_opts, |_| {
+        ControlFlow::Continue(())
+    })
+    .map_err(|x| e(&x))?;
+    let free_seconds = free_start.elapsed().as_secs_f64();
     let full = Mask::filled(image.width(), image.height(), true);
     let m = mask.unwrap_or(full);
     let eroded = m.erode(2.0);
@@ -102,6 +115,7 @@ fn run_one(name: &str, path: &Path, mask: Option<&Path>, grid: usize) -> Result<
         initial: score(&render(&initial.mesh)?)?,
         fitted: score(&render(&fitted.mesh)?)?,
         base: score(&baseline(&image, grid + 1, grid + 1))?,
+        free: (score(&render(&free.mesh)?)?.0.psnr, free_seconds),
         seconds,
         iterations,
     })
@@ -141,8 +155,8 @@ pub(crate) fn run(dir: &Path) -> Result<(), String> {
             dir.display()
         ));
     }
-    println!("| image | grid | initial E_px / PSNR | fitted E_px / PSNR | baseline E_px / PSNR | fitted, eroded 2 px | fitted − baseline PSNR | time s | LM its |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| image | grid | initial E_px / PSNR | fitted E_px / PSNR | baseline E_px / PSNR | fitted, eroded 2 px | fitted − baseline PSNR | time s | LM its | free colours: PSNR / fit s |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let mut wins = 0;
     let mut total = 0;
     for (name, path, mask) in &cases {
@@ -154,7 +168,7 @@ pub(crate) fn run(dir: &Path) -> Result<(), String> {
                 wins += 1;
             }
             println!(
-                "| {} | {g}×{g} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:+.2} dB | {:.2} | {} |",
+                "| {} | {g}×{g} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:+.2} dB | {:.2} | {} | {:.2} / {:.2} |",
                 r.name,
                 r.initial.0.e_px,
                 r.initial.0.psnr,
@@ -167,6 +181,8 @@ pub(crate) fn run(dir: &Path) -> Result<(), String> {
                 d,
                 r.seconds,
                 r.iterations,
+                r.free.0,
+                r.free.1,
                 g = r.grid
             );
         }
