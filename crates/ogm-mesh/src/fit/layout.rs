@@ -83,6 +83,18 @@ impl Layout {
         j * (self.cols + 1) + i
     }
 
+    /// The four corner points of patch `p` (row-major patch index), in the corner order
+    /// `(0,0) (1,0) (0,1) (1,1)`.
+    pub(crate) fn patch_points(&self, p: usize) -> [usize; 4] {
+        let (c, r) = (p % self.cols, p / self.cols);
+        [
+            self.index(c, r),
+            self.index(c + 1, r),
+            self.index(c, r + 1),
+            self.index(c + 1, r + 1),
+        ]
+    }
+
     pub(crate) fn len(&self) -> usize {
         *self.offsets.last().unwrap()
     }
