@@ -364,7 +364,7 @@ fn cyclic_order(keys: [f64; 4]) -> bool {
 ///
 /// `corners` given by the user are projected onto the polygon, put in the polygon's
 /// (clockwise) order, and the one with the smallest `x + y` (then smallest `y`) becomes TL;
-/// without them the automatic rule of [`auto_corners`] applies.
+/// without them the automatic rule of `auto_corners` applies.
 pub fn split_sides(
     polygon: &[DVec2],
     corners: Option<[DVec2; 4]>,
@@ -583,7 +583,7 @@ fn reparametrise(spline: &BezierSpline, pts: &[DVec2], ts: &mut [f64]) -> Vec<f6
 }
 
 /// Fits one side (an open polyline, at least two points) with the fewest segments
-/// `n = 1, 2, …, max_segments` whose least-squares C2 cubic spline ([`lsq_spline`]) keeps
+/// `n = 1, 2, …, max_segments` whose least-squares C2 cubic spline (`lsq_spline`) keeps
 /// every point within `tolerance`, parameters starting from normalised chord length and
 /// refined by projection (three fit–reparametrise rounds per `n`). Errors are the final
 /// point-to-curve residuals.

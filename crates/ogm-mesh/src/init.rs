@@ -409,7 +409,7 @@ fn fold_check(patch: &CoonsPatch) -> Option<f64> {
     (folded > 0).then_some(folded as f64 / (n * n) as f64)
 }
 
-/// Parameter distance from a corner within which [`fold_check`] ignores folds.
+/// Parameter distance from a corner within which `fold_check` ignores folds.
 pub const CORNER_ZONE: f64 = 0.125;
 
 /// Mesh-line parameters: the even ones and one per click direction (clicks closer than

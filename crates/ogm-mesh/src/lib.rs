@@ -10,8 +10,8 @@
 //!   four sides and their least-squares Bézier fit ([`fit_boundary`]), the Coons patch and
 //!   mesh ([`initial_object_with`]), user guidance from SVG/JSON ([`Guides`]), several
 //!   objects in paint order ([`initial_objects`], [`masks_from_labels`]), and a mesh-line
-//!   [`overlay`] to look at them.
-//! - [`render`]: exact rasterisation with PDF's fold rule and anti-aliased outlines.
+//!   [`overlay`](overlay()) to look at them.
+//! - [`render`](render()): exact rasterisation with PDF's fold rule and anti-aliased outlines.
 //! - [`metrics`]: the project's image-space error measures (`docs/metrics.md`).
 //! - [`fit`]: optimised gradient meshes by coarse-to-fine sparse Levenberg–Marquardt
 //!   (Sec. 4.1; `docs/fit.md`), [`MeshObject`] being a mesh with its boundary splines.

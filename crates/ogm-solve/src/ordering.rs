@@ -84,7 +84,7 @@ impl BlockGraph {
 }
 
 /// The cheaper of approximate minimum degree and nested dissection on the block
-/// graph, judged by [`factor_cost`], then postordered (children before parents,
+/// graph, judged by `factor_cost`, then postordered (children before parents,
 /// subtrees contiguous; same fill); returns `perm` with `perm[new] = old`.
 pub(crate) fn block_ordering(g: &BlockGraph) -> Result<Vec<usize>, SolveError> {
     let amd = amd_order(g)?;

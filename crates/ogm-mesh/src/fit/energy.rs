@@ -13,7 +13,7 @@
 //! `G = [∇I_r ∇I_g ∇I_b]ᵀ`: only the sums of `w_i w_j` times `T` (3), `G` (6) and 1 are
 //! needed, accumulated separably over the tensor grid of samples (each weight is a product
 //! of a `u` and a `v` Hermite basis function: 100 products per sample instead of 780), and
-//! the chain rule to the unknowns (`q` as [`Lin`] forms of the unknowns, `docs/fit.md`) is
+//! the chain rule to the unknowns (`q` as [`Lin`](super::lin::Lin) forms of the unknowns, `docs/fit.md`) is
 //! applied once per patch.
 //!
 //! **Smoothness.** At a 4×4 grid of `(s, t)` per patch, the second differences
