@@ -401,25 +401,7 @@ mod tests {
 
     /// A 9-point block stencil on `k × k` blocks of `s`, SPD by diagonal dominance.
     fn king_system(k: usize, s: usize) -> BlockSymMatrix {
-        let mut pairs = Vec::new();
-        for y in 0..k {
-            for x in 0..k {
-                let v = x + k * y;
-                if x + 1 < k {
-                    pairs.push((v, v + 1));
-                }
-                if y + 1 < k {
-                    pairs.extend([(v, v + k)]);
-                    if x + 1 < k {
-                        pairs.push((v, v + k + 1));
-                    }
-                    if x > 0 {
-                        pairs.push((v, v + k - 1));
-                    }
-                }
-            }
-        }
-        let p = BlockPattern::new(&vec![s; k * k], pairs).unwrap();
+        let p = crate::ordering::tests::king(k, s);
         let mut a = BlockSymMatrix::zeros(p.clone());
         let mut seed = 1u64;
         for b in 0..p.num_stored_blocks() {

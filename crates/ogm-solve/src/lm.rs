@@ -13,14 +13,15 @@ use crate::{
 /// `(JᵀJ + μ·D) h = −Jᵀr` by sparse Cholesky, with Marquardt's scaling
 /// `D = diag(JᵀJ)` (kept monotone as in Moré 1978 by default, clamped below by
 /// `min_scaling`), and judges the step by the gain ratio
-/// `ρ = (F(x) − F(x+h)) / (L(0) − L(h))`, `L(0) − L(h) = ½ hᵀ(μ D h − Jᵀr)`.
+/// `ρ = (F(x) − F(x+h)) / (L(0) − L(h))`, with the model decrease
+/// `L(0) − L(h) = −hᵀJᵀr − ½hᵀJᵀJh` (`= ½ hᵀ(μ D h − Jᵀr)` for the computed step).
 /// Damping update (Nielsen 1999; Madsen, Nielsen & Tingleff 2004, Alg. 3.16):
 /// accepted (`ρ > 0`): `μ ← μ·max(⅓, 1 − (2ρ − 1)³)`, `ν ← 2`; rejected:
 /// `μ ← μ·ν`, `ν ← 2ν`. A rejected step is also one whose trial point is invalid
 /// (`cost` returned `None` or a non-finite value) or whose factorisation is not
 /// positive definite. A problem may shorten a step it cannot take whole
-/// ([`NormalProblem::limit_step`]); the shortened step is judged by the model
-/// `L(0) − L(h) = −hᵀJᵀr − ½hᵀJᵀJh`.
+/// ([`NormalProblem::limit_step`]); the shortened step is judged by the same model,
+/// evaluated as written.
 ///
 /// Guarantees: the returned parameters have cost `<=` the starting cost and are
 /// finite (a step is only taken when its cost is lower and finite); the step is
@@ -120,6 +121,7 @@ impl LevenbergMarquardt {
                 accepted: false,
                 trial_cost: None,
                 step_norm: 0.0,
+                gain_ratio: None,
             };
             let mut converged_cost = false;
             let mut failure = false;
@@ -131,8 +133,9 @@ impl LevenbergMarquardt {
                     report.termination = Termination::ConvergedStep;
                     break;
                 }
+                // The model's decrease L(0) − L(h) = −gᵀh − ½ hᵀ(JᵀJ)h: evaluated as such for
+                // a step the problem shortened, in closed form for the computed one.
                 let predicted = if problem.limit_step(x, &mut h) {
-                    // A shortened step: L(0) − L(h) = −gᵀh − ½ hᵀ(JᵀJ)h.
                     a.mul_vec(&h, &mut x_new)?;
                     h.iter()
                         .zip(&g)
@@ -140,7 +143,7 @@ impl LevenbergMarquardt {
                         .map(|((&hj, &gj), &ahj)| -hj * (gj + 0.5 * ahj))
                         .sum::<f64>()
                 } else {
-                    // The damped step: L(0) − L(h) = ½ hᵀ(μ D h − g).
+                    // (JᵀJ + μD)h = −g gives L(0) − L(h) = ½ hᵀ(μ D h − g).
                     0.5 * h
                         .iter()
                         .zip(&shift)
@@ -154,6 +157,7 @@ impl LevenbergMarquardt {
                 report.cost_evaluations += 1;
                 let trial = problem.cost(&x_new).filter(|c| c.is_finite());
                 info.trial_cost = trial;
+                info.gain_ratio = trial.map(|ft| (f - ft) / predicted);
                 if let Some(ft) = trial.filter(|&ft| ft < f && predicted > 0.0) {
                     let rho = (f - ft) / predicted;
                     let actual_rel = (f - ft) / f;

@@ -122,8 +122,13 @@ pub struct Iteration {
     pub accepted: bool,
     /// Trial cost; `None` if the point was invalid or the factorisation failed.
     pub trial_cost: Option<f64>,
-    /// Scaled norm `‖D^½ h‖` of the step (0 if the factorisation failed).
+    /// Scaled norm `‖D^½ h‖` of the computed step, before any
+    /// [`limit_step`](crate::NormalProblem::limit_step) shortening (the step test judges
+    /// this one); 0 if the factorisation failed.
     pub step_norm: f64,
+    /// Gain ratio `ρ = (F(x) − F(x+h)) / (L(0) − L(h))` of the step taken (after any
+    /// shortening); `None` if no trial cost was computed.
+    pub gain_ratio: Option<f64>,
 }
 
 /// What the solver reports at the end.

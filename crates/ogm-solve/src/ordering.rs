@@ -48,7 +48,8 @@ impl BlockGraph {
         }
         let mut fill = ptr[..nb].to_vec();
         let mut adj = vec![0; ptr[nb]];
-        // Columns in increasing order, rows sorted: every adjacency list ends sorted.
+        // Each list gets its higher neighbours (this loop), then its lower ones (the next);
+        // the lists are sorted afterwards.
         for j in 0..nb {
             for k in pattern.column_blocks(j) {
                 let i = pattern.block_row(k);
@@ -84,8 +85,9 @@ impl BlockGraph {
 }
 
 /// The cheaper of approximate minimum degree and nested dissection on the block
-/// graph, judged by `factor_cost`, then postordered (children before parents,
-/// subtrees contiguous; same fill); returns `perm` with `perm[new] = old`.
+/// graph, judged by the multiply–add count of [`block_elimination`], then postordered
+/// (children before parents, subtrees contiguous; same fill); returns `perm` with
+/// `perm[new] = old`.
 pub(crate) fn block_ordering(g: &BlockGraph) -> Result<Vec<usize>, SolveError> {
     let amd = amd_order(g)?;
     let nd = nested_dissection(g);
@@ -424,11 +426,11 @@ impl Dissector<'_> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// `k × k` blocks of size `s` with the 9-point (king) stencil.
-    pub(super) fn king(k: usize, s: usize) -> BlockPattern {
+    pub(crate) fn king(k: usize, s: usize) -> BlockPattern {
         let mut pairs = Vec::new();
         for y in 0..k {
             for x in 0..k {

@@ -309,17 +309,29 @@ fn limited_steps_stay_admissible_and_are_judged_by_the_model() {
         inadmissible_trials: 0,
     };
     let mut x = [0.0, 5.0];
+    let mut ratios = Vec::new();
     let report = LevenbergMarquardt::new(Options {
         max_iterations: 60,
         ..Options::default()
     })
-    .solve(&mut p, &mut x)
+    .solve_with_observer(&mut p, &mut x, |it| {
+        ratios.push(it.gain_ratio);
+        ControlFlow::Continue(())
+    })
     .unwrap();
     assert_eq!(p.inadmissible_trials, 0);
+    // The problem is exactly quadratic, so a step judged by the right model has ρ = 1,
+    // shortened or not (the damped step's closed form would give ρ ≈ 2 here); 1e-6
+    // leaves room for the cancellation in F(x) − F(x+h) of the last, tiny steps.
+    for r in &ratios {
+        let r = r.expect("every trial is admissible");
+        assert!((r - 1.0).abs() < 1e-6, "gain ratio {r}");
+    }
+    assert_eq!(report.termination, Termination::ConvergedCost);
     // The free unknown converges although every step of the fenced one is shortened;
     // the fenced one approaches its fence.
     assert!((x[1] - 1.0).abs() < 1e-9, "{x:?}");
-    assert!(x[0] > 1.99 && x[0] < 2.0, "{x:?}");
+    assert!(x[0] < 2.0 && 2.0 - x[0] < 1e-9, "{x:?}");
     assert_eq!(report.accepted, report.iterations, "{report:?}");
 }
 
