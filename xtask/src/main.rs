@@ -1,6 +1,7 @@
 //! Project chores: `cargo xtask golden [--bless]` (golden-image regression) and
 //! `cargo xtask fixtures` (rewrite the sample mesh fixtures), `cargo xtask fit-report`
-//! (the fit's quality and speed table over sample photos).
+//! (the fit's quality and speed table over sample photos, and its ablations) and
+//! `cargo xtask size-report` (fitted-mesh bytes per format beside a JPEG of the same PSNR).
 
 mod golden;
 mod report;

@@ -1,7 +1,7 @@
 //! `ogm vectorize [IMAGE] [--mask MASK.png]... [--labels LABELS.png] [--guides G.svg|G.json]
-//! [--corners X,Y,X,Y,X,Y,X,Y] [--no-fill-holes] [--grid CxR] [--iterations N] [--levels N] [--lambda L]
-//! [--free-colors] [-o OUT.ogm.json] [--png OUT.png] [--pdf OUT.pdf] [--eps OUT.eps]
-//! [--svg OUT.svg] [--tolerance LEVELS]`.
+//! [--corners X,Y,X,Y,X,Y,X,Y] [--no-fill-holes] [--grid CxR] [--iterations N] [--levels N]
+//! [--lambda L] [--beta B] [--free-colors] [-v] [-o OUT.ogm.json] [--png OUT.png]
+//! [--pdf OUT.pdf] [--eps OUT.eps] [--svg OUT.svg] [--tolerance LEVELS]`.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -214,7 +214,10 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         }
         // Object pixels at the border mix with the background: fit (and take point
         // colours from) the foreground estimate there, as the paper does with coherent
-        // matting.
+        // matting. It is estimated again here, on the image as it is: the initial colours
+        // came from an estimate on the image with the mask's holes inpainted, but the mesh
+        // covers those holes and is judged on their real pixels (fitting the inpainted
+        // ones costs `cherries` 10 dB).
         let target = match &init.mask {
             Some(m) => {
                 ogm_raster::foreground_colors(

@@ -18,7 +18,8 @@
 //!
 //! **Smoothness.** At a 4×4 grid of `(s, t)` per patch, the second differences
 //! `m(s−Δs,t) − 2m(s,t) + m(s+Δs,t)` and `m(s,t−Δt) − 2m(s,t) + m(s,t+Δt)` (the paper
-//! prints `t−Δt` twice; NOTES.md erratum 2), `Δ = 5×` the data sample spacing, continued into
+//! prints `t−Δt` twice; NOTES.md erratum 2), `Δ = 5×` the data sample spacing (at most half
+//! a patch, so that a stencil reaches at most one neighbouring patch), continued into
 //! the neighbouring patch across borders (`m_p(−Δs, t) = m_{p−1}(1 − Δs, t)`), skipped where
 //! they would leave the mesh. `F_smooth = ½·λ·(1/N_s)·Σ|r_s/D|²` with `D` the image diagonal
 //! in pixels, so `λ` means the same at every level and image size. The model `JᵀJ` of the
@@ -91,8 +92,6 @@ pub(crate) struct Energy<'a> {
     pattern: BlockPattern,
 }
 
-/// One patch's data term over its own unknowns: (unknown indices, `JᵀJ` dense, `Jᵀr`,
-/// `Σ|r|²`).
 /// A patch's corner points and the local unknowns (sorted; all if `None`) that the rows
 /// (or columns) of a matrix given to `Energy::add_block` stand for.
 type Rows<'r> = (&'r [usize; 4], Option<&'r [usize]>);
@@ -600,7 +599,6 @@ impl<'a> Energy<'a> {
         costs.map(|c| 0.5 * self.data_weight * c.iter().sum::<f64>())
     }
 
-    #[cfg(test)]
     /// The geometry of a stencil tap as `[Lin; 2]` over the unknowns.
     #[cfg(test)]
     fn tap_point(q: &[CornerData; 4], u: f64, v: f64) -> [Vec<(usize, f64)>; 2] {
@@ -621,7 +619,6 @@ impl<'a> Energy<'a> {
         out
     }
 
-    #[cfg(test)]
     /// Smoothness residuals (2 per stencil) as value and sparse gradient.
     #[cfg(test)]
     fn smooth_residuals(
@@ -1026,13 +1023,11 @@ impl NormalProblem for Energy<'_> {
                 }
                 // The (up to) four patches around point (i, j).
                 let (i, j) = (id % (cols + 1), id / (cols + 1));
-                for (c, r) in [(i, j), (i.wrapping_sub(1), j), (i, j.wrapping_sub(1))] {
+                let (il, ju) = (i.wrapping_sub(1), j.wrapping_sub(1));
+                for (c, r) in [(i, j), (il, j), (i, ju), (il, ju)] {
                     if c < cols && r < rows {
                         candidates.push(r * cols + c);
                     }
-                }
-                if i > 0 && j > 0 {
-                    candidates.push((j - 1) * cols + i - 1);
                 }
             }
             candidates.sort_unstable();

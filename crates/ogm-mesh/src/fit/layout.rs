@@ -415,12 +415,12 @@ impl Layout {
     }
 }
 
-/// `S(t)` per component, with `∂/∂t = S'(t)`.
 /// `a < b` (false if either is NaN).
 fn increasing(a: f64, b: f64) -> bool {
     a < b
 }
 
+/// `S(t)` per component, with `∂/∂t = S'(t)`.
 fn spline_point(s: &BezierSpline, t: Lin) -> [Lin; 2] {
     let (p, d) = (
         s.eval(t.value.clamp(0.0, 1.0)),

@@ -5,8 +5,10 @@
 //! paper's band has width `L/5` and its weight is the Gaussian falloff `w = exp(−d²/2σ²)` of
 //! the distance `d` to the line with `σ = (L/5)/3`; the direction is the nearest segment's.
 //! ogm keeps the band (`d ≤ R = L/10 = 1.5σ`) and tapers the Gaussian to zero at its edge,
-//! `√w = exp(−d²/4σ²)·(1 − d²/R²)`, so that the energy stays continuous for the solver.
-//! Where several lines of one family are near, the nearest one counts.
+//! `√w = exp(−d²/4σ²)·(1 − d²/R²)`, so that the energy does not jump where a sample
+//! leaves a band. Where the bands of several lines of one family overlap, the nearest line
+//! counts (the field switches from one line to the other there, and its direction turns
+//! at polyline vertices).
 
 use glam::DVec2;
 use ogm_geom::BezierSpline;
@@ -97,15 +99,12 @@ impl VectorLines {
                 let t = ((p - a).dot(ab) / l2).clamp(0.0, 1.0);
                 let c = a + ab * t;
                 let d = (p - c).length();
-                if best.is_none_or(|bst| d < bst.0) {
+                if d <= line.reach && best.is_none_or(|bst| d < bst.0) {
                     best = Some((d, c, ab / l2.sqrt(), line));
                 }
             }
         }
         let (d, c, dir, line) = best?;
-        if d > line.reach {
-            return None;
-        }
         let s2 = line.sigma * line.sigma;
         let r2 = line.reach * line.reach;
         // √w = g·k with g = exp(−d²/4σ²) and the taper k = 1 − d²/R² (0 at the band's

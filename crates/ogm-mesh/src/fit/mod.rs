@@ -11,7 +11,7 @@ mod tests;
 
 use std::ops::ControlFlow;
 
-use ogm_raster::{GradientOptions, GradientPyramid, Image, PyramidOptions};
+use ogm_raster::{GradientOptions, GradientPyramid, Image, Pyramid, PyramidOptions};
 use ogm_solve::{Iteration, LevenbergMarquardt, Options, Termination};
 
 use self::energy::Energy;
@@ -82,7 +82,7 @@ pub struct LevelReport {
     pub level: usize,
     /// LM iterations run.
     pub iterations: usize,
-    /// Energy before and after.
+    /// Energy before the level's solve.
     pub initial_cost: f64,
     /// Energy after.
     pub final_cost: f64,
@@ -134,12 +134,6 @@ pub fn fit_with_lines(
         sigma: opts.gradient_sigma,
         ..GradientOptions::default()
     };
-    let err = |e: ogm_raster::RasterError| MeshError::SizeMismatch(e.to_string());
-    let pyramid = GradientPyramid::new(image, &pyr_opts, &grad).map_err(err)?;
-    let color_pyramid = match colors {
-        Some(c) => Some(GradientPyramid::new(c, &pyr_opts, &grad).map_err(err)?),
-        None => None,
-    };
     let layout = Layout::new(object.mesh.cols(), object.mesh.rows(), opts.free_colors);
     let diagonal = ((w * w + h * h) as f64).sqrt();
     let mut x = layout.pack(object)?;
@@ -147,11 +141,17 @@ pub fn fit_with_lines(
     if opts.iterations == 0 {
         return Ok((object.clone(), reports));
     }
+    let err = |e: ogm_raster::RasterError| MeshError::SizeMismatch(e.to_string());
+    let pyramid = GradientPyramid::new(image, &pyr_opts, &grad).map_err(err)?;
+    let color_pyramid = match colors {
+        Some(c) => Some(GradientPyramid::new(c, &pyr_opts, &grad).map_err(err)?),
+        None => None,
+    };
     // The unknowns carry over from level to level (they are in level-0 units); each level
     // fixes its own sampling from the mesh as it stands.
     let mut stopped = false;
     for level in (0..pyramid.len()).rev() {
-        let scale = 0.5f64.powi(level as i32);
+        let scale = Pyramid::scale(level);
         let field = LevelField {
             image: pyramid.level(level),
             scale,

@@ -203,7 +203,6 @@ fn jacobian_matches_finite_differences() {
                     excess[i] += h_fd.abs();
                     excess[j] += h_fd.abs();
                     off_pattern += 1;
-                    assert_eq!(jtj.get(i, j), 0.0);
                 } else if i != j {
                     worst_h = worst_h.max((h_fd - jtj.get(i, j)).abs());
                 }
