@@ -46,6 +46,16 @@ pub fn write_atomic(
     Ok(())
 }
 
+/// Writes `bytes` to `path` atomically.
+pub(crate) fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
+    write_atomic(path, |w| {
+        w.write_all(bytes).map_err(|source| IoError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    })
+}
+
 /// Reads a whole text file, refusing one larger than `max_bytes` (a resource limit on
 /// readers) with an error on the field `(file)`.
 pub(crate) fn read_text_limited(path: &Path, max_bytes: u64) -> Result<String, IoError> {

@@ -14,7 +14,8 @@ use std::path::Path;
 
 use ogm_mesh::Artwork;
 
-use crate::pdf::{num, write_bytes, COLOR_ORDER, STREAM_ORDER};
+use crate::atomic::write_bytes;
+use crate::pdf::{num, COLOR_ORDER, STREAM_ORDER};
 use crate::subdivide::{split_patches, SplitOptions, SplitReport};
 use crate::IoError;
 
@@ -50,11 +51,7 @@ pub fn to_eps(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
             }
             s.push_str("] >> shfill\n");
         }
-        report.patches += rep.patches;
-        report.subpatches += rep.subpatches;
-        report.max_k = report.max_k.max(rep.max_k);
-        report.max_error = report.max_error.max(rep.max_error);
-        report.over_tolerance += rep.over_tolerance;
+        report.merge(&rep);
     }
     s.push_str("grestore\n%%EOF\n");
     (s.into_bytes(), report)

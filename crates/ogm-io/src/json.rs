@@ -2,8 +2,9 @@
 //! (`docs/format.md` documents it field by field).
 //!
 //! Reading is strict: an unknown format or version, a missing or unknown field, a wrong
-//! array length, a non-finite or out-of-range number, or a grid whose point count does not
-//! match gives an [`IoError::Invalid`] naming the field. Writing uses the shortest decimal
+//! array length, an out-of-range number, or a grid whose point count does not match gives
+//! an [`IoError::Invalid`] naming the field (a number too large for `f64`, such as
+//! `1e999`, is already refused by the JSON parser: [`IoError::Json`]). Writing uses the shortest decimal
 //! form that reads back to the same `f64`, so a write/read round trip is exact.
 
 use std::path::Path;
@@ -12,7 +13,8 @@ use glam::{DVec2, DVec3};
 use ogm_mesh::{Artwork, ControlPoint, GradientMesh};
 use serde_json::{Map, Value};
 
-use crate::{write_atomic, IoError};
+use crate::atomic::write_bytes;
+use crate::IoError;
 
 /// The value of the `"format"` field.
 pub const FORMAT_NAME: &str = "ogm";
@@ -40,12 +42,7 @@ pub fn write_json(path: impl AsRef<Path>, art: &Artwork) -> Result<(), IoError> 
         ));
     }
     let text = to_json_string(art);
-    write_atomic(path, |w| {
-        w.write_all(text.as_bytes()).map_err(|source| IoError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    })
+    write_bytes(path, text.as_bytes())
 }
 
 /// The document as JSON text: a header, then one control point per line.

@@ -25,8 +25,9 @@ use flate2::Compression;
 use glam::DVec2;
 use ogm_mesh::Artwork;
 
+use crate::atomic::write_bytes;
 use crate::subdivide::{split_patches, MeshPatch, SplitOptions, SplitReport};
-use crate::{write_atomic, IoError};
+use crate::IoError;
 
 /// Stream order of the 16 points, as `(row, col)` of [`MeshPatch::points`].
 pub(crate) const STREAM_ORDER: [(usize, usize); 16] = [
@@ -168,11 +169,7 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
             )
             .into_bytes(),
         );
-        report.patches += rep.patches;
-        report.subpatches += rep.subpatches;
-        report.max_k = report.max_k.max(rep.max_k);
-        report.max_error = report.max_error.max(rep.max_error);
-        report.over_tolerance += rep.over_tolerance;
+        report.merge(&rep);
     }
     let mut buf = b"%PDF-1.4\n%\xe2\xe3\xcf\xd3\n".to_vec();
     let mut offsets = Vec::with_capacity(objs.len());
@@ -219,16 +216,6 @@ pub fn write_pdf(
     let (bytes, report) = to_pdf(art, opts);
     write_bytes(path.as_ref(), &bytes)?;
     Ok(report)
-}
-
-/// Writes `bytes` to `path` atomically.
-pub(crate) fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
-    write_atomic(path, |w| {
-        w.write_all(bytes).map_err(|source| IoError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    })
 }
 
 #[cfg(test)]

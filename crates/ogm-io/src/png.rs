@@ -5,7 +5,8 @@ use std::path::Path;
 use image::ImageEncoder;
 use ogm_raster::Image;
 
-use crate::{write_atomic, IoError};
+use crate::atomic::write_bytes;
+use crate::IoError;
 
 /// Encodes an image (1, 3 or 4 channels; 2 is not supported) as an 8-bit PNG, samples
 /// rounded to the nearest level.
@@ -31,10 +32,5 @@ pub fn encode_png(img: &Image) -> Result<Vec<u8>, IoError> {
 pub fn write_png(path: impl AsRef<Path>, img: &Image) -> Result<(), IoError> {
     let path = path.as_ref();
     let bytes = encode_png(img)?;
-    write_atomic(path, |w| {
-        w.write_all(&bytes).map_err(|source| IoError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    })
+    write_bytes(path, &bytes)
 }

@@ -10,15 +10,13 @@ use serde_json::Value;
 
 use crate::IoError;
 
+/// Largest scene file read (a 4096 × 4096 grid of patches is far below it).
+const MAX_BYTES: u64 = 1 << 30;
+
 /// A scene's outer boundary as a Coons patch (top, right, bottom, left: the outer edges of
 /// its border patches) and its grid `(cols, rows)`.
 pub fn read_scene_boundary(path: impl AsRef<Path>) -> Result<(CoonsPatch, usize, usize), IoError> {
-    let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| IoError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    scene_boundary(&text)
+    scene_boundary(&crate::atomic::read_text_limited(path.as_ref(), MAX_BYTES)?)
 }
 
 /// [`read_scene_boundary`] from JSON text.

@@ -103,7 +103,8 @@ pub struct SplitReport {
 }
 
 impl SplitReport {
-    fn merge(&mut self, other: &SplitReport) {
+    /// Adds `other`'s counts and takes the larger maxima.
+    pub(crate) fn merge(&mut self, other: &SplitReport) {
         self.patches += other.patches;
         self.subpatches += other.subpatches;
         self.max_k = self.max_k.max(other.max_k);

@@ -37,7 +37,8 @@ use std::path::Path;
 use glam::{DVec2, DVec3};
 use ogm_mesh::Artwork;
 
-use crate::pdf::{num, write_bytes};
+use crate::atomic::write_bytes;
+use crate::pdf::num;
 use crate::subdivide::{split_grid, MeshPatch, PatchGrid, SplitOptions, SplitReport};
 use crate::IoError;
 
@@ -192,11 +193,7 @@ pub fn to_svg(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
             outline(&grid),
             hex(mean)
         );
-        report.patches += rep.patches;
-        report.subpatches += rep.subpatches;
-        report.max_k = report.max_k.max(rep.max_k);
-        report.max_error = report.max_error.max(rep.max_error);
-        report.over_tolerance += rep.over_tolerance;
+        report.merge(&rep);
     }
     let s = format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"2.0\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<defs>\n{defs}</defs>\n{body}</svg>\n"

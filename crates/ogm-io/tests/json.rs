@@ -112,6 +112,21 @@ fn files_are_written_whole_or_not_at_all() {
         Err(IoError::Invalid { .. })
     ));
     assert_eq!(read_json(&path).unwrap(), art);
+    // A write that fails half way (after some bytes went out) leaves the old file as it
+    // was and no temporary file behind.
+    let failed = ogm_io::write_atomic(&path, |w| {
+        w.write_all(b"{\"format\": \"ogm\", \"part")
+            .map_err(|source| IoError::Io {
+                path: path.clone(),
+                source,
+            })?;
+        Err(IoError::Invalid {
+            field: "(test)".into(),
+            message: "stopped half way".into(),
+        })
+    });
+    assert!(failed.is_err());
+    assert_eq!(read_json(&path).unwrap(), art);
     let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
     assert_eq!(leftovers.len(), 1, "no temporary file is left behind");
     // Writing into a missing directory fails cleanly.

@@ -194,7 +194,7 @@ fn check(r: &Renderer) {
         .unwrap();
     let mut failures = Vec::new();
     let mut lines = Vec::new();
-    for (name, _) in common::fixtures() {
+    for name in common::FIXTURE_NAMES {
         let art = ogm_io::read_json(common::root().join("fixtures/meshes").join(name)).unwrap();
         let stem = name.trim_end_matches(".ogm.json");
         let opts = SplitOptions::default();

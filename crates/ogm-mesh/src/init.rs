@@ -393,6 +393,7 @@ pub fn initial_object_with(
 fn fold_check(patch: &CoonsPatch) -> Option<f64> {
     let n = 64;
     let mut folded = 0;
+    let mut checked = 0;
     let near = |t: f64| !(CORNER_ZONE..=1.0 - CORNER_ZONE).contains(&t);
     for j in 0..n {
         for i in 0..n {
@@ -400,20 +401,22 @@ fn fold_check(patch: &CoonsPatch) -> Option<f64> {
             if near(u) && near(v) {
                 continue;
             }
+            checked += 1;
             let (_, du, dv) = patch.eval_with_derivs(u, v);
             if du.perp_dot(dv) <= 0.0 {
                 folded += 1;
             }
         }
     }
-    (folded > 0).then_some(folded as f64 / (n * n) as f64)
+    (folded > 0).then_some(folded as f64 / checked as f64)
 }
 
 /// Parameter distance from a corner within which `fold_check` ignores folds.
 pub const CORNER_ZONE: f64 = 0.125;
 
 /// Mesh-line parameters: the even ones and one per click direction (clicks closer than
-/// 1/(4·count) in parameter to an existing line are ignored with a warning).
+/// `1/(4·(n + 4))` in parameter to an existing line, `n` the number of patches in that
+/// direction so far, are ignored with a warning).
 fn mesh_lines(
     patch: &CoonsPatch,
     cols: usize,

@@ -25,17 +25,19 @@ pub(crate) fn scaled(mesh: &GradientMesh, s: f64) -> GradientMesh {
     m
 }
 
+/// The export fixtures' file names under `fixtures/meshes`, in [`fixtures`] order.
+pub(crate) const FIXTURE_NAMES: [&str; 2] =
+    ["export-curved-3x3.ogm.json", "export-coffee-10x10.ogm.json"];
+
 /// The export fixtures, `(file name under fixtures/meshes, artwork)`, built
 /// deterministically: a curved 3x3 rainbow mesh on 256x256 and the 10x10 initial mesh of
-/// the bundled photo (`fixtures/coffee.png`, 600x400) scaled by 0.4 onto 240x160. The fit
-/// is not finished yet, so the "photo mesh" is `ogm_mesh::initial_mesh`.
+/// the bundled photo (`fixtures/coffee.png`, 600x400) scaled by 0.4 onto 240x160. The
+/// photo mesh is the initial mesh, not a fitted one, so that the fixtures do not change
+/// whenever the fit does.
 pub(crate) fn fixtures() -> Vec<(&'static str, Artwork)> {
     let curved = Artwork::single(256, 256, samples::curved(3, 3, 256.0));
     let photo = Image::load(root().join("fixtures/coffee.png")).expect("fixtures/coffee.png");
     let mesh = ogm_mesh::initial_mesh(&photo, None, 10, 10).expect("initial mesh");
     let coffee = Artwork::single(240, 160, scaled(&mesh, 0.4));
-    vec![
-        ("export-curved-3x3.ogm.json", curved),
-        ("export-coffee-10x10.ogm.json", coffee),
-    ]
+    vec![(FIXTURE_NAMES[0], curved), (FIXTURE_NAMES[1], coffee)]
 }
