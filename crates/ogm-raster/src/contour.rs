@@ -62,7 +62,8 @@ impl Mask {
     /// The outer boundary of the largest 8-connected component (holes and other components
     /// are ignored), as a sub-pixel polygon: the component is padded, smoothed with `G_σ`
     /// and contoured at `level` by marching squares on the pixel-centre grid (saddles
-    /// resolved by the cell-centre average); of the closed curves found, the one of largest
+    /// joined, as 8-connectivity says; Lorensen & Cline 1987 for the cell cases); of the
+    /// closed curves found, the one of largest
     /// area is returned, oriented as documented on [`Contour`]. Parts thinner than about
     /// 1.5σ vanish in the smoothing; a component that vanishes entirely (a lone pixel) is
     /// contoured unsmoothed (a lone pixel gives the diamond through its edge midpoints).
@@ -159,21 +160,14 @@ fn march(field: &Image, level: f32) -> Vec<Vec<[f64; 2]>> {
                 next[edges[leaving[0]]] = edges[entering[0]];
                 continue;
             }
-            // Saddle: two inside corners on a diagonal. If the cell centre is inside, the
-            // inside is connected and each leaving crossing joins the next entering one
-            // around the cycle; otherwise it joins the entering crossing that began its run.
-            let centre = 0.25 * (v(x, y) + v(x + 1, y) + v(x + 1, y + 1) + v(x, y + 1));
+            // Saddle: two inside corners on a diagonal. The field is one 8-connected
+            // component, so the two are connected: each leaving crossing joins the next
+            // entering one around the cycle (the inside passes through the cell).
             for &l in &leaving[..2] {
-                let e = if centre >= level {
-                    (1..4)
-                        .map(|d| (l + d) % 4)
-                        .find(|k| entering[..2].contains(k))
-                } else {
-                    (1..4)
-                        .map(|d| (l + 4 - d) % 4)
-                        .find(|k| entering[..2].contains(k))
-                }
-                .expect("a saddle has two entering crossings");
+                let e = (1..4)
+                    .map(|d| (l + d) % 4)
+                    .find(|k| entering[..2].contains(k))
+                    .expect("a saddle has two entering crossings");
                 next[edges[l]] = edges[e];
             }
         }
@@ -316,20 +310,20 @@ mod tests {
 
     #[test]
     fn saddle_joins_diagonal_pixels_into_one_curve() {
-        // two pixels touching at a corner are one 8-connected component; with a small σ
-        // the smoothed field stays above ½ at the shared corner, so one curve encloses both
-        let mut m = Mask::filled(8, 8, false);
-        m.set(3, 3, true);
-        m.set(4, 4, true);
-        let c = m
-            .outer_contour(&ContourOptions {
-                sigma: 0.3,
-                level: 0.3,
-            })
-            .unwrap();
+        // Two 3×3 blocks touching at a corner are one 8-connected component; the smoothed
+        // field has a saddle at the shared corner, which the default options must join,
+        // so one curve encloses both.
+        let mut m = Mask::filled(12, 12, false);
+        for y in 2..5 {
+            for x in 2..5 {
+                m.set(x, y, true);
+                m.set(x + 3, y + 3, true);
+            }
+        }
+        let c = m.outer_contour(&ContourOptions::default()).unwrap();
         let xs: Vec<f64> = c.points.iter().map(|p| p[0]).collect();
         let lo = xs.iter().cloned().fold(f64::INFINITY, f64::min);
         let hi = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        assert!(lo < 3.5 && hi > 4.5, "curve spans both pixels: {lo}..{hi}");
+        assert!(lo < 2.5 && hi > 7.5, "curve spans both blocks: {lo}..{hi}");
     }
 }
