@@ -153,7 +153,7 @@ impl BezierSpline {
         let (d0, d1, d2) = (c.p1 - c.p0, c.p2 - c.p1, c.p3 - c.p2);
         let r = 1.0 - s;
         let d = d0 * (r * r) + d1 * (2.0 * s * r) + d2 * (s * s);
-        from_vec(d) * (3.0 * self.segments.len() as f64)
+        crate::from_vec2(d) * (3.0 * self.segments.len() as f64)
     }
 
     /// `S''(t) = n²·B_i''(n·t − i)`, with `B''(s) = 6[(1−s)(p2 − 2p1 + p0) + s(p3 − 2p2 + p1)]`.
@@ -163,7 +163,7 @@ impl BezierSpline {
         let a = (c.p2 - c.p1) - (c.p1 - c.p0);
         let b = (c.p3 - c.p2) - (c.p2 - c.p1);
         let n = self.segments.len() as f64;
-        from_vec(a * (1.0 - s) + b * s) * (6.0 * n * n)
+        crate::from_vec2(a * (1.0 - s) + b * s) * (6.0 * n * n)
     }
 
     /// The point of the spline nearest to `p`: `(t, distance)`. Each segment is searched by
@@ -277,10 +277,6 @@ impl BezierSpline {
                 .collect(),
         }
     }
-}
-
-fn from_vec(v: kurbo::Vec2) -> DVec2 {
-    DVec2::new(v.x, v.y)
 }
 
 #[cfg(test)]

@@ -204,7 +204,9 @@ fn apply(nbrs: &[[u32; 4]], degree: &[f64], x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// Jacobi-preconditioned conjugate gradient for `L u = b`, starting from `u`.
+/// Jacobi-preconditioned conjugate gradient for `L u = b`, starting from `u` (`M = diag L`;
+/// Shewchuk 1994, "An Introduction to the Conjugate Gradient Method Without the Agonizing
+/// Pain", §12, Fig. B3).
 fn pcg(nbrs: &[[u32; 4]], degree: &[f64], b: &[f64], u: &mut [f64], options: &FillOptions) {
     let n = b.len();
     let mut r = vec![0.0; n];

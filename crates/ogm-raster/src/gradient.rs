@@ -80,8 +80,9 @@ impl GradientImage {
     /// Builds value and gradient planes of `image` (grey is replicated to RGB, alpha
     /// dropped, as [`Image::to_rgb`]).
     ///
-    /// Separable passes, rayon over rows: one horizontal pass computes `G_σ * I` and
-    /// `G'_σ * I` per row, one vertical pass the three outputs, written packed.
+    /// Separable passes over bands of rows in parallel (`build_packed`): per row the
+    /// horizontal `G_σ * I` and `G'_σ * I`, then the vertical pass gives the three
+    /// outputs, written packed.
     ///
     /// # Errors
     /// [`RasterError::Size`] for an empty image, [`RasterError::Parameter`] for a
@@ -255,7 +256,6 @@ fn build_packed(rgb: &Image, g: &Kernel, d: &Kernel, smooth_value: bool) -> Vec<
         .enumerate()
         .for_each_init(scratch, |(hg, hd, pad, [bv, bx, by]), (band, out)| {
             let y0 = (band * BAND) as isize;
-            let rows = out.len() / (w * PACK);
             let slot = |yy: isize| yy.rem_euclid(ring as isize) as usize * stride;
             let mut fill = |yy: isize, hg: &mut [f32], hd: &mut [f32]| {
                 let src = rgb.row(yy.clamp(0, h as isize - 1) as usize);
@@ -273,7 +273,7 @@ fn build_packed(rgb: &Image, g: &Kernel, d: &Kernel, smooth_value: bool) -> Vec<
             for yy in y0 - r as isize..y0 + r as isize {
                 fill(yy, hg, hd);
             }
-            for (k, orow) in out.chunks_exact_mut(w * PACK).enumerate().take(rows) {
+            for (k, orow) in out.chunks_exact_mut(w * PACK).enumerate() {
                 let y = y0 + k as isize;
                 fill(y + r as isize, hg, hd);
                 // Vertical: bx = G(y) * hd, by = G'(y) * hg, bv = G(y) * hg.

@@ -257,12 +257,12 @@ mod tests {
             img.sample_bicubic(x, y - h, &mut b);
             let fdy = (a[0] - b[0]) as f64 / (2.0 * h);
             assert!(
-                (f64::from(dx[0]) - fdx).abs() < 2e-3,
+                (f64::from(dx[0]) - fdx).abs() < 5e-4,
                 "{x},{y}: {} vs {fdx}",
                 dx[0]
             );
             assert!(
-                (f64::from(dy[0]) - fdy).abs() < 2e-3,
+                (f64::from(dy[0]) - fdy).abs() < 5e-4,
                 "{x},{y}: {} vs {fdy}",
                 dy[0]
             );
@@ -274,8 +274,8 @@ mod tests {
             img.sample_bilinear(x, y + h, &mut a);
             img.sample_bilinear(x, y - h, &mut b);
             let fdy = (a[0] - b[0]) as f64 / (2.0 * h);
-            assert!((f64::from(dx[0]) - fdx).abs() < 2e-3);
-            assert!((f64::from(dy[0]) - fdy).abs() < 2e-3);
+            assert!((f64::from(dx[0]) - fdx).abs() < 5e-4);
+            assert!((f64::from(dy[0]) - fdy).abs() < 5e-4);
         }
     }
 

@@ -34,13 +34,13 @@ proptest! {
         img.sample_bicubic(x - h, y, &mut b);
         for c in 0..3 {
             let fd = f64::from(a[c] - b[c]) / (2.0 * h);
-            prop_assert!((f64::from(dx[c]) - fd).abs() < 5e-3, "dx[{}] {} vs {}", c, dx[c], fd);
+            prop_assert!((f64::from(dx[c]) - fd).abs() < 5e-4, "dx[{}] {} vs {}", c, dx[c], fd);
         }
         img.sample_bicubic(x, y + h, &mut a);
         img.sample_bicubic(x, y - h, &mut b);
         for c in 0..3 {
             let fd = f64::from(a[c] - b[c]) / (2.0 * h);
-            prop_assert!((f64::from(dy[c]) - fd).abs() < 5e-3, "dy[{}] {} vs {}", c, dy[c], fd);
+            prop_assert!((f64::from(dy[c]) - fd).abs() < 5e-4, "dy[{}] {} vs {}", c, dy[c], fd);
         }
     }
 
