@@ -1,1 +1,2 @@
-//! Shared helpers for the end-to-end tests.
+//! The end-to-end test package has no library code: its tests are the `[[test]]` targets
+//! (`synthetic.rs`).

@@ -113,13 +113,11 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         ogm_io::read_json(&args.mesh)
             .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?
     };
-    if let (Ok(a), Ok(b)) = (args.mesh.canonicalize(), args.output.canonicalize()) {
-        if a == b {
-            return Err(CliError(format!(
-                "refusing to overwrite the input {}",
-                args.mesh.display()
-            )));
-        }
+    if crate::same_file(&args.mesh, &args.output) {
+        return Err(CliError(format!(
+            "refusing to overwrite the input {}",
+            args.mesh.display()
+        )));
     }
     match write(&art, &args.output, format, &opts)? {
         Some(rep) => println!("wrote {}: {}", args.output.display(), describe(&rep)),

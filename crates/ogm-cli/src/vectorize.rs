@@ -13,7 +13,7 @@ use ogm_mesh::geom::glam::DVec2;
 use ogm_mesh::{initial_objects, masks_from_labels, metrics, Artwork, Guides, InitOptions};
 use ogm_raster::{Image, Mask};
 
-use crate::CliError;
+use crate::{same_file, CliError};
 
 /// The bundled sample photo (`fixtures/coffee.png`, CC0; see `fixtures/PROVENANCE.md`).
 const SAMPLE: &[u8] = include_bytes!("../../../fixtures/coffee.png");
@@ -300,14 +300,6 @@ fn stem_of(p: &Path) -> Result<String, CliError> {
                 p.display()
             ))
         })
-}
-
-/// Whether two paths name the same file (by canonical path when both exist).
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => a == b,
-    }
 }
 
 /// Parses `x,y,x,y,x,y,x,y` (four corners, pixels).
