@@ -316,40 +316,9 @@ fn node_transform(node: roxmltree::Node<'_, '_>) -> Result<Affine, String> {
     let mut t = Affine::IDENTITY;
     for n in node.ancestors().filter(|n| n.is_element()) {
         if let Some(s) = n.attribute("transform") {
-            t = parse_transform(s)? * t;
+            let m = crate::svg_syntax::parse_transform(s)?;
+            t = Affine::new(m.to_cols_array()) * t;
         }
-    }
-    Ok(t)
-}
-
-/// SVG `transform` lists: `matrix`, `translate`, `scale`, `rotate` (with optional
-/// centre), `skewX`, `skewY`, applied right to left.
-fn parse_transform(s: &str) -> Result<Affine, String> {
-    let mut t = Affine::IDENTITY;
-    let mut rest = s.trim();
-    while !rest.is_empty() {
-        let open = rest.find('(').ok_or_else(|| format!("\"{s}\""))?;
-        let close = rest.find(')').ok_or_else(|| format!("\"{s}\""))?;
-        let name = rest[..open].trim().trim_start_matches(',').trim();
-        let args: Vec<f64> = rest[open + 1..close]
-            .split(|c: char| c == ',' || c.is_whitespace())
-            .filter(|a| !a.is_empty())
-            .map(|a| a.parse::<f64>().map_err(|_| format!("\"{a}\" in \"{s}\"")))
-            .collect::<Result<_, _>>()?;
-        let m = match (name, args.as_slice()) {
-            ("matrix", [a, b, c, d, e, f]) => Affine::new([*a, *b, *c, *d, *e, *f]),
-            ("translate", [x]) => Affine::translate((*x, 0.0)),
-            ("translate", [x, y]) => Affine::translate((*x, *y)),
-            ("scale", [k]) => Affine::scale(*k),
-            ("scale", [x, y]) => Affine::scale_non_uniform(*x, *y),
-            ("rotate", [a]) => Affine::rotate(a.to_radians()),
-            ("rotate", [a, x, y]) => Affine::rotate_about(a.to_radians(), Point::new(*x, *y)),
-            ("skewX", [a]) => Affine::skew(a.to_radians().tan(), 0.0),
-            ("skewY", [a]) => Affine::skew(0.0, a.to_radians().tan()),
-            _ => return Err(format!("\"{name}\" with {} arguments", args.len())),
-        };
-        t *= m;
-        rest = rest[close + 1..].trim_start();
     }
     Ok(t)
 }
