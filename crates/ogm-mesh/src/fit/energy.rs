@@ -385,12 +385,16 @@ impl<'a> Energy<'a> {
         // v-basis functions, then `z[p][q] += U_p(u_a)·y[q]`; `acc[i][j]` is
         // `z[(α_i, α_j)][(β_i, β_j)]`. 100 instead of 780 products per sample.
         let mut z = [[[0.0f64; 10]; 10]; 10];
+        let param = |k: usize| (k as f64 + 0.5) / n as f64;
+        // The basis at the sample parameters (the same in u and v) and its pair products.
+        let basis: Vec<[f64; 4]> = (0..n).map(|k| hermite::basis(param(k))).collect();
+        let pairs: Vec<[f64; 10]> = basis.iter().map(|&b| basis_pairs(b)).collect();
         for a in 0..n {
-            let u = (a as f64 + 0.5) / n as f64;
+            let u = param(a);
             let mut y = [[0.0f64; 10]; 10];
             for b in 0..n {
-                let v = (b as f64 + 0.5) / n as f64;
-                let w = flat_weights(&PatchWeights::value(u, v));
+                let v = param(b);
+                let w = flat_weights(&PatchWeights::tensor(basis[a], basis[b]));
                 let mut m = DVec2::ZERO;
                 let mut f = [0.0f64; 3];
                 for i in 0..12 {
@@ -429,16 +433,14 @@ impl<'a> Energy<'a> {
                         s.g_col[i][ch] += w[i] * r[ch];
                     }
                 }
-                let vq = basis_pairs(hermite::basis(v));
-                for (yq, &c) in y.iter_mut().zip(&vq) {
+                for (yq, &c) in y.iter_mut().zip(&pairs[b]) {
                     for (ye, v) in yq.iter_mut().zip(&vals) {
                         *ye += c * v;
                     }
                 }
             }
             if with_jacobian {
-                let up = basis_pairs(hermite::basis(u));
-                for (zp, &c) in z.iter_mut().zip(&up) {
+                for (zp, &c) in z.iter_mut().zip(&pairs[a]) {
                     for (zq, yq) in zp.iter_mut().zip(&y) {
                         for (ze, ye) in zq.iter_mut().zip(yq) {
                             *ze += c * ye;
