@@ -121,7 +121,9 @@ impl Multifrontal {
             }
             runs_ptr.push(runs.len());
         }
-        // Subtree costs (≈ flops of each front) and first supernode of each subtree.
+        // Subtree costs and first supernode of each subtree. A front with `c` columns and
+        // `p` rows below them costs `c³/3` (Cholesky of F₁₁) + `c²p` (L₂₁ = F₂₁L₁₁⁻ᵀ) +
+        // `cp²` (F₂₂ − L₂₁L₂₁ᵀ) multiply–adds, to leading order (Liu 1992, §3).
         let mut cost: Vec<f64> = (0..ns)
             .map(|s| {
                 let (c, p) = (nc[s] as f64, np[s] as f64);
