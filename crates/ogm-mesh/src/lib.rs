@@ -17,44 +17,28 @@
 //! - [`fit`]: optimised gradient meshes by coarse-to-fine sparse Levenberg–Marquardt
 //!   (Sec. 4.1; `docs/fit.md`), [`MeshObject`] being a mesh with its boundary splines.
 
-mod artwork;
-mod boundary;
-mod build;
-mod coverage;
 mod error;
 pub mod fit;
 mod guides;
-mod init;
-mod insert;
-mod mesh;
+pub mod init;
 pub mod metrics;
-mod monotone;
-mod object;
-mod objects;
-mod overlay;
-mod point;
+mod model;
 mod render;
 pub mod samples;
 pub mod svg_syntax;
 
-pub use crate::artwork::Artwork;
-pub use crate::boundary::{
+pub use crate::error::MeshError;
+pub use crate::guides::{Click, Guides, LineKind, MAX_GUIDES_BYTES};
+pub use crate::init::boundary::{
     fit_boundary, fit_side, principal_axes, signed_area, smooth_closed, split_sides,
     trace_boundary, Axes, BoundaryFit, BoundaryOptions, SideFit,
 };
-pub use crate::error::MeshError;
-pub use crate::guides::{Click, Guides, LineKind, MAX_GUIDES_BYTES};
 pub use crate::init::{
-    initial_mesh, initial_object, initial_object_with, polygon_mask, InitOptions, InitWarning,
-    Initial, CORNER_ZONE,
+    initial_mesh, initial_object, initial_object_with, initial_objects, masks_from_labels,
+    polygon_mask, InitOptions, InitWarning, Initial, CORNER_ZONE,
 };
-pub use crate::mesh::GradientMesh;
-pub use crate::monotone::monotone_slopes;
-pub use crate::object::MeshObject;
-pub use crate::objects::{initial_objects, masks_from_labels};
-pub use crate::overlay::{overlay, OverlayOptions};
-pub use crate::point::ControlPoint;
-pub use crate::render::{render, RenderOptions, MAX_RENDER_SIDE};
+pub use crate::model::{monotone_slopes, Artwork, ControlPoint, GradientMesh, MeshObject};
+pub use crate::render::{overlay, render, OverlayOptions, RenderOptions, MAX_RENDER_SIDE};
 
 pub use ogm_geom as geom;
 pub use ogm_raster as raster;

@@ -4,7 +4,7 @@
 use glam::{DVec2, DVec3};
 use ogm_geom::Surface;
 
-use crate::monotone::monotone_slopes;
+use super::monotone::monotone_slopes;
 use crate::{ControlPoint, GradientMesh, MeshError};
 
 impl GradientMesh {

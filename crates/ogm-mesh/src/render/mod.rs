@@ -26,12 +26,17 @@
 //! rows processed in parallel (rayon); each band's pixels depend only on the input, so the
 //! output is the same bytes for any thread count.
 
+mod coverage;
+mod overlay;
+
+pub use self::overlay::{overlay, OverlayOptions};
+
 use glam::{DVec2, DVec3};
 use ogm_geom::PowerPatch;
 use ogm_raster::Image;
 use rayon::prelude::*;
 
-use crate::coverage::Coverage;
+use self::coverage::Coverage;
 use crate::{GradientMesh, MeshError};
 
 /// Rows per parallel work unit.

@@ -8,8 +8,9 @@
 use glam::DVec2;
 use ogm_raster::{quantize_u8, Connectivity, Image, Mask};
 
+use super::options::{InitOptions, InitWarning, Initial};
+use super::single::initial_object_with;
 use crate::guides::Guides;
-use crate::init::{initial_object_with, InitOptions, InitWarning, Initial};
 use crate::MeshError;
 
 /// One mask per non-zero label of a label image, in increasing label order. A pixel's label

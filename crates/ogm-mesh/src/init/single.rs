@@ -5,145 +5,15 @@
 //! Without a mask (and without a guide boundary) the Coons patch is the whole frame.
 //! The rules (corners, limits, warnings) are in `docs/init.md`.
 
-use std::fmt;
-
 use glam::{DVec2, DVec3};
 use ogm_geom::{CoonsPatch, InvertOptions, Inverter};
-use ogm_raster::{foreground_colors, inpaint, Connectivity, FillOptions, ForegroundOptions};
+use ogm_raster::{foreground_colors, inpaint, Connectivity, FillOptions};
 use ogm_raster::{Image, Mask};
 
-use crate::boundary::{fit_boundary, trace_boundary, BoundaryFit, BoundaryOptions};
+use super::boundary::{fit_boundary, trace_boundary};
+use super::options::{InitOptions, InitWarning, Initial};
 use crate::guides::{Guides, LineKind};
 use crate::{GradientMesh, MeshError, MeshObject};
-
-/// Options of [`initial_object_with`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct InitOptions {
-    /// Evenly spaced patches along `u` (clicks add lines). Default 10.
-    pub cols: usize,
-    /// Evenly spaced patches along `v`. Default 10.
-    pub rows: usize,
-    /// Tracing, smoothing, splitting and fitting of the boundary.
-    pub boundary: BoundaryOptions,
-    /// Fill a mask's holes (and inpaint the image there) with a warning; `false` refuses
-    /// a mask with holes. Default true.
-    pub fill_holes: bool,
-    /// Smallest object, in pixels. Default 16.
-    pub min_area: usize,
-    /// Smallest mean patch side along the boundary, in pixels: a side of length `L` carries
-    /// at most `L / min_patch_size` patches. Default 2.0.
-    pub min_patch_size: f64,
-    /// Smallest inscribed radius of the object (largest distance of an object pixel centre
-    /// to a background pixel centre), in pixels. Default 1.5: one- and two-pixel-wide
-    /// objects are refused.
-    pub min_thickness: f32,
-    /// Foreground colour estimation near the boundary.
-    pub foreground: ForegroundOptions,
-}
-
-impl Default for InitOptions {
-    fn default() -> Self {
-        Self {
-            cols: 10,
-            rows: 10,
-            boundary: BoundaryOptions::default(),
-            fill_holes: true,
-            min_area: 16,
-            min_patch_size: 2.0,
-            min_thickness: 1.5,
-            foreground: ForegroundOptions::default(),
-        }
-    }
-}
-
-/// Something the initialisation did that the user should know about.
-#[derive(Clone, Debug, PartialEq)]
-pub enum InitWarning {
-    /// The mask had holes; they were filled and the image inpainted there.
-    HolesFilled {
-        /// Number of holes.
-        holes: usize,
-        /// Pixels filled.
-        pixels: usize,
-    },
-    /// The object touches the image border; its boundary follows the image edge there.
-    TouchesBorder,
-    /// Components smaller than the minimum area were dropped.
-    SmallPartsDropped {
-        /// Number of components dropped.
-        parts: usize,
-        /// Their pixels.
-        pixels: usize,
-    },
-    /// A side could not be fitted within the tolerance with the allowed segments.
-    Tolerance {
-        /// `"top"`, `"right"`, `"bottom"` or `"left"`.
-        side: &'static str,
-        /// The error reached, pixels.
-        max_error: f64,
-    },
-    /// The Coons patch folds (its Jacobian changes sign) away from its corners (see
-    /// [`CORNER_ZONE`]): the object is far from convex, consider other corners or
-    /// sub-objects.
-    Folded {
-        /// The folded fraction of the parameter square (corner zones excluded).
-        fraction: f64,
-    },
-    /// A click could not be placed (outside the patch, or too close to an existing line).
-    ClickIgnored {
-        /// The click.
-        at: DVec2,
-        /// Why.
-        reason: String,
-    },
-}
-
-impl fmt::Display for InitWarning {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::HolesFilled { holes, pixels } => write!(
-                f,
-                "the mask has {holes} hole(s) ({pixels} px): filled, image inpainted there"
-            ),
-            Self::TouchesBorder => write!(
-                f,
-                "the object touches the image border: its boundary follows the image edge"
-            ),
-            Self::SmallPartsDropped { parts, pixels } => {
-                write!(
-                    f,
-                    "dropped {parts} part(s) below the minimum area ({pixels} px)"
-                )
-            }
-            Self::Tolerance { side, max_error } => write!(
-                f,
-                "{side} side fitted to {max_error:.2} px only (tolerance not met)"
-            ),
-            Self::Folded { fraction } => write!(
-                f,
-                "the Coons patch folds over {:.1} % of its parameters; give corners or split \
-                 the object",
-                fraction * 100.0
-            ),
-            Self::ClickIgnored { at, reason } => {
-                write!(f, "click at ({:.1}, {:.1}) ignored: {reason}", at.x, at.y)
-            }
-        }
-    }
-}
-
-/// An initialised object: the mesh with its boundary, the boundary fit, and warnings.
-#[derive(Clone, Debug)]
-pub struct Initial {
-    /// The mesh and its boundary.
-    pub object: MeshObject,
-    /// The boundary fit (`None` for the whole-frame rectangle).
-    pub fit: Option<BoundaryFit>,
-    /// The object's mask (holes filled) the colours were estimated on.
-    pub mask: Option<Mask>,
-    /// What the user should know.
-    pub warnings: Vec<InitWarning>,
-}
 
 /// An evenly divided `cols × rows` mesh over the object (`object` mask, or the whole frame),
 /// see [`initial_object`].

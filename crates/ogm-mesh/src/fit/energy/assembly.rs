@@ -1,0 +1,310 @@
+//! Assembly of the Gauss–Newton system `JᵀJ`, `Jᵀr` over the unknowns: each patch's
+//! data-term block chained to its local unknowns, the smoothness forms of patch pairs, and
+//! the majorisation of couplings that fall outside the 3×3 point pattern.
+
+use ogm_solve::BlockSymMatrix;
+use rayon::prelude::*;
+
+use super::{Energy, LocalSystem, Rows};
+use crate::fit::layout::CornerData;
+
+impl Energy<'_> {
+    /// A patch's local unknowns (the blocks of its four corner points `ids`, concatenated)
+    /// and, for each of its 60 corner scalars (`q`, flattened corner by corner), the
+    /// scalar's linear terms in those local unknowns.
+    fn local_terms(
+        &self,
+        q: &[CornerData; 4],
+        ids: &[usize; 4],
+    ) -> (Vec<usize>, Vec<Vec<(usize, f64)>>) {
+        let mut starts = [0; 4];
+        let mut vars = Vec::with_capacity(4 * 17);
+        for (k, &id) in ids.iter().enumerate() {
+            starts[k] = vars.len();
+            let o = self.layout.offset(id);
+            vars.extend(o..o + self.layout.block_size(id));
+        }
+        let local = |var: usize| {
+            (0..4)
+                .find_map(|k| {
+                    let o = self.layout.offset(ids[k]);
+                    (o..o + self.layout.block_size(ids[k]))
+                        .contains(&var)
+                        .then(|| starts[k] + var - o)
+                })
+                .expect("a patch's data depend on its corners")
+        };
+        let terms = q
+            .iter()
+            .flat_map(|c| c.iter())
+            .map(|l| l.terms().map(|(v, c)| (local(v), c)).collect())
+            .collect();
+        (vars, terms)
+    }
+
+    /// Adds `k·E_a H E_bᵀ` (and its transpose, unless `same`) into `JᵀJ` (upper block
+    /// storage, column-major blocks): `h` is `n_a × n_b` (row-major) over the local
+    /// unknowns of patches with corner points `ids_a` and `ids_b` ([`Self::local_terms`]).
+    /// With `same` (`a = b`), `h` is symmetric and added once.
+    ///
+    /// A block of two points outside the pattern (two apart, coupled by a smoothness
+    /// stencil across a patch border) is kept aside ([`Assembly`]).
+    fn add_block(
+        &self,
+        asm: &mut Assembly<'_>,
+        a: Rows<'_>,
+        b: Rows<'_>,
+        h: &[f64],
+        same: bool,
+        k: f64,
+    ) {
+        let size = |id: usize| self.layout.block_size(id);
+        let (sel_a, sel_b) = (self.corner_rows(a), self.corner_rows(b));
+        let nb = sel_b.iter().map(Vec::len).sum::<usize>();
+        for (ka, ea) in sel_a.iter().enumerate() {
+            for (kb, eb) in sel_b.iter().enumerate() {
+                let (pa, pb) = (a.0[ka], b.0[kb]);
+                let (ra, rb) = (size(pa), size(pb));
+                // Each entry `(r, c)` of the block with its value in `h`.
+                let entries = ea.iter().flat_map(|&(ia, r)| {
+                    eb.iter().map(move |&(ib, c)| (r, c, k * h[ia * nb + ib]))
+                });
+                if pa == pb {
+                    // The same point: its diagonal block (stored whole), where for two
+                    // different patches H and Hᵀ meet.
+                    let block = asm.jtj.block_mut(pa, pa).expect("diagonal blocks exist");
+                    for (r, c, v) in entries {
+                        block[c * ra + r] += v;
+                        if !same {
+                            block[r * ra + c] += v;
+                        }
+                    }
+                } else if same && pa > pb {
+                    // The mirror of an upper block of a symmetric `h`.
+                } else {
+                    let (lo, hi) = (pa.min(pb), pa.max(pb));
+                    let block = match asm.jtj.block_mut(lo, hi) {
+                        Some(block) => block,
+                        None => asm
+                            .far
+                            .entry((lo, hi))
+                            .or_insert_with(|| vec![0.0; size(lo) * size(hi)]),
+                    };
+                    for (r, c, v) in entries {
+                        block[if pa < pb { c * ra + r } else { r * rb + c }] += v;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The rows of `h` that belong to each corner point: `(row of h, row in the point's
+    /// block)`, from the local unknowns listed (all of them if `None`).
+    fn corner_rows(&self, (ids, rows): Rows<'_>) -> [Vec<(usize, usize)>; 4] {
+        let mut out: [Vec<(usize, usize)>; 4] = Default::default();
+        let mut start = 0;
+        let mut at = 0;
+        for (k, &id) in ids.iter().enumerate() {
+            let n = self.layout.block_size(id);
+            match rows {
+                None => out[k].extend((0..n).map(|r| (start + r, r))),
+                Some(rows) => {
+                    while at < rows.len() && rows[at] < start + n {
+                        out[k].push((at, rows[at] - start));
+                        at += 1;
+                    }
+                }
+            }
+            start += n;
+        }
+        out
+    }
+
+    pub(super) fn assemble(
+        &self,
+        x: &[f64],
+        jtj: &mut BlockSymMatrix,
+        jtr: &mut [f64],
+    ) -> Option<f64> {
+        if !self.layout.border_ordered(x) || x.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let dw = self.data_weight;
+        let corners = self.all_corners(x);
+        // Per patch, in parallel: the local system over the patch's unknowns.
+        let locals: Option<Vec<LocalSystem>> = corners
+            .par_iter()
+            .enumerate()
+            .map(|(p, (q, ids))| {
+                let sums = self.patch_sums(q, p, true)?;
+                let (hq, gq) = Self::q_system(&sums);
+                let (vars, terms) = self.local_terms(q, ids);
+                let nl = vars.len();
+                // M = Lᵀ Hq (nl × 60), then H = M L.
+                let mut m = vec![0.0; nl * 60];
+                for i in 0..60 {
+                    for &(a, ca) in &terms[i] {
+                        for j in 0..60 {
+                            m[a * 60 + j] += ca * hq[i * 60 + j];
+                        }
+                    }
+                }
+                let mut h = vec![0.0; nl * nl];
+                for j in 0..60 {
+                    for &(b, cb) in &terms[j] {
+                        for a in 0..nl {
+                            h[a * nl + b] += m[a * 60 + j] * cb;
+                        }
+                    }
+                }
+                let mut g = vec![0.0; nl];
+                for i in 0..60 {
+                    for &(a, ca) in &terms[i] {
+                        g[a] += ca * gq[i];
+                    }
+                }
+                let geo_q = |i: usize, d: usize| 15 * (i / 3) + 2 * (i % 3) + d;
+                let mut geo_rows: Vec<usize> = (0..24)
+                    .flat_map(|n| terms[geo_q(n / 2, n % 2)].iter().map(|t| t.0))
+                    .collect();
+                geo_rows.sort_unstable();
+                geo_rows.dedup();
+                let geo_terms = (0..24)
+                    .map(|n| {
+                        terms[geo_q(n / 2, n % 2)]
+                            .iter()
+                            .map(|&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c))
+                            .collect()
+                    })
+                    .collect();
+                Some(LocalSystem {
+                    vars,
+                    geo_rows,
+                    geo_terms,
+                    h,
+                    g,
+                    cost: sums.cost + sums.line_cost,
+                })
+            })
+            .collect();
+        let locals = locals?;
+        let mut asm = Assembly {
+            jtj,
+            far: Default::default(),
+        };
+        let mut cost = 0.0;
+        for (l, (_, ids)) in locals.iter().zip(&corners) {
+            cost += l.cost;
+            for (&v, &g) in l.vars.iter().zip(&l.g) {
+                jtr[v] += dw * g;
+            }
+            self.add_block(&mut asm, (ids, None), (ids, None), &l.h, true, dw);
+        }
+        let mut f = 0.5 * dw * cost;
+        // Smoothness: per pair of patches `(a, b)`, `L_aᵀ S_ab L_b` (and the gradient
+        // `L_aᵀ S_ab q_b`, `L_bᵀ S_abᵀ q_a`) in the patches' local unknowns, in parallel by
+        // chunks, added in pair order.
+        let sw = self.smooth_weight;
+        if sw > 0.0 {
+            f += self.smooth_cost(&corners);
+            for chunk in self.smooth_pairs.chunks(256) {
+                let systems: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = chunk
+                    .par_iter()
+                    .map(|(pa, pb, s)| {
+                        let (la, lb) = (&locals[*pa], &locals[*pb]);
+                        let (qa, qb) = (&corners[*pa].0, &corners[*pb].0);
+                        let value = |q: &[CornerData; 4], i: usize, d: usize| {
+                            q[i / 3][2 * (i % 3) + d].value
+                        };
+                        let (na, nb) = (la.geo_rows.len(), lb.geo_rows.len());
+                        let mut m = vec![0.0; na * nb];
+                        let mut ga = vec![0.0; na];
+                        let mut gb = vec![0.0; nb];
+                        let mut t = vec![0.0; 12 * nb];
+                        for d in 0..2 {
+                            // T = S L_b (12 × nb), then M += L_aᵀ T.
+                            t.fill(0.0);
+                            for j in 0..12 {
+                                for &(b, cb) in &lb.geo_terms[2 * j + d] {
+                                    for i in 0..12 {
+                                        t[i * nb + b] += s[i][j] * cb;
+                                    }
+                                }
+                            }
+                            for i in 0..12 {
+                                let sq: f64 = (0..12).map(|j| s[i][j] * value(qb, j, d)).sum();
+                                for &(a, ca) in &la.geo_terms[2 * i + d] {
+                                    ga[a] += ca * sq;
+                                    for b in 0..nb {
+                                        m[a * nb + b] += ca * t[i * nb + b];
+                                    }
+                                }
+                                if pa != pb {
+                                    let sq: f64 = (0..12).map(|j| s[j][i] * value(qa, j, d)).sum();
+                                    for &(b, cb) in &lb.geo_terms[2 * i + d] {
+                                        gb[b] += cb * sq;
+                                    }
+                                }
+                            }
+                        }
+                        (m, ga, gb)
+                    })
+                    .collect();
+                for ((pa, pb, _), (m, ga, gb)) in chunk.iter().zip(systems) {
+                    let (la, lb) = (&locals[*pa], &locals[*pb]);
+                    for (&row, g) in la.geo_rows.iter().zip(ga) {
+                        jtr[la.vars[row]] += sw * g;
+                    }
+                    if pa != pb {
+                        for (&row, g) in lb.geo_rows.iter().zip(gb) {
+                            jtr[lb.vars[row]] += sw * g;
+                        }
+                    }
+                    let a = (&corners[*pa].1, Some(la.geo_rows.as_slice()));
+                    let b = (&corners[*pb].1, Some(lb.geo_rows.as_slice()));
+                    self.add_block(&mut asm, a, b, &m, pa == pb, sw);
+                }
+            }
+        }
+        asm.finish();
+        Some(f)
+    }
+}
+
+/// `JᵀJ` under assembly: blocks inside the pattern go straight into the matrix; blocks
+/// outside it (points two apart, coupled by smoothness across a patch border) are summed
+/// aside, by `(lower, higher)` point, column-major, and majorised at the end.
+struct Assembly<'m> {
+    jtj: &'m mut BlockSymMatrix,
+    far: std::collections::BTreeMap<(usize, usize), Vec<f64>>,
+}
+
+impl Assembly<'_> {
+    /// Moves the blocks outside the pattern onto the diagonal: each entry `a` of a far
+    /// block (with its mirror) becomes `|a|` on both its diagonal entries, since
+    /// `[[|a|, 0], [0, |a|]] − [[0, a], [a, 0]] ⪰ 0`. The model `JᵀJ` then bounds the
+    /// exact Gauss–Newton matrix from above (steps come out a little shorter) and keeps
+    /// the pattern of 3×3 point neighbourhoods, while the cost and the gradient stay exact.
+    fn finish(self) {
+        let jtj = self.jtj;
+        for ((lo, hi), block) in self.far {
+            let (nl, nh) = (jtj.pattern().block_size(lo), jtj.pattern().block_size(hi));
+            let mut dl = vec![0.0; nl];
+            let mut dh = vec![0.0; nh];
+            for c in 0..nh {
+                for r in 0..nl {
+                    let v = block[c * nl + r].abs();
+                    dl[r] += v;
+                    dh[c] += v;
+                }
+            }
+            for (p, d) in [(lo, dl), (hi, dh)] {
+                let n = d.len();
+                let diag = jtj.block_mut(p, p).expect("diagonal blocks exist");
+                for (r, v) in d.into_iter().enumerate() {
+                    diag[r * n + r] += v;
+                }
+            }
+        }
+    }
+}

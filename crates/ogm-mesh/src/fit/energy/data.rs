@@ -1,0 +1,248 @@
+//! The data term `E` (paper Eq. 4) of one patch: the per-sample residuals
+//! `r = I(m(u,v)) − f(u,v)` accumulated separably into the sums of Hermite weight
+//! products that its Gauss–Newton block needs (module docs of `energy`), and the block
+//! itself in corner-data (`q`) space.
+
+use glam::DVec2;
+use ogm_geom::{hermite, PatchWeights};
+use rayon::prelude::*;
+
+use super::{flat_weights, Energy};
+use crate::fit::layout::CornerData;
+
+/// Per-patch accumulation of the data term in `q` space.
+pub(super) struct PatchSums {
+    /// Per weight pair `(i, j)`, `j ≥ i`: `Σ w_i w_j·[1, T₀₀, T₀₁, T₁₁, G]` with `T` the
+    /// structure tensor and `G = [∂I_c/∂x, ∂I_c/∂y]_c` (packed so that one loop updates all).
+    pub(super) acc: [[[f64; 10]; 12]; 12],
+    pub(super) g_geo: [[f64; 2]; 12],
+    pub(super) g_col: [[f64; 3]; 12],
+    /// The `E''` term in corner geometry (12 weights × 2 coordinates), weighted.
+    pub(super) line_h: Vec<f64>,
+    pub(super) line_g: [f64; 24],
+    /// `Σ|r|²` of the data term, and the weighted `Σ r²` of the `E''` term.
+    pub(super) cost: f64,
+    pub(super) line_cost: f64,
+}
+
+impl Energy<'_> {
+    /// Data-term sums of patch `p`, or `None` if the patch folds at a sample.
+    pub(super) fn patch_sums(
+        &self,
+        q: &[CornerData; 4],
+        p: usize,
+        with_jacobian: bool,
+    ) -> Option<PatchSums> {
+        let n = self.samples[p];
+        let mut s = PatchSums {
+            acc: [[[0.0; 10]; 12]; 12],
+            g_geo: [[0.0; 2]; 12],
+            g_col: [[0.0; 3]; 12],
+            line_h: if with_jacobian && !self.lines.is_empty() {
+                vec![0.0; 24 * 24]
+            } else {
+                Vec::new()
+            },
+            line_g: [0.0; 24],
+            cost: 0.0,
+            line_cost: 0.0,
+        };
+        // Corner data values, grouped per weight index 3k + g.
+        let mut geo = [DVec2::ZERO; 12];
+        let mut col = [[0.0f64; 3]; 12];
+        for k in 0..4 {
+            for g in 0..3 {
+                geo[3 * k + g] = DVec2::new(q[k][2 * g].value, q[k][2 * g + 1].value);
+                for ch in 0..3 {
+                    col[3 * k + g][ch] = q[k][6 + 3 * g + ch].value;
+                }
+            }
+        }
+        if self.folds(&geo, p) {
+            return None;
+        }
+        // The products w_i·w_j are accumulated separably: the samples form a tensor grid and
+        // every weight is a product U_α(u)·V_β(v) of Hermite basis functions (Eq. 2), so per
+        // row of samples `y[q] = Σ_b V_q(v_b)·vals_b` over the 10 products `q` of two
+        // v-basis functions, then `z[p][q] += U_p(u_a)·y[q]`; `acc[i][j]` is
+        // `z[(α_i, α_j)][(β_i, β_j)]`. 100 instead of 780 products per sample.
+        let mut z = [[[0.0f64; 10]; 10]; 10];
+        let param = |k: usize| (k as f64 + 0.5) / n as f64;
+        // The basis at the sample parameters (the same in u and v) and its pair products.
+        let basis: Vec<[f64; 4]> = (0..n).map(|k| hermite::basis(param(k))).collect();
+        let pairs: Vec<[f64; 10]> = basis.iter().map(|&b| basis_pairs(b)).collect();
+        for a in 0..n {
+            let u = param(a);
+            let mut y = [[0.0f64; 10]; 10];
+            for b in 0..n {
+                let v = param(b);
+                let w = flat_weights(&PatchWeights::tensor(basis[a], basis[b]));
+                let mut m = DVec2::ZERO;
+                let mut f = [0.0f64; 3];
+                for i in 0..12 {
+                    m += geo[i] * w[i];
+                    for ch in 0..3 {
+                        f[ch] += col[i][ch] * w[i];
+                    }
+                }
+                if !self.lines.is_empty() {
+                    self.line_terms(&mut s, &geo, &w, u, v, m, with_jacobian);
+                }
+                let (val, gx, gy) = self.image.sample(m);
+                let r = [val.x - f[0], val.y - f[1], val.z - f[2]];
+                s.cost += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+                if !with_jacobian {
+                    continue;
+                }
+                let gxa = gx.to_array();
+                let gya = gy.to_array();
+                let t = [
+                    gxa.iter().map(|g| g * g).sum::<f64>(),
+                    gxa.iter().zip(&gya).map(|(a, b)| a * b).sum::<f64>(),
+                    gya.iter().map(|g| g * g).sum::<f64>(),
+                ];
+                let gr = [
+                    gxa[0] * r[0] + gxa[1] * r[1] + gxa[2] * r[2],
+                    gya[0] * r[0] + gya[1] * r[1] + gya[2] * r[2],
+                ];
+                let vals = [
+                    1.0, t[0], t[1], t[2], gxa[0], gya[0], gxa[1], gya[1], gxa[2], gya[2],
+                ];
+                for i in 0..12 {
+                    s.g_geo[i][0] += w[i] * gr[0];
+                    s.g_geo[i][1] += w[i] * gr[1];
+                    for ch in 0..3 {
+                        s.g_col[i][ch] += w[i] * r[ch];
+                    }
+                }
+                for (yq, &c) in y.iter_mut().zip(&pairs[b]) {
+                    for (ye, v) in yq.iter_mut().zip(&vals) {
+                        *ye += c * v;
+                    }
+                }
+            }
+            if with_jacobian {
+                for (zp, &c) in z.iter_mut().zip(&pairs[a]) {
+                    for (zq, yq) in zp.iter_mut().zip(&y) {
+                        for (ze, ye) in zq.iter_mut().zip(yq) {
+                            *ze += c * ye;
+                        }
+                    }
+                }
+            }
+        }
+        if with_jacobian {
+            for i in 0..12 {
+                for j in i..12 {
+                    let (ui, vi) = TENSOR_INDEX[i];
+                    let (uj, vj) = TENSOR_INDEX[j];
+                    s.acc[i][j] = z[PAIR[ui][uj]][PAIR[vi][vj]];
+                }
+            }
+        }
+        Some(s)
+    }
+
+    /// The Gauss–Newton matrix and gradient of one patch in `q` space (60 corner scalars:
+    /// 15 per corner, `[P DU DV C CU CV]`), from its sums.
+    pub(super) fn q_system(s: &PatchSums) -> (Vec<f64>, [f64; 60]) {
+        let mut h = vec![0.0; 60 * 60];
+        let mut g = [0.0; 60];
+        let geo = |i: usize, d: usize| 15 * (i / 3) + 2 * (i % 3) + d;
+        let col = |i: usize, c: usize| 15 * (i / 3) + 6 + 3 * (i % 3) + c;
+        for i in 0..12 {
+            for d in 0..2 {
+                g[geo(i, d)] = s.g_geo[i][d];
+            }
+            for c in 0..3 {
+                g[col(i, c)] = -s.g_col[i][c];
+            }
+            for j in 0..12 {
+                let (lo, hi) = if i <= j { (i, j) } else { (j, i) };
+                let acc = &s.acc[lo][hi];
+                let st = [acc[1], acc[2], acc[3]];
+                let tm = [[st[0], st[1]], [st[1], st[2]]];
+                for d in 0..2 {
+                    for e in 0..2 {
+                        h[geo(i, d) * 60 + geo(j, e)] = tm[d][e];
+                    }
+                    for c in 0..3 {
+                        // ∂r_c/∂geo(i,d) · ∂r_c/∂col(j,c) = w_i G[c][d] · (−w_j).
+                        let v = -acc[4 + 2 * c + d];
+                        h[geo(i, d) * 60 + col(j, c)] = v;
+                        h[col(j, c) * 60 + geo(i, d)] = v;
+                    }
+                }
+                for c in 0..3 {
+                    h[col(i, c) * 60 + col(j, c)] = acc[0];
+                }
+            }
+        }
+        if !s.line_h.is_empty() {
+            for a in 0..24 {
+                let qa = geo(a / 2, a % 2);
+                g[qa] += s.line_g[a];
+                for b in 0..24 {
+                    h[qa * 60 + geo(b / 2, b % 2)] += s.line_h[a * 24 + b];
+                }
+            }
+        }
+        (h, g)
+    }
+
+    /// `Σ` data cost over patches (in patch order: deterministic), or `None` on a fold.
+    pub(super) fn data_cost(&self, corners: &[([CornerData; 4], [usize; 4])]) -> Option<f64> {
+        let costs: Option<Vec<f64>> = corners
+            .par_iter()
+            .enumerate()
+            .map(|(p, (q, _))| self.patch_sums(q, p, false).map(|s| s.cost + s.line_cost))
+            .collect();
+        costs.map(|c| 0.5 * self.data_weight * c.iter().sum::<f64>())
+    }
+}
+
+/// The `u`- and `v`-basis indices `(α, β)` of weight `3k + g` ([`flat_weights`]; basis
+/// `[h00, h01, h10, h11]`, corner `k = a + 2b`): `P` is `h0a(u)·h0b(v)`, `DU` is
+/// `h1a(u)·h0b(v)`, `DV` is `h0a(u)·h1b(v)` ([`PatchWeights::tensor`]).
+const TENSOR_INDEX: [(usize, usize); 12] = {
+    let mut t = [(0, 0); 12];
+    let mut k = 0;
+    while k < 4 {
+        let (a, b) = (k & 1, k >> 1);
+        t[3 * k] = (a, b);
+        t[3 * k + 1] = (2 + a, b);
+        t[3 * k + 2] = (a, 2 + b);
+        k += 1;
+    }
+    t
+};
+
+/// Index of the product of basis functions `x` and `y` in [`basis_pairs`].
+const PAIR: [[usize; 4]; 4] = {
+    let mut p = [[0; 4]; 4];
+    let mut n = 0;
+    let mut x = 0;
+    while x < 4 {
+        let mut y = x;
+        while y < 4 {
+            p[x][y] = n;
+            p[y][x] = n;
+            n += 1;
+            y += 1;
+        }
+        x += 1;
+    }
+    p
+};
+
+/// The 10 products `b_x·b_y`, `x ≤ y`, of four basis values, in [`PAIR`] order.
+#[inline]
+fn basis_pairs(b: [f64; 4]) -> [f64; 10] {
+    let mut out = [0.0; 10];
+    for x in 0..4 {
+        for y in x..4 {
+            out[PAIR[x][y]] = b[x] * b[y];
+        }
+    }
+    out
+}

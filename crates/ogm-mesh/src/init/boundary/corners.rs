@@ -1,0 +1,231 @@
+//! Four corners on a closed boundary: principal axes of the enclosed area, the automatic
+//! corner rule along them (or the user's corners), and the split into four sides.
+
+use glam::DVec2;
+
+use super::Axes;
+use crate::MeshError;
+
+/// Centroid and principal axes of the area enclosed by a closed polygon, from its exact
+/// area moments by Green's theorem (with `cᵢ = pᵢ × pᵢ₊₁`: `A = ½Σcᵢ`,
+/// `∫x dA = Σ(xᵢ+xᵢ₊₁)cᵢ/6`, `∫x² dA = Σ(xᵢ²+xᵢxᵢ₊₁+xᵢ₊₁²)cᵢ/12`,
+/// `∫xy dA = Σ(2xᵢyᵢ + xᵢyᵢ₊₁ + xᵢ₊₁yᵢ + 2xᵢ₊₁yᵢ₊₁)cᵢ/24`); the axes are the eigenvectors
+/// of the central second-moment matrix. Below `isotropy` (see [`BoundaryOptions`]) the
+/// image axes are used.
+pub fn principal_axes(polygon: &[DVec2], isotropy: f64) -> Result<Axes, MeshError> {
+    let n = polygon.len();
+    let (mut a, mut mx, mut my, mut mxx, mut myy, mut mxy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for i in 0..n {
+        let (p, q) = (polygon[i], polygon[(i + 1) % n]);
+        let c = p.perp_dot(q);
+        a += c;
+        mx += (p.x + q.x) * c;
+        my += (p.y + q.y) * c;
+        mxx += (p.x * p.x + p.x * q.x + q.x * q.x) * c;
+        myy += (p.y * p.y + p.y * q.y + q.y * q.y) * c;
+        mxy += (2.0 * p.x * p.y + p.x * q.y + q.x * p.y + 2.0 * q.x * q.y) * c;
+    }
+    let area = 0.5 * a;
+    if area.is_nan() || area <= 0.0 {
+        return Err(MeshError::Object(format!(
+            "the boundary encloses no area (signed area {area})"
+        )));
+    }
+    let centre = DVec2::new(mx / (6.0 * area), my / (6.0 * area));
+    let cxx = mxx / (12.0 * area) - centre.x * centre.x;
+    let cyy = myy / (12.0 * area) - centre.y * centre.y;
+    let cxy = mxy / (24.0 * area) - centre.x * centre.y;
+    // Eigen-decomposition of [[cxx, cxy], [cxy, cyy]].
+    let mean = 0.5 * (cxx + cyy);
+    let diff = 0.5 * (cxx - cyy);
+    let rad = diff.hypot(cxy);
+    let anisotropy = if mean > 0.0 { rad / mean } else { 0.0 };
+    let u = if anisotropy <= isotropy {
+        DVec2::X
+    } else {
+        // Major axis angle θ = ½·atan2(2cxy, cxx − cyy); take the axis closer to x.
+        let th = 0.5 * cxy.atan2(diff);
+        let major = DVec2::new(th.cos(), th.sin());
+        let minor = major.perp();
+        let axis = if major.x.abs() >= minor.x.abs() {
+            major
+        } else {
+            minor
+        };
+        if axis.x < 0.0 {
+            -axis
+        } else {
+            axis
+        }
+    };
+    let v = u.perp();
+    // Variances along u and v.
+    let var = |d: DVec2| cxx * d.x * d.x + 2.0 * cxy * d.x * d.y + cyy * d.y * d.y;
+    Ok(Axes {
+        centre,
+        u,
+        v,
+        su: var(u).max(1e-12).sqrt(),
+        sv: var(v).max(1e-12).sqrt(),
+        anisotropy,
+    })
+}
+
+/// A position on a closed polygon: edge `i` (from vertex `i` to `i + 1`) at fraction `t`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Position {
+    edge: usize,
+    t: f64,
+}
+
+impl Position {
+    fn key(self) -> f64 {
+        self.edge as f64 + self.t
+    }
+    fn point(self, poly: &[DVec2]) -> DVec2 {
+        poly[self.edge].lerp(poly[(self.edge + 1) % poly.len()], self.t)
+    }
+}
+
+/// The automatic corners (rule of `docs/init.md`): in the whitened frame
+/// `w(p) = ((p − c)·u / σᵤ, (p − c)·v / σᵥ)` the corners are where the boundary crosses the
+/// four diagonal rays from the centroid, `w ∥ (∓1, ∓1)` (TL, TR, BR, BL), the farthest
+/// crossing on each ray; a ray the boundary does not cross takes the boundary point
+/// extreme along it. An axis-aligned ellipse gets its corners at parametric angle 45°
+/// (`(±a, ±b)/√2`), a rectangle at its corners, a disk on the image diagonals.
+fn auto_corners(poly: &[DVec2], axes: &Axes) -> [Position; 4] {
+    let n = poly.len();
+    let w: Vec<DVec2> = poly
+        .iter()
+        .map(|&p| {
+            let d = p - axes.centre;
+            DVec2::new(d.dot(axes.u) / axes.su, d.dot(axes.v) / axes.sv)
+        })
+        .collect();
+    let dirs = [
+        DVec2::new(-1.0, -1.0),
+        DVec2::new(1.0, -1.0),
+        DVec2::new(1.0, 1.0),
+        DVec2::new(-1.0, 1.0),
+    ];
+    dirs.map(|d| {
+        let mut best: Option<(f64, Position)> = None;
+        for i in 0..n {
+            let (a, b) = (w[i], w[(i + 1) % n]);
+            let (ca, cb) = (d.perp_dot(a), d.perp_dot(b));
+            if (ca > 0.0 && cb > 0.0) || (ca < 0.0 && cb < 0.0) || ca == cb {
+                continue;
+            }
+            let t = (ca / (ca - cb)).clamp(0.0, 1.0);
+            let reach = a.lerp(b, t).dot(d);
+            if reach > 0.0 && best.is_none_or(|(r, _)| reach > r) {
+                best = Some((reach, Position { edge: i, t }));
+            }
+        }
+        best.map(|(_, p)| p).unwrap_or_else(|| {
+            let i = (0..n)
+                .max_by(|&i, &j| w[i].dot(d).total_cmp(&w[j].dot(d)))
+                .unwrap_or(0);
+            Position { edge: i, t: 0.0 }
+        })
+    })
+}
+
+/// The position on the polygon nearest to `p`.
+fn project(poly: &[DVec2], p: DVec2) -> Position {
+    let n = poly.len();
+    let mut best = (f64::INFINITY, Position { edge: 0, t: 0.0 });
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let ab = b - a;
+        let l2 = ab.length_squared();
+        let t = if l2 > 0.0 {
+            ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let d = p.distance_squared(a + ab * t);
+        if d < best.0 {
+            best = (d, Position { edge: i, t });
+        }
+    }
+    best.1
+}
+
+/// The polygon's vertices walked forward from `a` to `b` (wrapping), both ends included.
+fn walk(poly: &[DVec2], a: Position, b: Position) -> Vec<DVec2> {
+    let n = poly.len();
+    let mut out = vec![a.point(poly)];
+    let mut i = (a.edge + 1) % n;
+    // Number of whole vertices strictly between a and b going forward.
+    let steps = if b.key() > a.key() {
+        b.edge - a.edge
+    } else {
+        b.edge + n - a.edge
+    };
+    for _ in 0..steps {
+        out.push(poly[i]);
+        i = (i + 1) % n;
+    }
+    out.push(b.point(poly));
+    out.dedup_by(|x, y| x.distance_squared(*y) < 1e-18);
+    out
+}
+
+/// Whether `keys` (positions on a loop) are in strictly increasing cyclic order.
+fn cyclic_order(keys: [f64; 4]) -> bool {
+    let descents = (0..4).filter(|&k| keys[(k + 1) % 4] <= keys[k]).count();
+    descents == 1
+}
+
+/// Splits a closed polygon at four corners into `top` (TL → TR), `right` (TR → BR),
+/// `bottom` (BL → BR) and `left` (TL → BL) polylines.
+///
+/// `corners` given by the user are projected onto the polygon, put in the polygon's
+/// (clockwise) order, and the one with the smallest `x + y` (then smallest `y`) becomes TL;
+/// without them the automatic rule of `auto_corners` applies.
+pub fn split_sides(
+    polygon: &[DVec2],
+    corners: Option<[DVec2; 4]>,
+    axes: &Axes,
+) -> Result<([Vec<DVec2>; 4], [DVec2; 4]), MeshError> {
+    if polygon.len() < 4 {
+        return Err(MeshError::Object(format!(
+            "a boundary of {} points cannot be split into four sides",
+            polygon.len()
+        )));
+    }
+    let pos: [Position; 4] = match corners {
+        None => auto_corners(polygon, axes),
+        Some(c) => {
+            let mut p = c.map(|q| project(polygon, q));
+            p.sort_by(|a, b| a.key().total_cmp(&b.key()));
+            let tl = (0..4)
+                .min_by(|&i, &j| {
+                    let (a, b) = (p[i].point(polygon), p[j].point(polygon));
+                    (a.x + a.y)
+                        .total_cmp(&(b.x + b.y))
+                        .then(a.y.total_cmp(&b.y))
+                })
+                .unwrap_or(0);
+            [p[tl], p[(tl + 1) % 4], p[(tl + 2) % 4], p[(tl + 3) % 4]]
+        }
+    };
+    let keys = pos.map(Position::key);
+    let distinct = (0..4).all(|k| (keys[k] - keys[(k + 1) % 4]).abs() > 1e-9);
+    if !distinct || !cyclic_order(keys) {
+        return Err(MeshError::Object(
+            "the corners are not four distinct points in order around the boundary; give the \
+             corners explicitly"
+                .into(),
+        ));
+    }
+    let [tl, tr, br, bl] = pos;
+    let top = walk(polygon, tl, tr);
+    let right = walk(polygon, tr, br);
+    let mut bottom = walk(polygon, br, bl);
+    bottom.reverse();
+    let mut left = walk(polygon, bl, tl);
+    left.reverse();
+    Ok(([top, right, bottom, left], pos.map(|p| p.point(polygon))))
+}

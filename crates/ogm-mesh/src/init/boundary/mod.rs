@@ -1,0 +1,167 @@
+//! An object's boundary as four Bézier sides (paper Sec. 4.3): tracing, smoothing,
+//! splitting at four corners along the principal axes, least-squares cubic B-spline fitting.
+//!
+//! Frame and orientation: image coordinates, `x` right, `y` down. A boundary polygon here is
+//! closed (last vertex joins the first) and has positive shoelace area in that frame (the
+//! object lies to the right of the direction of travel: clockwise on screen), like
+//! [`ogm_raster::Contour`]. Walking it from the top-left corner one meets top-right,
+//! bottom-right, bottom-left; the sides of the [`CoonsPatch`] are then `top` (TL → TR),
+//! `right` (TR → BR), `bottom` (BL → BR, walked backwards) and `left` (TL → BL, backwards),
+//! so the patch is not mirrored: `∂C/∂u × ∂C/∂v > 0` like the image frame's `x × y`.
+
+use glam::DVec2;
+use ogm_geom::{BezierSpline, CoonsPatch};
+use ogm_raster::ContourOptions;
+
+use crate::MeshError;
+
+mod corners;
+mod polygon;
+mod spline_fit;
+
+pub use self::corners::{principal_axes, split_sides};
+pub use self::polygon::{signed_area, smooth_closed, trace_boundary};
+pub use self::spline_fit::fit_side;
+
+/// Options of [`fit_boundary`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoundaryOptions {
+    /// Tracing of a mask's outer contour (marching squares on the smoothed mask).
+    pub contour: ContourOptions,
+    /// The traced polygon is resampled at this arc-length spacing (pixels) before smoothing.
+    /// Default 1.0.
+    pub spacing: f64,
+    /// σ (pixels of arc length) of the Gaussian that smooths the resampled polygon; 0 keeps
+    /// it. A circle of radius `R` shrinks by about `σ²/(2R)`. Default 2.0.
+    pub smooth_sigma: f64,
+    /// Largest distance (pixels) from a smoothed boundary point to its side's fitted
+    /// spline. Default 0.5.
+    pub tolerance: f64,
+    /// Most Bézier segments per side; if the tolerance is not met with this many, the
+    /// best fit is kept (its error is reported). Default 48.
+    pub max_segments: usize,
+    /// Principal axes are used only when `(λ₁ − λ₂)/(λ₁ + λ₂)` of the boundary's second
+    /// moments exceeds this; rounder objects take the image axes, so the split of a
+    /// near-circle does not spin with pixel noise. Default 0.05 (axis ratio ≈ 1.05).
+    pub isotropy: f64,
+}
+
+impl Default for BoundaryOptions {
+    fn default() -> Self {
+        Self {
+            contour: ContourOptions::default(),
+            spacing: 1.0,
+            smooth_sigma: 2.0,
+            tolerance: 0.5,
+            max_segments: 48,
+            isotropy: 0.05,
+        }
+    }
+}
+
+/// The frame the automatic corners are chosen in: centroid and two orthonormal axes with
+/// the standard deviations of the shape along them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Axes {
+    /// Centroid of the enclosed area.
+    pub centre: DVec2,
+    /// The `u` axis (`x ≥ 0` component): the principal axis closer to the image's `x`, or
+    /// the image's `x` for a near-isotropic shape.
+    pub u: DVec2,
+    /// The `v` axis, `u` turned by +90° in the `y`-down frame (`(−u.y, u.x)`).
+    pub v: DVec2,
+    /// Standard deviation of the area along `u`.
+    pub su: f64,
+    /// Standard deviation of the area along `v`.
+    pub sv: f64,
+    /// `(λ₁ − λ₂)/(λ₁ + λ₂)` of the central second moments (0 for a disk).
+    pub anisotropy: f64,
+}
+
+/// How well one side was fitted.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SideFit {
+    /// The fitted side, oriented as the Coons patch needs it.
+    pub spline: BezierSpline,
+    /// Largest distance (pixels) from a smoothed boundary point of this side to the spline.
+    pub max_error: f64,
+    /// Mean of those distances.
+    pub mean_error: f64,
+}
+
+/// A boundary split into four fitted sides and the Coons patch they bound.
+#[derive(Clone, Debug)]
+pub struct BoundaryFit {
+    /// The Coons patch of the four sides.
+    pub patch: CoonsPatch,
+    /// Fits of `top`, `right`, `bottom`, `left`.
+    pub sides: [SideFit; 4],
+    /// The corners TL, TR, BR, BL (on the smoothed boundary).
+    pub corners: [DVec2; 4],
+    /// The smoothed polygon that was fitted.
+    pub smoothed: Vec<DVec2>,
+    /// The frame the corners were chosen in.
+    pub axes: Axes,
+}
+
+impl BoundaryFit {
+    /// Total Bézier segments over the four sides.
+    pub fn segment_count(&self) -> usize {
+        self.sides.iter().map(|s| s.spline.num_segments()).sum()
+    }
+
+    /// `(max, mean)` distance from each point of `polygon` (e.g. the traced contour) to the
+    /// nearest of the four fitted sides.
+    pub fn distance_to(&self, polygon: &[DVec2]) -> (f64, f64) {
+        let mut max: f64 = 0.0;
+        let mut sum = 0.0;
+        for &p in polygon {
+            let d = self
+                .sides
+                .iter()
+                .map(|s| s.spline.nearest(p, 1e-6).1)
+                .fold(f64::INFINITY, f64::min);
+            max = max.max(d);
+            sum += d;
+        }
+        (max, sum / polygon.len().max(1) as f64)
+    }
+}
+
+/// The whole automatic (or corner-guided) boundary pipeline on a closed polygon (e.g. a
+/// traced contour): smoothing ([`smooth_closed`]), axes ([`principal_axes`]), four sides
+/// ([`split_sides`]), a fit per side ([`fit_side`]) and their Coons patch.
+pub fn fit_boundary(
+    polygon: &[DVec2],
+    corners: Option<[DVec2; 4]>,
+    options: &BoundaryOptions,
+) -> Result<BoundaryFit, MeshError> {
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    let valid = positive(options.tolerance)
+        && positive(options.spacing)
+        && options.smooth_sigma.is_finite()
+        && options.smooth_sigma >= 0.0;
+    if !valid {
+        return Err(MeshError::Parameter(format!(
+            "boundary tolerance and spacing must be > 0 and σ ≥ 0 (got {}, {}, {})",
+            options.tolerance, options.spacing, options.smooth_sigma
+        )));
+    }
+    let mut poly = polygon.to_vec();
+    if signed_area(&poly) < 0.0 {
+        poly.reverse();
+    }
+    let smoothed = smooth_closed(&poly, options.spacing, options.smooth_sigma);
+    let axes = principal_axes(&smoothed, options.isotropy)?;
+    let (sides, corners) = split_sides(&smoothed, corners, &axes)?;
+    let fits = sides.map(|s| fit_side(&s, options.tolerance, options.max_segments));
+    let [t, r, b, l] = fits.clone().map(|f| f.spline);
+    let patch = CoonsPatch::try_new(t, r, b, l, 1e-9)?;
+    Ok(BoundaryFit {
+        patch,
+        sides: fits,
+        corners,
+        smoothed,
+        axes,
+    })
+}

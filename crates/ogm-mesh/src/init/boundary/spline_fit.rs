@@ -1,0 +1,238 @@
+//! Least-squares cubic B-spline fitting of one boundary side, with parameter correction,
+//! converted to a chain of Bézier segments.
+
+use glam::DVec2;
+use kurbo::CubicBez;
+use ogm_geom::{to_point, BezierSpline};
+
+use super::SideFit;
+
+/// The four cubic B-spline basis functions non-zero at `t` on the clamped uniform knot
+/// vector of `n` spans (`0,0,0,0, 1/n, …, (n−1)/n, 1,1,1,1`), and the index of the first
+/// (Cox–de Boor recursion; Piegl & Tiller, *The NURBS Book*, algorithm A2.2).
+fn basis(n: usize, t: f64) -> (usize, [f64; 4]) {
+    let knot = |k: isize| -> f64 { ((k - 3).clamp(0, n as isize) as f64) / n as f64 };
+    let span = 3 + ((t * n as f64).floor().max(0.0) as usize).min(n - 1);
+    let (mut left, mut right) = ([0.0; 4], [0.0; 4]);
+    let mut nb = [0.0; 4];
+    nb[0] = 1.0;
+    for j in 1..=3 {
+        left[j] = t - knot(span as isize + 1 - j as isize);
+        right[j] = knot((span + j) as isize) - t;
+        let mut saved = 0.0;
+        for r in 0..j {
+            let temp = nb[r] / (right[r + 1] + left[j - r]);
+            nb[r] = saved + right[r + 1] * temp;
+            saved = left[j - r] * temp;
+        }
+        nb[j] = saved;
+    }
+    (span - 3, nb)
+}
+
+/// Solves the symmetric positive definite system `A x = b` (dense Cholesky `A = LLᵀ`), two
+/// right-hand sides at once. `a` is row-major `m × m`.
+fn solve_spd(a: &mut [f64], m: usize, b: &mut [DVec2]) -> bool {
+    for j in 0..m {
+        let mut d = a[j * m + j];
+        for k in 0..j {
+            d -= a[j * m + k] * a[j * m + k];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * m + j] = d;
+        for i in j + 1..m {
+            let mut s = a[i * m + j];
+            for k in 0..j {
+                s -= a[i * m + k] * a[j * m + k];
+            }
+            a[i * m + j] = s / d;
+        }
+    }
+    for i in 0..m {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= b[k] * a[i * m + k];
+        }
+        b[i] = s / a[i * m + i];
+    }
+    for i in (0..m).rev() {
+        let mut s = b[i];
+        for k in i + 1..m {
+            s -= b[k] * a[k * m + i];
+        }
+        b[i] = s / a[i * m + i];
+    }
+    true
+}
+
+/// Least-squares clamped uniform cubic B-spline with `n` spans through the end points of
+/// `pts` at parameters `ts`: control points `D₀ = p₀`, `D₍ₙ₊₂₎ = pₘ` fixed, the others
+/// minimising `Σₖ |Σⱼ Nⱼ(tₖ) Dⱼ − pₖ|² + ε Σⱼ |Δ²Dⱼ|²` (ε tiny, only to keep spans without
+/// points determined). Returned as `n` Bézier segments, one per span, each recovered
+/// exactly from four samples of its polynomial (`b₁ = (−5v₀ + 18v₁ − 9v₂ + 2v₃)/6`,
+/// `b₂ = (2v₀ − 9v₁ + 18v₂ − 5v₃)/6` for `vᵢ` at `i/3`), sharing end points bit-for-bit,
+/// so the side is C2 and its parameter is the spline's own.
+fn lsq_spline(pts: &[DVec2], ts: &[f64], n: usize) -> Option<BezierSpline> {
+    let ncp = n + 3;
+    let m = ncp - 2; // unknowns D_1 .. D_{n+1}
+    let (p0, pm) = (pts[0], pts[pts.len() - 1]);
+    let mut a = vec![0.0; m * m];
+    let mut rhs = vec![DVec2::ZERO; m];
+    for (&p, &t) in pts.iter().zip(ts) {
+        let (first, nb) = basis(n, t);
+        let mut target = p;
+        for (k, &w) in nb.iter().enumerate() {
+            let j = first + k;
+            if j == 0 {
+                target -= p0 * w;
+            } else if j == ncp - 1 {
+                target -= pm * w;
+            }
+        }
+        for (k1, &w1) in nb.iter().enumerate() {
+            let j1 = first + k1;
+            if j1 == 0 || j1 == ncp - 1 {
+                continue;
+            }
+            rhs[j1 - 1] += target * w1;
+            for (k2, &w2) in nb.iter().enumerate() {
+                let j2 = first + k2;
+                if j2 == 0 || j2 == ncp - 1 {
+                    continue;
+                }
+                a[(j1 - 1) * m + (j2 - 1)] += w1 * w2;
+            }
+        }
+    }
+    // Second-difference regulariser over all control points, fixed ones moved to the rhs.
+    let eps = 1e-6;
+    for j in 1..ncp - 1 {
+        let idx = [j - 1, j, j + 1];
+        let c = [1.0, -2.0, 1.0];
+        for (k1, &j1) in idx.iter().enumerate() {
+            if j1 == 0 || j1 == ncp - 1 {
+                continue;
+            }
+            for (k2, &j2) in idx.iter().enumerate() {
+                let w = eps * c[k1] * c[k2];
+                if j2 == 0 {
+                    rhs[j1 - 1] -= p0 * w;
+                } else if j2 == ncp - 1 {
+                    rhs[j1 - 1] -= pm * w;
+                } else {
+                    a[(j1 - 1) * m + (j2 - 1)] += w;
+                }
+            }
+        }
+    }
+    if !solve_spd(&mut a, m, &mut rhs) {
+        return None;
+    }
+    let mut d = Vec::with_capacity(ncp);
+    d.push(p0);
+    d.extend_from_slice(&rhs);
+    d.push(pm);
+    let eval = |t: f64| {
+        let (first, nb) = basis(n, t);
+        (0..4).map(|k| d[first + k] * nb[k]).sum::<DVec2>()
+    };
+    let mut joins: Vec<DVec2> = (0..=n).map(|i| eval(i as f64 / n as f64)).collect();
+    joins[0] = p0;
+    joins[n] = pm;
+    let segs = (0..n)
+        .map(|i| {
+            let (v0, v3) = (joins[i], joins[i + 1]);
+            let v1 = eval((i as f64 + 1.0 / 3.0) / n as f64);
+            let v2 = eval((i as f64 + 2.0 / 3.0) / n as f64);
+            let b1 = (v0 * -5.0 + v1 * 18.0 - v2 * 9.0 + v3 * 2.0) / 6.0;
+            let b2 = (v0 * 2.0 - v1 * 9.0 + v2 * 18.0 - v3 * 5.0) / 6.0;
+            CubicBez::new(to_point(v0), to_point(b1), to_point(b2), to_point(v3))
+        })
+        .collect();
+    BezierSpline::try_new(segs).ok()
+}
+
+/// Newton steps on `|S(t) − p|²` for every interior point (ends stay at 0 and 1), then
+/// the residual distances `|S(tₖ) − pₖ|`.
+fn reparametrise(spline: &BezierSpline, pts: &[DVec2], ts: &mut [f64]) -> Vec<f64> {
+    let last = pts.len() - 1;
+    for k in 1..last {
+        let mut t = ts[k];
+        for _ in 0..2 {
+            let r = spline.eval(t) - pts[k];
+            let d1 = spline.deriv(t);
+            let d2 = spline.deriv2(t);
+            let den = d1.length_squared() + r.dot(d2);
+            if den > 0.0 {
+                t = (t - r.dot(d1) / den).clamp(0.0, 1.0);
+            }
+        }
+        ts[k] = t;
+    }
+    pts.iter()
+        .zip(ts.iter())
+        .map(|(&p, &t)| spline.eval(t).distance(p))
+        .collect()
+}
+
+/// Fits one side (an open polyline, at least two points) with the fewest segments
+/// `n = 1, 2, …, max_segments` whose least-squares C2 cubic spline (`lsq_spline`) keeps
+/// every point within `tolerance`, parameters starting from normalised chord length and
+/// refined by projection (three fit–reparametrise rounds per `n`). Errors are the final
+/// point-to-curve residuals.
+pub fn fit_side(points: &[DVec2], tolerance: f64, max_segments: usize) -> SideFit {
+    let m = points.len();
+    if m < 2 || points[0] == points[m - 1] && m < 3 {
+        let p = points[0];
+        return SideFit {
+            spline: BezierSpline::line(p, *points.last().unwrap_or(&p)),
+            max_error: 0.0,
+            mean_error: 0.0,
+        };
+    }
+    let mut chord = vec![0.0];
+    for k in 1..m {
+        let d = chord[k - 1] + points[k].distance(points[k - 1]);
+        chord.push(d);
+    }
+    let total = chord[m - 1].max(f64::MIN_POSITIVE);
+    let base: Vec<f64> = chord.iter().map(|c| c / total).collect();
+    // At least ~3 points per span keep the least-squares problem well posed.
+    let cap = max_segments.max(1).min(((m - 1) / 3).max(1));
+    let mut best: Option<SideFit> = None;
+    for n in 1..=cap {
+        let mut ts = base.clone();
+        let mut fit = None;
+        for _ in 0..3 {
+            let Some(s) = lsq_spline(points, &ts, n) else {
+                break;
+            };
+            let errs = reparametrise(&s, points, &mut ts);
+            fit = Some((s, errs));
+        }
+        let Some((spline, errs)) = fit else {
+            continue;
+        };
+        let max_error = errs.iter().copied().fold(0.0, f64::max);
+        let mean_error = errs.iter().sum::<f64>() / m as f64;
+        let cand = SideFit {
+            spline,
+            max_error,
+            mean_error,
+        };
+        if max_error <= tolerance {
+            return cand;
+        }
+        if best.as_ref().is_none_or(|b| max_error < b.max_error) {
+            best = Some(cand);
+        }
+    }
+    best.unwrap_or_else(|| SideFit {
+        spline: BezierSpline::line(points[0], points[m - 1]),
+        max_error: f64::INFINITY,
+        mean_error: f64::INFINITY,
+    })
+}

@@ -1,0 +1,16 @@
+//! Objects to initial meshes (paper Sec. 4.3, `docs/init.md`): an object's boundary traced,
+//! smoothed, split into four sides and fitted with Bézier splines ([`boundary`]), the Coons
+//! patch they bound divided into a mesh and coloured from the foreground estimate
+//! ([`initial_object_with`]), and several objects in paint order from masks or a label
+//! image ([`initial_objects`], [`masks_from_labels`]).
+
+pub mod boundary;
+mod options;
+mod several;
+mod single;
+
+pub use self::options::{InitOptions, InitWarning, Initial};
+pub use self::several::{initial_objects, masks_from_labels};
+pub use self::single::{
+    initial_mesh, initial_object, initial_object_with, polygon_mask, CORNER_ZONE,
+};
