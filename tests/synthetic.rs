@@ -9,15 +9,16 @@
 use std::ops::ControlFlow;
 
 use glam::DVec3;
-use ogm_mesh::fit::{fit, FitOptions};
-use ogm_mesh::{metrics, Artwork, GradientMesh, MeshObject};
+use ogm_mesh::fit::VectorLines;
+use ogm_mesh::pipeline::{fit_initial, VectorizeOptions};
+use ogm_mesh::{metrics, Artwork, GradientMesh, Initial, MeshObject};
 use ogm_raster::{foreground_colors, ForegroundOptions, Image, Mask};
 
 const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures/synthetic/");
 
-/// The scene's image, mask, foreground estimate, and the evenly divided mesh of its own
+/// The scene's image, mask, and the evenly divided mesh of its own
 /// topology inside its true boundary, coloured from the foreground estimate.
-fn scene(name: &str) -> (Image, Mask, Image, MeshObject) {
+fn scene(name: &str) -> (Image, Mask, MeshObject) {
     let image = Image::load(format!("{DIR}{name}.png")).unwrap().to_rgb();
     let mask = Mask::load_for(format!("{DIR}{name}_mask.png"), &image).unwrap();
     let (coons, cols, rows) =
@@ -31,25 +32,33 @@ fn scene(name: &str) -> (Image, Mask, Image, MeshObject) {
     let mesh = GradientMesh::even(&coons, cols, rows, sample).unwrap();
     let us = (0..=cols).map(|i| i as f64 / cols as f64).collect();
     let vs = (0..=rows).map(|j| j as f64 / rows as f64).collect();
-    (image, mask, fg, MeshObject::new(mesh, coons, us, vs))
+    (image, mask, MeshObject::new(mesh, coons, us, vs))
 }
 
-fn fit_mesh(object: &MeshObject, target: &Image, iterations: usize) -> GradientMesh {
-    let opts = FitOptions {
-        iterations,
-        ..FitOptions::default()
+/// Fits `object` to `image` through the library pipeline's per-object step (the fit
+/// targets the foreground estimate on `mask`, as `ogm vectorize` does).
+fn fit_mesh(object: &MeshObject, mask: &Mask, image: &Image, iterations: usize) -> GradientMesh {
+    let init = Initial {
+        object: object.clone(),
+        fit: None,
+        mask: Some(mask.clone()),
+        warnings: Vec::new(),
     };
-    fit(object, target, None, &opts, |_| ControlFlow::Continue(()))
-        .unwrap()
-        .0
-        .mesh
+    let mut options = VectorizeOptions::default();
+    options.fit.iterations = iterations;
+    fit_initial(image, init, &VectorLines::none(), &options, |_| {
+        ControlFlow::Continue(())
+    })
+    .unwrap()
+    .0
+    .mesh
 }
 
 /// Fits scene `name` (20 LM iterations per level) and checks the issue's bound on the mask
 /// eroded by 2 px: `E_px ≤ 1.5` and PSNR ≥ 42 dB.
 fn assert_recovered(name: &str) {
-    let (image, mask, fg, initial) = scene(name);
-    let fitted = fit_mesh(&initial, &fg, 20);
+    let (image, mask, initial) = scene(name);
+    let fitted = fit_mesh(&initial, &mask, &image, 20);
     let eroded = mask.erode(2.0);
     let score = |m: &GradientMesh| {
         let render = Artwork::single(512, 512, m.clone())
@@ -78,13 +87,13 @@ fn synth_b_is_recovered_to_the_issue_bound() {
 
 #[test]
 fn the_fit_is_the_same_whatever_the_thread_count() {
-    let (_, _, fg, initial) = scene("synth_b");
+    let (image, mask, initial) = scene("synth_b");
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| fit_mesh(&initial, &fg, 4))
+        pool.install(|| fit_mesh(&initial, &mask, &image, 4))
     };
     let one = run(1);
     assert_eq!(one, run(2), "same mesh, bit for bit, on 1 and 2 threads");

@@ -17,17 +17,23 @@ fn root() -> PathBuf {
         .to_path_buf()
 }
 
+/// The image folder of the reports: the argument after the subcommand, or the
+/// repository's `fixtures/` (a fresh clone has it).
+fn images_dir(args: &[String]) -> PathBuf {
+    args.get(1)
+        .map_or_else(|| root().join("fixtures"), PathBuf::from)
+}
+
 #[allow(clippy::print_stderr)]
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
         Some("golden") => golden::run(&root(), args[1..].iter().any(|a| a == "--bless")),
         Some("fixtures") => golden::write_fixtures(&root()),
-        Some("fit-report") => {
-            report::run(&PathBuf::from(args.get(1).map_or("../shared/images", String::as_str))).and_then(|()| report::ablation(&root()))
-                .and_then(|()| report::line_ablation())
-        }
-        Some("size-report") => report::sizes(&PathBuf::from(args.get(1).map_or("../shared/images", String::as_str))),
+        Some("fit-report") => report::run(&images_dir(&args))
+            .and_then(|()| report::ablation(&root()))
+            .and_then(|()| report::line_ablation()),
+        Some("size-report") => report::sizes(&images_dir(&args)),
         _ => Err("usage: cargo xtask golden [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR]".to_string()),
     };
     match result {

@@ -1,5 +1,6 @@
 //! `cargo xtask fit-report [IMAGES_DIR]`: the fit's quality and speed table over sample
-//! photos (issue 6). For every photo with a mask (`photos/X.png` + `masks/X_mask.png`) and
+//! photos (issue 6), `fixtures/` by default. For every photo with a mask (`photos/X.png` or
+//! `X.png`, with `masks/X_mask.png`) and
 //! every crop (`crops/*.png`, full frame), at grids 10×10 and 20×20, it prints E_px and PSNR
 //! on the object (and on the object eroded by 2 px) for: the initial mesh, the fitted mesh,
 //! and a smooth baseline with as many vertices (the image box-averaged onto the mesh's
@@ -12,7 +13,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use ogm_mesh::fit::{fit, FitOptions};
-use ogm_mesh::{initial_object, metrics, Artwork};
+use ogm_mesh::pipeline::{vectorize, Objects, Vectorization, VectorizeOptions};
+use ogm_mesh::{initial_object, metrics, Artwork, Guides};
 use ogm_raster::{foreground_colors, ForegroundOptions, Image, Mask};
 
 /// The smooth baseline: box average onto a `gw × gh` grid, Catmull-Rom back up.
@@ -65,35 +67,35 @@ fn run_one(name: &str, path: &Path, mask: Option<&Path>, grid: usize) -> Result<
         Some(m) => Some(Mask::load_for(m, &image).map_err(|x| e(&x))?),
         None => None,
     };
-    let initial = initial_object(&image, mask.as_ref(), grid, grid).map_err(|x| e(&x))?;
-    let target = match &mask {
-        Some(m) => {
-            foreground_colors(&image.to_rgb(), m, &ForegroundOptions::default())
-                .map_err(|x| e(&x))?
-                .0
-        }
-        None => image.to_rgb(),
+    let masks: Vec<Mask> = mask.iter().cloned().collect();
+    let objects = match mask {
+        Some(_) => Objects::Masks(&masks),
+        None => Objects::Frame,
     };
-    let mut iterations = 0;
-    let (fitted, _) = fit(&initial, &target, None, &FitOptions::default(), |_| {
-        iterations += 1;
-        ControlFlow::Continue(())
-    })
-    .map_err(|x| e(&x))?;
+    let mut options = VectorizeOptions::default();
+    options.init.cols = grid;
+    options.init.rows = grid;
+    let run = |options: &VectorizeOptions| {
+        vectorize(&image, objects, &Guides::default(), options, |_| {
+            ControlFlow::Continue(())
+        })
+        .map_err(|x| e(&x))
+    };
+    let fitted = run(&options)?;
+    let iterations = fitted.iterations();
     let (w, h) = (image.width() as u32, image.height() as u32);
-    let art = Artwork::single(w, h, fitted.mesh.clone());
+    let art = &fitted.artwork;
     let out = std::env::temp_dir().join(format!("ogm-report-{name}-{grid}.ogm.json"));
-    ogm_io::write_json(&out, &art).map_err(|x| e(&x))?;
+    ogm_io::write_json(&out, art).map_err(|x| e(&x))?;
     let seconds = start.elapsed().as_secs_f64();
-    let free_opts = FitOptions {
-        free_colors: true,
-        ..FitOptions::default()
+    let initial = {
+        let mut o = options.clone();
+        o.fit.iterations = 0;
+        run(&o)?
     };
+    options.fit.free_colors = true;
     let free_start = Instant::now();
-    let (free, _) = fit(&initial, &target, None, &free_opts, |_| {
-        ControlFlow::Continue(())
-    })
-    .map_err(|x| e(&x))?;
+    let free = run(&options)?;
     let free_seconds = free_start.elapsed().as_secs_f64();
     let full = Mask::filled(image.width(), image.height(), true);
     let m = mask.unwrap_or(full);
@@ -104,18 +106,18 @@ fn run_one(name: &str, path: &Path, mask: Option<&Path>, grid: usize) -> Result<
             metrics::compare(&image, img, Some(eroded.data())).map_err(|x| e(&x))?,
         ))
     };
-    let render = |mesh: &ogm_mesh::GradientMesh| {
-        Artwork::single(w, h, mesh.clone())
+    let render = |v: &Vectorization| {
+        Artwork::single(w, h, v.artwork.meshes[0].clone())
             .render_at_scale(1.0)
             .map_err(|x| e(&x))
     };
     Ok(Row {
         name: name.to_string(),
         grid,
-        initial: score(&render(&initial.mesh)?)?,
-        fitted: score(&render(&fitted.mesh)?)?,
+        initial: score(&render(&initial)?)?,
+        fitted: score(&render(&fitted)?)?,
         base: score(&baseline(&image, grid + 1, grid + 1))?,
-        free: (score(&render(&free.mesh)?)?.0.psnr, free_seconds),
+        free: (score(&render(&free)?)?.0.psnr, free_seconds),
         seconds,
         iterations,
     })
@@ -135,7 +137,8 @@ pub(crate) fn run(dir: &Path) -> Result<(), String> {
         v.sort();
         v
     };
-    for photo in list("photos") {
+    // Photos: `photos/*.png`, and `*.png` at the top (the layout of `fixtures/`).
+    for photo in list("photos").into_iter().chain(list("")) {
         let stem = photo.file_stem().unwrap().to_string_lossy().into_owned();
         let mask = dir.join("masks").join(format!("{stem}_mask.png"));
         if mask.exists() {
@@ -330,9 +333,12 @@ fn matching_jpeg(img: &Image, mask: &Mask, psnr: f64) -> Option<(u8, usize, f64)
 pub(crate) fn sizes(dir: &Path) -> Result<(), String> {
     println!("| photo | mesh PSNR on mask | .ogm.json | gzipped | PDF (tol. 1) | SVG (tol. 1) | SVG gzipped | JPEG of ≥ same PSNR |");
     println!("|---|---|---|---|---|---|---|---|");
-    let mut photos: Vec<_> = std::fs::read_dir(dir.join("photos"))
-        .map_err(|e| e.to_string())?
+    // Photos: `photos/*.png`, and `*.png` at the top (the layout of `fixtures/`).
+    let mut photos: Vec<_> = ["photos", ""]
+        .iter()
+        .flat_map(|sub| std::fs::read_dir(dir.join(sub)).into_iter().flatten())
         .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "png"))
         .collect();
     photos.sort();
     for photo in photos {
@@ -343,15 +349,17 @@ pub(crate) fn sizes(dir: &Path) -> Result<(), String> {
         }
         let image = Image::load(&photo).map_err(|e| e.to_string())?;
         let mask = Mask::load_for(&mask_path, &image).map_err(|e| e.to_string())?;
-        let initial = initial_object(&image, Some(&mask), 10, 10).map_err(|e| e.to_string())?;
-        let target = foreground_colors(&image.to_rgb(), &mask, &ForegroundOptions::default())
-            .map_err(|e| e.to_string())?
-            .0;
-        let (fitted, _) = fit(&initial, &target, None, &FitOptions::default(), |_| {
-            ControlFlow::Continue(())
-        })
-        .map_err(|e| e.to_string())?;
-        let art = Artwork::single(image.width() as u32, image.height() as u32, fitted.mesh);
+        let masks = [mask];
+        let art = vectorize(
+            &image,
+            Objects::Masks(&masks),
+            &Guides::default(),
+            &VectorizeOptions::default(),
+            |_| ControlFlow::Continue(()),
+        )
+        .map_err(|e| e.to_string())?
+        .artwork;
+        let [mask] = masks;
         let render = art.render_at_scale(1.0).map_err(|e| e.to_string())?;
         let psnr = metrics::compare(&image, &render, Some(mask.data()))
             .map_err(|e| e.to_string())?

@@ -17,7 +17,7 @@ pub(crate) struct Args {
     #[arg(short, long)]
     output: PathBuf,
     /// Largest colour error of the bilinear sub-patches, in 8-bit levels (PDF/EPS/SVG).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = default_tolerance())]
     tolerance: f64,
 }
 
@@ -43,6 +43,11 @@ pub(crate) fn format_of(p: &Path) -> Result<Format, CliError> {
             p.display()
         ))),
     }
+}
+
+/// The default colour tolerance of the sub-patches, in 8-bit levels (ogm-io's).
+pub(crate) fn default_tolerance() -> f64 {
+    SplitOptions::default().tolerance * 255.0
 }
 
 /// Split options from a tolerance in levels.
@@ -74,6 +79,29 @@ pub(crate) fn write(
             None
         }
     })
+}
+
+/// `art` encoded in `format`, with the split report for the mesh formats.
+pub(crate) fn encode(
+    art: &Artwork,
+    format: Format,
+    opts: &SplitOptions,
+) -> (Vec<u8>, Option<SplitReport>) {
+    match format {
+        Format::Pdf => {
+            let (b, r) = ogm_io::to_pdf(art, opts);
+            (b, Some(r))
+        }
+        Format::Eps => {
+            let (b, r) = ogm_io::to_eps(art, opts);
+            (b, Some(r))
+        }
+        Format::Svg => {
+            let (b, r) = ogm_io::to_svg(art, opts);
+            (b, Some(r))
+        }
+        Format::Json => (ogm_io::to_json_string(art).into_bytes(), None),
+    }
 }
 
 /// One line describing a split.

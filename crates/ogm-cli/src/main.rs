@@ -1,6 +1,7 @@
 //! The `ogm` command: vectorize an image into a gradient mesh, render a mesh file.
 
 mod export;
+mod output;
 mod render;
 mod vectorize;
 

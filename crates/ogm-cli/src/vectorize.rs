@@ -3,17 +3,19 @@
 //! [--lambda L] [--beta B] [--free-colors] [-v] [-o OUT.ogm.json] [--png OUT.png]
 //! [--pdf OUT.pdf] [--eps OUT.eps] [--svg OUT.svg] [--tolerance LEVELS]`.
 
+use std::fmt;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use std::ops::ControlFlow;
-
-use ogm_mesh::fit::{self, FitOptions};
+use ogm_mesh::fit::FitOptions;
 use ogm_mesh::geom::glam::DVec2;
-use ogm_mesh::{initial_objects, masks_from_labels, metrics, Artwork, Guides, InitOptions};
+use ogm_mesh::pipeline::{vectorize, Event, Objects, VectorizeOptions};
+use ogm_mesh::{Guides, InitOptions};
 use ogm_raster::{Image, Mask};
 
-use crate::{same_file, CliError};
+use crate::export::Format;
+use crate::CliError;
 
 /// The bundled sample photo (`fixtures/coffee.png`, CC0; see `fixtures/PROVENANCE.md`).
 const SAMPLE: &[u8] = include_bytes!("../../../fixtures/coffee.png");
@@ -43,8 +45,8 @@ pub(crate) struct Args {
     #[arg(long)]
     no_fill_holes: bool,
     /// Patches, columns x rows.
-    #[arg(long, default_value = "10x10", value_parser = crate::render::parse_size)]
-    grid: (usize, usize),
+    #[arg(long, default_value_t = Grid(InitOptions::DEFAULT_GRID), value_parser = parse_grid)]
+    grid: Grid,
     /// The mesh file to write (default: <image stem>.ogm.json in the current directory).
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -61,17 +63,17 @@ pub(crate) struct Args {
     #[arg(long)]
     svg: Option<PathBuf>,
     /// Most Levenberg–Marquardt iterations per pyramid level (0: the initial mesh, unfitted).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = FitOptions::DEFAULT.iterations)]
     iterations: usize,
     /// Gaussian-pyramid levels of the coarse-to-fine fit, 1 to 8 (default: as many as keep
     /// the mesh's median patch at least 8 pixels across, see docs/fit.md).
-    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
-    levels: Option<u8>,
+    #[arg(long)]
+    levels: Option<usize>,
     /// Smoothness weight λ (paper Eq. 5).
-    #[arg(long, default_value_t = 50.0)]
+    #[arg(long, default_value_t = FitOptions::DEFAULT.lambda)]
     lambda: f64,
     /// Weight β of the vector lines drawn in --guides (paper Eq. 6).
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = FitOptions::DEFAULT.beta)]
     beta: f64,
     /// Print the fit's progress (one line per LM iteration) on stderr.
     #[arg(short, long)]
@@ -80,59 +82,46 @@ pub(crate) struct Args {
     #[arg(long)]
     free_colors: bool,
     /// Colour tolerance of the PDF/EPS/SVG sub-patches, in 8-bit levels.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = crate::export::default_tolerance())]
     tolerance: f64,
+}
+
+/// A grid of patches, `COLSxROWS`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Grid((usize, usize));
+
+impl fmt::Display for Grid {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}x{}", self.0 .0, self.0 .1)
+    }
+}
+
+fn parse_grid(s: &str) -> Result<Grid, String> {
+    crate::render::parse_size(s).map(Grid)
 }
 
 #[allow(clippy::print_stdout, clippy::print_stderr)]
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let start = Instant::now();
-    let (image, stem) = match &args.image {
-        Some(p) => (Image::load(p)?, stem_of(p)?),
-        None => (Image::decode(SAMPLE)?, SAMPLE_STEM.to_string()),
+    // Everything that can be checked before the work is: the options, the outputs.
+    let mut options = VectorizeOptions::default();
+    options.init.cols = args.grid.0 .0;
+    options.init.rows = args.grid.0 .1;
+    options.init.fill_holes = !args.no_fill_holes;
+    options.fit = FitOptions {
+        iterations: args.iterations,
+        lambda: args.lambda,
+        beta: args.beta,
+        free_colors: args.free_colors,
+        levels: args.levels,
+        ..options.fit
     };
-    let (cols, rows) = args.grid;
-    if cols > 1000 || rows > 1000 {
-        return Err(CliError(format!(
-            "--grid {cols}x{rows} is larger than 1000x1000"
-        )));
-    }
-    let mut masks = Vec::new();
-    for p in &args.mask {
-        masks.push(
-            Mask::load_for(p, &image).map_err(|e| CliError(format!("{}: {e}", p.display())))?,
-        );
-    }
-    if let Some(p) = &args.labels {
-        let labels = Image::load(p).map_err(|e| CliError(format!("{}: {e}", p.display())))?;
-        if (labels.width(), labels.height()) != (image.width(), image.height()) {
-            return Err(CliError(format!(
-                "{}: the label image is {}x{}, the image {}x{}",
-                p.display(),
-                labels.width(),
-                labels.height(),
-                image.width(),
-                image.height()
-            )));
-        }
-        masks = masks_from_labels(&labels)
-            .into_iter()
-            .map(|(_, m)| m)
-            .collect();
-        if masks.is_empty() {
-            return Err(CliError(format!("{}: no non-zero label", p.display())));
-        }
-    }
-    let mut guides = match &args.guides {
-        Some(p) => Guides::load(p)?,
-        None => Guides::default(),
+    options.validate().map_err(flag_error)?;
+    let split = crate::export::split_options(args.tolerance)?;
+    let stem = match &args.image {
+        Some(p) => stem_of(p)?,
+        None => SAMPLE_STEM.to_string(),
     };
-    if args.corners.is_some() {
-        guides.corners = args.corners;
-    }
-    if masks.is_empty() && guides.boundary.is_none() && image.channels() == 4 {
-        masks.push(Mask::from_alpha(&image)?);
-    }
     let json = args
         .output
         .clone()
@@ -141,146 +130,117 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         .png
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{stem}.ogm.png")));
-    let split = crate::export::split_options(args.tolerance)?;
-    let exports: Vec<(&PathBuf, crate::export::Format)> = [
-        (&args.pdf, crate::export::Format::Pdf),
-        (&args.eps, crate::export::Format::Eps),
-        (&args.svg, crate::export::Format::Svg),
+    let exports: Vec<(PathBuf, Format)> = [
+        (&args.pdf, Format::Pdf),
+        (&args.eps, Format::Eps),
+        (&args.svg, Format::Svg),
     ]
     .into_iter()
-    .filter_map(|(p, f)| p.as_ref().map(|p| (p, f)))
+    .filter_map(|(p, f)| p.clone().map(|p| (p, f)))
     .collect();
-    for out in [&json, &png].into_iter().chain(exports.iter().map(|e| e.0)) {
-        if let Some(input) = args
-            .image
-            .iter()
-            .chain(args.mask.iter())
-            .chain(args.labels.iter())
-            .chain(args.guides.iter())
-            .find(|i| same_file(i, out))
-        {
-            return Err(CliError(format!(
-                "refusing to overwrite the input {}",
-                input.display()
-            )));
-        }
-    }
-    if same_file(&json, &png) {
-        return Err(CliError(
-            "the mesh and the PNG would be the same file".into(),
-        ));
-    }
+    let inputs: Vec<&PathBuf> = args
+        .image
+        .iter()
+        .chain(args.mask.iter())
+        .chain(args.labels.iter())
+        .chain(args.guides.iter())
+        .collect();
+    let outputs: Vec<&PathBuf> = [&json, &png]
+        .into_iter()
+        .chain(exports.iter().map(|e| &e.0))
+        .collect();
+    crate::output::check(&inputs, &outputs)?;
 
-    if !(args.beta.is_finite() && args.beta >= 0.0) {
-        return Err(CliError(format!(
-            "--beta {} must be a non-negative number",
-            args.beta
-        )));
-    }
-    if !(args.lambda.is_finite() && args.lambda >= 0.0) {
-        return Err(CliError(format!(
-            "--lambda {} must be a non-negative number",
-            args.lambda
-        )));
-    }
-    let options = InitOptions {
-        cols,
-        rows,
-        fill_holes: !args.no_fill_holes,
-        ..InitOptions::default()
+    let image = match &args.image {
+        Some(p) => Image::load(p)?,
+        None => Image::decode(SAMPLE)?,
     };
-    let inits = initial_objects(&image, &masks, &guides, &options)?;
-    let fit_options = FitOptions {
-        iterations: args.iterations,
-        lambda: args.lambda,
-        beta: args.beta,
-        free_colors: args.free_colors,
-        levels: args.levels.map(usize::from),
-        ..FitOptions::default()
+    let mut masks = Vec::new();
+    for p in &args.mask {
+        masks.push(
+            Mask::load_for(p, &image).map_err(|e| CliError(format!("{}: {e}", p.display())))?,
+        );
+    }
+    let labels = match &args.labels {
+        Some(p) => Some(Image::load(p).map_err(|e| CliError(format!("{}: {e}", p.display())))?),
+        None => None,
+    };
+    let mut guides = match &args.guides {
+        Some(p) => Guides::load(p)?,
+        None => Guides::default(),
+    };
+    if args.corners.is_some() {
+        guides.corners = args.corners;
+    }
+    let objects = match (&labels, masks.is_empty()) {
+        (Some(l), _) => Objects::Labels(l),
+        (None, false) => Objects::Masks(&masks),
+        (None, true) => Objects::Auto,
     };
     let verbose = args.verbose;
-    let lines = fit::VectorLines::from_splines(&guides.u_lines, &guides.v_lines);
-    let several = inits.len() > 1;
-    let mut union: Option<Mask> = None;
-    let mut meshes = Vec::with_capacity(inits.len());
-    let mut iterations = 0usize;
-    for (k, init) in inits.into_iter().enumerate() {
-        for w in &init.warnings {
+    let result = vectorize(&image, objects, &guides, &options, |event| {
+        if let (true, Event::Iteration { object, progress }) = (verbose, event) {
+            let it = progress.iteration;
+            let step = match (it.accepted, it.trial_cost) {
+                (true, _) => "accepted".to_string(),
+                (false, Some(t)) => format!("rejected (trial energy {t:.6e})"),
+                (false, None) => "rejected (trial mesh folds)".to_string(),
+            };
+            eprintln!(
+                "object {} level {} iteration {}: energy {:.6e}, step {step}, damping {:.1e}",
+                object + 1,
+                progress.level,
+                it.iteration,
+                it.cost,
+                it.damping
+            );
+        }
+        ControlFlow::Continue(())
+    })?;
+    let several = result.objects.len() > 1;
+    for (k, o) in result.objects.iter().enumerate() {
+        for w in &o.warnings {
             if several {
                 eprintln!("warning: object {}: {w}", k + 1);
             } else {
                 eprintln!("warning: {w}");
             }
         }
-        // Object pixels at the border mix with the background: fit (and take point
-        // colours from) the foreground estimate there, as the paper does with coherent
-        // matting. It is estimated again here, on the image as it is: the initial colours
-        // came from an estimate on the image with the mask's holes inpainted, but the mesh
-        // covers those holes and is judged on their real pixels (fitting the inpainted
-        // ones costs `cherries` 10 dB).
-        let target = match &init.mask {
-            Some(m) => {
-                ogm_raster::foreground_colors(
-                    &image.to_rgb(),
-                    m,
-                    &ogm_raster::ForegroundOptions::default(),
-                )?
-                .0
-            }
-            None => image.to_rgb(),
-        };
-        let (fitted, _) =
-            fit::fit_with_lines(&init.object, &target, None, &lines, &fit_options, |p| {
-                if verbose {
-                    let it = p.iteration;
-                    let step = match (it.accepted, it.trial_cost) {
-                        (true, _) => "accepted".to_string(),
-                        (false, Some(t)) => format!("rejected (trial energy {t:.6e})"),
-                        (false, None) => "rejected (trial mesh folds)".to_string(),
-                    };
-                    eprintln!(
-                        "level {} iteration {}: energy {:.6e}, step {step}, damping {:.1e}",
-                        p.level, it.iteration, it.cost, it.damping
-                    );
-                }
-                iterations += 1;
-                ControlFlow::Continue(())
-            })?;
-        if let Some(m) = &init.mask {
-            union = Some(match union {
-                Some(u) => u.or(m),
-                None => m.clone(),
-            });
-        }
-        meshes.push(fitted.mesh);
     }
-    let art = Artwork {
-        width: image.width() as u32,
-        height: image.height() as u32,
-        meshes,
-    };
-    let object = union;
+    let art = &result.artwork;
     let rendered = art.render_at_scale(1.0)?;
-    ogm_io::write_json(&json, &art)?;
-    ogm_io::write_png(&png, &rendered)?;
+    let m = result.metrics(&image, &rendered)?;
+    // All bytes are made before the first file is written.
+    let mut files: Vec<(PathBuf, Vec<u8>)> = vec![
+        (json.clone(), ogm_io::to_json_string(art).into_bytes()),
+        (png.clone(), ogm_io::encode_png(&rendered)?),
+    ];
+    let mut notes = Vec::new();
     for (path, format) in &exports {
-        if let Some(rep) = crate::export::write(&art, path, *format, &split)? {
-            println!(
+        let (bytes, rep) = crate::export::encode(art, *format, &split);
+        if let Some(rep) = rep {
+            notes.push(format!(
                 "wrote {}: {}",
                 path.display(),
                 crate::export::describe(&rep)
-            );
+            ));
         }
+        files.push((path.clone(), bytes));
+    }
+    crate::output::write_all(&files)?;
+    for n in notes {
+        println!("{n}");
     }
     let elapsed = start.elapsed().as_secs_f64();
-    let m = metrics::compare(&image, &rendered, object.as_ref().map(|m| m.data()))?;
+    let (cols, rows) = (options.init.cols, options.init.rows);
     let what = match art.meshes.len() {
         1 => format!("{cols}x{rows} mesh"),
         n => format!("{n} {cols}x{rows} meshes"),
     };
     println!(
-        "{stem}: {what} ({} points), {iterations} LM iterations, {elapsed:.2} s; E_px {:.2}, PSNR {:.2} dB on {} pixels; wrote {} and {}",
+        "{stem}: {what} ({} points), {} LM iterations, {elapsed:.2} s; E_px {:.2}, PSNR {:.2} dB on {} pixels; wrote {} and {}",
         art.point_count(),
+        result.iterations(),
         m.e_px,
         m.psnr,
         m.pixels,
@@ -288,6 +248,33 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         png.display()
     );
     Ok(())
+}
+
+/// An invalid option named by its flag rather than its library field.
+fn flag_error(e: ogm_mesh::MeshError) -> CliError {
+    match e {
+        ogm_mesh::MeshError::InvalidOption {
+            name,
+            value,
+            expected,
+        } => {
+            let flag = match name {
+                "init.cols" | "init.rows" => "--grid",
+                "fit.iterations" => "--iterations",
+                "fit.lambda" => "--lambda",
+                "fit.beta" => "--beta",
+                "fit.levels" => "--levels",
+                other => other,
+            };
+            let what = if flag == "--grid" {
+                format!("{} {value}", &name[5..])
+            } else {
+                value
+            };
+            CliError(format!("{flag} {what}: {expected}"))
+        }
+        e => CliError::from(e),
+    }
 }
 
 fn stem_of(p: &Path) -> Result<String, CliError> {

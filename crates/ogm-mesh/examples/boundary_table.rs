@@ -1,5 +1,5 @@
-//! Boundary-fit table for `docs/init.md`: every mask in a folder (default
-//! `/work/shared/images/masks`) traced, split and fitted with the default options.
+//! Boundary-fit table for `docs/init.md`: every mask in a folder (default the repository's
+//! `fixtures/masks`) traced, split and fitted with the default options.
 //!
 //! `cargo run --release -p ogm-mesh --example boundary_table [DIR]`
 #![allow(clippy::print_stdout)]
@@ -12,7 +12,7 @@ use ogm_mesh::{fit_boundary, trace_boundary, BoundaryOptions};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = std::env::args()
         .nth(1)
-        .unwrap_or_else(|| "/work/shared/images/masks".into());
+        .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/masks").into());
     let mut files: Vec<_> = std::fs::read_dir(&dir)?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "png"))

@@ -1,14 +1,47 @@
-//! The error type of ogm-mesh.
+//! The error type of ogm-mesh: [`MeshError`], with the structured causes of a failed fit
+//! ([`StartProblem`]) and of a refused option ([`MeshError::InvalidOption`]).
+
+use std::fmt;
 
 /// Everything that can go wrong in ogm-mesh.
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
-    /// A grid needs at least one patch in each direction and one point per grid node.
-    #[error("invalid mesh grid: {0}")]
-    Grid(String),
+    /// A grid needs at least one patch in each direction.
+    #[error("invalid mesh grid: a mesh needs at least 1x1 patches, got {cols}x{rows}")]
+    EmptyGrid {
+        /// Patches along `u`.
+        cols: usize,
+        /// Patches along `v`.
+        rows: usize,
+    },
+    /// A grid's point list does not have one point per grid node.
+    #[error("invalid mesh grid: a {cols}x{rows} mesh needs {expected} points, got {got}")]
+    PointCount {
+        /// Patches along `u`.
+        cols: usize,
+        /// Patches along `v`.
+        rows: usize,
+        /// `(cols + 1)·(rows + 1)`.
+        expected: usize,
+        /// Points given.
+        got: usize,
+    },
+    /// A mesh object's border parameters do not match its grid.
+    #[error("invalid mesh object: its mesh, grid and border parameters disagree")]
+    BorderMismatch,
     /// Mesh-line parameters must be strictly increasing inside `(0, 1)`.
     #[error("invalid mesh-line parameter: {0}")]
     Parameter(String),
+    /// An option is out of its range; the message names the option and the range.
+    #[error("invalid option {name} = {value}: {expected}")]
+    InvalidOption {
+        /// The option, as a field path such as `fit.lambda`.
+        name: &'static str,
+        /// The value given.
+        value: String,
+        /// What it must be.
+        expected: &'static str,
+    },
     /// An object mask or boundary cannot seed a mesh: empty, too small or too thin for the
     /// grid, with holes when filling is refused, or a boundary that cannot be split into
     /// four sides.
@@ -17,10 +50,31 @@ pub enum MeshError {
     /// A guidance file (SVG or JSON) is malformed; the message names the element.
     #[error("guides: {0}")]
     Guides(String),
+    /// Something failed for one of several objects.
+    #[error("object {}{}: {source}", .object + 1, .mask.map_or(String::new(), |m| format!(" (mask {})", m + 1)))]
+    InObject {
+        /// The object, counted from 0 in paint order.
+        object: usize,
+        /// The mask it came from, counted from 0, where that is known.
+        mask: Option<usize>,
+        /// What failed.
+        source: Box<MeshError>,
+    },
+    /// The mesh handed to the fit cannot start it at pyramid level `level`.
+    #[error("cannot fit this mesh at level {level}: {problem}")]
+    BadStart {
+        /// The pyramid level (0 = full resolution).
+        level: usize,
+        /// What is wrong with it.
+        problem: StartProblem,
+    },
+    /// The Levenberg–Marquardt solver failed.
+    #[error("the solver failed: {0}")]
+    Solve(#[from] ogm_solve::SolveError),
     /// A geometric construction failed (a Coons patch, a point inversion).
     #[error("geometry: {0}")]
     Geometry(#[from] ogm_geom::GeomError),
-    /// A pixel operation failed (contour tracing, foreground estimation).
+    /// A pixel operation failed (contour tracing, foreground estimation, pyramids).
     #[error("raster: {0}")]
     Raster(#[from] ogm_raster::RasterError),
     /// A render was asked for a size that cannot be made.
@@ -29,4 +83,68 @@ pub enum MeshError {
     /// Images or masks that should agree in size do not.
     #[error("size mismatch: {0}")]
     SizeMismatch(String),
+}
+
+impl MeshError {
+    pub(crate) fn in_object(object: usize, mask: Option<usize>, source: MeshError) -> Self {
+        Self::InObject {
+            object,
+            mask,
+            source: Box::new(source),
+        }
+    }
+
+    pub(crate) fn invalid_option(
+        name: &'static str,
+        value: impl fmt::Display,
+        expected: &'static str,
+    ) -> Self {
+        Self::InvalidOption {
+            name,
+            value: value.to_string(),
+            expected,
+        }
+    }
+}
+
+/// Why a mesh cannot start the fit ([`MeshError::BadStart`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum StartProblem {
+    /// An unknown (a coordinate, tangent or colour) is NaN or infinite.
+    NonFinite {
+        /// Its index in the unknown vector.
+        unknown: usize,
+    },
+    /// Border points are out of order along a side of the boundary.
+    BorderOrder,
+    /// A patch folds: its Jacobian is not positive at a point of the fold grid.
+    Fold {
+        /// The patch's column.
+        col: usize,
+        /// The patch's row.
+        row: usize,
+    },
+    /// A patch's data error is not finite.
+    NonFiniteError {
+        /// The patch's column.
+        col: usize,
+        /// The patch's row.
+        row: usize,
+    },
+}
+
+impl fmt::Display for StartProblem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NonFinite { unknown } => write!(f, "unknown {unknown} is not finite"),
+            Self::BorderOrder => write!(f, "border points are out of order along a side"),
+            Self::Fold { col, row } => write!(
+                f,
+                "patch ({col}, {row}) folds (its Jacobian is not positive)"
+            ),
+            Self::NonFiniteError { col, row } => {
+                write!(f, "patch ({col}, {row}) has a non-finite error")
+            }
+        }
+    }
 }

@@ -32,7 +32,8 @@ pub struct Metrics {
 }
 
 /// Compares `rendered` (RGB or RGBA; alpha composited over black) with `reference` (its
-/// RGB channels; alpha ignored) on the pixels where `mask` is true (all pixels for `None`).
+/// RGB channels, or its grey channel taken as R = G = B; alpha ignored) on the pixels where
+/// `mask` is true (all pixels for `None`).
 pub fn compare(
     reference: &Image,
     rendered: &Image,
@@ -51,10 +52,14 @@ pub fn compare(
             "mask does not have {w}x{h} pixels"
         )));
     }
-    if reference.channels() < 3 || rendered.channels() < 3 {
-        return Err(MeshError::SizeMismatch("metrics need RGB images".into()));
+    if rendered.channels() < 3 {
+        return Err(MeshError::SizeMismatch(
+            "the rendered image must be RGB or RGBA".into(),
+        ));
     }
     let (rc, oc) = (reference.channels(), rendered.channels());
+    // Grey (and grey + alpha) references: the one channel is R, G and B.
+    let channel = |c: usize| if rc < 3 { 0 } else { c };
     let (mut n, mut e, mut sq) = (0usize, 0.0f64, 0.0f64);
     let mut abs = [0.0f64; 3];
     for (k, (a, b)) in reference
@@ -69,7 +74,7 @@ pub fn compare(
         let alpha = if oc == 4 { b[3].clamp(0.0, 1.0) } else { 1.0 };
         let mut d2 = 0.0;
         for c in 0..3 {
-            let d = quantize_u8(a[c]) as f64 - quantize_u8(b[c] * alpha) as f64;
+            let d = quantize_u8(a[channel(c)]) as f64 - quantize_u8(b[c] * alpha) as f64;
             d2 += d * d;
             abs[c] += d.abs();
         }

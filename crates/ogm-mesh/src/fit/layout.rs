@@ -167,9 +167,7 @@ impl Layout {
             || obj.us_bottom.len() != self.cols + 1
             || obj.vs_right.len() != self.rows + 1
         {
-            return Err(MeshError::Grid(
-                "mesh, layout and border parameters disagree".into(),
-            ));
+            return Err(MeshError::BorderMismatch);
         }
         let mut x = vec![0.0; self.len()];
         for j in 0..=self.rows {

@@ -20,34 +20,90 @@ use self::layout::Layout;
 pub use self::lines::VectorLines;
 use crate::{MeshError, MeshObject};
 
-/// Options of [`fit`].
+/// Options of [`fit`]; [`FitOptions::DEFAULT`] gives each field's default, and
+/// [`FitOptions::validate`] their ranges.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitOptions {
-    /// Most LM iterations per pyramid level; 0 returns the initial mesh.
+    /// Most LM iterations per pyramid level, 0 to [`MAX_ITERATIONS`]; 0 returns the
+    /// initial mesh. Default 10.
     pub iterations: usize,
-    /// Smoothness weight `λ` (Eq. 5); the paper's default is 50.
+    /// Smoothness weight `λ ≥ 0` (Eq. 5). Default 50, the paper's.
     pub lambda: f64,
-    /// Vector-line weight `β` (Eq. 6); the paper's default is 20. Used only by
+    /// Vector-line weight `β ≥ 0` (Eq. 6). Default 20, the paper's. Used only by
     /// [`fit_with_lines`].
     pub beta: f64,
-    /// Colours as unknowns instead of `c = I(x, y)`.
+    /// Colours as unknowns instead of `c = I(x, y)`. Default false.
     pub free_colors: bool,
-    /// Pyramid levels (coarsest first in the solve); `None` picks [`default_levels`].
+    /// Pyramid levels, 1 to [`MAX_LEVELS`] (coarsest first in the solve); `None` (the
+    /// default) picks [`default_levels`].
     pub levels: Option<usize>,
-    /// σ of the derivative-of-Gaussian image gradient, pixels of each level.
+    /// σ > 0 of the derivative-of-Gaussian image gradient, pixels of each level. Default 1.
     pub gradient_sigma: f32,
+}
+
+/// The most LM iterations per level [`FitOptions::validate`] accepts.
+pub const MAX_ITERATIONS: usize = 1000;
+
+/// The most pyramid levels [`FitOptions::validate`] accepts.
+pub const MAX_LEVELS: usize = 8;
+
+impl FitOptions {
+    /// The defaults (each field's doc names its own).
+    pub const DEFAULT: Self = Self {
+        iterations: 10,
+        lambda: 50.0,
+        beta: 20.0,
+        free_colors: false,
+        levels: None,
+        gradient_sigma: 1.0,
+    };
+
+    /// Checks every field against its range (field docs).
+    ///
+    /// # Errors
+    /// [`MeshError::InvalidOption`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), MeshError> {
+        let weight = |w: f64| w.is_finite() && w >= 0.0;
+        if self.iterations > MAX_ITERATIONS {
+            return Err(MeshError::invalid_option(
+                "fit.iterations",
+                self.iterations,
+                "must be 0 to 1000",
+            ));
+        }
+        if !weight(self.lambda) {
+            return Err(MeshError::invalid_option(
+                "fit.lambda",
+                self.lambda,
+                "must be a finite number >= 0",
+            ));
+        }
+        if !weight(self.beta) {
+            return Err(MeshError::invalid_option(
+                "fit.beta",
+                self.beta,
+                "must be a finite number >= 0",
+            ));
+        }
+        if let Some(n) = self.levels {
+            if !(1..=MAX_LEVELS).contains(&n) {
+                return Err(MeshError::invalid_option("fit.levels", n, "must be 1 to 8"));
+            }
+        }
+        if !(self.gradient_sigma.is_finite() && self.gradient_sigma > 0.0) {
+            return Err(MeshError::invalid_option(
+                "fit.gradient_sigma",
+                self.gradient_sigma,
+                "must be a finite number > 0",
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for FitOptions {
     fn default() -> Self {
-        Self {
-            iterations: 10,
-            lambda: 50.0,
-            beta: 20.0,
-            free_colors: false,
-            levels: None,
-            gradient_sigma: 1.0,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -114,6 +170,11 @@ pub fn fit(
 
 /// [`fit`] guided by the user's vector lines (paper Sec. 4.2: the `E''` term, Eq. 6, with
 /// weight [`FitOptions::beta`]).
+///
+/// # Errors
+/// [`MeshError::InvalidOption`] for options out of range ([`FitOptions::validate`]),
+/// [`MeshError::BorderMismatch`] for an inconsistent object, [`MeshError::BadStart`] for
+/// a starting mesh that folds or is not finite, [`MeshError::Solve`] if the solver fails.
 pub fn fit_with_lines(
     object: &MeshObject,
     image: &Image,
@@ -122,6 +183,7 @@ pub fn fit_with_lines(
     opts: &FitOptions,
     mut observer: impl FnMut(Progress<'_>) -> ControlFlow<()>,
 ) -> Result<(MeshObject, Vec<LevelReport>), MeshError> {
+    opts.validate()?;
     let (w, h) = (image.width(), image.height());
     let levels = opts
         .levels
@@ -141,10 +203,9 @@ pub fn fit_with_lines(
     if opts.iterations == 0 {
         return Ok((object.clone(), reports));
     }
-    let err = |e: ogm_raster::RasterError| MeshError::SizeMismatch(e.to_string());
-    let pyramid = GradientPyramid::new(image, &pyr_opts, &grad).map_err(err)?;
+    let pyramid = GradientPyramid::new(image, &pyr_opts, &grad)?;
     let color_pyramid = match colors {
-        Some(c) => Some(GradientPyramid::new(c, &pyr_opts, &grad).map_err(err)?),
+        Some(c) => Some(GradientPyramid::new(c, &pyr_opts, &grad)?),
         None => None,
     };
     // The unknowns carry over from level to level (they are in level-0 units); each level
@@ -174,9 +235,9 @@ pub fn fit_with_lines(
             lines,
             opts.beta,
         );
-        energy.diagnose(&x).map_err(|why| {
-            MeshError::Grid(format!("cannot fit this mesh at level {level}: {why}"))
-        })?;
+        energy
+            .diagnose(&x)
+            .map_err(|problem| MeshError::BadStart { level, problem })?;
         let solver = LevenbergMarquardt::new(Options {
             max_iterations: opts.iterations,
             // Full Gauss–Newton steps from a fresh mesh mostly fold it: start damped.
@@ -186,18 +247,16 @@ pub fn fit_with_lines(
             linear_solver_threads: 0,
             ..Options::default()
         });
-        let report = solver
-            .solve_with_observer(&mut energy, &mut x, |it: &Iteration| {
-                let flow = observer(Progress {
-                    level,
-                    iteration: it,
-                });
-                if flow.is_break() {
-                    stopped = true;
-                }
-                flow
-            })
-            .map_err(|e| MeshError::Grid(format!("the solver failed: {e}")))?;
+        let report = solver.solve_with_observer(&mut energy, &mut x, |it: &Iteration| {
+            let flow = observer(Progress {
+                level,
+                iteration: it,
+            });
+            if flow.is_break() {
+                stopped = true;
+            }
+            flow
+        })?;
         reports.push(LevelReport {
             level,
             iterations: report.iterations,

@@ -9,7 +9,7 @@ mod options;
 mod several;
 mod single;
 
-pub use self::options::{InitOptions, InitWarning, Initial};
+pub use self::options::{InitOptions, InitWarning, Initial, MAX_GRID_SIDE};
 pub use self::several::{initial_objects, masks_from_labels};
 pub use self::single::{
     initial_mesh, initial_object, initial_object_with, polygon_mask, CORNER_ZONE,

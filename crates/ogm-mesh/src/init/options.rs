@@ -7,14 +7,16 @@ use glam::DVec2;
 use ogm_raster::{ForegroundOptions, Mask};
 
 use super::boundary::{BoundaryFit, BoundaryOptions};
-use crate::MeshObject;
+use crate::{MeshError, MeshObject};
 
-/// Options of [`initial_object_with`].
+/// Options of [`initial_object_with`](super::initial_object_with); [`InitOptions::validate`]
+/// checks their ranges.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InitOptions {
-    /// Evenly spaced patches along `u` (clicks add lines). Default 10.
+    /// Evenly spaced patches along `u` (clicks add lines), 1 to [`MAX_GRID_SIDE`].
+    /// Default 10 ([`InitOptions::DEFAULT_GRID`]).
     pub cols: usize,
-    /// Evenly spaced patches along `v`. Default 10.
+    /// Evenly spaced patches along `v`, 1 to [`MAX_GRID_SIDE`]. Default 10.
     pub rows: usize,
     /// Tracing, smoothing, splitting and fitting of the boundary.
     pub boundary: BoundaryOptions,
@@ -34,11 +36,57 @@ pub struct InitOptions {
     pub foreground: ForegroundOptions,
 }
 
+/// The most patches along either side of a grid that [`InitOptions::validate`] accepts.
+pub const MAX_GRID_SIDE: usize = 1000;
+
+impl InitOptions {
+    /// The default grid, `(cols, rows)`.
+    pub const DEFAULT_GRID: (usize, usize) = (10, 10);
+
+    /// Checks every field against its range (field docs).
+    ///
+    /// # Errors
+    /// [`MeshError::InvalidOption`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), MeshError> {
+        for (name, n) in [("init.cols", self.cols), ("init.rows", self.rows)] {
+            if !(1..=MAX_GRID_SIDE).contains(&n) {
+                return Err(MeshError::invalid_option(
+                    name,
+                    n,
+                    "must be 1 to 1000 patches",
+                ));
+            }
+        }
+        if self.min_area == 0 {
+            return Err(MeshError::invalid_option(
+                "init.min_area",
+                self.min_area,
+                "must be at least 1 pixel",
+            ));
+        }
+        if !(self.min_patch_size.is_finite() && self.min_patch_size > 0.0) {
+            return Err(MeshError::invalid_option(
+                "init.min_patch_size",
+                self.min_patch_size,
+                "must be a finite number > 0",
+            ));
+        }
+        if !(self.min_thickness.is_finite() && self.min_thickness >= 0.0) {
+            return Err(MeshError::invalid_option(
+                "init.min_thickness",
+                self.min_thickness,
+                "must be a finite number >= 0",
+            ));
+        }
+        self.boundary.validate()
+    }
+}
+
 impl Default for InitOptions {
     fn default() -> Self {
         Self {
-            cols: 10,
-            rows: 10,
+            cols: Self::DEFAULT_GRID.0,
+            rows: Self::DEFAULT_GRID.1,
             boundary: BoundaryOptions::default(),
             fill_holes: true,
             min_area: 16,

@@ -152,7 +152,7 @@ pub fn initial_objects(
     for (i, (k, m)) in parts.iter().enumerate() {
         let mut init = initial_object_with(image, Some(m), &per[i], options).map_err(|e| {
             if parts.len() > 1 {
-                MeshError::Object(format!("object {} (mask {}): {e}", i + 1, k + 1))
+                MeshError::in_object(i, Some(*k), e)
             } else {
                 e
             }

@@ -150,7 +150,7 @@ fn prepare_mask(
 /// [`MeshError::SizeMismatch`] for an empty image or a mask of another size;
 /// [`MeshError::Object`] for an empty, several-part, too small or too thin object, refused
 /// holes, a boundary that cannot be split, or sides too short for the grid;
-/// [`MeshError::Grid`] for a zero grid.
+/// [`MeshError::InvalidOption`] for options out of range ([`InitOptions::validate`]).
 pub fn initial_object_with(
     image: &Image,
     mask: Option<&Mask>,
@@ -161,12 +161,8 @@ pub fn initial_object_with(
     if w == 0 || h == 0 {
         return Err(MeshError::SizeMismatch("the image is empty".into()));
     }
+    options.validate()?;
     let (cols, rows) = (options.cols, options.rows);
-    if cols == 0 || rows == 0 {
-        return Err(MeshError::Grid(format!(
-            "a mesh needs at least 1x1 patches, got {cols}x{rows}"
-        )));
-    }
     if let Some(m) = mask {
         if m.width() != w || m.height() != h {
             return Err(MeshError::SizeMismatch(format!(

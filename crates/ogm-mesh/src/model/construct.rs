@@ -17,9 +17,7 @@ impl GradientMesh {
         color: impl Fn(DVec2) -> DVec3,
     ) -> Result<Self, MeshError> {
         if cols == 0 || rows == 0 {
-            return Err(MeshError::Grid(format!(
-                "a mesh needs at least 1x1 patches, got {cols}x{rows}"
-            )));
+            return Err(MeshError::EmptyGrid { cols, rows });
         }
         let us: Vec<f64> = (0..=cols).map(|i| i as f64 / cols as f64).collect();
         let vs: Vec<f64> = (0..=rows).map(|j| j as f64 / rows as f64).collect();

@@ -24,16 +24,16 @@ impl GradientMesh {
     /// A mesh from its patch counts and `(cols + 1)·(rows + 1)` points, row-major.
     pub fn try_new(cols: usize, rows: usize, points: Vec<ControlPoint>) -> Result<Self, MeshError> {
         if cols == 0 || rows == 0 {
-            return Err(MeshError::Grid(format!(
-                "a mesh needs at least 1x1 patches, got {cols}x{rows}"
-            )));
+            return Err(MeshError::EmptyGrid { cols, rows });
         }
         let want = (cols + 1) * (rows + 1);
         if points.len() != want {
-            return Err(MeshError::Grid(format!(
-                "a {cols}x{rows} mesh needs {want} points, got {}",
-                points.len()
-            )));
+            return Err(MeshError::PointCount {
+                cols,
+                rows,
+                expected: want,
+                got: points.len(),
+            });
         }
         Ok(Self { cols, rows, points })
     }

@@ -144,7 +144,7 @@ pub fn render(meshes: &[GradientMesh], opts: &RenderOptions) -> Result<Image, Me
                 }
             }
         });
-    Image::try_from_vec(w, h, 4, data).map_err(|e| MeshError::RenderSize(e.to_string()))
+    Ok(Image::try_from_vec(w, h, 4, data)?)
 }
 
 /// A mesh cut into cells, in pixel space.

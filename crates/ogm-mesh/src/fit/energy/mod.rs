@@ -47,7 +47,7 @@ use self::smoothness::{smooth_forms, stencils, Stencil};
 use super::field::Field;
 use super::layout::{CornerData, Layout};
 use super::lines::VectorLines;
-use crate::GradientMesh;
+use crate::{GradientMesh, StartProblem};
 
 mod assembly;
 mod data;
@@ -207,26 +207,29 @@ impl<'a> Energy<'a> {
     }
 
     /// Why `x` is not admissible, if it is not: for a clear error on a bad starting mesh.
-    pub(crate) fn diagnose(&self, x: &[f64]) -> Result<(), String> {
-        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            return Err(format!("unknown {i} is not finite"));
+    pub(crate) fn diagnose(&self, x: &[f64]) -> Result<(), StartProblem> {
+        if let Some(unknown) = x.iter().position(|v| !v.is_finite()) {
+            return Err(StartProblem::NonFinite { unknown });
         }
         if !self.layout.border_ordered(x) {
-            return Err("border points are out of order along a side".into());
+            return Err(StartProblem::BorderOrder);
         }
         let corners = self.all_corners(x);
         for (p, (q, _)) in corners.iter().enumerate() {
             match self.patch_sums(q, p, false) {
                 None => {
                     let cols = self.layout.cols;
-                    return Err(format!(
-                        "patch ({}, {}) folds (its Jacobian is not positive)",
-                        p % cols,
-                        p / cols
-                    ));
+                    return Err(StartProblem::Fold {
+                        col: p % cols,
+                        row: p / cols,
+                    });
                 }
                 Some(s) if !s.cost.is_finite() => {
-                    return Err(format!("patch {p} has a non-finite error"))
+                    let cols = self.layout.cols;
+                    return Err(StartProblem::NonFiniteError {
+                        col: p % cols,
+                        row: p / cols,
+                    });
                 }
                 Some(_) => {}
             }

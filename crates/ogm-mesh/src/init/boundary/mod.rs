@@ -46,6 +46,53 @@ pub struct BoundaryOptions {
     pub isotropy: f64,
 }
 
+impl BoundaryOptions {
+    /// Checks the fields' ranges: tolerance and spacing finite and `> 0`, σ finite and
+    /// `≥ 0`, at least one segment per side, isotropy finite in `[0, 1)`.
+    ///
+    /// # Errors
+    /// [`MeshError::InvalidOption`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), MeshError> {
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        if !positive(self.tolerance) {
+            return Err(MeshError::invalid_option(
+                "init.boundary.tolerance",
+                self.tolerance,
+                "must be a finite number > 0",
+            ));
+        }
+        if !positive(self.spacing) {
+            return Err(MeshError::invalid_option(
+                "init.boundary.spacing",
+                self.spacing,
+                "must be a finite number > 0",
+            ));
+        }
+        if !(self.smooth_sigma.is_finite() && self.smooth_sigma >= 0.0) {
+            return Err(MeshError::invalid_option(
+                "init.boundary.smooth_sigma",
+                self.smooth_sigma,
+                "must be a finite number >= 0",
+            ));
+        }
+        if self.max_segments == 0 {
+            return Err(MeshError::invalid_option(
+                "init.boundary.max_segments",
+                self.max_segments,
+                "must be at least 1",
+            ));
+        }
+        if !(self.isotropy.is_finite() && (0.0..1.0).contains(&self.isotropy)) {
+            return Err(MeshError::invalid_option(
+                "init.boundary.isotropy",
+                self.isotropy,
+                "must be in [0, 1)",
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl Default for BoundaryOptions {
     fn default() -> Self {
         Self {
@@ -136,17 +183,7 @@ pub fn fit_boundary(
     corners: Option<[DVec2; 4]>,
     options: &BoundaryOptions,
 ) -> Result<BoundaryFit, MeshError> {
-    let positive = |x: f64| x.is_finite() && x > 0.0;
-    let valid = positive(options.tolerance)
-        && positive(options.spacing)
-        && options.smooth_sigma.is_finite()
-        && options.smooth_sigma >= 0.0;
-    if !valid {
-        return Err(MeshError::Parameter(format!(
-            "boundary tolerance and spacing must be > 0 and σ ≥ 0 (got {}, {}, {})",
-            options.tolerance, options.spacing, options.smooth_sigma
-        )));
-    }
+    options.validate()?;
     let mut poly = polygon.to_vec();
     if signed_area(&poly) < 0.0 {
         poly.reverse();

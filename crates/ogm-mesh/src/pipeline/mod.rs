@@ -1,0 +1,298 @@
+//! The whole vectorization as one call: [`vectorize`] takes an image, the objects to mesh
+//! ([`Objects`]), the user's [`Guides`] and one [`VectorizeOptions`] value, and returns
+//! the fitted [`Artwork`] with a report per object ([`Vectorization`]).
+//!
+//! The steps, each documented where it lives:
+//!
+//! 1. **Objects** (`docs/init.md`): the masks given, one mask per label of a label image,
+//!    the image's alpha channel ([`Objects::Auto`], when it is not fully opaque), or the
+//!    whole frame; every 8-connected part of a mask is one object, in paint order.
+//! 2. **Initial meshes** ([`initial_objects`]): boundary, four sides, Coons patch, colours.
+//! 3. **Fit targets.** An object's pixels at its border mix with the background, so a
+//!    masked object is fitted to (and takes its point colours from) the foreground
+//!    estimate ([`ogm_raster::foreground_colors`] with [`InitOptions::foreground`]), as the
+//!    paper does with coherent matting. It is estimated on the image as it is, not on the
+//!    image inpainted in the mask's holes that the initial colours came from: the mesh
+//!    covers the holes and is judged on their real pixels.
+//! 4. **The fit** ([`fit::fit_with_lines`], `docs/fit.md`) of every object, guided by the
+//!    guides' vector lines; objects are fitted in parallel (rayon), and the result is the
+//!    same bytes for any thread count.
+//!
+//! [`InitOptions::foreground`]: crate::InitOptions::foreground
+
+mod options;
+mod report;
+
+use std::borrow::Cow;
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use ogm_raster::{foreground_colors, Image, Mask};
+use rayon::prelude::*;
+
+pub use self::options::VectorizeOptions;
+pub use self::report::{ObjectReport, Vectorization};
+use crate::fit::{self, VectorLines};
+use crate::{initial_objects, masks_from_labels, Artwork, Guides, Initial, MeshError, MeshObject};
+
+/// What to vectorize in the image.
+#[derive(Clone, Copy, Debug, Default)]
+pub enum Objects<'a> {
+    /// The image's alpha channel as the object mask if it has one and it is not fully
+    /// opaque (and the guides give no boundary), otherwise the whole frame.
+    #[default]
+    Auto,
+    /// The whole frame (or the guides' boundary), whatever the alpha channel says.
+    Frame,
+    /// Object masks, the size of the image, in paint order (later ones paint over earlier
+    /// ones); each 8-connected part of a mask is one object.
+    Masks(&'a [Mask]),
+    /// A label image, the size of the image: one mask per non-zero label, in increasing
+    /// label order ([`masks_from_labels`]).
+    Labels(&'a Image),
+}
+
+/// Something the pipeline tells its observer while it works.
+#[derive(Clone, Copy, Debug)]
+#[non_exhaustive]
+pub enum Event<'a> {
+    /// The initial meshes are built: `objects` of them will be fitted.
+    Initialised {
+        /// How many objects.
+        objects: usize,
+    },
+    /// One LM iteration of one object's fit ended.
+    Iteration {
+        /// The object (index in paint order).
+        object: usize,
+        /// The fit's progress record.
+        progress: fit::Progress<'a>,
+    },
+    /// One object's fit ended.
+    Fitted {
+        /// The object (index in paint order).
+        object: usize,
+    },
+}
+
+/// Vectorizes `image`: the objects' initial meshes, fitted (module docs).
+///
+/// `observer` sees every [`Event`]; objects are fitted in parallel, so it is called from
+/// several threads (events of one object come in order). Returning
+/// [`ControlFlow::Break`] from an [`Event::Iteration`] stops that object's fit where it is
+/// (its mesh is kept); an observer that keeps answering `Break` (on Ctrl-C, say) stops every
+/// fit at its next iteration.
+///
+/// ```
+/// use std::ops::ControlFlow;
+/// use ogm_mesh::pipeline::{vectorize, Objects, VectorizeOptions};
+/// use ogm_mesh::raster::Image;
+/// use ogm_mesh::Guides;
+///
+/// // A 48×32 image: a horizontal colour ramp.
+/// let mut image = Image::new(48, 32, 3);
+/// for y in 0..32 {
+///     for x in 0..48 {
+///         let t = x as f32 / 47.0;
+///         image.pixel_mut(x, y).copy_from_slice(&[t, 0.5, 1.0 - t]);
+///     }
+/// }
+/// let mut options = VectorizeOptions::default();
+/// options.init.cols = 3;
+/// options.init.rows = 2;
+/// let result = vectorize(&image, Objects::Auto, &Guides::default(), &options, |_| {
+///     ControlFlow::Continue(())
+/// })?;
+/// assert_eq!(result.artwork.meshes.len(), 1);
+/// assert_eq!(result.artwork.point_count(), 4 * 3);
+/// let rendered = result.artwork.render_at_scale(1.0)?;
+/// let error = result.metrics(&image, &rendered)?;
+/// assert!(error.psnr > 40.0, "a ramp is what a mesh draws best: {} dB", error.psnr);
+/// # Ok::<(), ogm_mesh::MeshError>(())
+/// ```
+///
+/// # Errors
+/// [`MeshError::InvalidOption`] for options out of range ([`VectorizeOptions::validate`]),
+/// checked before any work; [`MeshError::SizeMismatch`] for masks or labels of another
+/// size, or an empty image; [`MeshError::Object`] for objects that cannot be meshed (no
+/// label, an empty mask, a fully transparent image, objects too small for the grid, …);
+/// what the fit returns ([`fit::fit_with_lines`]).
+pub fn vectorize<O>(
+    image: &Image,
+    objects: Objects<'_>,
+    guides: &Guides,
+    options: &VectorizeOptions,
+    observer: O,
+) -> Result<Vectorization, MeshError>
+where
+    O: Fn(Event<'_>) -> ControlFlow<()> + Sync,
+{
+    options.validate()?;
+    let start = Instant::now();
+    let (w, h) = (image.width(), image.height());
+    if w == 0 || h == 0 {
+        return Err(MeshError::SizeMismatch("the image is empty".into()));
+    }
+    let masks = object_masks(image, objects, guides)?;
+    let inits = initial_objects(image, &masks, guides, &options.init)?;
+    let init_time = start.elapsed();
+    // The observer's control flow is ignored here: nothing to stop yet.
+    let _ = observer(Event::Initialised {
+        objects: inits.len(),
+    });
+    let lines = VectorLines::from_splines(&guides.u_lines, &guides.v_lines);
+    let rgb = match image.channels() {
+        3 => Cow::Borrowed(image),
+        _ => Cow::Owned(image.to_rgb()),
+    };
+    let fitted: Vec<Result<(crate::GradientMesh, ObjectReport), MeshError>> = inits
+        .into_par_iter()
+        .enumerate()
+        .map(|(k, init)| {
+            let fitted = fit_initial(&rgb, init, &lines, options, |progress| {
+                observer(Event::Iteration {
+                    object: k,
+                    progress,
+                })
+            });
+            let _ = observer(Event::Fitted { object: k });
+            fitted.map(|(object, report)| (object.mesh, report))
+        })
+        .collect();
+    let several = fitted.len() > 1;
+    let mut meshes = Vec::with_capacity(fitted.len());
+    let mut reports = Vec::with_capacity(fitted.len());
+    let mut coverage: Option<Mask> = None;
+    for (k, f) in fitted.into_iter().enumerate() {
+        let (mesh, report) = f.map_err(|e| match several {
+            false => e,
+            true => MeshError::in_object(k, None, e),
+        })?;
+        if let Some(m) = &report.mask {
+            coverage = Some(match coverage {
+                Some(u) => u.or(m),
+                None => m.clone(),
+            });
+        }
+        meshes.push(mesh);
+        reports.push(report);
+    }
+    Ok(Vectorization {
+        artwork: Artwork {
+            width: w as u32,
+            height: h as u32,
+            meshes,
+        },
+        objects: reports,
+        coverage,
+        init_time,
+        total_time: start.elapsed(),
+    })
+}
+
+/// The masks that [`initial_objects`] splits into objects (empty: the frame or the guides'
+/// boundary).
+fn object_masks(
+    image: &Image,
+    objects: Objects<'_>,
+    guides: &Guides,
+) -> Result<Vec<Mask>, MeshError> {
+    let (w, h) = (image.width(), image.height());
+    match objects {
+        Objects::Frame => Ok(Vec::new()),
+        Objects::Masks(masks) => {
+            for (k, m) in masks.iter().enumerate() {
+                if (m.width(), m.height()) != (w, h) {
+                    return Err(MeshError::SizeMismatch(format!(
+                        "mask {} is {}x{}, the image {w}x{h}",
+                        k + 1,
+                        m.width(),
+                        m.height()
+                    )));
+                }
+            }
+            Ok(masks.to_vec())
+        }
+        Objects::Labels(labels) => {
+            if (labels.width(), labels.height()) != (w, h) {
+                return Err(MeshError::SizeMismatch(format!(
+                    "the label image is {}x{}, the image {w}x{h}",
+                    labels.width(),
+                    labels.height()
+                )));
+            }
+            let masks: Vec<Mask> = masks_from_labels(labels)
+                .into_iter()
+                .map(|(_, m)| m)
+                .collect();
+            if masks.is_empty() {
+                return Err(MeshError::Object(
+                    "the label image has no non-zero label".into(),
+                ));
+            }
+            Ok(masks)
+        }
+        Objects::Auto => {
+            if guides.boundary.is_some() || image.channels() != 4 {
+                return Ok(Vec::new());
+            }
+            let alpha = Mask::from_alpha(image)?;
+            if alpha.count() == w * h {
+                Ok(Vec::new())
+            } else if alpha.is_empty() {
+                Err(MeshError::Object(
+                    "the image is fully transparent: its alpha channel leaves no object".into(),
+                ))
+            } else {
+                Ok(vec![alpha])
+            }
+        }
+    }
+}
+
+/// One initialised object fitted to `image` (module docs, steps 3–4): to the foreground
+/// estimate of `image` on the object's mask if it has one, with `lines` as the vector
+/// lines; the fitted object (mesh and border parameters, ready for a warm start) and its
+/// report. [`vectorize`] calls it for every object; call it directly to fit an initial
+/// object made another way.
+///
+/// `observer` sees every LM iteration and may stop the fit ([`fit::fit_with_lines`]).
+///
+/// # Errors
+/// As [`fit::fit_with_lines`]; [`MeshError::Raster`] if the foreground estimate fails.
+pub fn fit_initial(
+    image: &Image,
+    init: Initial,
+    lines: &VectorLines,
+    options: &VectorizeOptions,
+    mut observer: impl FnMut(fit::Progress<'_>) -> ControlFlow<()>,
+) -> Result<(MeshObject, ObjectReport), MeshError> {
+    let start = Instant::now();
+    let rgb = match image.channels() {
+        3 => Cow::Borrowed(image),
+        _ => Cow::Owned(image.to_rgb()),
+    };
+    let target = match &init.mask {
+        Some(m) => Cow::Owned(foreground_colors(&rgb, m, &options.init.foreground)?.0),
+        None => rgb,
+    };
+    let mut stopped = false;
+    let (fitted, levels) =
+        fit::fit_with_lines(&init.object, &target, None, lines, &options.fit, |progress| {
+            let flow = observer(progress);
+            stopped |= flow.is_break();
+            flow
+        })?;
+    let mesh = &fitted.mesh;
+    let report = ObjectReport {
+        grid: (mesh.cols(), mesh.rows()),
+        points: mesh.points().len(),
+        iterations: levels.iter().map(|l| l.iterations).sum(),
+        levels,
+        warnings: init.warnings,
+        mask: init.mask,
+        stopped,
+        fit_time: start.elapsed(),
+    };
+    Ok((fitted, report))
+}

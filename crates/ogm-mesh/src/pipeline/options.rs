@@ -1,0 +1,32 @@
+//! [`VectorizeOptions`]: the one options value of [`vectorize`](super::vectorize).
+
+use crate::fit::FitOptions;
+use crate::{InitOptions, MeshError};
+
+/// Everything [`vectorize`](super::vectorize) can be told: how objects become initial
+/// meshes (grid, boundary, holes, foreground estimate) and how they are fitted. Each
+/// field's defaults are its own type's ([`InitOptions::default`], [`FitOptions::DEFAULT`]).
+///
+/// The struct is `#[non_exhaustive]`: start from [`VectorizeOptions::default`] and set the
+/// fields you need (`options.fit.lambda = 20.0`).
+#[derive(Clone, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct VectorizeOptions {
+    /// The initial meshes (`docs/init.md`); [`InitOptions::foreground`] also gives the fit
+    /// its target near object borders.
+    pub init: InitOptions,
+    /// The fit (`docs/fit.md`).
+    pub fit: FitOptions,
+}
+
+impl VectorizeOptions {
+    /// Checks every option against its range ([`InitOptions::validate`],
+    /// [`FitOptions::validate`]).
+    ///
+    /// # Errors
+    /// [`MeshError::InvalidOption`] naming the first option out of range.
+    pub fn validate(&self) -> Result<(), MeshError> {
+        self.init.validate()?;
+        self.fit.validate()
+    }
+}

@@ -1,0 +1,66 @@
+//! What [`vectorize`](super::vectorize) returns: the artwork and a report per object.
+
+use std::time::Duration;
+
+use ogm_raster::{Image, Mask};
+
+use crate::fit::LevelReport;
+use crate::metrics::{self, Metrics};
+use crate::{Artwork, InitWarning, MeshError};
+
+/// The result of [`vectorize`](super::vectorize).
+#[derive(Clone, Debug)]
+#[non_exhaustive]
+pub struct Vectorization {
+    /// The fitted meshes on the image's canvas, in paint order.
+    pub artwork: Artwork,
+    /// One report per mesh of [`Vectorization::artwork`], in the same order.
+    pub objects: Vec<ObjectReport>,
+    /// The union of the objects' masks (holes filled), or `None` when the mesh covers the
+    /// whole frame: the pixels the image-space error is measured on (`docs/metrics.md`).
+    pub coverage: Option<Mask>,
+    /// Wall time of the objects' initialisation.
+    pub init_time: Duration,
+    /// Wall time of the whole call.
+    pub total_time: Duration,
+}
+
+impl Vectorization {
+    /// The image-space error of `rendered` (the artwork rendered at scale 1) against
+    /// `image` on the objects' pixels ([`Vectorization::coverage`]; [`metrics::compare`]).
+    ///
+    /// # Errors
+    /// As [`metrics::compare`].
+    pub fn metrics(&self, image: &Image, rendered: &Image) -> Result<Metrics, MeshError> {
+        metrics::compare(image, rendered, self.coverage.as_ref().map(Mask::data))
+    }
+
+    /// LM iterations over all objects and levels.
+    pub fn iterations(&self) -> usize {
+        self.objects.iter().map(|o| o.iterations).sum()
+    }
+}
+
+/// What happened to one object.
+#[derive(Clone, Debug)]
+#[non_exhaustive]
+pub struct ObjectReport {
+    /// The fitted mesh's patches, `(cols, rows)` (clicks may add lines to the grid asked
+    /// for).
+    pub grid: (usize, usize),
+    /// Its control points.
+    pub points: usize,
+    /// What the initialisation warns about.
+    pub warnings: Vec<InitWarning>,
+    /// The fit per pyramid level, coarsest first: iterations, energy before and after, why
+    /// it stopped (energies of different levels are not comparable).
+    pub levels: Vec<LevelReport>,
+    /// LM iterations over all levels.
+    pub iterations: usize,
+    /// The object's mask (holes filled), `None` for the whole frame.
+    pub mask: Option<Mask>,
+    /// Whether the observer stopped the fit.
+    pub stopped: bool,
+    /// Wall time of the object's fit (foreground estimate included).
+    pub fit_time: Duration,
+}
