@@ -160,7 +160,8 @@ impl Energy<'_> {
             .collect()
     }
 
-    /// `F_smooth = ½·w_s·(Σ_a q_aᵀS_aa q_a + 2Σ_{a<b} q_aᵀS_ab q_b)` per coordinate.
+    /// `F_smooth = ½·w_s·(Σ_a q_aᵀS_aa q_a + 2Σ_{a<b} q_aᵀS_ab q_b)` per coordinate
+    /// (at least 0).
     pub(super) fn smooth_cost(&self, corners: &[([CornerData; 4], [usize; 4])]) -> f64 {
         let geo = |p: usize, i: usize, d: usize| corners[p].0[i / 3][2 * (i % 3) + d].value;
         let mut total = 0.0;
@@ -176,7 +177,10 @@ impl Energy<'_> {
             }
             total += if a == b { e } else { 2.0 * e };
         }
-        0.5 * self.smooth_weight * total
+        // A sum of squares, evaluated as a quadratic form: on a mesh whose second
+        // differences vanish (an even frame mesh) rounding can leave it a hair below zero,
+        // which a solver rightly refuses as an energy; it is 0 there.
+        (0.5 * self.smooth_weight * total).max(0.0)
     }
 }
 
