@@ -2,6 +2,11 @@
 
 use std::path::PathBuf;
 
+use serde_json::error::Category;
+
+/// A JSON error with the path of the field where it happened (`meshes[0].points[3].m_u`).
+pub type JsonError = serde_path_to_error::Error<serde_json::Error>;
+
 /// Everything that can go wrong reading or writing files.
 #[derive(Debug, thiserror::Error)]
 pub enum IoError {
@@ -13,10 +18,16 @@ pub enum IoError {
         /// What the OS said.
         source: std::io::Error,
     },
-    /// The bytes are not valid JSON.
-    #[error("not valid JSON: {0}")]
-    Json(String),
-    /// The JSON is valid but is not a valid ogm document; names the offending field.
+    /// The bytes are not valid JSON (`not valid JSON: …`), or valid JSON of the wrong shape:
+    /// a missing or unknown field, a wrong type or array length (`field.path: …`).
+    #[error("{}", json_message(.source))]
+    Json {
+        /// The parser's error, with the path of the field it happened in.
+        #[source]
+        source: JsonError,
+    },
+    /// The JSON has the right shape but is not a valid ogm document; names the offending
+    /// field.
     #[error("{field}: {message}")]
     Invalid {
         /// Where, as a path such as `meshes[0].points[3].m_u`.
@@ -24,12 +35,30 @@ pub enum IoError {
         /// What is wrong.
         message: String,
     },
+    /// An image has a channel count PNG cannot hold here (2).
+    #[error("{0}-channel images have no PNG form here")]
+    Channels(usize),
     /// An image could not be encoded.
     #[error("cannot encode image: {0}")]
-    Encode(String),
+    Encode(#[from] image::ImageError),
     /// The bytes are not well-formed XML.
     #[error("not well-formed XML: {0}")]
-    Xml(String),
+    Xml(#[from] roxmltree::Error),
+    /// An SVG attribute (or `style` property) does not parse as what it must be.
+    #[error("{element}: {name}=\"{value}\" is not {expected} ({source})")]
+    Attribute {
+        /// Where, such as `meshgradient#m0` or `<circle id="c1"> (line 3)`.
+        element: String,
+        /// The attribute or property.
+        name: &'static str,
+        /// Its text.
+        value: String,
+        /// What it must be, such as `a number`, `a colour`, `a transform list`.
+        expected: &'static str,
+        /// What the SVG syntax parser said.
+        #[source]
+        source: Box<svgtypes::Error>,
+    },
     /// The XML is well-formed but its mesh gradients cannot be read; names the element.
     #[error("{element}: {message}")]
     Svg {
@@ -38,6 +67,57 @@ pub enum IoError {
         /// What is wrong.
         message: String,
     },
+    /// A guide file (SVG or JSON) is well-formed but its guides cannot be read; names the
+    /// element (`<circle id="c7"> (line 12)`) or the JSON field (`clicks[0]`).
+    #[error("{element}: {message}")]
+    Guides {
+        /// Where.
+        element: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// What was read is not a valid mesh model value (a mesh grid, guides).
+    #[error("{context}: {source}")]
+    Mesh {
+        /// What was being built, such as `meshgradient#m0` or `guides`.
+        context: String,
+        /// What the model said.
+        #[source]
+        source: ogm_mesh::MeshError,
+    },
+    /// What was read is not valid geometry (a spline, a Coons patch).
+    #[error("{context}: {source}")]
+    Geometry {
+        /// What was being built, such as `patches`.
+        context: String,
+        /// What the geometry said.
+        #[source]
+        source: ogm_geom::GeomError,
+    },
+    /// An error in a named file (for errors that do not carry the path themselves).
+    #[error("{path}: {source}")]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong in it.
+        #[source]
+        source: Box<IoError>,
+    },
+}
+
+/// `not valid JSON: …` for syntax errors, `field.path: …` (`(document)` at the top) for
+/// JSON of the wrong shape.
+fn json_message(e: &JsonError) -> String {
+    match e.inner().classify() {
+        Category::Data => {
+            let path = e.path().to_string();
+            let path = if path == "." { "(document)" } else { &path };
+            format!("{path}: {}", e.inner())
+        }
+        Category::Io | Category::Syntax | Category::Eof => {
+            format!("not valid JSON: {}", e.inner())
+        }
+    }
 }
 
 impl IoError {
@@ -48,10 +128,28 @@ impl IoError {
         }
     }
 
+    pub(crate) fn guides(element: impl Into<String>, message: impl Into<String>) -> Self {
+        IoError::Guides {
+            element: element.into(),
+            message: message.into(),
+        }
+    }
+
     pub(crate) fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
         IoError::Invalid {
             field: field.into(),
             message: message.into(),
+        }
+    }
+
+    /// Puts `path` in front of an error that does not name its file already.
+    pub(crate) fn in_file(self, path: &std::path::Path) -> Self {
+        match self {
+            e @ (IoError::Io { .. } | IoError::File { .. }) => e,
+            e => IoError::File {
+                path: path.to_path_buf(),
+                source: Box::new(e),
+            },
         }
     }
 }

@@ -33,7 +33,7 @@ mod svg_import;
 
 pub use crate::atomic::write_atomic;
 pub use crate::eps::{to_eps, write_eps, PATCHES_PER_SHFILL};
-pub use crate::error::IoError;
+pub use crate::error::{IoError, JsonError};
 pub use crate::json::{
     from_json_str, read_json, to_json_string, write_json, FORMAT_NAME, FORMAT_VERSION,
 };

@@ -15,16 +15,15 @@ pub fn encode_png(img: &Image) -> Result<Vec<u8>, IoError> {
         1 => image::ExtendedColorType::L8,
         3 => image::ExtendedColorType::Rgb8,
         4 => image::ExtendedColorType::Rgba8,
-        n => {
-            return Err(IoError::Encode(format!(
-                "{n}-channel images have no PNG form here"
-            )))
-        }
+        n => return Err(IoError::Channels(n)),
     };
     let mut out = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut out)
-        .write_image(&img.to_u8(), img.width() as u32, img.height() as u32, color)
-        .map_err(|e| IoError::Encode(e.to_string()))?;
+    image::codecs::png::PngEncoder::new(&mut out).write_image(
+        &img.to_u8(),
+        img.width() as u32,
+        img.height() as u32,
+        color,
+    )?;
     Ok(out)
 }
 

@@ -21,7 +21,7 @@ pub fn read_scene_boundary(path: impl AsRef<Path>) -> Result<(CoonsPatch, usize,
 
 /// [`read_scene_boundary`] from JSON text.
 pub fn scene_boundary(text: &str) -> Result<(CoonsPatch, usize, usize), IoError> {
-    let scene: Value = serde_json::from_str(text).map_err(|e| IoError::Json(e.to_string()))?;
+    let scene: Value = crate::json::parse_json(text)?;
     let dim = |k: &str| {
         scene["grid"][k]
             .as_u64()
@@ -76,7 +76,10 @@ pub fn scene_boundary(text: &str) -> Result<(CoonsPatch, usize, usize), IoError>
         .map(|r| curve(r * cols + cols - 1, col(3)))
         .collect::<Result<Vec<_>, _>>()?;
     let spline = |name: &str, v: Vec<CubicBez>| {
-        BezierSpline::try_new(v).map_err(|e| IoError::invalid(name, e.to_string()))
+        BezierSpline::try_new(v).map_err(|source| IoError::Geometry {
+            context: name.to_string(),
+            source,
+        })
     };
     let coons = CoonsPatch::try_new(
         spline("top", top)?,
@@ -85,6 +88,9 @@ pub fn scene_boundary(text: &str) -> Result<(CoonsPatch, usize, usize), IoError>
         spline("left", left)?,
         1e-6,
     )
-    .map_err(|e| IoError::invalid("patches", e.to_string()))?;
+    .map_err(|source| IoError::Geometry {
+        context: "patches".into(),
+        source,
+    })?;
     Ok((coons, cols, rows))
 }

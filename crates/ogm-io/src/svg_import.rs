@@ -92,7 +92,7 @@ pub fn from_svg_str(text: &str) -> Result<SvgImport, IoError> {
         allow_dtd: true,
         ..Default::default()
     };
-    let doc = Document::parse_with_options(text, opts).map_err(|e| IoError::Xml(e.to_string()))?;
+    let doc = Document::parse_with_options(text, opts)?;
     let root = doc.root_element();
     if root.tag_name().name() != "svg" {
         return Err(IoError::svg(

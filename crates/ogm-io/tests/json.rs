@@ -74,7 +74,7 @@ fn errors_name_the_field() {
         ),
         (
             good.replacen(",\"alpha_v\":1.0", "", 1),
-            "meshes[0].points[0].alpha_v: missing",
+            "meshes[0].points[0]: missing field `alpha_v`",
         ),
         (
             good.replacen("\"pos\":[", "\"pos\":[1,", 1),
@@ -93,7 +93,42 @@ fn errors_name_the_field() {
         let got = error_of(&text);
         assert!(got.starts_with(want), "got {got:?}, want {want:?}");
     }
-    assert!(error_of("[]").starts_with("(document): expected an object"));
+    let e = error_of("[]");
+    assert!(
+        e.starts_with("(document): invalid type: sequence, expected an object"),
+        "{e}"
+    );
+    // Serde's positional form of a struct is not the format.
+    let e = error_of("[\"ogm\", 1, 64, 48, []]");
+    assert!(
+        e.starts_with("(document): invalid type: sequence, expected an object"),
+        "{e}"
+    );
+    let e = error_of(&good.replacen("{\"pos\"", "[\"pos\"", 1));
+    assert!(
+        e.starts_with("meshes[0].points[0]: invalid type: sequence, expected an object"),
+        "{e}"
+    );
+    let e = error_of(&good.replacen("\"width\":64", "\"width\":64.5", 1));
+    assert!(
+        e.starts_with("width: expected a non-negative integer, found 64.5"),
+        "{e}"
+    );
+    let e = error_of(&good.replacen("\"alpha_u\":1.0", "\"alpha_u\":\"x\"", 1));
+    assert!(
+        e.starts_with("meshes[0].points[0].alpha_u: invalid type: string"),
+        "{e}"
+    );
+    let e = error_of(&good.replacen("\"pos\":[", "\"pos\":[true],\"x\":[", 1));
+    assert!(
+        e.starts_with("meshes[0].points[0].pos: expected 2 numbers, found 1"),
+        "{e}"
+    );
+    let e = error_of(&good.replacen("\"m_u\":[", "\"m_u\":[null,0],\"x\":[", 1));
+    assert!(
+        e.starts_with("meshes[0].points[0].m_u: element 0 is null, not a number"),
+        "{e}"
+    );
     assert!(error_of("{\"format\":\"ogm\"").starts_with("not valid JSON"));
 }
 
@@ -131,4 +166,21 @@ fn files_are_written_whole_or_not_at_all() {
     assert_eq!(leftovers.len(), 1, "no temporary file is left behind");
     // Writing into a missing directory fails cleanly.
     assert!(write_json(dir.path().join("no/such/dir/x.ogm.json"), &art).is_err());
+}
+
+#[test]
+fn fixture_meshes_are_rewritten_byte_for_byte() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/meshes");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if !path.to_string_lossy().ends_with(".ogm.json") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let art = read_json(&path).unwrap();
+        assert!(to_json_string(&art) == text, "{} changed", path.display());
+        n += 1;
+    }
+    assert!(n >= 5, "only {n} fixture meshes");
 }
