@@ -29,6 +29,7 @@ mod png;
 mod scene;
 mod subdivide;
 mod svg;
+mod svg_doc;
 mod svg_import;
 
 pub use crate::atomic::write_atomic;

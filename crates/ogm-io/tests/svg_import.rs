@@ -136,7 +136,9 @@ fn hand_written_mesh_has_the_planted_corners() {
 
 fn err(text: &str) -> String {
     match from_svg_str(text) {
-        Err(e @ (IoError::Svg { .. } | IoError::Xml(_))) => e.to_string(),
+        Err(e @ (IoError::Svg { .. } | IoError::Attribute { .. } | IoError::Xml(_))) => {
+            e.to_string()
+        }
         other => panic!("expected an SVG error, got {other:?}"),
     }
 }
@@ -153,17 +155,28 @@ fn malformed_input_gets_a_clear_error() {
         e.contains("meshrow[0] meshpatch[1]") && e.contains("has 2 stops"),
         "{e}"
     );
-    let e = err(&HAND.replace("L 40,40", "Q 40,40"));
+    let e = err(&HAND.replace("L 40,40", "Q 40,40 40,40"));
     assert!(e.contains("stop[1]") && e.contains("not supported"), "{e}");
-    let e = err(&HAND.replace("rgb(0,0,255)", "hsl(0,0,0)"));
+    let e = err(&HAND.replace("L 40,40", "Q 40,40"));
+    assert!(
+        e.contains("stop[1]: path=\"Q 40,40\" is not path data"),
+        "{e}"
+    );
+    let e = err(&HAND.replace("L 40,40", "L 40,40 L 50,50"));
+    assert!(e.contains("stop[1]") && e.contains("2 segments"), "{e}");
+    // hsl() is a CSS colour (svgtypes reads it); a made-up function is not.
+    let e = err(&HAND.replace("rgb(0,0,255)", "hsv(0,0,0)"));
     assert!(e.contains("stop[2]") && e.contains("not a colour"), "{e}");
     let e = err(&HAND.replace(r##" gradientUnits="userSpaceOnUse""##, ""));
     assert!(e.contains("objectBoundingBox"), "{e}");
     let e = err(&HAND.replace("translate(10,5)", "translate(10,5"));
-    assert!(e.contains("transform"), "{e}");
+    assert!(
+        e.contains("g: transform=\"translate(10,5\" is not a transform list"),
+        "{e}"
+    );
     let e = err(&HAND.replace(r##"x="0" y="0""##, r##"x="zero" y="0""##));
     assert!(
-        e.contains("meshgradient#used x: 'zero' is not a number"),
+        e.contains("meshgradient#used: x=\"zero\" is not a number"),
         "{e}"
     );
 }

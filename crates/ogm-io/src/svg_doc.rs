@@ -1,0 +1,230 @@
+//! SVG document plumbing shared by the mesh-gradient importer and the guide reader: parsing
+//! the XML, naming elements in messages, presentation attributes and `style` properties,
+//! lengths, number lists and colours, and the one walk that composes the `transform`s of an
+//! element and its ancestors. Value syntax is `svgtypes`' (the parser resvg uses); `style`
+//! declarations are `simplecss`'.
+
+use std::str::FromStr;
+
+use glam::{DAffine2, DVec3};
+use kurbo::Affine;
+use roxmltree::{Document, Node};
+
+use crate::IoError;
+
+/// Parses SVG text as XML (DTDs allowed: Inkscape and Illustrator write them) with at most
+/// `nodes_limit` nodes; the root element must be `<svg>`.
+pub(crate) fn parse_document(text: &str, nodes_limit: u32) -> Result<Document<'_>, IoError> {
+    let opts = roxmltree::ParsingOptions {
+        allow_dtd: true,
+        nodes_limit,
+        ..roxmltree::ParsingOptions::default()
+    };
+    Ok(Document::parse_with_options(text, opts)?)
+}
+
+/// `<tag id="…"> (line L)`: an element as the guide reader's messages name it.
+pub(crate) fn describe(node: Node<'_, '_>) -> String {
+    let row = node.document().text_pos_at(node.range().start).row;
+    let tag = node.tag_name().name();
+    match node.attribute("id") {
+        Some(id) => format!("<{tag} id=\"{id}\"> (line {row})"),
+        None => format!("<{tag}> (line {row})"),
+    }
+}
+
+/// A presentation property: the last `name` declaration in the `style` attribute, else the
+/// attribute `name` (CSS declarations take precedence over presentation attributes).
+pub(crate) fn property<'a>(node: Node<'a, '_>, name: &str) -> Option<&'a str> {
+    let from_style = node.attribute("style").and_then(|s| {
+        simplecss::DeclarationTokenizer::from(s)
+            .filter(|d| d.name == name)
+            .last()
+            .map(|d| d.value)
+    });
+    from_style.or_else(|| node.attribute(name))
+}
+
+/// Why a value was refused: its syntax (`svgtypes`' error) or what it means.
+#[derive(Debug)]
+pub(crate) enum ValueError {
+    /// The text does not parse.
+    Syntax(svgtypes::Error),
+    /// It parses but cannot be used, and why.
+    Unusable(&'static str),
+}
+
+impl ValueError {
+    /// The error for attribute `name="value"` of `element` (`expected`: "a number", …);
+    /// unusable values become [`IoError::Guides`] if `guides`, else [`IoError::Svg`].
+    pub(crate) fn at(
+        self,
+        element: String,
+        name: &'static str,
+        value: &str,
+        expected: &'static str,
+        guides: bool,
+    ) -> IoError {
+        match self {
+            ValueError::Syntax(source) => IoError::Attribute {
+                element,
+                name,
+                value: value.to_string(),
+                expected,
+                source: Box::new(source),
+            },
+            ValueError::Unusable(why) => {
+                let message = format!("{name}=\"{value}\" is not {expected}: {why}");
+                if guides {
+                    IoError::guides(element, message)
+                } else {
+                    IoError::svg(element, message)
+                }
+            }
+        }
+    }
+}
+
+/// A length in user units (= pixels): an SVG number, optionally with the unit `px`.
+pub(crate) fn user_length(value: &str) -> Result<f64, ValueError> {
+    let l = svgtypes::Length::from_str(value.trim()).map_err(ValueError::Syntax)?;
+    match l.unit {
+        svgtypes::LengthUnit::None | svgtypes::LengthUnit::Px if l.number.is_finite() => {
+            Ok(l.number)
+        }
+        svgtypes::LengthUnit::None | svgtypes::LengthUnit::Px => {
+            Err(ValueError::Unusable("it is not finite"))
+        }
+        _ => Err(ValueError::Unusable("only user units (px) are supported")),
+    }
+}
+
+/// A list of SVG numbers separated by commas and/or whitespace (`1,2 -3e1 .5.5`).
+pub(crate) fn number_list(value: &str) -> Result<Vec<f64>, ValueError> {
+    let v = svgtypes::NumberListParser::from(value)
+        .collect::<Result<Vec<f64>, _>>()
+        .map_err(ValueError::Syntax)?;
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(v)
+    } else {
+        Err(ValueError::Unusable("a number is not finite"))
+    }
+}
+
+/// A CSS colour (`#rgb`, `#rrggbb`, `rgb()`, `hsl()`, names, …) as RGB in `[0, 1]`; the
+/// alpha component is dropped (ogm meshes are opaque).
+pub(crate) fn color(value: &str) -> Result<DVec3, ValueError> {
+    let c = svgtypes::Color::from_str(value.trim()).map_err(ValueError::Syntax)?;
+    Ok(DVec3::new(c.red as f64, c.green as f64, c.blue as f64) / 255.0)
+}
+
+/// An SVG transform list, composed left to right as written (so applied right to left).
+pub(crate) fn transform(value: &str) -> Result<Affine, svgtypes::Error> {
+    let t = svgtypes::Transform::from_str(value)?;
+    Ok(Affine::new([t.a, t.b, t.c, t.d, t.e, t.f]))
+}
+
+/// The same map as a glam affine.
+pub(crate) fn to_daffine(a: Affine) -> DAffine2 {
+    DAffine2::from_cols_array(&a.as_coeffs())
+}
+
+/// A `transform` attribute that does not parse, and the element holding it.
+pub(crate) struct BadTransform<'a, 'input> {
+    /// The element whose `transform` it is (the node asked about or an ancestor).
+    pub(crate) node: Node<'a, 'input>,
+    /// The attribute's text.
+    pub(crate) value: &'a str,
+    /// What `svgtypes` said.
+    pub(crate) source: svgtypes::Error,
+}
+
+/// The map from `node`'s user space to the document's: the product of the `transform`s of
+/// the root … `node`'s parent, `node` (outermost first, so the innermost applies first).
+pub(crate) fn ancestor_transform<'a, 'input>(
+    node: Node<'a, 'input>,
+) -> Result<Affine, BadTransform<'a, 'input>> {
+    let mut t = Affine::IDENTITY;
+    for n in node.ancestors().filter(|n| n.is_element()) {
+        if let Some(value) = n.attribute("transform") {
+            let m = transform(value).map_err(|source| BadTransform {
+                node: n,
+                value,
+                source,
+            })?;
+            t = m * t;
+        }
+    }
+    Ok(t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec2;
+
+    #[test]
+    fn transforms_compose_as_written() {
+        let doc = parse_document(
+            r#"<svg><g transform="translate(10,20)"><g id="in" transform="scale(2)"/></g></svg>"#,
+            1000,
+        )
+        .unwrap();
+        let inner = doc
+            .descendants()
+            .find(|n| n.attribute("id") == Some("in"))
+            .unwrap();
+        let m = to_daffine(ancestor_transform(inner).ok().unwrap());
+        assert_eq!(
+            m.transform_point2(DVec2::new(1.0, 1.0)),
+            DVec2::new(12.0, 22.0)
+        );
+        let r = to_daffine(transform("rotate(90 10 0)").unwrap());
+        assert!(
+            (r.transform_point2(DVec2::new(11.0, 0.0)) - DVec2::new(10.0, 1.0)).length() < 1e-12
+        );
+        assert!(transform("perspective(3)").is_err());
+        assert!(transform("translate(10,5").is_err());
+    }
+
+    #[test]
+    fn values_parse_or_say_why_not() {
+        assert_eq!(
+            number_list("1,2 -3.5e1 .5.5").unwrap(),
+            vec![1.0, 2.0, -35.0, 0.5, 0.5]
+        );
+        assert!(matches!(number_list("1 x"), Err(ValueError::Syntax(_))));
+        assert_eq!(user_length(" 12.5px").unwrap(), 12.5);
+        assert!(matches!(user_length("3cm"), Err(ValueError::Unusable(_))));
+        assert!(matches!(user_length("abc"), Err(ValueError::Syntax(_))));
+        assert_eq!(color("#ff0000").unwrap(), DVec3::new(1.0, 0.0, 0.0));
+        assert_eq!(color("#0f0").unwrap(), DVec3::new(0.0, 1.0, 0.0));
+        assert_eq!(color("rgb(0, 51, 255)").unwrap(), DVec3::new(0.0, 0.2, 1.0));
+        assert_eq!(
+            color("rgb(0%, 20%, 100%)").unwrap(),
+            DVec3::new(0.0, 0.2, 1.0)
+        );
+        assert_eq!(color("hsl(120, 100%, 50%)").unwrap(), DVec3::Y);
+        // CSS does not mix integers and percentages in one rgb().
+        assert!(color("rgb(0, 51, 100%)").is_err());
+        assert_eq!(color("Blue").unwrap(), DVec3::new(0.0, 0.0, 1.0));
+        assert!(color("#12").is_err());
+        assert!(color("bluish").is_err());
+    }
+
+    #[test]
+    fn style_declarations_win_over_attributes() {
+        let doc = parse_document(
+            r#"<svg><path fill="red" style="stroke: blue; fill : url(#m) ; fill: url(#n)"/><path fill="red"/></svg>"#,
+            1000,
+        )
+        .unwrap();
+        let paths: Vec<_> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("path"))
+            .collect();
+        assert_eq!(property(paths[0], "fill"), Some("url(#n)"));
+        assert_eq!(property(paths[1], "fill"), Some("red"));
+        assert_eq!(property(paths[1], "stroke"), None);
+    }
+}
