@@ -124,7 +124,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         }
     }
     let mut guides = match &args.guides {
-        Some(p) => Guides::load(p)?,
+        Some(p) => ogm_io::read_guides(p)?,
         None => Guides::default(),
     };
     if args.corners.is_some() {

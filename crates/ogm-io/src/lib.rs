@@ -23,6 +23,7 @@
 mod atomic;
 mod eps;
 mod error;
+mod guides;
 mod json;
 mod pdf;
 mod png;
@@ -35,6 +36,7 @@ mod svg_import;
 pub use crate::atomic::write_atomic;
 pub use crate::eps::{to_eps, write_eps, PATCHES_PER_SHFILL};
 pub use crate::error::{IoError, JsonError};
+pub use crate::guides::{guides_from_str, read_guides, MAX_GUIDES_BYTES};
 pub use crate::json::{
     from_json_str, read_json, to_json_string, write_json, FORMAT_NAME, FORMAT_VERSION,
 };

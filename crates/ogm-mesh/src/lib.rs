@@ -8,8 +8,8 @@
 //!   ([`GradientMesh::insert_u_line`]).
 //! - Initialisation from objects (Sec. 4.3, `docs/init.md`): boundary tracing, smoothing,
 //!   four sides and their least-squares Bézier fit ([`fit_boundary`]), the Coons patch and
-//!   mesh ([`initial_object_with`]), user guidance from SVG/JSON ([`Guides`]; SVG number
-//!   and transform syntax in [`svg_syntax`], shared with `ogm-io`'s import), several
+//!   mesh ([`initial_object_with`]), user guidance ([`Guides`]; `ogm-io` reads guide
+//!   files, SVG or JSON), several
 //!   objects in paint order ([`initial_objects`], [`masks_from_labels`]), and a mesh-line
 //!   [`overlay`](overlay()) to look at them.
 //! - [`render`](render()): exact rasterisation with PDF's fold rule and anti-aliased outlines.
@@ -35,7 +35,6 @@ mod overlay;
 mod point;
 mod render;
 pub mod samples;
-pub mod svg_syntax;
 
 pub use crate::artwork::Artwork;
 pub use crate::boundary::{
@@ -43,7 +42,7 @@ pub use crate::boundary::{
     trace_boundary, Axes, BoundaryFit, BoundaryOptions, SideFit,
 };
 pub use crate::error::MeshError;
-pub use crate::guides::{Click, Guides, LineKind, MAX_GUIDES_BYTES};
+pub use crate::guides::{Click, Guides, LineKind};
 pub use crate::init::{
     initial_mesh, initial_object, initial_object_with, polygon_mask, InitOptions, InitWarning,
     Initial, CORNER_ZONE,

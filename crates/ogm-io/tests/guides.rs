@@ -2,8 +2,9 @@
 //! messages naming the element.
 
 use glam::DVec2;
+use ogm_io::{guides_from_str, read_guides, IoError};
 use ogm_mesh::raster::{Image, Mask};
-use ogm_mesh::{initial_object_with, Guides, InitOptions, LineKind, MeshError};
+use ogm_mesh::{initial_object_with, InitOptions, LineKind};
 
 fn fixture(name: &str) -> String {
     let p = format!(
@@ -14,16 +15,22 @@ fn fixture(name: &str) -> String {
 }
 
 fn err(text: &str) -> String {
-    match Guides::parse(text) {
-        Err(MeshError::Guides(m)) => m,
+    match guides_from_str(text) {
+        Err(
+            e @ (IoError::Guides { .. }
+            | IoError::Attribute { .. }
+            | IoError::Xml(_)
+            | IoError::Json { .. }
+            | IoError::Mesh { .. }),
+        ) => e.to_string(),
         other => panic!("expected a guides error, got {other:?}"),
     }
 }
 
 #[test]
 fn example_svg_and_json_say_the_same() {
-    let svg = Guides::parse(&fixture("apple.guides.svg")).unwrap();
-    let json = Guides::parse(&fixture("apple.guides.json")).unwrap();
+    let svg = guides_from_str(&fixture("apple.guides.svg")).unwrap();
+    let json = guides_from_str(&fixture("apple.guides.json")).unwrap();
     assert_eq!(svg.corners, json.corners);
     assert_eq!(svg.corners.unwrap()[0], DVec2::new(70.0, 118.0));
     // The group's translate(10 0) moved the click.
@@ -83,11 +90,49 @@ fn malformed_json_errors_name_the_field() {
     let m = err(r#"{"corner": [[1, 2]]}"#);
     assert!(m.contains("unknown field `corner`"), "{m}");
     let m = err(r#"{"clicks": [{"at": [1, 2], "lines": "w"}]}"#);
-    assert!(m.contains("\"clicks\"[0]") && m.contains("\"w\""), "{m}");
+    assert!(m.starts_with("clicks[0].lines: unknown variant `w`"), "{m}");
     let m = err(r#"{"corners": [[1, 2], [3, 4]]}"#);
     assert!(m.contains("2 corners given"), "{m}");
     let m = err(r#"{"u_lines": [[[1, 2]]]}"#);
-    assert!(m.contains("\"u_lines\"[0]"), "{m}");
+    assert!(m.starts_with("u_lines[0]: needs at least 2 points"), "{m}");
+    let m = err(r#"{"corners": [[1, 2], [3, 4]]"#);
+    assert!(m.starts_with("not valid JSON: EOF"), "{m}");
+    let m = err(r#"{"boundary": [[0, 0], [1, 0], [2, 0]]}"#);
+    assert!(m.contains("encloses no area"), "{m}");
+}
+
+#[test]
+fn file_errors_name_the_file_and_the_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("g.json");
+    std::fs::write(&json, r#"{"clicks": [{"at": [1, 2, 3], "lines": "u"}]}"#).unwrap();
+    let m = read_guides(&json).unwrap_err().to_string();
+    assert!(
+        m.starts_with(&format!(
+            "{}: clicks[0].at: expected 2 numbers, found 3",
+            json.display()
+        )),
+        "{m}"
+    );
+    assert!(!m.contains("XML"), "{m}");
+    let svg = dir.path().join("g.svg");
+    std::fs::write(&svg, "<svg><circle").unwrap();
+    let m = read_guides(&svg).unwrap_err().to_string();
+    assert!(
+        m.starts_with(&format!("{}: not well-formed XML", svg.display())),
+        "{m}"
+    );
+    let missing = dir.path().join("none.svg");
+    let m = read_guides(&missing).unwrap_err().to_string();
+    assert!(m.starts_with(&missing.display().to_string()), "{m}");
+    assert_eq!(
+        read_guides(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../fixtures/guides/apple.guides.svg")
+        )
+        .unwrap(),
+        guides_from_str(&fixture("apple.guides.svg")).unwrap()
+    );
 }
 
 #[test]
@@ -96,7 +141,7 @@ fn a_guide_boundary_replaces_the_mask() {
     let svg = r#"<svg xmlns="http://www.w3.org/2000/svg">
       <path class="boundary" id="blob" d="M 20 20 L 80 20 L 80 80 L 20 80 Z"/>
     </svg>"#;
-    let g = Guides::parse(svg).unwrap();
+    let g = guides_from_str(svg).unwrap();
     let init = initial_object_with(&img, None, &g, &InitOptions::default()).unwrap();
     // The square's corners become the patch's corners.
     let want = [(20.0, 20.0), (80.0, 20.0), (20.0, 80.0), (80.0, 80.0)];

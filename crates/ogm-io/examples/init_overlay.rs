@@ -1,7 +1,9 @@
 //! Initial mesh of a masked photo drawn over it, at half size (the picture in
 //! `docs/init.md`).
 //!
-//! `cargo run --release -p ogm-mesh --example init_overlay -- IMAGE MASK OUT.png [CxR]`
+//! `cargo run --release -p ogm-io --example init_overlay -- IMAGE MASK OUT.png [CxR] [GUIDES]`
+//!
+//! (In ogm-io because it reads a guide file, [`ogm_io::read_guides`].)
 #![allow(clippy::print_stdout)]
 
 use ogm_mesh::raster::{Image, Mask};
@@ -22,7 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => (8, 8),
     };
     let guides = match a.get(5) {
-        Some(p) => Guides::load(p)?,
+        Some(p) => ogm_io::read_guides(p)?,
         None => Guides::default(),
     };
     let opts = InitOptions {

@@ -1,0 +1,344 @@
+//! Guide files: [`Guides`] (what a user draws over the image to steer the initial mesh,
+//! paper Sec. 4.2, 4.3) read from an SVG (drawn in Inkscape, say) or from the same content
+//! as JSON; [`guides_from_str`] tells them apart by the first non-blank character (`{` is
+//! JSON).
+//!
+//! SVG: coordinates are user units = image pixels (make the document the image's size;
+//! `transform`s on elements and groups are applied). Recognised elements, by `class`:
+//!
+//! | element | class | meaning |
+//! |---|---|---|
+//! | `<circle>` | `corner` | one of the four corners of the object's boundary (`cx`, `cy`) |
+//! | `<circle>` | `uline` | a click: a mesh line in the `u` direction (constant `v`) through it |
+//! | `<circle>` | `vline` | a click: a mesh line in the `v` direction (constant `u`) through it |
+//! | `<circle>` | `uvline` | a click: both |
+//! | `<path>` | `u` / `v` | a vector line guiding the `u` / `v` mesh lines (Sec. 4.2) |
+//! | `<path>` | `boundary` | the object's boundary (one closed sub-path), instead of a mask |
+//!
+//! Other elements (`svg`, `g`, `image`, `defs`, `title`, Inkscape metadata, …) are ignored;
+//! a `<circle>` or `<path>` without a recognised class, and malformed geometry, are errors
+//! that name the element (tag, `id`, line). JSON holds the same:
+//! `{"corners": [[x, y], ×4], "clicks": [{"at": [x, y], "lines": "u"|"v"|"uv"}],
+//! "u_lines": [[[x, y], …]], "v_lines": […], "boundary": [[x, y], …]}`, every key optional;
+//! its errors name the field (`clicks[0].lines: unknown variant …`).
+
+use std::path::Path;
+
+use glam::DVec2;
+use kurbo::{BezPath, CubicBez, PathEl, Point};
+use ogm_geom::{from_point, to_point, BezierSpline};
+use ogm_mesh::{signed_area, Click, Guides, LineKind};
+use roxmltree::Node;
+use serde::Deserialize;
+
+use crate::json::{Numbers, Object};
+use crate::svg_doc::{self, describe};
+use crate::IoError;
+
+/// Guide files larger than this are refused (a hand-drawn guide is a few kilobytes).
+pub const MAX_GUIDES_BYTES: usize = 8 << 20;
+
+/// Reads a guide file, SVG or JSON ([`guides_from_str`]); errors name the file.
+pub fn read_guides(path: impl AsRef<Path>) -> Result<Guides, IoError> {
+    let path = path.as_ref();
+    let text = crate::atomic::read_text_limited(path, MAX_GUIDES_BYTES as u64)
+        .map_err(|e| e.in_file(path))?;
+    guides_from_str(&text).map_err(|e| e.in_file(path))
+}
+
+/// Parses the SVG or the JSON form of a guide file (module docs), told apart by the first
+/// non-blank character (`{` is JSON), and checks the result ([`Guides::check`]).
+pub fn guides_from_str(text: &str) -> Result<Guides, IoError> {
+    if text.len() > MAX_GUIDES_BYTES {
+        return Err(IoError::guides(
+            "(file)",
+            format!(
+                "{} bytes is more than the {MAX_GUIDES_BYTES} accepted",
+                text.len()
+            ),
+        ));
+    }
+    let g = if text.trim_start().starts_with('{') {
+        guides_from_json(text)?
+    } else {
+        guides_from_svg(text)?
+    };
+    g.check().map_err(|source| IoError::Mesh {
+        context: "guides".into(),
+        source,
+    })?;
+    Ok(g)
+}
+
+/// The SVG form.
+fn guides_from_svg(text: &str) -> Result<Guides, IoError> {
+    let doc = svg_doc::parse_document(text, 1_000_000)?;
+    let root = doc.root_element();
+    if root.tag_name().name() != "svg" {
+        return Err(IoError::guides(
+            describe(root),
+            "the root element is not <svg>",
+        ));
+    }
+    let mut g = Guides::default();
+    let mut corners = Vec::new();
+    for node in root.descendants().filter(|n| n.is_element()) {
+        let tag = node.tag_name().name();
+        if tag != "circle" && tag != "path" {
+            continue;
+        }
+        let name = describe(node);
+        let kind = role(node, &name)?;
+        let transform = svg_doc::ancestor_transform(node).map_err(|e| {
+            let element = if e.node == node {
+                name.clone()
+            } else {
+                format!("{name} in {}", describe(e.node))
+            };
+            IoError::Attribute {
+                element,
+                name: "transform",
+                value: e.value.into(),
+                expected: "a transform list",
+                source: Box::new(e.source),
+            }
+        })?;
+        if tag == "circle" {
+            let coord = |a: &'static str| -> Result<f64, IoError> {
+                let s = node
+                    .attribute(a)
+                    .ok_or_else(|| IoError::guides(&name, "needs cx and cy"))?;
+                svg_doc::user_length(s).map_err(|e| e.at(name.clone(), a, s, "a number", true))
+            };
+            let at = from_point(transform * Point::new(coord("cx")?, coord("cy")?));
+            let line = |kind| Click { at, kind };
+            match kind {
+                "corner" => corners.push(at),
+                "uline" => g.clicks.push(line(LineKind::U)),
+                "vline" => g.clicks.push(line(LineKind::V)),
+                _ => g.clicks.push(line(LineKind::UV)),
+            }
+        } else {
+            let d = node
+                .attribute("d")
+                .ok_or_else(|| IoError::guides(&name, "no d attribute"))?;
+            let path = BezPath::from_svg(d)
+                .map_err(|e| IoError::guides(&name, format!("bad path data: {e}")))?;
+            let path = transform * path;
+            match kind {
+                "boundary" => g.boundary = Some(closed_polygon(&path, &name)?),
+                "u" => g.u_lines.push(open_spline(&path, &name)?),
+                _ => g.v_lines.push(open_spline(&path, &name)?),
+            }
+        }
+    }
+    g.corners = four_corners(corners, &describe(root))?;
+    Ok(g)
+}
+
+/// The one recognised role among a `<circle>`'s or `<path>`'s classes.
+fn role(node: Node<'_, '_>, name: &str) -> Result<&'static str, IoError> {
+    let known: &[&'static str] = if node.tag_name().name() == "circle" {
+        &["corner", "uline", "vline", "uvline"]
+    } else {
+        &["u", "v", "boundary"]
+    };
+    let class = node.attribute("class").unwrap_or("");
+    let hits: Vec<&'static str> = known
+        .iter()
+        .copied()
+        .filter(|k| class.split_whitespace().any(|c| c == *k))
+        .collect();
+    match hits.as_slice() {
+        [k] => Ok(k),
+        [] => Err(IoError::guides(
+            name,
+            format!("class \"{class}\" is none of {}", known.join(", ")),
+        )),
+        _ => Err(IoError::guides(
+            name,
+            format!("class \"{class}\" names more than one role"),
+        )),
+    }
+}
+
+/// The JSON form as read; unknown keys are errors.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, expecting = "an object")]
+struct GuidesIn {
+    #[serde(default)]
+    corners: Option<Vec<Numbers<2>>>,
+    #[serde(default)]
+    clicks: Vec<Object<ClickIn>>,
+    #[serde(default)]
+    u_lines: Vec<Vec<Numbers<2>>>,
+    #[serde(default)]
+    v_lines: Vec<Vec<Numbers<2>>>,
+    #[serde(default)]
+    boundary: Option<Vec<Numbers<2>>>,
+}
+
+/// One click as read.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, expecting = "an object")]
+struct ClickIn {
+    at: Numbers<2>,
+    lines: LinesIn,
+}
+
+/// The `lines` of a click.
+#[derive(Deserialize)]
+enum LinesIn {
+    #[serde(rename = "u")]
+    U,
+    #[serde(rename = "v")]
+    V,
+    #[serde(rename = "uv")]
+    UV,
+}
+
+/// The JSON form.
+fn guides_from_json(text: &str) -> Result<Guides, IoError> {
+    let Object::<GuidesIn>(j) = crate::json::parse_json(text)?;
+    let pt = |p: Numbers<2>| DVec2::from_array(p.0);
+    let mut g = Guides::default();
+    if let Some(c) = j.corners {
+        g.corners = four_corners(c.into_iter().map(pt).collect(), "corners")?;
+    }
+    for Object(c) in j.clicks {
+        let kind = match c.lines {
+            LinesIn::U => LineKind::U,
+            LinesIn::V => LineKind::V,
+            LinesIn::UV => LineKind::UV,
+        };
+        g.clicks.push(Click { at: pt(c.at), kind });
+    }
+    let polyline = |pts: Vec<Numbers<2>>, name: String| -> Result<BezierSpline, IoError> {
+        if pts.len() < 2 {
+            return Err(IoError::guides(name, "needs at least 2 points"));
+        }
+        let pts: Vec<DVec2> = pts.into_iter().map(pt).collect();
+        spline_through(&pts).ok_or_else(|| IoError::guides(name, "bad points"))
+    };
+    for (k, l) in j.u_lines.into_iter().enumerate() {
+        g.u_lines.push(polyline(l, format!("u_lines[{k}]"))?);
+    }
+    for (k, l) in j.v_lines.into_iter().enumerate() {
+        g.v_lines.push(polyline(l, format!("v_lines[{k}]"))?);
+    }
+    if let Some(b) = j.boundary {
+        if b.len() < 3 {
+            return Err(IoError::guides("boundary", "needs at least 3 points"));
+        }
+        g.boundary = Some(b.into_iter().map(pt).collect());
+    }
+    Ok(g)
+}
+
+/// Zero or exactly four corners.
+fn four_corners(c: Vec<DVec2>, what: &str) -> Result<Option<[DVec2; 4]>, IoError> {
+    match c.len() {
+        0 => Ok(None),
+        4 => Ok(Some([c[0], c[1], c[2], c[3]])),
+        n => Err(IoError::guides(
+            what,
+            format!("{n} corners given, need exactly 4"),
+        )),
+    }
+}
+
+/// The cubic of the straight segment `a → b` (handles at thirds).
+fn line(a: Point, b: Point) -> CubicBez {
+    CubicBez::new(a, a.lerp(b, 1.0 / 3.0), a.lerp(b, 2.0 / 3.0), b)
+}
+
+/// One open sub-path as a spline (lines and quadratics raised to cubics, exactly).
+fn open_spline(path: &BezPath, name: &str) -> Result<BezierSpline, IoError> {
+    let no_start = || IoError::guides(name, "path data does not start with a move-to");
+    let mut segs = Vec::new();
+    let mut cur: Option<Point> = None;
+    let mut start = None;
+    for el in path.elements() {
+        match *el {
+            PathEl::MoveTo(p) => {
+                if cur.is_some() && !segs.is_empty() {
+                    return Err(IoError::guides(name, "a vector line must be one sub-path"));
+                }
+                cur = Some(p);
+                start = Some(p);
+            }
+            PathEl::LineTo(p) => {
+                segs.push(line(cur.ok_or_else(no_start)?, p));
+                cur = Some(p);
+            }
+            PathEl::QuadTo(q, p) => {
+                let a = cur.ok_or_else(no_start)?;
+                segs.push(CubicBez::new(
+                    a,
+                    a + (q - a) * (2.0 / 3.0),
+                    p + (q - p) * (2.0 / 3.0),
+                    p,
+                ));
+                cur = Some(p);
+            }
+            PathEl::CurveTo(q1, q2, p) => {
+                segs.push(CubicBez::new(cur.ok_or_else(no_start)?, q1, q2, p));
+                cur = Some(p);
+            }
+            PathEl::ClosePath => {
+                if let (Some(a), Some(s)) = (cur, start) {
+                    if a != s {
+                        segs.push(line(a, s));
+                    }
+                    cur = Some(s);
+                }
+            }
+        }
+    }
+    if segs.is_empty() {
+        return Err(IoError::guides(name, "the path has no segment"));
+    }
+    BezierSpline::try_new(segs).map_err(|source| IoError::Geometry {
+        context: name.to_string(),
+        source,
+    })
+}
+
+/// The polygon of one closed sub-path, flattened to 0.1 px.
+fn closed_polygon(path: &BezPath, name: &str) -> Result<Vec<DVec2>, IoError> {
+    let moves = path
+        .elements()
+        .iter()
+        .filter(|e| matches!(e, PathEl::MoveTo(_)))
+        .count();
+    if moves != 1 {
+        return Err(IoError::guides(
+            name,
+            format!("a boundary must be one closed sub-path (found {moves} sub-paths)"),
+        ));
+    }
+    let mut pts = Vec::new();
+    kurbo::flatten(path.elements().iter().copied(), 0.1, |el| match el {
+        PathEl::MoveTo(p) | PathEl::LineTo(p) => pts.push(from_point(p)),
+        _ => {}
+    });
+    if pts.len() > 1 && pts[0].distance(pts[pts.len() - 1]) < 1e-9 {
+        pts.pop();
+    }
+    if pts.len() < 3 {
+        return Err(IoError::guides(name, "a boundary needs at least 3 points"));
+    }
+    if signed_area(&pts).abs() < 1e-9 {
+        return Err(IoError::guides(name, "the boundary encloses no area"));
+    }
+    Ok(pts)
+}
+
+/// The polyline through `pts` as a spline of straight segments.
+fn spline_through(pts: &[DVec2]) -> Option<BezierSpline> {
+    let segs = pts
+        .windows(2)
+        .map(|w| line(to_point(w[0]), to_point(w[1])))
+        .collect();
+    BezierSpline::try_new(segs).ok()
+}
