@@ -122,8 +122,13 @@ fn guides_from_svg(text: &str) -> Result<Guides, IoError> {
             let d = node
                 .attribute("d")
                 .ok_or_else(|| IoError::guides(&name, "no d attribute"))?;
-            let path = BezPath::from_svg(d)
-                .map_err(|e| IoError::guides(&name, format!("bad path data: {e}")))?;
+            let path = svg_doc::path_data(d).map_err(|source| IoError::Attribute {
+                element: name.clone(),
+                name: "d",
+                value: d.into(),
+                expected: "path data",
+                source: Box::new(source),
+            })?;
             let path = transform * path;
             match kind {
                 "boundary" => g.boundary = Some(closed_polygon(&path, &name)?),

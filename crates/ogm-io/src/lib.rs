@@ -1,7 +1,14 @@
 //! File formats for gradient meshes: the native `*.ogm.json` format ([`read_json`],
 //! [`write_json`]), PNG output ([`write_png`]), the formats real vector tools open — PDF
 //! and EPS mesh shadings ([`write_pdf`], [`write_eps`]) and SVG 2 mesh gradients
-//! ([`write_svg`], read back by [`read_svg`]) — and atomic file writing ([`write_atomic`]).
+//! ([`write_svg`], read back by [`read_svg`]) — guide files for object initialisation
+//! ([`read_guides`], [`guides_from_str`]: SVG or JSON into [`ogm_mesh::Guides`]), and atomic
+//! file writing ([`write_atomic`]).
+//!
+//! Readers are strict and name what is wrong: the JSON readers go through `serde` derive
+//! with field paths ([`IoError::Json`]), the SVG readers through `roxmltree`, `svgtypes` and
+//! `simplecss` with the element named ([`IoError::Svg`], [`IoError::Guides`],
+//! [`IoError::Attribute`]); an error from a parser keeps the parser's error as its `source`.
 //!
 //! PDF, EPS and SVG interpolate colour bilinearly per patch; ogm's colour is bicubic, so
 //! those writers split every patch into sub-patches until the colour error is within

@@ -7,8 +7,9 @@
 use std::str::FromStr;
 
 use glam::{DAffine2, DVec3};
-use kurbo::Affine;
+use kurbo::{Affine, BezPath};
 use roxmltree::{Document, Node};
+use svgtypes::SimplePathSegment;
 
 use crate::IoError;
 
@@ -124,6 +125,29 @@ pub(crate) fn transform(value: &str) -> Result<Affine, svgtypes::Error> {
     Ok(Affine::new([t.a, t.b, t.c, t.d, t.e, t.f]))
 }
 
+/// SVG path data as a kurbo path, through `svgtypes`' simplifying parser: coordinates made
+/// absolute, `H`/`V` as lines, smooth segments made explicit, arcs as cubics.
+pub(crate) fn path_data(d: &str) -> Result<BezPath, svgtypes::Error> {
+    let mut path = BezPath::new();
+    for seg in svgtypes::SimplifyingPathParser::from(d) {
+        match seg? {
+            SimplePathSegment::MoveTo { x, y } => path.move_to((x, y)),
+            SimplePathSegment::LineTo { x, y } => path.line_to((x, y)),
+            SimplePathSegment::CurveTo {
+                x1,
+                y1,
+                x2,
+                y2,
+                x,
+                y,
+            } => path.curve_to((x1, y1), (x2, y2), (x, y)),
+            SimplePathSegment::Quadratic { x1, y1, x, y } => path.quad_to((x1, y1), (x, y)),
+            SimplePathSegment::ClosePath => path.close_path(),
+        }
+    }
+    Ok(path)
+}
+
 /// The same map as a glam affine.
 pub(crate) fn to_daffine(a: Affine) -> DAffine2 {
     DAffine2::from_cols_array(&a.as_coeffs())
@@ -185,6 +209,21 @@ mod tests {
         );
         assert!(transform("perspective(3)").is_err());
         assert!(transform("translate(10,5").is_err());
+    }
+
+    #[test]
+    fn path_data_is_made_absolute() {
+        let p = path_data("m 1 2 h 3 v 4 q 1 1 2 0 z").unwrap();
+        let els = p.elements();
+        assert_eq!(els.len(), 5);
+        assert_eq!(els[1], kurbo::PathEl::LineTo((4.0, 2.0).into()));
+        assert_eq!(els[2], kurbo::PathEl::LineTo((4.0, 6.0).into()));
+        assert_eq!(
+            els[3],
+            kurbo::PathEl::QuadTo((5.0, 7.0).into(), (6.0, 6.0).into())
+        );
+        assert!(path_data("M 0 0 L 5").is_err());
+        assert!(path_data("L 5 5").is_err());
     }
 
     #[test]
