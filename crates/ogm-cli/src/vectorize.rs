@@ -166,7 +166,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         None => None,
     };
     let mut guides = match &args.guides {
-        Some(p) => Guides::load(p)?,
+        Some(p) => ogm_io::read_guides(p)?,
         None => Guides::default(),
     };
     if args.corners.is_some() {

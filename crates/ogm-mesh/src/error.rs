@@ -47,7 +47,8 @@ pub enum MeshError {
     /// four sides.
     #[error("{0}")]
     Object(String),
-    /// A guidance file (SVG or JSON) is malformed; the message names the element.
+    /// User guidance is unusable: a coordinate that is not finite, a boundary that encloses
+    /// no area ([`Guides::check`](crate::Guides::check)).
     #[error("guides: {0}")]
     Guides(String),
     /// Something failed for one of several objects.

@@ -51,24 +51,21 @@
 
 mod error;
 pub mod fit;
-mod guides;
 pub mod init;
 pub mod metrics;
 mod model;
 pub mod pipeline;
 mod render;
 pub mod samples;
-pub mod svg_syntax;
 
 pub use crate::error::{MeshError, StartProblem};
-pub use crate::guides::{Click, Guides, LineKind, MAX_GUIDES_BYTES};
 pub use crate::init::boundary::{
     fit_boundary, fit_side, principal_axes, signed_area, smooth_closed, split_sides,
     trace_boundary, Axes, BoundaryFit, BoundaryOptions, SideFit,
 };
 pub use crate::init::{
     initial_mesh, initial_object, initial_object_with, initial_objects, masks_from_labels,
-    polygon_mask, InitOptions, InitWarning, Initial, CORNER_ZONE,
+    polygon_mask, Click, Guides, InitOptions, InitWarning, Initial, LineKind, CORNER_ZONE,
 };
 pub use crate::model::{monotone_slopes, Artwork, ControlPoint, GradientMesh, MeshObject};
 pub use crate::pipeline::{vectorize, Objects, Vectorization, VectorizeOptions};

@@ -7,8 +7,14 @@ use ogm_mesh::pipeline::{vectorize, Objects, Vectorization, VectorizeOptions};
 use ogm_mesh::raster::{Image, Mask};
 use ogm_mesh::{Guides, InitWarning, MeshError};
 
-fn run(image: &Image, objects: Objects<'_>, options: &VectorizeOptions) -> Result<Vectorization, MeshError> {
-    vectorize(image, objects, &Guides::default(), options, |_| ControlFlow::Continue(()))
+fn run(
+    image: &Image,
+    objects: Objects<'_>,
+    options: &VectorizeOptions,
+) -> Result<Vectorization, MeshError> {
+    vectorize(image, objects, &Guides::default(), options, |_| {
+        ControlFlow::Continue(())
+    })
 }
 
 fn uniform(w: usize, h: usize, c: usize, v: f32) -> Image {

@@ -5,10 +5,12 @@
 //! image ([`initial_objects`], [`masks_from_labels`]).
 
 pub mod boundary;
+mod guides;
 mod options;
 mod several;
 mod single;
 
+pub use self::guides::{Click, Guides, LineKind};
 pub use self::options::{InitOptions, InitWarning, Initial, MAX_GRID_SIDE};
 pub use self::several::{initial_objects, masks_from_labels};
 pub use self::single::{

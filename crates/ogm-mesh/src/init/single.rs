@@ -11,8 +11,8 @@ use ogm_raster::{foreground_colors, inpaint, Connectivity, FillOptions};
 use ogm_raster::{Image, Mask};
 
 use super::boundary::{fit_boundary, trace_boundary};
+use super::guides::{Guides, LineKind};
 use super::options::{InitOptions, InitWarning, Initial};
-use crate::guides::{Guides, LineKind};
 use crate::{GradientMesh, MeshError, MeshObject};
 
 /// An evenly divided `cols × rows` mesh over the object (`object` mask, or the whole frame),

@@ -277,12 +277,18 @@ pub fn fit_initial(
         None => rgb,
     };
     let mut stopped = false;
-    let (fitted, levels) =
-        fit::fit_with_lines(&init.object, &target, None, lines, &options.fit, |progress| {
+    let (fitted, levels) = fit::fit_with_lines(
+        &init.object,
+        &target,
+        None,
+        lines,
+        &options.fit,
+        |progress| {
             let flow = observer(progress);
             stopped |= flow.is_break();
             flow
-        })?;
+        },
+    )?;
     let mesh = &fitted.mesh;
     let report = ObjectReport {
         grid: (mesh.cols(), mesh.rows()),
