@@ -42,6 +42,7 @@ fn fit_mesh(object: &MeshObject, mask: &Mask, image: &Image, iterations: usize) 
         object: object.clone(),
         fit: None,
         mask: Some(mask.clone()),
+        source: None,
         warnings: Vec::new(),
     };
     let mut options = VectorizeOptions::default();

@@ -3,6 +3,8 @@
 
 use std::fmt;
 
+use crate::ObjectSource;
+
 /// Everything that can go wrong in ogm-mesh.
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
@@ -52,14 +54,20 @@ pub enum MeshError {
     #[error("guides: {0}")]
     Guides(String),
     /// Something failed for one of several objects.
-    #[error("object {}{}: {source}", .object + 1, .mask.map_or(String::new(), |m| format!(" (mask {})", m + 1)))]
+    #[error("object {}{}: {source}", .object + 1, .from.map_or(String::new(), |m| format!(" ({m})")))]
     InObject {
         /// The object, counted from 0 in paint order.
         object: usize,
-        /// The mask it came from, counted from 0, where that is known.
-        mask: Option<usize>,
+        /// The mask it came from, where that is known.
+        from: Option<ObjectSource>,
         /// What failed.
         source: Box<MeshError>,
+    },
+    /// A mask given as an object has no object pixel.
+    #[error("{mask} is empty")]
+    EmptyMask {
+        /// Which mask.
+        mask: ObjectSource,
     },
     /// The mesh handed to the fit cannot start it at pyramid level `level`.
     #[error("cannot fit this mesh at level {level}: {problem}")]
@@ -68,6 +76,16 @@ pub enum MeshError {
         level: usize,
         /// What is wrong with it.
         problem: StartProblem,
+    },
+    /// A mesh has more control points than the fit takes on ([`FitOptions::max_points`]).
+    ///
+    /// [`FitOptions::max_points`]: crate::fit::FitOptions::max_points
+    #[error("the mesh has {points} points, more than the fit's limit of {limit} (memory grows faster than the mesh): use a coarser grid")]
+    TooLarge {
+        /// The mesh's points.
+        points: usize,
+        /// The limit.
+        limit: usize,
     },
     /// The Levenberg–Marquardt solver failed.
     #[error("the solver failed: {0}")]
@@ -87,10 +105,10 @@ pub enum MeshError {
 }
 
 impl MeshError {
-    pub(crate) fn in_object(object: usize, mask: Option<usize>, source: MeshError) -> Self {
+    pub(crate) fn in_object(object: usize, from: Option<ObjectSource>, source: MeshError) -> Self {
         Self::InObject {
             object,
-            mask,
+            from,
             source: Box::new(source),
         }
     }

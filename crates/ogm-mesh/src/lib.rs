@@ -65,7 +65,8 @@ pub use crate::init::boundary::{
 };
 pub use crate::init::{
     initial_mesh, initial_object, initial_object_with, initial_objects, masks_from_labels,
-    polygon_mask, Click, Guides, InitOptions, InitWarning, Initial, LineKind, CORNER_ZONE,
+    polygon_mask, Click, Guides, InitOptions, InitWarning, Initial, LineKind, ObjectSource,
+    CORNER_ZONE,
 };
 pub use crate::model::{monotone_slopes, Artwork, ControlPoint, GradientMesh, MeshObject};
 pub use crate::pipeline::{vectorize, Objects, Vectorization, VectorizeOptions};

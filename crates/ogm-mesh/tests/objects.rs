@@ -40,9 +40,13 @@ fn several_masks_and_parts_give_meshes_in_paint_order() {
             centre(o)
         );
     }
+    // The speck is below the 36 px a 3x3 grid of 2-px patches needs.
     assert!(out[2].warnings.contains(&InitWarning::SmallPartsDropped {
+        source: ogm_mesh::ObjectSource::Mask(1),
         parts: 1,
-        pixels: 4
+        pixels: 4,
+        largest: 4,
+        threshold: 36,
     }));
 }
 
@@ -87,7 +91,7 @@ fn clicks_go_to_the_object_that_contains_them() {
 }
 
 #[test]
-fn an_empty_or_all_speck_mask_is_an_error() {
+fn an_empty_mask_is_an_error_and_an_all_speck_mask_is_dropped() {
     let img = Image::new(120, 80, 3);
     let e = initial_objects(
         &img,
@@ -97,16 +101,28 @@ fn an_empty_or_all_speck_mask_is_an_error() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("mask 1 is empty"), "{e}");
+    // A mask that is nothing but a speck is dropped with a warning when other objects
+    // remain (a label image's stray pixel); alone, it is an error.
     let speck = Mask::from_fn(120, 80, |x, y| x < 2 && y < 2);
-    let e = initial_objects(
+    let out = initial_objects(
         &img,
-        &[disk((30.0, 40.0), 20.0), speck],
+        &[disk((30.0, 40.0), 20.0), speck.clone()],
         &Guides::default(),
         &opts(),
     )
-    .unwrap_err();
+    .unwrap();
+    assert_eq!(out.len(), 1);
     assert!(
-        e.to_string().contains("mask 2: every part is smaller"),
+        out[0]
+            .warnings
+            .iter()
+            .any(|w| w.to_string().starts_with("mask 2: dropped 1 part(s)")),
+        "{:?}",
+        out[0].warnings
+    );
+    let e = initial_objects(&img, &[speck], &Guides::default(), &opts()).unwrap_err();
+    assert!(
+        e.to_string().contains("fewer than the 36 px a 3x3 grid"),
         "{e}"
     );
 }

@@ -144,3 +144,126 @@ fn an_opaque_alpha_channel_is_the_frame_and_a_transparent_one_an_error() {
     let err = run(&clear, Objects::Auto, &options).unwrap_err();
     assert!(err.to_string().contains("fully transparent"), "{err}");
 }
+
+/// A disk of radius `r` at `c` on a `w × h` canvas.
+fn disk(w: usize, h: usize, c: (f64, f64), r: f64) -> Mask {
+    Mask::from_fn(w, h, |x, y| {
+        (x as f64 + 0.5 - c.0).hypot(y as f64 + 0.5 - c.1) < r
+    })
+}
+
+#[test]
+fn specks_in_a_mask_are_dropped_with_a_warning() {
+    // A segmentation's mask: the object and a stray part of 24 px (6×4), which no 10x10
+    // grid of 2-px patches fits in.
+    let (w, h) = (200, 150);
+    let image = uniform(w, h, 3, 0.4);
+    let speck = Mask::from_fn(w, h, |x, y| {
+        (180..186).contains(&x) && (10..14).contains(&y)
+    });
+    let mask = disk(w, h, (90.0, 80.0), 50.0).or(&speck);
+    let done = run(
+        &image,
+        Objects::Masks(&[mask]),
+        &VectorizeOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(done.artwork.meshes.len(), 1, "the speck gets no mesh");
+    let w0 = &done.objects[0].warnings;
+    assert!(
+        w0.iter().any(|w| matches!(
+            w,
+            InitWarning::SmallPartsDropped {
+                parts: 1,
+                largest: 24,
+                threshold: 400,
+                ..
+            }
+        )),
+        "{w0:?}"
+    );
+    let text = w0
+        .iter()
+        .map(|w| w.to_string())
+        .collect::<Vec<_>>()
+        .join("; ");
+    assert!(
+        text.contains("mask 1: dropped 1 part(s)") && text.contains("24 px"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_stray_label_pixel_is_dropped_and_named_by_its_label() {
+    let (w, h) = (200, 150);
+    let image = uniform(w, h, 3, 0.4);
+    let mut labels = Image::new(w, h, 1);
+    let body = disk(w, h, (100.0, 75.0), 60.0);
+    for y in 0..h {
+        for x in 0..w {
+            if body.get(x, y) {
+                labels.pixel_mut(x, y)[0] = 5.0 / 255.0;
+            }
+        }
+    }
+    labels.pixel_mut(3, 3)[0] = 3.0 / 255.0;
+    let done = run(
+        &image,
+        Objects::Labels(&labels),
+        &VectorizeOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(done.artwork.meshes.len(), 1);
+    let text: Vec<String> = done.objects[0]
+        .warnings
+        .iter()
+        .map(|w| w.to_string())
+        .collect();
+    assert!(
+        text.iter()
+            .any(|t| t.starts_with("label 3: dropped 1 part(s)")),
+        "{text:?}"
+    );
+}
+
+#[test]
+fn an_object_too_small_for_the_grid_says_so() {
+    let image = uniform(200, 150, 3, 0.4);
+    let tiny = disk(200, 150, (50.0, 50.0), 6.0);
+    let err = run(
+        &image,
+        Objects::Masks(&[tiny]),
+        &VectorizeOptions::default(),
+    )
+    .unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("a 10x10 grid") && text.contains("coarser grid"),
+        "{text}"
+    );
+    let mut coarse = VectorizeOptions::default();
+    coarse.init.cols = 2;
+    coarse.init.rows = 2;
+    let tiny = disk(200, 150, (50.0, 50.0), 6.0);
+    assert!(run(&image, Objects::Masks(&[tiny]), &coarse).is_ok());
+}
+
+#[test]
+fn an_empty_mask_is_named() {
+    let image = uniform(60, 40, 3, 0.4);
+    let masks = [
+        disk(60, 40, (20.0, 20.0), 15.0),
+        Mask::filled(60, 40, false),
+    ];
+    let err = run(&image, Objects::Masks(&masks), &VectorizeOptions::default()).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            MeshError::EmptyMask {
+                mask: ogm_mesh::ObjectSource::Mask(1)
+            }
+        ),
+        "{err}"
+    );
+    assert_eq!(err.to_string(), "mask 2 is empty");
+}

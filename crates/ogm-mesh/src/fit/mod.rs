@@ -39,6 +39,12 @@ pub struct FitOptions {
     pub levels: Option<usize>,
     /// σ > 0 of the derivative-of-Gaussian image gradient, pixels of each level. Default 1.
     pub gradient_sigma: f32,
+    /// Most control points of a mesh the fit takes on, a resource limit: the sparse
+    /// Cholesky factor grows faster than the mesh (measured peak memory of `ogm vectorize`
+    /// on the 600×400 sample: 36 MB at 11×11 points, 400 MB at 51×51, 1.4 GB at 101×101,
+    /// 2.5 GB at 151×101; `docs/reliability.md`). Default 10,201 (a 100×100 grid), about
+    /// 1.5 GB.
+    pub max_points: usize,
 }
 
 /// The most LM iterations per level [`FitOptions::validate`] accepts.
@@ -56,6 +62,7 @@ impl FitOptions {
         free_colors: false,
         levels: None,
         gradient_sigma: 1.0,
+        max_points: 10_201,
     };
 
     /// Checks every field against its range (field docs).
@@ -89,6 +96,13 @@ impl FitOptions {
             if !(1..=MAX_LEVELS).contains(&n) {
                 return Err(MeshError::invalid_option("fit.levels", n, "must be 1 to 8"));
             }
+        }
+        if self.max_points < 4 {
+            return Err(MeshError::invalid_option(
+                "fit.max_points",
+                self.max_points,
+                "must be at least 4",
+            ));
         }
         if !(self.gradient_sigma.is_finite() && self.gradient_sigma > 0.0) {
             return Err(MeshError::invalid_option(
@@ -184,6 +198,13 @@ pub fn fit_with_lines(
     mut observer: impl FnMut(Progress<'_>) -> ControlFlow<()>,
 ) -> Result<(MeshObject, Vec<LevelReport>), MeshError> {
     opts.validate()?;
+    let points = object.mesh.points().len();
+    if opts.iterations > 0 && points > opts.max_points {
+        return Err(MeshError::TooLarge {
+            points,
+            limit: opts.max_points,
+        });
+    }
     let (w, h) = (image.width(), image.height());
     let levels = opts
         .levels

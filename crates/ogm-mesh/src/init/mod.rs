@@ -11,7 +11,8 @@ mod several;
 mod single;
 
 pub use self::guides::{Click, Guides, LineKind};
-pub use self::options::{InitOptions, InitWarning, Initial, MAX_GRID_SIDE};
+pub use self::options::{InitOptions, InitWarning, Initial, ObjectSource, MAX_GRID_SIDE};
+pub(crate) use self::several::initial_objects_from;
 pub use self::several::{initial_objects, masks_from_labels};
 pub use self::single::{
     initial_mesh, initial_object, initial_object_with, polygon_mask, CORNER_ZONE,

@@ -43,6 +43,19 @@ impl InitOptions {
     /// The default grid, `(cols, rows)`.
     pub const DEFAULT_GRID: (usize, usize) = (10, 10);
 
+    /// The area below which a part of a mask is a speck that [`initial_objects`] drops
+    /// (with a warning): the larger of [`InitOptions::min_area`] and the area of the
+    /// smallest rectangle that carries the grid, `(cols·s)·(rows·s)` with `s` =
+    /// [`InitOptions::min_patch_size`] (a part any smaller cannot have sides long enough
+    /// for the grid's patches).
+    ///
+    /// [`initial_objects`]: super::initial_objects
+    pub fn speck_area(&self) -> usize {
+        let s = self.min_patch_size;
+        let grid = (self.cols as f64 * s) * (self.rows as f64 * s);
+        self.min_area.max(grid.ceil() as usize)
+    }
+
     /// Checks every field against its range (field docs).
     ///
     /// # Errors
@@ -97,6 +110,25 @@ impl Default for InitOptions {
     }
 }
 
+/// Where an object's mask came from: the `k`-th mask given (counted from 0), or a label
+/// of a label image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObjectSource {
+    /// The mask at this index of the list given.
+    Mask(usize),
+    /// The mask of this label value.
+    Label(u32),
+}
+
+impl fmt::Display for ObjectSource {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Mask(k) => write!(f, "mask {}", k + 1),
+            Self::Label(l) => write!(f, "label {l}"),
+        }
+    }
+}
+
 /// Something the initialisation did that the user should know about.
 #[derive(Clone, Debug, PartialEq)]
 pub enum InitWarning {
@@ -109,12 +141,19 @@ pub enum InitWarning {
     },
     /// The object touches the image border; its boundary follows the image edge there.
     TouchesBorder,
-    /// Components smaller than the minimum area were dropped.
+    /// Parts of a mask too small for the grid were dropped
+    /// ([`InitOptions::speck_area`]).
     SmallPartsDropped {
-        /// Number of components dropped.
+        /// The mask they were parts of.
+        source: ObjectSource,
+        /// Number of parts dropped.
         parts: usize,
-        /// Their pixels.
+        /// Their pixels, all together.
         pixels: usize,
+        /// The largest one's pixels.
+        largest: usize,
+        /// The area below which a part is dropped, pixels.
+        threshold: usize,
     },
     /// A side could not be fitted within the tolerance with the allowed segments.
     Tolerance {
@@ -150,10 +189,17 @@ impl fmt::Display for InitWarning {
                 f,
                 "the object touches the image border: its boundary follows the image edge"
             ),
-            Self::SmallPartsDropped { parts, pixels } => {
+            Self::SmallPartsDropped {
+                source,
+                parts,
+                pixels,
+                largest,
+                threshold,
+            } => {
                 write!(
                     f,
-                    "dropped {parts} part(s) below the minimum area ({pixels} px)"
+                    "{source}: dropped {parts} part(s) smaller than the {threshold} px the grid \
+                     needs (the largest {largest} px, {pixels} px in all)"
                 )
             }
             Self::Tolerance { side, max_error } => write!(
@@ -182,6 +228,8 @@ pub struct Initial {
     pub fit: Option<BoundaryFit>,
     /// The object's mask (holes filled) the colours were estimated on.
     pub mask: Option<Mask>,
+    /// The mask (or label) the object is a part of, when it came from one of several.
+    pub source: Option<ObjectSource>,
     /// What the user should know.
     pub warnings: Vec<InitWarning>,
 }

@@ -9,7 +9,7 @@ use glam::DVec2;
 use ogm_raster::{quantize_u8, Connectivity, Image, Mask};
 
 use super::guides::Guides;
-use super::options::{InitOptions, InitWarning, Initial};
+use super::options::{InitOptions, InitWarning, Initial, ObjectSource};
 use super::single::initial_object_with;
 use crate::MeshError;
 
@@ -53,7 +53,9 @@ pub fn masks_from_labels(labels: &Image) -> Vec<(u32, Mask)> {
 
 /// The initial objects of several masks, in paint order (module docs): every 8-connected
 /// part of every mask becomes one object ([`initial_object_with`]); parts smaller than
-/// `options.min_area` are dropped with a warning on the mask's first object.
+/// [`InitOptions::speck_area`] (too small for the grid: specks of a segmentation) are
+/// dropped with a warning on the mask's first object (or the first object, if none of the
+/// mask's parts is kept).
 ///
 /// Guides: each click goes to the last-painted object whose mask contains it (clicks in no
 /// object are ignored with a warning on the first object); each corner goes to the object
@@ -61,11 +63,24 @@ pub fn masks_from_labels(labels: &Image) -> Vec<(u32, Mask)> {
 /// replaces the masks and allows none.
 ///
 /// # Errors
-/// As [`initial_object_with`]; also [`MeshError::Object`] for no mask, a mask whose parts
-/// are all too small, or corners that do not come in fours per object.
+/// As [`initial_object_with`] (wrapped in [`MeshError::InObject`] when there are several
+/// objects); also [`MeshError::EmptyMask`], [`MeshError::Object`] when every part of every
+/// mask is too small, or corners that do not come in fours per object.
 pub fn initial_objects(
     image: &Image,
     masks: &[Mask],
+    guides: &Guides,
+    options: &InitOptions,
+) -> Result<Vec<Initial>, MeshError> {
+    let sources: Vec<ObjectSource> = (0..masks.len()).map(ObjectSource::Mask).collect();
+    initial_objects_from(image, masks, &sources, guides, options)
+}
+
+/// [`initial_objects`] with the name of each mask's source, for messages.
+pub(crate) fn initial_objects_from(
+    image: &Image,
+    masks: &[Mask],
+    sources: &[ObjectSource],
     guides: &Guides,
     options: &InitOptions,
 ) -> Result<Vec<Initial>, MeshError> {
@@ -80,35 +95,52 @@ pub fn initial_objects(
     if masks.is_empty() {
         return Ok(vec![initial_object_with(image, None, guides, options)?]);
     }
-    // Split every mask into parts, in paint order.
+    options.validate()?;
+    // Split every mask into parts, in paint order; drop the specks.
+    let threshold = options.speck_area();
     let mut parts: Vec<(usize, Mask)> = Vec::new();
-    let mut dropped: Vec<(usize, usize, usize)> = Vec::new();
+    let mut dropped: Vec<InitWarning> = Vec::new();
+    let mut dropped_of: Vec<usize> = Vec::new();
     for (k, m) in masks.iter().enumerate() {
         if m.is_empty() {
-            return Err(MeshError::Object(format!("mask {} is empty", k + 1)));
+            return Err(MeshError::EmptyMask { mask: sources[k] });
         }
         let comps = m.components(Connectivity::Eight);
-        let mut kept = 0;
-        let (mut nd, mut pd) = (0, 0);
+        let (mut nd, mut pd, mut largest) = (0, 0, 0);
         for r in comps.regions() {
-            if r.area < options.min_area {
+            if r.area < threshold {
                 nd += 1;
                 pd += r.area;
+                largest = largest.max(r.area);
             } else {
                 parts.push((k, comps.mask(r.label)));
-                kept += 1;
             }
         }
-        if kept == 0 {
-            return Err(MeshError::Object(format!(
-                "mask {}: every part is smaller than the minimum of {} px",
-                k + 1,
-                options.min_area
-            )));
-        }
         if nd > 0 {
-            dropped.push((k, nd, pd));
+            dropped.push(InitWarning::SmallPartsDropped {
+                source: sources[k],
+                parts: nd,
+                pixels: pd,
+                largest,
+                threshold,
+            });
+            dropped_of.push(k);
         }
+    }
+    if parts.is_empty() {
+        let largest = dropped
+            .iter()
+            .map(|w| match w {
+                InitWarning::SmallPartsDropped { largest, .. } => *largest,
+                _ => 0,
+            })
+            .max()
+            .unwrap_or(0);
+        return Err(MeshError::Object(format!(
+            "the object has {largest} px, fewer than the {threshold} px a {}x{} grid of \
+             patches of at least {} px needs: use a coarser grid",
+            options.cols, options.rows, options.min_patch_size
+        )));
     }
     // Distribute the guides.
     let filled: Vec<Mask> = parts.iter().map(|(_, m)| m.fill_holes()).collect();
@@ -152,24 +184,29 @@ pub fn initial_objects(
     for (i, (k, m)) in parts.iter().enumerate() {
         let mut init = initial_object_with(image, Some(m), &per[i], options).map_err(|e| {
             if parts.len() > 1 {
-                MeshError::in_object(i, Some(*k), e)
+                MeshError::in_object(i, Some(sources[*k]), e)
             } else {
                 e
             }
         })?;
+        init.source = Some(sources[*k]);
         let first_of_mask = i == 0 || parts[i - 1].0 != *k;
         if first_of_mask {
-            for &(_, nd, pd) in dropped.iter().filter(|d| d.0 == *k) {
-                init.warnings.push(InitWarning::SmallPartsDropped {
-                    parts: nd,
-                    pixels: pd,
-                });
+            for (w, _) in dropped.iter().zip(&dropped_of).filter(|d| d.1 == k) {
+                init.warnings.push(w.clone());
             }
         }
         if i == 0 {
             init.warnings.append(&mut stray);
         }
         out.push(init);
+    }
+    // Masks none of whose parts was kept: their warnings go on the first object.
+    let kept: Vec<usize> = parts.iter().map(|p| p.0).collect();
+    for (w, k) in dropped.into_iter().zip(dropped_of) {
+        if !kept.contains(&k) {
+            out[0].warnings.push(w);
+        }
     }
     Ok(out)
 }

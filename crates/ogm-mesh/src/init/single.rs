@@ -172,6 +172,14 @@ pub fn initial_object_with(
             )));
         }
     }
+    let s = options.min_patch_size;
+    let frame = mask.is_none() && guides.boundary.is_none();
+    if frame && ((w as f64) < cols as f64 * s || (h as f64) < rows as f64 * s) {
+        return Err(MeshError::Object(format!(
+            "the image is {w}x{h} px, too small for {cols}x{rows} patches of at least {s} px: \
+             use a coarser grid"
+        )));
+    }
     let mut warnings = Vec::new();
     let (patch, fit, used_mask, rgb) = match (mask, &guides.boundary) {
         (Some(_), Some(_)) => {
@@ -246,6 +254,7 @@ pub fn initial_object_with(
         object: MeshObject::new(mesh, patch, us, vs),
         fit,
         mask: used_mask,
+        source: None,
         warnings,
     })
 }

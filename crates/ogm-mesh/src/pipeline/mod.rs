@@ -33,7 +33,8 @@ use rayon::prelude::*;
 pub use self::options::VectorizeOptions;
 pub use self::report::{ObjectReport, Vectorization};
 use crate::fit::{self, VectorLines};
-use crate::{initial_objects, masks_from_labels, Artwork, Guides, Initial, MeshError, MeshObject};
+use crate::init::initial_objects_from;
+use crate::{masks_from_labels, Artwork, Guides, Initial, MeshError, MeshObject, ObjectSource};
 
 /// What to vectorize in the image.
 #[derive(Clone, Copy, Debug, Default)]
@@ -133,8 +134,8 @@ where
     if w == 0 || h == 0 {
         return Err(MeshError::SizeMismatch("the image is empty".into()));
     }
-    let masks = object_masks(image, objects, guides)?;
-    let inits = initial_objects(image, &masks, guides, &options.init)?;
+    let (masks, sources) = object_masks(image, objects, guides)?;
+    let inits = initial_objects_from(image, &masks, &sources, guides, &options.init)?;
     let init_time = start.elapsed();
     // The observer's control flow is ignored here: nothing to stop yet.
     let _ = observer(Event::Initialised {
@@ -145,10 +146,12 @@ where
         3 => Cow::Borrowed(image),
         _ => Cow::Owned(image.to_rgb()),
     };
-    let fitted: Vec<Result<(crate::GradientMesh, ObjectReport), MeshError>> = inits
+    type Fitted = Result<(crate::GradientMesh, ObjectReport), (Option<ObjectSource>, MeshError)>;
+    let fitted: Vec<Fitted> = inits
         .into_par_iter()
         .enumerate()
         .map(|(k, init)| {
+            let from = init.source;
             let fitted = fit_initial(&rgb, init, &lines, options, |progress| {
                 observer(Event::Iteration {
                     object: k,
@@ -156,7 +159,9 @@ where
                 })
             });
             let _ = observer(Event::Fitted { object: k });
-            fitted.map(|(object, report)| (object.mesh, report))
+            fitted
+                .map(|(object, report)| (object.mesh, report))
+                .map_err(|e| (from, e))
         })
         .collect();
     let several = fitted.len() > 1;
@@ -164,9 +169,9 @@ where
     let mut reports = Vec::with_capacity(fitted.len());
     let mut coverage: Option<Mask> = None;
     for (k, f) in fitted.into_iter().enumerate() {
-        let (mesh, report) = f.map_err(|e| match several {
+        let (mesh, report) = f.map_err(|(from, e)| match several {
             false => e,
-            true => MeshError::in_object(k, None, e),
+            true => MeshError::in_object(k, from, e),
         })?;
         if let Some(m) = &report.mask {
             coverage = Some(match coverage {
@@ -191,15 +196,19 @@ where
 }
 
 /// The masks that [`initial_objects`] splits into objects (empty: the frame or the guides'
-/// boundary).
+/// boundary), with their sources.
 fn object_masks(
     image: &Image,
     objects: Objects<'_>,
     guides: &Guides,
-) -> Result<Vec<Mask>, MeshError> {
+) -> Result<(Vec<Mask>, Vec<ObjectSource>), MeshError> {
     let (w, h) = (image.width(), image.height());
+    let numbered = |masks: Vec<Mask>| {
+        let sources = (0..masks.len()).map(ObjectSource::Mask).collect();
+        (masks, sources)
+    };
     match objects {
-        Objects::Frame => Ok(Vec::new()),
+        Objects::Frame => Ok(numbered(Vec::new())),
         Objects::Masks(masks) => {
             for (k, m) in masks.iter().enumerate() {
                 if (m.width(), m.height()) != (w, h) {
@@ -211,7 +220,7 @@ fn object_masks(
                     )));
                 }
             }
-            Ok(masks.to_vec())
+            Ok(numbered(masks.to_vec()))
         }
         Objects::Labels(labels) => {
             if (labels.width(), labels.height()) != (w, h) {
@@ -221,30 +230,30 @@ fn object_masks(
                     labels.height()
                 )));
             }
-            let masks: Vec<Mask> = masks_from_labels(labels)
+            let (sources, masks): (Vec<ObjectSource>, Vec<Mask>) = masks_from_labels(labels)
                 .into_iter()
-                .map(|(_, m)| m)
-                .collect();
+                .map(|(label, m)| (ObjectSource::Label(label), m))
+                .unzip();
             if masks.is_empty() {
                 return Err(MeshError::Object(
                     "the label image has no non-zero label".into(),
                 ));
             }
-            Ok(masks)
+            Ok((masks, sources))
         }
         Objects::Auto => {
             if guides.boundary.is_some() || image.channels() != 4 {
-                return Ok(Vec::new());
+                return Ok(numbered(Vec::new()));
             }
             let alpha = Mask::from_alpha(image)?;
             if alpha.count() == w * h {
-                Ok(Vec::new())
+                Ok(numbered(Vec::new()))
             } else if alpha.is_empty() {
                 Err(MeshError::Object(
                     "the image is fully transparent: its alpha channel leaves no object".into(),
                 ))
             } else {
-                Ok(vec![alpha])
+                Ok(numbered(vec![alpha]))
             }
         }
     }

@@ -21,12 +21,21 @@ pub struct VectorizeOptions {
 
 impl VectorizeOptions {
     /// Checks every option against its range ([`InitOptions::validate`],
-    /// [`FitOptions::validate`]).
+    /// [`FitOptions::validate`]), and the grid against [`FitOptions::max_points`].
     ///
     /// # Errors
-    /// [`MeshError::InvalidOption`] naming the first option out of range.
+    /// [`MeshError::InvalidOption`] naming the first option out of range,
+    /// [`MeshError::TooLarge`] for a grid the fit does not take on.
     pub fn validate(&self) -> Result<(), MeshError> {
         self.init.validate()?;
-        self.fit.validate()
+        self.fit.validate()?;
+        let points = (self.init.cols + 1) * (self.init.rows + 1);
+        if self.fit.iterations > 0 && points > self.fit.max_points {
+            return Err(MeshError::TooLarge {
+                points,
+                limit: self.fit.max_points,
+            });
+        }
+        Ok(())
     }
 }

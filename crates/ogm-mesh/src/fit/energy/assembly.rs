@@ -8,6 +8,9 @@ use rayon::prelude::*;
 use super::{Energy, LocalSystem, Rows};
 use crate::fit::layout::CornerData;
 
+/// Patches whose dense local systems are made (in parallel) and added at a time.
+const LOCAL_CHUNK: usize = 256;
+
 impl Energy<'_> {
     /// A patch's local unknowns (the blocks of its four corner points `ids`, concatenated)
     /// and, for each of its 60 corner scalars (`q`, flattened corner by corner), the
@@ -131,74 +134,82 @@ impl Energy<'_> {
         }
         let dw = self.data_weight;
         let corners = self.all_corners(x);
-        // Per patch, in parallel: the local system over the patch's unknowns.
-        let locals: Option<Vec<LocalSystem>> = corners
-            .par_iter()
-            .enumerate()
-            .map(|(p, (q, ids))| {
-                let sums = self.patch_sums(q, p, true)?;
-                let (hq, gq) = Self::q_system(&sums);
-                let (vars, terms) = self.local_terms(q, ids);
-                let nl = vars.len();
-                // M = Lᵀ Hq (nl × 60), then H = M L.
-                let mut m = vec![0.0; nl * 60];
-                for i in 0..60 {
-                    for &(a, ca) in &terms[i] {
-                        for j in 0..60 {
-                            m[a * 60 + j] += ca * hq[i * 60 + j];
-                        }
-                    }
-                }
-                let mut h = vec![0.0; nl * nl];
-                for j in 0..60 {
-                    for &(b, cb) in &terms[j] {
-                        for a in 0..nl {
-                            h[a * nl + b] += m[a * 60 + j] * cb;
-                        }
-                    }
-                }
-                let mut g = vec![0.0; nl];
-                for i in 0..60 {
-                    for &(a, ca) in &terms[i] {
-                        g[a] += ca * gq[i];
-                    }
-                }
-                let geo_q = |i: usize, d: usize| 15 * (i / 3) + 2 * (i % 3) + d;
-                let mut geo_rows: Vec<usize> = (0..24)
-                    .flat_map(|n| terms[geo_q(n / 2, n % 2)].iter().map(|t| t.0))
-                    .collect();
-                geo_rows.sort_unstable();
-                geo_rows.dedup();
-                let geo_terms = (0..24)
-                    .map(|n| {
-                        terms[geo_q(n / 2, n % 2)]
-                            .iter()
-                            .map(|&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c))
-                            .collect()
-                    })
-                    .collect();
-                Some(LocalSystem {
-                    vars,
-                    geo_rows,
-                    geo_terms,
-                    h,
-                    g,
-                    cost: sums.cost + sums.line_cost,
-                })
-            })
-            .collect();
-        let locals = locals?;
+        // Per patch, in parallel: the local system over the patch's unknowns, made and
+        // added into `JᵀJ` chunk by chunk (in patch order, so the sums are the same for any
+        // thread count) so that only one chunk's dense blocks are held at a time. On a fold
+        // the matrix is left half-assembled and `None` returned: the solver discards it.
         let mut asm = Assembly {
             jtj,
             far: Default::default(),
         };
         let mut cost = 0.0;
-        for (l, (_, ids)) in locals.iter().zip(&corners) {
-            cost += l.cost;
-            for (&v, &g) in l.vars.iter().zip(&l.g) {
-                jtr[v] += dw * g;
+        let mut locals: Vec<LocalSystem> = Vec::with_capacity(corners.len());
+        for (c, chunk) in corners.chunks(LOCAL_CHUNK).enumerate() {
+            let made: Option<Vec<LocalSystem>> = chunk
+                .par_iter()
+                .enumerate()
+                .map(|(i, (q, ids))| {
+                    let p = c * LOCAL_CHUNK + i;
+                    let sums = self.patch_sums(q, p, true)?;
+                    let (hq, gq) = Self::q_system(&sums);
+                    let (vars, terms) = self.local_terms(q, ids);
+                    let nl = vars.len();
+                    // M = Lᵀ Hq (nl × 60), then H = M L.
+                    let mut m = vec![0.0; nl * 60];
+                    for i in 0..60 {
+                        for &(a, ca) in &terms[i] {
+                            for j in 0..60 {
+                                m[a * 60 + j] += ca * hq[i * 60 + j];
+                            }
+                        }
+                    }
+                    let mut h = vec![0.0; nl * nl];
+                    for j in 0..60 {
+                        for &(b, cb) in &terms[j] {
+                            for a in 0..nl {
+                                h[a * nl + b] += m[a * 60 + j] * cb;
+                            }
+                        }
+                    }
+                    let mut g = vec![0.0; nl];
+                    for i in 0..60 {
+                        for &(a, ca) in &terms[i] {
+                            g[a] += ca * gq[i];
+                        }
+                    }
+                    let geo_q = |i: usize, d: usize| 15 * (i / 3) + 2 * (i % 3) + d;
+                    let mut geo_rows: Vec<usize> = (0..24)
+                        .flat_map(|n| terms[geo_q(n / 2, n % 2)].iter().map(|t| t.0))
+                        .collect();
+                    geo_rows.sort_unstable();
+                    geo_rows.dedup();
+                    let geo_terms = (0..24)
+                        .map(|n| {
+                            terms[geo_q(n / 2, n % 2)]
+                                .iter()
+                                .map(|&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c))
+                                .collect()
+                        })
+                        .collect();
+                    Some(LocalSystem {
+                        vars,
+                        geo_rows,
+                        geo_terms,
+                        h,
+                        g,
+                        cost: sums.cost + sums.line_cost,
+                    })
+                })
+                .collect();
+            for (mut l, (_, ids)) in made?.into_iter().zip(chunk) {
+                cost += l.cost;
+                for (&v, &g) in l.vars.iter().zip(&l.g) {
+                    jtr[v] += dw * g;
+                }
+                self.add_block(&mut asm, (ids, None), (ids, None), &l.h, true, dw);
+                l.h = Vec::new();
+                locals.push(l);
             }
-            self.add_block(&mut asm, (ids, None), (ids, None), &l.h, true, dw);
         }
         let mut f = 0.5 * dw * cost;
         // Smoothness: per pair of patches `(a, b)`, `L_aᵀ S_ab L_b` (and the gradient
