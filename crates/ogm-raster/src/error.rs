@@ -5,13 +5,40 @@ use std::path::PathBuf;
 /// Everything that can go wrong in ogm-raster.
 #[derive(Debug, thiserror::Error)]
 pub enum RasterError {
-    /// A file could not be read or decoded as an image.
-    #[error("cannot read image {path}: {reason}")]
+    /// A file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// A file could not be decoded as an image.
+    #[error("cannot read image {path}: {source}")]
     Decode {
         /// The file.
         path: PathBuf,
         /// What the decoder said.
-        reason: String,
+        source: image::ImageError,
+    },
+    /// An image is larger than the pixel limit of [`LoadOptions`](crate::LoadOptions);
+    /// refused before decoding.
+    #[error("{path}: the image is {width}x{height} ({:.1} megapixels), more than the limit of {:.1} megapixels", (*.width as f64) * (*.height as f64) / 1e6, *.max_pixels as f64 / 1e6)]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its width in pixels.
+        width: u32,
+        /// Its height in pixels.
+        height: u32,
+        /// The limit.
+        max_pixels: u64,
+    },
+    /// A JPEG file ends before its end-of-image marker: it was cut short.
+    #[error("{path}: the JPEG is truncated (it ends before its end-of-image marker)")]
+    Truncated {
+        /// The file.
+        path: PathBuf,
     },
     /// A file could not be written.
     #[error("cannot write {path}: {reason}")]
@@ -52,4 +79,27 @@ pub enum RasterError {
     /// An option is out of its valid range (negative sigma, zero levels, …).
     #[error("invalid parameter: {0}")]
     Parameter(String),
+}
+
+impl RasterError {
+    /// The error with its file named `path` (for errors of in-memory decoding).
+    pub(crate) fn at(self, path: &std::path::Path) -> Self {
+        let path = path.to_path_buf();
+        match self {
+            Self::Decode { source, .. } => Self::Decode { path, source },
+            Self::TooLarge {
+                width,
+                height,
+                max_pixels,
+                ..
+            } => Self::TooLarge {
+                path,
+                width,
+                height,
+                max_pixels,
+            },
+            Self::Truncated { .. } => Self::Truncated { path },
+            e => e,
+        }
+    }
 }

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use crate::RasterError;
+use crate::{LoadOptions, RasterError};
 
 /// A float image: `height` rows of `width` pixels, each pixel `channels` interleaved
 /// `f32` samples (1 = grey, 3 = RGB, 4 = RGBA with straight, non-premultiplied alpha).
@@ -111,21 +111,31 @@ impl Image {
     ///
     /// Grey stays 1 channel, grey+alpha becomes RGBA, RGB stays 3, RGBA stays 4; samples are
     /// the stored (sRGB-encoded) values scaled to `[0, 1]`.
+    ///
+    /// # Errors
+    /// As [`Image::load_with`] with the default [`LoadOptions`].
     pub fn load(path: impl AsRef<Path>) -> Result<Self, RasterError> {
-        let path = path.as_ref();
-        let decoded = image::open(path).map_err(|e| RasterError::Decode {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
+        Self::load_with(path, &LoadOptions::default())
+    }
+
+    /// [`Image::load`] within `options`: an image over the pixel limit is refused from its
+    /// header, before decoding.
+    ///
+    /// # Errors
+    /// [`RasterError::Read`], [`RasterError::Decode`], [`RasterError::TooLarge`],
+    /// [`RasterError::Truncated`] (a JPEG cut short).
+    pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Self, RasterError> {
+        let decoded = crate::decode::load(path.as_ref(), options)?;
         Ok(Self::from_dynamic(&decoded))
     }
 
-    /// Decodes an in-memory encoded image (PNG or JPEG bytes).
+    /// Decodes an in-memory encoded image (PNG or JPEG bytes) within the default
+    /// [`LoadOptions`].
+    ///
+    /// # Errors
+    /// As [`Image::load_with`].
     pub fn decode(bytes: &[u8]) -> Result<Self, RasterError> {
-        let decoded = image::load_from_memory(bytes).map_err(|e| RasterError::Decode {
-            path: "<memory>".into(),
-            reason: e.to_string(),
-        })?;
+        let decoded = crate::decode::decode(bytes, &LoadOptions::default())?;
         Ok(Self::from_dynamic(&decoded))
     }
 

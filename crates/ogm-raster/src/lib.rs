@@ -40,6 +40,7 @@
 
 mod components;
 mod contour;
+mod decode;
 mod distance;
 mod error;
 mod fill;
@@ -53,6 +54,7 @@ mod sample;
 
 pub use crate::components::{Components, Connectivity, PixelRect, Region};
 pub use crate::contour::{Contour, ContourOptions};
+pub use crate::decode::LoadOptions;
 pub use crate::error::RasterError;
 pub use crate::fill::{foreground_colors, inpaint, FillOptions, ForegroundOptions};
 pub use crate::filter::{derivatives, gaussian_blur};

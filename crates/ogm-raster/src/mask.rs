@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use crate::{Image, RasterError};
+use crate::{Image, LoadOptions, RasterError};
 
 /// A binary mask: `true` marks object pixels. Same pixel grid and centre convention as
 /// [`Image`]; pixel `(x, y)` is `data[y * width + x]`.
@@ -64,34 +64,40 @@ impl Mask {
     /// at the same relative level (`>= 128/255`).
     ///
     /// # Errors
-    /// [`RasterError::Decode`] if the file cannot be read.
+    /// As [`Image::load_with`] with the default [`LoadOptions`].
     pub fn load(path: impl AsRef<Path>) -> Result<Self, RasterError> {
-        let path = path.as_ref();
-        let img = image::open(path).map_err(|e| RasterError::Decode {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
+        Self::load_with(path, &LoadOptions::default())
+    }
+
+    /// [`Mask::load`] within `options` (the pixel limit is checked before decoding).
+    ///
+    /// # Errors
+    /// As [`Image::load_with`].
+    pub fn load_with(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Self, RasterError> {
+        let img = crate::decode::load(path.as_ref(), options)?;
         Ok(Self::from_dynamic(&img))
     }
 
     /// Decodes an in-memory mask file (PNG or JPEG bytes); rule as [`Mask::load`].
     ///
     /// # Errors
-    /// [`RasterError::Decode`] if the bytes cannot be decoded.
+    /// As [`Image::load_with`].
     pub fn decode(bytes: &[u8]) -> Result<Self, RasterError> {
-        let img = image::load_from_memory(bytes).map_err(|e| RasterError::Decode {
-            path: "<memory>".into(),
-            reason: e.to_string(),
-        })?;
+        let img = crate::decode::decode(bytes, &LoadOptions::default())?;
         Ok(Self::from_dynamic(&img))
     }
 
-    /// Loads a mask file and checks it has the size of `image`.
+    /// Loads a mask file and checks it has the size of `image` (the pixel limit is the
+    /// larger of the default and the image's size).
     ///
     /// # Errors
     /// As [`Mask::load`], and [`RasterError::MaskSize`] on a size mismatch.
     pub fn load_for(path: impl AsRef<Path>, image: &Image) -> Result<Self, RasterError> {
-        let m = Self::load(path)?;
+        let options = LoadOptions {
+            max_pixels: LoadOptions::DEFAULT_MAX_PIXELS
+                .max((image.width() as u64) * (image.height() as u64)),
+        };
+        let m = Self::load_with(path, &options)?;
         m.check_size(image)?;
         Ok(m)
     }

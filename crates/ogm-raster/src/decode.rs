@@ -1,0 +1,151 @@
+//! Decoding image files within limits: the size is read from the header and checked
+//! before any pixel is decoded, the decoder's allocations are bounded, and a JPEG cut
+//! short is refused instead of decoding its missing part as flat grey.
+
+use std::io::Cursor;
+use std::path::Path;
+
+use crate::RasterError;
+
+/// Limits of [`Image::load_with`](crate::Image::load_with) and
+/// [`Mask::load_with`](crate::Mask::load_with).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Most pixels (`width × height`) an image may have; larger ones are refused before
+    /// decoding. Default [`LoadOptions::DEFAULT_MAX_PIXELS`].
+    pub max_pixels: u64,
+}
+
+impl LoadOptions {
+    /// 64 megapixels (e.g. 8000×8000): such a photo decodes to 768 MB of RGB floats and,
+    /// with the fit's pyramid and the render, vectorizes within a 2 GB budget
+    /// (`docs/reliability.md`).
+    pub const DEFAULT_MAX_PIXELS: u64 = 64_000_000;
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self {
+            max_pixels: Self::DEFAULT_MAX_PIXELS,
+        }
+    }
+}
+
+/// Bytes the decoder may allocate per pixel: 16-bit RGBA, the widest format we read.
+const BYTES_PER_PIXEL: u64 = 8;
+
+/// Reads `path` and decodes it within `options` ([`decode`]).
+pub(crate) fn load(path: &Path, options: &LoadOptions) -> Result<image::DynamicImage, RasterError> {
+    let bytes = std::fs::read(path).map_err(|e| RasterError::Read {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    decode(&bytes, options).map_err(|e| e.at(path))
+}
+
+/// Decodes PNG or JPEG `bytes`: the header's size is checked against
+/// [`LoadOptions::max_pixels`] first, the decoder may allocate at most 8 bytes a pixel
+/// (plus slack), and a JPEG without its end-of-image marker (`FF D9`) is refused as
+/// truncated.
+pub(crate) fn decode(
+    bytes: &[u8],
+    options: &LoadOptions,
+) -> Result<image::DynamicImage, RasterError> {
+    let reader = || {
+        image::ImageReader::new(Cursor::new(bytes))
+            .with_guessed_format()
+            .expect("reading from memory cannot fail")
+    };
+    let format = reader().format();
+    let (w, h) = reader()
+        .into_dimensions()
+        .map_err(|e| RasterError::Decode {
+            path: "<memory>".into(),
+            source: e,
+        })?;
+    let pixels = u64::from(w) * u64::from(h);
+    if pixels > options.max_pixels {
+        return Err(RasterError::TooLarge {
+            path: "<memory>".into(),
+            width: w,
+            height: h,
+            max_pixels: options.max_pixels,
+        });
+    }
+    if format == Some(image::ImageFormat::Jpeg) && !has_jpeg_end(bytes) {
+        return Err(RasterError::Truncated {
+            path: "<memory>".into(),
+        });
+    }
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(w);
+    limits.max_image_height = Some(h);
+    limits.max_alloc = Some(pixels * BYTES_PER_PIXEL + (64 << 20));
+    let mut r = reader();
+    r.limits(limits);
+    r.decode().map_err(|e| RasterError::Decode {
+        path: "<memory>".into(),
+        source: e,
+    })
+}
+
+/// Whether a JPEG stream has an end-of-image marker: `FF D9` at its end, or followed only
+/// by the padding or trailer some writers append (searched in the last 64 KiB).
+fn has_jpeg_end(bytes: &[u8]) -> bool {
+    let tail = &bytes[bytes.len().saturating_sub(64 << 10)..];
+    tail.windows(2).any(|w| w == [0xFF, 0xD9])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn png(w: u32, h: u32) -> Vec<u8> {
+        let img = image::RgbImage::new(w, h);
+        let mut out = Vec::new();
+        img.write_to(&mut Cursor::new(&mut out), image::ImageFormat::Png)
+            .unwrap();
+        out
+    }
+
+    fn jpeg(w: u32, h: u32) -> Vec<u8> {
+        let img = image::RgbImage::from_fn(w, h, |x, y| {
+            image::Rgb([(x * 7 + y * 3) as u8, (x ^ y) as u8, (x * y) as u8])
+        });
+        let mut out = Vec::new();
+        img.write_to(&mut Cursor::new(&mut out), image::ImageFormat::Jpeg)
+            .unwrap();
+        out
+    }
+
+    #[test]
+    fn the_size_is_checked_before_decoding() {
+        let bytes = png(300, 200);
+        let small = LoadOptions { max_pixels: 59_999 };
+        let err = decode(&bytes, &small).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                RasterError::TooLarge {
+                    width: 300,
+                    height: 200,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        assert!(err.to_string().contains("300x200"), "{err}");
+        assert!(decode(&bytes, &LoadOptions { max_pixels: 60_000 }).is_ok());
+    }
+
+    #[test]
+    fn a_truncated_jpeg_is_refused() {
+        let bytes = jpeg(320, 240);
+        assert!(decode(&bytes, &LoadOptions::default()).is_ok());
+        // Cut after the header, in the scan: the decoder alone fills the rest with grey.
+        let cut = &bytes[..bytes.len() * 2 / 3];
+        assert!(image::load_from_memory(cut).is_ok(), "the decoder accepts it alone");
+        let err = decode(cut, &LoadOptions::default()).unwrap_err();
+        assert!(matches!(err, RasterError::Truncated { .. }), "{err}");
+    }
+}
