@@ -17,7 +17,7 @@ pub(crate) struct Args {
     #[arg(short, long)]
     output: PathBuf,
     /// Largest colour error of the bilinear sub-patches, in 8-bit levels (PDF/EPS/SVG).
-    #[arg(long, default_value_t = default_tolerance())]
+    #[arg(long, default_value_t = default_tolerance(), allow_negative_numbers = true)]
     tolerance: f64,
 }
 
@@ -60,24 +60,6 @@ pub(crate) fn split_options(levels: f64) -> Result<SplitOptions, CliError> {
     Ok(SplitOptions {
         tolerance: levels / 255.0,
         ..SplitOptions::default()
-    })
-}
-
-/// Writes `art` to `out` in `format`; the split report for the mesh formats.
-pub(crate) fn write(
-    art: &Artwork,
-    out: &Path,
-    format: Format,
-    opts: &SplitOptions,
-) -> Result<Option<SplitReport>, CliError> {
-    Ok(match format {
-        Format::Pdf => Some(ogm_io::write_pdf(out, art, opts)?),
-        Format::Eps => Some(ogm_io::write_eps(out, art, opts)?),
-        Format::Svg => Some(ogm_io::write_svg(out, art, opts)?),
-        Format::Json => {
-            ogm_io::write_json(out, art)?;
-            None
-        }
     })
 }
 
@@ -124,6 +106,7 @@ pub(crate) fn describe(rep: &SplitReport) -> String {
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let opts = split_options(args.tolerance)?;
     let format = format_of(&args.output)?;
+    crate::output::check(&[&args.mesh], &[&args.output])?;
     let input = args.mesh.to_string_lossy().to_ascii_lowercase();
     let art = if input.ends_with(".svg") {
         let got = ogm_io::read_svg(&args.mesh)
@@ -141,13 +124,9 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         ogm_io::read_json(&args.mesh)
             .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?
     };
-    if crate::same_file(&args.mesh, &args.output) {
-        return Err(CliError(format!(
-            "refusing to overwrite the input {}",
-            args.mesh.display()
-        )));
-    }
-    match write(&art, &args.output, format, &opts)? {
+    let (bytes, report) = encode(&art, format, &opts);
+    crate::output::write_all(&[(args.output.clone(), bytes)])?;
+    match report {
         Some(rep) => println!("wrote {}: {}", args.output.display(), describe(&rep)),
         None => println!("wrote {}", args.output.display()),
     }

@@ -77,6 +77,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    output::handle_interrupts();
     let result = match cli.command {
         Command::Vectorize(a) => vectorize::run(*a),
         Command::Render(a) => render::run(a),

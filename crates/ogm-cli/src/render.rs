@@ -2,6 +2,9 @@
 
 use std::path::PathBuf;
 
+use ogm_mesh::{RenderOptions, Renderer};
+use ogm_raster::{quantize_u8, PngRows};
+
 use crate::CliError;
 
 /// Arguments of `ogm render`.
@@ -13,7 +16,7 @@ pub(crate) struct Args {
     #[arg(short, long)]
     output: PathBuf,
     /// Pixels per canvas unit (2 doubles the size); default 1.
-    #[arg(long, conflicts_with = "size")]
+    #[arg(long, conflicts_with = "size", allow_negative_numbers = true)]
     scale: Option<f64>,
     /// Output size, e.g. 1920x1080 (the canvas is stretched to fit).
     #[arg(long, value_parser = parse_size)]
@@ -35,16 +38,41 @@ pub(crate) fn parse_size(s: &str) -> Result<(usize, usize), String> {
     Ok((n(w)?, n(h)?))
 }
 
+/// Most pixels `ogm render` writes: the PNG is streamed in runs of rows, so memory stays
+/// bounded (the tessellation grows with the size: about 150 MB at 16384×16384).
+pub(crate) const MAX_RENDER_PIXELS: u64 = 1 << 30;
+
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
+    crate::output::check(&[&args.mesh], &[&args.output])?;
     let art = ogm_io::read_json(&args.mesh)
         .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
-    let img = match (args.scale, args.size) {
-        (_, Some((w, h))) => art.render_to_size(w, h)?,
+    let opts = match (args.scale, args.size) {
+        (_, Some((w, h))) => RenderOptions::fit(art.width as f64, art.height as f64, w, h),
         (Some(s), None) if !(s.is_finite() && s > 0.0) => {
             return Err(CliError(format!("--scale {s} must be a positive number")))
         }
-        (s, None) => art.render_at_scale(s.unwrap_or(1.0))?,
+        (s, None) => {
+            RenderOptions::at_scale(art.width as usize, art.height as usize, s.unwrap_or(1.0))
+        }
     };
-    ogm_io::write_png(&args.output, &img)?;
-    Ok(())
+    let (w, h) = (opts.width, opts.height);
+    if (w as u64) * (h as u64) > MAX_RENDER_PIXELS {
+        return Err(CliError(format!(
+            "a {w}x{h} render is more than the limit of {MAX_RENDER_PIXELS} pixels"
+        )));
+    }
+    let renderer = Renderer::new(&art.meshes, &opts)?;
+    crate::output::write_with(&args.output, |out| {
+        let mut png = PngRows::new(std::io::BufWriter::new(out), w, h, 4)?;
+        let step = 16 * Renderer::ROW_ALIGN;
+        for y0 in (0..h).step_by(step) {
+            let rows: Vec<u8> = renderer
+                .render_rows(y0, y0 + step)
+                .iter()
+                .map(|&s| quantize_u8(s))
+                .collect();
+            png.write_rows(&rows)?;
+        }
+        Ok(png.finish()?)
+    })
 }

@@ -10,9 +10,11 @@ use std::time::Instant;
 
 use ogm_mesh::fit::FitOptions;
 use ogm_mesh::geom::glam::DVec2;
+use ogm_mesh::metrics::{Comparison, Metrics};
 use ogm_mesh::pipeline::{vectorize, Event, Objects, VectorizeOptions};
+use ogm_mesh::{Artwork, MeshError, ObjectSource, RenderOptions, Renderer};
 use ogm_mesh::{Guides, InitOptions};
-use ogm_raster::{Image, Mask};
+use ogm_raster::{Image, LoadOptions, Mask};
 
 use crate::export::Format;
 use crate::CliError;
@@ -70,10 +72,10 @@ pub(crate) struct Args {
     #[arg(long)]
     levels: Option<usize>,
     /// Smoothness weight λ (paper Eq. 5).
-    #[arg(long, default_value_t = FitOptions::DEFAULT.lambda)]
+    #[arg(long, default_value_t = FitOptions::DEFAULT.lambda, allow_negative_numbers = true)]
     lambda: f64,
     /// Weight β of the vector lines drawn in --guides (paper Eq. 6).
-    #[arg(long, default_value_t = FitOptions::DEFAULT.beta)]
+    #[arg(long, default_value_t = FitOptions::DEFAULT.beta, allow_negative_numbers = true)]
     beta: f64,
     /// Print the fit's progress (one line per LM iteration) on stderr.
     #[arg(short, long)]
@@ -81,8 +83,12 @@ pub(crate) struct Args {
     /// Fit point colours as unknowns instead of sampling them from the image.
     #[arg(long)]
     free_colors: bool,
+    /// Refuse images (and masks, label images) of more pixels than this, checked from the
+    /// file's header before decoding.
+    #[arg(long, default_value_t = LoadOptions::DEFAULT_MAX_PIXELS)]
+    max_pixels: u64,
     /// Colour tolerance of the PDF/EPS/SVG sub-patches, in 8-bit levels.
-    #[arg(long, default_value_t = crate::export::default_tolerance())]
+    #[arg(long, default_value_t = crate::export::default_tolerance(), allow_negative_numbers = true)]
     tolerance: f64,
 }
 
@@ -151,18 +157,19 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         .collect();
     crate::output::check(&inputs, &outputs)?;
 
+    let limits = LoadOptions {
+        max_pixels: args.max_pixels,
+    };
     let image = match &args.image {
-        Some(p) => Image::load(p)?,
+        Some(p) => Image::load_with(p, &limits)?,
         None => Image::decode(SAMPLE)?,
     };
     let mut masks = Vec::new();
     for p in &args.mask {
-        masks.push(
-            Mask::load_for(p, &image).map_err(|e| CliError(format!("{}: {e}", p.display())))?,
-        );
+        masks.push(Mask::load_for(p, &image).map_err(|e| named(p, e))?);
     }
     let labels = match &args.labels {
-        Some(p) => Some(Image::load(p).map_err(|e| CliError(format!("{}: {e}", p.display())))?),
+        Some(p) => Some(Image::load_with(p, &limits).map_err(|e| named(p, e))?),
         None => None,
     };
     let mut guides = match &args.guides {
@@ -196,7 +203,8 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             );
         }
         ControlFlow::Continue(())
-    })?;
+    })
+    .map_err(|e| mask_error(e, &args.mask))?;
     let several = result.objects.len() > 1;
     for (k, o) in result.objects.iter().enumerate() {
         for w in &o.warnings {
@@ -208,12 +216,12 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         }
     }
     let art = &result.artwork;
-    let rendered = art.render_at_scale(1.0)?;
-    let m = result.metrics(&image, &rendered)?;
+    let coverage = result.coverage.as_ref().map(Mask::data);
+    let (rendered, m) = render_and_compare(art, &image, coverage)?;
     // All bytes are made before the first file is written.
     let mut files: Vec<(PathBuf, Vec<u8>)> = vec![
         (json.clone(), ogm_io::to_json_string(art).into_bytes()),
-        (png.clone(), ogm_io::encode_png(&rendered)?),
+        (png.clone(), rendered),
     ];
     let mut notes = Vec::new();
     for (path, format) in &exports {
@@ -248,6 +256,61 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         png.display()
     );
     Ok(())
+}
+
+/// The artwork rendered at scale 1 as an 8-bit RGBA PNG, and its error against `image`
+/// on `coverage`: rendered in runs of rows, so that no float copy of the whole render is
+/// held (a 48-megapixel photo's would take 768 MB).
+fn render_and_compare(
+    art: &Artwork,
+    image: &Image,
+    coverage: Option<&[bool]>,
+) -> Result<(Vec<u8>, Metrics), CliError> {
+    let (w, h) = (art.width as usize, art.height as usize);
+    let renderer = Renderer::new(&art.meshes, &RenderOptions::at_scale(w, h, 1.0))?;
+    let mut compare = Comparison::new(image, coverage, 4)?;
+    let mut rgba = Vec::with_capacity(w * h * 4);
+    let step = 16 * Renderer::ROW_ALIGN;
+    for y0 in (0..h).step_by(step) {
+        let rows = renderer.render_rows(y0, y0 + step);
+        compare.add_rows(y0, &rows);
+        rgba.extend(rows.iter().map(|&s| ogm_raster::quantize_u8(s)));
+    }
+    let png = ogm_raster::encode_png_u8(w, h, 4, &rgba)?;
+    Ok((png, compare.finish()?))
+}
+
+/// An error about the file `path`.
+fn named(path: &Path, e: impl std::fmt::Display) -> CliError {
+    let (msg, name) = (e.to_string(), path.display().to_string());
+    if msg.contains(&name) {
+        CliError(msg)
+    } else {
+        CliError(format!("{name}: {msg}"))
+    }
+}
+
+/// A library error about the `k`-th `--mask` named by its file.
+fn mask_error(e: MeshError, masks: &[PathBuf]) -> CliError {
+    let file = |s: &ObjectSource| match s {
+        ObjectSource::Mask(k) => masks.get(*k).map(|p| p.display().to_string()),
+        ObjectSource::Label(_) => None,
+    };
+    match &e {
+        MeshError::EmptyMask { mask } => match file(mask) {
+            Some(f) => CliError(format!("{f}: the mask is empty (no pixel of grey >= 128)")),
+            None => CliError::from(e),
+        },
+        MeshError::InObject {
+            object,
+            from: Some(from),
+            source,
+        } => match file(from) {
+            Some(f) => CliError(format!("object {} ({f}): {source}", object + 1)),
+            None => CliError::from(e),
+        },
+        _ => CliError::from(e),
+    }
 }
 
 /// An invalid option named by its flag rather than its library field.

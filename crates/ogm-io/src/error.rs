@@ -41,6 +41,9 @@ pub enum IoError {
     /// An image could not be encoded.
     #[error("cannot encode image: {0}")]
     Encode(#[from] image::ImageError),
+    /// A raster operation (PNG encoding) failed.
+    #[error("{0}")]
+    Raster(#[from] ogm_raster::RasterError),
     /// The bytes are not well-formed XML.
     #[error("not well-formed XML: {0}")]
     Xml(#[from] roxmltree::Error),

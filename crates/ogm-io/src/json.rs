@@ -156,6 +156,15 @@ struct DocumentIn {
     meshes: Vec<Object<MeshIn>>,
 }
 
+/// The document's format and version, read before the rest (other fields ignored).
+#[derive(Deserialize)]
+struct HeaderIn {
+    #[serde(default)]
+    format: Option<String>,
+    #[serde(default)]
+    version: Option<u64>,
+}
+
 /// One mesh as read.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields, expecting = "an object")]
@@ -325,6 +334,22 @@ impl<const N: usize> Default for Numbers<N> {
 
 /// Parses a document from JSON text.
 pub fn from_json_str(text: &str) -> Result<Artwork, IoError> {
+    // Format and version first: a file of another format or version is named as such,
+    // not by the first field this version misses.
+    if let Ok(Object(head)) = parse_json::<Object<HeaderIn>>(text) {
+        if let Some(f) = head.format.filter(|f| f != FORMAT_NAME) {
+            return Err(IoError::invalid(
+                "format",
+                format!("expected \"{FORMAT_NAME}\", found {f:?}"),
+            ));
+        }
+        if let Some(v) = head.version.filter(|v| *v != FORMAT_VERSION) {
+            return Err(IoError::invalid(
+                "version",
+                format!("version {v} is not supported (this build reads version {FORMAT_VERSION})"),
+            ));
+        }
+    }
     let Object::<DocumentIn>(doc) = parse_json(text)?;
     if doc.format != FORMAT_NAME {
         return Err(IoError::invalid(

@@ -70,7 +70,9 @@ pub use crate::init::{
 };
 pub use crate::model::{monotone_slopes, Artwork, ControlPoint, GradientMesh, MeshObject};
 pub use crate::pipeline::{vectorize, Objects, Vectorization, VectorizeOptions};
-pub use crate::render::{overlay, render, OverlayOptions, RenderOptions, MAX_RENDER_SIDE};
+pub use crate::render::{
+    overlay, render, OverlayOptions, RenderOptions, Renderer, MAX_RENDER_SIDE,
+};
 
 pub use ogm_geom as geom;
 pub use ogm_raster as raster;

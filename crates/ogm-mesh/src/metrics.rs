@@ -34,6 +34,10 @@ pub struct Metrics {
 /// Compares `rendered` (RGB or RGBA; alpha composited over black) with `reference` (its
 /// RGB channels, or its grey channel taken as R = G = B; alpha ignored) on the pixels where
 /// `mask` is true (all pixels for `None`).
+///
+/// # Errors
+/// [`MeshError::SizeMismatch`] for images or a mask of different sizes, a rendered image
+/// without RGB, or no pixel to compare.
 pub fn compare(
     reference: &Image,
     rendered: &Image,
@@ -47,57 +51,110 @@ pub fn compare(
             rendered.height()
         )));
     }
-    if mask.is_some_and(|m| m.len() != w * h) {
-        return Err(MeshError::SizeMismatch(format!(
-            "mask does not have {w}x{h} pixels"
-        )));
-    }
-    if rendered.channels() < 3 {
-        return Err(MeshError::SizeMismatch(
-            "the rendered image must be RGB or RGBA".into(),
-        ));
-    }
-    let (rc, oc) = (reference.channels(), rendered.channels());
-    // Grey (and grey + alpha) references: the one channel is R, G and B.
-    let channel = |c: usize| if rc < 3 { 0 } else { c };
-    let (mut n, mut e, mut sq) = (0usize, 0.0f64, 0.0f64);
-    let mut abs = [0.0f64; 3];
-    for (k, (a, b)) in reference
-        .data()
-        .chunks_exact(rc)
-        .zip(rendered.data().chunks_exact(oc))
-        .enumerate()
-    {
-        if mask.is_some_and(|m| !m[k]) {
-            continue;
+    let mut c = Comparison::new(reference, mask, rendered.channels())?;
+    c.add_rows(0, rendered.data());
+    c.finish()
+}
+
+/// [`compare`] row by row, for renders made in pieces ([`crate::Renderer::render_rows`]):
+/// the same sums in the same order, so the same figures.
+pub struct Comparison<'a> {
+    reference: &'a Image,
+    mask: Option<&'a [bool]>,
+    channels: usize,
+    n: usize,
+    e: f64,
+    sq: f64,
+    abs: [f64; 3],
+}
+
+impl<'a> Comparison<'a> {
+    /// Starts a comparison with `reference` on `mask`'s pixels, for rendered rows of
+    /// `channels` samples a pixel (3 or 4).
+    ///
+    /// # Errors
+    /// [`MeshError::SizeMismatch`] for a mask of another size or fewer than 3 channels.
+    pub fn new(
+        reference: &'a Image,
+        mask: Option<&'a [bool]>,
+        channels: usize,
+    ) -> Result<Self, MeshError> {
+        let (w, h) = (reference.width(), reference.height());
+        if mask.is_some_and(|m| m.len() != w * h) {
+            return Err(MeshError::SizeMismatch(format!(
+                "mask does not have {w}x{h} pixels"
+            )));
         }
-        let alpha = if oc == 4 { b[3].clamp(0.0, 1.0) } else { 1.0 };
-        let mut d2 = 0.0;
-        for c in 0..3 {
-            let d = quantize_u8(a[channel(c)]) as f64 - quantize_u8(b[c] * alpha) as f64;
-            d2 += d * d;
-            abs[c] += d.abs();
+        if channels < 3 {
+            return Err(MeshError::SizeMismatch(
+                "the rendered image must be RGB or RGBA".into(),
+            ));
         }
-        e += d2.sqrt();
-        sq += d2;
-        n += 1;
+        Ok(Self {
+            reference,
+            mask,
+            channels,
+            n: 0,
+            e: 0.0,
+            sq: 0.0,
+            abs: [0.0; 3],
+        })
     }
-    if n == 0 {
-        return Err(MeshError::SizeMismatch(
-            "no pixels to compare (empty mask)".into(),
-        ));
+
+    /// Adds rendered rows starting at row `y0` (whole rows, `channels` samples a pixel);
+    /// rows past the reference's end are ignored.
+    pub fn add_rows(&mut self, y0: usize, rows: &[f32]) {
+        let (w, h) = (self.reference.width(), self.reference.height());
+        let (rc, oc) = (self.reference.channels(), self.channels);
+        // Grey (and grey + alpha) references: the one channel is R, G and B.
+        let channel = |c: usize| if rc < 3 { 0 } else { c };
+        let first = (y0 * w).min(w * h);
+        let count = (rows.len() / oc).min(w * h - first);
+        let reference = &self.reference.data()[first * rc..(first + count) * rc];
+        for (k, (a, b)) in reference
+            .chunks_exact(rc)
+            .zip(rows.chunks_exact(oc))
+            .enumerate()
+        {
+            if self.mask.is_some_and(|m| !m[first + k]) {
+                continue;
+            }
+            let alpha = if oc == 4 { b[3].clamp(0.0, 1.0) } else { 1.0 };
+            let mut d2 = 0.0;
+            for c in 0..3 {
+                let d = quantize_u8(a[channel(c)]) as f64 - quantize_u8(b[c] * alpha) as f64;
+                d2 += d * d;
+                self.abs[c] += d.abs();
+            }
+            self.e += d2.sqrt();
+            self.sq += d2;
+            self.n += 1;
+        }
     }
-    let nf = n as f64;
-    let rmse = (sq / (3.0 * nf)).sqrt();
-    Ok(Metrics {
-        pixels: n,
-        e_px: e / nf,
-        rmse,
-        psnr: if rmse > 0.0 {
-            20.0 * (255.0 / rmse).log10()
-        } else {
-            f64::INFINITY
-        },
-        mae: abs.map(|s| s / nf),
-    })
+
+    /// The figures over the rows added.
+    ///
+    /// # Errors
+    /// [`MeshError::SizeMismatch`] if no pixel was compared (an empty mask).
+    pub fn finish(self) -> Result<Metrics, MeshError> {
+        let n = self.n;
+        if n == 0 {
+            return Err(MeshError::SizeMismatch(
+                "no pixels to compare (empty mask)".into(),
+            ));
+        }
+        let nf = n as f64;
+        let rmse = (self.sq / (3.0 * nf)).sqrt();
+        Ok(Metrics {
+            pixels: n,
+            e_px: self.e / nf,
+            rmse,
+            psnr: if rmse > 0.0 {
+                20.0 * (255.0 / rmse).log10()
+            } else {
+                f64::INFINITY
+            },
+            mae: self.abs.map(|s| s / nf),
+        })
+    }
 }

@@ -291,3 +291,23 @@ fn any_output_size_and_bad_sizes() {
     bad.scale = DVec2::new(f64::NAN, 1.0);
     assert!(render(&[mesh], &bad).is_err());
 }
+
+#[test]
+fn rows_rendered_in_pieces_are_the_whole_render() {
+    // A folded mesh over a curved one: fold keys, anti-aliased outlines and the fringe
+    // fill all meet band borders somewhere.
+    let meshes = [samples::curved(4, 3, 90.0), samples::folded(100.0)];
+    let opts = RenderOptions::at_scale(100, 100, 1.3);
+    let whole = render(&meshes, &opts).unwrap();
+    let r = ogm_mesh::Renderer::new(&meshes, &opts).unwrap();
+    let w4 = opts.width * 4;
+    for (y0, y1) in [(0, 16), (16, 48), (5, 37), (47, 49), (120, 130), (0, 130)] {
+        let rows = r.render_rows(y0, y1);
+        let y1 = y1.min(opts.height);
+        assert_eq!(rows.len(), (y1 - y0) * w4, "rows {y0}..{y1}");
+        assert!(
+            rows == whole.data()[y0 * w4..y1 * w4],
+            "rows {y0}..{y1} differ from the whole render"
+        );
+    }
+}

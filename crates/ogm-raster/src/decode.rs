@@ -144,7 +144,10 @@ mod tests {
         assert!(decode(&bytes, &LoadOptions::default()).is_ok());
         // Cut after the header, in the scan: the decoder alone fills the rest with grey.
         let cut = &bytes[..bytes.len() * 2 / 3];
-        assert!(image::load_from_memory(cut).is_ok(), "the decoder accepts it alone");
+        assert!(
+            image::load_from_memory(cut).is_ok(),
+            "the decoder accepts it alone"
+        );
         let err = decode(cut, &LoadOptions::default()).unwrap_err();
         assert!(matches!(err, RasterError::Truncated { .. }), "{err}");
     }

@@ -40,6 +40,12 @@ pub enum RasterError {
         /// The file.
         path: PathBuf,
     },
+    /// A PNG could not be encoded.
+    #[error("cannot encode PNG: {source}")]
+    Encode {
+        /// What the encoder said.
+        source: png::EncodingError,
+    },
     /// A file could not be written.
     #[error("cannot write {path}: {reason}")]
     Write {

@@ -213,31 +213,7 @@ impl Image {
     /// [`RasterError::Channels`] for a channel count other than 1, 3 or 4;
     /// [`RasterError::Size`] if the image is too large for PNG.
     pub fn encode_png(&self) -> Result<Vec<u8>, RasterError> {
-        let color = match self.channels {
-            1 => image::ExtendedColorType::L8,
-            3 => image::ExtendedColorType::Rgb8,
-            4 => image::ExtendedColorType::Rgba8,
-            n => {
-                return Err(RasterError::Channels {
-                    expected: "1, 3 or 4 channels",
-                    found: n,
-                })
-            }
-        };
-        let (w, h) = (
-            u32::try_from(self.width).map_err(|_| RasterError::Size("image too wide".into()))?,
-            u32::try_from(self.height).map_err(|_| RasterError::Size("image too tall".into()))?,
-        );
-        let mut bytes = Vec::new();
-        image::ImageEncoder::write_image(
-            image::codecs::png::PngEncoder::new(&mut bytes),
-            &self.to_u8(),
-            w,
-            h,
-            color,
-        )
-        .map_err(|e| RasterError::Size(format!("cannot encode PNG: {e}")))?;
-        Ok(bytes)
+        crate::png::encode_png_u8(self.width, self.height, self.channels, &self.to_u8())
     }
 
     /// Writes [`Image::encode_png`] to `path`.

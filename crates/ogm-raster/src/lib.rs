@@ -49,6 +49,7 @@ mod gradient;
 mod image;
 mod kernel;
 mod mask;
+mod png;
 mod pyramid;
 mod sample;
 
@@ -62,6 +63,7 @@ pub use crate::gradient::{GradientImage, GradientOptions, Sample};
 pub use crate::image::{quantize_u8, Image};
 pub use crate::kernel::{Kernel, DEFAULT_TRUNCATE};
 pub use crate::mask::Mask;
+pub use crate::png::{encode_png_u8, PngRows};
 pub use crate::pyramid::{GradientPyramid, Pyramid, PyramidOptions};
 
 /// Helpers shared by this crate's unit tests.

@@ -27,8 +27,10 @@
 //! output is the same bytes for any thread count.
 
 mod coverage;
+mod options;
 mod overlay;
 
+pub use self::options::RenderOptions;
 pub use self::overlay::{overlay, OverlayOptions};
 
 use glam::{DVec2, DVec3};
@@ -49,102 +51,105 @@ const MARGIN: usize = 2;
 /// Largest output side accepted, in pixels.
 pub const MAX_RENDER_SIDE: usize = 1 << 15;
 
-/// How to render: output size and the map from mesh coordinates to pixels.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RenderOptions {
-    /// Output width in pixels.
-    pub width: usize,
-    /// Output height in pixels.
-    pub height: usize,
-    /// Pixels per mesh unit along `x` and `y` (mesh point `p` lands at `p·scale`).
-    pub scale: DVec2,
-    /// Anti-alias the outer boundary by exact area coverage.
-    pub antialias: bool,
-    /// Target tessellation cell size in pixels (smaller is slower, not more exact: colour is
-    /// always exact; the cell size bounds how far the flat-cell outline of a curved mesh
-    /// boundary can be from the true curve).
-    pub cell_size: f64,
-}
-
-impl RenderOptions {
-    /// Renders a `width × height` canvas at scale `s` (output `⌈s·width⌉ × ⌈s·height⌉`).
-    pub fn at_scale(width: usize, height: usize, s: f64) -> Self {
-        Self {
-            width: (width as f64 * s).ceil() as usize,
-            height: (height as f64 * s).ceil() as usize,
-            scale: DVec2::splat(s),
-            ..Self::default()
-        }
-    }
-
-    /// Renders a `canvas_w × canvas_h` canvas stretched to exactly `width × height` pixels.
-    pub fn fit(canvas_w: f64, canvas_h: f64, width: usize, height: usize) -> Self {
-        Self {
-            width,
-            height,
-            scale: DVec2::new(width as f64 / canvas_w, height as f64 / canvas_h),
-            ..Self::default()
-        }
-    }
-}
-
-impl Default for RenderOptions {
-    fn default() -> Self {
-        Self {
-            width: 0,
-            height: 0,
-            scale: DVec2::ONE,
-            antialias: true,
-            cell_size: 8.0,
-        }
-    }
-}
-
 /// Renders `meshes` in paint order into a straight-alpha RGBA image (transparent where no
-/// mesh is).
+/// mesh is). For outputs too large to hold as floats, [`Renderer::render_rows`] renders
+/// any run of rows with the same pixels.
+///
+/// # Errors
+/// As [`Renderer::new`].
 pub fn render(meshes: &[GradientMesh], opts: &RenderOptions) -> Result<Image, MeshError> {
+    let renderer = Renderer::new(meshes, opts)?;
     let (w, h) = (opts.width, opts.height);
-    if w == 0 || h == 0 || w > MAX_RENDER_SIDE || h > MAX_RENDER_SIDE {
-        return Err(MeshError::RenderSize(format!(
-            "{w}x{h} pixels (each side must be 1 to {MAX_RENDER_SIDE})"
-        )));
-    }
-    if !(opts.scale.is_finite() && opts.scale.x > 0.0 && opts.scale.y > 0.0) {
-        return Err(MeshError::RenderSize(format!(
-            "scale {} must be positive",
-            opts.scale
-        )));
-    }
-    let cell = if opts.cell_size.is_finite() && opts.cell_size > 0.0 {
-        opts.cell_size
-    } else {
-        8.0
-    };
-    let tess: Vec<Tessellation> = meshes
-        .iter()
-        .map(|m| Tessellation::new(m, opts.scale, cell, h))
-        .collect();
-    let mut data = vec![0.0f32; w * h * 4];
-    data.par_chunks_mut(w * 4 * BAND)
-        .enumerate()
-        .for_each(|(b, out)| {
-            let y0 = b * BAND;
-            let rows = out.len() / (w * 4);
-            let mut layer = Layer::new(w, h, y0, rows);
-            for t in &tess {
-                layer.clear();
-                t.rasterize(b, &mut layer);
-                layer.resolve_colors(&t.color);
-                if opts.antialias {
-                    let mut cov = Coverage::new(w, y0, rows);
-                    cov.add_polygon(&t.outline);
-                    layer.composite_over(out, Some(&cov));
-                } else {
-                    layer.composite_over(out, None);
-                }
-            }
-        });
+    let data = renderer.render_rows(0, h);
     Ok(Image::try_from_vec(w, h, 4, data)?)
+}
+
+/// Meshes tessellated once for an output size, rendered by runs of rows: what
+/// [`render`] does whole, in pieces of bounded memory (each band of rows depends only on
+/// the input, so the pieces are the same pixels as the whole).
+pub struct Renderer {
+    tess: Vec<Tessellation>,
+    width: usize,
+    height: usize,
+    antialias: bool,
+}
+
+impl Renderer {
+    /// Tessellates `meshes` for `opts`.
+    ///
+    /// # Errors
+    /// [`MeshError::RenderSize`] for a side of 0 or over [`MAX_RENDER_SIDE`], or a scale
+    /// that is not finite and positive.
+    pub fn new(meshes: &[GradientMesh], opts: &RenderOptions) -> Result<Self, MeshError> {
+        let (w, h) = (opts.width, opts.height);
+        if w == 0 || h == 0 || w > MAX_RENDER_SIDE || h > MAX_RENDER_SIDE {
+            return Err(MeshError::RenderSize(format!(
+                "{w}x{h} pixels (each side must be 1 to {MAX_RENDER_SIDE})"
+            )));
+        }
+        if !(opts.scale.is_finite() && opts.scale.x > 0.0 && opts.scale.y > 0.0) {
+            return Err(MeshError::RenderSize(format!(
+                "scale {} must be positive",
+                opts.scale
+            )));
+        }
+        let cell = if opts.cell_size.is_finite() && opts.cell_size > 0.0 {
+            opts.cell_size
+        } else {
+            8.0
+        };
+        let tess = meshes
+            .iter()
+            .map(|m| Tessellation::new(m, opts.scale, cell, h))
+            .collect();
+        Ok(Self {
+            tess,
+            width: w,
+            height: h,
+            antialias: opts.antialias,
+        })
+    }
+
+    /// Rows a run given to [`Renderer::render_rows`] should start on a multiple of (any
+    /// run renders correctly; aligned ones waste no work).
+    pub const ROW_ALIGN: usize = BAND;
+
+    /// Rows `y0..y1` (clamped to the output) as straight-alpha RGBA floats, row-major.
+    pub fn render_rows(&self, y0: usize, y1: usize) -> Vec<f32> {
+        let (w, h) = (self.width, self.height);
+        let y1 = y1.min(h);
+        let y0 = y0.min(y1);
+        // Whole bands, then the rows asked for.
+        let (b0, b1) = (y0 / BAND, y1.div_ceil(BAND));
+        let top = b0 * BAND;
+        let bottom = (b1 * BAND).min(h);
+        let mut data = vec![0.0f32; w * (bottom - top) * 4];
+        data.par_chunks_mut(w * 4 * BAND)
+            .enumerate()
+            .for_each(|(i, out)| {
+                let b = b0 + i;
+                let y0 = b * BAND;
+                let rows = out.len() / (w * 4);
+                let mut layer = Layer::new(w, h, y0, rows);
+                for t in &self.tess {
+                    layer.clear();
+                    t.rasterize(b, &mut layer);
+                    layer.resolve_colors(&t.color);
+                    if self.antialias {
+                        let mut cov = Coverage::new(w, y0, rows);
+                        cov.add_polygon(&t.outline);
+                        layer.composite_over(out, Some(&cov));
+                    } else {
+                        layer.composite_over(out, None);
+                    }
+                }
+            });
+        if top == y0 && bottom == y1 {
+            data
+        } else {
+            data[(y0 - top) * w * 4..(y1 - top) * w * 4].to_vec()
+        }
+    }
 }
 
 /// A mesh cut into cells, in pixel space.

@@ -1,0 +1,185 @@
+//! PNG encoding, the project's one: whole 8-bit images ([`encode_png_u8`]) and images
+//! streamed row by row ([`PngRows`]) for outputs too large to hold.
+
+use std::io::Write;
+
+use crate::RasterError;
+
+/// The PNG colour type of 1, 3 or 4 channels.
+fn color_type(channels: usize) -> Result<png::ColorType, RasterError> {
+    match channels {
+        1 => Ok(png::ColorType::Grayscale),
+        3 => Ok(png::ColorType::Rgb),
+        4 => Ok(png::ColorType::Rgba),
+        n => Err(RasterError::Channels {
+            expected: "1, 3 or 4 channels",
+            found: n,
+        }),
+    }
+}
+
+fn size(width: usize, height: usize) -> Result<(u32, u32), RasterError> {
+    match (u32::try_from(width), u32::try_from(height)) {
+        (Ok(w), Ok(h)) if w > 0 && h > 0 => Ok((w, h)),
+        _ => Err(RasterError::Size(format!(
+            "a PNG cannot be {width}x{height} pixels"
+        ))),
+    }
+}
+
+fn encoder<W: Write>(
+    out: W,
+    width: usize,
+    height: usize,
+    channels: usize,
+) -> Result<png::Encoder<'static, W>, RasterError> {
+    let (w, h) = size(width, height)?;
+    let mut e = png::Encoder::new(out, w, h);
+    e.set_color(color_type(channels)?);
+    e.set_depth(png::BitDepth::Eight);
+    e.set_compression(png::Compression::Balanced);
+    e.set_filter(png::Filter::Adaptive);
+    Ok(e)
+}
+
+fn encode_error(e: png::EncodingError) -> RasterError {
+    RasterError::Encode { source: e }
+}
+
+/// Encodes 8-bit samples (`width × height × channels`, row-major; 1, 3 or 4 channels) as
+/// a PNG.
+///
+/// # Errors
+/// [`RasterError::Channels`], [`RasterError::Size`] for a size PNG cannot hold or data of
+/// the wrong length, [`RasterError::Encode`].
+pub fn encode_png_u8(
+    width: usize,
+    height: usize,
+    channels: usize,
+    data: &[u8],
+) -> Result<Vec<u8>, RasterError> {
+    if data.len() != width * height * channels {
+        return Err(RasterError::Size(format!(
+            "{} samples for a {width}x{height} image of {channels} channels",
+            data.len()
+        )));
+    }
+    let mut out = Vec::new();
+    let mut w = encoder(&mut out, width, height, channels)?
+        .write_header()
+        .map_err(encode_error)?;
+    w.write_image_data(data).map_err(encode_error)?;
+    w.finish().map_err(encode_error)?;
+    Ok(out)
+}
+
+/// A PNG written row by row: memory stays a few rows whatever the image's size.
+pub struct PngRows<W: Write + 'static> {
+    stream: png::StreamWriter<'static, W>,
+    row_len: usize,
+    rows_left: usize,
+}
+
+impl<W: Write + 'static> PngRows<W> {
+    /// Starts a `width × height` 8-bit PNG of `channels` (1, 3 or 4) channels on `out`.
+    ///
+    /// # Errors
+    /// As [`encode_png_u8`].
+    pub fn new(out: W, width: usize, height: usize, channels: usize) -> Result<Self, RasterError> {
+        let stream = encoder(out, width, height, channels)?
+            .write_header()
+            .map_err(encode_error)?
+            .into_stream_writer()
+            .map_err(encode_error)?;
+        Ok(Self {
+            stream,
+            row_len: width * channels,
+            rows_left: height,
+        })
+    }
+
+    /// Writes whole rows of 8-bit samples.
+    ///
+    /// # Errors
+    /// [`RasterError::Size`] for partial rows or more rows than the image has;
+    /// [`RasterError::Encode`] if the writer fails.
+    pub fn write_rows(&mut self, rows: &[u8]) -> Result<(), RasterError> {
+        let n = rows.len() / self.row_len;
+        if rows.len() % self.row_len != 0 || n > self.rows_left {
+            return Err(RasterError::Size(format!(
+                "{} samples are not whole rows of {} within the {} rows left",
+                rows.len(),
+                self.row_len,
+                self.rows_left
+            )));
+        }
+        self.stream
+            .write_all(rows)
+            .map_err(|e| encode_error(e.into()))?;
+        self.rows_left -= n;
+        Ok(())
+    }
+
+    /// Ends the PNG.
+    ///
+    /// # Errors
+    /// [`RasterError::Size`] if rows are missing; [`RasterError::Encode`].
+    pub fn finish(self) -> Result<(), RasterError> {
+        if self.rows_left > 0 {
+            return Err(RasterError::Size(format!(
+                "the PNG ended {} rows short",
+                self.rows_left
+            )));
+        }
+        self.stream.finish().map_err(encode_error)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::cell::RefCell;
+    use std::rc::Rc;
+
+    use super::*;
+
+    /// A writer whose bytes can be read after the encoder that owns it is gone.
+    #[derive(Clone, Default)]
+    struct Shared(Rc<RefCell<Vec<u8>>>);
+
+    impl Write for Shared {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.0.borrow_mut().extend_from_slice(buf);
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn streamed_rows_decode_to_the_same_pixels() {
+        let (w, h) = (37, 23);
+        let data: Vec<u8> = (0..w * h * 4).map(|i| (i * 7 % 251) as u8).collect();
+        let whole = encode_png_u8(w, h, 4, &data).unwrap();
+        let buffer = Shared::default();
+        let mut rows = PngRows::new(buffer.clone(), w, h, 4).unwrap();
+        for chunk in data.chunks(w * 4 * 5) {
+            rows.write_rows(chunk).unwrap();
+        }
+        rows.finish().unwrap();
+        let streamed = buffer.0.borrow().clone();
+        for bytes in [&whole, &streamed] {
+            let back = image::load_from_memory(bytes).unwrap().to_rgba8();
+            assert_eq!(back.into_raw(), data);
+        }
+    }
+
+    #[test]
+    fn short_and_ragged_streams_are_errors() {
+        let mut rows = PngRows::new(Shared::default(), 4, 3, 3).unwrap();
+        assert!(rows.write_rows(&[0; 5]).is_err(), "a partial row");
+        rows.write_rows(&[0; 12]).unwrap();
+        assert!(rows.finish().is_err(), "two rows missing");
+        assert!(encode_png_u8(4, 3, 2, &[0; 24]).is_err(), "two channels");
+    }
+}
