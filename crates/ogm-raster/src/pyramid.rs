@@ -100,6 +100,8 @@ impl Pyramid {
 /// samples. Gradients are per pixel of their own level.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GradientPyramid {
+    /// The finest level built; the levels below it are skipped.
+    first: usize,
     levels: Vec<GradientImage>,
 }
 
@@ -113,12 +115,48 @@ impl GradientPyramid {
         pyramid: &PyramidOptions,
         gradient: &GradientOptions,
     ) -> Result<Self, RasterError> {
+        Self::new_from(image, pyramid, gradient, 0)
+    }
+
+    /// [`GradientPyramid::new`] without the gradient planes of the levels finer than
+    /// `finest` (they are only downsampled through): for an image too large to hold nine
+    /// float planes of at full resolution. Levels `finest..pyramid.levels` are built
+    /// (at least `finest` itself, unless the image reaches 1×1 before it).
+    ///
+    /// # Errors
+    /// As [`GradientPyramid::new`].
+    pub fn new_from(
+        image: &Image,
+        pyramid: &PyramidOptions,
+        gradient: &GradientOptions,
+        finest: usize,
+    ) -> Result<Self, RasterError> {
         check_options(pyramid)?;
-        // Level 0 is the caller's image: no copy is made of it.
+        if image.width() == 0 || image.height() == 0 {
+            return Err(RasterError::Size(format!(
+                "cannot build a pyramid of an empty {}x{} image",
+                image.width(),
+                image.height()
+            )));
+        }
         let taps = half_shift_taps(pyramid.sigma, pyramid.truncate);
-        let mut levels = vec![GradientImage::new(image, gradient)?];
+        // Level 0 is the caller's image: no copy is made of it.
         let mut current: Option<Image> = None;
-        while levels.len() < pyramid.levels {
+        let mut first = 0;
+        while first < finest {
+            let src = current.as_ref().unwrap_or(image);
+            if src.width() == 1 && src.height() == 1 {
+                break;
+            }
+            current = Some(downsample(src, &taps));
+            first += 1;
+        }
+        let top = pyramid.levels.max(first + 1);
+        let mut levels = vec![GradientImage::new(
+            current.as_ref().unwrap_or(image),
+            gradient,
+        )?];
+        while first + levels.len() < top {
             let src = current.as_ref().unwrap_or(image);
             if src.width() == 1 && src.height() == 1 {
                 break;
@@ -127,7 +165,12 @@ impl GradientPyramid {
             levels.push(GradientImage::new(&next, gradient)?);
             current = Some(next);
         }
-        Ok(Self { levels })
+        Ok(Self { first, levels })
+    }
+
+    /// The finest level built (0 unless made by [`GradientPyramid::new_from`]).
+    pub fn finest(&self) -> usize {
+        self.first
     }
 
     /// The gradient planes of every level of an existing pyramid.
@@ -143,23 +186,26 @@ impl GradientPyramid {
             .iter()
             .map(|l| GradientImage::new(l, gradient))
             .collect::<Result<_, _>>()?;
-        Ok(Self { levels })
+        Ok(Self { first: 0, levels })
     }
 
-    /// All levels, finest first.
+    /// All levels built, finest ([`GradientPyramid::finest`]) first.
     pub fn levels(&self) -> &[GradientImage] {
         &self.levels
     }
 
     /// Level `k`.
+    ///
+    /// # Panics
+    /// If `k` is below [`GradientPyramid::finest`] or not below [`GradientPyramid::len`].
     #[track_caller]
     pub fn level(&self, k: usize) -> &GradientImage {
-        &self.levels[k]
+        &self.levels[k - self.first]
     }
 
-    /// Number of levels.
+    /// Number of levels, the skipped ones included: levels `finest()..len()` exist.
     pub fn len(&self) -> usize {
-        self.levels.len()
+        self.first + self.levels.len()
     }
 
     /// Always false: a pyramid has at least level 0.
@@ -366,6 +412,28 @@ mod tests {
             assert!((s.dx[0] - want).abs() < 1e-5, "level {k}: {}", s.dx[0]);
             assert!(s.dy[0].abs() < 1e-6);
         }
+    }
+
+    #[test]
+    fn a_pyramid_from_a_finer_level_has_the_same_coarse_levels() {
+        let img = sampled(97, 64, |x, y| {
+            ((x * 0.3).sin() + (y * 0.2).cos()) * 0.25 + 0.5
+        });
+        let opts = PyramidOptions {
+            levels: 4,
+            ..PyramidOptions::default()
+        };
+        let grad = GradientOptions::default();
+        let whole = GradientPyramid::new(&img, &opts, &grad).unwrap();
+        let part = GradientPyramid::new_from(&img, &opts, &grad, 2).unwrap();
+        assert_eq!((part.finest(), part.len()), (2, 4));
+        for k in 2..4 {
+            assert_eq!(part.level(k), whole.level(k), "level {k}");
+        }
+        // Asking for more than the levels wanted still builds the finest one asked for.
+        let deep = GradientPyramid::new_from(&img, &opts, &grad, 5).unwrap();
+        assert_eq!((deep.finest(), deep.len()), (5, 6));
+        assert_eq!((deep.level(5).width(), deep.level(5).height()), (4, 2));
     }
 
     #[test]

@@ -26,3 +26,21 @@ impl Field for LevelField<'_> {
         (v(s.value), v(s.dx) * self.scale, v(s.dy) * self.scale)
     }
 }
+
+/// An image's values alone, bilinear, with zero gradient: where the fit samples the final
+/// point colours of a full-resolution image whose gradient planes it did not build
+/// (`docs/fit.md`, Large images). The image has at least 3 channels (RGB first).
+pub struct ValueField<'a> {
+    /// The image.
+    pub image: &'a ogm_raster::Image,
+}
+
+impl Field for ValueField<'_> {
+    fn sample(&self, p: DVec2) -> (DVec3, DVec3, DVec3) {
+        let mut s = [0.0f32; 4];
+        let c = self.image.channels().min(4);
+        self.image.sample_bilinear(p.x, p.y, &mut s[..c]);
+        let v = DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64);
+        (v, DVec3::ZERO, DVec3::ZERO)
+    }
+}

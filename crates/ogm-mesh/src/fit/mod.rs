@@ -15,7 +15,7 @@ use ogm_raster::{GradientOptions, GradientPyramid, Image, Pyramid, PyramidOption
 use ogm_solve::{Iteration, LevenbergMarquardt, Options, Termination};
 
 use self::energy::Energy;
-pub use self::field::{Field, LevelField};
+pub use self::field::{Field, LevelField, ValueField};
 use self::layout::Layout;
 pub use self::lines::VectorLines;
 use crate::{MeshError, MeshObject};
@@ -121,6 +121,21 @@ impl Default for FitOptions {
     }
 }
 
+/// The most pixels of the finest level the fit builds gradient planes for (nine floats a
+/// pixel): larger images are fitted from the first pyramid level at or below it, and only
+/// their final point colours come from full resolution (`docs/fit.md`, Large images).
+pub const MAX_FIT_PIXELS: usize = 16 << 20;
+
+/// The finest pyramid level the fit uses on a `w × h` image: the first whose
+/// `⌈w/2^k⌉ × ⌈h/2^k⌉` pixels are at most [`MAX_FIT_PIXELS`] (0 for all but huge images).
+pub fn finest_level(w: usize, h: usize) -> usize {
+    let mut k = 0;
+    while w.div_ceil(1 << k) * h.div_ceil(1 << k) > MAX_FIT_PIXELS {
+        k += 1;
+    }
+    k
+}
+
 /// The smallest median patch extent, in pixels of a level, that the default pyramid
 /// still fits at.
 pub const MIN_PATCH_PIXELS: f64 = 8.0;
@@ -206,9 +221,11 @@ pub fn fit_with_lines(
         });
     }
     let (w, h) = (image.width(), image.height());
+    let finest = finest_level(w, h);
     let levels = opts
         .levels
-        .unwrap_or_else(|| default_levels(w, h, &object.mesh));
+        .unwrap_or_else(|| default_levels(w, h, &object.mesh))
+        .max(finest + 1);
     let pyr_opts = PyramidOptions {
         levels,
         ..PyramidOptions::default()
@@ -224,15 +241,15 @@ pub fn fit_with_lines(
     if opts.iterations == 0 {
         return Ok((object.clone(), reports));
     }
-    let pyramid = GradientPyramid::new(image, &pyr_opts, &grad)?;
+    let pyramid = GradientPyramid::new_from(image, &pyr_opts, &grad, finest)?;
     let color_pyramid = match colors {
-        Some(c) => Some(GradientPyramid::new(c, &pyr_opts, &grad)?),
+        Some(c) => Some(GradientPyramid::new_from(c, &pyr_opts, &grad, finest)?),
         None => None,
     };
     // The unknowns carry over from level to level (they are in level-0 units); each level
     // fixes its own sampling from the mesh as it stands.
     let mut stopped = false;
-    for level in (0..pyramid.len()).rev() {
+    for level in (pyramid.finest()..pyramid.len()).rev() {
         let scale = Pyramid::scale(level);
         let field = LevelField {
             image: pyramid.level(level),
@@ -289,17 +306,25 @@ pub fn fit_with_lines(
             break;
         }
     }
-    // Colours c = I(x, y) from the full-resolution image.
-    let fine = LevelField {
-        image: pyramid.level(0),
-        scale: 1.0,
+    // Colours c = I(x, y) from the full-resolution image (its level 0, or the image
+    // itself where level 0 was not built).
+    let full = ValueField {
+        image: colors.unwrap_or(image),
     };
-    let cfine = color_pyramid.as_ref().map(|p| LevelField {
-        image: p.level(0),
-        scale: 1.0,
-    });
-    let cf: &dyn Field = cfine.as_ref().map_or(&fine, |c| c as &dyn Field);
-    let mesh = layout.unpack(&x, &object.boundary, cf);
+    let mesh = if pyramid.finest() == 0 {
+        let fine = LevelField {
+            image: pyramid.level(0),
+            scale: 1.0,
+        };
+        let cfine = color_pyramid.as_ref().map(|p| LevelField {
+            image: p.level(0),
+            scale: 1.0,
+        });
+        let cf: &dyn Field = cfine.as_ref().map_or(&fine, |c| c as &dyn Field);
+        layout.unpack(&x, &object.boundary, cf)
+    } else {
+        layout.unpack(&x, &object.boundary, &full)
+    };
     let [us, us_bottom, vs, vs_right] = layout.border_params(&x);
     Ok((
         MeshObject {

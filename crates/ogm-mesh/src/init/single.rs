@@ -5,6 +5,8 @@
 //! Without a mask (and without a guide boundary) the Coons patch is the whole frame.
 //! The rules (corners, limits, warnings) are in `docs/init.md`.
 
+use std::borrow::Cow;
+
 use glam::{DVec2, DVec3};
 use ogm_geom::{CoonsPatch, InvertOptions, Inverter};
 use ogm_raster::{foreground_colors, inpaint, Connectivity, FillOptions};
@@ -196,19 +198,23 @@ pub fn initial_object_with(
                     ))
                 }
             };
-            (patch, None, None, image.to_rgb())
+            let rgb = match image.channels() {
+                3 => Cow::Borrowed(image),
+                _ => Cow::Owned(image.to_rgb()),
+            };
+            (patch, None, None, rgb)
         }
         (Some(m), None) => {
             let (m, rgb) = prepare_mask(image, m, options, &mut warnings)?;
             let contour = trace_boundary(&m, &options.boundary.contour)?;
             let fit = fit_boundary(&contour, guides.corners, &options.boundary)?;
-            (fit.patch.clone(), Some(fit), Some(m), rgb)
+            (fit.patch.clone(), Some(fit), Some(m), Cow::Owned(rgb))
         }
         (None, Some(poly)) => {
             let m = polygon_mask(w, h, poly);
             let (m, rgb) = prepare_mask(image, &m, options, &mut warnings)?;
             let fit = fit_boundary(poly, guides.corners, &options.boundary)?;
-            (fit.patch.clone(), Some(fit), Some(m), rgb)
+            (fit.patch.clone(), Some(fit), Some(m), Cow::Owned(rgb))
         }
     };
     if let Some(fit) = &fit {
@@ -236,7 +242,7 @@ pub fn initial_object_with(
     }
     let (us, vs) = mesh_lines(&patch, cols, rows, guides, &mut warnings)?;
     let colors = match &used_mask {
-        Some(m) => foreground_colors(&rgb, m, &options.foreground)?.0,
+        Some(m) => Cow::Owned(foreground_colors(&rgb, m, &options.foreground)?.0),
         None => rgb,
     };
     let color_at = |p: DVec2| {
