@@ -19,7 +19,7 @@ pub(crate) struct Args {
     #[arg(long, conflicts_with = "size", allow_negative_numbers = true)]
     scale: Option<f64>,
     /// Output size, e.g. 1920x1080 (the canvas is stretched to fit).
-    #[arg(long, value_parser = parse_size)]
+    #[arg(long, value_parser = parse_size, allow_hyphen_values = true)]
     size: Option<(usize, usize)>,
 }
 
@@ -56,7 +56,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         }
     };
     let (w, h) = (opts.width, opts.height);
-    if (w as u64) * (h as u64) > MAX_RENDER_PIXELS {
+    if (w as u64).saturating_mul(h as u64) > MAX_RENDER_PIXELS {
         return Err(CliError(format!(
             "a {w}x{h} render is more than the limit of {MAX_RENDER_PIXELS} pixels"
         )));

@@ -47,7 +47,8 @@ pub(crate) struct Args {
     #[arg(long)]
     no_fill_holes: bool,
     /// Patches, columns x rows.
-    #[arg(long, default_value_t = Grid(InitOptions::DEFAULT_GRID), value_parser = parse_grid)]
+    #[arg(long, default_value_t = Grid(InitOptions::DEFAULT_GRID), value_parser = parse_grid,
+          allow_hyphen_values = true)]
     grid: Grid,
     /// The mesh file to write (default: <image stem>.ogm.json in the current directory).
     #[arg(short, long)]
@@ -65,7 +66,7 @@ pub(crate) struct Args {
     #[arg(long)]
     svg: Option<PathBuf>,
     /// Most Levenberg–Marquardt iterations per pyramid level (0: the initial mesh, unfitted).
-    #[arg(long, default_value_t = FitOptions::DEFAULT.iterations)]
+    #[arg(long, default_value_t = FitOptions::DEFAULT.iterations, allow_negative_numbers = true)]
     iterations: usize,
     /// Gaussian-pyramid levels of the coarse-to-fine fit, 1 to 8 (default: as many as keep
     /// the mesh's median patch at least 8 pixels across, see docs/fit.md).

@@ -1,0 +1,758 @@
+//! Bad, odd and extreme input through the real `ogm` binary, table-driven: every case
+//! exits with its status and a one-line message that says what is wrong, never panics,
+//! leaves no file behind (no partial output, no temporary file) and keeps the outputs a
+//! previous run wrote. Ordinary but awkward inputs (grey, 16-bit, palette, uniform, specks)
+//! must succeed.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+
+fn ogm(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ogm"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("ogm runs")
+}
+
+/// CRC-32 (ISO-HDLC) of PNG chunks.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = 0xFFFF_FFFFu32;
+    for &b in bytes {
+        c ^= u32::from(b);
+        for _ in 0..8 {
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
+fn png(w: usize, h: usize, channels: usize, f: impl Fn(usize, usize, usize) -> u8) -> Vec<u8> {
+    let mut data = Vec::with_capacity(w * h * channels);
+    for y in 0..h {
+        for x in 0..w {
+            for c in 0..channels {
+                data.push(f(x, y, c));
+            }
+        }
+    }
+    ogm_raster::encode_png_u8(w, h, channels, &data).unwrap()
+}
+
+/// A PNG whose header claims `w × h` pixels (and whose data is a 1×1 image's).
+fn forged_png(w: u32, h: u32) -> Vec<u8> {
+    let mut bytes = png(1, 1, 3, |_, _, _| 0);
+    // Signature (8), IHDR length (4), "IHDR" (4), width, height at 16..24, CRC at 29..33.
+    bytes[16..20].copy_from_slice(&w.to_be_bytes());
+    bytes[20..24].copy_from_slice(&h.to_be_bytes());
+    let crc = crc32(&bytes[12..29]);
+    bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+    bytes
+}
+
+fn jpeg(w: u32, h: u32) -> Vec<u8> {
+    let img = image::RgbImage::from_fn(w, h, |x, y| {
+        image::Rgb([(x * 3 + y) as u8, (x ^ y) as u8, (x * y) as u8])
+    });
+    let mut out = Vec::new();
+    img.write_to(
+        &mut std::io::Cursor::new(&mut out),
+        image::ImageFormat::Jpeg,
+    )
+    .unwrap();
+    out
+}
+
+fn rect(x0: usize, x1: usize, y0: usize, y1: usize) -> impl Fn(usize, usize, usize) -> u8 {
+    move |x, y, _| {
+        if (x0..x1).contains(&x) && (y0..y1).contains(&y) {
+            255
+        } else {
+            0
+        }
+    }
+}
+
+/// The files every case starts from, in a fresh directory.
+fn set_up(dir: &Path) {
+    let w = |name: &str, bytes: &[u8]| std::fs::write(dir.join(name), bytes).unwrap();
+    let ramp = png(60, 40, 3, |x, y, c| (x * 4 + y * 2 + c * 30) as u8);
+    w("img.png", &ramp);
+    w("truncated.png", &ramp[..ramp.len() / 2]);
+    w("tiny.png", &png(1, 1, 3, |_, _, _| 9));
+    w("strip.png", &png(1, 50, 3, |_, y, _| y as u8));
+    w("three.png", &png(3, 3, 3, |x, _, _| x as u8 * 80));
+    w("huge.png", &forged_png(100_000, 100_000));
+    w("zero.png", &forged_png(0, 40));
+    w("text.png", b"not a png at all");
+    w("empty.png", b"");
+    let j = jpeg(160, 120);
+    w("photo.jpg", &j);
+    w("truncated.jpg", &j[..j.len() * 2 / 3]);
+    w("mask.png", &png(60, 40, 1, rect(10, 50, 5, 35)));
+    w("small_mask.png", &png(30, 20, 1, rect(5, 25, 5, 15)));
+    w("empty_mask.png", &png(60, 40, 1, |_, _, _| 0));
+    w("speck_mask.png", &png(60, 40, 1, rect(3, 5, 3, 5)));
+    w("thin_mask.png", &png(60, 40, 1, rect(2, 58, 20, 21)));
+    w("zero_labels.png", &png(60, 40, 1, |_, _, _| 0));
+    w("small_labels.png", &png(30, 20, 1, rect(5, 25, 5, 15)));
+    w("not_xml.svg", b"<svg><circle");
+    w(
+        "bad_class.svg",
+        br#"<svg xmlns="http://www.w3.org/2000/svg"><circle id="c7" class="corners" cx="1" cy="2" r="1"/></svg>"#,
+    );
+    w(
+        "bad_number.svg",
+        br#"<svg xmlns="http://www.w3.org/2000/svg"><circle class="corner" cx="zero" cy="2" r="1"/></svg>"#,
+    );
+    w("bad.guides.json", br#"{"clicks": 5}"#);
+    w("syntax.guides.json", br#"{"corners": [[1, 2],"#);
+    w(
+        "boundary.guides.json",
+        br#"{"boundary": [[10, 5], [50, 5], [50, 35], [10, 35]]}"#,
+    );
+    w(
+        "three_corners.guides.json",
+        br#"{"corners": [[1, 2], [3, 4], [5, 6]]}"#,
+    );
+    let mesh = std::fs::read(format!("{ROOT}/fixtures/meshes/curved-4x3.ogm.json")).unwrap();
+    w("mesh.ogm.json", &mesh);
+    w("version.ogm.json", br#"{"format":"ogm","version":7}"#);
+    w("format.ogm.json", br#"{"format":"png","version":1}"#);
+    w("garbage.ogm.json", b"{\"format\":\"ogm\", 12");
+    w("array.ogm.json", b"[1, 2, 3]");
+    let text = String::from_utf8(mesh).unwrap();
+    w(
+        "overflow.ogm.json",
+        text.replacen("\"pos\":[1.6,1.6]", "\"pos\":[1e999,1.6]", 1)
+            .as_bytes(),
+    );
+    w(
+        "big_canvas.ogm.json",
+        text.replacen("\"width\":40", "\"width\":4000000000", 1)
+            .as_bytes(),
+    );
+    w(
+        "not_mesh.svg",
+        b"<svg xmlns=\"http://www.w3.org/2000/svg\"><rect/></svg>",
+    );
+    // What an earlier run wrote: must survive every failure.
+    w("keep.ogm.json", b"KEEP");
+    w("keep.png", b"KEEP");
+    std::fs::create_dir(dir.join("adir")).unwrap();
+}
+
+/// Every file name in `dir` with its bytes, sorted.
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            let bytes = if e.path().is_file() {
+                std::fs::read(e.path()).unwrap()
+            } else {
+                Vec::new()
+            };
+            (e.file_name().to_string_lossy().into_owned(), bytes)
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// `(arguments, expected text in the one-line message)`; every case exits with status 2.
+/// `K` stands for the outputs of an earlier run that must be kept.
+const CASES: &[(&[&str], &str)] = &[
+    // Images that cannot be read.
+    (
+        &["vectorize", "missing.png", "-o", "keep.ogm.json"],
+        "missing.png",
+    ),
+    (
+        &["vectorize", "text.png", "-o", "keep.ogm.json"],
+        "cannot read image",
+    ),
+    (
+        &["vectorize", "empty.png", "-o", "keep.ogm.json"],
+        "cannot read image",
+    ),
+    (
+        &["vectorize", "truncated.png", "-o", "keep.ogm.json"],
+        "truncated.png",
+    ),
+    (
+        &["vectorize", "truncated.jpg", "-o", "keep.ogm.json"],
+        "JPEG is truncated",
+    ),
+    (
+        &["vectorize", "huge.png", "-o", "keep.ogm.json"],
+        "100000x100000 (10000.0 megapixels)",
+    ),
+    (
+        &["vectorize", "zero.png", "-o", "keep.ogm.json"],
+        "zero.png",
+    ),
+    (
+        &["vectorize", "img.png", "--max-pixels", "2000"],
+        "more than the limit of 0.0 megapixels",
+    ),
+    (&["vectorize", "adir", "-o", "keep.ogm.json"], "adir"),
+    // Images too small for the grid.
+    (
+        &[
+            "vectorize",
+            "tiny.png",
+            "-o",
+            "keep.ogm.json",
+            "--png",
+            "keep.png",
+        ],
+        "1x1 px, too small",
+    ),
+    (
+        &["vectorize", "strip.png", "-o", "keep.ogm.json"],
+        "1x50 px, too small",
+    ),
+    (
+        &["vectorize", "three.png", "--grid", "1000x1000"],
+        "fit's limit",
+    ),
+    (
+        &["vectorize", "img.png", "--grid", "40x10"],
+        "60x40 px, too small for 40x10 patches",
+    ),
+    // Malformed grids and numbers.
+    (
+        &["vectorize", "img.png", "--grid", "0x3"],
+        "positive W and H",
+    ),
+    (
+        &["vectorize", "img.png", "--grid", "ten"],
+        "not of the form WxH",
+    ),
+    (
+        &["vectorize", "img.png", "--grid", "10"],
+        "not of the form WxH",
+    ),
+    (
+        &["vectorize", "img.png", "--grid", "-3x3"],
+        "'-3x3' is not of the form WxH",
+    ),
+    (
+        &["vectorize", "img.png", "--grid", "99999999999999999999x2"],
+        "positive W and H",
+    ),
+    (
+        &["vectorize", "img.png", "--grid", "1001x2"],
+        "--grid cols 1001: must be 1 to 1000",
+    ),
+    (
+        &["vectorize", "img.png", "--grid", "300x200"],
+        "fit's limit of 10201",
+    ),
+    (
+        &["vectorize", "img.png", "--lambda", "-1"],
+        "--lambda -1: must be a finite number >= 0",
+    ),
+    (&["vectorize", "img.png", "--lambda", "nan"], "--lambda NaN"),
+    (&["vectorize", "img.png", "--lambda", "inf"], "--lambda inf"),
+    (&["vectorize", "img.png", "--beta", "-5"], "--beta -5"),
+    (
+        &["vectorize", "img.png", "--iterations", "-1"],
+        "--iterations",
+    ),
+    (
+        &["vectorize", "img.png", "--iterations", "1001"],
+        "--iterations 1001: must be 0 to 1000",
+    ),
+    (
+        &["vectorize", "img.png", "--levels", "0"],
+        "--levels 0: must be 1 to 8",
+    ),
+    (&["vectorize", "img.png", "--levels", "9"], "--levels 9"),
+    (
+        &["vectorize", "img.png", "--tolerance", "0"],
+        "--tolerance 0",
+    ),
+    (
+        &["vectorize", "img.png", "--tolerance", "nan"],
+        "--tolerance NaN",
+    ),
+    (
+        &["vectorize", "img.png", "--corners", "1,2,3"],
+        "has 3 numbers, need 8",
+    ),
+    (
+        &["vectorize", "img.png", "--corners", "a,b,c,d,e,f,g,h"],
+        "not a list of numbers",
+    ),
+    (
+        &["vectorize", "img.png", "--max-pixels", "lots"],
+        "--max-pixels",
+    ),
+    (&["vectorize", "img.png", "--frobnicate"], "--frobnicate"),
+    // Masks and label images.
+    (
+        &["vectorize", "img.png", "--mask", "missing_mask.png"],
+        "missing_mask.png",
+    ),
+    (&["vectorize", "img.png", "--mask", "text.png"], "text.png"),
+    (
+        &["vectorize", "img.png", "--mask", "small_mask.png"],
+        "mask is 30x20 pixels but the image is 60x40",
+    ),
+    (
+        &["vectorize", "img.png", "--mask", "empty_mask.png"],
+        "empty_mask.png: the mask is empty",
+    ),
+    (
+        &["vectorize", "img.png", "--mask", "speck_mask.png"],
+        "fewer than the 400 px a 10x10 grid",
+    ),
+    (
+        &[
+            "vectorize",
+            "img.png",
+            "--mask",
+            "thin_mask.png",
+            "--grid",
+            "2x2",
+        ],
+        "too thin",
+    ),
+    (
+        &["vectorize", "img.png", "--labels", "zero_labels.png"],
+        "no non-zero label",
+    ),
+    (
+        &["vectorize", "img.png", "--labels", "small_labels.png"],
+        "the label image is 30x20, the image 60x40",
+    ),
+    (
+        &[
+            "vectorize",
+            "img.png",
+            "--labels",
+            "mask.png",
+            "--mask",
+            "mask.png",
+        ],
+        "cannot be used with",
+    ),
+    // Outputs.
+    (
+        &["vectorize", "img.png", "-o", "nodir/out.ogm.json"],
+        "the directory nodir does not exist",
+    ),
+    (
+        &["vectorize", "img.png", "--png", "nodir/out.png"],
+        "the directory nodir does not exist",
+    ),
+    (
+        &[
+            "vectorize",
+            "img.png",
+            "-o",
+            "keep.ogm.json",
+            "--png",
+            "keep.png",
+            "--svg",
+            "nodir/o.svg",
+        ],
+        "nodir",
+    ),
+    (
+        &["vectorize", "img.png", "-o", "img.png"],
+        "refusing to overwrite the input img.png",
+    ),
+    (
+        &[
+            "vectorize",
+            "img.png",
+            "--mask",
+            "mask.png",
+            "--png",
+            "mask.png",
+        ],
+        "refusing to overwrite the input mask.png",
+    ),
+    (
+        &[
+            "vectorize",
+            "img.png",
+            "-o",
+            "keep.png",
+            "--png",
+            "keep.png",
+        ],
+        "two outputs would be the same file",
+    ),
+    (
+        &["vectorize", "img.png", "-o", "adir"],
+        "adir: is a directory",
+    ),
+    // Guides.
+    (
+        &["vectorize", "img.png", "--guides", "missing.svg"],
+        "missing.svg",
+    ),
+    (
+        &["vectorize", "img.png", "--guides", "not_xml.svg"],
+        "not_xml.svg",
+    ),
+    (
+        &["vectorize", "img.png", "--guides", "bad_class.svg"],
+        "class \"corners\" is none of corner",
+    ),
+    (
+        &["vectorize", "img.png", "--guides", "bad_number.svg"],
+        "cx",
+    ),
+    (
+        &["vectorize", "img.png", "--guides", "bad.guides.json"],
+        "clicks",
+    ),
+    (
+        &["vectorize", "img.png", "--guides", "syntax.guides.json"],
+        "syntax.guides.json",
+    ),
+    (
+        &[
+            "vectorize",
+            "img.png",
+            "--guides",
+            "three_corners.guides.json",
+        ],
+        "corners",
+    ),
+    (
+        &[
+            "vectorize",
+            "img.png",
+            "--guides",
+            "boundary.guides.json",
+            "--mask",
+            "mask.png",
+        ],
+        "either masks or a guide boundary",
+    ),
+    (
+        &["vectorize", "img.png", "--corners", "1,1,50,1,50,30,1,30"],
+        "corners need an object",
+    ),
+    // Rendering.
+    (
+        &["render", "missing.ogm.json", "-o", "keep.png"],
+        "missing.ogm.json",
+    ),
+    (
+        &["render", "garbage.ogm.json", "-o", "keep.png"],
+        "garbage.ogm.json",
+    ),
+    (
+        &["render", "array.ogm.json", "-o", "keep.png"],
+        "array.ogm.json",
+    ),
+    (
+        &["render", "version.ogm.json", "-o", "keep.png"],
+        "version 7 is not supported",
+    ),
+    (
+        &["render", "format.ogm.json", "-o", "keep.png"],
+        "expected \"ogm\"",
+    ),
+    (
+        &["render", "overflow.ogm.json", "-o", "keep.png"],
+        "overflow.ogm.json",
+    ),
+    (
+        &["render", "big_canvas.ogm.json", "-o", "keep.png"],
+        "width",
+    ),
+    (
+        &[
+            "render",
+            "mesh.ogm.json",
+            "-o",
+            "keep.png",
+            "--size",
+            "0x10",
+        ],
+        "positive W and H",
+    ),
+    (
+        &[
+            "render",
+            "mesh.ogm.json",
+            "-o",
+            "keep.png",
+            "--size",
+            "40000x40000",
+        ],
+        "40000x40000",
+    ),
+    (
+        &["render", "mesh.ogm.json", "-o", "keep.png", "--scale", "-1"],
+        "--scale -1 must be a positive number",
+    ),
+    (
+        &[
+            "render",
+            "mesh.ogm.json",
+            "-o",
+            "keep.png",
+            "--scale",
+            "1e10",
+        ],
+        "pixels",
+    ),
+    (
+        &["render", "mesh.ogm.json", "-o", "nodir/r.png"],
+        "the directory nodir does not exist",
+    ),
+    (
+        &["render", "mesh.ogm.json", "-o", "mesh.ogm.json"],
+        "refusing to overwrite the input",
+    ),
+    // Exporting.
+    (
+        &["export", "mesh.ogm.json", "-o", "out.bmp"],
+        "unknown output format",
+    ),
+    (
+        &["export", "missing.ogm.json", "-o", "out.pdf"],
+        "missing.ogm.json",
+    ),
+    (
+        &["export", "not_xml.svg", "-o", "out.ogm.json"],
+        "not_xml.svg",
+    ),
+    (
+        &["export", "not_mesh.svg", "-o", "out.ogm.json"],
+        "not_mesh.svg",
+    ),
+    (
+        &["export", "mesh.ogm.json", "-o", "mesh.ogm.json"],
+        "refusing to overwrite the input",
+    ),
+    (
+        &[
+            "export",
+            "mesh.ogm.json",
+            "-o",
+            "out.pdf",
+            "--tolerance",
+            "-2",
+        ],
+        "--tolerance -2",
+    ),
+    (
+        &["export", "mesh.ogm.json", "-o", "nodir/out.pdf"],
+        "the directory nodir does not exist",
+    ),
+    // The command line itself.
+    (&["frobnicate"], "frobnicate"),
+];
+
+#[test]
+fn bad_input_fails_with_a_clear_line_and_leaves_files_as_they_were() {
+    assert!(CASES.len() >= 50, "{} cases", CASES.len());
+    let mut failures = Vec::new();
+    for (args, want) in CASES {
+        let dir = tempfile::tempdir().unwrap();
+        set_up(dir.path());
+        let before = snapshot(dir.path());
+        let o = ogm(dir.path(), args);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        let problem = if o.status.code() != Some(2) {
+            Some(format!("exit {:?}", o.status.code()))
+        } else if err.contains("panicked") {
+            Some("panicked".into())
+        } else if err.lines().count() != 1 || !err.starts_with("error: ") {
+            Some("not one line starting 'error: '".into())
+        } else if !err.contains(want) {
+            Some(format!("message lacks {want:?}"))
+        } else if snapshot(dir.path()) != before {
+            Some("files changed".into())
+        } else {
+            None
+        };
+        if let Some(p) = problem {
+            failures.push(format!("{args:?}: {p}: {}", err.trim_end()));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn ordinary_but_awkward_images_vectorize() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let w = |name: &str, bytes: &[u8]| std::fs::write(d.join(name), bytes).unwrap();
+    let shade = |x: usize, y: usize| (40 + x * 2 + y) as u8;
+    w("grey.png", &png(80, 60, 1, |x, y, _| shade(x, y)));
+    image::GrayAlphaImage::from_fn(80, 60, |x, y| {
+        image::LumaA([shade(x as usize, y as usize), 255])
+    })
+    .save(d.join("grey_alpha.png"))
+    .unwrap();
+    w("black.png", &png(80, 60, 3, |_, _, _| 0));
+    w("white.png", &png(80, 60, 3, |_, _, _| 255));
+    w(
+        "cutout.png",
+        &png(80, 60, 4, |x, y, c| match c {
+            3 if (10..70).contains(&x) && (8..52).contains(&y) => 255,
+            3 => 0,
+            _ => shade(x, y),
+        }),
+    );
+    let mut sixteen = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::new(80, 60);
+    for (x, y, p) in sixteen.enumerate_pixels_mut() {
+        p.0 = [u16::from(shade(x as usize, y as usize)) * 257];
+    }
+    sixteen.save(d.join("grey16.png")).unwrap();
+    let rgb = image::RgbImage::from_fn(80, 60, |x, y| {
+        image::Rgb([shade(x as usize, y as usize), 90, 30])
+    });
+    image::DynamicImage::ImageRgb8(rgb.clone())
+        .to_luma8()
+        .save(d.join("grey.jpg"))
+        .unwrap();
+    rgb.save(d.join("photo.jpg")).unwrap();
+    // A mask with a speck, and a label image with a stray pixel: dropped with a warning.
+    w(
+        "speck_mask.png",
+        &png(80, 60, 1, |x, y, _| {
+            if (20..60).contains(&x) && (10..50).contains(&y)
+                || (x, y) == (2, 2)
+                || (x, y) == (3, 2)
+            {
+                255
+            } else {
+                0
+            }
+        }),
+    );
+    w(
+        "labels.png",
+        &png(80, 60, 1, |x, y, _| {
+            if (20..60).contains(&x) && (10..50).contains(&y) {
+                5
+            } else if (x, y) == (70, 3) {
+                3
+            } else {
+                0
+            }
+        }),
+    );
+    let runs: &[(&[&str], &str)] = &[
+        (&["vectorize", "grey.png", "--grid", "4x4"], ""),
+        (&["vectorize", "grey_alpha.png", "--grid", "4x4"], ""),
+        (&["vectorize", "grey16.png", "--grid", "4x4"], ""),
+        (&["vectorize", "grey.jpg", "--grid", "4x4"], ""),
+        (&["vectorize", "photo.jpg", "--grid", "4x4"], ""),
+        (&["vectorize", "black.png"], ""),
+        (&["vectorize", "white.png", "--grid", "4x4"], ""),
+        (&["vectorize", "cutout.png", "--grid", "4x4"], ""),
+        (
+            &[
+                "vectorize",
+                "grey.png",
+                "--mask",
+                "speck_mask.png",
+                "--grid",
+                "4x4",
+            ],
+            "mask 1: dropped 1 part(s)",
+        ),
+        (
+            &[
+                "vectorize",
+                "grey.png",
+                "--labels",
+                "labels.png",
+                "--grid",
+                "4x4",
+            ],
+            "label 3: dropped 1 part(s)",
+        ),
+    ];
+    for (args, warning) in runs {
+        let o = ogm(d, args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{args:?}: {err}");
+        assert!(err.contains(warning), "{args:?}: {err}");
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(out.contains("PSNR"), "{args:?}: {out}");
+    }
+    // Uniform images come out exact.
+    let o = ogm(d, &["vectorize", "black.png"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("E_px 0.00"));
+}
+
+#[cfg(unix)]
+#[test]
+fn an_interrupt_removes_temporary_files_and_keeps_the_old_output() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(
+        format!("{ROOT}/fixtures/meshes/curved-4x3.ogm.json"),
+        d.join("mesh.ogm.json"),
+    )
+    .unwrap();
+    std::fs::write(d.join("big.png"), b"OLD").unwrap();
+    // A render large enough to be caught while its PNG streams into a temporary file.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ogm"))
+        .current_dir(d)
+        .args([
+            "render",
+            "mesh.ogm.json",
+            "-o",
+            "big.png",
+            "--size",
+            "12000x12000",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Bytes in temporary files (`None`: there is none).
+    let temporary = || {
+        std::fs::read_dir(d)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .map(|e| e.metadata().map_or(0, |m| m.len()))
+            .max()
+    };
+    let start = Instant::now();
+    // Wait for the PNG to be well under way (not the output check's empty probe).
+    while temporary().unwrap_or(0) < 200_000 && start.elapsed() < Duration::from_secs(300) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(
+        temporary().unwrap_or(0) >= 200_000,
+        "the render never started writing"
+    );
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
+    assert_eq!(temporary(), None, "temporary files left behind");
+    assert_eq!(std::fs::read(d.join("big.png")).unwrap(), b"OLD");
+}
