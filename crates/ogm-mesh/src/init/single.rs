@@ -74,12 +74,12 @@ pub fn polygon_mask(width: usize, height: usize, polygon: &[DVec2]) -> Mask {
 /// Checks a single-component object mask against the limits of `options`, fills its holes
 /// (or refuses them), and returns the mask to use with the image to sample (inpainted in
 /// the holes) and warnings.
-fn prepare_mask(
-    image: &Image,
+fn prepare_mask<'a>(
+    image: &'a Image,
     mask: &Mask,
     options: &InitOptions,
     warnings: &mut Vec<InitWarning>,
-) -> Result<(Mask, Image), MeshError> {
+) -> Result<(Mask, Cow<'a, Image>), MeshError> {
     if mask.is_empty() {
         return Err(MeshError::Object("the mask is empty".into()));
     }
@@ -92,7 +92,10 @@ fn prepare_mask(
         )));
     }
     let holes = mask.holes();
-    let mut rgb = image.to_rgb();
+    let mut rgb = match image.channels() {
+        3 => Cow::Borrowed(image),
+        _ => Cow::Owned(image.to_rgb()),
+    };
     let mut m = mask.clone();
     if !holes.is_empty() {
         let pixels: usize = holes.iter().map(|h| h.area).sum();
@@ -104,7 +107,7 @@ fn prepare_mask(
             )));
         }
         let filled = mask.fill_holes();
-        rgb = inpaint(&rgb, &filled.minus(mask), &FillOptions::default())?;
+        rgb = Cow::Owned(inpaint(&rgb, &filled.minus(mask), &FillOptions::default())?);
         warnings.push(InitWarning::HolesFilled {
             holes: holes.len(),
             pixels,
@@ -208,13 +211,13 @@ pub fn initial_object_with(
             let (m, rgb) = prepare_mask(image, m, options, &mut warnings)?;
             let contour = trace_boundary(&m, &options.boundary.contour)?;
             let fit = fit_boundary(&contour, guides.corners, &options.boundary)?;
-            (fit.patch.clone(), Some(fit), Some(m), Cow::Owned(rgb))
+            (fit.patch.clone(), Some(fit), Some(m), rgb)
         }
         (None, Some(poly)) => {
             let m = polygon_mask(w, h, poly);
             let (m, rgb) = prepare_mask(image, &m, options, &mut warnings)?;
             let fit = fit_boundary(poly, guides.corners, &options.boundary)?;
-            (fit.patch.clone(), Some(fit), Some(m), Cow::Owned(rgb))
+            (fit.patch.clone(), Some(fit), Some(m), rgb)
         }
     };
     if let Some(fit) = &fit {
