@@ -124,6 +124,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         ogm_io::read_json(&args.mesh)
             .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?
     };
+    ogm_io::validate(&art).map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
     let (bytes, report) = encode(&art, format, &opts);
     crate::output::write_all(&[(args.output.clone(), bytes)])?;
     match report {

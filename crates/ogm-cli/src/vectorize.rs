@@ -217,6 +217,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         }
     }
     let art = &result.artwork;
+    ogm_io::validate(art)?;
     let coverage = result.coverage.as_ref().map(Mask::data);
     let (rendered, m) = render_and_compare(art, &image, coverage)?;
     // All bytes are made before the first file is written.

@@ -134,6 +134,11 @@ fn set_up(dir: &Path) {
             .as_bytes(),
     );
     w(
+        "far.ogm.json",
+        text.replacen("\"pos\":[1.6,1.6]", "\"pos\":[1e300,1.6]", 1)
+            .as_bytes(),
+    );
+    w(
         "big_canvas.ogm.json",
         text.replacen("\"width\":40", "\"width\":4000000000", 1)
             .as_bytes(),
@@ -522,6 +527,18 @@ const CASES: &[(&[&str], &str)] = &[
     ),
     // Exporting.
     (
+        &["export", "far.ogm.json", "-o", "out.eps"],
+        "meshes[0].points[0].pos: 1e300 is not a finite coordinate",
+    ),
+    (
+        &["export", "far.ogm.json", "-o", "out.pdf"],
+        "is not a finite coordinate",
+    ),
+    (
+        &["export", "far.ogm.json", "-o", "out.svg"],
+        "is not a finite coordinate",
+    ),
+    (
         &["export", "mesh.ogm.json", "-o", "out.bmp"],
         "unknown output format",
     ),
@@ -709,7 +726,7 @@ fn an_interrupt_removes_temporary_files_and_keeps_the_old_output() {
     .unwrap();
     std::fs::write(d.join("big.png"), b"OLD").unwrap();
     // A render large enough to be caught while its PNG streams into a temporary file.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_ogm"))
+    let child = Command::new(env!("CARGO_BIN_EXE_ogm"))
         .current_dir(d)
         .args([
             "render",

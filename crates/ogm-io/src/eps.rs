@@ -63,6 +63,7 @@ pub fn write_eps(
     art: &Artwork,
     opts: &SplitOptions,
 ) -> Result<SplitReport, IoError> {
+    crate::validate(art)?;
     let (bytes, report) = to_eps(art, opts);
     write_bytes(path.as_ref(), &bytes)?;
     Ok(report)

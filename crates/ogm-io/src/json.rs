@@ -35,16 +35,11 @@ pub fn read_json(path: impl AsRef<Path>) -> Result<Artwork, IoError> {
     from_json_str(&crate::atomic::read_text_limited(path.as_ref(), MAX_BYTES)?)
 }
 
-/// Writes an `*.ogm.json` file, atomically. A mesh holding a non-finite number is refused
-/// (JSON cannot hold it).
+/// Writes an `*.ogm.json` file, atomically. A mesh holding a non-finite or absurd number
+/// is refused ([`validate`](crate::validate); JSON cannot hold NaN).
 pub fn write_json(path: impl AsRef<Path>, art: &Artwork) -> Result<(), IoError> {
     let path = path.as_ref();
-    if let Some(k) = art.meshes.iter().position(|m| !m.is_finite()) {
-        return Err(IoError::invalid(
-            format!("meshes[{k}]"),
-            "holds a NaN or infinite number",
-        ));
-    }
+    crate::validate(art)?;
     let text = to_json_string(art);
     write_bytes(path, text.as_bytes())
 }

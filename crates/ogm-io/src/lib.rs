@@ -39,6 +39,7 @@ mod subdivide;
 mod svg;
 mod svg_doc;
 mod svg_import;
+mod validate;
 
 pub use crate::atomic::write_atomic;
 pub use crate::eps::{to_eps, write_eps, PATCHES_PER_SHFILL};
@@ -56,3 +57,4 @@ pub use crate::subdivide::{
 };
 pub use crate::svg::{to_svg, write_svg};
 pub use crate::svg_import::{from_svg_str, read_svg, ImportReport, SvgImport};
+pub use crate::validate::{validate, MAX_COLOR, MAX_COORDINATE};

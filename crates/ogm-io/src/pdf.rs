@@ -213,6 +213,7 @@ pub fn write_pdf(
     art: &Artwork,
     opts: &SplitOptions,
 ) -> Result<SplitReport, IoError> {
+    crate::validate(art)?;
     let (bytes, report) = to_pdf(art, opts);
     write_bytes(path.as_ref(), &bytes)?;
     Ok(report)

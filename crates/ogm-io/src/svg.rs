@@ -207,6 +207,7 @@ pub fn write_svg(
     art: &Artwork,
     opts: &SplitOptions,
 ) -> Result<SplitReport, IoError> {
+    crate::validate(art)?;
     let (bytes, report) = to_svg(art, opts);
     write_bytes(path.as_ref(), &bytes)?;
     Ok(report)
