@@ -277,7 +277,7 @@ mod tests {
             })
             .collect();
         let spline = BezierSpline::try_new(segments).unwrap();
-        let lines = VectorLines::from_splines(&[spline.clone()], &[]);
+        let lines = VectorLines::from_splines(std::slice::from_ref(&spline), &[]);
         let kept = &lines.u[0].points;
         assert!(kept.len() < 400, "{} points kept of 32001", kept.len());
         // Every point of the flattened spline is within the tolerance of the simplified

@@ -163,7 +163,7 @@ pub enum InitWarning {
         max_error: f64,
     },
     /// The Coons patch folds (its Jacobian changes sign) away from its corners (see
-    /// [`CORNER_ZONE`]): the object is far from convex, consider other corners or
+    /// [`CORNER_ZONE`](super::CORNER_ZONE)): the object is far from convex, consider other corners or
     /// sub-objects.
     Folded {
         /// The folded fraction of the parameter square (corner zones excluded).

@@ -7,7 +7,7 @@
 //! 1. **Objects** (`docs/init.md`): the masks given, one mask per label of a label image,
 //!    the image's alpha channel ([`Objects::Auto`], when it is not fully opaque), or the
 //!    whole frame; every 8-connected part of a mask is one object, in paint order.
-//! 2. **Initial meshes** ([`initial_objects`]): boundary, four sides, Coons patch, colours.
+//! 2. **Initial meshes** ([`initial_objects`](crate::initial_objects)): boundary, four sides, Coons patch, colours.
 //! 3. **Fit targets.** An object's pixels at its border mix with the background, so a
 //!    masked object is fitted to (and takes its point colours from) the foreground
 //!    estimate ([`ogm_raster::foreground_colors`] with [`InitOptions::foreground`]), as the
@@ -195,7 +195,7 @@ where
     })
 }
 
-/// The masks that [`initial_objects`] splits into objects (empty: the frame or the guides'
+/// The masks that [`initial_objects`](crate::initial_objects) splits into objects (empty: the frame or the guides'
 /// boundary), with their sources.
 fn object_masks(
     image: &Image,

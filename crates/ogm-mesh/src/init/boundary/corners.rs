@@ -10,7 +10,7 @@ use crate::MeshError;
 /// area moments by Green's theorem (with `cᵢ = pᵢ × pᵢ₊₁`: `A = ½Σcᵢ`,
 /// `∫x dA = Σ(xᵢ+xᵢ₊₁)cᵢ/6`, `∫x² dA = Σ(xᵢ²+xᵢxᵢ₊₁+xᵢ₊₁²)cᵢ/12`,
 /// `∫xy dA = Σ(2xᵢyᵢ + xᵢyᵢ₊₁ + xᵢ₊₁yᵢ + 2xᵢ₊₁yᵢ₊₁)cᵢ/24`); the axes are the eigenvectors
-/// of the central second-moment matrix. Below `isotropy` (see [`BoundaryOptions`]) the
+/// of the central second-moment matrix. Below `isotropy` (see [`BoundaryOptions`](super::BoundaryOptions)) the
 /// image axes are used.
 pub fn principal_axes(polygon: &[DVec2], isotropy: f64) -> Result<Axes, MeshError> {
     let n = polygon.len();
