@@ -127,3 +127,38 @@ fn bad_input_fails_cleanly_and_writes_nothing() {
     let o = ogm(dir.path(), &["render", "bad.ogm.json", "-o", "out.png"]);
     assert!(stderr(&o).contains("version"), "{}", stderr(&o));
 }
+
+#[test]
+fn the_same_bytes_on_every_run_and_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/crops/coffee_crema.png"
+        ),
+        dir.path().join("in.png"),
+    )
+    .unwrap();
+    let run = |threads: &str, tag: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_ogm"))
+            .current_dir(dir.path())
+            .env("RAYON_NUM_THREADS", threads)
+            .args(["vectorize", "in.png", "--grid", "6x3"])
+            .args(["-o", &format!("{tag}.ogm.json")])
+            .args([
+                "--png",
+                &format!("{tag}.png"),
+                "--pdf",
+                &format!("{tag}.pdf"),
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        ["ogm.json", "png", "pdf"]
+            .map(|ext| std::fs::read(dir.path().join(format!("{tag}.{ext}"))).unwrap())
+    };
+    let one = run("1", "a");
+    assert_eq!(one, run("1", "b"), "a second run");
+    assert_eq!(one, run("2", "c"), "two threads");
+    assert_eq!(one, run("3", "d"), "three threads");
+}
