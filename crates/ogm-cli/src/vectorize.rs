@@ -11,7 +11,7 @@ use std::time::Instant;
 use ogm_mesh::fit::FitOptions;
 use ogm_mesh::geom::glam::DVec2;
 use ogm_mesh::metrics::{Comparison, Metrics};
-use ogm_mesh::pipeline::{vectorize, Event, Objects, VectorizeOptions};
+use ogm_mesh::pipeline::{vectorize, AdaptiveOptions, Event, Objects, VectorizeOptions};
 use ogm_mesh::{Artwork, MeshError, ObjectSource, RenderOptions, Renderer};
 use ogm_mesh::{Guides, InitOptions};
 use ogm_raster::{Image, LoadOptions, Mask};
@@ -78,6 +78,13 @@ pub(crate) struct Args {
     /// Weight β of the vector lines drawn in --guides (paper Eq. 6).
     #[arg(long, default_value_t = FitOptions::DEFAULT.beta, allow_negative_numbers = true)]
     beta: f64,
+    /// Refine adaptively after the fit: insert mesh lines where the error is largest until
+    /// the PSNR on the objects reaches this many dB (see docs/fit.md, Adaptive meshes).
+    #[arg(long, allow_negative_numbers = true)]
+    target_psnr: Option<f64>,
+    /// Refine adaptively, up to this many control points per object.
+    #[arg(long)]
+    max_points: Option<usize>,
     /// Print the fit's progress (one line per LM iteration) on stderr.
     #[arg(short, long)]
     verbose: bool,
@@ -123,6 +130,13 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         levels: args.levels,
         ..options.fit
     };
+    if args.target_psnr.is_some() || args.max_points.is_some() {
+        options.adaptive = Some(AdaptiveOptions {
+            target_psnr: args.target_psnr,
+            max_points: args.max_points,
+            ..AdaptiveOptions::DEFAULT
+        });
+    }
     options.validate().map_err(flag_error)?;
     let split = crate::export::split_options(args.tolerance)?;
     let stem = match &args.image {
@@ -187,6 +201,21 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     };
     let verbose = args.verbose;
     let result = vectorize(&image, objects, &guides, &options, |event| {
+        if let (
+            true,
+            Event::Refined {
+                object,
+                step,
+                points,
+                psnr,
+            },
+        ) = (verbose, event)
+        {
+            eprintln!(
+                "object {} refinement step {step}: {points} points, PSNR {psnr:.2} dB",
+                object + 1
+            );
+        }
         if let (true, Event::Iteration { object, progress }) = (verbose, event) {
             let it = progress.iteration;
             let step = match (it.accepted, it.trial_cost) {
@@ -243,10 +272,23 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     }
     let elapsed = start.elapsed().as_secs_f64();
     let (cols, rows) = (options.init.cols, options.init.rows);
-    let what = match art.meshes.len() {
-        1 => format!("{cols}x{rows} mesh"),
-        n => format!("{n} {cols}x{rows} meshes"),
+    let what = match (art.meshes.len(), &result.objects[..]) {
+        (1, [o]) => format!("{}x{} mesh", o.grid.0, o.grid.1),
+        (n, _) => format!("{n} {cols}x{rows} meshes"),
     };
+    for (k, o) in result.objects.iter().enumerate() {
+        if let Some(a) = &o.adaptive {
+            let who = if several {
+                format!("object {}: ", k + 1)
+            } else {
+                String::new()
+            };
+            eprintln!(
+                "{who}refined from {cols}x{rows} to {}x{} in {} steps ({} + {} lines), {:.2} -> {:.2} dB; stopped: {}",
+                o.grid.0, o.grid.1, a.steps, a.lines.0, a.lines.1, a.psnr.0, a.psnr.1, a.stop
+            );
+        }
+    }
     println!(
         "{stem}: {what} ({} points), {} LM iterations, {elapsed:.2} s; E_px {:.2}, PSNR {:.2} dB on {} pixels; wrote {} and {}",
         art.point_count(),
@@ -329,6 +371,8 @@ fn flag_error(e: ogm_mesh::MeshError) -> CliError {
                 "fit.lambda" => "--lambda",
                 "fit.beta" => "--beta",
                 "fit.levels" => "--levels",
+                "adaptive.target_psnr" => "--target-psnr",
+                "adaptive.max_points" => "--max-points",
                 other => other,
             };
             let what = if flag == "--grid" {

@@ -57,4 +57,4 @@ pub use crate::subdivide::{
 };
 pub use crate::svg::{to_svg, write_svg};
 pub use crate::svg_import::{from_svg_str, read_svg, ImportReport, SvgImport};
-pub use crate::validate::{validate, MAX_COLOR, MAX_COORDINATE};
+pub use crate::validate::{validate, MAX_ALPHA, MAX_COLOR, MAX_COORDINATE};

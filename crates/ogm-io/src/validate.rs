@@ -11,11 +11,18 @@ use crate::IoError;
 /// any picture yet well inside every vector format's numbers.
 pub const MAX_COORDINATE: f64 = 67_108_864.0;
 
-/// Largest magnitude of a colour, colour derivative, colour twist or α.
+/// Largest magnitude of a colour, colour derivative or colour twist.
 pub const MAX_COLOR: f64 = 1.0e6;
 
-/// Checks that every number of `art` is finite and within [`MAX_COORDINATE`] (geometry) or
-/// [`MAX_COLOR`] (colour data, α; a fitted mesh's α may be negative where it folds).
+/// Largest magnitude of an `α`. A fit may leave a large `α` on a tiny tangent where the
+/// image says little; what the formats write is the product `α·m` (and `α·c`), checked
+/// against [`MAX_COORDINATE`] and [`MAX_COLOR`].
+pub const MAX_ALPHA: f64 = 1.0e12;
+
+/// Checks that every number of `art` is finite and within [`MAX_COORDINATE`] (geometry),
+/// [`MAX_COLOR`] (colour data) or [`MAX_ALPHA`] (`α`, which may be negative where a fitted
+/// mesh folds), and that the scaled tangents `α·m` and colour derivatives `α·c` are within
+/// the first two.
 ///
 /// # Errors
 /// [`IoError::Invalid`] naming the first offending field, such as
@@ -56,11 +63,22 @@ pub fn validate(art: &Artwork) -> Result<(), IoError> {
                     }
                 }
             }
-            for (name, a) in [("alpha_u", q.alpha_u), ("alpha_v", q.alpha_v)] {
-                if !(a.is_finite() && a.abs() <= MAX_COLOR) {
+            let scaled = [
+                ("alpha_u", q.alpha_u, q.m_u, q.c_u),
+                ("alpha_v", q.alpha_v, q.m_v, q.c_v),
+            ];
+            for (name, a, m, c) in scaled {
+                if !(a.is_finite() && a.abs() <= MAX_ALPHA) {
                     return Err(IoError::invalid(
                         at(name),
-                        format!("{a:?} is not a finite α within ±{MAX_COLOR}"),
+                        format!("{a:?} is not a finite α within ±{MAX_ALPHA}"),
+                    ));
+                }
+                let (m, c) = (m * a, c * a);
+                if m.abs().max_element() > MAX_COORDINATE || c.abs().max_element() > MAX_COLOR {
+                    return Err(IoError::invalid(
+                        at(name),
+                        format!("{a:?} scales its tangent or colour derivative past the limits"),
                     ));
                 }
             }

@@ -267,3 +267,53 @@ fn an_empty_mask_is_named() {
     );
     assert_eq!(err.to_string(), "mask 2 is empty");
 }
+
+#[test]
+fn adaptive_refinement_spends_points_where_the_image_needs_them() {
+    use ogm_mesh::pipeline::{AdaptiveOptions, StopReason};
+    // A smooth ramp with a sharp-edged disk in the left third: the detail is there.
+    let (w, h) = (180, 90);
+    let mut image = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let t = x as f32 / w as f32;
+            let inside = (x as f32 - 30.0).hypot(y as f32 - 45.0) < 18.0;
+            let v = if inside {
+                [0.9, 0.2, 0.1]
+            } else {
+                [0.2 + 0.5 * t, 0.4, 0.6 - 0.3 * t]
+            };
+            image.pixel_mut(x, y).copy_from_slice(&v);
+        }
+    }
+    let mut options = VectorizeOptions::default();
+    (options.init.cols, options.init.rows) = (3, 3);
+    let plain = run(&image, Objects::Auto, &options).unwrap();
+    options.adaptive = Some(AdaptiveOptions {
+        max_points: Some(60),
+        ..AdaptiveOptions::DEFAULT
+    });
+    let done = run(&image, Objects::Auto, &options).unwrap();
+    let report = done.objects[0].adaptive.clone().unwrap();
+    let mesh = &done.artwork.meshes[0];
+    assert!(mesh.points().len() <= 60, "{} points", mesh.points().len());
+    assert_eq!(report.stop, StopReason::MaxPoints, "{report:?}");
+    assert!(
+        report.steps > 0 && report.psnr.1 > report.psnr.0 + 1.0,
+        "{report:?}"
+    );
+    assert!(psnr(&image, &done) > psnr(&image, &plain) + 1.0);
+    // The disk's third of the width holds more of the columns than the other two thirds
+    // (an even grid gives it half as many).
+    let xs: Vec<f64> = (0..=mesh.cols())
+        .map(|i| mesh.point(i, mesh.rows() / 2).pos.x)
+        .collect();
+    let left = xs.iter().filter(|&&x| x < 60.0).count();
+    let right = xs.iter().filter(|&&x| x >= 60.0).count();
+    assert!(left > right, "columns at {xs:?}");
+    // The same bytes on a second run.
+    assert_eq!(
+        run(&image, Objects::Auto, &options).unwrap().artwork,
+        done.artwork
+    );
+}

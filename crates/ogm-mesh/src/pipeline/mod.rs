@@ -17,9 +17,13 @@
 //! 4. **The fit** ([`fit::fit_with_lines`], `docs/fit.md`) of every object, guided by the
 //!    guides' vector lines; objects are fitted in parallel (rayon), and the result is the
 //!    same bytes for any thread count.
+//! 5. **Adaptive refinement** (with [`VectorizeOptions::adaptive`]): mesh lines inserted
+//!    where the residual is largest, warm re-fits, until a target PSNR, a point budget or
+//!    a too-small gain (`adaptive` module docs).
 //!
 //! [`InitOptions::foreground`]: crate::InitOptions::foreground
 
+mod adaptive;
 mod options;
 mod report;
 
@@ -30,6 +34,7 @@ use std::time::Instant;
 use ogm_raster::{foreground_colors, Image, Mask};
 use rayon::prelude::*;
 
+pub use self::adaptive::{AdaptiveOptions, AdaptiveReport, StopReason};
 pub use self::options::VectorizeOptions;
 pub use self::report::{ObjectReport, Vectorization};
 use crate::fit::{self, VectorLines};
@@ -69,10 +74,38 @@ pub enum Event<'a> {
         /// The fit's progress record.
         progress: fit::Progress<'a>,
     },
+    /// A step of the adaptive refinement ended ([`AdaptiveOptions`]).
+    Refined {
+        /// The object (index in paint order).
+        object: usize,
+        /// Steps kept so far.
+        step: usize,
+        /// The mesh's points now.
+        points: usize,
+        /// The PSNR on the object now, dB.
+        psnr: f64,
+    },
     /// One object's fit ended.
     Fitted {
         /// The object (index in paint order).
         object: usize,
+    },
+}
+
+/// What [`fit_initial`] tells its observer.
+#[derive(Clone, Copy, Debug)]
+#[non_exhaustive]
+pub enum ObjectEvent<'a> {
+    /// One LM iteration of the fit ended.
+    Iteration(fit::Progress<'a>),
+    /// A step of the adaptive refinement ended.
+    Refined {
+        /// Steps kept so far.
+        step: usize,
+        /// The mesh's points now.
+        points: usize,
+        /// The PSNR on the object now, dB.
+        psnr: f64,
     },
 }
 
@@ -152,11 +185,17 @@ where
         .enumerate()
         .map(|(k, init)| {
             let from = init.source;
-            let fitted = fit_initial(&rgb, init, &lines, options, |progress| {
-                observer(Event::Iteration {
+            let fitted = fit_initial(&rgb, init, &lines, options, |e| match e {
+                ObjectEvent::Iteration(progress) => observer(Event::Iteration {
                     object: k,
                     progress,
-                })
+                }),
+                ObjectEvent::Refined { step, points, psnr } => observer(Event::Refined {
+                    object: k,
+                    step,
+                    points,
+                    psnr,
+                }),
             });
             let _ = observer(Event::Fitted { object: k });
             fitted
@@ -274,7 +313,7 @@ pub fn fit_initial(
     init: Initial,
     lines: &VectorLines,
     options: &VectorizeOptions,
-    mut observer: impl FnMut(fit::Progress<'_>) -> ControlFlow<()>,
+    mut observer: impl FnMut(ObjectEvent<'_>) -> ControlFlow<()>,
 ) -> Result<(MeshObject, ObjectReport), MeshError> {
     let start = Instant::now();
     let rgb = match image.channels() {
@@ -293,11 +332,28 @@ pub fn fit_initial(
         lines,
         &options.fit,
         |progress| {
-            let flow = observer(progress);
+            let flow = observer(ObjectEvent::Iteration(progress));
             stopped |= flow.is_break();
             flow
         },
     )?;
+    let (fitted, adaptive) = match &options.adaptive {
+        Some(a) if !stopped => {
+            let (refined, report) = adaptive::refine(
+                fitted,
+                image,
+                &target,
+                init.mask.as_ref(),
+                lines,
+                &options.fit,
+                a,
+                |step, points, psnr| observer(ObjectEvent::Refined { step, points, psnr }),
+            )?;
+            stopped |= report.stop == StopReason::Stopped;
+            (refined, Some(report))
+        }
+        _ => (fitted, None),
+    };
     let mesh = &fitted.mesh;
     let report = ObjectReport {
         grid: (mesh.cols(), mesh.rows()),
@@ -307,6 +363,7 @@ pub fn fit_initial(
         warnings: init.warnings,
         mask: init.mask,
         stopped,
+        adaptive,
         fit_time: start.elapsed(),
     };
     Ok((fitted, report))

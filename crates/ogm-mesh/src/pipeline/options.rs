@@ -1,5 +1,6 @@
 //! [`VectorizeOptions`]: the one options value of [`vectorize`](super::vectorize).
 
+use super::AdaptiveOptions;
 use crate::fit::FitOptions;
 use crate::{InitOptions, MeshError};
 
@@ -17,6 +18,9 @@ pub struct VectorizeOptions {
     pub init: InitOptions,
     /// The fit (`docs/fit.md`).
     pub fit: FitOptions,
+    /// Adaptive refinement after the fit: `None` (the default) keeps the grid as
+    /// initialised.
+    pub adaptive: Option<AdaptiveOptions>,
 }
 
 impl VectorizeOptions {
@@ -29,6 +33,9 @@ impl VectorizeOptions {
     pub fn validate(&self) -> Result<(), MeshError> {
         self.init.validate()?;
         self.fit.validate()?;
+        if let Some(a) = &self.adaptive {
+            a.validate()?;
+        }
         let points = (self.init.cols + 1) * (self.init.rows + 1);
         if self.fit.iterations > 0 && points > self.fit.max_points {
             return Err(MeshError::TooLarge {

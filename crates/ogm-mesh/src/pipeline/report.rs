@@ -4,6 +4,7 @@ use std::time::Duration;
 
 use ogm_raster::{Image, Mask};
 
+use super::AdaptiveReport;
 use crate::fit::LevelReport;
 use crate::metrics::{self, Metrics};
 use crate::{Artwork, InitWarning, MeshError};
@@ -61,6 +62,8 @@ pub struct ObjectReport {
     pub mask: Option<Mask>,
     /// Whether the observer stopped the fit.
     pub stopped: bool,
+    /// What the adaptive refinement did, if it ran.
+    pub adaptive: Option<AdaptiveReport>,
     /// Wall time of the object's fit (foreground estimate included).
     pub fit_time: Duration,
 }
