@@ -1,6 +1,8 @@
 //! The `ogm` command: vectorize an image into a gradient mesh, render a mesh file.
 
+mod compare;
 mod export;
+mod info;
 mod output;
 mod render;
 mod vectorize;
@@ -37,6 +39,10 @@ enum Command {
     Render(render::Args),
     /// Export a mesh file as PDF, EPS or SVG (or read an SVG mesh gradient back).
     Export(export::Args),
+    /// Measure a render against its image (E_px, RMSE, PSNR, MAE; docs/metrics.md).
+    Compare(compare::Args),
+    /// Describe a mesh file: meshes, grids, points, bounds, colours, folds, bytes.
+    Info(info::Args),
 }
 
 /// A failure to report: one line on stderr, exit status 2.
@@ -82,6 +88,8 @@ fn main() -> ExitCode {
         Command::Vectorize(a) => vectorize::run(*a),
         Command::Render(a) => render::run(a),
         Command::Export(a) => export::run(a),
+        Command::Compare(a) => compare::run(a),
+        Command::Info(a) => info::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -162,3 +162,67 @@ fn the_same_bytes_on_every_run_and_thread_count() {
     assert_eq!(one, run("2", "c"), "two threads");
     assert_eq!(one, run("3", "d"), "three threads");
 }
+
+#[test]
+fn compare_and_info_report_what_they_measure() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let crop = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/crops/coffee_crema.png"
+    );
+    std::fs::copy(crop, d.join("in.png")).unwrap();
+    // An image against itself: no error at all.
+    let o = ogm(d, &["compare", "in.png", "in.png", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        out.starts_with("{\"mask\":{\"pixels\":5040,\"e_px\":0.0000,\"rmse\":0.0000,\"psnr\":null"),
+        "{out}"
+    );
+    // A fit against its source: the figures of the summary line.
+    let o = ogm(
+        d,
+        &[
+            "vectorize",
+            "in.png",
+            "--grid",
+            "4x2",
+            "-o",
+            "m.ogm.json",
+            "--png",
+            "r.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = String::from_utf8(o.stdout).unwrap();
+    let o = ogm(d, &["compare", "in.png", "r.png"]);
+    let table = String::from_utf8(o.stdout).unwrap();
+    let psnr = summary
+        .split("PSNR ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap();
+    assert!(table.contains(&format!("| {psnr} |")), "{summary}\n{table}");
+    // info: the fixture with one folded patch.
+    let fold = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/meshes/fold.ogm.json"
+    );
+    let o = ogm(d, &["info", fold]);
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        text.contains("1 mesh(es), 4 points, 1 patches") && text.contains("1 folded patch(es)"),
+        "{text}"
+    );
+    let o = ogm(d, &["info", "m.ogm.json", "--json"]);
+    let json = String::from_utf8(o.stdout).unwrap();
+    assert!(json.contains("\"points\":15,\"patches\":8"), "{json}");
+    // Bad input: one line, status 2.
+    let o = ogm(d, &["compare", "in.png", "missing.png"]);
+    assert_clean_failure(&o);
+    let o = ogm(d, &["info", "missing.ogm.json"]);
+    assert_clean_failure(&o);
+}

@@ -1,0 +1,107 @@
+//! `ogm compare IMAGE RENDER.png [--mask M.png] [--json]`: the image-space error measures of
+//! `docs/metrics.md` between an image and a render of it, on the whole frame or a mask and
+//! on that mask eroded by 2 px.
+
+use std::path::PathBuf;
+
+use ogm_mesh::metrics::{compare, Metrics};
+use ogm_raster::{Image, Mask};
+
+use crate::CliError;
+
+/// Arguments of `ogm compare`.
+#[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Example:\n  ogm vectorize photo.png --mask m.png -o photo.ogm.json --png photo.ogm.png\n  ogm compare photo.png photo.ogm.png --mask m.png"
+)]
+pub(crate) struct Args {
+    /// The source image (PNG or JPEG).
+    image: PathBuf,
+    /// The render to judge, the same size (alpha is composited over black).
+    render: PathBuf,
+    /// Compare only where this mask is on (grey >= 128); default the whole frame.
+    #[arg(long)]
+    mask: Option<PathBuf>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+fn json_of(m: &Metrics) -> String {
+    format!(
+        "{{\"pixels\":{},\"e_px\":{:.4},\"rmse\":{:.4},\"psnr\":{},\"mae\":[{:.4},{:.4},{:.4}]}}",
+        m.pixels,
+        m.e_px,
+        m.rmse,
+        if m.psnr.is_finite() {
+            format!("{:.4}", m.psnr)
+        } else {
+            "null".into()
+        },
+        m.mae[0],
+        m.mae[1],
+        m.mae[2]
+    )
+}
+
+#[allow(clippy::print_stdout)]
+pub(crate) fn run(args: Args) -> Result<(), CliError> {
+    let named = |p: &PathBuf, e: &dyn std::fmt::Display| {
+        let (msg, name) = (e.to_string(), p.display().to_string());
+        CliError(if msg.contains(&name) {
+            msg
+        } else {
+            format!("{name}: {msg}")
+        })
+    };
+    let image = Image::load(&args.image).map_err(|e| named(&args.image, &e))?;
+    let render = Image::load(&args.render).map_err(|e| named(&args.render, &e))?;
+    if (render.width(), render.height()) != (image.width(), image.height()) {
+        return Err(CliError(format!(
+            "{}: the render is {}x{}, the image {}x{}",
+            args.render.display(),
+            render.width(),
+            render.height(),
+            image.width(),
+            image.height()
+        )));
+    }
+    // Grey renders compare as RGB.
+    let render = if render.channels() < 3 {
+        render.to_rgb()
+    } else {
+        render
+    };
+    let mask = match &args.mask {
+        Some(p) => Mask::load_for(p, &image).map_err(|e| named(p, &e))?,
+        None => Mask::filled(image.width(), image.height(), true),
+    };
+    let eroded = mask.erode(2.0);
+    let whole = compare(&image, &render, Some(mask.data()))?;
+    let inner = compare(&image, &render, Some(eroded.data())).ok();
+    if args.json {
+        println!(
+            "{{\"mask\":{},\"eroded\":{}}}",
+            json_of(&whole),
+            inner.as_ref().map_or("null".into(), json_of)
+        );
+        return Ok(());
+    }
+    let what = if args.mask.is_some() { "mask" } else { "frame" };
+    println!("| pixels | E_px | RMSE | PSNR dB | MAE R / G / B |");
+    println!("|---|---|---|---|---|");
+    let rows = [
+        (what.to_string(), Some(whole)),
+        (format!("{what} eroded 2 px"), inner),
+    ];
+    for (name, m) in rows {
+        match m {
+            Some(m) => println!(
+                "| {name}: {} | {:.2} | {:.2} | {:.2} | {:.2} / {:.2} / {:.2} |",
+                m.pixels, m.e_px, m.rmse, m.psnr, m.mae[0], m.mae[1], m.mae[2]
+            ),
+            None => println!("| {name}: 0 | – | – | – | – |"),
+        }
+    }
+    Ok(())
+}
