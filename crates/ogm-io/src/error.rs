@@ -28,7 +28,7 @@ pub enum IoError {
     },
     /// The JSON has the right shape but is not a valid ogm document; names the offending
     /// field.
-    #[error("{field}: {message}")]
+    #[error("{}: {}", clean(.field), clean(.message))]
     Invalid {
         /// Where, as a path such as `meshes[0].points[3].m_u`.
         field: String,
@@ -42,10 +42,10 @@ pub enum IoError {
     #[error("cannot encode image: {0}")]
     Encode(#[from] image::ImageError),
     /// The bytes are not well-formed XML.
-    #[error("not well-formed XML: {0}")]
+    #[error("not well-formed XML: {}", clean(&.0.to_string()))]
     Xml(#[from] roxmltree::Error),
     /// An SVG attribute (or `style` property) does not parse as what it must be.
-    #[error("{element}: {name}=\"{value}\" is not {expected} ({source})")]
+    #[error("{}: {name}=\"{}\" is not {expected} ({})", clean(.element), clean(.value), clean(&.source.to_string()))]
     Attribute {
         /// Where, such as `meshgradient#m0` or `<circle id="c1"> (line 3)`.
         element: String,
@@ -60,7 +60,7 @@ pub enum IoError {
         source: Box<svgtypes::Error>,
     },
     /// The XML is well-formed but its mesh gradients cannot be read; names the element.
-    #[error("{element}: {message}")]
+    #[error("{}: {}", clean(.element), clean(.message))]
     Svg {
         /// Where, such as `meshgradient#m0 meshrow[1] meshpatch[0] stop[2]`.
         element: String,
@@ -69,7 +69,7 @@ pub enum IoError {
     },
     /// A guide file (SVG or JSON) is well-formed but its guides cannot be read; names the
     /// element (`<circle id="c7"> (line 12)`) or the JSON field (`clicks[0]`).
-    #[error("{element}: {message}")]
+    #[error("{}: {}", clean(.element), clean(.message))]
     Guides {
         /// Where.
         element: String,
@@ -77,7 +77,7 @@ pub enum IoError {
         message: String,
     },
     /// What was read is not a valid mesh model value (a mesh grid, guides).
-    #[error("{context}: {source}")]
+    #[error("{}: {}", clean(.context), clean(&.source.to_string()))]
     Mesh {
         /// What was being built, such as `meshgradient#m0` or `guides`.
         context: String,
@@ -86,7 +86,7 @@ pub enum IoError {
         source: ogm_mesh::MeshError,
     },
     /// What was read is not valid geometry (a spline, a Coons patch).
-    #[error("{context}: {source}")]
+    #[error("{}: {}", clean(.context), clean(&.source.to_string()))]
     Geometry {
         /// What was being built, such as `patches`.
         context: String,
@@ -105,6 +105,38 @@ pub enum IoError {
     },
 }
 
+/// Longest piece of an error message (a field path, an element, a quoted value, a
+/// parser's message): longer ones keep their start and end around ` … `, so that an error
+/// about a megabyte of input is still one readable line.
+pub(crate) const MAX_PIECE: usize = 200;
+
+/// `s` fit for a one-line message: control characters (a newline in an attribute value,
+/// a NUL quoted by a parser) escaped as `\n`, `\u{0}`, and clipped to [`MAX_PIECE`]
+/// characters.
+pub(crate) fn clean(s: &str) -> String {
+    let escaped: String = if s.chars().any(char::is_control) {
+        s.chars()
+            .flat_map(|c| {
+                let e: Vec<char> = if c.is_control() {
+                    c.escape_default().collect()
+                } else {
+                    vec![c]
+                };
+                e
+            })
+            .collect()
+    } else {
+        s.to_string()
+    };
+    let n = escaped.chars().count();
+    if n <= MAX_PIECE {
+        return escaped;
+    }
+    let head: String = escaped.chars().take(MAX_PIECE - 60).collect();
+    let tail: String = escaped.chars().skip(n - 50).collect();
+    format!("{head} … {tail}")
+}
+
 /// `not valid JSON: …` for syntax errors, `field.path: …` (`(document)` at the top) for
 /// JSON of the wrong shape.
 fn json_message(e: &JsonError) -> String {
@@ -112,11 +144,27 @@ fn json_message(e: &JsonError) -> String {
         Category::Data => {
             let path = e.path().to_string();
             let path = if path == "." { "(document)" } else { &path };
-            format!("{path}: {}", e.inner())
+            format!("{}: {}", clean(path), clean(&e.inner().to_string()))
         }
         Category::Io | Category::Syntax | Category::Eof => {
-            format!("not valid JSON: {}", e.inner())
+            format!("not valid JSON: {}", clean(&e.inner().to_string()))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pieces_are_one_short_line() {
+        assert_eq!(clean("meshes[0].pos"), "meshes[0].pos");
+        assert_eq!(clean("a\nb\0c\u{7f}"), "a\\nb\\u{0}c\\u{7f}");
+        let long = format!("start{}end", "x".repeat(10_000));
+        let c = clean(&long);
+        assert!(c.starts_with("startxx") && c.ends_with("xxend"), "{c}");
+        assert!(c.contains(" … "));
+        assert!(c.chars().count() <= MAX_PIECE + 3, "{}", c.chars().count());
     }
 }
 

@@ -25,18 +25,20 @@
 use std::path::Path;
 
 use glam::DVec2;
-use kurbo::{BezPath, CubicBez, PathEl, Point};
+use kurbo::{BezPath, CubicBez, ParamCurve, PathEl, Point};
 use ogm_geom::{from_point, to_point, BezierSpline};
 use ogm_mesh::{signed_area, Click, Guides, LineKind};
 use roxmltree::Node;
 use serde::Deserialize;
 
 use crate::json::{Numbers, Object};
-use crate::svg_doc::{self, describe};
+use crate::svg_doc::{self, describe, MAX_COORD};
 use crate::IoError;
 
 /// Guide files larger than this are refused (a hand-drawn guide is a few kilobytes).
 pub const MAX_GUIDES_BYTES: usize = 8 << 20;
+/// Most points a flattened boundary may have.
+const MAX_BOUNDARY_POINTS: usize = 1 << 20;
 
 /// Reads a guide file, SVG or JSON ([`guides_from_str`]); errors name the file.
 pub fn read_guides(path: impl AsRef<Path>) -> Result<Guides, IoError> {
@@ -67,7 +69,50 @@ pub fn guides_from_str(text: &str) -> Result<Guides, IoError> {
         context: "guides".into(),
         source,
     })?;
+    in_range(&g)?;
     Ok(g)
+}
+
+fn coord_ok(p: DVec2) -> bool {
+    p.x.abs() <= MAX_COORD && p.y.abs() <= MAX_COORD
+}
+
+/// Every coordinate within ±[`MAX_COORD`].
+fn in_range(g: &Guides) -> Result<(), IoError> {
+    let out = |what: &str, p: DVec2| {
+        IoError::guides(
+            what,
+            format!(
+                "a point is at ({:e}, {:e}), outside the accepted ±{MAX_COORD:e} px",
+                p.x, p.y
+            ),
+        )
+    };
+    for p in g.corners.iter().flatten() {
+        if !coord_ok(*p) {
+            return Err(out("corners", *p));
+        }
+    }
+    for c in &g.clicks {
+        if !coord_ok(c.at) {
+            return Err(out("clicks", c.at));
+        }
+    }
+    for (what, lines) in [("u lines", &g.u_lines), ("v lines", &g.v_lines)] {
+        for c in lines.iter().flat_map(|s| s.segments()) {
+            for p in [c.p0, c.p1, c.p2, c.p3] {
+                if !coord_ok(from_point(p)) {
+                    return Err(out(what, from_point(p)));
+                }
+            }
+        }
+    }
+    for p in g.boundary.iter().flatten() {
+        if !coord_ok(*p) {
+            return Err(out("boundary", *p));
+        }
+    }
+    Ok(())
 }
 
 /// The SVG form.
@@ -82,12 +127,13 @@ fn guides_from_svg(text: &str) -> Result<Guides, IoError> {
     }
     let mut g = Guides::default();
     let mut corners = Vec::new();
+    let mut rows = svg_doc::Rows::new(&doc);
     for node in root.descendants().filter(|n| n.is_element()) {
         let tag = node.tag_name().name();
         if tag != "circle" && tag != "path" {
             continue;
         }
-        let name = describe(node);
+        let name = rows.describe(node);
         let kind = role(node, &name)?;
         let transform = svg_doc::ancestor_transform(node).map_err(|e| {
             let element = if e.node == node {
@@ -122,13 +168,8 @@ fn guides_from_svg(text: &str) -> Result<Guides, IoError> {
             let d = node
                 .attribute("d")
                 .ok_or_else(|| IoError::guides(&name, "no d attribute"))?;
-            let path = svg_doc::path_data(d).map_err(|source| IoError::Attribute {
-                element: name.clone(),
-                name: "d",
-                value: d.into(),
-                expected: "path data",
-                source: Box::new(source),
-            })?;
+            let path =
+                svg_doc::path_data(d).map_err(|e| e.at(name.clone(), "d", d, "path data", true))?;
             let path = transform * path;
             match kind {
                 "boundary" => g.boundary = Some(closed_polygon(&path, &name)?),
@@ -322,11 +363,44 @@ fn closed_polygon(path: &BezPath, name: &str) -> Result<Vec<DVec2>, IoError> {
             format!("a boundary must be one closed sub-path (found {moves} sub-paths)"),
         ));
     }
-    let mut pts = Vec::new();
-    kurbo::flatten(path.elements().iter().copied(), 0.1, |el| match el {
-        PathEl::MoveTo(p) | PathEl::LineTo(p) => pts.push(from_point(p)),
-        _ => {}
+    let far = path.elements().iter().find_map(|e| {
+        let pts: &[Point] = match e {
+            PathEl::MoveTo(p) | PathEl::LineTo(p) => std::slice::from_ref(p),
+            PathEl::QuadTo(a, b) => &[*a, *b],
+            PathEl::CurveTo(a, b, c) => &[*a, *b, *c],
+            PathEl::ClosePath => &[],
+        };
+        pts.iter().map(|&p| from_point(p)).find(|&p| !coord_ok(p))
     });
+    if let Some(p) = far {
+        return Err(IoError::guides(
+            name,
+            format!(
+                "a point is at ({:e}, {:e}), outside the accepted ±{MAX_COORD:e} px",
+                p.x, p.y
+            ),
+        ));
+    }
+    // Flattened segment by segment, so that a boundary too detailed to keep is refused
+    // before it is all computed.
+    let mut pts = vec![from_point(
+        path.elements()[0].end_point().unwrap_or_default(),
+    )];
+    for seg in path.segments() {
+        kurbo::flatten([PathEl::MoveTo(seg.start()), seg.as_path_el()], 0.1, |el| {
+            if let PathEl::LineTo(p) = el {
+                pts.push(from_point(p));
+            }
+        });
+        if pts.len() > MAX_BOUNDARY_POINTS {
+            return Err(IoError::guides(
+                name,
+                format!(
+                    "the boundary flattens to more than {MAX_BOUNDARY_POINTS} points (at 0.1 px)"
+                ),
+            ));
+        }
+    }
     if pts.len() > 1 && pts[0].distance(pts[pts.len() - 1]) < 1e-9 {
         pts.pop();
     }

@@ -24,9 +24,53 @@ pub(crate) fn parse_document(text: &str, nodes_limit: u32) -> Result<Document<'_
     Ok(Document::parse_with_options(text, opts)?)
 }
 
+/// Line numbers of byte offsets, for naming many elements in document order in linear
+/// time ([`describe`] counts from the start of the text each time).
+pub(crate) struct Rows<'t> {
+    text: &'t str,
+    offset: usize,
+    row: u32,
+}
+
+impl<'t> Rows<'t> {
+    /// Line numbers in `doc`'s text.
+    pub(crate) fn new(doc: &Document<'t>) -> Self {
+        Rows {
+            text: doc.input_text(),
+            offset: 0,
+            row: 1,
+        }
+    }
+
+    /// The 1-based line of byte `offset` (fast when offsets only grow).
+    pub(crate) fn row(&mut self, offset: usize) -> u32 {
+        let offset = offset.min(self.text.len());
+        if offset < self.offset {
+            (self.offset, self.row) = (0, 1);
+        }
+        let newlines = self.text.as_bytes()[self.offset..offset]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        self.row += newlines as u32;
+        self.offset = offset;
+        self.row
+    }
+
+    /// [`describe`] of `node`.
+    pub(crate) fn describe(&mut self, node: Node<'_, '_>) -> String {
+        let row = self.row(node.range().start);
+        describe_row(node, row)
+    }
+}
+
 /// `<tag id="…"> (line L)`: an element as the guide reader's messages name it.
 pub(crate) fn describe(node: Node<'_, '_>) -> String {
     let row = node.document().text_pos_at(node.range().start).row;
+    describe_row(node, row)
+}
+
+fn describe_row(node: Node<'_, '_>, row: u32) -> String {
     let tag = node.tag_name().name();
     match node.attribute("id") {
         Some(id) => format!("<{tag} id=\"{id}\"> (line {row})"),
@@ -125,12 +169,19 @@ pub(crate) fn transform(value: &str) -> Result<Affine, svgtypes::Error> {
     Ok(Affine::new([t.a, t.b, t.c, t.d, t.e, t.f]))
 }
 
+/// Largest coordinate magnitude accepted in SVG geometry, px (after transforms, for the
+/// importer; in path data, for the guide reader): ten times the largest SVG canvas. Beyond
+/// it tangents and errors overflow, and arcs and flattening make millions of segments.
+pub(crate) const MAX_COORD: f64 = 1e7;
+
 /// SVG path data as a kurbo path, through `svgtypes`' simplifying parser: coordinates made
-/// absolute, `H`/`V` as lines, smooth segments made explicit, arcs as cubics.
-pub(crate) fn path_data(d: &str) -> Result<BezPath, svgtypes::Error> {
+/// absolute, `H`/`V` as lines, smooth segments made explicit, arcs as cubics. A point or an
+/// arc radius beyond ±[`MAX_COORD`] is refused before arcs are converted.
+pub(crate) fn path_data(d: &str) -> Result<BezPath, ValueError> {
+    check_path_range(d)?;
     let mut path = BezPath::new();
     for seg in svgtypes::SimplifyingPathParser::from(d) {
-        match seg? {
+        match seg.map_err(ValueError::Syntax)? {
             SimplePathSegment::MoveTo { x, y } => path.move_to((x, y)),
             SimplePathSegment::LineTo { x, y } => path.line_to((x, y)),
             SimplePathSegment::CurveTo {
@@ -146,6 +197,62 @@ pub(crate) fn path_data(d: &str) -> Result<BezPath, svgtypes::Error> {
         }
     }
     Ok(path)
+}
+
+/// Every absolute point, control point and arc radius of path data `d` within
+/// ±[`MAX_COORD`] (syntax errors are left to the simplifying parser).
+fn check_path_range(d: &str) -> Result<(), ValueError> {
+    use svgtypes::PathSegment as S;
+    let (mut cur, mut start) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
+    let ok = |v: f64| v.abs() <= MAX_COORD;
+    for seg in svgtypes::PathParser::from(d) {
+        let Ok(seg) = seg else { return Ok(()) };
+        let at = |abs: bool, x: f64, y: f64| if abs { (x, y) } else { (cur.0 + x, cur.1 + y) };
+        let (end, extra): ((f64, f64), Vec<f64>) = match seg {
+            S::MoveTo { abs, x, y } => {
+                let p = at(abs, x, y);
+                start = p;
+                (p, vec![])
+            }
+            S::LineTo { abs, x, y } | S::SmoothQuadratic { abs, x, y } => (at(abs, x, y), vec![]),
+            S::HorizontalLineTo { abs, x } => ((if abs { x } else { cur.0 + x }, cur.1), vec![]),
+            S::VerticalLineTo { abs, y } => ((cur.0, if abs { y } else { cur.1 + y }), vec![]),
+            S::CurveTo {
+                abs,
+                x1,
+                y1,
+                x2,
+                y2,
+                x,
+                y,
+            } => {
+                let (a, b) = (at(abs, x1, y1), at(abs, x2, y2));
+                (at(abs, x, y), vec![a.0, a.1, b.0, b.1])
+            }
+            S::SmoothCurveTo { abs, x2, y2, x, y }
+            | S::Quadratic {
+                abs,
+                x1: x2,
+                y1: y2,
+                x,
+                y,
+            } => {
+                let b = at(abs, x2, y2);
+                (at(abs, x, y), vec![b.0, b.1])
+            }
+            S::EllipticalArc {
+                abs, rx, ry, x, y, ..
+            } => (at(abs, x, y), vec![rx, ry]),
+            S::ClosePath { .. } => (start, vec![]),
+        };
+        if !(ok(end.0) && ok(end.1) && extra.into_iter().all(ok)) {
+            return Err(ValueError::Unusable(
+                "a coordinate is outside the accepted ±1e7 px",
+            ));
+        }
+        cur = end;
+    }
+    Ok(())
 }
 
 /// The same map as a glam affine.
@@ -224,6 +331,16 @@ mod tests {
         );
         assert!(path_data("M 0 0 L 5").is_err());
         assert!(path_data("L 5 5").is_err());
+        // Far points and huge arcs are refused before the arc is converted (found by
+        // fuzzing: this arc took 24 s), relative ones by where they end up.
+        let far = |d: &str| matches!(path_data(d), Err(ValueError::Unusable(_)));
+        assert!(far(
+            "M 100 10 A 30 20 0 0 1 120 99999999999999999999999999999999"
+        ));
+        assert!(far("M 0 0 A 1e30 1e30 0 1 1 5 5"));
+        assert!(far("M 9e6 0 l 2e6 0"));
+        assert!(far("M 0 0 C 0 0 1e8 0 5 5"));
+        assert!(!far("M 9e6 0 l -2e6 0 z h -1e7"));
     }
 
     #[test]

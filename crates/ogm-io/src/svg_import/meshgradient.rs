@@ -8,7 +8,7 @@ use roxmltree::{Document, Node};
 
 use super::{label, MAX_GRID};
 use crate::svg::coons_interior;
-use crate::svg_doc;
+use crate::svg_doc::{self, MAX_COORD};
 use crate::IoError;
 
 /// Longest `href` chain followed.
@@ -294,6 +294,16 @@ pub(super) fn read_mesh<'a>(
         for row in &mut patch.points {
             for q in row {
                 *q = m.transform_point2(*q);
+                if !(q.x.abs() <= MAX_COORD && q.y.abs() <= MAX_COORD) {
+                    return Err(IoError::svg(
+                        &gl,
+                        format!(
+                            "a point is at ({:e}, {:e}) after transforms, outside the accepted \
+                             ±{MAX_COORD:e} px",
+                            q.x, q.y
+                        ),
+                    ));
+                }
             }
         }
     }

@@ -100,6 +100,12 @@ pub fn from_svg_str(text: &str) -> Result<SvgImport, IoError> {
                 context: label(grad),
                 source,
             })?;
+        if !(mesh.is_finite() && geo.is_finite() && col.is_finite()) {
+            return Err(IoError::svg(
+                label(grad),
+                "its patches are too degenerate to convert (the tangents overflow)",
+            ));
+        }
         report.meshes += 1;
         report.patches += patches.len();
         report.max_geometry_error = report.max_geometry_error.max(geo);
