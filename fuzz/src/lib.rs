@@ -268,8 +268,9 @@ pub struct RunStats {
 pub const SLOW: Duration = Duration::from_secs(2);
 
 /// Fuzzes `target` for `budget` with random arbtest seeds, keeps going after failures
-/// (the first input of each kind of failure is saved under `out/<target>/`) and returns
-/// what happened.
+/// (the first input of each kind of failure is saved under `out/<target>/`, and named on
+/// standard error) and returns what happened.
+#[allow(clippy::print_stderr)]
 pub fn run_for(target: Target, budget: Duration, out: &Path) -> RunStats {
     let dir = out.join(target.name());
     std::fs::create_dir_all(&dir).expect("create the failure folder");

@@ -8,8 +8,8 @@ use std::time::Duration;
 
 use ogm_fuzz::Target;
 
-/// Inputs per target in the short run (a second or two each in a debug build).
-const SHORT_RUN: u64 = 400;
+/// Inputs per target in the short run (about a second each in a debug build).
+const SHORT_RUN: u64 = 800;
 
 #[allow(clippy::print_stdout)]
 fn fuzz(target: Target) {

@@ -152,22 +152,6 @@ fn json_message(e: &JsonError) -> String {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn pieces_are_one_short_line() {
-        assert_eq!(clean("meshes[0].pos"), "meshes[0].pos");
-        assert_eq!(clean("a\nb\0c\u{7f}"), "a\\nb\\u{0}c\\u{7f}");
-        let long = format!("start{}end", "x".repeat(10_000));
-        let c = clean(&long);
-        assert!(c.starts_with("startxx") && c.ends_with("xxend"), "{c}");
-        assert!(c.contains(" … "));
-        assert!(c.chars().count() <= MAX_PIECE + 3, "{}", c.chars().count());
-    }
-}
-
 impl IoError {
     pub(crate) fn svg(element: impl Into<String>, message: impl Into<String>) -> Self {
         IoError::Svg {
@@ -199,5 +183,21 @@ impl IoError {
                 source: Box::new(e),
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pieces_are_one_short_line() {
+        assert_eq!(clean("meshes[0].pos"), "meshes[0].pos");
+        assert_eq!(clean("a\nb\0c\u{7f}"), "a\\nb\\u{0}c\\u{7f}");
+        let long = format!("start{}end", "x".repeat(10_000));
+        let c = clean(&long);
+        assert!(c.starts_with("startxx") && c.ends_with("xxend"), "{c}");
+        assert!(c.contains(" … "));
+        assert!(c.chars().count() <= MAX_PIECE + 3, "{}", c.chars().count());
     }
 }

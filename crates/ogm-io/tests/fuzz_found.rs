@@ -154,3 +154,28 @@ fn many_guide_elements_read_in_linear_time() {
     let msg = one_line(guides_from_str(&guides_svg("translate(0,0)", &bad)).unwrap_err());
     assert!(msg.contains("<circle id=\"last\"> (line 40004)"), "{msg}");
 }
+
+#[test]
+fn many_painted_elements_are_read_in_linear_time() {
+    // Was: every painted element searched the whole document for its gradient (and every
+    // `href` for its target): 20 000 elements took 3.5 s in a release build.
+    let rects = "<rect style=\"fill:url(#nothing)\"/>\n".repeat(20_000);
+    let text = one_patch("translate(0,0)", "l 10,0").replace("</svg>", &format!("{rects}</svg>"));
+    let t = Instant::now();
+    let got = from_svg_str(&text).unwrap();
+    assert_eq!(got.artwork.meshes.len(), 1);
+    assert!(t.elapsed() < Duration::from_secs(2), "{:?}", t.elapsed());
+    // The first element with an id wins, as before: a later duplicate id is not followed.
+    let dup = one_patch("translate(0,0)", "l 10,0")
+        .replace(
+            "<meshgradient id=\"m\"",
+            "<meshgradient id=\"m\" href=\"#d\"",
+        )
+        .replace(" x=\"1\"", "")
+        .replace(
+            "</svg>",
+            "<g id=\"d\" x=\"5\"/><meshgradient id=\"d\" x=\"7\"/></svg>",
+        );
+    let got = from_svg_str(&dup).unwrap();
+    assert_eq!(got.artwork.meshes[0].point(0, 0).pos.x, 5.0);
+}

@@ -4,9 +4,9 @@
 //! Inkscape's `tensor` interior points.
 
 use glam::{DAffine2, DVec2, DVec3};
-use roxmltree::{Document, Node};
+use roxmltree::Node;
 
-use super::{label, MAX_GRID};
+use super::{label, Ids, MAX_GRID};
 use crate::svg::coons_interior;
 use crate::svg_doc::{self, MAX_COORD};
 use crate::IoError;
@@ -22,8 +22,8 @@ pub(super) struct SvgPatch {
 }
 
 /// An attribute of `node`, or of the gradients its `href` chain names.
-fn inherited<'a>(doc: &'a Document, node: Node<'a, 'a>, name: &str) -> Option<&'a str> {
-    chain(doc, node).into_iter().find_map(|n| n.attribute(name))
+fn inherited<'a>(ids: &Ids<'a>, node: Node<'a, 'a>, name: &str) -> Option<&'a str> {
+    chain(ids, node).into_iter().find_map(|n| n.attribute(name))
 }
 
 /// The `id` a gradient's `xlink:href` (or SVG 2 `href`) of `#id` names.
@@ -35,15 +35,12 @@ fn href<'a>(node: Node<'a, 'a>) -> Option<&'a str> {
 }
 
 /// `node` and the gradients its `href` chain names (at most [`MAX_HREF`]).
-fn chain<'a>(doc: &'a Document, node: Node<'a, 'a>) -> Vec<Node<'a, 'a>> {
+fn chain<'a>(ids: &Ids<'a>, node: Node<'a, 'a>) -> Vec<Node<'a, 'a>> {
     let mut out = vec![node];
     let mut cur = node;
     while out.len() <= MAX_HREF {
         let Some(id) = href(cur) else { break };
-        let Some(next) = doc
-            .descendants()
-            .find(|n| n.is_element() && n.attribute("id") == Some(id))
-        else {
+        let Some(&next) = ids.any.get(id) else {
             break;
         };
         out.push(next);
@@ -115,19 +112,19 @@ fn parse_side(p0: DVec2, path: &str, element: &str) -> Result<[DVec2; 4], IoErro
 
 /// Reads one `<meshgradient>` into a row-major grid of patches (transformed by `xf`).
 pub(super) fn read_mesh<'a>(
-    doc: &'a Document,
+    ids: &Ids<'a>,
     grad: Node<'a, 'a>,
     xf: DAffine2,
 ) -> Result<(usize, usize, Vec<SvgPatch>), IoError> {
     let gl = label(grad);
-    let units = inherited(doc, grad, "gradientUnits").unwrap_or("objectBoundingBox");
+    let units = inherited(ids, grad, "gradientUnits").unwrap_or("objectBoundingBox");
     if units != "userSpaceOnUse" {
         return Err(IoError::svg(
             &gl,
             format!("gradientUnits=\"{units}\" is not supported (only userSpaceOnUse, which Inkscape writes)"),
         ));
     }
-    if let Some(t) = inherited(doc, grad, "type") {
+    if let Some(t) = inherited(ids, grad, "type") {
         if t != "coons" && t != "bilinear" {
             return Err(IoError::svg(
                 &gl,
@@ -135,7 +132,7 @@ pub(super) fn read_mesh<'a>(
             ));
         }
     }
-    let gxf = match inherited(doc, grad, "gradientTransform") {
+    let gxf = match inherited(ids, grad, "gradientTransform") {
         Some(t) => {
             svg_doc::to_daffine(svg_doc::transform(t).map_err(|source| IoError::Attribute {
                 element: gl.clone(),
@@ -148,12 +145,12 @@ pub(super) fn read_mesh<'a>(
         None => DAffine2::IDENTITY,
     };
     let coord = |name: &'static str| -> Result<f64, IoError> {
-        let a = inherited(doc, grad, name)
+        let a = inherited(ids, grad, name)
             .ok_or_else(|| IoError::svg(&gl, format!("missing {name}")))?;
         svg_doc::user_length(a).map_err(|e| e.at(gl.clone(), name, a, "a number", false))
     };
     let start = DVec2::new(coord("x")?, coord("y")?);
-    let rows_node = chain(doc, grad)
+    let rows_node = chain(ids, grad)
         .into_iter()
         .find(|n| n.children().any(|c| c.tag_name().name() == "meshrow"))
         .ok_or_else(|| IoError::svg(&gl, "has no <meshrow>"))?;

@@ -23,6 +23,7 @@
 mod ferguson;
 mod meshgradient;
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use ogm_mesh::Artwork;
@@ -35,6 +36,36 @@ use crate::IoError;
 const MAX_BYTES: u64 = 256 << 20;
 /// Largest accepted mesh side, patches.
 const MAX_GRID: usize = 4096;
+/// Most patches accepted in all meshes together (one gradient painted on many elements
+/// is read once per element).
+const MAX_PATCHES: usize = 1 << 20;
+
+/// The elements of a document by `id`, the first of each in document order: looked up
+/// once per painted element and `href`, so a map (a scan each time was quadratic).
+pub(crate) struct Ids<'a> {
+    /// Any element.
+    any: HashMap<&'a str, Node<'a, 'a>>,
+    /// `<meshgradient>` elements.
+    meshes: HashMap<&'a str, Node<'a, 'a>>,
+}
+
+impl<'a> Ids<'a> {
+    fn new(doc: &'a roxmltree::Document<'a>) -> Self {
+        let mut ids = Ids {
+            any: HashMap::new(),
+            meshes: HashMap::new(),
+        };
+        for n in doc.descendants().filter(|n| n.is_element()) {
+            if let Some(id) = n.attribute("id") {
+                ids.any.entry(id).or_insert(n);
+                if n.tag_name().name() == "meshgradient" {
+                    ids.meshes.entry(id).or_insert(n);
+                }
+            }
+        }
+        ids
+    }
+}
 
 /// How closely the imported meshes reproduce the SVG's patches.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -75,6 +106,7 @@ pub fn from_svg_str(text: &str) -> Result<SvgImport, IoError> {
         ));
     }
     let (width, height) = canvas(root)?;
+    let ids = Ids::new(&doc);
     let mut meshes = Vec::new();
     let mut report = ImportReport::default();
     for node in doc.descendants().filter(|n| n.is_element()) {
@@ -82,9 +114,7 @@ pub fn from_svg_str(text: &str) -> Result<SvgImport, IoError> {
             continue;
         }
         let Some(id) = fill_url(node) else { continue };
-        let Some(grad) = doc.descendants().find(|n| {
-            n.is_element() && n.tag_name().name() == "meshgradient" && n.attribute("id") == Some(id)
-        }) else {
+        let Some(&grad) = ids.meshes.get(id) else {
             continue; // a linear/radial gradient or a dangling reference: not a mesh
         };
         let xf = svg_doc::ancestor_transform(node).map_err(|e| IoError::Attribute {
@@ -94,7 +124,13 @@ pub fn from_svg_str(text: &str) -> Result<SvgImport, IoError> {
             expected: "a transform list",
             source: Box::new(e.source),
         })?;
-        let (cols, rows, patches) = meshgradient::read_mesh(&doc, grad, svg_doc::to_daffine(xf))?;
+        let (cols, rows, patches) = meshgradient::read_mesh(&ids, grad, svg_doc::to_daffine(xf))?;
+        if report.patches + patches.len() > MAX_PATCHES {
+            return Err(IoError::svg(
+                label(node),
+                format!("more than {MAX_PATCHES} mesh patches in all (too many painted elements or too large meshes)"),
+            ));
+        }
         let (mesh, geo, col) =
             ferguson::to_mesh(cols, rows, &patches).map_err(|source| IoError::Mesh {
                 context: label(grad),
