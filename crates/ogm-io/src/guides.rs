@@ -118,6 +118,7 @@ fn in_range(g: &Guides) -> Result<(), IoError> {
 /// The SVG form.
 fn guides_from_svg(text: &str) -> Result<Guides, IoError> {
     let doc = svg_doc::parse_document(text, 1_000_000)?;
+    svg_doc::check_depth(&doc).map_err(|m| IoError::guides("svg", m))?;
     let root = doc.root_element();
     if root.tag_name().name() != "svg" {
         return Err(IoError::guides(

@@ -24,6 +24,29 @@ pub(crate) fn parse_document(text: &str, nodes_limit: u32) -> Result<Document<'_
     Ok(Document::parse_with_options(text, opts)?)
 }
 
+/// Deepest element nesting accepted. Real drawings nest groups a few levels (Inkscape
+/// layers, groups, clones); the readers walk each element's ancestors, so without a limit
+/// 100 000 nested `<g>` (300 kB) took minutes.
+pub(crate) const MAX_DEPTH: usize = 256;
+
+/// `Err` with a message if elements of `doc` nest deeper than [`MAX_DEPTH`].
+pub(crate) fn check_depth(doc: &Document<'_>) -> Result<(), String> {
+    // Document order visits a parent before its children: one pass, depth by node id.
+    let mut depth = vec![0usize; doc.descendants().count() + 1];
+    for n in doc.descendants() {
+        let d = n.parent().map_or(0, |p| depth[p.id().get_usize()] + 1);
+        depth[n.id().get_usize()] = d;
+        // The root node is depth 0, the root element 1.
+        if n.is_element() && d > MAX_DEPTH {
+            let row = doc.text_pos_at(n.range().start).row;
+            return Err(format!(
+                "elements nest more than {MAX_DEPTH} deep (line {row})"
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Line numbers of byte offsets, for naming many elements in document order in linear
 /// time ([`describe`] counts from the start of the text each time).
 pub(crate) struct Rows<'t> {

@@ -179,3 +179,37 @@ fn many_painted_elements_are_read_in_linear_time() {
     let got = from_svg_str(&dup).unwrap();
     assert_eq!(got.artwork.meshes[0].point(0, 0).pos.x, 5.0);
 }
+
+#[test]
+fn deep_nesting_is_refused_quickly() {
+    // Was: every element's ancestors were walked: 100 000 nested <g> around one rect took
+    // 36 s to import, around guide circles over a minute.
+    let n = 100_000;
+    let deep = format!(
+        "<svg width=\"10\" height=\"10\">{}<rect/>{}</svg>",
+        "<g>".repeat(n),
+        "</g>".repeat(n)
+    );
+    let t = Instant::now();
+    let msg = one_line(from_svg_str(&deep).unwrap_err());
+    assert!(msg.contains("nest more than 256 deep"), "{msg}");
+    let guides = format!(
+        "<svg>{}{}</svg>",
+        "<g><circle class=\"uline\" cx=\"1\" cy=\"1\"/>".repeat(n),
+        "</g>".repeat(n)
+    );
+    let msg = one_line(guides_from_str(&guides).unwrap_err());
+    assert!(msg.contains("nest more than 256 deep"), "{msg}");
+    assert!(t.elapsed() < Duration::from_secs(2), "{:?}", t.elapsed());
+    // 256 levels (svg, 253 g, defs, rect) are still read, and <defs> content is still
+    // not painted.
+    let ok = one_patch("translate(0,0)", "l 10,0").replace(
+        "<g transform=\"translate(0,0)\"><rect fill=\"url(#m)\"/></g>",
+        &format!(
+            "{}<rect fill=\"url(#m)\"/><defs><rect fill=\"url(#m)\"/></defs>{}",
+            "<g>".repeat(253),
+            "</g>".repeat(253)
+        ),
+    );
+    assert_eq!(from_svg_str(&ok).unwrap().artwork.meshes.len(), 1);
+}

@@ -98,6 +98,7 @@ pub fn read_svg(path: impl AsRef<Path>) -> Result<SvgImport, IoError> {
 /// Parses SVG text and converts its mesh gradients.
 pub fn from_svg_str(text: &str) -> Result<SvgImport, IoError> {
     let doc = svg_doc::parse_document(text, u32::MAX)?;
+    svg_doc::check_depth(&doc).map_err(|m| IoError::svg("svg", m))?;
     let root = doc.root_element();
     if root.tag_name().name() != "svg" {
         return Err(IoError::svg(
@@ -109,8 +110,18 @@ pub fn from_svg_str(text: &str) -> Result<SvgImport, IoError> {
     let ids = Ids::new(&doc);
     let mut meshes = Vec::new();
     let mut report = ImportReport::default();
-    for node in doc.descendants().filter(|n| n.is_element()) {
-        if node.tag_name().name() == "meshgradient" || has_ancestor(node, "defs") {
+    // Elements inside a <defs> are not painted: marked on the way (document order visits
+    // a parent first), not searched for from each element.
+    let mut in_defs = vec![false; doc.descendants().count() + 1];
+    for node in doc.descendants() {
+        if let Some(p) = node.parent() {
+            in_defs[node.id().get_usize()] =
+                in_defs[p.id().get_usize()] || p.tag_name().name() == "defs";
+        }
+        if !node.is_element()
+            || node.tag_name().name() == "meshgradient"
+            || in_defs[node.id().get_usize()]
+        {
             continue;
         }
         let Some(id) = fill_url(node) else { continue };
@@ -162,12 +173,6 @@ pub fn from_svg_str(text: &str) -> Result<SvgImport, IoError> {
         },
         report,
     })
-}
-
-fn has_ancestor(node: Node, name: &str) -> bool {
-    node.ancestors()
-        .skip(1)
-        .any(|a| a.tag_name().name() == name)
 }
 
 /// `tag#id` (or `tag`): an element as the importer's messages name it.
