@@ -325,20 +325,24 @@ fn first_line(s: &str) -> String {
         .collect()
 }
 
-/// Replays every file in `dir` through `target`; returns how many were replayed, or the
-/// first file that fails and why.
+/// Replays every file in `dir` through `target` (each must pass [`check`] within
+/// [`SLOW`]); returns how many were replayed, or the first file that fails and why.
 pub fn replay_dir(target: Target, dir: &Path) -> Result<usize, String> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| format!("{}: {e}", dir.display()))?
         .map(|e| e.map(|e| e.path()))
         .collect::<Result<_, _>>()
         .map_err(|e| format!("{}: {e}", dir.display()))?;
-    files.retain(|p| p.is_file() && p.file_name().is_some_and(|n| n != ".gitkeep"));
+    files.retain(|p| p.is_file());
     files.sort();
     for p in &files {
         let bytes = std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()))?;
         let text = String::from_utf8_lossy(&bytes);
+        let t = Instant::now();
         check_catching(target, &text).map_err(|f| format!("{}: {f}", p.display()))?;
+        if t.elapsed() > SLOW {
+            return Err(format!("{}: slow: {:.1?}", p.display(), t.elapsed()));
+        }
     }
     Ok(files.len())
 }

@@ -55,6 +55,6 @@ fn regressions_replay() {
     for target in Target::ALL {
         let n = ogm_fuzz::replay_dir(target, &root.join(target.name()))
             .unwrap_or_else(|e| panic!("{e}"));
-        let _ = n;
+        assert!(n > 0, "no regression inputs for {}", target.name());
     }
 }
