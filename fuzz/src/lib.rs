@@ -226,8 +226,8 @@ pub fn nth_seed(k: u64) -> u64 {
 }
 
 /// Runs `target` on the inputs of arbtest seeds [`nth_seed`]`(0..n)` (the short,
-/// deterministic run of `cargo test`); panics on the first failure, naming the seed
-/// (replay with `ARBTEST_SEED=…`).
+/// deterministic run of `cargo test`); panics on the first failure, naming the seed.
+/// With `ARBTEST_SEED=…` set, runs that one seed instead (a replay).
 pub fn run_seeds(target: Target, n: u64) {
     for seed in seeds::seeds(target) {
         let text = String::from_utf8_lossy(seed);
@@ -235,16 +235,20 @@ pub fn run_seeds(target: Target, n: u64) {
             panic!("{} seed document fails: {f}", target.name());
         }
     }
+    let property = |u: &mut arbitrary::Unstructured<'_>| {
+        let text = input(target, u)?;
+        if let Err(f) = check_catching(target, &text) {
+            panic!("{}: {f}\ninput: {:?}", target.name(), clip(&text));
+        }
+        Ok(())
+    };
+    if std::env::var_os("ARBTEST_SEED").is_some() {
+        // Replaying the seed a failure printed: arbtest reads it from the environment.
+        arbtest::arbtest(property).run();
+        return;
+    }
     for k in 0..n {
-        arbtest::arbtest(|u| {
-            let text = input(target, u)?;
-            if let Err(f) = check_catching(target, &text) {
-                panic!("{}: {f}\ninput: {:?}", target.name(), clip(&text));
-            }
-            Ok(())
-        })
-        .seed(nth_seed(k))
-        .run();
+        arbtest::arbtest(property).seed(nth_seed(k)).run();
     }
 }
 
