@@ -23,6 +23,7 @@
 mod ferguson;
 mod meshgradient;
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use ogm_mesh::Artwork;
@@ -35,6 +36,36 @@ use crate::IoError;
 const MAX_BYTES: u64 = 256 << 20;
 /// Largest accepted mesh side, patches.
 const MAX_GRID: usize = 4096;
+/// Most patches accepted in all meshes together (one gradient painted on many elements
+/// is read once per element).
+const MAX_PATCHES: usize = 1 << 20;
+
+/// The elements of a document by `id`, the first of each in document order: looked up
+/// once per painted element and `href`, so a map (a scan each time was quadratic).
+pub(crate) struct Ids<'a> {
+    /// Any element.
+    any: HashMap<&'a str, Node<'a, 'a>>,
+    /// `<meshgradient>` elements.
+    meshes: HashMap<&'a str, Node<'a, 'a>>,
+}
+
+impl<'a> Ids<'a> {
+    fn new(doc: &'a roxmltree::Document<'a>) -> Self {
+        let mut ids = Ids {
+            any: HashMap::new(),
+            meshes: HashMap::new(),
+        };
+        for n in doc.descendants().filter(|n| n.is_element()) {
+            if let Some(id) = n.attribute("id") {
+                ids.any.entry(id).or_insert(n);
+                if n.tag_name().name() == "meshgradient" {
+                    ids.meshes.entry(id).or_insert(n);
+                }
+            }
+        }
+        ids
+    }
+}
 
 /// How closely the imported meshes reproduce the SVG's patches.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -67,6 +98,7 @@ pub fn read_svg(path: impl AsRef<Path>) -> Result<SvgImport, IoError> {
 /// Parses SVG text and converts its mesh gradients.
 pub fn from_svg_str(text: &str) -> Result<SvgImport, IoError> {
     let doc = svg_doc::parse_document(text, u32::MAX)?;
+    svg_doc::check_depth(&doc).map_err(|m| IoError::svg("svg", m))?;
     let root = doc.root_element();
     if root.tag_name().name() != "svg" {
         return Err(IoError::svg(
@@ -75,16 +107,25 @@ pub fn from_svg_str(text: &str) -> Result<SvgImport, IoError> {
         ));
     }
     let (width, height) = canvas(root)?;
+    let ids = Ids::new(&doc);
     let mut meshes = Vec::new();
     let mut report = ImportReport::default();
-    for node in doc.descendants().filter(|n| n.is_element()) {
-        if node.tag_name().name() == "meshgradient" || has_ancestor(node, "defs") {
+    // Elements inside a <defs> are not painted: marked on the way (document order visits
+    // a parent first), not searched for from each element.
+    let mut in_defs = vec![false; doc.descendants().count() + 1];
+    for node in doc.descendants() {
+        if let Some(p) = node.parent() {
+            in_defs[node.id().get_usize()] =
+                in_defs[p.id().get_usize()] || p.tag_name().name() == "defs";
+        }
+        if !node.is_element()
+            || node.tag_name().name() == "meshgradient"
+            || in_defs[node.id().get_usize()]
+        {
             continue;
         }
         let Some(id) = fill_url(node) else { continue };
-        let Some(grad) = doc.descendants().find(|n| {
-            n.is_element() && n.tag_name().name() == "meshgradient" && n.attribute("id") == Some(id)
-        }) else {
+        let Some(&grad) = ids.meshes.get(id) else {
             continue; // a linear/radial gradient or a dangling reference: not a mesh
         };
         let xf = svg_doc::ancestor_transform(node).map_err(|e| IoError::Attribute {
@@ -94,12 +135,24 @@ pub fn from_svg_str(text: &str) -> Result<SvgImport, IoError> {
             expected: "a transform list",
             source: Box::new(e.source),
         })?;
-        let (cols, rows, patches) = meshgradient::read_mesh(&doc, grad, svg_doc::to_daffine(xf))?;
+        let (cols, rows, patches) = meshgradient::read_mesh(&ids, grad, svg_doc::to_daffine(xf))?;
+        if report.patches + patches.len() > MAX_PATCHES {
+            return Err(IoError::svg(
+                label(node),
+                format!("more than {MAX_PATCHES} mesh patches in all (too many painted elements or too large meshes)"),
+            ));
+        }
         let (mesh, geo, col) =
             ferguson::to_mesh(cols, rows, &patches).map_err(|source| IoError::Mesh {
                 context: label(grad),
                 source,
             })?;
+        if !(mesh.is_finite() && geo.is_finite() && col.is_finite()) {
+            return Err(IoError::svg(
+                label(grad),
+                "its patches are too degenerate to convert (the tangents overflow)",
+            ));
+        }
         report.meshes += 1;
         report.patches += patches.len();
         report.max_geometry_error = report.max_geometry_error.max(geo);
@@ -120,12 +173,6 @@ pub fn from_svg_str(text: &str) -> Result<SvgImport, IoError> {
         },
         report,
     })
-}
-
-fn has_ancestor(node: Node, name: &str) -> bool {
-    node.ancestors()
-        .skip(1)
-        .any(|a| a.tag_name().name() == name)
 }
 
 /// `tag#id` (or `tag`): an element as the importer's messages name it.
