@@ -144,6 +144,13 @@ fn set_up(dir: &Path) {
             .as_bytes(),
     );
     w(
+        "cycle.svg",
+        br##"<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="10" height="10">
+<defs><meshgradient id="a" gradientUnits="userSpaceOnUse" xlink:href="#b"/>
+<meshgradient id="b" gradientUnits="userSpaceOnUse" xlink:href="#a"/></defs>
+<rect width="10" height="10" fill="url(#a)"/></svg>"##,
+    );
+    w(
         "not_mesh.svg",
         b"<svg xmlns=\"http://www.w3.org/2000/svg\"><rect/></svg>",
     );
@@ -572,6 +579,10 @@ const CASES: &[(&[&str], &str)] = &[
     (
         &["export", "mesh.ogm.json", "-o", "nodir/out.pdf"],
         "the directory nodir does not exist",
+    ),
+    (
+        &["export", "cycle.svg", "-o", "out.ogm.json"],
+        "meshgradient#a: its href chain #a → #b → #a is a cycle",
     ),
     // The command line itself.
     (&["frobnicate"], "frobnicate"),

@@ -49,6 +49,35 @@ fn chain<'a>(ids: &Ids<'a>, node: Node<'a, 'a>) -> Vec<Node<'a, 'a>> {
     out
 }
 
+/// Refuses an `href` chain that comes back to a gradient already on it, or that is longer
+/// than [`MAX_HREF`], naming the chain (instead of reading on as if its end were missing).
+fn check_chain<'a>(ids: &Ids<'a>, node: Node<'a, 'a>, element: &str) -> Result<(), IoError> {
+    let mut seen = vec![node];
+    let mut names: Vec<String> = vec![node.attribute("id").unwrap_or("?").to_string()];
+    let mut cur = node;
+    while let Some(id) = href(cur) {
+        names.push(id.to_string());
+        let Some(&next) = ids.any.get(id) else {
+            return Ok(());
+        };
+        if seen.contains(&next) {
+            return Err(IoError::svg(
+                element,
+                format!("its href chain #{} is a cycle", names.join(" → #")),
+            ));
+        }
+        if seen.len() > MAX_HREF {
+            return Err(IoError::svg(
+                element,
+                format!("its href chain is longer than {MAX_HREF} gradients"),
+            ));
+        }
+        seen.push(next);
+        cur = next;
+    }
+    Ok(())
+}
+
 /// One side's Bézier points from its start `p0` and a stop `path` holding one segment
 /// (`c`/`C` cubic, `l`/`L` straight: handles at thirds); `element` names the stop.
 fn parse_side(p0: DVec2, path: &str, element: &str) -> Result<[DVec2; 4], IoError> {
@@ -117,6 +146,7 @@ pub(super) fn read_mesh<'a>(
     xf: DAffine2,
 ) -> Result<(usize, usize, Vec<SvgPatch>), IoError> {
     let gl = label(grad);
+    check_chain(ids, grad, &gl)?;
     let units = inherited(ids, grad, "gradientUnits").unwrap_or("objectBoundingBox");
     if units != "userSpaceOnUse" {
         return Err(IoError::svg(
