@@ -5,12 +5,8 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 use crate::{same_file, CliError};
-
-/// Temporary files being written, removed by the interrupt handler.
-static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
 /// Exit status after an interrupt (128 + SIGINT, the shell's convention).
 pub(crate) const INTERRUPTED: i32 = 130;
@@ -21,13 +17,7 @@ pub(crate) const INTERRUPTED: i32 = 130;
 pub(crate) fn handle_interrupts() {
     // If a handler cannot be installed (one already is), outputs are still atomic.
     let _ = ctrlc::set_handler(|| {
-        let pending = match PENDING.lock() {
-            Ok(p) => p.clone(),
-            Err(p) => p.into_inner().clone(),
-        };
-        for p in &pending {
-            let _ = std::fs::remove_file(p);
-        }
+        ogm_io::remove_pending_temporaries();
         #[allow(clippy::print_stderr)]
         {
             eprintln!("error: interrupted; no output was written or changed");
@@ -91,38 +81,13 @@ fn temp_in(dir: &Path) -> std::io::Result<tempfile::NamedTempFile> {
 }
 
 /// Writes `path` through `fill`, which writes (and flushes) a handle of a temporary file
-/// beside it (registered for the interrupt handler); the file is then synced and renamed
-/// over `path`. On any error the temporary file is removed and `path` is untouched.
+/// beside it ([`ogm_io::write_atomic_file`]: synced and renamed over `path`, removed on
+/// error or interrupt).
 pub(crate) fn write_with(
     path: &Path,
     fill: impl FnOnce(std::fs::File) -> Result<(), CliError>,
 ) -> Result<(), CliError> {
-    let io = |e: std::io::Error| CliError(format!("{}: {e}", path.display()));
-    let tmp = temp_in(dir_of(path)).map_err(io)?;
-    let tmp_path = tmp.path().to_path_buf();
-    if let Ok(mut p) = PENDING.lock() {
-        p.push(tmp_path.clone());
-    }
-    let result = (|| {
-        fill(tmp.as_file().try_clone().map_err(io)?)?;
-        tmp.as_file().sync_all().map_err(io)?;
-        // Temporary files are created private (0600): give the result the permissions of
-        // the file it replaces, or rw-r--r--.
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            let perms = std::fs::metadata(path)
-                .map(|m| m.permissions())
-                .unwrap_or_else(|_| std::fs::Permissions::from_mode(0o644));
-            tmp.as_file().set_permissions(perms).map_err(io)?;
-        }
-        tmp.persist(path).map_err(|e| io(e.error))?;
-        Ok(())
-    })();
-    if let Ok(mut p) = PENDING.lock() {
-        p.retain(|q| q != &tmp_path);
-    }
-    result
+    ogm_io::write_atomic_file(path, fill)
 }
 
 /// Writes every file (each with [`write_with`]).
