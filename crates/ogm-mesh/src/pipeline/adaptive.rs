@@ -7,17 +7,19 @@
 //! patch's area in pixels. A column of patches scores `Σ_column E_p / (rows + 1)` (the error
 //! it holds per point a new line through it costs), a row `Σ_row E_p / (cols + 1)`. Each
 //! step inserts lines through the best-scoring columns and rows (at most
-//! `max(1, (cols + rows)/8)`, each scoring at least half the best), each at the parameter
+//! `max(1, (cols + rows)/4)`, each scoring at least half the best), each at the parameter
 //! that splits its error in two halves (clamped to `[0.25, 0.75]`, so no sliver patches),
-//! with the model's exact insertion ([`GradientMesh::insert_u_line`]).
+//! with the model's exact insertion ([`GradientMesh::insert_u_line`]). A step whose lines
+//! do not raise the PSNR is tried again with its best line alone.
 //!
 //! **Re-fit.** A warm start at full resolution only: the inserted lines leave the surface
 //! unchanged, so a few LM iterations ([`AdaptiveOptions::refit_iterations`]) let the new
 //! points move.
 //!
 //! **Stop** ([`StopReason`]): the target PSNR on the object is reached; the next step would
-//! exceed the point budget; a step gained less than [`AdaptiveOptions::min_gain`] dB (the
-//! step is kept only if it gained at all); or the step limit.
+//! exceed the point budget; two steps in a row gained less than
+//! [`AdaptiveOptions::min_gain`] dB (a step is kept only if it gained at all); or the step
+//! limit.
 
 use std::fmt;
 
@@ -38,7 +40,7 @@ pub struct AdaptiveOptions {
     /// Most control points of the mesh. Default `None` (the fit's own limit,
     /// [`FitOptions::max_points`], still holds).
     pub max_points: Option<usize>,
-    /// Stop when a step gains less than this, dB. Default 0.02.
+    /// Stop when two steps in a row gain less than this, dB. Default 0.02.
     pub min_gain: f64,
     /// Most insertion steps. Default 100.
     pub max_steps: usize,
@@ -108,7 +110,7 @@ pub enum StopReason {
     TargetReached,
     /// The next step would have exceeded the point budget.
     MaxPoints,
-    /// The last step gained less than the minimum.
+    /// Two steps in a row gained less than the minimum.
     SmallGain,
     /// The step limit was reached.
     MaxSteps,
@@ -123,7 +125,7 @@ impl fmt::Display for StopReason {
         f.write_str(match self {
             Self::TargetReached => "target PSNR reached",
             Self::MaxPoints => "point budget reached",
-            Self::SmallGain => "the last insertion gained too little",
+            Self::SmallGain => "two insertions in a row gained too little",
             Self::MaxSteps => "step limit reached",
             Self::NothingToSplit => "nothing left to split",
             Self::Stopped => "stopped",
@@ -294,7 +296,7 @@ fn choose(mesh: &GradientMesh, target: &Image) -> Vec<Cut> {
     if best.is_nan() || best <= 0.0 {
         return Vec::new();
     }
-    let most = ((cols + rows) / 8).max(1);
+    let most = ((cols + rows) / 4).max(1);
     cands
         .into_iter()
         .take_while(|c| c.0 >= 0.5 * best)
@@ -344,7 +346,7 @@ pub(crate) fn refine(
 ) -> Result<(MeshObject, AdaptiveReport), MeshError> {
     let first = object_psnr(&object, image, mask)?;
     let mut psnr = first;
-    let (mut steps, mut added) = (0, (0, 0));
+    let (mut steps, mut added, mut small) = (0, (0, 0), 0);
     let refit = FitOptions {
         iterations: options.refit_iterations,
         levels: Some(1),
@@ -378,12 +380,21 @@ pub(crate) fn refine(
                 StopReason::MaxPoints
             };
         }
-        let mut next = object.clone();
-        insert(&mut next, &cuts)?;
-        let (fitted, _) = fit::fit_with_lines(&next, target, None, lines, &refit, |_| {
-            std::ops::ControlFlow::Continue(())
-        })?;
-        let p = object_psnr(&fitted, image, mask)?;
+        let attempt = |cuts: &[Cut]| -> Result<(MeshObject, f64), MeshError> {
+            let mut next = object.clone();
+            insert(&mut next, cuts)?;
+            let (fitted, _) = fit::fit_with_lines(&next, target, None, lines, &refit, |_| {
+                std::ops::ControlFlow::Continue(())
+            })?;
+            let p = object_psnr(&fitted, image, mask)?;
+            Ok((fitted, p))
+        };
+        let (mut fitted, mut p) = attempt(&cuts)?;
+        if p <= psnr && cuts.len() > 1 {
+            // Several lines at once did not pay: the best one alone may.
+            cuts.truncate(1);
+            (fitted, p) = attempt(&cuts)?;
+        }
         if p > psnr {
             steps += 1;
             let nc = cuts.iter().filter(|c| c.column).count();
@@ -395,7 +406,9 @@ pub(crate) fn refine(
         if on_step(steps, object.mesh.points().len(), psnr).is_break() {
             break StopReason::Stopped;
         }
-        if gain < options.min_gain {
+        // Two steps in a row that gain too little end it (one may be a bad cut).
+        small = if gain < options.min_gain { small + 1 } else { 0 };
+        if small >= 2 {
             break StopReason::SmallGain;
         }
     };
