@@ -327,59 +327,185 @@ fn matching_jpeg(img: &Image, mask: &Mask, psnr: f64) -> Option<(u8, usize, f64)
     Some((lo, n, p))
 }
 
-/// `cargo xtask size-report [IMAGES_DIR]`: bytes of the fitted 10×10 mesh of every masked
-/// photo in each format, beside the smallest JPEG of at least the same PSNR on the mask.
+/// One size-report case: name, image, mask (`None`: the whole frame).
+type Case = (String, std::path::PathBuf, Option<std::path::PathBuf>);
+
+/// The size-report cases under `dir`: every photo with a mask (`photos/X.png` or `X.png`
+/// with `masks/X_mask.png`; `guides/X.png` with `guides/X_mask.png`), every crop
+/// (`crops/*.png`, whole frame).
+fn size_cases(dir: &Path) -> Vec<Case> {
+    let list = |sub: &str| -> Vec<std::path::PathBuf> {
+        let mut v: Vec<_> = std::fs::read_dir(dir.join(sub))
+            .into_iter()
+            .flatten()
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "png"))
+            .filter(|p| !p.to_string_lossy().ends_with("_mask.png"))
+            .collect();
+        v.sort();
+        v
+    };
+    let mut cases = Vec::new();
+    for (sub, masks) in [("photos", "masks"), ("", "masks"), ("guides", "guides")] {
+        for photo in list(sub) {
+            let stem = photo.file_stem().unwrap().to_string_lossy().into_owned();
+            let mask = dir.join(masks).join(format!("{stem}_mask.png"));
+            if mask.exists() {
+                cases.push((stem, photo, Some(mask)));
+            }
+        }
+    }
+    for crop in list("crops") {
+        let stem = crop.file_stem().unwrap().to_string_lossy().into_owned();
+        cases.push((stem, crop, None));
+    }
+    cases
+}
+
+/// The quantisation loss of `q` on `art`: `(bytes, mean |Δ| in levels between the decoded
+/// and the unquantised render on the mask, PSNR on the mask of the unquantised render minus
+/// that of the decoded one, the decoded PSNR)`.
+fn ogm_loss(
+    art: &Artwork,
+    image: &Image,
+    reference: &Image,
+    mask: &Mask,
+    q: &ogm_io::Quantization,
+) -> Result<(usize, f64, f64, f64), String> {
+    let bytes = ogm_io::to_ogm(art, q).map_err(|e| e.to_string())?;
+    let back = ogm_io::from_ogm_bytes(&bytes).map_err(|e| e.to_string())?;
+    let render = back.render_at_scale(1.0).map_err(|e| e.to_string())?;
+    let psnr0 = metrics::compare(image, reference, Some(mask.data()))
+        .map_err(|e| e.to_string())?
+        .psnr;
+    let psnr1 = metrics::compare(image, &render, Some(mask.data()))
+        .map_err(|e| e.to_string())?
+        .psnr;
+    Ok((
+        bytes.len(),
+        mean_difference(reference, &render, mask),
+        psnr0 - psnr1,
+        psnr1,
+    ))
+}
+
+/// Mean absolute difference of two RGBA renders on `mask`, per channel, in 8-bit levels,
+/// each composited over black and rounded to 8 bits as a PNG viewer would show it.
+fn mean_difference(a: &Image, b: &Image, mask: &Mask) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    let shown = |p: &[f32], c: usize| ogm_raster::quantize_u8(p[c] * p[3].clamp(0.0, 1.0)) as f64;
+    for ((p, q), &m) in a
+        .data()
+        .chunks_exact(4)
+        .zip(b.data().chunks_exact(4))
+        .zip(mask.data())
+    {
+        if m {
+            for c in 0..3 {
+                sum += (shown(p, c) - shown(q, c)).abs();
+            }
+            n += 3;
+        }
+    }
+    sum / n.max(1) as f64
+}
+
+/// `cargo xtask size-report [IMAGES_DIR]`: for every masked photo and crop at 10×10 and
+/// 20×20, the fitted mesh's bytes as `.ogm.json` (plain, gzipped) and `.ogm` (bytes per
+/// point, the quantisation loss), beside the smallest JPEG of at least the decoded mesh's
+/// PSNR on the object; then the loss of each quality level and of each step coarsened
+/// alone by one level (what the default steps were chosen from).
 #[allow(clippy::print_stdout)]
 pub(crate) fn sizes(dir: &Path) -> Result<(), String> {
-    println!("| photo | mesh PSNR on mask | .ogm.json | gzipped | PDF (tol. 1) | SVG (tol. 1) | SVG gzipped | JPEG of ≥ same PSNR |");
-    println!("|---|---|---|---|---|---|---|---|");
-    // Photos: `photos/*.png`, and `*.png` at the top (the layout of `fixtures/`).
-    let mut photos: Vec<_> = ["photos", ""]
-        .iter()
-        .flat_map(|sub| std::fs::read_dir(dir.join(sub)).into_iter().flatten())
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "png"))
-        .collect();
-    photos.sort();
-    for photo in photos {
-        let stem = photo.file_stem().unwrap().to_string_lossy().into_owned();
-        let mask_path = dir.join("masks").join(format!("{stem}_mask.png"));
-        if !mask_path.exists() {
-            continue;
-        }
-        let image = Image::load(&photo).map_err(|e| e.to_string())?;
-        let mask = Mask::load_for(&mask_path, &image).map_err(|e| e.to_string())?;
-        let masks = [mask];
-        let art = vectorize(
-            &image,
-            Objects::Masks(&masks),
-            &Guides::default(),
-            &VectorizeOptions::default(),
-            |_| ControlFlow::Continue(()),
-        )
-        .map_err(|e| e.to_string())?
-        .artwork;
-        let [mask] = masks;
-        let render = art.render_at_scale(1.0).map_err(|e| e.to_string())?;
-        let psnr = metrics::compare(&image, &render, Some(mask.data()))
-            .map_err(|e| e.to_string())?
-            .psnr;
-        let json = ogm_io::to_json_string(&art);
-        let split = ogm_io::SplitOptions::default();
-        let (pdf, _) = ogm_io::to_pdf(&art, &split);
-        let (svg, _) = ogm_io::to_svg(&art, &split);
-        let jpeg = match matching_jpeg(&image, &mask, psnr) {
-            Some((q, n, p)) => format!("{n} B (q {q}, {p:.2} dB)"),
-            None => "none reaches it".into(),
+    let cases = size_cases(dir);
+    if cases.is_empty() {
+        return Err(format!(
+            "no photos with masks or crops under {}",
+            dir.display()
+        ));
+    }
+    println!("| image | grid | points | mesh PSNR on object | .ogm.json | gzipped | .ogm | B/point | mean Δ (levels) | PSNR loss | JPEG of ≥ same PSNR | .ogm ≤ JPEG |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let q0 = ogm_io::Quantization::DEFAULT;
+    let mut sweeps = Vec::new();
+    let (mut wins, mut total, mut bytes_sum, mut points_sum) = (0, 0, 0usize, 0usize);
+    for (name, path, mask_path) in &cases {
+        let image = Image::load(path).map_err(|e| format!("{name}: {e}"))?;
+        let mask = match mask_path {
+            Some(m) => Mask::load_for(m, &image).map_err(|e| format!("{name}: {e}"))?,
+            None => Mask::filled(image.width(), image.height(), true),
         };
-        println!(
-            "| {stem} | {psnr:.2} dB | {} B | {} B | {} B | {} B | {} B | {jpeg} |",
-            json.len(),
-            deflated(json.as_bytes()),
-            pdf.len(),
-            svg.len(),
-            deflated(&svg)
-        );
+        for grid in [10usize, 20] {
+            let mut options = VectorizeOptions::default();
+            options.init.cols = grid;
+            options.init.rows = grid;
+            let masks = [mask.clone()];
+            let objects = match mask_path {
+                Some(_) => Objects::Masks(&masks),
+                None => Objects::Frame,
+            };
+            let art = vectorize(&image, objects, &Guides::default(), &options, |_| {
+                ControlFlow::Continue(())
+            })
+            .map_err(|e| format!("{name}: {e}"))?
+            .artwork;
+            let reference = art.render_at_scale(1.0).map_err(|e| e.to_string())?;
+            let psnr = metrics::compare(&image, &reference, Some(mask.data()))
+                .map_err(|e| e.to_string())?
+                .psnr;
+            let json = ogm_io::to_json_string(&art);
+            let (n, mean, loss, psnr1) = ogm_loss(&art, &image, &reference, &mask, &q0)?;
+            let points = art.point_count();
+            let (jpeg, win) = match matching_jpeg(&image, &mask, psnr1) {
+                Some((q, jn, p)) => (format!("{jn} B (q {q}, {p:.2} dB)"), n <= jn),
+                None => ("none reaches it".into(), true),
+            };
+            total += 1;
+            wins += usize::from(win);
+            bytes_sum += n;
+            points_sum += points;
+            println!(
+                "| {name} | {grid}×{grid} | {points} | {psnr:.2} dB | {} B | {} B | {n} B | {:.2} | {mean:.3} | {loss:.3} dB | {jpeg} | {} |",
+                json.len(),
+                deflated(json.as_bytes()),
+                n as f64 / points as f64,
+                if win { "yes" } else { "no" }
+            );
+            let mut row = Vec::new();
+            for level in 3..=8u8 {
+                let q = ogm_io::Quantization::at_quality(level).map_err(|e| e.to_string())?;
+                row.push(ogm_loss(&art, &image, &reference, &mask, &q)?);
+            }
+            for g in 0..7 {
+                let mut q = q0;
+                let e = [
+                    &mut q.position,
+                    &mut q.tangent,
+                    &mut q.alpha,
+                    &mut q.color,
+                    &mut q.color_derivative,
+                    &mut q.twist,
+                    &mut q.color_twist,
+                ];
+                *e.into_iter().nth(g).expect("7 groups") += 1;
+                row.push(ogm_loss(&art, &image, &reference, &mask, &q)?);
+            }
+            sweeps.push((format!("{name} {grid}×{grid}"), row));
+        }
+    }
+    println!(
+        "\n.ogm no larger than the JPEG of the same PSNR in {wins} of {total} cases; {:.2} bytes per point on average ({bytes_sum} B for {points_sum} points)",
+        bytes_sum as f64 / points_sum as f64
+    );
+    println!("\nQuantisation loss (bytes / mean Δ levels / PSNR loss dB) by quality level (default {}), and with one step coarsened alone by one level from the default:\n", ogm_io::Quantization::DEFAULT_QUALITY);
+    println!("| case | q3 | q4 | q5 | q6 | q7 | q8 | position×2 | tangent×2 | α×2 | colour×2 | colour derivative×2 | twist×2 | colour twist×2 |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (case, row) in sweeps {
+        let cells: Vec<String> = row
+            .iter()
+            .map(|(n, m, l, _)| format!("{n} / {m:.3} / {l:.3}"))
+            .collect();
+        println!("| {case} | {} |", cells.join(" | "));
     }
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! File formats for gradient meshes: the native `*.ogm.json` format ([`read_json`],
-//! [`write_json`]), PNG output ([`write_png`]), the formats real vector tools open — PDF
+//! [`write_json`]), its compact binary form `*.ogm` ([`to_ogm`], [`from_ogm_bytes`],
+//! [`read_ogm`], [`write_ogm`], [`Quantization`]; [`read_artwork`] reads either), PNG output ([`write_png`]), the formats real vector tools open — PDF
 //! and EPS mesh shadings ([`write_pdf`], [`write_eps`]) and SVG 2 mesh gradients
 //! ([`write_svg`], read back by [`read_svg`]) — guide files for object initialisation
 //! ([`read_guides`], [`guides_from_str`]: SVG or JSON into [`ogm_mesh::Guides`]), and atomic
@@ -32,6 +33,7 @@ mod eps;
 mod error;
 mod guides;
 mod json;
+mod ogm;
 mod pdf;
 mod png;
 mod scene;
@@ -47,6 +49,10 @@ pub use crate::error::{IoError, JsonError};
 pub use crate::guides::{guides_from_str, read_guides, MAX_GUIDES_BYTES};
 pub use crate::json::{
     from_json_str, read_json, to_json_string, write_json, FORMAT_NAME, FORMAT_VERSION,
+};
+pub use crate::ogm::{
+    from_ogm_bytes, is_ogm_path, read_artwork, read_ogm, to_ogm, write_ogm, Quantization,
+    MAX_EXPONENT, MAX_OGM_BYTES, MAX_OGM_MESHES, MIN_EXPONENT, OGM_MAGIC, OGM_VERSION,
 };
 pub use crate::pdf::{to_pdf, write_pdf};
 pub use crate::png::{encode_png, write_png};
