@@ -1,9 +1,10 @@
-//! `ogm export MESH -o OUT.{pdf,eps,svg,ogm.json} [--tolerance T]`: write a mesh in the
-//! formats vector tools open (or read an SVG mesh gradient back into ogm's format).
+//! `ogm export MESH -o OUT.{pdf,eps,svg,ogm,ogm.json} [--tolerance T] [--quality Q]`: write a
+//! mesh in the formats vector tools open, or convert between ogm's two native forms (or read
+//! an SVG mesh gradient back into ogm's format).
 
 use std::path::{Path, PathBuf};
 
-use ogm_io::{SplitOptions, SplitReport};
+use ogm_io::{Quantization, SplitOptions, SplitReport};
 use ogm_mesh::Artwork;
 
 use crate::CliError;
@@ -11,14 +12,20 @@ use crate::CliError;
 /// Arguments of `ogm export`.
 #[derive(clap::Args, Debug)]
 pub(crate) struct Args {
-    /// The mesh file: *.ogm.json, or an SVG with mesh gradients (e.g. saved by Inkscape).
+    /// The mesh file: *.ogm.json, *.ogm, or an SVG with mesh gradients (e.g. saved by
+    /// Inkscape).
     mesh: PathBuf,
-    /// The file to write; its extension picks the format: .pdf, .eps, .svg or .ogm.json.
+    /// The file to write; its extension picks the format: .pdf, .eps, .svg, .ogm (compact
+    /// binary) or .ogm.json.
     #[arg(short, long)]
     output: PathBuf,
     /// Largest colour error of the bilinear sub-patches, in 8-bit levels (PDF/EPS/SVG).
     #[arg(long, default_value_t = default_tolerance(), allow_negative_numbers = true)]
     tolerance: f64,
+    /// Quantisation level of a .ogm output, 1 … 12: each level down doubles every step
+    /// (about one bit a number less, twice the error); see docs/format.md.
+    #[arg(long, default_value_t = Quantization::DEFAULT_QUALITY, allow_negative_numbers = true)]
+    quality: u8,
 }
 
 /// The output formats.
@@ -28,6 +35,7 @@ pub(crate) enum Format {
     Eps,
     Svg,
     Json,
+    Ogm,
 }
 
 /// The format named by a path's extension.
@@ -38,8 +46,9 @@ pub(crate) fn format_of(p: &Path) -> Result<Format, CliError> {
         _ if name.ends_with(".eps") => Ok(Format::Eps),
         _ if name.ends_with(".svg") => Ok(Format::Svg),
         _ if name.ends_with(".json") => Ok(Format::Json),
+        _ if name.ends_with(".ogm") => Ok(Format::Ogm),
         _ => Err(CliError(format!(
-            "{}: unknown output format (use .pdf, .eps, .svg or .ogm.json)",
+            "{}: unknown output format (use .pdf, .eps, .svg, .ogm or .ogm.json)",
             p.display()
         ))),
     }
@@ -63,13 +72,24 @@ pub(crate) fn split_options(levels: f64) -> Result<SplitOptions, CliError> {
     })
 }
 
+/// The `.ogm` steps of `--quality Q`.
+pub(crate) fn quantization(q: u8) -> Result<Quantization, CliError> {
+    Quantization::at_quality(q).map_err(|_| {
+        CliError(format!(
+            "--quality {q} must be a level within 1 … {}",
+            Quantization::MAX_QUALITY
+        ))
+    })
+}
+
 /// `art` encoded in `format`, with the split report for the mesh formats.
 pub(crate) fn encode(
     art: &Artwork,
     format: Format,
     opts: &SplitOptions,
-) -> (Vec<u8>, Option<SplitReport>) {
-    match format {
+    quant: &Quantization,
+) -> Result<(Vec<u8>, Option<SplitReport>), CliError> {
+    Ok(match format {
         Format::Pdf => {
             let (b, r) = ogm_io::to_pdf(art, opts);
             (b, Some(r))
@@ -83,7 +103,8 @@ pub(crate) fn encode(
             (b, Some(r))
         }
         Format::Json => (ogm_io::to_json_string(art).into_bytes(), None),
-    }
+        Format::Ogm => (ogm_io::to_ogm(art, quant)?, None),
+    })
 }
 
 /// One line describing a split.
@@ -105,6 +126,7 @@ pub(crate) fn describe(rep: &SplitReport) -> String {
 #[allow(clippy::print_stdout)]
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let opts = split_options(args.tolerance)?;
+    let quant = quantization(args.quality)?;
     let format = format_of(&args.output)?;
     crate::output::check(&[&args.mesh], &[&args.output])?;
     let input = args.mesh.to_string_lossy().to_ascii_lowercase();
@@ -121,11 +143,11 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         );
         got.artwork
     } else {
-        ogm_io::read_json(&args.mesh)
+        ogm_io::read_artwork(&args.mesh)
             .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?
     };
     ogm_io::validate(&art).map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
-    let (bytes, report) = encode(&art, format, &opts);
+    let (bytes, report) = encode(&art, format, &opts, &quant)?;
     crate::output::write_all(&[(args.output.clone(), bytes)])?;
     match report {
         Some(rep) => println!("wrote {}: {}", args.output.display(), describe(&rep)),

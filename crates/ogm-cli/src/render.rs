@@ -1,4 +1,4 @@
-//! `ogm render MESH.ogm.json -o OUT.png [--scale S | --size WxH]`.
+//! `ogm render MESH.ogm.json|MESH.ogm -o OUT.png [--scale S | --size WxH]`.
 
 use std::path::PathBuf;
 
@@ -10,7 +10,7 @@ use crate::CliError;
 /// Arguments of `ogm render`.
 #[derive(clap::Args, Debug)]
 pub(crate) struct Args {
-    /// The mesh file (*.ogm.json).
+    /// The mesh file (*.ogm.json or *.ogm).
     mesh: PathBuf,
     /// The PNG to write.
     #[arg(short, long)]
@@ -44,7 +44,7 @@ pub(crate) const MAX_RENDER_PIXELS: u64 = 1 << 30;
 
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     crate::output::check(&[&args.mesh], &[&args.output])?;
-    let art = ogm_io::read_json(&args.mesh)
+    let art = ogm_io::read_artwork(&args.mesh)
         .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
     let opts = match (args.scale, args.size) {
         (_, Some((w, h))) => RenderOptions::fit(art.width as f64, art.height as f64, w, h),

@@ -1,6 +1,6 @@
 //! `ogm vectorize [IMAGE] [--mask MASK.png]... [--labels LABELS.png] [--guides G.svg|G.json]
 //! [--corners X,Y,X,Y,X,Y,X,Y] [--no-fill-holes] [--grid CxR] [--iterations N] [--levels N]
-//! [--lambda L] [--beta B] [--free-colors] [-v] [-o OUT.ogm.json] [--png OUT.png]
+//! [--lambda L] [--beta B] [--free-colors] [-v] [-o OUT.ogm.json|OUT.ogm] [--quality Q] [--png OUT.png]
 //! [--pdf OUT.pdf] [--eps OUT.eps] [--svg OUT.svg] [--tolerance LEVELS]`.
 
 use std::fmt;
@@ -50,9 +50,14 @@ pub(crate) struct Args {
     #[arg(long, default_value_t = Grid(InitOptions::DEFAULT_GRID), value_parser = parse_grid,
           allow_hyphen_values = true)]
     grid: Grid,
-    /// The mesh file to write (default: <image stem>.ogm.json in the current directory).
+    /// The mesh file to write (default: <image stem>.ogm.json in the current directory);
+    /// a name ending in .ogm writes the compact binary form.
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Quantisation level of a .ogm output, 1 … 12: each level down doubles every step
+    /// (about one bit a number less, twice the error); see docs/format.md.
+    #[arg(long, default_value_t = ogm_io::Quantization::DEFAULT_QUALITY, allow_negative_numbers = true)]
+    quality: u8,
     /// The rendered PNG to write (default: <image stem>.ogm.png in the current directory).
     #[arg(long)]
     png: Option<PathBuf>,
@@ -125,6 +130,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     };
     options.validate().map_err(flag_error)?;
     let split = crate::export::split_options(args.tolerance)?;
+    let quant = crate::export::quantization(args.quality)?;
     let stem = match &args.image {
         Some(p) => stem_of(p)?,
         None => SAMPLE_STEM.to_string(),
@@ -221,13 +227,16 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let coverage = result.coverage.as_ref().map(Mask::data);
     let (rendered, m) = render_and_compare(art, &image, coverage)?;
     // All bytes are made before the first file is written.
-    let mut files: Vec<(PathBuf, Vec<u8>)> = vec![
-        (json.clone(), ogm_io::to_json_string(art).into_bytes()),
-        (png.clone(), rendered),
-    ];
+    let mesh_bytes = if ogm_io::is_ogm_path(&json) {
+        ogm_io::to_ogm(art, &quant)?
+    } else {
+        ogm_io::to_json_string(art).into_bytes()
+    };
+    let mut files: Vec<(PathBuf, Vec<u8>)> =
+        vec![(json.clone(), mesh_bytes), (png.clone(), rendered)];
     let mut notes = Vec::new();
     for (path, format) in &exports {
-        let (bytes, rep) = crate::export::encode(art, *format, &split);
+        let (bytes, rep) = crate::export::encode(art, *format, &split, &quant)?;
         if let Some(rep) = rep {
             notes.push(format!(
                 "wrote {}: {}",

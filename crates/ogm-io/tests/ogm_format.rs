@@ -1,0 +1,241 @@
+//! The binary `*.ogm` format: the quantisation loss on fitted fixture meshes stays within
+//! the bound it was chosen for, `.ogm.json → .ogm → .ogm.json → .ogm` is stable, and every
+//! corrupt, truncated or forged file is a one-line error, never a panic.
+
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+
+use ogm_io::{from_ogm_bytes, to_ogm, Quantization};
+use ogm_mesh::pipeline::{vectorize, Objects, VectorizeOptions};
+use ogm_mesh::{metrics, samples, Artwork, Guides};
+use ogm_raster::{quantize_u8, Image, Mask};
+
+fn root() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+/// Mean absolute difference of two RGBA renders on `mask`, per channel, in 8-bit levels
+/// (each composited over black and rounded to 8 bits, as shown).
+fn mean_difference(a: &Image, b: &Image, mask: &Mask) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    let shown = |p: &[f32], c: usize| quantize_u8(p[c] * p[3].clamp(0.0, 1.0)) as f64;
+    for ((p, q), &m) in a
+        .data()
+        .chunks_exact(4)
+        .zip(b.data().chunks_exact(4))
+        .zip(mask.data())
+    {
+        if m {
+            for c in 0..3 {
+                sum += (shown(p, c) - shown(q, c)).abs();
+            }
+            n += 3;
+        }
+    }
+    sum / n as f64
+}
+
+/// The bound the default steps were chosen for: decoded render within a mean of 0.25
+/// levels of the unquantised render on the object, PSNR on the object at most 0.1 dB lower.
+#[test]
+fn default_steps_keep_fitted_fixture_meshes_within_the_bound() {
+    let cases = [
+        (
+            "fixtures/coffee.png",
+            Some("fixtures/masks/coffee_mask.png"),
+        ),
+        ("fixtures/crops/coffee_crema.png", None),
+        (
+            "fixtures/guides/apple.png",
+            Some("fixtures/guides/apple_mask.png"),
+        ),
+    ];
+    for (photo, mask) in cases {
+        let image = Image::load(root().join(photo)).unwrap();
+        let mask = match mask {
+            Some(m) => Mask::load_for(root().join(m), &image).unwrap(),
+            None => Mask::filled(image.width(), image.height(), true),
+        };
+        let masks = [mask.clone()];
+        let objects = if mask.data().iter().all(|&m| m) {
+            Objects::Frame
+        } else {
+            Objects::Masks(&masks)
+        };
+        let art = vectorize(
+            &image,
+            objects,
+            &Guides::default(),
+            &VectorizeOptions::default(),
+            |_| ControlFlow::Continue(()),
+        )
+        .unwrap()
+        .artwork;
+        let bytes = to_ogm(&art, &Quantization::DEFAULT).unwrap();
+        let back = from_ogm_bytes(&bytes).unwrap();
+        let (r0, r1) = (
+            art.render_at_scale(1.0).unwrap(),
+            back.render_at_scale(1.0).unwrap(),
+        );
+        let psnr = |r: &Image| metrics::compare(&image, r, Some(mask.data())).unwrap().psnr;
+        let mean = mean_difference(&r0, &r1, &mask);
+        let loss = psnr(&r0) - psnr(&r1);
+        assert!(mean <= 0.25, "{photo}: mean difference {mean:.3} levels");
+        assert!(loss <= 0.1, "{photo}: PSNR loss {loss:.3} dB");
+        // Far smaller than the JSON (about 400 bytes a point).
+        let per_point = bytes.len() as f64 / art.point_count() as f64;
+        assert!(per_point < 25.0, "{photo}: {per_point:.1} bytes a point");
+        // A coarser level is smaller.
+        let coarse = to_ogm(&art, &Quantization::at_quality(3).unwrap()).unwrap();
+        assert!(coarse.len() < bytes.len(), "{photo}");
+    }
+}
+
+/// Meshes with and without twists, several meshes, the fixtures.
+fn artworks() -> Vec<(String, Artwork)> {
+    let mut v = Vec::new();
+    for entry in std::fs::read_dir(root().join("fixtures/meshes")).unwrap() {
+        let p = entry.unwrap().path();
+        if p.to_string_lossy().ends_with(".ogm.json") {
+            v.push((p.display().to_string(), ogm_io::read_json(&p).unwrap()));
+        }
+    }
+    let mut inserted = samples::curved(3, 2, 64.0);
+    inserted.insert_u_line(1, 0.3).unwrap();
+    inserted.insert_v_line(0, 0.6).unwrap();
+    assert!(inserted.points().iter().any(|p| p.m_uv.length() > 1.0));
+    let mut two = Artwork::single(64, 48, samples::curved(2, 2, 48.0));
+    two.meshes.push(inserted.clone());
+    v.push(("inserted".into(), Artwork::single(64, 64, inserted)));
+    v.push(("two meshes".into(), two));
+    v
+}
+
+#[test]
+fn json_to_ogm_and_back_is_stable_on_the_second_trip() {
+    for (name, art) in artworks() {
+        let b1 = to_ogm(&art, &Quantization::DEFAULT).unwrap();
+        let j1 = ogm_io::to_json_string(&from_ogm_bytes(&b1).unwrap());
+        let b2 = to_ogm(&ogm_io::from_json_str(&j1).unwrap(), &Quantization::DEFAULT).unwrap();
+        assert_eq!(b1, b2, "{name}: the second trip changed the .ogm");
+        let j2 = ogm_io::to_json_string(&from_ogm_bytes(&b2).unwrap());
+        assert_eq!(j1, j2, "{name}: the second trip changed the .ogm.json");
+        let back = from_ogm_bytes(&b1).unwrap();
+        assert_eq!((back.width, back.height), (art.width, art.height), "{name}");
+        assert_eq!(back.meshes.len(), art.meshes.len(), "{name}");
+        for (m, n) in art.meshes.iter().zip(&back.meshes) {
+            assert_eq!((m.cols(), m.rows()), (n.cols(), n.rows()), "{name}");
+            for (p, q) in m.points().iter().zip(n.points()) {
+                assert!((p.pos - q.pos).abs().max_element() <= 1.0 / 16.0 + 1e-9);
+                assert!((p.color - q.color).abs().max_element() <= 1.0 / 1024.0 + 1e-9);
+                assert!((p.m_uv - q.m_uv).abs().max_element() <= 1.0 / 8.0 + 1e-9);
+            }
+        }
+        // Every quality level round-trips its own grid.
+        for level in 1..=Quantization::MAX_QUALITY {
+            let q = Quantization::at_quality(level).unwrap();
+            let b = to_ogm(&art, &q).unwrap();
+            assert_eq!(to_ogm(&from_ogm_bytes(&b).unwrap(), &q).unwrap(), b);
+        }
+    }
+}
+
+fn small_file() -> Vec<u8> {
+    let mut mesh = samples::curved(2, 2, 32.0);
+    mesh.insert_u_line(0, 0.5).unwrap();
+    to_ogm(&Artwork::single(32, 32, mesh), &Quantization::DEFAULT).unwrap()
+}
+
+fn message(bytes: &[u8]) -> Option<String> {
+    match from_ogm_bytes(bytes) {
+        Ok(_) => None,
+        Err(e) => {
+            let m = e.to_string();
+            assert_eq!(m.lines().count(), 1, "one line: {m:?}");
+            Some(m)
+        }
+    }
+}
+
+#[test]
+fn every_truncation_is_an_error() {
+    let file = small_file();
+    assert!(file.len() > 60);
+    for n in 0..file.len() {
+        let m = message(&file[..n]).unwrap_or_else(|| panic!("{n} bytes read as a mesh"));
+        assert!(
+            m.starts_with("header")
+                || m.starts_with("meshes")
+                || m.contains("truncated")
+                || m.starts_with("payload"),
+            "{n} bytes: {m}"
+        );
+    }
+    assert!(message(&file).is_none());
+    let mut longer = file.clone();
+    longer.push(0);
+    assert!(message(&longer).unwrap().contains("payload"));
+}
+
+#[test]
+fn random_byte_flips_never_panic() {
+    let file = small_file();
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut refused = 0;
+    for _ in 0..3000 {
+        let mut f = file.clone();
+        for _ in 0..=(next() % 3) {
+            let at = (next() % f.len() as u64) as usize;
+            f[at] ^= 1 << (next() % 8);
+        }
+        refused += usize::from(message(&f).is_some());
+    }
+    // The payload's checksum catches almost every flip that the header checks do not.
+    assert!(refused > 2900, "{refused} of 3000 refused");
+}
+
+#[test]
+fn forged_headers_are_named_before_allocating() {
+    let file = small_file();
+    let with = |at: usize, b: &[u8]| {
+        let mut f = file.clone();
+        f[at..at + b.len()].copy_from_slice(b);
+        message(&f).unwrap()
+    };
+    assert_eq!(
+        message(b"{\"format\":\"ogm\"}").unwrap(),
+        "header: not an .ogm file (starts with [7b 22 66 6f], not 89 4f 47 4d)"
+    );
+    assert_eq!(
+        with(4, &2u16.to_le_bytes()),
+        "version: version 2 is not supported (this build reads version 1)"
+    );
+    assert_eq!(
+        with(6, &0u32.to_le_bytes()),
+        "width: 0 is not within 1 … 1048576"
+    );
+    assert_eq!(
+        with(14, &[100]),
+        "quantization.position: step exponent 100 is not within -30 … 8"
+    );
+    assert_eq!(
+        with(22, &u32::MAX.to_le_bytes()),
+        "meshes: 4294967295 meshes are more than the 65536 accepted"
+    );
+    assert!(with(22, &60000u32.to_le_bytes()).starts_with("meshes: truncated"));
+    assert_eq!(
+        with(34, &5000u16.to_le_bytes()),
+        "meshes[0].cols: 5000 is not within 1 … 4096"
+    );
+    assert!(with(26, &u32::MAX.to_le_bytes()).contains("beyond the limits"));
+    assert!(with(30, &7u32.to_le_bytes()).contains("packed bytes"));
+    assert!(with(38, &[4]).contains("unknown flags"));
+    let n = file.len();
+    assert!(with(n - 2, &[0, 0]).starts_with("payload: corrupt"));
+}
