@@ -144,16 +144,19 @@ fn planes_of(m: &GradientMesh, q: &Quantization) -> Vec<Vec<i64>> {
                 .iter()
                 .any(|&x| quantize(x, q.color_twist) != 0)
     });
-    let fields: Vec<(fn(&ControlPoint) -> f64, i8)> = field_table(q, twists);
+    let fields = field_table(q, twists);
     fields
         .iter()
         .map(|(get, e)| pts.iter().map(|p| quantize(get(p), *e)).collect())
         .collect()
 }
 
+/// A plane's getter and step exponent.
+type Field = (fn(&ControlPoint) -> f64, i8);
+
 /// Each plane's getter and step exponent, in file order.
-fn field_table(q: &Quantization, twists: bool) -> Vec<(fn(&ControlPoint) -> f64, i8)> {
-    let mut f: Vec<(fn(&ControlPoint) -> f64, i8)> = vec![
+fn field_table(q: &Quantization, twists: bool) -> Vec<Field> {
+    let mut f: Vec<Field> = vec![
         (|p| p.pos.x, q.position),
         (|p| p.pos.y, q.position),
         (|p| p.m_u.x, q.tangent),
