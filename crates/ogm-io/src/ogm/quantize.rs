@@ -35,17 +35,18 @@ pub const MIN_EXPONENT: i8 = -30;
 pub const MAX_EXPONENT: i8 = 8;
 
 impl Quantization {
-    /// The default steps: positions `2^−3` px, tangents `2^−2` px, α `2^−7`, colours
-    /// `2^−9` (9 bits), colour derivatives `2^−8`, twists as their first derivatives.
-    /// Measured (`cargo xtask size-report`, `docs/format.md`): on every fixture photo at
-    /// 10×10 and 20×20 the decoded mesh renders within a mean of 0.25 levels and 0.1 dB of
-    /// PSNR on the object of the unquantised mesh.
+    /// The default steps: positions `2^−3` px, tangents `2^−1` px, α `2^−6`, colours
+    /// `2^−9` (9 bits), colour derivatives `2^−7`, twists `2^−2` px and `2^−8`.
+    /// Chosen by measurement (`cargo xtask size-report`, table in `docs/format.md`): each
+    /// step was coarsened while the decoded mesh of every fitted fixture and sample photo at
+    /// 10×10 and 20×20 stayed within a mean of 0.25 levels of the unquantised render and
+    /// lost at most 0.1 dB of PSNR on the object (worst measured: 0.231 levels, 0.078 dB).
     pub const DEFAULT: Quantization = Quantization {
         position: -3,
-        tangent: -2,
-        alpha: -7,
+        tangent: -1,
+        alpha: -6,
         color: -9,
-        color_derivative: -8,
+        color_derivative: -7,
         twist: -2,
         color_twist: -8,
     };
