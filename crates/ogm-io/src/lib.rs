@@ -52,7 +52,8 @@ pub use crate::json::{
 };
 pub use crate::ogm::{
     from_ogm_bytes, is_ogm_path, read_artwork, read_ogm, to_ogm, write_ogm, Quantization,
-    MAX_EXPONENT, MAX_OGM_BYTES, MAX_OGM_MESHES, MIN_EXPONENT, OGM_MAGIC, OGM_VERSION,
+    MAX_EXPONENT, MAX_OGM_BYTES, MAX_OGM_MESHES, MAX_OGM_POINTS, MIN_EXPONENT, OGM_MAGIC,
+    OGM_VERSION,
 };
 pub use crate::pdf::{to_pdf, write_pdf};
 pub use crate::png::{encode_png, write_png};

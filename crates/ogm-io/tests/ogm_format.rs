@@ -202,6 +202,7 @@ fn random_byte_flips_never_panic() {
 
 #[test]
 fn forged_headers_are_named_before_allocating() {
+    const HEADER: usize = 34;
     let file = small_file();
     let with = |at: usize, b: &[u8]| {
         let mut f = file.clone();
@@ -234,6 +235,16 @@ fn forged_headers_are_named_before_allocating() {
         "meshes[0].cols: 5000 is not within 1 … 4096"
     );
     assert!(with(26, &u32::MAX.to_le_bytes()).contains("beyond the limits"));
+    // 3000 meshes of 4096×4096 patches: refused by the point limit before inflating.
+    let mut many = file[..HEADER].to_vec();
+    many[22..26].copy_from_slice(&3000u32.to_le_bytes());
+    for _ in 0..3000 {
+        many.extend_from_slice(&[0, 16, 0, 16, 0]);
+    }
+    assert_eq!(
+        message(&many).unwrap(),
+        "meshes[0]: more than the 8388608 points accepted in a file"
+    );
     assert!(with(30, &7u32.to_le_bytes()).contains("packed bytes"));
     assert!(with(38, &[4]).contains("unknown flags"));
     let n = file.len();

@@ -33,6 +33,9 @@ const MAX_CANVAS: u32 = 1 << 20;
 const MAX_GRID: u16 = 4096;
 /// Most meshes in a file.
 pub const MAX_OGM_MESHES: u32 = 1 << 16;
+/// Most control points over all meshes of a file read: 2²³ (about 1.7 GB as the model; a
+/// `*.ogm.json` under its 1 GiB limit holds fewer).
+pub const MAX_OGM_POINTS: u64 = 1 << 23;
 /// Largest `.ogm` file read, and largest decompressed payload: 1 GiB.
 pub const MAX_OGM_BYTES: u64 = 1 << 30;
 /// Largest ratio of decompressed to compressed payload bytes a file may state: DEFLATE
@@ -191,7 +194,8 @@ fn field_table(q: &Quantization, twists: bool) -> Vec<Field> {
 ///
 /// Every size is checked before anything is allocated for it: the magic, the version, the
 /// canvas (`1 … 2²⁰`), the step exponents, the mesh count (at most [`MAX_OGM_MESHES`] and
-/// as many table entries as the file holds), every grid (`1 … 4096` patches a side), the
+/// as many table entries as the file holds), every grid (`1 … 4096` patches a side; at most
+/// [`MAX_OGM_POINTS`] points in all), the
 /// payload sizes (the packed size must be the rest of the file; the inflated size at most
 /// [`MAX_OGM_BYTES`], at most 1032 times the packed size, and between 1 and 10 bytes per
 /// stored number); inflating stops at the stated size. The payload's Adler-32 checksum
@@ -270,6 +274,7 @@ pub fn from_ogm_bytes(bytes: &[u8]) -> Result<Artwork, IoError> {
     let (raw_len, packed_len) = (u32_at(26) as u64, u32_at(30) as u64);
     let mut grids = Vec::with_capacity(n as usize);
     let mut numbers = 0u64;
+    let mut points = 0u64;
     for k in 0..n as usize {
         let o = HEADER_BYTES + k * MESH_ENTRY_BYTES;
         let (cols, rows, flags) = (u16_at(o), u16_at(o + 2), bytes[o + 4]);
@@ -292,7 +297,15 @@ pub fn from_ogm_bytes(bytes: &[u8]) -> Result<Artwork, IoError> {
         } else {
             PLANES
         };
-        numbers += (cols as u64 + 1) * (rows as u64 + 1) * planes as u64;
+        let count = (cols as u64 + 1) * (rows as u64 + 1);
+        points += count;
+        if points > MAX_OGM_POINTS {
+            return Err(IoError::invalid(
+                format!("meshes[{k}]"),
+                format!("more than the {MAX_OGM_POINTS} points accepted in a file"),
+            ));
+        }
+        numbers += count * planes as u64;
         grids.push((cols as usize, rows as usize, planes));
     }
     let rest = bytes.len() as u64 - table_end;
