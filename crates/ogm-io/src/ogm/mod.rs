@@ -205,6 +205,9 @@ fn field_table(q: &Quantization, twists: bool) -> Vec<Field> {
 /// [`IoError::Invalid`] naming the part: `header`, `version`, `width`, `height`,
 /// `quantization.*`, `meshes`, `meshes[k].cols`, `payload`, or a point's field.
 pub fn from_ogm_bytes(bytes: &[u8]) -> Result<Artwork, IoError> {
+    if bytes.is_empty() {
+        return Err(IoError::invalid("header", "empty file, not an .ogm file"));
+    }
     if bytes.len() < OGM_MAGIC.len() || bytes[..4] != OGM_MAGIC {
         let head: Vec<String> = bytes.iter().take(4).map(|b| format!("{b:02x}")).collect();
         return Err(IoError::invalid(
