@@ -407,7 +407,11 @@ pub(crate) fn refine(
             break StopReason::Stopped;
         }
         // Two steps in a row that gain too little end it (one may be a bad cut).
-        small = if gain < options.min_gain { small + 1 } else { 0 };
+        small = if gain < options.min_gain {
+            small + 1
+        } else {
+            0
+        };
         if small >= 2 {
             break StopReason::SmallGain;
         }
