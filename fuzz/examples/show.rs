@@ -6,9 +6,9 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let target = ogm_fuzz::Target::from_name(&args.next().expect("target")).expect("target");
     for f in args {
-        let text = String::from_utf8_lossy(&std::fs::read(&f).expect("read")).into_owned();
+        let bytes = std::fs::read(&f).expect("read");
         let t = std::time::Instant::now();
-        let r = ogm_fuzz::check_catching(target, &text);
+        let r = ogm_fuzz::check_catching(target, &bytes);
         println!(
             "{f}: {:.1?} {:?}",
             t.elapsed(),

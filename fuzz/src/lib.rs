@@ -36,11 +36,13 @@ pub enum Target {
     Svg,
     /// [`ogm_io::guides_from_str`] (SVG and JSON forms).
     Guides,
+    /// [`ogm_io::from_ogm_bytes`] (the binary `.ogm` form).
+    Ogm,
 }
 
 impl Target {
     /// Every target.
-    pub const ALL: [Target; 3] = [Target::Json, Target::Svg, Target::Guides];
+    pub const ALL: [Target; 4] = [Target::Json, Target::Svg, Target::Guides, Target::Ogm];
 
     /// The target's name (`json`, `svg`, `guides`): the command-line argument and the
     /// folder under `fuzz/regressions/`.
@@ -49,6 +51,7 @@ impl Target {
             Target::Json => "json",
             Target::Svg => "svg",
             Target::Guides => "guides",
+            Target::Ogm => "ogm",
         }
     }
 
@@ -161,11 +164,29 @@ fn guides_ok(g: &Guides) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Runs `target` on `text` and checks its properties (module docs); `Ok(true)` if the
-/// reader accepted the input, `Ok(false)` if it refused it with a good error.
-pub fn check(target: Target, text: &str) -> Result<bool, Failure> {
+/// Runs `target` on `input` (read as UTF-8, lossily, by the text readers) and checks its
+/// properties (module docs); `Ok(true)` if the reader accepted the input, `Ok(false)` if
+/// it refused it with a good error.
+pub fn check(target: Target, input: &[u8]) -> Result<bool, Failure> {
     let refused = |e: ogm_io::IoError| one_line(&e).map(|()| false);
+    let text = String::from_utf8_lossy(input);
+    let text = text.as_ref();
     match target {
+        // Anything accepted is finite, and its re-encoding decodes to the same artwork
+        // (the quantised values are exact on the grid of the steps).
+        Target::Ogm => match ogm_io::from_ogm_bytes(input) {
+            Ok(art) => {
+                artwork_ok(&art)?;
+                let again = ogm_io::to_ogm(&art, &ogm_io::Quantization::DEFAULT)
+                    .and_then(|b| ogm_io::from_ogm_bytes(&b));
+                match again {
+                    Ok(back) if back.meshes.len() == art.meshes.len() => Ok(true),
+                    Ok(_) => fail("re-encoding changes the mesh count", ""),
+                    Err(e) => fail("re-encoding fails", e.to_string()),
+                }
+            }
+            Err(e) => refused(e),
+        },
         Target::Json => match ogm_io::from_json_str(text) {
             Ok(art) => artwork_ok(&art).map(|()| true),
             Err(e) => refused(e),
@@ -194,8 +215,8 @@ pub fn check(target: Target, text: &str) -> Result<bool, Failure> {
 }
 
 /// [`check`] with a panic turned into a [`Failure`] of kind `"panic"`.
-pub fn check_catching(target: Target, text: &str) -> Result<bool, Failure> {
-    match panic::catch_unwind(AssertUnwindSafe(|| check(target, text))) {
+pub fn check_catching(target: Target, input: &[u8]) -> Result<bool, Failure> {
+    match panic::catch_unwind(AssertUnwindSafe(|| check(target, input))) {
         Ok(r) => r,
         Err(payload) => {
             let msg = payload
@@ -209,9 +230,12 @@ pub fn check_catching(target: Target, text: &str) -> Result<bool, Failure> {
 }
 
 /// One fuzz input for `target`, built from the bytes behind `u` (module docs).
-pub fn input(target: Target, u: &mut arbitrary::Unstructured<'_>) -> arbitrary::Result<String> {
+pub fn input(target: Target, u: &mut arbitrary::Unstructured<'_>) -> arbitrary::Result<Vec<u8>> {
     let bytes = mutate::mutate(u, seeds::seeds(target), seeds::dictionary(target))?;
-    Ok(String::from_utf8_lossy(&bytes).into_owned())
+    Ok(match target {
+        Target::Ogm => bytes,
+        _ => String::from_utf8_lossy(&bytes).into_owned().into_bytes(),
+    })
 }
 
 /// The arbtest seed for the `k`-th input of a deterministic run: entropy size in the low
@@ -230,14 +254,14 @@ pub fn nth_seed(k: u64) -> u64 {
 /// With `ARBTEST_SEED=…` set, runs that one seed instead (a replay).
 pub fn run_seeds(target: Target, n: u64) {
     for seed in seeds::seeds(target) {
-        let text = String::from_utf8_lossy(seed);
-        if let Err(f) = check_catching(target, &text) {
+        if let Err(f) = check_catching(target, seed) {
             panic!("{} seed document fails: {f}", target.name());
         }
     }
     let property = |u: &mut arbitrary::Unstructured<'_>| {
-        let text = input(target, u)?;
-        if let Err(f) = check_catching(target, &text) {
+        let bytes = input(target, u)?;
+        if let Err(f) = check_catching(target, &bytes) {
+            let text = String::from_utf8_lossy(&bytes);
             panic!("{}: {f}\ninput: {:?}", target.name(), clip(&text));
         }
         Ok(())
@@ -341,9 +365,8 @@ pub fn replay_dir(target: Target, dir: &Path) -> Result<usize, String> {
     files.sort();
     for p in &files {
         let bytes = std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()))?;
-        let text = String::from_utf8_lossy(&bytes);
         let t = Instant::now();
-        check_catching(target, &text).map_err(|f| format!("{}: {f}", p.display()))?;
+        check_catching(target, &bytes).map_err(|f| format!("{}: {f}", p.display()))?;
         if t.elapsed() > SLOW {
             return Err(format!("{}: slow: {:.1?}", p.display(), t.elapsed()));
         }

@@ -116,8 +116,19 @@ pub fn seeds(target: Target) -> &'static [Vec<u8>] {
     static JSON: OnceLock<Vec<Vec<u8>>> = OnceLock::new();
     static SVG: OnceLock<Vec<Vec<u8>>> = OnceLock::new();
     static GUIDES: OnceLock<Vec<Vec<u8>>> = OnceLock::new();
+    static OGM: OnceLock<Vec<Vec<u8>>> = OnceLock::new();
     let b = |s: &str| s.as_bytes().to_vec();
     match target {
+        Target::Ogm => OGM.get_or_init(|| {
+            let mut docs: Vec<Artwork> = [FOLD, CURVED, EXPORT_CURVED, INSERTED, COFFEE]
+                .iter()
+                .map(|t| ogm_io::from_json_str(t).expect("fixture meshes read"))
+                .collect();
+            docs.extend(artworks());
+            docs.iter()
+                .map(|a| ogm_io::to_ogm(a, &ogm_io::Quantization::DEFAULT).expect("encodes"))
+                .collect()
+        }),
         Target::Json => JSON.get_or_init(|| {
             let mut v: Vec<Vec<u8>> = [FOLD, CURVED, EXPORT_CURVED, INSERTED, COFFEE]
                 .map(b)
@@ -270,6 +281,7 @@ const SVG_TOKENS: &[&str] = &[
 /// The tokens the mutator inserts for `target`.
 pub fn dictionary(target: Target) -> &'static [&'static str] {
     match target {
+        Target::Ogm => OGM_TOKENS,
         Target::Json => JSON_TOKENS,
         Target::Svg => SVG_TOKENS,
         Target::Guides => GUIDE_TOKENS.get_or_init(|| {
@@ -281,3 +293,13 @@ pub fn dictionary(target: Target) -> &'static [&'static str] {
 }
 
 static GUIDE_TOKENS: OnceLock<Vec<&'static str>> = OnceLock::new();
+
+/// Byte runs for the binary form: zero and all-ones counts, the magic, extreme varints.
+const OGM_TOKENS: &[&str] = &[
+    "\0\0\0\0",
+    "\u{7f}\u{7f}\u{7f}\u{7f}",
+    "\u{7f}\u{7f}\u{7f}\u{7f}\u{7f}\u{7f}\u{7f}\u{7f}\u{7f}\u{1}",
+    "OGM",
+    "\u{1}\0",
+    "\0\u{10}",
+];

@@ -58,3 +58,8 @@ fn regressions_replay() {
         assert!(n > 0, "no regression inputs for {}", target.name());
     }
 }
+
+#[test]
+fn ogm() {
+    fuzz(Target::Ogm);
+}

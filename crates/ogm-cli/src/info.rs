@@ -13,7 +13,7 @@ use crate::CliError;
     after_help = "Example:\n  ogm vectorize photo.png -o photo.ogm.json\n  ogm info photo.ogm.json --json"
 )]
 pub(crate) struct Args {
-    /// The mesh file (*.ogm.json, or an SVG with mesh gradients).
+    /// The mesh file (*.ogm, *.ogm.json, or an SVG with mesh gradients).
     mesh: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -81,7 +81,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let art: Artwork = if lower.ends_with(".svg") {
         ogm_io::read_svg(&args.mesh).map_err(named)?.artwork
     } else {
-        ogm_io::read_json(&args.mesh).map_err(named)?
+        ogm_io::read_artwork(&args.mesh).map_err(named)?
     };
     let all: Vec<Facts> = art.meshes.iter().map(facts).collect();
     let points: usize = all.iter().map(|f| f.points).sum();

@@ -37,7 +37,8 @@ enum Command {
     Vectorize(Box<vectorize::Args>),
     /// Render a mesh file to PNG.
     Render(render::Args),
-    /// Export a mesh file as PDF, EPS or SVG (or read an SVG mesh gradient back).
+    /// Export a mesh file as PDF, EPS, SVG, .ogm or .ogm.json (or read an SVG mesh gradient
+    /// back).
     Export(export::Args),
     /// Measure a render against its image (E_px, RMSE, PSNR, MAE; docs/metrics.md).
     Compare(compare::Args),

@@ -154,6 +154,21 @@ fn set_up(dir: &Path) {
         "not_mesh.svg",
         b"<svg xmlns=\"http://www.w3.org/2000/svg\"><rect/></svg>",
     );
+    // Binary meshes: a good one, and broken ones.
+    let art = ogm_io::from_json_str(&text).unwrap();
+    let good = ogm_io::to_ogm(&art, &ogm_io::Quantization::DEFAULT).unwrap();
+    w("mesh.ogm", &good);
+    w("cut.ogm", &good[..good.len() - 5]);
+    w("short.ogm", &good[..20]);
+    let mut v2 = good.clone();
+    v2[4] = 2;
+    w("v2.ogm", &v2);
+    w("json_inside.ogm", text.as_bytes());
+    let mut flipped = good.clone();
+    let last = flipped.len() - 3;
+    flipped[last] ^= 0x5A;
+    w("flipped.ogm", &flipped);
+    w("empty.ogm", b"");
     // What an earlier run wrote: must survive every failure.
     w("keep.ogm.json", b"KEEP");
     w("keep.png", b"KEEP");
@@ -583,6 +598,37 @@ const CASES: &[(&[&str], &str)] = &[
     (
         &["export", "cycle.svg", "-o", "out.ogm.json"],
         "meshgradient#a: its href chain #a → #b → #a is a cycle",
+    ),
+    // Binary meshes.
+    (
+        &["render", "cut.ogm", "-o", "keep.png"],
+        "truncated or extended",
+    ),
+    (
+        &["render", "short.ogm", "-o", "keep.png"],
+        "the header alone is 34",
+    ),
+    (
+        &["render", "v2.ogm", "-o", "keep.png"],
+        "version 2 is not supported",
+    ),
+    (
+        &["render", "json_inside.ogm", "-o", "keep.png"],
+        "not an .ogm file",
+    ),
+    (
+        &["export", "flipped.ogm", "-o", "out.ogm.json"],
+        "flipped.ogm: payload",
+    ),
+    (&["export", "empty.ogm", "-o", "out.ogm.json"], "empty file"),
+    (&["info", "cut.ogm"], "truncated or extended"),
+    (
+        &["export", "mesh.ogm", "-o", "out.ogm", "--quality", "13"],
+        "--quality 13",
+    ),
+    (
+        &["vectorize", "img.png", "-o", "out.ogm", "--quality", "0"],
+        "--quality 0",
     ),
     // The command line itself.
     (&["frobnicate"], "frobnicate"),
