@@ -46,10 +46,10 @@ pub(crate) struct Args {
     /// Refuse masks with holes instead of filling them (with a warning).
     #[arg(long)]
     no_fill_holes: bool,
-    /// Patches, columns x rows.
-    #[arg(long, default_value_t = Grid(InitOptions::DEFAULT_GRID), value_parser = parse_grid,
-          allow_hyphen_values = true)]
-    grid: Grid,
+    /// Patches, columns x rows [default: 10x10; with --target-psnr or --max-points, a
+    /// coarse grid from each object's size, refined]
+    #[arg(long, value_parser = parse_grid, allow_hyphen_values = true)]
+    grid: Option<Grid>,
     /// The mesh file to write (default: <image stem>.ogm.json in the current directory);
     /// a name ending in .ogm writes the compact binary form.
     #[arg(short, long)]
@@ -124,8 +124,9 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let start = Instant::now();
     // Everything that can be checked before the work is: the options, the outputs.
     let mut options = VectorizeOptions::default();
-    options.init.cols = args.grid.0 .0;
-    options.init.rows = args.grid.0 .1;
+    let grid = args.grid.unwrap_or(Grid(InitOptions::DEFAULT_GRID));
+    options.init.cols = grid.0 .0;
+    options.init.rows = grid.0 .1;
     options.init.fill_holes = !args.no_fill_holes;
     options.fit = FitOptions {
         iterations: args.iterations,
@@ -136,6 +137,9 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         ..options.fit
     };
     if args.target_psnr.is_some() || args.max_points.is_some() {
+        if args.grid.is_none() {
+            options.init.patch_extent = Some(AdaptiveOptions::START_PATCH_EXTENT);
+        }
         options.adaptive = Some(AdaptiveOptions {
             target_psnr: args.target_psnr,
             max_points: args.max_points,
@@ -293,8 +297,8 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
                 String::new()
             };
             eprintln!(
-                "{who}refined from {cols}x{rows} to {}x{} in {} steps ({} + {} lines), {:.2} -> {:.2} dB; stopped: {}",
-                o.grid.0, o.grid.1, a.steps, a.lines.0, a.lines.1, a.psnr.0, a.psnr.1, a.stop
+                "{who}refined from {}x{} to {}x{} in {} steps ({} + {} lines), {:.2} -> {:.2} dB; stopped: {}",
+                a.start.0, a.start.1, o.grid.0, o.grid.1, a.steps, a.lines.0, a.lines.1, a.psnr.0, a.psnr.1, a.stop
             );
         }
     }

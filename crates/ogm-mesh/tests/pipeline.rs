@@ -317,3 +317,29 @@ fn adaptive_refinement_spends_points_where_the_image_needs_them() {
         done.artwork
     );
 }
+
+#[test]
+fn a_grid_from_the_object_size() {
+    let mut options = VectorizeOptions::default();
+    options.init.patch_extent = Some(150.0);
+    options.fit.iterations = 0;
+    // The frame: 600/150 = 4 columns, 400/150 ≈ 2.7 rows.
+    let frame = run(&uniform(600, 400, 3, 0.5), Objects::Auto, &options).unwrap();
+    assert_eq!(frame.objects[0].grid, (4, 3));
+    // A small object gets a small grid, a thin one stays within 2-px patches.
+    let image = uniform(200, 150, 3, 0.4);
+    let small = run(
+        &image,
+        Objects::Masks(&[disk(200, 150, (50.0, 50.0), 12.0)]),
+        &options,
+    );
+    assert_eq!(small.unwrap().objects[0].grid, (1, 1));
+    options.init.patch_extent = Some(10.0);
+    let big = run(
+        &image,
+        Objects::Masks(&[disk(200, 150, (100.0, 75.0), 60.0)]),
+        &options,
+    );
+    let (c, r) = big.unwrap().objects[0].grid;
+    assert!((6..=12).contains(&c) && (6..=12).contains(&r), "{c}x{r}");
+}

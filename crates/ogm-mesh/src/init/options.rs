@@ -34,6 +34,10 @@ pub struct InitOptions {
     pub min_thickness: f32,
     /// Foreground colour estimation near the boundary.
     pub foreground: ForegroundOptions,
+    /// Choose each object's grid from its size instead of `cols × rows`: about this many
+    /// pixels a patch along each direction (the sides' mean length over it, rounded, at
+    /// least 1 and at most what [`InitOptions::min_patch_size`] allows). Default `None`.
+    pub patch_extent: Option<f64>,
 }
 
 /// The most patches along either side of a grid that [`InitOptions::validate`] accepts.
@@ -47,12 +51,16 @@ impl InitOptions {
     /// (with a warning): the larger of [`InitOptions::min_area`] and the area of the
     /// smallest rectangle that carries the grid, `(cols·s)·(rows·s)` with `s` =
     /// [`InitOptions::min_patch_size`] (a part any smaller cannot have sides long enough
-    /// for the grid's patches).
+    /// for the grid's patches; a 1×1 grid with [`InitOptions::patch_extent`]).
     ///
     /// [`initial_objects`]: super::initial_objects
     pub fn speck_area(&self) -> usize {
         let s = self.min_patch_size;
-        let grid = (self.cols as f64 * s) * (self.rows as f64 * s);
+        let (cols, rows) = match self.patch_extent {
+            Some(_) => (1.0, 1.0),
+            None => (self.cols as f64, self.rows as f64),
+        };
+        let grid = (cols * s) * (rows * s);
         self.min_area.max(grid.ceil() as usize)
     }
 
@@ -91,6 +99,15 @@ impl InitOptions {
                 "must be a finite number >= 0",
             ));
         }
+        if let Some(e) = self.patch_extent {
+            if !(e.is_finite() && e >= self.min_patch_size) {
+                return Err(MeshError::invalid_option(
+                    "init.patch_extent",
+                    e,
+                    "must be a finite number of pixels >= min_patch_size",
+                ));
+            }
+        }
         self.boundary.validate()
     }
 }
@@ -106,6 +123,7 @@ impl Default for InitOptions {
             min_patch_size: 2.0,
             min_thickness: 1.5,
             foreground: ForegroundOptions::default(),
+            patch_extent: None,
         }
     }
 }

@@ -14,7 +14,7 @@ use ogm_raster::{Image, Mask};
 
 use super::boundary::{fit_boundary, trace_boundary};
 use super::guides::{Guides, LineKind};
-use super::options::{InitOptions, InitWarning, Initial};
+use super::options::{InitOptions, InitWarning, Initial, MAX_GRID_SIDE};
 use crate::{GradientMesh, MeshError, MeshObject};
 
 /// An evenly divided `cols × rows` mesh over the object (`object` mask, or the whole frame),
@@ -167,7 +167,7 @@ pub fn initial_object_with(
         return Err(MeshError::SizeMismatch("the image is empty".into()));
     }
     options.validate()?;
-    let (cols, rows) = (options.cols, options.rows);
+    let (mut cols, mut rows) = (options.cols, options.rows);
     if let Some(m) = mask {
         if m.width() != w || m.height() != h {
             return Err(MeshError::SizeMismatch(format!(
@@ -179,7 +179,8 @@ pub fn initial_object_with(
     }
     let s = options.min_patch_size;
     let frame = mask.is_none() && guides.boundary.is_none();
-    if frame && ((w as f64) < cols as f64 * s || (h as f64) < rows as f64 * s) {
+    let auto = options.patch_extent.is_some();
+    if frame && !auto && ((w as f64) < cols as f64 * s || (h as f64) < rows as f64 * s) {
         return Err(MeshError::Object(format!(
             "the image is {w}x{h} px, too small for {cols}x{rows} patches of at least {s} px: \
              use a coarser grid"
@@ -220,6 +221,20 @@ pub fn initial_object_with(
             (fit.patch.clone(), Some(fit), Some(m), rgb)
         }
     };
+    if let Some(extent) = options.patch_extent {
+        // The grid from the object's size: its sides' lengths over the patch extent, at
+        // least one patch and at most what the shorter of two opposite sides carries.
+        let lengths = match &fit {
+            Some(f) => f.sides.clone().map(|s| s.spline.arc_length(1e-3)),
+            None => [w as f64, h as f64, w as f64, h as f64],
+        };
+        let pick = |a: f64, b: f64| {
+            let most = (a.min(b) / s).floor().max(1.0);
+            (((a + b) / 2.0 / extent).round()).clamp(1.0, most) as usize
+        };
+        cols = pick(lengths[0], lengths[2]).min(MAX_GRID_SIDE);
+        rows = pick(lengths[1], lengths[3]).min(MAX_GRID_SIDE);
+    }
     if let Some(fit) = &fit {
         const NAMES: [&str; 4] = ["top", "right", "bottom", "left"];
         for (k, s) in fit.sides.iter().enumerate() {

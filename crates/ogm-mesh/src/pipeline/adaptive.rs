@@ -49,6 +49,12 @@ pub struct AdaptiveOptions {
 }
 
 impl AdaptiveOptions {
+    /// The patch extent, pixels, of the starting grid an adaptive run takes when no grid
+    /// is asked for ([`InitOptions::patch_extent`](crate::InitOptions::patch_extent)):
+    /// coarse, since the refinement adds lines where they pay (a 600×400 frame starts at
+    /// 4×3).
+    pub const START_PATCH_EXTENT: f64 = 150.0;
+
     /// The defaults (each field's doc names its own).
     pub const DEFAULT: Self = Self {
         target_psnr: None,
@@ -136,6 +142,8 @@ impl fmt::Display for StopReason {
 /// What the refinement did to one object.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AdaptiveReport {
+    /// The grid before the first insertion, `(cols, rows)`.
+    pub start: (usize, usize),
     /// Insertion steps kept.
     pub steps: usize,
     /// Lines inserted, along `u` (new columns) and `v` (new rows).
@@ -345,6 +353,7 @@ pub(crate) fn refine(
     mut on_step: impl FnMut(usize, usize, f64) -> std::ops::ControlFlow<()>,
 ) -> Result<(MeshObject, AdaptiveReport), MeshError> {
     let first = object_psnr(&object, image, mask)?;
+    let start = (object.mesh.cols(), object.mesh.rows());
     let mut psnr = first;
     let (mut steps, mut added, mut small) = (0, (0, 0), 0);
     let refit = FitOptions {
@@ -431,6 +440,7 @@ pub(crate) fn refine(
     Ok((
         object,
         AdaptiveReport {
+            start,
             steps,
             lines: added,
             psnr: (first, psnr),
