@@ -284,10 +284,12 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         println!("{n}");
     }
     let elapsed = start.elapsed().as_secs_f64();
-    let (cols, rows) = (options.init.cols, options.init.rows);
-    let what = match (art.meshes.len(), &result.objects[..]) {
-        (1, [o]) => format!("{}x{} mesh", o.grid.0, o.grid.1),
-        (n, _) => format!("{n} {cols}x{rows} meshes"),
+    let what = match &result.objects[..] {
+        [o] => format!("{}x{} mesh", o.grid.0, o.grid.1),
+        [o, rest @ ..] if rest.iter().all(|r| r.grid == o.grid) => {
+            format!("{} {}x{} meshes", result.objects.len(), o.grid.0, o.grid.1)
+        }
+        all => format!("{} meshes", all.len()),
     };
     for (k, o) in result.objects.iter().enumerate() {
         if let Some(a) = &o.adaptive {
