@@ -69,6 +69,18 @@ pub enum MeshError {
         /// Which mask.
         mask: ObjectSource,
     },
+    /// A side of an object's boundary is too short for the grid's patches along it.
+    #[error("the {side} side is {length:.1} px long, too short for {patches} patches of at least {min_patch_size} px: use a coarser grid")]
+    SideTooShort {
+        /// `"top"`, `"right"`, `"bottom"` or `"left"`.
+        side: &'static str,
+        /// Its length, pixels.
+        length: f64,
+        /// The patches it would carry.
+        patches: usize,
+        /// The smallest patch side allowed, pixels.
+        min_patch_size: f64,
+    },
     /// The mesh handed to the fit cannot start it at pyramid level `level`.
     #[error("cannot fit this mesh at level {level}: {problem}")]
     BadStart {

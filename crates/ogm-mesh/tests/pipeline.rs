@@ -343,3 +343,33 @@ fn a_grid_from_the_object_size() {
     let (c, r) = big.unwrap().objects[0].grid;
     assert!((6..=12).contains(&c) && (6..=12).contains(&r), "{c}x{r}");
 }
+
+#[test]
+fn one_of_several_objects_too_small_for_the_grid_gets_a_coarser_one() {
+    // A disk, and a bar of 120 × 8 px: above the speck size, but its short sides cannot
+    // carry 10 rows of 2-px patches.
+    let (w, h) = (200, 150);
+    let image = uniform(w, h, 3, 0.4);
+    let bar = Mask::from_fn(w, h, |x, y| {
+        (40..160).contains(&x) && (130..138).contains(&y)
+    });
+    let mask = disk(w, h, (100.0, 60.0), 50.0).or(&bar);
+    let done = run(
+        &image,
+        Objects::Masks(&[mask]),
+        &VectorizeOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(done.objects.len(), 2);
+    assert_eq!(done.objects[0].grid, (10, 10));
+    let (c, r) = done.objects[1].grid;
+    assert!(r < 10 && c <= 10, "{c}x{r}");
+    assert!(
+        done.objects[1]
+            .warnings
+            .iter()
+            .any(|w| matches!(w, InitWarning::GridReduced { from: (10, 10), .. })),
+        "{:?}",
+        done.objects[1].warnings
+    );
+}

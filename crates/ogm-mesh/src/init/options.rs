@@ -187,6 +187,13 @@ pub enum InitWarning {
         /// The folded fraction of the parameter square (corner zones excluded).
         fraction: f64,
     },
+    /// One of several objects was too small for the grid asked for and got a coarser one.
+    GridReduced {
+        /// The grid asked for, `(cols, rows)`.
+        from: (usize, usize),
+        /// The grid it got.
+        to: (usize, usize),
+    },
     /// A click could not be placed (outside the patch, or too close to an existing line).
     ClickIgnored {
         /// The click.
@@ -229,6 +236,11 @@ impl fmt::Display for InitWarning {
                 "the Coons patch folds over {:.1} % of its parameters; give corners or split \
                  the object",
                 fraction * 100.0
+            ),
+            Self::GridReduced { from, to } => write!(
+                f,
+                "too small for a {}x{} grid: meshed with {}x{}",
+                from.0, from.1, to.0, to.1
             ),
             Self::ClickIgnored { at, reason } => {
                 write!(f, "click at ({:.1}, {:.1}) ignored: {reason}", at.x, at.y)

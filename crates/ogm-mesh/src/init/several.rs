@@ -182,13 +182,41 @@ pub(crate) fn initial_objects_from(
     }
     let mut out = Vec::with_capacity(parts.len());
     for (i, (k, m)) in parts.iter().enumerate() {
-        let mut init = initial_object_with(image, Some(m), &per[i], options).map_err(|e| {
+        let mut first = initial_object_with(image, Some(m), &per[i], options);
+        // One of several objects too small for the grid gets a coarser one (halving its
+        // finer direction until its sides carry it), rather than stopping the others.
+        let mut reduced = None;
+        let (mut cols, mut rows) = (options.cols, options.rows);
+        while parts.len() > 1 && matches!(first, Err(MeshError::SideTooShort { .. })) {
+            if cols == 1 && rows == 1 {
+                break;
+            }
+            if cols >= rows {
+                cols = cols.div_ceil(2);
+            } else {
+                rows = rows.div_ceil(2);
+            }
+            let coarser = InitOptions {
+                cols,
+                rows,
+                ..options.clone()
+            };
+            first = initial_object_with(image, Some(m), &per[i], &coarser);
+            reduced = Some((cols, rows));
+        }
+        let mut init = first.map_err(|e| {
             if parts.len() > 1 {
                 MeshError::in_object(i, Some(sources[*k]), e)
             } else {
                 e
             }
         })?;
+        if let Some(to) = reduced {
+            init.warnings.push(InitWarning::GridReduced {
+                from: (options.cols, options.rows),
+                to,
+            });
+        }
         init.source = Some(sources[*k]);
         let first_of_mask = i == 0 || parts[i - 1].0 != *k;
         if first_of_mask {

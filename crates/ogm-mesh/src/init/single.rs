@@ -241,11 +241,12 @@ pub fn initial_object_with(
             let len = s.spline.arc_length(1e-3);
             let patches = if k % 2 == 0 { cols } else { rows };
             if len < patches as f64 * options.min_patch_size {
-                return Err(MeshError::Object(format!(
-                    "the {} side is {len:.1} px long, too short for {patches} patches of at \
-                     least {} px: use a coarser grid",
-                    NAMES[k], options.min_patch_size
-                )));
+                return Err(MeshError::SideTooShort {
+                    side: NAMES[k],
+                    length: len,
+                    patches,
+                    min_patch_size: options.min_patch_size,
+                });
             }
             if s.max_error > options.boundary.tolerance {
                 warnings.push(InitWarning::Tolerance {
