@@ -4,18 +4,13 @@
 //! previous run wrote. Ordinary but awkward inputs (grey, 16-bit, palette, uniform, specks)
 //! must succeed.
 
+mod support;
+
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
+use support::ogm;
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-
-fn ogm(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ogm"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("ogm runs")
-}
 
 /// CRC-32 (ISO-HDLC) of PNG chunks.
 fn crc32(bytes: &[u8]) -> u32 {

@@ -1,19 +1,10 @@
 //! The `ogm` command end to end: outputs, summary line, exit codes, no half-written files.
 
+mod support;
+
 use std::path::Path;
 use std::process::{Command, Output};
-
-fn ogm(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ogm"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("ogm runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use support::{ogm, stderr};
 
 /// A failure: exit status 2 and exactly one line on stderr, starting `error: `.
 fn assert_clean_failure(o: &Output) {

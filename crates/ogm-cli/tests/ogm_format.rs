@@ -2,25 +2,15 @@
 //! `export` between `.ogm` and `.ogm.json` (stable on the second trip), `--quality`, and
 //! one-line errors for corrupt, truncated and wrong-version files.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod support;
+
+use std::process::Output;
+use support::{ogm, stderr};
 
 const MESH: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../fixtures/meshes/curved-4x3.ogm.json"
 );
-
-fn ogm(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ogm"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("ogm runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// A failure: exit status 2 and one line on stderr, `error: …`; returns the line.
 fn clean_failure(o: &Output) -> String {
