@@ -10,9 +10,9 @@ use std::time::Instant;
 
 use ogm_mesh::fit::FitOptions;
 use ogm_mesh::geom::glam::DVec2;
-use ogm_mesh::metrics::{Comparison, Metrics};
+use ogm_mesh::metrics::{compare_render, Metrics};
 use ogm_mesh::pipeline::{vectorize, AdaptiveOptions, Event, Objects, VectorizeOptions};
-use ogm_mesh::{Artwork, MeshError, ObjectSource, RenderOptions, Renderer};
+use ogm_mesh::{Artwork, MeshError, ObjectSource};
 use ogm_mesh::{Guides, InitOptions};
 use ogm_raster::{Image, LoadOptions, Mask};
 
@@ -326,17 +326,12 @@ fn render_and_compare(
     coverage: Option<&[bool]>,
 ) -> Result<(Vec<u8>, Metrics), CliError> {
     let (w, h) = (art.width as usize, art.height as usize);
-    let renderer = Renderer::new(&art.meshes, &RenderOptions::at_scale(w, h, 1.0))?;
-    let mut compare = Comparison::new(image, coverage, 4)?;
     let mut rgba = Vec::with_capacity(w * h * 4);
-    let step = 16 * Renderer::ROW_ALIGN;
-    for y0 in (0..h).step_by(step) {
-        let rows = renderer.render_rows(y0, y0 + step);
-        compare.add_rows(y0, &rows);
+    let m = compare_render(&art.meshes, image, coverage, |rows| {
         rgba.extend(rows.iter().map(|&s| ogm_raster::quantize_u8(s)));
-    }
+    })?;
     let png = ogm_raster::encode_png_u8(w, h, 4, &rgba)?;
-    Ok((png, compare.finish()?))
+    Ok((png, m))
 }
 
 /// An error about the file `path`.

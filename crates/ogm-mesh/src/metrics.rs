@@ -56,6 +56,30 @@ pub fn compare(
     c.finish()
 }
 
+/// [`compare`] of `meshes` rendered at scale 1 on `reference`'s canvas, made in runs of
+/// rows ([`crate::Renderer`]) so that no float copy of the whole render is held; `each`
+/// sees every run (straight-alpha RGBA floats, in order), e.g. to encode it.
+///
+/// # Errors
+/// As [`crate::Renderer::new`] and [`Comparison`].
+pub fn compare_render(
+    meshes: &[crate::GradientMesh],
+    reference: &Image,
+    mask: Option<&[bool]>,
+    mut each: impl FnMut(&[f32]),
+) -> Result<Metrics, MeshError> {
+    let (w, h) = (reference.width(), reference.height());
+    let renderer = crate::Renderer::new(meshes, &crate::RenderOptions::at_scale(w, h, 1.0))?;
+    let mut c = Comparison::new(reference, mask, 4)?;
+    let step = 16 * crate::Renderer::ROW_ALIGN;
+    for y0 in (0..h).step_by(step) {
+        let rows = renderer.render_rows(y0, y0 + step);
+        c.add_rows(y0, &rows);
+        each(&rows);
+    }
+    c.finish()
+}
+
 /// [`compare`] row by row, for renders made in pieces ([`crate::Renderer::render_rows`]):
 /// the same sums in the same order, so the same figures.
 pub struct Comparison<'a> {

@@ -27,8 +27,8 @@ use glam::DVec2;
 use ogm_raster::{Image, Mask};
 
 use crate::fit::{self, FitOptions, VectorLines};
-use crate::metrics::Comparison;
-use crate::{GradientMesh, MeshError, MeshObject, RenderOptions, Renderer};
+use crate::metrics::compare_render;
+use crate::{GradientMesh, MeshError, MeshObject};
 
 /// Options of the adaptive refinement ([`VectorizeOptions::adaptive`]).
 ///
@@ -160,17 +160,8 @@ pub(crate) fn object_psnr(
     image: &Image,
     mask: Option<&Mask>,
 ) -> Result<f64, MeshError> {
-    let (w, h) = (image.width(), image.height());
-    let r = Renderer::new(
-        std::slice::from_ref(&object.mesh),
-        &RenderOptions::at_scale(w, h, 1.0),
-    )?;
-    let mut c = Comparison::new(image, mask.map(Mask::data), 4)?;
-    let step = 16 * Renderer::ROW_ALIGN;
-    for y0 in (0..h).step_by(step) {
-        c.add_rows(y0, &r.render_rows(y0, y0 + step));
-    }
-    Ok(c.finish()?.psnr)
+    let meshes = std::slice::from_ref(&object.mesh);
+    Ok(compare_render(meshes, image, mask.map(Mask::data), |_| {})?.psnr)
 }
 
 /// Samples per patch side of the residual estimate.
