@@ -182,3 +182,85 @@ impl<'a> Comparison<'a> {
         })
     }
 }
+
+/// How a rendered mesh's alpha covers an object mask (issue 18's measure): pixels painted
+/// outside the mask, mask pixels missed, and their intersection over union.
+///
+/// A pixel is painted when its 8-bit alpha is at least 128 (`α ≥ 127.5/255`):
+/// `outside = |A \ M|`, `missed = |M \ A|`, `IoU = |A ∩ M| / |A ∪ M|` (1 when both are
+/// empty).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coverage {
+    /// Painted pixels outside the mask.
+    pub outside: usize,
+    /// Mask pixels left unpainted.
+    pub missed: usize,
+    /// Pixels of the mask.
+    pub mask: usize,
+    /// Intersection over union of the painted pixels and the mask.
+    pub iou: f64,
+}
+
+/// [`Coverage`] of `mask` by the alpha channel of `rendered` (RGBA, the mask's size).
+///
+/// # Errors
+/// [`MeshError::SizeMismatch`] if `rendered` has no alpha channel or another size.
+pub fn coverage(rendered: &Image, mask: &ogm_raster::Mask) -> Result<Coverage, MeshError> {
+    if rendered.channels() != 4
+        || rendered.width() != mask.width()
+        || rendered.height() != mask.height()
+    {
+        return Err(MeshError::SizeMismatch(format!(
+            "coverage needs an RGBA render of the mask's size ({}x{}), got {}x{} with {} \
+             channels",
+            mask.width(),
+            mask.height(),
+            rendered.width(),
+            rendered.height(),
+            rendered.channels()
+        )));
+    }
+    let (mut both, mut outside, mut missed) = (0usize, 0usize, 0usize);
+    for (px, &m) in rendered.data().chunks_exact(4).zip(mask.data()) {
+        let painted = quantize_u8(px[3]) >= 128;
+        match (painted, m) {
+            (true, true) => both += 1,
+            (true, false) => outside += 1,
+            (false, true) => missed += 1,
+            (false, false) => {}
+        }
+    }
+    let union = both + outside + missed;
+    Ok(Coverage {
+        outside,
+        missed,
+        mask: both + missed,
+        iou: if union == 0 {
+            1.0
+        } else {
+            both as f64 / union as f64
+        },
+    })
+}
+
+/// The fraction of a mesh's parameter domain where it folds: over `n × n` cell centres
+/// `(u, v)` of every patch, those with `det(∂P/∂u, ∂P/∂v) ≤ 0` (paper Sec. 4.2: a folded
+/// patch paints a region twice), the patches weighted equally.
+pub fn fold_fraction(mesh: &crate::GradientMesh, n: usize) -> f64 {
+    let n = n.max(1);
+    let mut folded = 0usize;
+    for r in 0..mesh.rows() {
+        for c in 0..mesh.cols() {
+            let p = mesh.patch_geometry(c, r);
+            for j in 0..n {
+                for i in 0..n {
+                    let (u, v) = ((i as f64 + 0.5) / n as f64, (j as f64 + 0.5) / n as f64);
+                    if p.deriv_u(u, v).perp_dot(p.deriv_v(u, v)) <= 0.0 {
+                        folded += 1;
+                    }
+                }
+            }
+        }
+    }
+    folded as f64 / (mesh.patch_count() * n * n) as f64
+}
