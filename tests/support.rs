@@ -1,2 +1,2 @@
 //! The end-to-end test package has no library code: its tests are the `[[test]]` targets
-//! (`synthetic.rs`).
+//! (`synthetic.rs`, `shapes.rs`).

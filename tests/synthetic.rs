@@ -44,6 +44,7 @@ fn fit_mesh(object: &MeshObject, mask: &Mask, image: &Image, iterations: usize) 
         mask: Some(mask.clone()),
         source: None,
         warnings: Vec::new(),
+        part: None,
     };
     let mut options = VectorizeOptions::default();
     options.fit.iterations = iterations;

@@ -46,6 +46,10 @@ pub(crate) struct Args {
     /// Refuse masks with holes instead of filling them (with a warning).
     #[arg(long)]
     no_fill_holes: bool,
+    /// Keep one mesh per object even where its Coons patch folds (by default such an
+    /// object is split into parts, one mesh each; see docs/init.md).
+    #[arg(long)]
+    no_split: bool,
     /// Patches, columns x rows [default: 10x10; with --target-psnr or --max-points, a
     /// coarse grid from each object's size, refined]
     #[arg(long, value_parser = parse_grid, allow_hyphen_values = true)]
@@ -128,6 +132,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     options.init.cols = grid.0 .0;
     options.init.rows = grid.0 .1;
     options.init.fill_holes = !args.no_fill_holes;
+    options.init.split = !args.no_split;
     options.fit = FitOptions {
         iterations: args.iterations,
         lambda: args.lambda,
@@ -290,6 +295,16 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             format!("{} {}x{} meshes", result.objects.len(), o.grid.0, o.grid.1)
         }
         all => format!("{} meshes", all.len()),
+    };
+    let splits = result
+        .objects
+        .iter()
+        .filter(|o| o.part.as_ref().is_some_and(|p| p.index == 0))
+        .count();
+    let what = match splits {
+        0 => what,
+        1 => format!("{what}, one object split into parts that do not fold"),
+        n => format!("{what}, {n} objects split into parts that do not fold"),
     };
     for (k, o) in result.objects.iter().enumerate() {
         if let Some(a) = &o.adaptive {

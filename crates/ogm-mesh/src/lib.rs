@@ -65,7 +65,7 @@ pub use crate::init::boundary::{
 };
 pub use crate::init::{
     initial_mesh, initial_object, initial_object_with, initial_objects, masks_from_labels,
-    polygon_mask, Click, Guides, InitOptions, InitWarning, Initial, LineKind, ObjectSource,
+    polygon_mask, Click, Guides, InitOptions, InitWarning, Initial, LineKind, ObjectSource, Part,
     CORNER_ZONE,
 };
 pub use crate::model::{monotone_slopes, Artwork, ControlPoint, GradientMesh, MeshObject};

@@ -9,9 +9,10 @@ mod guides;
 mod options;
 mod several;
 mod single;
+pub mod split;
 
 pub use self::guides::{Click, Guides, LineKind};
-pub use self::options::{InitOptions, InitWarning, Initial, ObjectSource, MAX_GRID_SIDE};
+pub use self::options::{InitOptions, InitWarning, Initial, ObjectSource, Part, MAX_GRID_SIDE};
 pub(crate) use self::several::initial_objects_from;
 pub use self::several::{initial_objects, masks_from_labels};
 pub use self::single::{

@@ -38,6 +38,10 @@ pub struct InitOptions {
     /// pixels a patch along each direction (the sides' mean length over it, rounded, at
     /// least 1 and at most what [`InitOptions::min_patch_size`] allows). Default `None`.
     pub patch_extent: Option<f64>,
+    /// Split an object whose single Coons patch would fold into parts that each mesh
+    /// without folding (`init::split`, `docs/init.md`). Objects given corners by the guides
+    /// are never split. Default true.
+    pub split: bool,
 }
 
 /// The most patches along either side of a grid that [`InitOptions::validate`] accepts.
@@ -124,6 +128,7 @@ impl Default for InitOptions {
             min_thickness: 1.5,
             foreground: ForegroundOptions::default(),
             patch_extent: None,
+            split: true,
         }
     }
 }
@@ -233,8 +238,8 @@ impl fmt::Display for InitWarning {
             ),
             Self::Folded { fraction } => write!(
                 f,
-                "the Coons patch folds over {:.1} % of its parameters; give corners or split \
-                 the object",
+                "the Coons patch folds over {:.1} % of its parameters; give corners to remove \
+                 the fold",
                 fraction * 100.0
             ),
             Self::GridReduced { from, to } => write!(
@@ -262,4 +267,26 @@ pub struct Initial {
     pub source: Option<ObjectSource>,
     /// What the user should know.
     pub warnings: Vec<InitWarning>,
+    /// Set when the object is one part of a shape split because one Coons patch over it
+    /// would fold (`init::split`).
+    pub part: Option<Part>,
+}
+
+/// One part of an object that was split into parts which each mesh without folding
+/// (`docs/init.md`, "Objects of any shape").
+#[derive(Clone, Debug)]
+pub struct Part {
+    /// This part's number, from 0, in paint order.
+    pub index: usize,
+    /// How many parts the object was split into.
+    pub parts: usize,
+    /// The fraction of the parameter square where the single Coons patch over the whole
+    /// object folded (what made it split).
+    pub fold_before: f64,
+    /// The fraction where this part's Coons patch folds (0 when it does not).
+    pub fold_after: f64,
+    /// The whole object's mask (holes filled): the foreground estimate that the part is
+    /// fitted to is made on it, so the cuts between parts are not treated as object
+    /// borders.
+    pub object_mask: Mask,
 }

@@ -11,6 +11,7 @@ use ogm_raster::{quantize_u8, Connectivity, Image, Mask};
 use super::guides::Guides;
 use super::options::{InitOptions, InitWarning, Initial, ObjectSource};
 use super::single::initial_object_with;
+use super::split::initial_parts;
 use crate::MeshError;
 
 /// One mask per non-zero label of a label image, in increasing label order. A pixel's label
@@ -182,7 +183,7 @@ pub(crate) fn initial_objects_from(
     }
     let mut out = Vec::with_capacity(parts.len());
     for (i, (k, m)) in parts.iter().enumerate() {
-        let mut first = initial_object_with(image, Some(m), &per[i], options);
+        let mut first = initial_parts(image, m, &per[i], options);
         // One of several objects too small for the grid gets a coarser one (halving its
         // finer direction until its sides carry it), rather than stopping the others.
         let mut reduced = None;
@@ -201,23 +202,23 @@ pub(crate) fn initial_objects_from(
                 rows,
                 ..options.clone()
             };
-            first = initial_object_with(image, Some(m), &per[i], &coarser);
+            first = initial_parts(image, m, &per[i], &coarser);
             reduced = Some((cols, rows));
         }
-        let mut init = first.map_err(|e| {
+        let mut inits = first.map_err(|e| {
             if parts.len() > 1 {
                 MeshError::in_object(i, Some(sources[*k]), e)
             } else {
                 e
             }
         })?;
+        let init = &mut inits[0];
         if let Some(to) = reduced {
             init.warnings.push(InitWarning::GridReduced {
                 from: (options.cols, options.rows),
                 to,
             });
         }
-        init.source = Some(sources[*k]);
         let first_of_mask = i == 0 || parts[i - 1].0 != *k;
         if first_of_mask {
             for (w, _) in dropped.iter().zip(&dropped_of).filter(|d| d.1 == k) {
@@ -227,7 +228,10 @@ pub(crate) fn initial_objects_from(
         if i == 0 {
             init.warnings.append(&mut stray);
         }
-        out.push(init);
+        for init in &mut inits {
+            init.source = Some(sources[*k]);
+        }
+        out.extend(inits);
     }
     // Masks none of whose parts was kept: their warnings go on the first object.
     let kept: Vec<usize> = parts.iter().map(|p| p.0).collect();

@@ -12,7 +12,7 @@ use ogm_geom::{CoonsPatch, InvertOptions, Inverter};
 use ogm_raster::{foreground_colors, inpaint, Connectivity, FillOptions};
 use ogm_raster::{Image, Mask};
 
-use super::boundary::{fit_boundary, trace_boundary};
+use super::boundary::{fit_boundary, trace_boundary, BoundaryFit};
 use super::guides::{Guides, LineKind};
 use super::options::{InitOptions, InitWarning, Initial, MAX_GRID_SIDE};
 use crate::{GradientMesh, MeshError, MeshObject};
@@ -74,7 +74,7 @@ pub fn polygon_mask(width: usize, height: usize, polygon: &[DVec2]) -> Mask {
 /// Checks a single-component object mask against the limits of `options`, fills its holes
 /// (or refuses them), and returns the mask to use with the image to sample (inpainted in
 /// the holes) and warnings.
-fn prepare_mask<'a>(
+pub(super) fn prepare_mask<'a>(
     image: &'a Image,
     mask: &Mask,
     options: &InitOptions,
@@ -167,7 +167,7 @@ pub fn initial_object_with(
         return Err(MeshError::SizeMismatch("the image is empty".into()));
     }
     options.validate()?;
-    let (mut cols, mut rows) = (options.cols, options.rows);
+    let (cols, rows) = (options.cols, options.rows);
     if let Some(m) = mask {
         if m.width() != w || m.height() != h {
             return Err(MeshError::SizeMismatch(format!(
@@ -187,53 +187,89 @@ pub fn initial_object_with(
         )));
     }
     let mut warnings = Vec::new();
-    let (patch, fit, used_mask, rgb) = match (mask, &guides.boundary) {
-        (Some(_), Some(_)) => {
-            return Err(MeshError::Object(
-                "give either a mask or a guide boundary, not both".into(),
-            ))
-        }
+    match (mask, &guides.boundary) {
+        (Some(_), Some(_)) => Err(MeshError::Object(
+            "give either a mask or a guide boundary, not both".into(),
+        )),
         (None, None) => {
-            let patch = match guides.corners {
-                None => CoonsPatch::rect(0.0, 0.0, w as f64, h as f64),
-                Some(_) => {
-                    return Err(MeshError::Object(
-                        "corners need an object (a mask or a guide boundary)".into(),
-                    ))
-                }
-            };
+            if guides.corners.is_some() {
+                return Err(MeshError::Object(
+                    "corners need an object (a mask or a guide boundary)".into(),
+                ));
+            }
+            let patch = CoonsPatch::rect(0.0, 0.0, w as f64, h as f64);
             let rgb = match image.channels() {
                 3 => Cow::Borrowed(image),
                 _ => Cow::Owned(image.to_rgb()),
             };
-            (patch, None, None, rgb)
+            finish(&rgb, patch, None, None, guides, options, warnings)
         }
         (Some(m), None) => {
             let (m, rgb) = prepare_mask(image, m, options, &mut warnings)?;
-            let contour = trace_boundary(&m, &options.boundary.contour)?;
-            let fit = fit_boundary(&contour, guides.corners, &options.boundary)?;
-            (fit.patch.clone(), Some(fit), Some(m), rgb)
+            from_prepared(&rgb, m, guides, options, warnings)
         }
         (None, Some(poly)) => {
             let m = polygon_mask(w, h, poly);
             let (m, rgb) = prepare_mask(image, &m, options, &mut warnings)?;
             let fit = fit_boundary(poly, guides.corners, &options.boundary)?;
-            (fit.patch.clone(), Some(fit), Some(m), rgb)
+            finish(
+                &rgb,
+                fit.patch.clone(),
+                Some(fit),
+                Some(m),
+                guides,
+                options,
+                warnings,
+            )
         }
-    };
+    }
+}
+
+/// The initial object of a prepared mask (one part, holes filled; [`prepare_mask`]) on
+/// `rgb` (3 channels, inpainted in the holes): its boundary traced and fitted, then
+/// [`finish`].
+pub(super) fn from_prepared(
+    rgb: &Image,
+    m: Mask,
+    guides: &Guides,
+    options: &InitOptions,
+    warnings: Vec<InitWarning>,
+) -> Result<Initial, MeshError> {
+    let contour = trace_boundary(&m, &options.boundary.contour)?;
+    let fit = fit_boundary(&contour, guides.corners, &options.boundary)?;
+    finish(
+        rgb,
+        fit.patch.clone(),
+        Some(fit),
+        Some(m),
+        guides,
+        options,
+        warnings,
+    )
+}
+
+/// The mesh on a Coons patch: the grid (from `options`, or from the sides' lengths with
+/// [`InitOptions::patch_extent`]), the side and fold checks, mesh lines and colours.
+fn finish(
+    rgb: &Image,
+    patch: CoonsPatch,
+    fit: Option<BoundaryFit>,
+    used_mask: Option<Mask>,
+    guides: &Guides,
+    options: &InitOptions,
+    mut warnings: Vec<InitWarning>,
+) -> Result<Initial, MeshError> {
+    let (w, h) = (rgb.width(), rgb.height());
+    let s = options.min_patch_size;
+    let (mut cols, mut rows) = (options.cols, options.rows);
     if let Some(extent) = options.patch_extent {
         // The grid from the object's size: its sides' lengths over the patch extent, at
         // least one patch and at most what the shorter of two opposite sides carries.
         let lengths = match &fit {
-            Some(f) => f.sides.clone().map(|s| s.spline.arc_length(1e-3)),
+            Some(f) => side_lengths(f),
             None => [w as f64, h as f64, w as f64, h as f64],
         };
-        let pick = |a: f64, b: f64| {
-            let most = (a.min(b) / s).floor().max(1.0);
-            (((a + b) / 2.0 / extent).round()).clamp(1.0, most) as usize
-        };
-        cols = pick(lengths[0], lengths[2]).min(MAX_GRID_SIDE);
-        rows = pick(lengths[1], lengths[3]).min(MAX_GRID_SIDE);
+        (cols, rows) = grid_for_extent(lengths, extent, s);
     }
     if let Some(fit) = &fit {
         const NAMES: [&str; 4] = ["top", "right", "bottom", "left"];
@@ -261,8 +297,8 @@ pub fn initial_object_with(
     }
     let (us, vs) = mesh_lines(&patch, cols, rows, guides, &mut warnings)?;
     let colors = match &used_mask {
-        Some(m) => Cow::Owned(foreground_colors(&rgb, m, &options.foreground)?.0),
-        None => rgb,
+        Some(m) => Cow::Owned(foreground_colors(rgb, m, &options.foreground)?.0),
+        None => Cow::Borrowed(rgb),
     };
     let color_at = |p: DVec2| {
         let mut s = [0.0f32; 3];
@@ -281,7 +317,32 @@ pub fn initial_object_with(
         mask: used_mask,
         source: None,
         warnings,
+        part: None,
     })
+}
+
+/// The arc lengths of a boundary fit's sides: top, right, bottom, left.
+pub(super) fn side_lengths(fit: &BoundaryFit) -> [f64; 4] {
+    fit.sides.clone().map(|s| s.spline.arc_length(1e-3))
+}
+
+/// The grid `(cols, rows)` of a patch with side `lengths` (top, right, bottom, left) for a
+/// patch extent of `extent` px: the mean of two opposite sides over the extent, rounded, at
+/// least 1 and at most what the shorter of the two carries with patches of
+/// `min_patch_size` px (and [`MAX_GRID_SIDE`]).
+pub(super) fn grid_for_extent(
+    lengths: [f64; 4],
+    extent: f64,
+    min_patch_size: f64,
+) -> (usize, usize) {
+    let pick = |a: f64, b: f64| {
+        let most = (a.min(b) / min_patch_size).floor().max(1.0);
+        (((a + b) / 2.0 / extent).round()).clamp(1.0, most) as usize
+    };
+    (
+        pick(lengths[0], lengths[2]).min(MAX_GRID_SIDE),
+        pick(lengths[1], lengths[3]).min(MAX_GRID_SIDE),
+    )
 }
 
 /// The fraction of the parameter square where the Coons patch folds
@@ -290,7 +351,7 @@ pub fn initial_object_with(
 /// both coordinates) folds are expected and not counted: where a smooth boundary is split
 /// the two sides are tangent at the corner, the determinant is 0 there, and the slightest
 /// curvature difference between the sides makes it change sign in a sliver.
-fn fold_check(patch: &CoonsPatch) -> Option<f64> {
+pub(super) fn fold_check(patch: &CoonsPatch) -> Option<f64> {
     let n = 64;
     let mut folded = 0;
     let mut checked = 0;

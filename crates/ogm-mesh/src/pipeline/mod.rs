@@ -320,7 +320,13 @@ pub fn fit_initial(
         3 => Cow::Borrowed(image),
         _ => Cow::Owned(image.to_rgb()),
     };
-    let target = match &init.mask {
+    // A part of a split object is fitted to the estimate on the whole object, so that the
+    // cuts between its parts are not taken for borders with the background.
+    let estimate_on = match &init.part {
+        Some(p) => Some(&p.object_mask),
+        None => init.mask.as_ref(),
+    };
+    let target = match estimate_on {
         Some(m) => Cow::Owned(foreground_colors(&rgb, m, &options.init.foreground)?.0),
         None => rgb,
     };
@@ -362,6 +368,7 @@ pub fn fit_initial(
         levels,
         warnings: init.warnings,
         mask: init.mask,
+        part: init.part,
         stopped,
         adaptive,
         fit_time: start.elapsed(),

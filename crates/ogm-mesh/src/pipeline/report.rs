@@ -7,7 +7,7 @@ use ogm_raster::{Image, Mask};
 use super::AdaptiveReport;
 use crate::fit::LevelReport;
 use crate::metrics::{self, Metrics};
-use crate::{Artwork, InitWarning, MeshError};
+use crate::{Artwork, InitWarning, MeshError, Part};
 
 /// The result of [`vectorize`](super::vectorize).
 #[derive(Clone, Debug)]
@@ -66,4 +66,6 @@ pub struct ObjectReport {
     pub adaptive: Option<AdaptiveReport>,
     /// Wall time of the object's fit (foreground estimate included).
     pub fit_time: Duration,
+    /// Set when the object is one part of a shape that was split (`docs/init.md`).
+    pub part: Option<Part>,
 }
