@@ -1,10 +1,12 @@
 //! Project chores: `cargo xtask golden [--bless]` (golden-image regression) and
 //! `cargo xtask fixtures` (rewrite the sample mesh fixtures), `cargo xtask fit-report`
 //! (the fit's quality and speed table over sample photos, and its ablations) and
-//! `cargo xtask size-report` (fitted-mesh bytes per format beside a JPEG of the same PSNR).
+//! `cargo xtask size-report` (fitted-mesh bytes per format beside a JPEG of the same PSNR)
+//! and `cargo xtask shape-report` (how the meshes of masked objects cover their masks).
 
 mod golden;
 mod report;
+mod shape_report;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -34,7 +36,16 @@ fn main() -> ExitCode {
             .and_then(|()| report::ablation(&root()))
             .and_then(|()| report::line_ablation()),
         Some("size-report") => report::sizes(&images_dir(&args)),
-        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR]".to_string()),
+        Some("shape-report") => {
+            let pictures = args.iter().position(|a| a == "--pictures");
+            let out = pictures.and_then(|i| args.get(i + 1)).map(PathBuf::from);
+            let rest: Vec<String> = match pictures {
+                Some(i) => args.iter().enumerate().filter(|(k, _)| *k != i && *k != i + 1).map(|(_, a)| a.clone()).collect(),
+                None => args.clone(),
+            };
+            shape_report::run_all(&images_dir(&rest), out.as_deref())
+        }
+        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR] | cargo xtask shape-report [IMAGES_DIR] [--pictures DIR]".to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
