@@ -40,11 +40,11 @@ pub fn to_eps(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
                 s.push('0');
                 for &(r, c) in &STREAM_ORDER {
                     let q = p.points[r][c];
-                    let _ = write!(s, " {} {}", num(q.x, 4), num(q.y, 4));
+                    let _ = write!(s, " {} {}", num(q.x, 2), num(q.y, 2));
                 }
                 for &(r, c) in &COLOR_ORDER {
                     for v in p.colors[r][c].to_array() {
-                        let _ = write!(s, " {}", num(v, 5));
+                        let _ = write!(s, " {}", num(v, 3));
                     }
                 }
                 s.push('\n');

@@ -3,10 +3,11 @@
 //!
 //! Layout (ISO 32000-1, 8.7.4.5.8): the vertex stream holds per patch an 8-bit flag (always
 //! 0: every patch carries its own 16 points and 4 colours; PDFium mis-clips flagged patches),
-//! the 16 control points as 32-bit unsigned integers mapped by `/Decode` onto the mesh's
-//! bounding box, then 4 RGB colours as 16-bit integers mapped onto `[0, 1]`. Every patch is
-//! thus a whole number of bytes (153), which sidesteps the renderers' disagreement on
-//! byte alignment between patches. The 16 points go in the order, as `(row, col)` of
+//! the 16 control points as unsigned integers of [`coordinate_bits`] bits (16 while a step
+//! `span / 65535` of the mesh's bounding box is at most 1/100 px, i.e. boxes up to 655 px;
+//! then 24, then 32) mapped by `/Decode` onto that box, then 4 RGB colours as 8-bit integers
+//! mapped onto `[0, 1]`. Every patch is thus a whole number of bytes (77 at 16 bits), which
+//! sidesteps the renderers' disagreement on byte alignment between patches. The 16 points go in the order, as `(row, col)` of
 //! ogm's `points[row][col]` (row along `v`, column along `u`):
 //! `(0,0) (1,0) (2,0) (3,0) (3,1) (3,2) (3,3) (2,3) (1,3) (0,3) (0,2) (0,1)` (the boundary
 //! loop, down the `u = 0` side first), then the interior `(1,1) (2,1) (2,2) (1,2)`; colours
@@ -83,29 +84,58 @@ fn decode_box(patches: &[MeshPatch]) -> (DVec2, DVec2) {
     ((lo - margin).floor(), (hi + margin).ceil())
 }
 
-/// The vertex stream of one shading (uncompressed) and its decode box.
-fn vertex_stream(patches: &[MeshPatch]) -> (Vec<u8>, (DVec2, DVec2)) {
+/// Largest coordinate step accepted, in canvas units: 1/100 px.
+pub(crate) const MAX_COORD_STEP: f64 = 0.01;
+
+/// Bits per colour component in the stream (8: the renderers' own output is 8-bit; the
+/// rounding, at most half a level at the corners, is measured in `docs/formats.md`).
+pub(crate) const BITS_PER_COMPONENT: u32 = 8;
+
+/// Bits per coordinate for a decode box of `span` units: the smallest of 16, 24 and 32
+/// whose step `span / (2^b − 1)` is at most [`MAX_COORD_STEP`] (whole bytes, so every patch is
+/// byte-aligned whatever a renderer assumes).
+pub(crate) fn coordinate_bits(span: f64) -> u32 {
+    [16u32, 24]
+        .into_iter()
+        .find(|&b| span / ((1u64 << b) - 1) as f64 <= MAX_COORD_STEP)
+        .unwrap_or(32)
+}
+
+/// Bytes of one patch in the stream with `bits` per coordinate.
+pub(crate) fn patch_bytes(bits: u32) -> usize {
+    1 + 32 * bits as usize / 8 + 12 * BITS_PER_COMPONENT as usize / 8
+}
+
+/// Appends the `bytes` low big-endian bytes of `v`.
+fn push_be(out: &mut Vec<u8>, v: u64, bytes: usize) {
+    out.extend_from_slice(&v.to_be_bytes()[8 - bytes..]);
+}
+
+/// The vertex stream of one shading (uncompressed), its decode box and coordinate bits.
+fn vertex_stream(patches: &[MeshPatch]) -> (Vec<u8>, (DVec2, DVec2), u32) {
     let (lo, hi) = decode_box(patches);
     let span = hi - lo;
-    let cmax = u32::MAX as f64;
-    let mut out = Vec::with_capacity(patches.len() * 153);
+    let bits = coordinate_bits(span.max_element());
+    let cmax = ((1u64 << bits) - 1) as f64;
+    let cbytes = bits as usize / 8;
+    let kmax = ((1u64 << BITS_PER_COMPONENT) - 1) as f64;
+    let kbytes = BITS_PER_COMPONENT as usize / 8;
+    let mut out = Vec::with_capacity(patches.len() * patch_bytes(bits));
     for p in patches {
         out.push(0u8);
         for &(r, c) in &STREAM_ORDER {
             let q = (p.points[r][c] - lo) / span;
             for t in [q.x, q.y] {
-                let raw = (t.clamp(0.0, 1.0) * cmax).round() as u32;
-                out.extend_from_slice(&raw.to_be_bytes());
+                push_be(&mut out, (t.clamp(0.0, 1.0) * cmax).round() as u64, cbytes);
             }
         }
         for &(r, c) in &COLOR_ORDER {
             for v in p.colors[r][c].to_array() {
-                let raw = (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
-                out.extend_from_slice(&raw.to_be_bytes());
+                push_be(&mut out, (v.clamp(0.0, 1.0) * kmax).round() as u64, kbytes);
             }
         }
     }
-    (out, (lo, hi))
+    (out, (lo, hi), bits)
 }
 
 fn deflate(data: &[u8]) -> Vec<u8> {
@@ -151,9 +181,9 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     ));
     for mesh in &art.meshes {
         let (patches, rep) = split_patches(mesh, opts);
-        let (data, (lo, hi)) = vertex_stream(&patches);
+        let (data, (lo, hi), bits) = vertex_stream(&patches);
         let dict = format!(
-            "/ShadingType 7 /ColorSpace /DeviceRGB /BitsPerCoordinate 32 /BitsPerComponent 16 /BitsPerFlag 8 /Decode [{} {} {} {} 0 1 0 1 0 1]",
+            "/ShadingType 7 /ColorSpace /DeviceRGB /BitsPerCoordinate {bits} /BitsPerComponent {BITS_PER_COMPONENT} /BitsPerFlag 8 /Decode [{} {} {} {} 0 1 0 1 0 1]",
             num(lo.x, 4),
             num(hi.x, 4),
             num(lo.y, 4),
@@ -250,16 +280,32 @@ mod tests {
     }
 
     #[test]
-    fn every_patch_is_153_bytes_and_decodes_back() {
+    fn coordinate_bits_follow_the_box() {
+        assert_eq!(coordinate_bits(600.0), 16);
+        assert_eq!(coordinate_bits(655.35), 16);
+        assert_eq!(coordinate_bits(656.0), 24);
+        assert_eq!(coordinate_bits(4096.0), 24);
+        assert_eq!(coordinate_bits(200_000.0), 32);
+    }
+
+    #[test]
+    fn every_patch_is_whole_bytes_and_decodes_back() {
         let m = ogm_mesh::samples::curved(2, 1, 64.0);
         let (patches, _) = split_patches(&m, &SplitOptions::default());
-        let (data, (lo, hi)) = vertex_stream(&patches);
-        assert_eq!(data.len(), patches.len() * 153);
-        // Decode the first patch's third stream point, (row 2, col 0).
-        let off = 1 + 2 * 4 * 2;
-        let rd = |o: usize| u32::from_be_bytes(data[o..o + 4].try_into().unwrap()) as f64;
-        let x = lo.x + rd(off) / u32::MAX as f64 * (hi.x - lo.x);
-        let y = lo.y + rd(off + 4) / u32::MAX as f64 * (hi.y - lo.y);
-        assert!((DVec2::new(x, y) - patches[0].points[2][0]).length() < 1e-6);
+        let (data, (lo, hi), bits) = vertex_stream(&patches);
+        assert_eq!(bits, 16);
+        assert_eq!(patch_bytes(bits), 1 + 64 + 12);
+        assert_eq!(data.len(), patches.len() * patch_bytes(bits));
+        // Decode the first patch's third stream point, (row 2, col 0), to within one step.
+        let off = 1 + 2 * 2 * 2;
+        let rd = |o: usize| u16::from_be_bytes(data[o..o + 2].try_into().unwrap()) as f64;
+        let x = lo.x + rd(off) / 65535.0 * (hi.x - lo.x);
+        let y = lo.y + rd(off + 2) / 65535.0 * (hi.y - lo.y);
+        let step = (hi - lo).max_element() / 65535.0;
+        assert!(step <= MAX_COORD_STEP);
+        assert!((DVec2::new(x, y) - patches[0].points[2][0]).length() <= step);
+        // The first colour (TL) to within half an 8-bit level.
+        let c0 = data[1 + 64] as f64 / 255.0;
+        assert!((c0 - patches[0].colors[0][0].x).abs() <= 0.5 / 255.0 + 1e-12);
     }
 }

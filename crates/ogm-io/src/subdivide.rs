@@ -20,6 +20,13 @@
 //! `1..=`[`SplitOptions::max_split`] with `e(k, k) ≤ tolerance`. Bilinear interpolation of a
 //! smooth `f` has error `O(h²)` (`|f − b| ≤ h²/8 · max|f''|` on an interval of length `h`), so
 //! the needed `k` grows like the square root of the colour curvature over the tolerance.
+//!
+//! The error above is measured in the patch's parameters, where a fitted mesh's folds and
+//! thin patches (the paper's sharp edges) hide large colour changes in a few pixels. There a
+//! split buys nothing a renderer can show: a sub-patch narrower than a pixel is one or two
+//! samples in any rasteriser. So each side is split at most `⌈L / min_size⌉` times, `L` the
+//! length of the patch's Bézier control polygon along that side (the longest of its four
+//! rows, or columns; an upper bound of the side's arc length), [`SplitOptions::min_size`].
 
 use glam::{DVec2, DVec3};
 use ogm_geom::{BezierPatch, FergusonPatch};
@@ -28,22 +35,35 @@ use ogm_mesh::{Artwork, GradientMesh};
 /// How finely to split patches for a bilinear-colour format.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SplitOptions {
-    /// Largest accepted colour error, per channel, components in `[0, 1]` (default 1/255,
-    /// one 8-bit level).
+    /// Largest accepted colour error, per channel, components in `[0, 1]` (default
+    /// [`SplitOptions::DEFAULT_TOLERANCE_LEVELS`] / 255).
     pub tolerance: f64,
     /// Largest split per patch side (default 32); a patch that needs more is split this
     /// much and its error is reported as it is.
     pub max_split: usize,
     /// Samples per sub-patch side used to measure the error (default 5, edges included).
     pub samples: usize,
+    /// Smallest sub-patch extent worth splitting down to, in canvas units (pixels); 0 splits
+    /// by colour alone (module docs; default [`SplitOptions::DEFAULT_MIN_SIZE`]).
+    pub min_size: f64,
+}
+
+impl SplitOptions {
+    /// The default [`SplitOptions::min_size`]: 4 px (measured in `docs/formats.md`, *Size
+    /// against error*).
+    pub const DEFAULT_MIN_SIZE: f64 = 4.0;
+    /// The default [`SplitOptions::tolerance`], in 8-bit levels (measured in
+    /// `docs/formats.md`, *Size against error*).
+    pub const DEFAULT_TOLERANCE_LEVELS: f64 = 2.0;
 }
 
 impl Default for SplitOptions {
     fn default() -> Self {
         Self {
-            tolerance: 1.0 / 255.0,
+            tolerance: Self::DEFAULT_TOLERANCE_LEVELS / 255.0,
             max_split: 32,
             samples: 5,
+            min_size: Self::DEFAULT_MIN_SIZE,
         }
     }
 }
@@ -98,8 +118,12 @@ pub struct SplitReport {
     pub max_k: usize,
     /// Largest measured colour error over all sub-patches (components in `[0, 1]`).
     pub max_error: f64,
-    /// Patches whose error is still above the tolerance at [`SplitOptions::max_split`].
+    /// Patches whose error is still above the tolerance (at [`SplitOptions::max_split`] or at
+    /// the [`SplitOptions::min_size`] limit).
     pub over_tolerance: usize,
+    /// Of those, the patches stopped by [`SplitOptions::min_size`] (sub-patches already
+    /// about `min_size` px across), not by `max_split`.
+    pub size_limited: usize,
 }
 
 impl SplitReport {
@@ -110,6 +134,7 @@ impl SplitReport {
         self.max_k = self.max_k.max(other.max_k);
         self.max_error = self.max_error.max(other.max_error);
         self.over_tolerance += other.over_tolerance;
+        self.size_limited += other.size_limited;
     }
 }
 
@@ -166,42 +191,110 @@ pub fn split_error(color: &FergusonPatch<DVec3>, ku: usize, kv: usize, samples: 
 /// (at `max_split` when none is small enough).
 pub fn choose_split(color: &FergusonPatch<DVec3>, opts: &SplitOptions) -> (usize, f64) {
     let kmax = opts.max_split.max(1);
-    let mut err = 0.0;
-    for k in 1..=kmax {
-        err = split_error(color, k, k, opts.samples);
-        if err <= opts.tolerance {
-            return (k, err);
-        }
-    }
-    (kmax, err)
+    let (k, _, err) = choose_split_limited(color, opts, (kmax, kmax));
+    (k, err)
 }
 
-/// Splits every patch of `mesh` into its own `k × k` sub-patches (k chosen per patch),
-/// in paint order: patches row-major, and within a patch its sub-patches row-major (so a
-/// fold inside one patch keeps PDF's "larger v, then larger u wins" order).
+/// Lengths of a Bézier patch's control polygon along `u` (the longest of its 4 rows) and
+/// along `v` (the longest of its 4 columns): `L_u = max_r Σ_c |p[r][c+1] − p[r][c]|`.
+pub fn control_extent(points: &[[DVec2; 4]; 4]) -> (f64, f64) {
+    let mut lu = 0.0f64;
+    let mut lv = 0.0f64;
+    for a in 0..4 {
+        let (mut su, mut sv) = (0.0, 0.0);
+        for b in 0..3 {
+            su += (points[a][b + 1] - points[a][b]).length();
+            sv += (points[b + 1][a] - points[b][a]).length();
+        }
+        lu = lu.max(su);
+        lv = lv.max(sv);
+    }
+    (lu, lv)
+}
+
+/// The largest useful split `(k_u, k_v)` of a patch: `⌈L / min_size⌉` per side (module docs),
+/// within `1..=max_split`.
+pub fn split_limits(geom: &FergusonPatch<DVec2>, opts: &SplitOptions) -> (usize, usize) {
+    let kmax = opts.max_split.max(1);
+    if !(opts.min_size > 0.0) {
+        return (kmax, kmax);
+    }
+    let (lu, lv) = control_extent(&geom.to_bezier().points);
+    let lim = |l: f64| ((l / opts.min_size).ceil() as usize).clamp(1, kmax);
+    (lim(lu), lim(lv))
+}
+
+/// The smallest `k` with `split_error(color, min(k, lim_u), min(k, lim_v)) ≤ tolerance`
+/// (or the limits themselves when none is small enough): `(k_u, k_v, error)`.
+fn choose_split_limited(
+    color: &FergusonPatch<DVec3>,
+    opts: &SplitOptions,
+    (lim_u, lim_v): (usize, usize),
+) -> (usize, usize, f64) {
+    let mut err = 0.0;
+    let top = lim_u.max(lim_v).max(1);
+    for k in 1..=top {
+        let (ku, kv) = (k.min(lim_u).max(1), k.min(lim_v).max(1));
+        err = split_error(color, ku, kv, opts.samples);
+        if err <= opts.tolerance {
+            return (ku, kv, err);
+        }
+    }
+    (lim_u.max(1), lim_v.max(1), err)
+}
+
+/// Splits patch `(c, r)` of `mesh` into its own `k_u × k_v` sub-patches (chosen per patch:
+/// [`choose_split`] within [`split_limits`]), as a grid in paint order (row-major, so a fold
+/// inside the patch keeps PDF's "larger v wins" between sub-rows).
+pub fn split_patch(
+    mesh: &GradientMesh,
+    c: usize,
+    r: usize,
+    opts: &SplitOptions,
+) -> (PatchGrid, SplitReport) {
+    let geom = mesh.patch_geometry(c, r);
+    let color = mesh.patch_color(c, r);
+    let lim = split_limits(&geom, opts);
+    let (ku, kv, err) = choose_split_limited(&color, opts, lim);
+    let kmax = opts.max_split.max(1);
+    let over = err > opts.tolerance;
+    let (fu, fv) = (ku as f64, kv as f64);
+    let mut patches = Vec::with_capacity(ku * kv);
+    for j in 0..kv {
+        for i in 0..ku {
+            let us = (i as f64 / fu, (i + 1) as f64 / fu);
+            let vs = (j as f64 / fv, (j + 1) as f64 / fv);
+            patches.push(sub(&geom, &color, us, vs));
+        }
+    }
+    let rep = SplitReport {
+        patches: 1,
+        subpatches: ku * kv,
+        max_k: ku.max(kv),
+        max_error: err,
+        over_tolerance: usize::from(over),
+        size_limited: usize::from(over && (lim.0 < kmax || lim.1 < kmax)),
+    };
+    (
+        PatchGrid {
+            cols: ku,
+            rows: kv,
+            patches,
+        },
+        rep,
+    )
+}
+
+/// Splits every patch of `mesh` by [`split_patch`], in paint order: patches row-major, and
+/// within a patch its sub-patches row-major.
 pub fn split_patches(mesh: &GradientMesh, opts: &SplitOptions) -> (Vec<MeshPatch>, SplitReport) {
     let mut out = Vec::new();
     let mut rep = SplitReport::default();
     for r in 0..mesh.rows() {
         for c in 0..mesh.cols() {
-            let geom = mesh.patch_geometry(c, r);
-            let color = mesh.patch_color(c, r);
-            let (k, err) = choose_split(&color, opts);
-            let kf = k as f64;
-            for j in 0..k {
-                for i in 0..k {
-                    let us = (i as f64 / kf, (i + 1) as f64 / kf);
-                    let vs = (j as f64 / kf, (j + 1) as f64 / kf);
-                    out.push(sub(&geom, &color, us, vs));
-                }
-            }
-            rep.merge(&SplitReport {
-                patches: 1,
-                subpatches: k * k,
-                max_k: k,
-                max_error: err,
-                over_tolerance: usize::from(err > opts.tolerance),
-            });
+            let (grid, one) = split_patch(mesh, c, r, opts);
+            out.extend(grid.patches);
+            rep.merge(&one);
         }
     }
     (out, rep)
@@ -269,6 +362,7 @@ pub fn split_grid(mesh: &GradientMesh, opts: &SplitOptions) -> (PatchGrid, Split
         max_k: ku.iter().chain(kv.iter()).copied().max().unwrap_or(1),
         max_error: errors.iter().copied().fold(0.0, f64::max),
         over_tolerance: errors.iter().filter(|&&e| e > opts.tolerance).count(),
+        size_limited: 0,
     };
     (
         PatchGrid {
