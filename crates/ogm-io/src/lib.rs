@@ -23,9 +23,10 @@
 //! use ogm_io::{to_pdf, SplitOptions};
 //! use ogm_mesh::{samples, Artwork};
 //! let art = Artwork::single(64, 64, samples::curved(2, 2, 64.0));
-//! let (pdf, report) = to_pdf(&art, &SplitOptions::default());
+//! let opts = SplitOptions::default();
+//! let (pdf, report) = to_pdf(&art, &opts);
 //! assert!(pdf.starts_with(b"%PDF-1.4"));
-//! assert!(report.max_error <= 1.0 / 255.0);
+//! assert!(report.max_error <= opts.tolerance);
 //! ```
 
 mod atomic;
@@ -39,6 +40,7 @@ mod png;
 mod scene;
 mod subdivide;
 mod svg;
+mod svg_colors;
 mod svg_doc;
 mod svg_import;
 mod validate;
@@ -59,9 +61,12 @@ pub use crate::pdf::{to_pdf, write_pdf};
 pub use crate::png::{encode_png, write_png};
 pub use crate::scene::{read_scene_boundary, scene_boundary};
 pub use crate::subdivide::{
-    choose_split, split_artwork, split_error, split_grid, split_patches, MeshPatch, PatchGrid,
-    SplitOptions, SplitReport,
+    choose_split, control_extent, split_artwork, split_error, split_grid, split_limits,
+    split_patch, split_patches, MeshPatch, PatchGrid, SplitOptions, SplitReport,
 };
-pub use crate::svg::{to_svg, write_svg};
+pub use crate::svg::{
+    to_svg, to_svg_editable, write_svg, write_svg_editable, EditableInterpolation, EditableOptions,
+    EditableReport, EXACT_SVG_WARN_SUBPATCHES,
+};
 pub use crate::svg_import::{from_svg_str, read_svg, ImportReport, SvgImport};
 pub use crate::validate::{validate, MAX_ALPHA, MAX_COLOR, MAX_COORDINATE};

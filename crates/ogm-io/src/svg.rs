@@ -35,11 +35,11 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use glam::{DVec2, DVec3};
-use ogm_mesh::Artwork;
+use ogm_mesh::{Artwork, GradientMesh};
 
 use crate::atomic::write_bytes;
 use crate::pdf::num;
-use crate::subdivide::{split_grid, MeshPatch, PatchGrid, SplitOptions, SplitReport};
+use crate::subdivide::{split_grid, split_patch, MeshPatch, PatchGrid, SplitOptions, SplitReport};
 use crate::IoError;
 
 /// Decimals written for coordinates (1/1000 px).
@@ -85,12 +85,13 @@ fn pt(v: DVec2) -> String {
     format!("{},{}", num(v.x, DIGITS), num(v.y, DIGITS))
 }
 
-/// The `<meshgradient>` element of one grid.
-fn mesh_xml(grid: &PatchGrid, id: &str, out: &mut String) {
+/// The `<meshgradient>` element of one grid, with `type="{ty}"` when given.
+fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, out: &mut String) {
     let p0 = grid.patches[0].points[0][0];
+    let ty = ty.map_or(String::new(), |t| format!(" type=\"{t}\""));
     let _ = writeln!(
         out,
-        "<meshgradient id=\"{id}\" gradientUnits=\"userSpaceOnUse\" x=\"{}\" y=\"{}\">",
+        "<meshgradient id=\"{id}\" gradientUnits=\"userSpaceOnUse\"{ty} x=\"{}\" y=\"{}\">",
         num(p0.x, DIGITS),
         num(p0.y, DIGITS)
     );
@@ -146,59 +147,166 @@ fn mesh_xml(grid: &PatchGrid, id: &str, out: &mut String) {
     out.push_str("</meshgradient>\n");
 }
 
-/// The path data of a grid's outer boundary: top row left to right, right column down,
-/// bottom row right to left, left column up.
-fn outline(grid: &PatchGrid) -> String {
-    let at = |r: usize, c: usize| &grid.patches[r * grid.cols + c].points;
-    let mut d = format!("M {}", pt(at(0, 0)[0][0]));
+/// Whether a mesh (or a patch) runs with positive orientation: `det(∂S/∂u, ∂S/∂v) > 0` in
+/// canvas coordinates (x right, y down), decided by the sum of the determinant over a
+/// 9 × 9 sample grid of every patch.
+fn positive_orientation(mesh: &GradientMesh) -> bool {
+    let mut sum = 0.0;
+    for r in 0..mesh.rows() {
+        for c in 0..mesh.cols() {
+            let g = mesh.patch_geometry(c, r);
+            for_samples(|u, v| sum += g.deriv_u(u, v).perp_dot(g.deriv_v(u, v)));
+        }
+    }
+    sum >= 0.0
+}
+
+/// Calls `f(u, v)` on a 9 × 9 grid over `[0, 1]²`, edges included.
+fn for_samples(mut f: impl FnMut(f64, f64)) {
+    const N: usize = 9;
+    for j in 0..N {
+        for i in 0..N {
+            f(i as f64 / (N - 1) as f64, j as f64 / (N - 1) as f64);
+        }
+    }
+}
+
+/// Whether patch `(c, r)` folds: its Jacobian determinant `det(∂S/∂u, ∂S/∂v)` is zero or of
+/// the opposite sign to the mesh's orientation somewhere on the 9 × 9 sample grid. A fold
+/// can paint outside the mesh outline (ogm's renderer paints it; `docs/render.md`).
+pub(crate) fn folds(mesh: &GradientMesh, c: usize, r: usize, positive: bool) -> bool {
+    let g = mesh.patch_geometry(c, r);
+    let mut folded = false;
+    for_samples(|u, v| {
+        let d = g.deriv_u(u, v).perp_dot(g.deriv_v(u, v));
+        folded |= if positive { d <= 0.0 } else { d >= 0.0 };
+    });
+    folded
+}
+
+/// The bounding box of a Bézier patch's control points (it holds the whole patch).
+fn control_box(p: &[[DVec2; 4]; 4]) -> (DVec2, DVec2) {
+    let mut lo = DVec2::splat(f64::INFINITY);
+    let mut hi = DVec2::splat(f64::NEG_INFINITY);
+    for q in p.iter().flatten() {
+        lo = lo.min(*q);
+        hi = hi.max(*q);
+    }
+    (lo, hi)
+}
+
+/// The path data of what a mesh paints: its outer boundary (top row left to right, right
+/// column down, bottom row right to left, left column up), plus the control-point box of
+/// every folded patch drawn with the same orientation as the boundary, so that under the
+/// nonzero rule the union is filled and the parts of folds outside the outline still paint.
+fn paint_region(mesh: &GradientMesh) -> String {
+    let (cols, rows) = (mesh.cols(), mesh.rows());
+    let bez = |c: usize, r: usize| mesh.patch_geometry(c, r).to_bezier().points;
+    let mut d = format!("M {}", pt(bez(0, 0)[0][0]));
     let mut curve = |q: [DVec2; 4]| {
         let _ = write!(d, " C {} {} {}", pt(q[1]), pt(q[2]), pt(q[3]));
     };
-    for c in 0..grid.cols {
-        curve(side(at(0, c), 0));
+    for c in 0..cols {
+        curve(side(&bez(c, 0), 0));
     }
-    for r in 0..grid.rows {
-        curve(side(at(r, grid.cols - 1), 1));
+    for r in 0..rows {
+        curve(side(&bez(cols - 1, r), 1));
     }
-    for c in (0..grid.cols).rev() {
-        curve(side(at(grid.rows - 1, c), 2));
+    for c in (0..cols).rev() {
+        curve(side(&bez(c, rows - 1), 2));
     }
-    for r in (0..grid.rows).rev() {
-        curve(side(at(r, 0), 3));
+    for r in (0..rows).rev() {
+        curve(side(&bez(0, r), 3));
     }
     d.push_str(" Z");
+    let positive = positive_orientation(mesh);
+    for r in 0..rows {
+        for c in 0..cols {
+            if !folds(mesh, c, r, positive) {
+                continue;
+            }
+            let (lo, hi) = control_box(&bez(c, r));
+            let (x0, y0, x1, y1) = (
+                num(lo.x, DIGITS),
+                num(lo.y, DIGITS),
+                num(hi.x, DIGITS),
+                num(hi.y, DIGITS),
+            );
+            // x right then y down is the boundary's sense when the mesh runs positively.
+            if positive {
+                let _ = write!(d, " M {x0},{y0} H {x1} V {y1} H {x0} Z");
+            } else {
+                let _ = write!(d, " M {x0},{y0} V {y1} H {x1} V {y0} Z");
+            }
+        }
+    }
     d
 }
 
-/// The artwork as an SVG document (`width × height`, viewBox = canvas, y down).
-pub fn to_svg(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
+/// The mean corner colour of some patches (the fallback paint of viewers without meshes).
+fn mean_color(patches: &[MeshPatch]) -> DVec3 {
+    let n = patches.len().max(1) as f64;
+    patches
+        .iter()
+        .map(|p| (p.colors[0][0] + p.colors[0][1] + p.colors[1][0] + p.colors[1][1]) / 4.0)
+        .fold(DVec3::ZERO, |a, b| a + b)
+        / n
+}
+
+/// The SVG document around `defs` and `body`.
+fn document(art: &Artwork, defs: &str, body: &str) -> Vec<u8> {
     let (w, h) = (art.width, art.height);
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"2.0\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<defs>\n{defs}</defs>\n{body}</svg>\n"
+    )
+    .into_bytes()
+}
+
+/// Sub-patches above which `ogm export --exact` warns: Inkscape 1.2.2 opens about this many
+/// sub-patches in 2 s on the project's machine (measured in `docs/formats.md`).
+pub const EXACT_SVG_WARN_SUBPATCHES: usize = 20_000;
+
+/// The artwork as an appearance-exact SVG document (`width × height`, viewBox = canvas,
+/// y down): every mesh patch is split by [`split_patch`] (the same split as the PDF) and
+/// becomes a `<meshgradient>` of its own, painted in ogm's paint order (patches row-major,
+/// sub-patches row-major within each), each on the control-point box of its patch (a mesh
+/// gradient paints only inside its patches, so boxes leave no seams), all clipped to
+/// what the mesh paints ([`paint_region`]). One gradient a patch, rather than one grid for
+/// the whole mesh, keeps the fold rule across patches (a later patch over an earlier one)
+/// and lets each patch have its own split.
+pub fn to_svg(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     let mut defs = String::new();
     let mut body = String::new();
     let mut report = SplitReport::default();
     for (k, mesh) in art.meshes.iter().enumerate() {
-        let (grid, rep) = split_grid(mesh, opts);
-        let id = format!("ogm-mesh-{k}");
-        mesh_xml(&grid, &id, &mut defs);
-        let n = grid.patches.len() as f64;
-        let mean = grid
-            .patches
-            .iter()
-            .map(|p| (p.colors[0][0] + p.colors[0][1] + p.colors[1][0] + p.colors[1][1]) / 4.0)
-            .fold(DVec3::ZERO, |a, b| a + b)
-            / n;
+        let clip = format!("ogm-clip-{k}");
         let _ = writeln!(
-            body,
-            "<path d=\"{}\" fill=\"url(#{id}) {}\"/>",
-            outline(&grid),
-            hex(mean)
+            defs,
+            "<clipPath id=\"{clip}\"><path d=\"{}\"/></clipPath>",
+            paint_region(mesh)
         );
-        report.merge(&rep);
+        let _ = writeln!(body, "<g clip-path=\"url(#{clip})\">");
+        for r in 0..mesh.rows() {
+            for c in 0..mesh.cols() {
+                let (grid, rep) = split_patch(mesh, c, r, opts);
+                let id = format!("ogm-mesh-{k}-{c}-{r}");
+                mesh_xml(&grid, &id, None, &mut defs);
+                let (lo, hi) = control_box(&mesh.patch_geometry(c, r).to_bezier().points);
+                let _ = writeln!(
+                    body,
+                    "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"url(#{id}) {}\"/>",
+                    num(lo.x, DIGITS),
+                    num(lo.y, DIGITS),
+                    num(hi.x - lo.x, DIGITS),
+                    num(hi.y - lo.y, DIGITS),
+                    hex(mean_color(&grid.patches))
+                );
+                report.merge(&rep);
+            }
+        }
+        body.push_str("</g>\n");
     }
-    let s = format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"2.0\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<defs>\n{defs}</defs>\n{body}</svg>\n"
-    );
-    (s.into_bytes(), report)
+    (document(art, &defs, &body), report)
 }
 
 /// Writes [`to_svg`] to `path`, atomically; returns the split report.
@@ -209,6 +317,106 @@ pub fn write_svg(
 ) -> Result<SplitReport, IoError> {
     crate::validate(art)?;
     let (bytes, report) = to_svg(art, opts);
+    write_bytes(path.as_ref(), &bytes)?;
+    Ok(report)
+}
+
+/// How the editable SVG's corner colours are interpolated by Inkscape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EditableInterpolation {
+    /// No `type` attribute: Inkscape's default ("coons"), bilinear in `(u, v)` like PDF.
+    Bilinear,
+    /// `type="bicubic"`: Inkscape's own smoothing from the neighbouring corner colours.
+    Bicubic,
+}
+
+/// How [`to_svg_editable`] writes colours.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EditableOptions {
+    /// Inkscape's interpolation.
+    pub interpolation: EditableInterpolation,
+    /// Corner colours fitted by least squares to ogm's colour over each patch
+    /// (`svg_colors.rs`) instead of the mesh points' own colours.
+    pub fitted_colors: bool,
+}
+
+impl Default for EditableOptions {
+    /// The measured best (`docs/formats.md`, *Editable SVG*).
+    fn default() -> Self {
+        Self {
+            interpolation: EditableInterpolation::Bilinear,
+            fitted_colors: true,
+        }
+    }
+}
+
+/// What [`to_svg_editable`] wrote.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EditableReport {
+    /// Meshes written.
+    pub meshes: usize,
+    /// SVG mesh patches written (= the meshes' own patches).
+    pub patches: usize,
+    /// Patches that fold (their control-point boxes join the painted region).
+    pub folded: usize,
+}
+
+/// The artwork as an editable SVG document: each mesh one `<meshgradient>` of its own grid
+/// (one SVG mesh patch per mesh patch, its Bézier geometry exact, twists in Inkscape's
+/// `tensor`), corner colours the mesh's point colours, interpolated as `interp` says; the
+/// painted path is the mesh outline plus the boxes of folded patches ([`paint_region`]).
+/// What this costs in colour is measured in `docs/formats.md`.
+pub fn to_svg_editable(art: &Artwork, opts: &EditableOptions) -> (Vec<u8>, EditableReport) {
+    let mut defs = String::new();
+    let mut body = String::new();
+    let mut report = EditableReport::default();
+    for (k, mesh) in art.meshes.iter().enumerate() {
+        let no_split = SplitOptions {
+            max_split: 1,
+            ..SplitOptions::default()
+        };
+        let (mut grid, _) = split_grid(mesh, &no_split);
+        if opts.fitted_colors {
+            let fitted = crate::svg_colors::fit_corner_colors(mesh);
+            for r in 0..mesh.rows() {
+                for c in 0..mesh.cols() {
+                    let at = |i: usize, j: usize| fitted[mesh.index(i, j)];
+                    grid.patches[r * mesh.cols() + c].colors =
+                        [[at(c, r), at(c + 1, r)], [at(c, r + 1), at(c + 1, r + 1)]];
+                }
+            }
+        }
+        let id = format!("ogm-mesh-{k}");
+        let ty = match opts.interpolation {
+            EditableInterpolation::Bilinear => None,
+            EditableInterpolation::Bicubic => Some("bicubic"),
+        };
+        mesh_xml(&grid, &id, ty, &mut defs);
+        let _ = writeln!(
+            body,
+            "<path d=\"{}\" fill=\"url(#{id}) {}\"/>",
+            paint_region(mesh),
+            hex(mean_color(&grid.patches))
+        );
+        let positive = positive_orientation(mesh);
+        report.meshes += 1;
+        report.patches += grid.patches.len();
+        report.folded += (0..mesh.rows())
+            .flat_map(|r| (0..mesh.cols()).map(move |c| (c, r)))
+            .filter(|&(c, r)| folds(mesh, c, r, positive))
+            .count();
+    }
+    (document(art, &defs, &body), report)
+}
+
+/// Writes [`to_svg_editable`] to `path`, atomically.
+pub fn write_svg_editable(
+    path: impl AsRef<Path>,
+    art: &Artwork,
+    opts: &EditableOptions,
+) -> Result<EditableReport, IoError> {
+    crate::validate(art)?;
+    let (bytes, report) = to_svg_editable(art, opts);
     write_bytes(path.as_ref(), &bytes)?;
     Ok(report)
 }
@@ -240,34 +448,85 @@ mod tests {
         assert!((coons_interior(&moved)[1] - moved[1][2]).length() > 1.0);
     }
 
-    #[test]
-    fn stop_counts_follow_the_grid_position() {
-        let art = Artwork::single(64, 64, ogm_mesh::samples::curved(2, 2, 64.0));
-        let (bytes, rep) = to_svg(&art, &SplitOptions::default());
-        let text = String::from_utf8(bytes).unwrap();
-        let doc = roxmltree::Document::parse(&text).unwrap();
-        let rows: Vec<_> = doc
-            .descendants()
-            .filter(|n| n.has_tag_name("meshrow"))
-            .collect();
-        let cols = rows[0]
-            .children()
-            .filter(|n| n.has_tag_name("meshpatch"))
-            .count();
-        assert_eq!(rows.len() * cols, rep.subpatches);
-        for (r, row) in rows.iter().enumerate() {
-            for (c, patch) in row
+    /// `(rows, cols)` of every `<meshgradient>` in `text`, checking each patch's stop count
+    /// against its grid position (4/3/3/2).
+    fn gradient_grids(text: &str) -> Vec<(usize, usize)> {
+        let doc = roxmltree::Document::parse(text).unwrap();
+        let mut out = Vec::new();
+        for g in doc.descendants().filter(|n| n.has_tag_name("meshgradient")) {
+            let rows: Vec<_> = g.children().filter(|n| n.has_tag_name("meshrow")).collect();
+            let cols = rows[0]
                 .children()
                 .filter(|n| n.has_tag_name("meshpatch"))
-                .enumerate()
-            {
-                let stops = patch.children().filter(|n| n.has_tag_name("stop")).count();
-                let want = 2 + usize::from(r == 0) + usize::from(c == 0);
-                assert_eq!(stops, want, "patch ({r}, {c})");
+                .count();
+            for (r, row) in rows.iter().enumerate() {
+                let patches: Vec<_> = row
+                    .children()
+                    .filter(|n| n.has_tag_name("meshpatch"))
+                    .collect();
+                assert_eq!(patches.len(), cols);
+                for (c, patch) in patches.iter().enumerate() {
+                    let stops = patch.children().filter(|n| n.has_tag_name("stop")).count();
+                    let want = 2 + usize::from(r == 0) + usize::from(c == 0);
+                    assert_eq!(stops, want, "patch ({r}, {c})");
+                }
+            }
+            out.push((rows.len(), cols));
+        }
+        out
+    }
+
+    #[test]
+    fn exact_svg_has_one_gradient_a_patch_with_its_split() {
+        let mesh = ogm_mesh::samples::curved(3, 2, 64.0);
+        let art = Artwork::single(64, 64, mesh.clone());
+        let opts = SplitOptions::default();
+        let (bytes, rep) = to_svg(&art, &opts);
+        let text = String::from_utf8(bytes).unwrap();
+        let grids = gradient_grids(&text);
+        assert_eq!(grids.len(), mesh.patch_count());
+        // In paint order (row-major), each gradient the split of its own patch.
+        let mut k = 0;
+        for r in 0..mesh.rows() {
+            for c in 0..mesh.cols() {
+                let (g, _) = split_patch(&mesh, c, r, &opts);
+                assert_eq!(grids[k], (g.rows, g.cols), "patch ({c}, {r})");
+                k += 1;
             }
         }
+        let total: usize = grids.iter().map(|(r, c)| r * c).sum();
+        assert_eq!(total, rep.subpatches);
         assert!(!text.contains(" type="));
         assert!(text.contains("gradientUnits=\"userSpaceOnUse\""));
-        assert!(text.contains("fill=\"url(#ogm-mesh-0) #"));
+        assert!(text.contains("clip-path=\"url(#ogm-clip-0)\""));
+        assert!(text.contains("fill=\"url(#ogm-mesh-0-0-0) #"));
+    }
+
+    #[test]
+    fn editable_svg_is_the_mesh_grid() {
+        let mesh = ogm_mesh::samples::curved(4, 3, 64.0);
+        let art = Artwork::single(64, 64, mesh);
+        let (bytes, rep) = to_svg_editable(&art, &EditableOptions::default());
+        let text = String::from_utf8(bytes).unwrap();
+        assert_eq!(gradient_grids(&text), vec![(3, 4)]);
+        assert_eq!((rep.meshes, rep.patches, rep.folded), (1, 12, 0));
+        assert!(!text.contains(" type="));
+        let bicubic = EditableOptions {
+            interpolation: EditableInterpolation::Bicubic,
+            ..EditableOptions::default()
+        };
+        let text = String::from_utf8(to_svg_editable(&art, &bicubic).0).unwrap();
+        assert!(text.contains(" type=\"bicubic\""));
+    }
+
+    #[test]
+    fn a_fold_adds_its_box_to_the_painted_region() {
+        // samples::folded: one patch whose v tangents reverse, folding the lower part up.
+        let mesh = ogm_mesh::samples::folded(64.0);
+        assert!(folds(&mesh, 0, 0, positive_orientation(&mesh)));
+        let d = paint_region(&mesh);
+        assert_eq!(d.matches('M').count(), 2, "{d}");
+        let flat = ogm_mesh::samples::curved(2, 2, 64.0);
+        assert_eq!(paint_region(&flat).matches('M').count(), 1);
     }
 }
