@@ -1,6 +1,7 @@
-//! `ogm export MESH -o OUT.{pdf,eps,svg,ogm,ogm.json} [--tolerance T] [--quality Q]`: write a
-//! mesh in the formats vector tools open, or convert between ogm's two native forms (or read
-//! an SVG mesh gradient back into ogm's format).
+//! `ogm export MESH -o OUT.{pdf,eps,svg,ogm,ogm.json} [--exact] [--tolerance T] [--min-size PX]
+//! [--quality Q]`: write a mesh in the formats vector tools open (SVG: the mesh's own grid,
+//! editable; `--exact`: subdivided, appearance-exact), or convert between ogm's two native
+//! forms (or read an SVG mesh gradient back into ogm's format).
 
 use std::path::{Path, PathBuf};
 
@@ -19,9 +20,18 @@ pub(crate) struct Args {
     /// binary) or .ogm.json.
     #[arg(short, long)]
     output: PathBuf,
-    /// Largest colour error of the bilinear sub-patches, in 8-bit levels (PDF/EPS/SVG).
+    /// Largest colour error of the bilinear sub-patches, in 8-bit levels (PDF/EPS, and SVG
+    /// with --exact).
     #[arg(long, default_value_t = default_tolerance(), allow_negative_numbers = true)]
     tolerance: f64,
+    /// Smallest sub-patch worth splitting down to, in pixels (PDF/EPS, SVG with --exact); 0
+    /// splits by colour alone.
+    #[arg(long, default_value_t = SplitOptions::DEFAULT_MIN_SIZE, allow_negative_numbers = true)]
+    min_size: f64,
+    /// SVG: write the subdivided, appearance-exact mesh (many small patches, one gradient a
+    /// mesh patch) instead of the editable one (one SVG mesh patch per mesh patch).
+    #[arg(long)]
+    exact: bool,
     /// Quantisation level of a .ogm output, 1 … 12: each level down doubles every step
     /// (about one bit a number less, twice the error); see docs/format.md.
     #[arg(long, default_value_t = Quantization::DEFAULT_QUALITY, allow_negative_numbers = true)]
@@ -33,7 +43,10 @@ pub(crate) struct Args {
 pub(crate) enum Format {
     Pdf,
     Eps,
+    /// The editable SVG (the mesh's own grid).
     Svg,
+    /// The subdivided, appearance-exact SVG.
+    SvgExact,
     Json,
     Ogm,
 }
@@ -99,6 +112,10 @@ pub(crate) fn encode(
             (b, Some(r))
         }
         Format::Svg => {
+            let (b, _) = ogm_io::to_svg_editable(art, &ogm_io::EditableOptions::default());
+            (b, None)
+        }
+        Format::SvgExact => {
             let (b, r) = ogm_io::to_svg(art, opts);
             (b, Some(r))
         }
@@ -116,18 +133,31 @@ pub(crate) fn describe(rep: &SplitReport) -> String {
         rep.max_k,
         rep.max_error * 255.0,
         if rep.over_tolerance > 0 {
-            format!(" ({} patches over the tolerance)", rep.over_tolerance)
+            format!(
+                " ({} patches over the tolerance, {} of them with sub-patches already at --min-size)",
+                rep.over_tolerance, rep.size_limited
+            )
         } else {
             String::new()
         }
     )
 }
 
-#[allow(clippy::print_stdout)]
+#[allow(clippy::print_stdout, clippy::print_stderr)]
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
-    let opts = split_options(args.tolerance)?;
+    let mut opts = split_options(args.tolerance)?;
+    if !(args.min_size.is_finite() && args.min_size >= 0.0) {
+        return Err(CliError(format!(
+            "--min-size {} must be a number of pixels, 0 or more",
+            args.min_size
+        )));
+    }
+    opts.min_size = args.min_size;
     let quant = quantization(args.quality)?;
-    let format = format_of(&args.output)?;
+    let format = match format_of(&args.output)? {
+        Format::Svg if args.exact => Format::SvgExact,
+        f => f,
+    };
     crate::output::check(&[&args.mesh], &[&args.output])?;
     let input = args.mesh.to_string_lossy().to_ascii_lowercase();
     let art = if input.ends_with(".svg") {
@@ -151,7 +181,22 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     crate::output::write_all(&[(args.output.clone(), bytes)])?;
     match report {
         Some(rep) => println!("wrote {}: {}", args.output.display(), describe(&rep)),
+        None if format == Format::Svg => println!(
+            "wrote {}: {} patches, one SVG mesh patch each (editable; --exact for the subdivided SVG)",
+            args.output.display(),
+            art.patch_count()
+        ),
         None => println!("wrote {}", args.output.display()),
+    }
+    if let Some(rep) = report
+        .filter(|r| format == Format::SvgExact && r.subpatches > ogm_io::EXACT_SVG_WARN_SUBPATCHES)
+    {
+        eprintln!(
+            "warning: {} holds {} sub-patches, more than {} (Inkscape takes over 2 s to open it); a larger --tolerance or --min-size makes it smaller",
+            args.output.display(),
+            rep.subpatches,
+            ogm_io::EXACT_SVG_WARN_SUBPATCHES
+        );
     }
     Ok(())
 }
