@@ -216,7 +216,7 @@ pub fn control_extent(points: &[[DVec2; 4]; 4]) -> (f64, f64) {
 /// within `1..=max_split`.
 pub fn split_limits(geom: &FergusonPatch<DVec2>, opts: &SplitOptions) -> (usize, usize) {
     let kmax = opts.max_split.max(1);
-    if !(opts.min_size > 0.0) {
+    if opts.min_size.is_nan() || opts.min_size <= 0.0 {
         return (kmax, kmax);
     }
     let (lu, lv) = control_extent(&geom.to_bezier().points);

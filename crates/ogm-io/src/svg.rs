@@ -529,4 +529,20 @@ mod tests {
         let flat = ogm_mesh::samples::curved(2, 2, 64.0);
         assert_eq!(paint_region(&flat).matches('M').count(), 1);
     }
+
+    #[test]
+    fn editable_svg_reads_back_as_the_same_grid() {
+        let mesh = ogm_mesh::samples::curved(4, 3, 64.0);
+        let art = Artwork::single(64, 64, mesh.clone());
+        let (bytes, _) = to_svg_editable(&art, &EditableOptions::default());
+        let back = crate::from_svg_str(std::str::from_utf8(&bytes).unwrap()).unwrap();
+        assert_eq!(back.artwork.meshes.len(), 1);
+        let m = &back.artwork.meshes[0];
+        assert_eq!((m.cols(), m.rows()), (4, 3));
+        for (a, b) in m.points().iter().zip(mesh.points()) {
+            // Relative `c` paths at 3 decimals: rounding accumulates along a row (as in
+            // tests/svg_import.rs).
+            assert!((a.pos - b.pos).length() < 5e-3, "{:?} {:?}", a.pos, b.pos);
+        }
+    }
 }

@@ -35,7 +35,8 @@ fn written_svg_reads_back_close_to_the_mesh() {
     let (svg, split) = to_svg(&art, &SplitOptions::default());
     let back = from_svg_str(std::str::from_utf8(&svg).unwrap()).unwrap();
     let r = back.report;
-    assert_eq!((r.meshes, r.patches), (1, split.subpatches));
+    // The exact SVG writes one mesh gradient a mesh patch (issue 14: fold order).
+    assert_eq!((r.meshes, r.patches), (art.patch_count(), split.subpatches));
     assert_eq!((back.artwork.width, back.artwork.height), (256, 256));
     // Geometry: exact up to the 3 decimals written (and the α projection, exact here).
     assert!(r.max_geometry_error < 5e-3, "{r:?}");
