@@ -286,8 +286,9 @@ fn check(r: &Renderer) {
                 "{stem}: {} left {background} of {n} interior pixels as background (blank render: no mesh support?)",
                 r.name
             ));
-        } else if let Some(&(_, _, bound)) =
-            KNOWN_OVER.iter().find(|k| (k.0, k.1) == (r.name, stem))
+        } else if let Some(&(_, _, bound)) = KNOWN_OVER
+            .iter()
+            .find(|k| (k.0, k.1) == (r.name, stem) && mean > MAX_MEAN_DIFF)
         {
             lines.push(format!(
                 "!!!!!!!! {stem}: {} mean |diff| {mean:.3} > {MAX_MEAN_DIFF}: known, issue 14 !!!!!!!!",
