@@ -685,8 +685,9 @@ mod tests {
             / area as f64;
         assert!(folded < fold / 4.0, "parts fold {folded}, whole {fold}");
         // Overlaps stay within the seam's reach: the parts' areas add up to the object's
-        // plus at most a strip of CUT_OVERLAP + 1.5 px along each cut (at most 30 px long).
-        let strip = (parts.len() - 1) as f64 * (CUT_OVERLAP as f64 + 1.5) * 31.0;
+        // plus at most a strip of CUT_OVERLAP + 1.5 px along each cut (a cut across an arm
+        // 30 px wide is at most its diagonal, 42.4 px, extended 2.5 px at both ends: 48 px).
+        let strip = (parts.len() - 1) as f64 * (CUT_OVERLAP as f64 + 1.5) * 48.0;
         assert!(
             (area - mask.count()) as f64 <= strip,
             "overlap {} px",

@@ -131,6 +131,35 @@ fn auto_corners(poly: &[DVec2], axes: &Axes) -> [Position; 4] {
     })
 }
 
+/// `pos` with each position moved to the nearest unused `sharp` vertex within `L/16` of
+/// arc (module docs of [`split_sides_snapped`]).
+fn snap(poly: &[DVec2], mut pos: [Position; 4], sharp: &[usize]) -> [Position; 4] {
+    let n = poly.len();
+    if sharp.is_empty() || n == 0 {
+        return pos;
+    }
+    let reach = n as f64 / 16.0;
+    let mut used = vec![false; sharp.len()];
+    for p in &mut pos {
+        let key = p.key();
+        let best = sharp
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !used[*k])
+            .map(|(k, &i)| {
+                let d = (i as f64 - key).abs();
+                (d.min(n as f64 - d), k, i)
+            })
+            .filter(|&(d, _, _)| d <= reach)
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        if let Some((_, k, i)) = best {
+            used[k] = true;
+            *p = Position { edge: i, t: 0.0 };
+        }
+    }
+    pos
+}
+
 /// The position on the polygon nearest to `p`.
 fn project(poly: &[DVec2], p: DVec2) -> Position {
     let n = poly.len();
@@ -189,6 +218,20 @@ pub fn split_sides(
     corners: Option<[DVec2; 4]>,
     axes: &Axes,
 ) -> Result<([Vec<DVec2>; 4], [DVec2; 4]), MeshError> {
+    split_sides_snapped(polygon, corners, axes, &[])
+}
+
+/// [`split_sides`], with each automatic corner moved to the nearest of the polygon's
+/// `sharp` corners (vertex indices) within `L/16` of arc (`L` the perimeter), one sharp
+/// corner per patch corner: where the outline has a real corner (a star's point) the
+/// patch has its corner there, so the two sides meet at the outline's angle instead of
+/// one side rounding it.
+pub(crate) fn split_sides_snapped(
+    polygon: &[DVec2],
+    corners: Option<[DVec2; 4]>,
+    axes: &Axes,
+    sharp: &[usize],
+) -> Result<([Vec<DVec2>; 4], [DVec2; 4]), MeshError> {
     if polygon.len() < 4 {
         return Err(MeshError::Object(format!(
             "a boundary of {} points cannot be split into four sides",
@@ -196,7 +239,28 @@ pub fn split_sides(
         )));
     }
     let pos: [Position; 4] = match corners {
-        None => auto_corners(polygon, axes),
+        None => {
+            let auto = auto_corners(polygon, axes);
+            let snapped = snap(polygon, auto, sharp);
+            // Snapping must keep the order and not shorten the shortest side much (on a
+            // thin bar the middle of a short side turns as sharply as its corners).
+            let n = polygon.len() as f64;
+            let shortest = |keys: [f64; 4]| {
+                (0..4)
+                    .map(|k| (keys[(k + 1) % 4] - keys[k]).rem_euclid(n))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let keys = snapped.map(Position::key);
+            let distinct = (0..4).all(|k| (keys[k] - keys[(k + 1) % 4]).abs() > 1e-9);
+            if distinct
+                && cyclic_order(keys)
+                && shortest(keys) >= 0.75 * shortest(auto.map(Position::key))
+            {
+                snapped
+            } else {
+                auto
+            }
+        }
         Some(c) => {
             let mut p = c.map(|q| project(polygon, q));
             p.sort_by(|a, b| a.key().total_cmp(&b.key()));

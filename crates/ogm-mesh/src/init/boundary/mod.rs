@@ -19,8 +19,12 @@ mod corners;
 mod polygon;
 mod spline_fit;
 
+use self::corners::split_sides_snapped;
 pub use self::corners::{principal_axes, split_sides};
-pub use self::polygon::{signed_area, smooth_closed, trace_boundary};
+pub use self::polygon::{
+    gaussian_closed, resample_closed, sharp_corners, signed_area, smooth_closed,
+    smooth_keeping_corners, trace_boundary, SHARP_TURN,
+};
 pub use self::spline_fit::fit_side;
 
 /// Options of [`fit_boundary`].
@@ -176,8 +180,11 @@ impl BoundaryFit {
 }
 
 /// The whole automatic (or corner-guided) boundary pipeline on a closed polygon (e.g. a
-/// traced contour): smoothing ([`smooth_closed`]), axes ([`principal_axes`]), four sides
-/// ([`split_sides`]), a fit per side ([`fit_side`]) and their Coons patch.
+/// traced contour): smoothing that keeps sharp corners ([`resample_closed`],
+/// [`sharp_corners`], [`smooth_keeping_corners`]; without sharp corners it is
+/// [`smooth_closed`]), axes ([`principal_axes`]), four sides ([`split_sides`], automatic
+/// corners moved to nearby sharp ones), a fit per side ([`fit_side`]) and their Coons
+/// patch.
 pub fn fit_boundary(
     polygon: &[DVec2],
     corners: Option<[DVec2; 4]>,
@@ -188,9 +195,13 @@ pub fn fit_boundary(
     if signed_area(&poly) < 0.0 {
         poly.reverse();
     }
-    let smoothed = smooth_closed(&poly, options.spacing, options.smooth_sigma);
+    // Sharp corners of the outline (a star's points) are kept through the smoothing and
+    // become patch corners where one is near an automatic corner.
+    let (resampled, h) = resample_closed(&poly, options.spacing);
+    let sharp = sharp_corners(&resampled, h);
+    let smoothed = smooth_keeping_corners(&resampled, h, options.smooth_sigma, &sharp);
     let axes = principal_axes(&smoothed, options.isotropy)?;
-    let (sides, corners) = split_sides(&smoothed, corners, &axes)?;
+    let (sides, corners) = split_sides_snapped(&smoothed, corners, &axes, &sharp)?;
     let fits = sides.map(|s| fit_side(&s, options.tolerance, options.max_segments));
     let [t, r, b, l] = fits.clone().map(|f| f.spline);
     let patch = CoonsPatch::try_new(t, r, b, l, 1e-9)?;
