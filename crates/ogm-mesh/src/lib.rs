@@ -68,6 +68,7 @@ pub use crate::init::{
     polygon_mask, Click, Guides, InitOptions, InitWarning, Initial, LineKind, ObjectSource,
     CORNER_ZONE,
 };
+pub use crate::model::{check_topology, interpolate, interpolate_artwork, TopologyMismatch};
 pub use crate::model::{monotone_slopes, Artwork, ControlPoint, GradientMesh, MeshObject};
 pub use crate::pipeline::{vectorize, Objects, Vectorization, VectorizeOptions};
 pub use crate::render::{

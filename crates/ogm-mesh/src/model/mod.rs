@@ -6,12 +6,14 @@
 mod artwork;
 mod construct;
 mod insert;
+mod interpolate;
 mod mesh;
 mod monotone;
 mod object;
 mod point;
 
 pub use self::artwork::Artwork;
+pub use self::interpolate::{check_topology, interpolate, interpolate_artwork, TopologyMismatch};
 pub use self::mesh::GradientMesh;
 pub use self::monotone::monotone_slopes;
 pub use self::object::MeshObject;
