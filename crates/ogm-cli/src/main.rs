@@ -1,10 +1,15 @@
-//! The `ogm` command: vectorize an image into a gradient mesh, render a mesh file.
+//! The `ogm` command: vectorize images into gradient meshes, render, export, compare,
+//! describe and interpolate mesh files. Exit status: 0 success, 1 a failure during the
+//! work, 2 bad input or usage, 130 interrupted.
 
 mod compare;
 mod export;
 mod info;
+mod interpolate;
 mod output;
+mod progress;
 mod render;
+mod report;
 mod vectorize;
 
 use std::process::ExitCode;
@@ -24,7 +29,8 @@ fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
 #[command(
     name = "ogm",
     version,
-    about = "Turn raster images into editable gradient meshes, and render them"
+    about = "Turn raster images into editable gradient meshes, and render them",
+    after_help = "Exit status: 0 success, 1 a failure during the work, 2 bad input or usage, 130 interrupted.\n\nExample:\n  ogm vectorize photo.jpg --report photo.html\n      fit a mesh; photo.ogm.json, photo.ogm.png and a report to open in a browser"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -44,11 +50,85 @@ enum Command {
     Compare(compare::Args),
     /// Describe a mesh file: meshes, grids, points, bounds, colours, folds, bytes.
     Info(info::Args),
+    /// Interpolate two meshes of the same topology into frames (PNG, meshes, animated PNG).
+    Interpolate(interpolate::Args),
 }
 
-/// A failure to report: one line on stderr, exit status 2.
+/// Sets the worker threads of the whole run (rayon's global pool), if asked.
+pub(crate) fn set_threads(threads: Option<usize>) -> Result<(), CliError> {
+    match threads {
+        None => Ok(()),
+        Some(0) => Err(CliError("--threads 0: must be at least 1".into())),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| CliError::work(format!("--threads {n}: {e}"))),
+    }
+}
+
+/// Exit status of a failure during the work (a fit that failed, an output that could not be
+/// written).
+pub(crate) const EXIT_WORK: u8 = 1;
+/// Exit status of bad input or usage (unreadable or invalid files, options out of range,
+/// unknown flags).
+pub(crate) const EXIT_INPUT: u8 = 2;
+
+/// A failure to report: one line on stderr and an exit status, [`EXIT_INPUT`] unless made
+/// with [`CliError::work`].
 #[derive(Debug)]
-pub(crate) struct CliError(pub(crate) String);
+pub(crate) struct CliError {
+    /// What went wrong (its first line is printed after `error: `).
+    pub(crate) msg: String,
+    /// The exit status.
+    pub(crate) code: u8,
+}
+
+/// A bad-input failure (exit status [`EXIT_INPUT`]); a function named like the type so that
+/// `CliError(message)` reads as it did when the type was a one-field tuple struct.
+#[allow(non_snake_case)]
+pub(crate) fn CliError(msg: String) -> CliError {
+    CliError {
+        msg,
+        code: EXIT_INPUT,
+    }
+}
+
+impl CliError {
+    /// A failure during the work (exit status [`EXIT_WORK`]).
+    pub(crate) fn work(msg: impl Into<String>) -> Self {
+        CliError {
+            msg: msg.into(),
+            code: EXIT_WORK,
+        }
+    }
+
+    /// The same message as a failure during the work.
+    pub(crate) fn into_work(self) -> Self {
+        CliError::work(self.msg)
+    }
+
+    /// A library error of the pipeline, classed: a fit or construction that failed on
+    /// acceptable input is a failure during the work; everything else (options, masks,
+    /// objects too small for the grid, guides, sizes) is bad input.
+    pub(crate) fn from_mesh(e: &ogm_mesh::MeshError) -> Self {
+        let msg = e.to_string();
+        if mesh_error_is_work(e) {
+            CliError::work(msg)
+        } else {
+            CliError(msg)
+        }
+    }
+}
+
+/// Whether a library error is a failure during the work ([`CliError::from_mesh`]).
+pub(crate) fn mesh_error_is_work(e: &ogm_mesh::MeshError) -> bool {
+    use ogm_mesh::MeshError as M;
+    match e {
+        M::InObject { source, .. } => mesh_error_is_work(source),
+        M::BadStart { .. } | M::Solve(_) | M::Geometry(_) | M::Raster(_) => true,
+        _ => false,
+    }
+}
 
 impl<E: std::fmt::Display> From<E> for CliError {
     fn from(e: E) -> Self {
@@ -91,12 +171,13 @@ fn main() -> ExitCode {
         Command::Export(a) => export::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Info(a) => info::run(a),
+        Command::Interpolate(a) => interpolate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(CliError(msg)) => {
-            eprintln!("error: {}", msg.lines().next().unwrap_or("failed"));
-            ExitCode::from(2)
+        Err(e) => {
+            eprintln!("error: {}", e.msg.lines().next().unwrap_or("failed"));
+            ExitCode::from(e.code)
         }
     }
 }

@@ -82,12 +82,13 @@ fn temp_in(dir: &Path) -> std::io::Result<tempfile::NamedTempFile> {
 
 /// Writes `path` through `fill`, which writes (and flushes) a handle of a temporary file
 /// beside it ([`ogm_io::write_atomic_file`]: synced and renamed over `path`, removed on
-/// error or interrupt).
+/// error or interrupt). Every failure here is one during the work (exit status 1): the
+/// output was checked before ([`check`]).
 pub(crate) fn write_with(
     path: &Path,
     fill: impl FnOnce(std::fs::File) -> Result<(), CliError>,
 ) -> Result<(), CliError> {
-    ogm_io::write_atomic_file(path, fill)
+    ogm_io::write_atomic_file(path, fill).map_err(CliError::into_work)
 }
 
 /// Writes every file (each with [`write_with`]).

@@ -1,12 +1,22 @@
-//! `ogm vectorize [IMAGE] [--mask MASK.png]... [--labels LABELS.png] [--guides G.svg|G.json]
+//! `ogm vectorize [IMAGE|DIR]... [--mask MASK.png]... [--labels LABELS.png] [--guides G.svg|G.json]
 //! [--corners X,Y,X,Y,X,Y,X,Y] [--no-fill-holes] [--grid CxR] [--iterations N] [--levels N]
-//! [--lambda L] [--beta B] [--free-colors] [-v] [-o OUT.ogm.json|OUT.ogm] [--quality Q] [--png OUT.png]
-//! [--pdf OUT.pdf] [--eps OUT.eps] [--svg OUT.svg] [--tolerance LEVELS]`.
+//! [--lambda L] [--beta B] [--free-colors] [-v|-q] [--threads N] [--out-dir DIR]
+//! [-o OUT.ogm.json|OUT.ogm] [--quality Q] [--png OUT.png] [--pdf OUT.pdf] [--eps OUT.eps]
+//! [--svg OUT.svg] [--report OUT.html] [--tolerance LEVELS]`.
+//!
+//! One image (or none: the bundled sample photo) writes the outputs named by the flags;
+//! several images, or a directory of them, are a batch: each image's mesh and render go to
+//! `--out-dir` named after it, images are vectorized in parallel, each gets one summary line
+//! and the batch a final table; an image that fails says why and the others go on (the
+//! exit status is then that of the failures, 2 for bad input, 1 for a failure of the work).
 
 use std::fmt;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::time::Instant;
+
+use rayon::prelude::*;
 
 use ogm_mesh::fit::FitOptions;
 use ogm_mesh::geom::glam::DVec2;
@@ -17,6 +27,7 @@ use ogm_mesh::{Guides, InitOptions};
 use ogm_raster::{Image, LoadOptions, Mask};
 
 use crate::export::Format;
+use crate::progress::{JobProgress, Progress};
 use crate::CliError;
 
 /// The bundled sample photo (`fixtures/coffee.png`, CC0; see `fixtures/PROVENANCE.md`).
@@ -25,9 +36,15 @@ const SAMPLE_STEM: &str = "coffee";
 
 /// Arguments of `ogm vectorize`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = "Examples:
+  ogm vectorize photo.jpg --grid 12x12 --report photo.html
+      fit a 12x12 mesh; write photo.ogm.json, photo.ogm.png and a visual report
+  ogm vectorize photos/ --out-dir meshes/ --threads 2
+      vectorize every PNG and JPEG of photos/ into meshes/, a summary table at the end")]
 pub(crate) struct Args {
-    /// The image (PNG or JPEG); the bundled sample photo when omitted.
-    image: Option<PathBuf>,
+    /// Images (PNG or JPEG) or directories of them; the bundled sample photo when omitted.
+    /// More than one image, or a directory, is a batch (outputs in --out-dir).
+    images: Vec<PathBuf>,
     /// Object mask (PNG, grey >= 128 = object), same size as the image. Repeat for
     /// several objects: later masks paint over earlier ones; each separate part of a mask
     /// gets its own mesh.
@@ -93,6 +110,19 @@ pub(crate) struct Args {
     /// Print the fit's progress (one line per LM iteration) on stderr.
     #[arg(short, long)]
     verbose: bool,
+    /// Print only errors: no progress, warnings or summary.
+    #[arg(short, long, conflicts_with = "verbose")]
+    quiet: bool,
+    /// Worker threads (default: one per core); the outputs are the same for any count.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Directory of the outputs named after each image (default: the current directory).
+    #[arg(long)]
+    out_dir: Option<PathBuf>,
+    /// Also write a self-contained HTML report: input, reconstruction, mesh overlay, error
+    /// heat map, metrics, energy per LM iteration, warnings and the settings.
+    #[arg(long)]
+    report: Option<PathBuf>,
     /// Fit point colours as unknowns instead of sampling them from the image.
     #[arg(long)]
     free_colors: bool,
@@ -119,9 +149,100 @@ fn parse_grid(s: &str) -> Result<Grid, String> {
     crate::render::parse_size(s).map(Grid)
 }
 
+/// Everything one image's work needs besides the image: checked once for the whole run.
+struct Settings {
+    options: VectorizeOptions,
+    split: ogm_io::SplitOptions,
+    quant: ogm_io::Quantization,
+    verbose: bool,
+    quiet: bool,
+    max_pixels: u64,
+    masks: Vec<PathBuf>,
+    labels: Option<PathBuf>,
+    guides: Option<PathBuf>,
+    corners: Option<[DVec2; 4]>,
+    /// The command line, for the report's "settings to reproduce".
+    command: String,
+}
+
+/// Where an image comes from.
+enum Source {
+    /// The bundled sample photo.
+    Sample,
+    /// A file.
+    File(PathBuf),
+}
+
+/// One image's work: its source and its outputs.
+struct Job {
+    source: Source,
+    /// What it is called in messages and outputs.
+    stem: String,
+    mesh: PathBuf,
+    png: PathBuf,
+    exports: Vec<(PathBuf, Format)>,
+    report: Option<PathBuf>,
+}
+
+/// What one image's work made, for its summary line and the batch table.
+pub(crate) struct Done {
+    stem: String,
+    what: String,
+    points: usize,
+    iterations: usize,
+    seconds: f64,
+    metrics: Metrics,
+    mesh: PathBuf,
+    png: PathBuf,
+}
+
+impl Done {
+    fn summary(&self) -> String {
+        format!(
+            "{}: {} ({} points), {} LM iterations, {:.2} s; E_px {:.2}, PSNR {:.2} dB on {} pixels; wrote {} and {}",
+            self.stem,
+            self.what,
+            self.points,
+            self.iterations,
+            self.seconds,
+            self.metrics.e_px,
+            self.metrics.psnr,
+            self.metrics.pixels,
+            self.mesh.display(),
+            self.png.display()
+        )
+    }
+}
+
+/// Image files in a directory (PNG and JPEG by extension), sorted by name.
+fn images_in(dir: &Path) -> Result<Vec<PathBuf>, CliError> {
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| CliError(format!("{}: {e}", dir.display())))?;
+    let mut found = Vec::new();
+    for e in entries {
+        let path = e
+            .map_err(|e| CliError(format!("{}: {e}", dir.display())))?
+            .path();
+        let ext = path
+            .extension()
+            .and_then(|x| x.to_str())
+            .map(str::to_ascii_lowercase);
+        if path.is_file() && matches!(ext.as_deref(), Some("png" | "jpg" | "jpeg")) {
+            found.push(path);
+        }
+    }
+    if found.is_empty() {
+        return Err(CliError(format!(
+            "{}: no PNG or JPEG image in this directory",
+            dir.display()
+        )));
+    }
+    found.sort();
+    Ok(found)
+}
+
 #[allow(clippy::print_stdout, clippy::print_stderr)]
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
-    let start = Instant::now();
     // Everything that can be checked before the work is: the options, the outputs.
     let mut options = VectorizeOptions::default();
     let grid = args.grid.unwrap_or(Grid(InitOptions::DEFAULT_GRID));
@@ -147,70 +268,324 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         });
     }
     options.validate().map_err(flag_error)?;
-    let split = crate::export::split_options(args.tolerance)?;
-    let quant = crate::export::quantization(args.quality)?;
-    let stem = match &args.image {
-        Some(p) => stem_of(p)?,
-        None => SAMPLE_STEM.to_string(),
+    crate::set_threads(args.threads)?;
+    let settings = Settings {
+        options,
+        split: crate::export::split_options(args.tolerance)?,
+        quant: crate::export::quantization(args.quality)?,
+        verbose: args.verbose,
+        quiet: args.quiet,
+        max_pixels: args.max_pixels,
+        masks: args.mask.clone(),
+        labels: args.labels.clone(),
+        guides: args.guides.clone(),
+        corners: args.corners,
+        command: command_line(),
     };
-    let json = args
-        .output
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("{stem}.ogm.json")));
-    let png = args
-        .png
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("{stem}.ogm.png")));
-    let exports: Vec<(PathBuf, Format)> = [
-        (&args.pdf, Format::Pdf),
-        (&args.eps, Format::Eps),
-        (&args.svg, Format::Svg),
-    ]
-    .into_iter()
-    .filter_map(|(p, f)| p.clone().map(|p| (p, f)))
-    .collect();
-    let inputs: Vec<&PathBuf> = args
-        .image
+    if let Some(d) = &args.out_dir {
+        if !d.is_dir() {
+            return Err(CliError(format!(
+                "--out-dir {}: not a directory",
+                d.display()
+            )));
+        }
+    }
+    let in_dir = |name: String| match &args.out_dir {
+        Some(d) => d.join(name),
+        None => PathBuf::from(name),
+    };
+    let batch = args.images.len() > 1 || args.images.iter().any(|p| p.is_dir());
+    let jobs: Vec<Job> = if batch {
+        let mut files = Vec::new();
+        for p in &args.images {
+            if p.is_dir() {
+                files.extend(images_in(p)?);
+            } else {
+                files.push(p.clone());
+            }
+        }
+        let one_image = [
+            (args.output.is_some(), "-o"),
+            (args.png.is_some(), "--png"),
+            (args.pdf.is_some(), "--pdf"),
+            (args.eps.is_some(), "--eps"),
+            (args.svg.is_some(), "--svg"),
+            (args.report.is_some(), "--report"),
+            (!args.mask.is_empty(), "--mask"),
+            (args.labels.is_some(), "--labels"),
+            (args.guides.is_some(), "--guides"),
+            (args.corners.is_some(), "--corners"),
+        ];
+        if let Some((_, flag)) = one_image.iter().find(|(given, _)| *given) {
+            return Err(CliError(format!(
+                "{flag} names one image's file; a batch of {} images writes <stem>.ogm.json and <stem>.ogm.png in --out-dir",
+                files.len()
+            )));
+        }
+        files
+            .into_iter()
+            .map(|p| {
+                let stem = stem_of(&p)?;
+                Ok(Job {
+                    mesh: in_dir(format!("{stem}.ogm.json")),
+                    png: in_dir(format!("{stem}.ogm.png")),
+                    source: Source::File(p),
+                    stem,
+                    exports: Vec::new(),
+                    report: None,
+                })
+            })
+            .collect::<Result<_, CliError>>()?
+    } else {
+        let (source, stem) = match args.images.first() {
+            Some(p) => (Source::File(p.clone()), stem_of(p)?),
+            None => (Source::Sample, SAMPLE_STEM.to_string()),
+        };
+        vec![Job {
+            mesh: args
+                .output
+                .clone()
+                .unwrap_or_else(|| in_dir(format!("{stem}.ogm.json"))),
+            png: args
+                .png
+                .clone()
+                .unwrap_or_else(|| in_dir(format!("{stem}.ogm.png"))),
+            exports: [
+                (&args.pdf, Format::Pdf),
+                (&args.eps, Format::Eps),
+                (&args.svg, Format::Svg),
+            ]
+            .into_iter()
+            .filter_map(|(p, f)| p.clone().map(|p| (p, f)))
+            .collect(),
+            report: args.report.clone(),
+            source,
+            stem,
+        }]
+    };
+    let inputs: Vec<&PathBuf> = jobs
         .iter()
+        .filter_map(|j| match &j.source {
+            Source::File(p) => Some(p),
+            Source::Sample => None,
+        })
         .chain(args.mask.iter())
         .chain(args.labels.iter())
         .chain(args.guides.iter())
         .collect();
-    let outputs: Vec<&PathBuf> = [&json, &png]
-        .into_iter()
-        .chain(exports.iter().map(|e| &e.0))
+    let outputs: Vec<&PathBuf> = jobs
+        .iter()
+        .flat_map(|j| {
+            [&j.mesh, &j.png]
+                .into_iter()
+                .chain(j.exports.iter().map(|e| &e.0))
+                .chain(j.report.iter())
+        })
         .collect();
     crate::output::check(&inputs, &outputs)?;
 
+    let progress = Progress::new(!settings.quiet && !settings.verbose, jobs.len());
+    if !batch {
+        let done = vectorize_job(&jobs[0], &settings, &progress);
+        progress.finish();
+        let done = done?;
+        if !settings.quiet {
+            println!("{}", done.summary());
+        }
+        return Ok(());
+    }
+    let results: Vec<Result<Done, CliError>> = jobs
+        .par_iter()
+        .map(|job| {
+            let r = vectorize_job(job, &settings, &progress);
+            progress.suspend(|| match &r {
+                Ok(done) if !settings.quiet => println!("{}", done.summary()),
+                Ok(_) => {}
+                Err(e) => eprintln!(
+                    "error: {}",
+                    named(&job_path(job), &e.msg)
+                        .msg
+                        .lines()
+                        .next()
+                        .unwrap_or("")
+                ),
+            });
+            r
+        })
+        .collect();
+    progress.finish();
+    if !settings.quiet {
+        println!("{}", batch_table(&jobs, &results));
+    }
+    let failed: Vec<&Job> = jobs
+        .iter()
+        .zip(&results)
+        .filter(|(_, r)| r.is_err())
+        .map(|(j, _)| j)
+        .collect();
+    if failed.is_empty() {
+        return Ok(());
+    }
+    let code = results
+        .iter()
+        .filter_map(|r| r.as_ref().err().map(|e| e.code))
+        .max()
+        .unwrap_or(crate::EXIT_WORK);
+    Err(CliError {
+        msg: format!(
+            "{} of {} images failed: {}",
+            failed.len(),
+            jobs.len(),
+            failed
+                .iter()
+                .map(|j| job_path(j).display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        code,
+    })
+}
+
+/// The image file of a job (the sample's name for the bundled photo).
+fn job_path(job: &Job) -> PathBuf {
+    match &job.source {
+        Source::File(p) => p.clone(),
+        Source::Sample => PathBuf::from(format!("{SAMPLE_STEM}.png")),
+    }
+}
+
+/// The batch's final table (Markdown), in the order the images were given.
+fn batch_table(jobs: &[Job], results: &[Result<Done, CliError>]) -> String {
+    let mut t = String::from("| image | mesh | points | PSNR dB | E_px | time s | result |\n|---|---|---|---|---|---|---|");
+    let (mut ok, mut seconds) = (0, 0.0);
+    for (job, r) in jobs.iter().zip(results) {
+        let name = job_path(job).display().to_string();
+        t.push('\n');
+        match r {
+            Ok(d) => {
+                ok += 1;
+                seconds += d.seconds;
+                t.push_str(&format!(
+                    "| {name} | {} | {} | {:.2} | {:.2} | {:.2} | wrote {} |",
+                    d.what,
+                    d.points,
+                    d.metrics.psnr,
+                    d.metrics.e_px,
+                    d.seconds,
+                    d.mesh.display()
+                ));
+            }
+            Err(e) => t.push_str(&format!(
+                "| {name} | – | – | – | – | – | failed (exit {}): {} |",
+                e.code,
+                e.msg.lines().next().unwrap_or("").replace('|', "\\|")
+            )),
+        }
+    }
+    t.push_str(&format!(
+        "\n{ok} of {} images vectorized, {seconds:.2} s of work",
+        jobs.len()
+    ));
+    t
+}
+
+/// The command line as typed (arguments with spaces quoted), for the report.
+fn command_line() -> String {
+    std::env::args()
+        .map(|a| {
+            if a.is_empty() || a.contains(|c: char| c.is_whitespace() || "'\"$\\".contains(c)) {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            } else {
+                a
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Vectorizes one image and writes its outputs.
+#[allow(clippy::print_stdout, clippy::print_stderr)]
+fn vectorize_job(job: &Job, s: &Settings, progress: &Progress) -> Result<Done, CliError> {
+    let start = Instant::now();
+    let bar = progress.job(&job.stem);
+    let result = vectorize_image(job, s, &bar, start);
+    bar.finish();
+    let (done, notes, warnings, said) = result?;
+    if !s.quiet {
+        let who = match progress.batch() {
+            true => format!("{}: ", job_path(job).display()),
+            false => String::new(),
+        };
+        progress.suspend(|| {
+            for w in &warnings {
+                eprintln!("warning: {who}{w}");
+            }
+            for n in &said {
+                eprintln!("{who}{n}");
+            }
+            for n in &notes {
+                println!("{n}");
+            }
+        });
+    }
+    Ok(done)
+}
+
+/// What one image's work made: its summary, the lines for stdout (exports written), its
+/// warnings and the other lines for stderr (the adaptive refinement's).
+type Made = (Done, Vec<String>, Vec<String>, Vec<String>);
+
+/// The LM energy of every iteration, per object: `(level, iteration, energy, accepted)`.
+pub(crate) type Trace = Vec<Vec<(usize, usize, f64, bool)>>;
+
+#[allow(clippy::print_stderr)]
+fn vectorize_image(
+    job: &Job,
+    s: &Settings,
+    bar: &JobProgress<'_>,
+    start: Instant,
+) -> Result<Made, CliError> {
     let limits = LoadOptions {
-        max_pixels: args.max_pixels,
+        max_pixels: s.max_pixels,
     };
-    let image = match &args.image {
-        Some(p) => Image::load_with(p, &limits)?,
-        None => Image::decode(SAMPLE)?,
+    let image = match &job.source {
+        Source::File(p) => Image::load_with(p, &limits)?,
+        Source::Sample => Image::decode(SAMPLE)?,
     };
     let mut masks = Vec::new();
-    for p in &args.mask {
+    for p in &s.masks {
         masks.push(Mask::load_for(p, &image).map_err(|e| named(p, e))?);
     }
-    let labels = match &args.labels {
+    let labels = match &s.labels {
         Some(p) => Some(Image::load_with(p, &limits).map_err(|e| named(p, e))?),
         None => None,
     };
-    let mut guides = match &args.guides {
+    let mut guides = match &s.guides {
         Some(p) => ogm_io::read_guides(p)?,
         None => Guides::default(),
     };
-    if args.corners.is_some() {
-        guides.corners = args.corners;
+    if s.corners.is_some() {
+        guides.corners = s.corners;
     }
     let objects = match (&labels, masks.is_empty()) {
         (Some(l), _) => Objects::Labels(l),
         (None, false) => Objects::Masks(&masks),
         (None, true) => Objects::Auto,
     };
-    let verbose = args.verbose;
-    let result = vectorize(&image, objects, &guides, &options, |event| {
+    bar.stage("building the initial meshes");
+    let verbose = s.verbose;
+    let trace: Mutex<Trace> = Mutex::new(Vec::new());
+    let result = vectorize(&image, objects, &guides, &s.options, |event| {
+        bar.event(&event);
+        if let Event::Iteration { object, progress } = event {
+            if let Ok(mut t) = trace.lock() {
+                if t.len() <= object {
+                    t.resize(object + 1, Vec::new());
+                }
+                let it = progress.iteration;
+                t[object].push((progress.level, it.iteration, it.cost, it.accepted));
+            }
+        }
         if let (
             true,
             Event::Refined {
@@ -244,32 +619,39 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         }
         ControlFlow::Continue(())
     })
-    .map_err(|e| mask_error(e, &args.mask))?;
+    .map_err(|e| mask_error(e, &s.masks))?;
+    bar.stage("rendering and writing");
     let several = result.objects.len() > 1;
+    let mut warnings = Vec::new();
     for (k, o) in result.objects.iter().enumerate() {
         for w in &o.warnings {
-            if several {
-                eprintln!("warning: object {}: {w}", k + 1);
+            warnings.push(if several {
+                format!("object {}: {w}", k + 1)
             } else {
-                eprintln!("warning: {w}");
-            }
+                w.to_string()
+            });
         }
     }
     let art = &result.artwork;
-    ogm_io::validate(art)?;
+    // The fit made these numbers: a failure from here on is one of the work.
+    let work = |e: &dyn fmt::Display| CliError::work(e.to_string());
+    ogm_io::validate(art).map_err(|e| work(&e))?;
     let coverage = result.coverage.as_ref().map(Mask::data);
-    let (rendered, m) = render_and_compare(art, &image, coverage)?;
+    let (rgba, m) = render_and_compare(art, &image, coverage).map_err(CliError::into_work)?;
+    let (w, h) = (art.width as usize, art.height as usize);
+    let rendered = ogm_raster::encode_png_u8(w, h, 4, &rgba).map_err(|e| work(&e))?;
     // All bytes are made before the first file is written.
-    let mesh_bytes = if ogm_io::is_ogm_path(&json) {
-        ogm_io::to_ogm(art, &quant)?
+    let mesh_bytes = if ogm_io::is_ogm_path(&job.mesh) {
+        ogm_io::to_ogm(art, &s.quant).map_err(|e| work(&e))?
     } else {
         ogm_io::to_json_string(art).into_bytes()
     };
     let mut files: Vec<(PathBuf, Vec<u8>)> =
-        vec![(json.clone(), mesh_bytes), (png.clone(), rendered)];
+        vec![(job.mesh.clone(), mesh_bytes), (job.png.clone(), rendered)];
     let mut notes = Vec::new();
-    for (path, format) in &exports {
-        let (bytes, rep) = crate::export::encode(art, *format, &split, &quant)?;
+    for (path, format) in &job.exports {
+        let (bytes, rep) =
+            crate::export::encode(art, *format, &s.split, &s.quant).map_err(CliError::into_work)?;
         if let Some(rep) = rep {
             notes.push(format!(
                 "wrote {}: {}",
@@ -279,18 +661,25 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         }
         files.push((path.clone(), bytes));
     }
-    crate::output::write_all(&files)?;
-    for n in notes {
-        println!("{n}");
+    let trace = trace.into_inner().unwrap_or_default();
+    if let Some(path) = &job.report {
+        let html = crate::report::html(&crate::report::Input {
+            name: &job.stem,
+            image: &image,
+            rgba: &rgba,
+            result: &result,
+            metrics: &m,
+            trace: &trace,
+            warnings: &warnings,
+            command: &s.command,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+        .map_err(CliError::into_work)?;
+        files.push((path.clone(), html.into_bytes()));
+        notes.push(format!("wrote {}", path.display()));
     }
-    let elapsed = start.elapsed().as_secs_f64();
-    let what = match &result.objects[..] {
-        [o] => format!("{}x{} mesh", o.grid.0, o.grid.1),
-        [o, rest @ ..] if rest.iter().all(|r| r.grid == o.grid) => {
-            format!("{} {}x{} meshes", result.objects.len(), o.grid.0, o.grid.1)
-        }
-        all => format!("{} meshes", all.len()),
-    };
+    crate::output::write_all(&files)?;
+    let mut said = Vec::new();
     for (k, o) in result.objects.iter().enumerate() {
         if let Some(a) = &o.adaptive {
             let who = if several {
@@ -298,28 +687,35 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             } else {
                 String::new()
             };
-            eprintln!(
+            said.push(format!(
                 "{who}refined from {}x{} to {}x{} in {} steps ({} + {} lines), {:.2} -> {:.2} dB; stopped: {}",
                 a.start.0, a.start.1, o.grid.0, o.grid.1, a.steps, a.lines.0, a.lines.1, a.psnr.0, a.psnr.1, a.stop
-            );
+            ));
         }
     }
-    println!(
-        "{stem}: {what} ({} points), {} LM iterations, {elapsed:.2} s; E_px {:.2}, PSNR {:.2} dB on {} pixels; wrote {} and {}",
-        art.point_count(),
-        result.iterations(),
-        m.e_px,
-        m.psnr,
-        m.pixels,
-        json.display(),
-        png.display()
-    );
-    Ok(())
+    let what = match &result.objects[..] {
+        [o] => format!("{}x{} mesh", o.grid.0, o.grid.1),
+        [o, rest @ ..] if rest.iter().all(|r| r.grid == o.grid) => {
+            format!("{} {}x{} meshes", result.objects.len(), o.grid.0, o.grid.1)
+        }
+        all => format!("{} meshes", all.len()),
+    };
+    let done = Done {
+        stem: job.stem.clone(),
+        what,
+        points: art.point_count(),
+        iterations: result.iterations(),
+        seconds: start.elapsed().as_secs_f64(),
+        metrics: m,
+        mesh: job.mesh.clone(),
+        png: job.png.clone(),
+    };
+    Ok((done, notes, warnings, said))
 }
 
-/// The artwork rendered at scale 1 as an 8-bit RGBA PNG, and its error against `image`
-/// on `coverage`: rendered in runs of rows, so that no float copy of the whole render is
-/// held (a 48-megapixel photo's would take 768 MB).
+/// The artwork rendered at scale 1 as 8-bit RGBA, and its error against `image` on
+/// `coverage`: rendered in runs of rows, so that no float copy of the whole render is held
+/// (a 48-megapixel photo's would take 768 MB).
 fn render_and_compare(
     art: &Artwork,
     image: &Image,
@@ -330,8 +726,7 @@ fn render_and_compare(
     let m = compare_render(&art.meshes, image, coverage, |rows| {
         rgba.extend(rows.iter().map(|&s| ogm_raster::quantize_u8(s)));
     })?;
-    let png = ogm_raster::encode_png_u8(w, h, 4, &rgba)?;
-    Ok((png, m))
+    Ok((rgba, m))
 }
 
 /// An error about the file `path`.
@@ -353,17 +748,20 @@ fn mask_error(e: MeshError, masks: &[PathBuf]) -> CliError {
     match &e {
         MeshError::EmptyMask { mask } => match file(mask) {
             Some(f) => CliError(format!("{f}: the mask is empty (no pixel of grey >= 128)")),
-            None => CliError::from(e),
+            None => CliError::from_mesh(&e),
         },
         MeshError::InObject {
             object,
             from: Some(from),
             source,
         } => match file(from) {
-            Some(f) => CliError(format!("object {} ({f}): {source}", object + 1)),
-            None => CliError::from(e),
+            Some(f) => CliError {
+                msg: format!("object {} ({f}): {source}", object + 1),
+                code: CliError::from_mesh(source).code,
+            },
+            None => CliError::from_mesh(&e),
         },
-        _ => CliError::from(e),
+        _ => CliError::from_mesh(&e),
     }
 }
 

@@ -118,6 +118,8 @@ fn set_up(dir: &Path) {
     );
     let mesh = std::fs::read(format!("{ROOT}/fixtures/meshes/curved-4x3.ogm.json")).unwrap();
     w("mesh.ogm.json", &mesh);
+    let fold = std::fs::read(format!("{ROOT}/fixtures/meshes/fold.ogm.json")).unwrap();
+    w("fold.ogm.json", &fold);
     w("version.ogm.json", br#"{"format":"ogm","version":7}"#);
     w("format.ogm.json", br#"{"format":"png","version":1}"#);
     w("garbage.ogm.json", b"{\"format\":\"ogm\", 12");
@@ -188,7 +190,8 @@ fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
     v
 }
 
-/// `(arguments, expected text in the one-line message)`; every case exits with status 2.
+/// `(arguments, expected text in the one-line message)`; every case exits with status 2
+/// (bad input or usage; a failure during the work is 1, tested in `cli.rs`).
 /// `K` stands for the outputs of an earlier run that must be kept.
 const CASES: &[(&[&str], &str)] = &[
     // Images that cannot be read.
@@ -624,6 +627,64 @@ const CASES: &[(&[&str], &str)] = &[
     (
         &["vectorize", "img.png", "-o", "out.ogm", "--quality", "0"],
         "--quality 0",
+    ),
+    // Batches, threads.
+    (
+        &["vectorize", "img.png", "photo.jpg", "-o", "keep.ogm.json"],
+        "-o names one image's file; a batch of 2 images",
+    ),
+    (
+        &["vectorize", "img.png", "photo.jpg", "--mask", "mask.png"],
+        "--mask names one image's file",
+    ),
+    (
+        &["vectorize", "img.png", "--out-dir", "nodir"],
+        "--out-dir nodir: not a directory",
+    ),
+    (
+        &["vectorize", "img.png", "--threads", "0"],
+        "--threads 0: must be at least 1",
+    ),
+    (
+        &["vectorize", "img.png", "--quiet", "--verbose"],
+        "cannot be used with",
+    ),
+    (
+        &["vectorize", "img.png", "--report", "nodir/r.html"],
+        "the directory nodir does not exist",
+    ),
+    // Interpolation.
+    (
+        &["interpolate", "mesh.ogm.json", "fold.ogm.json", "--frames", "3", "-o", "f%d.png"],
+        "mesh.ogm.json and fold.ogm.json cannot be interpolated: mesh 1 is 4x3 patches in the first, 1x1 in the second",
+    ),
+    (
+        &["interpolate", "mesh.ogm.json", "mesh.ogm.json", "--frames", "1", "-o", "f%d.png"],
+        "--frames 1: must be 2 to 10000",
+    ),
+    (
+        &["interpolate", "mesh.ogm.json", "mesh.ogm.json", "--frames", "3", "-o", "f.png"],
+        "-o f.png: the name needs a frame number",
+    ),
+    (
+        &["interpolate", "mesh.ogm.json", "mesh.ogm.json", "--frames", "3"],
+        "nothing to write",
+    ),
+    (
+        &["interpolate", "mesh.ogm.json", "mesh.ogm.json", "--frames", "3", "--mesh-out", "m%d.png"],
+        "must end in .ogm or .ogm.json",
+    ),
+    (
+        &["interpolate", "mesh.ogm.json", "garbage.ogm.json", "--frames", "3", "-o", "f%d.png"],
+        "garbage.ogm.json",
+    ),
+    (
+        &["interpolate", "mesh.ogm.json", "mesh.ogm.json", "--frames", "3", "--apng", "a.png", "--fps", "0"],
+        "--fps 0: must be 1 to 1000",
+    ),
+    (
+        &["interpolate", "mesh.ogm.json", "mesh.ogm.json", "--frames", "3", "--apng", "mesh.ogm.json"],
+        "refusing to overwrite the input",
     ),
     // The command line itself.
     (&["frobnicate"], "frobnicate"),

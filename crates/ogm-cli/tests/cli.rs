@@ -150,6 +150,18 @@ fn the_same_bytes_on_every_run_and_thread_count() {
     };
     let one = run("1", "a");
     assert_eq!(one, run("1", "b"), "a second run");
+    // --threads sets the pool as RAYON_NUM_THREADS does.
+    let o = Command::new(env!("CARGO_BIN_EXE_ogm"))
+        .current_dir(dir.path())
+        .args(["vectorize", "in.png", "--grid", "6x3", "--threads", "2"])
+        .args(["-o", "t.ogm.json", "--png", "t.png"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        one[0],
+        std::fs::read(dir.path().join("t.ogm.json")).unwrap()
+    );
     assert_eq!(one, run("2", "c"), "two threads");
     assert_eq!(one, run("3", "d"), "three threads");
 }
@@ -216,4 +228,221 @@ fn compare_and_info_report_what_they_measure() {
     assert_clean_failure(&o);
     let o = ogm(d, &["info", "missing.ogm.json"]);
     assert_clean_failure(&o);
+}
+
+const CREMA: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../fixtures/crops/coffee_crema.png"
+);
+const CURVED: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../fixtures/meshes/curved-4x3.ogm.json"
+);
+
+#[test]
+fn a_failure_during_the_work_exits_1_and_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(CURVED, d.join("m.ogm.json")).unwrap();
+    // Passes the checks made before the work (the directory takes files) and fails when
+    // the finished render is renamed into place: the name is longer than a file name may be.
+    let long = format!("{}.png", "x".repeat(300));
+    let o = ogm(d, &["render", "m.ogm.json", "-o", &long]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.starts_with("error: ") && err.lines().count() == 1,
+        "{err}"
+    );
+    assert_eq!(files_in(d), ["m.ogm.json"]);
+}
+
+#[test]
+fn a_batch_goes_on_past_a_bad_image_and_matches_single_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("in")).unwrap();
+    std::fs::create_dir(d.join("out")).unwrap();
+    std::fs::copy(CREMA, d.join("in/a.png")).unwrap();
+    std::fs::copy(CREMA, d.join("in/c.png")).unwrap();
+    std::fs::write(d.join("in/b.png"), b"not a png").unwrap();
+    std::fs::write(d.join("in/notes.txt"), b"not an image").unwrap();
+    let o = ogm(
+        d,
+        &[
+            "vectorize",
+            "in",
+            "--grid",
+            "4x2",
+            "--out-dir",
+            "out",
+            "--threads",
+            "2",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 2, "{err}");
+    assert!(
+        lines[0].starts_with("error: cannot read image in/b.png: "),
+        "{err}"
+    );
+    assert!(lines[1].contains("1 of 3 images failed: in/b.png"), "{err}");
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(out.contains("\n| in/b.png | – |"), "{out}");
+    assert!(out.contains("2 of 3 images vectorized"), "{out}");
+    assert_eq!(out.matches("a: 4x2 mesh (15 points)").count(), 1, "{out}");
+    assert_eq!(
+        files_in(&d.join("out")),
+        ["a.ogm.json", "a.ogm.png", "c.ogm.json", "c.ogm.png"]
+    );
+    // The same bytes as one image on its own.
+    let o = ogm(d, &["vectorize", "in/a.png", "--grid", "4x2", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.stdout.is_empty() && o.stderr.is_empty(), "--quiet");
+    for f in ["a.ogm.json", "a.ogm.png"] {
+        let single = std::fs::read(d.join(f)).unwrap();
+        assert_eq!(single, std::fs::read(d.join("out").join(f)).unwrap(), "{f}");
+        assert_eq!(
+            single,
+            std::fs::read(d.join("out").join(f.replace('a', "c"))).unwrap()
+        );
+    }
+    // A batch names its outputs itself; two images of one name would collide.
+    let o = ogm(
+        d,
+        &["vectorize", "in/a.png", "in/c.png", "-o", "x.ogm.json"],
+    );
+    assert_clean_failure(&o);
+    assert!(
+        stderr(&o).contains("-o names one image's file"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn interpolate_writes_frames_meshes_and_an_animation() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(CURVED, d.join("a.ogm.json")).unwrap();
+    let a = ogm_io::read_json(d.join("a.ogm.json")).unwrap();
+    let mut b = a.clone();
+    for p in b.meshes[0].points_mut() {
+        p.pos.x += 2.0;
+        p.color = ogm_mesh::geom::glam::DVec3::new(p.color.y, p.color.z, p.color.x);
+    }
+    ogm_io::write_json(d.join("b.ogm.json"), &b).unwrap();
+    let o = ogm(
+        d,
+        &[
+            "interpolate",
+            "a.ogm.json",
+            "b.ogm.json",
+            "--frames",
+            "3",
+            "-o",
+            "f-%d.png",
+            "--mesh-out",
+            "m-%02d.ogm.json",
+            "--apng",
+            "anim.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        files_in(d),
+        [
+            "a.ogm.json",
+            "anim.png",
+            "b.ogm.json",
+            "f-0.png",
+            "f-1.png",
+            "f-2.png",
+            "m-00.ogm.json",
+            "m-01.ogm.json",
+            "m-02.ogm.json"
+        ]
+    );
+    let m = |k: usize| ogm_io::read_json(d.join(format!("m-0{k}.ogm.json"))).unwrap();
+    assert_eq!(m(0), a);
+    assert_eq!(m(2), b);
+    let mid = m(1);
+    let (p, q, r) = (
+        a.meshes[0].points()[5],
+        b.meshes[0].points()[5],
+        mid.meshes[0].points()[5],
+    );
+    assert!((r.pos - (p.pos + q.pos) / 2.0).length() < 1e-12);
+    assert!((r.color - (p.color + q.color) / 2.0).length() < 1e-12);
+    // The middle frame is the middle mesh rendered; the animation has 3 frames at 12 fps.
+    let f1 = ogm_raster::Image::load(d.join("f-1.png")).unwrap();
+    let want = mid.render_at_scale(1.0).unwrap();
+    assert_eq!(f1.to_u8(), want.to_u8());
+    let anim = std::fs::read(d.join("anim.png")).unwrap();
+    let at = anim.windows(4).position(|w| w == b"acTL").expect("an APNG");
+    assert_eq!(anim[at + 4..at + 8], 3u32.to_be_bytes(), "frames");
+    assert_eq!(anim.windows(4).filter(|w| w == b"fcTL").count(), 3);
+    // Keys of different topologies: one line, status 2, nothing written.
+    let fold = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/meshes/fold.ogm.json"
+    );
+    let o = ogm(
+        d,
+        &[
+            "interpolate",
+            "a.ogm.json",
+            fold,
+            "--frames",
+            "4",
+            "-o",
+            "g-%d.png",
+        ],
+    );
+    assert_clean_failure(&o);
+    assert!(
+        stderr(&o).contains(
+            "cannot be interpolated: mesh 1 is 4x3 patches in the first, 1x1 in the second"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!d.join("g-0.png").exists());
+}
+
+#[test]
+fn the_report_is_one_self_contained_page() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(CREMA, d.join("in.png")).unwrap();
+    let o = ogm(
+        d,
+        &["vectorize", "in.png", "--grid", "4x2", "--report", "r.html"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = String::from_utf8(o.stdout).unwrap();
+    let html = std::fs::read_to_string(d.join("r.html")).unwrap();
+    assert!(html.starts_with("<!DOCTYPE html>") && html.ends_with("</html>\n"));
+    // Input, reconstruction (each twice: with and without the mesh) and the heat map.
+    assert_eq!(html.matches("src=\"data:image/png;base64,").count(), 5);
+    assert!(!html.contains("<script") && !html.contains("src=\"http"));
+    for part in [
+        "Energy per LM iteration",
+        "class=\"edges\"",
+        "Settings to reproduce",
+        "--report r.html",
+        "eroded 2 px",
+    ] {
+        assert!(html.contains(part), "{part}");
+    }
+    let psnr = summary
+        .split("PSNR ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap();
+    assert!(html.contains(&format!("PSNR {psnr} dB")), "{summary}");
 }
