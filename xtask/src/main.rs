@@ -1,9 +1,11 @@
 //! Project chores: `cargo xtask golden [--bless]` (golden-image regression) and
 //! `cargo xtask fixtures` (rewrite the sample mesh fixtures), `cargo xtask fit-report`
-//! (the fit's quality and speed table over sample photos, and its ablations) and
-//! `cargo xtask size-report` (fitted-mesh bytes per format beside a JPEG of the same PSNR).
+//! (the fit's quality and speed table over sample photos, and its ablations),
+//! `cargo xtask size-report` (fitted-mesh bytes per format beside a JPEG of the same PSNR)
+//! and `cargo xtask quality [--bless]` (the fixture cases' PSNR against the recorded values).
 
 mod golden;
+mod quality;
 mod report;
 
 use std::path::PathBuf;
@@ -34,7 +36,8 @@ fn main() -> ExitCode {
             .and_then(|()| report::ablation(&root()))
             .and_then(|()| report::line_ablation()),
         Some("size-report") => report::sizes(&images_dir(&args)),
-        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR]".to_string()),
+        Some("quality") => quality::run(&root(), args[1..].iter().any(|a| a == "--bless")),
+        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask quality [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR]".to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
