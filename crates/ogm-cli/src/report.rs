@@ -34,6 +34,8 @@ pub(crate) struct Input<'a> {
     pub(crate) warnings: &'a [String],
     /// The command line.
     pub(crate) command: &'a str,
+    /// The options the pipeline ran with.
+    pub(crate) options: &'a ogm_mesh::VectorizeOptions,
     /// Wall time so far, seconds.
     pub(crate) seconds: f64,
 }
@@ -290,7 +292,9 @@ fn energy_svg(trace: &Trace) -> String {
                 continue;
             }
             let start = level != Some(l);
-            if start && level.is_some() && k == 0 {
+            if start && k == 0 && level.is_none() {
+                let _ = write!(s, "<text x=\"{:.1}\" y=\"22\">level {l}</text>", x(n) + 3.0);
+            } else if start && k == 0 {
                 let _ = write!(
                     s,
                     "<line x1=\"{0:.1}\" x2=\"{0:.1}\" y1=\"10\" y2=\"{1}\" stroke=\"#999\" stroke-dasharray=\"3 3\"/><text x=\"{2:.1}\" y=\"22\">level {l}</text>",
@@ -334,7 +338,7 @@ fn scale_svg(top: f32) -> String {
         );
     }
     let mut s = format!(
-        "<svg viewBox=\"0 0 320 44\" width=\"320\" height=\"44\" xmlns=\"http://www.w3.org/2000/svg\" font-size=\"11\" font-family=\"sans-serif\"><defs><linearGradient id=\"heat\">{stops}</linearGradient></defs><rect x=\"10\" y=\"4\" width=\"300\" height=\"14\" fill=\"url(#heat)\" stroke=\"#444\"/>"
+        "<svg viewBox=\"0 0 340 44\" width=\"340\" height=\"44\" xmlns=\"http://www.w3.org/2000/svg\" font-size=\"11\" font-family=\"sans-serif\"><defs><linearGradient id=\"heat\">{stops}</linearGradient></defs><rect x=\"10\" y=\"4\" width=\"300\" height=\"14\" fill=\"url(#heat)\" stroke=\"#444\"/>"
     );
     for k in 0..=4 {
         let v = top * k as f32 / 4.0;
@@ -365,7 +369,7 @@ fn metrics_row(name: &str, m: Option<&Metrics>) -> String {
 
 const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:24px;color:#222;max-width:1400px}
 h1{font-size:22px}h2{font-size:17px;margin-top:28px}
-.pair{display:flex;flex-wrap:wrap;gap:16px}.pair figure{margin:0;flex:1 1 420px;max-width:100%}
+.pair{display:flex;flex-wrap:wrap;gap:16px}.pair figure{margin:0;flex:1 1 420px;max-width:calc(50% - 8px);min-width:320px}
 .stack{position:relative;line-height:0}.stack img{width:100%;height:auto;image-rendering:auto}
 .over{position:absolute;left:0;top:0;width:100%;height:100%}
 .edges{fill:none;stroke-width:1;vector-effect:non-scaling-stroke}
@@ -373,7 +377,7 @@ h1{font-size:22px}h2{font-size:17px;margin-top:28px}
 .dots{stroke:#fff;stroke-width:4;stroke-linecap:round;vector-effect:non-scaling-stroke}
 figcaption{font-size:13px;color:#555;line-height:1.4;margin-top:6px}
 table{border-collapse:collapse;font-size:14px}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}
-td:first-child,th:first-child{text-align:left}
+td:first-child,th:first-child,.text{text-align:left}
 pre{background:#f4f4f4;padding:8px;white-space:pre-wrap;font-size:12px}
 .warn{color:#9a5b00}";
 
@@ -438,7 +442,7 @@ pub(crate) fn html(input: &Input<'_>) -> Result<String, CliError> {
         metrics_row(what, Some(input.metrics)),
         metrics_row(&format!("{what} eroded 2 px"), eroded.as_ref())
     );
-    s.push_str("<h2>Objects</h2><table><tr><th>object</th><th>grid</th><th>points</th><th>LM iterations</th><th>levels (energy before → after, why it stopped)</th><th>fit s</th></tr>");
+    s.push_str("<h2>Objects</h2><table><tr><th>object</th><th>grid</th><th>points</th><th>LM iterations</th><th class=\"text\">levels (energy before → after, why it stopped)</th><th>fit s</th></tr>");
     for (k, o) in r.objects.iter().enumerate() {
         let levels: Vec<String> = o
             .levels
@@ -452,7 +456,7 @@ pub(crate) fn html(input: &Input<'_>) -> Result<String, CliError> {
             .collect();
         let _ = write!(
             s,
-            "<tr><td>{}</td><td>{}×{}</td><td>{}</td><td>{}</td><td style=\"text-align:left\">{}</td><td>{:.2}</td></tr>",
+            "<tr><td>{}</td><td>{}×{}</td><td>{}</td><td>{}</td><td class=\"text\">{}</td><td>{:.2}</td></tr>",
             k + 1,
             o.grid.0,
             o.grid.1,
@@ -480,9 +484,10 @@ pub(crate) fn html(input: &Input<'_>) -> Result<String, CliError> {
     }
     let _ = write!(
         s,
-        "<h2>Settings to reproduce</h2><pre>{}</pre><p>ogm {}; the outputs are the same bytes for any thread count.</p>",
+        "<h2>Settings to reproduce</h2><pre>{}</pre><p>ogm {}; the outputs are the same bytes for any thread count.</p><details><summary>Every option as the pipeline received it</summary><pre>{}</pre></details>",
         esc(input.command),
-        env!("CARGO_PKG_VERSION")
+        env!("CARGO_PKG_VERSION"),
+        esc(&format!("{:#?}", input.options))
     );
     s.push_str("</body></html>\n");
     Ok(s)

@@ -489,9 +489,11 @@ fn batch_table(jobs: &[Job], results: &[Result<Done, CliError>]) -> String {
     t
 }
 
-/// The command line as typed (arguments with spaces quoted), for the report.
+/// The command line as typed (the program as `ogm`, arguments with spaces quoted), for the
+/// report.
 fn command_line() -> String {
-    std::env::args()
+    std::iter::once("ogm".to_string())
+        .chain(std::env::args().skip(1))
         .map(|a| {
             if a.is_empty() || a.contains(|c: char| c.is_whitespace() || "'\"$\\".contains(c)) {
                 format!("'{}'", a.replace('\'', "'\\''"))
@@ -672,6 +674,7 @@ fn vectorize_image(
             trace: &trace,
             warnings: &warnings,
             command: &s.command,
+            options: &s.options,
             seconds: start.elapsed().as_secs_f64(),
         })
         .map_err(CliError::into_work)?;
