@@ -32,6 +32,7 @@ impl Progress {
                 ProgressStyle::with_template("{bar:30} {pos}/{len} images, {elapsed}")
                     .expect("a valid template"),
             );
+            bar.enable_steady_tick(Duration::from_millis(500));
             bar
         });
         Progress {
@@ -58,7 +59,7 @@ impl Progress {
 
     /// The display of one image's work.
     pub(crate) fn job(&self, name: &str) -> JobProgress<'_> {
-        let bar = self.spinner(format!("{name}: reading"));
+        let bar = self.spinner(format!("{name}: reading"), None);
         JobProgress {
             progress: self,
             name: name.to_string(),
@@ -67,10 +68,12 @@ impl Progress {
         }
     }
 
-    fn spinner(&self, msg: String) -> ProgressBar {
-        let bar = match &self.images {
-            Some(images) => self.multi.insert_before(images, ProgressBar::new_spinner()),
-            None => self.multi.add(ProgressBar::new_spinner()),
+    /// A spinner line: after `after` if given, else above the images bar (or last).
+    fn spinner(&self, msg: String, after: Option<&ProgressBar>) -> ProgressBar {
+        let bar = match (after, &self.images) {
+            (Some(a), _) => self.multi.insert_after(a, ProgressBar::new_spinner()),
+            (None, Some(images)) => self.multi.insert_before(images, ProgressBar::new_spinner()),
+            (None, None) => self.multi.add(ProgressBar::new_spinner()),
         };
         bar.set_style(
             ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").expect("a valid template"),
@@ -121,13 +124,16 @@ impl JobProgress<'_> {
         match *event {
             Event::Initialised { objects: n } => {
                 self.stage(&format!("fitting {n} object(s)"));
-                objects.extend((0..n).map(|k| {
+                // Each object's line below the image's, in paint order.
+                let mut last = self.bar.clone();
+                for k in 0..n {
                     let bar = self
                         .progress
-                        .spinner(format!("  object {}: starting", k + 1));
+                        .spinner(format!("  object {}: starting", k + 1), Some(&last));
                     bar.disable_steady_tick();
-                    bar
-                }));
+                    last = bar.clone();
+                    objects.push(bar);
+                }
             }
             Event::Iteration { object, progress } => {
                 if let Some(bar) = objects.get(object) {
