@@ -1,5 +1,6 @@
 //! `ogm info MESH [--json]`: what a mesh file holds — canvas, meshes, grids, points,
-//! patches, bounding boxes, the colour range, folded patches, and the file's bytes.
+//! patches, bounding boxes, the colour range, folded patches, the file's bytes, and the
+//! bytes of the same meshes in each encoding ogm writes.
 
 use std::path::PathBuf;
 
@@ -31,6 +32,16 @@ struct Facts {
     color_hi: [f64; 3],
     folded: usize,
 }
+
+/// The encodings whose sizes are reported, by name (`.ogm` at the default quality,
+/// PDF/EPS/SVG at the default colour tolerance).
+const ENCODINGS: &[(&str, crate::export::Format)] = &[
+    ("ogm", crate::export::Format::Ogm),
+    ("ogm_json", crate::export::Format::Json),
+    ("pdf", crate::export::Format::Pdf),
+    ("eps", crate::export::Format::Eps),
+    ("svg", crate::export::Format::Svg),
+];
 
 /// Samples per patch side of the fold check (`det ∂m/∂(u,v) ≤ 0` at some sample).
 const FOLD_SAMPLES: usize = 8;
@@ -84,6 +95,15 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         ogm_io::read_artwork(&args.mesh).map_err(named)?
     };
     let all: Vec<Facts> = art.meshes.iter().map(facts).collect();
+    // The bytes of the same artwork in every encoding ogm writes, at the default settings.
+    let split = crate::export::split_options(crate::export::default_tolerance())?;
+    let quant = ogm_io::Quantization::DEFAULT;
+    let mut encodings = Vec::new();
+    for (name, format) in ENCODINGS {
+        let (bytes, _) = crate::export::encode(&art, *format, &split, &quant)
+            .map_err(|e| CliError(format!("{}: as {name}: {}", args.mesh.display(), e.msg)))?;
+        encodings.push((*name, bytes.len()));
+    }
     let points: usize = all.iter().map(|f| f.points).sum();
     let patches = art.patch_count();
     if args.json {
@@ -98,11 +118,16 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
                 )
             })
             .collect();
+        let enc: Vec<String> = encodings
+            .iter()
+            .map(|(n, b)| format!("\"{n}\":{b}"))
+            .collect();
         println!(
-            "{{\"width\":{},\"height\":{},\"bytes\":{bytes},\"points\":{points},\"patches\":{patches},\"bytes_per_point\":{:.2},\"meshes\":[{}]}}",
+            "{{\"width\":{},\"height\":{},\"bytes\":{bytes},\"points\":{points},\"patches\":{patches},\"bytes_per_point\":{:.2},\"encodings\":{{{}}},\"meshes\":[{}]}}",
             art.width,
             art.height,
             bytes as f64 / points.max(1) as f64,
+            enc.join(","),
             meshes.join(",")
         );
         return Ok(());
@@ -115,6 +140,16 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         art.meshes.len(),
         bytes as f64 / points.max(1) as f64
     );
+    let enc: Vec<String> = encodings
+        .iter()
+        .map(|(n, b)| {
+            format!(
+                "{n} {b} ({:.1} per point)",
+                *b as f64 / points.max(1) as f64
+            )
+        })
+        .collect();
+    println!("bytes per encoding: {}", enc.join(", "));
     for (k, f) in all.iter().enumerate() {
         println!(
             "mesh {}: {}x{} patches, {} points, bounds ({:.1}, {:.1})–({:.1}, {:.1}), colours {:.3}–{:.3} / {:.3}–{:.3} / {:.3}–{:.3}, {} folded patch(es)",

@@ -16,9 +16,9 @@ use crate::CliError;
 #[command(
     after_help = "Frames are numbered from 0: frame 0 is A, frame N-1 is B.
 
-Example:
-  ogm vectorize photo.png --grid 8x8 -o a.ogm.json
-  (edit a copy of a.ogm.json in a mesh editor, save it as b.ogm.json: same grid)
+Example (two photos of one size, vectorized on the same grid, have the same topology):
+  ogm vectorize day.jpg --grid 8x8 -o a.ogm.json
+  ogm vectorize dusk.jpg --grid 8x8 -o b.ogm.json
   ogm interpolate a.ogm.json b.ogm.json --frames 24 -o frame-%03d.png --apng anim.png --bounce
       24 PNG frames frame-000.png ... frame-023.png, and anim.png, which a browser plays"
 )]

@@ -9,6 +9,9 @@ use crate::CliError;
 
 /// Arguments of `ogm render`.
 #[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Example:\n  ogm vectorize photo.png -o photo.ogm\n  ogm render photo.ogm -o poster.png --size 3840x2160\n      the mesh rendered at 4K (resolution-free: no pixels were stored)"
+)]
 pub(crate) struct Args {
     /// The mesh file (*.ogm.json or *.ogm).
     mesh: PathBuf,

@@ -223,6 +223,12 @@ fn compare_and_info_report_what_they_measure() {
     let o = ogm(d, &["info", "m.ogm.json", "--json"]);
     let json = String::from_utf8(o.stdout).unwrap();
     assert!(json.contains("\"points\":15,\"patches\":8"), "{json}");
+    // Bytes per encoding: the .ogm.json figure is the file's own size.
+    let size = std::fs::metadata(d.join("m.ogm.json")).unwrap().len();
+    assert!(json.contains(&format!("\"ogm_json\":{size},")), "{json}");
+    for enc in ["\"ogm\":", "\"pdf\":", "\"eps\":", "\"svg\":"] {
+        assert!(json.contains(enc), "{enc} in {json}");
+    }
     // Bad input: one line, status 2.
     let o = ogm(d, &["compare", "in.png", "missing.png"]);
     assert_clean_failure(&o);
