@@ -21,6 +21,7 @@ fn chromium() -> Option<&'static str> {
 }
 
 #[test]
+#[allow(clippy::print_stderr)] // says that it skipped
 fn the_report_renders_in_headless_chromium() {
     let Some(browser) = chromium() else {
         assert!(
