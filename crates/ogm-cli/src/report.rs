@@ -146,6 +146,55 @@ fn heat_map(errors: &[Option<f32>], top: f32) -> Vec<u8> {
         .collect()
 }
 
+/// Longest side of the report's pictures, pixels.
+const MAX_SIDE: usize = 1600;
+
+/// How [`shrink`] pools a block.
+#[derive(Clone, Copy)]
+enum Pool {
+    /// The mean of each channel.
+    Mean,
+    /// The block's pixel of the largest sum of channels (for the heat map: hot spots stay
+    /// visible, and every colour stays one of the scale's).
+    Max,
+}
+
+/// `data` (`w × h`, `channels` bytes a pixel) shrunk by `k` in each direction, each output
+/// pixel pooled from a `k × k` block (cut at the borders); `k = 1` is a copy.
+fn shrink(data: &[u8], w: usize, h: usize, channels: usize, k: usize, pool: Pool) -> Vec<u8> {
+    if k == 1 {
+        return data.to_vec();
+    }
+    let (sw, sh) = (w.div_ceil(k), h.div_ceil(k));
+    let mut out = Vec::with_capacity(sw * sh * channels);
+    for by in 0..sh {
+        for bx in 0..sw {
+            let px = |x: usize, y: usize| &data[(y * w + x) * channels..(y * w + x + 1) * channels];
+            let block = (by * k..((by + 1) * k).min(h))
+                .flat_map(|y| (bx * k..((bx + 1) * k).min(w)).map(move |x| (x, y)));
+            match pool {
+                Pool::Mean => {
+                    let (mut sum, mut n) = (vec![0u32; channels], 0u32);
+                    for (x, y) in block {
+                        for (s, &v) in sum.iter_mut().zip(px(x, y)) {
+                            *s += u32::from(v);
+                        }
+                        n += 1;
+                    }
+                    out.extend(sum.iter().map(|&s| ((s + n / 2) / n) as u8));
+                }
+                Pool::Max => {
+                    let best = block
+                        .max_by_key(|&(x, y)| px(x, y).iter().map(|&v| u32::from(v)).sum::<u32>())
+                        .expect("blocks are not empty");
+                    out.extend_from_slice(px(best.0, best.1));
+                }
+            }
+        }
+    }
+    out
+}
+
 /// The mesh as SVG: edges as the exact cubic Béziers of the Ferguson patches (a Hermite
 /// edge with end tangents `m0`, `m1` is the Bézier `p0, p0 + m0/3, p1 − m1/3, p1`),
 /// tangent handles (the Bézier handles at each point, both sides, with the α convention)
@@ -387,11 +436,16 @@ pub(crate) fn html(input: &Input<'_>) -> Result<String, CliError> {
     let art = &r.artwork;
     let (w, h) = (art.width as usize, art.height as usize);
     let src = input.image.to_rgb().to_u8();
-    let source_uri = png_uri(w, h, 3, &src)?;
-    let render_uri = png_uri(w, h, 4, input.rgba)?;
+    // Pictures larger than MAX_SIDE are shrunk by a whole factor k (k x k blocks), so
+    // that the page stays a few MB for any photo; the mesh overlay is vector and exact.
+    let k = w.max(h).div_ceil(MAX_SIDE).max(1);
+    let (sw, sh) = (w.div_ceil(k), h.div_ceil(k));
+    let source_uri = png_uri(sw, sh, 3, &shrink(&src, w, h, 3, k, Pool::Mean))?;
+    let render_uri = png_uri(sw, sh, 4, &shrink(input.rgba, w, h, 4, k, Pool::Mean))?;
     let errors = pixel_errors(input.image, input.rgba, r.coverage.as_ref());
     let top = scale_top(&errors);
-    let heat_uri = png_uri(w, h, 3, &heat_map(&errors, top))?;
+    let heat = shrink(&heat_map(&errors, top), w, h, 3, k, Pool::Max);
+    let heat_uri = png_uri(sw, sh, 3, &heat)?;
     let mesh = mesh_svg(&art.meshes, art.width, art.height);
     // The eroded-mask figures, as `ogm compare` gives them.
     let floats: Vec<f32> = input.rgba.iter().map(|&v| f32::from(v) / 255.0).collect();
@@ -413,7 +467,7 @@ pub(crate) fn html(input: &Input<'_>) -> Result<String, CliError> {
     );
     let _ = write!(
         s,
-        "<h1>ogm report: {}</h1><p>{w}×{h} px image, {} mesh(es), {} points, {} patches; PSNR {:.2} dB, E<sub>px</sub> {:.2} on the {what}; {} LM iterations, {:.2} s.</p>",
+        "<h1>ogm report: {}</h1><p>{w}×{h} px image, {} mesh(es), {} points, {} patches; PSNR {:.2} dB, E<sub>px</sub> {:.2} on the {what}; {} LM iterations; fitted and rendered in {:.2} s.</p>",
         esc(input.name),
         art.meshes.len(),
         art.point_count(),
@@ -496,6 +550,15 @@ pub(crate) fn html(input: &Input<'_>) -> Result<String, CliError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shrinking_pools_blocks_cut_at_the_borders() {
+        // 3 x 2 grey pixels, k = 2: blocks {0,1,3,4} and {2,5}.
+        let data = [0, 10, 200, 20, 30, 100];
+        assert_eq!(shrink(&data, 3, 2, 1, 2, Pool::Mean), [15, 150]);
+        assert_eq!(shrink(&data, 3, 2, 1, 2, Pool::Max), [30, 200]);
+        assert_eq!(shrink(&data, 3, 2, 1, 1, Pool::Max), data);
+    }
 
     #[test]
     fn base64_matches_rfc_4648_vectors() {
