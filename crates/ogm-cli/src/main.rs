@@ -181,3 +181,29 @@ fn main() -> ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ogm_mesh::{MeshError, StartProblem};
+
+    #[test]
+    fn library_errors_are_classed_as_work_or_input() {
+        let work = MeshError::BadStart {
+            level: 0,
+            problem: StartProblem::BorderOrder,
+        };
+        let input = MeshError::Object("too small".into());
+        assert_eq!(CliError::from_mesh(&work).code, EXIT_WORK);
+        assert_eq!(CliError::from_mesh(&input).code, EXIT_INPUT);
+        let nested = |source| MeshError::InObject {
+            object: 1,
+            from: None,
+            source: Box::new(source),
+        };
+        assert_eq!(CliError::from_mesh(&nested(work)).code, EXIT_WORK);
+        assert_eq!(CliError::from_mesh(&nested(input)).code, EXIT_INPUT);
+        assert_eq!(CliError("x".into()).code, EXIT_INPUT);
+        assert_eq!(CliError("x".into()).into_work().code, EXIT_WORK);
+    }
+}
