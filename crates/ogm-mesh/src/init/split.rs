@@ -13,7 +13,8 @@
 //!    [`MIN_SPLIT_FOLD`] keeps it whole. An object with holes of at least
 //!    [`MIN_PART_AREA`] px is cut open first (each hole by the shortest straight line
 //!    through it to the outside, of 12 directions), since filling a hole paints the mesh
-//!    over what the hole shows; smaller holes are filled as before.
+//!    over what the hole shows; smaller holes, and holes that objects painted later cover
+//!    for the most part (a background around a cup), are filled as before.
 //! 2. **Where to cut.** The smoothed outline's *concave points*: local maxima of the
 //!    distance to the convex hull, deeper than `max(2 px, 0.03·√area)`. A cut is a straight
 //!    chord from a concave point to another outline point, lying inside the object, with
@@ -66,15 +67,17 @@ pub const CUT_OVERLAP: f32 = 5.0;
 const MAX_OUTLINE_POINTS: usize = 400;
 
 /// The initial objects of one object mask: one, as [`initial_object_with`] makes it, or —
-/// when its Coons patch folds and `options.split` holds and the guides give no corners —
-/// one per part of the split (module docs), in paint order. If a part cannot be meshed the
-/// object is kept whole.
+/// when its Coons patch folds, or it has holes that `later` (the objects painted after it)
+/// does not cover for the most part, and `options.split` holds and the guides give no
+/// corners — one per part of the split (module docs), in paint order. If a part cannot be
+/// meshed the object is kept whole.
 ///
 /// # Errors
 /// As [`initial_object_with`] on the whole object.
 pub(crate) fn initial_parts(
     image: &Image,
     mask: &Mask,
+    later: Option<&Mask>,
     guides: &Guides,
     options: &InitOptions,
 ) -> Result<Vec<Initial>, MeshError> {
@@ -90,7 +93,12 @@ pub(crate) fn initial_parts(
             _ => None,
         })
         .unwrap_or(0.0);
-    let holes = large_holes(mask);
+    // A hole that objects painted later cover (a background around a cup) is filled as
+    // before: the later object paints over it.
+    let holes: Vec<Mask> = large_holes(mask)
+        .into_iter()
+        .filter(|h| later.is_none_or(|l| 2 * h.and(l).count() < h.count()))
+        .collect();
     if fold_before < MIN_SPLIT_FOLD && holes.is_empty() {
         return Ok(vec![whole]);
     }
@@ -699,8 +707,14 @@ mod tests {
     fn a_disk_is_kept_whole() {
         let image = Image::new(80, 80, 3);
         let mask = disk(80, 30.0);
-        let parts = initial_parts(&image, &mask, &Guides::default(), &InitOptions::default())
-            .expect("a disk meshes");
+        let parts = initial_parts(
+            &image,
+            &mask,
+            None,
+            &Guides::default(),
+            &InitOptions::default(),
+        )
+        .expect("a disk meshes");
         assert_eq!(parts.len(), 1);
         assert!(parts[0].part.is_none());
     }
@@ -713,7 +727,7 @@ mod tests {
             split: false,
             ..InitOptions::default()
         };
-        let kept = initial_parts(&image, &mask, &Guides::default(), &off).expect("meshes");
+        let kept = initial_parts(&image, &mask, None, &Guides::default(), &off).expect("meshes");
         assert_eq!(kept.len(), 1);
         let corners = Guides {
             corners: Some(
@@ -723,10 +737,16 @@ mod tests {
             ..Guides::default()
         };
         let given =
-            initial_parts(&image, &mask, &corners, &InitOptions::default()).expect("meshes");
+            initial_parts(&image, &mask, None, &corners, &InitOptions::default()).expect("meshes");
         assert_eq!(given.len(), 1, "the guides' corners are kept");
-        let on = initial_parts(&image, &mask, &Guides::default(), &InitOptions::default())
-            .expect("meshes");
+        let on = initial_parts(
+            &image,
+            &mask,
+            None,
+            &Guides::default(),
+            &InitOptions::default(),
+        )
+        .expect("meshes");
         assert!(on.len() >= 2);
         for (k, p) in on.iter().enumerate() {
             let part = p.part.as_ref().expect("a part");
@@ -748,8 +768,14 @@ mod tests {
         }
         // The whole object through `initial_parts`: no mesh paints the hole.
         let image = Image::new(100, 100, 3);
-        let inits = initial_parts(&image, &ring, &Guides::default(), &InitOptions::default())
-            .expect("meshes");
+        let inits = initial_parts(
+            &image,
+            &ring,
+            None,
+            &Guides::default(),
+            &InitOptions::default(),
+        )
+        .expect("meshes");
         assert!(inits.len() >= 2);
         let hole = &holes[0];
         for i in &inits {
