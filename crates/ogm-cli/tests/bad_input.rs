@@ -157,9 +157,9 @@ fn set_up(dir: &Path) {
     w("mesh.ogm", &good);
     w("cut.ogm", &good[..good.len() - 5]);
     w("short.ogm", &good[..20]);
-    let mut v2 = good.clone();
-    v2[4] = 2;
-    w("v2.ogm", &v2);
+    let mut v3 = good.clone();
+    v3[4] = 3;
+    w("v3.ogm", &v3);
     w("json_inside.ogm", text.as_bytes());
     let mut flipped = good.clone();
     let last = flipped.len() - 3;
@@ -607,8 +607,8 @@ const CASES: &[(&[&str], &str)] = &[
         "the header alone is 34",
     ),
     (
-        &["render", "v2.ogm", "-o", "keep.png"],
-        "version 2 is not supported",
+        &["render", "v3.ogm", "-o", "keep.png"],
+        "version 3 is not supported",
     ),
     (
         &["render", "json_inside.ogm", "-o", "keep.png"],

@@ -82,7 +82,7 @@ fn bad_ogm_files_are_one_line_errors() {
         ),
         (
             "version.ogm",
-            "version.ogm: version: version 9 is not supported (this build reads version 1)",
+            "version.ogm: version: version 9 is not supported (this build reads versions 1 and 2)",
         ),
         (
             "magic.ogm",

@@ -214,8 +214,8 @@ fn forged_headers_are_named_before_allocating() {
         "header: not an .ogm file (starts with [7b 22 66 6f], not 89 4f 47 4d)"
     );
     assert_eq!(
-        with(4, &2u16.to_le_bytes()),
-        "version: version 2 is not supported (this build reads version 1)"
+        with(4, &3u16.to_le_bytes()),
+        "version: version 3 is not supported (this build reads versions 1 and 2)"
     );
     assert_eq!(
         with(6, &0u32.to_le_bytes()),
@@ -234,7 +234,7 @@ fn forged_headers_are_named_before_allocating() {
         with(34, &5000u16.to_le_bytes()),
         "meshes[0].cols: 5000 is not within 1 … 4096"
     );
-    assert!(with(26, &u32::MAX.to_le_bytes()).contains("beyond the limits"));
+    assert!(with(26, &u32::MAX.to_le_bytes()).contains("numbers, the meshes have"));
     // 3000 meshes of 4096×4096 patches: refused by the point limit before inflating.
     let mut many = file[..HEADER].to_vec();
     many[22..26].copy_from_slice(&3000u32.to_le_bytes());

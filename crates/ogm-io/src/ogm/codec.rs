@@ -1,16 +1,20 @@
 //! The entropy coding of the binary format: residuals as zigzag LEB128 varints, the whole
 //! payload deflated in a zlib stream (RFC 1950, with its Adler-32 checksum).
 
-use std::io::{Read, Write};
+use std::io::Read;
+#[cfg(test)]
+use std::io::Write;
 
 use crate::IoError;
 
 /// Longest varint of a 64-bit value: `⌈64 / 7⌉` bytes.
 pub(crate) const MAX_VARINT_BYTES: usize = 10;
 
+/// (Version 1's writer: kept for the tests that check version-1 files still read.)
 /// Appends `r` as a zigzag LEB128 varint: `z = (r << 1) ^ (r >> 63)` (0, −1, 1, −2, … →
 /// 0, 1, 2, 3, …), then 7 bits a byte, low bits first, the high bit set on all but the
 /// last byte.
+#[cfg(test)]
 pub(crate) fn put_varint(out: &mut Vec<u8>, r: i64) {
     let mut z = ((r << 1) ^ (r >> 63)) as u64;
     while z >= 0x80 {
@@ -55,7 +59,8 @@ impl<'a> Cursor<'a> {
     }
 }
 
-/// `raw` in a zlib stream at the highest compression level.
+/// `raw` in a zlib stream at the highest compression level (version 1's writer).
+#[cfg(test)]
 pub(crate) fn deflate(raw: &[u8]) -> Vec<u8> {
     let mut e = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::best());
     e.write_all(raw).expect("writing to memory");

@@ -1,10 +1,12 @@
 //! The compact binary native format `*.ogm`: quantised ([`Quantization`]), predicted
-//! (`predict`), zigzag-varint coded and deflated (zlib); the byte layout is in
-//! `docs/format.md` and in [`to_ogm`].
+//! (`predict`), and entropy-coded — version 2 by an adaptive binary range coder (`range`),
+//! version 1 (still read) as zigzag varints deflated in a zlib stream (`codec`); the byte
+//! layout is in `docs/format.md` and in [`to_ogm`].
 
 mod codec;
 mod predict;
 mod quantize;
+mod range;
 
 use std::path::Path;
 
@@ -20,8 +22,8 @@ use crate::IoError;
 /// keeps text tools from taking it for text, as in PNG).
 pub const OGM_MAGIC: [u8; 4] = [0x89, b'O', b'G', b'M'];
 
-/// The binary format version this build reads and writes.
-pub const OGM_VERSION: u16 = 1;
+/// The binary format version this build writes (it reads 1 and 2).
+pub const OGM_VERSION: u16 = 2;
 
 /// Bytes of the fixed header, before the mesh table.
 pub(crate) const HEADER_BYTES: usize = 34;
@@ -42,6 +44,13 @@ pub const MAX_OGM_BYTES: u64 = 1 << 30;
 /// cannot expand more than about 1032:1, so a larger claim is refused before inflating.
 const MAX_RATIO: u64 = 1032;
 
+/// The range coder's model of each plane (`predict`'s plane order): planes of one kind —
+/// the two coordinates of a position or tangent, the three channels of a colour or colour
+/// derivative — share their adaptive probabilities (version 2).
+const PLANE_MODELS: [usize; PLANES_TWIST] = [
+    0, 0, 1, 1, 1, 1, 2, 2, 3, 3, 3, 4, 4, 4, 4, 4, 4, 5, 5, 6, 6, 6,
+];
+
 /// Mesh-table flag: the mesh stores twists (`m_uv`, `c_uv`).
 const FLAG_TWISTS: u8 = 1;
 
@@ -51,12 +60,16 @@ const FLAG_TWISTS: u8 = 1;
 ///
 /// ```text
 /// 0   4  magic 89 4F 47 4D          22  4  mesh count n (u32)
-/// 4   2  version (u16) = 1           26  4  payload bytes after inflating (u32)
+/// 4   2  version (u16) = 2           26  4  numbers coded (u32; v1: bytes after inflating)
 /// 6   4  width  (u32)               30  4  payload bytes in the file (u32)
 /// 10  4  height (u32)               34  5n mesh table: cols u16, rows u16, flags u8
-/// 14  7  step exponents (i8 × 7)    34+5n  payload: a zlib stream (RFC 1950), to the end
+/// 14  7  step exponents (i8 × 7)    34+5n  payload, to the end
 /// 21  1  reserved = 0
 /// ```
+///
+/// The version-2 payload is the range-coded residual planes of every mesh in order
+/// (`range` module: binarised, adaptive probabilities per plane), followed by the CRC-32
+/// (ISO 3309, as in gzip and PNG) of the coded bytes, 4 bytes.
 ///
 /// The inflated payload holds, mesh after mesh, the residual planes of `predict` (17, or 22
 /// with twists), each a value per point in row-major order, every value a zigzag LEB128
@@ -85,10 +98,12 @@ pub fn to_ogm(art: &Artwork, q: &Quantization) -> Result<Vec<u8>, IoError> {
         ));
     }
     let mut table = Vec::with_capacity(art.meshes.len() * MESH_ENTRY_BYTES);
-    let mut raw = Vec::new();
+    let mut planes_all: Vec<Vec<i64>> = Vec::new();
+    let mut kinds: Vec<usize> = Vec::new();
     for (k, m) in art.meshes.iter().enumerate() {
         let (cols, rows) = (grid(m.cols(), k, "cols")?, grid(m.rows(), k, "rows")?);
         let planes = planes_of(m, q);
+        kinds.extend_from_slice(&PLANE_MODELS[..planes.len()]);
         table.extend_from_slice(&cols.to_le_bytes());
         table.extend_from_slice(&rows.to_le_bytes());
         table.push(if planes.len() == PLANES_TWIST {
@@ -100,15 +115,17 @@ pub fn to_ogm(art: &Artwork, q: &Quantization) -> Result<Vec<u8>, IoError> {
             nu: m.cols() + 1,
             nv: m.rows() + 1,
         };
-        for plane in predict::residuals(&planes, s, q) {
-            for r in plane {
-                codec::put_varint(&mut raw, r);
-            }
-        }
+        let mut residuals = predict::residuals(&planes, s, q);
+        decorrelate(&mut residuals, false);
+        planes_all.extend(residuals);
     }
-    let packed = codec::deflate(&raw);
+    let numbers: usize = planes_all.iter().map(Vec::len).sum();
+    let mut packed = range::encode(&planes_all, &kinds);
+    let mut crc = flate2::Crc::new();
+    crc.update(&packed);
+    packed.extend_from_slice(&crc.sum().to_le_bytes());
     let too_big = |what: &str| IoError::invalid("payload", format!("{what} exceeds 4 GiB"));
-    let raw_len = u32::try_from(raw.len()).map_err(|_| too_big("the payload"))?;
+    let raw_len = u32::try_from(numbers).map_err(|_| too_big("the number count"))?;
     let packed_len = u32::try_from(packed.len()).map_err(|_| too_big("the packed payload"))?;
     let mut out = Vec::with_capacity(HEADER_BYTES + table.len() + packed.len());
     out.extend_from_slice(&OGM_MAGIC);
@@ -123,6 +140,32 @@ pub fn to_ogm(art: &Artwork, q: &Quantization) -> Result<Vec<u8>, IoError> {
     out.extend_from_slice(&table);
     out.extend_from_slice(&packed);
     Ok(out)
+}
+
+/// The first planes of each colour triple (colour, `c_u`, `c_v`, `c_uv`): in version 2
+/// the green and blue residuals are stored as their differences from the red one
+/// (`g − r`, `b − r`, wrapping), since a fitted mesh's colour errors are mostly in
+/// lightness, shared by the three channels.
+const COLOR_TRIPLES: [usize; 4] = [8, 11, 14, 19];
+
+/// Replaces green and blue residuals by their differences from red (`back`: undoes it).
+fn decorrelate(planes: &mut [Vec<i64>], back: bool) {
+    for &k in &COLOR_TRIPLES {
+        if k + 2 >= planes.len() {
+            continue;
+        }
+        let (head, tail) = planes.split_at_mut(k + 1);
+        let red = &head[k];
+        for plane in &mut tail[..2] {
+            for (v, &r) in plane.iter_mut().zip(red) {
+                *v = if back {
+                    v.wrapping_add(r)
+                } else {
+                    v.wrapping_sub(r)
+                };
+            }
+        }
+    }
 }
 
 /// A grid count as the table's `u16`, checked against the limit.
@@ -231,10 +274,10 @@ pub fn from_ogm_bytes(bytes: &[u8]) -> Result<Artwork, IoError> {
     let u32_at =
         |o: usize| u32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
     let version = u16_at(4);
-    if version != OGM_VERSION {
+    if version != 1 && version != 2 {
         return Err(IoError::invalid(
             "version",
-            format!("version {version} is not supported (this build reads version {OGM_VERSION})"),
+            format!("version {version} is not supported (this build reads versions 1 and 2)"),
         ));
     }
     let (width, height) = (u32_at(6), u32_at(10));
@@ -318,20 +361,46 @@ pub fn from_ogm_bytes(bytes: &[u8]) -> Result<Artwork, IoError> {
             format!("the header states {packed_len} packed bytes, the file holds {rest} (truncated or extended)"),
         ));
     }
-    if raw_len > MAX_OGM_BYTES || raw_len > packed_len * MAX_RATIO + 64 {
-        return Err(IoError::invalid(
-            "payload",
-            format!("{raw_len} inflated bytes from {packed_len} packed is beyond the limits"),
-        ));
+    let mut payloads = if version == 1 {
+        version_1_planes(
+            &bytes[table_end as usize..],
+            raw_len,
+            packed_len,
+            numbers,
+            &grids,
+        )?
+    } else {
+        if raw_len != numbers {
+            return Err(IoError::invalid(
+                "payload",
+                format!("the header states {raw_len} numbers, the meshes have {numbers}"),
+            ));
+        }
+        let payload = &bytes[table_end as usize..];
+        if payload.len() < 4 {
+            return Err(IoError::invalid("payload", "truncated: no checksum"));
+        }
+        let (coded, sum) = payload.split_at(payload.len() - 4);
+        let mut crc = flate2::Crc::new();
+        crc.update(coded);
+        if crc.sum().to_le_bytes() != sum {
+            return Err(IoError::invalid(
+                "payload",
+                "corrupt: the CRC-32 of the coded bytes does not match",
+            ));
+        }
+        let counts: Vec<usize> = grids
+            .iter()
+            .flat_map(|&(cols, rows, planes)| std::iter::repeat_n((cols + 1) * (rows + 1), planes))
+            .collect();
+        let kinds: Vec<usize> = grids
+            .iter()
+            .flat_map(|&(_, _, planes)| PLANE_MODELS[..planes].iter().copied())
+            .collect();
+        range::decode(coded, &counts, &kinds)
+            .ok_or_else(|| IoError::invalid("payload", "corrupt: the coded numbers run out"))?
     }
-    if raw_len < numbers || raw_len > numbers * codec::MAX_VARINT_BYTES as u64 {
-        return Err(IoError::invalid(
-            "payload",
-            format!("{raw_len} bytes cannot hold the {numbers} numbers of the meshes"),
-        ));
-    }
-    let raw = codec::inflate(&bytes[table_end as usize..], raw_len as usize)?;
-    let mut cursor = codec::Cursor::new(&raw);
+    .into_iter();
     let mut meshes = Vec::with_capacity(grids.len());
     for (k, &(cols, rows, planes)) in grids.iter().enumerate() {
         let s = Shape {
@@ -339,18 +408,9 @@ pub fn from_ogm_bytes(bytes: &[u8]) -> Result<Artwork, IoError> {
             nv: rows + 1,
         };
         let count = s.nu * s.nv;
-        let mut p: Vec<Vec<i64>> = Vec::with_capacity(planes);
-        for _ in 0..planes {
-            let mut plane = Vec::with_capacity(count);
-            for _ in 0..count {
-                plane.push(cursor.varint().ok_or_else(|| {
-                    IoError::invalid(
-                        "payload",
-                        format!("mesh {k}: a number is cut off or longer than 10 bytes"),
-                    )
-                })?);
-            }
-            p.push(plane);
+        let mut p: Vec<Vec<i64>> = payloads.by_ref().take(planes).collect();
+        if version == 2 {
+            decorrelate(&mut p, true);
         }
         predict::reconstruct(&mut p, s, &q);
         let fields = field_table(&q, planes == PLANES_TWIST);
@@ -376,12 +436,6 @@ pub fn from_ogm_bytes(bytes: &[u8]) -> Result<Artwork, IoError> {
         })?;
         meshes.push(mesh);
     }
-    if !cursor.at_end() {
-        return Err(IoError::invalid(
-            "payload",
-            format!("{} bytes left over after the last mesh", cursor.left()),
-        ));
-    }
     let art = Artwork {
         width,
         height,
@@ -389,6 +443,55 @@ pub fn from_ogm_bytes(bytes: &[u8]) -> Result<Artwork, IoError> {
     };
     crate::validate(&art)?;
     Ok(art)
+}
+
+/// The residual planes of a version-1 payload (zigzag varints in a zlib stream), every size
+/// checked first: the inflated size at most [`MAX_OGM_BYTES`], at most 1032 times the
+/// packed size, and between 1 and 10 bytes per stored number.
+fn version_1_planes(
+    payload: &[u8],
+    raw_len: u64,
+    packed_len: u64,
+    numbers: u64,
+    grids: &[(usize, usize, usize)],
+) -> Result<Vec<Vec<i64>>, IoError> {
+    if raw_len > MAX_OGM_BYTES || raw_len > packed_len * MAX_RATIO + 64 {
+        return Err(IoError::invalid(
+            "payload",
+            format!("{raw_len} inflated bytes from {packed_len} packed is beyond the limits"),
+        ));
+    }
+    if raw_len < numbers || raw_len > numbers * codec::MAX_VARINT_BYTES as u64 {
+        return Err(IoError::invalid(
+            "payload",
+            format!("{raw_len} bytes cannot hold the {numbers} numbers of the meshes"),
+        ));
+    }
+    let raw = codec::inflate(payload, raw_len as usize)?;
+    let mut cursor = codec::Cursor::new(&raw);
+    let mut out = Vec::new();
+    for (k, &(cols, rows, planes)) in grids.iter().enumerate() {
+        let count = (cols + 1) * (rows + 1);
+        for _ in 0..planes {
+            let mut plane = Vec::with_capacity(count);
+            for _ in 0..count {
+                plane.push(cursor.varint().ok_or_else(|| {
+                    IoError::invalid(
+                        "payload",
+                        format!("mesh {k}: a number is cut off or longer than 10 bytes"),
+                    )
+                })?);
+            }
+            out.push(plane);
+        }
+    }
+    if !cursor.at_end() {
+        return Err(IoError::invalid(
+            "payload",
+            format!("{} bytes left over after the last mesh", cursor.left()),
+        ));
+    }
+    Ok(out)
 }
 
 /// Reads an `.ogm` file ([`from_ogm_bytes`]); a file over [`MAX_OGM_BYTES`] is refused
@@ -439,4 +542,52 @@ pub fn is_ogm_path(path: &Path) -> bool {
     path.to_string_lossy()
         .to_ascii_lowercase()
         .ends_with(".ogm")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `art` as a version-1 file (varints deflated), as the previous build wrote it.
+    fn to_ogm_v1(art: &Artwork, q: &Quantization) -> Vec<u8> {
+        let v2 = to_ogm(art, q).expect("encodes");
+        let table_end = HEADER_BYTES + art.meshes.len() * MESH_ENTRY_BYTES;
+        let mut raw = Vec::new();
+        for m in &art.meshes {
+            let s = Shape {
+                nu: m.cols() + 1,
+                nv: m.rows() + 1,
+            };
+            for plane in predict::residuals(&planes_of(m, q), s, q) {
+                for r in plane {
+                    codec::put_varint(&mut raw, r);
+                }
+            }
+        }
+        let packed = codec::deflate(&raw);
+        let mut out = v2[..table_end].to_vec();
+        out[4..6].copy_from_slice(&1u16.to_le_bytes());
+        out[26..30].copy_from_slice(&(raw.len() as u32).to_le_bytes());
+        out[30..34].copy_from_slice(&(packed.len() as u32).to_le_bytes());
+        out.extend_from_slice(&packed);
+        out
+    }
+
+    #[test]
+    fn version_1_files_still_read_and_version_2_is_smaller() {
+        let art = Artwork::single(64, 48, ogm_mesh::samples::curved(3, 3, 60.0));
+        let q = Quantization::DEFAULT;
+        let v1 = to_ogm_v1(&art, &q);
+        let v2 = to_ogm(&art, &q).expect("encodes");
+        assert_eq!(u16::from_le_bytes([v2[4], v2[5]]), 2);
+        let a = from_ogm_bytes(&v1).expect("version 1 reads");
+        let b = from_ogm_bytes(&v2).expect("version 2 reads");
+        assert_eq!(a, b, "both versions hold the same numbers");
+        assert!(
+            v2.len() < v1.len(),
+            "v2 {} bytes, v1 {}",
+            v2.len(),
+            v1.len()
+        );
+    }
 }
