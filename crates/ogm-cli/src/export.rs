@@ -12,6 +12,9 @@ use crate::CliError;
 
 /// Arguments of `ogm export`.
 #[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Example:\n  ogm vectorize photo.png --mask m.png -o photo.ogm.json\n  ogm export photo.ogm.json -o photo.svg\n      the mesh's own grid, to edit in Inkscape's mesh tool\n  ogm export photo.ogm.json -o photo.pdf\n      appearance-exact PDF (bilinear sub-patches within --tolerance levels)\n  ogm export photo.svg -o edited.ogm.json\n      an edited SVG read back into ogm's format"
+)]
 pub(crate) struct Args {
     /// The mesh file: *.ogm.json, *.ogm, or an SVG with mesh gradients (e.g. saved by
     /// Inkscape).
@@ -199,4 +202,24 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Args as _;
+
+    #[test]
+    fn help_ends_with_a_worked_example() {
+        let mut cmd = Args::augment_args(clap::Command::new("export"));
+        let help = cmd.render_long_help().to_string();
+        let tail = &help[help.rfind("Example:").expect("an example")..];
+        // The example is last, and every line of it that runs ogm names a real subcommand.
+        assert!(tail.trim_end().ends_with("an edited SVG read back into ogm's format"));
+        for line in tail.lines().filter(|l| l.trim_start().starts_with("ogm ")) {
+            let sub = line.split_whitespace().nth(1).unwrap();
+            assert!(["vectorize", "export"].contains(&sub), "{line}");
+        }
+        assert!(tail.contains("ogm export photo.ogm.json -o photo.svg"));
+    }
 }
