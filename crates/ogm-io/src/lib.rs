@@ -61,8 +61,9 @@ pub use crate::pdf::{to_pdf, write_pdf};
 pub use crate::png::{encode_png, write_png};
 pub use crate::scene::{read_scene_boundary, scene_boundary};
 pub use crate::subdivide::{
-    choose_split, control_extent, split_artwork, split_error, split_grid, split_limits,
-    split_patch, split_patches, MeshPatch, PatchGrid, SplitOptions, SplitReport,
+    choose_split, control_extent, least_squares_nodes, split_artwork, split_error,
+    split_error_with, split_grid, split_limits, split_patch, split_patches, MeshPatch, PatchGrid,
+    SplitOptions, SplitReport,
 };
 pub use crate::svg::{
     to_svg, to_svg_editable, write_svg, write_svg_editable, EditableInterpolation, EditableOptions,

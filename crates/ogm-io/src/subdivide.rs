@@ -27,6 +27,30 @@
 //! samples in any rasteriser. So each side is split at most `⌈L / min_size⌉` times, `L` the
 //! length of the patch's Bézier control polygon along that side (the longest of its four
 //! rows, or columns; an upper bound of the side's arc length), [`SplitOptions::min_size`].
+//!
+//! # Least-squares colours
+//!
+//! Exact corner colours make the bilinear interpolant agree with `f` at the corners only,
+//! and err by up to `h²/8 · max|f''|` in between, always on the same side where `f` is
+//! convex. [`split_patch`] (PDF, EPS, exact SVG) instead takes, for a `k_u × k_v` split, the
+//! node colours `x_ij` (nodes `(i/k_u, j/k_v)`) of the continuous piecewise-bilinear
+//! function `b = Σ x_ij φ_i(u) ψ_j(v)` (`φ_i`, `ψ_j` the hat functions of the nodes) that
+//! minimise `∫∫ |clamp(f) − b|² du dv` over the patch, in three steps so that what
+//! neighbouring patches share stays shared:
+//!
+//! 1. the four patch corners keep their exact colours (the mesh's own points);
+//! 2. the nodes inside each patch side minimise `∫ |f − b|²` along that side (1-D, the
+//!    corners fixed), which depends on the side's colour curve alone, so the patch across
+//!    it gets the same colours where it has the same split;
+//! 3. the interior nodes minimise the 2-D integral with the side nodes fixed.
+//!
+//! With uniform nodes the normal equations separate: `M_u X M_v = B − (boundary terms)`,
+//! `M` the hat functions' mass matrix (tridiagonal: `2h/3` on the diagonal, `h/6` beside it,
+//! `h = 1/k`) and `B_ij = ∫∫ clamp(f) φ_i ψ_j` (3-point Gauss–Legendre per cell and axis);
+//! so `X = M_u⁻¹ R M_v⁻¹` by tridiagonal solves (Thomas algorithm), `O(k_u k_v)`. The
+//! result is clamped to `[0, 1]` (renderers clamp colour components). The split error is
+//! then measured with these colours, and a patch keeps the exact corner colours of a split
+//! when they happen to meet a smaller error ([`SplitOptions::least_squares`] off: always).
 
 use glam::{DVec2, DVec3};
 use ogm_geom::{BezierPatch, FergusonPatch};
@@ -46,6 +70,9 @@ pub struct SplitOptions {
     /// Smallest sub-patch extent worth splitting down to, in canvas units (pixels); 0 splits
     /// by colour alone (module docs; default [`SplitOptions::DEFAULT_MIN_SIZE`]).
     pub min_size: f64,
+    /// Sub-patch corner colours by least squares (module docs, *Least-squares colours*)
+    /// instead of the exact colours at the corners (default true).
+    pub least_squares: bool,
 }
 
 impl SplitOptions {
@@ -64,6 +91,7 @@ impl Default for SplitOptions {
             max_split: 32,
             samples: 5,
             min_size: Self::DEFAULT_MIN_SIZE,
+            least_squares: true,
         }
     }
 }
@@ -142,38 +170,227 @@ fn clamp01(c: DVec3) -> DVec3 {
     c.clamp(DVec3::ZERO, DVec3::ONE)
 }
 
-/// The sub-patch of `(geom, color)` over `[u0, u1] × [v0, v1]` as a [`MeshPatch`].
+/// The sub-patch of `geom` over `[u0, u1] × [v0, v1]` as a [`MeshPatch`] with corner
+/// colours `colors` (`[[(u0, v0), (u1, v0)], [(u0, v1), (u1, v1)]]`).
 fn sub(
     geom: &FergusonPatch<DVec2>,
-    color: &FergusonPatch<DVec3>,
     (u0, u1): (f64, f64),
     (v0, v1): (f64, f64),
+    colors: [[DVec3; 2]; 2],
 ) -> MeshPatch {
     let points = geom.subpatch(u0, u1, v0, v1).to_bezier().points;
+    MeshPatch { points, colors }
+}
+
+/// The sub-patch of `(geom, color)` over `[u0, u1] × [v0, v1]` with the exact (clamped)
+/// colours at its corners.
+fn sub_exact(
+    geom: &FergusonPatch<DVec2>,
+    color: &FergusonPatch<DVec3>,
+    us: (f64, f64),
+    vs: (f64, f64),
+) -> MeshPatch {
     let c = |u: f64, v: f64| clamp01(color.eval(u, v));
-    MeshPatch {
-        points,
-        colors: [[c(u0, v0), c(u1, v0)], [c(u0, v1), c(u1, v1)]],
+    sub(
+        geom,
+        us,
+        vs,
+        [
+            [c(us.0, vs.0), c(us.1, vs.0)],
+            [c(us.0, vs.1), c(us.1, vs.1)],
+        ],
+    )
+}
+
+/// The exact (clamped) colours at the nodes `(i/ku, j/kv)` of a `ku × kv` split, row-major
+/// (`j·(ku+1) + i`).
+fn exact_nodes(color: &FergusonPatch<DVec3>, ku: usize, kv: usize) -> Vec<DVec3> {
+    let power = color.to_power();
+    (0..=kv)
+        .flat_map(|j| (0..=ku).map(move |i| (i, j)))
+        .map(|(i, j)| clamp01(power.eval(i as f64 / ku as f64, j as f64 / kv as f64)))
+        .collect()
+}
+
+/// 3-point Gauss–Legendre rule on `[0, 1]`: `(abscissa, weight)`, exact for quintics.
+const GAUSS3: [(f64, f64); 3] = [
+    (0.112_701_665_379_258_3, 5.0 / 18.0),
+    (0.5, 8.0 / 18.0),
+    (0.887_298_334_620_741_7, 5.0 / 18.0),
+];
+
+/// Solves `M x = rhs` in place for the interior block of the hat functions' mass matrix on
+/// uniform nodes of spacing `h` (tridiagonal: `2h/3` on the diagonal, `h/6` off it), by the
+/// Thomas algorithm (the matrix is strictly diagonally dominant, so no pivoting is needed).
+fn solve_mass(h: f64, rhs: &mut [DVec3]) {
+    let n = rhs.len();
+    if n == 0 {
+        return;
+    }
+    let (d, o) = (2.0 * h / 3.0, h / 6.0);
+    // Forward sweep: c'[i] = o / (d − o c'[i−1]), x'[i] = (x[i] − o x'[i−1]) / (d − o c'[i−1]).
+    let mut cp = vec![0.0f64; n];
+    let mut den = d;
+    cp[0] = o / den;
+    rhs[0] /= den;
+    for i in 1..n {
+        den = d - o * cp[i - 1];
+        cp[i] = o / den;
+        rhs[i] = (rhs[i] - rhs[i - 1] * o) / den;
+    }
+    for i in (0..n - 1).rev() {
+        rhs[i] = rhs[i] - rhs[i + 1] * cp[i];
     }
 }
 
-/// The largest colour error (module docs) of splitting `color` into `ku × kv` sub-patches.
+/// The least-squares node colours of a `ku × kv` split (module docs, *Least-squares
+/// colours*), row-major like [`exact_nodes`], clamped to `[0, 1]`.
+pub fn least_squares_nodes(color: &FergusonPatch<DVec3>, ku: usize, kv: usize) -> Vec<DVec3> {
+    let (ku, kv) = (ku.max(1), kv.max(1));
+    let power = color.to_power();
+    let f = |u: f64, v: f64| clamp01(power.eval(u, v));
+    let (hu, hv) = (1.0 / ku as f64, 1.0 / kv as f64);
+    let w = ku + 1;
+    let mut x = vec![DVec3::ZERO; w * (kv + 1)];
+    // 1. Corners exact.
+    for (i, j) in [(0, 0), (ku, 0), (0, kv), (ku, kv)] {
+        x[j * w + i] = f(i as f64 * hu, j as f64 * hv);
+    }
+    // 2. Each side: min ∫ |f − b|² along it, its end nodes fixed. `g(t)` is the side's
+    // colour at parameter t ∈ [0, 1]; the side has k cells; returns its k − 1 inner nodes.
+    let side = |k: usize, a: DVec3, b: DVec3, g: &dyn Fn(f64) -> DVec3| -> Vec<DVec3> {
+        let h = 1.0 / k as f64;
+        // rhs_i = ∫ g φ_i over the two cells around node i (i = 1..k−1), minus the fixed
+        // end nodes' coupling h/6 · x_0 (i = 1) and h/6 · x_k (i = k − 1).
+        let mut rhs = vec![DVec3::ZERO; k.saturating_sub(1)];
+        for cell in 0..k {
+            for &(s, wt) in &GAUSS3 {
+                let val = g((cell as f64 + s) * h) * (wt * h);
+                if cell >= 1 {
+                    rhs[cell - 1] += val * (1.0 - s);
+                }
+                if cell + 1 < k {
+                    rhs[cell] += val * s;
+                }
+            }
+        }
+        if let Some(r) = rhs.first_mut() {
+            *r -= a * (h / 6.0);
+        }
+        if let Some(r) = rhs.last_mut() {
+            *r -= b * (h / 6.0);
+        }
+        solve_mass(h, &mut rhs);
+        rhs.into_iter().map(clamp01).collect()
+    };
+    let (c00, c10, c01, c11) = (x[0], x[ku], x[kv * w], x[kv * w + ku]);
+    for (i, c) in side(ku, c00, c10, &|t| f(t, 0.0)).into_iter().enumerate() {
+        x[i + 1] = c;
+    }
+    for (i, c) in side(ku, c01, c11, &|t| f(t, 1.0)).into_iter().enumerate() {
+        x[kv * w + i + 1] = c;
+    }
+    for (j, c) in side(kv, c00, c01, &|t| f(0.0, t)).into_iter().enumerate() {
+        x[(j + 1) * w] = c;
+    }
+    for (j, c) in side(kv, c10, c11, &|t| f(1.0, t)).into_iter().enumerate() {
+        x[(j + 1) * w + ku] = c;
+    }
+    if ku < 2 || kv < 2 {
+        return x;
+    }
+    // 3. Interior: B_ij = ∫∫ f φ_i ψ_j over the cells around node (i, j).
+    let mut b = vec![DVec3::ZERO; w * (kv + 1)];
+    for cj in 0..kv {
+        for ci in 0..ku {
+            for &(t, wt) in &GAUSS3 {
+                for &(s, ws) in &GAUSS3 {
+                    let val = f((ci as f64 + s) * hu, (cj as f64 + t) * hv) * (ws * wt * hu * hv);
+                    b[cj * w + ci] += val * ((1.0 - s) * (1.0 - t));
+                    b[cj * w + ci + 1] += val * (s * (1.0 - t));
+                    b[(cj + 1) * w + ci] += val * ((1.0 - s) * t);
+                    b[(cj + 1) * w + ci + 1] += val * (s * t);
+                }
+            }
+        }
+    }
+    // R = B − (M_u ⊗ M_v) X_boundary at the interior nodes (X's interior is still zero).
+    let mu = |i: usize, a: usize| match i.abs_diff(a) {
+        0 => 2.0 * hu / 3.0,
+        1 => hu / 6.0,
+        _ => 0.0,
+    };
+    let mv = |j: usize, c: usize| match j.abs_diff(c) {
+        0 => 2.0 * hv / 3.0,
+        1 => hv / 6.0,
+        _ => 0.0,
+    };
+    let (ni, nj) = (ku - 1, kv - 1);
+    let mut r = vec![DVec3::ZERO; ni * nj];
+    for j in 1..kv {
+        for i in 1..ku {
+            let mut acc = b[j * w + i];
+            for c in j - 1..=j + 1 {
+                for a in i - 1..=i + 1 {
+                    acc -= x[c * w + a] * (mu(i, a) * mv(j, c));
+                }
+            }
+            r[(j - 1) * ni + (i - 1)] = acc;
+        }
+    }
+    // X = M_u⁻¹ R M_v⁻¹: solve along u in every row, then along v in every column.
+    for row in r.chunks_mut(ni) {
+        solve_mass(hu, row);
+    }
+    let mut col = vec![DVec3::ZERO; nj];
+    for i in 0..ni {
+        for j in 0..nj {
+            col[j] = r[j * ni + i];
+        }
+        solve_mass(hv, &mut col);
+        for j in 0..nj {
+            x[(j + 1) * w + i + 1] = clamp01(col[j]);
+        }
+    }
+    x
+}
+
+/// The largest colour error (module docs) of splitting `color` into `ku × kv` sub-patches
+/// with the exact corner colours.
 pub fn split_error(color: &FergusonPatch<DVec3>, ku: usize, kv: usize, samples: usize) -> f64 {
+    split_error_with(color, ku, kv, samples, &exact_nodes(color, ku, kv))
+}
+
+/// The largest colour error of a `ku × kv` split whose node colours are `nodes` (row-major,
+/// `(ku+1)(kv+1)`): `max |clamp(f) − b|` over an `n × n` sample grid per sub-patch.
+pub fn split_error_with(
+    color: &FergusonPatch<DVec3>,
+    ku: usize,
+    kv: usize,
+    samples: usize,
+    nodes: &[DVec3],
+) -> f64 {
     let power = color.to_power();
     let n = samples.max(2);
     let (nu, nv) = (ku * (n - 1), kv * (n - 1));
+    assert_eq!(nodes.len(), (ku + 1) * (kv + 1), "one colour per node");
     // Exact (clamped) colours on the union of all sub-patch sample grids.
     let exact: Vec<DVec3> = (0..=nv)
         .flat_map(|j| (0..=nu).map(move |i| (i, j)))
         .map(|(i, j)| clamp01(power.eval(i as f64 / nu as f64, j as f64 / nv as f64)))
         .collect();
     let at = |i: usize, j: usize| exact[j * (nu + 1) + i];
+    let node = |a: usize, b: usize| nodes[b * (ku + 1) + a];
     let mut worst = 0.0f64;
     for b in 0..kv {
         for a in 0..ku {
             let (i0, j0) = (a * (n - 1), b * (n - 1));
-            let (i1, j1) = (i0 + n - 1, j0 + n - 1);
-            let (c00, c10, c01, c11) = (at(i0, j0), at(i1, j0), at(i0, j1), at(i1, j1));
+            let (c00, c10, c01, c11) = (
+                node(a, b),
+                node(a + 1, b),
+                node(a, b + 1),
+                node(a + 1, b + 1),
+            );
             for t in 0..n {
                 for s in 0..n {
                     let (x, y) = (s as f64 / (n - 1) as f64, t as f64 / (n - 1) as f64);
@@ -191,7 +408,11 @@ pub fn split_error(color: &FergusonPatch<DVec3>, ku: usize, kv: usize, samples: 
 /// (at `max_split` when none is small enough).
 pub fn choose_split(color: &FergusonPatch<DVec3>, opts: &SplitOptions) -> (usize, f64) {
     let kmax = opts.max_split.max(1);
-    let (k, _, err) = choose_split_limited(color, opts, (kmax, kmax));
+    let exact = SplitOptions {
+        least_squares: false,
+        ..*opts
+    };
+    let (k, _, err, _) = choose_split_limited(color, &exact, (kmax, kmax));
     (k, err)
 }
 
@@ -225,22 +446,34 @@ pub fn split_limits(geom: &FergusonPatch<DVec2>, opts: &SplitOptions) -> (usize,
 }
 
 /// The smallest `k` with `split_error(color, min(k, lim_u), min(k, lim_v)) ≤ tolerance`
-/// (or the limits themselves when none is small enough): `(k_u, k_v, error)`.
+/// (or the limits themselves when none is small enough), measured with the exact corner
+/// colours and, with [`SplitOptions::least_squares`], the least-squares ones (the smaller
+/// error's colours are kept): `(k_u, k_v, error, node colours)`.
 fn choose_split_limited(
     color: &FergusonPatch<DVec3>,
     opts: &SplitOptions,
     (lim_u, lim_v): (usize, usize),
-) -> (usize, usize, f64) {
-    let mut err = 0.0;
+) -> (usize, usize, f64, Vec<DVec3>) {
     let top = lim_u.max(lim_v).max(1);
+    let mut last = (1, 1, f64::INFINITY, Vec::new());
     for k in 1..=top {
         let (ku, kv) = (k.min(lim_u).max(1), k.min(lim_v).max(1));
-        err = split_error(color, ku, kv, opts.samples);
+        let exact = exact_nodes(color, ku, kv);
+        let mut err = split_error_with(color, ku, kv, opts.samples, &exact);
+        let mut nodes = exact;
+        if opts.least_squares && err > 0.0 {
+            let ls = least_squares_nodes(color, ku, kv);
+            let e = split_error_with(color, ku, kv, opts.samples, &ls);
+            if e < err {
+                (err, nodes) = (e, ls);
+            }
+        }
+        last = (ku, kv, err, nodes);
         if err <= opts.tolerance {
-            return (ku, kv, err);
+            break;
         }
     }
-    (lim_u.max(1), lim_v.max(1), err)
+    last
 }
 
 /// Splits patch `(c, r)` of `mesh` into its own `k_u × k_v` sub-patches (chosen per patch:
@@ -255,7 +488,7 @@ pub fn split_patch(
     let geom = mesh.patch_geometry(c, r);
     let color = mesh.patch_color(c, r);
     let lim = split_limits(&geom, opts);
-    let (ku, kv, err) = choose_split_limited(&color, opts, lim);
+    let (ku, kv, err, nodes) = choose_split_limited(&color, opts, lim);
     let kmax = opts.max_split.max(1);
     let over = err > opts.tolerance;
     let (fu, fv) = (ku as f64, kv as f64);
@@ -264,7 +497,8 @@ pub fn split_patch(
         for i in 0..ku {
             let us = (i as f64 / fu, (i + 1) as f64 / fu);
             let vs = (j as f64 / fv, (j + 1) as f64 / fv);
-            patches.push(sub(&geom, &color, us, vs));
+            let n = |a: usize, b: usize| nodes[(j + b) * (ku + 1) + i + a];
+            patches.push(sub(&geom, us, vs, [[n(0, 0), n(1, 0)], [n(0, 1), n(1, 1)]]));
         }
     }
     let rep = SplitReport {
@@ -351,7 +585,7 @@ pub fn split_grid(mesh: &GradientMesh, opts: &SplitOptions) -> (PatchGrid, Split
                 for i in 0..ku[c] {
                     let us = (i as f64 / fu, (i + 1) as f64 / fu);
                     let vs = (j as f64 / fv, (j + 1) as f64 / fv);
-                    patches.push(sub(&geom, color, us, vs));
+                    patches.push(sub_exact(&geom, color, us, vs));
                 }
             }
         }
@@ -466,7 +700,9 @@ mod tests {
             }
         }
         // Sub-patch points and colours lie on the exact patch at the mapped parameters.
-        let (k, _) = choose_split(&m.patch_color(0, 0), &SplitOptions::default());
+        let (g0, _) = split_patch(&m, 0, 0, &SplitOptions::default());
+        let k = g0.cols;
+        assert_eq!(g0.rows, k, "a square patch, no size limit at 100 px");
         let kf = k as f64;
         let g = m.patch_geometry(0, 0);
         let col = m.patch_color(0, 0);
@@ -474,5 +710,100 @@ mod tests {
         let last = &patches[k * k - 1];
         assert!((last.points[3][3] - g.eval(1.0, 1.0)).length() < 1e-9);
         assert!((last.colors[1][1] - clamp01(col.eval(1.0, 1.0))).length() < 1e-12);
+    }
+
+    #[test]
+    fn mass_solve_matches_the_dense_system() {
+        // M x = rhs with M tridiagonal (2h/3, h/6), n = 5: check M · solve(rhs) = rhs.
+        let h = 0.125;
+        let rhs: Vec<DVec3> = (0..5)
+            .map(|i| DVec3::new(i as f64, 1.0 - i as f64 * 0.3, (i * i) as f64 * 0.1))
+            .collect();
+        let mut x = rhs.clone();
+        solve_mass(h, &mut x);
+        for i in 0..5 {
+            let mut m = x[i] * (2.0 * h / 3.0);
+            if i > 0 {
+                m += x[i - 1] * (h / 6.0);
+            }
+            if i < 4 {
+                m += x[i + 1] * (h / 6.0);
+            }
+            assert!((m - rhs[i]).length() < 1e-12, "{i}: {m} vs {}", rhs[i]);
+        }
+    }
+
+    #[test]
+    fn least_squares_colours_beat_exact_corners_and_keep_the_mesh_corners() {
+        let m = samples::curved(2, 2, 256.0);
+        let opts = SplitOptions::default();
+        for (c, r) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            let col = m.patch_color(c, r);
+            for (ku, kv) in [(3, 3), (4, 2), (6, 5)] {
+                let ls = least_squares_nodes(&col, ku, kv);
+                let ex = exact_nodes(&col, ku, kv);
+                // The patch corners are the mesh's own (exact) colours.
+                for (i, j) in [(0, 0), (ku, 0), (0, kv), (ku, kv)] {
+                    let k = j * (ku + 1) + i;
+                    assert!((ls[k] - ex[k]).length() < 1e-12);
+                }
+                // Smaller squared error over the patch than the exact corners (dense check).
+                let sq = |nodes: &[DVec3]| {
+                    let n = 40;
+                    let mut e = 0.0;
+                    for t in 0..n {
+                        for s in 0..n {
+                            let (u, v) = ((s as f64 + 0.5) / n as f64, (t as f64 + 0.5) / n as f64);
+                            let (a, b) = ((u * ku as f64).floor(), (v * kv as f64).floor());
+                            let (x, y) = (u * ku as f64 - a, v * kv as f64 - b);
+                            let (a, b) = (a as usize, b as usize);
+                            let nd = |p: usize, q: usize| nodes[(b + q) * (ku + 1) + a + p];
+                            let bl = (nd(0, 0) * (1.0 - x) + nd(1, 0) * x) * (1.0 - y)
+                                + (nd(0, 1) * (1.0 - x) + nd(1, 1) * x) * y;
+                            e += (clamp01(col.eval(u, v)) - bl).length_squared();
+                        }
+                    }
+                    e
+                };
+                assert!(sq(&ls) < sq(&ex), "patch ({c}, {r}) split {ku}x{kv}");
+            }
+            // The chosen split with least-squares colours is never coarser-than-needed worse.
+            let (ku, kv, err, nodes) = choose_split_limited(&col, &opts, (32, 32));
+            assert!(err <= opts.tolerance);
+            assert_eq!(nodes.len(), (ku + 1) * (kv + 1));
+            assert!(ku <= choose_split(&col, &opts).0);
+        }
+    }
+
+    #[test]
+    fn least_squares_reproduce_a_bilinear_colour_and_share_sides() {
+        // A bilinear colour is its own best fit at every split.
+        let mut m = samples::curved(2, 1, 64.0);
+        for j in 0..=1 {
+            for i in 0..=2 {
+                let q = m.point_mut(i, j);
+                q.color = DVec3::new(0.2 + 0.3 * i as f64, 0.1 + 0.6 * j as f64, 0.5);
+                q.c_u = DVec3::new(0.3, 0.0, 0.0);
+                q.c_v = DVec3::new(0.0, 0.6, 0.0);
+                q.c_uv = DVec3::ZERO;
+                (q.alpha_u, q.alpha_v) = (1.0, 1.0);
+            }
+        }
+        let col = m.patch_color(0, 0);
+        let ls = least_squares_nodes(&col, 4, 3);
+        let ex = exact_nodes(&col, 4, 3);
+        for (a, b) in ls.iter().zip(&ex) {
+            assert!((*a - *b).length() < 1e-9, "{a} vs {b}");
+        }
+        // The side shared by patches (0, 0) and (1, 0) gets the same colours from both.
+        let m = samples::curved(2, 1, 64.0);
+        let (left, right) = (m.patch_color(0, 0), m.patch_color(1, 0));
+        let (l, r) = (
+            least_squares_nodes(&left, 3, 4),
+            least_squares_nodes(&right, 5, 4),
+        );
+        for j in 0..=4 {
+            assert!((l[j * 4 + 3] - r[j * 6]).length() < 1e-9, "node {j}");
+        }
     }
 }
