@@ -1,12 +1,13 @@
 //! PDF output: each mesh as a tensor-product patch mesh shading (ShadingType 7) painted
 //! through a shading pattern, one page of the canvas size (1 pt = 1 px, y down).
 //!
-//! Layout (ISO 32000-1, 8.7.4.5.8): the vertex stream holds per patch an 8-bit flag (always
-//! 0: every patch carries its own 16 points and 4 colours; PDFium mis-clips flagged patches),
-//! the 16 control points as unsigned integers of [`coordinate_bits`] bits (16 while a step
+//! Layout (ISO 32000-1, 8.7.4.5.8): the vertex stream holds per patch an 8-bit edge flag
+//! ([`records`]: 0, or 1–3 when the patch starts on an edge of the previous one and sends
+//! only 12 points and 2 colours; painting through a pattern, not `sh`, keeps PDFium from
+//! mis-clipping flagged patches), the 16 (or 12) control points as unsigned integers of [`coordinate_bits`] bits (16 while a step
 //! `span / 65535` of the mesh's bounding box is at most 1/100 px, i.e. boxes up to 655 px;
 //! then 24, then 32) mapped by `/Decode` onto that box, then 4 RGB colours as 8-bit integers
-//! mapped onto `[0, 1]`. Every patch is thus a whole number of bytes (77 at 16 bits), which
+//! mapped onto `[0, 1]`. Every patch is thus a whole number of bytes (77 at 16 bits, 55 flagged), which
 //! sidesteps the renderers' disagreement on byte alignment between patches. The 16 points go in the order, as `(row, col)` of
 //! ogm's `points[row][col]` (row along `v`, column along `u`):
 //! `(0,0) (1,0) (2,0) (3,0) (3,1) (3,2) (3,3) (2,3) (1,3) (0,3) (0,2) (0,1)` (the boundary
@@ -24,6 +25,7 @@ use std::path::Path;
 use flate2::write::ZlibEncoder;
 use flate2::Compression;
 use glam::DVec2;
+use ogm_geom::{BezierPatch, FergusonPatch};
 use ogm_mesh::Artwork;
 
 use crate::atomic::write_bytes;
@@ -106,6 +108,103 @@ pub(crate) fn patch_bytes(bits: u32) -> usize {
     1 + 32 * bits as usize / 8 + 12 * BITS_PER_COMPONENT as usize / 8
 }
 
+/// One patch as the stream carries it: its edge flag and the patch, possibly re-oriented.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Record {
+    /// 0: all 16 points and 4 colours follow; 1, 2, 3: the patch's first 4 stream points and
+    /// first 2 colours are the previous record's edge [`SHARED`]`[f − 1]` and are not sent.
+    pub flag: u8,
+    /// The patch in the orientation written (the `v`-flip of the input for a shared edge that
+    /// runs the other way).
+    pub patch: MeshPatch,
+}
+
+/// For flag `f` (1, 2, 3): the previous patch's stream-point positions (in [`STREAM_ORDER`])
+/// and colour positions (in [`COLOR_ORDER`]) that become the new patch's points
+/// `p00 p01 p02 p03` and colours `c1 c2` (ISO 32000-1, Table 85: f = 1 shares
+/// `p03 p13 p23 p33` and `c2 c3`, f = 2 `p33 p32 p31 p30` and `c3 c4`, f = 3
+/// `p30 p20 p10 p00` and `c4 c1`).
+pub(crate) const SHARED: [([usize; 4], [usize; 2]); 3] = [
+    ([3, 4, 5, 6], [1, 2]),
+    ([6, 7, 8, 9], [2, 3]),
+    ([9, 10, 11, 0], [3, 0]),
+];
+
+/// Largest distance, in canvas units, at which two sub-patch points count as the same point
+/// (neighbouring sub-patches of one patch are computed separately: they agree to rounding).
+const SAME_POINT: f64 = 1e-7;
+
+/// The patch with `v` reversed: `points'[r][c] = points[3 − r][c]`, `colors'[r][c] =
+/// colors[1 − r][c]` (the same surface and colours; only the parameter runs the other way).
+fn flip_v(p: &MeshPatch) -> MeshPatch {
+    let mut q = *p;
+    for r in 0..4 {
+        q.points[r] = p.points[3 - r];
+    }
+    q.colors = [p.colors[1], p.colors[0]];
+    q
+}
+
+/// Whether a patch may fold: its Jacobian `det(∂S/∂u, ∂S/∂v)` is zero or takes both signs on
+/// a 5 × 5 grid. Inside a fold the renderers' rule (larger `v` wins) depends on the
+/// orientation, so such a patch is never re-oriented.
+fn may_fold(p: &MeshPatch) -> bool {
+    let g = FergusonPatch::from_bezier(&BezierPatch { points: p.points });
+    let (mut pos, mut neg) = (false, false);
+    for j in 0..5 {
+        for i in 0..5 {
+            let (u, v) = (i as f64 / 4.0, j as f64 / 4.0);
+            let d = g.deriv_u(u, v).perp_dot(g.deriv_v(u, v));
+            pos |= d >= 0.0;
+            neg |= d <= 0.0;
+        }
+    }
+    pos && neg
+}
+
+/// The flag (1–3) under which `p` can follow `prev`: its points `p00 … p03` and colours
+/// `c1 c2` equal that edge of `prev` (points within [`SAME_POINT`], colours exactly).
+fn shared_flag(prev: &MeshPatch, p: &MeshPatch) -> Option<u8> {
+    (0..3).find_map(|f| {
+        let (pts, cols) = SHARED[f];
+        let same_points = (0..4).all(|k| {
+            let (r, c) = STREAM_ORDER[pts[k]];
+            let (nr, nc) = STREAM_ORDER[k];
+            (prev.points[r][c] - p.points[nr][nc]).length() <= SAME_POINT
+        });
+        let same_colors = (0..2).all(|k| {
+            let (r, c) = COLOR_ORDER[cols[k]];
+            let (nr, nc) = COLOR_ORDER[k];
+            prev.colors[r][c] == p.colors[nr][nc]
+        });
+        (same_points && same_colors).then_some(f as u8 + 1)
+    })
+}
+
+/// The stream records of `patches`, in their order: a patch that starts on an edge of the
+/// previous record (as is or `v`-flipped, the flip only where it cannot fold) is flagged and
+/// sends 12 points and 2 colours. Row-major sub-patches of one mesh patch chain along each
+/// sub-row with f = 2, every other one flipped (each one's `u = 0` side is the previous
+/// one's `u = 1` side, which flag 2 reads bottom-up).
+pub(crate) fn records(patches: &[MeshPatch]) -> Vec<Record> {
+    let mut out: Vec<Record> = Vec::with_capacity(patches.len());
+    for p in patches {
+        let rec = out.last().and_then(|prev| {
+            let prev = &prev.patch;
+            if let Some(flag) = shared_flag(prev, p) {
+                return Some(Record { flag, patch: *p });
+            }
+            if may_fold(p) {
+                return None;
+            }
+            let q = flip_v(p);
+            shared_flag(prev, &q).map(|flag| Record { flag, patch: q })
+        });
+        out.push(rec.unwrap_or(Record { flag: 0, patch: *p }));
+    }
+    out
+}
+
 /// Appends the `bytes` low big-endian bytes of `v`.
 fn push_be(out: &mut Vec<u8>, v: u64, bytes: usize) {
     out.extend_from_slice(&v.to_be_bytes()[8 - bytes..]);
@@ -121,15 +220,18 @@ fn vertex_stream(patches: &[MeshPatch]) -> (Vec<u8>, (DVec2, DVec2), u32) {
     let kmax = ((1u64 << BITS_PER_COMPONENT) - 1) as f64;
     let kbytes = BITS_PER_COMPONENT as usize / 8;
     let mut out = Vec::with_capacity(patches.len() * patch_bytes(bits));
-    for p in patches {
-        out.push(0u8);
-        for &(r, c) in &STREAM_ORDER {
+    for rec in records(patches) {
+        let p = &rec.patch;
+        // A flagged patch omits its first 4 points and 2 colours (the previous one's edge).
+        let (skip_p, skip_c) = if rec.flag == 0 { (0, 0) } else { (4, 2) };
+        out.push(rec.flag);
+        for &(r, c) in &STREAM_ORDER[skip_p..] {
             let q = (p.points[r][c] - lo) / span;
             for t in [q.x, q.y] {
                 push_be(&mut out, (t.clamp(0.0, 1.0) * cmax).round() as u64, cbytes);
             }
         }
-        for &(r, c) in &COLOR_ORDER {
+        for &(r, c) in &COLOR_ORDER[skip_c..] {
             for v in p.colors[r][c].to_array() {
                 push_be(&mut out, (v.clamp(0.0, 1.0) * kmax).round() as u64, kbytes);
             }
@@ -288,24 +390,113 @@ mod tests {
         assert_eq!(coordinate_bits(200_000.0), 32);
     }
 
+    /// Decodes a vertex stream (flags included) back into patches, as a renderer reads it.
+    fn decode(data: &[u8], (lo, hi): (DVec2, DVec2), bits: u32) -> Vec<MeshPatch> {
+        let cb = bits as usize / 8;
+        let cmax = ((1u64 << bits) - 1) as f64;
+        let at = std::cell::Cell::new(0usize);
+        let rd = |n: usize| {
+            let v = data[at.get()..at.get() + n]
+                .iter()
+                .fold(0u64, |a, &b| (a << 8) | u64::from(b));
+            at.set(at.get() + n);
+            v
+        };
+        let mut out: Vec<MeshPatch> = Vec::new();
+        while at.get() < data.len() {
+            let flag = rd(1) as usize;
+            let mut pts = [DVec2::ZERO; 16];
+            let mut cols = [glam::DVec3::ZERO; 4];
+            let (first_p, first_c) = if flag == 0 {
+                (0, 0)
+            } else {
+                let prev = out.last().expect("a flagged first patch");
+                let (sp, sc) = SHARED[flag - 1];
+                for k in 0..4 {
+                    let (r, c) = STREAM_ORDER[sp[k]];
+                    pts[k] = prev.points[r][c];
+                }
+                for k in 0..2 {
+                    let (r, c) = COLOR_ORDER[sc[k]];
+                    cols[k] = prev.colors[r][c];
+                }
+                (4, 2)
+            };
+            for q in pts.iter_mut().skip(first_p) {
+                let x = rd(cb) as f64 / cmax;
+                let y = rd(cb) as f64 / cmax;
+                *q = lo + DVec2::new(x, y) * (hi - lo);
+            }
+            for c in cols.iter_mut().skip(first_c) {
+                *c = glam::DVec3::new(rd(1) as f64, rd(1) as f64, rd(1) as f64) / 255.0;
+            }
+            let mut p = MeshPatch {
+                points: [[DVec2::ZERO; 4]; 4],
+                colors: [[glam::DVec3::ZERO; 2]; 2],
+            };
+            for (k, &(r, c)) in STREAM_ORDER.iter().enumerate() {
+                p.points[r][c] = pts[k];
+            }
+            for (k, &(r, c)) in COLOR_ORDER.iter().enumerate() {
+                p.colors[r][c] = cols[k];
+            }
+            out.push(p);
+        }
+        out
+    }
+
     #[test]
-    fn every_patch_is_whole_bytes_and_decodes_back() {
+    fn the_flagged_stream_decodes_back_to_the_same_surfaces() {
         let m = ogm_mesh::samples::curved(2, 1, 64.0);
         let (patches, _) = split_patches(&m, &SplitOptions::default());
         let (data, (lo, hi), bits) = vertex_stream(&patches);
         assert_eq!(bits, 16);
         assert_eq!(patch_bytes(bits), 1 + 64 + 12);
-        assert_eq!(data.len(), patches.len() * patch_bytes(bits));
-        // Decode the first patch's third stream point, (row 2, col 0), to within one step.
-        let off = 1 + 2 * 2 * 2;
-        let rd = |o: usize| u16::from_be_bytes(data[o..o + 2].try_into().unwrap()) as f64;
-        let x = lo.x + rd(off) / 65535.0 * (hi.x - lo.x);
-        let y = lo.y + rd(off + 2) / 65535.0 * (hi.y - lo.y);
+        let recs = records(&patches);
+        let flagged = recs.iter().filter(|r| r.flag != 0).count();
+        assert!(
+            flagged * 2 > patches.len(),
+            "most sub-patches share an edge"
+        );
+        // Whole bytes: 77 per unflagged patch, 55 per flagged one.
+        assert_eq!(data.len(), patches.len() * 77 - flagged * 22);
+        let decoded = decode(&data, (lo, hi), bits);
+        assert_eq!(decoded.len(), patches.len());
         let step = (hi - lo).max_element() / 65535.0;
         assert!(step <= MAX_COORD_STEP);
-        assert!((DVec2::new(x, y) - patches[0].points[2][0]).length() <= step);
-        // The first colour (TL) to within half an 8-bit level.
-        let c0 = data[1 + 64] as f64 / 255.0;
-        assert!((c0 - patches[0].colors[0][0].x).abs() <= 0.5 / 255.0 + 1e-12);
+        for (k, ((d, rec), p)) in decoded.iter().zip(&recs).zip(&patches).enumerate() {
+            // Each record is its patch, or the patch with v reversed (the same surface).
+            assert!(rec.patch == *p || rec.patch == flip_v(p), "patch {k}");
+            for (u, v) in [(0.0, 0.0), (0.3, 0.7), (1.0, 0.5), (0.5, 1.0)] {
+                let e = (d.point_at(u, v) - rec.patch.point_at(u, v)).length();
+                assert!(e <= step, "patch {k} at ({u}, {v}): {e}");
+                let c = (d.color_at(u, v) - rec.patch.color_at(u, v))
+                    .abs()
+                    .max_element();
+                assert!(
+                    c <= 0.5 / 255.0 + 1e-12,
+                    "patch {k} colour at ({u}, {v}): {c}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn folded_patches_are_never_flipped() {
+        // A patch whose top-right corner is pulled over to the left folds; flipping it would
+        // change which layer a renderer paints on top.
+        let mut p = MeshPatch {
+            points: [[DVec2::ZERO; 4]; 4],
+            colors: [[glam::DVec3::ZERO; 2]; 2],
+        };
+        for r in 0..4 {
+            for c in 0..4 {
+                p.points[r][c] = DVec2::new(c as f64, r as f64);
+            }
+        }
+        assert!(!may_fold(&p));
+        p.points[0][3] = DVec2::new(-3.0, 0.5);
+        p.points[0][2] = DVec2::new(-2.0, 0.2);
+        assert!(may_fold(&p));
     }
 }
