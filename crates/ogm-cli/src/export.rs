@@ -215,7 +215,9 @@ mod tests {
         let help = cmd.render_long_help().to_string();
         let tail = &help[help.rfind("Example:").expect("an example")..];
         // The example is last, and every line of it that runs ogm names a real subcommand.
-        assert!(tail.trim_end().ends_with("an edited SVG read back into ogm's format"));
+        assert!(tail
+            .trim_end()
+            .ends_with("an edited SVG read back into ogm's format"));
         for line in tail.lines().filter(|l| l.trim_start().starts_with("ogm ")) {
             let sub = line.split_whitespace().nth(1).unwrap();
             assert!(["vectorize", "export"].contains(&sub), "{line}");

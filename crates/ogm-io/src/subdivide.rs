@@ -239,7 +239,8 @@ fn solve_mass(h: f64, rhs: &mut [DVec3]) {
         rhs[i] = (rhs[i] - rhs[i - 1] * o) / den;
     }
     for i in (0..n - 1).rev() {
-        rhs[i] = rhs[i] - rhs[i + 1] * cp[i];
+        let next = rhs[i + 1] * cp[i];
+        rhs[i] -= next;
     }
 }
 

@@ -31,10 +31,10 @@ const FITTED: [&str; 2] = [
 /// (renderer, fixture, regression bound) for the pairs known to exceed [`MAX_MEAN_DIFF`]
 /// (issue 14, open): on the folds' steep colour edges poppler and MuPDF sample a fraction
 /// of a pixel away from the pixel centre (measured in `docs/formats.md`, *Why folds
-/// disagree*: 1.66 and 1.89 levels). They miss the issue's bound, and are printed as such;
+/// disagree*: 1.64 and 1.89 levels with least-squares colours and edge flags). They miss the issue's bound, and are printed as such;
 /// the test holds them to what was measured (+0.1 level) so that they cannot get worse.
 const KNOWN_OVER: [(&str, &str, f64); 2] = [
-    ("pdftoppm", "fitted-coffee-16x16", 1.76),
+    ("pdftoppm", "fitted-coffee-16x16", 1.74),
     ("mutool", "fitted-coffee-16x16", 1.99),
 ];
 
