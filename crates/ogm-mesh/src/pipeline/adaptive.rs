@@ -169,7 +169,11 @@ const SAMPLES: usize = 8;
 
 /// Per patch (row-major), the residual `E_p` and its split along `u` and `v` (the error
 /// of each sample column and row).
-fn residuals(mesh: &GradientMesh, target: &Image) -> Vec<(f64, [f64; SAMPLES], [f64; SAMPLES])> {
+fn residuals(
+    mesh: &GradientMesh,
+    target: &Image,
+    mask: Option<&Mask>,
+) -> Vec<(f64, [f64; SAMPLES], [f64; SAMPLES])> {
     let n = SAMPLES;
     let mut s = [0.0f32; 4];
     let c = target.channels().min(4);
@@ -182,6 +186,12 @@ fn residuals(mesh: &GradientMesh, target: &Image) -> Vec<(f64, [f64; SAMPLES], [
                 for b in 0..n {
                     let (u, v) = ((a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64);
                     let p: DVec2 = g.eval(u, v);
+                    // Only the object's pixels count: the PSNR is measured on them.
+                    if mask.is_some_and(|m| {
+                        !m.get_or_false(p.x.floor() as isize, p.y.floor() as isize)
+                    }) {
+                        continue;
+                    }
                     let area = g.deriv_u(u, v).perp_dot(g.deriv_v(u, v)).abs() / (n * n) as f64;
                     target.sample_bilinear(p.x, p.y, &mut s[..c]);
                     let f = k.eval(u, v);
@@ -230,6 +240,9 @@ struct Cut {
     at: f64,
 }
 
+/// Most doublings of the grid the small-gain probe tries (`refine`).
+const PROBE_DOUBLINGS: usize = 3;
+
 /// A column (row) is cut only if its narrowest patch spans at least this many pixels
 /// across it (chord at mid-height): its pieces, at least a quarter each, keep the 2-px
 /// minimum patch size, and neighbouring patches' sizes (hence `α`) stay within bounds.
@@ -251,10 +264,11 @@ fn extents(mesh: &GradientMesh) -> (Vec<f64>, Vec<f64>) {
     (across_u, across_v)
 }
 
-/// The lines of one step (module docs), best first.
-fn choose(mesh: &GradientMesh, target: &Image) -> Vec<Cut> {
+/// The lines of one step (module docs), best first; with `all`, every column and row
+/// wide enough to cut (the probe), best first.
+fn choose(mesh: &GradientMesh, target: &Image, mask: Option<&Mask>, all: bool) -> Vec<Cut> {
     let (cols, rows) = (mesh.cols(), mesh.rows());
-    let res = residuals(mesh, target);
+    let res = residuals(mesh, target, mask);
     let (across_u, across_v) = extents(mesh);
     let mut cands: Vec<(f64, Cut)> = Vec::new();
     for c in (0..cols).filter(|&c| across_u[c] >= MIN_CUT_EXTENT) {
@@ -294,6 +308,9 @@ fn choose(mesh: &GradientMesh, target: &Image) -> Vec<Cut> {
     let best = cands.first().map_or(0.0, |c| c.0);
     if best.is_nan() || best <= 0.0 {
         return Vec::new();
+    }
+    if all {
+        return cands.into_iter().map(|c| c.1).collect();
     }
     let most = ((cols + rows) / 4).max(1);
     cands
@@ -347,6 +364,8 @@ pub(crate) fn refine(
     let start = (object.mesh.cols(), object.mesh.rows());
     let mut psnr = first;
     let (mut steps, mut added, mut small) = (0, (0, 0), 0);
+    // dB per line of the last kept step: how many lines a target still needs.
+    let mut rate: Option<f64> = None;
     let refit = FitOptions {
         iterations: options.refit_iterations,
         levels: Some(1),
@@ -356,6 +375,26 @@ pub(crate) fn refine(
         .max_points
         .unwrap_or(usize::MAX)
         .min(fit_options.max_points);
+    // Keep a step within the point budget: drop its weakest lines.
+    let within_budget = |mesh: &GradientMesh, cuts: &mut Vec<Cut>| {
+        let points_after = |cuts: &[Cut]| {
+            let nc = cuts.iter().filter(|c| c.column).count();
+            let nr = cuts.len() - nc;
+            (mesh.cols() + 1 + nc) * (mesh.rows() + 1 + nr)
+        };
+        while !cuts.is_empty() && points_after(cuts) > budget {
+            cuts.pop();
+        }
+    };
+    let attempt = |object: &MeshObject, cuts: &[Cut]| -> Result<(MeshObject, f64), MeshError> {
+        let mut next = object.clone();
+        insert(&mut next, cuts)?;
+        let (fitted, _) = fit::fit_with_lines(&next, target, None, lines, &refit, |_| {
+            std::ops::ControlFlow::Continue(())
+        })?;
+        let p = object_psnr(&fitted, image, mask)?;
+        Ok((fitted, p))
+    };
     let stop = loop {
         if options.target_psnr.is_some_and(|t| psnr >= t) {
             break StopReason::TargetReached;
@@ -363,50 +402,75 @@ pub(crate) fn refine(
         if steps >= options.max_steps {
             break StopReason::MaxSteps;
         }
-        let mut cuts = choose(&object.mesh, target);
-        // Keep the step within the point budget: drop its weakest lines.
-        let points_after = |cuts: &[Cut]| {
-            let nc = cuts.iter().filter(|c| c.column).count();
-            let nr = cuts.len() - nc;
-            (object.mesh.cols() + 1 + nc) * (object.mesh.rows() + 1 + nr)
-        };
-        while !cuts.is_empty() && points_after(&cuts) > budget {
-            cuts.pop();
+        let mut cuts = choose(&object.mesh, target, mask, false);
+        // Near a target, no more lines than the last step's gain per line says it needs
+        // (a step of many lines would overshoot it by many points).
+        if let (Some(t), Some(r)) = (options.target_psnr, rate) {
+            let need = ((t - psnr) / r).ceil().max(1.0);
+            if need < cuts.len() as f64 {
+                cuts.truncate(need as usize);
+            }
         }
+        within_budget(&object.mesh, &mut cuts);
         if cuts.is_empty() {
-            break if choose(&object.mesh, target).is_empty() {
+            break if choose(&object.mesh, target, mask, false).is_empty() {
                 StopReason::NothingToSplit
             } else {
                 StopReason::MaxPoints
             };
         }
-        let attempt = |cuts: &[Cut]| -> Result<(MeshObject, f64), MeshError> {
-            let mut next = object.clone();
-            insert(&mut next, cuts)?;
-            let (fitted, _) = fit::fit_with_lines(&next, target, None, lines, &refit, |_| {
-                std::ops::ControlFlow::Continue(())
-            })?;
-            let p = object_psnr(&fitted, image, mask)?;
-            Ok((fitted, p))
-        };
-        let (mut fitted, mut p) = attempt(&cuts)?;
+        let (mut fitted, mut p) = attempt(&object, &cuts)?;
         if p <= psnr && cuts.len() > 1 {
             // Several lines at once did not pay: the best one alone may.
             cuts.truncate(1);
-            (fitted, p) = attempt(&cuts)?;
+            (fitted, p) = attempt(&object, &cuts)?;
+        }
+        let mut gain = p - psnr;
+        // Two steps in a row that gain too little end it (one may be a bad cut) -- unless
+        // the probe pays: on a coarse mesh single lines, even a doubled grid, can gain
+        // little where a finer grid gains much (content the grid cannot resolve yet), so
+        // before stopping the grid is doubled (every column and row that can be cut, the
+        // best that fit the budget) up to `PROBE_DOUBLINGS` times, each fitted in full
+        // from the last; the first whose gain is at least `min_gain` per line it added is
+        // kept as this step.
+        let small_now = if gain < options.min_gain {
+            small + 1
+        } else {
+            0
+        };
+        if small_now >= 2 {
+            let (mut base, mut total) = (object.clone(), Vec::new());
+            for _ in 0..PROBE_DOUBLINGS {
+                let mut probe = choose(&base.mesh, target, mask, true);
+                within_budget(&base.mesh, &mut probe);
+                if probe.is_empty() {
+                    break;
+                }
+                insert(&mut base, &probe)?;
+                total.extend(probe);
+                let (f, _) = fit::fit_with_lines(&base, target, None, lines, fit_options, |_| {
+                    std::ops::ControlFlow::Continue(())
+                })?;
+                base = f;
+                let q = object_psnr(&base, image, mask)?;
+                if q - psnr >= options.min_gain * total.len() as f64 {
+                    (fitted, p, gain) = (base, q, q - psnr);
+                    cuts = total;
+                    break;
+                }
+            }
         }
         if p > psnr {
             steps += 1;
             let nc = cuts.iter().filter(|c| c.column).count();
             added = (added.0 + nc, added.1 + cuts.len() - nc);
             object = fitted;
+            rate = Some(gain / cuts.len() as f64);
         }
-        let gain = p - psnr;
         psnr = psnr.max(p);
         if on_step(steps, object.mesh.points().len(), psnr).is_break() {
             break StopReason::Stopped;
         }
-        // Two steps in a row that gain too little end it (one may be a bad cut).
         small = if gain < options.min_gain {
             small + 1
         } else {
