@@ -2,11 +2,13 @@
 //! `cargo xtask fixtures` (rewrite the sample mesh fixtures), `cargo xtask fit-report`
 //! (the fit's quality and speed table over sample photos, and its ablations),
 //! `cargo xtask size-report` (fitted-mesh bytes per format beside a JPEG of the same PSNR),
-//! `cargo xtask shape-report` (how the meshes of masked objects cover their masks) and
+//! `cargo xtask shape-report` (how the meshes of masked objects cover their masks),
+//! `cargo xtask rd-report` (PSNR against points and bytes, uniform and adaptive meshes) and
 //! `cargo xtask quality [--bless]` (the fixture cases' PSNR against the recorded values).
 
 mod golden;
 mod quality;
+mod rd_report;
 mod report;
 mod shape_report;
 
@@ -47,8 +49,9 @@ fn main() -> ExitCode {
             };
             shape_report::run_all(&images_dir(&rest), out.as_deref())
         }
+        Some("rd-report") => rd_report::run_all(&root(), &images_dir(&args)),
         Some("quality") => quality::run(&root(), args[1..].iter().any(|a| a == "--bless")),
-        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask quality [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR] | cargo xtask shape-report [IMAGES_DIR] [--pictures DIR]".to_string()),
+        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask quality [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR] | cargo xtask rd-report [IMAGES_DIR] | cargo xtask shape-report [IMAGES_DIR] [--pictures DIR]".to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -294,7 +294,7 @@ fn deflated(data: &[u8]) -> usize {
 
 /// The smallest baseline JPEG (quality 1–100, `image`'s encoder) whose PSNR on `mask` is at
 /// least `psnr`: `(quality, bytes, its PSNR)`, or `None` if even quality 100 falls short.
-fn matching_jpeg(img: &Image, mask: &Mask, psnr: f64) -> Option<(u8, usize, f64)> {
+pub(crate) fn matching_jpeg(img: &Image, mask: &Mask, psnr: f64) -> Option<(u8, usize, f64)> {
     let rgb = img.to_rgb();
     let bytes: Vec<u8> = rgb.to_u8();
     let (w, h) = (rgb.width() as u32, rgb.height() as u32);
@@ -328,12 +328,12 @@ fn matching_jpeg(img: &Image, mask: &Mask, psnr: f64) -> Option<(u8, usize, f64)
 }
 
 /// One size-report case: name, image, mask (`None`: the whole frame).
-type Case = (String, std::path::PathBuf, Option<std::path::PathBuf>);
+pub(crate) type Case = (String, std::path::PathBuf, Option<std::path::PathBuf>);
 
 /// The size-report cases under `dir`: every photo with a mask (`photos/X.png` or `X.png`
 /// with `masks/X_mask.png`; `guides/X.png` with `guides/X_mask.png`), every crop
 /// (`crops/*.png`, whole frame).
-fn size_cases(dir: &Path) -> Vec<Case> {
+pub(crate) fn size_cases(dir: &Path) -> Vec<Case> {
     let list = |sub: &str| -> Vec<std::path::PathBuf> {
         let mut v: Vec<_> = std::fs::read_dir(dir.join(sub))
             .into_iter()

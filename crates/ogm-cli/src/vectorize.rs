@@ -695,8 +695,18 @@ fn vectorize_image(
             } else {
                 String::new()
             };
+            // A target not reached is said with how far it got.
+            let short = match s.options.adaptive.and_then(|x| x.target_psnr) {
+                Some(t) if a.psnr.1 < t => format!(
+                    "; target {t:.2} dB not reached: {:.2} dB at {} points, {:.2} dB short",
+                    a.psnr.1,
+                    o.points,
+                    t - a.psnr.1
+                ),
+                _ => String::new(),
+            };
             said.push(format!(
-                "{who}refined from {}x{} to {}x{} in {} steps ({} + {} lines), {:.2} -> {:.2} dB; stopped: {}",
+                "{who}refined from {}x{} to {}x{} in {} steps ({} + {} lines), {:.2} -> {:.2} dB; stopped: {}{short}",
                 a.start.0, a.start.1, o.grid.0, o.grid.1, a.steps, a.lines.0, a.lines.1, a.psnr.0, a.psnr.1, a.stop
             ));
         }

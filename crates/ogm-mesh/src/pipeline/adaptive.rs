@@ -4,7 +4,7 @@
 //!
 //! **Where.** Each patch's residual is estimated on an `8 × 8` grid of parameter samples:
 //! `E_p = Σ |I(m(u,v)) − f(u,v)|² · |det ∂m/∂(u,v)| / 64`, the squared colour error over the
-//! patch's area in pixels. A column of patches scores `Σ_column E_p / (rows + 1)` (the error
+//! patch's area in pixels, over the samples on the object's mask only. A column of patches scores `Σ_column E_p / (rows + 1)` (the error
 //! it holds per point a new line through it costs), a row `Σ_row E_p / (cols + 1)`. Each
 //! step inserts lines through the best-scoring columns and rows (at most
 //! `max(1, (cols + rows)/4)`, each scoring at least half the best), each at the parameter
@@ -16,10 +16,18 @@
 //! unchanged, so a few LM iterations ([`AdaptiveOptions::refit_iterations`]) let the new
 //! points move.
 //!
+//! **Target.** With [`AdaptiveOptions::target_psnr`] a step takes at most
+//! `⌈(target − PSNR) / g⌉` lines, `g` the last kept step's gain per line (no overshoot by
+//! a step of many lines).
+//!
 //! **Stop** ([`StopReason`]): the target PSNR on the object is reached; the next step would
 //! exceed the point budget; two steps in a row gained less than
-//! [`AdaptiveOptions::min_gain`] dB (a step is kept only if it gained at all); or the step
-//! limit.
+//! [`AdaptiveOptions::min_gain`] dB (a step is kept only if it gained at all) and the probe
+//! did not pay; or the step limit. The **probe**: a coarse mesh can gain next to nothing from
+//! a line, even from a doubled grid, where a finer grid gains much, so before a small-gain
+//! stop the grid is doubled (every column and row wide enough, within the budget) up to
+//! `PROBE_DOUBLINGS` (3) times, each fitted in full from the last; the first doubling that
+//! gained at least `min_gain` per inserted line is kept as the step.
 
 use std::fmt;
 
