@@ -30,6 +30,7 @@ use ogm_mesh::Artwork;
 
 use crate::atomic::write_bytes;
 use crate::subdivide::{split_patches, MeshPatch, SplitOptions, SplitReport};
+use crate::svg::coons_interior;
 use crate::IoError;
 
 /// Stream order of the 16 points, as `(row, col)` of [`MeshPatch::points`].
@@ -210,8 +211,72 @@ fn push_be(out: &mut Vec<u8>, v: u64, bytes: usize) {
     out.extend_from_slice(&v.to_be_bytes()[8 - bytes..]);
 }
 
-/// The vertex stream of one shading (uncompressed), its decode box and coordinate bits.
-fn vertex_stream(patches: &[MeshPatch]) -> (Vec<u8>, (DVec2, DVec2), u32) {
+/// Largest distance, in canvas units, between a sub-patch's interior control points and
+/// its Coons interior ([`coons_interior`], ISO 32000-1, 8.7.4.5.7) at which it is written as
+/// a type-6 (Coons) patch: 0.05 px. The surface moves by `Σ_{i,j∈{1,2}} B_i(u) B_j(v) δ_ij`
+/// (`δ_ij` the interior points' differences, `B_i` the cubic Bernstein polynomials), at most
+/// `(B_1 + B_2)² · max|δ| = (3/4)² · 0.05 ≤ 0.03 px` (`B_1(t) + B_2(t) = 3t(1 − t) ≤ 3/4`).
+/// The renderer derives the interior from the quantised boundary; the formula's weights sum
+/// to `(4 + 12 + 4 + 6 + 1)/9 = 3` in absolute value, so that adds at most `3 · step/2`
+/// (0.015 px at [`MAX_COORD_STEP`]). Measured (`docs/formats.md`, *PDF*): the renders move
+/// by at most 0.005 level in mean against 1/100 px, which keeps 3× fewer patches type 6.
+pub(crate) const COONS_TOLERANCE: f64 = 0.05;
+
+/// Whether `p` is a Coons patch within [`COONS_TOLERANCE`]: each interior control point
+/// `(1,1) (1,2) (2,1) (2,2)` within that distance of the one the spec's formula derives
+/// from the 12 boundary points.
+pub(crate) fn is_coons(p: &MeshPatch) -> bool {
+    let c = coons_interior(&p.points);
+    let interior = [
+        p.points[1][1],
+        p.points[1][2],
+        p.points[2][1],
+        p.points[2][2],
+    ];
+    c.iter()
+        .zip(&interior)
+        .all(|(a, b)| (*a - *b).length() <= COONS_TOLERANCE)
+}
+
+/// Fewest consecutive Coons sub-patches worth a shading of their own: a run shorter than
+/// this stays in the surrounding type-7 shading (a separate shading costs its dictionary, a
+/// pattern, a content line and two cross-reference entries, about 300 bytes, and it splits
+/// the type-7 run around it into two; a type-6 patch saves 16 bytes of 16-bit coordinates
+/// before compression, fewer after; 64 measured smallest of 8, 24 and 64 on the fitted
+/// coffee meshes, by 0.1–1 %).
+pub(crate) const MIN_COONS_RUN: usize = 64;
+
+/// The shading type (6 or 7) of each consecutive run of `patches`, as `(type, range)`:
+/// maximal runs of [`is_coons`] sub-patches of at least [`MIN_COONS_RUN`] become type 6,
+/// everything between them type 7. Painting the runs in order is painting `patches` in order,
+/// so overlaps (folds) resolve as in one shading.
+pub(crate) fn shading_runs(patches: &[MeshPatch]) -> Vec<(u8, std::ops::Range<usize>)> {
+    let coons: Vec<bool> = patches.iter().map(is_coons).collect();
+    let mut runs: Vec<(u8, std::ops::Range<usize>)> = Vec::new();
+    let mut push = |kind: u8, r: std::ops::Range<usize>| match runs.last_mut() {
+        Some((k, last)) if *k == kind => last.end = r.end,
+        _ => runs.push((kind, r)),
+    };
+    let mut i = 0;
+    while i < patches.len() {
+        let mut j = i + 1;
+        while j < patches.len() && coons[j] == coons[i] {
+            j += 1;
+        }
+        let kind = if coons[i] && j - i >= MIN_COONS_RUN {
+            6
+        } else {
+            7
+        };
+        push(kind, i..j);
+        i = j;
+    }
+    runs
+}
+
+/// The vertex stream of one shading of type `kind` (6: the 12 boundary points per patch, 8
+/// flagged; 7: 16, 12 flagged), uncompressed, its decode box and coordinate bits.
+fn vertex_stream(patches: &[MeshPatch], kind: u8) -> (Vec<u8>, (DVec2, DVec2), u32) {
     let (lo, hi) = decode_box(patches);
     let span = hi - lo;
     let bits = coordinate_bits(span.max_element());
@@ -219,13 +284,14 @@ fn vertex_stream(patches: &[MeshPatch]) -> (Vec<u8>, (DVec2, DVec2), u32) {
     let cbytes = bits as usize / 8;
     let kmax = ((1u64 << BITS_PER_COMPONENT) - 1) as f64;
     let kbytes = BITS_PER_COMPONENT as usize / 8;
+    let npoints = if kind == 6 { 12 } else { 16 };
     let mut out = Vec::with_capacity(patches.len() * patch_bytes(bits));
     for rec in records(patches) {
         let p = &rec.patch;
         // A flagged patch omits its first 4 points and 2 colours (the previous one's edge).
         let (skip_p, skip_c) = if rec.flag == 0 { (0, 0) } else { (4, 2) };
         out.push(rec.flag);
-        for &(r, c) in &STREAM_ORDER[skip_p..] {
+        for &(r, c) in &STREAM_ORDER[skip_p..npoints] {
             let q = (p.points[r][c] - lo) / span;
             for t in [q.x, q.y] {
                 push_be(&mut out, (t.clamp(0.0, 1.0) * cmax).round() as u64, cbytes);
@@ -247,12 +313,30 @@ fn deflate(data: &[u8]) -> Vec<u8> {
 }
 
 /// The artwork as a one-page PDF document: every mesh split by [`split_patches`] and
-/// painted, in order, as its own type-7 shading.
+/// painted, in order, as one or more shadings ([`shading_runs`]: type 6 for long runs of
+/// Coons sub-patches, type 7 otherwise), each through its own pattern.
 pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     let (w, h) = (art.width as f64, art.height as f64);
     let mut report = SplitReport::default();
+    // (shading dictionary, uncompressed stream) in paint order.
+    let mut shadings: Vec<(String, Vec<u8>)> = Vec::new();
+    for mesh in &art.meshes {
+        let (patches, rep) = split_patches(mesh, opts);
+        for (kind, range) in shading_runs(&patches) {
+            let (data, (lo, hi), bits) = vertex_stream(&patches[range], kind);
+            let dict = format!(
+                "/ShadingType {kind} /ColorSpace /DeviceRGB /BitsPerCoordinate {bits} /BitsPerComponent {BITS_PER_COMPONENT} /BitsPerFlag 8 /Decode [{} {} {} {} 0 1 0 1 0 1]",
+                num(lo.x, 4),
+                num(hi.x, 4),
+                num(lo.y, 4),
+                num(hi.y, 4)
+            );
+            shadings.push((dict, data));
+        }
+        report.merge(&rep);
+    }
+    let n = shadings.len();
     let mut objs: Vec<Vec<u8>> = Vec::new();
-    let n = art.meshes.len();
     // 1 catalog, 2 pages, 3 page, 4 content, then shading 5 + 2k and pattern 6 + 2k.
     objs.push(b"<< /Type /Catalog /Pages 2 0 R >>".to_vec());
     objs.push(b"<< /Type /Pages /Kids [3 0 R] /Count 1 >>".to_vec());
@@ -281,17 +365,8 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
         // Content streams this small do not gain from compression.
         false,
     ));
-    for mesh in &art.meshes {
-        let (patches, rep) = split_patches(mesh, opts);
-        let (data, (lo, hi), bits) = vertex_stream(&patches);
-        let dict = format!(
-            "/ShadingType 7 /ColorSpace /DeviceRGB /BitsPerCoordinate {bits} /BitsPerComponent {BITS_PER_COMPONENT} /BitsPerFlag 8 /Decode [{} {} {} {} 0 1 0 1 0 1]",
-            num(lo.x, 4),
-            num(hi.x, 4),
-            num(lo.y, 4),
-            num(hi.y, 4)
-        );
-        objs.push(stream(&dict, &data, true));
+    for (dict, data) in &shadings {
+        objs.push(stream(dict, data, true));
         // The shading just pushed is object number objs.len() (numbers start at 1).
         objs.push(
             format!(
@@ -301,7 +376,6 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
             )
             .into_bytes(),
         );
-        report.merge(&rep);
     }
     let mut buf = b"%PDF-1.4\n%\xe2\xe3\xcf\xd3\n".to_vec();
     let mut offsets = Vec::with_capacity(objs.len());
@@ -391,7 +465,9 @@ mod tests {
     }
 
     /// Decodes a vertex stream (flags included) back into patches, as a renderer reads it.
-    fn decode(data: &[u8], (lo, hi): (DVec2, DVec2), bits: u32) -> Vec<MeshPatch> {
+    /// Type 6: 12 points per patch, the interior derived by the spec's Coons formula.
+    fn decode(data: &[u8], (lo, hi): (DVec2, DVec2), bits: u32, kind: u8) -> Vec<MeshPatch> {
+        let npoints = if kind == 6 { 12 } else { 16 };
         let cb = bits as usize / 8;
         let cmax = ((1u64 << bits) - 1) as f64;
         let at = std::cell::Cell::new(0usize);
@@ -422,7 +498,7 @@ mod tests {
                 }
                 (4, 2)
             };
-            for q in pts.iter_mut().skip(first_p) {
+            for q in pts.iter_mut().take(npoints).skip(first_p) {
                 let x = rd(cb) as f64 / cmax;
                 let y = rd(cb) as f64 / cmax;
                 *q = lo + DVec2::new(x, y) * (hi - lo);
@@ -434,8 +510,17 @@ mod tests {
                 points: [[DVec2::ZERO; 4]; 4],
                 colors: [[glam::DVec3::ZERO; 2]; 2],
             };
-            for (k, &(r, c)) in STREAM_ORDER.iter().enumerate() {
+            for (k, &(r, c)) in STREAM_ORDER.iter().enumerate().take(npoints) {
                 p.points[r][c] = pts[k];
+            }
+            if kind == 6 {
+                let c = coons_interior(&p.points);
+                [
+                    p.points[1][1],
+                    p.points[1][2],
+                    p.points[2][1],
+                    p.points[2][2],
+                ] = c;
             }
             for (k, &(r, c)) in COLOR_ORDER.iter().enumerate() {
                 p.colors[r][c] = cols[k];
@@ -449,7 +534,7 @@ mod tests {
     fn the_flagged_stream_decodes_back_to_the_same_surfaces() {
         let m = ogm_mesh::samples::curved(2, 1, 64.0);
         let (patches, _) = split_patches(&m, &SplitOptions::default());
-        let (data, (lo, hi), bits) = vertex_stream(&patches);
+        let (data, (lo, hi), bits) = vertex_stream(&patches, 7);
         assert_eq!(bits, 16);
         assert_eq!(patch_bytes(bits), 1 + 64 + 12);
         let recs = records(&patches);
@@ -460,7 +545,7 @@ mod tests {
         );
         // Whole bytes: 77 per unflagged patch, 55 per flagged one.
         assert_eq!(data.len(), patches.len() * 77 - flagged * 22);
-        let decoded = decode(&data, (lo, hi), bits);
+        let decoded = decode(&data, (lo, hi), bits, 7);
         assert_eq!(decoded.len(), patches.len());
         let step = (hi - lo).max_element() / 65535.0;
         assert!(step <= MAX_COORD_STEP);
@@ -498,5 +583,100 @@ mod tests {
         p.points[0][3] = DVec2::new(-3.0, 0.5);
         p.points[0][2] = DVec2::new(-2.0, 0.2);
         assert!(may_fold(&p));
+    }
+
+    /// A `k × k` grid of bilinear (hence Coons) unit patches, then `n` with a moved interior.
+    fn grid_then_tensor(k: usize, n: usize) -> Vec<MeshPatch> {
+        let mut out = Vec::new();
+        for idx in 0..k * k + n {
+            let (x0, y0) = ((idx % k) as f64 * 3.0, (idx / k) as f64 * 3.0);
+            let mut p = MeshPatch {
+                points: [[DVec2::ZERO; 4]; 4],
+                colors: [[glam::DVec3::splat(0.5); 2]; 2],
+            };
+            for r in 0..4 {
+                for c in 0..4 {
+                    p.points[r][c] = DVec2::new(x0 + c as f64, y0 + r as f64);
+                }
+            }
+            if idx >= k * k {
+                p.points[1][2] += DVec2::new(0.4, -0.3);
+            }
+            out.push(p);
+        }
+        out
+    }
+
+    #[test]
+    fn coons_patches_are_recognised_within_the_tolerance() {
+        let ps = grid_then_tensor(1, 1);
+        assert!(is_coons(&ps[0]));
+        assert!(!is_coons(&ps[1]));
+        let mut q = ps[0];
+        q.points[2][1] += DVec2::new(COONS_TOLERANCE * 0.9, 0.0);
+        assert!(is_coons(&q));
+        q.points[2][1] += DVec2::new(COONS_TOLERANCE * 0.2, 0.0);
+        assert!(!is_coons(&q));
+    }
+
+    #[test]
+    fn runs_keep_the_order_and_only_long_coons_runs_become_type_6() {
+        // 81 Coons patches, then 3 tensor ones: one type-6 run, one type-7 run.
+        let ps = grid_then_tensor(9, 3);
+        assert_eq!(shading_runs(&ps), vec![(6, 0..81), (7, 81..84)]);
+        // A Coons run shorter than MIN_COONS_RUN stays type 7.
+        let short = grid_then_tensor(2, 3);
+        assert_eq!(shading_runs(&short), vec![(7, 0..7)]);
+        assert!(shading_runs(&[]).is_empty());
+    }
+
+    #[test]
+    fn a_type_6_stream_decodes_back_to_the_same_surfaces() {
+        let ps = grid_then_tensor(9, 0);
+        let (data, (lo, hi), bits) = vertex_stream(&ps, 6);
+        let recs = records(&ps);
+        let flagged = recs.iter().filter(|r| r.flag != 0).count();
+        assert!(flagged > 0);
+        // 1 + 24 · 2 + 12 bytes unflagged, 1 + 16 · 2 + 6 flagged.
+        assert_eq!(data.len(), ps.len() * 61 - flagged * 22);
+        let decoded = decode(&data, (lo, hi), bits, 6);
+        assert_eq!(decoded.len(), ps.len());
+        // The spec's interior from the quantised boundary: within 3 half-steps (module docs).
+        let step = (hi - lo).max_element() / 65535.0;
+        for (d, rec) in decoded.iter().zip(&recs) {
+            for (u, v) in [(0.0, 0.0), (0.3, 0.7), (0.5, 0.5), (1.0, 0.2)] {
+                let e = (d.point_at(u, v) - rec.patch.point_at(u, v)).length();
+                assert!(e <= 1.5 * step, "at ({u}, {v}): {e}");
+            }
+            let c = (d.color_at(0.3, 0.6) - rec.patch.color_at(0.3, 0.6)).abs();
+            assert!(c.max_element() <= 0.5 / 255.0 + 1e-12);
+        }
+    }
+
+    #[test]
+    fn every_run_is_one_shading_in_paint_order() {
+        // Whatever the mix of kinds, the runs cover the patches and each is one shading.
+        let m = ogm_mesh::samples::curved(2, 1, 64.0);
+        let (patches, _) = split_patches(&m, &SplitOptions::default());
+        let runs = shading_runs(&patches);
+        let six: usize = runs.iter().filter(|r| r.0 == 6).map(|r| r.1.len()).sum();
+        let seven: usize = runs.iter().filter(|r| r.0 == 7).map(|r| r.1.len()).sum();
+        assert_eq!(six + seven, patches.len());
+        let art = Artwork {
+            width: 128,
+            height: 128,
+            meshes: vec![m],
+        };
+        let (pdf, _) = to_pdf(&art, &SplitOptions::default());
+        let text = String::from_utf8_lossy(&pdf);
+        assert_eq!(
+            text.matches("/ShadingType ").count(),
+            runs.len(),
+            "one shading per run"
+        );
+        assert_eq!(
+            text.matches("/ShadingType 6").count(),
+            runs.iter().filter(|r| r.0 == 6).count()
+        );
     }
 }

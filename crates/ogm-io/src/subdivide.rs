@@ -76,9 +76,9 @@ pub struct SplitOptions {
 }
 
 impl SplitOptions {
-    /// The default [`SplitOptions::min_size`]: 4 px (measured in `docs/formats.md`, *Size
+    /// The default [`SplitOptions::min_size`]: 6 px (measured in `docs/formats.md`, *Size
     /// against error*).
-    pub const DEFAULT_MIN_SIZE: f64 = 4.0;
+    pub const DEFAULT_MIN_SIZE: f64 = 6.0;
     /// The default [`SplitOptions::tolerance`], in 8-bit levels (measured in
     /// `docs/formats.md`, *Size against error*).
     pub const DEFAULT_TOLERANCE_LEVELS: f64 = 2.0;
