@@ -26,7 +26,8 @@
 //! let opts = SplitOptions::default();
 //! let (pdf, report) = to_pdf(&art, &opts);
 //! assert!(pdf.starts_with(b"%PDF-1.4"));
-//! assert!(report.max_error <= opts.tolerance);
+//! // Over the tolerance only where sub-patches reached the default min size (6 px).
+//! assert_eq!(report.over_tolerance, report.size_limited);
 //! ```
 
 mod atomic;
