@@ -327,6 +327,20 @@ pub(crate) fn matching_jpeg(img: &Image, mask: &Mask, psnr: f64) -> Option<(u8, 
     Some((lo, n, p))
 }
 
+/// The `*.png` files in `dir` that are not masks (`*_mask.png`), sorted; none if it is
+/// missing.
+pub(crate) fn pngs(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "png"))
+        .filter(|p| !p.to_string_lossy().ends_with("_mask.png"))
+        .collect();
+    v.sort();
+    v
+}
+
 /// One size-report case: name, image, mask (`None`: the whole frame).
 pub(crate) type Case = (String, std::path::PathBuf, Option<std::path::PathBuf>);
 
@@ -334,17 +348,7 @@ pub(crate) type Case = (String, std::path::PathBuf, Option<std::path::PathBuf>);
 /// with `masks/X_mask.png`; `guides/X.png` with `guides/X_mask.png`), every crop
 /// (`crops/*.png`, whole frame).
 pub(crate) fn size_cases(dir: &Path) -> Vec<Case> {
-    let list = |sub: &str| -> Vec<std::path::PathBuf> {
-        let mut v: Vec<_> = std::fs::read_dir(dir.join(sub))
-            .into_iter()
-            .flatten()
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "png"))
-            .filter(|p| !p.to_string_lossy().ends_with("_mask.png"))
-            .collect();
-        v.sort();
-        v
-    };
+    let list = |sub: &str| pngs(&dir.join(sub));
     let mut cases = Vec::new();
     for (sub, masks) in [("photos", "masks"), ("", "masks"), ("guides", "guides")] {
         for photo in list(sub) {

@@ -28,15 +28,7 @@ fn cases(dir: &Path) -> Vec<(String, PathBuf, PathBuf)> {
         ("synthetic", "synthetic"),
         ("shapes", "shapes"),
     ] {
-        let mut photos: Vec<PathBuf> = std::fs::read_dir(dir.join(sub))
-            .into_iter()
-            .flatten()
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "png"))
-            .filter(|p| !p.to_string_lossy().ends_with("_mask.png"))
-            .collect();
-        photos.sort();
-        for photo in photos {
+        for photo in crate::report::pngs(&dir.join(sub)) {
             let stem = photo.file_stem().unwrap().to_string_lossy().into_owned();
             let mask = dir.join(masks).join(format!("{stem}_mask.png"));
             if mask.exists() {
