@@ -36,7 +36,7 @@ struct PlaneModel {
     nonzero: [u16; CLASSES],
     sign: [u16; CLASSES],
     prefix: [[u16; PREFIX_MODELS]; CLASSES],
-    suffix: [[[u16; 2]; MODELLED_BITS]; CLASSES],
+    suffix: [[u16; MODELLED_BITS]; CLASSES],
 }
 
 impl PlaneModel {
@@ -46,7 +46,7 @@ impl PlaneModel {
             nonzero: [half; CLASSES],
             sign: [half; CLASSES],
             prefix: [[half; PREFIX_MODELS]; CLASSES],
-            suffix: [[[half; 2]; MODELLED_BITS]; CLASSES],
+            suffix: [[half; MODELLED_BITS]; CLASSES],
         }
     }
 }
@@ -220,14 +220,11 @@ pub(crate) fn encode(planes: &[Vec<i64>], models: &[usize]) -> Vec<u8> {
                 for k in 0..=n {
                     e.bit(&mut model.prefix[c][k.min(PREFIX_MODELS - 1)], k < n);
                 }
-                let mut node = 1usize;
                 for k in (0..n).rev() {
                     let b = (m >> k) & 1 == 1;
                     let top = n - 1 - k;
                     if top < MODELLED_BITS {
-                        let idx = node.min(2) - 1;
-                        e.bit(&mut model.suffix[c][top][idx], b);
-                        node = 2 * node + b as usize;
+                        e.bit(&mut model.suffix[c][top], b);
                     } else {
                         e.direct(b);
                     }
@@ -261,13 +258,9 @@ pub(crate) fn decode(bytes: &[u8], counts: &[usize], models: &[usize]) -> Option
                     }
                 }
                 let mut m = 1u64;
-                let mut node = 1usize;
                 for top in 0..n {
                     let b = if top < MODELLED_BITS {
-                        let idx = node.min(2) - 1;
-                        let b = d.bit(&mut model.suffix[c][top][idx]);
-                        node = 2 * node + b as usize;
-                        b
+                        d.bit(&mut model.suffix[c][top])
                     } else {
                         d.direct()
                     };

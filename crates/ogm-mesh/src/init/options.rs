@@ -2,6 +2,7 @@
 //! ([`InitWarning`]) and what it returns ([`Initial`]).
 
 use std::fmt;
+use std::sync::Arc;
 
 use glam::DVec2;
 use ogm_raster::{ForegroundOptions, Mask};
@@ -288,5 +289,5 @@ pub struct Part {
     /// The whole object's mask (holes filled): the foreground estimate that the part is
     /// fitted to is made on it, so the cuts between parts are not treated as object
     /// borders.
-    pub object_mask: Mask,
+    pub object_mask: Arc<Mask>,
 }

@@ -181,18 +181,11 @@ pub(crate) fn initial_objects_from(
             }
         }
     }
-    // What the parts painted after each one cover (for its holes).
-    let mut later: Vec<Option<Mask>> = vec![None; parts.len()];
-    for i in (0..parts.len().saturating_sub(1)).rev() {
-        let next = &parts[i + 1].1;
-        later[i] = Some(match &later[i + 1] {
-            Some(l) => l.or(next),
-            None => next.clone(),
-        });
-    }
+    // The parts painted after each one (their masks cover some of its holes).
+    let masks_only: Vec<&Mask> = parts.iter().map(|(_, m)| m).collect();
     let mut out = Vec::with_capacity(parts.len());
     for (i, (k, m)) in parts.iter().enumerate() {
-        let mut first = initial_parts(image, m, later[i].as_ref(), &per[i], options);
+        let mut first = initial_parts(image, m, &masks_only[i + 1..], &per[i], options);
         // One of several objects too small for the grid gets a coarser one (halving its
         // finer direction until its sides carry it), rather than stopping the others.
         let mut reduced = None;
@@ -211,7 +204,7 @@ pub(crate) fn initial_objects_from(
                 rows,
                 ..options.clone()
             };
-            first = initial_parts(image, m, later[i].as_ref(), &per[i], &coarser);
+            first = initial_parts(image, m, &masks_only[i + 1..], &per[i], &coarser);
             reduced = Some((cols, rows));
         }
         let mut inits = first.map_err(|e| {

@@ -38,9 +38,12 @@
 //! Objects whose corners the guides give are never split; `InitOptions::split = false`
 //! turns the rule off.
 
+use std::sync::Arc;
+
 use glam::DVec2;
 use ogm_raster::{Connectivity, Image, Mask};
 
+use self::holes::{cut_holes, large_holes};
 use super::boundary::{fit_boundary, signed_area, smooth_closed, trace_boundary};
 use super::guides::Guides;
 use super::options::{InitOptions, InitWarning, Initial, Part};
@@ -77,14 +80,20 @@ const MAX_OUTLINE_POINTS: usize = 400;
 pub(crate) fn initial_parts(
     image: &Image,
     mask: &Mask,
-    later: Option<&Mask>,
+    later: &[&Mask],
     guides: &Guides,
     options: &InitOptions,
 ) -> Result<Vec<Initial>, MeshError> {
-    let whole = initial_object_with(image, Some(mask), guides, options)?;
-    if !options.split || guides.corners.is_some() {
-        return Ok(vec![whole]);
+    let same_size = (mask.width(), mask.height()) == (image.width(), image.height());
+    if !options.split || guides.corners.is_some() || guides.boundary.is_some() || !same_size {
+        return initial_object_with(image, Some(mask), guides, options).map(|w| vec![w]);
     }
+    // The whole object as `initial_object_with` makes it, keeping the prepared mask and
+    // image (holes filled, inpainted) for the parts.
+    options.validate()?;
+    let mut warnings = Vec::new();
+    let (filled, rgb) = prepare_mask(image, mask, options, &mut warnings)?;
+    let whole = from_prepared(&rgb, filled.clone(), guides, options, warnings.clone())?;
     let fold_before = whole
         .warnings
         .iter()
@@ -97,13 +106,11 @@ pub(crate) fn initial_parts(
     // before: the later object paints over it.
     let holes: Vec<Mask> = large_holes(mask)
         .into_iter()
-        .filter(|h| later.is_none_or(|l| 2 * h.and(l).count() < h.count()))
+        .filter(|h| 2 * covered(h, later) < h.count())
         .collect();
     if fold_before < MIN_SPLIT_FOLD && holes.is_empty() {
         return Ok(vec![whole]);
     }
-    let mut warnings = Vec::new();
-    let (filled, rgb) = prepare_mask(image, mask, options, &mut warnings)?;
     let pieces = if holes.is_empty() {
         decompose(&filled, fold_before, options)
     } else {
@@ -132,7 +139,7 @@ pub(crate) fn initial_parts(
     if pieces.len() < 2 {
         return Ok(vec![whole]);
     }
-    let object_mask = pieces[1..].iter().fold(pieces[0].clone(), |u, p| u.or(p));
+    let object_mask = Arc::new(pieces[1..].iter().fold(pieces[0].clone(), |u, p| u.or(p)));
     let extent = match options.patch_extent {
         Some(e) => e,
         None => matching_extent(&pieces, (options.cols + 1) * (options.rows + 1), options),
@@ -177,7 +184,7 @@ pub(crate) fn initial_parts(
             parts: n,
             fold_before,
             fold_after,
-            object_mask: object_mask.clone(),
+            object_mask: Arc::clone(&object_mask),
         });
         out.push(init);
     }
@@ -193,7 +200,9 @@ fn matching_extent(pieces: &[Mask], points: usize, options: &InitOptions) -> f64
     let sides: Vec<[f64; 4]> = pieces
         .iter()
         .filter_map(|p| {
-            let c = trace_boundary(p, &options.boundary.contour).ok()?;
+            // Side lengths do not depend on where the part is: trace it in its own window.
+            let local = Window::around(p, 4)?.crop(p);
+            let c = trace_boundary(&local, &options.boundary.contour).ok()?;
             fit_boundary(&c, None, &options.boundary)
                 .ok()
                 .map(|f| side_lengths(&f))
@@ -215,6 +224,15 @@ fn matching_extent(pieces: &[Mask], points: usize, options: &InitOptions) -> f64
         e = (e * (p as f64 / points as f64).sqrt()).max(s);
     }
     e
+}
+
+/// The pixels of `hole` that any of the `later` masks covers.
+fn covered(hole: &Mask, later: &[&Mask]) -> usize {
+    hole.data()
+        .iter()
+        .enumerate()
+        .filter(|&(i, &h)| h && later.iter().any(|l| l.data()[i]))
+        .count()
 }
 
 /// The fraction of the parameter square where the Coons patch over `mask`'s outline folds
@@ -427,7 +445,7 @@ fn apply_cut(mask: &Mask, a: DVec2, b: DVec2) -> Option<(Mask, Mask)> {
 }
 
 /// The object pixels of `mask` within 0.75 px of any of the segments.
-fn seam_mask(mask: &Mask, segments: &[(DVec2, DVec2)]) -> Mask {
+pub(super) fn seam_mask(mask: &Mask, segments: &[(DVec2, DVec2)]) -> Mask {
     Mask::from_fn(mask.width(), mask.height(), |x, y| {
         mask.get(x, y) && {
             let c = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
@@ -443,7 +461,7 @@ fn seam_mask(mask: &Mask, segments: &[(DVec2, DVec2)]) -> Mask {
 /// the seam and of the crumbs goes to the first part it touches, and every part reaches
 /// [`CUT_OVERLAP`] px under the parts after it, so that the parts' union is `mask` and no
 /// crack opens between them.
-fn separate(mask: &Mask, seam: &Mask) -> Option<Vec<Mask>> {
+pub(super) fn separate(mask: &Mask, seam: &Mask) -> Option<Vec<Mask>> {
     let comps = mask.minus(seam).components(Connectivity::Four);
     let mut regions: Vec<_> = comps.regions().to_vec();
     regions.sort_by(|p, q| q.area.cmp(&p.area).then(p.label.cmp(&q.label)));
@@ -489,70 +507,6 @@ fn separate(mask: &Mask, seam: &Mask) -> Option<Vec<Mask>> {
         .iter()
         .all(|m| m.components(Connectivity::Eight).len() == 1)
         .then_some(parts)
-}
-
-/// The holes of `mask` of at least [`MIN_PART_AREA`] px (smaller ones are filled, as an
-/// unsplit object's are), one mask each.
-fn large_holes(mask: &Mask) -> Vec<Mask> {
-    let bg = mask.inverted().components(Connectivity::Four);
-    bg.regions()
-        .iter()
-        .filter(|r| !r.touches_border && r.area >= MIN_PART_AREA)
-        .map(|r| bg.mask(r.label))
-        .collect()
-}
-
-/// `mask` (with `holes` open in it) cut into parts without those holes: each hole by the
-/// straight line through its deepest pixel, in the direction (of 12, every 15°) where the
-/// two cuts from the hole to the outside — or to another hole — are shortest together.
-fn cut_holes(mask: &Mask, holes: &[Mask]) -> Option<Vec<Mask>> {
-    let mut segments = Vec::new();
-    for hole in holes {
-        let depth = hole.distance_to_background();
-        let (i, _) = depth
-            .iter()
-            .enumerate()
-            .fold((0, f32::MIN), |b, (i, &d)| if d > b.1 { (i, d) } else { b });
-        let w = mask.width();
-        let origin = DVec2::new((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
-        let best = (0..12)
-            .filter_map(|k| {
-                let t = k as f64 * std::f64::consts::PI / 12.0;
-                let d = DVec2::new(t.cos(), t.sin());
-                let one = ray_through(mask, hole, origin, d)?;
-                let two = ray_through(mask, hole, origin, -d)?;
-                let len = one.0.distance(one.1) + two.0.distance(two.1);
-                Some((len, [one, two]))
-            })
-            .min_by(|a, b| a.0.total_cmp(&b.0))?;
-        for (a, b) in best.1 {
-            let d = (b - a).normalize_or_zero();
-            segments.push((a - d * 2.5, b + d * 2.5));
-        }
-    }
-    separate(mask, &seam_mask(mask, &segments))
-}
-
-/// Walking from `origin` (in `hole`) along `d`: the stretch `(entry, exit)` of object
-/// pixels between the hole and the first non-object pixel after it (background, another
-/// hole or the image's edge); `None` if the walk meets no object.
-fn ray_through(mask: &Mask, hole: &Mask, origin: DVec2, d: DVec2) -> Option<(DVec2, DVec2)> {
-    let at = |p: DVec2| (p.x.floor() as isize, p.y.floor() as isize);
-    let limit = (mask.width() + mask.height()) * 4;
-    let mut entry = None;
-    for s in 0..limit {
-        let p = origin + d * (s as f64 * 0.5);
-        let (x, y) = at(p);
-        let inside = mask.get_or_false(x, y);
-        match entry {
-            None if inside => entry = Some(p),
-            None if hole.get_or_false(x, y) => {}
-            None => return None,
-            Some(e) if !inside => return Some((e, p)),
-            Some(_) => {}
-        }
-    }
-    None
 }
 
 /// Distance from `p` to the segment `a → b`.
@@ -647,140 +601,6 @@ impl Window {
     }
 }
 
+mod holes;
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A plus sign: arms `t` px thick through the centre of an `n × n` image.
-    fn plus(n: usize, t: usize) -> Mask {
-        let (lo, hi) = ((n - t) / 2, (n + t) / 2);
-        let margin = n / 10;
-        Mask::from_fn(n, n, |x, y| {
-            let inside = |v: usize| (margin..n - margin).contains(&v);
-            ((lo..hi).contains(&x) && inside(y)) || ((lo..hi).contains(&y) && inside(x))
-        })
-    }
-
-    fn disk(n: usize, r: f64) -> Mask {
-        let c = n as f64 / 2.0;
-        Mask::from_fn(n, n, |x, y| {
-            DVec2::new(x as f64 + 0.5 - c, y as f64 + 0.5 - c).length() < r
-        })
-    }
-
-    fn union(parts: &[Mask]) -> Mask {
-        parts[1..].iter().fold(parts[0].clone(), |u, p| u.or(p))
-    }
-
-    #[test]
-    fn a_plus_sign_is_cut_into_parts_that_fold_less_and_cover_it() {
-        let options = InitOptions::default();
-        let mask = plus(120, 30);
-        let fold = coons_fold(&mask, &options);
-        assert!(fold >= MIN_SPLIT_FOLD, "the uncut plus folds: {fold}");
-        let parts = decompose(&mask, fold, &options);
-        assert!(parts.len() >= 2, "{} parts", parts.len());
-        assert_eq!(union(&parts), mask, "the parts' union is the object");
-        let area: usize = parts.iter().map(Mask::count).sum();
-        let folded: f64 = parts
-            .iter()
-            .map(|p| {
-                assert_eq!(p.components(Connectivity::Eight).len(), 1);
-                assert!(p.count() >= MIN_PART_AREA);
-                coons_fold(p, &options) * p.count() as f64
-            })
-            .sum::<f64>()
-            / area as f64;
-        assert!(folded < fold / 4.0, "parts fold {folded}, whole {fold}");
-        // Overlaps stay within the seam's reach: the parts' areas add up to the object's
-        // plus at most a strip of CUT_OVERLAP + 1.5 px along each cut (a cut across an arm
-        // 30 px wide is at most its diagonal, 42.4 px, extended 2.5 px at both ends: 48 px).
-        let strip = (parts.len() - 1) as f64 * (CUT_OVERLAP as f64 + 1.5) * 48.0;
-        assert!(
-            (area - mask.count()) as f64 <= strip,
-            "overlap {} px",
-            area - mask.count()
-        );
-    }
-
-    #[test]
-    fn a_disk_is_kept_whole() {
-        let image = Image::new(80, 80, 3);
-        let mask = disk(80, 30.0);
-        let parts = initial_parts(
-            &image,
-            &mask,
-            None,
-            &Guides::default(),
-            &InitOptions::default(),
-        )
-        .expect("a disk meshes");
-        assert_eq!(parts.len(), 1);
-        assert!(parts[0].part.is_none());
-    }
-
-    #[test]
-    fn no_split_when_turned_off_or_with_corners() {
-        let image = Image::new(120, 120, 3);
-        let mask = plus(120, 30);
-        let off = InitOptions {
-            split: false,
-            ..InitOptions::default()
-        };
-        let kept = initial_parts(&image, &mask, None, &Guides::default(), &off).expect("meshes");
-        assert_eq!(kept.len(), 1);
-        let corners = Guides {
-            corners: Some(
-                [(45.0, 12.0), (75.0, 12.0), (75.0, 108.0), (45.0, 108.0)]
-                    .map(|(x, y)| DVec2::new(x, y)),
-            ),
-            ..Guides::default()
-        };
-        let given =
-            initial_parts(&image, &mask, None, &corners, &InitOptions::default()).expect("meshes");
-        assert_eq!(given.len(), 1, "the guides' corners are kept");
-        let on = initial_parts(
-            &image,
-            &mask,
-            None,
-            &Guides::default(),
-            &InitOptions::default(),
-        )
-        .expect("meshes");
-        assert!(on.len() >= 2);
-        for (k, p) in on.iter().enumerate() {
-            let part = p.part.as_ref().expect("a part");
-            assert_eq!((part.index, part.parts), (k, on.len()));
-            assert!(part.fold_before >= MIN_SPLIT_FOLD);
-        }
-    }
-
-    #[test]
-    fn a_ring_is_cut_open_into_parts_without_holes() {
-        let ring = disk(100, 40.0).minus(&disk(100, 20.0));
-        let holes = large_holes(&ring);
-        assert_eq!(holes.len(), 1);
-        let parts = cut_holes(&ring, &holes).expect("the ring is cut");
-        assert!(parts.len() >= 2);
-        assert_eq!(union(&parts), ring);
-        for p in &parts {
-            assert!(p.holes().is_empty(), "a part keeps a hole");
-        }
-        // The whole object through `initial_parts`: no mesh paints the hole.
-        let image = Image::new(100, 100, 3);
-        let inits = initial_parts(
-            &image,
-            &ring,
-            None,
-            &Guides::default(),
-            &InitOptions::default(),
-        )
-        .expect("meshes");
-        assert!(inits.len() >= 2);
-        let hole = &holes[0];
-        for i in &inits {
-            let m = i.mask.as_ref().expect("a mask");
-            assert!(m.and(hole).is_empty(), "a part's mask covers the hole");
-        }
-    }
-}
+mod tests;

@@ -323,7 +323,7 @@ pub fn fit_initial(
     // A part of a split object is fitted to the estimate on the whole object, so that the
     // cuts between its parts are not taken for borders with the background.
     let estimate_on = match &init.part {
-        Some(p) => Some(&p.object_mask),
+        Some(p) => Some(&*p.object_mask),
         None => init.mask.as_ref(),
     };
     let target = match estimate_on {

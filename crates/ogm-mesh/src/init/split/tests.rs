@@ -1,0 +1,136 @@
+//! Tests of the shape split: cuts, holes, seams and the rules that keep an object whole.
+
+use super::*;
+
+/// A plus sign: arms `t` px thick through the centre of an `n × n` image.
+fn plus(n: usize, t: usize) -> Mask {
+    let (lo, hi) = ((n - t) / 2, (n + t) / 2);
+    let margin = n / 10;
+    Mask::from_fn(n, n, |x, y| {
+        let inside = |v: usize| (margin..n - margin).contains(&v);
+        ((lo..hi).contains(&x) && inside(y)) || ((lo..hi).contains(&y) && inside(x))
+    })
+}
+
+fn disk(n: usize, r: f64) -> Mask {
+    let c = n as f64 / 2.0;
+    Mask::from_fn(n, n, |x, y| {
+        DVec2::new(x as f64 + 0.5 - c, y as f64 + 0.5 - c).length() < r
+    })
+}
+
+fn union(parts: &[Mask]) -> Mask {
+    parts[1..].iter().fold(parts[0].clone(), |u, p| u.or(p))
+}
+
+#[test]
+fn a_plus_sign_is_cut_into_parts_that_fold_less_and_cover_it() {
+    let options = InitOptions::default();
+    let mask = plus(120, 30);
+    let fold = coons_fold(&mask, &options);
+    assert!(fold >= MIN_SPLIT_FOLD, "the uncut plus folds: {fold}");
+    let parts = decompose(&mask, fold, &options);
+    assert!(parts.len() >= 2, "{} parts", parts.len());
+    assert_eq!(union(&parts), mask, "the parts' union is the object");
+    let area: usize = parts.iter().map(Mask::count).sum();
+    let folded: f64 = parts
+        .iter()
+        .map(|p| {
+            assert_eq!(p.components(Connectivity::Eight).len(), 1);
+            assert!(p.count() >= MIN_PART_AREA);
+            coons_fold(p, &options) * p.count() as f64
+        })
+        .sum::<f64>()
+        / area as f64;
+    assert!(folded < fold / 4.0, "parts fold {folded}, whole {fold}");
+    // Overlaps stay within the seam's reach: the parts' areas add up to the object's
+    // plus at most a strip of CUT_OVERLAP + 1.5 px along each cut (a cut across an arm
+    // 30 px wide is at most its diagonal, 42.4 px, extended 2.5 px at both ends: 48 px).
+    let strip = (parts.len() - 1) as f64 * (CUT_OVERLAP as f64 + 1.5) * 48.0;
+    assert!(
+        (area - mask.count()) as f64 <= strip,
+        "overlap {} px",
+        area - mask.count()
+    );
+}
+
+#[test]
+fn a_disk_is_kept_whole() {
+    let image = Image::new(80, 80, 3);
+    let mask = disk(80, 30.0);
+    let parts = initial_parts(
+        &image,
+        &mask,
+        &[],
+        &Guides::default(),
+        &InitOptions::default(),
+    )
+    .expect("a disk meshes");
+    assert_eq!(parts.len(), 1);
+    assert!(parts[0].part.is_none());
+}
+
+#[test]
+fn no_split_when_turned_off_or_with_corners() {
+    let image = Image::new(120, 120, 3);
+    let mask = plus(120, 30);
+    let off = InitOptions {
+        split: false,
+        ..InitOptions::default()
+    };
+    let kept = initial_parts(&image, &mask, &[], &Guides::default(), &off).expect("meshes");
+    assert_eq!(kept.len(), 1);
+    let corners = Guides {
+        corners: Some(
+            [(45.0, 12.0), (75.0, 12.0), (75.0, 108.0), (45.0, 108.0)]
+                .map(|(x, y)| DVec2::new(x, y)),
+        ),
+        ..Guides::default()
+    };
+    let given =
+        initial_parts(&image, &mask, &[], &corners, &InitOptions::default()).expect("meshes");
+    assert_eq!(given.len(), 1, "the guides' corners are kept");
+    let on = initial_parts(
+        &image,
+        &mask,
+        &[],
+        &Guides::default(),
+        &InitOptions::default(),
+    )
+    .expect("meshes");
+    assert!(on.len() >= 2);
+    for (k, p) in on.iter().enumerate() {
+        let part = p.part.as_ref().expect("a part");
+        assert_eq!((part.index, part.parts), (k, on.len()));
+        assert!(part.fold_before >= MIN_SPLIT_FOLD);
+    }
+}
+
+#[test]
+fn a_ring_is_cut_open_into_parts_without_holes() {
+    let ring = disk(100, 40.0).minus(&disk(100, 20.0));
+    let holes = large_holes(&ring);
+    assert_eq!(holes.len(), 1);
+    let parts = cut_holes(&ring, &holes).expect("the ring is cut");
+    assert!(parts.len() >= 2);
+    assert_eq!(union(&parts), ring);
+    for p in &parts {
+        assert!(p.holes().is_empty(), "a part keeps a hole");
+    }
+    // The whole object through `initial_parts`: no mesh paints the hole.
+    let image = Image::new(100, 100, 3);
+    let inits = initial_parts(
+        &image,
+        &ring,
+        &[],
+        &Guides::default(),
+        &InitOptions::default(),
+    )
+    .expect("meshes");
+    assert!(inits.len() >= 2);
+    let hole = &holes[0];
+    for i in &inits {
+        let m = i.mask.as_ref().expect("a mask");
+        assert!(m.and(hole).is_empty(), "a part's mask covers the hole");
+    }
+}
