@@ -119,12 +119,16 @@ pub(crate) fn initial_parts(
         let Some(rings) = cut_holes(&open, &holes) else {
             return Ok(vec![whole]);
         };
-        let small: Vec<usize> = open.holes().iter().map(|r| r.area).collect();
+        // The warning names only the holes that stay filled.
+        let all = mask.holes();
+        let filled_holes = all.len() - holes.len();
+        let pixels = all.iter().map(|r| r.area).sum::<usize>()
+            - holes.iter().map(Mask::count).sum::<usize>();
         warnings.retain(|w| !matches!(w, InitWarning::HolesFilled { .. }));
-        if !small.is_empty() {
+        if filled_holes > 0 {
             warnings.push(InitWarning::HolesFilled {
-                holes: small.len(),
-                pixels: small.iter().sum(),
+                holes: filled_holes,
+                pixels,
             });
         }
         rings

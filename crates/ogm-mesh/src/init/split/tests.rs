@@ -132,5 +132,12 @@ fn a_ring_is_cut_open_into_parts_without_holes() {
     for i in &inits {
         let m = i.mask.as_ref().expect("a mask");
         assert!(m.and(hole).is_empty(), "a part's mask covers the hole");
+        assert!(
+            !i.warnings
+                .iter()
+                .any(|w| matches!(w, InitWarning::HolesFilled { .. })),
+            "the cut-open hole is reported as filled: {:?}",
+            i.warnings
+        );
     }
 }
