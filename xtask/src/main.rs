@@ -9,6 +9,7 @@
 mod golden;
 mod quality;
 mod rd_report;
+mod regions_report;
 mod report;
 mod shape_report;
 
@@ -50,8 +51,31 @@ fn main() -> ExitCode {
             shape_report::run_all(&images_dir(&rest), out.as_deref())
         }
         Some("rd-report") => rd_report::run_all(&root(), &images_dir(&args)),
+        Some("regions-report") => {
+            let mut details = Vec::new();
+            let mut rest = Vec::new();
+            let mut it = args.iter().cloned();
+            while let Some(a) = it.next() {
+                if a == "--detail" {
+                    let d = it.next().unwrap_or_default();
+                    match ogm_mesh::Detail::from_name(&d) {
+                        Some(d) => details.push(d),
+                        None => {
+                            eprintln!("error: --detail takes low, medium or high, got '{d}'");
+                            return ExitCode::FAILURE;
+                        }
+                    }
+                } else {
+                    rest.push(a);
+                }
+            }
+            if details.is_empty() {
+                details.push(ogm_mesh::Detail::Medium);
+            }
+            regions_report::run_all(&images_dir(&rest), &details)
+        }
         Some("quality") => quality::run(&root(), args[1..].iter().any(|a| a == "--bless")),
-        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask quality [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR] | cargo xtask rd-report [IMAGES_DIR] | cargo xtask shape-report [IMAGES_DIR] [--pictures DIR]".to_string()),
+        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask quality [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR] | cargo xtask rd-report [IMAGES_DIR] | cargo xtask regions-report [IMAGES_DIR] [--detail D]... | cargo xtask shape-report [IMAGES_DIR] [--pictures DIR]".to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -285,7 +285,7 @@ pub(crate) fn ablation(root: &Path) -> Result<(), String> {
 }
 
 /// Bytes of `data` after DEFLATE at the highest level (gzip's payload).
-fn deflated(data: &[u8]) -> usize {
+pub(crate) fn deflated(data: &[u8]) -> usize {
     use std::io::Write;
     let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
     e.write_all(data).expect("in memory");

@@ -22,7 +22,7 @@ use ogm_mesh::fit::FitOptions;
 use ogm_mesh::geom::glam::DVec2;
 use ogm_mesh::metrics::{compare_render, Metrics};
 use ogm_mesh::pipeline::{vectorize, AdaptiveOptions, Event, Objects, VectorizeOptions};
-use ogm_mesh::{Artwork, MeshError, ObjectSource};
+use ogm_mesh::{Artwork, Detail, MeshError, ObjectSource, RegionOptions};
 use ogm_mesh::{Guides, InitOptions};
 use ogm_raster::{Image, LoadOptions, Mask};
 
@@ -67,8 +67,17 @@ pub(crate) struct Args {
     /// object is split into parts, one mesh each; see docs/init.md).
     #[arg(long)]
     no_split: bool,
+    /// Without a mask, labels or alpha: how finely the photo is cut into regions, one mesh
+    /// each over a background mesh (low, medium, high; see docs/regions.md).
+    #[arg(long, value_parser = parse_detail, default_value = "medium", conflicts_with_all = ["mask", "labels", "frame"])]
+    detail: Detail,
+    /// Fit one mesh to the whole frame (or the alpha channel's object) instead of cutting
+    /// the photo into regions.
+    #[arg(long, conflicts_with_all = ["mask", "labels"])]
+    frame: bool,
     /// Patches, columns x rows [default: 10x10; with --target-psnr or --max-points, a
-    /// coarse grid from each object's size, refined]
+    /// coarse grid from each object's size, refined; for a photo cut into regions, the
+    /// background mesh's grid]
     #[arg(long, value_parser = parse_grid, allow_hyphen_values = true)]
     grid: Option<Grid>,
     /// The mesh file to write (default: <image stem>.ogm.json in the current directory);
@@ -165,6 +174,9 @@ struct Settings {
     labels: Option<PathBuf>,
     guides: Option<PathBuf>,
     corners: Option<[DVec2; 4]>,
+    /// How a photo without mask, labels or alpha is cut into regions; `None` with
+    /// `--frame`.
+    regions: Option<RegionOptions>,
     /// The command line, for the report's "settings to reproduce".
     command: String,
 }
@@ -273,6 +285,16 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         });
     }
     options.validate().map_err(flag_error)?;
+    let regions = match args.frame {
+        true => None,
+        false => {
+            let mut r = args.detail.options();
+            if let Some(g) = args.grid {
+                r.background = g.0;
+            }
+            Some(r)
+        }
+    };
     crate::set_threads(args.threads)?;
     let settings = Settings {
         options,
@@ -285,6 +307,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         labels: args.labels.clone(),
         guides: args.guides.clone(),
         corners: args.corners,
+        regions,
         command: command_line(),
     };
     if let Some(d) = &args.out_dir {
@@ -577,7 +600,10 @@ fn vectorize_image(
     let objects = match (&labels, masks.is_empty()) {
         (Some(l), _) => Objects::Labels(l),
         (None, false) => Objects::Masks(&masks),
-        (None, true) => Objects::Auto,
+        (None, true) => match &s.regions {
+            Some(r) if !places_objects(&guides) && !has_cutout(&image) => Objects::Regions(r),
+            _ => Objects::Auto,
+        },
     };
     bar.stage("building the initial meshes");
     let verbose = s.verbose;
@@ -630,7 +656,13 @@ fn vectorize_image(
     bar.stage("rendering and writing");
     let several = result.objects.len() > 1;
     let mut warnings = Vec::new();
-    for (k, o) in result.objects.iter().enumerate() {
+    // A photo cut into regions: the regions' own warnings (a slight fold, a border
+    // followed) are the method's business, not the user's; the background's are kept.
+    let warned = match result.regions {
+        Some(_) => 1,
+        None => result.objects.len(),
+    };
+    for (k, o) in result.objects.iter().enumerate().take(warned) {
         for w in &o.warnings {
             warnings.push(if several {
                 format!("object {}: {w}", k + 1)
@@ -711,12 +743,18 @@ fn vectorize_image(
             ));
         }
     }
-    let what = match &result.objects[..] {
-        [o] => format!("{}x{} mesh", o.grid.0, o.grid.1),
-        [o, rest @ ..] if rest.iter().all(|r| r.grid == o.grid) => {
-            format!("{} {}x{} meshes", result.objects.len(), o.grid.0, o.grid.1)
-        }
-        all => format!("{} meshes", all.len()),
+    let what = match (&result.regions, &result.objects[..]) {
+        (Some(r), [bg, ..]) => format!(
+            "{}x{} background mesh and {} region meshes ({} regions found, {} meshed)",
+            bg.grid.0, bg.grid.1, r.kept, r.segments, r.candidates
+        ),
+        (_, objects) => match objects {
+            [o] => format!("{}x{} mesh", o.grid.0, o.grid.1),
+            [o, rest @ ..] if rest.iter().all(|r| r.grid == o.grid) => {
+                format!("{} {}x{} meshes", result.objects.len(), o.grid.0, o.grid.1)
+            }
+            all => format!("{} meshes", all.len()),
+        },
     };
     let splits = result
         .objects
@@ -739,6 +777,22 @@ fn vectorize_image(
         png: job.png.clone(),
     };
     Ok((done, notes, warnings, said))
+}
+
+/// Whether the guides say where the object is (a boundary, corners or clicks), so that the
+/// photo is not cut into regions.
+fn places_objects(g: &Guides) -> bool {
+    g.boundary.is_some() || g.corners.is_some() || !g.clicks.is_empty()
+}
+
+/// Whether the image's alpha channel cuts an object out (some pixel is not opaque).
+fn has_cutout(image: &Image) -> bool {
+    image.channels() == 4 && Mask::from_alpha(image).is_ok_and(|m| m.count() < m.data().len())
+}
+
+/// A `--detail` value.
+fn parse_detail(s: &str) -> Result<Detail, String> {
+    Detail::from_name(s).ok_or_else(|| format!("expected low, medium or high, got '{s}'"))
 }
 
 /// The artwork rendered at scale 1 as 8-bit RGBA, and its error against `image` on
@@ -771,7 +825,7 @@ fn named(path: &Path, e: impl std::fmt::Display) -> CliError {
 fn mask_error(e: MeshError, masks: &[PathBuf]) -> CliError {
     let file = |s: &ObjectSource| match s {
         ObjectSource::Mask(k) => masks.get(*k).map(|p| p.display().to_string()),
-        ObjectSource::Label(_) => None,
+        ObjectSource::Label(_) | ObjectSource::Region(_) => None,
     };
     match &e {
         MeshError::EmptyMask { mask } => match file(mask) {

@@ -249,7 +249,7 @@ const CASES: &[(&[&str], &str)] = &[
         "fit's limit",
     ),
     (
-        &["vectorize", "img.png", "--grid", "40x10"],
+        &["vectorize", "img.png", "--frame", "--grid", "40x10"],
         "60x40 px, too small for 40x10 patches",
     ),
     // Malformed grids and numbers.

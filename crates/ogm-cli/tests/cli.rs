@@ -31,9 +31,28 @@ fn vectorize_without_arguments_uses_the_bundled_sample() {
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8(o.stdout).unwrap();
     assert_eq!(out.lines().count(), 1, "one summary line: {out:?}");
+    // The photo has no mask: it is cut into regions over a background mesh.
+    assert!(
+        out.starts_with("coffee: 10x10 background mesh and "),
+        "{out}"
+    );
+    assert!(
+        out.contains("region meshes") && out.contains("PSNR"),
+        "{out}"
+    );
+    assert_eq!(files_in(dir.path()), ["coffee.ogm.json", "coffee.ogm.png"]);
+    let art = ogm_io::read_json(dir.path().join("coffee.ogm.json")).unwrap();
+    assert_eq!((art.width, art.height), (600, 400));
+    assert!(art.meshes.len() > 5, "{} meshes", art.meshes.len());
+    let png = ogm_raster::Image::load(dir.path().join("coffee.ogm.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (600, 400));
+    // --frame: today's single mesh over the whole frame.
+    let dir = tempfile::tempdir().unwrap();
+    let o = ogm(dir.path(), &["vectorize", "--frame"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
     assert!(out.starts_with("coffee: 10x10 mesh (121 points)"), "{out}");
     assert!(out.contains("E_px") && out.contains("PSNR"), "{out}");
-    assert_eq!(files_in(dir.path()), ["coffee.ogm.json", "coffee.ogm.png"]);
     let art = ogm_io::read_json(dir.path().join("coffee.ogm.json")).unwrap();
     assert_eq!((art.width, art.height, art.meshes.len()), (600, 400, 1));
     let png = ogm_raster::Image::load(dir.path().join("coffee.ogm.png")).unwrap();
@@ -278,6 +297,7 @@ fn a_batch_goes_on_past_a_bad_image_and_matches_single_runs() {
         &[
             "vectorize",
             "in",
+            "--frame",
             "--grid",
             "4x2",
             "--out-dir",
@@ -304,7 +324,10 @@ fn a_batch_goes_on_past_a_bad_image_and_matches_single_runs() {
         ["a.ogm.json", "a.ogm.png", "c.ogm.json", "c.ogm.png"]
     );
     // The same bytes as one image on its own.
-    let o = ogm(d, &["vectorize", "in/a.png", "--grid", "4x2", "-q"]);
+    let o = ogm(
+        d,
+        &["vectorize", "in/a.png", "--frame", "--grid", "4x2", "-q"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(o.stdout.is_empty() && o.stderr.is_empty(), "--quiet");
     for f in ["a.ogm.json", "a.ogm.png"] {

@@ -25,7 +25,10 @@ fn clean_failure(o: &Output) -> String {
 #[test]
 fn vectorize_writes_ogm_and_render_reads_it() {
     let dir = tempfile::tempdir().unwrap();
-    let o = ogm(dir.path(), &["vectorize", "-o", "c.ogm", "--png", "c.png"]);
+    let o = ogm(
+        dir.path(),
+        &["vectorize", "--frame", "-o", "c.ogm", "--png", "c.png"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let bytes = std::fs::read(dir.path().join("c.ogm")).unwrap();
     assert_eq!(&bytes[..4], &ogm_io::OGM_MAGIC);

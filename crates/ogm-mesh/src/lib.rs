@@ -65,8 +65,8 @@ pub use crate::init::boundary::{
 };
 pub use crate::init::{
     initial_mesh, initial_object, initial_object_with, initial_objects, masks_from_labels,
-    polygon_mask, Click, Guides, InitOptions, InitWarning, Initial, LineKind, ObjectSource, Part,
-    CORNER_ZONE,
+    polygon_mask, region_masks, Click, Detail, Guides, InitOptions, InitWarning, Initial, LineKind,
+    ObjectSource, Part, RegionMasks, RegionOptions, CORNER_ZONE,
 };
 pub use crate::model::{check_topology, interpolate, interpolate_artwork, TopologyMismatch};
 pub use crate::model::{monotone_slopes, Artwork, ControlPoint, GradientMesh, MeshObject};

@@ -52,6 +52,7 @@ mod mask;
 mod png;
 mod pyramid;
 mod sample;
+mod segment;
 
 pub use crate::components::{Components, Connectivity, PixelRect, Region};
 pub use crate::contour::{Contour, ContourOptions};
@@ -65,6 +66,7 @@ pub use crate::kernel::{Kernel, DEFAULT_TRUNCATE};
 pub use crate::mask::Mask;
 pub use crate::png::{encode_png_u8, PngRows};
 pub use crate::pyramid::{GradientPyramid, Pyramid, PyramidOptions};
+pub use crate::segment::{segment, SegmentOptions, Segmentation};
 
 /// Helpers shared by this crate's unit tests.
 #[cfg(test)]

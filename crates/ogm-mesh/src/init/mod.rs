@@ -7,14 +7,17 @@
 pub mod boundary;
 mod guides;
 mod options;
+mod regions;
 mod several;
 mod single;
 pub mod split;
 
 pub use self::guides::{Click, Guides, LineKind};
 pub use self::options::{InitOptions, InitWarning, Initial, ObjectSource, Part, MAX_GRID_SIDE};
+pub use self::regions::{region_masks, Detail, RegionMasks, RegionOptions};
 pub(crate) use self::several::initial_objects_from;
 pub use self::several::{initial_objects, masks_from_labels};
 pub use self::single::{
     initial_mesh, initial_object, initial_object_with, polygon_mask, CORNER_ZONE,
 };
+pub(crate) use self::split::initial_parts;

@@ -43,6 +43,9 @@ pub struct InitOptions {
     /// without folding (`init::split`, `docs/init.md`). Objects given corners by the guides
     /// are never split. Default true.
     pub split: bool,
+    /// The most parts a split makes of one object, 2 to
+    /// [`split::MAX_PARTS`](super::split::MAX_PARTS) (the default).
+    pub max_parts: usize,
 }
 
 /// The most patches along either side of a grid that [`InitOptions::validate`] accepts.
@@ -113,6 +116,13 @@ impl InitOptions {
                 ));
             }
         }
+        if !(2..=super::split::MAX_PARTS).contains(&self.max_parts) {
+            return Err(MeshError::invalid_option(
+                "init.max_parts",
+                self.max_parts,
+                "must be 2 to 16",
+            ));
+        }
         self.boundary.validate()
     }
 }
@@ -130,6 +140,7 @@ impl Default for InitOptions {
             foreground: ForegroundOptions::default(),
             patch_extent: None,
             split: true,
+            max_parts: super::split::MAX_PARTS,
         }
     }
 }
@@ -142,6 +153,9 @@ pub enum ObjectSource {
     Mask(usize),
     /// The mask of this label value.
     Label(u32),
+    /// The region at this index of the photo's regions in paint order
+    /// ([`region_masks`](super::region_masks)).
+    Region(usize),
 }
 
 impl fmt::Display for ObjectSource {
@@ -149,6 +163,7 @@ impl fmt::Display for ObjectSource {
         match self {
             Self::Mask(k) => write!(f, "mask {}", k + 1),
             Self::Label(l) => write!(f, "label {l}"),
+            Self::Region(k) => write!(f, "region {}", k + 1),
         }
     }
 }

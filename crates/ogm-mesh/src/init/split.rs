@@ -42,6 +42,7 @@ use std::sync::Arc;
 
 use glam::DVec2;
 use ogm_raster::{Connectivity, Image, Mask};
+use rayon::prelude::*;
 
 use self::holes::{cut_holes, large_holes};
 use super::boundary::{fit_boundary, signed_area, smooth_closed, trace_boundary};
@@ -255,7 +256,7 @@ pub(crate) fn decompose(mask: &Mask, fold: f64, options: &InitOptions) -> Vec<Ma
     };
     let local = window.crop(mask);
     let mut parts = Vec::new();
-    let mut budget = MAX_PARTS - 1;
+    let mut budget = options.max_parts.clamp(2, MAX_PARTS) - 1;
     split_into(local, fold, options, &mut budget, &mut parts);
     let total: f64 = parts.iter().map(|(m, f)| m.count() as f64 * f).sum::<f64>()
         / parts.iter().map(|(m, _)| m.count() as f64).sum::<f64>();
@@ -298,16 +299,16 @@ struct Cut {
 /// The best cut of `mask` (module docs, 2–3): the candidate whose parts fold least.
 fn best_cut(mask: &Mask, options: &InitOptions) -> Option<Cut> {
     let outline = outline(mask, options)?;
-    let mut best: Option<(f64, Cut)> = None;
-    for (a, b) in candidate_cuts(&outline, mask) {
-        let Some((first, second)) = apply_cut(mask, a, b) else {
-            continue;
-        };
-        let (f1, f2) = (coons_fold(&first, options), coons_fold(&second, options));
-        let (n1, n2) = (first.count() as f64, second.count() as f64);
-        let cost = (f1 * n1 + f2 * n2) / (n1 + n2);
-        if cost < best.as_ref().map_or(f64::INFINITY, |b| b.0) {
-            best = Some((
+    // The candidates are tried in parallel; the first of the least cost wins, as in order.
+    let candidates = candidate_cuts(&outline, mask);
+    let tried: Vec<Option<(f64, Cut)>> = candidates
+        .par_iter()
+        .map(|&(a, b)| {
+            let (first, second) = apply_cut(mask, a, b)?;
+            let (f1, f2) = (coons_fold(&first, options), coons_fold(&second, options));
+            let (n1, n2) = (first.count() as f64, second.count() as f64);
+            let cost = (f1 * n1 + f2 * n2) / (n1 + n2);
+            Some((
                 cost,
                 Cut {
                     first,
@@ -315,10 +316,13 @@ fn best_cut(mask: &Mask, options: &InitOptions) -> Option<Cut> {
                     second,
                     second_fold: f2,
                 },
-            ));
-        }
-        if cost == 0.0 {
-            break;
+            ))
+        })
+        .collect();
+    let mut best: Option<(f64, Cut)> = None;
+    for (cost, cut) in tried.into_iter().flatten() {
+        if cost < best.as_ref().map_or(f64::INFINITY, |b| b.0) {
+            best = Some((cost, cut));
         }
     }
     best.map(|b| b.1)

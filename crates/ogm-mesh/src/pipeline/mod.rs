@@ -25,6 +25,7 @@
 
 mod adaptive;
 mod options;
+mod regions;
 mod report;
 
 use std::borrow::Cow;
@@ -36,10 +37,13 @@ use rayon::prelude::*;
 
 pub use self::adaptive::{AdaptiveOptions, AdaptiveReport, StopReason};
 pub use self::options::VectorizeOptions;
+pub use self::regions::RegionReport;
 pub use self::report::{ObjectReport, Vectorization};
 use crate::fit::{self, VectorLines};
 use crate::init::initial_objects_from;
-use crate::{masks_from_labels, Artwork, Guides, Initial, MeshError, MeshObject, ObjectSource};
+use crate::{
+    masks_from_labels, Artwork, Guides, Initial, MeshError, MeshObject, ObjectSource, RegionOptions,
+};
 
 /// What to vectorize in the image.
 #[derive(Clone, Copy, Debug, Default)]
@@ -56,6 +60,10 @@ pub enum Objects<'a> {
     /// A label image, the size of the image: one mask per non-zero label, in increasing
     /// label order ([`masks_from_labels`]).
     Labels(&'a Image),
+    /// The whole photo, no mask needed: a background mesh over the frame and one mesh per
+    /// region of coherent colour, layered (`regions` module, `docs/regions.md`). The
+    /// guides may give vector lines only.
+    Regions(&'a RegionOptions),
 }
 
 /// Something the pipeline tells its observer while it works.
@@ -167,6 +175,20 @@ where
     if w == 0 || h == 0 {
         return Err(MeshError::SizeMismatch("the image is empty".into()));
     }
+    if let Objects::Regions(regions) = objects {
+        regions.validate()?;
+        guides.check()?;
+        if guides.boundary.is_some() || guides.corners.is_some() || !guides.clicks.is_empty() {
+            return Err(MeshError::Object(
+                "a guide boundary, corners or clicks need an object: give a mask, or \
+                 vectorize the frame"
+                    .into(),
+            ));
+        }
+        let rgb = image.to_rgb();
+        let lines = VectorLines::from_splines(&guides.u_lines, &guides.v_lines);
+        return regions::vectorize_regions(&rgb, regions, options, &lines, &observer, start);
+    }
     let (masks, sources) = object_masks(image, objects, guides)?;
     let inits = initial_objects_from(image, &masks, &sources, guides, &options.init)?;
     let init_time = start.elapsed();
@@ -231,6 +253,7 @@ where
         coverage,
         init_time,
         total_time: start.elapsed(),
+        regions: None,
     })
 }
 
@@ -247,7 +270,7 @@ fn object_masks(
         (masks, sources)
     };
     match objects {
-        Objects::Frame => Ok(numbered(Vec::new())),
+        Objects::Frame | Objects::Regions(_) => Ok(numbered(Vec::new())),
         Objects::Masks(masks) => {
             for (k, m) in masks.iter().enumerate() {
                 if (m.width(), m.height()) != (w, h) {
@@ -313,7 +336,7 @@ pub fn fit_initial(
     init: Initial,
     lines: &VectorLines,
     options: &VectorizeOptions,
-    mut observer: impl FnMut(ObjectEvent<'_>) -> ControlFlow<()>,
+    observer: impl FnMut(ObjectEvent<'_>) -> ControlFlow<()>,
 ) -> Result<(MeshObject, ObjectReport), MeshError> {
     let start = Instant::now();
     let rgb = match image.channels() {
@@ -328,12 +351,26 @@ pub fn fit_initial(
     };
     let target = match estimate_on {
         Some(m) => Cow::Owned(foreground_colors(&rgb, m, &options.init.foreground)?.0),
-        None => rgb,
+        None => rgb.clone(),
     };
+    fit_to_target(&rgb, &target, init, lines, options, start, observer)
+}
+
+/// [`fit_initial`] with the fit's target given: `image` is the RGB photo (the adaptive
+/// refinement's PSNR is measured on it), `target` what the mesh is fitted to.
+fn fit_to_target(
+    image: &Image,
+    target: &Image,
+    init: Initial,
+    lines: &VectorLines,
+    options: &VectorizeOptions,
+    start: Instant,
+    mut observer: impl FnMut(ObjectEvent<'_>) -> ControlFlow<()>,
+) -> Result<(MeshObject, ObjectReport), MeshError> {
     let mut stopped = false;
     let (fitted, levels) = fit::fit_with_lines(
         &init.object,
-        &target,
+        target,
         None,
         lines,
         &options.fit,
@@ -348,7 +385,7 @@ pub fn fit_initial(
             let (refined, report) = adaptive::refine(
                 fitted,
                 image,
-                &target,
+                target,
                 init.mask.as_ref(),
                 lines,
                 &options.fit,

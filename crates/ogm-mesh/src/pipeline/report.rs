@@ -4,7 +4,7 @@ use std::time::Duration;
 
 use ogm_raster::{Image, Mask};
 
-use super::AdaptiveReport;
+use super::{AdaptiveReport, RegionReport};
 use crate::fit::LevelReport;
 use crate::metrics::{self, Metrics};
 use crate::{Artwork, InitWarning, MeshError, Part};
@@ -24,6 +24,9 @@ pub struct Vectorization {
     pub init_time: Duration,
     /// Wall time of the whole call.
     pub total_time: Duration,
+    /// What became of the photo's regions, with
+    /// [`Objects::Regions`](super::Objects::Regions).
+    pub regions: Option<RegionReport>,
 }
 
 impl Vectorization {

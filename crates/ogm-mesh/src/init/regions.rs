@@ -1,0 +1,316 @@
+//! A photo without a mask as regions to mesh (`docs/regions.md`): the photo segmented into
+//! regions of coherent colour bounded by strong edges ([`ogm_raster::segment`]), and each
+//! region large enough to carry a mesh made into a meshable mask, in paint order.
+//!
+//! Per region: the 8-connected part of the region with most pixels (a region whose parts
+//! touch only at corners keeps its main part), opened by a disk of radius
+//! [`RegionOptions::open_radius`] (thin tendrils along an edge, which a four-sided Coons
+//! patch cannot follow, are cut off; what is cut off stays with the mesh underneath) and
+//! with its holes filled (its mesh runs under what it encloses, which is painted later).
+//!
+//! Paint order: by filled area, largest first, so an enclosing region comes before the
+//! regions it encloses (its filled area holds theirs); ties by label (scan order).
+
+use ogm_raster::{gaussian_blur, segment, Connectivity, Image, Mask, SegmentOptions};
+
+use super::boundary::BoundaryOptions;
+use crate::MeshError;
+
+/// How a photo becomes regions ([`region_masks`]) and how they are meshed
+/// (`pipeline::vectorize` with `Objects::Regions`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RegionOptions {
+    /// The segmentation.
+    pub segment: SegmentOptions,
+    /// Smallest region that gets its own mesh, as a fraction of the frame's pixels; smaller
+    /// regions are left to the meshes under them.
+    pub min_region: f64,
+    /// Most regions meshed (the largest ones).
+    pub max_regions: usize,
+    /// Radius of the opening that cuts tendrils off a region, pixels.
+    pub open_radius: f32,
+    /// Smoothing of a region's outline: its indicator blurred by a Gaussian of this σ
+    /// (pixels) and cut at ½, which rounds off wiggles a Coons patch's sides cannot follow
+    /// and that would otherwise split the region into many parts.
+    pub smooth: f32,
+    /// The background mesh's grid, `(cols, rows)`: one mesh over the whole frame, painted
+    /// first, so that no pixel is left unpainted.
+    pub background: (usize, usize),
+    /// Tracing and fitting of a region's outline: looser than an object's by default
+    /// (tolerance 1 px, at most 16 segments a side), since the regions painted over it
+    /// hide its border's small errors and a ragged outline would take many segments.
+    pub boundary: BoundaryOptions,
+    /// The most parts a region whose Coons patch folds is split into
+    /// ([`InitOptions::max_parts`](super::InitOptions::max_parts)).
+    pub max_parts: usize,
+    /// Pixels per patch of a region's mesh along each direction
+    /// ([`InitOptions::patch_extent`](super::InitOptions::patch_extent)).
+    pub patch_extent: f64,
+    /// What a control point of a region's mesh must buy to be kept: a region's mesh stays
+    /// only if it lowers the squared error of the pixels it paints (channels in 0–1,
+    /// summed over pixels and channels) by more than this per point it costs.
+    pub point_cost: f64,
+}
+
+/// The one detail knob: how finely a photo is cut into regions and meshed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Detail {
+    /// Few, large regions on a coarse background.
+    Low,
+    /// The default.
+    #[default]
+    Medium,
+    /// Many regions, finer meshes.
+    High,
+}
+
+impl Detail {
+    /// Every level, coarsest first.
+    pub const ALL: [Detail; 3] = [Detail::Low, Detail::Medium, Detail::High];
+
+    /// The level's name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Detail::Low => "low",
+            Detail::Medium => "medium",
+            Detail::High => "high",
+        }
+    }
+
+    /// The level named `name` (`low`, `medium`, `high`).
+    pub fn from_name(name: &str) -> Option<Detail> {
+        Detail::ALL.into_iter().find(|d| d.name() == name)
+    }
+
+    /// The level's options.
+    pub fn options(self) -> RegionOptions {
+        let (scale, min_region, max_regions, background, patch_extent) = match self {
+            Detail::Low => (800.0, 0.01, 16, (6, 6), 40.0),
+            Detail::Medium => (500.0, 0.004, 32, (10, 10), 22.0),
+            Detail::High => (300.0, 0.0015, 64, (14, 14), 14.0),
+        };
+        RegionOptions {
+            segment: SegmentOptions {
+                scale,
+                ..SegmentOptions::default()
+            },
+            min_region,
+            max_regions,
+            open_radius: 2.0,
+            smooth: 2.0,
+            max_parts: 4,
+            boundary: BoundaryOptions {
+                tolerance: 1.0,
+                max_segments: 16,
+                ..BoundaryOptions::default()
+            },
+            background,
+            patch_extent,
+            point_cost: 0.0,
+        }
+    }
+}
+
+impl Default for RegionOptions {
+    fn default() -> Self {
+        Detail::default().options()
+    }
+}
+
+impl RegionOptions {
+    /// Checks every field against its range.
+    ///
+    /// # Errors
+    /// [`MeshError::InvalidOption`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), MeshError> {
+        let s = &self.segment;
+        if !(s.sigma.is_finite() && s.sigma >= 0.0) {
+            return Err(MeshError::invalid_option(
+                "regions.segment.sigma",
+                s.sigma,
+                "must be a finite number >= 0",
+            ));
+        }
+        if !(s.scale.is_finite() && s.scale >= 0.0) {
+            return Err(MeshError::invalid_option(
+                "regions.segment.scale",
+                s.scale,
+                "must be a finite number >= 0",
+            ));
+        }
+        if !(self.min_region.is_finite() && (0.0..=1.0).contains(&self.min_region)) {
+            return Err(MeshError::invalid_option(
+                "regions.min_region",
+                self.min_region,
+                "must be in [0, 1]",
+            ));
+        }
+        if !(self.smooth.is_finite() && self.smooth >= 0.0) {
+            return Err(MeshError::invalid_option(
+                "regions.smooth",
+                self.smooth,
+                "must be a finite number of pixels >= 0",
+            ));
+        }
+        if !(self.open_radius.is_finite() && self.open_radius >= 0.0) {
+            return Err(MeshError::invalid_option(
+                "regions.open_radius",
+                self.open_radius,
+                "must be a finite number of pixels >= 0",
+            ));
+        }
+        let (c, r) = self.background;
+        if c == 0 || r == 0 || c > super::MAX_GRID_SIDE || r > super::MAX_GRID_SIDE {
+            return Err(MeshError::invalid_option(
+                "regions.background",
+                format!("{c}x{r}"),
+                "must have 1 to 1000 patches a side",
+            ));
+        }
+        if !(self.patch_extent.is_finite() && self.patch_extent >= 1.0) {
+            return Err(MeshError::invalid_option(
+                "regions.patch_extent",
+                self.patch_extent,
+                "must be a finite number of pixels >= 1",
+            ));
+        }
+        self.boundary.validate()?;
+        if !(self.point_cost.is_finite() && self.point_cost >= 0.0) {
+            return Err(MeshError::invalid_option(
+                "regions.point_cost",
+                self.point_cost,
+                "must be a finite number >= 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What [`region_masks`] found.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RegionMasks {
+    /// The regions to mesh, in paint order (module docs), holes filled, the size of the
+    /// image.
+    pub masks: Vec<Mask>,
+    /// Regions the segmentation found, all sizes.
+    pub segments: usize,
+}
+
+/// The regions of `image` to mesh, in paint order (module docs).
+///
+/// # Errors
+/// [`MeshError::InvalidOption`] for options out of range; [`MeshError::Raster`] if the
+/// segmentation fails.
+pub fn region_masks(image: &Image, options: &RegionOptions) -> Result<RegionMasks, MeshError> {
+    options.validate()?;
+    let (w, h) = (image.width(), image.height());
+    let seg = segment(image, &options.segment)?;
+    let min_area = ((options.min_region * (w * h) as f64).ceil() as usize).max(1);
+    let mut found: Vec<(usize, u32, Mask)> = Vec::new();
+    for label in 0..seg.len() as u32 {
+        if seg.area(label) < min_area || seg.area(label) == w * h {
+            continue;
+        }
+        let mut m = seg.mask(label);
+        if options.open_radius > 0.0 {
+            m = m
+                .erode(options.open_radius)
+                .dilate(options.open_radius)
+                .and(&m);
+        }
+        if options.smooth > 0.0 {
+            let blurred = gaussian_blur(&m.to_image(), options.smooth)?;
+            m = Mask::from_channel(&blurred, 0, 0.5);
+        }
+        let comps = m.components(Connectivity::Eight);
+        let Some(main) = comps.largest() else {
+            continue;
+        };
+        if main.area < min_area {
+            continue;
+        }
+        let filled = comps.mask(main.label).fill_holes();
+        found.push((filled.count(), label, filled));
+    }
+    found.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    found.truncate(options.max_regions);
+    Ok(RegionMasks {
+        masks: found.into_iter().map(|(_, _, m)| m).collect(),
+        segments: seg.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A disk of one colour on a horizontal ramp of another.
+    fn disk_on_ramp(w: usize, h: usize) -> Image {
+        let mut img = Image::new(w, h, 3);
+        let (cx, cy, r) = (w as f32 * 0.6, h as f32 * 0.5, h as f32 * 0.3);
+        for y in 0..h {
+            for x in 0..w {
+                let t = x as f32 / (w - 1) as f32;
+                let (dx, dy) = (x as f32 + 0.5 - cx, y as f32 + 0.5 - cy);
+                let px = if dx * dx + dy * dy < r * r {
+                    [0.9, 0.2, 0.1]
+                } else {
+                    [0.1 + 0.3 * t, 0.4, 0.8 - 0.3 * t]
+                };
+                img.pixel_mut(x, y).copy_from_slice(&px);
+            }
+        }
+        img
+    }
+
+    #[test]
+    fn a_disk_on_a_ramp_gives_the_ramp_then_the_disk() {
+        let img = disk_on_ramp(120, 80);
+        let r = region_masks(&img, &RegionOptions::default()).unwrap();
+        assert_eq!(r.segments, 2);
+        assert_eq!(r.masks.len(), 2, "both regions are large enough");
+        // The ramp, holes filled, covers the frame; the disk comes after it.
+        assert_eq!(r.masks[0].count(), 120 * 80);
+        let disk = r.masks[1].count() as f32;
+        let expect = std::f32::consts::PI * 24.0 * 24.0;
+        assert!((disk - expect).abs() < 0.05 * expect, "{disk} vs {expect}");
+    }
+
+    #[test]
+    fn a_uniform_image_has_no_region_to_mesh_over_the_background() {
+        let mut img = Image::new(50, 40, 3);
+        img.data_mut().fill(0.5);
+        let r = region_masks(&img, &RegionOptions::default()).unwrap();
+        assert_eq!(r.segments, 1);
+        assert!(r.masks.is_empty());
+    }
+
+    #[test]
+    fn small_regions_are_left_to_the_background() {
+        let img = disk_on_ramp(120, 80);
+        let options = RegionOptions {
+            min_region: 0.5,
+            ..RegionOptions::default()
+        };
+        let r = region_masks(&img, &options).unwrap();
+        assert_eq!(r.masks.len(), 1);
+    }
+
+    #[test]
+    fn options_out_of_range_are_named() {
+        let options = RegionOptions {
+            background: (0, 3),
+            ..RegionOptions::default()
+        };
+        let e = region_masks(&disk_on_ramp(20, 20), &options).unwrap_err();
+        assert!(e.to_string().contains("regions.background"), "{e}");
+    }
+
+    #[test]
+    fn detail_names_round_trip() {
+        for d in Detail::ALL {
+            assert_eq!(Detail::from_name(d.name()), Some(d));
+        }
+        assert_eq!(Detail::from_name("ultra"), None);
+    }
+}

@@ -1,0 +1,401 @@
+//! Whole-photo vectorization ([`Objects::Regions`](super::Objects::Regions),
+//! `docs/regions.md`): a background mesh over the frame, then one mesh per region of the
+//! photo, layered, each kept only where it draws the photo better than what lies under it.
+//!
+//! 1. **Regions** ([`region_masks`]): the photo segmented, each large region a meshable
+//!    mask (holes filled), in paint order, largest first. A first region whose filled mask
+//!    is the whole frame (it encloses all the others) is left to the background.
+//! 2. **Background.** The frame's Coons patch at [`RegionOptions::background`], fitted to
+//!    the photo halved until its longer side is under twice [`BACKGROUND_SIDE`] px (it is
+//!    smooth and only shows where no region is kept), then scaled to the frame.
+//! 3. **Region meshes.** Each region is initialised and fitted in its own window of the
+//!    photo (bounding box and [`WINDOW_MARGIN`] px), so its cost follows its size: a grid
+//!    from its size ([`RegionOptions::patch_extent`]), split if its Coons patch would fold
+//!    (`init::split`, at most [`RegionOptions::max_parts`] parts), fitted to the photo's
+//!    pixels as they are (the regions it encloses paint over it; filling them in smoothly
+//!    was measured worse: a region that misses a pixel then shows the filled colour). A
+//!    region that cannot be meshed (too thin, too small) is left to the meshes under it.
+//! 4. **Fits** of all meshes in parallel (rayon; same bytes for any thread count).
+//! 5. **Layers.** From the background's render, each region's mesh in paint order is
+//!    composited over what lies under it and kept if it lowers the squared error of the
+//!    pixels it paints by more than [`RegionOptions::point_cost`] per control point;
+//!    otherwise it is dropped. So every pixel is painted (the background covers the frame)
+//!    and the artwork is never worse than the background alone.
+
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use glam::DVec2;
+use ogm_raster::{Image, Mask, Pyramid, PyramidOptions};
+use rayon::prelude::*;
+
+use super::{fit_to_target, Event, ObjectEvent, ObjectReport, Vectorization, VectorizeOptions};
+use crate::fit::VectorLines;
+use crate::init::{initial_object_with, initial_parts, region_masks};
+use crate::render::{render, RenderOptions};
+use crate::{
+    Artwork, GradientMesh, Guides, InitOptions, InitWarning, Initial, MeshError, ObjectSource,
+    RegionOptions,
+};
+
+/// What the whole-photo vectorization did with the photo's regions.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct RegionReport {
+    /// Regions the segmentation found, all sizes.
+    pub segments: usize,
+    /// Regions large enough to mesh.
+    pub candidates: usize,
+    /// Of those, regions that could not be meshed (too thin or too small for a patch).
+    pub unmeshable: usize,
+    /// Region meshes fitted (a split region has several).
+    pub fitted: usize,
+    /// Region meshes kept (they draw the photo better than what lies under them).
+    pub kept: usize,
+}
+
+/// One mesh to fit: its initial object, what it is fitted to (`None`: the photo), its region
+/// (`None` for the background) and how its mesh maps to the frame.
+struct Job {
+    init: Initial,
+    target: Option<Image>,
+    region: Option<usize>,
+    placement: Placement,
+}
+
+/// The background is fitted on the photo halved until its longer side is about this many
+/// pixels (at least this, fewer than twice this).
+const BACKGROUND_SIDE: usize = 160;
+
+/// How a mesh fitted on part or a smaller copy of the photo maps to the frame.
+#[derive(Clone, Copy, Debug)]
+enum Placement {
+    /// Fitted in this window of the photo.
+    Window(Window),
+    /// Fitted on the photo scaled by the inverse of these factors (`x`, `y`).
+    Scaled(DVec2),
+}
+
+impl Placement {
+    /// `mesh` moved to the frame's coordinates: positions, tangents and twists scale with
+    /// the photo (colours and their derivatives, per unit of parameter, do not).
+    fn to_frame(self, mut mesh: GradientMesh) -> GradientMesh {
+        match self {
+            Placement::Window(w) => w.to_frame(mesh),
+            Placement::Scaled(s) => {
+                for p in mesh.points_mut() {
+                    p.pos *= s;
+                    p.m_u *= s;
+                    p.m_v *= s;
+                    p.m_uv *= s;
+                }
+                mesh
+            }
+        }
+    }
+}
+
+/// Pixels around a region's bounding box in its window.
+const WINDOW_MARGIN: usize = 8;
+
+/// A rectangle of the frame, `[x0, x0 + width) × [y0, y0 + height)`.
+#[derive(Clone, Copy, Debug)]
+struct Window {
+    x0: usize,
+    y0: usize,
+    width: usize,
+    height: usize,
+}
+
+impl Window {
+    /// The bounding box of `mask` grown by `margin` pixels and clamped to the frame; `None`
+    /// for an empty mask.
+    fn around(mask: &Mask, margin: usize) -> Option<Window> {
+        let (w, h) = (mask.width(), mask.height());
+        let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+        for y in 0..h {
+            for x in 0..w {
+                if mask.get(x, y) {
+                    (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x + 1), y1.max(y + 1));
+                }
+            }
+        }
+        (x1 > x0).then(|| {
+            let (x0, y0) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
+            let (x1, y1) = ((x1 + margin).min(w), (y1 + margin).min(h));
+            Window {
+                x0,
+                y0,
+                width: x1 - x0,
+                height: y1 - y0,
+            }
+        })
+    }
+
+    /// The window's pixels of `mask`.
+    fn mask(&self, mask: &Mask) -> Mask {
+        Mask::from_fn(self.width, self.height, |x, y| {
+            mask.get(self.x0 + x, self.y0 + y)
+        })
+    }
+
+    /// The window's pixels of `image`.
+    fn image(&self, image: &Image) -> Image {
+        let c = image.channels();
+        let mut out = Image::new(self.width, self.height, c);
+        for y in 0..self.height {
+            let row = &image.row(self.y0 + y)[self.x0 * c..(self.x0 + self.width) * c];
+            out.data_mut()[y * self.width * c..(y + 1) * self.width * c].copy_from_slice(row);
+        }
+        out
+    }
+
+    /// `mesh` moved from the window's coordinates to the frame's.
+    fn to_frame(&self, mut mesh: GradientMesh) -> GradientMesh {
+        let offset = DVec2::new(self.x0 as f64, self.y0 as f64);
+        for p in mesh.points_mut() {
+            p.pos += offset;
+        }
+        mesh
+    }
+}
+
+/// The whole-photo pipeline (module docs) on the RGB image `rgb`.
+pub(super) fn vectorize_regions<O>(
+    rgb: &Image,
+    regions: &RegionOptions,
+    options: &VectorizeOptions,
+    lines: &VectorLines,
+    observer: &O,
+    start: Instant,
+) -> Result<Vectorization, MeshError>
+where
+    O: Fn(Event<'_>) -> ControlFlow<()> + Sync,
+{
+    let (w, h) = (rgb.width(), rgb.height());
+    let mut found = region_masks(rgb, regions)?;
+    // A first region that encloses all others (its mask, holes filled, is the frame) is
+    // the background's business.
+    if found.masks.first().is_some_and(|m| m.count() == w * h) {
+        found.masks.remove(0);
+    }
+    // The background: the frame at the background grid, coarser if the image is small.
+    let s = options.init.min_patch_size;
+    let fits = |n: usize, side: usize| n.min(((side as f64 / s).floor() as usize).max(1));
+    // It only shows where no region is kept, and is smooth: it is fitted on the photo
+    // halved until its longer side is about BACKGROUND_SIDE px, then scaled up.
+    // (No halving makes it too small for the grid; a grid the photo itself cannot carry
+    // is reduced, with a warning.)
+    let (cols, rows) = regions.background;
+    let halvings = (0..4)
+        .take_while(|&k| {
+            let (hw, hh) = (w >> (k + 1), h >> (k + 1));
+            hw.max(hh) >= BACKGROUND_SIDE
+                && hw as f64 >= cols as f64 * s
+                && hh as f64 >= rows as f64 * s
+        })
+        .count();
+    let small = Pyramid::new(
+        rgb,
+        &PyramidOptions {
+            levels: halvings + 1,
+            ..PyramidOptions::default()
+        },
+    )?
+    .level(halvings)
+    .clone();
+    let (sw, sh) = (small.width(), small.height());
+    let background = InitOptions {
+        cols: fits(regions.background.0, sw),
+        rows: fits(regions.background.1, sh),
+        patch_extent: None,
+        ..options.init.clone()
+    };
+    let up = Placement::Scaled(DVec2::new(w as f64 / sw as f64, h as f64 / sh as f64));
+    let mut first = initial_object_with(&small, None, &Guides::default(), &background)?;
+    if (background.cols, background.rows) != regions.background {
+        first.warnings.push(InitWarning::GridReduced {
+            from: regions.background,
+            to: (background.cols, background.rows),
+        });
+    }
+    let mut jobs = vec![Job {
+        init: first,
+        target: Some(small),
+        region: None,
+        placement: up,
+    }];
+    let region_init = InitOptions {
+        patch_extent: Some(regions.patch_extent),
+        max_parts: regions.max_parts.min(options.init.max_parts),
+        boundary: regions.boundary,
+        ..options.init.clone()
+    };
+    // Each region is initialised and fitted in its own window of the photo (its bounding
+    // box and a margin): the work is in proportion to the region, not to the frame.
+    let prepared: Vec<Option<(Vec<Initial>, Image, Window)>> = (0..found.masks.len())
+        .into_par_iter()
+        .map(|k| {
+            let win = Window::around(&found.masks[k], WINDOW_MARGIN)?;
+            let local = win.mask(&found.masks[k]);
+            let later: Vec<Mask> = found.masks[k + 1..].iter().map(|m| win.mask(m)).collect();
+            let later: Vec<&Mask> = later.iter().collect();
+            let image = win.image(rgb);
+            let parts =
+                initial_parts(&image, &local, &later, &Guides::default(), &region_init).ok()?;
+            Some((parts, image, win))
+        })
+        .collect();
+    let mut unmeshable = 0;
+    for (k, p) in prepared.into_iter().enumerate() {
+        let Some((parts, target, window)) = p else {
+            unmeshable += 1;
+            continue;
+        };
+        for mut init in parts {
+            init.source = Some(ObjectSource::Region(k));
+            jobs.push(Job {
+                init,
+                target: Some(target.clone()),
+                region: Some(k),
+                placement: Placement::Window(window),
+            });
+        }
+    }
+    let init_time = start.elapsed();
+    let _ = observer(Event::Initialised {
+        objects: jobs.len(),
+    });
+
+    type Fitted = Result<(GradientMesh, ObjectReport), MeshError>;
+    let fitted: Vec<Fitted> = jobs
+        .into_par_iter()
+        .enumerate()
+        .map(|(k, job)| {
+            let target = job.target.as_ref().unwrap_or(rgb);
+            let fitted = fit_to_target(
+                target,
+                target,
+                job.init,
+                lines,
+                options,
+                Instant::now(),
+                |e| match e {
+                    ObjectEvent::Iteration(progress) => observer(Event::Iteration {
+                        object: k,
+                        progress,
+                    }),
+                    ObjectEvent::Refined { step, points, psnr } => observer(Event::Refined {
+                        object: k,
+                        step,
+                        points,
+                        psnr,
+                    }),
+                },
+            );
+            let _ = observer(Event::Fitted { object: k });
+            let source = job.region.map(ObjectSource::Region);
+            fitted
+                .map(|(object, report)| (job.placement.to_frame(object.mesh), report))
+                .map_err(|e| MeshError::in_object(k, source, e))
+        })
+        .collect();
+    let mut fitted = fitted.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let region_meshes = fitted.len() - 1;
+
+    // Layers: keep a region's mesh where it pays (module docs, step 5).
+    let opts = RenderOptions {
+        width: w,
+        height: h,
+        ..RenderOptions::default()
+    };
+    let (bg_mesh, mut bg_report) = fitted.remove(0);
+    bg_report.mask = None;
+    let mut canvas = composite_opaque(&render(std::slice::from_ref(&bg_mesh), &opts)?);
+    let mut meshes = vec![bg_mesh];
+    let mut reports = vec![bg_report];
+    for (mesh, mut report) in fitted {
+        let layer = render(std::slice::from_ref(&mesh), &opts)?;
+        let gain = over_gain(&canvas, &layer, rgb);
+        if gain > regions.point_cost * mesh.points().len() as f64 {
+            paint_over(&mut canvas, &layer);
+            // The mask and a split's object mask are in the region's window.
+            report.mask = None;
+            report.part = None;
+            meshes.push(mesh);
+            reports.push(report);
+        }
+    }
+    let kept = meshes.len() - 1;
+    let regions = RegionReport {
+        segments: found.segments,
+        candidates: found.masks.len(),
+        unmeshable,
+        fitted: region_meshes,
+        kept,
+    };
+    let vectorization = Vectorization {
+        artwork: Artwork {
+            width: w as u32,
+            height: h as u32,
+            meshes,
+        },
+        objects: reports,
+        coverage: None,
+        init_time,
+        total_time: start.elapsed(),
+        regions: Some(regions),
+    };
+    Ok(vectorization)
+}
+
+/// The RGB of a straight-alpha RGBA render over black (the background covers the frame, so
+/// alpha is 1 but for anti-aliased edges' rounding).
+fn composite_opaque(rgba: &Image) -> Vec<f32> {
+    rgba.data()
+        .chunks_exact(4)
+        .flat_map(|p| [p[0] * p[3], p[1] * p[3], p[2] * p[3]])
+        .collect()
+}
+
+/// How much compositing `layer` (straight-alpha RGBA) over `canvas` (RGB) lowers the squared
+/// error against `image` (RGB): `Σ ‖c − I‖² − ‖α·l + (1 − α)·c − I‖²` over the pixels the
+/// layer paints, channels in 0–1.
+fn over_gain(canvas: &[f32], layer: &Image, image: &Image) -> f64 {
+    let img = image.data();
+    layer
+        .data()
+        .par_chunks(4 * layer.width())
+        .enumerate()
+        .map(|(y, row)| {
+            let mut gain = 0.0f64;
+            for (x, l) in row.chunks_exact(4).enumerate() {
+                let a = l[3];
+                if a <= 0.0 {
+                    continue;
+                }
+                let i = 3 * (y * layer.width() + x);
+                for c in 0..3 {
+                    let before = canvas[i + c] - img[i + c];
+                    let after = a * l[c] + (1.0 - a) * canvas[i + c] - img[i + c];
+                    gain += (before * before - after * after) as f64;
+                }
+            }
+            gain
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .sum()
+}
+
+/// Composites `layer` (straight-alpha RGBA) over `canvas` (RGB) in place.
+fn paint_over(canvas: &mut [f32], layer: &Image) {
+    for (c, l) in canvas.chunks_exact_mut(3).zip(layer.data().chunks_exact(4)) {
+        let a = l[3];
+        if a > 0.0 {
+            for k in 0..3 {
+                c[k] = a * l[k] + (1.0 - a) * c[k];
+            }
+        }
+    }
+}

@@ -1,0 +1,185 @@
+//! Whole-photo vectorization (`Objects::Regions`, docs/regions.md): regions cover the
+//! frame, a disk on a gradient becomes two meshes, layers never make the picture worse,
+//! the result does not depend on the thread count.
+
+use std::ops::ControlFlow;
+
+use glam::DVec2;
+use ogm_mesh::pipeline::{vectorize, Objects, Vectorization, VectorizeOptions};
+use ogm_mesh::raster::Image;
+use ogm_mesh::{metrics, Click, Guides, LineKind, MeshError, RegionOptions};
+
+fn run(image: &Image, regions: &RegionOptions) -> Result<Vectorization, MeshError> {
+    vectorize(
+        image,
+        Objects::Regions(regions),
+        &Guides::default(),
+        &VectorizeOptions::default(),
+        |_| ControlFlow::Continue(()),
+    )
+}
+
+/// Coverage of pixel `(x, y)` by a shape, 4×4 supersampled (anti-aliased edges, as a
+/// camera gives them).
+fn coverage(x: usize, y: usize, inside: impl Fn(f32, f32) -> bool) -> f32 {
+    let mut n = 0;
+    for j in 0..4 {
+        for i in 0..4 {
+            let (sx, sy) = (
+                x as f32 + (i as f32 + 0.5) / 4.0,
+                y as f32 + (j as f32 + 0.5) / 4.0,
+            );
+            n += inside(sx, sy) as usize;
+        }
+    }
+    n as f32 / 16.0
+}
+
+/// A red disk on a blue-to-green horizontal gradient.
+fn disk_on_gradient(w: usize, h: usize) -> Image {
+    let mut img = Image::new(w, h, 3);
+    let (cx, cy, r) = (0.6 * w as f32, 0.5 * h as f32, 0.3 * h as f32);
+    for y in 0..h {
+        for x in 0..w {
+            let t = x as f32 / (w - 1) as f32;
+            let bg = [0.15, 0.25 + 0.5 * t, 0.85 - 0.5 * t];
+            let a = coverage(x, y, |sx, sy| (sx - cx).powi(2) + (sy - cy).powi(2) < r * r);
+            let px = bg.map(|_| 0.0);
+            let fg = [0.9, 0.2, 0.1];
+            let mut out = px;
+            for c in 0..3 {
+                out[c] = a * fg[c] + (1.0 - a) * bg[c];
+            }
+            img.pixel_mut(x, y).copy_from_slice(&out);
+        }
+    }
+    img
+}
+
+/// A small scene: a shaded backdrop, a disk, a rectangle, a triangle, and pixel noise.
+fn scene(w: usize, h: usize) -> Image {
+    let mut img = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let (u, v) = (x as f32 / w as f32, y as f32 / h as f32);
+            let noise = (((x * 73 + y * 151) % 17) as f32 / 17.0 - 0.5) * 0.03;
+            let bg = [0.7 - 0.3 * v, 0.6, 0.3 + 0.3 * u];
+            let disk = coverage(x, y, |sx, sy| {
+                (sx - 0.3 * w as f32).powi(2) + (sy - 0.4 * h as f32).powi(2)
+                    < (0.22 * h as f32).powi(2)
+            });
+            let rect = coverage(x, y, |sx, sy| {
+                sx > 0.55 * w as f32
+                    && sx < 0.9 * w as f32
+                    && sy > 0.15 * h as f32
+                    && sy < 0.5 * h as f32
+            });
+            let tri = coverage(x, y, |sx, sy| {
+                let (px, py) = (sx / w as f32, sy / h as f32);
+                py > 0.6 && py < 0.95 && (px - 0.6).abs() < (py - 0.6) * 0.8
+            });
+            let mut c = bg;
+            for (a, col) in [
+                (disk, [0.9, 0.85, 0.2 + 0.5 * v]),
+                (rect, [0.1 + 0.3 * u, 0.2, 0.5]),
+                (tri, [0.2, 0.7, 0.3]),
+            ] {
+                for k in 0..3 {
+                    c[k] = a * col[k] + (1.0 - a) * c[k];
+                }
+            }
+            let out = c.map(|s| (s + noise).clamp(0.0, 1.0));
+            img.pixel_mut(x, y).copy_from_slice(&out);
+        }
+    }
+    img
+}
+
+#[test]
+fn a_disk_on_a_gradient_gives_two_meshes_that_draw_it() {
+    let image = disk_on_gradient(120, 80);
+    let done = run(&image, &RegionOptions::default()).unwrap();
+    let r = done.regions.as_ref().expect("a region report");
+    assert_eq!(r.segments, 2, "the gradient and the disk");
+    // The gradient encloses the disk: it is the background; the disk is painted over it.
+    assert_eq!(done.artwork.meshes.len(), 2);
+    assert_eq!(r.kept, 1);
+    let rendered = done.artwork.render_at_scale(1.0).unwrap();
+    let m = metrics::compare(&image, &rendered, None).unwrap();
+    // Measured 31.45 dB, E_px 3.8: the disk's edge within a pixel, its colour flat.
+    assert!(m.psnr > 30.0, "PSNR {:.2} dB", m.psnr);
+    assert!(m.e_px < 5.0, "E_px {:.2}", m.e_px);
+}
+
+#[test]
+fn regions_cover_the_frame_and_layers_never_make_it_worse() {
+    let image = scene(128, 96);
+    let done = run(&image, &RegionOptions::default()).unwrap();
+    let r = done.regions.as_ref().unwrap();
+    assert!(
+        r.kept >= 3,
+        "the disk, the rectangle and the triangle: {r:?}"
+    );
+    let rendered = done.artwork.render_at_scale(1.0).unwrap();
+    let unpainted = rendered
+        .data()
+        .chunks_exact(4)
+        .filter(|p| p[3] < 1.0 - 1e-6)
+        .count();
+    assert_eq!(unpainted, 0, "every pixel is painted");
+    // The background alone against the whole artwork: each kept layer lowered the error.
+    let background = ogm_mesh::Artwork {
+        meshes: done.artwork.meshes[..1].to_vec(),
+        ..done.artwork.clone()
+    };
+    let alone = background.render_at_scale(1.0).unwrap();
+    let with = metrics::compare(&image, &rendered, None).unwrap().psnr;
+    let without = metrics::compare(&image, &alone, None).unwrap().psnr;
+    assert!(
+        with > without + 3.0,
+        "{with:.2} dB with the regions, {without:.2} without"
+    );
+}
+
+#[test]
+fn the_result_is_the_same_for_any_thread_count() {
+    let image = scene(96, 72);
+    let at = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run(&image, &RegionOptions::default()).unwrap().artwork)
+    };
+    assert_eq!(at(1), at(3));
+}
+
+#[test]
+fn a_uniform_photo_is_one_exact_mesh() {
+    let mut image = Image::new(64, 48, 3);
+    image.data_mut().fill(0.4);
+    let done = run(&image, &RegionOptions::default()).unwrap();
+    assert_eq!(done.artwork.meshes.len(), 1);
+    let rendered = done.artwork.render_at_scale(1.0).unwrap();
+    assert!(metrics::compare(&image, &rendered, None).unwrap().psnr > 60.0);
+}
+
+#[test]
+fn clicks_need_an_object() {
+    let guides = Guides {
+        clicks: vec![Click {
+            at: DVec2::new(10.0, 10.0),
+            kind: LineKind::U,
+        }],
+        ..Guides::default()
+    };
+    let e = vectorize(
+        &disk_on_gradient(40, 30),
+        Objects::Regions(&RegionOptions::default()),
+        &guides,
+        &VectorizeOptions::default(),
+        |_| ControlFlow::Continue(()),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("need an object"), "{e}");
+}

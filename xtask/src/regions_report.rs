@@ -1,0 +1,154 @@
+//! `cargo xtask regions-report [IMAGES_DIR] [--detail low|medium|high]...`: whole-photo
+//! vectorization (no mask) on every photo of a folder, beside the single frame mesh, the
+//! smallest JPEG of the same PSNR and — when `vtracer` and `resvg` are on the PATH —
+//! VTracer at its defaults, rendered by resvg at the photo's size. Runs of ogm and VTracer
+//! alternate per photo. Prints a Markdown table (docs/regions.md).
+
+use std::ops::ControlFlow;
+use std::path::Path;
+use std::process::Command;
+use std::time::Instant;
+
+use ogm_mesh::pipeline::{vectorize, Objects, VectorizeOptions};
+use ogm_mesh::raster::{Image, Mask};
+use ogm_mesh::{metrics, Detail, Guides};
+
+use crate::report::{deflated, matching_jpeg, pngs};
+
+/// One whole-photo run: PSNR on the frame, `.ogm` bytes, gzipped JSON bytes, seconds,
+/// meshes, points, regions found.
+struct Run {
+    psnr: f64,
+    ogm: usize,
+    json_gz: usize,
+    seconds: f64,
+    meshes: usize,
+    points: usize,
+    segments: usize,
+}
+
+fn run_ogm(image: &Image, objects: Objects<'_>) -> Result<Run, String> {
+    let options = VectorizeOptions::default();
+    let start = Instant::now();
+    let v = vectorize(image, objects, &Guides::default(), &options, |_| {
+        ControlFlow::Continue(())
+    })
+    .map_err(|e| e.to_string())?;
+    let seconds = start.elapsed().as_secs_f64();
+    let rendered = v.artwork.render_at_scale(1.0).map_err(|e| e.to_string())?;
+    let psnr = metrics::compare(&image.to_rgb(), &rendered, None)
+        .map_err(|e| e.to_string())?
+        .psnr;
+    let ogm = ogm_io::to_ogm(&v.artwork, &ogm_io::Quantization::default())
+        .map_err(|e| e.to_string())?
+        .len();
+    let json_gz = deflated(ogm_io::to_json_string(&v.artwork).as_bytes());
+    Ok(Run {
+        psnr,
+        ogm,
+        json_gz,
+        seconds,
+        meshes: v.artwork.meshes.len(),
+        points: v.artwork.point_count(),
+        segments: v.regions.map_or(0, |r| r.segments),
+    })
+}
+
+/// VTracer at its defaults on `path`: PSNR of resvg's render, gzipped SVG bytes, seconds;
+/// `None` when the tools are missing.
+fn run_vtracer(path: &Path, image: &Image, dir: &Path) -> Option<(f64, usize, f64)> {
+    let svg = dir.join("vtracer.svg");
+    let png = dir.join("vtracer.png");
+    let start = Instant::now();
+    let ok = Command::new("vtracer")
+        .arg("--input")
+        .arg(path)
+        .arg("--output")
+        .arg(&svg)
+        .output()
+        .ok()?
+        .status
+        .success();
+    let seconds = start.elapsed().as_secs_f64();
+    if !ok {
+        return None;
+    }
+    let rendered = Command::new("resvg")
+        .arg("-w")
+        .arg(image.width().to_string())
+        .arg("-h")
+        .arg(image.height().to_string())
+        .arg(&svg)
+        .arg(&png)
+        .output()
+        .ok()?
+        .status
+        .success();
+    if !rendered {
+        return None;
+    }
+    let back = Image::load(&png).ok()?;
+    let psnr = metrics::compare(&image.to_rgb(), &back.to_rgb(), None)
+        .ok()?
+        .psnr;
+    let bytes = deflated(&std::fs::read(&svg).ok()?);
+    Some((psnr, bytes, seconds))
+}
+
+pub(crate) fn run_all(dir: &Path, details: &[Detail]) -> Result<(), String> {
+    let photos = pngs(dir);
+    if photos.is_empty() {
+        return Err(format!("{}: no photos", dir.display()));
+    }
+    let scratch = std::env::temp_dir().join(format!("ogm-regions-{}", std::process::id()));
+    std::fs::create_dir_all(&scratch).map_err(|e| e.to_string())?;
+    println!(
+        "| photo | run | regions | meshes | points | PSNR | .ogm | JSON gz | time | JPEG same PSNR |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let kb = |b: usize| format!("{:.1} KB", b as f64 / 1000.0);
+    for path in &photos {
+        let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("?");
+        let image = Image::load(path).map_err(|e| e.to_string())?;
+        let all = Mask::filled(image.width(), image.height(), true);
+        let jpeg = |psnr: f64| match matching_jpeg(&image, &all, psnr) {
+            Some((q, n, _)) => format!("{} (q {q})", kb(n)),
+            None => "–".into(),
+        };
+        let frame = run_ogm(&image, Objects::Frame)?;
+        println!(
+            "| {name} | frame 10×10 | – | 1 | {} | {:.2} dB | {} | {} | {:.2} s | {} |",
+            frame.points,
+            frame.psnr,
+            kb(frame.ogm),
+            kb(frame.json_gz),
+            frame.seconds,
+            jpeg(frame.psnr)
+        );
+        for &d in details {
+            let options = d.options();
+            let r = run_ogm(&image, Objects::Regions(&options))?;
+            println!(
+                "| {name} | regions, {} | {} | {} | {} | {:.2} dB | {} | {} | {:.2} s | {} |",
+                d.name(),
+                r.segments,
+                r.meshes,
+                r.points,
+                r.psnr,
+                kb(r.ogm),
+                kb(r.json_gz),
+                r.seconds,
+                jpeg(r.psnr)
+            );
+            if let Some((psnr, bytes, seconds)) = run_vtracer(path, &image, &scratch) {
+                println!(
+                    "| {name} | VTracer default | – | – | – | {psnr:.2} dB | – | {} (SVG) | {seconds:.2} s | {} |",
+                    kb(bytes),
+                    jpeg(psnr)
+                );
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&scratch);
+    Ok(())
+}
