@@ -29,10 +29,14 @@ const FITTED: [&str; 2] = [
 ];
 
 /// (renderer, fixture, regression bound) for the pairs known to exceed [`MAX_MEAN_DIFF`]
-/// (issue 14, open): on the folds' steep colour edges poppler and MuPDF sample a fraction
-/// of a pixel away from the pixel centre (measured in `docs/formats.md`, *Why folds
-/// disagree*: 1.64 and 1.89 levels with least-squares colours and edge flags). They miss the issue's bound, and are printed as such;
-/// the test holds them to what was measured (+0.1 level) so that they cannot get worse.
+/// (issue 14, open): on the fitted mesh's steep colour edges poppler and MuPDF sample a
+/// fraction of a pixel away from the pixel centre, which no layout of the file removes
+/// (`docs/formats.md`, *Why folds disagree*: the file's own sub-patches rendered exactly
+/// differ by 0.66 level; MuPDF shades pixel row `y` with the colour at `y`, not `y + ½`,
+/// [`mutool_shades_rows_at_their_top_edge`]; poppler fills its last subdivisions flat with
+/// one corner's colour). Measured 1.68 and 1.93 at the default split; they miss the issue's
+/// bound, are printed as such, and are held to what was measured (+0.06 level) so that they
+/// cannot get worse.
 const KNOWN_OVER: [(&str, &str, f64); 2] = [
     ("pdftoppm", "fitted-coffee-16x16", 1.74),
     ("mutool", "fitted-coffee-16x16", 1.99),
@@ -349,4 +353,67 @@ fn eps_in_ghostscript() {
 #[test]
 fn svg_in_inkscape() {
     check(&INKSCAPE);
+}
+
+/// A mesh of one 96 × 96 px patch whose colour rises linearly with `y`, 0.1 at the top to
+/// 0.9 at the bottom ([`RAMP_SLOPE`] levels a pixel; bilinear, so the PDF carries it exactly).
+const RAMP_SLOPE: f64 = 0.8 * 255.0 / 96.0;
+
+fn vertical_ramp() -> Artwork {
+    let mut m = ogm_mesh::samples::curved(1, 1, 96.0);
+    for j in 0..=1 {
+        for i in 0..=1 {
+            let q = m.point_mut(i, j);
+            q.pos = glam::DVec2::new(96.0 * i as f64, 96.0 * j as f64);
+            q.m_u = glam::DVec2::new(96.0, 0.0);
+            q.m_v = glam::DVec2::new(0.0, 96.0);
+            (q.m_uv, q.alpha_u, q.alpha_v) = (glam::DVec2::ZERO, 1.0, 1.0);
+            q.color = glam::DVec3::splat(0.1 + 0.8 * j as f64);
+            q.c_u = glam::DVec3::ZERO;
+            q.c_v = glam::DVec3::splat(0.8);
+            q.c_uv = glam::DVec3::ZERO;
+        }
+    }
+    Artwork::single(96, 96, m)
+}
+
+/// MuPDF's shading rasteriser evaluates pixel row `y` at `y`, the row's top edge, where
+/// ogm (and poppler's, Ghostscript's and cairo's centre sampling) use `y + ½`: on a vertical
+/// ramp of slope `g` levels a pixel every row is `g / 2` darker. This is half of why mutool
+/// misses the bound on the fitted mesh (its steep edges); if a MuPDF release changes it, this
+/// test fails and [`KNOWN_OVER`] is to be re-measured.
+#[test]
+fn mutool_shades_rows_at_their_top_edge() {
+    if !available(MUTOOL.program) {
+        missing(&MUTOOL);
+        return;
+    }
+    let art = vertical_ramp();
+    let dir = tempfile::tempdir().unwrap();
+    let (pdf, png) = (dir.path().join("ramp.pdf"), dir.path().join("ramp.png"));
+    ogm_io::write_pdf(&pdf, &art, &SplitOptions::default()).unwrap();
+    let st = Command::new(MUTOOL.program)
+        .args((MUTOOL.args)(&pdf, &png, 96, 96))
+        .output()
+        .unwrap();
+    assert!(st.status.success());
+    let (w, _, got) = load_rgb(&png).unwrap();
+    let level = |y: f64| (0.1 + 0.8 * y / 96.0) * 255.0;
+    // Mean signed error against the centre sample and against the top-edge sample, over the
+    // rows and columns 4 px inside.
+    let (mut centre, mut top, mut n) = (0.0, 0.0, 0.0);
+    for y in 4..92 {
+        for x in 4..92 {
+            let v = got[y * w as usize + x][0] as f64;
+            centre += v - level(y as f64 + 0.5);
+            top += v - level(y as f64);
+            n += 1.0;
+        }
+    }
+    let (centre, top) = (centre / n, top / n);
+    // Half a pixel of the slope is 1.06 levels; rounding to 8 bits adds < 0.5 in any row.
+    assert!(
+        top.abs() < 0.3 && (centre + RAMP_SLOPE / 2.0).abs() < 0.3,
+        "mutool's rows: {centre:.2} levels off the centre sample, {top:.2} off the top edge"
+    );
 }
