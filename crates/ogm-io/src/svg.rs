@@ -42,8 +42,30 @@ use crate::pdf::num;
 use crate::subdivide::{split_grid, split_patch, MeshPatch, PatchGrid, SplitOptions, SplitReport};
 use crate::IoError;
 
-/// Decimals written for coordinates (1/1000 px).
-const DIGITS: usize = 3;
+/// Decimals written for coordinates: 1/100 px, the step of the PDF writer's coordinates. Every
+/// relative number is the difference of two absolute positions rounded to this step
+/// ([`snap`]), so the rounding never adds up along a row of stops (Inkscape finds each corner
+/// by summing the stops' relative paths): every point is within half a step of its place.
+const DIGITS: usize = 2;
+
+/// `p` rounded to the [`DIGITS`] step.
+fn snap(p: DVec2) -> DVec2 {
+    let s = 10f64.powi(DIGITS as i32);
+    (p * s).round() / s
+}
+
+/// [`num`] at [`DIGITS`] without a leading zero (`.25`, `-.5`: SVG's number grammar and
+/// C's `strtod`, which Inkscape reads `tensor` with, both accept it).
+fn short(x: f64) -> String {
+    let s = num(x, DIGITS);
+    if let Some(rest) = s.strip_prefix("0.") {
+        format!(".{rest}")
+    } else if let Some(rest) = s.strip_prefix("-0.") {
+        format!("-.{rest}")
+    } else {
+        s
+    }
+}
 
 /// The Coons interior points of a Bézier patch (`points[row][col]`), in the order
 /// `(1,1) (1,2) (2,1) (2,2)` (ISO 32000-1, 8.7.4.5.7, shading type 6):
@@ -82,23 +104,28 @@ fn side(p: &[[DVec2; 4]; 4], s: usize) -> [DVec2; 4] {
 }
 
 fn pt(v: DVec2) -> String {
-    format!("{},{}", num(v.x, DIGITS), num(v.y, DIGITS))
+    format!("{},{}", short(v.x), short(v.y))
+}
+
+/// `b − a` of the snapped points ([`snap`]), for relative coordinates.
+fn rel(b: DVec2, a: DVec2) -> String {
+    pt(snap(b) - snap(a))
 }
 
 /// The `<meshgradient>` element of one grid, with `type="{ty}"` when given.
 fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, out: &mut String) {
-    let p0 = grid.patches[0].points[0][0];
+    let p0 = snap(grid.patches[0].points[0][0]);
     let ty = ty.map_or(String::new(), |t| format!(" type=\"{t}\""));
     let _ = writeln!(
         out,
         "<meshgradient id=\"{id}\" gradientUnits=\"userSpaceOnUse\"{ty} x=\"{}\" y=\"{}\">",
-        num(p0.x, DIGITS),
-        num(p0.y, DIGITS)
+        short(p0.x),
+        short(p0.y)
     );
     // Colour of the corner where side s starts, as (row, col) of MeshPatch::colors.
     const START: [(usize, usize); 4] = [(0, 0), (0, 1), (1, 1), (1, 0)];
     for r in 0..grid.rows {
-        out.push_str("  <meshrow>\n");
+        out.push_str("<meshrow>\n");
         for c in 0..grid.cols {
             let patch: &MeshPatch = &grid.patches[r * grid.cols + c];
             let p = &patch.points;
@@ -109,22 +136,16 @@ fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, out: &mut String) {
                 .zip(interior.iter())
                 .any(|(a, b)| (*a - *b).length() > 0.5e-3);
             if needs_tensor {
-                let t = [
-                    p[1][1] - p[0][0],
-                    p[1][2] - p[0][3],
-                    p[2][2] - p[3][3],
-                    p[2][1] - p[3][0],
-                ];
                 let _ = writeln!(
                     out,
-                    "    <meshpatch tensor=\"{} {} {} {}\">",
-                    pt(t[0]),
-                    pt(t[1]),
-                    pt(t[2]),
-                    pt(t[3])
+                    "<meshpatch tensor=\"{} {} {} {}\">",
+                    rel(p[1][1], p[0][0]),
+                    rel(p[1][2], p[0][3]),
+                    rel(p[2][2], p[3][3]),
+                    rel(p[2][1], p[3][0])
                 );
             } else {
-                out.push_str("    <meshpatch>\n");
+                out.push_str("<meshpatch>\n");
             }
             let first = usize::from(r != 0);
             let last = if c == 0 { 4 } else { 3 };
@@ -133,16 +154,16 @@ fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, out: &mut String) {
                 let (rc, cc) = START[s];
                 let _ = writeln!(
                     out,
-                    "      <stop path=\"c {} {} {}\" stop-color=\"{}\"/>",
-                    pt(q[1] - q[0]),
-                    pt(q[2] - q[0]),
-                    pt(q[3] - q[0]),
+                    "<stop path=\"c {} {} {}\" stop-color=\"{}\"/>",
+                    rel(q[1], q[0]),
+                    rel(q[2], q[0]),
+                    rel(q[3], q[0]),
                     hex(patch.colors[rc][cc])
                 );
             }
-            out.push_str("    </meshpatch>\n");
+            out.push_str("</meshpatch>\n");
         }
-        out.push_str("  </meshrow>\n");
+        out.push_str("</meshrow>\n");
     }
     out.push_str("</meshgradient>\n");
 }

@@ -38,8 +38,13 @@ fn written_svg_reads_back_close_to_the_mesh() {
     // The exact SVG writes one mesh gradient a mesh patch (issue 14: fold order).
     assert_eq!((r.meshes, r.patches), (art.patch_count(), split.subpatches));
     assert_eq!((back.artwork.width, back.artwork.height), (256, 256));
-    // Geometry: exact up to the 3 decimals written (and the α projection, exact here).
-    assert!(r.max_geometry_error < 5e-3, "{r:?}");
+    // Geometry: exact up to the 2 decimals written (every control point within half a
+    // step, 0.005 px, in x and y, so the surface within √2 · 0.005 px; the α projection is
+    // exact here).
+    assert!(
+        r.max_geometry_error < 0.005 * std::f64::consts::SQRT_2,
+        "{r:?}"
+    );
     // Colour: within two 8-bit levels of the bilinear sub-patches.
     assert!(r.max_color_error < 2.0 / 255.0, "{r:?}");
     let d = mean_render_diff(&art, &back.artwork);
