@@ -1,7 +1,7 @@
 //! Project chores: `cargo xtask golden [--bless]` (golden-image regression) and
 //! `cargo xtask fixtures` (rewrite the sample mesh fixtures), `cargo xtask fit-report`
 //! (the fit's quality and speed table over sample photos, and its ablations),
-//! `cargo xtask size-report` (fitted-mesh bytes per format beside a JPEG of the same PSNR),
+//! `cargo xtask size-report` (fitted-mesh bytes beside a JPEG and a WebP of the same PSNR),
 //! `cargo xtask shape-report` (how the meshes of masked objects cover their masks),
 //! `cargo xtask rd-report` (PSNR against points and bytes, uniform and adaptive meshes) and
 //! `cargo xtask quality [--bless]` (the fixture cases' PSNR against the recorded values).
@@ -11,6 +11,7 @@ mod quality;
 mod rd_report;
 mod report;
 mod shape_report;
+mod size_report;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -39,7 +40,7 @@ fn main() -> ExitCode {
         Some("fit-report") => report::run(&images_dir(&args))
             .and_then(|()| report::ablation(&root()))
             .and_then(|()| report::line_ablation()),
-        Some("size-report") => report::sizes(&images_dir(&args)),
+        Some("size-report") => size_report::sizes(&images_dir(&args)),
         Some("shape-report") => {
             let pictures = args.iter().position(|a| a == "--pictures");
             let out = pictures.and_then(|i| args.get(i + 1)).map(PathBuf::from);

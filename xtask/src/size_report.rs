@@ -1,0 +1,219 @@
+//! `cargo xtask size-report [IMAGES_DIR]` (issue 13): the fitted meshes' `.ogm` bytes, bytes
+//! per point and quantisation loss, beside the smallest JPEG and lossy WebP reaching the
+//! same PSNR on the object, for every masked photo and crop ([`size_cases`]) at 10×10 and
+//! 20×20; then the loss of each quality level and of each step coarsened alone.
+
+use std::ops::ControlFlow;
+use std::path::Path;
+
+use ogm_mesh::pipeline::{vectorize, Objects, VectorizeOptions};
+use ogm_mesh::{metrics, Artwork, Guides};
+use ogm_raster::{Image, Mask};
+
+use crate::report::{matching_jpeg, size_cases};
+
+/// Bytes of `data` after DEFLATE at the highest level (gzip's payload).
+fn deflated(data: &[u8]) -> usize {
+    use std::io::Write;
+    let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+    e.write_all(data).expect("in memory");
+    e.finish().expect("in memory").len()
+}
+
+/// The smallest lossy WebP (libwebp through the `webp` crate, quality 0–100, default method)
+/// whose PSNR on `mask` is at least `psnr`, found by bisection as [`matching_jpeg`]:
+/// `(quality, bytes, its PSNR)`, or `None` if even quality 100 falls short.
+pub(crate) fn matching_webp(img: &Image, mask: &Mask, psnr: f64) -> Option<(u8, usize, f64)> {
+    let rgb = img.to_rgb();
+    let bytes: Vec<u8> = rgb.to_u8();
+    let (w, h) = (rgb.width(), rgb.height());
+    let at = |q: u8| -> (usize, f64) {
+        let out = webp::Encoder::from_rgb(&bytes, w as u32, h as u32).encode(f32::from(q));
+        let back = webp::Decoder::new(&out)
+            .decode()
+            .expect("our own WebP decodes");
+        let px: &[u8] = &back;
+        let chans = if back.is_alpha() { 4 } else { 3 };
+        let data: Vec<f32> = px
+            .chunks_exact(chans)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .map(|v| f32::from(v) / 255.0)
+            .collect();
+        let back = Image::try_from_vec(w, h, 3, data).expect("same size");
+        (
+            out.len(),
+            metrics::compare(&rgb, &back, Some(mask.data()))
+                .expect("same size")
+                .psnr,
+        )
+    };
+    let (mut lo, mut hi) = (0u8, 100u8);
+    if at(hi).1 < psnr {
+        return None;
+    }
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if at(mid).1 >= psnr {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    let (n, p) = at(lo);
+    Some((lo, n, p))
+}
+
+/// The quantisation loss of `q` on `art`: `(bytes, mean |Δ| in levels between the decoded
+/// and the unquantised render on the mask, PSNR on the mask of the unquantised render minus
+/// that of the decoded one, the decoded PSNR)`.
+fn ogm_loss(
+    art: &Artwork,
+    image: &Image,
+    reference: &Image,
+    mask: &Mask,
+    q: &ogm_io::Quantization,
+) -> Result<(usize, f64, f64, f64), String> {
+    let bytes = ogm_io::to_ogm(art, q).map_err(|e| e.to_string())?;
+    let back = ogm_io::from_ogm_bytes(&bytes).map_err(|e| e.to_string())?;
+    let render = back.render_at_scale(1.0).map_err(|e| e.to_string())?;
+    let psnr0 = metrics::compare(image, reference, Some(mask.data()))
+        .map_err(|e| e.to_string())?
+        .psnr;
+    let psnr1 = metrics::compare(image, &render, Some(mask.data()))
+        .map_err(|e| e.to_string())?
+        .psnr;
+    Ok((
+        bytes.len(),
+        mean_difference(reference, &render, mask),
+        psnr0 - psnr1,
+        psnr1,
+    ))
+}
+
+/// Mean absolute difference of two RGBA renders on `mask`, per channel, in 8-bit levels,
+/// each composited over black and rounded to 8 bits as a PNG viewer would show it.
+fn mean_difference(a: &Image, b: &Image, mask: &Mask) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    let shown = |p: &[f32], c: usize| ogm_raster::quantize_u8(p[c] * p[3].clamp(0.0, 1.0)) as f64;
+    for ((p, q), &m) in a
+        .data()
+        .chunks_exact(4)
+        .zip(b.data().chunks_exact(4))
+        .zip(mask.data())
+    {
+        if m {
+            for c in 0..3 {
+                sum += (shown(p, c) - shown(q, c)).abs();
+            }
+            n += 3;
+        }
+    }
+    sum / n.max(1) as f64
+}
+
+/// `cargo xtask size-report [IMAGES_DIR]`: for every masked photo and crop at 10×10 and
+/// 20×20, the fitted mesh's bytes as `.ogm.json` (plain, gzipped) and `.ogm` (bytes per
+/// point, the quantisation loss), beside the smallest JPEG and the smallest lossy WebP of at
+/// least the decoded mesh's PSNR on the object; then the loss of each quality level and of each step coarsened
+/// alone by one level (what the default steps were chosen from).
+#[allow(clippy::print_stdout)]
+pub(crate) fn sizes(dir: &Path) -> Result<(), String> {
+    let cases = size_cases(dir);
+    if cases.is_empty() {
+        return Err(format!(
+            "no photos with masks or crops under {}",
+            dir.display()
+        ));
+    }
+    println!("| image | grid | points | mesh PSNR on object | .ogm.json | gzipped | .ogm | B/point | mean Δ (levels) | PSNR loss | JPEG of ≥ same PSNR | .ogm ≤ JPEG | WebP of ≥ same PSNR | .ogm ≤ WebP |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let q0 = ogm_io::Quantization::DEFAULT;
+    let mut sweeps = Vec::new();
+    let (mut wins, mut total, mut bytes_sum, mut points_sum) = (0, 0, 0usize, 0usize);
+    let mut webp_wins = 0;
+    for (name, path, mask_path) in &cases {
+        let image = Image::load(path).map_err(|e| format!("{name}: {e}"))?;
+        let mask = match mask_path {
+            Some(m) => Mask::load_for(m, &image).map_err(|e| format!("{name}: {e}"))?,
+            None => Mask::filled(image.width(), image.height(), true),
+        };
+        for grid in [10usize, 20] {
+            let mut options = VectorizeOptions::default();
+            options.init.cols = grid;
+            options.init.rows = grid;
+            let masks = [mask.clone()];
+            let objects = match mask_path {
+                Some(_) => Objects::Masks(&masks),
+                None => Objects::Frame,
+            };
+            let art = vectorize(&image, objects, &Guides::default(), &options, |_| {
+                ControlFlow::Continue(())
+            })
+            .map_err(|e| format!("{name}: {e}"))?
+            .artwork;
+            let reference = art.render_at_scale(1.0).map_err(|e| e.to_string())?;
+            let psnr = metrics::compare(&image, &reference, Some(mask.data()))
+                .map_err(|e| e.to_string())?
+                .psnr;
+            let json = ogm_io::to_json_string(&art);
+            let (n, mean, loss, psnr1) = ogm_loss(&art, &image, &reference, &mask, &q0)?;
+            let points = art.point_count();
+            let (jpeg, win) = match matching_jpeg(&image, &mask, psnr1) {
+                Some((q, jn, p)) => (format!("{jn} B (q {q}, {p:.2} dB)"), n <= jn),
+                None => ("none reaches it".into(), true),
+            };
+            let (webp, webp_win) = match matching_webp(&image, &mask, psnr1) {
+                Some((q, wn, p)) => (format!("{wn} B (q {q}, {p:.2} dB)"), n <= wn),
+                None => ("none reaches it".into(), true),
+            };
+            total += 1;
+            wins += usize::from(win);
+            webp_wins += usize::from(webp_win);
+            bytes_sum += n;
+            points_sum += points;
+            println!(
+                "| {name} | {grid}×{grid} | {points} | {psnr:.2} dB | {} B | {} B | {n} B | {:.2} | {mean:.3} | {loss:.3} dB | {jpeg} | {} | {webp} | {} |",
+                json.len(),
+                deflated(json.as_bytes()),
+                n as f64 / points as f64,
+                if win { "yes" } else { "no" },
+                if webp_win { "yes" } else { "no" }
+            );
+            let mut row = Vec::new();
+            for level in 3..=8u8 {
+                let q = ogm_io::Quantization::at_quality(level).map_err(|e| e.to_string())?;
+                row.push(ogm_loss(&art, &image, &reference, &mask, &q)?);
+            }
+            for g in 0..7 {
+                let mut q = q0;
+                let e = [
+                    &mut q.position,
+                    &mut q.tangent,
+                    &mut q.alpha,
+                    &mut q.color,
+                    &mut q.color_derivative,
+                    &mut q.twist,
+                    &mut q.color_twist,
+                ];
+                *e.into_iter().nth(g).expect("7 groups") += 1;
+                row.push(ogm_loss(&art, &image, &reference, &mask, &q)?);
+            }
+            sweeps.push((format!("{name} {grid}×{grid}"), row));
+        }
+    }
+    println!(
+        "\n.ogm no larger than the JPEG of the same PSNR in {wins} of {total} cases, than the WebP in {webp_wins}; {:.2} bytes per point on average ({bytes_sum} B for {points_sum} points)",
+        bytes_sum as f64 / points_sum as f64
+    );
+    println!("\nQuantisation loss (bytes / mean Δ levels / PSNR loss dB) by quality level (default {}), and with one step coarsened alone by one level from the default:\n", ogm_io::Quantization::DEFAULT_QUALITY);
+    println!("| case | q3 | q4 | q5 | q6 | q7 | q8 | position×2 | tangent×2 | α×2 | colour×2 | colour derivative×2 | twist×2 | colour twist×2 |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (case, row) in sweeps {
+        let cells: Vec<String> = row
+            .iter()
+            .map(|(n, m, l, _)| format!("{n} / {m:.3} / {l:.3}"))
+            .collect();
+        println!("| {case} | {} |", cells.join(" | "));
+    }
+    Ok(())
+}
