@@ -13,7 +13,8 @@ use ogm_mesh::pipeline::{vectorize, Objects, VectorizeOptions};
 use ogm_mesh::raster::{Image, Mask};
 use ogm_mesh::{metrics, Detail, Guides};
 
-use crate::report::{deflated, matching_jpeg, pngs};
+use crate::report::{matching_jpeg, pngs};
+use crate::size_report::deflated;
 
 /// One whole-photo run: PSNR on the frame, `.ogm` bytes, gzipped JSON bytes, seconds,
 /// meshes, points, regions found.
