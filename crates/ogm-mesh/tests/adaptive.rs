@@ -89,3 +89,80 @@ fn a_target_is_met_without_spending_the_budget() {
     // The same bytes on a second run.
     assert_eq!(refined(&image, &mask, 1, options).artwork, done.artwork);
 }
+
+/// A 120×90 frame: a smooth colour ramp, with bumps of period 16 px and a few sharp disks
+/// in its lower right quarter only.
+fn ramp_with_detail_in_a_corner() -> Image {
+    let (w, h) = (120, 90);
+    let mut image = Image::new(w, h, 3);
+    let disks = [(95.0, 62.0, 5.0), (108.0, 78.0, 4.0), (84.0, 80.0, 3.5)];
+    for y in 0..h {
+        for x in 0..w {
+            let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
+            let mut c = [0.2 + 0.5 * fx / w as f32, 0.3 + 0.3 * fy / h as f32, 0.6];
+            if fx > 78.0 && fy > 55.0 {
+                let t = std::f32::consts::TAU / 16.0;
+                let s = (fx * t).sin() * (fy * t).sin();
+                c[0] += 0.2 * s;
+                c[2] -= 0.2 * s;
+            }
+            if disks
+                .iter()
+                .any(|&(cx, cy, r)| (fx - cx).hypot(fy - cy) < r)
+            {
+                c = [0.9, 0.9, 0.1];
+            }
+            image.pixel_mut(x, y).copy_from_slice(&c);
+        }
+    }
+    image
+}
+
+/// The PSNR of `done`'s render on the whole of `image`.
+fn frame_psnr(image: &Image, done: &Vectorization) -> f64 {
+    let rendered = done.artwork.render_at_scale(1.0).unwrap();
+    done.metrics(image, &rendered).unwrap().psnr
+}
+
+#[test]
+fn detail_in_one_corner_is_drawn_better_than_by_a_uniform_grid_of_as_many_points() {
+    let image = ramp_with_detail_in_a_corner();
+    let run = |options: &VectorizeOptions| {
+        vectorize(&image, Objects::Frame, &Guides::default(), options, |_| {
+            ControlFlow::Continue(())
+        })
+        .unwrap()
+    };
+    let mut uniform = VectorizeOptions::default();
+    (uniform.init.cols, uniform.init.rows) = (8, 8);
+    let uniform = run(&uniform);
+    let mut adaptive = VectorizeOptions::default();
+    adaptive.init.patch_extent = Some(AdaptiveOptions::START_PATCH_EXTENT);
+    adaptive.adaptive = Some(AdaptiveOptions {
+        max_points: Some(81),
+        ..AdaptiveOptions::DEFAULT
+    });
+    let adaptive = run(&adaptive);
+    let points = adaptive.artwork.point_count();
+    assert!(points <= 81, "{points} points");
+    let (u, a) = (frame_psnr(&image, &uniform), frame_psnr(&image, &adaptive));
+    // The lines gather where the detail is: the corner quarter holds more than a quarter
+    // of the columns' and of the rows' intervals.
+    let mesh = &adaptive.artwork.meshes[0];
+    let xs: Vec<f64> = (0..=mesh.cols())
+        .map(|i| mesh.point(i, mesh.rows()).pos.x)
+        .collect();
+    let ys: Vec<f64> = (0..=mesh.rows())
+        .map(|j| mesh.point(mesh.cols(), j).pos.y)
+        .collect();
+    let right = xs.iter().filter(|&&x| x > 78.0).count() as f64 / xs.len() as f64;
+    let low = ys.iter().filter(|&&y| y > 55.0).count() as f64 / ys.len() as f64;
+    assert!(
+        right > 0.45 && low > 0.45,
+        "columns {xs:.0?}, rows {ys:.0?}"
+    );
+    assert!(
+        a > u + 1.0,
+        "adaptive {a:.2} dB at {points} points, uniform 8x8 {u:.2} dB at 81"
+    );
+}

@@ -1,42 +1,40 @@
-//! Adaptive meshes (`docs/fit.md`, Adaptive meshes): after the fit, mesh lines are inserted
-//! where the residual is largest and the mesh is re-fitted from where it stands, until a
-//! stopping rule holds.
+//! Adaptive meshes (`docs/fit.md`, Adaptive meshes): the refinement chooses *where* the
+//! mesh lines go — their parameters on the object's initial Coons patch — and every mesh it
+//! tries is the initial mesh with those lines, fitted coarse to fine like a uniform one.
 //!
-//! **Where.** Each patch's residual is estimated on an `8 × 8` grid of parameter samples:
-//! `E_p = Σ |I(m(u,v)) − f(u,v)|² · |det ∂m/∂(u,v)| / 64`, the squared colour error over the
-//! patch's area in pixels, over the samples on the object's mask only. A column of patches scores `Σ_column E_p / (rows + 1)` (the error
-//! it holds per point a new line through it costs), a row `Σ_row E_p / (cols + 1)`. Each
-//! step inserts lines through the best-scoring columns and rows (at most
-//! `max(1, (cols + rows)/4)`, each scoring at least half the best), each at the parameter
-//! that splits its error in two halves (clamped to `[0.25, 0.75]`, so no sliver patches),
-//! with the model's exact insertion ([`GradientMesh::insert_u_line`]). A step whose lines
-//! do not raise the PSNR is tried again with its best line alone.
+//! **Rounds.** Each round measures the error the last fitted mesh leaves where the PSNR
+//! counts it (every pixel of the object, uncovered ones included, [`residual::profile`]),
+//! binned by the pixels' Coons parameters `(u, v)`; picks the grid of the round's point
+//! count whose patches are closest to square ([`knots::grid_for`]); spreads its `u` and `v`
+//! lines by equidistribution of the detail density that error shows
+//! ([`knots::equidistribute`]: spacing `h ∝ D^{−1/(p+1)}`, `D = e/h^p`, `p = 2`); builds the
+//! mesh on the Coons patch with those lines ([`knots::rebuild`]) and fits it in full. A
+//! warm start from the last round's fit is not used: it ends in a worse fit than a mesh
+//! fitted from its own initial mesh (measured in `docs/fit.md`).
 //!
-//! **Re-fit.** A warm start at full resolution only: the inserted lines leave the surface
-//! unchanged, so a few LM iterations ([`AdaptiveOptions::refit_iterations`]) let the new
-//! points move.
+//! **Points per round.** The points double ([`AdaptiveOptions::growth`]). With a point
+//! budget and no target, the first round starts at most `PLANNED_ROUNDS` (2) doublings
+//! below it and a round that would end past half the budget goes to the budget; with a
+//! target PSNR, the rate of the last two rounds says how many points reach it
+//! ([`next_points`]). Rounds not expected to be the last are fitted with half the LM
+//! iterations: they only say where the next lines go.
 //!
-//! **Target.** With [`AdaptiveOptions::target_psnr`] a step takes at most
-//! `⌈(target − PSNR) / g⌉` lines, `g` the last kept step's gain per line (no overshoot by
-//! a step of many lines).
-//!
-//! **Stop** ([`StopReason`]): the target PSNR on the object is reached; the next step would
-//! exceed the point budget; two steps in a row gained less than
-//! [`AdaptiveOptions::min_gain`] dB (a step is kept only if it gained at all) and the probe
-//! did not pay; or the step limit. The **probe**: a coarse mesh can gain next to nothing from
-//! a line, even from a doubled grid, where a finer grid gains much, so before a small-gain
-//! stop the grid is doubled (every column and row wide enough, within the budget) up to
-//! `PROBE_DOUBLINGS` (3) times, each fitted in full from the last; the first doubling that
-//! gained at least `min_gain` per inserted line is kept as the step.
+//! **Stop** ([`StopReason`]): the target PSNR on the object is reached; the budget is
+//! reached; two rounds in a row gained less than [`AdaptiveOptions::min_gain`] dB over the
+//! best mesh so far; no line can be added; or the round limit. The best mesh is returned
+//! (a round that did not gain is still the base of the next: a mesh too coarse for the
+//! detail can gain nothing from a round where the next gains much).
 
 use std::fmt;
 
-use glam::DVec2;
 use ogm_raster::{Image, Mask};
 
 use crate::fit::{self, FitOptions, VectorLines};
 use crate::metrics::compare_render;
-use crate::{GradientMesh, MeshError, MeshObject};
+use crate::{MeshError, MeshObject};
+
+mod knots;
+mod residual;
 
 /// Options of the adaptive refinement ([`VectorizeOptions::adaptive`]).
 ///
@@ -48,12 +46,14 @@ pub struct AdaptiveOptions {
     /// Most control points of the mesh. Default `None` (the fit's own limit,
     /// [`FitOptions::max_points`], still holds).
     pub max_points: Option<usize>,
-    /// Stop when two steps in a row gain less than this, dB. Default 0.02.
+    /// Stop when two rounds in a row gain less than this over the best mesh, dB.
+    /// Default 0.02.
     pub min_gain: f64,
-    /// Most insertion steps. Default 100.
+    /// Most rounds (each a full fit). Default 100.
     pub max_steps: usize,
-    /// LM iterations of each warm re-fit (full resolution only). Default 4.
-    pub refit_iterations: usize,
+    /// How many times one round multiplies the points, `> 1`. Default 2 (measured against
+    /// 4 and 16 in `docs/fit.md`: fewer rounds place the lines from a coarser fit's error).
+    pub growth: f64,
 }
 
 impl AdaptiveOptions {
@@ -69,7 +69,7 @@ impl AdaptiveOptions {
         max_points: None,
         min_gain: 0.02,
         max_steps: 100,
-        refit_iterations: 4,
+        growth: 2.0,
     };
 
     /// Checks the fields' ranges.
@@ -100,11 +100,11 @@ impl AdaptiveOptions {
                 "must be a finite number of dB >= 0",
             ));
         }
-        if self.refit_iterations == 0 || self.refit_iterations > fit::MAX_ITERATIONS {
+        if !(self.growth.is_finite() && self.growth > 1.0) {
             return Err(MeshError::invalid_option(
-                "adaptive.refit_iterations",
-                self.refit_iterations,
-                "must be 1 to 1000",
+                "adaptive.growth",
+                self.growth,
+                "must be a finite number > 1",
             ));
         }
         Ok(())
@@ -122,11 +122,11 @@ impl Default for AdaptiveOptions {
 pub enum StopReason {
     /// The target PSNR was reached.
     TargetReached,
-    /// The next step would have exceeded the point budget.
+    /// The point budget was reached.
     MaxPoints,
-    /// Two steps in a row gained less than the minimum.
+    /// Two rounds in a row gained less than the minimum.
     SmallGain,
-    /// The step limit was reached.
+    /// The round limit was reached.
     MaxSteps,
     /// No patch has a residual worth a line.
     NothingToSplit,
@@ -139,8 +139,8 @@ impl fmt::Display for StopReason {
         f.write_str(match self {
             Self::TargetReached => "target PSNR reached",
             Self::MaxPoints => "point budget reached",
-            Self::SmallGain => "two insertions in a row gained too little",
-            Self::MaxSteps => "step limit reached",
+            Self::SmallGain => "two rounds in a row gained too little",
+            Self::MaxSteps => "round limit reached",
             Self::NothingToSplit => "nothing left to split",
             Self::Stopped => "stopped",
         })
@@ -152,9 +152,9 @@ impl fmt::Display for StopReason {
 pub struct AdaptiveReport {
     /// The grid before the first insertion, `(cols, rows)`.
     pub start: (usize, usize),
-    /// Insertion steps kept.
+    /// Rounds fitted.
     pub steps: usize,
-    /// Lines inserted, along `u` (new columns) and `v` (new rows).
+    /// Lines added, along `u` (columns) and `v` (rows): the end grid less the start.
     pub lines: (usize, usize),
     /// PSNR on the object before the first insertion and at the end, dB.
     pub psnr: (f64, f64),
@@ -172,194 +172,15 @@ pub(crate) fn object_psnr(
     Ok(compare_render(meshes, image, mask.map(Mask::data), |_| {})?.psnr)
 }
 
-/// Samples per patch side of the residual estimate.
-const SAMPLES: usize = 8;
-
-/// Per patch (row-major), the residual `E_p` and its split along `u` and `v` (the error
-/// of each sample column and row).
-fn residuals(
-    mesh: &GradientMesh,
-    target: &Image,
-    mask: Option<&Mask>,
-) -> Vec<(f64, [f64; SAMPLES], [f64; SAMPLES])> {
-    let n = SAMPLES;
-    let mut s = [0.0f32; 4];
-    let c = target.channels().min(4);
-    let mut out = Vec::with_capacity(mesh.patch_count());
-    for r in 0..mesh.rows() {
-        for col in 0..mesh.cols() {
-            let (g, k) = (mesh.patch_geometry(col, r), mesh.patch_color(col, r));
-            let (mut total, mut by_u, mut by_v) = (0.0, [0.0; SAMPLES], [0.0; SAMPLES]);
-            for a in 0..n {
-                for b in 0..n {
-                    let (u, v) = ((a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64);
-                    let p: DVec2 = g.eval(u, v);
-                    // Only the object's pixels count: the PSNR is measured on them.
-                    if mask.is_some_and(|m| {
-                        !m.get_or_false(p.x.floor() as isize, p.y.floor() as isize)
-                    }) {
-                        continue;
-                    }
-                    let area = g.deriv_u(u, v).perp_dot(g.deriv_v(u, v)).abs() / (n * n) as f64;
-                    target.sample_bilinear(p.x, p.y, &mut s[..c]);
-                    let f = k.eval(u, v);
-                    let d = [s[0] as f64 - f.x, s[1] as f64 - f.y, s[2] as f64 - f.z];
-                    let e = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * area;
-                    if e.is_finite() {
-                        total += e;
-                        by_u[a] += e;
-                        by_v[b] += e;
-                    }
-                }
-            }
-            out.push((total, by_u, by_v));
-        }
-    }
-    out
-}
-
-/// The parameter that splits `parts` (errors of equal parameter steps) in two halves.
-fn half_split(parts: &[f64]) -> f64 {
-    let total: f64 = parts.iter().sum();
-    if total <= 0.0 {
-        return 0.5;
-    }
-    let mut acc = 0.0;
-    for (k, &e) in parts.iter().enumerate() {
-        if acc + e >= total / 2.0 {
-            let inside = if e > 0.0 {
-                (total / 2.0 - acc) / e
-            } else {
-                0.5
-            };
-            return ((k as f64 + inside) / parts.len() as f64).clamp(0.25, 0.75);
-        }
-        acc += e;
-    }
-    0.5
-}
-
-/// One line to insert: along `u` (a new column) through patch column `index`, or along
-/// `v` (a new row), at local parameter `at`.
-#[derive(Clone, Copy, Debug)]
-struct Cut {
-    column: bool,
-    index: usize,
-    at: f64,
-}
-
-/// Most doublings of the grid the small-gain probe tries (`refine`).
-const PROBE_DOUBLINGS: usize = 3;
-
-/// A column (row) is cut only if its narrowest patch spans at least this many pixels
-/// across it (chord at mid-height): its pieces, at least a quarter each, keep the 2-px
-/// minimum patch size, and neighbouring patches' sizes (hence `α`) stay within bounds.
-const MIN_CUT_EXTENT: f64 = 8.0;
-
-/// The narrowest patch of each column across `u` and of each row across `v`, pixels.
-fn extents(mesh: &GradientMesh) -> (Vec<f64>, Vec<f64>) {
-    let (cols, rows) = (mesh.cols(), mesh.rows());
-    let (mut across_u, mut across_v) = (vec![f64::INFINITY; cols], vec![f64::INFINITY; rows]);
-    for r in 0..rows {
-        for c in 0..cols {
-            let g = mesh.patch_geometry(c, r);
-            let wu = (g.eval(1.0, 0.5) - g.eval(0.0, 0.5)).length();
-            let wv = (g.eval(0.5, 1.0) - g.eval(0.5, 0.0)).length();
-            across_u[c] = across_u[c].min(wu);
-            across_v[r] = across_v[r].min(wv);
-        }
-    }
-    (across_u, across_v)
-}
-
-/// The lines of one step (module docs), best first; with `all`, every column and row
-/// wide enough to cut (the probe), best first.
-fn choose(mesh: &GradientMesh, target: &Image, mask: Option<&Mask>, all: bool) -> Vec<Cut> {
-    let (cols, rows) = (mesh.cols(), mesh.rows());
-    let res = residuals(mesh, target, mask);
-    let (across_u, across_v) = extents(mesh);
-    let mut cands: Vec<(f64, Cut)> = Vec::new();
-    for c in (0..cols).filter(|&c| across_u[c] >= MIN_CUT_EXTENT) {
-        let (mut e, mut parts) = (0.0, [0.0; SAMPLES]);
-        for r in 0..rows {
-            let p = &res[r * cols + c];
-            e += p.0;
-            for (a, x) in parts.iter_mut().zip(p.1) {
-                *a += x;
-            }
-        }
-        let cut = Cut {
-            column: true,
-            index: c,
-            at: half_split(&parts),
-        };
-        cands.push((e / (rows + 1) as f64, cut));
-    }
-    for r in (0..rows).filter(|&r| across_v[r] >= MIN_CUT_EXTENT) {
-        let (mut e, mut parts) = (0.0, [0.0; SAMPLES]);
-        for c in 0..cols {
-            let p = &res[r * cols + c];
-            e += p.0;
-            for (a, x) in parts.iter_mut().zip(p.2) {
-                *a += x;
-            }
-        }
-        let cut = Cut {
-            column: false,
-            index: r,
-            at: half_split(&parts),
-        };
-        cands.push((e / (cols + 1) as f64, cut));
-    }
-    // Best first; ties in a fixed order (columns, then rows, by index) for determinism.
-    cands.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let best = cands.first().map_or(0.0, |c| c.0);
-    if best.is_nan() || best <= 0.0 {
-        return Vec::new();
-    }
-    if all {
-        return cands.into_iter().map(|c| c.1).collect();
-    }
-    let most = ((cols + rows) / 4).max(1);
-    cands
-        .into_iter()
-        .take_while(|c| c.0 >= 0.5 * best)
-        .take(most)
-        .map(|c| c.1)
-        .collect()
-}
-
-/// Inserts `cuts` into `object` (mesh and border parameters). Indices are of the mesh
-/// before the step: columns are cut right to left and rows bottom to top so that earlier
-/// cuts do not shift later ones.
-fn insert(object: &mut MeshObject, cuts: &[Cut]) -> Result<(), MeshError> {
-    let mut cols: Vec<Cut> = cuts.iter().copied().filter(|c| c.column).collect();
-    let mut rows: Vec<Cut> = cuts.iter().copied().filter(|c| !c.column).collect();
-    cols.sort_by_key(|c| std::cmp::Reverse(c.index));
-    rows.sort_by_key(|r| std::cmp::Reverse(r.index));
-    let between = |k: &mut Vec<f64>, i: usize, s: f64| {
-        let t = k[i] + s * (k[i + 1] - k[i]);
-        k.insert(i + 1, t);
-    };
-    for c in cols {
-        object.mesh.insert_u_line(c.index, c.at)?;
-        between(&mut object.us, c.index, c.at);
-        between(&mut object.us_bottom, c.index, c.at);
-    }
-    for r in rows {
-        object.mesh.insert_v_line(r.index, r.at)?;
-        between(&mut object.vs, r.index, r.at);
-        between(&mut object.vs_right, r.index, r.at);
-    }
-    Ok(())
-}
-
-/// Refines a fitted `object` (module docs): `target` is what the fit fits (the foreground
-/// estimate on masked objects), `image` and `mask` what the PSNR is measured on. Returns
-/// the refined object and what was done. `stop()` is asked before every step.
+/// Refines a fitted `object` (module docs): `initial` is the initial object it was fitted
+/// from (its mesh lines' Coons parameters `initial.us`, `initial.vs` are the first round's
+/// `h(t)`); `target` is what the fit fits (the foreground estimate on masked objects),
+/// `image` and `mask` what the PSNR is measured on. Returns the best mesh and what was
+/// done. `on_step` sees every round and may stop the refinement.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn refine(
     mut object: MeshObject,
+    initial: &MeshObject,
     image: &Image,
     target: &Image,
     mask: Option<&Mask>,
@@ -370,39 +191,16 @@ pub(crate) fn refine(
 ) -> Result<(MeshObject, AdaptiveReport), MeshError> {
     let first = object_psnr(&object, image, mask)?;
     let start = (object.mesh.cols(), object.mesh.rows());
-    let mut psnr = first;
-    let (mut steps, mut added, mut small) = (0, (0, 0), 0);
-    // dB per line of the last kept step: how many lines a target still needs.
-    let mut rate: Option<f64> = None;
-    let refit = FitOptions {
-        iterations: options.refit_iterations,
-        levels: Some(1),
-        ..*fit_options
-    };
+    let (mut ku, mut kv) = (initial.us.clone(), initial.vs.clone());
     let budget = options
         .max_points
         .unwrap_or(usize::MAX)
         .min(fit_options.max_points);
-    // Keep a step within the point budget: drop its weakest lines.
-    let within_budget = |mesh: &GradientMesh, cuts: &mut Vec<Cut>| {
-        let points_after = |cuts: &[Cut]| {
-            let nc = cuts.iter().filter(|c| c.column).count();
-            let nr = cuts.len() - nc;
-            (mesh.cols() + 1 + nc) * (mesh.rows() + 1 + nr)
-        };
-        while !cuts.is_empty() && points_after(cuts) > budget {
-            cuts.pop();
-        }
-    };
-    let attempt = |object: &MeshObject, cuts: &[Cut]| -> Result<(MeshObject, f64), MeshError> {
-        let mut next = object.clone();
-        insert(&mut next, cuts)?;
-        let (fitted, _) = fit::fit_with_lines(&next, target, None, lines, &refit, |_| {
-            std::ops::ControlFlow::Continue(())
-        })?;
-        let p = object_psnr(&fitted, image, mask)?;
-        Ok((fitted, p))
-    };
+    // (points, PSNR) of the meshes fitted so far: how fast PSNR grows with points.
+    let mut history = vec![(object.mesh.points().len(), first)];
+    // The best mesh so far; `object` is the last one fitted, the next round's base.
+    let (mut best, mut psnr) = (object.clone(), first);
+    let (mut steps, mut small) = (0, 0);
     let stop = loop {
         if options.target_psnr.is_some_and(|t| psnr >= t) {
             break StopReason::TargetReached;
@@ -410,73 +208,46 @@ pub(crate) fn refine(
         if steps >= options.max_steps {
             break StopReason::MaxSteps;
         }
-        let mut cuts = choose(&object.mesh, target, mask, false);
-        // Near a target, no more lines than the last step's gain per line says it needs
-        // (a step of many lines would overshoot it by many points).
-        if let (Some(t), Some(r)) = (options.target_psnr, rate) {
-            let need = ((t - psnr) / r).ceil().max(1.0);
-            if need < cuts.len() as f64 {
-                cuts.truncate(need as usize);
-            }
+        let n = object.mesh.points().len();
+        let want = next_points(n, budget, options.growth, options.target_psnr, &history);
+        if want <= n {
+            break StopReason::MaxPoints;
         }
-        within_budget(&object.mesh, &mut cuts);
-        if cuts.is_empty() {
-            break if choose(&object.mesh, target, mask, false).is_empty() {
-                StopReason::NothingToSplit
-            } else {
-                StopReason::MaxPoints
-            };
+        let errors = residual::profile(&object.mesh, &ku, &kv, image, mask)?;
+        let (cols, rows) = knots::grid_for(&object.boundary, want);
+        if (cols + 1) * (rows + 1) <= n {
+            break StopReason::NothingToSplit;
         }
-        let (mut fitted, mut p) = attempt(&object, &cuts)?;
-        if p <= psnr && cuts.len() > 1 {
-            // Several lines at once did not pay: the best one alone may.
-            cuts.truncate(1);
-            (fitted, p) = attempt(&object, &cuts)?;
-        }
-        let mut gain = p - psnr;
-        // Two steps in a row that gain too little end it (one may be a bad cut) -- unless
-        // the probe pays: on a coarse mesh single lines, even a doubled grid, can gain
-        // little where a finer grid gains much (content the grid cannot resolve yet), so
-        // before stopping the grid is doubled (every column and row that can be cut, the
-        // best that fit the budget) up to `PROBE_DOUBLINGS` times, each fitted in full
-        // from the last; the first whose gain is at least `min_gain` per line it added is
-        // kept as this step.
-        let small_now = if gain < options.min_gain {
-            small + 1
-        } else {
-            0
+        let p = order(&history);
+        let nu = knots::equidistribute(&object.boundary, &ku, &errors, true, cols, p);
+        let nv = knots::equidistribute(&object.boundary, &kv, &errors, false, rows, p);
+        let fresh = knots::rebuild(&object.boundary, &nu, &nv, target)?;
+        // A round expected to end the refinement is fitted in full; the others, whose fits
+        // only say where the next lines go, with half the iterations.
+        let points = (cols + 1) * (rows + 1);
+        let last = points >= budget
+            || options
+                .target_psnr
+                .is_some_and(|t| predicted(&history, points).is_some_and(|p| p >= t));
+        let round_fit = FitOptions {
+            iterations: match last {
+                true => fit_options.iterations,
+                false => fit_options.iterations.div_ceil(2),
+            },
+            ..*fit_options
         };
-        if small_now >= 2 {
-            let (mut base, mut total) = (object.clone(), Vec::new());
-            for _ in 0..PROBE_DOUBLINGS {
-                let mut probe = choose(&base.mesh, target, mask, true);
-                within_budget(&base.mesh, &mut probe);
-                if probe.is_empty() {
-                    break;
-                }
-                insert(&mut base, &probe)?;
-                total.extend(probe);
-                let (f, _) = fit::fit_with_lines(&base, target, None, lines, fit_options, |_| {
-                    std::ops::ControlFlow::Continue(())
-                })?;
-                base = f;
-                let q = object_psnr(&base, image, mask)?;
-                if q - psnr >= options.min_gain * total.len() as f64 {
-                    (fitted, p, gain) = (base, q, q - psnr);
-                    cuts = total;
-                    break;
-                }
-            }
+        let (fitted, _) = fit::fit_with_lines(&fresh, target, None, lines, &round_fit, |_| {
+            std::ops::ControlFlow::Continue(())
+        })?;
+        let p = object_psnr(&fitted, image, mask)?;
+        let gain = p - psnr;
+        steps += 1;
+        (object, ku, kv) = (fitted, nu, nv);
+        history.push((object.mesh.points().len(), p));
+        if gain > 0.0 {
+            (best, psnr) = (object.clone(), p);
         }
-        if p > psnr {
-            steps += 1;
-            let nc = cuts.iter().filter(|c| c.column).count();
-            added = (added.0 + nc, added.1 + cuts.len() - nc);
-            object = fitted;
-            rate = Some(gain / cuts.len() as f64);
-        }
-        psnr = psnr.max(p);
-        if on_step(steps, object.mesh.points().len(), psnr).is_break() {
+        if on_step(steps, best.mesh.points().len(), psnr).is_break() {
             break StopReason::Stopped;
         }
         small = if gain < options.min_gain {
@@ -488,26 +259,80 @@ pub(crate) fn refine(
             break StopReason::SmallGain;
         }
     };
-    // A last fit of the refined grid, coarse to fine like the first: the warm re-fits
-    // only let the new points settle locally.
-    if steps > 0 && stop != StopReason::Stopped {
-        let (fitted, _) = fit::fit_with_lines(&object, target, None, lines, fit_options, |_| {
-            std::ops::ControlFlow::Continue(())
-        })?;
-        let p = object_psnr(&fitted, image, mask)?;
-        if p > psnr {
-            object = fitted;
-            psnr = p;
-        }
-    }
+    let (cols, rows) = (best.mesh.cols(), best.mesh.rows());
     Ok((
-        object,
+        best,
         AdaptiveReport {
             start,
             steps,
-            lines: added,
+            lines: (cols.saturating_sub(start.0), rows.saturating_sub(start.1)),
             psnr: (first, psnr),
             stop,
         },
     ))
+}
+
+/// The order `p` of the error model `e ∝ h^p` of the equidistribution
+/// ([`knots::equidistribute`]). Measured on the fixtures against `p = 4` (flatter) and the
+/// greedy line-by-line splits tried before it (`docs/fit.md`).
+const ORDER: f64 = 2.0;
+
+/// With a point budget, the most doublings below it that the first round starts at: the
+/// rounds' fits cost about the same each at any mesh size (the data term samples the
+/// object's pixels), so the ones far below the budget are skipped.
+const PLANNED_ROUNDS: u32 = 2;
+
+/// The order `p` of the error model `MSE ∝ h^p` for [`knots::equidistribute`], as the
+/// rounds measured it: on a grid `h ∝ points^{−1/2}`, so a PSNR that grows by `b` dB per
+/// unit of `ln points` (the last two meshes) means `p = 2·b·ln 10 / 10`; kept within
+/// `[ORDER_RANGE]`; [`ORDER`] before two meshes were measured.
+fn order(history: &[(usize, f64)]) -> f64 {
+    let [.., (n0, p0), (n1, p1)] = history else {
+        return ORDER;
+    };
+    let b = (p1 - p0) / (*n1 as f64 / *n0 as f64).ln();
+    (2.0 * b * std::f64::consts::LN_10 / 10.0).clamp(ORDER_RANGE.0, ORDER_RANGE.1)
+}
+
+/// The range of [`order`].
+const ORDER_RANGE: (f64, f64) = (0.5, 4.0);
+
+/// The PSNR at `points` that the last two rounds' rate predicts (`PSNR` linear in
+/// `ln points`), if there were two rounds and PSNR grew.
+fn predicted(history: &[(usize, f64)], points: usize) -> Option<f64> {
+    let [.., (n0, p0), (n1, p1)] = history else {
+        return None;
+    };
+    let b = (p1 - p0) / (*n1 as f64 / *n0 as f64).ln();
+    (history.len() > 2 && b > 0.0).then(|| p1 + b * (points as f64 / *n1 as f64).ln())
+}
+
+/// The points of the next round's mesh, from `n` now (module docs): `n·growth`; without a
+/// target, at least `budget / growth^PLANNED_ROUNDS` and the budget itself once `n·growth`
+/// would pass half of it. With a target PSNR `t` and two rounds measured, the points their rate says reach
+/// it: `n·exp((t − PSNR)/b)·1.1` with `b = ΔPSNR / Δln(points)` (PSNR grows about
+/// linearly in the log of the points), kept within `[1.2·n, growth·n]`. At most `budget`.
+fn next_points(
+    n: usize,
+    budget: usize,
+    growth: f64,
+    target: Option<f64>,
+    history: &[(usize, f64)],
+) -> usize {
+    let nf = n as f64;
+    let mut want = nf * growth;
+    if let (Some(t), [.., (n0, p0), (n1, p1)]) = (target, history) {
+        let b = (p1 - p0) / (*n1 as f64 / *n0 as f64).ln();
+        if b > 0.0 && history.len() > 2 {
+            want = (nf * ((t - p1) / b).exp() * 1.1).clamp(1.2 * nf, growth * nf);
+        }
+    }
+    if budget < usize::MAX && target.is_none() {
+        let b = budget as f64;
+        want = want.max(b / growth.powi(PLANNED_ROUNDS as i32));
+        if want * 2.0 > b {
+            want = b;
+        }
+    }
+    (want.ceil() as usize).min(budget)
 }

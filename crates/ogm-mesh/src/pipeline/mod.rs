@@ -347,6 +347,7 @@ pub fn fit_initial(
         Some(a) if !stopped => {
             let (refined, report) = adaptive::refine(
                 fitted,
+                &init.object,
                 image,
                 &target,
                 init.mask.as_ref(),
