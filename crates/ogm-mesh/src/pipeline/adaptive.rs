@@ -17,7 +17,8 @@
 //! below it and a round that would end past half the budget goes to the budget; with a
 //! target PSNR, the rate of the last two rounds says how many points reach it
 //! ([`next_points`]). Rounds not expected to be the last are fitted with half the LM
-//! iterations: they only say where the next lines go.
+//! iterations: they only say where the next lines go (a best mesh from such a round gets its
+//! full fit at the end).
 //!
 //! **Stop** ([`StopReason`]): the target PSNR on the object is reached; the budget is
 //! reached; two rounds in a row gained less than [`AdaptiveOptions::min_gain`] dB over the
@@ -200,6 +201,8 @@ pub(crate) fn refine(
     let mut history = vec![(object.mesh.points().len(), first)];
     // The best mesh so far; `object` is the last one fitted, the next round's base.
     let (mut best, mut psnr) = (object.clone(), first);
+    // The best mesh's lines, and whether it was fitted in full.
+    let (mut best_lines, mut best_full) = ((ku.clone(), kv.clone()), true);
     let (mut steps, mut small) = (0, 0);
     let stop = loop {
         if options.target_psnr.is_some_and(|t| psnr >= t) {
@@ -215,8 +218,17 @@ pub(crate) fn refine(
         }
         let errors = residual::profile(&object.mesh, &ku, &kv, image, mask)?;
         let (cols, rows) = knots::grid_for(&object.boundary, want);
-        if (cols + 1) * (rows + 1) <= n {
-            break StopReason::NothingToSplit;
+        let points = (cols + 1) * (rows + 1);
+        // The largest grid within the budget: the round that reaches it is the last.
+        let top = {
+            let (c, r) = knots::grid_for(&object.boundary, budget);
+            (c + 1) * (r + 1)
+        };
+        if points <= n {
+            break match n >= top {
+                true => StopReason::MaxPoints,
+                false => StopReason::NothingToSplit,
+            };
         }
         let p = order(&history);
         let nu = knots::equidistribute(&object.boundary, &ku, &errors, true, cols, p);
@@ -224,8 +236,7 @@ pub(crate) fn refine(
         let fresh = knots::rebuild(&object.boundary, &nu, &nv, target)?;
         // A round expected to end the refinement is fitted in full; the others, whose fits
         // only say where the next lines go, with half the iterations.
-        let points = (cols + 1) * (rows + 1);
-        let last = points >= budget
+        let last = points >= top
             || options
                 .target_psnr
                 .is_some_and(|t| predicted(&history, points).is_some_and(|p| p >= t));
@@ -246,6 +257,7 @@ pub(crate) fn refine(
         history.push((object.mesh.points().len(), p));
         if gain > 0.0 {
             (best, psnr) = (object.clone(), p);
+            (best_lines, best_full) = ((ku.clone(), kv.clone()), last);
         }
         if on_step(steps, best.mesh.points().len(), psnr).is_break() {
             break StopReason::Stopped;
@@ -259,6 +271,17 @@ pub(crate) fn refine(
             break StopReason::SmallGain;
         }
     };
+    // A best mesh from a round fitted with half the iterations gets its full fit.
+    if !best_full && stop != StopReason::Stopped {
+        let fresh = knots::rebuild(&best.boundary, &best_lines.0, &best_lines.1, target)?;
+        let (fitted, _) = fit::fit_with_lines(&fresh, target, None, lines, fit_options, |_| {
+            std::ops::ControlFlow::Continue(())
+        })?;
+        let p = object_psnr(&fitted, image, mask)?;
+        if p > psnr {
+            (best, psnr) = (fitted, p);
+        }
+    }
     let (cols, rows) = (best.mesh.cols(), best.mesh.rows());
     Ok((
         best,
