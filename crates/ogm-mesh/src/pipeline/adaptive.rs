@@ -17,8 +17,8 @@
 //! below it and a round that would end past half the budget goes to the budget; with a
 //! target PSNR, the rate of the last two rounds says how many points reach it
 //! ([`next_points`]). Rounds not expected to be the last are fitted with half the LM
-//! iterations: they only say where the next lines go (a best mesh from such a round gets its
-//! full fit at the end).
+//! iterations: they only say where the next lines go (a best mesh from such a round that
+//! does not meet a target gets its full fit at the end).
 //!
 //! **Stop** ([`StopReason`]): the target PSNR on the object is reached; the budget is
 //! reached; two rounds in a row gained less than [`AdaptiveOptions::min_gain`] dB over the
@@ -271,8 +271,9 @@ pub(crate) fn refine(
             break StopReason::SmallGain;
         }
     };
-    // A best mesh from a round fitted with half the iterations gets its full fit.
-    if !best_full && stop != StopReason::Stopped {
+    // A best mesh from a round fitted with half the iterations gets its full fit (unless it
+    // already meets the target).
+    if !best_full && !matches!(stop, StopReason::Stopped | StopReason::TargetReached) {
         let fresh = knots::rebuild(&best.boundary, &best_lines.0, &best_lines.1, target)?;
         let (fitted, _) = fit::fit_with_lines(&fresh, target, None, lines, fit_options, |_| {
             std::ops::ControlFlow::Continue(())
