@@ -4,6 +4,8 @@
 //! point budgets (started from the automatic grid), against points and against `.ogm`
 //! bytes ([`ogm_io::to_ogm`] at the default quantisation; the PSNR of the decoded mesh),
 //! with the smallest JPEG of at least each uniform mesh's PSNR on the same byte axis.
+//! Each budget is a uniform grid's point count: a table sets each adaptive mesh beside its
+//! uniform twin (PSNR, and wall time as a multiple of the twin's, the issue's time target).
 //! Then the issue's two targets: the points an adaptive run needs for the uniform 20×20
 //! PSNR (`target_psnr`, at most 441 points), and whether `target_psnr` meets the uniform
 //! 32×32 PSNR. Writes the plot `docs/images/rd-report.svg`. Times are printed, never
@@ -22,8 +24,9 @@ use crate::report::{matching_jpeg, size_cases};
 
 /// The uniform grids of the curve.
 const GRIDS: [usize; 6] = [4, 8, 12, 16, 20, 32];
-/// The adaptive point budgets of the curve.
-const BUDGETS: [usize; 4] = [100, 200, 300, 441];
+/// The adaptive point budgets of the curve: the points of the uniform 8×8, 12×12, 16×16
+/// and 20×20 grids, so that each has a uniform twin of as many points.
+const BUDGETS: [usize; 4] = [81, 169, 289, 441];
 
 /// One mesh of a curve.
 struct Point {
@@ -112,6 +115,7 @@ pub(crate) fn run_all(root: &Path, dir: &Path) -> Result<(), String> {
     let start = Instant::now();
     let mut all = Vec::new();
     let mut targets = Vec::new();
+    let mut twins = Vec::new();
     println!("| image | mesh | points | PSNR | .ogm bytes | decoded PSNR | JPEG of ≥ same PSNR | time | stop |");
     println!("|---|---|---|---|---|---|---|---|---|");
     for (name, path, mask_path) in &cases {
@@ -158,6 +162,17 @@ pub(crate) fn run_all(root: &Path, dir: &Path) -> Result<(), String> {
             };
             let p = run(&image, &mask, framed, &options(None, Some(a)))?;
             row(&format!("adaptive ≤ {b}"), &p, "");
+            if let Some(u) = c.uniform.iter().find(|u| u.points == b) {
+                twins.push((
+                    name.clone(),
+                    b,
+                    u.psnr,
+                    u.seconds,
+                    p.points,
+                    p.psnr,
+                    p.seconds,
+                ));
+            }
             c.adaptive.push(p);
         }
         // The targets: the uniform 20×20 PSNR within its 441 points; the 32×32 PSNR.
@@ -181,6 +196,17 @@ pub(crate) fn run_all(root: &Path, dir: &Path) -> Result<(), String> {
         c.uniform.sort_by_key(|p| p.points);
         c.adaptive.sort_by_key(|p| p.points);
         all.push(c);
+    }
+    println!();
+    println!("| image | uniform grid | uniform PSNR | adaptive points | adaptive PSNR | Δ | time uniform / adaptive | ratio |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for (name, b, up, us, ap, a, at) in &twins {
+        let g = (*b as f64).sqrt() as usize - 1;
+        println!(
+            "| {name} | {g}×{g} ({b}) | {up:.2} dB | {ap} | {a:.2} dB | {:+.2} dB | {us:.1} s / {at:.1} s | {:.1}× |",
+            a - up,
+            at / us
+        );
     }
     println!();
     println!("| image | target | uniform points | adaptive points | saved | adaptive PSNR | met |");
@@ -323,7 +349,7 @@ fn plot(all: &[Curves]) -> String {
     }
     let _ = writeln!(
         s,
-        r##"<text x="{m}" y="{}"><tspan fill="#1f5fbf">● uniform 4×4…32×32</tspan>  <tspan fill="#c8321e">● adaptive, ≤ 100…441 points</tspan>  <tspan fill="#777">● smallest JPEG of ≥ each uniform mesh's PSNR</tspan></text>"##,
+        r##"<text x="{m}" y="{}"><tspan fill="#1f5fbf">● uniform 4×4…32×32</tspan>  <tspan fill="#c8321e">● adaptive, ≤ 81…441 points</tspan>  <tspan fill="#777">● smallest JPEG of ≥ each uniform mesh's PSNR</tspan></text>"##,
         h - 12.0
     );
     s.push_str("</svg>\n");
