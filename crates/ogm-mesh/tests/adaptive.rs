@@ -136,13 +136,19 @@ fn detail_in_one_corner_is_drawn_better_than_by_a_uniform_grid_of_as_many_points
     let mut uniform = VectorizeOptions::default();
     (uniform.init.cols, uniform.init.rows) = (8, 8);
     let uniform = run(&uniform);
-    let mut adaptive = VectorizeOptions::default();
-    adaptive.init.patch_extent = Some(AdaptiveOptions::START_PATCH_EXTENT);
-    adaptive.adaptive = Some(AdaptiveOptions {
+    let mut options = VectorizeOptions::default();
+    options.init.patch_extent = Some(AdaptiveOptions::START_PATCH_EXTENT);
+    options.adaptive = Some(AdaptiveOptions {
         max_points: Some(81),
         ..AdaptiveOptions::DEFAULT
     });
-    let adaptive = run(&adaptive);
+    let adaptive = run(&options);
+    // The same bytes on one thread as on the default pool.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    assert_eq!(pool.install(|| run(&options)).artwork, adaptive.artwork);
     let points = adaptive.artwork.point_count();
     assert!(points <= 81, "{points} points");
     let (u, a) = (frame_psnr(&image, &uniform), frame_psnr(&image, &adaptive));
