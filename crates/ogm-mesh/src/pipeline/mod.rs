@@ -384,6 +384,7 @@ fn fit_to_target(
         Some(a) if !stopped => {
             let (refined, report) = adaptive::refine(
                 fitted,
+                &init.object,
                 image,
                 target,
                 init.mask.as_ref(),
