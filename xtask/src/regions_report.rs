@@ -96,6 +96,7 @@ fn run_vtracer(path: &Path, image: &Image, dir: &Path) -> Option<(f64, usize, f6
     Some((psnr, bytes, seconds))
 }
 
+#[allow(clippy::print_stdout)]
 pub(crate) fn run_all(dir: &Path, details: &[Detail]) -> Result<(), String> {
     let photos = pngs(dir);
     if photos.is_empty() {

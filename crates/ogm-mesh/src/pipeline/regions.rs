@@ -151,7 +151,7 @@ impl Window {
     }
 
     /// `mesh` moved from the window's coordinates to the frame's.
-    fn to_frame(&self, mut mesh: GradientMesh) -> GradientMesh {
+    fn to_frame(self, mut mesh: GradientMesh) -> GradientMesh {
         let offset = DVec2::new(self.x0 as f64, self.y0 as f64);
         for p in mesh.points_mut() {
             p.pos += offset;
