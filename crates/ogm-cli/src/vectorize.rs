@@ -779,10 +779,10 @@ fn vectorize_image(
     Ok((done, notes, warnings, said))
 }
 
-/// Whether the guides say where the object is (a boundary, corners or clicks), so that the
-/// photo is not cut into regions.
+/// Whether there are guides: they are drawn on one object (the frame, or a boundary), so
+/// the photo is not cut into regions.
 fn places_objects(g: &Guides) -> bool {
-    g.boundary.is_some() || g.corners.is_some() || !g.clicks.is_empty()
+    *g != Guides::default()
 }
 
 /// Whether the image's alpha channel cuts an object out (some pixel is not opaque).

@@ -168,7 +168,7 @@ fn a_uniform_photo_is_one_exact_mesh() {
 }
 
 #[test]
-fn clicks_need_an_object() {
+fn guides_need_an_object() {
     let guides = Guides {
         clicks: vec![Click {
             at: DVec2::new(10.0, 10.0),

@@ -61,8 +61,8 @@ pub enum Objects<'a> {
     /// label order ([`masks_from_labels`]).
     Labels(&'a Image),
     /// The whole photo, no mask needed: a background mesh over the frame and one mesh per
-    /// region of coherent colour, layered (`regions` module, `docs/regions.md`). The
-    /// guides may give vector lines only.
+    /// region of coherent colour, layered (`regions` module, `docs/regions.md`). Guides
+    /// are refused: they are drawn on one object.
     Regions(&'a RegionOptions),
 }
 
@@ -178,15 +178,17 @@ where
     if let Objects::Regions(regions) = objects {
         regions.validate()?;
         guides.check()?;
-        if guides.boundary.is_some() || guides.corners.is_some() || !guides.clicks.is_empty() {
+        // Guides are drawn on one object: the regions' meshes are fitted in windows and at
+        // other scales, where neither clicks nor vector lines would land where drawn.
+        if *guides != Guides::default() {
             return Err(MeshError::Object(
-                "a guide boundary, corners or clicks need an object: give a mask, or \
-                 vectorize the frame"
+                "guides (corners, clicks, vector lines, a boundary) need an object: give a \
+                 mask, or vectorize the frame"
                     .into(),
             ));
         }
         let rgb = image.to_rgb();
-        let lines = VectorLines::from_splines(&guides.u_lines, &guides.v_lines);
+        let lines = VectorLines::none();
         return regions::vectorize_regions(&rgb, regions, options, &lines, &observer, start);
     }
     let (masks, sources) = object_masks(image, objects, guides)?;
