@@ -106,9 +106,31 @@ fn a_disk_on_a_gradient_gives_two_meshes_that_draw_it() {
     assert_eq!(r.kept, 1);
     let rendered = done.artwork.render_at_scale(1.0).unwrap();
     let m = metrics::compare(&image, &rendered, None).unwrap();
-    // Measured 31.45 dB, E_px 3.8: the disk's edge within a pixel, its colour flat.
-    assert!(m.psnr > 30.0, "PSNR {:.2} dB", m.psnr);
-    assert!(m.e_px < 5.0, "E_px {:.2}", m.e_px);
+    // The background is the frame mesh; the disk's layer is kept only where it helps.
+    let frame = vectorize(
+        &image,
+        Objects::Frame,
+        &Guides::default(),
+        &VectorizeOptions::default(),
+        |_| ControlFlow::Continue(()),
+    )
+    .unwrap();
+    assert_eq!(frame.artwork.meshes[0], done.artwork.meshes[0]);
+    let alone = frame.artwork.render_at_scale(1.0).unwrap();
+    let f = metrics::compare(&image, &alone, None).unwrap();
+    assert!(
+        m.psnr > f.psnr,
+        "{:.2} dB, the frame mesh {:.2} dB",
+        m.psnr,
+        f.psnr
+    );
+    // Measured 36.81 dB, E_px 2.30 (the frame mesh alone: 34.87 dB).
+    assert!(
+        m.psnr > 35.0 && m.e_px < 3.0,
+        "{:.2} dB, E_px {:.2}",
+        m.psnr,
+        m.e_px
+    );
 }
 
 #[test]

@@ -6,8 +6,7 @@
 //!    mask (holes filled), in paint order, largest first. A first region whose filled mask
 //!    is the whole frame (it encloses all the others) is left to the background.
 //! 2. **Background.** The frame's Coons patch at [`RegionOptions::background`], fitted to
-//!    the photo halved until its longer side is under twice [`BACKGROUND_SIDE`] px (it is
-//!    smooth and only shows where no region is kept), then scaled to the frame.
+//!    the photo: the mesh [`Objects::Frame`](super::Objects::Frame) makes with that grid.
 //! 3. **Region meshes.** Each region is initialised and fitted in its own window of the
 //!    photo (bounding box and [`WINDOW_MARGIN`] px), so its cost follows its size: a grid
 //!    from its size ([`RegionOptions::patch_extent`]), split if its Coons patch would fold
@@ -20,13 +19,13 @@
 //!    composited over what lies under it and kept if it lowers the squared error of the
 //!    pixels it paints by more than [`RegionOptions::point_cost`] per control point;
 //!    otherwise it is dropped. So every pixel is painted (the background covers the frame)
-//!    and the artwork is never worse than the background alone.
+//!    and the artwork is never worse than the background alone — the single frame mesh.
 
 use std::ops::ControlFlow;
 use std::time::Instant;
 
 use glam::DVec2;
-use ogm_raster::{Image, Mask, Pyramid, PyramidOptions};
+use ogm_raster::{Image, Mask};
 use rayon::prelude::*;
 
 use super::{fit_to_target, Event, ObjectEvent, ObjectReport, Vectorization, VectorizeOptions};
@@ -55,44 +54,12 @@ pub struct RegionReport {
 }
 
 /// One mesh to fit: its initial object, what it is fitted to (`None`: the photo), its region
-/// (`None` for the background) and how its mesh maps to the frame.
+/// and the region's window (`None` for the background).
 struct Job {
     init: Initial,
     target: Option<Image>,
     region: Option<usize>,
-    placement: Placement,
-}
-
-/// The background is fitted on the photo halved until its longer side is about this many
-/// pixels (at least this, fewer than twice this).
-const BACKGROUND_SIDE: usize = 160;
-
-/// How a mesh fitted on part or a smaller copy of the photo maps to the frame.
-#[derive(Clone, Copy, Debug)]
-enum Placement {
-    /// Fitted in this window of the photo.
-    Window(Window),
-    /// Fitted on the photo scaled by the inverse of these factors (`x`, `y`).
-    Scaled(DVec2),
-}
-
-impl Placement {
-    /// `mesh` moved to the frame's coordinates: positions, tangents and twists scale with
-    /// the photo (colours and their derivatives, per unit of parameter, do not).
-    fn to_frame(self, mut mesh: GradientMesh) -> GradientMesh {
-        match self {
-            Placement::Window(w) => w.to_frame(mesh),
-            Placement::Scaled(s) => {
-                for p in mesh.points_mut() {
-                    p.pos *= s;
-                    p.m_u *= s;
-                    p.m_v *= s;
-                    p.m_uv *= s;
-                }
-                mesh
-            }
-        }
-    }
+    placement: Option<Window>,
 }
 
 /// Pixels around a region's bounding box in its window.
@@ -179,40 +146,18 @@ where
     if found.masks.first().is_some_and(|m| m.count() == w * h) {
         found.masks.remove(0);
     }
-    // The background: the frame at the background grid, coarser if the image is small.
+    // The background: the frame at the background grid, fitted to the whole photo — the
+    // mesh `Objects::Frame` makes with that grid, so that the layers can only improve on it.
+    // A grid the photo cannot carry is reduced, with a warning.
     let s = options.init.min_patch_size;
     let fits = |n: usize, side: usize| n.min(((side as f64 / s).floor() as usize).max(1));
-    // It only shows where no region is kept, and is smooth: it is fitted on the photo
-    // halved until its longer side is about BACKGROUND_SIDE px, then scaled up.
-    // (No halving makes it too small for the grid; a grid the photo itself cannot carry
-    // is reduced, with a warning.)
-    let (cols, rows) = regions.background;
-    let halvings = (0..4)
-        .take_while(|&k| {
-            let (hw, hh) = (w >> (k + 1), h >> (k + 1));
-            hw.max(hh) >= BACKGROUND_SIDE
-                && hw as f64 >= cols as f64 * s
-                && hh as f64 >= rows as f64 * s
-        })
-        .count();
-    let small = Pyramid::new(
-        rgb,
-        &PyramidOptions {
-            levels: halvings + 1,
-            ..PyramidOptions::default()
-        },
-    )?
-    .level(halvings)
-    .clone();
-    let (sw, sh) = (small.width(), small.height());
     let background = InitOptions {
-        cols: fits(regions.background.0, sw),
-        rows: fits(regions.background.1, sh),
+        cols: fits(regions.background.0, w),
+        rows: fits(regions.background.1, h),
         patch_extent: None,
         ..options.init.clone()
     };
-    let up = Placement::Scaled(DVec2::new(w as f64 / sw as f64, h as f64 / sh as f64));
-    let mut first = initial_object_with(&small, None, &Guides::default(), &background)?;
+    let mut first = initial_object_with(rgb, None, &Guides::default(), &background)?;
     if (background.cols, background.rows) != regions.background {
         first.warnings.push(InitWarning::GridReduced {
             from: regions.background,
@@ -221,9 +166,9 @@ where
     }
     let mut jobs = vec![Job {
         init: first,
-        target: Some(small),
+        target: None,
         region: None,
-        placement: up,
+        placement: None,
     }];
     let region_init = InitOptions {
         patch_extent: Some(regions.patch_extent),
@@ -258,7 +203,7 @@ where
                 init,
                 target: Some(target.clone()),
                 region: Some(k),
-                placement: Placement::Window(window),
+                placement: Some(window),
             });
         }
     }
@@ -296,7 +241,10 @@ where
             let _ = observer(Event::Fitted { object: k });
             let source = job.region.map(ObjectSource::Region);
             fitted
-                .map(|(object, report)| (job.placement.to_frame(object.mesh), report))
+                .map(|(object, report)| match job.placement {
+                    Some(window) => (window.to_frame(object.mesh), report),
+                    None => (object.mesh, report),
+                })
                 .map_err(|e| MeshError::in_object(k, source, e))
         })
         .collect();
