@@ -85,7 +85,7 @@ impl Detail {
     /// The level's options.
     pub fn options(self) -> RegionOptions {
         let (scale, min_region, max_regions, background, patch_extent) = match self {
-            Detail::Low => (800.0, 0.01, 16, (6, 6), 40.0),
+            Detail::Low => (800.0, 0.01, 16, (10, 10), 40.0),
             Detail::Medium => (500.0, 0.004, 32, (10, 10), 22.0),
             Detail::High => (300.0, 0.0015, 64, (14, 14), 14.0),
         };
