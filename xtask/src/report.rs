@@ -303,7 +303,17 @@ pub(crate) fn matching_jpeg(img: &Image, mask: &Mask, psnr: f64) -> Option<(u8, 
                 .psnr,
         )
     };
-    let (mut lo, mut hi) = (1u8, 100u8);
+    lowest_quality(1, at, psnr)
+}
+
+/// The lowest encoder quality in `from..=100` whose PSNR (`at(q).1`, rising with `q`) is at
+/// least `psnr`, by bisection: `(quality, bytes, its PSNR)`, or `None` if 100 falls short.
+pub(crate) fn lowest_quality(
+    from: u8,
+    at: impl Fn(u8) -> (usize, f64),
+    psnr: f64,
+) -> Option<(u8, usize, f64)> {
+    let (mut lo, mut hi) = (from, 100u8);
     if at(hi).1 < psnr {
         return None;
     }

@@ -47,20 +47,7 @@ pub(crate) fn matching_webp(img: &Image, mask: &Mask, psnr: f64) -> Option<(u8, 
                 .psnr,
         )
     };
-    let (mut lo, mut hi) = (0u8, 100u8);
-    if at(hi).1 < psnr {
-        return None;
-    }
-    while lo < hi {
-        let mid = lo + (hi - lo) / 2;
-        if at(mid).1 >= psnr {
-            hi = mid;
-        } else {
-            lo = mid + 1;
-        }
-    }
-    let (n, p) = at(lo);
-    Some((lo, n, p))
+    crate::report::lowest_quality(0, at, psnr)
 }
 
 /// The quantisation loss of `q` on `art`: `(bytes, mean |Δ| in levels between the decoded

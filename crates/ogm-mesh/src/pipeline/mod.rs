@@ -117,6 +117,21 @@ pub enum ObjectEvent<'a> {
     },
 }
 
+impl<'a> ObjectEvent<'a> {
+    /// The same event as [`vectorize`] tells it, for the object at `object` in paint order.
+    fn of_object(self, object: usize) -> Event<'a> {
+        match self {
+            ObjectEvent::Iteration(progress) => Event::Iteration { object, progress },
+            ObjectEvent::Refined { step, points, psnr } => Event::Refined {
+                object,
+                step,
+                points,
+                psnr,
+            },
+        }
+    }
+}
+
 /// Vectorizes `image`: the objects' initial meshes, fitted (module docs).
 ///
 /// `observer` sees every [`Event`]; objects are fitted in parallel, so it is called from
@@ -188,8 +203,7 @@ where
             ));
         }
         let rgb = image.to_rgb();
-        let lines = VectorLines::none();
-        return regions::vectorize_regions(&rgb, regions, options, &lines, &observer, start);
+        return regions::vectorize_regions(&rgb, regions, options, &observer, start);
     }
     let (masks, sources) = object_masks(image, objects, guides)?;
     let inits = initial_objects_from(image, &masks, &sources, guides, &options.init)?;
@@ -209,18 +223,7 @@ where
         .enumerate()
         .map(|(k, init)| {
             let from = init.source;
-            let fitted = fit_initial(&rgb, init, &lines, options, |e| match e {
-                ObjectEvent::Iteration(progress) => observer(Event::Iteration {
-                    object: k,
-                    progress,
-                }),
-                ObjectEvent::Refined { step, points, psnr } => observer(Event::Refined {
-                    object: k,
-                    step,
-                    points,
-                    psnr,
-                }),
-            });
+            let fitted = fit_initial(&rgb, init, &lines, options, |e| observer(e.of_object(k)));
             let _ = observer(Event::Fitted { object: k });
             fitted
                 .map(|(object, report)| (object.mesh, report))

@@ -28,7 +28,7 @@ use glam::DVec2;
 use ogm_raster::{Image, Mask};
 use rayon::prelude::*;
 
-use super::{fit_to_target, Event, ObjectEvent, ObjectReport, Vectorization, VectorizeOptions};
+use super::{fit_to_target, Event, ObjectReport, Vectorization, VectorizeOptions};
 use crate::fit::VectorLines;
 use crate::init::{initial_object_with, initial_parts, region_masks};
 use crate::render::{render, RenderOptions};
@@ -132,7 +132,6 @@ pub(super) fn vectorize_regions<O>(
     rgb: &Image,
     regions: &RegionOptions,
     options: &VectorizeOptions,
-    lines: &VectorLines,
     observer: &O,
     start: Instant,
 ) -> Result<Vectorization, MeshError>
@@ -222,21 +221,10 @@ where
                 target,
                 target,
                 job.init,
-                lines,
+                &VectorLines::none(),
                 options,
                 Instant::now(),
-                |e| match e {
-                    ObjectEvent::Iteration(progress) => observer(Event::Iteration {
-                        object: k,
-                        progress,
-                    }),
-                    ObjectEvent::Refined { step, points, psnr } => observer(Event::Refined {
-                        object: k,
-                        step,
-                        points,
-                        psnr,
-                    }),
-                },
+                |e| observer(e.of_object(k)),
             );
             let _ = observer(Event::Fitted { object: k });
             let source = job.region.map(ObjectSource::Region);
