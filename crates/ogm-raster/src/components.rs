@@ -27,6 +27,29 @@ pub struct PixelRect {
     pub y1: usize,
 }
 
+impl PixelRect {
+    /// Columns, `x1 − x0`.
+    pub fn width(&self) -> usize {
+        self.x1 - self.x0
+    }
+
+    /// Rows, `y1 − y0`.
+    pub fn height(&self) -> usize {
+        self.y1 - self.y0
+    }
+
+    /// The rectangle grown by `margin` pixels on every side, clamped to `[0, width) ×
+    /// [0, height)`.
+    pub fn grown(&self, margin: usize, width: usize, height: usize) -> PixelRect {
+        PixelRect {
+            x0: self.x0.saturating_sub(margin),
+            y0: self.y0.saturating_sub(margin),
+            x1: (self.x1 + margin).min(width),
+            y1: (self.y1 + margin).min(height),
+        }
+    }
+}
+
 /// One connected region.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Region {

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use crate::{Image, LoadOptions, RasterError};
+use crate::{Image, LoadOptions, PixelRect, RasterError};
 
 /// A binary mask: `true` marks object pixels. Same pixel grid and centre convention as
 /// [`Image`]; pixel `(x, y)` is `data[y * width + x]`.
@@ -276,6 +276,50 @@ impl Mask {
         }
     }
 
+    /// The smallest rectangle holding every object pixel; `None` for an empty mask.
+    pub fn bounding_box(&self) -> Option<PixelRect> {
+        let mut rect: Option<PixelRect> = None;
+        for y in 0..self.height {
+            let row = &self.data[y * self.width..(y + 1) * self.width];
+            let (Some(first), Some(last)) =
+                (row.iter().position(|&b| b), row.iter().rposition(|&b| b))
+            else {
+                continue;
+            };
+            let r = rect.get_or_insert(PixelRect {
+                x0: first,
+                y0: y,
+                x1: last + 1,
+                y1: y + 1,
+            });
+            r.x0 = r.x0.min(first);
+            r.x1 = r.x1.max(last + 1);
+            r.y1 = y + 1;
+        }
+        rect
+    }
+
+    /// The pixels of `rect` as a mask of its size (pixels outside this mask are `false`).
+    pub fn crop(&self, rect: PixelRect) -> Mask {
+        Mask::from_fn(rect.width(), rect.height(), |x, y| {
+            x + rect.x0 < self.width
+                && y + rect.y0 < self.height
+                && self.get(x + rect.x0, y + rect.y0)
+        })
+    }
+
+    /// This mask placed with its top-left pixel at `(x0, y0)` in a `width × height` mask,
+    /// `false` elsewhere (the inverse of [`Mask::crop`] on the cropped pixels).
+    pub fn uncrop(&self, x0: usize, y0: usize, width: usize, height: usize) -> Mask {
+        let mut out = Mask::filled(width, height, false);
+        for y in 0..self.height.min(height.saturating_sub(y0)) {
+            for x in 0..self.width.min(width.saturating_sub(x0)) {
+                out.data[(y + y0) * width + x + x0] = self.data[y * self.width + x];
+            }
+        }
+        out
+    }
+
     /// The mask at half resolution, aligned like [`crate::Pyramid`] levels: coarse pixel
     /// `(i, j)` covers fine pixels `2i..2i+2 × 2j..2j+2` and is object iff at least half of
     /// those inside the fine mask are object. Size `ceil(w/2) × ceil(h/2)`.
@@ -335,6 +379,51 @@ mod tests {
         )
         .unwrap();
         bytes
+    }
+
+    #[test]
+    fn crop_and_uncrop_round_trip_through_the_bounding_box() {
+        let m = Mask::from_fn(9, 7, |x, y| {
+            (2..5).contains(&x) && (3..6).contains(&y) || (x, y) == (6, 4)
+        });
+        let b = m.bounding_box().unwrap();
+        assert_eq!(
+            b,
+            PixelRect {
+                x0: 2,
+                y0: 3,
+                x1: 7,
+                y1: 6
+            }
+        );
+        assert_eq!(Mask::filled(4, 4, false).bounding_box(), None);
+        let r = b.grown(3, 9, 7);
+        assert_eq!(
+            r,
+            PixelRect {
+                x0: 0,
+                y0: 0,
+                x1: 9,
+                y1: 7
+            }
+        );
+        assert_eq!(
+            b.grown(1, 9, 7),
+            PixelRect {
+                x0: 1,
+                y0: 2,
+                x1: 8,
+                y1: 7
+            }
+        );
+        let tight = m.crop(b);
+        assert_eq!(
+            (tight.width(), tight.height(), tight.count()),
+            (5, 3, m.count())
+        );
+        assert_eq!(tight.uncrop(b.x0, b.y0, 9, 7), m);
+        let grown = m.crop(b.grown(1, 9, 7));
+        assert_eq!(grown.uncrop(1, 2, 9, 7), m);
     }
 
     #[test]

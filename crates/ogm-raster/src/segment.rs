@@ -16,7 +16,7 @@
 //! order (FH Sec. 4.1). Ties in weight are broken by pixel index, so the labelling is the same
 //! on every run.
 
-use crate::{gaussian_blur, Image, Mask, RasterError};
+use crate::{gaussian_blur, Image, Mask, PixelRect, RasterError};
 
 /// Options of [`segment`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -85,6 +85,34 @@ impl Segmentation {
     pub fn mask(&self, label: u32) -> Mask {
         let data = self.labels.iter().map(|&l| l == label).collect();
         Mask::try_from_vec(self.width, self.height, data).expect("sizes match")
+    }
+
+    /// The pixels of region `label` within `rect` (which must lie in the image), as a mask
+    /// of the rectangle's size.
+    pub fn mask_in(&self, label: u32, rect: PixelRect) -> Mask {
+        Mask::from_fn(rect.width(), rect.height(), |x, y| {
+            self.labels[(y + rect.y0) * self.width + x + rect.x0] == label
+        })
+    }
+
+    /// The bounding box of every region, by label.
+    pub fn bounding_boxes(&self) -> Vec<PixelRect> {
+        let mut boxes = vec![
+            PixelRect {
+                x0: usize::MAX,
+                y0: usize::MAX,
+                x1: 0,
+                y1: 0,
+            };
+            self.len()
+        ];
+        for (i, &l) in self.labels.iter().enumerate() {
+            let (x, y) = (i % self.width, i / self.width);
+            let b = &mut boxes[l as usize];
+            (b.x0, b.y0) = (b.x0.min(x), b.y0.min(y));
+            (b.x1, b.y1) = (b.x1.max(x + 1), b.y1.max(y + 1));
+        }
+        boxes
     }
 }
 
@@ -238,6 +266,32 @@ mod tests {
         assert_eq!(s.area(0), 20 * 30);
         assert_eq!(s.area(1), 20 * 30);
         assert!(s.mask(0).get(19, 15) && !s.mask(0).get(20, 15));
+    }
+
+    #[test]
+    fn bounding_boxes_and_windowed_masks_match_the_labels() {
+        let s = segment(&halves(40, 30), &SegmentOptions::default()).unwrap();
+        let boxes = s.bounding_boxes();
+        assert_eq!(
+            boxes[0],
+            PixelRect {
+                x0: 0,
+                y0: 0,
+                x1: 20,
+                y1: 30
+            }
+        );
+        assert_eq!(
+            boxes[1],
+            PixelRect {
+                x0: 20,
+                y0: 0,
+                x1: 40,
+                y1: 30
+            }
+        );
+        let r = boxes[1].grown(2, 40, 30);
+        assert_eq!(s.mask_in(1, r).uncrop(r.x0, r.y0, 40, 30), s.mask(1));
     }
 
     #[test]

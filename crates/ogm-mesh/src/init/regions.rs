@@ -11,7 +11,10 @@
 //! Paint order: by filled area, largest first, so an enclosing region comes before the
 //! regions it encloses (its filled area holds theirs); ties by label (scan order).
 
-use ogm_raster::{gaussian_blur, segment, Connectivity, Image, Mask, SegmentOptions};
+use ogm_raster::{
+    gaussian_blur, segment, Connectivity, Image, Mask, SegmentOptions, DEFAULT_TRUNCATE,
+};
+use rayon::prelude::*;
 
 use super::boundary::BoundaryOptions;
 use crate::MeshError;
@@ -206,32 +209,44 @@ pub fn region_masks(image: &Image, options: &RegionOptions) -> Result<RegionMask
     let (w, h) = (image.width(), image.height());
     let seg = segment(image, &options.segment)?;
     let min_area = ((options.min_region * (w * h) as f64).ceil() as usize).max(1);
-    let mut found: Vec<(usize, u32, Mask)> = Vec::new();
-    for label in 0..seg.len() as u32 {
-        if seg.area(label) < min_area || seg.area(label) == w * h {
-            continue;
-        }
-        let mut m = seg.mask(label);
-        if options.open_radius > 0.0 {
-            m = m
-                .erode(options.open_radius)
-                .dilate(options.open_radius)
-                .and(&m);
-        }
-        if options.smooth > 0.0 {
-            let blurred = gaussian_blur(&m.to_image(), options.smooth)?;
-            m = Mask::from_channel(&blurred, 0, 0.5);
-        }
-        let comps = m.components(Connectivity::Eight);
-        let Some(main) = comps.largest() else {
-            continue;
-        };
-        if main.area < min_area {
-            continue;
-        }
-        let filled = comps.mask(main.label).fill_holes();
-        found.push((filled.count(), label, filled));
-    }
+    // Each region is made meshable in its bounding box grown by what the opening and the
+    // smoothing reach (outside it the mask is empty), in parallel, in label order.
+    let margin =
+        (options.open_radius.ceil() + (DEFAULT_TRUNCATE * options.smooth).ceil()) as usize + 2;
+    let boxes = seg.bounding_boxes();
+    let made: Vec<Option<(usize, u32, Mask)>> = (0..seg.len() as u32)
+        .into_par_iter()
+        .map(|label| {
+            if seg.area(label) < min_area || seg.area(label) == w * h {
+                return Ok(None);
+            }
+            let rect = boxes[label as usize].grown(margin, w, h);
+            let mut m = seg.mask_in(label, rect);
+            if options.open_radius > 0.0 {
+                m = m
+                    .erode(options.open_radius)
+                    .dilate(options.open_radius)
+                    .and(&m);
+            }
+            if options.smooth > 0.0 {
+                let blurred = gaussian_blur(&m.to_image(), options.smooth)?;
+                m = Mask::from_channel(&blurred, 0, 0.5);
+            }
+            let comps = m.components(Connectivity::Eight);
+            let Some(main) = comps.largest() else {
+                return Ok(None);
+            };
+            if main.area < min_area {
+                return Ok(None);
+            }
+            let filled = comps
+                .mask(main.label)
+                .fill_holes()
+                .uncrop(rect.x0, rect.y0, w, h);
+            Ok(Some((filled.count(), label, filled)))
+        })
+        .collect::<Result<_, MeshError>>()?;
+    let mut found: Vec<(usize, u32, Mask)> = made.into_iter().flatten().collect();
     found.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     found.truncate(options.max_regions);
     Ok(RegionMasks {

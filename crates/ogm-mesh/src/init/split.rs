@@ -22,8 +22,11 @@
 //!    [`MAX_CUT_RATIO`] and both sides at least [`MIN_PART_AREA`] px (Singh, Seyranian &
 //!    Hoffman's short-cut rule: people part shapes along short cuts between concavities).
 //! 3. **Which cut.** The [`CANDIDATES`] best ratios (with cuts whose ends lie within a few
-//!    px of a better one's dropped) are each tried: the mask is cut, both parts' Coons
-//!    patches are built, and the cut with the least area-weighted fold fraction is taken.
+//!    px of a better one's dropped) are ranked by the area-weighted fold fraction of the
+//!    Coons patches over the two polygons the chord cuts the outline into (sides fitted
+//!    coarsely: at most 4 segments, 2 px); the [`FINALISTS`] best are then tried exactly —
+//!    the mask is cut, both parts traced and their Coons patches built — and the cut with
+//!    the least area-weighted fold fraction is taken.
 //!    Parts that still fold are split again the same way (at most [`MAX_PARTS`] in all);
 //!    the split is kept if its parts fold less, area-weighted, than the uncut object.
 //! 4. **Seams.** A cut removes the pixels within 0.75 px of the chord (extended 2.5 px past
@@ -41,7 +44,7 @@
 use std::sync::Arc;
 
 use glam::DVec2;
-use ogm_raster::{Connectivity, Image, Mask};
+use ogm_raster::{Components, Connectivity, Image, Mask, PixelRect, Region};
 use rayon::prelude::*;
 
 use self::holes::{cut_holes, large_holes};
@@ -206,7 +209,7 @@ fn matching_extent(pieces: &[Mask], points: usize, options: &InitOptions) -> f64
         .iter()
         .filter_map(|p| {
             // Side lengths do not depend on where the part is: trace it in its own window.
-            let local = Window::around(p, 4)?.crop(p);
+            let local = p.crop(window(p, 4)?);
             let c = trace_boundary(&local, &options.boundary.contour).ok()?;
             fit_boundary(&c, None, &options.boundary)
                 .ok()
@@ -243,7 +246,11 @@ fn covered(hole: &Mask, later: &[&Mask]) -> usize {
 /// The fraction of the parameter square where the Coons patch over `mask`'s outline folds
 /// (as the initial fold warning measures it), 1 if no patch can be built.
 fn coons_fold(mask: &Mask, options: &InitOptions) -> f64 {
-    trace_boundary(mask, &options.boundary.contour)
+    // The fold does not depend on where the mask is: traced in its own window.
+    let Some(rect) = window(mask, 4) else {
+        return 1.0;
+    };
+    trace_boundary(&mask.crop(rect), &options.boundary.contour)
         .and_then(|c| fit_boundary(&c, None, &options.boundary))
         .map_or(1.0, |fit| fold_check(&fit.patch).unwrap_or(0.0))
 }
@@ -251,10 +258,10 @@ fn coons_fold(mask: &Mask, options: &InitOptions) -> f64 {
 /// `mask` (one part, holes filled) cut into parts in paint order (module docs, 2–4); the
 /// mask itself if no cut lowers the fold fraction `fold`.
 pub(crate) fn decompose(mask: &Mask, fold: f64, options: &InitOptions) -> Vec<Mask> {
-    let Some(window) = Window::around(mask, 4) else {
+    let Some(rect) = window(mask, 4) else {
         return vec![mask.clone()];
     };
-    let local = window.crop(mask);
+    let local = mask.crop(rect);
     let mut parts = Vec::new();
     let mut budget = options.max_parts.clamp(2, MAX_PARTS) - 1;
     split_into(local, fold, options, &mut budget, &mut parts);
@@ -263,7 +270,11 @@ pub(crate) fn decompose(mask: &Mask, fold: f64, options: &InitOptions) -> Vec<Ma
     if parts.len() < 2 || total >= fold {
         return vec![mask.clone()];
     }
-    parts.iter().map(|(p, _)| window.uncrop(p, mask)).collect()
+    let (w, h) = (mask.width(), mask.height());
+    parts
+        .iter()
+        .map(|(p, _)| p.uncrop(rect.x0, rect.y0, w, h))
+        .collect()
 }
 
 fn split_into(
@@ -297,35 +308,85 @@ struct Cut {
 }
 
 /// The best cut of `mask` (module docs, 2–3): the candidate whose parts fold least.
+///
+/// The candidates are ranked on the two polygons the chord cuts the smoothed outline into,
+/// with a coarse outline fit ([`rank_fold`]); the [`FINALISTS`] best are then cut exactly
+/// ([`apply_cut`]) and their parts traced and fitted, and the least exact cost wins. Doing
+/// that for every candidate took about a third of a whole-photo vectorization
+/// (`docs/regions.md`).
 fn best_cut(mask: &Mask, options: &InitOptions) -> Option<Cut> {
     let outline = outline(mask, options)?;
-    // The candidates are tried in parallel; the first of the least cost wins, as in order.
     let candidates = candidate_cuts(&outline, mask);
-    let tried: Vec<Option<(f64, Cut)>> = candidates
+    // Ranked in parallel; among equal costs the first candidate wins, as in order.
+    let costs: Vec<f64> = candidates
         .par_iter()
-        .map(|&(a, b)| {
-            let (first, second) = apply_cut(mask, a, b)?;
-            let (f1, f2) = (coons_fold(&first, options), coons_fold(&second, options));
-            let (n1, n2) = (first.count() as f64, second.count() as f64);
-            let cost = (f1 * n1 + f2 * n2) / (n1 + n2);
-            Some((
-                cost,
-                Cut {
-                    first,
-                    first_fold: f1,
-                    second,
-                    second_fold: f2,
-                },
-            ))
+        .map(|&(i, j)| {
+            let sides = [arc(&outline, i, j), arc(&outline, j, i)];
+            let [(f1, n1), (f2, n2)] =
+                sides.map(|p| (rank_fold(&p, options), signed_area(&p).abs()));
+            (f1 * n1 + f2 * n2) / (n1 + n2)
         })
         .collect();
-    let mut best: Option<(f64, Cut)> = None;
-    for (cost, cut) in tried.into_iter().flatten() {
-        if cost < best.as_ref().map_or(f64::INFINITY, |b| b.0) {
-            best = Some((cost, cut));
+    let mut order: Vec<(f64, usize)> = costs.iter().enumerate().map(|(k, &c)| (c, k)).collect();
+    order.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+    // The best-ranked candidates are cut exactly, [`FINALISTS`] at a time, in parallel; the
+    // least exact cost wins (the first among equals, in rank order).
+    for finalists in order.chunks(FINALISTS) {
+        let exact: Vec<Option<(f64, Cut)>> = finalists
+            .par_iter()
+            .map(|&(_, k)| {
+                let (i, j) = candidates[k];
+                let (first, second) = apply_cut(mask, outline[i], outline[j])?;
+                let (f1, f2) = (coons_fold(&first, options), coons_fold(&second, options));
+                let (n1, n2) = (first.count() as f64, second.count() as f64);
+                let cut = Cut {
+                    first_fold: f1,
+                    second_fold: f2,
+                    first,
+                    second,
+                };
+                Some(((f1 * n1 + f2 * n2) / (n1 + n2), cut))
+            })
+            .collect();
+        let mut best: Option<(f64, Cut)> = None;
+        for (cost, cut) in exact.into_iter().flatten() {
+            if cost < best.as_ref().map_or(f64::INFINITY, |b| b.0) {
+                best = Some((cost, cut));
+            }
+        }
+        if let Some((_, cut)) = best {
+            return Some(cut);
         }
     }
-    best.map(|b| b.1)
+    None
+}
+
+/// Candidates of the best rank that [`best_cut`] cuts exactly.
+const FINALISTS: usize = 3;
+
+/// The closed polygon of `outline` from point `i` forward to point `j` (wrapping), closed
+/// by the chord back to `i`: one side of the cut `i — j`.
+fn arc(outline: &[DVec2], i: usize, j: usize) -> Vec<DVec2> {
+    let m = outline.len();
+    let k = (j + m - i) % m;
+    (0..=k).map(|s| outline[(i + s) % m]).collect()
+}
+
+/// Outline fit used to rank cuts: at most [`RANK_SEGMENTS`] segments a side, within
+/// [`RANK_TOLERANCE`] px. The fold of a Coons patch comes from the sides' large bends
+/// (into a concavity), which a coarse fit keeps.
+const RANK_SEGMENTS: usize = 4;
+/// See [`RANK_SEGMENTS`].
+const RANK_TOLERANCE: f64 = 2.0;
+
+/// The fold fraction of the Coons patch over the closed polygon `outline` (as
+/// [`coons_fold`] measures it, 1 if no patch can be built), with the coarse outline fit of
+/// [`RANK_SEGMENTS`].
+fn rank_fold(outline: &[DVec2], options: &InitOptions) -> f64 {
+    let mut coarse = options.boundary;
+    coarse.max_segments = coarse.max_segments.min(RANK_SEGMENTS);
+    coarse.tolerance = coarse.tolerance.max(RANK_TOLERANCE);
+    fit_boundary(outline, None, &coarse).map_or(1.0, |fit| fold_check(&fit.patch).unwrap_or(0.0))
 }
 
 /// The smoothed outline of `mask`, subsampled to at most [`MAX_OUTLINE_POINTS`] points
@@ -345,8 +406,9 @@ fn outline(mask: &Mask, options: &InitOptions) -> Option<Vec<DVec2>> {
     (pts.len() >= 8).then_some(pts)
 }
 
-/// Candidate cuts `(a, b)` of a closed outline (module docs, 2–3), best first.
-fn candidate_cuts(pts: &[DVec2], mask: &Mask) -> Vec<(DVec2, DVec2)> {
+/// Candidate cuts `(i, j)` of a closed outline, by point index (module docs, 2–3), best
+/// first.
+fn candidate_cuts(pts: &[DVec2], mask: &Mask) -> Vec<(usize, usize)> {
     let m = pts.len();
     let h = (0..m)
         .map(|i| pts[i].distance(pts[(i + 1) % m]))
@@ -419,7 +481,7 @@ fn candidate_cuts(pts: &[DVec2], mask: &Mask) -> Vec<(DVec2, DVec2)> {
             break;
         }
     }
-    chosen.into_iter().map(|(i, j)| (pts[i], pts[j])).collect()
+    chosen
 }
 
 /// Whether the chord `a → b` between two outline points runs inside `mask` (every half
@@ -488,15 +550,9 @@ pub(super) fn separate(mask: &Mask, seam: &Mask) -> Option<Vec<Mask>> {
         });
     let rest = mask.minus(&placed).components(Connectivity::Eight);
     for r in rest.regions() {
+        // The first part within 1.5 px of the piece: with a pixel among its 8-neighbours.
+        let owner = (0..big).find(|&k| touches(&parts[k], &rest, r))?;
         let piece = rest.mask(r.label);
-        let grown: Vec<f32> = piece.distance_to_object();
-        let owner = (0..big).find(|&k| {
-            parts[k]
-                .data()
-                .iter()
-                .zip(&grown)
-                .any(|(&p, &g)| p && g <= 1.5)
-        })?;
         parts[owner] = parts[owner].or(&piece);
     }
     let w = mask.width();
@@ -515,6 +571,21 @@ pub(super) fn separate(mask: &Mask, seam: &Mask) -> Option<Vec<Mask>> {
         .iter()
         .all(|m| m.components(Connectivity::Eight).len() == 1)
         .then_some(parts)
+}
+
+/// Whether `part` has a pixel within 1.5 px of region `r` of `pieces` (the region's
+/// pixels or their 8-neighbours).
+fn touches(part: &Mask, pieces: &Components, r: &Region) -> bool {
+    let w = part.width();
+    let labels = pieces.labels();
+    (r.bbox.y0..r.bbox.y1).any(|y| {
+        (r.bbox.x0..r.bbox.x1).any(|x| {
+            labels[y * w + x] == r.label
+                && (-1..=1).any(|dy| {
+                    (-1..=1).any(|dx| part.get_or_false(x as isize + dx, y as isize + dy))
+                })
+        })
+    })
 }
 
 /// Distance from `p` to the segment `a → b`.
@@ -561,52 +632,13 @@ fn convex_hull(pts: &[DVec2]) -> Vec<DVec2> {
     hull
 }
 
-/// A rectangle of the image holding a mask's pixels with a margin, to cut small objects of
-/// large images without whole-image work.
-struct Window {
-    x0: usize,
-    y0: usize,
-    w: usize,
-    h: usize,
-}
-
-impl Window {
-    fn around(mask: &Mask, margin: usize) -> Option<Self> {
-        let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
-        for y in 0..mask.height() {
-            for x in 0..mask.width() {
-                if mask.get(x, y) {
-                    (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
-                }
-            }
-        }
-        if x0 == usize::MAX {
-            return None;
-        }
-        let (x0, y0) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
-        let x1 = (x1 + 1 + margin).min(mask.width());
-        let y1 = (y1 + 1 + margin).min(mask.height());
-        Some(Self {
-            x0,
-            y0,
-            w: x1 - x0,
-            h: y1 - y0,
-        })
-    }
-
-    fn crop(&self, mask: &Mask) -> Mask {
-        Mask::from_fn(self.w, self.h, |x, y| mask.get(x + self.x0, y + self.y0))
-    }
-
-    fn uncrop(&self, part: &Mask, like: &Mask) -> Mask {
-        Mask::from_fn(like.width(), like.height(), |x, y| {
-            x >= self.x0
-                && y >= self.y0
-                && x < self.x0 + self.w
-                && y < self.y0 + self.h
-                && part.get(x - self.x0, y - self.y0)
-        })
-    }
+/// The bounding box of `mask`'s pixels grown by `margin` (clamped to the mask), to work on
+/// small objects of large images without whole-image work; `None` for an empty mask.
+fn window(mask: &Mask, margin: usize) -> Option<PixelRect> {
+    Some(
+        mask.bounding_box()?
+            .grown(margin, mask.width(), mask.height()),
+    )
 }
 
 mod holes;

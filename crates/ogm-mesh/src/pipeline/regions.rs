@@ -25,7 +25,7 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 use glam::DVec2;
-use ogm_raster::{Image, Mask};
+use ogm_raster::{Image, Mask, PixelRect};
 use rayon::prelude::*;
 
 use super::{fit_to_target, Event, ObjectReport, Vectorization, VectorizeOptions};
@@ -78,31 +78,24 @@ impl Window {
     /// The bounding box of `mask` grown by `margin` pixels and clamped to the frame; `None`
     /// for an empty mask.
     fn around(mask: &Mask, margin: usize) -> Option<Window> {
-        let (w, h) = (mask.width(), mask.height());
-        let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
-        for y in 0..h {
-            for x in 0..w {
-                if mask.get(x, y) {
-                    (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x + 1), y1.max(y + 1));
-                }
-            }
-        }
-        (x1 > x0).then(|| {
-            let (x0, y0) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
-            let (x1, y1) = ((x1 + margin).min(w), (y1 + margin).min(h));
-            Window {
-                x0,
-                y0,
-                width: x1 - x0,
-                height: y1 - y0,
-            }
+        let r = mask
+            .bounding_box()?
+            .grown(margin, mask.width(), mask.height());
+        Some(Window {
+            x0: r.x0,
+            y0: r.y0,
+            width: r.width(),
+            height: r.height(),
         })
     }
 
     /// The window's pixels of `mask`.
     fn mask(&self, mask: &Mask) -> Mask {
-        Mask::from_fn(self.width, self.height, |x, y| {
-            mask.get(self.x0 + x, self.y0 + y)
+        mask.crop(PixelRect {
+            x0: self.x0,
+            y0: self.y0,
+            x1: self.x0 + self.width,
+            y1: self.y0 + self.height,
         })
     }
 
