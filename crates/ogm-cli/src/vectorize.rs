@@ -745,8 +745,15 @@ fn vectorize_image(
     }
     let what = match (&result.regions, &result.objects[..]) {
         (Some(r), [bg, ..]) => format!(
-            "{}x{} background mesh and {} region meshes ({} regions found, {} meshed)",
-            bg.grid.0, bg.grid.1, r.kept, r.segments, r.candidates
+            "{}x{} background mesh and {} region meshes ({} regions found, {} meshed{})",
+            bg.grid.0,
+            bg.grid.1,
+            r.kept,
+            r.segments,
+            r.candidates,
+            r.work_size
+                .map(|(w, h)| format!(", at {w}x{h}"))
+                .unwrap_or_default()
         ),
         (_, objects) => match objects {
             [o] => format!("{}x{} mesh", o.grid.0, o.grid.1),

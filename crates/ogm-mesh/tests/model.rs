@@ -206,3 +206,27 @@ fn twists_survive_a_bezier_round_trip_of_a_split_patch() {
     let back = FergusonPatch::from_bezier(&g.to_bezier());
     assert!(max_patch_difference(&g, &back, (0.0, 1.0), 8) < 1e-9);
 }
+
+#[test]
+fn mapping_the_geometry_maps_every_patch_exactly() {
+    let base = samples::uneven(240.0);
+    let (s, t) = (DVec2::new(2.5, 0.75), DVec2::new(-3.0, 7.0));
+    let mut mapped = base.clone();
+    mapped.map_geometry(s, t);
+    for r in 0..base.rows() {
+        for c in 0..base.cols() {
+            let (a, b) = (base.patch_geometry(c, r), mapped.patch_geometry(c, r));
+            for i in 0..=8 {
+                for j in 0..=8 {
+                    let (u, v) = (i as f64 / 8.0, j as f64 / 8.0);
+                    assert!((a.eval(u, v) * s + t - b.eval(u, v)).length() < 1e-9);
+                }
+            }
+        }
+    }
+    assert!(base
+        .points()
+        .iter()
+        .zip(mapped.points())
+        .all(|(p, q)| p.color == q.color && p.c_u == q.c_u && p.alpha_v == q.alpha_v));
+}

@@ -208,3 +208,45 @@ fn guides_need_an_object() {
     .unwrap_err();
     assert!(e.to_string().contains("need an object"), "{e}");
 }
+
+#[test]
+fn a_photo_larger_than_the_work_size_gets_the_meshes_of_that_size_mapped_onto_it() {
+    // The same disk on a gradient at 120×80 and at 240×160: with a work size of 120×80 the
+    // larger photo is resampled to it, so it gets the small photo's meshes, scaled by 2.
+    let regions = RegionOptions {
+        work_pixels: 120 * 80,
+        ..RegionOptions::default()
+    };
+    let small = run(&disk_on_gradient(120, 80), &regions).unwrap();
+    let large_image = disk_on_gradient(240, 160);
+    let large = run(&large_image, &regions).unwrap();
+    let r = large.regions.as_ref().unwrap();
+    assert_eq!(r.work_size, Some((120, 80)));
+    assert_eq!(small.regions.as_ref().unwrap().work_size, None);
+    assert_eq!((large.artwork.width, large.artwork.height), (240, 160));
+    assert_eq!(large.artwork.meshes.len(), small.artwork.meshes.len());
+    for (a, b) in large.artwork.meshes.iter().zip(&small.artwork.meshes) {
+        assert_eq!((a.cols(), a.rows()), (b.cols(), b.rows()));
+    }
+    // The background's corners are the large frame's.
+    let bg = &large.artwork.meshes[0];
+    let corner = bg.point(bg.cols(), bg.rows()).pos;
+    assert!(
+        (corner - DVec2::new(240.0, 160.0)).length() < 1e-9,
+        "{corner}"
+    );
+    // It draws the large photo as the small photo's meshes scaled by 2 do (measured 33.61
+    // against 33.53 dB): the detail of the work size. (Fitted at 240×160 with the lengths
+    // meant for 120×80, the frame mesh alone gives 38.0 dB on these 1-px anti-aliased
+    // edges: docs/regions.md, Large photos.)
+    let rendered = large.artwork.render_at_scale(1.0).unwrap();
+    let m = metrics::compare(&large_image, &rendered, None).unwrap();
+    let scaled = small.artwork.render_at_scale(2.0).unwrap();
+    let s = metrics::compare(&large_image, &scaled, None).unwrap();
+    assert!(
+        m.psnr > 33.0 && (m.psnr - s.psnr).abs() < 0.5,
+        "{:.2} dB, the small photo's meshes {:.2} dB",
+        m.psnr,
+        s.psnr
+    );
+}

@@ -199,6 +199,43 @@ impl Image {
         }
     }
 
+    /// The image resampled to `width × height` by area averaging: output pixel `(i, j)` is
+    /// the mean of the image over its footprint `[i·w/width, (i+1)·w/width) ×
+    /// [j·h/height, (j+1)·h/height)`, each pixel weighted by how much of it the footprint
+    /// covers (separable, columns then rows). Meant for reducing (`width ≤ w`, `height ≤
+    /// h`); pixel centres map onto footprint centres, so coordinates scale exactly by
+    /// `w/width` and `h/height`.
+    #[track_caller]
+    pub fn resampled(&self, width: usize, height: usize) -> Image {
+        assert!(width >= 1 && height >= 1, "the size must be at least 1×1");
+        let c = self.channels;
+        let xs = footprints(self.width, width);
+        let ys = footprints(self.height, height);
+        // Columns: width × self.height.
+        let mut mid = vec![0.0f32; width * self.height * c];
+        for y in 0..self.height {
+            let row = self.row(y);
+            for (i, taps) in xs.iter().enumerate() {
+                let o = &mut mid[(y * width + i) * c..(y * width + i + 1) * c];
+                for &(x, wt) in taps {
+                    for (a, &v) in o.iter_mut().zip(&row[x * c..(x + 1) * c]) {
+                        *a += wt * v;
+                    }
+                }
+            }
+        }
+        let mut out = Image::new(width, height, c);
+        for (j, taps) in ys.iter().enumerate() {
+            let o = &mut out.data[j * width * c..(j + 1) * width * c];
+            for &(y, wt) in taps {
+                for (a, &v) in o.iter_mut().zip(&mid[y * width * c..(y + 1) * width * c]) {
+                    *a += wt * v;
+                }
+            }
+        }
+        out
+    }
+
     /// Quantises to 8 bits per sample (round to nearest, clamped to `[0, 255]`).
     pub fn to_u8(&self) -> Vec<u8> {
         self.data.iter().map(|&s| quantize_u8(s)).collect()
@@ -229,6 +266,26 @@ impl Image {
     }
 }
 
+/// The area weights of [`Image::resampled`] along one axis: per output pixel `i` of `to`,
+/// the input pixels of `0..from` its footprint `[i·from/to, (i+1)·from/to)` overlaps, with
+/// the overlap's share of the footprint (the weights sum to 1).
+fn footprints(from: usize, to: usize) -> Vec<Vec<(usize, f32)>> {
+    let step = from as f64 / to as f64;
+    (0..to)
+        .map(|i| {
+            let (a, b) = (i as f64 * step, ((i + 1) as f64 * step).min(from as f64));
+            let first = a.floor() as usize;
+            let last = (b.ceil() as usize).clamp(first + 1, from);
+            (first..last)
+                .map(|x| {
+                    let overlap = (b.min(x as f64 + 1.0) - a.max(x as f64)).max(0.0);
+                    (x, (overlap / (b - a)) as f32)
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// Rounds a `[0, 1]` sample to the nearest 8-bit level, clamping out-of-range values.
 pub fn quantize_u8(s: f32) -> u8 {
     (s.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
@@ -237,6 +294,35 @@ pub fn quantize_u8(s: f32) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn resampling_averages_footprints_and_keeps_the_mean() {
+        // A ramp in x, constant in y: a footprint of whole pixels averages them, and on a
+        // ramp that is the value at the footprint's centre.
+        let (w, h) = (10, 7);
+        let mut img = Image::new(w, h, 2);
+        for y in 0..h {
+            for x in 0..w {
+                img.pixel_mut(x, y).copy_from_slice(&[x as f32 + 0.5, 1.0]);
+            }
+        }
+        let r = img.resampled(5, 3);
+        assert_eq!((r.width(), r.height(), r.channels()), (5, 3, 2));
+        for j in 0..3 {
+            for i in 0..5 {
+                let centre = (i as f32 + 0.5) * 2.0;
+                assert!((r.pixel(i, j)[0] - centre).abs() < 1e-5, "{i} {j}");
+                assert!((r.pixel(i, j)[1] - 1.0).abs() < 1e-6);
+            }
+        }
+        assert_eq!(img.resampled(w, h), img);
+        let mean =
+            |m: &Image| m.data().iter().step_by(2).sum::<f32>() / (m.width() * m.height()) as f32;
+        // Fractional footprints (2.5 px) split pixels and keep the image's mean.
+        let f = img.resampled(4, 2);
+        assert!((f.pixel(0, 0)[0] - (0.5 + 1.5 + 0.5 * 2.5) / 2.5).abs() < 1e-5);
+        assert!((mean(&f) - mean(&img)).abs() < 1e-5);
+    }
 
     #[test]
     fn png_round_trip_keeps_stored_values() {

@@ -53,6 +53,12 @@ pub struct RegionOptions {
     /// only if it lowers the squared error of the pixels it paints (channels in 0–1,
     /// summed over pixels and channels) by more than this per point it costs.
     pub point_cost: f64,
+    /// Most pixels a photo is cut and fitted at: a larger photo is resampled (area
+    /// average, [`Image::resampled`]) to about this many pixels, vectorized, and its meshes
+    /// mapped back onto the photo's frame. A mesh is resolution-free, and the lengths
+    /// above (pixels per patch, smoothing) are meant at this size, so a photo gets the same
+    /// meshes at any resolution, at the cost of this size. Default 640 × 480 (VGA).
+    pub work_pixels: usize,
 }
 
 /// The one detail knob: how finely a photo is cut into regions and meshed.
@@ -110,6 +116,7 @@ impl Detail {
             background,
             patch_extent,
             point_cost: 0.0,
+            work_pixels: 640 * 480,
         }
     }
 }
@@ -178,6 +185,13 @@ impl RegionOptions {
             ));
         }
         self.boundary.validate()?;
+        if self.work_pixels < 64 * 64 {
+            return Err(MeshError::invalid_option(
+                "regions.work_pixels",
+                self.work_pixels,
+                "must be at least 4096 (64 x 64)",
+            ));
+        }
         if !(self.point_cost.is_finite() && self.point_cost >= 0.0) {
             return Err(MeshError::invalid_option(
                 "regions.point_cost",

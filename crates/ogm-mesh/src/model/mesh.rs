@@ -63,6 +63,19 @@ impl GradientMesh {
         &mut self.points
     }
 
+    /// The mesh under the map `p ↦ diag(s)·p + t`: positions mapped, tangents and twists
+    /// scaled by `s` (they are derivatives of the position), colours and α unchanged. Each
+    /// patch's surface (Eq. 1) is linear in its geometric coefficients, so it is mapped
+    /// exactly: the patch of the mapped mesh at `(u, v)` is the mapped point of the patch.
+    pub fn map_geometry(&mut self, s: DVec2, t: DVec2) {
+        for p in &mut self.points {
+            p.pos = p.pos * s + t;
+            p.m_u *= s;
+            p.m_v *= s;
+            p.m_uv *= s;
+        }
+    }
+
     /// Index of point `(i, j)` in [`GradientMesh::points`].
     #[inline]
     pub fn index(&self, i: usize, j: usize) -> usize {

@@ -1,6 +1,8 @@
 //! Whole-photo vectorization ([`Objects::Regions`](super::Objects::Regions),
 //! `docs/regions.md`): a background mesh over the frame, then one mesh per region of the
 //! photo, layered, each kept only where it draws the photo better than what lies under it.
+//! A photo of more than [`RegionOptions::work_pixels`] goes through the steps below
+//! resampled to that size, and its meshes are mapped back onto its frame.
 //!
 //! 1. **Regions** ([`region_masks`]): the photo segmented, each large region a meshable
 //!    mask (holes filled), in paint order, largest first. A first region whose filled mask
@@ -51,6 +53,9 @@ pub struct RegionReport {
     pub fitted: usize,
     /// Region meshes kept (they draw the photo better than what lies under them).
     pub kept: usize,
+    /// The size the photo was vectorized at, if it was resampled
+    /// ([`RegionOptions::work_pixels`]); the meshes are mapped back onto its frame.
+    pub work_size: Option<(usize, usize)>,
 }
 
 /// One mesh to fit: its initial object, what it is fitted to (`None`: the photo), its region
@@ -112,16 +117,59 @@ impl Window {
 
     /// `mesh` moved from the window's coordinates to the frame's.
     fn to_frame(self, mut mesh: GradientMesh) -> GradientMesh {
-        let offset = DVec2::new(self.x0 as f64, self.y0 as f64);
-        for p in mesh.points_mut() {
-            p.pos += offset;
-        }
+        mesh.map_geometry(DVec2::ONE, DVec2::new(self.x0 as f64, self.y0 as f64));
         mesh
     }
 }
 
-/// The whole-photo pipeline (module docs) on the RGB image `rgb`.
+/// The whole-photo pipeline (module docs) on the RGB image `rgb`; a photo of more than
+/// [`RegionOptions::work_pixels`] runs on the photo resampled to that size, and its meshes
+/// are mapped back onto the frame.
 pub(super) fn vectorize_regions<O>(
+    rgb: &Image,
+    regions: &RegionOptions,
+    options: &VectorizeOptions,
+    observer: &O,
+    start: Instant,
+) -> Result<Vectorization, MeshError>
+where
+    O: Fn(Event<'_>) -> ControlFlow<()> + Sync,
+{
+    regions.validate()?;
+    let (w, h) = (rgb.width(), rgb.height());
+    let Some((wr, hr)) = work_size(w, h, regions.work_pixels) else {
+        return vectorize_at(rgb, regions, options, observer, start);
+    };
+    let mut v = vectorize_at(&rgb.resampled(wr, hr), regions, options, observer, start)?;
+    // Pixel centres map onto footprint centres: x by w/wr, y by h/hr.
+    let scale = DVec2::new(w as f64 / wr as f64, h as f64 / hr as f64);
+    for mesh in &mut v.artwork.meshes {
+        mesh.map_geometry(scale, DVec2::ZERO);
+    }
+    (v.artwork.width, v.artwork.height) = (w as u32, h as u32);
+    if let Some(r) = &mut v.regions {
+        r.work_size = Some((wr, hr));
+    }
+    v.total_time = start.elapsed();
+    Ok(v)
+}
+
+/// The size a `w × h` photo is vectorized at: `None` if it has at most `work_pixels`
+/// pixels, else the same aspect at about `work_pixels` (each side at least 1).
+fn work_size(w: usize, h: usize, work_pixels: usize) -> Option<(usize, usize)> {
+    let pixels = w as f64 * h as f64;
+    if pixels <= work_pixels as f64 {
+        return None;
+    }
+    let s = (work_pixels as f64 / pixels).sqrt();
+    Some((
+        ((w as f64 * s).round() as usize).max(1),
+        ((h as f64 * s).round() as usize).max(1),
+    ))
+}
+
+/// The whole-photo pipeline (module docs) on `rgb` at its own size.
+fn vectorize_at<O>(
     rgb: &Image,
     regions: &RegionOptions,
     options: &VectorizeOptions,
@@ -262,6 +310,7 @@ where
         unmeshable,
         fitted: region_meshes,
         kept,
+        work_size: None,
     };
     let vectorization = Vectorization {
         artwork: Artwork {
