@@ -44,11 +44,13 @@
 use std::sync::Arc;
 
 use glam::DVec2;
-use ogm_raster::{Components, Connectivity, Image, Mask, PixelRect, Region};
+use ogm_raster::{Image, Mask, PixelRect};
 use rayon::prelude::*;
 
+use self::cuts::{apply_cut, candidate_cuts, outline};
+pub(super) use self::cuts::{seam_mask, separate};
 use self::holes::{cut_holes, large_holes};
-use super::boundary::{fit_boundary, signed_area, smooth_closed, trace_boundary};
+use super::boundary::{fit_boundary, signed_area, trace_boundary};
 use super::guides::Guides;
 use super::options::{InitOptions, InitWarning, Initial, Part};
 use super::single::{
@@ -389,249 +391,6 @@ fn rank_fold(outline: &[DVec2], options: &InitOptions) -> f64 {
     fit_boundary(outline, None, &coarse).map_or(1.0, |fit| fold_check(&fit.patch).unwrap_or(0.0))
 }
 
-/// The smoothed outline of `mask`, subsampled to at most [`MAX_OUTLINE_POINTS`] points
-/// evenly spaced in arc length (positive orientation).
-fn outline(mask: &Mask, options: &InitOptions) -> Option<Vec<DVec2>> {
-    let mut poly = trace_boundary(mask, &options.boundary.contour).ok()?;
-    if signed_area(&poly) < 0.0 {
-        poly.reverse();
-    }
-    let b = &options.boundary;
-    let smooth = smooth_closed(&poly, b.spacing, b.smooth_sigma);
-    let length: f64 = (0..smooth.len())
-        .map(|i| smooth[i].distance(smooth[(i + 1) % smooth.len()]))
-        .sum();
-    let spacing = (length / MAX_OUTLINE_POINTS as f64).max(b.spacing);
-    let pts = smooth_closed(&smooth, spacing, 0.0);
-    (pts.len() >= 8).then_some(pts)
-}
-
-/// Candidate cuts `(i, j)` of a closed outline, by point index (module docs, 2–3), best
-/// first.
-fn candidate_cuts(pts: &[DVec2], mask: &Mask) -> Vec<(usize, usize)> {
-    let m = pts.len();
-    let h = (0..m)
-        .map(|i| pts[i].distance(pts[(i + 1) % m]))
-        .sum::<f64>()
-        / m as f64;
-    let area = signed_area(pts);
-    let hull = convex_hull(pts);
-    let depth: Vec<f64> = pts.iter().map(|&p| distance_to_polygon(p, &hull)).collect();
-    let deep = (0.03 * area.max(0.0).sqrt()).max(2.0);
-    let reach = ((4.0 / h).round() as usize).max(1);
-    let concave: Vec<usize> = (0..m)
-        .filter(|&i| {
-            depth[i] >= deep
-                && (1..=reach)
-                    .all(|k| depth[i] >= depth[(i + k) % m] && depth[i] > depth[(i + m - k) % m])
-        })
-        .collect();
-    // Prefix sums of pᵢ × pᵢ₊₁ for the area on one side of a chord.
-    let mut cross = vec![0.0; m + 1];
-    for i in 0..m {
-        cross[i + 1] = cross[i] + pts[i].perp_dot(pts[(i + 1) % m]);
-    }
-    let side_area = |i: usize, j: usize| -> f64 {
-        // Outline from i forward to j, closed by the chord j → i.
-        let along = if i <= j {
-            cross[j] - cross[i]
-        } else {
-            cross[m] - cross[i] + cross[j]
-        };
-        0.5 * (along + pts[j].perp_dot(pts[i]))
-    };
-    let min_area = MIN_PART_AREA as f64;
-    let mut cands: Vec<(f64, usize, usize)> = Vec::new();
-    for &i in &concave {
-        for j in 0..m {
-            let k = (j + m - i) % m;
-            let arc = k.min(m - k) as f64 * h;
-            let chord = pts[i].distance(pts[j]);
-            if k == 0 || chord < 1.0 || chord > MAX_CUT_RATIO * arc {
-                continue;
-            }
-            let one = side_area(i, j);
-            if one < min_area || area - one < min_area {
-                continue;
-            }
-            if !chord_inside(mask, pts[i], pts[j]) {
-                continue;
-            }
-            let (lo, hi) = (i.min(j), i.max(j));
-            cands.push((chord / arc, lo, hi));
-        }
-    }
-    cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    // Drop cuts whose both ends lie near a better cut's ends.
-    let near = ((6.0 / h).round() as usize).max(1);
-    let close = |a: usize, b: usize| {
-        let k = (a + m - b) % m;
-        k.min(m - k) <= near
-    };
-    let mut chosen: Vec<(usize, usize)> = Vec::new();
-    for &(_, i, j) in &cands {
-        if chosen
-            .iter()
-            .any(|&(a, b)| (close(a, i) && close(b, j)) || (close(a, j) && close(b, i)))
-        {
-            continue;
-        }
-        chosen.push((i, j));
-        if chosen.len() == CANDIDATES {
-            break;
-        }
-    }
-    chosen
-}
-
-/// Whether the chord `a → b` between two outline points runs inside `mask` (every half
-/// pixel along it, away from its ends by 1.5 px, falls on an object pixel).
-fn chord_inside(mask: &Mask, a: DVec2, b: DVec2) -> bool {
-    let len = a.distance(b);
-    let steps = (len * 2.0).ceil() as usize;
-    (0..=steps).all(|s| {
-        let t = s as f64 / steps.max(1) as f64;
-        let along = t * len;
-        if along < 1.5 || len - along < 1.5 {
-            return true;
-        }
-        let p = a.lerp(b, t);
-        mask.get_or_false(p.x.floor() as isize, p.y.floor() as isize)
-    })
-}
-
-/// `mask` cut along the chord `a → b` (module docs, 4): `(first, second)`, the larger part
-/// with the seam and the overlap, and the smaller; `None` unless the cut leaves exactly two
-/// parts of at least [`MIN_PART_AREA`] px.
-fn apply_cut(mask: &Mask, a: DVec2, b: DVec2) -> Option<(Mask, Mask)> {
-    let d = (b - a).normalize_or_zero();
-    let seam = seam_mask(mask, &[(a - d * 2.5, b + d * 2.5)]);
-    let mut parts = separate(mask, &seam)?;
-    if parts.len() != 2 {
-        return None;
-    }
-    let second = parts.pop()?;
-    Some((parts.pop()?, second))
-}
-
-/// The object pixels of `mask` within 0.75 px of any of the segments.
-pub(super) fn seam_mask(mask: &Mask, segments: &[(DVec2, DVec2)]) -> Mask {
-    Mask::from_fn(mask.width(), mask.height(), |x, y| {
-        mask.get(x, y) && {
-            let c = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
-            segments
-                .iter()
-                .any(|&(a, b)| distance_to_segment(c, a, b) <= 0.75)
-        }
-    })
-}
-
-/// The parts of `mask` that removing `seam` leaves (module docs, 4), largest first, each
-/// of at least [`MIN_PART_AREA`] px; `None` if fewer than two. Every connected piece of
-/// the seam and of the crumbs goes to the first part it touches, and every part reaches
-/// [`CUT_OVERLAP`] px under the parts after it, so that the parts' union is `mask` and no
-/// crack opens between them.
-pub(super) fn separate(mask: &Mask, seam: &Mask) -> Option<Vec<Mask>> {
-    let comps = mask.minus(seam).components(Connectivity::Four);
-    let mut regions: Vec<_> = comps.regions().to_vec();
-    regions.sort_by(|p, q| q.area.cmp(&p.area).then(p.label.cmp(&q.label)));
-    let big = regions
-        .iter()
-        .take_while(|r| r.area >= MIN_PART_AREA)
-        .count();
-    if big < 2 {
-        return None;
-    }
-    let mut parts: Vec<Mask> = regions[..big].iter().map(|r| comps.mask(r.label)).collect();
-    let placed = parts
-        .iter()
-        .fold(Mask::filled(mask.width(), mask.height(), false), |u, p| {
-            u.or(p)
-        });
-    let rest = mask.minus(&placed).components(Connectivity::Eight);
-    for r in rest.regions() {
-        // The first part within 1.5 px of the piece: with a pixel among its 8-neighbours.
-        let owner = (0..big).find(|&k| touches(&parts[k], &rest, r))?;
-        let piece = rest.mask(r.label);
-        parts[owner] = parts[owner].or(&piece);
-    }
-    let w = mask.width();
-    let own = parts.clone();
-    for k in 0..big {
-        let reach = own[k].distance_to_object();
-        let later = own[k + 1..]
-            .iter()
-            .fold(Mask::filled(w, mask.height(), false), |u, p| u.or(p));
-        let under = Mask::from_fn(w, mask.height(), |x, y| {
-            later.get(x, y) && reach[y * w + x] <= CUT_OVERLAP
-        });
-        parts[k] = parts[k].or(&under);
-    }
-    parts
-        .iter()
-        .all(|m| m.components(Connectivity::Eight).len() == 1)
-        .then_some(parts)
-}
-
-/// Whether `part` has a pixel within 1.5 px of region `r` of `pieces` (the region's
-/// pixels or their 8-neighbours).
-fn touches(part: &Mask, pieces: &Components, r: &Region) -> bool {
-    let w = part.width();
-    let labels = pieces.labels();
-    (r.bbox.y0..r.bbox.y1).any(|y| {
-        (r.bbox.x0..r.bbox.x1).any(|x| {
-            labels[y * w + x] == r.label
-                && (-1..=1).any(|dy| {
-                    (-1..=1).any(|dx| part.get_or_false(x as isize + dx, y as isize + dy))
-                })
-        })
-    })
-}
-
-/// Distance from `p` to the segment `a → b`.
-fn distance_to_segment(p: DVec2, a: DVec2, b: DVec2) -> f64 {
-    let ab = b - a;
-    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
-    p.distance(a + ab * t)
-}
-
-/// Distance from `p` to the nearest edge of the closed polygon `poly`.
-fn distance_to_polygon(p: DVec2, poly: &[DVec2]) -> f64 {
-    (0..poly.len())
-        .map(|i| distance_to_segment(p, poly[i], poly[(i + 1) % poly.len()]))
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// The convex hull of `pts` (Andrew's monotone chain), counter-clockwise in a y-up frame.
-fn convex_hull(pts: &[DVec2]) -> Vec<DVec2> {
-    let mut p = pts.to_vec();
-    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    p.dedup();
-    if p.len() < 3 {
-        return p;
-    }
-    let turn = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
-    let mut hull: Vec<DVec2> = Vec::with_capacity(2 * p.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 {
-            Box::new(p.iter())
-        } else {
-            Box::new(p.iter().rev())
-        };
-        for &q in iter {
-            while hull.len() >= start + 2
-                && turn(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(q);
-        }
-        hull.pop();
-    }
-    hull
-}
-
 /// The bounding box of `mask`'s pixels grown by `margin` (clamped to the mask), to work on
 /// small objects of large images without whole-image work; `None` for an empty mask.
 fn window(mask: &Mask, margin: usize) -> Option<PixelRect> {
@@ -641,6 +400,7 @@ fn window(mask: &Mask, margin: usize) -> Option<PixelRect> {
     )
 }
 
+mod cuts;
 mod holes;
 #[cfg(test)]
 mod tests;

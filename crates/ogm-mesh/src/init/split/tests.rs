@@ -1,6 +1,7 @@
 //! Tests of the shape split: cuts, holes, seams and the rules that keep an object whole.
 
 use super::*;
+use ogm_raster::Connectivity;
 
 /// A plus sign: arms `t` px thick through the centre of an `n × n` image.
 fn plus(n: usize, t: usize) -> Mask {

@@ -1,0 +1,310 @@
+//! One image's work: decode, objects, the pipeline, outputs, summary.
+
+use super::*;
+
+/// What one image's work made: its summary, the lines for stdout (exports written), its
+/// warnings and the other lines for stderr (the adaptive refinement's).
+pub(super) type Made = (Done, Vec<String>, Vec<String>, Vec<String>);
+
+/// The LM energy of every iteration, per object: `(level, iteration, energy, accepted)`.
+pub(crate) type Trace = Vec<Vec<(usize, usize, f64, bool)>>;
+
+#[allow(clippy::print_stderr)]
+pub(super) fn vectorize_image(
+    job: &Job,
+    s: &Settings,
+    bar: &JobProgress<'_>,
+    start: Instant,
+) -> Result<Made, CliError> {
+    let limits = LoadOptions {
+        max_pixels: s.max_pixels,
+    };
+    let image = match &job.source {
+        Source::File(p) => Image::load_with(p, &limits)?,
+        Source::Sample => Image::decode(SAMPLE)?,
+    };
+    let mut masks = Vec::new();
+    for p in &s.masks {
+        masks.push(Mask::load_for(p, &image).map_err(|e| named(p, e))?);
+    }
+    let labels = match &s.labels {
+        Some(p) => Some(Image::load_with(p, &limits).map_err(|e| named(p, e))?),
+        None => None,
+    };
+    let mut guides = match &s.guides {
+        Some(p) => ogm_io::read_guides(p)?,
+        None => Guides::default(),
+    };
+    if s.corners.is_some() {
+        guides.corners = s.corners;
+    }
+    let objects = match (&labels, masks.is_empty()) {
+        (Some(l), _) => Objects::Labels(l),
+        (None, false) => Objects::Masks(&masks),
+        (None, true) => match &s.regions {
+            Some(r) if !places_objects(&guides) && !has_cutout(&image) => Objects::Regions(r),
+            _ => Objects::Auto,
+        },
+    };
+    bar.stage("building the initial meshes");
+    let verbose = s.verbose;
+    let trace: Mutex<Trace> = Mutex::new(Vec::new());
+    let result = vectorize(&image, objects, &guides, &s.options, |event| {
+        bar.event(&event);
+        if let Event::Iteration { object, progress } = event {
+            if let Ok(mut t) = trace.lock() {
+                if t.len() <= object {
+                    t.resize(object + 1, Vec::new());
+                }
+                let it = progress.iteration;
+                t[object].push((progress.level, it.iteration, it.cost, it.accepted));
+            }
+        }
+        if let (
+            true,
+            Event::Refined {
+                object,
+                step,
+                points,
+                psnr,
+            },
+        ) = (verbose, event)
+        {
+            eprintln!(
+                "object {} refinement step {step}: {points} points, PSNR {psnr:.2} dB",
+                object + 1
+            );
+        }
+        if let (true, Event::Iteration { object, progress }) = (verbose, event) {
+            let it = progress.iteration;
+            let step = match (it.accepted, it.trial_cost) {
+                (true, _) => "accepted".to_string(),
+                (false, Some(t)) => format!("rejected (trial energy {t:.6e})"),
+                (false, None) => "rejected (trial mesh folds)".to_string(),
+            };
+            eprintln!(
+                "object {} level {} iteration {}: energy {:.6e}, step {step}, damping {:.1e}",
+                object + 1,
+                progress.level,
+                it.iteration,
+                it.cost,
+                it.damping
+            );
+        }
+        ControlFlow::Continue(())
+    })
+    .map_err(|e| mask_error(e, &s.masks))?;
+    bar.stage("rendering and writing");
+    let several = result.objects.len() > 1;
+    let mut warnings = Vec::new();
+    // A photo cut into regions: the regions' own warnings (a slight fold, a border
+    // followed) are the method's business, not the user's; the background's are kept.
+    let warned = match result.regions {
+        Some(_) => 1,
+        None => result.objects.len(),
+    };
+    for (k, o) in result.objects.iter().enumerate().take(warned) {
+        for w in &o.warnings {
+            warnings.push(if several {
+                format!("object {}: {w}", k + 1)
+            } else {
+                w.to_string()
+            });
+        }
+    }
+    let art = &result.artwork;
+    // The fit made these numbers: a failure from here on is one of the work.
+    let work = |e: &dyn fmt::Display| CliError::work(e.to_string());
+    ogm_io::validate(art).map_err(|e| work(&e))?;
+    let coverage = result.coverage.as_ref().map(Mask::data);
+    let (rgba, m) = render_and_compare(art, &image, coverage).map_err(CliError::into_work)?;
+    let (w, h) = (art.width as usize, art.height as usize);
+    let rendered = ogm_raster::encode_png_u8(w, h, 4, &rgba).map_err(|e| work(&e))?;
+    // All bytes are made before the first file is written.
+    let mesh_bytes = if ogm_io::is_ogm_path(&job.mesh) {
+        ogm_io::to_ogm(art, &s.quant).map_err(|e| work(&e))?
+    } else {
+        ogm_io::to_json_string(art).into_bytes()
+    };
+    let mut files: Vec<(PathBuf, Vec<u8>)> =
+        vec![(job.mesh.clone(), mesh_bytes), (job.png.clone(), rendered)];
+    let mut notes = Vec::new();
+    for (path, format) in &job.exports {
+        let (bytes, rep) =
+            crate::export::encode(art, *format, &s.split, &s.quant).map_err(CliError::into_work)?;
+        if let Some(rep) = rep {
+            notes.push(format!(
+                "wrote {}: {}",
+                path.display(),
+                crate::export::describe(&rep)
+            ));
+        }
+        files.push((path.clone(), bytes));
+    }
+    let trace = trace.into_inner().unwrap_or_default();
+    if let Some(path) = &job.report {
+        let html = crate::report::html(&crate::report::Input {
+            name: &job.stem,
+            image: &image,
+            rgba: &rgba,
+            result: &result,
+            metrics: &m,
+            trace: &trace,
+            warnings: &warnings,
+            command: &s.command,
+            options: &s.options,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+        .map_err(CliError::into_work)?;
+        files.push((path.clone(), html.into_bytes()));
+        notes.push(format!("wrote {}", path.display()));
+    }
+    crate::output::write_all(&files)?;
+    let mut said = Vec::new();
+    for (k, o) in result.objects.iter().enumerate() {
+        if let Some(a) = &o.adaptive {
+            let who = if several {
+                format!("object {}: ", k + 1)
+            } else {
+                String::new()
+            };
+            // A target not reached is said with how far it got.
+            let short = match s.options.adaptive.and_then(|x| x.target_psnr) {
+                Some(t) if a.psnr.1 < t => format!(
+                    "; target {t:.2} dB not reached: {:.2} dB at {} points, {:.2} dB short",
+                    a.psnr.1,
+                    o.points,
+                    t - a.psnr.1
+                ),
+                _ => String::new(),
+            };
+            said.push(format!(
+                "{who}refined from {}x{} to {}x{} in {} steps ({} + {} lines), {:.2} -> {:.2} dB; stopped: {}{short}",
+                a.start.0, a.start.1, o.grid.0, o.grid.1, a.steps, a.lines.0, a.lines.1, a.psnr.0, a.psnr.1, a.stop
+            ));
+        }
+    }
+    let what = match (&result.regions, &result.objects[..]) {
+        (Some(r), [bg, ..]) => format!(
+            "{}x{} background mesh and {} region meshes ({} regions found, {} meshed{})",
+            bg.grid.0,
+            bg.grid.1,
+            r.kept,
+            r.segments,
+            r.candidates,
+            r.work_size
+                .map(|(w, h)| format!(", at {w}x{h}"))
+                .unwrap_or_default()
+        ),
+        (_, objects) => match objects {
+            [o] => format!("{}x{} mesh", o.grid.0, o.grid.1),
+            [o, rest @ ..] if rest.iter().all(|r| r.grid == o.grid) => {
+                format!("{} {}x{} meshes", result.objects.len(), o.grid.0, o.grid.1)
+            }
+            all => format!("{} meshes", all.len()),
+        },
+    };
+    let splits = result
+        .objects
+        .iter()
+        .filter(|o| o.part.as_ref().is_some_and(|p| p.index == 0))
+        .count();
+    let what = match splits {
+        0 => what,
+        1 => format!("{what}, one object split into parts that do not fold"),
+        n => format!("{what}, {n} objects split into parts that do not fold"),
+    };
+    let done = Done {
+        stem: job.stem.clone(),
+        what,
+        points: art.point_count(),
+        iterations: result.iterations(),
+        seconds: start.elapsed().as_secs_f64(),
+        metrics: m,
+        mesh: job.mesh.clone(),
+        png: job.png.clone(),
+    };
+    Ok((done, notes, warnings, said))
+}
+
+/// Whether there are guides: they are drawn on one object (the frame, or a boundary), so
+/// the photo is not cut into regions.
+pub(super) fn places_objects(g: &Guides) -> bool {
+    *g != Guides::default()
+}
+
+/// Whether the image's alpha channel cuts an object out (some pixel is not opaque).
+pub(super) fn has_cutout(image: &Image) -> bool {
+    image.channels() == 4 && Mask::from_alpha(image).is_ok_and(|m| m.count() < m.data().len())
+}
+
+/// The artwork rendered at scale 1 as 8-bit RGBA, and its error against `image` on
+/// `coverage`: rendered in runs of rows, so that no float copy of the whole render is held
+/// (a 48-megapixel photo's would take 768 MB).
+fn render_and_compare(
+    art: &Artwork,
+    image: &Image,
+    coverage: Option<&[bool]>,
+) -> Result<(Vec<u8>, Metrics), CliError> {
+    let (w, h) = (art.width as usize, art.height as usize);
+    let mut rgba = Vec::with_capacity(w * h * 4);
+    let m = compare_render(&art.meshes, image, coverage, |rows| {
+        rgba.extend(rows.iter().map(|&s| ogm_raster::quantize_u8(s)));
+    })?;
+    Ok((rgba, m))
+}
+
+/// A library error about the `k`-th `--mask` named by its file.
+pub(super) fn mask_error(e: MeshError, masks: &[PathBuf]) -> CliError {
+    let file = |s: &ObjectSource| match s {
+        ObjectSource::Mask(k) => masks.get(*k).map(|p| p.display().to_string()),
+        ObjectSource::Label(_) | ObjectSource::Region(_) => None,
+    };
+    match &e {
+        MeshError::EmptyMask { mask } => match file(mask) {
+            Some(f) => CliError(format!("{f}: the mask is empty (no pixel of grey >= 128)")),
+            None => CliError::from_mesh(&e),
+        },
+        MeshError::InObject {
+            object,
+            from: Some(from),
+            source,
+        } => match file(from) {
+            Some(f) => CliError {
+                msg: format!("object {} ({f}): {source}", object + 1),
+                code: CliError::from_mesh(source).code,
+            },
+            None => CliError::from_mesh(&e),
+        },
+        _ => CliError::from_mesh(&e),
+    }
+}
+
+/// An invalid option named by its flag rather than its library field.
+pub(super) fn flag_error(e: ogm_mesh::MeshError) -> CliError {
+    match e {
+        ogm_mesh::MeshError::InvalidOption {
+            name,
+            value,
+            expected,
+        } => {
+            let flag = match name {
+                "init.cols" | "init.rows" => "--grid",
+                "fit.iterations" => "--iterations",
+                "fit.lambda" => "--lambda",
+                "fit.beta" => "--beta",
+                "fit.levels" => "--levels",
+                "adaptive.target_psnr" => "--target-psnr",
+                "adaptive.max_points" => "--max-points",
+                other => other,
+            };
+            let what = if flag == "--grid" {
+                format!("{} {value}", &name[5..])
+            } else {
+                value
+            };
+            CliError(format!("{flag} {what}: {expected}"))
+        }
+        e => CliError::from(e),
+    }
+}
