@@ -282,6 +282,10 @@ const CASES: &[(&[&str], &str)] = &[
         "fit's limit of 10201",
     ),
     (
+        &["vectorize", "img.png", "--work-pixels", "100"],
+        "--work-pixels 100: must be at least 4096 (64 x 64)",
+    ),
+    (
         &["vectorize", "img.png", "--lambda", "-1"],
         "--lambda -1: must be a finite number >= 0",
     ),
@@ -821,6 +825,26 @@ fn ordinary_but_awkward_images_vectorize() {
         let out = String::from_utf8_lossy(&o.stdout);
         assert!(out.contains("PSNR"), "{args:?}: {out}");
     }
+    // A photo above the work size is cut and fitted at it, and the mesh keeps its size.
+    let o = ogm(
+        d,
+        &[
+            "vectorize",
+            "photo.jpg",
+            "--work-pixels",
+            "4096",
+            "-o",
+            "w.ogm.json",
+        ],
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.contains(", at 74x55)"), "{out}");
+    let mesh = std::fs::read_to_string(d.join("w.ogm.json")).unwrap();
+    assert!(
+        mesh.contains("\"width\":80,\"height\":60"),
+        "{}",
+        &mesh[..80]
+    );
     // Uniform images come out exact.
     let o = ogm(d, &["vectorize", "black.png"]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("E_px 0.00"));

@@ -296,6 +296,7 @@ pub(super) fn flag_error(e: ogm_mesh::MeshError) -> CliError {
                 "fit.levels" => "--levels",
                 "adaptive.target_psnr" => "--target-psnr",
                 "adaptive.max_points" => "--max-points",
+                "regions.work_pixels" => "--work-pixels",
                 other => other,
             };
             let what = if flag == "--grid" {

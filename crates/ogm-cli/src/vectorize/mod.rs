@@ -172,6 +172,8 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             if let Some(g) = args.grid {
                 r.background = g.0;
             }
+            r.work_pixels = args.work_pixels;
+            r.validate().map_err(flag_error)?;
             Some(r)
         }
     };

@@ -116,7 +116,7 @@ impl Detail {
             background,
             patch_extent,
             point_cost: 0.0,
-            work_pixels: 640 * 480,
+            work_pixels: RegionOptions::DEFAULT_WORK_PIXELS,
         }
     }
 }
@@ -128,6 +128,9 @@ impl Default for RegionOptions {
 }
 
 impl RegionOptions {
+    /// The default [`RegionOptions::work_pixels`]: 640 × 480 (VGA).
+    pub const DEFAULT_WORK_PIXELS: usize = 640 * 480;
+
     /// Checks every field against its range.
     ///
     /// # Errors
