@@ -208,6 +208,10 @@ impl Image {
     #[track_caller]
     pub fn resampled(&self, width: usize, height: usize) -> Image {
         assert!(width >= 1 && height >= 1, "the size must be at least 1×1");
+        assert!(
+            self.width >= 1 && self.height >= 1,
+            "an empty image cannot be resampled"
+        );
         let c = self.channels;
         let xs = footprints(self.width, width);
         let ys = footprints(self.height, height);
@@ -276,11 +280,14 @@ fn footprints(from: usize, to: usize) -> Vec<Vec<(usize, f32)>> {
             let (a, b) = (i as f64 * step, ((i + 1) as f64 * step).min(from as f64));
             let first = a.floor() as usize;
             let last = (b.ceil() as usize).clamp(first + 1, from);
-            (first..last)
-                .map(|x| {
-                    let overlap = (b.min(x as f64 + 1.0) - a.max(x as f64)).max(0.0);
-                    (x, (overlap / (b - a)) as f32)
-                })
+            let overlaps: Vec<(usize, f64)> = (first..last)
+                .map(|x| (x, (b.min(x as f64 + 1.0) - a.max(x as f64)).max(0.0)))
+                .collect();
+            // Normalised by their sum, so that a uniform image stays exactly uniform.
+            let total: f64 = overlaps.iter().map(|o| o.1).sum();
+            overlaps
+                .into_iter()
+                .map(|(x, o)| (x, (o / total) as f32))
                 .collect()
         })
         .collect()

@@ -41,8 +41,8 @@ pub(crate) struct Args {
     pub(super) detail: Detail,
     /// A photo cut into regions with more pixels than this is cut and fitted resampled to
     /// about this many, and its meshes are scaled back to its size (docs/regions.md, Large
-    /// photos; 307200 = 640x480)
-    #[arg(long, default_value_t = RegionOptions::DEFAULT_WORK_PIXELS)]
+    /// photos; 307200 = 640x480).
+    #[arg(long, default_value_t = RegionOptions::DEFAULT_WORK_PIXELS, conflicts_with_all = ["mask", "labels", "frame"])]
     pub(super) work_pixels: usize,
     /// Fit one mesh to the whole frame (or the alpha channel's object) instead of cutting
     /// the photo into regions.

@@ -11,9 +11,7 @@
 //! Paint order: by filled area, largest first, so an enclosing region comes before the
 //! regions it encloses (its filled area holds theirs); ties by label (scan order).
 
-use ogm_raster::{
-    gaussian_blur, segment, Connectivity, Image, Mask, SegmentOptions, DEFAULT_TRUNCATE,
-};
+use ogm_raster::{gaussian_blur, segment, Connectivity, Image, Mask, PixelRect, SegmentOptions};
 use rayon::prelude::*;
 
 use super::boundary::BoundaryOptions;
@@ -226,29 +224,22 @@ pub fn region_masks(image: &Image, options: &RegionOptions) -> Result<RegionMask
     let (w, h) = (image.width(), image.height());
     let seg = segment(image, &options.segment)?;
     let min_area = ((options.min_region * (w * h) as f64).ceil() as usize).max(1);
-    // Each region is made meshable in its bounding box grown by what the opening and the
-    // smoothing reach (outside it the mask is empty), in parallel, in label order.
-    let margin =
-        (options.open_radius.ceil() + (DEFAULT_TRUNCATE * options.smooth).ceil()) as usize + 2;
+    // Each region is made meshable in its bounding box grown by one pixel, in parallel, in
+    // label order. The ring of background around it is all that any step sees beyond the
+    // region, so the masks are those of the whole frame (test below): the erosion's nearest
+    // background pixel is never farther than the ring's, the dilation is cut back to the
+    // region, the blur repeats the ring at the window's edge (clamp-to-edge) and the ring
+    // leaves no hole open to the outside.
+    let margin = 1;
     let boxes = seg.bounding_boxes();
-    let made: Vec<Option<(usize, u32, Mask)>> = (0..seg.len() as u32)
+    let made: Vec<Option<(usize, u32, Mask, PixelRect)>> = (0..seg.len() as u32)
         .into_par_iter()
         .map(|label| {
             if seg.area(label) < min_area || seg.area(label) == w * h {
                 return Ok(None);
             }
             let rect = boxes[label as usize].grown(margin, w, h);
-            let mut m = seg.mask_in(label, rect);
-            if options.open_radius > 0.0 {
-                m = m
-                    .erode(options.open_radius)
-                    .dilate(options.open_radius)
-                    .and(&m);
-            }
-            if options.smooth > 0.0 {
-                let blurred = gaussian_blur(&m.to_image(), options.smooth)?;
-                m = Mask::from_channel(&blurred, 0, 0.5);
-            }
+            let m = meshable(seg.mask_in(label, rect), options)?;
             let comps = m.components(Connectivity::Eight);
             let Some(main) = comps.largest() else {
                 return Ok(None);
@@ -256,20 +247,36 @@ pub fn region_masks(image: &Image, options: &RegionOptions) -> Result<RegionMask
             if main.area < min_area {
                 return Ok(None);
             }
-            let filled = comps
-                .mask(main.label)
-                .fill_holes()
-                .uncrop(rect.x0, rect.y0, w, h);
-            Ok(Some((filled.count(), label, filled)))
+            let filled = comps.mask(main.label).fill_holes();
+            Ok(Some((filled.count(), label, filled, rect)))
         })
         .collect::<Result<_, MeshError>>()?;
-    let mut found: Vec<(usize, u32, Mask)> = made.into_iter().flatten().collect();
+    let mut found: Vec<_> = made.into_iter().flatten().collect();
     found.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     found.truncate(options.max_regions);
     Ok(RegionMasks {
-        masks: found.into_iter().map(|(_, _, m)| m).collect(),
+        masks: found
+            .into_iter()
+            .map(|(_, _, m, r)| m.uncrop(r.x0, r.y0, w, h))
+            .collect(),
         segments: seg.len(),
     })
+}
+
+/// A region's mask opened by [`RegionOptions::open_radius`] and smoothed by
+/// [`RegionOptions::smooth`] (module docs).
+fn meshable(mut m: Mask, options: &RegionOptions) -> Result<Mask, MeshError> {
+    if options.open_radius > 0.0 {
+        m = m
+            .erode(options.open_radius)
+            .dilate(options.open_radius)
+            .and(&m);
+    }
+    if options.smooth > 0.0 {
+        let blurred = gaussian_blur(&m.to_image(), options.smooth)?;
+        m = Mask::from_channel(&blurred, 0, 0.5);
+    }
+    Ok(m)
 }
 
 #[cfg(test)]
@@ -306,6 +313,43 @@ mod tests {
         let disk = r.masks[1].count() as f32;
         let expect = std::f32::consts::PI * 24.0 * 24.0;
         assert!((disk - expect).abs() < 0.05 * expect, "{disk} vs {expect}");
+    }
+
+    #[test]
+    fn windowed_masks_equal_masks_made_on_the_whole_frame() {
+        // Regions touching the frame's edges and lying inside it, with holes and tendrils.
+        let (w, h) = (90, 70);
+        let mut img = disk_on_ramp(w, h);
+        for y in 0..h {
+            for x in 0..w {
+                if (x < 12 && y > 20) || (x + y) % 23 == 0 && x > 60 || (40..44).contains(&x) {
+                    img.pixel_mut(x, y).copy_from_slice(&[0.9, 0.9, 0.1]);
+                }
+            }
+        }
+        let options = RegionOptions {
+            min_region: 0.001,
+            ..RegionOptions::default()
+        };
+        let found = region_masks(&img, &options).unwrap();
+        assert!(found.masks.len() >= 2);
+        let seg = segment(&img, &options.segment).unwrap();
+        let min_area = ((options.min_region * (w * h) as f64).ceil() as usize).max(1);
+        let mut whole: Vec<(usize, u32, Mask)> = (0..seg.len() as u32)
+            .filter(|&l| seg.area(l) >= min_area && seg.area(l) < w * h)
+            .filter_map(|l| {
+                let m = meshable(seg.mask(l), &options).unwrap();
+                let comps = m.components(Connectivity::Eight);
+                let main = *comps.largest()?;
+                (main.area >= min_area).then(|| {
+                    let f = comps.mask(main.label).fill_holes();
+                    (f.count(), l, f)
+                })
+            })
+            .collect();
+        whole.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        let whole: Vec<Mask> = whole.into_iter().map(|(_, _, m)| m).collect();
+        assert_eq!(found.masks, whole);
     }
 
     #[test]

@@ -24,9 +24,10 @@
 //! 3. **Which cut.** The [`CANDIDATES`] best ratios (with cuts whose ends lie within a few
 //!    px of a better one's dropped) are ranked by the area-weighted fold fraction of the
 //!    Coons patches over the two polygons the chord cuts the outline into (sides fitted
-//!    coarsely: at most 4 segments, 2 px); the [`FINALISTS`] best are then tried exactly —
-//!    the mask is cut, both parts traced and their Coons patches built — and the cut with
-//!    the least area-weighted fold fraction is taken.
+//!    coarsely: at most 4 segments, 2 px); then, [`FINALISTS`] at a time in rank order,
+//!    they are tried exactly — the mask is cut, both parts traced and their Coons patches
+//!    built — until a group holds a cut whose parts fold less than the shape, and the cut
+//!    with the least area-weighted fold fraction is taken.
 //!    Parts that still fold are split again the same way (at most [`MAX_PARTS`] in all);
 //!    the split is kept if its parts fold less, area-weighted, than the uncut object.
 //! 4. **Seams.** A cut removes the pixels within 0.75 px of the chord (extended 2.5 px past
@@ -64,7 +65,8 @@ use crate::MeshError;
 pub const MIN_SPLIT_FOLD: f64 = 0.02;
 /// Most parts one object is cut into.
 pub const MAX_PARTS: usize = 16;
-/// Cuts tried at each split, best short-cut ratio first.
+/// Cuts considered at each split, best short-cut ratio first: ranked, and the best
+/// [`FINALISTS`] of them tried exactly (module docs, 3).
 pub const CANDIDATES: usize = 8;
 /// Largest short-cut ratio `|chord| / shorter arc` of a cut.
 pub const MAX_CUT_RATIO: f64 = 0.5;
@@ -290,7 +292,7 @@ fn split_into(
         out.push((mask, fold));
         return;
     }
-    match best_cut(&mask, options) {
+    match best_cut(&mask, fold, options) {
         None => out.push((mask, fold)),
         Some(cut) => {
             *budget -= 1;
@@ -309,14 +311,16 @@ struct Cut {
     second_fold: f64,
 }
 
-/// The best cut of `mask` (module docs, 2–3): the candidate whose parts fold least.
+/// The best cut of `mask`, whose Coons patch folds over the fraction `fold` (module docs,
+/// 2–3): the candidate whose parts fold least.
 ///
 /// The candidates are ranked on the two polygons the chord cuts the smoothed outline into,
-/// with a coarse outline fit ([`rank_fold`]); the [`FINALISTS`] best are then cut exactly
-/// ([`apply_cut`]) and their parts traced and fitted, and the least exact cost wins. Doing
-/// that for every candidate took about a third of a whole-photo vectorization
-/// (`docs/regions.md`).
-fn best_cut(mask: &Mask, options: &InitOptions) -> Option<Cut> {
+/// with a coarse outline fit ([`rank_fold`]); then, in rank order, [`FINALISTS`] at a time,
+/// they are cut exactly ([`apply_cut`]) and their parts traced and fitted. The first group
+/// whose best cut folds less than `fold` gives the cut (the least exact cost in it, the
+/// first among equals); if none does, the least exact cost of all. Doing that for every
+/// candidate took about a third of a whole-photo vectorization (`docs/regions.md`).
+fn best_cut(mask: &Mask, fold: f64, options: &InitOptions) -> Option<Cut> {
     let outline = outline(mask, options)?;
     let candidates = candidate_cuts(&outline, mask);
     // Ranked in parallel; among equal costs the first candidate wins, as in order.
@@ -331,8 +335,7 @@ fn best_cut(mask: &Mask, options: &InitOptions) -> Option<Cut> {
         .collect();
     let mut order: Vec<(f64, usize)> = costs.iter().enumerate().map(|(k, &c)| (c, k)).collect();
     order.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
-    // The best-ranked candidates are cut exactly, [`FINALISTS`] at a time, in parallel; the
-    // least exact cost wins (the first among equals, in rank order).
+    let mut best: Option<(f64, Cut)> = None;
     for finalists in order.chunks(FINALISTS) {
         let exact: Vec<Option<(f64, Cut)>> = finalists
             .par_iter()
@@ -350,17 +353,16 @@ fn best_cut(mask: &Mask, options: &InitOptions) -> Option<Cut> {
                 Some(((f1 * n1 + f2 * n2) / (n1 + n2), cut))
             })
             .collect();
-        let mut best: Option<(f64, Cut)> = None;
         for (cost, cut) in exact.into_iter().flatten() {
             if cost < best.as_ref().map_or(f64::INFINITY, |b| b.0) {
                 best = Some((cost, cut));
             }
         }
-        if let Some((_, cut)) = best {
-            return Some(cut);
+        if best.as_ref().is_some_and(|b| b.0 < fold) {
+            break;
         }
     }
-    None
+    best.map(|b| b.1)
 }
 
 /// Candidates of the best rank that [`best_cut`] cuts exactly.

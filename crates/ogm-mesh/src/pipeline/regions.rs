@@ -162,10 +162,14 @@ fn work_size(w: usize, h: usize, work_pixels: usize) -> Option<(usize, usize)> {
         return None;
     }
     let s = (work_pixels as f64 / pixels).sqrt();
-    Some((
-        ((w as f64 * s).round() as usize).max(1),
-        ((h as f64 * s).round() as usize).max(1),
-    ))
+    let side = |n: usize| ((n as f64 * s).round() as usize).clamp(1, n);
+    let (wr, hr) = (side(w), side(h));
+    // A side cut to one pixel leaves the other all of the work pixels.
+    Some(match (wr, hr) {
+        (1, _) => (1, h.min(work_pixels)),
+        (_, 1) => (w.min(work_pixels), 1),
+        size => size,
+    })
 }
 
 /// The whole-photo pipeline (module docs) on `rgb` at its own size.
