@@ -24,10 +24,11 @@
 //! 3. **Which cut.** The [`CANDIDATES`] best ratios (with cuts whose ends lie within a few
 //!    px of a better one's dropped) are ranked by the area-weighted fold fraction of the
 //!    Coons patches over the two polygons the chord cuts the outline into (sides fitted
-//!    coarsely: at most 4 segments, 2 px); then, [`FINALISTS`] at a time in rank order,
-//!    they are tried exactly — the mask is cut, both parts traced and their Coons patches
-//!    built — until a group holds a cut whose parts fold less than the shape, and the cut
-//!    with the least area-weighted fold fraction is taken.
+//!    coarsely: at most 4 segments, 2 px); then, [`FINALISTS`] at a time in rank order
+//!    (after the first group, only those whose ranked fold is below the shape's), they are
+//!    tried exactly — the mask is cut, both parts traced and their Coons patches built —
+//!    until a group holds a cut whose parts fold less than the shape, and the cut with the
+//!    least area-weighted fold fraction is taken.
 //!    Parts that still fold are split again the same way (at most [`MAX_PARTS`] in all);
 //!    the split is kept if its parts fold less, area-weighted, than the uncut object.
 //! 4. **Seams.** A cut removes the pixels within 0.75 px of the chord (extended 2.5 px past
@@ -316,9 +317,10 @@ struct Cut {
 ///
 /// The candidates are ranked on the two polygons the chord cuts the smoothed outline into,
 /// with a coarse outline fit ([`rank_fold`]); then, in rank order, [`FINALISTS`] at a time,
-/// they are cut exactly ([`apply_cut`]) and their parts traced and fitted. The first group
-/// whose best cut folds less than `fold` gives the cut (the least exact cost in it, the
-/// first among equals); if none does, the least exact cost of all. Doing that for every
+/// they are cut exactly ([`apply_cut`]) and their parts traced and fitted: the best-ranked
+/// group, then groups of those whose ranked cost is below `fold`. The first group whose
+/// best cut folds less than `fold` gives the cut (the least exact cost in it, the first
+/// among equals); if none does, the least exact cost of all. Doing that for every
 /// candidate took about a third of a whole-photo vectorization (`docs/regions.md`).
 fn best_cut(mask: &Mask, fold: f64, options: &InitOptions) -> Option<Cut> {
     let outline = outline(mask, options)?;
@@ -335,8 +337,11 @@ fn best_cut(mask: &Mask, fold: f64, options: &InitOptions) -> Option<Cut> {
         .collect();
     let mut order: Vec<(f64, usize)> = costs.iter().enumerate().map(|(k, &c)| (c, k)).collect();
     order.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+    // After the first group, only candidates whose ranked cost promises a lower fold.
+    let (first, rest) = order.split_at(order.len().min(FINALISTS));
+    let promising: Vec<(f64, usize)> = rest.iter().copied().filter(|c| c.0 < fold).collect();
     let mut best: Option<(f64, Cut)> = None;
-    for finalists in order.chunks(FINALISTS) {
+    for finalists in std::iter::once(first).chain(promising.chunks(FINALISTS)) {
         let exact: Vec<Option<(f64, Cut)>> = finalists
             .par_iter()
             .map(|&(_, k)| {
