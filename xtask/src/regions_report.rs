@@ -109,6 +109,10 @@ pub(crate) fn run_all(dir: &Path, details: &[Detail]) -> Result<(), String> {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let kb = |b: usize| format!("{:.1} KB", b as f64 / 1000.0);
+    // Per detail level, (ours, VTracer's) for every photo where VTracer ran after it:
+    // (PSNR, bytes, seconds) each.
+    type Pair = ((f64, usize, f64), (f64, usize, f64));
+    let mut against: Vec<Vec<Pair>> = vec![Vec::new(); details.len()];
     for path in &photos {
         let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("?");
         let image = Image::load(path).map_err(|e| e.to_string())?;
@@ -127,7 +131,7 @@ pub(crate) fn run_all(dir: &Path, details: &[Detail]) -> Result<(), String> {
             frame.seconds,
             jpeg(frame.psnr)
         );
-        for &d in details {
+        for (k, &d) in details.iter().enumerate() {
             let options = d.options();
             let r = run_ogm(&image, Objects::Regions(&options))?;
             println!(
@@ -148,9 +152,34 @@ pub(crate) fn run_all(dir: &Path, details: &[Detail]) -> Result<(), String> {
                     kb(bytes),
                     jpeg(psnr)
                 );
+                against[k].push(((r.psnr, r.ogm, r.seconds), (psnr, bytes, seconds)));
             }
         }
     }
     let _ = std::fs::remove_dir_all(&scratch);
+    println!();
+    for (d, pairs) in details.iter().zip(&against) {
+        if pairs.is_empty() {
+            continue;
+        }
+        let n = pairs.len();
+        let psnr = pairs.iter().filter(|(o, v)| o.0 >= v.0).count();
+        let bytes = pairs.iter().filter(|(o, v)| 10 * o.1 <= v.1).count();
+        let median = |mut t: Vec<f64>| {
+            t.sort_by(f64::total_cmp);
+            if t.len() % 2 == 1 {
+                t[t.len() / 2]
+            } else {
+                (t[t.len() / 2 - 1] + t[t.len() / 2]) / 2.0
+            }
+        };
+        let ours = median(pairs.iter().map(|p| p.0 .2).collect());
+        let theirs = median(pairs.iter().map(|p| p.1 .2).collect());
+        println!(
+            "{}: PSNR ≥ VTracer default's on {psnr} of {n} photos; .ogm ≤ 1/10 of its deflated SVG on {bytes} of {n}; median time {ours:.2} s against {theirs:.2} s ({:.1}×)",
+            d.name(),
+            ours / theirs
+        );
+    }
     Ok(())
 }
