@@ -1,9 +1,12 @@
 //! Decoding image files within limits: the size is read from the header and checked
 //! before any pixel is decoded, the decoder's allocations are bounded, and a JPEG cut
-//! short is refused instead of decoding its missing part as flat grey.
+//! short is refused instead of decoding its missing part as flat grey. The EXIF
+//! orientation is applied, so a photo is the right way up.
 
 use std::io::Cursor;
 use std::path::Path;
+
+use image::ImageDecoder;
 
 use crate::RasterError;
 
@@ -46,7 +49,8 @@ pub(crate) fn load(path: &Path, options: &LoadOptions) -> Result<image::DynamicI
 /// Decodes PNG or JPEG `bytes`: the header's size is checked against
 /// [`LoadOptions::max_pixels`] first, the decoder may allocate at most 8 bytes a pixel
 /// (plus slack), and a JPEG without its end-of-image marker (`FF D9`) is refused as
-/// truncated.
+/// truncated. The EXIF orientation, if the file has one, is applied: the image is the
+/// right way up, as viewers show it (masks drawn on the photo then match it).
 pub(crate) fn decode(
     bytes: &[u8],
     options: &LoadOptions,
@@ -83,10 +87,19 @@ pub(crate) fn decode(
     limits.max_alloc = Some(pixels * BYTES_PER_PIXEL + (64 << 20));
     let mut r = reader();
     r.limits(limits);
-    r.decode().map_err(|e| RasterError::Decode {
+    let error = |e| RasterError::Decode {
         path: "<memory>".into(),
         source: e,
-    })
+    };
+    let mut decoder = r.into_decoder().map_err(error)?;
+    // The way up the camera recorded (EXIF orientation, as viewers show the photo): a
+    // portrait phone photo is stored sideways.
+    let orientation = decoder
+        .orientation()
+        .unwrap_or(image::metadata::Orientation::NoTransforms);
+    let mut img = image::DynamicImage::from_decoder(decoder).map_err(error)?;
+    img.apply_orientation(orientation);
+    Ok(img)
 }
 
 /// Whether a JPEG stream has an end-of-image marker: `FF D9` at its end, or followed only
@@ -136,6 +149,34 @@ mod tests {
         );
         assert!(err.to_string().contains("300x200"), "{err}");
         assert!(decode(&bytes, &LoadOptions { max_pixels: 60_000 }).is_ok());
+    }
+
+    #[test]
+    fn the_exif_orientation_is_applied() {
+        // A 16×8 JPEG, dark on the left, bright on the right, tagged "rotate 90° clockwise"
+        // (EXIF orientation 6) in an APP1 segment after the start-of-image marker.
+        let img =
+            image::RgbImage::from_fn(16, 8, |x, _| image::Rgb([if x < 8 { 20 } else { 230 }; 3]));
+        let mut plain = Vec::new();
+        img.write_to(&mut Cursor::new(&mut plain), image::ImageFormat::Jpeg)
+            .unwrap();
+        let tiff: [u8; 26] = [
+            b'M', b'M', 0, 42, 0, 0, 0, 8, // big-endian TIFF header, IFD at 8
+            0, 1, // one entry
+            0x01, 0x12, 0, 3, 0, 0, 0, 1, 0, 6, 0, 0, // Orientation, SHORT, 1 value: 6
+            0, 0, 0, 0, // no next IFD
+        ];
+        let mut app1 = vec![0xFF, 0xE1];
+        app1.extend_from_slice(&((2 + 6 + tiff.len()) as u16).to_be_bytes());
+        app1.extend_from_slice(b"Exif\0\0");
+        app1.extend_from_slice(&tiff);
+        let bytes = [&plain[..2], &app1, &plain[2..]].concat();
+        let plain_img = decode(&plain, &LoadOptions::default()).unwrap();
+        assert_eq!((plain_img.width(), plain_img.height()), (16, 8));
+        let turned = decode(&bytes, &LoadOptions::default()).unwrap().to_rgb8();
+        // Turned a quarter clockwise: the left half is now the top half.
+        assert_eq!(turned.dimensions(), (8, 16));
+        assert!(turned.get_pixel(4, 2)[0] < 60 && turned.get_pixel(4, 13)[0] > 190);
     }
 
     #[test]
