@@ -199,6 +199,22 @@ impl Image {
         }
     }
 
+    /// The pixels of `rect` (which must lie in the image) as an image of its size.
+    #[track_caller]
+    pub fn crop(&self, rect: crate::PixelRect) -> Image {
+        assert!(
+            rect.x1 <= self.width && rect.y1 <= self.height,
+            "the rectangle must lie in the image"
+        );
+        let (c, w) = (self.channels, rect.width());
+        let mut out = Image::new(w, rect.height(), c);
+        for y in 0..rect.height() {
+            let row = &self.row(rect.y0 + y)[rect.x0 * c..rect.x1 * c];
+            out.data[y * w * c..(y + 1) * w * c].copy_from_slice(row);
+        }
+        out
+    }
+
     /// The image resampled to `width × height` by area averaging: output pixel `(i, j)` is
     /// the mean of the image over its footprint `[i·w/width, (i+1)·w/width) ×
     /// [j·h/height, (j+1)·h/height)`, each pixel weighted by how much of it the footprint
@@ -301,6 +317,27 @@ pub fn quantize_u8(s: f32) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_crop_holds_the_rectangle_s_pixels() {
+        let mut img = Image::new(5, 4, 2);
+        for (i, v) in img.data_mut().iter_mut().enumerate() {
+            *v = i as f32;
+        }
+        let r = crate::PixelRect {
+            x0: 1,
+            y0: 2,
+            x1: 4,
+            y1: 4,
+        };
+        let c = img.crop(r);
+        assert_eq!((c.width(), c.height(), c.channels()), (3, 2, 2));
+        for y in 0..2 {
+            for x in 0..3 {
+                assert_eq!(c.pixel(x, y), img.pixel(x + 1, y + 2));
+            }
+        }
+    }
 
     #[test]
     fn resampling_averages_footprints_and_keeps_the_mean() {

@@ -64,62 +64,16 @@ struct Job {
     init: Initial,
     target: Option<Image>,
     region: Option<usize>,
-    placement: Option<Window>,
+    placement: Option<PixelRect>,
 }
 
 /// Pixels around a region's bounding box in its window.
 const WINDOW_MARGIN: usize = 8;
 
-/// A rectangle of the frame, `[x0, x0 + width) × [y0, y0 + height)`.
-#[derive(Clone, Copy, Debug)]
-struct Window {
-    x0: usize,
-    y0: usize,
-    width: usize,
-    height: usize,
-}
-
-impl Window {
-    /// The bounding box of `mask` grown by `margin` pixels and clamped to the frame; `None`
-    /// for an empty mask.
-    fn around(mask: &Mask, margin: usize) -> Option<Window> {
-        let r = mask
-            .bounding_box()?
-            .grown(margin, mask.width(), mask.height());
-        Some(Window {
-            x0: r.x0,
-            y0: r.y0,
-            width: r.width(),
-            height: r.height(),
-        })
-    }
-
-    /// The window's pixels of `mask`.
-    fn mask(&self, mask: &Mask) -> Mask {
-        mask.crop(PixelRect {
-            x0: self.x0,
-            y0: self.y0,
-            x1: self.x0 + self.width,
-            y1: self.y0 + self.height,
-        })
-    }
-
-    /// The window's pixels of `image`.
-    fn image(&self, image: &Image) -> Image {
-        let c = image.channels();
-        let mut out = Image::new(self.width, self.height, c);
-        for y in 0..self.height {
-            let row = &image.row(self.y0 + y)[self.x0 * c..(self.x0 + self.width) * c];
-            out.data_mut()[y * self.width * c..(y + 1) * self.width * c].copy_from_slice(row);
-        }
-        out
-    }
-
-    /// `mesh` moved from the window's coordinates to the frame's.
-    fn to_frame(self, mut mesh: GradientMesh) -> GradientMesh {
-        mesh.map_geometry(DVec2::ONE, DVec2::new(self.x0 as f64, self.y0 as f64));
-        mesh
-    }
+/// `mesh` moved from the coordinates of the window `rect` to the frame's.
+fn to_frame(rect: PixelRect, mut mesh: GradientMesh) -> GradientMesh {
+    mesh.map_geometry(DVec2::ONE, DVec2::new(rect.x0 as f64, rect.y0 as f64));
+    mesh
 }
 
 /// The whole-photo pipeline (module docs) on the RGB image `rgb`; a photo of more than
@@ -222,14 +176,14 @@ where
     };
     // Each region is initialised and fitted in its own window of the photo (its bounding
     // box and a margin): the work is in proportion to the region, not to the frame.
-    let prepared: Vec<Option<(Vec<Initial>, Image, Window)>> = (0..found.masks.len())
+    let prepared: Vec<Option<(Vec<Initial>, Image, PixelRect)>> = (0..found.masks.len())
         .into_par_iter()
         .map(|k| {
-            let win = Window::around(&found.masks[k], WINDOW_MARGIN)?;
-            let local = win.mask(&found.masks[k]);
-            let later: Vec<Mask> = found.masks[k + 1..].iter().map(|m| win.mask(m)).collect();
+            let win = found.masks[k].bounding_box()?.grown(WINDOW_MARGIN, w, h);
+            let local = found.masks[k].crop(win);
+            let later: Vec<Mask> = found.masks[k + 1..].iter().map(|m| m.crop(win)).collect();
             let later: Vec<&Mask> = later.iter().collect();
-            let image = win.image(rgb);
+            let image = rgb.crop(win);
             let parts =
                 initial_parts(&image, &local, &later, &Guides::default(), &region_init).ok()?;
             Some((parts, image, win))
@@ -275,7 +229,7 @@ where
             let source = job.region.map(ObjectSource::Region);
             fitted
                 .map(|(object, report)| match job.placement {
-                    Some(window) => (window.to_frame(object.mesh), report),
+                    Some(window) => (to_frame(window, object.mesh), report),
                     None => (object.mesh, report),
                 })
                 .map_err(|e| MeshError::in_object(k, source, e))
