@@ -369,3 +369,64 @@ fn user_corners_and_clicks_shape_the_mesh() {
             .unwrap();
     assert!(o.mesh.point(i, j).pos.distance(DVec2::new(55.0, 45.0)) < 1e-4);
 }
+
+#[test]
+fn a_rectangles_corners_are_put_back_where_its_sides_meet() {
+    // The contour is traced on the blurred mask, which cuts corners off by about a pixel;
+    // the fit puts each back where its straight sides meet, whichever way the resampled
+    // vertices fall (two of these four corners have no vertex on them).
+    let m = mask(200, 150, |x, y| (50.0..150.0).contains(&x) && (40.0..110.0).contains(&y));
+    let poly = trace_boundary(&m, &Default::default()).unwrap();
+    let fit = fit_boundary(&poly, None, &BoundaryOptions::default()).unwrap();
+    let want = [
+        DVec2::new(50.0, 40.0),
+        DVec2::new(150.0, 40.0),
+        DVec2::new(150.0, 110.0),
+        DVec2::new(50.0, 110.0),
+    ];
+    for (got, want) in fit.corners.iter().zip(want) {
+        assert!(got.distance(want) < 0.01, "corner {got} instead of {want}");
+    }
+    // Every smoothed boundary point lies on the rectangle's border (within 0.1 px; the
+    // traced corners were cut by 0.7 px).
+    for p in &fit.smoothed {
+        let d = (p.x - 50.0)
+            .abs()
+            .min((p.x - 150.0).abs())
+            .min((p.y - 40.0).abs())
+            .min((p.y - 110.0).abs());
+        assert!(d < 0.1, "{p} is {d} px off the border");
+    }
+    // A rounded corner (a disk) has no sharp corner to put back: its fit stays on the circle.
+    let round = disk(200, 150, (100.0, 75.0), 40.0);
+    let poly = trace_boundary(&round, &Default::default()).unwrap();
+    let fit = fit_boundary(&poly, None, &BoundaryOptions::default()).unwrap();
+    for p in &fit.smoothed {
+        let r = p.distance(DVec2::new(100.0, 75.0));
+        assert!((r - 40.0).abs() < 0.3, "{p} at radius {r}");
+    }
+}
+
+#[test]
+fn a_rectangular_object_is_covered_to_its_corners() {
+    // Before the corners were put back, each corner of a box lost 3–4 of its pixels to the
+    // background (the render composited over black: 33.5 dB on this ramp).
+    let img = ramp(200, 150);
+    let m = mask(200, 150, |x, y| (50.0..150.0).contains(&x) && (40.0..110.0).contains(&y));
+    let init = initial_object_with(&img, Some(&m), &Guides::default(), &InitOptions::default())
+        .unwrap();
+    let render = ogm_mesh::render(
+        std::slice::from_ref(&init.object.mesh),
+        &ogm_mesh::RenderOptions {
+            width: 200,
+            height: 150,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let uncovered = (0..150)
+        .flat_map(|y| (0..200).map(move |x| (x, y)))
+        .filter(|&(x, y)| m.get(x, y) && render.pixel(x, y)[3] < 0.5)
+        .count();
+    assert_eq!(uncovered, 0, "object pixels the mesh leaves uncovered");
+}

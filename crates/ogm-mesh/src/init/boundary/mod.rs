@@ -22,7 +22,7 @@ mod spline_fit;
 use self::corners::split_sides_snapped;
 pub use self::corners::{principal_axes, split_sides};
 pub use self::polygon::{
-    gaussian_closed, resample_closed, sharp_corners, signed_area, smooth_closed,
+    gaussian_closed, resample_closed, sharp_corners, sharpen_corners, signed_area, smooth_closed,
     smooth_keeping_corners, trace_boundary, SHARP_TURN,
 };
 pub use self::spline_fit::fit_side;
@@ -195,10 +195,12 @@ pub fn fit_boundary(
     if signed_area(&poly) < 0.0 {
         poly.reverse();
     }
-    // Sharp corners of the outline (a star's points) are kept through the smoothing and
+    // Sharp corners of the outline (a star's points, a box's corners) are put back where
+    // their sides meet (the traced contour cuts them off), kept through the smoothing, and
     // become patch corners where one is near an automatic corner.
     let (resampled, h) = resample_closed(&poly, options.spacing);
     let sharp = sharp_corners(&resampled, h);
+    let resampled = sharpen_corners(&resampled, h, &sharp);
     let smoothed = smooth_keeping_corners(&resampled, h, options.smooth_sigma, &sharp);
     let axes = principal_axes(&smoothed, options.isotropy)?;
     let (sides, corners) = split_sides_snapped(&smoothed, corners, &axes, &sharp)?;

@@ -94,10 +94,13 @@ pub fn gaussian_closed(res: &[DVec2], h: f64, sigma: f64) -> Vec<DVec2> {
 pub const SHARP_TURN: f64 = 75.0 * std::f64::consts::PI / 180.0;
 
 /// The sharp corners of a closed polygon of evenly spaced vertices: indices `i` where the
-/// turning angle `θᵢ(k) = ∠(pᵢ − pᵢ₋ₖ, pᵢ₊ₖ − pᵢ)` exceeds [`SHARP_TURN`] in magnitude both
-/// over `k·h ≈ 3 px` and over `2k·h ≈ 6 px` of arc, and `θᵢ(k)` is the largest within `k`
-/// vertices either side (a star's points, a letter's corners: the tangent turns there at
-/// both scales, while a bump of segmentation noise turns at the small one only).
+/// turning angle `θᵢ(k) = ∠(pᵢ − pᵢ₋ₖ, pᵢ₊ₖ − pᵢ)` is the largest within `k` vertices
+/// either side (`k·h ≈ 3 px`), and both the arms' turn `∠(pᵢ₋ₖ − pᵢ₋₂ₖ, pᵢ₊₂ₖ − pᵢ₊ₖ)` and
+/// `θᵢ(2k)` exceed [`SHARP_TURN`] in magnitude (a star's points, a letter's corners: the
+/// outline turns there between straight arms and at both scales, while a bump of
+/// segmentation noise turns at the small scale only, between parallel arms). The arms'
+/// turn does not depend on where the vertices fall: `θᵢ(k)` of a square's corner is only
+/// 73° when no vertex lies on the corner.
 pub fn sharp_corners(res: &[DVec2], h: f64) -> Vec<usize> {
     let n = res.len();
     if n < 8 || h <= 0.0 {
@@ -109,14 +112,96 @@ pub fn sharp_corners(res: &[DVec2], h: f64) -> Vec<usize> {
         let b = res[(i + k) % n] - res[i];
         a.perp_dot(b).atan2(a.dot(b)).abs()
     };
+    let arms_turn = |i: usize| {
+        let a = res[(i + n - k) % n] - res[(i + n - 2 * k) % n];
+        let b = res[(i + 2 * k) % n] - res[(i + k) % n];
+        a.perp_dot(b).atan2(a.dot(b)).abs()
+    };
     let turn: Vec<f64> = (0..n).map(|i| turn_over(i, k)).collect();
     (0..n)
         .filter(|&i| {
-            turn[i] > SHARP_TURN
+            arms_turn(i) > SHARP_TURN
                 && turn_over(i, 2 * k) > SHARP_TURN
                 && (1..=k).all(|j| turn[i] >= turn[(i + j) % n] && turn[i] > turn[(i + n - j) % n])
         })
         .collect()
+}
+
+/// Arc length (px) next to a corner where a contour traced on the blurred mask cuts the
+/// corner off ([`sharpen_corners`]).
+const CHAMFER: f64 = 2.0;
+/// Arc length (px) beyond [`CHAMFER`] whose vertices define a corner's side lines.
+const CORNER_ARM: f64 = 3.0;
+/// Largest distance (px) of an arm vertex from its line for the arm to count as straight.
+const ARM_STRAIGHTNESS: f64 = 0.35;
+/// Largest distance (px) a corner may move to its sides' intersection.
+const MAX_CORNER_SHIFT: f64 = 2.5;
+
+/// The sharp corners at `corners` (indices of `res`, evenly spaced by `h`) put back
+/// where their sides meet: the contour is traced on the mask blurred by σ ≈ 0.7 px
+/// ([`ContourOptions`]), which cuts a corner off by about a pixel (a square's corner pixel
+/// came out half uncovered). For each corner, a line is fitted (total least squares: the
+/// centroid and the principal direction) to the vertices at arc distance
+/// [`CHAMFER`]…[`CHAMFER`] + [`CORNER_ARM`] on either side; where both arms are straight
+/// (every vertex within [`ARM_STRAIGHTNESS`] of its line) and the lines cross (at more
+/// than about 15°) within [`MAX_CORNER_SHIFT`] of the vertex, the corner moves to the crossing and the
+/// vertices between it and each arm are projected onto that arm's line. A rounded or
+/// noisy corner stays as traced.
+pub fn sharpen_corners(res: &[DVec2], h: f64, corners: &[usize]) -> Vec<DVec2> {
+    let n = res.len();
+    let mut out = res.to_vec();
+    if h <= 0.0 || corners.is_empty() {
+        return out;
+    }
+    let near = (CHAMFER / h).ceil() as usize;
+    let far = near + (CORNER_ARM / h).ceil() as usize;
+    if 2 * far + 1 > n {
+        return out;
+    }
+    // The arm of `c` in direction `dir` (+1 or −1): the points `near..=far` vertices away.
+    let arm = |c: usize, dir: isize| -> Vec<DVec2> {
+        (near..=far)
+            .map(|j| res[(c as isize + dir * j as isize).rem_euclid(n as isize) as usize])
+            .collect()
+    };
+    // Total-least-squares line: (centroid, unit direction), if every point lies within
+    // `ARM_STRAIGHTNESS` of it.
+    let line = |pts: &[DVec2]| -> Option<(DVec2, DVec2)> {
+        let c = pts.iter().copied().sum::<DVec2>() / pts.len() as f64;
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for p in pts {
+            let d = *p - c;
+            (sxx, sxy, syy) = (sxx + d.x * d.x, sxy + d.x * d.y, syy + d.y * d.y);
+        }
+        let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        let dir = DVec2::new(angle.cos(), angle.sin());
+        pts.iter()
+            .all(|p| (*p - c).perp_dot(dir).abs() <= ARM_STRAIGHTNESS)
+            .then_some((c, dir))
+    };
+    for &c in corners {
+        let (Some((c1, d1)), Some((c2, d2))) = (line(&arm(c, -1)), line(&arm(c, 1))) else {
+            continue;
+        };
+        let den = d1.perp_dot(d2);
+        // Lines within ~15° of parallel: no corner to recover.
+        if den.abs() < 0.25 {
+            continue;
+        }
+        // c1 + s·d1 = c2 + t·d2  ⇒  s = (c2 − c1) × d2 / (d1 × d2).
+        let corner = c1 + d1 * ((c2 - c1).perp_dot(d2) / den);
+        if corner.distance(res[c]) > MAX_CORNER_SHIFT {
+            continue;
+        }
+        out[c] = corner;
+        for j in 1..near {
+            let before = (c + n - j) % n;
+            let after = (c + j) % n;
+            out[before] = c1 + d1 * (res[before] - c1).dot(d1);
+            out[after] = c2 + d2 * (res[after] - c2).dot(d2);
+        }
+    }
+    out
 }
 
 /// [`gaussian_closed`] (spacing `h`) that keeps the sharp corners at `corners` (indices): each vertex is
