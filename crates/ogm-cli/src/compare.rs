@@ -15,11 +15,12 @@ use crate::CliError;
     after_help = "Example:\n  ogm vectorize photo.png --mask m.png -o photo.ogm.json --png photo.ogm.png\n  ogm compare photo.png photo.ogm.png --mask m.png"
 )]
 pub(crate) struct Args {
-    /// The source image (PNG or JPEG).
+    /// The source image (PNG, JPEG, WebP, TIFF, BMP or GIF).
     image: PathBuf,
     /// The render to judge, the same size (alpha is composited over black).
     render: PathBuf,
-    /// Compare only where this mask is on (grey >= 128); default the whole frame.
+    /// Compare only where this mask is on (>= 128: white on black, or opaque on
+    /// transparent); default the whole frame.
     #[arg(long)]
     mask: Option<PathBuf>,
     /// Print JSON instead of a table.

@@ -238,11 +238,11 @@ const CASES: &[(&[&str], &str)] = &[
             "--png",
             "keep.png",
         ],
-        "1x1 px, too small",
+        "1x1 px: a patch needs at least 2 px",
     ),
     (
         &["vectorize", "strip.png", "-o", "keep.ogm.json"],
-        "1x50 px, too small",
+        "1x50 px: a patch needs at least 2 px",
     ),
     (
         &["vectorize", "three.png", "--grid", "1000x1000"],
@@ -342,6 +342,17 @@ const CASES: &[(&[&str], &str)] = &[
     ),
     (
         &["vectorize", "img.png", "--mask", "speck_mask.png"],
+        "the object has 4 px, fewer than the minimum of 16",
+    ),
+    (
+        &[
+            "vectorize",
+            "img.png",
+            "--mask",
+            "speck_mask.png",
+            "--grid",
+            "10x10",
+        ],
         "fewer than the 400 px a 10x10 grid",
     ),
     (
@@ -759,6 +770,35 @@ fn ordinary_but_awkward_images_vectorize() {
         .save(d.join("grey.jpg"))
         .unwrap();
     rgb.save(d.join("photo.jpg")).unwrap();
+    // Formats other than PNG and JPEG.
+    for name in ["photo.webp", "photo.tif", "photo.bmp", "photo.gif"] {
+        rgb.save(d.join(name)).unwrap();
+    }
+    // A dark object's cut-out as the mask (its shape in the alpha channel, its pixels
+    // black), and a mask painted in pure red: both are the rectangle.
+    image::RgbaImage::from_fn(80, 60, |x, y| {
+        let inside = (20..60).contains(&x) && (10..50).contains(&y);
+        image::Rgba([0, 0, 0, if inside { 255 } else { 0 }])
+    })
+    .save(d.join("dark_cutout_mask.png"))
+    .unwrap();
+    image::RgbImage::from_fn(80, 60, |x, y| {
+        let inside = (20..60).contains(&x) && (10..50).contains(&y);
+        image::Rgb([if inside { 255 } else { 0 }, 0, 0])
+    })
+    .save(d.join("red_mask.png"))
+    .unwrap();
+    // An object too small for the default 10x10 grid (a 12x12 square): a grid it carries.
+    w(
+        "small_square_mask.png",
+        &png(80, 60, 1, |x, y, _| {
+            if (30..42).contains(&x) && (20..32).contains(&y) {
+                255
+            } else {
+                0
+            }
+        }),
+    );
     // A mask with a speck, and a label image with a stray pixel: dropped with a warning.
     w(
         "speck_mask.png",
@@ -794,6 +834,22 @@ fn ordinary_but_awkward_images_vectorize() {
         (&["vectorize", "black.png"], ""),
         (&["vectorize", "white.png", "--grid", "4x4"], ""),
         (&["vectorize", "cutout.png", "--grid", "4x4"], ""),
+        (&["vectorize", "photo.webp", "--grid", "4x4"], ""),
+        (&["vectorize", "photo.tif", "--grid", "4x4"], ""),
+        (&["vectorize", "photo.bmp", "--grid", "4x4"], ""),
+        (&["vectorize", "photo.gif", "--grid", "4x4"], ""),
+        (
+            &["vectorize", "photo.jpg", "--mask", "dark_cutout_mask.png"],
+            "on 1600 pixels",
+        ),
+        (
+            &["vectorize", "photo.jpg", "--mask", "red_mask.png"],
+            "on 1600 pixels",
+        ),
+        (
+            &["vectorize", "grey.png", "--mask", "small_square_mask.png"],
+            "too small for a 10x10 grid: meshed with 6x6",
+        ),
         (
             &[
                 "vectorize",
@@ -817,13 +873,17 @@ fn ordinary_but_awkward_images_vectorize() {
             "label 3: dropped 1 part(s)",
         ),
     ];
-    for (args, warning) in runs {
+    // Each run succeeds and says `expected` (a warning, or part of the summary).
+    for (args, expected) in runs {
         let o = ogm(d, args);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(o.status.success(), "{args:?}: {err}");
-        assert!(err.contains(warning), "{args:?}: {err}");
         let out = String::from_utf8_lossy(&o.stdout);
         assert!(out.contains("PSNR"), "{args:?}: {out}");
+        assert!(
+            err.contains(expected) || out.contains(expected),
+            "{args:?}: {err} {out}"
+        );
     }
     // A photo above the work size is cut and fitted at it, and the mesh keeps its size.
     let o = ogm(

@@ -34,8 +34,9 @@ impl Default for LoadOptions {
     }
 }
 
-/// Bytes the decoder may allocate per pixel: 16-bit RGBA, the widest format we read.
-const BYTES_PER_PIXEL: u64 = 8;
+/// Bytes the decoder may allocate per pixel: 32-bit float RGBA (TIFF), the widest format
+/// we read.
+const BYTES_PER_PIXEL: u64 = 16;
 
 /// Reads `path` and decodes it within `options` ([`decode`]).
 pub(crate) fn load(path: &Path, options: &LoadOptions) -> Result<image::DynamicImage, RasterError> {
@@ -46,10 +47,10 @@ pub(crate) fn load(path: &Path, options: &LoadOptions) -> Result<image::DynamicI
     decode(&bytes, options).map_err(|e| e.at(path))
 }
 
-/// Decodes PNG or JPEG `bytes`: the header's size is checked against
-/// [`LoadOptions::max_pixels`] first, the decoder may allocate at most 8 bytes a pixel
-/// (plus slack), and a JPEG without its end-of-image marker (`FF D9`) is refused as
-/// truncated. The EXIF orientation, if the file has one, is applied: the image is the
+/// Decodes PNG, JPEG, WebP, TIFF, BMP or GIF (its first frame) `bytes`: the header's size
+/// is checked against [`LoadOptions::max_pixels`] first, the decoder may allocate at most
+/// 16 bytes a pixel (plus slack), and a JPEG without its end-of-image marker (`FF D9`) is
+/// refused as truncated. The EXIF orientation, if the file has one, is applied: the image is the
 /// right way up, as viewers show it (masks drawn on the photo then match it).
 pub(crate) fn decode(
     bytes: &[u8],

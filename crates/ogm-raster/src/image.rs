@@ -129,7 +129,7 @@ impl Image {
         Ok(Self::from_dynamic(&decoded))
     }
 
-    /// Decodes an in-memory encoded image (PNG or JPEG bytes) within the default
+    /// Decodes an in-memory encoded image (PNG, JPEG, WebP, TIFF, BMP or GIF bytes) within the default
     /// [`LoadOptions`].
     ///
     /// # Errors

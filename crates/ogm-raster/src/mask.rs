@@ -56,12 +56,14 @@ impl Mask {
         })
     }
 
-    /// Loads a mask file: a pixel is object when its grey level is `>= 128` (of 255).
+    /// Loads a mask file: a pixel is object when its level is `>= 128` (of 255).
     ///
-    /// The grey level is the `image` crate's luma of the stored values (Rec. 709 weights
-    /// for colour files), multiplied by alpha when the file has one, so both white-on-black
-    /// masks and opaque-on-transparent cut-outs load as expected. 16-bit files are compared
-    /// at the same relative level (`>= 128/255`).
+    /// The level is the alpha channel when the file has one that is not opaque everywhere
+    /// (a cut-out, or a selection saved as a transparent PNG: its shape is the object,
+    /// whatever the colour of its pixels — a dark object's cut-out included); otherwise the
+    /// brightest of the stored channels (a grey mask's grey, so white on black; a mask
+    /// painted in red or blue counts too). 16-bit files are compared at the same relative
+    /// level (`>= 128/255`).
     ///
     /// # Errors
     /// As [`Image::load_with`] with the default [`LoadOptions`].
@@ -78,7 +80,7 @@ impl Mask {
         Ok(Self::from_dynamic(&img))
     }
 
-    /// Decodes an in-memory mask file (PNG or JPEG bytes); rule as [`Mask::load`].
+    /// Decodes an in-memory mask file (PNG, JPEG, WebP, TIFF, BMP or GIF bytes); rule as [`Mask::load`].
     ///
     /// # Errors
     /// As [`Image::load_with`].
@@ -105,8 +107,16 @@ impl Mask {
     /// Converts a decoded image with the rule of [`Mask::load`].
     pub fn from_dynamic(img: &image::DynamicImage) -> Self {
         let (w, h) = (img.width() as usize, img.height() as usize);
-        let la = img.to_luma_alpha32f();
-        let data = la.pixels().map(|p| p.0[0] * p.0[1] >= THRESHOLD).collect();
+        let rgba = img.to_rgba32f();
+        let translucent = img.color().has_alpha() && rgba.pixels().any(|p| p.0[3] < 1.0);
+        let data = rgba
+            .pixels()
+            .map(|p| {
+                let [r, g, b, a] = p.0;
+                let level = if translucent { a } else { r.max(g).max(b) };
+                level >= THRESHOLD
+            })
+            .collect();
         Self {
             width: w,
             height: h,
@@ -442,11 +452,35 @@ mod tests {
 
     #[test]
     fn transparent_cutout_loads_as_its_alpha() {
-        let rgba = image::RgbaImage::from_fn(3, 1, |x, _| {
-            image::Rgba([[255, 255, 255, 0], [255, 255, 255, 200], [0, 0, 0, 255]][x as usize])
+        // A cut-out's shape is the object whatever its colours: a dark object too.
+        let rgba = image::RgbaImage::from_fn(4, 1, |x, _| {
+            image::Rgba(
+                [
+                    [255, 255, 255, 0],
+                    [255, 255, 255, 200],
+                    [0, 0, 0, 255],
+                    [0, 0, 0, 127],
+                ][x as usize],
+            )
         });
         let m = Mask::decode(&png(rgba.into())).unwrap();
-        assert_eq!(m.data(), &[false, true, false]);
+        assert_eq!(m.data(), &[false, true, true, false]);
+        // An alpha channel that is opaque everywhere says nothing: the colours decide.
+        let opaque = image::RgbaImage::from_fn(2, 1, |x, _| {
+            image::Rgba([[0, 0, 0, 255], [255, 255, 255, 255]][x as usize])
+        });
+        let m = Mask::decode(&png(opaque.into())).unwrap();
+        assert_eq!(m.data(), &[false, true]);
+    }
+
+    #[test]
+    fn a_colour_mask_counts_its_brightest_channel() {
+        // Painted in pure red or blue (luma 54 and 18 of 255): object.
+        let rgb = image::RgbImage::from_fn(4, 1, |x, _| {
+            image::Rgb([[255, 0, 0], [0, 0, 255], [127, 127, 127], [0, 0, 0]][x as usize])
+        });
+        let m = Mask::decode(&png(rgb.into())).unwrap();
+        assert_eq!(m.data(), &[true, true, false, false]);
     }
 
     #[test]

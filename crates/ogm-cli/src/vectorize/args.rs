@@ -8,14 +8,14 @@ use super::*;
   ogm vectorize photo.jpg --grid 12x12 --report photo.html
       fit a 12x12 mesh; write photo.ogm.json, photo.ogm.png and a visual report
   ogm vectorize photos/ --out-dir meshes/ --threads 2
-      vectorize every PNG and JPEG of photos/ into meshes/, a summary table at the end")]
+      vectorize every image of photos/ into meshes/, a summary table at the end")]
 pub(crate) struct Args {
-    /// Images (PNG or JPEG) or directories of them; the bundled sample photo when omitted.
+    /// Images (PNG, JPEG, WebP, TIFF, BMP or GIF) or directories of them; the bundled sample photo when omitted.
     /// More than one image, or a directory, is a batch (outputs in --out-dir).
     pub(super) images: Vec<PathBuf>,
-    /// Object mask (PNG, grey >= 128 = object), same size as the image. Repeat for
-    /// several objects: later masks paint over earlier ones; each separate part of a mask
-    /// gets its own mesh.
+    /// Object mask (PNG, >= 128 = object: white on black, or opaque on transparent), same
+    /// size as the image. Repeat for several objects: later masks paint over earlier ones;
+    /// each separate part of a mask gets its own mesh.
     #[arg(long)]
     pub(super) mask: Vec<PathBuf>,
     /// Label image (PNG): one mesh per non-zero label, in increasing label order.

@@ -262,7 +262,7 @@ pub(super) fn mask_error(e: MeshError, masks: &[PathBuf]) -> CliError {
     };
     match &e {
         MeshError::EmptyMask { mask } => match file(mask) {
-            Some(f) => CliError(format!("{f}: the mask is empty (no pixel of grey >= 128)")),
+            Some(f) => CliError(format!("{f}: the mask is empty (no pixel >= 128 of 255: white on black, or opaque on transparent)")),
             None => CliError::from_mesh(&e),
         },
         MeshError::InObject {

@@ -110,7 +110,11 @@ impl Done {
     }
 }
 
-/// Image files in a directory (PNG and JPEG by extension), sorted by name.
+/// File extensions a directory batch picks up (lower case).
+const IMAGE_EXTENSIONS: &[&str] = &["png", "jpg", "jpeg", "webp", "tif", "tiff", "bmp", "gif"];
+
+/// Image files in a directory (by extension: PNG, JPEG, WebP, TIFF, BMP, GIF; not ogm's own
+/// renders, `*.ogm.png`), sorted by name.
 fn images_in(dir: &Path) -> Result<Vec<PathBuf>, CliError> {
     let entries =
         std::fs::read_dir(dir).map_err(|e| CliError(format!("{}: {e}", dir.display())))?;
@@ -123,13 +127,22 @@ fn images_in(dir: &Path) -> Result<Vec<PathBuf>, CliError> {
             .extension()
             .and_then(|x| x.to_str())
             .map(str::to_ascii_lowercase);
-        if path.is_file() && matches!(ext.as_deref(), Some("png" | "jpg" | "jpeg")) {
+        let render = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .is_some_and(|n| n.to_ascii_lowercase().ends_with(".ogm.png"));
+        if path.is_file()
+            && !render
+            && ext
+                .as_deref()
+                .is_some_and(|x| IMAGE_EXTENSIONS.contains(&x))
+        {
             found.push(path);
         }
     }
     if found.is_empty() {
         return Err(CliError(format!(
-            "{}: no PNG or JPEG image in this directory",
+            "{}: no image (PNG, JPEG, WebP, TIFF, BMP, GIF) in this directory",
             dir.display()
         )));
     }
@@ -144,6 +157,8 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let grid = args.grid.unwrap_or(Grid(InitOptions::DEFAULT_GRID));
     options.init.cols = grid.0 .0;
     options.init.rows = grid.0 .1;
+    // The default grid is a most: an object too small for it gets a grid it carries.
+    options.init.reduce_grid = args.grid.is_none();
     options.init.fill_holes = !args.no_fill_holes;
     options.init.split = !args.no_split;
     options.fit = FitOptions {

@@ -19,6 +19,13 @@ pub struct InitOptions {
     pub cols: usize,
     /// Evenly spaced patches along `v`, 1 to [`MAX_GRID_SIDE`]. Default 10.
     pub rows: usize,
+    /// Take `cols × rows` as the most patches rather than the exact grid: an object (or
+    /// the frame) whose sides cannot carry it gets the largest grid they carry, with an
+    /// [`InitWarning::GridReduced`], and a mask whose every part is too small for the grid
+    /// keeps its parts of at least [`InitOptions::min_area`] (each part of several is
+    /// reduced this way even when `false`). `ogm vectorize` sets it when `--grid` is not
+    /// given. Default `false`: an object too small for the grid is an error.
+    pub reduce_grid: bool,
     /// Tracing, smoothing, splitting and fitting of the boundary.
     pub boundary: BoundaryOptions,
     /// Fill a mask's holes (and inpaint the image there) with a warning; `false` refuses
@@ -132,6 +139,7 @@ impl Default for InitOptions {
         Self {
             cols: Self::DEFAULT_GRID.0,
             rows: Self::DEFAULT_GRID.1,
+            reduce_grid: false,
             boundary: BoundaryOptions::default(),
             fill_holes: true,
             min_area: 16,
@@ -244,8 +252,8 @@ impl fmt::Display for InitWarning {
             } => {
                 write!(
                     f,
-                    "{source}: dropped {parts} part(s) smaller than the {threshold} px the grid \
-                     needs (the largest {largest} px, {pixels} px in all)"
+                    "{source}: dropped {parts} part(s) smaller than {threshold} px, too small to \
+                     mesh (the largest {largest} px, {pixels} px in all)"
                 )
             }
             Self::Tolerance { side, max_error } => write!(

@@ -97,16 +97,29 @@ pub(crate) fn initial_objects_from(
         return Ok(vec![initial_object_with(image, None, guides, options)?]);
     }
     options.validate()?;
-    // Split every mask into parts, in paint order; drop the specks.
-    let threshold = options.speck_area();
+    // Split every mask into parts, in paint order; drop the specks: the parts too small for
+    // the grid, or with `reduce_grid`, if that leaves none, those under `min_area` (the
+    // others then get grids they carry).
+    if let Some(k) = masks.iter().position(|m| m.is_empty()) {
+        return Err(MeshError::EmptyMask { mask: sources[k] });
+    }
+    let components: Vec<_> = masks
+        .iter()
+        .map(|m| m.components(Connectivity::Eight))
+        .collect();
+    let largest_part = components
+        .iter()
+        .flat_map(|c| c.regions().iter().map(|r| r.area))
+        .max()
+        .unwrap_or(0);
+    let mut threshold = options.speck_area();
+    if options.reduce_grid && largest_part < threshold {
+        threshold = options.min_area;
+    }
     let mut parts: Vec<(usize, Mask)> = Vec::new();
     let mut dropped: Vec<InitWarning> = Vec::new();
     let mut dropped_of: Vec<usize> = Vec::new();
-    for (k, m) in masks.iter().enumerate() {
-        if m.is_empty() {
-            return Err(MeshError::EmptyMask { mask: sources[k] });
-        }
-        let comps = m.components(Connectivity::Eight);
+    for (k, comps) in components.iter().enumerate() {
         let (mut nd, mut pd, mut largest) = (0, 0, 0);
         for r in comps.regions() {
             if r.area < threshold {
@@ -137,6 +150,11 @@ pub(crate) fn initial_objects_from(
             })
             .max()
             .unwrap_or(0);
+        if options.reduce_grid {
+            return Err(MeshError::Object(format!(
+                "the object has {largest} px, fewer than the minimum of {threshold}"
+            )));
+        }
         return Err(MeshError::Object(format!(
             "the object has {largest} px, fewer than the {threshold} px a {}x{} grid of \
              patches of at least {} px needs: use a coarser grid",

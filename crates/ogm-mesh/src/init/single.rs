@@ -180,13 +180,34 @@ pub fn initial_object_with(
     let s = options.min_patch_size;
     let frame = mask.is_none() && guides.boundary.is_none();
     let auto = options.patch_extent.is_some();
+    let mut warnings = Vec::new();
+    let mut options = Cow::Borrowed(options);
+    if frame && !auto && options.reduce_grid {
+        // The most patches of at least `s` px a side of `len` px carries (at least one).
+        let carried = |n: usize, len: usize| n.min(((len as f64 / s).floor() as usize).max(1));
+        let to = (carried(cols, w), carried(rows, h));
+        if to != (cols, rows) {
+            warnings.push(InitWarning::GridReduced {
+                from: (cols, rows),
+                to,
+            });
+            let o = options.to_mut();
+            (o.cols, o.rows) = to;
+        }
+    }
+    let (cols, rows) = (options.cols, options.rows);
+    if frame && ((w as f64) < s || (h as f64) < s) {
+        return Err(MeshError::Object(format!(
+            "the image is {w}x{h} px: a patch needs at least {s} px a side"
+        )));
+    }
     if frame && !auto && ((w as f64) < cols as f64 * s || (h as f64) < rows as f64 * s) {
         return Err(MeshError::Object(format!(
             "the image is {w}x{h} px, too small for {cols}x{rows} patches of at least {s} px: \
              use a coarser grid"
         )));
     }
-    let mut warnings = Vec::new();
+    let options = options.as_ref();
     match (mask, &guides.boundary) {
         (Some(_), Some(_)) => Err(MeshError::Object(
             "give either a mask or a guide boundary, not both".into(),
@@ -270,6 +291,18 @@ fn finish(
             None => [w as f64, h as f64, w as f64, h as f64],
         };
         (cols, rows) = grid_for_extent(lengths, extent, s);
+    } else if let (true, Some(f)) = (options.reduce_grid, &fit) {
+        // The grid is a most: what the shorter of two opposite sides carries.
+        let [top, right, bottom, left] = side_lengths(f);
+        let carried = |n: usize, a: f64, b: f64| n.min(((a.min(b) / s).floor() as usize).max(1));
+        let to = (carried(cols, top, bottom), carried(rows, right, left));
+        if to != (cols, rows) {
+            warnings.push(InitWarning::GridReduced {
+                from: (cols, rows),
+                to,
+            });
+            (cols, rows) = to;
+        }
     }
     if let Some(fit) = &fit {
         const NAMES: [&str; 4] = ["top", "right", "bottom", "left"];
