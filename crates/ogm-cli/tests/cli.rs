@@ -292,6 +292,8 @@ fn a_batch_goes_on_past_a_bad_image_and_matches_single_runs() {
     std::fs::copy(CREMA, d.join("in/c.png")).unwrap();
     std::fs::write(d.join("in/b.png"), b"not a png").unwrap();
     std::fs::write(d.join("in/notes.txt"), b"not an image").unwrap();
+    // ogm's own render from an earlier run into the same directory is not an input.
+    std::fs::copy(CREMA, d.join("in/old.ogm.png")).unwrap();
     let o = ogm(
         d,
         &[

@@ -375,7 +375,9 @@ fn a_rectangles_corners_are_put_back_where_its_sides_meet() {
     // The contour is traced on the blurred mask, which cuts corners off by about a pixel;
     // the fit puts each back where its straight sides meet, whichever way the resampled
     // vertices fall (two of these four corners have no vertex on them).
-    let m = mask(200, 150, |x, y| (50.0..150.0).contains(&x) && (40.0..110.0).contains(&y));
+    let m = mask(200, 150, |x, y| {
+        (50.0..150.0).contains(&x) && (40.0..110.0).contains(&y)
+    });
     let poly = trace_boundary(&m, &Default::default()).unwrap();
     let fit = fit_boundary(&poly, None, &BoundaryOptions::default()).unwrap();
     let want = [
@@ -412,9 +414,11 @@ fn a_rectangular_object_is_covered_to_its_corners() {
     // Before the corners were put back, each corner of a box lost 3–4 of its pixels to the
     // background (the render composited over black: 33.5 dB on this ramp).
     let img = ramp(200, 150);
-    let m = mask(200, 150, |x, y| (50.0..150.0).contains(&x) && (40.0..110.0).contains(&y));
-    let init = initial_object_with(&img, Some(&m), &Guides::default(), &InitOptions::default())
-        .unwrap();
+    let m = mask(200, 150, |x, y| {
+        (50.0..150.0).contains(&x) && (40.0..110.0).contains(&y)
+    });
+    let init =
+        initial_object_with(&img, Some(&m), &Guides::default(), &InitOptions::default()).unwrap();
     let render = ogm_mesh::render(
         std::slice::from_ref(&init.object.mesh),
         &ogm_mesh::RenderOptions {
