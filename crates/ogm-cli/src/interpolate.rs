@@ -195,6 +195,12 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     outputs.extend(args.apng.iter().cloned());
     let out_refs: Vec<&PathBuf> = outputs.iter().collect();
     crate::output::check(&[&args.a, &args.b], &out_refs)?;
+    if let Some(p) = &args.apng {
+        crate::output::check_extension(p, "--apng", "an animated PNG", &["png", "apng"])?;
+    }
+    if let Some(p) = frames_png.iter().map(|p| p.name(0)).next() {
+        crate::output::check_extension(&p, "-o", "PNG frames", &["png"])?;
+    }
 
     let (a, b) = (read(&args.a)?, read(&args.b)?);
     ogm_mesh::check_topology(&a, &b).map_err(|e| {

@@ -26,6 +26,29 @@ pub(crate) fn handle_interrupts() {
     });
 }
 
+/// Checks that `path`, which `what` writes in the format `format`, is named with one of
+/// its `extensions` (lower case, without the dot; compared case-insensitively): a render
+/// asked for as `poster.jpg` would otherwise be a PNG under a JPEG's name.
+pub(crate) fn check_extension(
+    path: &Path,
+    what: &str,
+    format: &str,
+    extensions: &[&str],
+) -> Result<(), CliError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if ext.as_deref().is_some_and(|e| extensions.contains(&e)) {
+        return Ok(());
+    }
+    Err(CliError(format!(
+        "{}: {what} writes {format}; name the file .{}",
+        path.display(),
+        extensions[0]
+    )))
+}
+
 /// The directory a file is written in (`.` for a bare file name).
 fn dir_of(path: &Path) -> &Path {
     match path.parent() {

@@ -47,6 +47,7 @@ pub(crate) const MAX_RENDER_PIXELS: u64 = 1 << 30;
 
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     crate::output::check(&[&args.mesh], &[&args.output])?;
+    crate::output::check_extension(&args.output, "ogm render", "PNG", &["png"])?;
     let art = ogm_io::read_artwork(&args.mesh)
         .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
     let opts = match (args.scale, args.size) {

@@ -488,6 +488,22 @@ const CASES: &[(&[&str], &str)] = &[
     ),
     // Rendering.
     (
+        &["render", "mesh.ogm.json", "-o", "poster.jpg"],
+        "poster.jpg: ogm render writes PNG; name the file .png",
+    ),
+    (
+        &["render", "img.png", "-o", "keep.png"],
+        "img.png: (file): a PNG image, not a mesh file",
+    ),
+    (
+        &["vectorize", "img.png", "-o", "out.pdf"],
+        "out.pdf: -o names the mesh file, .ogm.json or .ogm",
+    ),
+    (
+        &["vectorize", "img.png", "--svg", "out.pdf"],
+        "out.pdf: --svg writes SVG; name the file .svg",
+    ),
+    (
         &["render", "missing.ogm.json", "-o", "keep.png"],
         "missing.ogm.json",
     ),

@@ -308,6 +308,26 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         })
         .collect();
     crate::output::check(&inputs, &outputs)?;
+    if let Some(p) = &args.output {
+        let name = p.to_string_lossy().to_ascii_lowercase();
+        if !(name.ends_with(".json") || name.ends_with(".ogm")) {
+            return Err(CliError(format!(
+                "{}: -o names the mesh file, .ogm.json or .ogm (--png, --pdf, --eps and --svg \
+                 write the other formats)",
+                p.display()
+            )));
+        }
+    }
+    for (path, flag, format, ext) in [
+        (&args.png, "--png", "PNG", &["png"][..]),
+        (&args.pdf, "--pdf", "PDF", &["pdf"][..]),
+        (&args.eps, "--eps", "EPS", &["eps", "ps"][..]),
+        (&args.svg, "--svg", "SVG", &["svg"][..]),
+    ] {
+        if let Some(p) = path {
+            crate::output::check_extension(p, flag, format, ext)?;
+        }
+    }
 
     let progress = Progress::new(!settings.quiet && !settings.verbose, jobs.len());
     if !batch {
