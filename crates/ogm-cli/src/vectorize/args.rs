@@ -48,9 +48,9 @@ pub(crate) struct Args {
     /// the photo into regions.
     #[arg(long, conflicts_with_all = ["mask", "labels"])]
     pub(super) frame: bool,
-    /// Patches, columns x rows [default: 10x10; with --target-psnr or --max-points, a
-    /// coarse grid from each object's size, refined; for a photo cut into regions, the
-    /// background mesh's grid]
+    /// Patches, columns x rows [default: 10x10 at most, fewer for an object too small for
+    /// it; with --target-psnr or --max-points, a coarse grid from each object's size,
+    /// refined; for a photo cut into regions, the background mesh's grid]
     #[arg(long, value_parser = parse_grid, allow_hyphen_values = true)]
     pub(super) grid: Option<Grid>,
     /// The mesh file to write (default: <image stem>.ogm.json in the current directory);
