@@ -38,6 +38,7 @@ mod json;
 mod ogm;
 mod pdf;
 mod png;
+mod read;
 mod scene;
 mod subdivide;
 mod svg;
@@ -54,12 +55,12 @@ pub use crate::json::{
     from_json_str, read_json, to_json_string, write_json, FORMAT_NAME, FORMAT_VERSION,
 };
 pub use crate::ogm::{
-    from_ogm_bytes, is_ogm_path, read_artwork, read_ogm, to_ogm, write_ogm, Quantization,
-    MAX_EXPONENT, MAX_OGM_BYTES, MAX_OGM_MESHES, MAX_OGM_POINTS, MIN_EXPONENT, OGM_MAGIC,
-    OGM_VERSION,
+    from_ogm_bytes, is_ogm_path, read_ogm, to_ogm, write_ogm, Quantization, MAX_EXPONENT,
+    MAX_OGM_BYTES, MAX_OGM_MESHES, MAX_OGM_POINTS, MIN_EXPONENT, OGM_MAGIC, OGM_VERSION,
 };
 pub use crate::pdf::{to_pdf, write_pdf};
 pub use crate::png::{encode_png, write_png};
+pub use crate::read::read_artwork;
 pub use crate::scene::{read_scene_boundary, scene_boundary};
 pub use crate::subdivide::{
     choose_split, control_extent, least_squares_nodes, split_artwork, split_error,
