@@ -497,7 +497,7 @@ const CASES: &[(&[&str], &str)] = &[
     ),
     (
         &["vectorize", "img.png", "-o", "out.pdf"],
-        "out.pdf: -o names the mesh file, .ogm.json or .ogm",
+        "out.pdf: -o names the mesh file, .ogm.json (any .json) or .ogm",
     ),
     (
         &["vectorize", "img.png", "--svg", "out.pdf"],

@@ -434,3 +434,45 @@ fn a_rectangular_object_is_covered_to_its_corners() {
         .count();
     assert_eq!(uncovered, 0, "object pixels the mesh leaves uncovered");
 }
+
+#[test]
+fn reduce_grid_meshes_what_is_too_small_for_the_grid_and_an_exact_grid_refuses_it() {
+    let img = ramp(120, 80);
+    let g = Guides::default();
+    // Three small disks (about 80 px each): every part is under the 400 px a 10x10 grid
+    // needs. The exact grid refuses them; as a most, each gets a grid its sides carry.
+    let blobs = mask(120, 80, |x, y| {
+        [(20.0, 20.0), (60.0, 40.0), (100.0, 60.0)]
+            .iter()
+            .any(|&(cx, cy)| (x - cx).hypot(y - cy) < 5.0)
+    });
+    let exact = InitOptions::default();
+    let e = ogm_mesh::initial_objects(&img, std::slice::from_ref(&blobs), &g, &exact).unwrap_err();
+    assert!(e.to_string().contains("a 10x10 grid"), "{e}");
+    let most = InitOptions {
+        reduce_grid: true,
+        ..InitOptions::default()
+    };
+    let objects = ogm_mesh::initial_objects(&img, &[blobs], &g, &most).unwrap();
+    assert_eq!(objects.len(), 3);
+    for o in &objects {
+        let (c, r) = (o.object.mesh.cols(), o.object.mesh.rows());
+        assert!((1..10).contains(&c) && (1..10).contains(&r), "{c}x{r}");
+        assert!(
+            o.warnings
+                .iter()
+                .any(|w| matches!(w, InitWarning::GridReduced { from: (10, 10), .. })),
+            "{:?}",
+            o.warnings
+        );
+    }
+    // The frame of a 6x4 image carries 3x2 patches of 2 px.
+    let small = ramp(6, 4);
+    assert!(initial_object_with(&small, None, &g, &exact).is_err());
+    let frame = initial_object_with(&small, None, &g, &most).unwrap();
+    assert_eq!((frame.object.mesh.cols(), frame.object.mesh.rows()), (3, 2));
+    assert!(frame
+        .warnings
+        .iter()
+        .any(|w| matches!(w, InitWarning::GridReduced { to: (3, 2), .. })));
+}

@@ -50,8 +50,9 @@ pub(crate) fn load(path: &Path, options: &LoadOptions) -> Result<image::DynamicI
 /// Decodes PNG, JPEG, WebP, TIFF, BMP or GIF (its first frame) `bytes`: the header's size
 /// is checked against [`LoadOptions::max_pixels`] first, the decoder may allocate at most
 /// 16 bytes a pixel (plus slack), and a JPEG without its end-of-image marker (`FF D9`) is
-/// refused as truncated. The EXIF orientation, if the file has one, is applied: the image is the
-/// right way up, as viewers show it (masks drawn on the photo then match it).
+/// refused as truncated. Floating-point samples (32-bit TIFF) are clamped to 0…1, NaN read
+/// as 0. The EXIF orientation, if the file has one, is applied: the image is the right way
+/// up, as viewers show it (masks drawn on the photo then match it).
 pub(crate) fn decode(
     bytes: &[u8],
     options: &LoadOptions,
@@ -100,6 +101,20 @@ pub(crate) fn decode(
         .unwrap_or(image::metadata::Orientation::NoTransforms);
     let mut img = image::DynamicImage::from_decoder(decoder).map_err(error)?;
     img.apply_orientation(orientation);
+    // Floating-point samples (32-bit TIFF) may lie outside 0…1 or not be numbers: the
+    // model's colours are display values, so they are clamped, and NaN reads as 0.
+    let clamp = |v: &mut f32| {
+        *v = if v.is_finite() {
+            v.clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    };
+    match &mut img {
+        image::DynamicImage::ImageRgb32F(b) => b.iter_mut().for_each(clamp),
+        image::DynamicImage::ImageRgba32F(b) => b.iter_mut().for_each(clamp),
+        _ => {}
+    }
     Ok(img)
 }
 

@@ -58,8 +58,8 @@ impl Mask {
 
     /// Loads a mask file: a pixel is object when its level is `>= 128` (of 255).
     ///
-    /// The level is the alpha channel when the file has one that is not opaque everywhere
-    /// (a cut-out, or a selection saved as a transparent PNG: its shape is the object,
+    /// The level is the alpha channel when the file has one that leaves some pixel out
+    /// (alpha below 128: a cut-out, or a selection saved as a transparent PNG: its shape is the object,
     /// whatever the colour of its pixels — a dark object's cut-out included); otherwise the
     /// brightest of the stored channels (a grey mask's grey, so white on black; a mask
     /// painted in red or blue counts too). 16-bit files are compared at the same relative
@@ -107,14 +107,15 @@ impl Mask {
     /// Converts a decoded image with the rule of [`Mask::load`].
     pub fn from_dynamic(img: &image::DynamicImage) -> Self {
         let (w, h) = (img.width() as usize, img.height() as usize);
-        let rgba = img.to_rgba32f();
-        let translucent = img.color().has_alpha() && rgba.pixels().any(|p| p.0[3] < 1.0);
+        // 16 bits a channel keep every file's levels (8 bytes a pixel, not 16 as floats).
+        let rgba = img.to_rgba16();
+        let on = |v: u16| f32::from(v) / 65535.0 >= THRESHOLD;
+        let translucent = img.color().has_alpha() && rgba.pixels().any(|p| !on(p.0[3]));
         let data = rgba
             .pixels()
             .map(|p| {
                 let [r, g, b, a] = p.0;
-                let level = if translucent { a } else { r.max(g).max(b) };
-                level >= THRESHOLD
+                on(if translucent { a } else { r.max(g).max(b) })
             })
             .collect();
         Self {

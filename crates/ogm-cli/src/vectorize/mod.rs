@@ -312,8 +312,8 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         let name = p.to_string_lossy().to_ascii_lowercase();
         if !(name.ends_with(".json") || name.ends_with(".ogm")) {
             return Err(CliError(format!(
-                "{}: -o names the mesh file, .ogm.json or .ogm (--png, --pdf, --eps and --svg \
-                 write the other formats)",
+                "{}: -o names the mesh file, .ogm.json (any .json) or .ogm (--png, --pdf, --eps \
+                 and --svg write the other formats)",
                 p.display()
             )));
         }

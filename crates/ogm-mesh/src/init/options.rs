@@ -252,8 +252,8 @@ impl fmt::Display for InitWarning {
             } => {
                 write!(
                     f,
-                    "{source}: dropped {parts} part(s) smaller than {threshold} px, too small to \
-                     mesh (the largest {largest} px, {pixels} px in all)"
+                    "{source}: dropped {parts} part(s) of under {threshold} px (the largest \
+                     {largest} px, {pixels} px in all)"
                 )
             }
             Self::Tolerance { side, max_error } => write!(

@@ -152,7 +152,7 @@ pub(crate) fn initial_objects_from(
             .unwrap_or(0);
         if options.reduce_grid {
             return Err(MeshError::Object(format!(
-                "the object has {largest} px, fewer than the minimum of {threshold}"
+                "the object has {largest} px, fewer than the minimum of {threshold} px"
             )));
         }
         return Err(MeshError::Object(format!(
@@ -208,7 +208,11 @@ pub(crate) fn initial_objects_from(
         // finer direction until its sides carry it), rather than stopping the others.
         let mut reduced = None;
         let (mut cols, mut rows) = (options.cols, options.rows);
-        while parts.len() > 1 && matches!(first, Err(MeshError::SideTooShort { .. })) {
+        // With `reduce_grid` the grid was already reduced to what the sides carry.
+        while parts.len() > 1
+            && !options.reduce_grid
+            && matches!(first, Err(MeshError::SideTooShort { .. }))
+        {
             if cols == 1 && rows == 1 {
                 break;
             }

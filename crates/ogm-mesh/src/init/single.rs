@@ -117,7 +117,7 @@ pub(super) fn prepare_mask<'a>(
     let area = m.count();
     if area < options.min_area {
         return Err(MeshError::Object(format!(
-            "the object has {area} px, fewer than the minimum of {}",
+            "the object has {area} px, fewer than the minimum of {} px",
             options.min_area
         )));
     }
@@ -196,7 +196,7 @@ pub fn initial_object_with(
         }
     }
     let (cols, rows) = (options.cols, options.rows);
-    if frame && ((w as f64) < s || (h as f64) < s) {
+    if frame && !auto && ((w as f64) < s || (h as f64) < s) {
         return Err(MeshError::Object(format!(
             "the image is {w}x{h} px: a patch needs at least {s} px a side"
         )));

@@ -93,10 +93,15 @@ pub fn gaussian_closed(res: &[DVec2], h: f64, sigma: f64) -> Vec<DVec2> {
 /// Turning angle (radians) above which a boundary point is a sharp corner.
 pub const SHARP_TURN: f64 = 75.0 * std::f64::consts::PI / 180.0;
 
+/// Least turn (radians) at the vertex itself, over ±3 px, of a sharp corner: a square's
+/// corner turns 73° there when no vertex lies on it, a small disk's outline (fewer than 24
+/// vertices, where `k` is clamped to `n/8`) only 45° while its arms turn by 135°.
+const MIN_VERTEX_TURN: f64 = 60.0 * std::f64::consts::PI / 180.0;
+
 /// The sharp corners of a closed polygon of evenly spaced vertices: indices `i` where the
 /// turning angle `θᵢ(k) = ∠(pᵢ − pᵢ₋ₖ, pᵢ₊ₖ − pᵢ)` is the largest within `k` vertices
-/// either side (`k·h ≈ 3 px`), and both the arms' turn `∠(pᵢ₋ₖ − pᵢ₋₂ₖ, pᵢ₊₂ₖ − pᵢ₊ₖ)` and
-/// `θᵢ(2k)` exceed [`SHARP_TURN`] in magnitude (a star's points, a letter's corners: the
+/// either side (`k·h ≈ 3 px`) and at least [`MIN_VERTEX_TURN`], and both the arms' turn
+/// `∠(pᵢ₋ₖ − pᵢ₋₂ₖ, pᵢ₊₂ₖ − pᵢ₊ₖ)` and `θᵢ(2k)` exceed [`SHARP_TURN`] in magnitude (a star's points, a letter's corners: the
 /// outline turns there between straight arms and at both scales, while a bump of
 /// segmentation noise turns at the small scale only, between parallel arms). The arms'
 /// turn does not depend on where the vertices fall: `θᵢ(k)` of a square's corner is only
@@ -121,6 +126,7 @@ pub fn sharp_corners(res: &[DVec2], h: f64) -> Vec<usize> {
     (0..n)
         .filter(|&i| {
             arms_turn(i) > SHARP_TURN
+                && turn[i] > MIN_VERTEX_TURN
                 && turn_over(i, 2 * k) > SHARP_TURN
                 && (1..=k).all(|j| turn[i] >= turn[(i + j) % n] && turn[i] > turn[(i + n - j) % n])
         })
@@ -194,11 +200,18 @@ pub fn sharpen_corners(res: &[DVec2], h: f64, corners: &[usize]) -> Vec<DVec2> {
             continue;
         }
         out[c] = corner;
+        // Each vertex between goes onto its arm's line, no farther from the arm than the
+        // crossing is (a corner index one vertex off the apex must not push a point past it).
+        let onto = |p: DVec2, c0: DVec2, d: DVec2| {
+            let (t, tc) = ((p - c0).dot(d), (corner - c0).dot(d));
+            let t = if tc >= 0.0 { t.min(tc) } else { t.max(tc) };
+            c0 + d * t
+        };
         for j in 1..near {
             let before = (c + n - j) % n;
             let after = (c + j) % n;
-            out[before] = c1 + d1 * (res[before] - c1).dot(d1);
-            out[after] = c2 + d2 * (res[after] - c2).dot(d2);
+            out[before] = onto(res[before], c1, d1);
+            out[after] = onto(res[after], c2, d2);
         }
     }
     out
