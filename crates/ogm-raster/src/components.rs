@@ -140,69 +140,83 @@ impl Mask {
     }
 }
 
-/// Labels the pixels equal to `value`.
+/// Labels the pixels equal to `value`: label `k` is the `k`-th region in the row-major
+/// order of its first pixel (the order a flood fill from every unlabelled pixel gives).
+///
+/// Runs, then union–find (Rosenfeld & Pfaltz's two-pass labelling on runs): each row's runs
+/// of `value` are joined to the runs of the row above they touch (4-connected: overlapping
+/// columns; 8-connected: also diagonally adjacent ones); a region is then numbered by its
+/// first run in row-major order, and its labels written run by run. Every pixel is read
+/// once and written once.
 fn label(mask: &Mask, value: bool, connectivity: Connectivity) -> Components {
     let (w, h) = (mask.width(), mask.height());
-    let mut labels = vec![0u32; w * h];
-    let mut regions = Vec::new();
-    let mut stack = Vec::new();
-    let neighbours: &[(isize, isize)] = match connectivity {
-        Connectivity::Four => &[(1, 0), (-1, 0), (0, 1), (0, -1)],
-        Connectivity::Eight => &[
-            (1, 0),
-            (-1, 0),
-            (0, 1),
-            (0, -1),
-            (1, 1),
-            (1, -1),
-            (-1, 1),
-            (-1, -1),
-        ],
-    };
     let data = mask.data();
-    for start in 0..w * h {
-        if data[start] != value || labels[start] != 0 {
-            continue;
-        }
-        let l = regions.len() as u32 + 1;
-        let (sx, sy) = (start % w, start / w);
-        let mut r = Region {
-            label: l,
-            area: 0,
-            bbox: PixelRect {
-                x0: sx,
-                y0: sy,
-                x1: sx + 1,
-                y1: sy + 1,
-            },
-            seed: (sx, sy),
-            touches_border: false,
-        };
-        labels[start] = l;
-        stack.push(start);
-        while let Some(p) = stack.pop() {
-            let (x, y) = (p % w, p / w);
-            r.area += 1;
-            r.bbox.x0 = r.bbox.x0.min(x);
-            r.bbox.x1 = r.bbox.x1.max(x + 1);
-            r.bbox.y0 = r.bbox.y0.min(y);
-            r.bbox.y1 = r.bbox.y1.max(y + 1);
-            if x == 0 || y == 0 || x + 1 == w || y + 1 == h {
-                r.touches_border = true;
+    // 8-connected runs also touch the runs that end one column before they start.
+    let reach = usize::from(connectivity == Connectivity::Eight);
+    // Runs `(y, x0, x1)` in row-major order, the first run of each row at `row_start[y]`.
+    let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+    let mut parent: Vec<usize> = Vec::new();
+    let mut prev = 0..0;
+    for y in 0..h {
+        let row = &data[y * w..(y + 1) * w];
+        let first = runs.len();
+        let mut x = 0;
+        while x < w {
+            if row[x] != value {
+                x += 1;
+                continue;
             }
-            for &(dx, dy) in neighbours {
-                let (nx, ny) = (x as isize + dx, y as isize + dy);
-                if nx < 0 || ny < 0 || nx >= w as isize || ny >= h as isize {
-                    continue;
+            let x0 = x;
+            while x < w && row[x] == value {
+                x += 1;
+            }
+            let k = runs.len();
+            runs.push((y, x0, x));
+            parent.push(k);
+            // Runs of the row above that touch `[x0, x)` (widened by `reach`). Those that
+            // end before it cannot touch the later runs of this row either.
+            while prev.start < prev.end && runs[prev.start].2 + reach <= x0 {
+                prev.start += 1;
+            }
+            for j in prev.clone() {
+                let (_, a0, _) = runs[j];
+                if a0 >= x + reach {
+                    break;
                 }
-                let q = ny as usize * w + nx as usize;
-                if data[q] == value && labels[q] == 0 {
-                    labels[q] = l;
-                    stack.push(q);
-                }
+                union(&mut parent, j, k);
             }
         }
-        regions.push(r);
+        prev = first..runs.len();
+    }
+    // Number the regions by their first run; write labels and statistics.
+    let mut labels = vec![0u32; w * h];
+    let mut number = vec![0u32; runs.len()];
+    let mut regions: Vec<Region> = Vec::new();
+    for (k, &(y, x0, x1)) in runs.iter().enumerate() {
+        let root = find(&mut parent, k);
+        if number[root] == 0 {
+            regions.push(Region {
+                label: regions.len() as u32 + 1,
+                area: 0,
+                bbox: PixelRect {
+                    x0,
+                    y0: y,
+                    x1,
+                    y1: y + 1,
+                },
+                seed: (x0, y),
+                touches_border: false,
+            });
+            number[root] = regions.len() as u32;
+        }
+        let l = number[root];
+        let r = &mut regions[l as usize - 1];
+        r.area += x1 - x0;
+        r.bbox.x0 = r.bbox.x0.min(x0);
+        r.bbox.x1 = r.bbox.x1.max(x1);
+        r.bbox.y1 = y + 1;
+        r.touches_border |= y == 0 || y + 1 == h || x0 == 0 || x1 == w;
+        labels[y * w + x0..y * w + x1].fill(l);
     }
     Components {
         width: w,
@@ -210,6 +224,22 @@ fn label(mask: &Mask, value: bool, connectivity: Connectivity) -> Components {
         labels,
         regions,
     }
+}
+
+/// The root of `k` in the union–find forest `parent`, halving the path on the way.
+fn find(parent: &mut [usize], mut k: usize) -> usize {
+    while parent[k] != k {
+        parent[k] = parent[parent[k]];
+        k = parent[k];
+    }
+    k
+}
+
+/// Joins the trees of `a` and `b` under the smaller root (the earlier run).
+fn union(parent: &mut [usize], a: usize, b: usize) {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    let (lo, hi) = (ra.min(rb), ra.max(rb));
+    parent[hi] = lo;
 }
 
 #[cfg(test)]
@@ -220,6 +250,93 @@ mod tests {
         Mask::from_fn(rows[0].len(), rows.len(), |x, y| {
             rows[y].as_bytes()[x] == b'#'
         })
+    }
+
+    /// The flood fill the run labelling replaced: the reference it must equal.
+    fn flood(mask: &Mask, value: bool, connectivity: Connectivity) -> Components {
+        let (w, h) = (mask.width(), mask.height());
+        let mut labels = vec![0u32; w * h];
+        let mut regions = Vec::new();
+        let mut stack = Vec::new();
+        let data = mask.data();
+        for start in 0..w * h {
+            if data[start] != value || labels[start] != 0 {
+                continue;
+            }
+            let l = regions.len() as u32 + 1;
+            let (sx, sy) = (start % w, start / w);
+            let mut r = Region {
+                label: l,
+                area: 0,
+                bbox: PixelRect {
+                    x0: sx,
+                    y0: sy,
+                    x1: sx + 1,
+                    y1: sy + 1,
+                },
+                seed: (sx, sy),
+                touches_border: false,
+            };
+            labels[start] = l;
+            stack.push(start);
+            while let Some(p) = stack.pop() {
+                let (x, y) = ((p % w) as isize, (p / w) as isize);
+                r.area += 1;
+                r.bbox.x0 = r.bbox.x0.min(x as usize);
+                r.bbox.x1 = r.bbox.x1.max(x as usize + 1);
+                r.bbox.y0 = r.bbox.y0.min(y as usize);
+                r.bbox.y1 = r.bbox.y1.max(y as usize + 1);
+                r.touches_border |= x == 0 || y == 0 || x as usize + 1 == w || y as usize + 1 == h;
+                for dy in -1..=1isize {
+                    for dx in -1..=1isize {
+                        let edge = dx == 0 || dy == 0;
+                        if (dx, dy) == (0, 0) || (connectivity == Connectivity::Four && !edge) {
+                            continue;
+                        }
+                        let (nx, ny) = (x + dx, y + dy);
+                        if nx < 0 || ny < 0 || nx >= w as isize || ny >= h as isize {
+                            continue;
+                        }
+                        let q = ny as usize * w + nx as usize;
+                        if data[q] == value && labels[q] == 0 {
+                            labels[q] = l;
+                            stack.push(q);
+                        }
+                    }
+                }
+            }
+            regions.push(r);
+        }
+        Components {
+            width: w,
+            height: h,
+            labels,
+            regions,
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn runs_label_as_a_flood_fill_does(
+            w in 1usize..24,
+            h in 1usize..24,
+            density in 0.05f64..0.95,
+            seed in 0u64..u64::MAX,
+        ) {
+            // A reproducible random mask (xorshift).
+            let mut state = seed | 1;
+            let m = Mask::from_fn(w, h, |_, _| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state % 1000) as f64 / 1000.0 < density
+            });
+            for value in [true, false] {
+                for c in [Connectivity::Four, Connectivity::Eight] {
+                    proptest::prop_assert_eq!(label(&m, value, c), flood(&m, value, c));
+                }
+            }
+        }
     }
 
     #[test]
