@@ -84,9 +84,37 @@ pub fn foreground_colors(
     options: &ForegroundOptions,
 ) -> Result<(Image, Mask), RasterError> {
     mask.check_size(image)?;
-    if mask.is_empty() {
+    let Some(bbox) = mask.bounding_box() else {
         return Err(RasterError::EmptyMask);
+    };
+    // Everything below happens within `outer_band` of the object: worked out in the
+    // object's window (a margin of two more pixels, so that no pixel of the band is on an
+    // edge of the window that is not one of the image), with the same result as on the
+    // whole frame: the pixel order is the frame's, the nearest background pixel of an
+    // object pixel is never farther inside the window than outside it, and no pixel of the
+    // band loses a neighbour.
+    let margin = options.outer_band.max(0.0).ceil() as usize + 2;
+    let (w, h) = (image.width(), image.height());
+    let win = bbox.grown(margin, w, h);
+    if (win.width(), win.height()) == (w, h) {
+        return foreground_in(image, mask, options);
     }
+    let (local, estimated) = foreground_in(&image.crop(win), &mask.crop(win), options)?;
+    let mut out = image.clone();
+    let c = image.channels();
+    for y in 0..win.height() {
+        let dst = ((win.y0 + y) * w + win.x0) * c;
+        out.data_mut()[dst..dst + win.width() * c].copy_from_slice(local.row(y));
+    }
+    Ok((out, estimated.uncrop(win.x0, win.y0, w, h)))
+}
+
+/// [`foreground_colors`] on the whole of `image` (`mask` not empty, of its size).
+fn foreground_in(
+    image: &Image,
+    mask: &Mask,
+    options: &ForegroundOptions,
+) -> Result<(Image, Mask), RasterError> {
     let depth = mask.distance_to_background();
     let deepest = mask
         .data()
@@ -278,6 +306,29 @@ mod tests {
             }
         }
         img
+    }
+
+    #[test]
+    fn foreground_in_the_window_is_the_whole_frame_result() {
+        // A shaded disk (so the fill has something to extend), near an edge and well
+        // inside; bit for bit what the solve on the whole frame gives.
+        for (cx, cy) in [(20.0, 26.0), (4.0, 30.0), (38.0, 57.5)] {
+            let mut img = disk_image(64, cx, cy, 9.5, [0.9, 0.3, 0.1], [0.1, 0.2, 0.6]);
+            for y in 0..64 {
+                for x in 0..64 {
+                    img.pixel_mut(x, y)[1] += 0.002 * (x + 2 * y) as f32;
+                }
+            }
+            let mask = Mask::from_fn(64, 64, |x, y| {
+                (x as f64 + 0.5 - cx).hypot(y as f64 + 0.5 - cy) <= 9.5
+            });
+            let options = ForegroundOptions::default();
+            let (a, ma) = foreground_colors(&img, &mask, &options).unwrap();
+            let (b, mb) = foreground_in(&img, &mask, &options).unwrap();
+            assert_eq!(ma, mb);
+            assert!(ma.count() > 0);
+            assert_eq!(a.data(), b.data(), "disk at ({cx}, {cy})");
+        }
     }
 
     #[test]
