@@ -153,7 +153,8 @@ fn label(mask: &Mask, value: bool, connectivity: Connectivity) -> Components {
     let data = mask.data();
     // 8-connected runs also touch the runs that end one column before they start.
     let reach = usize::from(connectivity == Connectivity::Eight);
-    // Runs `(y, x0, x1)` in row-major order, the first run of each row at `row_start[y]`.
+    // Runs `(y, x0, x1)` in row-major order; `prev`: the runs of the row above not yet
+    // passed.
     let mut runs: Vec<(usize, usize, usize)> = Vec::new();
     let mut parent: Vec<usize> = Vec::new();
     let mut prev = 0..0;
