@@ -132,6 +132,11 @@ impl Renderer {
                 let rows = out.len() / (w * 4);
                 let mut layer = Layer::new(w, h, y0, rows);
                 for t in &self.tess {
+                    // A mesh with no cell near the band paints nothing in it (its outline is
+                    // made of cell edges, so its coverage is zero there too).
+                    if t.bands[b].is_empty() {
+                        continue;
+                    }
                     layer.clear();
                     t.rasterize(b, &mut layer);
                     layer.resolve_colors(&t.color);
