@@ -34,6 +34,24 @@ pub fn read_artwork(path: impl AsRef<Path>) -> Result<Artwork, IoError> {
             format!("a {kind} image, not a mesh file (`ogm vectorize` makes one of it)"),
         ));
     }
+    if head.is_empty() {
+        return Err(IoError::invalid(
+            "(file)",
+            "the file is empty: not a mesh file",
+        ));
+    }
+    // JSON text starts with `{` (after blanks): other text is not a mesh file either, and a
+    // parser's "expected value at line 1" would not say so.
+    if head
+        .iter()
+        .find(|b| !b.is_ascii_whitespace())
+        .is_some_and(|&b| b != b'{')
+    {
+        return Err(IoError::invalid(
+            "(file)",
+            "not a mesh file: neither .ogm nor .ogm.json text (which starts with `{`)",
+        ));
+    }
     crate::read_json(path).map_err(|e| match e {
         IoError::Io { source, .. } if source.kind() == std::io::ErrorKind::InvalidData => {
             IoError::invalid("(file)", "not a mesh file: neither .ogm nor .ogm.json text")
@@ -87,6 +105,16 @@ mod tests {
             e.to_string().contains("a PNG image, not a mesh file"),
             "{e}"
         );
+        // An empty file.
+        let empty = dir.path().join("empty.ogm.json");
+        std::fs::write(&empty, b"").expect("writes");
+        let e = read_artwork(&empty).expect_err("empty");
+        assert!(e.to_string().contains("the file is empty"), "{e}");
+        // Text that is not JSON.
+        let text = dir.path().join("notes.png");
+        std::fs::write(&text, b"  hello").expect("writes");
+        let e = read_artwork(&text).expect_err("text is not a mesh");
+        assert!(e.to_string().contains("not a mesh file"), "{e}");
         // Binary that is neither form.
         let junk = dir.path().join("junk.dat");
         std::fs::write(&junk, [0xC3u8, 0x28, 0xFF, 0xFE]).expect("writes");
