@@ -206,8 +206,8 @@ pub fn fit_side(points: &[DVec2], tolerance: f64, max_segments: usize) -> SideFi
     let base: Vec<f64> = chord.iter().map(|c| c / total).collect();
     // At least ~3 points per span keep the least-squares problem well posed.
     let cap = max_segments.max(1).min(((m - 1) / 3).max(1));
-    // The fit with `n` segments: `rounds` fit–reparametrise rounds, fewer if the first
-    // leaves an error over `give_up` (the largest error, and the fit).
+    // The fit with `n` segments: three fit–reparametrise rounds, only the first if it
+    // leaves an error over `give_up`.
     let fit_n = |n: usize, give_up: f64| -> Option<SideFit> {
         let mut ts = base.clone();
         let mut fit = None;
