@@ -107,9 +107,22 @@ impl Mask {
     /// Converts a decoded image with the rule of [`Mask::load`].
     pub fn from_dynamic(img: &image::DynamicImage) -> Self {
         let (w, h) = (img.width() as usize, img.height() as usize);
+        let on = |v: u16| f32::from(v) / 65535.0 >= THRESHOLD;
+        // A grey mask, the usual kind: read as it is (its 16-bit value is `257·v`, as
+        // below) instead of through a copy at 8 bytes a pixel.
+        if let image::DynamicImage::ImageLuma8(grey) = img {
+            return Self {
+                width: w,
+                height: h,
+                data: grey
+                    .as_raw()
+                    .iter()
+                    .map(|&v| on(u16::from(v) * 257))
+                    .collect(),
+            };
+        }
         // 16 bits a channel keep every file's levels (8 bytes a pixel, not 16 as floats).
         let rgba = img.to_rgba16();
-        let on = |v: u16| f32::from(v) / 65535.0 >= THRESHOLD;
         let translucent = img.color().has_alpha() && rgba.pixels().any(|p| !on(p.0[3]));
         let data = rgba
             .pixels()
@@ -381,6 +394,24 @@ const THRESHOLD: f32 = 127.5 / 255.0;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_grey_mask_reads_as_through_the_general_path() {
+        // Every level, as plain grey and as grey with an opaque alpha (the general path).
+        let levels: Vec<u8> = (0..=255).collect();
+        let grey = image::GrayImage::from_raw(16, 16, levels.clone()).unwrap();
+        let with_alpha = image::GrayAlphaImage::from_raw(
+            16,
+            16,
+            levels.iter().flat_map(|&v| [v, 255]).collect(),
+        )
+        .unwrap();
+        let a = Mask::from_dynamic(&image::DynamicImage::ImageLuma8(grey));
+        let b = Mask::from_dynamic(&image::DynamicImage::ImageLumaA8(with_alpha));
+        assert_eq!(a, b);
+        assert_eq!(a.count(), 128, "128 of 255 and above are object");
+        assert!(!a.data()[127] && a.data()[128]);
+    }
 
     fn png(img: image::DynamicImage) -> Vec<u8> {
         let mut bytes = Vec::new();
