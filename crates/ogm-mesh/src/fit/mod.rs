@@ -18,7 +18,7 @@ use self::energy::Energy;
 pub use self::field::{Field, LevelField, ValueField};
 use self::layout::Layout;
 pub use self::lines::VectorLines;
-use crate::{MeshError, MeshObject};
+use crate::{GradientMesh, MeshError, MeshObject};
 
 /// Options of [`fit`]; [`FitOptions::DEFAULT`] gives each field's default, and
 /// [`FitOptions::validate`] their ranges.
@@ -210,7 +210,23 @@ pub fn fit_with_lines(
     colors: Option<&Image>,
     lines: &VectorLines,
     opts: &FitOptions,
-    mut observer: impl FnMut(Progress<'_>) -> ControlFlow<()>,
+    observer: impl FnMut(Progress<'_>) -> ControlFlow<()>,
+) -> Result<(MeshObject, Vec<LevelReport>), MeshError> {
+    fit_sharing(object, image, colors, None, lines, opts, observer)
+}
+
+/// [`fit_with_lines`], sampling `image` through `pyramid` if given: one that
+/// [`fit_pyramid`] built of this very `image` for at least the levels this mesh wants
+/// ([`fit_levels`]), shared by the fits of several meshes on one image (the parts of a
+/// split object). The result is the same as with a pyramid of its own.
+pub(crate) fn fit_sharing(
+    object: &MeshObject,
+    image: &Image,
+    colors: Option<&Image>,
+    pyramid: Option<&GradientPyramid>,
+    lines: &VectorLines,
+    opts: &FitOptions,
+    observer: impl FnMut(Progress<'_>) -> ControlFlow<()>,
 ) -> Result<(MeshObject, Vec<LevelReport>), MeshError> {
     opts.validate()?;
     let points = object.mesh.points().len();
@@ -220,12 +236,52 @@ pub fn fit_with_lines(
             limit: opts.max_points,
         });
     }
-    let (w, h) = (image.width(), image.height());
-    let finest = finest_level(w, h);
-    let levels = opts
-        .levels
-        .unwrap_or_else(|| default_levels(w, h, &object.mesh))
-        .max(finest + 1);
+    if opts.iterations == 0 {
+        Layout::new(object.mesh.cols(), object.mesh.rows(), opts.free_colors).pack(object)?;
+        return Ok((object.clone(), Vec::new()));
+    }
+    let levels = fit_levels(image.width(), image.height(), &object.mesh, opts);
+    let own;
+    let pyramid = match pyramid {
+        Some(p) => p,
+        None => {
+            own = fit_pyramid(image, levels, opts)?;
+            &own
+        }
+    };
+    let color_pyramid = match colors {
+        Some(c) => Some(fit_pyramid(c, levels, opts)?),
+        None => None,
+    };
+    fit_on_pyramids(
+        object,
+        image,
+        colors,
+        pyramid,
+        color_pyramid.as_ref(),
+        levels,
+        lines,
+        opts,
+        observer,
+    )
+}
+
+/// The pyramid levels [`fit_with_lines`] fits `mesh` on a `w × h` image with: `opts.levels`
+/// or [`default_levels`], and at least one level at or above [`finest_level`].
+pub(crate) fn fit_levels(w: usize, h: usize, mesh: &GradientMesh, opts: &FitOptions) -> usize {
+    opts.levels
+        .unwrap_or_else(|| default_levels(w, h, mesh))
+        .max(finest_level(w, h) + 1)
+}
+
+/// The gradient pyramid [`fit_with_lines`] samples `image` from, with `levels` levels.
+/// A pyramid's level `k` does not depend on how many levels it has, so one built for the
+/// most levels that several meshes want serves each of them.
+pub(crate) fn fit_pyramid(
+    image: &Image,
+    levels: usize,
+    opts: &FitOptions,
+) -> Result<GradientPyramid, MeshError> {
     let pyr_opts = PyramidOptions {
         levels,
         ..PyramidOptions::default()
@@ -234,28 +290,39 @@ pub fn fit_with_lines(
         sigma: opts.gradient_sigma,
         ..GradientOptions::default()
     };
+    let finest = finest_level(image.width(), image.height());
+    Ok(GradientPyramid::new_from(image, &pyr_opts, &grad, finest)?)
+}
+
+/// [`fit_with_lines`] on pyramids already built ([`fit_pyramid`], with at least `levels`
+/// levels where the image allows): the coarse-to-fine fit over the first `levels` levels.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn fit_on_pyramids(
+    object: &MeshObject,
+    image: &Image,
+    colors: Option<&Image>,
+    pyramid: &GradientPyramid,
+    color_pyramid: Option<&GradientPyramid>,
+    levels: usize,
+    lines: &VectorLines,
+    opts: &FitOptions,
+    mut observer: impl FnMut(Progress<'_>) -> ControlFlow<()>,
+) -> Result<(MeshObject, Vec<LevelReport>), MeshError> {
+    let (w, h) = (image.width(), image.height());
     let layout = Layout::new(object.mesh.cols(), object.mesh.rows(), opts.free_colors);
     let diagonal = ((w * w + h * h) as f64).sqrt();
     let mut x = layout.pack(object)?;
     let mut reports = Vec::new();
-    if opts.iterations == 0 {
-        return Ok((object.clone(), reports));
-    }
-    let pyramid = GradientPyramid::new_from(image, &pyr_opts, &grad, finest)?;
-    let color_pyramid = match colors {
-        Some(c) => Some(GradientPyramid::new_from(c, &pyr_opts, &grad, finest)?),
-        None => None,
-    };
     // The unknowns carry over from level to level (they are in level-0 units); each level
     // fixes its own sampling from the mesh as it stands.
     let mut stopped = false;
-    for level in (pyramid.finest()..pyramid.len()).rev() {
+    for level in (pyramid.finest()..pyramid.len().min(levels)).rev() {
         let scale = Pyramid::scale(level);
         let field = LevelField {
             image: pyramid.level(level),
             scale,
         };
-        let cfield = color_pyramid.as_ref().map(|p| LevelField {
+        let cfield = color_pyramid.map(|p| LevelField {
             image: p.level(level),
             scale,
         });
@@ -316,7 +383,7 @@ pub fn fit_with_lines(
             image: pyramid.level(0),
             scale: 1.0,
         };
-        let cfine = color_pyramid.as_ref().map(|p| LevelField {
+        let cfine = color_pyramid.map(|p| LevelField {
             image: p.level(0),
             scale: 1.0,
         });

@@ -32,7 +32,7 @@ use std::borrow::Cow;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
-use ogm_raster::{foreground_colors, Image, Mask};
+use ogm_raster::{foreground_colors, GradientPyramid, Image, Mask};
 use rayon::prelude::*;
 
 pub use self::adaptive::{AdaptiveOptions, AdaptiveReport, StopReason};
@@ -217,13 +217,30 @@ where
         3 => Cow::Borrowed(image),
         _ => Cow::Owned(image.to_rgb()),
     };
+    let shared = shared_targets(&rgb, &inits, options)?;
     type Fitted = Result<(crate::GradientMesh, ObjectReport), (Option<ObjectSource>, MeshError)>;
     let fitted: Vec<Fitted> = inits
         .into_par_iter()
         .enumerate()
         .map(|(k, init)| {
             let from = init.source;
-            let fitted = fit_initial(&rgb, init, &lines, options, |e| observer(e.of_object(k)));
+            let seen = |e: ObjectEvent<'_>| observer(e.of_object(k));
+            let fitted = match &shared[k] {
+                Some(s) => {
+                    let p = Some(&s.pyramid);
+                    fit_to_target(
+                        &rgb,
+                        &s.target,
+                        p,
+                        init,
+                        &lines,
+                        options,
+                        Instant::now(),
+                        seen,
+                    )
+                }
+                None => fit_initial(&rgb, init, &lines, options, seen),
+            };
             let _ = observer(Event::Fitted { object: k });
             fitted
                 .map(|(object, report)| (object.mesh, report))
@@ -358,14 +375,75 @@ pub fn fit_initial(
         Some(m) => Cow::Owned(foreground_colors(&rgb, m, &options.init.foreground)?.0),
         None => rgb.clone(),
     };
-    fit_to_target(&rgb, &target, init, lines, options, start, observer)
+    fit_to_target(&rgb, &target, None, init, lines, options, start, observer)
+}
+
+/// What the parts of one split object are fitted to: the foreground estimate on the whole
+/// object ([`fit_initial`]) and its pyramid, made once for all of them.
+struct SharedTarget {
+    target: Image,
+    pyramid: GradientPyramid,
+}
+
+/// For each of `inits`, the target it shares with the other parts of its split object
+/// (their `Part::object_mask` is one `Arc`), `None` for an object of its own. The pyramid
+/// has the most levels any of the parts wants; a pyramid's levels do not depend on how
+/// many it has, so each part is fitted as on a pyramid of its own.
+fn shared_targets(
+    rgb: &Image,
+    inits: &[Initial],
+    options: &VectorizeOptions,
+) -> Result<Vec<Option<std::sync::Arc<SharedTarget>>>, MeshError> {
+    let mut shared: Vec<Option<std::sync::Arc<SharedTarget>>> = vec![None; inits.len()];
+    if options.fit.iterations == 0 {
+        return Ok(shared);
+    }
+    // Groups of two or more parts of one object, in order of their first part.
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (k, init) in inits.iter().enumerate() {
+        let Some(part) = &init.part else { continue };
+        let same = |g: &Vec<usize>| {
+            let first = inits[g[0]].part.as_ref().expect("grouped parts are parts");
+            std::sync::Arc::ptr_eq(&first.object_mask, &part.object_mask)
+        };
+        match groups.iter_mut().find(|g| same(g)) {
+            Some(g) => g.push(k),
+            None => groups.push(vec![k]),
+        }
+    }
+    groups.retain(|g| g.len() > 1);
+    let made: Vec<Result<SharedTarget, MeshError>> = groups
+        .par_iter()
+        .map(|g| {
+            let mask = &inits[g[0]].part.as_ref().expect("a part").object_mask;
+            let target = foreground_colors(rgb, mask, &options.init.foreground)?.0;
+            let (w, h) = (target.width(), target.height());
+            let levels = g
+                .iter()
+                .map(|&k| fit::fit_levels(w, h, &inits[k].object.mesh, &options.fit))
+                .max()
+                .expect("a group has parts");
+            let pyramid = fit::fit_pyramid(&target, levels, &options.fit)?;
+            Ok(SharedTarget { target, pyramid })
+        })
+        .collect();
+    for (g, m) in groups.iter().zip(made) {
+        let m = std::sync::Arc::new(m?);
+        for &k in g {
+            shared[k] = Some(std::sync::Arc::clone(&m));
+        }
+    }
+    Ok(shared)
 }
 
 /// [`fit_initial`] with the fit's target given: `image` is the RGB photo (the adaptive
-/// refinement's PSNR is measured on it), `target` what the mesh is fitted to.
+/// refinement's PSNR is measured on it), `target` what the mesh is fitted to, `pyramid`
+/// the target's pyramid if it is shared with other meshes ([`fit::fit_sharing`]).
+#[allow(clippy::too_many_arguments)]
 fn fit_to_target(
     image: &Image,
     target: &Image,
+    pyramid: Option<&GradientPyramid>,
     init: Initial,
     lines: &VectorLines,
     options: &VectorizeOptions,
@@ -373,10 +451,11 @@ fn fit_to_target(
     mut observer: impl FnMut(ObjectEvent<'_>) -> ControlFlow<()>,
 ) -> Result<(MeshObject, ObjectReport), MeshError> {
     let mut stopped = false;
-    let (fitted, levels) = fit::fit_with_lines(
+    let (fitted, levels) = fit::fit_sharing(
         &init.object,
         target,
         None,
+        pyramid,
         lines,
         &options.fit,
         |progress| {

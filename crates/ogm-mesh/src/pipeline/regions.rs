@@ -219,6 +219,7 @@ where
             let fitted = fit_to_target(
                 target,
                 target,
+                None,
                 job.init,
                 &VectorLines::none(),
                 options,

@@ -67,7 +67,8 @@ pub struct ObjectReport {
     pub stopped: bool,
     /// What the adaptive refinement did, if it ran.
     pub adaptive: Option<AdaptiveReport>,
-    /// Wall time of the object's fit (foreground estimate included).
+    /// Wall time of the object's fit (foreground estimate included, but for the parts of a
+    /// split object, which share one made before their fits).
     pub fit_time: Duration,
     /// Set when the object is one part of a shape that was split (`docs/init.md`).
     pub part: Option<Part>,
