@@ -115,6 +115,11 @@ mod tests {
         std::fs::write(&text, b"  hello").expect("writes");
         let e = read_artwork(&text).expect_err("text is not a mesh");
         assert!(e.to_string().contains("not a mesh file"), "{e}");
+        // Not UTF-8 after a `{`: the reader's "invalid data", said as for junk.
+        let broken = dir.path().join("broken.ogm.json");
+        std::fs::write(&broken, b"{\xff\xfe}").expect("writes");
+        let e = read_artwork(&broken).expect_err("not UTF-8");
+        assert!(e.to_string().contains("not a mesh file"), "{e}");
         // Binary that is neither form.
         let junk = dir.path().join("junk.dat");
         std::fs::write(&junk, [0xC3u8, 0x28, 0xFF, 0xFE]).expect("writes");

@@ -376,14 +376,15 @@ fn one_of_several_objects_too_small_for_the_grid_gets_a_coarser_one() {
 
 #[test]
 fn the_parts_of_a_split_object_share_their_target_and_fit_as_alone() {
-    // A plus sign of a shaded colour on a dark ground: its one Coons patch folds, so it is
-    // split;
-    // the parts share one foreground estimate and one pyramid in `vectorize`, and must come
-    // out as `fit_initial` makes each of them alone (its own estimate and pyramid).
-    let (w, h) = (96, 80);
+    // A plus sign with a long bar and a thin one, shaded, on a dark ground: its one Coons
+    // patch folds, so it is split. The parts share one foreground estimate and one pyramid
+    // in `vectorize`, and must come out as `fit_initial` makes each of them alone, with its
+    // own estimate and pyramid (a pyramid of more levels than a mesh wants: the unit test
+    // `a_shared_pyramid_with_more_levels_fits_as_one_of_its_own`).
+    let (w, h) = (320, 256);
     let inside = |x: usize, y: usize| {
-        (38..58).contains(&x) && (6..74).contains(&y)
-            || (8..88).contains(&x) && (30..50).contains(&y)
+        (150..172).contains(&x) && (10..246).contains(&y)
+            || (10..310).contains(&x) && (90..170).contains(&y)
     };
     let mask = Mask::from_fn(w, h, inside);
     let mut image = Image::new(w, h, 3);
@@ -391,24 +392,26 @@ fn the_parts_of_a_split_object_share_their_target_and_fit_as_alone() {
         for x in 0..w {
             let p = image.pixel_mut(x, y);
             if inside(x, y) {
-                p.copy_from_slice(&[0.8 - 0.004 * x as f32, 0.3 + 0.005 * y as f32, 0.2]);
+                p.copy_from_slice(&[0.8 - 0.002 * x as f32, 0.3 + 0.002 * y as f32, 0.2]);
             } else {
                 p.copy_from_slice(&[0.05, 0.1, 0.15]);
             }
         }
     }
     let mut options = VectorizeOptions::default();
-    options.init.cols = 4;
-    options.init.rows = 4;
+    options.init.cols = 6;
+    options.init.rows = 6;
+    options.fit.iterations = 4;
     let masks = [mask.clone()];
     let v = run(&image, Objects::Masks(&masks), &options).unwrap();
-    assert!(v.artwork.meshes.len() >= 2, "the L is split");
+    assert!(v.artwork.meshes.len() >= 2, "the plus sign is split");
+    let levels: Vec<usize> = v.objects.iter().map(|o| o.levels.len()).collect();
     let parts =
         ogm_mesh::initial_objects(&image, &masks, &Guides::default(), &options.init).unwrap();
     assert_eq!(parts.len(), v.artwork.meshes.len());
     for (k, init) in parts.into_iter().enumerate() {
         assert!(init.part.is_some());
-        let (alone, _) = ogm_mesh::pipeline::fit_initial(
+        let (alone, report) = ogm_mesh::pipeline::fit_initial(
             &image,
             init,
             &ogm_mesh::fit::VectorLines::none(),
@@ -416,6 +419,7 @@ fn the_parts_of_a_split_object_share_their_target_and_fit_as_alone() {
             |_| ControlFlow::Continue(()),
         )
         .unwrap();
+        assert_eq!(report.levels.len(), levels[k]);
         assert_eq!(alone.mesh, v.artwork.meshes[k], "part {k}");
     }
 }

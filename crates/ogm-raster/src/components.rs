@@ -44,8 +44,8 @@ impl PixelRect {
         PixelRect {
             x0: self.x0.saturating_sub(margin),
             y0: self.y0.saturating_sub(margin),
-            x1: (self.x1 + margin).min(width),
-            y1: (self.y1 + margin).min(height),
+            x1: self.x1.saturating_add(margin).min(width),
+            y1: self.y1.saturating_add(margin).min(height),
         }
     }
 }
@@ -110,8 +110,8 @@ impl Components {
 }
 
 impl Mask {
-    /// Labels the connected components of the object pixels (flood fill, row-major seed
-    /// order, so labels are deterministic).
+    /// Labels the connected components of the object pixels (numbered in the row-major
+    /// order of their first pixels, so labels are deterministic).
     pub fn components(&self, connectivity: Connectivity) -> Components {
         label(self, true, connectivity)
     }

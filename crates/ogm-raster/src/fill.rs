@@ -93,7 +93,7 @@ pub fn foreground_colors(
     // whole frame: the pixel order is the frame's, the nearest background pixel of an
     // object pixel is never farther inside the window than outside it, and no pixel of the
     // band loses a neighbour.
-    let margin = options.outer_band.max(0.0).ceil() as usize + 2;
+    let margin = (options.outer_band.max(0.0).ceil() as usize).saturating_add(2);
     let (w, h) = (image.width(), image.height());
     let win = bbox.grown(margin, w, h);
     if (win.width(), win.height()) == (w, h) {

@@ -307,3 +307,60 @@ fn default_levels_keep_patches_at_least_min_patch_pixels() {
         assert!(levels == 5 || !coarsest(levels));
     }
 }
+
+#[test]
+fn a_shared_pyramid_with_more_levels_fits_as_one_of_its_own() {
+    use crate::fit::{fit_levels, fit_pyramid, fit_sharing, fit_with_lines, FitOptions};
+    use ogm_raster::Image;
+    let (w, h) = (256usize, 192usize);
+    let mut image = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let c = Waves.sample(DVec2::new(x as f64, y as f64)).0;
+            image
+                .pixel_mut(x, y)
+                .copy_from_slice(&[c.x as f32, c.y as f32, c.z as f32]);
+        }
+    }
+    let line = |a: (f64, f64), b: (f64, f64)| cubic([a, a, b, b]);
+    let (fw, fh) = (w as f64, h as f64);
+    let coons = CoonsPatch::try_new(
+        line((0.0, 0.0), (fw, 0.0)),
+        line((fw, 0.0), (fw, fh)),
+        line((0.0, fh), (fw, fh)),
+        line((0.0, 0.0), (0.0, fh)),
+        1e-9,
+    )
+    .unwrap();
+    let even = |n: usize| (0..=n).map(|i| i as f64 / n as f64).collect::<Vec<_>>();
+    let object = |n: usize| {
+        let mesh =
+            GradientMesh::from_surface(&coons, &even(n), &even(n), |p| Waves.sample(p).0).unwrap();
+        MeshObject::new(mesh, coons.clone(), even(n), even(n))
+    };
+    let opts = FitOptions {
+        iterations: 3,
+        ..FitOptions::default()
+    };
+    let (fine, coarse) = (object(24), object(2));
+    let wanted = fit_levels(w, h, &fine.mesh, &opts);
+    let most = fit_levels(w, h, &coarse.mesh, &opts);
+    assert!(most > wanted, "{most} levels against {wanted}");
+    let shared = fit_pyramid(&image, most, &opts).unwrap();
+    let none = VectorLines::none();
+    let on_shared = fit_sharing(&fine, &image, None, Some(&shared), &none, &opts, |_| {
+        std::ops::ControlFlow::Continue(())
+    })
+    .unwrap();
+    let alone = fit_with_lines(&fine, &image, None, &none, &opts, |_| {
+        std::ops::ControlFlow::Continue(())
+    })
+    .unwrap();
+    assert_eq!(on_shared.1.len(), wanted);
+    assert_eq!(on_shared.1, alone.1);
+    assert_eq!(on_shared.0.mesh, alone.0.mesh);
+    assert_eq!(
+        (&on_shared.0.us, &on_shared.0.vs),
+        (&alone.0.us, &alone.0.vs)
+    );
+}

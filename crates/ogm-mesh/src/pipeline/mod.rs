@@ -217,37 +217,56 @@ where
         3 => Cow::Borrowed(image),
         _ => Cow::Owned(image.to_rgb()),
     };
-    let shared = shared_targets(&rgb, &inits, options)?;
     type Fitted = Result<(crate::GradientMesh, ObjectReport), (Option<ObjectSource>, MeshError)>;
-    let fitted: Vec<Fitted> = inits
+    // One job per object: the parts of a split object share one target (`SharedTarget`),
+    // made when their job starts and dropped when it ends, so memory follows the objects
+    // being fitted, not all of them.
+    let several = inits.len() > 1;
+    let jobs = object_groups(inits);
+    let fitted: Vec<Vec<(usize, Fitted)>> = jobs
         .into_par_iter()
-        .enumerate()
-        .map(|(k, init)| {
-            let from = init.source;
-            let seen = |e: ObjectEvent<'_>| observer(e.of_object(k));
-            let fitted = match &shared[k] {
-                Some(s) => {
-                    let p = Some(&s.pyramid);
-                    fit_to_target(
-                        &rgb,
-                        &s.target,
-                        p,
-                        init,
-                        &lines,
-                        options,
-                        Instant::now(),
-                        seen,
-                    )
-                }
-                None => fit_initial(&rgb, init, &lines, options, seen),
+        .map(|parts| {
+            let shared = match parts.len() {
+                1 => None,
+                _ => match shared_target(&rgb, &parts, options) {
+                    Ok(s) => s,
+                    Err(e) => return vec![(parts[0].0, Err((parts[0].1.source, e)))],
+                },
             };
-            let _ = observer(Event::Fitted { object: k });
-            fitted
-                .map(|(object, report)| (object.mesh, report))
-                .map_err(|e| (from, e))
+            parts
+                .into_par_iter()
+                .map(|(k, init)| {
+                    let from = init.source;
+                    let seen = |e: ObjectEvent<'_>| observer(e.of_object(k));
+                    let fitted = match &shared {
+                        Some(s) => fit_to_target(
+                            &rgb,
+                            &s.target,
+                            Some(&s.pyramid),
+                            init,
+                            &lines,
+                            options,
+                            Instant::now(),
+                            seen,
+                        ),
+                        None => fit_initial(&rgb, init, &lines, options, seen),
+                    };
+                    let _ = observer(Event::Fitted { object: k });
+                    let fitted = fitted
+                        .map(|(object, report)| (object.mesh, report))
+                        .map_err(|e| (from, e));
+                    (k, fitted)
+                })
+                .collect()
         })
         .collect();
-    let several = fitted.len() > 1;
+    let mut fitted: Vec<(usize, Fitted)> = fitted.into_iter().flatten().collect();
+    // In object order; a group whose target failed reports its first part.
+    fitted.sort_by_key(|(k, _)| *k);
+    if let Some(k) = fitted.iter().position(|(_, f)| f.is_err()) {
+        fitted.truncate(k + 1);
+    }
+    let fitted: Vec<Fitted> = fitted.into_iter().map(|(_, f)| f).collect();
     let mut meshes = Vec::with_capacity(fitted.len());
     let mut reports = Vec::with_capacity(fitted.len());
     let mut coverage: Option<Mask> = None;
@@ -385,55 +404,51 @@ struct SharedTarget {
     pyramid: GradientPyramid,
 }
 
-/// For each of `inits`, the target it shares with the other parts of its split object
-/// (their `Part::object_mask` is one `Arc`), `None` for an object of its own. The pyramid
-/// has the most levels any of the parts wants; a pyramid's levels do not depend on how
-/// many it has, so each part is fitted as on a pyramid of its own.
-fn shared_targets(
-    rgb: &Image,
-    inits: &[Initial],
-    options: &VectorizeOptions,
-) -> Result<Vec<Option<std::sync::Arc<SharedTarget>>>, MeshError> {
-    let mut shared: Vec<Option<std::sync::Arc<SharedTarget>>> = vec![None; inits.len()];
-    if options.fit.iterations == 0 {
-        return Ok(shared);
-    }
-    // Groups of two or more parts of one object, in order of their first part.
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    for (k, init) in inits.iter().enumerate() {
-        let Some(part) = &init.part else { continue };
-        let same = |g: &Vec<usize>| {
-            let first = inits[g[0]].part.as_ref().expect("grouped parts are parts");
-            std::sync::Arc::ptr_eq(&first.object_mask, &part.object_mask)
+/// `inits` in jobs of one object each, numbered: the parts of a split object (their
+/// `Part::object_mask` is one `Arc`) together, in order of their first part.
+fn object_groups(inits: Vec<Initial>) -> Vec<Vec<(usize, Initial)>> {
+    let mut groups: Vec<Vec<(usize, Initial)>> = Vec::new();
+    for (k, init) in inits.into_iter().enumerate() {
+        let same = |g: &&mut Vec<(usize, Initial)>| match (&g[0].1.part, &init.part) {
+            (Some(a), Some(b)) => std::sync::Arc::ptr_eq(&a.object_mask, &b.object_mask),
+            _ => false,
         };
-        match groups.iter_mut().find(|g| same(g)) {
-            Some(g) => g.push(k),
-            None => groups.push(vec![k]),
+        match groups.iter_mut().find(same) {
+            Some(g) => g.push((k, init)),
+            None => groups.push(vec![(k, init)]),
         }
     }
-    groups.retain(|g| g.len() > 1);
-    let made: Vec<Result<SharedTarget, MeshError>> = groups
-        .par_iter()
-        .map(|g| {
-            let mask = &inits[g[0]].part.as_ref().expect("a part").object_mask;
-            let target = foreground_colors(rgb, mask, &options.init.foreground)?.0;
-            let (w, h) = (target.width(), target.height());
-            let levels = g
-                .iter()
-                .map(|&k| fit::fit_levels(w, h, &inits[k].object.mesh, &options.fit))
-                .max()
-                .expect("a group has parts");
-            let pyramid = fit::fit_pyramid(&target, levels, &options.fit)?;
-            Ok(SharedTarget { target, pyramid })
-        })
-        .collect();
-    for (g, m) in groups.iter().zip(made) {
-        let m = std::sync::Arc::new(m?);
-        for &k in g {
-            shared[k] = Some(std::sync::Arc::clone(&m));
-        }
+    groups
+}
+
+/// The target the parts of one split object share (`None` if the fit does no
+/// iterations): the foreground estimate on the whole object, as [`fit_initial`] makes it
+/// for each part, and its pyramid with the most levels any of the parts wants; a
+/// pyramid's levels do not depend on how many it has, so each part is fitted as on a
+/// pyramid of its own.
+fn shared_target(
+    rgb: &Image,
+    parts: &[(usize, Initial)],
+    options: &VectorizeOptions,
+) -> Result<Option<SharedTarget>, MeshError> {
+    if options.fit.iterations == 0 {
+        return Ok(None);
     }
-    Ok(shared)
+    let mask = &parts[0]
+        .1
+        .part
+        .as_ref()
+        .expect("grouped inits are parts")
+        .object_mask;
+    let target = foreground_colors(rgb, mask, &options.init.foreground)?.0;
+    let (w, h) = (target.width(), target.height());
+    let levels = parts
+        .iter()
+        .map(|(_, init)| fit::fit_levels(w, h, &init.object.mesh, &options.fit))
+        .max()
+        .expect("a group has parts");
+    let pyramid = fit::fit_pyramid(&target, levels, &options.fit)?;
+    Ok(Some(SharedTarget { target, pyramid }))
 }
 
 /// [`fit_initial`] with the fit's target given: `image` is the RGB photo (the adaptive

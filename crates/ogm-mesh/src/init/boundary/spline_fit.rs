@@ -232,8 +232,10 @@ pub fn fit_side(points: &[DVec2], tolerance: f64, max_segments: usize) -> SideFi
     // A first round over [`HOPELESS`] tolerances does not come within the tolerance in two
     // more (they lower the largest error by 1.1× in the median and 2.2× at the 99th
     // percentile, measured on the sample photos' sides): the next `n` is tried at a third
-    // of the cost. If no `n` meets the tolerance, the ones given up are fitted in full, so
-    // the best of all is the same fit as without the shortcut.
+    // of the cost. This is a measurement, not a bound: a count given up that two more
+    // rounds would have brought within the tolerance is passed over for a larger one. If
+    // no `n` meets the tolerance, the ones given up are fitted in full, so the fallback is
+    // the fit it was without the shortcut.
     let mut fits: Vec<Option<SideFit>> = Vec::with_capacity(cap);
     let mut gave_up = false;
     for n in 1..=cap {
@@ -253,6 +255,11 @@ pub fn fit_side(points: &[DVec2], tolerance: f64, max_segments: usize) -> SideFi
                 .is_some_and(|f| f.max_error > HOPELESS * tolerance)
             {
                 *fit = fit_n(k + 1, f64::INFINITY);
+                // Never seen, but then the fewest segments within the tolerance win, as
+                // without the shortcut.
+                if fit.as_ref().is_some_and(|f| f.max_error <= tolerance) {
+                    return fit.take().expect("just matched");
+                }
             }
         }
     }
