@@ -274,9 +274,8 @@ fn limit_step_shortens_only_the_points_of_folding_patches() {
     assert_eq!(whole[near + 1] / h[near + 1], k);
 }
 
-#[test]
-fn default_levels_keep_patches_at_least_min_patch_pixels() {
-    use crate::fit::{default_levels, MIN_PATCH_PIXELS};
+/// The `w × h` rectangle as a Coons patch of straight, evenly parametrised sides.
+fn rectangle(w: f64, h: f64) -> CoonsPatch {
     let side = |a: (f64, f64), b: (f64, f64)| {
         let (p, q) = (DVec2::from(a), DVec2::from(b));
         let at = |t: f64| {
@@ -285,15 +284,21 @@ fn default_levels_keep_patches_at_least_min_patch_pixels() {
         };
         cubic([at(0.0), at(1.0 / 3.0), at(2.0 / 3.0), at(1.0)])
     };
-    let (w, h) = (512.0, 384.0);
-    let coons = CoonsPatch::try_new(
+    CoonsPatch::try_new(
         side((0.0, 0.0), (w, 0.0)),
         side((w, 0.0), (w, h)),
         side((0.0, h), (w, h)),
         side((0.0, 0.0), (0.0, h)),
         1e-9,
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn default_levels_keep_patches_at_least_min_patch_pixels() {
+    use crate::fit::{default_levels, MIN_PATCH_PIXELS};
+    let (w, h) = (512.0, 384.0);
+    let coons = rectangle(w, h);
     for (n, expected) in [(4, 3), (10, 3), (20, 2), (64, 1)] {
         let mesh = GradientMesh::even(&coons, n, n, |_| DVec3::splat(0.5)).unwrap();
         let levels = default_levels(512, 384, &mesh);
@@ -322,16 +327,7 @@ fn a_shared_pyramid_with_more_levels_fits_as_one_of_its_own() {
                 .copy_from_slice(&[c.x as f32, c.y as f32, c.z as f32]);
         }
     }
-    let line = |a: (f64, f64), b: (f64, f64)| cubic([a, a, b, b]);
-    let (fw, fh) = (w as f64, h as f64);
-    let coons = CoonsPatch::try_new(
-        line((0.0, 0.0), (fw, 0.0)),
-        line((fw, 0.0), (fw, fh)),
-        line((0.0, fh), (fw, fh)),
-        line((0.0, 0.0), (0.0, fh)),
-        1e-9,
-    )
-    .unwrap();
+    let coons = rectangle(w as f64, h as f64);
     let even = |n: usize| (0..=n).map(|i| i as f64 / n as f64).collect::<Vec<_>>();
     let object = |n: usize| {
         let mesh =
