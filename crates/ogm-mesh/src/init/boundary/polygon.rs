@@ -101,11 +101,11 @@ const MIN_VERTEX_TURN: f64 = 60.0 * std::f64::consts::PI / 180.0;
 /// The sharp corners of a closed polygon of evenly spaced vertices: indices `i` where the
 /// turning angle `θᵢ(k) = ∠(pᵢ − pᵢ₋ₖ, pᵢ₊ₖ − pᵢ)` is the largest within `k` vertices
 /// either side (`k·h ≈ 3 px`) and at least [`MIN_VERTEX_TURN`], and both the arms' turn
-/// `∠(pᵢ₋ₖ − pᵢ₋₂ₖ, pᵢ₊₂ₖ − pᵢ₊ₖ)` and `θᵢ(2k)` exceed [`SHARP_TURN`] in magnitude (a star's points, a letter's corners: the
-/// outline turns there between straight arms and at both scales, while a bump of
-/// segmentation noise turns at the small scale only, between parallel arms). The arms'
-/// turn does not depend on where the vertices fall: `θᵢ(k)` of a square's corner is only
-/// 73° when no vertex lies on the corner.
+/// `∠(pᵢ₋ₖ − pᵢ₋₂ₖ, pᵢ₊₂ₖ − pᵢ₊ₖ)` and `θᵢ(2k)` exceed [`SHARP_TURN`] in magnitude (a
+/// star's points, a letter's corners: the outline turns there between straight arms and
+/// at both scales, while a bump of segmentation noise turns at the small scale only,
+/// between parallel arms). The arms' turn does not depend on where the vertices fall:
+/// `θᵢ(k)` of a square's corner is only 73° when no vertex lies on the corner.
 pub fn sharp_corners(res: &[DVec2], h: f64) -> Vec<usize> {
     let n = res.len();
     if n < 8 || h <= 0.0 {
@@ -150,9 +150,9 @@ const MAX_CORNER_SHIFT: f64 = 2.5;
 /// centroid and the principal direction) to the vertices at arc distance
 /// [`CHAMFER`]…[`CHAMFER`] + [`CORNER_ARM`] on either side; where both arms are straight
 /// (every vertex within [`ARM_STRAIGHTNESS`] of its line) and the lines cross (at more
-/// than about 15°) within [`MAX_CORNER_SHIFT`] of the vertex, the corner moves to the crossing and the
-/// vertices between it and each arm are projected onto that arm's line. A rounded or
-/// noisy corner stays as traced.
+/// than about 15°) within [`MAX_CORNER_SHIFT`] of the vertex, the corner moves to the
+/// crossing and the vertices between it and each arm are projected onto that arm's line.
+/// A rounded or noisy corner stays as traced.
 pub fn sharpen_corners(res: &[DVec2], h: f64, corners: &[usize]) -> Vec<DVec2> {
     let n = res.len();
     let mut out = res.to_vec();
