@@ -72,13 +72,16 @@ fn run(image: &Image, mask: &Mask, split: bool) -> Result<Run, String> {
     let initial = go(&o0)?;
     let render = |v: &Vectorization| v.artwork.render_at_scale(1.0).map_err(|e| e.to_string());
     let (ri, rf) = (render(&initial)?, render(&fitted)?);
+    // A part's fold is in its `Part` (parts under the split threshold do not warn).
     let coons_fold = fitted
         .objects
         .iter()
-        .flat_map(|o| &o.warnings)
-        .filter_map(|w| match w {
-            InitWarning::Folded { fraction } => Some(*fraction),
-            _ => None,
+        .filter_map(|o| match &o.part {
+            Some(p) => Some(p.fold_after),
+            None => o.warnings.iter().find_map(|w| match w {
+                InitWarning::Folded { fraction } => Some(*fraction),
+                _ => None,
+            }),
         })
         .fold(0.0, f64::max);
     let points: usize = fitted.artwork.point_count();

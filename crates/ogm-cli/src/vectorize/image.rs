@@ -204,15 +204,15 @@ pub(super) fn vectorize_image(
             all => format!("{} meshes", all.len()),
         },
     };
-    let splits = result
+    let splits: Vec<usize> = result
         .objects
         .iter()
-        .filter(|o| o.part.as_ref().is_some_and(|p| p.index == 0))
-        .count();
-    let what = match splits {
-        0 => what,
-        1 => format!("{what}, one object split into parts that do not fold"),
-        n => format!("{what}, {n} objects split into parts that do not fold"),
+        .filter_map(|o| o.part.as_ref().filter(|p| p.index == 0).map(|p| p.parts))
+        .collect();
+    let what = match splits[..] {
+        [] => what,
+        [n] => format!("{what}, one object split into {n} parts"),
+        _ => format!("{what}, {} objects split into parts", splits.len()),
     };
     let done = Done {
         stem: job.stem.clone(),

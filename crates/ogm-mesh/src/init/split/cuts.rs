@@ -26,6 +26,15 @@ pub(super) fn outline(mask: &Mask, options: &InitOptions) -> Option<Vec<DVec2>> 
     (pts.len() >= 8).then_some(pts)
 }
 
+/// The area of `mask`'s smoothed outline over that of its convex hull: 1 for a convex
+/// shape, less the deeper its concavities (0 if it has no outline).
+pub(super) fn solidity(mask: &Mask, options: &InitOptions) -> f64 {
+    let Some(pts) = outline(mask, options) else {
+        return 0.0;
+    };
+    signed_area(&pts).abs() / signed_area(&convex_hull(&pts)).abs().max(1e-9)
+}
+
 /// Candidate cuts `(i, j)` of a closed outline, by point index (module docs, 2–3), best
 /// first.
 pub(super) fn candidate_cuts(pts: &[DVec2], mask: &Mask) -> Vec<(usize, usize)> {

@@ -142,3 +142,98 @@ fn a_ring_is_cut_open_into_parts_without_holes() {
         );
     }
 }
+
+/// A mug seen from the side, `s` px a unit: a 160 × 220 body with a ring handle (radii
+/// 32 and 55) on the right or, mirrored, on the left, anti-aliased as a photo's mask is
+/// (a pixel is object where at least half its 4 × 4 subsamples are). Its hole, between
+/// the handle and the body, is 2,261 px at `s = 1`.
+fn mug(s: f64, left: bool) -> (Mask, Mask) {
+    let n = (360.0 * s) as usize;
+    let inside = |x: f64, y: f64| {
+        let x = if left { 360.0 - x } else { x };
+        let body = (x - 160.0).abs() < 80.0 && y > 80.0 && y < 300.0;
+        let r = ((x - 250.0).powi(2) + (y - 190.0).powi(2)).sqrt();
+        body || (r > 32.0 && r < 55.0 && x > 235.0)
+    };
+    let mask = Mask::from_fn(n, n, |x, y| {
+        let hits = (0..16)
+            .filter(|k| {
+                let (i, j) = ((k % 4) as f64 + 0.5, (k / 4) as f64 + 0.5);
+                inside((x as f64 + i / 4.0) / s, (y as f64 + j / 4.0) / s)
+            })
+            .count();
+        hits >= 8
+    });
+    let body = Mask::from_fn(n, n, |x, y| {
+        let (x, y) = ((x as f64 + 0.5) / s, (y as f64 + 0.5) / s);
+        let x = if left { 360.0 - x } else { x };
+        (x - 160.0).abs() < 79.0 && y > 81.0 && y < 299.0
+    });
+    (mask, body)
+}
+
+#[test]
+fn a_mug_is_split_into_its_body_and_its_handle() {
+    // With the handle on either side: on the left, a walk from the hole's deepest pixel
+    // grazed its edge (one object pixel, then the hole again), and the hole was filled.
+    for left in [false, true] {
+        let (mask, body) = mug(1.0, left);
+        let holes = large_holes(&mask);
+        assert_eq!(holes.len(), 1);
+        let n = mask.width();
+        let image = Image::new(n, n, 3);
+        let inits = initial_parts(
+            &image,
+            &mask,
+            &[],
+            &Guides::default(),
+            &InitOptions::default(),
+        )
+        .expect("meshes");
+        // Cut one at a time, the handle came off the body and was cut again where the
+        // hole was opened, and the body cut in two (5 parts); merged back, at most the
+        // body, the handle and one stub of it.
+        assert!(
+            (2..=3).contains(&inits.len()),
+            "left {left}: {} parts",
+            inits.len()
+        );
+        let masks: Vec<Mask> = inits
+            .iter()
+            .map(|i| i.mask.as_ref().expect("a mask").clone())
+            .collect();
+        assert!(union(&masks) == mask, "the parts' union is the object");
+        for m in &masks {
+            assert!(m.and(&holes[0]).is_empty(), "a part covers the hole");
+            assert!(m.holes().is_empty(), "a part keeps a hole");
+        }
+        // The body is one mesh but for a sliver at the handle's roots.
+        let (body_px, split_off) = (body.count(), body.minus(&masks[0]).count());
+        assert!(
+            split_off * 200 < body_px,
+            "left {left}: {split_off} of the body's {body_px} px are not in the first part"
+        );
+    }
+}
+
+#[test]
+fn a_walk_out_of_a_hole_goes_past_a_pixel_it_grazes() {
+    // A 20 × 20 object (rows and columns 2..18) with a square hole (5..15) and one object
+    // pixel inside the hole on the walk's way up from the centre: the cut runs through
+    // the wall above the hole (rows 2..5), not through that pixel.
+    let hole = Mask::from_fn(20, 20, |x, y| {
+        (5..15).contains(&x) && (5..15).contains(&y) && (x, y) != (10, 7)
+    });
+    let object = Mask::from_fn(20, 20, |x, y| {
+        (2..18).contains(&x) && (2..18).contains(&y) && !hole.get(x, y)
+    });
+    let (entry, exit) = holes::ray_through(
+        &object,
+        &hole,
+        DVec2::new(10.5, 10.5),
+        DVec2::new(0.0, -1.0),
+    )
+    .expect("the walk leaves the object");
+    assert!(entry.y < 5.0 && entry.y > 4.0, "entry {entry}");
+    assert!(exit.y < 2.0 && exit.y > 1.0, "exit {exit}");
+}
