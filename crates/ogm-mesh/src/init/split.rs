@@ -42,6 +42,11 @@
 //!    all, chosen so that the parts have about as many control points together as the
 //!    grid asked for the whole object (`InitOptions::cols`, `rows`), or the extent asked
 //!    for (`InitOptions::patch_extent`). So thin parts get thin grids.
+//! 6. **Large objects.** An object of more than [`SPLIT_PIXELS`] pixels is split on its
+//!    mask halved until it has at most that many (the shape's cuts do not need a 12 MP
+//!    photo's pixels; traced and fitted at full size they took most of the run), and the
+//!    parts are carried back to its pixels ([`refine_parts`]); the grids come from the
+//!    halved parts' sides, scaled. Its whole mesh is made only if it is kept whole.
 //!
 //! Objects whose corners the guides give are never split; `InitOptions::split = false`
 //! turns the rule off.
@@ -49,7 +54,7 @@
 use std::sync::Arc;
 
 use glam::DVec2;
-use ogm_raster::{Image, Mask, PixelRect};
+use ogm_raster::{Connectivity, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
 use self::cuts::{apply_cut, candidate_cuts, outline, solidity};
@@ -105,32 +110,50 @@ pub(crate) fn initial_parts(
     options.validate()?;
     let mut warnings = Vec::new();
     let (filled, rgb) = prepare_mask(image, mask, options, &mut warnings)?;
-    let whole = from_prepared(&rgb, filled.clone(), guides, options, warnings.clone())?;
-    let fold_before = whole
-        .warnings
-        .iter()
-        .find_map(|w| match w {
-            InitWarning::Folded { fraction } => Some(*fraction),
-            _ => None,
-        })
-        .unwrap_or(0.0);
     // A hole that objects painted later cover (a background around a cup) is filled as
     // before: the later object paints over it.
     let holes: Vec<Mask> = large_holes(mask)
         .into_iter()
         .filter(|h| 2 * covered(h, later) < h.count())
         .collect();
-    if fold_before < MIN_SPLIT_FOLD && holes.is_empty() {
-        return Ok(vec![whole]);
-    }
-    let pieces = if holes.is_empty() {
-        decompose(&filled, fold_before, options)
+    // A large object is split on its mask halved `steps` times (module docs, 6), and the
+    // parts are carried back to its pixels; its whole mesh is made only if it is kept.
+    let steps = coarse_steps(&filled, &holes);
+    let small = |m: &Mask| (0..steps).fold(m.clone(), |m, _| m.downsample());
+    let whole_warnings = warnings.clone();
+    let make_whole = || {
+        from_prepared(
+            &rgb,
+            filled.clone(),
+            guides,
+            options,
+            whole_warnings.clone(),
+        )
+    };
+    let (whole, fold_before) = if steps == 0 {
+        let whole = make_whole()?;
+        let fold = whole
+            .warnings
+            .iter()
+            .find_map(|w| match w {
+                InitWarning::Folded { fraction } => Some(*fraction),
+                _ => None,
+            })
+            .unwrap_or(0.0);
+        (Some(whole), fold)
     } else {
-        // Small holes are filled as before; the large ones are cut open.
-        let open = holes.iter().fold(filled.clone(), |m, h| m.minus(h));
-        let Some(rings) = cut_holes(&open, &holes) else {
-            return Ok(vec![whole]);
-        };
+        (None, coons_fold(&small(&filled), options))
+    };
+    let keep_whole = move || -> Result<Vec<Initial>, MeshError> {
+        match whole {
+            Some(w) => Ok(vec![w]),
+            None => make_whole().map(|w| vec![w]),
+        }
+    };
+    if fold_before < MIN_SPLIT_FOLD && holes.is_empty() {
+        return keep_whole();
+    }
+    if !holes.is_empty() {
         // The warning names only the holes that stay filled.
         let all = mask.holes();
         let filled_holes = all.len() - holes.len();
@@ -143,24 +166,39 @@ pub(crate) fn initial_parts(
                 pixels,
             });
         }
-        rings
-            .into_iter()
-            .flat_map(|p| {
-                let p = p.fill_holes();
-                let f = coons_fold(&p, options);
-                decompose(&p, f, options)
-            })
-            .collect()
+    }
+    let points = (options.cols + 1) * (options.rows + 1);
+    let (pieces, extent) = if steps == 0 {
+        let pieces = pieces_of(&filled, &holes, fold_before, options);
+        let extent = pieces.as_ref().map(|p| match options.patch_extent {
+            Some(e) => e,
+            None => matching_extent(p, points, options),
+        });
+        (pieces, extent)
+    } else {
+        let holes_small: Vec<Mask> = holes.iter().map(small).collect();
+        let coarse = pieces_of(&small(&filled), &holes_small, fold_before, options);
+        // The parts' grids from their coarse sides: lengths and the smallest patch in
+        // coarse pixels, the extent found scaled back.
+        let scale = f64::from(1u32 << steps);
+        let coarse_options = InitOptions {
+            min_patch_size: options.min_patch_size / scale,
+            ..options.clone()
+        };
+        let extent = coarse.as_ref().map(|p| match options.patch_extent {
+            Some(e) => e,
+            None => matching_extent(p, points, &coarse_options) * scale,
+        });
+        let open = holes.iter().fold(filled.clone(), |m, h| m.minus(h));
+        (coarse.and_then(|p| refine_parts(&open, &p, steps)), extent)
     };
-    let pieces = merge_parts(pieces, options);
+    let (Some(pieces), Some(extent)) = (pieces, extent) else {
+        return keep_whole();
+    };
     if pieces.len() < 2 {
-        return Ok(vec![whole]);
+        return keep_whole();
     }
     let object_mask = Arc::new(pieces[1..].iter().fold(pieces[0].clone(), |u, p| u.or(p)));
-    let extent = match options.patch_extent {
-        Some(e) => e,
-        None => matching_extent(&pieces, (options.cols + 1) * (options.rows + 1), options),
-    };
     let part_options = InitOptions {
         patch_extent: Some(extent),
         ..options.clone()
@@ -186,7 +224,7 @@ pub(crate) fn initial_parts(
         };
         let mut init = match from_prepared(&rgb, piece, &g, &part_options, w) {
             Ok(i) => i,
-            Err(_) => return Ok(vec![whole]),
+            Err(_) => return keep_whole(),
         };
         let fold_after = init
             .warnings
@@ -213,6 +251,196 @@ pub(crate) fn initial_parts(
         out.push(init);
     }
     Ok(out)
+}
+
+/// The parts of `filled` (one object, small holes filled) with `holes` cut open (module
+/// docs, 1–3), in paint order; `None` if the holes cannot be cut open.
+fn pieces_of(filled: &Mask, holes: &[Mask], fold: f64, options: &InitOptions) -> Option<Vec<Mask>> {
+    let pieces = if holes.is_empty() {
+        decompose(filled, fold, options)
+    } else {
+        let open = holes.iter().fold(filled.clone(), |m, h| m.minus(h));
+        cut_holes(&open, holes)?
+            .into_iter()
+            .flat_map(|p| {
+                let p = p.fill_holes();
+                let f = coons_fold(&p, options);
+                decompose(&p, f, options)
+            })
+            .collect()
+    };
+    Some(merge_parts(pieces, options))
+}
+
+/// Most object pixels the split works on at full resolution: a larger object is split on
+/// its mask halved until it has at most this many (module docs, 6).
+pub const SPLIT_PIXELS: usize = 1 << 18;
+
+/// How many times `filled` is halved for the split: 0 up to [`SPLIT_PIXELS`] object
+/// pixels, else the fewest halvings that bring it there — 0 too if one of the `holes`
+/// would vanish (it would be painted over).
+fn coarse_steps(filled: &Mask, holes: &[Mask]) -> u32 {
+    let mut steps = 0;
+    while filled.count() >> (2 * steps) > SPLIT_PIXELS {
+        steps += 1;
+    }
+    let vanishes = |h: &Mask| (0..steps).fold(h.clone(), |m, _| m.downsample()).is_empty();
+    if holes.iter().any(vanishes) {
+        0
+    } else {
+        steps
+    }
+}
+
+/// The parts of the object `full` (its large holes open) from the parts `coarse` (in
+/// paint order) of its mask halved `steps` times: each object pixel goes to the part seen
+/// there — the last in paint order whose coarse mask holds it — interpolated bilinearly
+/// between the four coarse pixels around it (the larger weight wins, the later part among
+/// equals), so the seams are smooth lines, not staircases of `2^steps` px. Object pixels
+/// that no part reaches, and pieces of a part cut off from its largest piece, go to a
+/// neighbouring part (the first in paint order), and the parts are completed as a cut's
+/// are ([`cuts::complete`]: each reaches under the later ones). `None` if that fails.
+fn refine_parts(full: &Mask, coarse: &[Mask], steps: u32) -> Option<Vec<Mask>> {
+    const NONE: u8 = u8::MAX;
+    if coarse.is_empty() || coarse.len() >= NONE as usize {
+        return None;
+    }
+    let (cw, ch) = (coarse[0].width(), coarse[0].height());
+    let mut seen = vec![NONE; cw * ch];
+    for (k, p) in coarse.iter().enumerate() {
+        for (s, &b) in seen.iter_mut().zip(p.data()) {
+            if b {
+                *s = k as u8;
+            }
+        }
+    }
+    let rect = window(full, 2)?;
+    let local = full.crop(rect);
+    let (w, h) = (local.width(), local.height());
+    let scale = f64::from(1u32 << steps);
+    let mut label = vec![NONE; w * h];
+    for y in 0..h {
+        let gy = ((y + rect.y0) as f64 + 0.5) / scale - 0.5;
+        let (y0, ty) = (gy.floor(), gy - gy.floor());
+        let rows = [y0, y0 + 1.0].map(|v| (v.max(0.0) as usize).min(ch - 1));
+        for x in 0..w {
+            if !local.get(x, y) {
+                continue;
+            }
+            let gx = ((x + rect.x0) as f64 + 0.5) / scale - 0.5;
+            let (x0, tx) = (gx.floor(), gx - gx.floor());
+            let cols = [x0, x0 + 1.0].map(|v| (v.max(0.0) as usize).min(cw - 1));
+            let around = [
+                (seen[rows[0] * cw + cols[0]], (1.0 - tx) * (1.0 - ty)),
+                (seen[rows[0] * cw + cols[1]], tx * (1.0 - ty)),
+                (seen[rows[1] * cw + cols[0]], (1.0 - tx) * ty),
+                (seen[rows[1] * cw + cols[1]], tx * ty),
+            ];
+            label[y * w + x] = if around.iter().all(|a| a.0 == around[0].0) {
+                around[0].0
+            } else {
+                // The part of the largest weight (an object pixel takes a part if any is
+                // around it); the later part among equals.
+                let weight =
+                    |l: u8| -> f64 { around.iter().filter(|a| a.0 == l).map(|a| a.1).sum() };
+                around
+                    .iter()
+                    .map(|a| a.0)
+                    .filter(|&l| l != NONE)
+                    .map(|l| (weight(l), l))
+                    .max_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+                    .map_or(NONE, |b| b.1)
+            };
+        }
+    }
+    // Unreached pixels, then the cut-off pieces of parts, go to a neighbouring part.
+    let mut barred = vec![NONE; w * h];
+    for _ in 0..3 {
+        spread(&local, &mut label, &barred);
+        let mut moved = false;
+        for k in 0..coarse.len() {
+            let part = Mask::from_fn(w, h, |x, y| label[y * w + x] == k as u8);
+            let comps = part.components(Connectivity::Eight);
+            if comps.len() < 2 {
+                continue;
+            }
+            let keep = comps.largest()?.label;
+            for (i, &c) in comps.labels().iter().enumerate() {
+                if c != 0 && c != keep {
+                    label[i] = NONE;
+                    barred[i] = k as u8;
+                    moved = true;
+                }
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+    if local
+        .data()
+        .iter()
+        .zip(&label)
+        .any(|(&m, &l)| m && l == NONE)
+    {
+        return None;
+    }
+    let parts: Vec<Mask> = (0..coarse.len())
+        .map(|k| Mask::from_fn(w, h, |x, y| label[y * w + x] == k as u8))
+        .filter(|p| !p.is_empty())
+        .collect();
+    let parts = cuts::complete(&local, parts)?;
+    let (fw, fh) = (full.width(), full.height());
+    Some(
+        parts
+            .iter()
+            .map(|p| p.uncrop(rect.x0, rect.y0, fw, fh))
+            .collect(),
+    )
+}
+
+/// Object pixels of `mask` without a label take the smallest label among their
+/// 8-neighbours other than the one `barred` for them, sweep after sweep (row-major, in
+/// place) until none changes.
+fn spread(mask: &Mask, label: &mut [u8], barred: &[u8]) {
+    const NONE: u8 = u8::MAX;
+    let (w, h) = (mask.width(), mask.height());
+    loop {
+        let mut changed = false;
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                if !mask.get(x, y) || label[i] != NONE {
+                    continue;
+                }
+                let mut best = NONE;
+                for dy in -1..=1isize {
+                    for dx in -1..=1isize {
+                        let (nx, ny) = (x as isize + dx, y as isize + dy);
+                        if (dx, dy) == (0, 0)
+                            || nx < 0
+                            || ny < 0
+                            || nx >= w as isize
+                            || ny >= h as isize
+                        {
+                            continue;
+                        }
+                        let l = label[ny as usize * w + nx as usize];
+                        if l != NONE && l != barred[i] {
+                            best = best.min(l);
+                        }
+                    }
+                }
+                if best != NONE {
+                    label[i] = best;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            return;
+        }
+    }
 }
 
 /// `parts` (in paint order, each reaching under the later ones it touches) with

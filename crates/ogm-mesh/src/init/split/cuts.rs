@@ -171,7 +171,16 @@ pub(crate) fn separate(mask: &Mask, seam: &Mask) -> Option<Vec<Mask>> {
     if big < 2 {
         return None;
     }
-    let mut parts: Vec<Mask> = regions[..big].iter().map(|r| comps.mask(r.label)).collect();
+    let parts: Vec<Mask> = regions[..big].iter().map(|r| comps.mask(r.label)).collect();
+    complete(mask, parts)
+}
+
+/// Disjoint `parts` of `mask` (in paint order) completed as [`separate`] completes its
+/// parts: every connected piece of `mask` in no part goes to the first part it touches,
+/// and every part reaches [`CUT_OVERLAP`] px under the parts after it; `None` if a piece
+/// touches no part or a part is not one 8-connected piece.
+pub(super) fn complete(mask: &Mask, mut parts: Vec<Mask>) -> Option<Vec<Mask>> {
+    let big = parts.len();
     let placed = parts
         .iter()
         .fold(Mask::filled(mask.width(), mask.height(), false), |u, p| {
@@ -184,17 +193,28 @@ pub(crate) fn separate(mask: &Mask, seam: &Mask) -> Option<Vec<Mask>> {
         let piece = rest.mask(r.label);
         parts[owner] = parts[owner].or(&piece);
     }
-    let w = mask.width();
+    let (w, h) = (mask.width(), mask.height());
     let own = parts.clone();
     for k in 0..big {
-        let reach = own[k].distance_to_object();
+        // Within CUT_OVERLAP px of the part: in its bounding box grown by more than that
+        // (the distances there are those of the whole mask).
+        let Some(rect) = own[k]
+            .bounding_box()
+            .map(|b| b.grown(CUT_OVERLAP.ceil() as usize + 2, w, h))
+        else {
+            continue;
+        };
+        let reach = own[k].crop(rect).distance_to_object();
         let later = own[k + 1..]
             .iter()
-            .fold(Mask::filled(w, mask.height(), false), |u, p| u.or(p));
-        let under = Mask::from_fn(w, mask.height(), |x, y| {
-            later.get(x, y) && reach[y * w + x] <= CUT_OVERLAP
+            .fold(Mask::filled(rect.width(), rect.height(), false), |u, p| {
+                u.or(&p.crop(rect))
+            });
+        let rw = rect.width();
+        let under = Mask::from_fn(rw, rect.height(), |x, y| {
+            later.get(x, y) && reach[y * rw + x] <= CUT_OVERLAP
         });
-        parts[k] = parts[k].or(&under);
+        parts[k] = parts[k].or(&under.uncrop(rect.x0, rect.y0, w, h));
     }
     parts
         .iter()

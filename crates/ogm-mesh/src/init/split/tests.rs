@@ -237,3 +237,71 @@ fn a_walk_out_of_a_hole_goes_past_a_pixel_it_grazes() {
     assert!(entry.y < 5.0 && entry.y > 4.0, "entry {entry}");
     assert!(exit.y < 2.0 && exit.y > 1.0, "exit {exit}");
 }
+
+#[test]
+fn a_large_object_is_split_on_its_halved_mask_and_covered_exactly() {
+    // 288,000 object pixels: over SPLIT_PIXELS, so the cuts are found on the mask halved
+    // once and carried back.
+    let mask = plus(900, 240);
+    assert!(mask.count() > SPLIT_PIXELS);
+    assert_eq!(coarse_steps(&mask, &[]), 1);
+    assert_eq!(coarse_steps(&plus(120, 30), &[]), 0);
+    let image = Image::new(900, 900, 3);
+    let inits = initial_parts(
+        &image,
+        &mask,
+        &[],
+        &Guides::default(),
+        &InitOptions::default(),
+    )
+    .expect("meshes");
+    assert!(inits.len() >= 2, "{} parts", inits.len());
+    let masks: Vec<Mask> = inits
+        .iter()
+        .map(|i| i.mask.as_ref().expect("a mask").clone())
+        .collect();
+    assert!(union(&masks) == mask, "the parts' union is the object");
+    let options = InitOptions::default();
+    let whole = coons_fold(&mask, &options);
+    let area: usize = masks.iter().map(Mask::count).sum();
+    let folded = masks
+        .iter()
+        .map(|p| {
+            assert_eq!(p.components(Connectivity::Eight).len(), 1);
+            coons_fold(p, &options) * p.count() as f64
+        })
+        .sum::<f64>()
+        / area as f64;
+    assert!(folded < whole / 4.0, "parts fold {folded}, whole {whole}");
+}
+
+#[test]
+fn parts_carried_back_follow_the_coarse_seam_smoothly() {
+    // A disk cut down the middle at half resolution: at full resolution every pixel
+    // lies in the part of its side, but for a band of one coarse pixel along the seam
+    // (the earlier part reaches CUT_OVERLAP px under the later one).
+    let full = disk(200, 90.0);
+    let coarse = full.downsample();
+    let left = Mask::from_fn(100, 100, |x, y| coarse.get(x, y) && x < 50);
+    let right = Mask::from_fn(100, 100, |x, y| coarse.get(x, y) && x >= 50);
+    let parts = refine_parts(&full, &[left, right], 1).expect("parts");
+    assert_eq!(parts.len(), 2);
+    assert!(union(&parts) == full);
+    for y in 0..200 {
+        for x in 0..200 {
+            if !full.get(x, y) {
+                continue;
+            }
+            let (in_left, in_right) = (parts[0].get(x, y), parts[1].get(x, y));
+            if x + 2 < 100 {
+                assert!(in_left && !in_right, "({x}, {y})");
+            }
+            if x >= 102 {
+                assert!(in_right, "({x}, {y})");
+            }
+            if x >= 100 + CUT_OVERLAP as usize + 2 {
+                assert!(!in_left, "({x}, {y}): the reach under the later part");
+            }
+        }
+    }
+}
