@@ -305,7 +305,8 @@ pub struct Part {
     /// How many parts the object was split into.
     pub parts: usize,
     /// The fraction of the parameter square where the single Coons patch over the whole
-    /// object folded (what made it split).
+    /// object folded (what made it split); for an object split on its halved mask
+    /// (`init::split` module docs, 6), that of the halved mask's patch.
     pub fold_before: f64,
     /// The fraction where this part's Coons patch folds (0 when it does not).
     pub fold_after: f64,

@@ -31,9 +31,10 @@
 //!    least area-weighted fold fraction is taken.
 //!    Parts that still fold are split again the same way (at most [`MAX_PARTS`] in all);
 //!    the split is kept if its parts fold less, area-weighted, than the uncut object.
-//!    Finally neighbouring parts are merged back where their union folds no more
-//!    ([`merge_parts`]): the cuts, chosen one at a time, can leave pieces that need not
-//!    have been separated.
+//!    Finally neighbouring parts are merged back where their union folds no more than
+//!    the more folded of them, or under [`MIN_SPLIT_FOLD`] while about as convex as they
+//!    are ([`merge_parts`]): the cuts, chosen one at a time, can leave pieces that need
+//!    not have been separated.
 //! 4. **Seams.** A cut removes the pixels within 0.75 px of the chord (extended 2.5 px past
 //!    both ends); the larger side takes them back and reaches [`CUT_OVERLAP`] px under the
 //!    smaller side, which is painted after it. So the parts' union is the object, and the
@@ -167,37 +168,35 @@ pub(crate) fn initial_parts(
             });
         }
     }
-    let points = (options.cols + 1) * (options.rows + 1);
-    let (pieces, extent) = if steps == 0 {
-        let pieces = pieces_of(&filled, &holes, fold_before, options);
-        let extent = pieces.as_ref().map(|p| match options.patch_extent {
-            Some(e) => e,
-            None => matching_extent(p, points, options),
-        });
-        (pieces, extent)
+    // The parts, and those whose sides give the grids, with their scale.
+    let (pieces, sided) = if steps == 0 {
+        (pieces_of(&filled, &holes, fold_before, options), None)
     } else {
         let holes_small: Vec<Mask> = holes.iter().map(small).collect();
-        let coarse = pieces_of(&small(&filled), &holes_small, fold_before, options);
-        // The parts' grids from their coarse sides: lengths and the smallest patch in
-        // coarse pixels, the extent found scaled back.
-        let scale = f64::from(1u32 << steps);
-        let coarse_options = InitOptions {
-            min_patch_size: options.min_patch_size / scale,
-            ..options.clone()
+        let Some(coarse) = pieces_of(&small(&filled), &holes_small, fold_before, options) else {
+            return keep_whole();
         };
-        let extent = coarse.as_ref().map(|p| match options.patch_extent {
-            Some(e) => e,
-            None => matching_extent(p, points, &coarse_options) * scale,
-        });
         let open = holes.iter().fold(filled.clone(), |m, h| m.minus(h));
-        (coarse.and_then(|p| refine_parts(&open, &p, steps)), extent)
+        (refine_parts(&open, &coarse, steps), Some(coarse))
     };
-    let (Some(pieces), Some(extent)) = (pieces, extent) else {
+    let Some(pieces) = pieces.filter(|p| p.len() >= 2) else {
         return keep_whole();
     };
-    if pieces.len() < 2 {
-        return keep_whole();
-    }
+    let points = (options.cols + 1) * (options.rows + 1);
+    let extent = match (options.patch_extent, &sided) {
+        (Some(e), _) => e,
+        (None, None) => matching_extent(&pieces, points, options),
+        (None, Some(coarse)) => {
+            // From the halved parts' sides: lengths and the smallest patch in their
+            // pixels, the extent found scaled back.
+            let scale = f64::from(1u32 << steps);
+            let coarse_options = InitOptions {
+                min_patch_size: options.min_patch_size / scale,
+                ..options.clone()
+            };
+            matching_extent(coarse, points, &coarse_options) * scale
+        }
+    };
     let object_mask = Arc::new(pieces[1..].iter().fold(pieces[0].clone(), |u, p| u.or(p)));
     let part_options = InitOptions {
         patch_extent: Some(extent),
@@ -277,19 +276,21 @@ fn pieces_of(filled: &Mask, holes: &[Mask], fold: f64, options: &InitOptions) ->
 pub const SPLIT_PIXELS: usize = 1 << 18;
 
 /// How many times `filled` is halved for the split: 0 up to [`SPLIT_PIXELS`] object
-/// pixels, else the fewest halvings that bring it there — 0 too if one of the `holes`
+/// pixels, else the fewest halvings that bring it there, or fewer if one of the `holes`
 /// would vanish (it would be painted over).
 fn coarse_steps(filled: &Mask, holes: &[Mask]) -> u32 {
     let mut steps = 0;
     while filled.count() >> (2 * steps) > SPLIT_PIXELS {
         steps += 1;
     }
-    let vanishes = |h: &Mask| (0..steps).fold(h.clone(), |m, _| m.downsample()).is_empty();
-    if holes.iter().any(vanishes) {
-        0
-    } else {
-        steps
+    let mut small: Vec<Mask> = holes.to_vec();
+    for s in 0..steps {
+        small = small.iter().map(Mask::downsample).collect();
+        if small.iter().any(Mask::is_empty) {
+            return s;
+        }
     }
+    steps
 }
 
 /// The parts of the object `full` (its large holes open) from the parts `coarse` (in
@@ -354,12 +355,29 @@ fn refine_parts(full: &Mask, coarse: &[Mask], steps: u32) -> Option<Vec<Mask>> {
         }
     }
     // Unreached pixels, then the cut-off pieces of parts, go to a neighbouring part.
+    let n = coarse.len();
     let mut barred = vec![NONE; w * h];
-    for _ in 0..3 {
+    for round in 0..4 {
         spread(&local, &mut label, &barred);
+        if round == 3 {
+            break;
+        }
+        // Each part's bounding box, then its pieces there.
+        let mut boxes = vec![(usize::MAX, usize::MAX, 0, 0); n];
+        for (i, &l) in label.iter().enumerate() {
+            if l != NONE {
+                let b = &mut boxes[usize::from(l)];
+                let (x, y) = (i % w, i / w);
+                *b = (b.0.min(x), b.1.min(y), b.2.max(x + 1), b.3.max(y + 1));
+            }
+        }
         let mut moved = false;
-        for k in 0..coarse.len() {
-            let part = Mask::from_fn(w, h, |x, y| label[y * w + x] == k as u8);
+        for (k, &(x0, y0, x1, y1)) in boxes.iter().enumerate() {
+            if x0 >= x1 {
+                continue;
+            }
+            let bw = x1 - x0;
+            let part = Mask::from_fn(bw, y1 - y0, |x, y| label[(y + y0) * w + x + x0] == k as u8);
             let comps = part.components(Connectivity::Eight);
             if comps.len() < 2 {
                 continue;
@@ -367,8 +385,9 @@ fn refine_parts(full: &Mask, coarse: &[Mask], steps: u32) -> Option<Vec<Mask>> {
             let keep = comps.largest()?.label;
             for (i, &c) in comps.labels().iter().enumerate() {
                 if c != 0 && c != keep {
-                    label[i] = NONE;
-                    barred[i] = k as u8;
+                    let g = (i / bw + y0) * w + i % bw + x0;
+                    label[g] = NONE;
+                    barred[g] = k as u8;
                     moved = true;
                 }
             }
@@ -385,10 +404,18 @@ fn refine_parts(full: &Mask, coarse: &[Mask], steps: u32) -> Option<Vec<Mask>> {
     {
         return None;
     }
-    let parts: Vec<Mask> = (0..coarse.len())
+    let parts: Vec<Mask> = (0..n)
         .map(|k| Mask::from_fn(w, h, |x, y| label[y * w + x] == k as u8))
         .filter(|p| !p.is_empty())
         .collect();
+    // A part around a hole would paint over it.
+    let enclosing = |p: &Mask| {
+        p.bounding_box()
+            .is_some_and(|b| !p.crop(b.grown(1, w, h)).holes().is_empty())
+    };
+    if parts.iter().any(enclosing) {
+        return None;
+    }
     let parts = cuts::complete(&local, parts)?;
     let (fw, fh) = (full.width(), full.height());
     Some(
@@ -400,46 +427,47 @@ fn refine_parts(full: &Mask, coarse: &[Mask], steps: u32) -> Option<Vec<Mask>> {
 }
 
 /// Object pixels of `mask` without a label take the smallest label among their
-/// 8-neighbours other than the one `barred` for them, sweep after sweep (row-major, in
-/// place) until none changes.
+/// 8-neighbours other than the one `barred` for them, front after front (every pixel of a
+/// front from the labels before it), until no front is left: one pass over the mask and
+/// the pixels labelled.
 fn spread(mask: &Mask, label: &mut [u8], barred: &[u8]) {
     const NONE: u8 = u8::MAX;
     let (w, h) = (mask.width(), mask.height());
-    loop {
-        let mut changed = false;
-        for y in 0..h {
-            for x in 0..w {
-                let i = y * w + x;
-                if !mask.get(x, y) || label[i] != NONE {
-                    continue;
-                }
-                let mut best = NONE;
-                for dy in -1..=1isize {
-                    for dx in -1..=1isize {
-                        let (nx, ny) = (x as isize + dx, y as isize + dy);
-                        if (dx, dy) == (0, 0)
-                            || nx < 0
-                            || ny < 0
-                            || nx >= w as isize
-                            || ny >= h as isize
-                        {
-                            continue;
-                        }
-                        let l = label[ny as usize * w + nx as usize];
-                        if l != NONE && l != barred[i] {
-                            best = best.min(l);
-                        }
-                    }
-                }
-                if best != NONE {
-                    label[i] = best;
-                    changed = true;
-                }
-            }
+    let around = |i: usize| {
+        let (x, y) = ((i % w) as isize, (i / w) as isize);
+        (-1..=1isize)
+            .flat_map(move |dy| (-1..=1isize).map(move |dx| (x + dx, y + dy)))
+            .filter(move |&(nx, ny)| {
+                (nx, ny) != (x, y) && nx >= 0 && ny >= 0 && nx < w as isize && ny < h as isize
+            })
+            .map(move |(nx, ny)| ny as usize * w + nx as usize)
+    };
+    let open = |i: usize, label: &[u8]| mask.data()[i] && label[i] == NONE;
+    let mut front: Vec<usize> = (0..w * h)
+        .filter(|&i| open(i, label) && around(i).any(|n| label[n] != NONE))
+        .collect();
+    while !front.is_empty() {
+        let taken: Vec<(usize, u8)> = front
+            .iter()
+            .filter_map(|&i| {
+                around(i)
+                    .map(|n| label[n])
+                    .filter(|&l| l != NONE && l != barred[i])
+                    .min()
+                    .map(|l| (i, l))
+            })
+            .collect();
+        for &(i, l) in &taken {
+            label[i] = l;
         }
-        if !changed {
-            return;
-        }
+        let mut next: Vec<usize> = taken
+            .iter()
+            .flat_map(|&(i, _)| around(i))
+            .filter(|&n| open(n, label))
+            .collect();
+        next.sort_unstable();
+        next.dedup();
+        front = next;
     }
 }
 

@@ -3,7 +3,7 @@
 //! turns a chord into two overlapping parts.
 
 use glam::DVec2;
-use ogm_raster::{Components, Connectivity, Mask, Region};
+use ogm_raster::{Components, Connectivity, Mask, PixelRect, Region};
 
 use super::super::boundary::{signed_area, smooth_closed, trace_boundary};
 use super::super::options::InitOptions;
@@ -193,32 +193,46 @@ pub(super) fn complete(mask: &Mask, mut parts: Vec<Mask>) -> Option<Vec<Mask>> {
         let piece = rest.mask(r.label);
         parts[owner] = parts[owner].or(&piece);
     }
+    // The parts are disjoint now: the later parts at a pixel are those whose index is
+    // above its owner's. Each part's work is in its bounding box (grown by more than
+    // `CUT_OVERLAP`: the distances there are those of the whole mask).
     let (w, h) = (mask.width(), mask.height());
-    let own = parts.clone();
+    let boxes: Vec<PixelRect> = parts
+        .iter()
+        .map(|p| p.bounding_box())
+        .collect::<Option<_>>()?;
+    let mut owner = vec![u16::MAX; w * h];
+    for (k, (p, b)) in parts.iter().zip(&boxes).enumerate() {
+        for y in b.y0..b.y1 {
+            for x in b.x0..b.x1 {
+                if p.get(x, y) {
+                    owner[y * w + x] = k as u16;
+                }
+            }
+        }
+    }
+    let margin = CUT_OVERLAP.ceil() as usize + 2;
     for k in 0..big {
-        // Within CUT_OVERLAP px of the part: in its bounding box grown by more than that
-        // (the distances there are those of the whole mask).
-        let Some(rect) = own[k]
-            .bounding_box()
-            .map(|b| b.grown(CUT_OVERLAP.ceil() as usize + 2, w, h))
-        else {
-            continue;
-        };
-        let reach = own[k].crop(rect).distance_to_object();
-        let later = own[k + 1..]
-            .iter()
-            .fold(Mask::filled(rect.width(), rect.height(), false), |u, p| {
-                u.or(&p.crop(rect))
-            });
+        let rect = boxes[k].grown(margin, w, h);
+        let reach = parts[k].crop(rect).distance_to_object();
         let rw = rect.width();
-        let under = Mask::from_fn(rw, rect.height(), |x, y| {
-            later.get(x, y) && reach[y * rw + x] <= CUT_OVERLAP
-        });
-        parts[k] = parts[k].or(&under.uncrop(rect.x0, rect.y0, w, h));
+        for y in rect.y0..rect.y1 {
+            for x in rect.x0..rect.x1 {
+                let o = owner[y * w + x];
+                let d = reach[(y - rect.y0) * rw + (x - rect.x0)];
+                if o != u16::MAX && usize::from(o) > k && d <= CUT_OVERLAP {
+                    parts[k].set(x, y, true);
+                }
+            }
+        }
     }
     parts
         .iter()
-        .all(|m| m.components(Connectivity::Eight).len() == 1)
+        .zip(&boxes)
+        .all(|(m, b)| {
+            let rect = b.grown(margin + 1, w, h);
+            m.crop(rect).components(Connectivity::Eight).len() == 1
+        })
         .then_some(parts)
 }
 

@@ -25,13 +25,16 @@ pub(super) fn cut_holes(mask: &Mask, holes: &[Mask]) -> Option<Vec<Mask>> {
     // Per hole, its cuts by total length, shortest first.
     let mut ranked: Vec<Vec<[(DVec2, DVec2); 2]>> = Vec::new();
     for hole in holes {
-        let depth = hole.distance_to_background();
+        // The depth in the hole's bounding box grown by a pixel: the ring around it is
+        // outside the hole, so the distances are those of the whole mask.
+        let b = hole.bounding_box()?.grown(1, mask.width(), mask.height());
+        let depth = hole.crop(b).distance_to_background();
         let (i, _) = depth
             .iter()
             .enumerate()
             .fold((0, f32::MIN), |b, (i, &d)| if d > b.1 { (i, d) } else { b });
-        let w = mask.width();
-        let origin = DVec2::new((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
+        let bw = b.width();
+        let origin = DVec2::new((i % bw + b.x0) as f64 + 0.5, (i / bw + b.y0) as f64 + 0.5);
         let mut cuts: Vec<(f64, [(DVec2, DVec2); 2])> = (0..12)
             .filter_map(|k| {
                 let t = k as f64 * std::f64::consts::PI / 12.0;
@@ -66,7 +69,8 @@ pub(super) fn cut_holes(mask: &Mask, holes: &[Mask]) -> Option<Vec<Mask>> {
 
 /// Walking from `origin` (in `hole`) along `d`: the stretch `(entry, exit)` of object
 /// pixels between the hole and the first non-object pixel after it (background, another
-/// hole or the image's edge); `None` if the walk meets no object.
+/// hole or the image's edge); a stretch that ends back in the same hole (the walk grazed
+/// its ragged edge) is passed over. `None` if the walk meets no object.
 pub(super) fn ray_through(
     mask: &Mask,
     hole: &Mask,

@@ -277,31 +277,69 @@ fn a_large_object_is_split_on_its_halved_mask_and_covered_exactly() {
 
 #[test]
 fn parts_carried_back_follow_the_coarse_seam_smoothly() {
-    // A disk cut down the middle at half resolution: at full resolution every pixel
-    // lies in the part of its side, but for a band of one coarse pixel along the seam
-    // (the earlier part reaches CUT_OVERLAP px under the later one).
+    // A disk cut along a diagonal at half resolution: at full resolution the seam between
+    // the parts (where the later part begins, row by row) follows the line within 1.5 px
+    // (the coarse cells are 2 px; their staircase is within 1 px of the line).
     let full = disk(200, 90.0);
     let coarse = full.downsample();
-    let left = Mask::from_fn(100, 100, |x, y| coarse.get(x, y) && x < 50);
-    let right = Mask::from_fn(100, 100, |x, y| coarse.get(x, y) && x >= 50);
-    let parts = refine_parts(&full, &[left, right], 1).expect("parts");
+    let side = |x: f64, y: f64| x + 0.5 * y < 75.0;
+    let first = Mask::from_fn(100, 100, |x, y| {
+        coarse.get(x, y) && side(x as f64 + 0.5, y as f64 + 0.5)
+    });
+    let second = coarse.minus(&first);
+    let parts = refine_parts(&full, &[first, second], 1).expect("parts");
     assert_eq!(parts.len(), 2);
     assert!(union(&parts) == full);
-    for y in 0..200 {
-        for x in 0..200 {
-            if !full.get(x, y) {
-                continue;
-            }
-            let (in_left, in_right) = (parts[0].get(x, y), parts[1].get(x, y));
-            if x + 2 < 100 {
-                assert!(in_left && !in_right, "({x}, {y})");
-            }
-            if x >= 102 {
-                assert!(in_right, "({x}, {y})");
-            }
-            if x >= 100 + CUT_OVERLAP as usize + 2 {
-                assert!(!in_left, "({x}, {y}): the reach under the later part");
-            }
-        }
+    for y in 40..160 {
+        // The line x + y/2 = 150 at full resolution (pixel centres).
+        let line = 150.0 - 0.5 * (y as f64 + 0.5);
+        let begins = (0..200)
+            .find(|&x| parts[1].get(x, y))
+            .expect("the later part");
+        assert!(
+            (begins as f64 + 0.5 - line).abs() <= 1.5,
+            "row {y}: the later part begins at {begins}, the line is at {line:.1}"
+        );
+        // The earlier part reaches under it by CUT_OVERLAP px, no further.
+        let ends = (0..200)
+            .rev()
+            .find(|&x| parts[0].get(x, y))
+            .expect("the earlier part");
+        assert!(
+            ends as f64 + 0.5 <= line + CUT_OVERLAP as f64 + 1.0,
+            "row {y}: {ends}"
+        );
     }
+}
+
+#[test]
+fn a_large_mug_is_split_on_its_halved_mask_without_painting_its_hole() {
+    let (mask, body) = mug(3.0, false);
+    assert_eq!(coarse_steps(&mask.fill_holes(), &large_holes(&mask)), 1);
+    let holes = large_holes(&mask);
+    let n = mask.width();
+    let image = Image::new(n, n, 3);
+    let inits = initial_parts(
+        &image,
+        &mask,
+        &[],
+        &Guides::default(),
+        &InitOptions::default(),
+    )
+    .expect("meshes");
+    assert!((2..=3).contains(&inits.len()), "{} parts", inits.len());
+    let masks: Vec<Mask> = inits
+        .iter()
+        .map(|i| i.mask.as_ref().expect("a mask").clone())
+        .collect();
+    assert!(union(&masks) == mask, "the parts' union is the object");
+    for m in &masks {
+        assert!(m.and(&holes[0]).is_empty(), "a part covers the hole");
+        assert_eq!(m.components(Connectivity::Eight).len(), 1);
+    }
+    let split_off = body.minus(&masks[0]).count();
+    assert!(
+        split_off * 200 < body.count(),
+        "{split_off} px of the body elsewhere"
+    );
 }
