@@ -109,8 +109,6 @@ pub(crate) fn initial_parts(
     // The whole object as `initial_object_with` makes it, keeping the prepared mask and
     // image (holes filled, inpainted) for the parts.
     options.validate()?;
-    let mut warnings = Vec::new();
-    let (filled, rgb) = prepare_mask(image, mask, options, &mut warnings)?;
     // A hole that objects painted later cover (a background around a cup) is filled as
     // before: the later object paints over it.
     let holes: Vec<Mask> = large_holes(mask)
@@ -119,17 +117,34 @@ pub(crate) fn initial_parts(
         .collect();
     // A large object is split on its mask halved `steps` times (module docs, 6), and the
     // parts are carried back to its pixels; its whole mesh is made only if it is kept.
-    let steps = coarse_steps(&filled, &holes);
+    let steps = coarse_steps(&mask.fill_holes(), &holes);
+    // The image is inpainted in the holes that are filled (`prepare_mask`). Those cut open
+    // are not painted, so for a large object, whose whole mesh is made only if the split
+    // fails, they are inpainted only then (a 660,000 px hole took 20 s).
+    let lazy = steps > 0 && !holes.is_empty() && options.fill_holes;
+    let mut warnings = Vec::new();
+    let (filled, rgb) = if lazy {
+        let open = holes.iter().fold(mask.clone(), |m, h| m.or(h));
+        prepare_mask(image, &open, options, &mut warnings)?
+    } else {
+        prepare_mask(image, mask, options, &mut warnings)?
+    };
     let small = |m: &Mask| (0..steps).fold(m.clone(), |m, _| m.downsample());
     let whole_warnings = warnings.clone();
     let make_whole = || {
-        from_prepared(
-            &rgb,
-            filled.clone(),
-            guides,
-            options,
-            whole_warnings.clone(),
-        )
+        if lazy {
+            let mut w = Vec::new();
+            let (filled, rgb) = prepare_mask(image, mask, options, &mut w)?;
+            from_prepared(&rgb, filled, guides, options, w)
+        } else {
+            from_prepared(
+                &rgb,
+                filled.clone(),
+                guides,
+                options,
+                whole_warnings.clone(),
+            )
+        }
     };
     let (whole, fold_before) = if steps == 0 {
         let whole = make_whole()?;
