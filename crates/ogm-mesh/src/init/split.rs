@@ -33,7 +33,7 @@
 //!    the split is kept if its parts fold less, area-weighted, than the uncut object.
 //!    Finally neighbouring parts are merged back where their union folds no more than
 //!    the more folded of them, or under [`MIN_SPLIT_FOLD`] while about as convex as they
-//!    are ([`merge_parts`]): the cuts, chosen one at a time, can leave pieces that need
+//!    are (`merge_parts`): the cuts, chosen one at a time, can leave pieces that need
 //!    not have been separated.
 //! 4. **Seams.** A cut removes the pixels within 0.75 px of the chord (extended 2.5 px past
 //!    both ends); the larger side takes them back and reaches [`CUT_OVERLAP`] px under the
@@ -46,7 +46,7 @@
 //! 6. **Large objects.** An object of more than [`SPLIT_PIXELS`] pixels is split on its
 //!    mask halved until it has at most that many (the shape's cuts do not need a 12 MP
 //!    photo's pixels; traced and fitted at full size they took most of the run), and the
-//!    parts are carried back to its pixels ([`refine_parts`]); the grids come from the
+//!    parts are carried back to its pixels (`refine_parts`); the grids come from the
 //!    halved parts' sides, scaled. Its whole mesh is made only if it is kept whole.
 //!
 //! Objects whose corners the guides give are never split; `InitOptions::split = false`
@@ -55,12 +55,16 @@
 use std::sync::Arc;
 
 use glam::DVec2;
-use ogm_raster::{Connectivity, Image, Mask, PixelRect};
+use ogm_raster::{Image, Mask, PixelRect};
 use rayon::prelude::*;
 
-use self::cuts::{apply_cut, candidate_cuts, outline, solidity};
+pub use self::coarse::SPLIT_PIXELS;
+use self::coarse::{coarse_steps, refine_parts};
+use self::cuts::{apply_cut, candidate_cuts, outline};
 pub(super) use self::cuts::{seam_mask, separate};
 use self::holes::{cut_holes, large_holes};
+use self::merge::merge_parts;
+pub use self::merge::MERGE_SOLIDITY_LOSS;
 use super::boundary::{fit_boundary, signed_area, trace_boundary};
 use super::guides::Guides;
 use super::options::{InitOptions, InitWarning, Initial, Part};
@@ -148,14 +152,7 @@ pub(crate) fn initial_parts(
     };
     let (whole, fold_before) = if steps == 0 {
         let whole = make_whole()?;
-        let fold = whole
-            .warnings
-            .iter()
-            .find_map(|w| match w {
-                InitWarning::Folded { fraction } => Some(*fraction),
-                _ => None,
-            })
-            .unwrap_or(0.0);
+        let fold = folded(&whole.warnings);
         (Some(whole), fold)
     } else {
         (None, coons_fold(&small(&filled), options))
@@ -240,14 +237,7 @@ pub(crate) fn initial_parts(
             Ok(i) => i,
             Err(_) => return keep_whole(),
         };
-        let fold_after = init
-            .warnings
-            .iter()
-            .find_map(|w| match w {
-                InitWarning::Folded { fraction } => Some(*fraction),
-                _ => None,
-            })
-            .unwrap_or(0.0);
+        let fold_after = folded(&init.warnings);
         // A part's fold under the split threshold is a sliver along its outline, as an
         // unsplit object's would be; it is reported in `Part::fold_after`, not warned
         // about (the warning's remedy, guide corners, turns the split off).
@@ -286,299 +276,16 @@ fn pieces_of(filled: &Mask, holes: &[Mask], fold: f64, options: &InitOptions) ->
     Some(merge_parts(pieces, options))
 }
 
-/// Most object pixels the split works on at full resolution: a larger object is split on
-/// its mask halved until it has at most this many (module docs, 6).
-pub const SPLIT_PIXELS: usize = 1 << 18;
-
-/// How many times `filled` is halved for the split: 0 up to [`SPLIT_PIXELS`] object
-/// pixels, else the fewest halvings that bring it there, or fewer if one of the `holes`
-/// would vanish (it would be painted over).
-fn coarse_steps(filled: &Mask, holes: &[Mask]) -> u32 {
-    let mut steps = 0;
-    while filled.count() >> (2 * steps) > SPLIT_PIXELS {
-        steps += 1;
-    }
-    let mut small: Vec<Mask> = holes.to_vec();
-    for s in 0..steps {
-        small = small.iter().map(Mask::downsample).collect();
-        if small.iter().any(Mask::is_empty) {
-            return s;
-        }
-    }
-    steps
-}
-
-/// The parts of the object `full` (its large holes open) from the parts `coarse` (in
-/// paint order) of its mask halved `steps` times: each object pixel goes to the part seen
-/// there — the last in paint order whose coarse mask holds it — interpolated bilinearly
-/// between the four coarse pixels around it (the larger weight wins, the later part among
-/// equals), so the seams are smooth lines, not staircases of `2^steps` px. Object pixels
-/// that no part reaches, and pieces of a part cut off from its largest piece, go to a
-/// neighbouring part (the first in paint order), and the parts are completed as a cut's
-/// are ([`cuts::complete`]: each reaches under the later ones). `None` if that fails.
-fn refine_parts(full: &Mask, coarse: &[Mask], steps: u32) -> Option<Vec<Mask>> {
-    const NONE: u8 = u8::MAX;
-    if coarse.is_empty() || coarse.len() >= NONE as usize {
-        return None;
-    }
-    let (cw, ch) = (coarse[0].width(), coarse[0].height());
-    let mut seen = vec![NONE; cw * ch];
-    for (k, p) in coarse.iter().enumerate() {
-        for (s, &b) in seen.iter_mut().zip(p.data()) {
-            if b {
-                *s = k as u8;
-            }
-        }
-    }
-    let rect = window(full, 2)?;
-    let local = full.crop(rect);
-    let (w, h) = (local.width(), local.height());
-    let scale = f64::from(1u32 << steps);
-    let mut label = vec![NONE; w * h];
-    for y in 0..h {
-        let gy = ((y + rect.y0) as f64 + 0.5) / scale - 0.5;
-        let (y0, ty) = (gy.floor(), gy - gy.floor());
-        let rows = [y0, y0 + 1.0].map(|v| (v.max(0.0) as usize).min(ch - 1));
-        for x in 0..w {
-            if !local.get(x, y) {
-                continue;
-            }
-            let gx = ((x + rect.x0) as f64 + 0.5) / scale - 0.5;
-            let (x0, tx) = (gx.floor(), gx - gx.floor());
-            let cols = [x0, x0 + 1.0].map(|v| (v.max(0.0) as usize).min(cw - 1));
-            let around = [
-                (seen[rows[0] * cw + cols[0]], (1.0 - tx) * (1.0 - ty)),
-                (seen[rows[0] * cw + cols[1]], tx * (1.0 - ty)),
-                (seen[rows[1] * cw + cols[0]], (1.0 - tx) * ty),
-                (seen[rows[1] * cw + cols[1]], tx * ty),
-            ];
-            label[y * w + x] = if around.iter().all(|a| a.0 == around[0].0) {
-                around[0].0
-            } else {
-                // The part of the largest weight (an object pixel takes a part if any is
-                // around it); the later part among equals.
-                let weight =
-                    |l: u8| -> f64 { around.iter().filter(|a| a.0 == l).map(|a| a.1).sum() };
-                around
-                    .iter()
-                    .map(|a| a.0)
-                    .filter(|&l| l != NONE)
-                    .map(|l| (weight(l), l))
-                    .max_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
-                    .map_or(NONE, |b| b.1)
-            };
-        }
-    }
-    // Unreached pixels, then the cut-off pieces of parts, go to a neighbouring part.
-    let n = coarse.len();
-    let mut barred = vec![NONE; w * h];
-    for round in 0..4 {
-        spread(&local, &mut label, &barred);
-        if round == 3 {
-            break;
-        }
-        // Each part's bounding box, then its pieces there.
-        let mut boxes = vec![(usize::MAX, usize::MAX, 0, 0); n];
-        for (i, &l) in label.iter().enumerate() {
-            if l != NONE {
-                let b = &mut boxes[usize::from(l)];
-                let (x, y) = (i % w, i / w);
-                *b = (b.0.min(x), b.1.min(y), b.2.max(x + 1), b.3.max(y + 1));
-            }
-        }
-        let mut moved = false;
-        for (k, &(x0, y0, x1, y1)) in boxes.iter().enumerate() {
-            if x0 >= x1 {
-                continue;
-            }
-            let bw = x1 - x0;
-            let part = Mask::from_fn(bw, y1 - y0, |x, y| label[(y + y0) * w + x + x0] == k as u8);
-            let comps = part.components(Connectivity::Eight);
-            if comps.len() < 2 {
-                continue;
-            }
-            let keep = comps.largest()?.label;
-            for (i, &c) in comps.labels().iter().enumerate() {
-                if c != 0 && c != keep {
-                    let g = (i / bw + y0) * w + i % bw + x0;
-                    label[g] = NONE;
-                    barred[g] = k as u8;
-                    moved = true;
-                }
-            }
-        }
-        if !moved {
-            break;
-        }
-    }
-    if local
-        .data()
+/// The fold fraction of an initial mesh's `Folded` warning, 0 without one.
+fn folded(warnings: &[InitWarning]) -> f64 {
+    warnings
         .iter()
-        .zip(&label)
-        .any(|(&m, &l)| m && l == NONE)
-    {
-        return None;
-    }
-    let parts: Vec<Mask> = (0..n)
-        .map(|k| Mask::from_fn(w, h, |x, y| label[y * w + x] == k as u8))
-        .filter(|p| !p.is_empty())
-        .collect();
-    // A part around a hole would paint over it.
-    let enclosing = |p: &Mask| {
-        p.bounding_box()
-            .is_some_and(|b| !p.crop(b.grown(1, w, h)).holes().is_empty())
-    };
-    if parts.iter().any(enclosing) {
-        return None;
-    }
-    let parts = cuts::complete(&local, parts)?;
-    let (fw, fh) = (full.width(), full.height());
-    Some(
-        parts
-            .iter()
-            .map(|p| p.uncrop(rect.x0, rect.y0, fw, fh))
-            .collect(),
-    )
+        .find_map(|w| match w {
+            InitWarning::Folded { fraction } => Some(*fraction),
+            _ => None,
+        })
+        .unwrap_or(0.0)
 }
-
-/// Object pixels of `mask` without a label take the smallest label among their
-/// 8-neighbours other than the one `barred` for them, front after front (every pixel of a
-/// front from the labels before it), until no front is left: one pass over the mask and
-/// the pixels labelled.
-fn spread(mask: &Mask, label: &mut [u8], barred: &[u8]) {
-    const NONE: u8 = u8::MAX;
-    let (w, h) = (mask.width(), mask.height());
-    let around = |i: usize| {
-        let (x, y) = ((i % w) as isize, (i / w) as isize);
-        (-1..=1isize)
-            .flat_map(move |dy| (-1..=1isize).map(move |dx| (x + dx, y + dy)))
-            .filter(move |&(nx, ny)| {
-                (nx, ny) != (x, y) && nx >= 0 && ny >= 0 && nx < w as isize && ny < h as isize
-            })
-            .map(move |(nx, ny)| ny as usize * w + nx as usize)
-    };
-    let open = |i: usize, label: &[u8]| mask.data()[i] && label[i] == NONE;
-    let mut front: Vec<usize> = (0..w * h)
-        .filter(|&i| open(i, label) && around(i).any(|n| label[n] != NONE))
-        .collect();
-    while !front.is_empty() {
-        let taken: Vec<(usize, u8)> = front
-            .iter()
-            .filter_map(|&i| {
-                around(i)
-                    .map(|n| label[n])
-                    .filter(|&l| l != NONE && l != barred[i])
-                    .min()
-                    .map(|l| (i, l))
-            })
-            .collect();
-        for &(i, l) in &taken {
-            label[i] = l;
-        }
-        let mut next: Vec<usize> = taken
-            .iter()
-            .flat_map(|&(i, _)| around(i))
-            .filter(|&n| open(n, label))
-            .collect();
-        next.sort_unstable();
-        next.dedup();
-        front = next;
-    }
-}
-
-/// `parts` (in paint order, each reaching under the later ones it touches) with
-/// neighbouring parts merged back (module docs, 3): cuts are chosen one at a time, and a
-/// later cut (or the cut opening a hole) can leave pieces that need not have been
-/// separated — a cup's handle cut off the body and cut again where its hole was opened.
-/// Two neighbours merge if their union's Coons patch folds no more than the more folded
-/// of the two, or folds below [`MIN_SPLIT_FOLD`] (where an object is not split) while the
-/// union is about as convex as its parts (its [`solidity`] at least the lesser part's
-/// − [`MERGE_SOLIDITY_LOSS`]: a seam along a concavity stays). Each step merges the
-/// qualifying pair whose union folds least (the earlier indices first among equals) into
-/// the earlier one's place in the paint order, so the overlaps still cover every seam; a
-/// union with a hole is never formed (its mesh would paint over the hole).
-fn merge_parts(parts: Vec<Mask>, options: &InitOptions) -> Vec<Mask> {
-    if parts.len() < 2 {
-        return parts;
-    }
-    let (w, h) = (parts[0].width(), parts[0].height());
-    let all = parts[1..].iter().fold(parts[0].clone(), |u, p| u.or(p));
-    let Some(rect) = window(&all, 4) else {
-        return parts;
-    };
-    let shape = |m: &Mask| (coons_fold(m, options), solidity(m, options));
-    let mut local: Vec<Mask> = parts.iter().map(|p| p.crop(rect)).collect();
-    let mut shapes: Vec<(f64, f64)> = local.par_iter().map(shape).collect();
-    // The union of two neighbours (they overlap: the earlier reaches under the later) and
-    // its shape; `None` if they are not neighbours or their union has a hole.
-    let union = |a: &Mask, b: &Mask| -> Option<(f64, f64)> {
-        if a.and(b).is_empty() {
-            return None;
-        }
-        let u = a.or(b);
-        u.holes().is_empty().then(|| shape(&u))
-    };
-    let n = local.len();
-    let pairs: Vec<(usize, usize)> = (0..n)
-        .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
-        .collect();
-    let mut merged = vec![vec![None; n]; n];
-    let computed: Vec<Option<(f64, f64)>> = pairs
-        .par_iter()
-        .map(|&(i, j)| union(&local[i], &local[j]))
-        .collect();
-    for (&(i, j), u) in pairs.iter().zip(computed) {
-        merged[i][j] = u;
-    }
-    loop {
-        let n = local.len();
-        let qualifies = |i: usize, j: usize, (fold, solid): (f64, f64)| {
-            let ((fi, si), (fj, sj)) = (shapes[i], shapes[j]);
-            fold <= fi.max(fj)
-                || (fold < MIN_SPLIT_FOLD && solid >= si.min(sj) - MERGE_SOLIDITY_LOSS)
-        };
-        let best = (0..n)
-            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
-            .filter_map(|(i, j)| {
-                merged[i][j]
-                    .filter(|&u| qualifies(i, j, u))
-                    .map(|u| (u, i, j))
-            })
-            .min_by(|a, b| {
-                a.0 .0
-                    .total_cmp(&b.0 .0)
-                    .then(a.1.cmp(&b.1))
-                    .then(a.2.cmp(&b.2))
-            });
-        let Some((u, i, j)) = best else {
-            break;
-        };
-        local[i] = local[i].or(&local[j]);
-        shapes[i] = u;
-        local.remove(j);
-        shapes.remove(j);
-        merged.remove(j);
-        for row in &mut merged {
-            row.remove(j);
-        }
-        let others: Vec<usize> = (0..local.len()).filter(|&k| k != i).collect();
-        let again: Vec<Option<(f64, f64)>> = others
-            .par_iter()
-            .map(|&k| union(&local[i.min(k)], &local[i.max(k)]))
-            .collect();
-        for (&k, u) in others.iter().zip(again) {
-            merged[i.min(k)][i.max(k)] = u;
-        }
-    }
-    local
-        .iter()
-        .map(|p| p.uncrop(rect.x0, rect.y0, w, h))
-        .collect()
-}
-
-/// How much less convex than the lesser of two parts their union may be and still merge
-/// when it folds more than both ([`merge_parts`]).
-pub const MERGE_SOLIDITY_LOSS: f64 = 0.02;
 
 /// The patch extent that gives `pieces` about `points` control points in all (the grid the
 /// user asked for the whole object): the extent `e` is scaled by `√(P(e)/points)`, `P(e)`
@@ -783,7 +490,9 @@ fn window(mask: &Mask, margin: usize) -> Option<PixelRect> {
     )
 }
 
+mod coarse;
 mod cuts;
 mod holes;
+mod merge;
 #[cfg(test)]
 mod tests;

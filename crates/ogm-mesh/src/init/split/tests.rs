@@ -24,6 +24,23 @@ fn union(parts: &[Mask]) -> Mask {
     parts[1..].iter().fold(parts[0].clone(), |u, p| u.or(p))
 }
 
+/// The part masks `initial_parts` makes of `mask` with the default options (on a blank
+/// image of its size: the split looks at the mask only).
+fn split_masks(mask: &Mask) -> Vec<Mask> {
+    let image = Image::new(mask.width(), mask.height(), 3);
+    initial_parts(
+        &image,
+        mask,
+        &[],
+        &Guides::default(),
+        &InitOptions::default(),
+    )
+    .expect("meshes")
+    .into_iter()
+    .map(|i| i.mask.expect("a mask"))
+    .collect()
+}
+
 #[test]
 fn a_plus_sign_is_cut_into_parts_that_fold_less_and_cover_it() {
     let options = InitOptions::default();
@@ -180,28 +197,15 @@ fn a_mug_is_split_into_its_body_and_its_handle() {
         let (mask, body) = mug(1.0, left);
         let holes = large_holes(&mask);
         assert_eq!(holes.len(), 1);
-        let n = mask.width();
-        let image = Image::new(n, n, 3);
-        let inits = initial_parts(
-            &image,
-            &mask,
-            &[],
-            &Guides::default(),
-            &InitOptions::default(),
-        )
-        .expect("meshes");
+        let masks = split_masks(&mask);
         // Cut one at a time, the handle came off the body and was cut again where the
         // hole was opened, and the body cut in two (5 parts); merged back, at most the
         // body, the handle and one stub of it.
         assert!(
-            (2..=3).contains(&inits.len()),
+            (2..=3).contains(&masks.len()),
             "left {left}: {} parts",
-            inits.len()
+            masks.len()
         );
-        let masks: Vec<Mask> = inits
-            .iter()
-            .map(|i| i.mask.as_ref().expect("a mask").clone())
-            .collect();
         assert!(union(&masks) == mask, "the parts' union is the object");
         for m in &masks {
             assert!(m.and(&holes[0]).is_empty(), "a part covers the hole");
@@ -246,20 +250,8 @@ fn a_large_object_is_split_on_its_halved_mask_and_covered_exactly() {
     assert!(mask.count() > SPLIT_PIXELS);
     assert_eq!(coarse_steps(&mask, &[]), 1);
     assert_eq!(coarse_steps(&plus(120, 30), &[]), 0);
-    let image = Image::new(900, 900, 3);
-    let inits = initial_parts(
-        &image,
-        &mask,
-        &[],
-        &Guides::default(),
-        &InitOptions::default(),
-    )
-    .expect("meshes");
-    assert!(inits.len() >= 2, "{} parts", inits.len());
-    let masks: Vec<Mask> = inits
-        .iter()
-        .map(|i| i.mask.as_ref().expect("a mask").clone())
-        .collect();
+    let masks = split_masks(&mask);
+    assert!(masks.len() >= 2, "{} parts", masks.len());
     assert!(union(&masks) == mask, "the parts' union is the object");
     let options = InitOptions::default();
     let whole = coons_fold(&mask, &options);
@@ -317,21 +309,8 @@ fn a_large_mug_is_split_on_its_halved_mask_without_painting_its_hole() {
     let (mask, body) = mug(3.0, false);
     assert_eq!(coarse_steps(&mask.fill_holes(), &large_holes(&mask)), 1);
     let holes = large_holes(&mask);
-    let n = mask.width();
-    let image = Image::new(n, n, 3);
-    let inits = initial_parts(
-        &image,
-        &mask,
-        &[],
-        &Guides::default(),
-        &InitOptions::default(),
-    )
-    .expect("meshes");
-    assert!((2..=3).contains(&inits.len()), "{} parts", inits.len());
-    let masks: Vec<Mask> = inits
-        .iter()
-        .map(|i| i.mask.as_ref().expect("a mask").clone())
-        .collect();
+    let masks = split_masks(&mask);
+    assert!((2..=3).contains(&masks.len()), "{} parts", masks.len());
     assert!(union(&masks) == mask, "the parts' union is the object");
     for m in &masks {
         assert!(m.and(&holes[0]).is_empty(), "a part covers the hole");
