@@ -166,6 +166,25 @@ impl BezierSpline {
         crate::from_vec2(a * (1.0 - s) + b * s) * (6.0 * n * n)
     }
 
+    /// `(S(t), S'(t), S''(t))` with one segment lookup: [`Self::eval`], [`Self::deriv`] and
+    /// [`Self::deriv2`] bit for bit, for Newton steps on the parameter.
+    pub fn eval_derivs(&self, t: f64) -> (DVec2, DVec2, DVec2) {
+        let (i, s) = self.locate(t);
+        let c = &self.segments[i];
+        let n = self.segments.len() as f64;
+        let p = from_point(kurbo::ParamCurve::eval(c, s));
+        let (d0, d1, d2) = (c.p1 - c.p0, c.p2 - c.p1, c.p3 - c.p2);
+        let r = 1.0 - s;
+        let d = d0 * (r * r) + d1 * (2.0 * s * r) + d2 * (s * s);
+        let a = (c.p2 - c.p1) - (c.p1 - c.p0);
+        let b = (c.p3 - c.p2) - (c.p2 - c.p1);
+        (
+            p,
+            crate::from_vec2(d) * (3.0 * n),
+            crate::from_vec2(a * (1.0 - s) + b * s) * (6.0 * n * n),
+        )
+    }
+
     /// The point of the spline nearest to `p`: `(t, distance)`. Each segment is searched by
     /// kurbo's [`ParamCurveNearest`] (roots of the quintic `(B(s) − p)·B'(s)`, to
     /// `accuracy`); on a tie the smallest `t` wins.

@@ -7,18 +7,25 @@ use ogm_geom::{to_point, BezierSpline};
 
 use super::SideFit;
 
+/// The knots `0,0,0,0, 1/n, …, (n−1)/n, 1,1,1,1` of the clamped uniform cubic B-spline of
+/// `n` spans.
+fn knots(n: usize) -> Vec<f64> {
+    (0..n + 7)
+        .map(|k| ((k as isize - 3).clamp(0, n as isize) as f64) / n as f64)
+        .collect()
+}
+
 /// The four cubic B-spline basis functions non-zero at `t` on the clamped uniform knot
-/// vector of `n` spans (`0,0,0,0, 1/n, …, (n−1)/n, 1,1,1,1`), and the index of the first
-/// (Cox–de Boor recursion; Piegl & Tiller, *The NURBS Book*, algorithm A2.2).
-fn basis(n: usize, t: f64) -> (usize, [f64; 4]) {
-    let knot = |k: isize| -> f64 { ((k - 3).clamp(0, n as isize) as f64) / n as f64 };
+/// vector of `n` spans ([`knots`]), and the index of the first (Cox–de Boor recursion;
+/// Piegl & Tiller, *The NURBS Book*, algorithm A2.2).
+fn basis(knot: &[f64], n: usize, t: f64) -> (usize, [f64; 4]) {
     let span = 3 + ((t * n as f64).floor().max(0.0) as usize).min(n - 1);
     let (mut left, mut right) = ([0.0; 4], [0.0; 4]);
     let mut nb = [0.0; 4];
     nb[0] = 1.0;
     for j in 1..=3 {
-        left[j] = t - knot(span as isize + 1 - j as isize);
-        right[j] = knot((span + j) as isize) - t;
+        left[j] = t - knot[span + 1 - j];
+        right[j] = knot[span + j] - t;
         let mut saved = 0.0;
         for r in 0..j {
             let temp = nb[r] / (right[r + 1] + left[j - r]);
@@ -79,10 +86,11 @@ fn lsq_spline(pts: &[DVec2], ts: &[f64], n: usize) -> Option<BezierSpline> {
     let ncp = n + 3;
     let m = ncp - 2; // unknowns D_1 .. D_{n+1}
     let (p0, pm) = (pts[0], pts[pts.len() - 1]);
+    let knot = knots(n);
     let mut a = vec![0.0; m * m];
     let mut rhs = vec![DVec2::ZERO; m];
     for (&p, &t) in pts.iter().zip(ts) {
-        let (first, nb) = basis(n, t);
+        let (first, nb) = basis(&knot, n, t);
         let mut target = p;
         for (k, &w) in nb.iter().enumerate() {
             let j = first + k;
@@ -136,7 +144,7 @@ fn lsq_spline(pts: &[DVec2], ts: &[f64], n: usize) -> Option<BezierSpline> {
     d.extend_from_slice(&rhs);
     d.push(pm);
     let eval = |t: f64| {
-        let (first, nb) = basis(n, t);
+        let (first, nb) = basis(&knot, n, t);
         (0..4).map(|k| d[first + k] * nb[k]).sum::<DVec2>()
     };
     let mut joins: Vec<DVec2> = (0..=n).map(|i| eval(i as f64 / n as f64)).collect();
@@ -162,9 +170,8 @@ fn reparametrise(spline: &BezierSpline, pts: &[DVec2], ts: &mut [f64]) -> Vec<f6
     for k in 1..last {
         let mut t = ts[k];
         for _ in 0..2 {
-            let r = spline.eval(t) - pts[k];
-            let d1 = spline.deriv(t);
-            let d2 = spline.deriv2(t);
+            let (at, d1, d2) = spline.eval_derivs(t);
+            let r = at - pts[k];
             let den = d1.length_squared() + r.dot(d2);
             if den > 0.0 {
                 t = (t - r.dot(d1) / den).clamp(0.0, 1.0);
@@ -181,6 +188,11 @@ fn reparametrise(spline: &BezierSpline, pts: &[DVec2], ts: &mut [f64]) -> Vec<f6
 /// A first fit–reparametrise round whose largest error exceeds this many tolerances ends
 /// the rounds of its `n` (see [`fit_side`]).
 const HOPELESS: f64 = 3.0;
+
+/// When no segment count meets the tolerance, a count given up is fitted in full only if
+/// its first round's largest error is at most this many times the best full fit's (the
+/// 99th percentile of the rounds' gain, [`fit_side`]).
+const REFIT_GAIN: f64 = 2.2;
 
 /// Fits one side (an open polyline, at least two points) with the fewest segments
 /// `n = 1, 2, …, max_segments` whose least-squares C2 cubic spline (`lsq_spline`) keeps
@@ -234,34 +246,47 @@ pub fn fit_side(points: &[DVec2], tolerance: f64, max_segments: usize) -> SideFi
     // percentile, measured on the sample photos' sides): the next `n` is tried at a third
     // of the cost. This is a measurement, not a bound: a count given up that two more
     // rounds would have brought within the tolerance is passed over for a larger one. If
-    // no `n` meets the tolerance, the ones given up are fitted in full, so the fallback is
-    // the fit it was without the shortcut.
+    // no `n` meets the tolerance, the counts given up are fitted in full in the order of
+    // their first round's error, while that error is at most [`REFIT_GAIN`] times the best
+    // full fit's: the best of all is the answer, and the others would have to improve by
+    // more than the rounds' 99th percentile to beat it.
     let mut fits: Vec<Option<SideFit>> = Vec::with_capacity(cap);
-    let mut gave_up = false;
+    let mut given_up = Vec::new();
     for n in 1..=cap {
         let fit = fit_n(n, HOPELESS * tolerance);
         if let Some(f) = &fit {
             if f.max_error <= tolerance {
                 return fit.expect("just matched");
             }
-            gave_up |= f.max_error > HOPELESS * tolerance;
+            if f.max_error > HOPELESS * tolerance {
+                given_up.push((f.max_error, n - 1));
+            }
         }
         fits.push(fit);
     }
-    if gave_up {
-        for (k, fit) in fits.iter_mut().enumerate() {
-            if fit
-                .as_ref()
-                .is_some_and(|f| f.max_error > HOPELESS * tolerance)
-            {
-                *fit = fit_n(k + 1, f64::INFINITY);
-                // Never seen, but then the fewest segments within the tolerance win, as
-                // without the shortcut.
-                if fit.as_ref().is_some_and(|f| f.max_error <= tolerance) {
-                    return fit.take().expect("just matched");
-                }
+    given_up.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut best_full = fits
+        .iter()
+        .flatten()
+        .map(|f| f.max_error)
+        .filter(|&e| e <= HOPELESS * tolerance)
+        .fold(f64::INFINITY, f64::min);
+    let mut met: Option<usize> = None;
+    for &(first_round, k) in &given_up {
+        if first_round > REFIT_GAIN * best_full {
+            break;
+        }
+        fits[k] = fit_n(k + 1, f64::INFINITY);
+        if let Some(f) = &fits[k] {
+            best_full = best_full.min(f.max_error);
+            // Never seen, but then the fewest segments within the tolerance win.
+            if f.max_error <= tolerance && met.is_none_or(|j| k < j) {
+                met = Some(k);
             }
         }
+    }
+    if let Some(k) = met {
+        return fits[k].take().expect("just matched");
     }
     let mut best: Option<SideFit> = None;
     for cand in fits.into_iter().flatten() {
