@@ -162,19 +162,25 @@ impl GradientImage {
             .expect("PACK floats per pixel")
     }
 
-    /// Only the RGB value at `(x, y)` (bilinear, clamp-to-edge).
+    /// Only the RGB value at `(x, y)`: the `value` of [`Self::sample`], bit for bit, at a
+    /// third of the reads.
     #[inline]
     pub fn sample_value(&self, x: f64, y: f64) -> [f32; 3] {
         let (x0, x1, tx) = linear_axis(x, self.width);
         let (y0, y1, ty) = linear_axis(y, self.height);
         let w = self.width;
-        let at = |xx: usize, yy: usize| &self.data[(yy * w + xx) * PACK..][..3];
-        let (p00, p10, p01, p11) = (at(x0, y0), at(x1, y0), at(x0, y1), at(x1, y1));
+        let at = |i: usize| -> &[f32; 3] {
+            self.data[i * PACK..i * PACK + 3]
+                .try_into()
+                .expect("3 values per pixel")
+        };
+        let (p00, p10) = (at(y0 * w + x0), at(y0 * w + x1));
+        let (p01, p11) = (at(y1 * w + x0), at(y1 * w + x1));
+        let (w00, w10) = ((1.0 - tx) * (1.0 - ty), tx * (1.0 - ty));
+        let (w01, w11) = ((1.0 - tx) * ty, tx * ty);
         let mut o = [0.0f32; 3];
         for k in 0..3 {
-            let a = p00[k] + tx * (p10[k] - p00[k]);
-            let b = p01[k] + tx * (p11[k] - p01[k]);
-            o[k] = a + ty * (b - a);
+            o[k] = w00 * p00[k] + w10 * p10[k] + w01 * p01[k] + w11 * p11[k];
         }
         o
     }

@@ -7,6 +7,12 @@ use ogm_raster::GradientImage;
 pub trait Field: Sync {
     /// `(I(p), ∂I/∂x(p), ∂I/∂y(p))`, per channel.
     fn sample(&self, p: DVec2) -> (DVec3, DVec3, DVec3);
+
+    /// `I(p)` alone: the first of [`Field::sample`], for the energy without its gradient.
+    #[inline]
+    fn value(&self, p: DVec2) -> DVec3 {
+        self.sample(p).0
+    }
 }
 
 /// One pyramid level seen in level-0 coordinates: `I_k(p / 2^k)`, gradients scaled by
@@ -24,6 +30,12 @@ impl Field for LevelField<'_> {
         let s = self.image.sample(p.x * self.scale, p.y * self.scale);
         let v = |a: [f32; 3]| DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
         (v(s.value), v(s.dx) * self.scale, v(s.dy) * self.scale)
+    }
+
+    #[inline]
+    fn value(&self, p: DVec2) -> DVec3 {
+        let s = self.image.sample_value(p.x * self.scale, p.y * self.scale);
+        DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64)
     }
 }
 

@@ -143,6 +143,51 @@ impl Energy<'_> {
         Some(s)
     }
 
+    /// The data cost `Σ|r|²` of patch `p` (with the `E''` term's, as in
+    /// [`Self::patch_sums`], which it equals bit for bit), or `None` if the patch folds at
+    /// a sample: the energy without the sums its Gauss–Newton block needs, sampling only
+    /// the image's values.
+    pub(super) fn patch_cost(&self, q: &[CornerData; 4], p: usize) -> Option<f64> {
+        if !self.lines.is_empty() {
+            return self.patch_sums(q, p, false).map(|s| s.cost + s.line_cost);
+        }
+        let n = self.samples[p];
+        let mut geo = [DVec2::ZERO; 12];
+        let mut col = [[0.0f64; 3]; 12];
+        for k in 0..4 {
+            for g in 0..3 {
+                geo[3 * k + g] = DVec2::new(q[k][2 * g].value, q[k][2 * g + 1].value);
+                for ch in 0..3 {
+                    col[3 * k + g][ch] = q[k][6 + 3 * g + ch].value;
+                }
+            }
+        }
+        if self.folds(&geo, p) {
+            return None;
+        }
+        let param = |k: usize| (k as f64 + 0.5) / n as f64;
+        let basis: Vec<[f64; 4]> = (0..n).map(|k| hermite::basis(param(k))).collect();
+        let mut cost = 0.0;
+        for ba in &basis {
+            for bb in &basis {
+                let w = flat_weights(&PatchWeights::tensor(*ba, *bb));
+                let mut m = DVec2::ZERO;
+                let mut f = [0.0f64; 3];
+                for i in 0..12 {
+                    m += geo[i] * w[i];
+                    for ch in 0..3 {
+                        f[ch] += col[i][ch] * w[i];
+                    }
+                }
+                let val = self.image.value(m);
+                let r = [val.x - f[0], val.y - f[1], val.z - f[2]];
+                cost += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+            }
+        }
+        // `patch_sums` adds the (zero) `E''` cost after the data's.
+        Some(cost + 0.0)
+    }
+
     /// The Gauss–Newton matrix and gradient of one patch in `q` space (60 corner scalars:
     /// 15 per corner, `[P DU DV C CU CV]`), from its sums.
     pub(super) fn q_system(s: &PatchSums) -> (Vec<f64>, [f64; 60]) {
@@ -195,7 +240,7 @@ impl Energy<'_> {
         let costs: Option<Vec<f64>> = corners
             .par_iter()
             .enumerate()
-            .map(|(p, (q, _))| self.patch_sums(q, p, false).map(|s| s.cost + s.line_cost))
+            .map(|(p, (q, _))| self.patch_cost(q, p))
             .collect();
         costs.map(|c| 0.5 * self.data_weight * c.iter().sum::<f64>())
     }
