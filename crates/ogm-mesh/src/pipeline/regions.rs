@@ -16,7 +16,9 @@
 //!    pixels as they are (the regions it encloses paint over it; filling them in smoothly
 //!    was measured worse: a region that misses a pixel then shows the filled colour). A
 //!    region that cannot be meshed (too thin, too small) is left to the meshes under it.
-//! 4. **Fits** of all meshes in parallel (rayon; same bytes for any thread count).
+//! 4. **Fits** of all meshes in parallel (rayon; same bytes for any thread count): the
+//!    background's while the regions are initialised, its observer events held until
+//!    [`Event::Initialised`] has told the mesh count; then the regions', largest first.
 //! 5. **Layers.** From the background's render, each region's mesh in paint order is
 //!    composited over what lies under it and kept if it lowers the squared error of the
 //!    pixels it paints by more than [`RegionOptions::point_cost`] per control point;
@@ -24,14 +26,17 @@
 //!    and the artwork is never worse than the background alone — the single frame mesh.
 
 use std::ops::ControlFlow;
+use std::sync::Mutex;
 use std::time::Instant;
 
 use glam::DVec2;
 use ogm_raster::{Image, Mask, PixelRect};
 use rayon::prelude::*;
 
-use super::{fit_to_target, Event, ObjectReport, Vectorization, VectorizeOptions};
-use crate::fit::VectorLines;
+use ogm_solve::Iteration;
+
+use super::{fit_to_target, Event, ObjectEvent, ObjectReport, Vectorization, VectorizeOptions};
+use crate::fit::{Progress, VectorLines};
 use crate::init::{initial_object_with, initial_parts, region_masks};
 use crate::render::{render, RenderOptions};
 use crate::{
@@ -162,34 +167,73 @@ where
             to: (background.cols, background.rows),
         });
     }
-    let mut jobs = vec![Job {
+    let background_job = Job {
         init: first,
         target: None,
         region: None,
         placement: None,
-    }];
+    };
     let region_init = InitOptions {
         patch_extent: Some(regions.patch_extent),
         max_parts: regions.max_parts.min(options.init.max_parts),
         boundary: regions.boundary,
         ..options.init.clone()
     };
-    // Each region is initialised and fitted in its own window of the photo (its bounding
-    // box and a margin): the work is in proportion to the region, not to the frame.
-    let prepared: Vec<Option<(Vec<Initial>, Image, PixelRect)>> = (0..found.masks.len())
-        .into_par_iter()
-        .map(|k| {
-            let win = found.masks[k].bounding_box()?.grown(WINDOW_MARGIN, w, h);
-            let local = found.masks[k].crop(win);
-            let later: Vec<Mask> = found.masks[k + 1..].iter().map(|m| m.crop(win)).collect();
-            let later: Vec<&Mask> = later.iter().collect();
-            let image = rgb.crop(win);
-            let parts =
-                initial_parts(&image, &local, &later, &Guides::default(), &region_init).ok()?;
-            Some((parts, image, win))
-        })
-        .collect();
+    type Fitted = Result<(GradientMesh, ObjectReport), MeshError>;
+    let fit_job = |k: usize,
+                   job: Job,
+                   seen: &(dyn Fn(ObjectEvent<'_>) -> ControlFlow<()> + Sync)|
+     -> Fitted {
+        let target = job.target.as_ref().unwrap_or(rgb);
+        let fitted = fit_to_target(
+            target,
+            target,
+            None,
+            job.init,
+            &VectorLines::none(),
+            options,
+            Instant::now(),
+            seen,
+        );
+        let source = job.region.map(ObjectSource::Region);
+        fitted
+            .map(|(object, report)| match job.placement {
+                Some(window) => (to_frame(window, object.mesh), report),
+                None => (object.mesh, report),
+            })
+            .map_err(|e| MeshError::in_object(k, source, e))
+    };
+    // The background is fitted while the regions are initialised (it needs no region), its
+    // events held until the observer has heard how many meshes there are.
+    let relay = Relay::new(observer);
+    let (background_fit, prepared) = rayon::join(
+        || {
+            let fitted = fit_job(0, background_job, &|e| relay.tell(e));
+            relay.fitted();
+            fitted
+        },
+        || {
+            // Each region is initialised and fitted in its own window of the photo (its
+            // bounding box and a margin): the work is in proportion to the region.
+            (0..found.masks.len())
+                .into_par_iter()
+                .map(|k| {
+                    let win = found.masks[k].bounding_box()?.grown(WINDOW_MARGIN, w, h);
+                    let local = found.masks[k].crop(win);
+                    let later: Vec<Mask> =
+                        found.masks[k + 1..].iter().map(|m| m.crop(win)).collect();
+                    let later: Vec<&Mask> = later.iter().collect();
+                    let image = rgb.crop(win);
+                    let parts =
+                        initial_parts(&image, &local, &later, &Guides::default(), &region_init)
+                            .ok()?;
+                    Some((parts, image, win))
+                })
+                .collect::<Vec<Option<(Vec<Initial>, Image, PixelRect)>>>()
+        },
+    );
     let mut unmeshable = 0;
+    let mut jobs = Vec::new();
     for (k, p) in prepared.into_iter().enumerate() {
         let Some((parts, target, window)) = p else {
             unmeshable += 1;
@@ -206,37 +250,33 @@ where
         }
     }
     let init_time = start.elapsed();
-    let _ = observer(Event::Initialised {
-        objects: jobs.len(),
-    });
+    relay.initialised(1 + jobs.len());
 
-    type Fitted = Result<(GradientMesh, ObjectReport), MeshError>;
-    let fitted: Vec<Fitted> = jobs
-        .into_par_iter()
-        .enumerate()
-        .map(|(k, job)| {
-            let target = job.target.as_ref().unwrap_or(rgb);
-            let fitted = fit_to_target(
-                target,
-                target,
-                None,
-                job.init,
-                &VectorLines::none(),
-                options,
-                Instant::now(),
-                |e| observer(e.of_object(k)),
-            );
-            let _ = observer(Event::Fitted { object: k });
-            let source = job.region.map(ObjectSource::Region);
-            fitted
-                .map(|(object, report)| match job.placement {
-                    Some(window) => (to_frame(window, object.mesh), report),
-                    None => (object.mesh, report),
-                })
-                .map_err(|e| MeshError::in_object(k, source, e))
-        })
-        .collect();
-    let mut fitted = fitted.into_iter().collect::<Result<Vec<_>, _>>()?;
+    // Largest first (a fit's cost follows its pixels), one job at a time per thread, so
+    // that no large fit is left to run alone at the end; the results in paint order.
+    let size = |job: &Job| job.init.mask.as_ref().map_or(usize::MAX, Mask::count);
+    let mut order: Vec<(usize, Job)> = jobs.into_iter().enumerate().collect();
+    order.sort_by_key(|(j, job)| (std::cmp::Reverse(size(job)), *j));
+    let results: Vec<Mutex<Option<Fitted>>> = order.iter().map(|_| Mutex::new(None)).collect();
+    rayon::scope_fifo(|scope| {
+        for (j, job) in order {
+            let (fit_job, results) = (&fit_job, &results);
+            scope.spawn_fifo(move |_| {
+                let k = j + 1;
+                let fitted = fit_job(k, job, &|e| observer(e.of_object(k)));
+                let _ = observer(Event::Fitted { object: k });
+                *results[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(fitted);
+            });
+        }
+    });
+    let fitted = results.into_iter().map(|r| {
+        r.into_inner()
+            .unwrap_or_else(|e| e.into_inner())
+            .expect("every job ran")
+    });
+    let mut fitted = std::iter::once(background_fit)
+        .chain(fitted)
+        .collect::<Result<Vec<_>, _>>()?;
     let region_meshes = fitted.len() - 1;
 
     // Layers: keep a region's mesh where it pays (module docs, step 5).
@@ -333,6 +373,89 @@ fn paint_over(canvas: &mut [f32], layer: &Image) {
             for k in 0..3 {
                 c[k] = a * l[k] + (1.0 - a) * c[k];
             }
+        }
+    }
+}
+
+/// The background's events while the regions are initialised: held until the observer has
+/// been told how many meshes there are ([`Event::Initialised`]), then passed on as they
+/// come. An observer's `Break` is not asked for while they are held.
+struct Relay<'o, O> {
+    observer: &'o O,
+    /// `Some(held)` until [`Relay::initialised`], `None` after.
+    held: Mutex<Option<Vec<Held>>>,
+}
+
+/// An event of the background (object 0) held by [`Relay`].
+enum Held {
+    Iteration(usize, Iteration),
+    Refined {
+        step: usize,
+        points: usize,
+        psnr: f64,
+    },
+    Fitted,
+}
+
+impl<'o, O> Relay<'o, O>
+where
+    O: Fn(Event<'_>) -> ControlFlow<()> + Sync,
+{
+    fn new(observer: &'o O) -> Self {
+        Self {
+            observer,
+            held: Mutex::new(Some(Vec::new())),
+        }
+    }
+
+    fn pass(&self, held: &Held) -> ControlFlow<()> {
+        let event = match held {
+            Held::Iteration(level, it) => Event::Iteration {
+                object: 0,
+                progress: Progress {
+                    level: *level,
+                    iteration: it,
+                },
+            },
+            &Held::Refined { step, points, psnr } => Event::Refined {
+                object: 0,
+                step,
+                points,
+                psnr,
+            },
+            Held::Fitted => Event::Fitted { object: 0 },
+        };
+        (self.observer)(event)
+    }
+
+    fn hold_or_pass(&self, held: Held) -> ControlFlow<()> {
+        let mut guard = self.held.lock().unwrap_or_else(|e| e.into_inner());
+        match guard.as_mut() {
+            Some(list) => {
+                list.push(held);
+                ControlFlow::Continue(())
+            }
+            None => self.pass(&held),
+        }
+    }
+
+    fn tell(&self, e: ObjectEvent<'_>) -> ControlFlow<()> {
+        self.hold_or_pass(match e {
+            ObjectEvent::Iteration(p) => Held::Iteration(p.level, *p.iteration),
+            ObjectEvent::Refined { step, points, psnr } => Held::Refined { step, points, psnr },
+        })
+    }
+
+    fn fitted(&self) {
+        let _ = self.hold_or_pass(Held::Fitted);
+    }
+
+    /// Tells the observer the mesh count, then what was held, in order.
+    fn initialised(&self, objects: usize) {
+        let mut guard = self.held.lock().unwrap_or_else(|e| e.into_inner());
+        let _ = (self.observer)(Event::Initialised { objects });
+        for h in guard.take().unwrap_or_default() {
+            let _ = self.pass(&h);
         }
     }
 }

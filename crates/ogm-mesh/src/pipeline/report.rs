@@ -20,7 +20,8 @@ pub struct Vectorization {
     /// The union of the objects' masks (holes filled), or `None` when the mesh covers the
     /// whole frame: the pixels the image-space error is measured on (`docs/metrics.md`).
     pub coverage: Option<Mask>,
-    /// Wall time of the objects' initialisation.
+    /// Wall time of the objects' initialisation (for a photo cut into regions, the
+    /// background mesh is fitted meanwhile).
     pub init_time: Duration,
     /// Wall time of the whole call.
     pub total_time: Duration,
