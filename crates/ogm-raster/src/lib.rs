@@ -64,7 +64,7 @@ pub use crate::gradient::{GradientImage, GradientOptions, Sample};
 pub use crate::image::{quantize_u8, Image};
 pub use crate::kernel::{Kernel, DEFAULT_TRUNCATE};
 pub use crate::mask::Mask;
-pub use crate::png::{encode_png_u8, PngRows};
+pub use crate::png::{encode_png_u8, encode_png_u8_with, PngCompression, PngRows};
 pub use crate::pyramid::{GradientPyramid, Pyramid, PyramidOptions};
 pub use crate::segment::{segment, SegmentOptions, Segmentation};
 

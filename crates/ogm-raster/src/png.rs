@@ -27,17 +27,33 @@ fn size(width: usize, height: usize) -> Result<(u32, u32), RasterError> {
     }
 }
 
+/// How hard a PNG is compressed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PngCompression {
+    /// The `png` crate's balanced DEFLATE (the default): smaller files.
+    #[default]
+    Balanced,
+    /// Its fast DEFLATE (`fdeflate`): measured on a 600×400 RGBA render of a fitted
+    /// artwork, 3 ms instead of 82 ms for a file 20 % larger (298 against 248 KB); for
+    /// previews written at the end of a run.
+    Fast,
+}
+
 fn encoder<W: Write>(
     out: W,
     width: usize,
     height: usize,
     channels: usize,
+    compression: PngCompression,
 ) -> Result<png::Encoder<'static, W>, RasterError> {
     let (w, h) = size(width, height)?;
     let mut e = png::Encoder::new(out, w, h);
     e.set_color(color_type(channels)?);
     e.set_depth(png::BitDepth::Eight);
-    e.set_compression(png::Compression::Balanced);
+    e.set_compression(match compression {
+        PngCompression::Balanced => png::Compression::Balanced,
+        PngCompression::Fast => png::Compression::Fast,
+    });
     e.set_filter(png::Filter::Adaptive);
     Ok(e)
 }
@@ -58,6 +74,20 @@ pub fn encode_png_u8(
     channels: usize,
     data: &[u8],
 ) -> Result<Vec<u8>, RasterError> {
+    encode_png_u8_with(width, height, channels, data, PngCompression::Balanced)
+}
+
+/// [`encode_png_u8`] at the given compression.
+///
+/// # Errors
+/// As [`encode_png_u8`].
+pub fn encode_png_u8_with(
+    width: usize,
+    height: usize,
+    channels: usize,
+    data: &[u8],
+    compression: PngCompression,
+) -> Result<Vec<u8>, RasterError> {
     if data.len() != width * height * channels {
         return Err(RasterError::Size(format!(
             "{} samples for a {width}x{height} image of {channels} channels",
@@ -65,7 +95,7 @@ pub fn encode_png_u8(
         )));
     }
     let mut out = Vec::new();
-    let mut w = encoder(&mut out, width, height, channels)?
+    let mut w = encoder(&mut out, width, height, channels, compression)?
         .write_header()
         .map_err(encode_error)?;
     w.write_image_data(data).map_err(encode_error)?;
@@ -86,7 +116,7 @@ impl<W: Write + 'static> PngRows<W> {
     /// # Errors
     /// As [`encode_png_u8`].
     pub fn new(out: W, width: usize, height: usize, channels: usize) -> Result<Self, RasterError> {
-        let stream = encoder(out, width, height, channels)?
+        let stream = encoder(out, width, height, channels, PngCompression::Balanced)?
             .write_header()
             .map_err(encode_error)?
             .into_stream_writer()
