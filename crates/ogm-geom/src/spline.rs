@@ -327,6 +327,20 @@ mod tests {
     }
 
     #[test]
+    fn eval_derivs_is_eval_deriv_and_deriv2_bit_for_bit() {
+        let s = two_segments();
+        for k in 0..=40 {
+            // Joins, ends and beyond them (clamped) included.
+            let t = -0.1 + 0.03 * k as f64;
+            assert_eq!(
+                s.eval_derivs(t),
+                (s.eval(t), s.deriv(t), s.deriv2(t)),
+                "t = {t}"
+            );
+        }
+    }
+
+    #[test]
     fn chain_parameter_maps_segments_uniformly() {
         let s = two_segments();
         assert_eq!(s.eval(0.0), DVec2::new(0.0, 0.0));

@@ -5,7 +5,7 @@
 use std::ops::ControlFlow;
 
 use glam::DVec2;
-use ogm_mesh::pipeline::{vectorize, Objects, Vectorization, VectorizeOptions};
+use ogm_mesh::pipeline::{vectorize, Event, Objects, Vectorization, VectorizeOptions};
 use ogm_mesh::raster::Image;
 use ogm_mesh::{metrics, Click, Guides, LineKind, MeshError, RegionOptions};
 
@@ -177,6 +177,49 @@ fn the_result_is_the_same_for_any_thread_count() {
             .install(|| run(&image, &RegionOptions::default()).unwrap().artwork)
     };
     assert_eq!(at(1), at(3));
+}
+
+#[test]
+fn the_observer_hears_the_mesh_count_first_and_every_mesh_fitted_once() {
+    // The background is fitted while the regions are initialised; its events must still
+    // come after `Initialised`, under object 0.
+    let image = scene(96, 72);
+    let heard = std::sync::Mutex::new(Vec::new());
+    let done = vectorize(
+        &image,
+        Objects::Regions(&RegionOptions::default()),
+        &Guides::default(),
+        &VectorizeOptions::default(),
+        |e| {
+            let what = match e {
+                Event::Initialised { objects } => ("initialised", objects),
+                Event::Iteration { object, .. } => ("iteration", object),
+                Event::Fitted { object } => ("fitted", object),
+                _ => ("other", 0),
+            };
+            heard.lock().unwrap().push(what);
+            ControlFlow::Continue(())
+        },
+    )
+    .unwrap();
+    let heard = heard.into_inner().unwrap();
+    let fitted = 1 + done.regions.as_ref().unwrap().fitted;
+    assert_eq!(heard[0], ("initialised", fitted), "{:?}", &heard[..3]);
+    assert_eq!(heard.iter().filter(|e| e.0 == "initialised").count(), 1);
+    for k in 0..fitted {
+        let at: Vec<usize> = (0..heard.len())
+            .filter(|&i| heard[i].1 == k && heard[i].0 != "initialised")
+            .collect();
+        let last = *at.last().unwrap();
+        assert_eq!(
+            heard[last],
+            ("fitted", k),
+            "object {k} ends with its Fitted"
+        );
+        assert_eq!(at.iter().filter(|&&i| heard[i].0 == "fitted").count(), 1);
+        assert!(at.len() > 1, "object {k} has iterations");
+    }
+    assert!(heard[1..].iter().all(|e| e.1 < fitted));
 }
 
 #[test]

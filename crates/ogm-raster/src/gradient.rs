@@ -440,6 +440,17 @@ mod tests {
     }
 
     #[test]
+    fn sample_value_is_the_value_of_sample_bit_for_bit() {
+        let img = test_image(16, 12);
+        let g = GradientImage::new(&img, &GradientOptions::default()).unwrap();
+        for k in 0..200 {
+            // Inside, on pixel centres and edges, and outside (clamped).
+            let (x, y) = (-2.0 + 0.103 * k as f64, 14.0 - 0.077 * k as f64);
+            assert_eq!(g.sample_value(x, y), g.sample(x, y).value, "at ({x}, {y})");
+        }
+    }
+
+    #[test]
     fn gradient_of_ramp_and_structure_tensor() {
         // I = (0.01x, 0.02y, 0.01x + 0.01y): ∇R = (0.01, 0), ∇G = (0, 0.02), ∇B = (0.01, 0.01)
         let mut img = Image::new(20, 20, 3);

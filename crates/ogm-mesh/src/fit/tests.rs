@@ -220,6 +220,44 @@ fn jacobian_matches_finite_differences() {
     }
 }
 
+/// A field whose `value` is its own, not `sample`'s default, as the pyramid levels' is.
+struct WavesValue;
+
+impl Field for WavesValue {
+    fn sample(&self, p: DVec2) -> (DVec3, DVec3, DVec3) {
+        Waves.sample(p)
+    }
+
+    fn value(&self, p: DVec2) -> DVec3 {
+        Waves.sample(p).0
+    }
+}
+
+#[test]
+fn trial_costs_equal_the_gauss_newton_sums_costs_bit_for_bit() {
+    let obj = object();
+    let with_lines = lines();
+    for lines in [VectorLines::none(), with_lines] {
+        let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), false);
+        let x = perturbed(&layout.pack(&obj).unwrap());
+        let e = Energy::new(
+            &layout,
+            &obj.boundary,
+            &WavesValue,
+            &WavesValue,
+            &obj.mesh,
+            0.5,
+            50.0,
+            140.0,
+            &lines,
+            20.0,
+        );
+        let (direct, by_sums) = e.data_costs_both_ways(&x);
+        assert!(direct.is_some_and(|c| c > 0.0));
+        assert_eq!(direct, by_sums);
+    }
+}
+
 #[test]
 fn folding_steps_are_inadmissible() {
     let obj = object();

@@ -246,6 +246,24 @@ impl Energy<'_> {
     }
 }
 
+#[cfg(test)]
+impl Energy<'_> {
+    /// `(data cost by [`Self::patch_cost`], the same by [`Self::patch_sums`])` at `x`, for
+    /// the test that they are equal bit for bit.
+    pub(crate) fn data_costs_both_ways(&self, x: &[f64]) -> (Option<f64>, Option<f64>) {
+        let corners = self.all_corners(x);
+        let by_sums: Option<Vec<f64>> = corners
+            .iter()
+            .enumerate()
+            .map(|(p, (q, _))| self.patch_sums(q, p, false).map(|s| s.cost + s.line_cost))
+            .collect();
+        (
+            self.data_cost(&corners),
+            by_sums.map(|c| 0.5 * self.data_weight * c.iter().sum::<f64>()),
+        )
+    }
+}
+
 /// The `u`- and `v`-basis indices `(α, β)` of weight `3k + g` ([`flat_weights`]; basis
 /// `[h00, h01, h10, h11]`, corner `k = a + 2b`): `P` is `h0a(u)·h0b(v)`, `DU` is
 /// `h1a(u)·h0b(v)`, `DV` is `h0a(u)·h1b(v)` ([`PatchWeights::tensor`]).
