@@ -5,6 +5,7 @@
 
 use rayon::prelude::*;
 
+use crate::multigrid::{Multigrid, NONE};
 use crate::{Image, Mask, RasterError};
 
 /// Options of the harmonic solve shared by [`inpaint`] and [`foreground_colors`].
@@ -140,12 +141,37 @@ fn foreground_in(
     ))
 }
 
+/// Unknowns from which [`harmonic_fill`] preconditions with [`Multigrid`] instead of Jacobi.
+const MULTIGRID_UNKNOWNS: usize = 1 << 15;
+
 /// Solves `Δu = 0` on the unknown pixels `domain \ known` for every channel, with the
 /// values of `known` pixels as Dirichlet data and edges to pixels outside
 /// `domain ∪ known` dropped (Neumann). Matrix-free Jacobi-preconditioned conjugate
 /// gradient on the graph Laplacian (symmetric positive definite on every part of the
-/// unknown set that touches a known pixel).
+/// unknown set that touches a known pixel), preconditioned by Jacobi or, on large systems
+/// whose every part touches a known pixel, by a multigrid V-cycle ([`Multigrid`]).
 fn harmonic_fill(image: &Image, known: &Mask, domain: &Mask, options: &FillOptions) -> Image {
+    harmonic_fill_with(image, known, domain, options, Preconditioner::Auto).0
+}
+
+/// How [`harmonic_fill_with`] preconditions its conjugate gradients.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Preconditioner {
+    /// Multigrid from [`MULTIGRID_UNKNOWNS`] unknowns where it applies, else Jacobi.
+    Auto,
+    /// Jacobi always (the tests' reference).
+    #[cfg_attr(not(test), allow(dead_code))]
+    Jacobi,
+}
+
+/// [`harmonic_fill`], and the iterations of each channel's solve.
+fn harmonic_fill_with(
+    image: &Image,
+    known: &Mask,
+    domain: &Mask,
+    options: &FillOptions,
+    preconditioner: Preconditioner,
+) -> (Image, Vec<usize>) {
     let (w, h, nc) = (image.width(), image.height(), image.channels());
     let kd = known.data();
     let dd = domain.data();
@@ -159,7 +185,7 @@ fn harmonic_fill(image: &Image, known: &Mask, domain: &Mask, options: &FillOptio
     }
     let mut out = image.clone();
     if pixels.is_empty() {
-        return out;
+        return (out, vec![0; nc]);
     }
     // Graph: up to 4 unknown neighbours, the degree, and the known neighbours' pixels.
     let n = pixels.len();
@@ -185,9 +211,21 @@ fn harmonic_fill(image: &Image, known: &Mask, domain: &Mask, options: &FillOptio
             }
         }
     }
+    // Large systems are preconditioned by multigrid (Jacobi-preconditioned CG took ~1,800
+    // iterations, 20 s, on a 660,000 px hole), if it applies: every part has data.
+    let multigrid = (preconditioner == Preconditioner::Auto
+        && n >= MULTIGRID_UNKNOWNS
+        && every_part_has_data(&nbrs, &known_nbrs))
+    .then(|| {
+        let cells = pixels
+            .iter()
+            .map(|&p| ((p % w) as u32, (p / w) as u32))
+            .collect();
+        Multigrid::new(&nbrs, &degree, cells)
+    });
     // Initial guess: the mean of the known pixels (what a part without Dirichlet data keeps).
     let known_count = kd.iter().filter(|&&b| b).count();
-    let solved: Vec<Vec<f64>> = (0..nc)
+    let solved: Vec<(Vec<f64>, usize)> = (0..nc)
         .into_par_iter()
         .map(|c| {
             let src = image.data();
@@ -206,17 +244,20 @@ fn harmonic_fill(image: &Image, known: &Mask, domain: &Mask, options: &FillOptio
                 .map(|qs| qs.iter().map(|&q| f64::from(src[q * nc + c])).sum())
                 .collect();
             let mut u = vec![mean; n];
-            pcg(&nbrs, &degree, &b, &mut u, options);
-            u
+            let iterations = match &multigrid {
+                Some(mg) => pcg(&nbrs, &degree, &b, &mut u, options, &|r, z| mg.cycle(r, z)),
+                None => pcg(&nbrs, &degree, &b, &mut u, options, &jacobi(&degree)),
+            };
+            (u, iterations)
         })
         .collect();
     let data = out.data_mut();
-    for (c, u) in solved.iter().enumerate() {
+    for (c, (u, _)) in solved.iter().enumerate() {
         for (i, &p) in pixels.iter().enumerate() {
             data[p * nc + c] = u[i] as f32;
         }
     }
-    out
+    (out, solved.iter().map(|s| s.1).collect())
 }
 
 /// `y = L x` with `L_ii = degree_i` and `L_ij = -1` for unknown neighbours.
@@ -232,44 +273,45 @@ fn apply(nbrs: &[[u32; 4]], degree: &[f64], x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// Jacobi-preconditioned conjugate gradient for `L u = b`, starting from `u` (`M = diag L`;
-/// Shewchuk 1994, "An Introduction to the Conjugate Gradient Method Without the Agonizing
-/// Pain", §12, Fig. B3).
-fn pcg(nbrs: &[[u32; 4]], degree: &[f64], b: &[f64], u: &mut [f64], options: &FillOptions) {
+/// Preconditioned conjugate gradient for `L u = b`, starting from `u` (Shewchuk 1994, "An
+/// Introduction to the Conjugate Gradient Method Without the Agonizing Pain", §12, Fig.
+/// B3); `precondition(r, z)` sets `z = M⁻¹ r`. Returns the iterations taken.
+fn pcg(
+    nbrs: &[[u32; 4]],
+    degree: &[f64],
+    b: &[f64],
+    u: &mut [f64],
+    options: &FillOptions,
+    precondition: &dyn Fn(&[f64], &mut [f64]),
+) -> usize {
     let n = b.len();
     let mut r = vec![0.0; n];
     apply(nbrs, degree, u, &mut r);
     for i in 0..n {
         r[i] = b[i] - r[i];
     }
-    let inv = |i: usize| {
-        if degree[i] > 0.0 {
-            1.0 / degree[i]
-        } else {
-            0.0
-        }
-    };
     let bnorm = b.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
-    let mut z: Vec<f64> = (0..n).map(|i| r[i] * inv(i)).collect();
+    let mut z = vec![0.0; n];
+    precondition(&r, &mut z);
     let mut p = z.clone();
     let mut q = vec![0.0; n];
     let mut rz: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
-    for _ in 0..options.max_iterations {
+    for it in 0..options.max_iterations {
         let rnorm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
         if rnorm <= options.tolerance * bnorm {
-            break;
+            return it;
         }
         apply(nbrs, degree, &p, &mut q);
         let pq: f64 = p.iter().zip(&q).map(|(a, b)| a * b).sum();
         if pq <= 0.0 {
-            break;
+            return it;
         }
         let alpha = rz / pq;
         for i in 0..n {
             u[i] += alpha * p[i];
             r[i] -= alpha * q[i];
-            z[i] = r[i] * inv(i);
         }
+        precondition(&r, &mut z);
         let rz_new: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
         let beta = rz_new / rz;
         rz = rz_new;
@@ -277,6 +319,50 @@ fn pcg(nbrs: &[[u32; 4]], degree: &[f64], b: &[f64], u: &mut [f64], options: &Fi
             p[i] = z[i] + beta * p[i];
         }
     }
+    options.max_iterations
+}
+
+/// The Jacobi preconditioner `z = D⁻¹ r` (`D = diag L`; 0 where the degree is 0).
+fn jacobi(degree: &[f64]) -> impl Fn(&[f64], &mut [f64]) + '_ {
+    move |r, z| {
+        for i in 0..r.len() {
+            let inv = if degree[i] > 0.0 {
+                1.0 / degree[i]
+            } else {
+                0.0
+            };
+            z[i] = r[i] * inv;
+        }
+    }
+}
+
+/// Whether every connected part of the unknowns has a known neighbour (`L` is then
+/// positive definite, as [`Multigrid`] needs).
+fn every_part_has_data(nbrs: &[[u32; 4]], known_nbrs: &[Vec<usize>]) -> bool {
+    let n = nbrs.len();
+    let mut seen = vec![false; n];
+    let mut stack = Vec::new();
+    for start in 0..n {
+        if seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        let mut data = false;
+        while let Some(i) = stack.pop() {
+            data |= !known_nbrs[i].is_empty();
+            for &j in &nbrs[i] {
+                if j != NONE && !seen[j as usize] {
+                    seen[j as usize] = true;
+                    stack.push(j as usize);
+                }
+            }
+        }
+        if !data {
+            return false;
+        }
+    }
+    true
 }
 
 #[cfg(test)]
@@ -401,6 +487,105 @@ mod tests {
         }
         assert!(worst <= 1.0 / 255.0, "worst error {worst}");
         assert!(hole.count() > 500);
+    }
+
+    #[test]
+    fn a_large_hole_is_filled_by_multigrid_as_by_jacobi_in_far_fewer_iterations() {
+        // A 240×200 hole (48,000 unknowns, over the multigrid threshold) in a shaded image,
+        // one of its corners on the image's border (Neumann there), with an island of data.
+        let (w, h) = (300, 240);
+        let mut img = Image::new(w, h, 3);
+        for y in 0..h {
+            for x in 0..w {
+                let (fx, fy) = (x as f32 / w as f32, y as f32 / h as f32);
+                img.pixel_mut(x, y).copy_from_slice(&[
+                    0.5 + 0.4 * (6.0 * fx).sin() * fy,
+                    0.2 + 0.6 * fx * fx,
+                    0.8 - 0.5 * fy,
+                ]);
+            }
+        }
+        let hole = Mask::from_fn(w, h, |x, y| {
+            x < 240 && (20..220).contains(&y) && !((100..110).contains(&x) && (90..95).contains(&y))
+        });
+        assert!(hole.count() >= MULTIGRID_UNKNOWNS);
+        let domain = Mask::filled(w, h, true);
+        let known = hole.inverted();
+        let options = FillOptions::default();
+        let (mg, mg_its) =
+            harmonic_fill_with(&img, &known, &domain, &options, Preconditioner::Auto);
+        let (jac, jac_its) =
+            harmonic_fill_with(&img, &known, &domain, &options, Preconditioner::Jacobi);
+        let worst = mg
+            .data()
+            .iter()
+            .zip(jac.data())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
+        // Both solve to the same relative residual: the fills agree far below a level.
+        assert!(worst < 1e-4, "largest difference {worst}");
+        for (m, j) in mg_its.iter().zip(&jac_its) {
+            assert!(
+                10 * m < *j,
+                "multigrid {mg_its:?} against Jacobi {jac_its:?} iterations"
+            );
+        }
+    }
+
+    #[test]
+    fn the_multigrid_cycle_is_symmetric_and_positive() {
+        // B must be SPD for conjugate gradients: <Bx, y> = <x, By>, <Bx, x> > 0.
+        let (w, h) = (90, 70);
+        let known = Mask::from_fn(w, h, |x, y| x == 0 || y == h - 1 || (x + 2 * y) % 97 == 0);
+        let (mut nbrs, mut degree, mut cells) = (Vec::new(), Vec::new(), Vec::new());
+        let mut index = vec![NONE; w * h];
+        for p in 0..w * h {
+            if !known.data()[p] {
+                index[p] = cells.len() as u32;
+                cells.push(((p % w) as u32, (p / w) as u32));
+            }
+        }
+        for &(x, y) in &cells {
+            let (x, y) = (x as usize, y as usize);
+            let mut n = [NONE; 4];
+            let mut d = 0.0;
+            let cand = [
+                (x > 0).then(|| (x - 1, y)),
+                (x + 1 < w).then(|| (x + 1, y)),
+                (y > 0).then(|| (x, y - 1)),
+                (y + 1 < h).then(|| (x, y + 1)),
+            ];
+            for (k, c) in cand.into_iter().enumerate() {
+                let Some((cx, cy)) = c else { continue };
+                d += 1.0;
+                if !known.get(cx, cy) {
+                    n[k] = index[cy * w + cx];
+                }
+            }
+            nbrs.push(n);
+            degree.push(d);
+        }
+        let mg = Multigrid::new(&nbrs, &degree, cells);
+        assert!(mg.depth() >= 3, "{} levels", mg.depth());
+        let n = degree.len();
+        let vec_of = |seed: f64| -> Vec<f64> {
+            (0..n)
+                .map(|i| (i as f64 * 0.37 + seed).sin() * 1.3 + (i as f64 * 0.011).cos())
+                .collect()
+        };
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        for seeds in [(0.1, 2.0), (1.5, 0.7), (3.0, 5.5)] {
+            let (x, y) = (vec_of(seeds.0), vec_of(seeds.1));
+            let (mut bx, mut by) = (vec![0.0; n], vec![0.0; n]);
+            mg.cycle(&x, &mut bx);
+            mg.cycle(&y, &mut by);
+            let (a, b) = (dot(&bx, &y), dot(&x, &by));
+            assert!(
+                (a - b).abs() <= 1e-9 * a.abs().max(b.abs()),
+                "{a} against {b}"
+            );
+            assert!(dot(&bx, &x) > 0.0);
+        }
     }
 
     #[test]

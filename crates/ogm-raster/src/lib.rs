@@ -49,6 +49,7 @@ mod gradient;
 mod image;
 mod kernel;
 mod mask;
+mod multigrid;
 mod png;
 mod pyramid;
 mod sample;
