@@ -223,6 +223,27 @@ fn the_observer_hears_the_mesh_count_first_and_every_mesh_fitted_once() {
 }
 
 #[test]
+fn an_observer_answering_break_stops_the_region_fits() {
+    // The regions' fits hear their events as they come and stop at the first `Break`; the
+    // background's are held until `Initialised` (it stops at its first event after, if it
+    // is still running), so only the regions' flags are certain.
+    let image = scene(96, 72);
+    let done = vectorize(
+        &image,
+        Objects::Regions(&RegionOptions::default()),
+        &Guides::default(),
+        &VectorizeOptions::default(),
+        |_| ControlFlow::Break(()),
+    )
+    .unwrap();
+    assert!(done.objects.len() > 1);
+    for (k, o) in done.objects.iter().enumerate().skip(1) {
+        assert!(o.stopped, "region mesh {k} was not stopped");
+        assert_eq!(o.iterations, 1, "region mesh {k}");
+    }
+}
+
+#[test]
 fn a_uniform_photo_is_one_exact_mesh() {
     let mut image = Image::new(64, 48, 3);
     image.data_mut().fill(0.4);

@@ -222,7 +222,8 @@ fn harmonic_fill_with(
             .map(|&p| ((p % w) as u32, (p / w) as u32))
             .collect();
         Multigrid::new(&nbrs, &degree, cells)
-    });
+    })
+    .flatten();
     // Initial guess: the mean of the known pixels (what a part without Dirichlet data keeps).
     let known_count = kd.iter().filter(|&&b| b).count();
     let solved: Vec<(Vec<f64>, usize)> = (0..nc)
@@ -492,7 +493,7 @@ mod tests {
     #[test]
     fn a_large_hole_is_filled_by_multigrid_as_by_jacobi_in_far_fewer_iterations() {
         // A 240×200 hole (48,000 unknowns, over the multigrid threshold) in a shaded image,
-        // one of its corners on the image's border (Neumann there), with an island of data.
+        // its left side on the image's border (Neumann there), with an island of data.
         let (w, h) = (300, 240);
         let mut img = Image::new(w, h, 3);
         for y in 0..h {
@@ -565,7 +566,7 @@ mod tests {
             nbrs.push(n);
             degree.push(d);
         }
-        let mg = Multigrid::new(&nbrs, &degree, cells);
+        let mg = Multigrid::new(&nbrs, &degree, cells).expect("a rectangle aggregates");
         assert!(mg.depth() >= 3, "{} levels", mg.depth());
         let n = degree.len();
         let vec_of = |seed: f64| -> Vec<f64> {

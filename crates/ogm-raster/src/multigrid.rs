@@ -24,6 +24,8 @@ const SWEEPS: usize = 2;
 const OMEGA: f64 = 2.0 / 3.0;
 /// A level of at most this many unknowns is solved, not coarsened.
 const COARSEST: usize = 512;
+/// The largest coarsest level accepted when the unknowns stop aggregating ([`Multigrid::new`]).
+const LARGEST_COARSEST: usize = 8 * COARSEST;
 
 /// One level: `A = D − W` on its unknowns, neighbours in the directions left, right, up,
 /// down of its cell grid.
@@ -134,7 +136,11 @@ impl Multigrid {
     /// `i` sits at pixel `cells[i]`; `nbrs` in the order left, right, up, down. Every
     /// connected part of the unknowns must touch Dirichlet data (`degree_i` larger than its
     /// unknown neighbours somewhere), so that `A` is positive definite.
-    pub(crate) fn new(nbrs: &[[u32; 4]], degree: &[f64], cells: Vec<(u32, u32)>) -> Self {
+    ///
+    /// `None` if the unknowns stop aggregating (thin shapes: a line of pixels halves only
+    /// one way) while more than [`LARGEST_COARSEST`] remain: the coarsest level, solved
+    /// in every cycle, would cost more than the cycle saves.
+    pub(crate) fn new(nbrs: &[[u32; 4]], degree: &[f64], cells: Vec<(u32, u32)>) -> Option<Self> {
         let weights = nbrs
             .iter()
             .map(|n| n.map(|j| if j == NONE { 0.0 } else { 1.0 }))
@@ -153,14 +159,17 @@ impl Multigrid {
             }
             let coarse = last.coarsen();
             // Thin shapes stop aggregating (a line of pixels halves only one way): then the
-            // last level is solved as it is.
+            // last level is solved as it is, if it is small enough.
             if 4 * coarse.len() > 3 * last.len() {
                 last.parent.clear();
+                if last.len() > LARGEST_COARSEST {
+                    return None;
+                }
                 break;
             }
             levels.push(coarse);
         }
-        Self { levels }
+        Some(Self { levels })
     }
 
     /// The levels (for the tests and the docs' measurements).

@@ -220,22 +220,23 @@ fn jacobian_matches_finite_differences() {
     }
 }
 
-/// A field whose `value` is its own, not `sample`'s default, as the pyramid levels' is.
-struct WavesValue;
-
-impl Field for WavesValue {
-    fn sample(&self, p: DVec2) -> (DVec3, DVec3, DVec3) {
-        Waves.sample(p)
-    }
-
-    fn value(&self, p: DVec2) -> DVec3 {
-        Waves.sample(p).0
-    }
-}
-
 #[test]
 fn trial_costs_equal_the_gauss_newton_sums_costs_bit_for_bit() {
     let obj = object();
+    // A pyramid level's field (its `value` is its own, not `sample`'s), of Waves rasterised.
+    let mut img = ogm_raster::Image::new(100, 100, 3);
+    for y in 0..100 {
+        for x in 0..100 {
+            let c = Waves.sample(DVec2::new(x as f64 + 0.5, y as f64 + 0.5)).0;
+            img.pixel_mut(x, y)
+                .copy_from_slice(&[c.x as f32, c.y as f32, c.z as f32]);
+        }
+    }
+    let planes = ogm_raster::GradientImage::new(&img, &Default::default()).unwrap();
+    let field = super::LevelField {
+        image: &planes,
+        scale: 1.0,
+    };
     let with_lines = lines();
     for lines in [VectorLines::none(), with_lines] {
         let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), false);
@@ -243,8 +244,8 @@ fn trial_costs_equal_the_gauss_newton_sums_costs_bit_for_bit() {
         let e = Energy::new(
             &layout,
             &obj.boundary,
-            &WavesValue,
-            &WavesValue,
+            &field,
+            &field,
             &obj.mesh,
             0.5,
             50.0,

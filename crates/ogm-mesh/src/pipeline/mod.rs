@@ -138,7 +138,8 @@ impl<'a> ObjectEvent<'a> {
 /// several threads (events of one object come in order). Returning
 /// [`ControlFlow::Break`] from an [`Event::Iteration`] stops that object's fit where it is
 /// (its mesh is kept); an observer that keeps answering `Break` (on Ctrl-C, say) stops every
-/// fit at its next iteration.
+/// fit at its next iteration (with [`Objects::Regions`], the background's events are held
+/// until [`Event::Initialised`]: its fit stops at its first event after that).
 ///
 /// ```
 /// use std::ops::ControlFlow;

@@ -17,8 +17,8 @@
 //!    was measured worse: a region that misses a pixel then shows the filled colour). A
 //!    region that cannot be meshed (too thin, too small) is left to the meshes under it.
 //! 4. **Fits** of all meshes in parallel (rayon; same bytes for any thread count): the
-//!    background's while the regions are initialised, its observer events held until
-//!    [`Event::Initialised`] has told the mesh count; then the regions', largest first.
+//!    background's while the regions are initialised and fitted, its observer events held
+//!    until [`Event::Initialised`] has told the mesh count; the regions', largest first.
 //! 5. **Layers.** From the background's render, each region's mesh in paint order is
 //!    composited over what lies under it and kept if it lowers the squared error of the
 //!    pixels it paints by more than [`RegionOptions::point_cost`] per control point;
@@ -203,77 +203,77 @@ where
             })
             .map_err(|e| MeshError::in_object(k, source, e))
     };
-    // The background is fitted while the regions are initialised (it needs no region), its
-    // events held until the observer has heard how many meshes there are.
+    // The background is fitted while the regions are initialised and fitted (it needs no
+    // region); its events are held until the observer has heard how many meshes there are.
     let relay = Relay::new(observer);
-    let (background_fit, prepared) = rayon::join(
-        || {
-            let fitted = fit_job(0, background_job, &|e| relay.tell(e));
-            relay.fitted();
-            fitted
-        },
-        || {
-            // Each region is initialised and fitted in its own window of the photo (its
-            // bounding box and a margin): the work is in proportion to the region.
-            (0..found.masks.len())
-                .into_par_iter()
-                .map(|k| {
-                    let win = found.masks[k].bounding_box()?.grown(WINDOW_MARGIN, w, h);
-                    let local = found.masks[k].crop(win);
-                    let later: Vec<Mask> =
-                        found.masks[k + 1..].iter().map(|m| m.crop(win)).collect();
-                    let later: Vec<&Mask> = later.iter().collect();
-                    let image = rgb.crop(win);
-                    let parts =
-                        initial_parts(&image, &local, &later, &Guides::default(), &region_init)
-                            .ok()?;
-                    Some((parts, image, win))
-                })
-                .collect::<Vec<Option<(Vec<Initial>, Image, PixelRect)>>>()
-        },
-    );
-    let mut unmeshable = 0;
-    let mut jobs = Vec::new();
-    for (k, p) in prepared.into_iter().enumerate() {
-        let Some((parts, target, window)) = p else {
-            unmeshable += 1;
-            continue;
-        };
-        for mut init in parts {
-            init.source = Some(ObjectSource::Region(k));
-            jobs.push(Job {
-                init,
-                target: Some(target.clone()),
-                region: Some(k),
-                placement: Some(window),
-            });
+    let background = || {
+        let fitted = fit_job(0, background_job, &|e| relay.tell(e));
+        relay.fitted();
+        fitted
+    };
+    let regions_side = || {
+        // Each region is initialised and fitted in its own window of the photo (its
+        // bounding box and a margin): the work is in proportion to the region.
+        let prepared: Vec<Option<(Vec<Initial>, Image, PixelRect)>> = (0..found.masks.len())
+            .into_par_iter()
+            .map(|k| {
+                let win = found.masks[k].bounding_box()?.grown(WINDOW_MARGIN, w, h);
+                let local = found.masks[k].crop(win);
+                let later: Vec<Mask> = found.masks[k + 1..].iter().map(|m| m.crop(win)).collect();
+                let later: Vec<&Mask> = later.iter().collect();
+                let image = rgb.crop(win);
+                let parts =
+                    initial_parts(&image, &local, &later, &Guides::default(), &region_init).ok()?;
+                Some((parts, image, win))
+            })
+            .collect();
+        let mut unmeshable = 0;
+        let mut jobs = Vec::new();
+        for (k, p) in prepared.into_iter().enumerate() {
+            let Some((parts, target, window)) = p else {
+                unmeshable += 1;
+                continue;
+            };
+            for mut init in parts {
+                init.source = Some(ObjectSource::Region(k));
+                jobs.push(Job {
+                    init,
+                    target: Some(target.clone()),
+                    region: Some(k),
+                    placement: Some(window),
+                });
+            }
         }
-    }
-    let init_time = start.elapsed();
-    relay.initialised(1 + jobs.len());
-
-    // Largest first (a fit's cost follows its pixels), one job at a time per thread, so
-    // that no large fit is left to run alone at the end; the results in paint order.
-    let size = |job: &Job| job.init.mask.as_ref().map_or(usize::MAX, Mask::count);
-    let mut order: Vec<(usize, Job)> = jobs.into_iter().enumerate().collect();
-    order.sort_by_key(|(j, job)| (std::cmp::Reverse(size(job)), *j));
-    let results: Vec<Mutex<Option<Fitted>>> = order.iter().map(|_| Mutex::new(None)).collect();
-    rayon::scope_fifo(|scope| {
-        for (j, job) in order {
-            let (fit_job, results) = (&fit_job, &results);
-            scope.spawn_fifo(move |_| {
-                let k = j + 1;
-                let fitted = fit_job(k, job, &|e| observer(e.of_object(k)));
-                let _ = observer(Event::Fitted { object: k });
-                *results[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(fitted);
-            });
-        }
-    });
-    let fitted = results.into_iter().map(|r| {
-        r.into_inner()
-            .unwrap_or_else(|e| e.into_inner())
-            .expect("every job ran")
-    });
+        let init_time = start.elapsed();
+        relay.initialised(1 + jobs.len());
+        // Largest first (a fit's cost follows its pixels), one job at a time per thread, so
+        // that no large fit is left to run alone at the end; the results in paint order.
+        let size = |job: &Job| job.init.mask.as_ref().map_or(usize::MAX, Mask::count);
+        let mut order: Vec<(usize, Job)> = jobs.into_iter().enumerate().collect();
+        order.sort_by_key(|(j, job)| (std::cmp::Reverse(size(job)), *j));
+        let results: Vec<Mutex<Option<Fitted>>> = order.iter().map(|_| Mutex::new(None)).collect();
+        rayon::scope_fifo(|scope| {
+            for (j, job) in order {
+                let (fit_job, results) = (&fit_job, &results);
+                scope.spawn_fifo(move |_| {
+                    let k = j + 1;
+                    let fitted = fit_job(k, job, &|e| observer(e.of_object(k)));
+                    let _ = observer(Event::Fitted { object: k });
+                    *results[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(fitted);
+                });
+            }
+        });
+        let fitted: Vec<Fitted> = results
+            .into_iter()
+            .map(|r| {
+                r.into_inner()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .expect("every job ran")
+            })
+            .collect();
+        (fitted, unmeshable, init_time)
+    };
+    let (background_fit, (fitted, unmeshable, init_time)) = rayon::join(background, regions_side);
     let mut fitted = std::iter::once(background_fit)
         .chain(fitted)
         .collect::<Result<Vec<_>, _>>()?;
@@ -379,11 +379,14 @@ fn paint_over(canvas: &mut [f32], layer: &Image) {
 
 /// The background's events while the regions are initialised: held until the observer has
 /// been told how many meshes there are ([`Event::Initialised`]), then passed on as they
-/// come. An observer's `Break` is not asked for while they are held.
+/// come. A `Break` the observer answers to a held event, when they are passed on, stops
+/// the background's fit at its next event.
 struct Relay<'o, O> {
     observer: &'o O,
     /// `Some(held)` until [`Relay::initialised`], `None` after.
     held: Mutex<Option<Vec<Held>>>,
+    /// The observer answered `Break` to a held event.
+    stopped: std::sync::atomic::AtomicBool,
 }
 
 /// An event of the background (object 0) held by [`Relay`].
@@ -405,6 +408,7 @@ where
         Self {
             observer,
             held: Mutex::new(Some(Vec::new())),
+            stopped: std::sync::atomic::AtomicBool::new(false),
         }
     }
 
@@ -429,13 +433,19 @@ where
     }
 
     fn hold_or_pass(&self, held: Held) -> ControlFlow<()> {
+        use std::sync::atomic::Ordering;
         let mut guard = self.held.lock().unwrap_or_else(|e| e.into_inner());
-        match guard.as_mut() {
+        let flow = match guard.as_mut() {
             Some(list) => {
                 list.push(held);
                 ControlFlow::Continue(())
             }
             None => self.pass(&held),
+        };
+        if flow.is_break() || self.stopped.load(Ordering::Relaxed) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
         }
     }
 
@@ -455,7 +465,10 @@ where
         let mut guard = self.held.lock().unwrap_or_else(|e| e.into_inner());
         let _ = (self.observer)(Event::Initialised { objects });
         for h in guard.take().unwrap_or_default() {
-            let _ = self.pass(&h);
+            if self.pass(&h).is_break() {
+                self.stopped
+                    .store(true, std::sync::atomic::Ordering::Relaxed);
+            }
         }
     }
 }
