@@ -313,7 +313,7 @@ fn deflate(data: &[u8]) -> Vec<u8> {
 }
 
 /// The artwork as a one-page PDF document: every mesh split by [`split_patches`] and
-/// painted, in order, as one or more shadings ([`shading_runs`]: type 6 for long runs of
+/// painted, in order, as one or more shadings (`shading_runs`: type 6 for long runs of
 /// Coons sub-patches, type 7 otherwise), each through its own pattern.
 pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     let (w, h) = (art.width as f64, art.height as f64);

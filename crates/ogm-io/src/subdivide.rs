@@ -245,7 +245,7 @@ fn solve_mass(h: f64, rhs: &mut [DVec3]) {
 }
 
 /// The least-squares node colours of a `ku × kv` split (module docs, *Least-squares
-/// colours*), row-major like [`exact_nodes`], clamped to `[0, 1]`.
+/// colours*), row-major like `exact_nodes`, clamped to `[0, 1]`.
 pub fn least_squares_nodes(color: &FergusonPatch<DVec3>, ku: usize, kv: usize) -> Vec<DVec3> {
     let (ku, kv) = (ku.max(1), kv.max(1));
     let power = color.to_power();

@@ -292,7 +292,7 @@ pub const EXACT_SVG_WARN_SUBPATCHES: usize = 20_000;
 /// becomes a `<meshgradient>` of its own, painted in ogm's paint order (patches row-major,
 /// sub-patches row-major within each), each on the control-point box of its patch (a mesh
 /// gradient paints only inside its patches, so boxes leave no seams), all clipped to
-/// what the mesh paints ([`paint_region`]). One gradient a patch, rather than one grid for
+/// what the mesh paints (`paint_region`). One gradient a patch, rather than one grid for
 /// the whole mesh, keeps the fold rule across patches (a later patch over an earlier one)
 /// and lets each patch have its own split.
 pub fn to_svg(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
@@ -385,7 +385,7 @@ pub struct EditableReport {
 /// The artwork as an editable SVG document: each mesh one `<meshgradient>` of its own grid
 /// (one SVG mesh patch per mesh patch, its Bézier geometry exact, twists in Inkscape's
 /// `tensor`), corner colours the mesh's point colours, interpolated as `interp` says; the
-/// painted path is the mesh outline plus the boxes of folded patches ([`paint_region`]).
+/// painted path is the mesh outline plus the boxes of folded patches (`paint_region`).
 /// What this costs in colour is measured in `docs/formats.md`.
 pub fn to_svg_editable(art: &Artwork, opts: &EditableOptions) -> (Vec<u8>, EditableReport) {
     let mut defs = String::new();

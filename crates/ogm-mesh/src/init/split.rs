@@ -24,7 +24,7 @@
 //! 3. **Which cut.** The [`CANDIDATES`] best ratios (with cuts whose ends lie within a few
 //!    px of a better one's dropped) are ranked by the area-weighted fold fraction of the
 //!    Coons patches over the two polygons the chord cuts the outline into (sides fitted
-//!    coarsely: at most 4 segments, 2 px); then, [`FINALISTS`] at a time in rank order
+//!    coarsely: at most 4 segments, 2 px); then, `FINALISTS` at a time in rank order
 //!    (after the first group, only those whose ranked fold is below the shape's), they are
 //!    tried exactly — the mask is cut, both parts traced and their Coons patches built —
 //!    until a group holds a cut whose parts fold less than the shape, and the cut with the
@@ -80,7 +80,7 @@ pub const MIN_SPLIT_FOLD: f64 = 0.02;
 /// Most parts one object is cut into.
 pub const MAX_PARTS: usize = 16;
 /// Cuts considered at each split, best short-cut ratio first: ranked, and the best
-/// [`FINALISTS`] of them tried exactly (module docs, 3).
+/// `FINALISTS` of them tried exactly (module docs, 3).
 pub const CANDIDATES: usize = 8;
 /// Largest short-cut ratio `|chord| / shorter arc` of a cut.
 pub const MAX_CUT_RATIO: f64 = 0.5;
@@ -399,7 +399,7 @@ struct Cut {
 /// 2–3): the candidate whose parts fold least.
 ///
 /// The candidates are ranked on the two polygons the chord cuts the smoothed outline into,
-/// with a coarse outline fit ([`rank_fold`]); then, in rank order, [`FINALISTS`] at a time,
+/// with a coarse outline fit ([`rank_fold`]); then, in rank order, `FINALISTS` at a time,
 /// they are cut exactly ([`apply_cut`]) and their parts traced and fitted: the best-ranked
 /// group, then groups of those whose ranked cost is below `fold`. The first group whose
 /// best cut folds less than `fold` gives the cut (the least exact cost in it, the first

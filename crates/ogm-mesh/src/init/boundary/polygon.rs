@@ -100,7 +100,7 @@ const MIN_VERTEX_TURN: f64 = 60.0 * std::f64::consts::PI / 180.0;
 
 /// The sharp corners of a closed polygon of evenly spaced vertices: indices `i` where the
 /// turning angle `θᵢ(k) = ∠(pᵢ − pᵢ₋ₖ, pᵢ₊ₖ − pᵢ)` is the largest within `k` vertices
-/// either side (`k·h ≈ 3 px`) and at least [`MIN_VERTEX_TURN`], and both the arms' turn
+/// either side (`k·h ≈ 3 px`) and at least `MIN_VERTEX_TURN`, and both the arms' turn
 /// `∠(pᵢ₋ₖ − pᵢ₋₂ₖ, pᵢ₊₂ₖ − pᵢ₊ₖ)` and `θᵢ(2k)` exceed [`SHARP_TURN`] in magnitude (a
 /// star's points, a letter's corners: the outline turns there between straight arms and
 /// at both scales, while a bump of segmentation noise turns at the small scale only,
@@ -136,7 +136,7 @@ pub fn sharp_corners(res: &[DVec2], h: f64) -> Vec<usize> {
 /// Arc length (px) next to a corner where a contour traced on the blurred mask cuts the
 /// corner off ([`sharpen_corners`]).
 const CHAMFER: f64 = 2.0;
-/// Arc length (px) beyond [`CHAMFER`] whose vertices define a corner's side lines.
+/// Arc length (px) beyond `CHAMFER` whose vertices define a corner's side lines.
 const CORNER_ARM: f64 = 3.0;
 /// Largest distance (px) of an arm vertex from its line for the arm to count as straight.
 const ARM_STRAIGHTNESS: f64 = 0.35;
@@ -148,9 +148,9 @@ const MAX_CORNER_SHIFT: f64 = 2.5;
 /// ([`ContourOptions`]), which cuts a corner off by about a pixel (a square's corner pixel
 /// came out half uncovered). For each corner, a line is fitted (total least squares: the
 /// centroid and the principal direction) to the vertices at arc distance
-/// [`CHAMFER`]…[`CHAMFER`] + [`CORNER_ARM`] on either side; where both arms are straight
-/// (every vertex within [`ARM_STRAIGHTNESS`] of its line) and the lines cross (at more
-/// than about 15°) within [`MAX_CORNER_SHIFT`] of the vertex, the corner moves to the
+/// `CHAMFER`…`CHAMFER` + `CORNER_ARM` on either side; where both arms are straight
+/// (every vertex within `ARM_STRAIGHTNESS` of its line) and the lines cross (at more
+/// than about 15°) within `MAX_CORNER_SHIFT` of the vertex, the corner moves to the
 /// crossing and the vertices between it and each arm are projected onto that arm's line.
 /// A rounded or noisy corner stays as traced.
 pub fn sharpen_corners(res: &[DVec2], h: f64, corners: &[usize]) -> Vec<DVec2> {

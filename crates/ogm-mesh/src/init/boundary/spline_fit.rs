@@ -198,7 +198,7 @@ const REFIT_GAIN: f64 = 2.2;
 /// `n = 1, 2, …, max_segments` whose least-squares C2 cubic spline (`lsq_spline`) keeps
 /// every point within `tolerance`, parameters starting from normalised chord length and
 /// refined by projection (three fit–reparametrise rounds per `n`, one if the first leaves
-/// an error over [`HOPELESS`] tolerances). Errors are the final point-to-curve residuals.
+/// an error over `HOPELESS` tolerances). Errors are the final point-to-curve residuals.
 pub fn fit_side(points: &[DVec2], tolerance: f64, max_segments: usize) -> SideFit {
     let m = points.len();
     if m < 2 || points[0] == points[m - 1] && m < 3 {
@@ -241,7 +241,7 @@ pub fn fit_side(points: &[DVec2], tolerance: f64, max_segments: usize) -> SideFi
         }
         fit
     };
-    // A first round over [`HOPELESS`] tolerances does not come within the tolerance in two
+    // A first round over `HOPELESS` tolerances does not come within the tolerance in two
     // more (they lower the largest error by 1.1× in the median and 2.2× at the 99th
     // percentile, measured on the sample photos' sides): the next `n` is tried at a third
     // of the cost. This is a measurement, not a bound: a count given up that two more
