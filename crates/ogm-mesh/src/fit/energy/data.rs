@@ -47,17 +47,7 @@ impl Energy<'_> {
             cost: 0.0,
             line_cost: 0.0,
         };
-        // Corner data values, grouped per weight index 3k + g.
-        let mut geo = [DVec2::ZERO; 12];
-        let mut col = [[0.0f64; 3]; 12];
-        for k in 0..4 {
-            for g in 0..3 {
-                geo[3 * k + g] = DVec2::new(q[k][2 * g].value, q[k][2 * g + 1].value);
-                for ch in 0..3 {
-                    col[3 * k + g][ch] = q[k][6 + 3 * g + ch].value;
-                }
-            }
-        }
+        let (geo, col) = corner_values(q);
         if self.folds(&geo, p) {
             return None;
         }
@@ -152,16 +142,7 @@ impl Energy<'_> {
             return self.patch_sums(q, p, false).map(|s| s.cost + s.line_cost);
         }
         let n = self.samples[p];
-        let mut geo = [DVec2::ZERO; 12];
-        let mut col = [[0.0f64; 3]; 12];
-        for k in 0..4 {
-            for g in 0..3 {
-                geo[3 * k + g] = DVec2::new(q[k][2 * g].value, q[k][2 * g + 1].value);
-                for ch in 0..3 {
-                    col[3 * k + g][ch] = q[k][6 + 3 * g + ch].value;
-                }
-            }
-        }
+        let (geo, col) = corner_values(q);
         if self.folds(&geo, p) {
             return None;
         }
@@ -262,6 +243,22 @@ impl Energy<'_> {
             by_sums.map(|c| 0.5 * self.data_weight * c.iter().sum::<f64>()),
         )
     }
+}
+
+/// A patch's corner data values grouped per weight index `3k + g` ([`flat_weights`]):
+/// the geometry (`P`, `DU`, `DV` of corner `k`) and the colour (`C`, `CU`, `CV`).
+fn corner_values(q: &[CornerData; 4]) -> ([DVec2; 12], [[f64; 3]; 12]) {
+    let mut geo = [DVec2::ZERO; 12];
+    let mut col = [[0.0f64; 3]; 12];
+    for k in 0..4 {
+        for g in 0..3 {
+            geo[3 * k + g] = DVec2::new(q[k][2 * g].value, q[k][2 * g + 1].value);
+            for ch in 0..3 {
+                col[3 * k + g][ch] = q[k][6 + 3 * g + ch].value;
+            }
+        }
+    }
+    (geo, col)
 }
 
 /// The `u`- and `v`-basis indices `(α, β)` of weight `3k + g` ([`flat_weights`]; basis
