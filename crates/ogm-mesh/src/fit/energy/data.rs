@@ -67,14 +67,7 @@ impl Energy<'_> {
             for b in 0..n {
                 let v = param(b);
                 let w = flat_weights(&PatchWeights::tensor(basis[a], basis[b]));
-                let mut m = DVec2::ZERO;
-                let mut f = [0.0f64; 3];
-                for i in 0..12 {
-                    m += geo[i] * w[i];
-                    for ch in 0..3 {
-                        f[ch] += col[i][ch] * w[i];
-                    }
-                }
+                let (m, f) = position_and_color(&geo, &col, &w);
                 if !self.lines.is_empty() {
                     self.line_terms(&mut s, &geo, &w, u, v, m, with_jacobian);
                 }
@@ -152,21 +145,13 @@ impl Energy<'_> {
         for ba in &basis {
             for bb in &basis {
                 let w = flat_weights(&PatchWeights::tensor(*ba, *bb));
-                let mut m = DVec2::ZERO;
-                let mut f = [0.0f64; 3];
-                for i in 0..12 {
-                    m += geo[i] * w[i];
-                    for ch in 0..3 {
-                        f[ch] += col[i][ch] * w[i];
-                    }
-                }
+                let (m, f) = position_and_color(&geo, &col, &w);
                 let val = self.image.value(m);
                 let r = [val.x - f[0], val.y - f[1], val.z - f[2]];
                 cost += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
             }
         }
-        // `patch_sums` adds the (zero) `E''` cost after the data's.
-        Some(cost + 0.0)
+        Some(cost)
     }
 
     /// The Gauss–Newton matrix and gradient of one patch in `q` space (60 corner scalars:
@@ -259,6 +244,21 @@ fn corner_values(q: &[CornerData; 4]) -> ([DVec2; 12], [[f64; 3]; 12]) {
         }
     }
     (geo, col)
+}
+
+/// The patch's position `m(u, v) = Σᵢ wᵢ·geoᵢ` and colour `f(u, v) = Σᵢ wᵢ·colᵢ` at a sample
+/// whose Hermite weights ([`flat_weights`]) are `w` (paper Eqs. 1–3).
+#[inline]
+fn position_and_color(geo: &[DVec2; 12], col: &[[f64; 3]; 12], w: &[f64; 12]) -> (DVec2, [f64; 3]) {
+    let mut m = DVec2::ZERO;
+    let mut f = [0.0f64; 3];
+    for i in 0..12 {
+        m += geo[i] * w[i];
+        for ch in 0..3 {
+            f[ch] += col[i][ch] * w[i];
+        }
+    }
+    (m, f)
 }
 
 /// The `u`- and `v`-basis indices `(α, β)` of weight `3k + g` ([`flat_weights`]; basis
