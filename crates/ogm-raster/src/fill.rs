@@ -246,8 +246,13 @@ fn harmonic_fill_with(
                 .collect();
             let mut u = vec![mean; n];
             let iterations = match &multigrid {
-                Some(mg) => pcg(&nbrs, &degree, &b, &mut u, options, &|r, z| mg.cycle(r, z)),
-                None => pcg(&nbrs, &degree, &b, &mut u, options, &jacobi(&degree)),
+                Some(mg) => {
+                    let mut ws = mg.workspace();
+                    pcg(&nbrs, &degree, &b, &mut u, options, &mut |r, z| {
+                        mg.cycle(&mut ws, r, z)
+                    })
+                }
+                None => pcg(&nbrs, &degree, &b, &mut u, options, &mut jacobi(&degree)),
             };
             (u, iterations)
         })
@@ -283,7 +288,7 @@ fn pcg(
     b: &[f64],
     u: &mut [f64],
     options: &FillOptions,
-    precondition: &dyn Fn(&[f64], &mut [f64]),
+    precondition: &mut dyn FnMut(&[f64], &mut [f64]),
 ) -> usize {
     let n = b.len();
     let mut r = vec![0.0; n];
@@ -578,8 +583,9 @@ mod tests {
         for seeds in [(0.1, 2.0), (1.5, 0.7), (3.0, 5.5)] {
             let (x, y) = (vec_of(seeds.0), vec_of(seeds.1));
             let (mut bx, mut by) = (vec![0.0; n], vec![0.0; n]);
-            mg.cycle(&x, &mut bx);
-            mg.cycle(&y, &mut by);
+            let mut ws = mg.workspace();
+            mg.cycle(&mut ws, &x, &mut bx);
+            mg.cycle(&mut ws, &y, &mut by);
             let (a, b) = (dot(&bx, &y), dot(&x, &by));
             assert!(
                 (a - b).abs() <= 1e-9 * a.abs().max(b.abs()),

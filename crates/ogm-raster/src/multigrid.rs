@@ -178,33 +178,63 @@ impl Multigrid {
         self.levels.len()
     }
 
-    /// `z = B r`, one V-cycle from level `l` (`B ≈ A⁻¹`, symmetric positive definite).
-    pub(crate) fn cycle(&self, r: &[f64], z: &mut [f64]) {
-        self.cycle_at(0, r, z);
+    /// Scratch vectors for [`Multigrid::cycle`], made once per solve: one caller's.
+    pub(crate) fn workspace(&self) -> Workspace {
+        let scratch = self
+            .levels
+            .windows(2)
+            .map(|pair| {
+                let (n, nc) = (pair[0].len(), pair[1].len());
+                Scratch {
+                    tmp: vec![0.0; n],
+                    rc: vec![0.0; nc],
+                    zc: vec![0.0; nc],
+                }
+            })
+            .collect();
+        Workspace { scratch }
     }
 
-    fn cycle_at(&self, l: usize, r: &[f64], z: &mut [f64]) {
+    /// `z = B r`, one V-cycle (`B ≈ A⁻¹`, symmetric positive definite), with `ws` from
+    /// [`Multigrid::workspace`].
+    pub(crate) fn cycle(&self, ws: &mut Workspace, r: &[f64], z: &mut [f64]) {
+        self.cycle_at(0, &mut ws.scratch, r, z);
+    }
+
+    fn cycle_at(&self, l: usize, scratch: &mut [Scratch], r: &[f64], z: &mut [f64]) {
         let level = &self.levels[l];
         z.fill(0.0);
-        if l + 1 == self.levels.len() {
+        let Some((here, coarser)) = scratch.split_first_mut() else {
             jacobi_cg(level, r, z);
             return;
-        }
-        let mut tmp = vec![0.0; r.len()];
-        level.smooth(r, z, &mut tmp);
-        level.apply(z, &mut tmp);
-        let coarse = &self.levels[l + 1];
-        let mut rc = vec![0.0; coarse.len()];
+        };
+        let Scratch { tmp, rc, zc } = here;
+        level.smooth(r, z, tmp);
+        level.apply(z, tmp);
+        rc.fill(0.0);
         for i in 0..r.len() {
             rc[level.parent[i] as usize] += r[i] - tmp[i];
         }
-        let mut zc = vec![0.0; coarse.len()];
-        self.cycle_at(l + 1, &rc, &mut zc);
+        self.cycle_at(l + 1, coarser, rc, zc);
         for i in 0..z.len() {
             z[i] += zc[level.parent[i] as usize];
         }
-        level.smooth(r, z, &mut tmp);
+        level.smooth(r, z, tmp);
     }
+}
+
+/// The scratch vectors of one level of a cycle: `A z` on the level, and the restricted
+/// residual and the correction on the next.
+struct Scratch {
+    tmp: Vec<f64>,
+    rc: Vec<f64>,
+    zc: Vec<f64>,
+}
+
+/// Scratch vectors of [`Multigrid::cycle`], one [`Scratch`] per level but the coarsest: no
+/// allocation in a solve's iterations.
+pub(crate) struct Workspace {
+    scratch: Vec<Scratch>,
 }
 
 /// Jacobi-preconditioned CG for `A z = r` from `z = 0`, to a relative residual of 1e-12 (the

@@ -26,6 +26,7 @@
 //!    and the artwork is never worse than the background alone — the single frame mesh.
 
 use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -386,7 +387,7 @@ struct Relay<'o, O> {
     /// `Some(held)` until [`Relay::initialised`], `None` after.
     held: Mutex<Option<Vec<Held>>>,
     /// The observer answered `Break` to a held event.
-    stopped: std::sync::atomic::AtomicBool,
+    stopped: AtomicBool,
 }
 
 /// An event of the background (object 0) held by [`Relay`].
@@ -408,7 +409,7 @@ where
         Self {
             observer,
             held: Mutex::new(Some(Vec::new())),
-            stopped: std::sync::atomic::AtomicBool::new(false),
+            stopped: AtomicBool::new(false),
         }
     }
 
@@ -433,7 +434,6 @@ where
     }
 
     fn hold_or_pass(&self, held: Held) -> ControlFlow<()> {
-        use std::sync::atomic::Ordering;
         let mut guard = self.held.lock().unwrap_or_else(|e| e.into_inner());
         let flow = match guard.as_mut() {
             Some(list) => {
@@ -466,8 +466,7 @@ where
         let _ = (self.observer)(Event::Initialised { objects });
         for h in guard.take().unwrap_or_default() {
             if self.pass(&h).is_break() {
-                self.stopped
-                    .store(true, std::sync::atomic::Ordering::Relaxed);
+                self.stopped.store(true, Ordering::Relaxed);
             }
         }
     }
