@@ -63,12 +63,16 @@ impl Energy<'_> {
         let pairs: Vec<[f64; 10]> = basis.iter().map(|&b| basis_pairs(b)).collect();
         for a in 0..n {
             let u = param(a);
+            let row = RowCubics::new(&geo, &col, &basis[a]);
             let mut y = [[0.0f64; 10]; 10];
+            // Per v-basis function β: `Σ_b V_β(v_b)·[∇I·r (x, y), r (r, g, b)]` along the
+            // row; the gradient's sums over weights `U_α V_β` are `Σ_a U_α(u_a)·(that)`.
+            let mut yg = [[0.0f64; 5]; 4];
             for b in 0..n {
                 let v = param(b);
-                let w = flat_weights(&PatchWeights::tensor(basis[a], basis[b]));
-                let (m, f) = position_and_color(&geo, &col, &w);
+                let (m, f) = row.at(&basis[b]);
                 if !self.lines.is_empty() {
+                    let w = flat_weights(&PatchWeights::tensor(basis[a], basis[b]));
                     self.line_terms(&mut s, &geo, &w, u, v, m, with_jacobian);
                 }
                 let (val, gx, gy) = self.image.sample(m);
@@ -87,15 +91,16 @@ impl Energy<'_> {
                 let gr = [
                     gxa[0] * r[0] + gxa[1] * r[1] + gxa[2] * r[2],
                     gya[0] * r[0] + gya[1] * r[1] + gya[2] * r[2],
+                    r[0],
+                    r[1],
+                    r[2],
                 ];
                 let vals = [
                     1.0, t[0], t[1], t[2], gxa[0], gya[0], gxa[1], gya[1], gxa[2], gya[2],
                 ];
-                for i in 0..12 {
-                    s.g_geo[i][0] += w[i] * gr[0];
-                    s.g_geo[i][1] += w[i] * gr[1];
-                    for ch in 0..3 {
-                        s.g_col[i][ch] += w[i] * r[ch];
+                for (yb, &c) in yg.iter_mut().zip(&basis[b]) {
+                    for (ye, g) in yb.iter_mut().zip(&gr) {
+                        *ye += c * g;
                     }
                 }
                 for (yq, &c) in y.iter_mut().zip(&pairs[b]) {
@@ -105,6 +110,15 @@ impl Energy<'_> {
                 }
             }
             if with_jacobian {
+                for i in 0..12 {
+                    let (ui, vi) = TENSOR_INDEX[i];
+                    let (c, yb) = (basis[a][ui], &yg[vi]);
+                    s.g_geo[i][0] += c * yb[0];
+                    s.g_geo[i][1] += c * yb[1];
+                    for ch in 0..3 {
+                        s.g_col[i][ch] += c * yb[2 + ch];
+                    }
+                }
                 for (zp, &c) in z.iter_mut().zip(&pairs[a]) {
                     for (zq, yq) in zp.iter_mut().zip(&y) {
                         for (ze, ye) in zq.iter_mut().zip(yq) {
@@ -143,9 +157,9 @@ impl Energy<'_> {
         let basis: Vec<[f64; 4]> = (0..n).map(|k| hermite::basis(param(k))).collect();
         let mut cost = 0.0;
         for ba in &basis {
+            let row = RowCubics::new(&geo, &col, ba);
             for bb in &basis {
-                let w = flat_weights(&PatchWeights::tensor(*ba, *bb));
-                let (m, f) = position_and_color(&geo, &col, &w);
+                let (m, f) = row.at(bb);
                 let val = self.image.value(m);
                 let r = [val.x - f[0], val.y - f[1], val.z - f[2]];
                 cost += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
@@ -246,19 +260,48 @@ fn corner_values(q: &[CornerData; 4]) -> ([DVec2; 12], [[f64; 3]; 12]) {
     (geo, col)
 }
 
-/// The patch's position `m(u, v) = Σᵢ wᵢ·geoᵢ` and colour `f(u, v) = Σᵢ wᵢ·colᵢ` at a sample
-/// whose Hermite weights ([`flat_weights`]) are `w` (paper Eqs. 1–3).
-#[inline]
-fn position_and_color(geo: &[DVec2; 12], col: &[[f64; 3]; 12], w: &[f64; 12]) -> (DVec2, [f64; 3]) {
-    let mut m = DVec2::ZERO;
-    let mut f = [0.0f64; 3];
-    for i in 0..12 {
-        m += geo[i] * w[i];
-        for ch in 0..3 {
-            f[ch] += col[i][ch] * w[i];
+/// The patch's position and colour along one row of samples `u = u_a`, as cubics in `v`:
+/// `m(u_a, v) = Σᵢ U_{αᵢ}(u_a) V_{βᵢ}(v)·geoᵢ = Σ_β V_β(v)·G_β` with
+/// `G_β = Σ_{i: βᵢ = β} U_{αᵢ}(u_a)·geoᵢ` (paper Eqs. 1–3: every Hermite weight is a
+/// product of a `u`- and a `v`-basis function, [`TENSOR_INDEX`]), likewise the colour
+/// `f`; a sample then costs 4 terms instead of 12.
+struct RowCubics {
+    geo: [DVec2; 4],
+    col: [[f64; 3]; 4],
+}
+
+impl RowCubics {
+    /// The row's cubics from the corner values ([`corner_values`]) and the `u`-basis
+    /// `[h00, h01, h10, h11]` at `u_a`.
+    #[inline]
+    fn new(geo: &[DVec2; 12], col: &[[f64; 3]; 12], bu: &[f64; 4]) -> Self {
+        let mut row = Self {
+            geo: [DVec2::ZERO; 4],
+            col: [[0.0; 3]; 4],
+        };
+        for i in 0..12 {
+            let (a, b) = TENSOR_INDEX[i];
+            row.geo[b] += geo[i] * bu[a];
+            for ch in 0..3 {
+                row.col[b][ch] += col[i][ch] * bu[a];
+            }
         }
+        row
     }
-    (m, f)
+
+    /// Position `m` and colour `f` at the sample whose `v`-basis is `bv`.
+    #[inline]
+    fn at(&self, bv: &[f64; 4]) -> (DVec2, [f64; 3]) {
+        let mut m = DVec2::ZERO;
+        let mut f = [0.0f64; 3];
+        for b in 0..4 {
+            m += self.geo[b] * bv[b];
+            for ch in 0..3 {
+                f[ch] += self.col[b][ch] * bv[b];
+            }
+        }
+        (m, f)
+    }
 }
 
 /// The `u`- and `v`-basis indices `(α, β)` of weight `3k + g` ([`flat_weights`]; basis
