@@ -349,16 +349,29 @@ impl Mask {
     /// those inside the fine mask are object. Size `ceil(w/2) × ceil(h/2)`.
     pub fn downsample(&self) -> Mask {
         let (w2, h2) = (self.width.div_ceil(2), self.height.div_ceil(2));
-        Mask::from_fn(w2, h2, |i, j| {
-            let (mut obj, mut all) = (0, 0);
-            for y in 2 * j..(2 * j + 2).min(self.height) {
-                for x in 2 * i..(2 * i + 2).min(self.width) {
-                    all += 1;
-                    obj += usize::from(self.get(x, y));
+        let mut out = Mask::filled(w2, h2, false);
+        // Coarse pixels with no object pixel under them stay `false`: only the coarse
+        // pixels over the bounding box are visited (a small object, or one hole of a
+        // large frame, costs its own size, not the frame's).
+        let Some(b) = self.bounding_box() else {
+            return out;
+        };
+        let w = self.width;
+        for j in b.y0 / 2..b.y1.div_ceil(2) {
+            let (y0, y1) = (2 * j, (2 * j + 2).min(self.height));
+            for i in b.x0 / 2..b.x1.div_ceil(2) {
+                let (x0, x1) = (2 * i, (2 * i + 2).min(w));
+                let mut obj = 0;
+                for y in y0..y1 {
+                    obj += self.data[y * w + x0..y * w + x1]
+                        .iter()
+                        .filter(|&&v| v)
+                        .count();
                 }
+                out.data[j * w2 + i] = 2 * obj >= (y1 - y0) * (x1 - x0);
             }
-            2 * obj >= all
-        })
+        }
+        out
     }
 
     /// `levels` masks, level 0 a copy of this one, each next level [`Mask::downsample`]d,
@@ -538,6 +551,42 @@ mod tests {
             Mask::from_alpha(&Image::new(3, 2, 3)),
             Err(RasterError::Channels { found: 3, .. })
         ));
+    }
+
+    #[test]
+    fn downsample_is_the_majority_rule_on_every_coarse_pixel() {
+        // The rule checked pixel by pixel over the whole coarse frame (what the bounding-box
+        // shortcut must not change): sparse and dense masks, odd and even sizes, blobs at
+        // the edges, and the empty mask.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for (w, h) in [(1, 1), (2, 3), (13, 5), (16, 16), (31, 7), (40, 33)] {
+            for density in [0u64, 3, 50, 97] {
+                let (cx, cy) = (next() as usize % w, next() as usize % h);
+                let m = Mask::from_fn(w, h, |x, y| {
+                    x.abs_diff(cx) + y.abs_diff(cy) < (w + h) / 4 && next() % 100 < density
+                });
+                let d = m.downsample();
+                assert_eq!((d.width(), d.height()), (w.div_ceil(2), h.div_ceil(2)));
+                for j in 0..d.height() {
+                    for i in 0..d.width() {
+                        let (mut obj, mut all) = (0, 0);
+                        for y in 2 * j..(2 * j + 2).min(h) {
+                            for x in 2 * i..(2 * i + 2).min(w) {
+                                all += 1;
+                                obj += usize::from(m.get(x, y));
+                            }
+                        }
+                        assert_eq!(d.get(i, j), 2 * obj >= all, "{w}x{h} at ({i}, {j})");
+                    }
+                }
+            }
+        }
     }
 
     #[test]
