@@ -159,7 +159,7 @@ fn harmonic_fill(image: &Image, known: &Mask, domain: &Mask, options: &FillOptio
 enum Preconditioner {
     /// Multigrid from [`MULTIGRID_UNKNOWNS`] unknowns where it applies, else Jacobi.
     Auto,
-    /// Jacobi always (the tests' reference).
+    /// Jacobi always, on the whole system at once (the tests' reference).
     #[cfg_attr(not(test), allow(dead_code))]
     Jacobi,
 }
@@ -211,59 +211,185 @@ fn harmonic_fill_with(
             }
         }
     }
-    // Large systems are preconditioned by multigrid (Jacobi-preconditioned CG took ~1,800
-    // iterations, 20 s, on a 660,000 px hole), if it applies: every part has data.
-    let multigrid = (preconditioner == Preconditioner::Auto
-        && n >= MULTIGRID_UNKNOWNS
-        && every_part_has_data(&nbrs, &known_nbrs))
-    .then(|| {
-        let cells = pixels
+    let known_count = kd.iter().filter(|&&b| b).count();
+    // Initial guess: the mean of the known pixels (what a part without Dirichlet data keeps).
+    let means: Vec<f64> = (0..nc)
+        .map(|c| {
+            if known_count == 0 {
+                return 0.0;
+            }
+            let src = image.data();
+            kd.iter()
+                .enumerate()
+                .filter(|(_, &b)| b)
+                .map(|(p, _)| f64::from(src[p * nc + c]))
+                .sum::<f64>()
+                / known_count as f64
+        })
+        .collect();
+    let system = System {
+        nbrs,
+        degree,
+        known_nbrs,
+        cells: pixels
             .iter()
             .map(|&p| ((p % w) as u32, (p / w) as u32))
-            .collect();
-        Multigrid::new(&nbrs, &degree, cells)
-    })
-    .flatten();
-    // Initial guess: the mean of the known pixels (what a part without Dirichlet data keeps).
-    let known_count = kd.iter().filter(|&&b| b).count();
-    let solved: Vec<(Vec<f64>, usize)> = (0..nc)
-        .into_par_iter()
-        .map(|c| {
-            let src = image.data();
-            let mean = if known_count > 0 {
-                kd.iter()
-                    .enumerate()
-                    .filter(|(_, &b)| b)
-                    .map(|(p, _)| f64::from(src[p * nc + c]))
-                    .sum::<f64>()
-                    / known_count as f64
+            .collect(),
+    };
+    // A large system of several parts (the holes of a cheese, the cells of a lattice) is
+    // solved part by part: the parts do not interact, and each part's solve then works in
+    // memory of its own size and stops when that part has converged. Parts under
+    // `SMALL_PART` unknowns are solved together, as one system.
+    let parts = if preconditioner == Preconditioner::Auto && n >= MULTIGRID_UNKNOWNS {
+        system.parts()
+    } else {
+        vec![(0..n as u32).collect()]
+    };
+    let (systems, members): (Vec<System>, Vec<Vec<u32>>) = if parts.len() == 1 {
+        (vec![system], vec![Vec::new()])
+    } else {
+        let (mut small, mut out): (Vec<u32>, Vec<Vec<u32>>) = (Vec::new(), Vec::new());
+        for part in parts {
+            if part.len() < SMALL_PART {
+                small.extend(part);
             } else {
-                0.0
-            };
-            let b: Vec<f64> = known_nbrs
+                out.push(part);
+            }
+        }
+        if !small.is_empty() {
+            small.sort_unstable();
+            out.push(small);
+        }
+        out.into_iter().map(|m| (system.restricted(&m), m)).unzip()
+    };
+    let jobs: Vec<(usize, usize)> = (0..systems.len())
+        .flat_map(|k| (0..nc).map(move |c| (k, c)))
+        .collect();
+    // Large systems are preconditioned by multigrid (Jacobi-preconditioned CG took ~1,800
+    // iterations, 20 s, on a 660,000 px hole), if it applies: every part has data. Parts
+    // solved on their own take it from `SMALL_PART` unknowns, as the large system they
+    // came from did (the 21 holes of a 7.7 MP cheese photo: 6.7 s in all with Jacobi on
+    // the parts under `MULTIGRID_UNKNOWNS`, 5.9 s so).
+    let multigrid_from = if systems.len() == 1 {
+        MULTIGRID_UNKNOWNS
+    } else {
+        SMALL_PART
+    };
+    let multigrids: Vec<Option<Multigrid>> = systems
+        .par_iter()
+        .map(|sys| {
+            (preconditioner == Preconditioner::Auto
+                && sys.nbrs.len() >= multigrid_from
+                && every_part_has_data(&sys.nbrs, &sys.known_nbrs))
+            .then(|| Multigrid::new(&sys.nbrs, &sys.degree, sys.cells.clone()))
+            .flatten()
+        })
+        .collect();
+    let solved: Vec<(Vec<f64>, usize)> = jobs
+        .par_iter()
+        .map(|&(k, c)| {
+            let sys = &systems[k];
+            let src = image.data();
+            let b: Vec<f64> = sys
+                .known_nbrs
                 .iter()
                 .map(|qs| qs.iter().map(|&q| f64::from(src[q * nc + c])).sum())
                 .collect();
-            let mut u = vec![mean; n];
-            let iterations = match &multigrid {
+            let mut u = vec![means[c]; b.len()];
+            let (nbrs, degree) = (&sys.nbrs, &sys.degree);
+            let iterations = match &multigrids[k] {
                 Some(mg) => {
                     let mut ws = mg.workspace();
-                    pcg(&nbrs, &degree, &b, &mut u, options, &mut |r, z| {
+                    pcg(nbrs, degree, &b, &mut u, options, &mut |r, z| {
                         mg.cycle(&mut ws, r, z)
                     })
                 }
-                None => pcg(&nbrs, &degree, &b, &mut u, options, &mut jacobi(&degree)),
+                None => pcg(nbrs, degree, &b, &mut u, options, &mut jacobi(degree)),
             };
             (u, iterations)
         })
         .collect();
     let data = out.data_mut();
-    for (c, (u, _)) in solved.iter().enumerate() {
-        for (i, &p) in pixels.iter().enumerate() {
-            data[p * nc + c] = u[i] as f32;
+    let mut iterations = vec![0; nc];
+    for (&(k, c), (u, it)) in jobs.iter().zip(&solved) {
+        iterations[c] = iterations[c].max(*it);
+        if members[k].is_empty() {
+            for (i, &p) in pixels.iter().enumerate() {
+                data[p * nc + c] = u[i] as f32;
+            }
+        } else {
+            for (&i, &v) in members[k].iter().zip(u) {
+                data[pixels[i as usize] * nc + c] = v as f32;
+            }
         }
     }
-    (out, solved.iter().map(|s| s.1).collect())
+    (out, iterations)
+}
+
+/// Parts of fewer unknowns than this are solved together by [`harmonic_fill_with`].
+const SMALL_PART: usize = 1 << 12;
+
+/// The graph Laplacian of a fill's unknowns: up to 4 unknown neighbours (index, or
+/// [`NONE`]), the degree, the known neighbours' pixels and each unknown's `(x, y)`.
+struct System {
+    nbrs: Vec<[u32; 4]>,
+    degree: Vec<f64>,
+    known_nbrs: Vec<Vec<usize>>,
+    cells: Vec<(u32, u32)>,
+}
+
+impl System {
+    /// The connected parts of the unknowns, each in increasing index order, the parts in
+    /// the order of their first unknown.
+    fn parts(&self) -> Vec<Vec<u32>> {
+        let n = self.nbrs.len();
+        let mut seen = vec![false; n];
+        let mut parts = Vec::new();
+        let mut stack = Vec::new();
+        for start in 0..n {
+            if seen[start] {
+                continue;
+            }
+            seen[start] = true;
+            stack.push(start as u32);
+            let mut part = Vec::new();
+            while let Some(i) = stack.pop() {
+                part.push(i);
+                for &j in &self.nbrs[i as usize] {
+                    if j != NONE && !seen[j as usize] {
+                        seen[j as usize] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+            part.sort_unstable();
+            parts.push(part);
+        }
+        parts
+    }
+
+    /// The system of the unknowns `members` (increasing, closed under neighbours: whole
+    /// parts), renumbered in that order.
+    fn restricted(&self, members: &[u32]) -> System {
+        let mut local = vec![NONE; self.nbrs.len()];
+        for (k, &i) in members.iter().enumerate() {
+            local[i as usize] = k as u32;
+        }
+        System {
+            nbrs: members
+                .iter()
+                .map(|&i| {
+                    self.nbrs[i as usize].map(|j| if j == NONE { NONE } else { local[j as usize] })
+                })
+                .collect(),
+            degree: members.iter().map(|&i| self.degree[i as usize]).collect(),
+            known_nbrs: members
+                .iter()
+                .map(|&i| self.known_nbrs[i as usize].clone())
+                .collect(),
+            cells: members.iter().map(|&i| self.cells[i as usize]).collect(),
+        }
+    }
 }
 
 /// `y = L x` with `L_ii = degree_i` and `L_ij = -1` for unknown neighbours.
@@ -535,6 +661,49 @@ mod tests {
                 10 * m < *j,
                 "multigrid {mg_its:?} against Jacobi {jac_its:?} iterations"
             );
+        }
+    }
+
+    #[test]
+    fn the_cells_of_a_lattice_are_filled_part_by_part_as_in_one_system() {
+        // One-pixel lines of data at uneven spacing cut the unknowns into 20 parts, some
+        // under `SMALL_PART` (solved together) and some over it (each on its own, with
+        // multigrid): the fill agrees with one Jacobi solve of the whole system.
+        let (w, h) = (330, 250);
+        let mut img = Image::new(w, h, 3);
+        for y in 0..h {
+            for x in 0..w {
+                let (fx, fy) = (x as f32 / w as f32, y as f32 / h as f32);
+                img.pixel_mut(x, y).copy_from_slice(&[
+                    0.5 + 0.4 * (9.0 * fx).sin() * (5.0 * fy).cos(),
+                    0.3 + 0.5 * fx * fy,
+                    0.9 - 0.6 * fy * fy,
+                ]);
+            }
+        }
+        let (xs, ys) = ([0, 40, 130, 200, 260, 329], [0, 35, 130, 190, 249]);
+        let known = Mask::from_fn(w, h, |x, y| xs.contains(&x) || ys.contains(&y));
+        let hole = known.inverted();
+        assert!(hole.count() >= MULTIGRID_UNKNOWNS);
+        let domain = Mask::filled(w, h, true);
+        let options = FillOptions::default();
+        let (parts, _) = harmonic_fill_with(&img, &known, &domain, &options, Preconditioner::Auto);
+        let (whole, _) =
+            harmonic_fill_with(&img, &known, &domain, &options, Preconditioner::Jacobi);
+        let worst = parts
+            .data()
+            .iter()
+            .zip(whole.data())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
+        assert!(worst < 1e-4, "largest difference {worst}");
+        // Known pixels are kept, and the fill changed the unknown ones.
+        for p in 0..w * h {
+            let (a, b) = (
+                &parts.data()[3 * p..3 * p + 3],
+                &img.data()[3 * p..3 * p + 3],
+            );
+            assert_eq!(known.data()[p], a == b, "pixel {p}");
         }
     }
 
