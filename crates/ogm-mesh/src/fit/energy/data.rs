@@ -307,7 +307,7 @@ impl RowCubics {
 /// The `u`- and `v`-basis indices `(α, β)` of weight `3k + g` ([`flat_weights`]; basis
 /// `[h00, h01, h10, h11]`, corner `k = a + 2b`): `P` is `h0a(u)·h0b(v)`, `DU` is
 /// `h1a(u)·h0b(v)`, `DV` is `h0a(u)·h1b(v)` ([`PatchWeights::tensor`]).
-const TENSOR_INDEX: [(usize, usize); 12] = {
+pub(super) const TENSOR_INDEX: [(usize, usize); 12] = {
     let mut t = [(0, 0); 12];
     let mut k = 0;
     while k < 4 {

@@ -3,10 +3,11 @@
 //! patch are shortened point by point instead of rejected whole.
 
 use glam::DVec2;
-use ogm_geom::PatchWeights;
+use ogm_geom::hermite;
 use rayon::prelude::*;
 
-use super::{flat_weights, Energy};
+use super::data::TENSOR_INDEX;
+use super::Energy;
 use crate::GradientMesh;
 
 /// Intervals of the fixed grid (per patch side, corners included) on which the fold guard
@@ -41,16 +42,13 @@ pub(super) fn exemptions(mesh: &GradientMesh) -> Vec<Vec<bool>> {
         .collect()
 }
 
-/// The `∂/∂u` and `∂/∂v` Hermite weights ([`flat_weights`]) at each fold-grid point.
-pub(super) fn fold_weights() -> Vec<[[f64; 12]; 2]> {
+/// The Hermite basis `[h00, h01, h10, h11]` and its derivative at the fold grid's
+/// parameters `k / FOLD_GRID` (the same along `u` and `v`).
+pub(super) fn fold_basis() -> Vec<[[f64; 4]; 2]> {
     (0..=FOLD_GRID)
-        .flat_map(|a| (0..=FOLD_GRID).map(move |b| (a, b)))
-        .map(|(a, b)| {
-            let (u, v) = (a as f64 / FOLD_GRID as f64, b as f64 / FOLD_GRID as f64);
-            [
-                flat_weights(&PatchWeights::deriv_u(u, v)),
-                flat_weights(&PatchWeights::deriv_v(u, v)),
-            ]
+        .map(|k| {
+            let t = k as f64 / FOLD_GRID as f64;
+            [hermite::basis(t), hermite::basis_deriv(t)]
         })
         .collect()
 }
@@ -60,17 +58,35 @@ impl Energy<'_> {
     /// folds: `det[∂m/∂u ∂m/∂v] ≤ 0` at a point of the fold grid that is not exempt. The
     /// grid is the same at every level, so a mesh admissible at a coarse level stays
     /// admissible at the next.
+    ///
+    /// Evaluated separably, as the data term is: along a grid row `u = u_a` the derivatives
+    /// are cubics in `v`, `∂m/∂u = Σ_β V_β(v)·Σ_{i: βᵢ = β} U'_{αᵢ}(u_a)·geoᵢ` and
+    /// `∂m/∂v = Σ_β V'_β(v)·Σ_{i: βᵢ = β} U_{αᵢ}(u_a)·geoᵢ` ([`TENSOR_INDEX`]), so a grid
+    /// point costs 8 terms instead of 24.
     pub(super) fn folds(&self, geo: &[DVec2; 12], p: usize) -> bool {
-        for a in 0..=FOLD_GRID {
-            for b in 0..=FOLD_GRID {
-                if self.exempt[p][a * (FOLD_GRID + 1) + b] {
+        const N: usize = FOLD_GRID + 1;
+        let exempt = &self.exempt[p];
+        for a in 0..N {
+            let row = &exempt[a * N..(a + 1) * N];
+            if row.iter().all(|&e| e) {
+                continue;
+            }
+            let [bu, du] = &self.fold_basis[a];
+            let (mut gu, mut gv) = ([DVec2::ZERO; 4], [DVec2::ZERO; 4]);
+            for i in 0..12 {
+                let (al, be) = TENSOR_INDEX[i];
+                gu[be] += geo[i] * du[al];
+                gv[be] += geo[i] * bu[al];
+            }
+            for (b, &free) in row.iter().enumerate() {
+                if free {
                     continue;
                 }
-                let [wu, wv] = &self.fold_weights[a * (FOLD_GRID + 1) + b];
+                let [bv, dv] = &self.fold_basis[b];
                 let (mut mu, mut mv) = (DVec2::ZERO, DVec2::ZERO);
-                for i in 0..12 {
-                    mu += geo[i] * wu[i];
-                    mv += geo[i] * wv[i];
+                for k in 0..4 {
+                    mu += gu[k] * bv[k];
+                    mv += gv[k] * dv[k];
                 }
                 // Not `det > 0` (NaN counts as folded).
                 if mu.perp_dot(mv).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {

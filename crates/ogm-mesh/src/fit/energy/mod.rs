@@ -42,7 +42,7 @@ use ogm_geom::{CoonsPatch, PatchWeights};
 use ogm_solve::{BlockPattern, BlockSymMatrix, NormalProblem};
 use rayon::prelude::*;
 
-use self::folds::{exemptions, fold_weights};
+use self::folds::{exemptions, fold_basis};
 use self::smoothness::{smooth_forms, stencils, Stencil};
 use super::field::Field;
 use super::layout::{CornerData, Layout};
@@ -72,8 +72,8 @@ pub(crate) struct Energy<'a> {
     /// boundary, where the two sides' tangents are parallel: the guard rejects only steps
     /// that *flip* the Jacobian sign, so these are exempt.
     exempt: Vec<Vec<bool>>,
-    /// The `∂/∂u` and `∂/∂v` Hermite weights ([`flat_weights`]) at each fold-grid point.
-    fold_weights: Vec<[[f64; 12]; 2]>,
+    /// The Hermite basis and its derivative at the fold grid's parameters.
+    fold_basis: Vec<[[f64; 4]; 2]>,
     /// The stencils themselves, kept for the tests' residual vector.
     #[cfg_attr(not(test), allow(dead_code))]
     stencils: Vec<Stencil>,
@@ -163,11 +163,11 @@ impl<'a> Energy<'a> {
         let pattern = BlockPattern::new(&layout.block_sizes(), pairs).expect("valid blocks");
         let smooth_pairs = smooth_forms(&stencils);
         let exempt = exemptions(mesh);
-        let fold_weights = fold_weights();
+        let fold_basis = fold_basis();
         Self {
             layout,
             exempt,
-            fold_weights,
+            fold_basis,
             boundary,
             image,
             colors,
