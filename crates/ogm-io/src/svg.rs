@@ -21,9 +21,11 @@
 //! `c` gives the side's Bézier handles and end point relative to that corner. No `type`
 //! attribute: Inkscape's default ("coons") interpolates colour bilinearly, as PDF does.
 //! SVG mesh patches are Coons patches, so where a sub-patch's interior Bézier points differ
-//! from the Coons interior (ISO 32000-1, 8.7.4.5.7) they go into Inkscape's own
-//! `tensor="dx,dy dx,dy dx,dy dx,dy"` attribute (interior points next to the top-left,
-//! top-right, bottom-right, bottom-left corners, each relative to its corner).
+//! from the Coons interior (ISO 32000-1, 8.7.4.5.7) by more than the PDF writer's type-6
+//! tolerance (`pdf::COONS_TOLERANCE`, 0.05 px: the surface then moves by at most 0.03 px)
+//! they go into Inkscape's own `tensor="dx,dy dx,dy dx,dy dx,dy"` attribute (interior
+//! points next to the top-left, top-right, bottom-right, bottom-left corners, each relative
+//! to its corner).
 //!
 //! The mesh is split into one regular grid of sub-patches ([`split_grid`]) so that colour
 //! stays within the tolerance. Colours are 8-bit hex, which adds up to half a level of
@@ -38,7 +40,7 @@ use glam::{DVec2, DVec3};
 use ogm_mesh::{Artwork, GradientMesh};
 
 use crate::atomic::write_bytes;
-use crate::pdf::num;
+use crate::pdf::{is_coons, num};
 use crate::subdivide::{split_grid, split_patch, MeshPatch, PatchGrid, SplitOptions, SplitReport};
 use crate::IoError;
 
@@ -129,13 +131,9 @@ fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, out: &mut String) {
         for c in 0..grid.cols {
             let patch: &MeshPatch = &grid.patches[r * grid.cols + c];
             let p = &patch.points;
-            let coons = coons_interior(p);
-            let interior = [p[1][1], p[1][2], p[2][1], p[2][2]];
-            let needs_tensor = coons
-                .iter()
-                .zip(interior.iter())
-                .any(|(a, b)| (*a - *b).length() > 0.5e-3);
-            if needs_tensor {
+            // As PDF's type-6 patches: interior points within `COONS_TOLERANCE` of the
+            // Coons interior move the surface by at most 0.03 px.
+            if !is_coons(patch) {
                 let _ = writeln!(
                     out,
                     "<meshpatch tensor=\"{} {} {} {}\">",

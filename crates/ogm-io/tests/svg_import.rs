@@ -38,11 +38,14 @@ fn written_svg_reads_back_close_to_the_mesh() {
     // The exact SVG writes one mesh gradient a mesh patch (issue 14: fold order).
     assert_eq!((r.meshes, r.patches), (art.patch_count(), split.subpatches));
     assert_eq!((back.artwork.width, back.artwork.height), (256, 256));
-    // Geometry: exact up to the 2 decimals written (every control point within half a
-    // step, 0.005 px, in x and y, so the surface within √2 · 0.005 px; the α projection is
-    // exact here).
+    // Geometry: up to the 2 decimals written (every control point within half a step,
+    // 0.005 px, in x and y, so the surface within √2 · 0.005 px; the α projection is exact
+    // here), and where a sub-patch's interior points lie within the writer's Coons
+    // tolerance (0.05 px, `pdf::COONS_TOLERANCE`, as for PDF's type-6 patches) of the
+    // Coons interior they are left out (no `tensor`), which moves the surface by at most
+    // (3/4)² · 0.05 px.
     assert!(
-        r.max_geometry_error < 0.005 * std::f64::consts::SQRT_2,
+        r.max_geometry_error < 0.005 * std::f64::consts::SQRT_2 + 0.75 * 0.75 * 0.05,
         "{r:?}"
     );
     // Colour: within two 8-bit levels of the bilinear sub-patches.
