@@ -18,7 +18,10 @@
 //!
 //! Each stop is one patch side starting at the corner whose colour it carries (top starts
 //! top-left, right starts top-right, bottom starts bottom-right, left starts bottom-left);
-//! `c` gives the side's Bézier handles and end point relative to that corner. No `type`
+//! `c` gives the side's Bézier handles and end point relative to that corner, written as
+//! compactly as the path grammar allows (`c.2 1-.4-3 …`: no separator before a minus sign
+//! or after the letter), and the elements of a mesh gradient follow one another without
+//! line breaks, a row per line (shown spread out above). No `type`
 //! attribute: Inkscape's default ("coons") interpolates colour bilinearly, as PDF does.
 //! SVG mesh patches are Coons patches, so where a sub-patch's interior Bézier points differ
 //! from the Coons interior (ISO 32000-1, 8.7.4.5.7) by more than the PDF writer's type-6
@@ -114,6 +117,24 @@ fn rel(b: DVec2, a: DVec2) -> String {
     pt(snap(b) - snap(a))
 }
 
+/// The path data `c x1,y1 x2,y2 x3,y3` of relative points, as compact as SVG's path
+/// grammar allows: no separator before a `-` (`c.2,1 -.4,-3` is `c.2,1-.4-3`) nor after
+/// the command letter.
+fn curve_data(pts: [DVec2; 3]) -> String {
+    let mut out = String::from("c");
+    for v in pts {
+        for x in [v.x, v.y] {
+            let n = short(x);
+            if !out.ends_with('c') && !n.starts_with('-') {
+                // A comma within a pair, a space between pairs (either is a separator).
+                out.push(' ');
+            }
+            out.push_str(&n);
+        }
+    }
+    out
+}
+
 /// The `<meshgradient>` element of one grid, with `type="{ty}"` when given.
 fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, out: &mut String) {
     let p0 = snap(grid.patches[0].points[0][0]);
@@ -127,14 +148,14 @@ fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, out: &mut String) {
     // Colour of the corner where side s starts, as (row, col) of MeshPatch::colors.
     const START: [(usize, usize); 4] = [(0, 0), (0, 1), (1, 1), (1, 0)];
     for r in 0..grid.rows {
-        out.push_str("<meshrow>\n");
+        out.push_str("<meshrow>");
         for c in 0..grid.cols {
             let patch: &MeshPatch = &grid.patches[r * grid.cols + c];
             let p = &patch.points;
             // As PDF's type-6 patches: interior points within `COONS_TOLERANCE` of the
             // Coons interior move the surface by at most 0.03 px.
             if !is_coons(patch) {
-                let _ = writeln!(
+                let _ = write!(
                     out,
                     "<meshpatch tensor=\"{} {} {} {}\">",
                     rel(p[1][1], p[0][0]),
@@ -143,23 +164,23 @@ fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, out: &mut String) {
                     rel(p[2][1], p[3][0])
                 );
             } else {
-                out.push_str("<meshpatch>\n");
+                out.push_str("<meshpatch>");
             }
             let first = usize::from(r != 0);
             let last = if c == 0 { 4 } else { 3 };
             for s in first..last {
                 let q = side(p, s);
                 let (rc, cc) = START[s];
-                let _ = writeln!(
+                let o = snap(q[0]);
+                let c = [snap(q[1]) - o, snap(q[2]) - o, snap(q[3]) - o];
+                let _ = write!(
                     out,
-                    "<stop path=\"c {} {} {}\" stop-color=\"{}\"/>",
-                    rel(q[1], q[0]),
-                    rel(q[2], q[0]),
-                    rel(q[3], q[0]),
+                    "<stop path=\"{}\" stop-color=\"{}\"/>",
+                    curve_data(c),
                     hex(patch.colors[rc][cc])
                 );
             }
-            out.push_str("</meshpatch>\n");
+            out.push_str("</meshpatch>");
         }
         out.push_str("</meshrow>\n");
     }
