@@ -149,7 +149,9 @@ const MULTIGRID_UNKNOWNS: usize = 1 << 15;
 /// `domain ∪ known` dropped (Neumann). Matrix-free Jacobi-preconditioned conjugate
 /// gradient on the graph Laplacian (symmetric positive definite on every part of the
 /// unknown set that touches a known pixel), preconditioned by Jacobi or, on large systems
-/// whose every part touches a known pixel, by a multigrid V-cycle ([`Multigrid`]).
+/// whose every part touches a known pixel, by a multigrid V-cycle ([`Multigrid`]). A large
+/// system of several connected parts is solved part by part (`harmonic_fill_with`); a part
+/// that touches no known pixel keeps their mean.
 fn harmonic_fill(image: &Image, known: &Mask, domain: &Mask, options: &FillOptions) -> Image {
     harmonic_fill_with(image, known, domain, options, Preconditioner::Auto).0
 }
@@ -157,21 +159,32 @@ fn harmonic_fill(image: &Image, known: &Mask, domain: &Mask, options: &FillOptio
 /// How [`harmonic_fill_with`] preconditions its conjugate gradients.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Preconditioner {
-    /// Multigrid from [`MULTIGRID_UNKNOWNS`] unknowns where it applies, else Jacobi.
+    /// Multigrid from [`MULTIGRID_UNKNOWNS`] unknowns where it applies, else Jacobi; a
+    /// system of that size in several parts solved part by part, multigrid from
+    /// [`SMALL_PART`] unknowns a part.
     Auto,
     /// Jacobi always, on the whole system at once (the tests' reference).
     #[cfg_attr(not(test), allow(dead_code))]
     Jacobi,
 }
 
-/// [`harmonic_fill`], and the iterations of each channel's solve.
+/// What [`harmonic_fill_with`] did: per channel the most iterations any of its systems
+/// took, and how many systems the unknowns were solved as.
+#[derive(Debug)]
+#[cfg_attr(not(test), allow(dead_code))]
+struct FillStats {
+    iterations: Vec<usize>,
+    systems: usize,
+}
+
+/// [`harmonic_fill`], and what its solves took.
 fn harmonic_fill_with(
     image: &Image,
     known: &Mask,
     domain: &Mask,
     options: &FillOptions,
     preconditioner: Preconditioner,
-) -> (Image, Vec<usize>) {
+) -> (Image, FillStats) {
     let (w, h, nc) = (image.width(), image.height(), image.channels());
     let kd = known.data();
     let dd = domain.data();
@@ -185,7 +198,11 @@ fn harmonic_fill_with(
     }
     let mut out = image.clone();
     if pixels.is_empty() {
-        return (out, vec![0; nc]);
+        let stats = FillStats {
+            iterations: vec![0; nc],
+            systems: 0,
+        };
+        return (out, stats);
     }
     // Graph: up to 4 unknown neighbours, the degree, and the known neighbours' pixels.
     let n = pixels.len();
@@ -245,9 +262,23 @@ fn harmonic_fill_with(
     } else {
         vec![(0..n as u32).collect()]
     };
-    let (systems, members): (Vec<System>, Vec<Vec<u32>>) = if parts.len() == 1 {
-        (vec![system], vec![Vec::new()])
+    // Per channel, the norm of the whole system's right-hand side `‖b‖`: a part of `n_k`
+    // unknowns stops where its residual is `tolerance·‖b‖·√(n_k/n)`, so that the parts'
+    // residuals together meet the whole system's criterion (a part's own `‖b_k‖` can be
+    // 0: a part without data, or whose known neighbours are all 0).
+    let src = image.data();
+    let rhs =
+        |qs: &Vec<usize>, c: usize| -> f64 { qs.iter().map(|&q| f64::from(src[q * nc + c])).sum() };
+    let (systems, members, references): (Vec<System>, Vec<Vec<u32>>, Vec<f64>) = if parts.len() == 1
+    {
+        (vec![system], vec![Vec::new()], Vec::new())
     } else {
+        let norms: Vec<f64> = (0..nc)
+            .map(|c| {
+                let sq: f64 = system.known_nbrs.iter().map(|qs| rhs(qs, c).powi(2)).sum();
+                sq.sqrt()
+            })
+            .collect();
         let (mut small, mut out): (Vec<u32>, Vec<Vec<u32>>) = (Vec::new(), Vec::new());
         for part in parts {
             if part.len() < SMALL_PART {
@@ -260,7 +291,21 @@ fn harmonic_fill_with(
             small.sort_unstable();
             out.push(small);
         }
-        out.into_iter().map(|m| (system.restricted(&m), m)).unzip()
+        let mut local = vec![NONE; n];
+        for m in &out {
+            for (k, &i) in m.iter().enumerate() {
+                local[i as usize] = k as u32;
+            }
+        }
+        let systems = out.iter().map(|m| system.restricted(m, &local)).collect();
+        let references = out
+            .iter()
+            .flat_map(|m| {
+                let share = (m.len() as f64 / n as f64).sqrt();
+                norms.iter().map(move |&b| b * share)
+            })
+            .collect();
+        (systems, out, references)
     };
     let jobs: Vec<(usize, usize)> = (0..systems.len())
         .flat_map(|k| (0..nc).map(move |c| (k, c)))
@@ -289,22 +334,30 @@ fn harmonic_fill_with(
         .par_iter()
         .map(|&(k, c)| {
             let sys = &systems[k];
-            let src = image.data();
-            let b: Vec<f64> = sys
-                .known_nbrs
-                .iter()
-                .map(|qs| qs.iter().map(|&q| f64::from(src[q * nc + c])).sum())
-                .collect();
+            let b: Vec<f64> = sys.known_nbrs.iter().map(|qs| rhs(qs, c)).collect();
             let mut u = vec![means[c]; b.len()];
+            // A part without data keeps the mean (its Laplacian is singular).
+            if sys.known_nbrs.iter().all(Vec::is_empty) {
+                return (u, 0);
+            }
+            let reference = references.get(k * nc + c).copied();
             let (nbrs, degree) = (&sys.nbrs, &sys.degree);
             let iterations = match &multigrids[k] {
                 Some(mg) => {
                     let mut ws = mg.workspace();
-                    pcg(nbrs, degree, &b, &mut u, options, &mut |r, z| {
+                    pcg(nbrs, degree, &b, &mut u, options, reference, &mut |r, z| {
                         mg.cycle(&mut ws, r, z)
                     })
                 }
-                None => pcg(nbrs, degree, &b, &mut u, options, &mut jacobi(degree)),
+                None => pcg(
+                    nbrs,
+                    degree,
+                    &b,
+                    &mut u,
+                    options,
+                    reference,
+                    &mut jacobi(degree),
+                ),
             };
             (u, iterations)
         })
@@ -323,7 +376,11 @@ fn harmonic_fill_with(
             }
         }
     }
-    (out, iterations)
+    let stats = FillStats {
+        iterations,
+        systems: systems.len(),
+    };
+    (out, stats)
 }
 
 /// Parts of fewer unknowns than this are solved together by [`harmonic_fill_with`].
@@ -369,12 +426,16 @@ impl System {
     }
 
     /// The system of the unknowns `members` (increasing, closed under neighbours: whole
-    /// parts), renumbered in that order.
-    fn restricted(&self, members: &[u32]) -> System {
-        let mut local = vec![NONE; self.nbrs.len()];
-        for (k, &i) in members.iter().enumerate() {
-            local[i as usize] = k as u32;
-        }
+    /// parts), renumbered in that order: `local[i]` is unknown `i`'s position among the
+    /// members of its own system (one map for all the systems, which are disjoint). Cells
+    /// are moved to the members' bounding box, its origin rounded down to even
+    /// coordinates (multigrid's 2 × 2 aggregates stay the same).
+    fn restricted(&self, members: &[u32], local: &[u32]) -> System {
+        let (x0, y0) = members.iter().fold((u32::MAX, u32::MAX), |(x, y), &i| {
+            let (cx, cy) = self.cells[i as usize];
+            (x.min(cx), y.min(cy))
+        });
+        let (x0, y0) = (x0 & !1, y0 & !1);
         System {
             nbrs: members
                 .iter()
@@ -387,7 +448,13 @@ impl System {
                 .iter()
                 .map(|&i| self.known_nbrs[i as usize].clone())
                 .collect(),
-            cells: members.iter().map(|&i| self.cells[i as usize]).collect(),
+            cells: members
+                .iter()
+                .map(|&i| {
+                    let (x, y) = self.cells[i as usize];
+                    (x - x0, y - y0)
+                })
+                .collect(),
         }
     }
 }
@@ -407,13 +474,16 @@ fn apply(nbrs: &[[u32; 4]], degree: &[f64], x: &[f64], y: &mut [f64]) {
 
 /// Preconditioned conjugate gradient for `L u = b`, starting from `u` (Shewchuk 1994, "An
 /// Introduction to the Conjugate Gradient Method Without the Agonizing Pain", §12, Fig.
-/// B3); `precondition(r, z)` sets `z = M⁻¹ r`. Returns the iterations taken.
+/// B3); `precondition(r, z)` sets `z = M⁻¹ r`. Stops when `‖r‖ ≤ tolerance · ‖b‖`, or
+/// `tolerance · reference` when a reference is given (a part of a larger system), or
+/// relative to the first residual when that reference is 0. Returns the iterations taken.
 fn pcg(
     nbrs: &[[u32; 4]],
     degree: &[f64],
     b: &[f64],
     u: &mut [f64],
     options: &FillOptions,
+    reference: Option<f64>,
     precondition: &mut dyn FnMut(&[f64], &mut [f64]),
 ) -> usize {
     let n = b.len();
@@ -422,7 +492,13 @@ fn pcg(
     for i in 0..n {
         r[i] = b[i] - r[i];
     }
-    let bnorm = b.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let bnorm = match reference {
+        None => norm(b),
+        Some(0.0) => norm(&r),
+        Some(x) => x,
+    }
+    .max(1e-300);
     let mut z = vec![0.0; n];
     precondition(&r, &mut z);
     let mut p = z.clone();
@@ -644,10 +720,11 @@ mod tests {
         let domain = Mask::filled(w, h, true);
         let known = hole.inverted();
         let options = FillOptions::default();
-        let (mg, mg_its) =
+        let (mg, mg_stats) =
             harmonic_fill_with(&img, &known, &domain, &options, Preconditioner::Auto);
-        let (jac, jac_its) =
+        let (jac, jac_stats) =
             harmonic_fill_with(&img, &known, &domain, &options, Preconditioner::Jacobi);
+        let (mg_its, jac_its) = (mg_stats.iterations, jac_stats.iterations);
         let worst = mg
             .data()
             .iter()
@@ -687,7 +764,10 @@ mod tests {
         assert!(hole.count() >= MULTIGRID_UNKNOWNS);
         let domain = Mask::filled(w, h, true);
         let options = FillOptions::default();
-        let (parts, _) = harmonic_fill_with(&img, &known, &domain, &options, Preconditioner::Auto);
+        let (parts, stats) =
+            harmonic_fill_with(&img, &known, &domain, &options, Preconditioner::Auto);
+        // 6 cells of at least `SMALL_PART` unknowns, and the 14 others together.
+        assert_eq!(stats.systems, 7, "{stats:?}");
         let (whole, _) =
             harmonic_fill_with(&img, &known, &domain, &options, Preconditioner::Jacobi);
         let worst = parts
@@ -704,6 +784,51 @@ mod tests {
                 &img.data()[3 * p..3 * p + 3],
             );
             assert_eq!(known.data()[p], a == b, "pixel {p}");
+        }
+    }
+
+    #[test]
+    fn a_part_without_data_keeps_the_mean_and_costs_no_iterations() {
+        // Two parts of a large system: the left one touches the known column x < 10, the
+        // right one (beyond a gap outside the domain) touches nothing. Its Laplacian is
+        // singular and its right-hand side 0: it keeps the known pixels' mean, without
+        // iterating (a relative stop on its own zero right-hand side never came).
+        let (w, h) = (400, 200);
+        let mut img = Image::new(w, h, 3);
+        for y in 0..h {
+            for x in 0..w {
+                let v = 0.2 + 0.6 * y as f32 / h as f32;
+                img.pixel_mut(x, y).copy_from_slice(&[v, 1.0 - v, 0.5]);
+            }
+        }
+        let domain = Mask::from_fn(w, h, |x, _| !(190..210).contains(&x));
+        let known = Mask::from_fn(w, h, |x, _| x < 10);
+        assert!(domain.minus(&known).count() >= MULTIGRID_UNKNOWNS);
+        let options = FillOptions::default();
+        let (parts, stats) =
+            harmonic_fill_with(&img, &known, &domain, &options, Preconditioner::Auto);
+        assert_eq!(stats.systems, 2, "{stats:?}");
+        let (whole, _) =
+            harmonic_fill_with(&img, &known, &domain, &options, Preconditioner::Jacobi);
+        for (c, &its) in stats.iterations.iter().enumerate() {
+            assert!(its < 200, "channel {c}: {its} iterations");
+        }
+        // The mean of the known column, per channel.
+        let mean: Vec<f32> = (0..3)
+            .map(|c| (0..h).map(|y| img.pixel(0, y)[c]).sum::<f32>() / h as f32)
+            .collect();
+        for y in 0..h {
+            for x in (10..190).chain(210..w) {
+                let (a, b) = (parts.pixel(x, y), whole.pixel(x, y));
+                for c in 0..3 {
+                    let want = if x >= 210 { mean[c] } else { b[c] };
+                    assert!(
+                        (a[c] - want).abs() < 1e-4,
+                        "({x}, {y}) {c}: {} vs {want}",
+                        a[c]
+                    );
+                }
+            }
         }
     }
 

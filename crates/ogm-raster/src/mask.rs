@@ -351,8 +351,8 @@ impl Mask {
         let (w2, h2) = (self.width.div_ceil(2), self.height.div_ceil(2));
         let mut out = Mask::filled(w2, h2, false);
         // Coarse pixels with no object pixel under them stay `false`: only the coarse
-        // pixels over the bounding box are visited (a small object, or one hole of a
-        // large frame, costs its own size, not the frame's).
+        // pixels over the bounding box are counted (finding the box still reads the fine
+        // mask once, and the coarse mask is allocated whole).
         let Some(b) = self.bounding_box() else {
             return out;
         };
@@ -569,7 +569,7 @@ mod tests {
             for density in [0u64, 3, 50, 97] {
                 let (cx, cy) = (next() as usize % w, next() as usize % h);
                 let m = Mask::from_fn(w, h, |x, y| {
-                    x.abs_diff(cx) + y.abs_diff(cy) < (w + h) / 4 && next() % 100 < density
+                    x.abs_diff(cx) + y.abs_diff(cy) <= (w + h) / 4 && next() % 100 < density
                 });
                 let d = m.downsample();
                 assert_eq!((d.width(), d.height()), (w.div_ceil(2), h.div_ceil(2)));
