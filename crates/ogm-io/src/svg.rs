@@ -18,10 +18,9 @@
 //!
 //! Each stop is one patch side starting at the corner whose colour it carries (top starts
 //! top-left, right starts top-right, bottom starts bottom-right, left starts bottom-left);
-//! `c` gives the side's Bézier handles and end point relative to that corner, written as
-//! compactly as the path grammar allows (`c.2 1-.4-3 …`: no separator before a minus sign
-//! or after the letter), and the elements of a mesh gradient follow one another without
-//! line breaks, a row per line (shown spread out above). No `type`
+//! `c` gives the side's Bézier handles and end point relative to that corner (no space
+//! after the letter: `c.2,1 -.4,-3 …`), and the elements of a mesh gradient follow one
+//! another without line breaks, a row per line (shown spread out above). No `type`
 //! attribute: Inkscape's default ("coons") interpolates colour bilinearly, as PDF does.
 //! SVG mesh patches are Coons patches, so where a sub-patch's interior Bézier points differ
 //! from the Coons interior (ISO 32000-1, 8.7.4.5.7) by more than the PDF writer's type-6
@@ -117,22 +116,13 @@ fn rel(b: DVec2, a: DVec2) -> String {
     pt(snap(b) - snap(a))
 }
 
-/// The path data `c x1,y1 x2,y2 x3,y3` of relative points, as compact as SVG's path
-/// grammar allows: no separator before a `-` (`c.2,1 -.4,-3` is `c.2,1-.4-3`) nor after
-/// the command letter.
+/// The path data `c x1,y1 x2,y2 x3,y3` of points relative to a side's start (no space
+/// after the command letter: `c.2,1 -.4,-3 …`). Every two numbers keep a separator, as
+/// Inkscape's mesh polyfill for browsers (saved into the files it writes) splits them on
+/// spaces and commas.
 fn curve_data(pts: [DVec2; 3]) -> String {
-    let mut out = String::from("c");
-    for v in pts {
-        for x in [v.x, v.y] {
-            let n = short(x);
-            if !out.ends_with('c') && !n.starts_with('-') {
-                // A comma within a pair, a space between pairs (either is a separator).
-                out.push(' ');
-            }
-            out.push_str(&n);
-        }
-    }
-    out
+    let pairs: Vec<String> = pts.iter().map(|&v| pt(v)).collect();
+    format!("c{}", pairs.join(" "))
 }
 
 /// The `<meshgradient>` element of one grid, with `type="{ty}"` when given.
@@ -172,11 +162,11 @@ fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, out: &mut String) {
                 let q = side(p, s);
                 let (rc, cc) = START[s];
                 let o = snap(q[0]);
-                let c = [snap(q[1]) - o, snap(q[2]) - o, snap(q[3]) - o];
+                let rel3 = [snap(q[1]) - o, snap(q[2]) - o, snap(q[3]) - o];
                 let _ = write!(
                     out,
                     "<stop path=\"{}\" stop-color=\"{}\"/>",
-                    curve_data(c),
+                    curve_data(rel3),
                     hex(patch.colors[rc][cc])
                 );
             }
@@ -465,6 +455,26 @@ pub fn write_svg_editable(
 mod tests {
     use super::*;
     use ogm_geom::{Corner, FergusonPatch};
+
+    #[test]
+    fn stop_paths_keep_a_separator_between_every_two_numbers() {
+        // No leading zeros, no space after `c`, and a space or comma between any two
+        // numbers: what Inkscape's mesh polyfill (split on spaces and commas) reads back.
+        let pts = [
+            DVec2::new(0.5, -0.5),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(-0.25, 12.004),
+        ];
+        let d = curve_data(pts);
+        assert_eq!(d, "c.5,-.5 1,0 -.25,12");
+        let numbers: Vec<f64> = d[1..]
+            .split([' ', ','])
+            .map(|t| t.parse().unwrap())
+            .collect();
+        assert_eq!(numbers, [0.5, -0.5, 1.0, 0.0, -0.25, 12.0]);
+        assert_eq!(short(-0.001), "0");
+        assert_eq!(short(-0.25), "-.25");
+    }
 
     #[test]
     fn coons_interior_of_a_bilinear_patch_is_its_own_interior() {

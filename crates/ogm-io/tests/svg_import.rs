@@ -42,8 +42,10 @@ fn written_svg_reads_back_close_to_the_mesh() {
     // 0.005 px, in x and y, so the surface within √2 · 0.005 px; the α projection is exact
     // here), and where a sub-patch's interior points lie within the writer's Coons
     // tolerance (0.05 px, `pdf::COONS_TOLERANCE`, as for PDF's type-6 patches) of the
-    // Coons interior they are left out (no `tensor`), which moves the surface by at most
-    // (3/4)² · 0.05 px.
+    // Coons interior they are left out (no `tensor`), which moves the surface by up to
+    // (3/4)² · 0.05 px (plus the rounding of the boundary the reader derives the interior
+    // from; the importer's refit of the sub-patches into Ferguson patches is measured
+    // against the patches read). Measured 0.009 px.
     assert!(
         r.max_geometry_error < 0.005 * std::f64::consts::SQRT_2 + 0.75 * 0.75 * 0.05,
         "{r:?}"

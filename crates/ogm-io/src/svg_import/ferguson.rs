@@ -18,7 +18,8 @@
 //!   differences), and the colour twist `c₁₁ − c₁₀ − c₀₁ + c₀₀` by the same least squares.
 //!
 //! A mesh written by [`crate::write_svg`] comes back with geometry exact to the written
-//! precision; its colour differs from the bilinear patches by the disagreement of the
+//! precision (and, where the writer left out a sub-patch's `tensor`, within its 0.05 px
+//! Coons tolerance of the interior points); its colour differs from the bilinear patches by the disagreement of the
 //! neighbouring differences. [`ImportReport`] measures both on a sample grid of every patch.
 
 use glam::{DVec2, DVec3};
