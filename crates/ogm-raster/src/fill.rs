@@ -255,32 +255,11 @@ fn harmonic_fill_with(
     };
     // A large system of several parts (the holes of a cheese, the cells of a lattice) is
     // solved part by part: the parts do not interact, and each part's solve then works in
-    // memory of its own size and stops when that part has converged. Parts under
-    // `SMALL_PART` unknowns are solved together, as one system.
-    let parts = if preconditioner == Preconditioner::Auto && n >= MULTIGRID_UNKNOWNS {
-        system.parts()
-    } else {
-        vec![(0..n as u32).collect()]
-    };
-    // Per channel, the norm of the whole system's right-hand side `‖b‖`: a part of `n_k`
-    // unknowns stops where its residual is `tolerance·‖b‖·√(n_k/n)`, so that the parts'
-    // residuals together meet the whole system's criterion (a part's own `‖b_k‖` can be
-    // 0: a part without data, or whose known neighbours are all 0).
-    let src = image.data();
-    let rhs =
-        |qs: &Vec<usize>, c: usize| -> f64 { qs.iter().map(|&q| f64::from(src[q * nc + c])).sum() };
-    let (systems, members, references): (Vec<System>, Vec<Vec<u32>>, Vec<f64>) = if parts.len() == 1
-    {
-        (vec![system], vec![Vec::new()], Vec::new())
-    } else {
-        let norms: Vec<f64> = (0..nc)
-            .map(|c| {
-                let sq: f64 = system.known_nbrs.iter().map(|qs| rhs(qs, c).powi(2)).sum();
-                sq.sqrt()
-            })
-            .collect();
+    // memory of about its own size, to its share of the whole system's criterion (below).
+    // Parts under `SMALL_PART` unknowns are solved together, as one system.
+    let groups = if preconditioner == Preconditioner::Auto && n >= MULTIGRID_UNKNOWNS {
         let (mut small, mut out): (Vec<u32>, Vec<Vec<u32>>) = (Vec::new(), Vec::new());
-        for part in parts {
+        for part in system.parts() {
             if part.len() < SMALL_PART {
                 small.extend(part);
             } else {
@@ -291,22 +270,47 @@ fn harmonic_fill_with(
             small.sort_unstable();
             out.push(small);
         }
-        let mut local = vec![NONE; n];
-        for m in &out {
-            for (k, &i) in m.iter().enumerate() {
-                local[i as usize] = k as u32;
-            }
-        }
-        let systems = out.iter().map(|m| system.restricted(m, &local)).collect();
-        let references = out
-            .iter()
-            .flat_map(|m| {
-                let share = (m.len() as f64 / n as f64).sqrt();
-                norms.iter().map(move |&b| b * share)
-            })
-            .collect();
-        (systems, out, references)
+        out
+    } else {
+        Vec::new()
     };
+    // Per channel, the norm of the whole system's right-hand side `‖b‖`: a part of `n_k`
+    // unknowns stops where its residual is `tolerance·‖b‖·√(n_k/n)`, so that the parts'
+    // residuals together meet the whole system's criterion (a part's own `‖b_k‖` can be
+    // 0: a part without data, or whose known neighbours are all 0).
+    let src = image.data();
+    let rhs =
+        |qs: &Vec<usize>, c: usize| -> f64 { qs.iter().map(|&q| f64::from(src[q * nc + c])).sum() };
+    let (systems, members, references): (Vec<System>, Vec<Vec<u32>>, Vec<f64>) =
+        if groups.len() <= 1 {
+            // One system (also when every part is small: they are all solved together).
+            (vec![system], vec![Vec::new()], Vec::new())
+        } else {
+            let norms: Vec<f64> = (0..nc)
+                .map(|c| {
+                    let sq: f64 = system.known_nbrs.iter().map(|qs| rhs(qs, c).powi(2)).sum();
+                    sq.sqrt()
+                })
+                .collect();
+            let out = groups;
+            let mut local = vec![NONE; n];
+            for m in &out {
+                for (k, &i) in m.iter().enumerate() {
+                    local[i as usize] = k as u32;
+                }
+            }
+            let systems = out.iter().map(|m| system.restricted(m, &local)).collect();
+            // The whole system is not needed any more: only its parts are solved.
+            drop(system);
+            let references = out
+                .iter()
+                .flat_map(|m| {
+                    let share = (m.len() as f64 / n as f64).sqrt();
+                    norms.iter().map(move |&b| b * share)
+                })
+                .collect();
+            (systems, out, references)
+        };
     let jobs: Vec<(usize, usize)> = (0..systems.len())
         .flat_map(|k| (0..nc).map(move |c| (k, c)))
         .collect();
