@@ -62,7 +62,7 @@ pub use self::coarse::SPLIT_PIXELS;
 use self::coarse::{coarse_steps, refine_parts};
 use self::cuts::{apply_cut, candidate_cuts, outline};
 pub(super) use self::cuts::{seam_mask, separate};
-use self::holes::{cut_holes, large_holes};
+use self::holes::{cut_holes, large_holes, Hole};
 use self::merge::merge_parts;
 pub use self::merge::MERGE_SOLIDITY_LOSS;
 use super::boundary::{fit_boundary, signed_area, trace_boundary};
@@ -115,9 +115,9 @@ pub(crate) fn initial_parts(
     options.validate()?;
     // A hole that objects painted later cover (a background around a cup) is filled as
     // before: the later object paints over it.
-    let holes: Vec<Mask> = large_holes(mask)
+    let holes: Vec<Hole> = large_holes(mask)
         .into_iter()
-        .filter(|h| 2 * covered(h, later) < h.count())
+        .filter(|h| 2 * h.covered_by(later) < h.count())
         .collect();
     // A large object is split on its mask halved `steps` times (module docs, 6), and the
     // parts are carried back to its pixels; its whole mesh is made only if it is kept.
@@ -128,7 +128,10 @@ pub(crate) fn initial_parts(
     let lazy = steps > 0 && !holes.is_empty() && options.fill_holes;
     let mut warnings = Vec::new();
     let (filled, rgb) = if lazy {
-        let open = holes.iter().fold(mask.clone(), |m, h| m.or(h));
+        let mut open = mask.clone();
+        for h in &holes {
+            h.paint(&mut open, true);
+        }
         prepare_mask(image, &open, options, &mut warnings)?
     } else {
         prepare_mask(image, mask, options, &mut warnings)?
@@ -171,7 +174,7 @@ pub(crate) fn initial_parts(
         let all = mask.holes();
         let filled_holes = all.len() - holes.len();
         let pixels = all.iter().map(|r| r.area).sum::<usize>()
-            - holes.iter().map(Mask::count).sum::<usize>();
+            - holes.iter().map(Hole::count).sum::<usize>();
         warnings.retain(|w| !matches!(w, InitWarning::HolesFilled { .. }));
         if filled_holes > 0 {
             warnings.push(InitWarning::HolesFilled {
@@ -184,11 +187,17 @@ pub(crate) fn initial_parts(
     let (pieces, sided) = if steps == 0 {
         (pieces_of(&filled, &holes, fold_before, options), None)
     } else {
-        let holes_small: Vec<Mask> = holes.iter().map(small).collect();
+        let holes_small: Vec<Hole> = holes
+            .iter()
+            .map(|h| (0..steps).fold(h.clone(), |h, _| h.downsample()))
+            .collect();
         let Some(coarse) = pieces_of(&small(&filled), &holes_small, fold_before, options) else {
             return keep_whole();
         };
-        let open = holes.iter().fold(filled.clone(), |m, h| m.minus(h));
+        let mut open = filled.clone();
+        for h in &holes {
+            h.paint(&mut open, false);
+        }
         (refine_parts(&open, &coarse, steps), Some(coarse))
     };
     let Some(pieces) = pieces.filter(|p| p.len() >= 2) else {
@@ -259,11 +268,14 @@ pub(crate) fn initial_parts(
 
 /// The parts of `filled` (one object, small holes filled) with `holes` cut open (module
 /// docs, 1–3), in paint order; `None` if the holes cannot be cut open.
-fn pieces_of(filled: &Mask, holes: &[Mask], fold: f64, options: &InitOptions) -> Option<Vec<Mask>> {
+fn pieces_of(filled: &Mask, holes: &[Hole], fold: f64, options: &InitOptions) -> Option<Vec<Mask>> {
     let pieces = if holes.is_empty() {
         decompose(filled, fold, options)
     } else {
-        let open = holes.iter().fold(filled.clone(), |m, h| m.minus(h));
+        let mut open = filled.clone();
+        for h in holes {
+            h.paint(&mut open, false);
+        }
         cut_holes(&open, holes)?
             .into_iter()
             .flat_map(|p| {
@@ -320,15 +332,6 @@ fn matching_extent(pieces: &[Mask], points: usize, options: &InitOptions) -> f64
         e = (e * (p as f64 / points as f64).sqrt()).max(s);
     }
     e
-}
-
-/// The pixels of `hole` that any of the `later` masks covers.
-fn covered(hole: &Mask, later: &[&Mask]) -> usize {
-    hole.data()
-        .iter()
-        .enumerate()
-        .filter(|&(i, &h)| h && later.iter().any(|l| l.data()[i]))
-        .count()
 }
 
 /// The fraction of the parameter square where the Coons patch over `mask`'s outline folds

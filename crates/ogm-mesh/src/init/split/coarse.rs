@@ -3,6 +3,7 @@
 
 use ogm_raster::{Connectivity, Mask};
 
+use super::holes::Hole;
 use super::{cuts, window};
 
 /// Most object pixels the split works on at full resolution: a larger object is split on
@@ -12,15 +13,15 @@ pub const SPLIT_PIXELS: usize = 1 << 18;
 /// How many times `filled` is halved for the split: 0 up to [`SPLIT_PIXELS`] object
 /// pixels, else the fewest halvings that bring it there, or fewer if one of the `holes`
 /// would vanish (it would be painted over).
-pub(super) fn coarse_steps(filled: &Mask, holes: &[Mask]) -> u32 {
+pub(super) fn coarse_steps(filled: &Mask, holes: &[Hole]) -> u32 {
     let mut steps = 0;
     while filled.count() >> (2 * steps) > SPLIT_PIXELS {
         steps += 1;
     }
-    let mut small: Vec<Mask> = holes.to_vec();
+    let mut small: Vec<Hole> = holes.to_vec();
     for s in 0..steps {
-        small = small.iter().map(Mask::downsample).collect();
-        if small.iter().any(Mask::is_empty) {
+        small = small.iter().map(Hole::downsample).collect();
+        if small.iter().any(Hole::is_empty) {
             return s;
         }
     }

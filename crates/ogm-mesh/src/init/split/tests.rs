@@ -146,10 +146,10 @@ fn a_ring_is_cut_open_into_parts_without_holes() {
     )
     .expect("meshes");
     assert!(inits.len() >= 2);
-    let hole = &holes[0];
+    let hole = holes[0].to_frame();
     for i in &inits {
         let m = i.mask.as_ref().expect("a mask");
-        assert!(m.and(hole).is_empty(), "a part's mask covers the hole");
+        assert!(m.and(&hole).is_empty(), "a part's mask covers the hole");
         assert!(
             !i.warnings
                 .iter()
@@ -208,7 +208,10 @@ fn a_mug_is_split_into_its_body_and_its_handle() {
         );
         assert!(union(&masks) == mask, "the parts' union is the object");
         for m in &masks {
-            assert!(m.and(&holes[0]).is_empty(), "a part covers the hole");
+            assert!(
+                m.and(&holes[0].to_frame()).is_empty(),
+                "a part covers the hole"
+            );
             assert!(m.holes().is_empty(), "a part keeps a hole");
         }
         // The body is one mesh but for a sliver at the handle's roots.
@@ -231,9 +234,12 @@ fn a_walk_out_of_a_hole_goes_past_a_pixel_it_grazes() {
     let object = Mask::from_fn(20, 20, |x, y| {
         (2..18).contains(&x) && (2..18).contains(&y) && !hole.get(x, y)
     });
+    let found = large_holes(&object);
+    assert_eq!(found.len(), 1);
+    assert_eq!(found[0].to_frame(), hole);
     let (entry, exit) = holes::ray_through(
         &object,
-        &hole,
+        &found[0],
         DVec2::new(10.5, 10.5),
         DVec2::new(0.0, -1.0),
     )
@@ -313,7 +319,10 @@ fn a_large_mug_is_split_on_its_halved_mask_without_painting_its_hole() {
     assert!((2..=3).contains(&masks.len()), "{} parts", masks.len());
     assert!(union(&masks) == mask, "the parts' union is the object");
     for m in &masks {
-        assert!(m.and(&holes[0]).is_empty(), "a part covers the hole");
+        assert!(
+            m.and(&holes[0].to_frame()).is_empty(),
+            "a part covers the hole"
+        );
         assert_eq!(m.components(Connectivity::Eight).len(), 1);
     }
     let split_off = body.minus(&masks[0]).count();
@@ -321,4 +330,32 @@ fn a_large_mug_is_split_on_its_halved_mask_without_painting_its_hole() {
         split_off * 200 < body.count(),
         "{split_off} px of the body elsewhere"
     );
+}
+
+#[test]
+fn a_hole_halved_in_its_window_is_the_frame_mask_halved() {
+    // Holes at even and odd offsets, of even and odd sizes (one with an object pixel in
+    // it), in an odd-sized frame: the windowed halving is the whole frame's, bit for bit.
+    let (w, h) = (41, 29);
+    let object = Mask::from_fn(w, h, |x, y| {
+        let in_hole = |x0: usize, y0: usize, x1: usize, y1: usize| {
+            (x0..x1).contains(&x) && (y0..y1).contains(&y)
+        };
+        (1..w - 1).contains(&x)
+            && (1..h).contains(&y)
+            && !in_hole(3, 3, 12, 12)
+            && !in_hole(16, 4, 27, 11)
+            && !(in_hole(30, 13, 39, 27) && (x, y) != (35, 20))
+    });
+    let holes = large_holes(&object);
+    assert_eq!(holes.len(), 3);
+    for hole in &holes {
+        let mut frame = hole.to_frame();
+        let mut halved = hole.clone();
+        for _ in 0..3 {
+            frame = frame.downsample();
+            halved = halved.downsample();
+            assert_eq!(halved.to_frame(), frame, "hole at {:?}", hole.rect);
+        }
+    }
 }
