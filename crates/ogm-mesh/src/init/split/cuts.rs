@@ -145,14 +145,34 @@ pub(super) fn apply_cut(mask: &Mask, a: DVec2, b: DVec2) -> Option<(Mask, Mask)>
 
 /// The object pixels of `mask` within 0.75 px of any of the segments.
 pub(crate) fn seam_mask(mask: &Mask, segments: &[(DVec2, DVec2)]) -> Mask {
-    Mask::from_fn(mask.width(), mask.height(), |x, y| {
-        mask.get(x, y) && {
-            let c = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
-            segments
-                .iter()
-                .any(|&(a, b)| distance_to_segment(c, a, b) <= 0.75)
+    const REACH: f64 = 0.75;
+    let (w, h) = (mask.width(), mask.height());
+    let mut seam = Mask::filled(w, h, false);
+    // Each segment over the pixels whose centres `(x + ½, y + ½)` can lie within `REACH`
+    // of it: its bounding box grown by `REACH` (a cut costs its own length, not the
+    // frame's area, however many holes are cut).
+    let span = |lo: f64, hi: f64, n: usize| {
+        let first = (lo - REACH - 0.5).ceil().max(0.0);
+        let last = (hi + REACH - 0.5).floor().min(n as f64 - 1.0);
+        (first <= last).then_some((first as usize, last as usize))
+    };
+    for &(a, b) in segments {
+        let (Some((x0, x1)), Some((y0, y1))) = (
+            span(a.x.min(b.x), a.x.max(b.x), w),
+            span(a.y.min(b.y), a.y.max(b.y), h),
+        ) else {
+            continue;
+        };
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let c = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
+                if mask.get(x, y) && distance_to_segment(c, a, b) <= REACH {
+                    seam.set(x, y, true);
+                }
+            }
         }
-    })
+    }
+    seam
 }
 
 /// The parts of `mask` that removing `seam` leaves (module docs, 4), largest first, each

@@ -359,3 +359,30 @@ fn a_hole_halved_in_its_window_is_the_frame_mask_halved() {
         }
     }
 }
+
+#[test]
+fn a_seam_is_every_object_pixel_within_reach_of_a_segment() {
+    // Against the rule pixel by pixel: segments inside, across the edges of and wholly
+    // outside the frame, diagonal, degenerate (a point), on a ragged object.
+    let (w, h) = (37, 23);
+    let mask = Mask::from_fn(w, h, |x, y| (x * 7 + y * 3) % 11 != 0);
+    let segments = [
+        (DVec2::new(3.2, 4.7), DVec2::new(30.1, 19.4)),
+        (DVec2::new(-5.0, 11.3), DVec2::new(8.0, 11.3)),
+        (DVec2::new(36.6, -2.0), DVec2::new(36.6, 30.0)),
+        (DVec2::new(50.0, 50.0), DVec2::new(60.0, 55.0)),
+        (DVec2::new(12.5, 2.25), DVec2::new(12.5, 2.25)),
+    ];
+    let seam = cuts::seam_mask(&mask, &segments);
+    for y in 0..h {
+        for x in 0..w {
+            let c = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
+            let near = segments.iter().any(|&(a, b)| {
+                let t = ((c - a).dot(b - a) / (b - a).length_squared().max(1e-300)).clamp(0.0, 1.0);
+                c.distance(a + (b - a) * t) <= 0.75
+            });
+            assert_eq!(seam.get(x, y), mask.get(x, y) && near, "({x}, {y})");
+        }
+    }
+    assert!(seam.count() > 40);
+}
