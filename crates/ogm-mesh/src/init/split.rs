@@ -62,7 +62,7 @@ pub use self::coarse::SPLIT_PIXELS;
 use self::coarse::{coarse_steps, refine_parts};
 use self::cuts::{apply_cut, candidate_cuts, outline};
 pub(super) use self::cuts::{seam_mask, separate};
-use self::holes::{cut_holes, large_holes, Hole};
+use self::holes::{cut_holes, large_holes, with_holes, Hole};
 use self::merge::merge_parts;
 pub use self::merge::MERGE_SOLIDITY_LOSS;
 use super::boundary::{fit_boundary, signed_area, trace_boundary};
@@ -128,11 +128,12 @@ pub(crate) fn initial_parts(
     let lazy = steps > 0 && !holes.is_empty() && options.fill_holes;
     let mut warnings = Vec::new();
     let (filled, rgb) = if lazy {
-        let mut open = mask.clone();
-        for h in &holes {
-            h.paint(&mut open, true);
-        }
-        prepare_mask(image, &open, options, &mut warnings)?
+        prepare_mask(
+            image,
+            &with_holes(mask, &holes, true),
+            options,
+            &mut warnings,
+        )?
     } else {
         prepare_mask(image, mask, options, &mut warnings)?
     };
@@ -194,10 +195,7 @@ pub(crate) fn initial_parts(
         let Some(coarse) = pieces_of(&small(&filled), &holes_small, fold_before, options) else {
             return keep_whole();
         };
-        let mut open = filled.clone();
-        for h in &holes {
-            h.paint(&mut open, false);
-        }
+        let open = with_holes(&filled, &holes, false);
         (refine_parts(&open, &coarse, steps), Some(coarse))
     };
     let Some(pieces) = pieces.filter(|p| p.len() >= 2) else {
@@ -272,10 +270,7 @@ fn pieces_of(filled: &Mask, holes: &[Hole], fold: f64, options: &InitOptions) ->
     let pieces = if holes.is_empty() {
         decompose(filled, fold, options)
     } else {
-        let mut open = filled.clone();
-        for h in holes {
-            h.paint(&mut open, false);
-        }
+        let open = with_holes(filled, holes, false);
         cut_holes(&open, holes)?
             .into_iter()
             .flat_map(|p| {

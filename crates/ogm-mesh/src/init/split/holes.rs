@@ -115,6 +115,16 @@ impl Hole {
     }
 }
 
+/// `mask` with the pixels of `holes` set to `value` (opened with `false`, filled with
+/// `true`).
+pub(super) fn with_holes(mask: &Mask, holes: &[Hole], value: bool) -> Mask {
+    let mut out = mask.clone();
+    for h in holes {
+        h.paint(&mut out, value);
+    }
+    out
+}
+
 /// The holes of `mask` of at least [`MIN_PART_AREA`] px (smaller ones are filled, as an
 /// unsplit object's are), one each.
 pub(super) fn large_holes(mask: &Mask) -> Vec<Hole> {
