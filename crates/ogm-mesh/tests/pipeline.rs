@@ -423,3 +423,104 @@ fn the_parts_of_a_split_object_share_their_target_and_fit_as_alone() {
         assert_eq!(alone.mesh, v.artwork.meshes[k], "part {k}");
     }
 }
+
+#[test]
+fn small_objects_are_fitted_in_their_windows_as_on_the_frame() {
+    // Three shaded disks, one of them with a click guide, on a frame far larger than they
+    // are. `vectorize` initialises and fits each in its own window of the photo; the meshes
+    // must land on the disks in frame coordinates, cover what the masks cover, and fit as
+    // well as the same objects initialised and fitted on the whole frame.
+    let (w, h) = (640, 480);
+    let disks = [
+        (100.0, 90.0, 30.0),
+        (421.0, 333.0, 26.0),
+        (560.0, 77.0, 20.0),
+    ];
+    let in_disk = |x: usize, y: usize, (cx, cy, r): (f64, f64, f64)| {
+        let (dx, dy) = (x as f64 + 0.5 - cx, y as f64 + 0.5 - cy);
+        dx * dx + dy * dy <= r * r
+    };
+    let mask = Mask::from_fn(w, h, |x, y| disks.iter().any(|&d| in_disk(x, y, d)));
+    let mut image = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let p = image.pixel_mut(x, y);
+            let (fx, fy) = (x as f32 / w as f32, y as f32 / h as f32);
+            if mask.get(x, y) {
+                p.copy_from_slice(&[0.9 - 0.5 * fx, 0.2 + 0.6 * fy, 0.5 + 0.3 * (fx - fy)]);
+            } else {
+                p.copy_from_slice(&[0.1, 0.15 + 0.1 * fx, 0.2]);
+            }
+        }
+    }
+    let mut options = VectorizeOptions::default();
+    options.init.cols = 4;
+    options.init.rows = 4;
+    let mut guides = Guides::default();
+    guides.clicks.push(ogm_mesh::Click {
+        at: glam::DVec2::new(431.5, 341.5),
+        kind: ogm_mesh::LineKind::UV,
+    });
+    let masks = [mask.clone()];
+    let v = vectorize(&image, Objects::Masks(&masks), &guides, &options, |_| {
+        ControlFlow::Continue(())
+    })
+    .unwrap();
+    assert_eq!(v.artwork.meshes.len(), 3);
+    for (mesh, report) in v.artwork.meshes.iter().zip(&v.objects) {
+        let window = report.window.expect("a small object has a window");
+        assert!(
+            window.width() < w / 4 && window.height() < h / 3,
+            "{window:?}"
+        );
+        // The mesh lies on its disk, in frame coordinates.
+        let p = mesh.points()[0].pos;
+        let k = (0..3)
+            .min_by(|&a, &b| {
+                let d = |k: usize| (p.x - disks[k].0).hypot(p.y - disks[k].1);
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap();
+        // The clicked disk got its two lines, clicked in its window's coordinates.
+        let grid = if k == 1 { (5, 5) } else { (4, 4) };
+        assert_eq!(report.grid, grid, "disk {k}");
+        let (cx, cy, r) = disks[k];
+        for p in mesh.points().iter().filter(|p| p.pos.is_finite()) {
+            let d = ((p.pos.x - cx).powi(2) + (p.pos.y - cy).powi(2)).sqrt();
+            assert!(d <= r + 1.5, "disk {k}: a point {d:.2} px from the centre");
+        }
+    }
+    let coverage = v.coverage.as_ref().expect("masked objects have a coverage");
+    assert_eq!(
+        coverage, &mask,
+        "the coverage is the union of the windows' masks"
+    );
+    // The same objects initialised and fitted on the frame.
+    let frame = ogm_mesh::initial_objects(&image, &masks, &guides, &options.init).unwrap();
+    let lines = ogm_mesh::fit::VectorLines::none();
+    let fitted: Vec<_> = frame
+        .into_iter()
+        .map(|init| {
+            let f = ogm_mesh::pipeline::fit_initial(&image, init, &lines, &options, |_| {
+                ControlFlow::Continue(())
+            });
+            f.unwrap().0.mesh
+        })
+        .collect();
+    let on_frame = ogm_mesh::Artwork {
+        width: w as u32,
+        height: h as u32,
+        meshes: fitted,
+    };
+    let windowed = psnr(&image, &v);
+    let framed = v
+        .metrics(&image, &on_frame.render_at_scale(1.0).unwrap())
+        .unwrap()
+        .psnr;
+    // The disks' aliased outlines (hard 0/1 pixels) are most of the error.
+    assert!(windowed > 25.0, "{windowed:.2} dB");
+    assert!(
+        windowed > framed - 0.1,
+        "in windows {windowed:.2} dB, on the frame {framed:.2} dB"
+    );
+}

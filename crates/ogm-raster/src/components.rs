@@ -48,6 +48,30 @@ impl PixelRect {
             y1: self.y1.saturating_add(margin).min(height),
         }
     }
+
+    /// The rectangle widened to the grid of `step`-pixel cells: `x0`, `y0` rounded down
+    /// and `x1`, `y1` up to multiples of `step`, clamped to `width × height`. A crop at
+    /// such a rectangle halves onto the same pixels as the whole image, `log2(step)`
+    /// times (pyramid levels, [`crate::Mask::downsample`]).
+    pub fn aligned(&self, step: usize, width: usize, height: usize) -> PixelRect {
+        let step = step.max(1);
+        PixelRect {
+            x0: self.x0 / step * step,
+            y0: self.y0 / step * step,
+            x1: self.x1.div_ceil(step).saturating_mul(step).min(width),
+            y1: self.y1.div_ceil(step).saturating_mul(step).min(height),
+        }
+    }
+
+    /// Whether the two rectangles share a pixel.
+    pub fn intersects(&self, other: &PixelRect) -> bool {
+        self.x0 < other.x1 && other.x0 < self.x1 && self.y0 < other.y1 && other.y0 < self.y1
+    }
+
+    /// Whether pixel `(x, y)` lies in the rectangle.
+    pub fn contains(&self, x: usize, y: usize) -> bool {
+        (self.x0..self.x1).contains(&x) && (self.y0..self.y1).contains(&y)
+    }
 }
 
 /// One connected region.
@@ -106,6 +130,14 @@ impl Components {
     pub fn mask(&self, label: u32) -> Mask {
         let data = self.labels.iter().map(|&l| l == label).collect();
         Mask::try_from_vec(self.width, self.height, data).expect("sizes match")
+    }
+
+    /// The pixels of region `label` within `rect` (which must lie in the image), as a mask
+    /// of the rectangle's size: `self.mask(label).crop(rect)` without the whole mask.
+    pub fn mask_in(&self, label: u32, rect: PixelRect) -> Mask {
+        Mask::from_fn(rect.width(), rect.height(), |x, y| {
+            self.labels[(y + rect.y0) * self.width + x + rect.x0] == label
+        })
     }
 }
 
@@ -382,5 +414,41 @@ mod tests {
         // a diagonal gap does not open a hole: background is 4-connected
         let diag = parse(&[".###.", "#...#", "#...#", ".###."]);
         assert_eq!(diag.holes().len(), 1);
+    }
+
+    #[test]
+    fn a_region_in_a_rectangle_is_its_mask_cropped() {
+        let m = parse(&["#..##", "#...#", "..#..", "##..#"]);
+        let c = m.components(Connectivity::Four);
+        let rect = PixelRect {
+            x0: 1,
+            y0: 0,
+            x1: 5,
+            y1: 3,
+        };
+        for r in c.regions() {
+            assert_eq!(c.mask_in(r.label, rect), c.mask(r.label).crop(rect));
+        }
+    }
+
+    #[test]
+    fn aligned_rectangles_start_and_end_on_the_grid_or_the_image_edge() {
+        let r = PixelRect {
+            x0: 33,
+            y0: 31,
+            x1: 65,
+            y1: 40,
+        };
+        let a = r.aligned(32, 100, 50);
+        assert_eq!((a.x0, a.y0, a.x1, a.y1), (32, 0, 96, 50));
+        assert!(a.contains(33, 31) && a.contains(64, 39) && !a.contains(96, 0));
+        assert!(a.intersects(&r) && r.intersects(&a));
+        let beside = PixelRect {
+            x0: 65,
+            y0: 0,
+            x1: 70,
+            y1: 40,
+        };
+        assert!(!r.intersects(&beside), "touching is not sharing a pixel");
     }
 }

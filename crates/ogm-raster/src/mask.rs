@@ -269,6 +269,20 @@ impl Mask {
         self.zip(other, |a, b| a || b)
     }
 
+    /// Sets the object pixels of `other`, placed with its top-left pixel at `(x0, y0)`,
+    /// in this mask (`self ||= other` there; what falls outside is dropped): the union of
+    /// masks each cropped to its own window ([`Mask::crop`]), without uncropping them.
+    pub fn paint(&mut self, other: &Mask, (x0, y0): (usize, usize)) {
+        let w = self.width;
+        for y in 0..other.height.min(self.height.saturating_sub(y0)) {
+            for x in 0..other.width.min(w.saturating_sub(x0)) {
+                if other.data[y * other.width + x] {
+                    self.data[(y + y0) * w + x + x0] = true;
+                }
+            }
+        }
+    }
+
     /// Pixel-wise `self && !other`.
     ///
     /// # Panics
@@ -631,5 +645,32 @@ mod tests {
         assert_eq!(a.inverted().count(), 2);
         assert!(!a.get_or_false(-1, 0) && a.get_or_false(0, 0) && !a.get_or_false(0, 1));
         assert_eq!(a.to_image().data(), &[1.0, 1.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn painting_cropped_masks_gives_their_union() {
+        let ra = PixelRect {
+            x0: 0,
+            y0: 1,
+            x1: 6,
+            y1: 7,
+        };
+        let rb = PixelRect {
+            x0: 3,
+            y0: 0,
+            x1: 9,
+            y1: 5,
+        };
+        // Two overlapping masks, each with its pixels in its own rectangle.
+        let a = Mask::from_fn(9, 7, |x, y| ra.contains(x, y) && (x + 2 * y) % 5 == 0);
+        let b = Mask::from_fn(9, 7, |x, y| rb.contains(x, y) && x * y % 4 == 1);
+        let mut u = Mask::filled(9, 7, false);
+        u.paint(&a.crop(ra), (ra.x0, ra.y0));
+        u.paint(&b.crop(rb), (rb.x0, rb.y0));
+        assert_eq!(u, a.or(&b));
+        // Pixels placed past the edge are dropped.
+        let mut edge = Mask::filled(4, 4, false);
+        edge.paint(&Mask::filled(3, 3, true), (2, 3));
+        assert_eq!(edge.count(), 2);
     }
 }

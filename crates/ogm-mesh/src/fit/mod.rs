@@ -45,6 +45,12 @@ pub struct FitOptions {
     /// 2.5 GB at 151×101; `docs/reliability.md`). Default 10,201 (a 100×100 grid), about
     /// 1.5 GB.
     pub max_points: usize,
+    /// The size `(width, height)` of the frame that the fitted image is a window of, if it
+    /// is one: the smoothness and vector-line weights are normalised by the frame's
+    /// diagonal `D` (Eq. 5, `energy` module docs), and [`default_levels`] halves while the
+    /// frame's shorter side allows, so that an object fitted in a window of a photo is
+    /// fitted as on the whole photo. `None` (the default): the image's own size.
+    pub frame_size: Option<(usize, usize)>,
 }
 
 /// The most LM iterations per level [`FitOptions::validate`] accepts.
@@ -63,6 +69,7 @@ impl FitOptions {
         levels: None,
         gradient_sigma: 1.0,
         max_points: 10_201,
+        frame_size: None,
     };
 
     /// Checks every field against its range (field docs).
@@ -103,6 +110,15 @@ impl FitOptions {
                 self.max_points,
                 "must be at least 4",
             ));
+        }
+        if let Some((w, h)) = self.frame_size {
+            if w == 0 || h == 0 {
+                return Err(MeshError::invalid_option(
+                    "fit.frame_size",
+                    format!("{w}x{h}"),
+                    "must have both sides at least 1",
+                ));
+            }
         }
         if !(self.gradient_sigma.is_finite() && self.gradient_sigma > 0.0) {
             return Err(MeshError::invalid_option(
@@ -267,10 +283,12 @@ pub(crate) fn fit_sharing(
 }
 
 /// The pyramid levels [`fit_with_lines`] fits `mesh` on a `w × h` image with: `opts.levels`
-/// or [`default_levels`], and at least one level at or above [`finest_level`].
+/// or [`default_levels`] (of the frame, [`FitOptions::frame_size`]), and at least one level
+/// at or above [`finest_level`] (of the image).
 pub(crate) fn fit_levels(w: usize, h: usize, mesh: &GradientMesh, opts: &FitOptions) -> usize {
+    let (fw, fh) = opts.frame_size.unwrap_or((w, h));
     opts.levels
-        .unwrap_or_else(|| default_levels(w, h, mesh))
+        .unwrap_or_else(|| default_levels(fw, fh, mesh))
         .max(finest_level(w, h) + 1)
 }
 
@@ -308,7 +326,7 @@ pub(crate) fn fit_on_pyramids(
     opts: &FitOptions,
     mut observer: impl FnMut(Progress<'_>) -> ControlFlow<()>,
 ) -> Result<(MeshObject, Vec<LevelReport>), MeshError> {
-    let (w, h) = (image.width(), image.height());
+    let (w, h) = opts.frame_size.unwrap_or((image.width(), image.height()));
     let layout = Layout::new(object.mesh.cols(), object.mesh.rows(), opts.free_colors);
     let diagonal = ((w * w + h * h) as f64).sqrt();
     let mut x = layout.pack(object)?;

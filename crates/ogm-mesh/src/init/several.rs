@@ -5,10 +5,12 @@
 //! one mask its 8-connected parts in label order (row-major order of their first pixel).
 //! A label image gives one mask per non-zero label, in increasing label order.
 
-use glam::DVec2;
-use ogm_raster::{quantize_u8, Connectivity, Image, Mask};
+use std::borrow::Cow;
 
-use super::guides::Guides;
+use glam::DVec2;
+use ogm_raster::{quantize_u8, Connectivity, Image, Mask, PixelRect, Region};
+
+use super::guides::{Click, Guides};
 use super::options::{InitOptions, InitWarning, Initial, ObjectSource};
 use super::single::initial_object_with;
 use super::split::initial_parts;
@@ -74,27 +76,56 @@ pub fn initial_objects(
     options: &InitOptions,
 ) -> Result<Vec<Initial>, MeshError> {
     let sources: Vec<ObjectSource> = (0..masks.len()).map(ObjectSource::Mask).collect();
-    initial_objects_from(image, masks, &sources, guides, options)
+    let placed = initial_objects_from(image, masks, &sources, guides, options, None)?;
+    Ok(placed.into_iter().map(|(init, _)| init).collect())
 }
 
-/// [`initial_objects`] with the name of each mask's source, for messages.
+/// How far (px) an object's window reaches past its bounding box ([`initial_objects_from`]):
+/// past the band of the foreground estimate ([`ogm_raster::ForegroundOptions::outer_band`],
+/// 3 px) and the reach of the fit's gradient filters at the finest levels.
+pub(crate) const OBJECT_MARGIN: usize = 16;
+/// The grid an object's window is aligned to: 2^5, so that up to 5 halvings (the fit's
+/// pyramid levels, the split's halved masks) fall on the same pixels as the frame's.
+pub(crate) const OBJECT_ALIGN: usize = 32;
+
+/// [`initial_objects`] with the name of each mask's source, for messages, and each object
+/// in its window: with `margin`, the window of a part of a mask is its bounding box grown
+/// by `margin` px and aligned to [`OBJECT_ALIGN`] (clamped to the frame), and the object is
+/// initialised on the image cropped to it, in its coordinates (frame pixel `(x, y)` is
+/// `(x − x0, y − y0)` there), so the work and memory follow the object, not the frame; with
+/// `None` every window is the frame. The whole frame and a guide boundary have the frame as
+/// window.
 pub(crate) fn initial_objects_from(
     image: &Image,
     masks: &[Mask],
     sources: &[ObjectSource],
     guides: &Guides,
     options: &InitOptions,
-) -> Result<Vec<Initial>, MeshError> {
+    margin: Option<usize>,
+) -> Result<Vec<(Initial, PixelRect)>, MeshError> {
+    let (w, h) = (image.width(), image.height());
+    let frame = PixelRect {
+        x0: 0,
+        y0: 0,
+        x1: w,
+        y1: h,
+    };
     if guides.boundary.is_some() {
         if !masks.is_empty() {
             return Err(MeshError::Object(
                 "give either masks or a guide boundary, not both".into(),
             ));
         }
-        return Ok(vec![initial_object_with(image, None, guides, options)?]);
+        return Ok(vec![(
+            initial_object_with(image, None, guides, options)?,
+            frame,
+        )]);
     }
     if masks.is_empty() {
-        return Ok(vec![initial_object_with(image, None, guides, options)?]);
+        return Ok(vec![(
+            initial_object_with(image, None, guides, options)?,
+            frame,
+        )]);
     }
     options.validate()?;
     // Split every mask into parts, in paint order; drop the specks: the parts too small for
@@ -116,7 +147,12 @@ pub(crate) fn initial_objects_from(
     if options.reduce_grid && largest_part < threshold {
         threshold = options.min_area;
     }
-    let mut parts: Vec<(usize, Mask)> = Vec::new();
+    let window_of = |r: &Region| match margin {
+        Some(m) => r.bbox.grown(m, w, h).aligned(OBJECT_ALIGN, w, h),
+        None => frame,
+    };
+    // (mask, the part's mask in its window, the window)
+    let mut parts: Vec<(usize, Mask, PixelRect)> = Vec::new();
     let mut dropped: Vec<InitWarning> = Vec::new();
     let mut dropped_of: Vec<usize> = Vec::new();
     for (k, comps) in components.iter().enumerate() {
@@ -127,7 +163,8 @@ pub(crate) fn initial_objects_from(
                 pd += r.area;
                 largest = largest.max(r.area);
             } else {
-                parts.push((k, comps.mask(r.label)));
+                let window = window_of(r);
+                parts.push((k, comps.mask_in(r.label, window), window));
             }
         }
         if nd > 0 {
@@ -161,17 +198,28 @@ pub(crate) fn initial_objects_from(
             options.cols, options.rows, options.min_patch_size
         )));
     }
-    // Distribute the guides.
-    let filled: Vec<Mask> = parts.iter().map(|(_, m)| m.fill_holes()).collect();
+    // Distribute the guides, each moved into its object's window.
+    let offset = |win: &PixelRect| DVec2::new(win.x0 as f64, win.y0 as f64);
+    let filled: Vec<Mask> = match guides.clicks.is_empty() && guides.corners.is_none() {
+        true => Vec::new(),
+        false => parts.iter().map(|(_, m, _)| m.fill_holes()).collect(),
+    };
     let mut per: Vec<Guides> = vec![Guides::default(); parts.len()];
     let mut stray = Vec::new();
     for c in &guides.clicks {
         let (x, y) = (c.at.x.floor(), c.at.y.floor());
-        let owner = (0..parts.len())
-            .rev()
-            .find(|&i| x >= 0.0 && y >= 0.0 && filled[i].get_or_false(x as isize, y as isize));
-        match owner {
-            Some(i) => per[i].clicks.push(*c),
+        let inside = |i: usize| {
+            let win = &parts[i].2;
+            x >= 0.0
+                && y >= 0.0
+                && win.contains(x as usize, y as usize)
+                && filled[i].get(x as usize - win.x0, y as usize - win.y0)
+        };
+        match (0..parts.len()).rev().find(|&i| inside(i)) {
+            Some(i) => per[i].clicks.push(Click {
+                at: c.at - offset(&parts[i].2),
+                ..*c
+            }),
             None => stray.push(InitWarning::ClickIgnored {
                 at: c.at,
                 reason: "not inside any object".into(),
@@ -180,9 +228,10 @@ pub(crate) fn initial_objects_from(
     }
     if let Some(corners) = guides.corners {
         let mut got: Vec<Vec<DVec2>> = vec![Vec::new(); parts.len()];
+        let windows: Vec<PixelRect> = parts.iter().map(|p| p.2).collect();
         for p in corners {
-            let owner = nearest_part(&filled, p);
-            got[owner].push(p);
+            let owner = nearest_part(&filled, &windows, p);
+            got[owner].push(p - offset(&windows[owner]));
         }
         for (i, g) in got.into_iter().enumerate() {
             match g.len() {
@@ -199,11 +248,25 @@ pub(crate) fn initial_objects_from(
             }
         }
     }
-    // The parts painted after each one (their masks cover some of its holes).
-    let masks_only: Vec<&Mask> = parts.iter().map(|(_, m)| m).collect();
     let mut out = Vec::with_capacity(parts.len());
-    for (i, (k, m)) in parts.iter().enumerate() {
-        let mut first = initial_parts(image, m, &masks_only[i + 1..], &per[i], options);
+    for (i, (k, m, win)) in parts.iter().enumerate() {
+        // The parts painted after this one (their masks cover some of its holes), in its
+        // window.
+        let later: Vec<Cow<'_, Mask>> = parts[i + 1..]
+            .iter()
+            .filter(|(_, _, other)| other.intersects(win))
+            .map(|(_, mask, other)| match other == win {
+                true => Cow::Borrowed(mask),
+                false => Cow::Owned(moved(mask, *other, *win)),
+            })
+            .collect();
+        let later: Vec<&Mask> = later.iter().map(|m| &**m).collect();
+        let image = match *win == frame {
+            true => Cow::Borrowed(image),
+            false => Cow::Owned(image.crop(*win)),
+        };
+        let image = &*image;
+        let mut first = initial_parts(image, m, &later, &per[i], options);
         // One of several objects too small for the grid gets a coarser one (halving its
         // finer direction until its sides carry it), rather than stopping the others.
         let mut reduced = None;
@@ -226,7 +289,7 @@ pub(crate) fn initial_objects_from(
                 rows,
                 ..options.clone()
             };
-            first = initial_parts(image, m, &masks_only[i + 1..], &per[i], &coarser);
+            first = initial_parts(image, m, &later, &per[i], &coarser);
             reduced = Some((cols, rows));
         }
         let mut inits = first.map_err(|e| {
@@ -255,26 +318,37 @@ pub(crate) fn initial_objects_from(
         for init in &mut inits {
             init.source = Some(sources[*k]);
         }
-        out.extend(inits);
+        out.extend(inits.into_iter().map(|init| (init, *win)));
     }
     // Masks none of whose parts was kept: their warnings go on the first object.
     let kept: Vec<usize> = parts.iter().map(|p| p.0).collect();
     for (w, k) in dropped.into_iter().zip(dropped_of) {
         if !kept.contains(&k) {
-            out[0].warnings.push(w);
+            out[0].0.warnings.push(w);
         }
     }
     Ok(out)
 }
 
-/// The part whose mask has a pixel centre nearest to `p` (first on ties).
-fn nearest_part(masks: &[Mask], p: DVec2) -> usize {
+/// `mask`, the pixels of the window `from`, as the mask of the window `to` (`false` where
+/// `from` does not reach).
+fn moved(mask: &Mask, from: PixelRect, to: PixelRect) -> Mask {
+    Mask::from_fn(to.width(), to.height(), |x, y| {
+        let (fx, fy) = (x + to.x0, y + to.y0);
+        from.contains(fx, fy) && mask.get(fx - from.x0, fy - from.y0)
+    })
+}
+
+/// The part whose mask (in its window) has a pixel centre nearest to `p`, in frame
+/// coordinates (first on ties).
+fn nearest_part(masks: &[Mask], windows: &[PixelRect], p: DVec2) -> usize {
     let mut best = (f64::INFINITY, 0);
-    for (i, m) in masks.iter().enumerate() {
+    for (i, (m, win)) in masks.iter().zip(windows).enumerate() {
         for y in 0..m.height() {
             for x in 0..m.width() {
                 if m.get(x, y) {
-                    let d = p.distance_squared(DVec2::new(x as f64 + 0.5, y as f64 + 0.5));
+                    let (fx, fy) = ((x + win.x0) as f64, (y + win.y0) as f64);
+                    let d = p.distance_squared(DVec2::new(fx + 0.5, fy + 0.5));
                     if d < best.0 {
                         best = (d, i);
                     }

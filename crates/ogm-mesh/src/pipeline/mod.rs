@@ -8,6 +8,10 @@
 //!    the image's alpha channel ([`Objects::Auto`], when it is not fully opaque), or the
 //!    whole frame; every 8-connected part of a mask is one object, in paint order.
 //! 2. **Initial meshes** ([`initial_objects`](crate::initial_objects)): boundary, four sides, Coons patch, colours.
+//!    Each masked object is initialised and fitted in its own window of the image (its
+//!    bounding box and a margin, `docs/init.md`, Windows), fitted as on the frame
+//!    ([`FitOptions::frame_size`](crate::fit::FitOptions::frame_size)), and its mesh moved
+//!    back onto the frame: the work follows the objects, not the frame.
 //! 3. **Fit targets.** An object's pixels at its border mix with the background, so a
 //!    masked object is fitted to (and takes its point colours from) the foreground
 //!    estimate ([`ogm_raster::foreground_colors`] with [`InitOptions::foreground`]), as the
@@ -32,7 +36,9 @@ use std::borrow::Cow;
 use std::ops::ControlFlow;
 use std::time::Instant;
 
-use ogm_raster::{foreground_colors, GradientPyramid, Image, Mask};
+use glam::DVec2;
+use ogm_geom::BezierSpline;
+use ogm_raster::{foreground_colors, GradientPyramid, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
 pub use self::adaptive::{AdaptiveOptions, AdaptiveReport, StopReason};
@@ -40,9 +46,10 @@ pub use self::options::VectorizeOptions;
 pub use self::regions::RegionReport;
 pub use self::report::{ObjectReport, Vectorization};
 use crate::fit::{self, VectorLines};
-use crate::init::initial_objects_from;
+use crate::init::{initial_objects_from, OBJECT_MARGIN};
 use crate::{
-    masks_from_labels, Artwork, Guides, Initial, MeshError, MeshObject, ObjectSource, RegionOptions,
+    masks_from_labels, Artwork, GradientMesh, Guides, Initial, MeshError, MeshObject, ObjectSource,
+    RegionOptions,
 };
 
 /// What to vectorize in the image.
@@ -207,13 +214,21 @@ where
         return regions::vectorize_regions(&rgb, regions, options, &observer, start);
     }
     let (masks, sources) = object_masks(image, objects, guides)?;
-    let inits = initial_objects_from(image, &masks, &sources, guides, &options.init)?;
+    // Each object in its own window of the image (`initial_objects_from`): 200 small
+    // objects on a 12 MP photo are 200 small fits, not 200 fits of the frame.
+    let inits = initial_objects_from(
+        image,
+        &masks,
+        &sources,
+        guides,
+        &options.init,
+        Some(OBJECT_MARGIN),
+    )?;
     let init_time = start.elapsed();
     // The observer's control flow is ignored here: nothing to stop yet.
     let _ = observer(Event::Initialised {
         objects: inits.len(),
     });
-    let lines = VectorLines::from_splines(&guides.u_lines, &guides.v_lines);
     let rgb = match image.channels() {
         3 => Cow::Borrowed(image),
         _ => Cow::Owned(image.to_rgb()),
@@ -226,7 +241,18 @@ where
     let jobs = object_groups(inits);
     let fitted: Vec<Vec<(usize, Fitted)>> = jobs
         .into_par_iter()
-        .map(|parts| {
+        .map(|(window, parts)| {
+            // The job's image and guide lines, in its window, fitted as on the frame.
+            let (rgb, options) = match window == frame_rect(w, h) {
+                true => (Cow::Borrowed(&*rgb), Cow::Borrowed(options)),
+                false => {
+                    let mut windowed = options.clone();
+                    windowed.fit.frame_size = Some((w, h));
+                    (Cow::Owned(rgb.crop(window)), Cow::Owned(windowed))
+                }
+            };
+            let options = &*options;
+            let lines = vector_lines_in(guides, window);
             let shared = match parts.len() {
                 1 => None,
                 _ => match shared_target(&rgb, &parts, options) {
@@ -254,7 +280,13 @@ where
                     };
                     let _ = observer(Event::Fitted { object: k });
                     let fitted = fitted
-                        .map(|(object, report)| (object.mesh, report))
+                        .map(|(object, mut report)| {
+                            if window == frame_rect(w, h) {
+                                return (object.mesh, report);
+                            }
+                            report.window = Some(window);
+                            (to_frame(window, object.mesh), report)
+                        })
                         .map_err(|e| (from, e));
                     (k, fitted)
                 })
@@ -277,10 +309,8 @@ where
             true => MeshError::in_object(k, from, e),
         })?;
         if let Some(m) = &report.mask {
-            coverage = Some(match coverage {
-                Some(u) => u.or(m),
-                None => m.clone(),
-            });
+            let covered = coverage.get_or_insert_with(|| Mask::filled(w, h, false));
+            covered.paint(m, report.window.map_or((0, 0), |r| (r.x0, r.y0)));
         }
         meshes.push(mesh);
         reports.push(report);
@@ -405,21 +435,48 @@ struct SharedTarget {
     pyramid: GradientPyramid,
 }
 
-/// `inits` in jobs of one object each, numbered: the parts of a split object (their
-/// `Part::object_mask` is one `Arc`) together, in order of their first part.
-fn object_groups(inits: Vec<Initial>) -> Vec<Vec<(usize, Initial)>> {
-    let mut groups: Vec<Vec<(usize, Initial)>> = Vec::new();
-    for (k, init) in inits.into_iter().enumerate() {
-        let same = |g: &&mut Vec<(usize, Initial)>| match (&g[0].1.part, &init.part) {
+/// `inits` in jobs of one object each, numbered, with the object's window: the parts of a
+/// split object (their `Part::object_mask` is one `Arc`, and their window one) together, in
+/// order of their first part.
+fn object_groups(inits: Vec<(Initial, PixelRect)>) -> Vec<(PixelRect, Vec<(usize, Initial)>)> {
+    let mut groups: Vec<(PixelRect, Vec<(usize, Initial)>)> = Vec::new();
+    for (k, (init, window)) in inits.into_iter().enumerate() {
+        let same = |g: &&mut (PixelRect, Vec<(usize, Initial)>)| match (&g.1[0].1.part, &init.part)
+        {
             (Some(a), Some(b)) => std::sync::Arc::ptr_eq(&a.object_mask, &b.object_mask),
             _ => false,
         };
         match groups.iter_mut().find(same) {
-            Some(g) => g.push((k, init)),
-            None => groups.push(vec![(k, init)]),
+            Some(g) => g.1.push((k, init)),
+            None => groups.push((window, vec![(k, init)])),
         }
     }
     groups
+}
+
+/// The guides' vector lines in the coordinates of the window `rect`.
+fn vector_lines_in(guides: &Guides, rect: PixelRect) -> VectorLines {
+    let offset = DVec2::new(rect.x0 as f64, rect.y0 as f64);
+    let moved = |lines: &[BezierSpline]| -> Vec<BezierSpline> {
+        lines.iter().map(|l| l.map_points(|p| p - offset)).collect()
+    };
+    VectorLines::from_splines(&moved(&guides.u_lines), &moved(&guides.v_lines))
+}
+
+/// The whole `w × h` frame as a rectangle.
+fn frame_rect(w: usize, h: usize) -> PixelRect {
+    PixelRect {
+        x0: 0,
+        y0: 0,
+        x1: w,
+        y1: h,
+    }
+}
+
+/// `mesh` moved from the coordinates of the window `rect` to the frame's.
+fn to_frame(rect: PixelRect, mut mesh: GradientMesh) -> GradientMesh {
+    mesh.map_geometry(DVec2::ONE, DVec2::new(rect.x0 as f64, rect.y0 as f64));
+    mesh
 }
 
 /// The target the parts of one split object share (`None` if the fit does no
@@ -507,6 +564,7 @@ fn fit_to_target(
         warnings: init.warnings,
         mask: init.mask,
         part: init.part,
+        window: None,
         stopped,
         adaptive,
         fit_time: start.elapsed(),

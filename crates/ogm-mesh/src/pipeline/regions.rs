@@ -36,7 +36,9 @@ use rayon::prelude::*;
 
 use ogm_solve::Iteration;
 
-use super::{fit_to_target, Event, ObjectEvent, ObjectReport, Vectorization, VectorizeOptions};
+use super::{
+    fit_to_target, to_frame, Event, ObjectEvent, ObjectReport, Vectorization, VectorizeOptions,
+};
 use crate::fit::{Progress, VectorLines};
 use crate::init::{initial_object_with, initial_parts, region_masks};
 use crate::render::{render, RenderOptions};
@@ -75,12 +77,6 @@ struct Job {
 
 /// Pixels around a region's bounding box in its window.
 const WINDOW_MARGIN: usize = 8;
-
-/// `mesh` moved from the coordinates of the window `rect` to the frame's.
-fn to_frame(rect: PixelRect, mut mesh: GradientMesh) -> GradientMesh {
-    mesh.map_geometry(DVec2::ONE, DVec2::new(rect.x0 as f64, rect.y0 as f64));
-    mesh
-}
 
 /// The whole-photo pipeline (module docs) on the RGB image `rgb`; a photo of more than
 /// [`RegionOptions::work_pixels`] runs on the photo resampled to that size, and its meshes
@@ -199,7 +195,13 @@ where
         let source = job.region.map(ObjectSource::Region);
         fitted
             .map(|(object, report)| match job.placement {
-                Some(window) => (to_frame(window, object.mesh), report),
+                Some(window) => {
+                    let report = ObjectReport {
+                        window: Some(window),
+                        ..report
+                    };
+                    (to_frame(window, object.mesh), report)
+                }
                 None => (object.mesh, report),
             })
             .map_err(|e| MeshError::in_object(k, source, e))

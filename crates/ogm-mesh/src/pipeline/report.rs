@@ -2,7 +2,7 @@
 
 use std::time::Duration;
 
-use ogm_raster::{Image, Mask};
+use ogm_raster::{Image, Mask, PixelRect};
 
 use super::{AdaptiveReport, RegionReport};
 use crate::fit::LevelReport;
@@ -62,8 +62,12 @@ pub struct ObjectReport {
     pub levels: Vec<LevelReport>,
     /// LM iterations over all levels.
     pub iterations: usize,
-    /// The object's mask (holes filled), `None` for the whole frame.
+    /// The object's mask (holes filled), `None` for the whole frame; the size of
+    /// [`window`](Self::window) if there is one, else of the frame.
     pub mask: Option<Mask>,
+    /// The rectangle of the frame the object was initialised and fitted in (its mask and a
+    /// part's object mask are this window's pixels), `None` for the whole frame.
+    pub window: Option<PixelRect>,
     /// Whether the observer stopped the fit.
     pub stopped: bool,
     /// What the adaptive refinement did, if it ran.
