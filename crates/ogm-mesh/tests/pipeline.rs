@@ -227,6 +227,56 @@ fn a_stray_label_pixel_is_dropped_and_named_by_its_label() {
 }
 
 #[test]
+fn labels_are_fitted_in_their_boxes_and_a_photo_as_labels_is_refused() {
+    // Two labelled disks, colour-coded: the same meshes as the same disks given as masks.
+    let (w, h) = (200, 150);
+    let mut image = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let t = (x + y) as f32 / (w + h) as f32;
+            image
+                .pixel_mut(x, y)
+                .copy_from_slice(&[t, 0.6 - 0.4 * t, 0.3]);
+        }
+    }
+    let a = disk(w, h, (50.0, 50.0), 30.0);
+    let b = disk(w, h, (140.0, 90.0), 35.0);
+    let mut labels = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let p = labels.pixel_mut(x, y);
+            if a.get(x, y) {
+                p.copy_from_slice(&[1.0, 0.0, 0.0]);
+            } else if b.get(x, y) {
+                p.copy_from_slice(&[0.0, 0.0, 1.0]);
+            }
+        }
+    }
+    let mut options = VectorizeOptions::default();
+    options.init.cols = 4;
+    options.init.rows = 4;
+    let by_labels = run(&image, Objects::Labels(&labels), &options).unwrap();
+    // Label order: blue 0x0000ff before red 0xff0000.
+    let by_masks = run(&image, Objects::Masks(&[b, a]), &options).unwrap();
+    assert_eq!(by_labels.artwork, by_masks.artwork);
+    // A photo given as a label image: 500 colours, each scattered over the frame, so their
+    // boxes add up to about 500 frames.
+    let mut photo = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let k = (x * 7919 + y * 104_729) % 500;
+            let (r, g) = ((k % 25) as f32 / 24.0, (k / 25) as f32 / 19.0);
+            photo.pixel_mut(x, y).copy_from_slice(&[r, g, 0.25]);
+        }
+    }
+    let err = run(&image, Objects::Labels(&photo), &options).unwrap_err();
+    assert!(
+        matches!(err, MeshError::Object(_)) && err.to_string().contains("500 labels spread"),
+        "{err}"
+    );
+}
+
+#[test]
 fn an_object_too_small_for_the_grid_says_so() {
     let image = uniform(200, 150, 3, 0.4);
     let tiny = disk(200, 150, (50.0, 50.0), 6.0);

@@ -131,14 +131,6 @@ impl Components {
         let data = self.labels.iter().map(|&l| l == label).collect();
         Mask::try_from_vec(self.width, self.height, data).expect("sizes match")
     }
-
-    /// The pixels of region `label` within `rect` (which must lie in the image), as a mask
-    /// of the rectangle's size: `self.mask(label).crop(rect)` without the whole mask.
-    pub fn mask_in(&self, label: u32, rect: PixelRect) -> Mask {
-        Mask::from_fn(rect.width(), rect.height(), |x, y| {
-            self.labels[(y + rect.y0) * self.width + x + rect.x0] == label
-        })
-    }
 }
 
 impl Mask {
@@ -414,21 +406,6 @@ mod tests {
         // a diagonal gap does not open a hole: background is 4-connected
         let diag = parse(&[".###.", "#...#", "#...#", ".###."]);
         assert_eq!(diag.holes().len(), 1);
-    }
-
-    #[test]
-    fn a_region_in_a_rectangle_is_its_mask_cropped() {
-        let m = parse(&["#..##", "#...#", "..#..", "##..#"]);
-        let c = m.components(Connectivity::Four);
-        let rect = PixelRect {
-            x0: 1,
-            y0: 0,
-            x1: 5,
-            y1: 3,
-        };
-        for r in c.regions() {
-            assert_eq!(c.mask_in(r.label, rect), c.mask(r.label).crop(rect));
-        }
     }
 
     #[test]

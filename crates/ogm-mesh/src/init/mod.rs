@@ -16,7 +16,7 @@ pub use self::guides::{Click, Guides, LineKind};
 pub use self::options::{InitOptions, InitWarning, Initial, ObjectSource, Part, MAX_GRID_SIDE};
 pub use self::regions::{region_masks, Detail, RegionMasks, RegionOptions};
 pub use self::several::{initial_objects, masks_from_labels};
-pub(crate) use self::several::{initial_objects_from, OBJECT_MARGIN};
+pub(crate) use self::several::{initial_objects_from, LabelMap, PlacedMask, OBJECT_MARGIN};
 pub use self::single::{
     initial_mesh, initial_object, initial_object_with, polygon_mask, CORNER_ZONE,
 };

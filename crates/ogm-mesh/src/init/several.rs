@@ -8,7 +8,7 @@
 use std::borrow::Cow;
 
 use glam::DVec2;
-use ogm_raster::{quantize_u8, Connectivity, Image, Mask, PixelRect, Region};
+use ogm_raster::{quantize_u8, Connectivity, Image, Mask, PixelRect};
 
 use super::guides::{Click, Guides};
 use super::options::{InitOptions, InitWarning, Initial, ObjectSource};
@@ -20,38 +20,102 @@ use crate::MeshError;
 /// is its 8-bit grey value, or for colour images the packed `0xRRGGBB` of its 8-bit
 /// channels (alpha ignored), so both grey-coded and colour-coded label images work.
 pub fn masks_from_labels(labels: &Image) -> Vec<(u32, Mask)> {
-    let (w, h, c) = (labels.width(), labels.height(), labels.channels());
-    let label_of = |px: &[f32]| -> u32 {
-        if c < 3 {
-            quantize_u8(px[0]) as u32
-        } else {
-            let [r, g, b] = [px[0], px[1], px[2]].map(|s| quantize_u8(s) as u32);
-            if r == g && g == b {
-                r
-            } else {
-                (r << 16) | (g << 8) | b
-            }
-        }
-    };
-    let mut ids: Vec<u32> = Vec::new();
-    let mut map = vec![0u32; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            let l = label_of(labels.pixel(x, y));
-            map[y * w + x] = l;
-            if l != 0 {
-                ids.push(l);
-            }
+    let (w, h) = (labels.width(), labels.height());
+    LabelMap::new(labels)
+        .masks()
+        .into_iter()
+        .map(|(id, m)| (id, m.mask.uncrop(m.rect.x0, m.rect.y0, w, h)))
+        .collect()
+}
+
+/// A mask of the pixels of `rect`, a rectangle of the frame: the frame's pixels outside
+/// it are background. A mask the size of the frame has the frame as `rect`.
+#[derive(Clone, Debug)]
+pub(crate) struct PlacedMask<'a> {
+    pub(crate) mask: Cow<'a, Mask>,
+    pub(crate) rect: PixelRect,
+}
+
+impl<'a> PlacedMask<'a> {
+    /// `mask`, of the frame's size.
+    pub(crate) fn frame(mask: &'a Mask) -> Self {
+        let rect = PixelRect {
+            x0: 0,
+            y0: 0,
+            x1: mask.width(),
+            y1: mask.height(),
+        };
+        PlacedMask {
+            mask: Cow::Borrowed(mask),
+            rect,
         }
     }
-    ids.sort_unstable();
-    ids.dedup();
-    ids.into_iter()
-        .map(|id| {
-            let data = map.iter().map(|&l| l == id).collect();
-            (id, Mask::try_from_vec(w, h, data).expect("sizes match"))
-        })
-        .collect()
+}
+
+/// The labels of a label image ([`masks_from_labels`]): the label of every pixel, and the
+/// bounding box of every non-zero label, in increasing label order.
+pub(crate) struct LabelMap {
+    width: usize,
+    labels: Vec<u32>,
+    /// Each label's bounding box, by label.
+    pub(crate) boxes: std::collections::BTreeMap<u32, PixelRect>,
+}
+
+impl LabelMap {
+    /// The labels of `labels`, in one pass.
+    pub(crate) fn new(labels: &Image) -> Self {
+        let (w, h, c) = (labels.width(), labels.height(), labels.channels());
+        let label_of = |px: &[f32]| -> u32 {
+            if c < 3 {
+                quantize_u8(px[0]) as u32
+            } else {
+                let [r, g, b] = [px[0], px[1], px[2]].map(|s| quantize_u8(s) as u32);
+                if r == g && g == b {
+                    r
+                } else {
+                    (r << 16) | (g << 8) | b
+                }
+            }
+        };
+        let mut map = vec![0u32; w * h];
+        let mut boxes: std::collections::BTreeMap<u32, PixelRect> = Default::default();
+        for y in 0..h {
+            for x in 0..w {
+                let l = label_of(labels.pixel(x, y));
+                map[y * w + x] = l;
+                if l != 0 {
+                    let b = boxes.entry(l).or_insert(PixelRect {
+                        x0: x,
+                        y0: y,
+                        x1: x + 1,
+                        y1: y + 1,
+                    });
+                    b.x0 = b.x0.min(x);
+                    b.x1 = b.x1.max(x + 1);
+                    b.y1 = y + 1;
+                }
+            }
+        }
+        LabelMap {
+            width: w,
+            labels: map,
+            boxes,
+        }
+    }
+
+    /// One mask per label over its bounding box, in increasing label order.
+    pub(crate) fn masks(&self) -> Vec<(u32, PlacedMask<'static>)> {
+        self.boxes
+            .iter()
+            .map(|(&id, &rect)| {
+                let mask = Mask::from_fn(rect.width(), rect.height(), |x, y| {
+                    self.labels[(y + rect.y0) * self.width + x + rect.x0] == id
+                });
+                let mask = Cow::Owned(mask);
+                (id, PlacedMask { mask, rect })
+            })
+            .collect()
+    }
 }
 
 /// The initial objects of several masks, in paint order (module docs): every 8-connected
@@ -76,7 +140,8 @@ pub fn initial_objects(
     options: &InitOptions,
 ) -> Result<Vec<Initial>, MeshError> {
     let sources: Vec<ObjectSource> = (0..masks.len()).map(ObjectSource::Mask).collect();
-    let placed = initial_objects_from(image, masks, &sources, guides, options, None)?;
+    let masks: Vec<PlacedMask<'_>> = masks.iter().map(PlacedMask::frame).collect();
+    let placed = initial_objects_from(image, &masks, &sources, guides, options, None)?;
     Ok(placed.into_iter().map(|(init, _)| init).collect())
 }
 
@@ -97,7 +162,7 @@ pub(crate) const OBJECT_ALIGN: usize = 32;
 /// window.
 pub(crate) fn initial_objects_from(
     image: &Image,
-    masks: &[Mask],
+    masks: &[PlacedMask<'_>],
     sources: &[ObjectSource],
     guides: &Guides,
     options: &InitOptions,
@@ -131,41 +196,61 @@ pub(crate) fn initial_objects_from(
     // Split every mask into parts, in paint order; drop the specks: the parts too small for
     // the grid, or with `reduce_grid`, if that leaves none, those under `min_area` (the
     // others then get grids they carry).
-    if let Some(k) = masks.iter().position(|m| m.is_empty()) {
+    if let Some(k) = masks.iter().position(|m| m.mask.is_empty()) {
         return Err(MeshError::EmptyMask { mask: sources[k] });
     }
-    let components: Vec<_> = masks
-        .iter()
-        .map(|m| m.components(Connectivity::Eight))
-        .collect();
-    let largest_part = components
-        .iter()
-        .flat_map(|c| c.regions().iter().map(|r| r.area))
-        .max()
-        .unwrap_or(0);
+    let window_of = |bbox: PixelRect| match margin {
+        Some(m) => bbox.grown(m, w, h).aligned(OBJECT_ALIGN, w, h),
+        None => frame,
+    };
+    // Every part of at least `min_area` px (no threshold is lower) in its window, and the
+    // area of every part, mask by mask; a mask's labelling is dropped once its parts are
+    // out.
+    let mut candidates: Vec<(usize, usize, Mask, PixelRect)> = Vec::new();
+    let mut areas: Vec<Vec<usize>> = Vec::with_capacity(masks.len());
+    for (k, placed) in masks.iter().enumerate() {
+        let comps = placed.mask.components(Connectivity::Eight);
+        let r0 = placed.rect;
+        areas.push(comps.regions().iter().map(|r| r.area).collect());
+        for r in comps
+            .regions()
+            .iter()
+            .filter(|r| r.area >= options.min_area)
+        {
+            let bbox = PixelRect {
+                x0: r.bbox.x0 + r0.x0,
+                y0: r.bbox.y0 + r0.y0,
+                x1: r.bbox.x1 + r0.x0,
+                y1: r.bbox.y1 + r0.y0,
+            };
+            let window = window_of(bbox);
+            let labels = comps.labels();
+            let part = Mask::from_fn(window.width(), window.height(), |x, y| {
+                let (fx, fy) = (x + window.x0, y + window.y0);
+                r0.contains(fx, fy) && labels[(fy - r0.y0) * r0.width() + fx - r0.x0] == r.label
+            });
+            candidates.push((k, r.area, part, window));
+        }
+    }
+    let largest_part = areas.iter().flatten().copied().max().unwrap_or(0);
     let mut threshold = options.speck_area();
     if options.reduce_grid && largest_part < threshold {
         threshold = options.min_area;
     }
-    let window_of = |r: &Region| match margin {
-        Some(m) => r.bbox.grown(m, w, h).aligned(OBJECT_ALIGN, w, h),
-        None => frame,
-    };
     // (mask, the part's mask in its window, the window)
-    let mut parts: Vec<(usize, Mask, PixelRect)> = Vec::new();
+    let parts: Vec<(usize, Mask, PixelRect)> = candidates
+        .into_iter()
+        .filter(|c| c.1 >= threshold)
+        .map(|(k, _, m, window)| (k, m, window))
+        .collect();
     let mut dropped: Vec<InitWarning> = Vec::new();
     let mut dropped_of: Vec<usize> = Vec::new();
-    for (k, comps) in components.iter().enumerate() {
+    for (k, areas) in areas.iter().enumerate() {
         let (mut nd, mut pd, mut largest) = (0, 0, 0);
-        for r in comps.regions() {
-            if r.area < threshold {
-                nd += 1;
-                pd += r.area;
-                largest = largest.max(r.area);
-            } else {
-                let window = window_of(r);
-                parts.push((k, comps.mask_in(r.label, window), window));
-            }
+        for &a in areas.iter().filter(|&&a| a < threshold) {
+            nd += 1;
+            pd += a;
+            largest = largest.max(a);
         }
         if nd > 0 {
             dropped.push(InitWarning::SmallPartsDropped {

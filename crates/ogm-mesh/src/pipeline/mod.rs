@@ -46,10 +46,9 @@ pub use self::options::VectorizeOptions;
 pub use self::regions::RegionReport;
 pub use self::report::{ObjectReport, Vectorization};
 use crate::fit::{self, VectorLines};
-use crate::init::{initial_objects_from, OBJECT_MARGIN};
+use crate::init::{initial_objects_from, LabelMap, PlacedMask, OBJECT_MARGIN};
 use crate::{
-    masks_from_labels, Artwork, GradientMesh, Guides, Initial, MeshError, MeshObject, ObjectSource,
-    RegionOptions,
+    Artwork, GradientMesh, Guides, Initial, MeshError, MeshObject, ObjectSource, RegionOptions,
 };
 
 /// What to vectorize in the image.
@@ -329,15 +328,20 @@ where
     })
 }
 
+/// Most frames that the bounding boxes of a label image's labels may add up to: each label
+/// is a mask over its box, and a photo given as a label image has tens of thousands of
+/// colours, each spread over the frame (24 GB for a 512×512 JPEG, before this limit).
+pub const MAX_LABEL_FRAMES: usize = 64;
+
 /// The masks that [`initial_objects`](crate::initial_objects) splits into objects (empty: the frame or the guides'
-/// boundary), with their sources.
-fn object_masks(
+/// boundary), each over its rectangle of the frame, with their sources.
+fn object_masks<'a>(
     image: &Image,
-    objects: Objects<'_>,
+    objects: Objects<'a>,
     guides: &Guides,
-) -> Result<(Vec<Mask>, Vec<ObjectSource>), MeshError> {
+) -> Result<(Vec<PlacedMask<'a>>, Vec<ObjectSource>), MeshError> {
     let (w, h) = (image.width(), image.height());
-    let numbered = |masks: Vec<Mask>| {
+    let numbered = |masks: Vec<PlacedMask<'a>>| {
         let sources = (0..masks.len()).map(ObjectSource::Mask).collect();
         (masks, sources)
     };
@@ -354,7 +358,7 @@ fn object_masks(
                     )));
                 }
             }
-            Ok(numbered(masks.to_vec()))
+            Ok(numbered(masks.iter().map(PlacedMask::frame).collect()))
         }
         Objects::Labels(labels) => {
             if (labels.width(), labels.height()) != (w, h) {
@@ -364,15 +368,27 @@ fn object_masks(
                     labels.height()
                 )));
             }
-            let (sources, masks): (Vec<ObjectSource>, Vec<Mask>) = masks_from_labels(labels)
-                .into_iter()
-                .map(|(label, m)| (ObjectSource::Label(label), m))
-                .unzip();
-            if masks.is_empty() {
+            let map = LabelMap::new(labels);
+            if map.boxes.is_empty() {
                 return Err(MeshError::Object(
                     "the label image has no non-zero label".into(),
                 ));
             }
+            let covered: usize = map.boxes.values().map(|r| r.width() * r.height()).sum();
+            if covered > MAX_LABEL_FRAMES.saturating_mul(w * h) {
+                return Err(MeshError::Object(format!(
+                    "the label image has {} labels spread over the image (their bounding \
+                     boxes add up to {:.0} images, more than {MAX_LABEL_FRAMES}): a label \
+                     image paints each object in one flat colour; is it a photo?",
+                    map.boxes.len(),
+                    covered as f64 / (w * h) as f64
+                )));
+            }
+            let (sources, masks) = map
+                .masks()
+                .into_iter()
+                .map(|(label, m)| (ObjectSource::Label(label), m))
+                .unzip();
             Ok((masks, sources))
         }
         Objects::Auto => {
@@ -387,7 +403,9 @@ fn object_masks(
                     "the image is fully transparent: its alpha channel leaves no object".into(),
                 ))
             } else {
-                Ok(numbered(vec![alpha]))
+                let rect = frame_rect(w, h);
+                let mask = Cow::Owned(alpha);
+                Ok(numbered(vec![PlacedMask { mask, rect }]))
             }
         }
     }
