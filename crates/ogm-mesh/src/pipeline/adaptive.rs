@@ -22,7 +22,8 @@
 //!
 //! **Stop** ([`StopReason`]): the target PSNR on the object is reached; the budget is
 //! reached; two rounds in a row gained less than [`AdaptiveOptions::min_gain`] dB over the
-//! best mesh so far; no line can be added; or the round limit. The best mesh is returned
+//! best mesh so far; two rounds in a row gained at a rate at which the target needs more
+//! than [`REACH_MARGIN`] times the budget; no line can be added; or the round limit. The best mesh is returned
 //! (a round that did not gain is still the base of the next: a mesh too coarse for the
 //! detail can gain nothing from a round where the next gains much).
 
@@ -127,6 +128,9 @@ pub enum StopReason {
     MaxPoints,
     /// Two rounds in a row gained less than the minimum.
     SmallGain,
+    /// Two rounds in a row measured a rate of gain at which the target needs more than
+    /// [`REACH_MARGIN`] times the point budget.
+    OutOfReach,
     /// The round limit was reached.
     MaxSteps,
     /// No patch has a residual worth a line.
@@ -141,6 +145,7 @@ impl fmt::Display for StopReason {
             Self::TargetReached => "target PSNR reached",
             Self::MaxPoints => "point budget reached",
             Self::SmallGain => "two rounds in a row gained too little",
+            Self::OutOfReach => "the target is out of reach at the rate the rounds gain",
             Self::MaxSteps => "round limit reached",
             Self::NothingToSplit => "nothing left to split",
             Self::Stopped => "stopped",
@@ -203,7 +208,7 @@ pub(crate) fn refine(
     let (mut best, mut psnr) = (object.clone(), first);
     // The best mesh's lines, and whether it was fitted in full.
     let (mut best_lines, mut best_full) = ((ku.clone(), kv.clone()), true);
-    let (mut steps, mut small) = (0, 0);
+    let (mut steps, mut small, mut far) = (0, 0, 0);
     let stop = loop {
         if options.target_psnr.is_some_and(|t| psnr >= t) {
             break StopReason::TargetReached;
@@ -270,6 +275,17 @@ pub(crate) fn refine(
         if small >= 2 {
             break StopReason::SmallGain;
         }
+        if let Some(t) = options.target_psnr {
+            if let Some(need) = points_for(&history, t.max(psnr), psnr) {
+                far = match need > REACH_MARGIN * budget as f64 {
+                    true => far + 1,
+                    false => 0,
+                };
+            }
+            if far >= 2 {
+                break StopReason::OutOfReach;
+            }
+        }
     };
     // A best mesh from a round fitted with half the iterations gets its full fit (unless it
     // already meets the target).
@@ -331,6 +347,36 @@ fn predicted(history: &[(usize, f64)], points: usize) -> Option<f64> {
     (history.len() > 2 && b > 0.0).then(|| p1 + b * (points as f64 / *n1 as f64).ln())
 }
 
+/// How many times the point budget the target may need, at the rounds' rate, before the
+/// refinement gives up on it ([`StopReason::OutOfReach`]). PSNR grows about linearly in
+/// the log of the points and the rate falls as the mesh gets finer, so the rate of the
+/// last two rounds is mostly optimistic; but it is noisy (a round can gain nothing and the
+/// next much: the coffee frame at 30 dB went 25.46 → 25.50 → 26.84 dB from 1,120 to 4,480
+/// points), hence a margin, and two rounds in a row. Measured: 30 objects of 800–20,000 px
+/// on a 1200×900 photo at `--target-psnr 30` took 46,620 points and 129 s, four of them
+/// to the 10,201-point limit at about 3 px a point and 0.03–0.1 dB a doubling.
+pub const REACH_MARGIN: f64 = 4.0;
+
+/// The points that the rate of the last two rounds that changed the points (`PSNR` linear
+/// in `ln points`) says reach `target` from `best` (the best PSNR so far) at the last
+/// round's points: `n·exp((target − best)/b)`, infinite if the rate is not positive;
+/// `None` before two such rounds.
+fn points_for(history: &[(usize, f64)], target: f64, best: f64) -> Option<f64> {
+    let &(n1, p1) = history.last()?;
+    let &(n0, p0) = history[..history.len() - 1]
+        .iter()
+        .rev()
+        .find(|(n, _)| *n != n1)?;
+    if history.len() < 3 {
+        return None;
+    }
+    let b = (p1 - p0) / (n1 as f64 / n0 as f64).ln();
+    Some(match b > 0.0 {
+        true => n1 as f64 * ((target - best) / b).exp(),
+        false => f64::INFINITY,
+    })
+}
+
 /// The points of the next round's mesh, from `n` now (module docs): `n·growth`; without a
 /// target, at least `budget / growth^PLANNED_ROUNDS` and the budget itself once `n·growth`
 /// would pass half of it. With a target PSNR `t` and two rounds measured, the points their rate says reach
@@ -359,4 +405,30 @@ fn next_points(
         }
     }
     (want.ceil() as usize).min(budget)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_points_for_a_target_follow_the_rate_of_the_last_two_rounds() {
+        // 2 dB a doubling: 2 dB more is one doubling more.
+        let steady = [(4, 20.0), (8, 22.0), (16, 24.0)];
+        let need = points_for(&steady, 26.0, 24.0).unwrap();
+        assert!((need - 32.0).abs() < 1e-9, "{need}");
+        // 0.1 dB a doubling: 6 dB more is 60 doublings, far past any budget.
+        let slow = [(4, 20.0), (8, 23.9), (16, 24.0)];
+        assert!(points_for(&slow, 30.0, 24.0).unwrap() > 1e15);
+        // A round that did not change the points is passed over for the rate...
+        let repeat = [(4, 20.0), (8, 22.0), (8, 22.0)];
+        let need = points_for(&repeat, 24.0, 22.0).unwrap();
+        assert!((need - 16.0).abs() < 1e-9, "{need}");
+        // ... and a round that lost is no rate at all.
+        let lost = [(4, 20.0), (8, 22.0), (16, 21.0)];
+        assert_eq!(points_for(&lost, 24.0, 22.0), Some(f64::INFINITY));
+        // Before two rounds there is no rate.
+        assert_eq!(points_for(&[(4, 20.0), (8, 22.0)], 24.0, 22.0), None);
+        assert_eq!(points_for(&[(4, 20.0)], 24.0, 20.0), None);
+    }
 }

@@ -41,7 +41,7 @@ use ogm_geom::BezierSpline;
 use ogm_raster::{foreground_colors, GradientPyramid, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
-pub use self::adaptive::{AdaptiveOptions, AdaptiveReport, StopReason};
+pub use self::adaptive::{AdaptiveOptions, AdaptiveReport, StopReason, REACH_MARGIN};
 pub use self::options::VectorizeOptions;
 pub use self::regions::RegionReport;
 pub use self::report::{ObjectReport, Vectorization};
