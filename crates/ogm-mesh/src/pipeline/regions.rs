@@ -12,7 +12,8 @@
 //! 3. **Region meshes.** Each region is initialised and fitted in its own window of the
 //!    photo (bounding box and [`WINDOW_MARGIN`] px), so its cost follows its size: a grid
 //!    from its size ([`RegionOptions::patch_extent`]), split if its Coons patch would fold
-//!    (`init::split`, at most [`RegionOptions::max_parts`] parts), fitted to the photo's
+//!    (`init::split`, at most [`RegionOptions::max_parts`] parts), fitted as on the frame
+//!    ([`FitOptions::frame_size`](crate::fit::FitOptions::frame_size)) to the photo's
 //!    pixels as they are (the regions it encloses paint over it; filling them in smoothly
 //!    was measured worse: a region that misses a pixel then shows the filled colour). A
 //!    region that cannot be meshed (too thin, too small) is left to the meshes under it.
@@ -182,13 +183,20 @@ where
                    seen: &(dyn Fn(ObjectEvent<'_>) -> ControlFlow<()> + Sync)|
      -> Fitted {
         let target = job.target.as_ref().unwrap_or(rgb);
+        // A region's window is fitted as on the frame (`FitOptions::frame_size`): with the
+        // window's own diagonal its smoothness weighed more the smaller it was (the frame's
+        // gave +0.03 … +0.18 dB on the sample photos, session 12).
+        let mut windowed = options.clone();
+        if job.placement.is_some() {
+            windowed.fit.frame_size = Some((w, h));
+        }
         let fitted = fit_to_target(
             target,
             target,
             None,
             job.init,
             &VectorLines::none(),
-            options,
+            &windowed,
             Instant::now(),
             seen,
         );
