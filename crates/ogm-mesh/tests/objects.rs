@@ -126,3 +126,22 @@ fn an_empty_mask_is_an_error_and_an_all_speck_mask_is_dropped() {
         "{e}"
     );
 }
+
+#[test]
+fn a_mask_of_another_size_is_refused() {
+    let img = Image::new(120, 80, 3);
+    let small = Mask::from_fn(100, 80, |x, y| {
+        (20..60).contains(&x) && (20..60).contains(&y)
+    });
+    let err = initial_objects(
+        &img,
+        &[disk((30.0, 40.0), 20.0), small],
+        &Guides::default(),
+        &opts(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, ogm_mesh::MeshError::SizeMismatch(_)) && err.to_string().contains("mask 2"),
+        "{err}"
+    );
+}

@@ -511,12 +511,32 @@ fn small_objects_are_fitted_in_their_windows_as_on_the_frame() {
         at: glam::DVec2::new(431.5, 341.5),
         kind: ogm_mesh::LineKind::UV,
     });
+    // A click on the middle lines of the first disk's 4×4 grid adds nothing: its warning
+    // names the click where it was made, in the frame.
+    let on_lines = glam::DVec2::new(100.0, 90.0);
+    guides.clicks.push(ogm_mesh::Click {
+        at: on_lines,
+        kind: ogm_mesh::LineKind::UV,
+    });
     let masks = [mask.clone()];
     let v = vectorize(&image, Objects::Masks(&masks), &guides, &options, |_| {
         ControlFlow::Continue(())
     })
     .unwrap();
     assert_eq!(v.artwork.meshes.len(), 3);
+    let ignored: Vec<glam::DVec2> = v
+        .objects
+        .iter()
+        .flat_map(|o| &o.warnings)
+        .filter_map(|w| match w {
+            InitWarning::ClickIgnored { at, .. } => Some(*at),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        !ignored.is_empty() && ignored.iter().all(|p| p.distance(on_lines) < 1e-9),
+        "{ignored:?}"
+    );
     for (mesh, report) in v.artwork.meshes.iter().zip(&v.objects) {
         let window = report.window.expect("a small object has a window");
         assert!(

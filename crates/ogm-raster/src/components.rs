@@ -63,9 +63,11 @@ impl PixelRect {
         }
     }
 
-    /// Whether the two rectangles share a pixel.
+    /// Whether the two rectangles share a pixel (an empty rectangle shares none).
     pub fn intersects(&self, other: &PixelRect) -> bool {
-        self.x0 < other.x1 && other.x0 < self.x1 && self.y0 < other.y1 && other.y0 < self.y1
+        let (x0, x1) = (self.x0.max(other.x0), self.x1.min(other.x1));
+        let (y0, y1) = (self.y0.max(other.y0), self.y1.min(other.y1));
+        x0 < x1 && y0 < y1
     }
 
     /// Whether pixel `(x, y)` lies in the rectangle.
@@ -427,5 +429,12 @@ mod tests {
             y1: 40,
         };
         assert!(!r.intersects(&beside), "touching is not sharing a pixel");
+        let empty = PixelRect {
+            x0: 40,
+            y0: 35,
+            x1: 40,
+            y1: 38,
+        };
+        assert!(!empty.intersects(&r) && !r.intersects(&empty));
     }
 }

@@ -131,14 +131,28 @@ impl LabelMap {
 ///
 /// # Errors
 /// As [`initial_object_with`] (wrapped in [`MeshError::InObject`] when there are several
-/// objects); also [`MeshError::EmptyMask`], [`MeshError::Object`] when every part of every
-/// mask is too small, or corners that do not come in fours per object.
+/// objects); also [`MeshError::SizeMismatch`] for a mask of another size than the image,
+/// [`MeshError::EmptyMask`], [`MeshError::Object`] when every part of every mask is too
+/// small, or corners that do not come in fours per object.
 pub fn initial_objects(
     image: &Image,
     masks: &[Mask],
     guides: &Guides,
     options: &InitOptions,
 ) -> Result<Vec<Initial>, MeshError> {
+    let (w, h) = (image.width(), image.height());
+    if let Some((k, m)) = masks
+        .iter()
+        .enumerate()
+        .find(|(_, m)| (m.width(), m.height()) != (w, h))
+    {
+        return Err(MeshError::SizeMismatch(format!(
+            "mask {} is {}x{}, the image {w}x{h}",
+            k + 1,
+            m.width(),
+            m.height()
+        )));
+    }
     let sources: Vec<ObjectSource> = (0..masks.len()).map(ObjectSource::Mask).collect();
     let masks: Vec<PlacedMask<'_>> = masks.iter().map(PlacedMask::frame).collect();
     let placed = initial_objects_from(image, &masks, &sources, guides, options, None)?;
@@ -203,46 +217,42 @@ pub(crate) fn initial_objects_from(
         Some(m) => bbox.grown(m, w, h).aligned(OBJECT_ALIGN, w, h),
         None => frame,
     };
-    // Every part of at least `min_area` px (no threshold is lower) in its window, and the
-    // area of every part, mask by mask; a mask's labelling is dropped once its parts are
-    // out.
-    let mut candidates: Vec<(usize, usize, Mask, PixelRect)> = Vec::new();
-    let mut areas: Vec<Vec<usize>> = Vec::with_capacity(masks.len());
-    for (k, placed) in masks.iter().enumerate() {
-        let comps = placed.mask.components(Connectivity::Eight);
-        let r0 = placed.rect;
-        areas.push(comps.regions().iter().map(|r| r.area).collect());
-        for r in comps
-            .regions()
-            .iter()
-            .filter(|r| r.area >= options.min_area)
-        {
-            let bbox = PixelRect {
-                x0: r.bbox.x0 + r0.x0,
-                y0: r.bbox.y0 + r0.y0,
-                x1: r.bbox.x1 + r0.x0,
-                y1: r.bbox.y1 + r0.y0,
-            };
-            let window = window_of(bbox);
-            let labels = comps.labels();
-            let part = Mask::from_fn(window.width(), window.height(), |x, y| {
-                let (fx, fy) = (x + window.x0, y + window.y0);
-                r0.contains(fx, fy) && labels[(fy - r0.y0) * r0.width() + fx - r0.x0] == r.label
-            });
-            candidates.push((k, r.area, part, window));
+    // The parts of at least `threshold` px, each in its window, with the area of every
+    // part, mask by mask (a mask's labelling is dropped once its parts are out): first at
+    // the grid's speck area; with `reduce_grid`, if no part has that many pixels, once more
+    // at `min_area`.
+    let parts_over = |threshold: usize| {
+        let mut parts: Vec<(usize, Mask, PixelRect)> = Vec::new();
+        let mut areas: Vec<Vec<usize>> = Vec::with_capacity(masks.len());
+        for (k, placed) in masks.iter().enumerate() {
+            let comps = placed.mask.components(Connectivity::Eight);
+            let r0 = placed.rect;
+            areas.push(comps.regions().iter().map(|r| r.area).collect());
+            for r in comps.regions().iter().filter(|r| r.area >= threshold) {
+                let bbox = PixelRect {
+                    x0: r.bbox.x0 + r0.x0,
+                    y0: r.bbox.y0 + r0.y0,
+                    x1: r.bbox.x1 + r0.x0,
+                    y1: r.bbox.y1 + r0.y0,
+                };
+                let window = window_of(bbox);
+                let labels = comps.labels();
+                let part = Mask::from_fn(window.width(), window.height(), |x, y| {
+                    let (fx, fy) = (x + window.x0, y + window.y0);
+                    r0.contains(fx, fy) && labels[(fy - r0.y0) * r0.width() + fx - r0.x0] == r.label
+                });
+                parts.push((k, part, window));
+            }
         }
-    }
-    let largest_part = areas.iter().flatten().copied().max().unwrap_or(0);
+        (parts, areas)
+    };
     let mut threshold = options.speck_area();
-    if options.reduce_grid && largest_part < threshold {
-        threshold = options.min_area;
-    }
     // (mask, the part's mask in its window, the window)
-    let parts: Vec<(usize, Mask, PixelRect)> = candidates
-        .into_iter()
-        .filter(|c| c.1 >= threshold)
-        .map(|(k, _, m, window)| (k, m, window))
-        .collect();
+    let (mut parts, mut areas) = parts_over(threshold);
+    if options.reduce_grid && parts.is_empty() && threshold > options.min_area {
+        threshold = options.min_area;
+        (parts, areas) = parts_over(threshold);
+    }
     let mut dropped: Vec<InitWarning> = Vec::new();
     let mut dropped_of: Vec<usize> = Vec::new();
     for (k, areas) in areas.iter().enumerate() {
@@ -335,16 +345,23 @@ pub(crate) fn initial_objects_from(
     }
     let mut out = Vec::with_capacity(parts.len());
     for (i, (k, m, win)) in parts.iter().enumerate() {
-        // The parts painted after this one (their masks cover some of its holes), in its
-        // window.
-        let later: Vec<Cow<'_, Mask>> = parts[i + 1..]
+        // What the parts painted after this one cover of its window (they cover some of its
+        // holes): one mask, their union, made of their overlaps with the window.
+        let overlapping: Vec<&(usize, Mask, PixelRect)> = parts[i + 1..]
             .iter()
             .filter(|(_, _, other)| other.intersects(win))
-            .map(|(_, mask, other)| match other == win {
-                true => Cow::Borrowed(mask),
-                false => Cow::Owned(moved(mask, *other, *win)),
-            })
             .collect();
+        let later: Option<Cow<'_, Mask>> = match overlapping[..] {
+            [] => None,
+            [(_, mask, other)] if other == win => Some(Cow::Borrowed(mask)),
+            _ => {
+                let mut union = Mask::filled(win.width(), win.height(), false);
+                for (_, mask, other) in overlapping {
+                    paint_moved(&mut union, *win, mask, *other);
+                }
+                Some(Cow::Owned(union))
+            }
+        };
         let later: Vec<&Mask> = later.iter().map(|m| &**m).collect();
         let image = match *win == frame {
             true => Cow::Borrowed(image),
@@ -384,6 +401,12 @@ pub(crate) fn initial_objects_from(
                 e
             }
         })?;
+        // Warnings name points in the frame's coordinates.
+        for w in inits.iter_mut().flat_map(|init| &mut init.warnings) {
+            if let InitWarning::ClickIgnored { at, .. } = w {
+                *at += offset(win);
+            }
+        }
         let init = &mut inits[0];
         if let Some(to) = reduced {
             init.warnings.push(InitWarning::GridReduced {
@@ -415,13 +438,20 @@ pub(crate) fn initial_objects_from(
     Ok(out)
 }
 
-/// `mask`, the pixels of the window `from`, as the mask of the window `to` (`false` where
-/// `from` does not reach).
-fn moved(mask: &Mask, from: PixelRect, to: PixelRect) -> Mask {
-    Mask::from_fn(to.width(), to.height(), |x, y| {
-        let (fx, fy) = (x + to.x0, y + to.y0);
-        from.contains(fx, fy) && mask.get(fx - from.x0, fy - from.y0)
-    })
+/// Sets in `target` (the pixels of the window `to`) the object pixels of `mask` (those of
+/// the window `from`), over the windows' overlap only.
+fn paint_moved(target: &mut Mask, to: PixelRect, mask: &Mask, from: PixelRect) {
+    let (x0, x1) = (to.x0.max(from.x0), to.x1.min(from.x1));
+    let (y0, y1) = (to.y0.max(from.y0), to.y1.min(from.y1));
+    let tw = target.width();
+    let data = target.data_mut();
+    for y in y0..y1 {
+        for x in x0..x1 {
+            if mask.get(x - from.x0, y - from.y0) {
+                data[(y - to.y0) * tw + x - to.x0] = true;
+            }
+        }
+    }
 }
 
 /// The part whose mask (in its window) has a pixel centre nearest to `p`, in frame

@@ -22,8 +22,9 @@
 //!
 //! **Stop** ([`StopReason`]): the target PSNR on the object is reached; the budget is
 //! reached; two rounds in a row gained less than [`AdaptiveOptions::min_gain`] dB over the
-//! best mesh so far; two rounds in a row gained at a rate at which the target needs more
-//! than [`REACH_MARGIN`] times the budget; no line can be added; or the round limit. The best mesh is returned
+//! best mesh so far; two rounds in a row gained at a rate at which the target needs
+//! more than [`REACH_MARGIN`] times the budget; no line can be added; or the round
+//! limit. The best mesh is returned
 //! (a round that did not gain is still the base of the next: a mesh too coarse for the
 //! detail can gain nothing from a round where the next gains much).
 
@@ -121,6 +122,7 @@ impl Default for AdaptiveOptions {
 
 /// Why the refinement stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum StopReason {
     /// The target PSNR was reached.
     TargetReached,
@@ -357,10 +359,10 @@ fn predicted(history: &[(usize, f64)], points: usize) -> Option<f64> {
 /// to the 10,201-point limit at about 3 px a point and 0.03–0.1 dB a doubling.
 pub const REACH_MARGIN: f64 = 4.0;
 
-/// The points that the rate of the last two rounds that changed the points (`PSNR` linear
-/// in `ln points`) says reach `target` from `best` (the best PSNR so far) at the last
-/// round's points: `n·exp((target − best)/b)`, infinite if the rate is not positive;
-/// `None` before two such rounds.
+/// The points that the rate between the last round and the one before it with other
+/// points (`PSNR` linear in `ln points`) says reach `target` from `best` (the best PSNR so
+/// far) at the last round's points: `n·exp((target − best)/b)`, infinite if the rate is not
+/// positive; `None` before two rounds, or if no earlier mesh had other points.
 fn points_for(history: &[(usize, f64)], target: f64, best: f64) -> Option<f64> {
     let &(n1, p1) = history.last()?;
     let &(n0, p0) = history[..history.len() - 1]

@@ -103,6 +103,15 @@ where
     for mesh in &mut v.artwork.meshes {
         mesh.map_geometry(scale, DVec2::ZERO);
     }
+    // The windows, from the resampled photo's pixels to the frame's (grown to whole pixels).
+    for report in &mut v.objects {
+        report.window = report.window.map(|r| PixelRect {
+            x0: (r.x0 as f64 * scale.x).floor() as usize,
+            y0: (r.y0 as f64 * scale.y).floor() as usize,
+            x1: ((r.x1 as f64 * scale.x).ceil() as usize).min(w),
+            y1: ((r.y1 as f64 * scale.y).ceil() as usize).min(h),
+        });
+    }
     (v.artwork.width, v.artwork.height) = (w as u32, h as u32);
     if let Some(r) = &mut v.regions {
         r.work_size = Some((wr, hr));

@@ -22,7 +22,8 @@
 //! a patch, so that a stencil reaches at most one neighbouring patch), continued into
 //! the neighbouring patch across borders (`m_p(−Δs, t) = m_{p−1}(1 − Δs, t)`), skipped where
 //! they would leave the mesh. `F_smooth = ½·λ·(1/N_s)·Σ|r_s/D|²` with `D` the image diagonal
-//! in pixels, so `λ` means the same at every level and image size. The model `JᵀJ` of the
+//! in pixels (the frame's, for an image that is a window of one: `FitOptions::frame_size`),
+//! so `λ` means the same at every level and image size. The model `JᵀJ` of the
 //! stencils that couple points two apart is majorised onto the diagonal (`Assembly`).
 //!
 //! **Vector lines** (Eq. 6, with [`VectorLines`]). Per data sample inside a line's band,
