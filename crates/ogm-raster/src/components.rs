@@ -28,6 +28,16 @@ pub struct PixelRect {
 }
 
 impl PixelRect {
+    /// The whole of a `width × height` image: `[0, width) × [0, height)`.
+    pub fn of_size(width: usize, height: usize) -> PixelRect {
+        PixelRect {
+            x0: 0,
+            y0: 0,
+            x1: width,
+            y1: height,
+        }
+    }
+
     /// Columns, `x1 − x0`.
     pub fn width(&self) -> usize {
         self.x1 - self.x0
@@ -63,11 +73,17 @@ impl PixelRect {
         }
     }
 
-    /// Whether the two rectangles share a pixel (an empty rectangle shares none).
-    pub fn intersects(&self, other: &PixelRect) -> bool {
+    /// The pixels the two rectangles share, `None` if none (an empty rectangle shares
+    /// none).
+    pub fn intersection(&self, other: &PixelRect) -> Option<PixelRect> {
         let (x0, x1) = (self.x0.max(other.x0), self.x1.min(other.x1));
         let (y0, y1) = (self.y0.max(other.y0), self.y1.min(other.y1));
-        x0 < x1 && y0 < y1
+        (x0 < x1 && y0 < y1).then_some(PixelRect { x0, y0, x1, y1 })
+    }
+
+    /// Whether the two rectangles share a pixel ([`PixelRect::intersection`]).
+    pub fn intersects(&self, other: &PixelRect) -> bool {
+        self.intersection(other).is_some()
     }
 
     /// Whether pixel `(x, y)` lies in the rectangle.
@@ -422,6 +438,8 @@ mod tests {
         assert_eq!((a.x0, a.y0, a.x1, a.y1), (32, 0, 96, 50));
         assert!(a.contains(33, 31) && a.contains(64, 39) && !a.contains(96, 0));
         assert!(a.intersects(&r) && r.intersects(&a));
+        assert_eq!(a.intersection(&r), Some(r));
+        assert_eq!(PixelRect::of_size(100, 50).intersection(&a), Some(a));
         let beside = PixelRect {
             x0: 65,
             y0: 0,

@@ -39,15 +39,9 @@ pub(crate) struct PlacedMask<'a> {
 impl<'a> PlacedMask<'a> {
     /// `mask`, of the frame's size.
     pub(crate) fn frame(mask: &'a Mask) -> Self {
-        let rect = PixelRect {
-            x0: 0,
-            y0: 0,
-            x1: mask.width(),
-            y1: mask.height(),
-        };
         PlacedMask {
             mask: Cow::Borrowed(mask),
-            rect,
+            rect: PixelRect::of_size(mask.width(), mask.height()),
         }
     }
 }
@@ -183,12 +177,7 @@ pub(crate) fn initial_objects_from(
     margin: Option<usize>,
 ) -> Result<Vec<(Initial, PixelRect)>, MeshError> {
     let (w, h) = (image.width(), image.height());
-    let frame = PixelRect {
-        x0: 0,
-        y0: 0,
-        x1: w,
-        y1: h,
-    };
+    let frame = PixelRect::of_size(w, h);
     if guides.boundary.is_some() {
         if !masks.is_empty() {
             return Err(MeshError::Object(
@@ -441,17 +430,16 @@ pub(crate) fn initial_objects_from(
 /// Sets in `target` (the pixels of the window `to`) the object pixels of `mask` (those of
 /// the window `from`), over the windows' overlap only.
 fn paint_moved(target: &mut Mask, to: PixelRect, mask: &Mask, from: PixelRect) {
-    let (x0, x1) = (to.x0.max(from.x0), to.x1.min(from.x1));
-    let (y0, y1) = (to.y0.max(from.y0), to.y1.min(from.y1));
-    let tw = target.width();
-    let data = target.data_mut();
-    for y in y0..y1 {
-        for x in x0..x1 {
-            if mask.get(x - from.x0, y - from.y0) {
-                data[(y - to.y0) * tw + x - to.x0] = true;
-            }
-        }
-    }
+    let Some(o) = to.intersection(&from) else {
+        return;
+    };
+    let in_from = PixelRect {
+        x0: o.x0 - from.x0,
+        y0: o.y0 - from.y0,
+        x1: o.x1 - from.x0,
+        y1: o.y1 - from.y0,
+    };
+    target.paint(&mask.crop(in_from), (o.x0 - to.x0, o.y0 - to.y0));
 }
 
 /// The part whose mask (in its window) has a pixel centre nearest to `p`, in frame

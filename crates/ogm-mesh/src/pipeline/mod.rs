@@ -242,7 +242,8 @@ where
         .into_par_iter()
         .map(|(window, parts)| {
             // The job's image and guide lines, in its window, fitted as on the frame.
-            let (rgb, options) = match window == frame_rect(w, h) {
+            let whole = window == PixelRect::of_size(w, h);
+            let (rgb, options) = match whole {
                 true => (Cow::Borrowed(&*rgb), Cow::Borrowed(options)),
                 false => {
                     let mut windowed = options.clone();
@@ -280,7 +281,7 @@ where
                     let _ = observer(Event::Fitted { object: k });
                     let fitted = fitted
                         .map(|(object, mut report)| {
-                            if window == frame_rect(w, h) {
+                            if whole {
                                 return (object.mesh, report);
                             }
                             report.window = Some(window);
@@ -403,7 +404,7 @@ fn object_masks<'a>(
                     "the image is fully transparent: its alpha channel leaves no object".into(),
                 ))
             } else {
-                let rect = frame_rect(w, h);
+                let rect = PixelRect::of_size(w, h);
                 let mask = Cow::Owned(alpha);
                 Ok(numbered(vec![PlacedMask { mask, rect }]))
             }
@@ -479,16 +480,6 @@ fn vector_lines_in(guides: &Guides, rect: PixelRect) -> VectorLines {
         lines.iter().map(|l| l.map_points(|p| p - offset)).collect()
     };
     VectorLines::from_splines(&moved(&guides.u_lines), &moved(&guides.v_lines))
-}
-
-/// The whole `w × h` frame as a rectangle.
-fn frame_rect(w: usize, h: usize) -> PixelRect {
-    PixelRect {
-        x0: 0,
-        y0: 0,
-        x1: w,
-        y1: h,
-    }
 }
 
 /// `mesh` moved from the coordinates of the window `rect` to the frame's.
