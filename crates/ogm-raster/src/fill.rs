@@ -258,19 +258,19 @@ fn harmonic_fill_with(
     // memory of about its own size, to its share of the whole system's criterion (below).
     // Parts under `SMALL_PART` unknowns are solved together, as one system.
     let groups = if preconditioner == Preconditioner::Auto && n >= MULTIGRID_UNKNOWNS {
-        let (mut small, mut out): (Vec<u32>, Vec<Vec<u32>>) = (Vec::new(), Vec::new());
+        let (mut small, mut large): (Vec<u32>, Vec<Vec<u32>>) = (Vec::new(), Vec::new());
         for part in system.parts() {
             if part.len() < SMALL_PART {
                 small.extend(part);
             } else {
-                out.push(part);
+                large.push(part);
             }
         }
         if !small.is_empty() {
             small.sort_unstable();
-            out.push(small);
+            large.push(small);
         }
-        out
+        large
     } else {
         Vec::new()
     };
@@ -292,24 +292,26 @@ fn harmonic_fill_with(
                     sq.sqrt()
                 })
                 .collect();
-            let out = groups;
             let mut local = vec![NONE; n];
-            for m in &out {
+            for m in &groups {
                 for (k, &i) in m.iter().enumerate() {
                     local[i as usize] = k as u32;
                 }
             }
-            let systems = out.iter().map(|m| system.restricted(m, &local)).collect();
+            let systems = groups
+                .iter()
+                .map(|m| system.restricted(m, &local))
+                .collect();
             // The whole system is not needed any more: only its parts are solved.
             drop(system);
-            let references = out
+            let references = groups
                 .iter()
                 .flat_map(|m| {
                     let share = (m.len() as f64 / n as f64).sqrt();
                     norms.iter().map(move |&b| b * share)
                 })
                 .collect();
-            (systems, out, references)
+            (systems, groups, references)
         };
     let jobs: Vec<(usize, usize)> = (0..systems.len())
         .flat_map(|k| (0..nc).map(move |c| (k, c)))
