@@ -181,7 +181,7 @@ pub(crate) fn seam_mask(mask: &Mask, segments: &[(DVec2, DVec2)]) -> Mask {
 /// [`CUT_OVERLAP`] px under the parts after it, so that the parts' union is `mask` and no
 /// crack opens between them.
 pub(crate) fn separate(mask: &Mask, seam: &Mask) -> Option<Vec<Mask>> {
-    let comps = mask.minus(seam).components(Connectivity::Four);
+    let comps = mask.minus(seam).components(Connectivity::Eight);
     let mut regions: Vec<_> = comps.regions().to_vec();
     regions.sort_by(|p, q| q.area.cmp(&p.area).then(p.label.cmp(&q.label)));
     let big = regions
@@ -244,6 +244,17 @@ pub(super) fn complete(mask: &Mask, mut parts: Vec<Mask>) -> Option<Vec<Mask>> {
                     parts[k].set(x, y, true);
                 }
             }
+        }
+        // Only the reach that joins the part: across a gap narrower than the overlap (a
+        // bay's mouth) it would be a piece of its own.
+        let pieces = parts[k].crop(rect).components(Connectivity::Eight);
+        let b = boxes[k];
+        let seed = (b.y0..b.y1)
+            .flat_map(|y| (b.x0..b.x1).map(move |x| (x, y)))
+            .find(|&(x, y)| usize::from(owner[y * w + x]) == k);
+        if let (true, Some((x, y))) = (pieces.len() > 1, seed) {
+            let own = pieces.labels()[(y - rect.y0) * rw + (x - rect.x0)];
+            parts[k] = pieces.mask(own).uncrop(rect.x0, rect.y0, w, h);
         }
     }
     parts

@@ -126,7 +126,9 @@ pub(super) fn with_holes(mask: &Mask, holes: &[Hole], value: bool) -> Mask {
 }
 
 /// The holes of `mask` of at least [`MIN_PART_AREA`] px (smaller ones are filled, as an
-/// unsplit object's are), one each.
+/// unsplit object's are), one each, with the islands they enclose (other objects, or a
+/// mask's other parts: the flower's ring in a backdrop's hole is not this object's to
+/// cover, and a walk out of the hole crosses it).
 pub(super) fn large_holes(mask: &Mask) -> Vec<Hole> {
     let bg = mask.inverted().components(Connectivity::Four);
     let (w, labels) = (mask.width(), bg.labels());
@@ -139,7 +141,8 @@ pub(super) fn large_holes(mask: &Mask) -> Vec<Hole> {
                 rect: b,
                 mask: Mask::from_fn(b.width(), b.height(), |x, y| {
                     labels[(y + b.y0) * w + x + b.x0] == r.label
-                }),
+                })
+                .fill_holes(),
                 frame: (w, mask.height()),
             }
         })

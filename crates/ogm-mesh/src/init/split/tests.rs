@@ -225,11 +225,12 @@ fn a_mug_is_split_into_its_body_and_its_handle() {
 
 #[test]
 fn a_walk_out_of_a_hole_goes_past_a_pixel_it_grazes() {
-    // A 20 × 20 object (rows and columns 2..18) with a square hole (5..15) and one object
-    // pixel inside the hole on the walk's way up from the centre: the cut runs through
-    // the wall above the hole (rows 2..5), not through that pixel.
+    // A 20 × 20 object (rows and columns 2..18) with a square hole (5..15) and a spur of
+    // object from the hole's right wall along row 7 (columns 10..15) across the walk's way
+    // up from the centre: the cut runs through the wall above the hole (rows 2..5), not
+    // through the spur.
     let hole = Mask::from_fn(20, 20, |x, y| {
-        (5..15).contains(&x) && (5..15).contains(&y) && (x, y) != (10, 7)
+        (5..15).contains(&x) && (5..15).contains(&y) && !(y == 7 && x >= 10)
     });
     let object = Mask::from_fn(20, 20, |x, y| {
         (2..18).contains(&x) && (2..18).contains(&y) && !hole.get(x, y)
@@ -320,8 +321,8 @@ fn a_large_mug_is_split_on_its_halved_mask_without_painting_its_hole() {
     assert!(union(&masks) == mask, "the parts' union is the object");
     for m in &masks {
         assert!(
-            m.and(&holes[0].to_frame()).is_empty(),
-            "a part covers the hole"
+            m.fill_holes().and(&holes[0].to_frame()).is_empty(),
+            "a part covers the hole or encloses it"
         );
         assert_eq!(m.components(Connectivity::Eight).len(), 1);
     }
@@ -385,4 +386,31 @@ fn a_seam_is_every_object_pixel_within_reach_of_a_segment() {
         }
     }
     assert!(seam.count() > 40);
+}
+
+#[test]
+fn a_backdrop_around_a_bay_with_a_narrow_mouth_is_split_without_painting_the_bay() {
+    // A backdrop: the whole 240 × 160 frame but a disk (radius 45) joined to the bottom
+    // edge by a channel 1 px wide, as a thresholded photo leaves around an object that
+    // touches the frame at a pixel. Its single Coons patch folds over the disk; a cut
+    // across the top leaves two sides 2 px apart at the mouth, under the seam's reach.
+    let (w, h) = (240, 160);
+    let bay = Mask::from_fn(w, h, |x, y| {
+        let d = DVec2::new(x as f64 + 0.5 - 120.0, y as f64 + 0.5 - 80.0).length();
+        d < 45.0 || (x == 120 && y >= 80)
+    });
+    let backdrop = bay.inverted();
+    assert_eq!(backdrop.components(Connectivity::Eight).len(), 1);
+    assert!(large_holes(&backdrop).is_empty(), "the bay is not a hole");
+    let masks = split_masks(&backdrop);
+    assert!(masks.len() >= 2, "{} parts", masks.len());
+    assert_eq!(union(&masks), backdrop, "the parts' union is the backdrop");
+    for m in &masks {
+        assert!(m.and(&bay).is_empty(), "a part covers the bay");
+        assert_eq!(
+            m.components(Connectivity::Eight).len(),
+            1,
+            "a part in pieces"
+        );
+    }
 }
