@@ -170,7 +170,22 @@ pub(crate) fn initial_parts(
     if fold_before < MIN_SPLIT_FOLD && holes.is_empty() {
         return keep_whole();
     }
-    if !holes.is_empty() {
+    // The parts, and those whose sides give the grids, with their scale.
+    let (pieces, sided, opened) = if steps == 0 {
+        let (pieces, opened) = pieces_of(&filled, &holes, fold_before, options);
+        (Some(pieces), None, opened)
+    } else {
+        let holes_small: Vec<Hole> = holes
+            .iter()
+            .map(|h| (0..steps).fold(h.clone(), |h, _| h.downsample()))
+            .collect();
+        let (coarse, opened) = pieces_of(&small(&filled), &holes_small, fold_before, options);
+        // Holes left filled are painted over by the parts' meshes, not fitted: the parts
+        // are carried onto the object without them.
+        let open = with_holes(&filled, &holes, false);
+        (refine_parts(&open, &coarse, steps), Some(coarse), opened)
+    };
+    if opened {
         // The warning names only the holes that stay filled.
         let all = mask.holes();
         let filled_holes = all.len() - holes.len();
@@ -184,20 +199,6 @@ pub(crate) fn initial_parts(
             });
         }
     }
-    // The parts, and those whose sides give the grids, with their scale.
-    let (pieces, sided) = if steps == 0 {
-        (pieces_of(&filled, &holes, fold_before, options), None)
-    } else {
-        let holes_small: Vec<Hole> = holes
-            .iter()
-            .map(|h| (0..steps).fold(h.clone(), |h, _| h.downsample()))
-            .collect();
-        let Some(coarse) = pieces_of(&small(&filled), &holes_small, fold_before, options) else {
-            return keep_whole();
-        };
-        let open = with_holes(&filled, &holes, false);
-        (refine_parts(&open, &coarse, steps), Some(coarse))
-    };
     let Some(pieces) = pieces.filter(|p| p.len() >= 2) else {
         return keep_whole();
     };
@@ -264,23 +265,38 @@ pub(crate) fn initial_parts(
     Ok(out)
 }
 
-/// The parts of `filled` (one object, small holes filled) with `holes` cut open (module
-/// docs, 1–3), in paint order; `None` if the holes cannot be cut open.
-fn pieces_of(filled: &Mask, holes: &[Hole], fold: f64, options: &InitOptions) -> Option<Vec<Mask>> {
-    let pieces = if holes.is_empty() {
-        decompose(filled, fold, options)
-    } else {
-        let open = with_holes(filled, holes, false);
-        cut_holes(&open, holes)?
-            .into_iter()
-            .flat_map(|p| {
-                let p = p.fill_holes();
-                let f = coons_fold(&p, options);
-                decompose(&p, f, options)
-            })
-            .collect()
-    };
-    Some(merge_parts(pieces, options))
+/// The parts of `filled` (one object, its holes filled) with `holes` cut open (module
+/// docs, 1–3), in paint order, and whether the holes were cut open. They are not (the
+/// parts are then those of `filled` whole, split only if it folds over `fold` ≥
+/// [`MIN_SPLIT_FOLD`]) if no cuts open them, or if cutting them leaves more than
+/// `options.max_parts` parts: a mask of noise, one object with hundreds of holes, was cut
+/// into 399 parts that took 269 s to fit (`docs/reliability.md`).
+fn pieces_of(filled: &Mask, holes: &[Hole], fold: f64, options: &InitOptions) -> (Vec<Mask>, bool) {
+    let most = options.max_parts;
+    let opened = (!holes.is_empty())
+        .then(|| cut_holes(&with_holes(filled, holes, false), holes))
+        .flatten()
+        .filter(|cut| cut.len() <= most)
+        .map(|cut| {
+            let pieces = cut
+                .into_iter()
+                .flat_map(|p| {
+                    let p = p.fill_holes();
+                    let f = coons_fold(&p, options);
+                    decompose(&p, f, options)
+                })
+                .collect();
+            merge_parts(pieces, options)
+        })
+        .filter(|pieces| pieces.len() <= most);
+    match opened {
+        Some(pieces) => (pieces, true),
+        None if fold < MIN_SPLIT_FOLD => (vec![filled.clone()], false),
+        None => (
+            merge_parts(decompose(filled, fold, options), options),
+            false,
+        ),
+    }
 }
 
 /// The fold fraction of an initial mesh's `Folded` warning, 0 without one.

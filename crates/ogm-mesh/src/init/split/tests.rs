@@ -414,3 +414,27 @@ fn a_backdrop_around_a_bay_with_a_narrow_mouth_is_split_without_painting_the_bay
         );
     }
 }
+
+#[test]
+fn a_mask_of_noise_is_cut_into_no_more_than_the_most_parts() {
+    // Half the pixels of a 256 × 256 frame, at random (a fixed LCG): one 8-connected
+    // object with hundreds of holes, dozens of them over MIN_PART_AREA. Cutting them all
+    // open gave hundreds of parts; the split keeps to MAX_PARTS (here: the object whole,
+    // its holes filled, since the filled frame does not fold).
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut random = || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 33) & 1 == 1
+    };
+    let noise = Mask::from_fn(256, 256, |_, _| random());
+    let comps = noise.components(Connectivity::Eight);
+    let object = comps.mask(comps.largest().expect("an object").label);
+    assert!(
+        large_holes(&object).len() > MAX_PARTS,
+        "the noise has few large holes"
+    );
+    let masks = split_masks(&object);
+    assert!(masks.len() <= MAX_PARTS, "{} parts", masks.len());
+}
