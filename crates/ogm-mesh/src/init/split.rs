@@ -268,9 +268,10 @@ pub(crate) fn initial_parts(
 /// The parts of `filled` (one object, its holes filled) with `holes` cut open (module
 /// docs, 1–3), in paint order, and whether the holes were cut open. They are not (the
 /// parts are then those of `filled` whole, split only if it folds over `fold` ≥
-/// [`MIN_SPLIT_FOLD`]) if no cuts open them, or if cutting them leaves more than
-/// `options.max_parts` parts: a mask of noise, one object with hundreds of holes, was cut
-/// into 399 parts that took 269 s to fit (`docs/reliability.md`).
+/// [`MIN_SPLIT_FOLD`]) if no cuts open them, or if the cuts leave more than
+/// `options.max_parts` pieces: a mask of noise, one object with hundreds of holes, was cut
+/// into 399 parts that took 269 s to fit (`docs/reliability.md`). Each piece is then
+/// split as an object is, so a thin ring may end in more parts than that.
 fn pieces_of(filled: &Mask, holes: &[Hole], fold: f64, options: &InitOptions) -> (Vec<Mask>, bool) {
     let most = options.max_parts;
     let opened = (!holes.is_empty())
@@ -287,8 +288,7 @@ fn pieces_of(filled: &Mask, holes: &[Hole], fold: f64, options: &InitOptions) ->
                 })
                 .collect();
             merge_parts(pieces, options)
-        })
-        .filter(|pieces| pieces.len() <= most);
+        });
     match opened {
         Some(pieces) => (pieces, true),
         None if fold < MIN_SPLIT_FOLD => (vec![filled.clone()], false),
