@@ -119,6 +119,21 @@ pub(crate) fn initial_parts(
         .into_iter()
         .filter(|h| 2 * h.covered_by(later) < h.count())
         .collect();
+    // An object too thin to mesh once its holes are open (a mask drawn as an outline) is
+    // refused as a thin object is: its parts would be lines a pixel wide.
+    if !holes.is_empty() {
+        let depth = mask
+            .distance_to_background()
+            .into_iter()
+            .fold(0.0f32, f32::max);
+        if depth < options.min_thickness {
+            return Err(MeshError::Object(format!(
+                "the object is too thin around its hole: its inscribed radius is {depth:.1} px, \
+                 less than {} px (an outline? the mask must cover the object, not draw its edge)",
+                options.min_thickness
+            )));
+        }
+    }
     // A large object is split on its mask halved `steps` times (module docs, 6), and the
     // parts are carried back to its pixels; its whole mesh is made only if it is kept.
     let steps = coarse_steps(&mask.fill_holes(), &holes);

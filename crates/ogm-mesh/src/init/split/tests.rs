@@ -438,3 +438,26 @@ fn a_mask_of_noise_is_cut_into_no_more_than_the_most_parts() {
     let masks = split_masks(&object);
     assert!(masks.len() <= MAX_PARTS, "{} parts", masks.len());
 }
+
+#[test]
+fn an_outline_a_pixel_wide_is_refused_as_too_thin() {
+    // A mask drawn as an outline: a square's edge 1 px wide round a 58 × 58 hole. Filled,
+    // it is thick; cut open, its parts would be lines a pixel wide.
+    let outline = Mask::from_fn(80, 80, |x, y| {
+        let on = |v: usize| v == 10 || v == 69;
+        let within = |v: usize| (10..70).contains(&v);
+        (on(x) && within(y)) || (on(y) && within(x))
+    });
+    assert_eq!(large_holes(&outline).len(), 1);
+    let image = Image::new(80, 80, 3);
+    let err = initial_parts(
+        &image,
+        &outline,
+        &[],
+        &Guides::default(),
+        &InitOptions::default(),
+    )
+    .err()
+    .expect("an outline is refused");
+    assert!(err.to_string().contains("too thin"), "{err}");
+}
