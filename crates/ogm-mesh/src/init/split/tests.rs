@@ -450,14 +450,14 @@ fn an_outline_a_pixel_wide_is_refused_as_too_thin() {
     });
     assert_eq!(large_holes(&outline).len(), 1);
     let image = Image::new(80, 80, 3);
-    let err = initial_parts(
+    let Err(err) = initial_parts(
         &image,
         &outline,
         &[],
         &Guides::default(),
         &InitOptions::default(),
-    )
-    .err()
-    .expect("an outline is refused");
+    ) else {
+        panic!("an outline is refused");
+    };
     assert!(err.to_string().contains("too thin"), "{err}");
 }
