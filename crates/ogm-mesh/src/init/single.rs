@@ -121,10 +121,7 @@ pub(super) fn prepare_mask<'a>(
             options.min_area
         )));
     }
-    let depth = m
-        .distance_to_background()
-        .into_iter()
-        .fold(0.0f32, f32::max);
+    let depth = inscribed_radius(&m);
     if depth < options.min_thickness {
         return Err(MeshError::Object(format!(
             "the object is too thin: its inscribed radius is {depth:.1} px, less than {} px",
@@ -135,6 +132,14 @@ pub(super) fn prepare_mask<'a>(
         warnings.push(InitWarning::TouchesBorder);
     }
     Ok((m, rgb))
+}
+
+/// The radius of the largest disk inside `mask`: its greatest distance to the background
+/// (pixels).
+pub(super) fn inscribed_radius(mask: &Mask) -> f32 {
+    mask.distance_to_background()
+        .into_iter()
+        .fold(0.0f32, f32::max)
 }
 
 /// The initial mesh of one object, with options and user guidance.

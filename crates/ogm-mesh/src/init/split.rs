@@ -69,7 +69,8 @@ use super::boundary::{fit_boundary, signed_area, trace_boundary};
 use super::guides::Guides;
 use super::options::{InitOptions, InitWarning, Initial, Part};
 use super::single::{
-    fold_check, from_prepared, grid_for_extent, initial_object_with, prepare_mask, side_lengths,
+    fold_check, from_prepared, grid_for_extent, initial_object_with, inscribed_radius,
+    prepare_mask, side_lengths,
 };
 use crate::MeshError;
 
@@ -122,10 +123,7 @@ pub(crate) fn initial_parts(
     // An object too thin to mesh once its holes are open (a mask drawn as an outline) is
     // refused as a thin object is: its parts would be lines a pixel wide.
     if !holes.is_empty() {
-        let depth = mask
-            .distance_to_background()
-            .into_iter()
-            .fold(0.0f32, f32::max);
+        let depth = inscribed_radius(mask);
         if depth < options.min_thickness {
             return Err(MeshError::Object(format!(
                 "the object is too thin around its hole: its inscribed radius is {depth:.1} px, \
