@@ -14,7 +14,9 @@
 //!    [`MIN_PART_AREA`] px is cut open first (each hole by the shortest straight line
 //!    through it to the outside, of 12 directions), since filling a hole paints the mesh
 //!    over what the hole shows; smaller holes, and holes that objects painted later cover
-//!    for the most part (a background around a cup), are filled as before.
+//!    for the most part (a background around a cup), are filled as before. All holes stay
+//!    filled if no cuts open them or the cuts leave more than `max_parts` pieces (a mask of
+//!    noise); an object too thin once its holes are open (an outline) is refused.
 //! 2. **Where to cut.** The smoothed outline's *concave points*: local maxima of the
 //!    distance to the convex hull, deeper than `max(2 px, 0.03·√area)`. A cut is a straight
 //!    chord from a concave point to another outline point, lying inside the object, with
@@ -55,7 +57,7 @@
 use std::sync::Arc;
 
 use glam::DVec2;
-use ogm_raster::{Image, Mask, PixelRect};
+use ogm_raster::{Connectivity, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
 pub use self::coarse::SPLIT_PIXELS;
@@ -123,7 +125,7 @@ pub(crate) fn initial_parts(
     // An object too thin to mesh once its holes are open (a mask drawn as an outline) is
     // refused as a thin object is: its parts would be lines a pixel wide.
     if !holes.is_empty() {
-        let depth = inscribed_radius(mask);
+        let depth = inscribed_radius(&with_holes(&mask.fill_holes(), &holes, false));
         if depth < options.min_thickness {
             return Err(MeshError::Object(format!(
                 "the object is too thin around its hole: its inscribed radius is {depth:.1} px, \
@@ -193,22 +195,25 @@ pub(crate) fn initial_parts(
             .map(|h| (0..steps).fold(h.clone(), |h, _| h.downsample()))
             .collect();
         let (coarse, opened) = pieces_of(&small(&filled), &holes_small, fold_before, options);
-        // Holes left filled are painted over by the parts' meshes, not fitted: the parts
-        // are carried onto the object without them.
+        // The parts are carried onto the object's pixels without its large holes, also
+        // when those are left filled: they are not fitted, and a hole on a seam between
+        // parts is left unpainted there.
         let open = with_holes(&filled, &holes, false);
         (refine_parts(&open, &coarse, steps), Some(coarse), opened)
     };
-    if opened {
-        // The warning names only the holes that stay filled.
-        let all = mask.holes();
-        let filled_holes = all.len() - holes.len();
-        let pixels = all.iter().map(|r| r.area).sum::<usize>()
-            - holes.iter().map(Hole::count).sum::<usize>();
+    if !holes.is_empty() {
+        // The warning names the holes that stay filled: the small ones, or all of them if
+        // the large ones were not cut open.
+        let left = if opened {
+            mask.fill_holes().minus(&with_holes(mask, &holes, true))
+        } else {
+            mask.fill_holes().minus(mask)
+        };
         warnings.retain(|w| !matches!(w, InitWarning::HolesFilled { .. }));
-        if filled_holes > 0 {
+        if !left.is_empty() {
             warnings.push(InitWarning::HolesFilled {
-                holes: filled_holes,
-                pixels,
+                holes: left.components(Connectivity::Four).len(),
+                pixels: left.count(),
             });
         }
     }

@@ -197,8 +197,9 @@ pub(crate) fn separate(mask: &Mask, seam: &Mask) -> Option<Vec<Mask>> {
 
 /// Disjoint `parts` of `mask` (in paint order) completed as [`separate`] completes its
 /// parts: every connected piece of `mask` in no part goes to the first part it touches,
-/// and every part reaches [`CUT_OVERLAP`] px under the parts after it; `None` if a piece
-/// touches no part or a part is not one 8-connected piece.
+/// and every part reaches [`CUT_OVERLAP`] px under the parts after it (where that reach
+/// joins the part); `None` if a piece touches no part or a part is not one 8-connected
+/// piece.
 pub(super) fn complete(mask: &Mask, mut parts: Vec<Mask>) -> Option<Vec<Mask>> {
     let big = parts.len();
     let placed = parts
@@ -246,15 +247,21 @@ pub(super) fn complete(mask: &Mask, mut parts: Vec<Mask>) -> Option<Vec<Mask>> {
             }
         }
         // Only the reach that joins the part: across a gap narrower than the overlap (a
-        // bay's mouth) it would be a piece of its own.
+        // bay's mouth) it would be a piece of its own. Every piece holding pixels of the
+        // part's own stays (a part in several pieces is refused below, as before).
         let pieces = parts[k].crop(rect).components(Connectivity::Eight);
-        let b = boxes[k];
-        let seed = (b.y0..b.y1)
-            .flat_map(|y| (b.x0..b.x1).map(move |x| (x, y)))
-            .find(|&(x, y)| usize::from(owner[y * w + x]) == k);
-        if let (true, Some((x, y))) = (pieces.len() > 1, seed) {
-            let own = pieces.labels()[(y - rect.y0) * rw + (x - rect.x0)];
-            parts[k] = pieces.mask(own).uncrop(rect.x0, rect.y0, w, h);
+        if pieces.len() > 1 {
+            let labels = pieces.labels();
+            let mut own = vec![false; pieces.len() + 1];
+            for y in rect.y0..rect.y1 {
+                for x in rect.x0..rect.x1 {
+                    if usize::from(owner[y * w + x]) == k {
+                        own[labels[(y - rect.y0) * rw + (x - rect.x0)] as usize] = true;
+                    }
+                }
+            }
+            let kept = Mask::from_fn(rw, rect.height(), |x, y| own[labels[y * rw + x] as usize]);
+            parts[k] = kept.uncrop(rect.x0, rect.y0, w, h);
         }
     }
     parts

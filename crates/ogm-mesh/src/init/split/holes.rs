@@ -126,9 +126,10 @@ pub(super) fn with_holes(mask: &Mask, holes: &[Hole], value: bool) -> Mask {
 }
 
 /// The holes of `mask` of at least [`MIN_PART_AREA`] px (smaller ones are filled, as an
-/// unsplit object's are), one each, with the islands they enclose (other objects, or a
-/// mask's other parts: the flower's ring in a backdrop's hole is not this object's to
-/// cover, and a walk out of the hole crosses it).
+/// unsplit object's are), one each, with the islands they enclose: crumbs of the object
+/// joined to it by a diagonal pinch, and the small holes inside them, which filling the
+/// object's holes had made object. They go with the hole (no part paints them), and a
+/// walk out of the hole crosses them.
 pub(super) fn large_holes(mask: &Mask) -> Vec<Hole> {
     let bg = mask.inverted().components(Connectivity::Four);
     let (w, labels) = (mask.width(), bg.labels());

@@ -402,17 +402,50 @@ fn a_backdrop_around_a_bay_with_a_narrow_mouth_is_split_without_painting_the_bay
     let backdrop = bay.inverted();
     assert_eq!(backdrop.components(Connectivity::Eight).len(), 1);
     assert!(large_holes(&backdrop).is_empty(), "the bay is not a hole");
+    let options = InitOptions::default();
+    let whole = coons_fold(&backdrop, &options);
+    assert!(
+        whole >= MIN_SPLIT_FOLD,
+        "the backdrop's Coons patch folds: {whole}"
+    );
     let masks = split_masks(&backdrop);
     assert!(masks.len() >= 2, "{} parts", masks.len());
     assert_eq!(union(&masks), backdrop, "the parts' union is the backdrop");
-    for m in &masks {
-        assert!(m.and(&bay).is_empty(), "a part covers the bay");
-        assert_eq!(
-            m.components(Connectivity::Eight).len(),
-            1,
-            "a part in pieces"
-        );
-    }
+    let area: usize = masks.iter().map(Mask::count).sum();
+    let folded: f64 = masks
+        .iter()
+        .map(|m| {
+            assert!(
+                m.fill_holes().and(&bay).is_empty(),
+                "a part encloses the bay"
+            );
+            assert_eq!(
+                m.components(Connectivity::Eight).len(),
+                1,
+                "a part in pieces"
+            );
+            coons_fold(m, &options) * m.count() as f64
+        })
+        .sum::<f64>()
+        / area as f64;
+    assert!(folded < whole / 4.0, "parts fold {folded}, whole {whole}");
+}
+
+#[test]
+fn a_cut_leaves_a_lobe_joined_by_a_diagonal_pixel_with_its_side() {
+    // A 40 × 20 body and a 10 × 10 lobe below its right end that touches it at one corner
+    // only (pixels (39, 19) and (40, 20)), cut down column 20: two sides, the lobe with the
+    // right one (as 4-connected pieces the lobe was a third side and the cut was refused).
+    let mask = Mask::from_fn(50, 30, |x, y| (x < 40 && y < 20) || (x >= 40 && y >= 20));
+    assert_eq!(mask.components(Connectivity::Eight).len(), 1);
+    let seam = seam_mask(&mask, &[(DVec2::new(20.5, -3.0), DVec2::new(20.5, 23.0))]);
+    let parts = separate(&mask, &seam).expect("the cut separates the body");
+    assert_eq!(parts.len(), 2, "{} sides", parts.len());
+    assert_eq!(union(&parts), mask);
+    assert!(
+        parts.iter().any(|p| p.get(45, 25) && p.get(30, 10)),
+        "the lobe left its side"
+    );
 }
 
 #[test]
@@ -437,6 +470,8 @@ fn a_mask_of_noise_is_cut_into_no_more_than_the_most_parts() {
     );
     let masks = split_masks(&object);
     assert!(masks.len() <= MAX_PARTS, "{} parts", masks.len());
+    assert_eq!(masks.len(), 1, "the filled frame does not fold: one mesh");
+    assert_eq!(masks[0], object.fill_holes(), "its holes filled");
 }
 
 #[test]
