@@ -670,7 +670,11 @@ const CASES: &[(&[&str], &str)] = &[
     ),
     (
         &["vectorize", "img.png", "--out-dir", "nodir"],
-        "--out-dir nodir: not a directory",
+        "--out-dir nodir: the directory does not exist",
+    ),
+    (
+        &["vectorize", "img.png", "--out-dir", "img.png"],
+        "--out-dir img.png: not a directory",
     ),
     (
         &["vectorize", "img.png", "--threads", "0"],

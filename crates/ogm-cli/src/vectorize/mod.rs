@@ -208,6 +208,12 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         command: command_line(),
     };
     if let Some(d) = &args.out_dir {
+        if !d.exists() {
+            return Err(CliError(format!(
+                "--out-dir {}: the directory does not exist (outputs never create directories)",
+                d.display()
+            )));
+        }
         if !d.is_dir() {
             return Err(CliError(format!(
                 "--out-dir {}: not a directory",
