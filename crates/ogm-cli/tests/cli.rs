@@ -283,6 +283,47 @@ fn a_failure_during_the_work_exits_1_and_leaves_nothing() {
 }
 
 #[test]
+fn a_batch_names_images_of_the_same_stem_by_their_file_names() {
+    // `a.png` and `a.bmp` would both write `a.ogm.json`: the batch names their outputs
+    // after the whole file names, and `c.png` keeps its stem.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("in")).unwrap();
+    std::fs::create_dir(d.join("out")).unwrap();
+    std::fs::copy(CREMA, d.join("in/a.png")).unwrap();
+    std::fs::copy(CREMA, d.join("in/c.png")).unwrap();
+    image::open(CREMA)
+        .unwrap()
+        .save(d.join("in/a.bmp"))
+        .unwrap();
+    let o = ogm(
+        d,
+        &[
+            "vectorize",
+            "in",
+            "--frame",
+            "--grid",
+            "2x2",
+            "--out-dir",
+            "out",
+            "-q",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        files_in(&d.join("out")),
+        [
+            "a.bmp.ogm.json",
+            "a.bmp.ogm.png",
+            "a.png.ogm.json",
+            "a.png.ogm.png",
+            "c.ogm.json",
+            "c.ogm.png"
+        ]
+    );
+}
+
+#[test]
 fn a_batch_goes_on_past_a_bad_image_and_matches_single_runs() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();

@@ -253,10 +253,27 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
                 files.len()
             )));
         }
+        // Images of the same stem (`apple.jpg`, `apple.png`) are named by their whole
+        // file names instead, so that their outputs differ.
+        let stems = files
+            .iter()
+            .map(|p| stem_of(p))
+            .collect::<Result<Vec<_>, _>>()?;
+        let shared = |s: &String| stems.iter().filter(|t| *t == s).count() > 1;
+        let names: Vec<String> = files
+            .iter()
+            .zip(&stems)
+            .map(
+                |(p, s)| match (shared(s), p.file_name().and_then(|n| n.to_str())) {
+                    (true, Some(name)) => name.to_string(),
+                    _ => s.clone(),
+                },
+            )
+            .collect();
         files
             .into_iter()
-            .map(|p| {
-                let stem = stem_of(&p)?;
+            .zip(names)
+            .map(|(p, stem)| {
                 Ok(Job {
                     mesh: in_dir(format!("{stem}.ogm.json")),
                     png: in_dir(format!("{stem}.ogm.png")),
