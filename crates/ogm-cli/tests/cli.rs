@@ -282,16 +282,23 @@ fn a_failure_during_the_work_exits_1_and_leaves_nothing() {
     assert_eq!(files_in(d), ["m.ogm.json"]);
 }
 
-#[test]
-fn a_batch_names_images_of_the_same_stem_by_their_file_names() {
-    // `a.png` and `a.bmp` would both write `a.ogm.json`: the batch names their outputs
-    // after the whole file names, and `c.png` keeps its stem.
+/// A scratch directory with `in/a.png` and `in/c.png` (the crema crop) and an empty `out/`.
+fn batch_dirs() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     std::fs::create_dir(d.join("in")).unwrap();
     std::fs::create_dir(d.join("out")).unwrap();
     std::fs::copy(CREMA, d.join("in/a.png")).unwrap();
     std::fs::copy(CREMA, d.join("in/c.png")).unwrap();
+    dir
+}
+
+#[test]
+fn a_batch_names_images_of_the_same_stem_by_their_file_names() {
+    // `a.png` and `a.bmp` would both write `a.ogm.json`: the batch names their outputs
+    // after the whole file names, and `c.png` keeps its stem.
+    let dir = batch_dirs();
+    let d = dir.path();
     image::open(CREMA)
         .unwrap()
         .save(d.join("in/a.bmp"))
@@ -325,12 +332,8 @@ fn a_batch_names_images_of_the_same_stem_by_their_file_names() {
 
 #[test]
 fn a_batch_goes_on_past_a_bad_image_and_matches_single_runs() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = batch_dirs();
     let d = dir.path();
-    std::fs::create_dir(d.join("in")).unwrap();
-    std::fs::create_dir(d.join("out")).unwrap();
-    std::fs::copy(CREMA, d.join("in/a.png")).unwrap();
-    std::fs::copy(CREMA, d.join("in/c.png")).unwrap();
     std::fs::write(d.join("in/b.png"), b"not a png").unwrap();
     std::fs::write(d.join("in/notes.txt"), b"not an image").unwrap();
     // ogm's own render from an earlier run into the same directory is not an input.

@@ -24,6 +24,24 @@ fn union(parts: &[Mask]) -> Mask {
     parts[1..].iter().fold(parts[0].clone(), |u, p| u.or(p))
 }
 
+/// The parts' Coons fold fractions weighted by their areas, each part checked to be one
+/// 8-connected piece.
+fn parts_fold(parts: &[Mask], options: &InitOptions) -> f64 {
+    let area: usize = parts.iter().map(Mask::count).sum();
+    parts
+        .iter()
+        .map(|p| {
+            assert_eq!(
+                p.components(Connectivity::Eight).len(),
+                1,
+                "a part in pieces"
+            );
+            coons_fold(p, options) * p.count() as f64
+        })
+        .sum::<f64>()
+        / area as f64
+}
+
 /// The part masks `initial_parts` makes of `mask` with the default options (on a blank
 /// image of its size: the split looks at the mask only).
 fn split_masks(mask: &Mask) -> Vec<Mask> {
@@ -50,17 +68,10 @@ fn a_plus_sign_is_cut_into_parts_that_fold_less_and_cover_it() {
     let parts = decompose(&mask, fold, &options);
     assert!(parts.len() >= 2, "{} parts", parts.len());
     assert_eq!(union(&parts), mask, "the parts' union is the object");
-    let area: usize = parts.iter().map(Mask::count).sum();
-    let folded: f64 = parts
-        .iter()
-        .map(|p| {
-            assert_eq!(p.components(Connectivity::Eight).len(), 1);
-            assert!(p.count() >= MIN_PART_AREA);
-            coons_fold(p, &options) * p.count() as f64
-        })
-        .sum::<f64>()
-        / area as f64;
+    assert!(parts.iter().all(|p| p.count() >= MIN_PART_AREA));
+    let folded = parts_fold(&parts, &options);
     assert!(folded < fold / 4.0, "parts fold {folded}, whole {fold}");
+    let area: usize = parts.iter().map(Mask::count).sum();
     // Overlaps stay within the seam's reach: the parts' areas add up to the object's
     // plus at most a strip of CUT_OVERLAP + 1.5 px along each cut (a cut across an arm
     // 30 px wide is at most its diagonal, 42.4 px, extended 2.5 px at both ends: 48 px).
@@ -262,15 +273,7 @@ fn a_large_object_is_split_on_its_halved_mask_and_covered_exactly() {
     assert!(union(&masks) == mask, "the parts' union is the object");
     let options = InitOptions::default();
     let whole = coons_fold(&mask, &options);
-    let area: usize = masks.iter().map(Mask::count).sum();
-    let folded = masks
-        .iter()
-        .map(|p| {
-            assert_eq!(p.components(Connectivity::Eight).len(), 1);
-            coons_fold(p, &options) * p.count() as f64
-        })
-        .sum::<f64>()
-        / area as f64;
+    let folded = parts_fold(&masks, &options);
     assert!(folded < whole / 4.0, "parts fold {folded}, whole {whole}");
 }
 
@@ -411,23 +414,13 @@ fn a_backdrop_around_a_bay_with_a_narrow_mouth_is_split_without_painting_the_bay
     let masks = split_masks(&backdrop);
     assert!(masks.len() >= 2, "{} parts", masks.len());
     assert_eq!(union(&masks), backdrop, "the parts' union is the backdrop");
-    let area: usize = masks.iter().map(Mask::count).sum();
-    let folded: f64 = masks
-        .iter()
-        .map(|m| {
-            assert!(
-                m.fill_holes().and(&bay).is_empty(),
-                "a part encloses the bay"
-            );
-            assert_eq!(
-                m.components(Connectivity::Eight).len(),
-                1,
-                "a part in pieces"
-            );
-            coons_fold(m, &options) * m.count() as f64
-        })
-        .sum::<f64>()
-        / area as f64;
+    for m in &masks {
+        assert!(
+            m.fill_holes().and(&bay).is_empty(),
+            "a part encloses the bay"
+        );
+    }
+    let folded = parts_fold(&masks, &options);
     assert!(folded < whole / 4.0, "parts fold {folded}, whole {whole}");
 }
 
