@@ -126,10 +126,7 @@ pub(super) fn with_holes(mask: &Mask, holes: &[Hole], value: bool) -> Mask {
 }
 
 /// The holes of `mask` of at least [`MIN_PART_AREA`] px (smaller ones are filled, as an
-/// unsplit object's are), one each, with the islands they enclose: crumbs of the object
-/// joined to it by a diagonal pinch, and the small holes inside them, which filling the
-/// object's holes had made object. They go with the hole (no part paints them), and a
-/// walk out of the hole crosses them.
+/// unsplit object's are), one each.
 pub(super) fn large_holes(mask: &Mask) -> Vec<Hole> {
     let bg = mask.inverted().components(Connectivity::Four);
     let (w, labels) = (mask.width(), bg.labels());
@@ -142,8 +139,7 @@ pub(super) fn large_holes(mask: &Mask) -> Vec<Hole> {
                 rect: b,
                 mask: Mask::from_fn(b.width(), b.height(), |x, y| {
                     labels[(y + b.y0) * w + x + b.x0] == r.label
-                })
-                .fill_holes(),
+                }),
                 frame: (w, mask.height()),
             }
         })
