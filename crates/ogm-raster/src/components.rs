@@ -90,6 +90,25 @@ impl PixelRect {
     pub fn contains(&self, x: usize, y: usize) -> bool {
         (self.x0..self.x1).contains(&x) && (self.y0..self.y1).contains(&y)
     }
+
+    /// The smallest rectangle holding `rect` (if any) and the run of pixels `x0..x1` of row
+    /// `y`: a bounding box grown run by run.
+    pub fn with_run(rect: Option<PixelRect>, x0: usize, x1: usize, y: usize) -> PixelRect {
+        match rect {
+            None => PixelRect {
+                x0,
+                y0: y,
+                x1,
+                y1: y + 1,
+            },
+            Some(r) => PixelRect {
+                x0: r.x0.min(x0),
+                y0: r.y0.min(y),
+                x1: r.x1.max(x1),
+                y1: r.y1.max(y + 1),
+            },
+        }
+    }
 }
 
 /// One connected region.
@@ -454,5 +473,7 @@ mod tests {
             y1: 38,
         };
         assert!(!empty.intersects(&r) && !r.intersects(&empty));
+        let grown = PixelRect::with_run(Some(PixelRect::with_run(None, 4, 6, 2)), 1, 3, 5);
+        assert_eq!((grown.x0, grown.y0, grown.x1, grown.y1), (1, 2, 6, 6));
     }
 }

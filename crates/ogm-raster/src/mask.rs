@@ -324,15 +324,7 @@ impl Mask {
             else {
                 continue;
             };
-            let r = rect.get_or_insert(PixelRect {
-                x0: first,
-                y0: y,
-                x1: last + 1,
-                y1: y + 1,
-            });
-            r.x0 = r.x0.min(first);
-            r.x1 = r.x1.max(last + 1);
-            r.y1 = y + 1;
+            rect = Some(PixelRect::with_run(rect, first, last + 1, y));
         }
         rect
     }

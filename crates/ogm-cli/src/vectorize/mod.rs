@@ -259,7 +259,11 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             .iter()
             .map(|p| stem_of(p))
             .collect::<Result<Vec<_>, _>>()?;
-        let shared = |s: &String| stems.iter().filter(|t| *t == s).count() > 1;
+        let mut count: std::collections::HashMap<&str, usize> = Default::default();
+        for s in &stems {
+            *count.entry(s.as_str()).or_default() += 1;
+        }
+        let shared = |s: &String| count[s.as_str()] > 1;
         let names: Vec<String> = files
             .iter()
             .zip(&stems)

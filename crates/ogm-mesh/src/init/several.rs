@@ -78,15 +78,8 @@ impl LabelMap {
                 let l = label_of(labels.pixel(x, y));
                 map[y * w + x] = l;
                 if l != 0 {
-                    let b = boxes.entry(l).or_insert(PixelRect {
-                        x0: x,
-                        y0: y,
-                        x1: x + 1,
-                        y1: y + 1,
-                    });
-                    b.x0 = b.x0.min(x);
-                    b.x1 = b.x1.max(x + 1);
-                    b.y1 = y + 1;
+                    let b = boxes.get(&l).copied();
+                    boxes.insert(l, PixelRect::with_run(b, x, x + 1, y));
                 }
             }
         }

@@ -122,10 +122,11 @@ pub(crate) fn initial_parts(
         .into_iter()
         .filter(|h| 2 * h.covered_by(later) < h.count())
         .collect();
+    let solid = mask.fill_holes();
     // An object too thin to mesh once its holes are open (a mask drawn as an outline) is
     // refused as a thin object is: its parts would be lines a pixel wide.
     if !holes.is_empty() {
-        let depth = inscribed_radius(&with_holes(&mask.fill_holes(), &holes, false));
+        let depth = inscribed_radius(&with_holes(&solid, &holes, false));
         if depth < options.min_thickness {
             return Err(MeshError::Object(format!(
                 "the object is too thin around its hole: its inscribed radius is {depth:.1} px, \
@@ -136,7 +137,7 @@ pub(crate) fn initial_parts(
     }
     // A large object is split on its mask halved `steps` times (module docs, 6), and the
     // parts are carried back to its pixels; its whole mesh is made only if it is kept.
-    let steps = coarse_steps(&mask.fill_holes(), &holes);
+    let steps = coarse_steps(&solid, &holes);
     // The image is inpainted in the holes that are filled (`prepare_mask`). Those cut open
     // are not painted, so for a large object, whose whole mesh is made only if the split
     // fails, they are inpainted only then (a 660,000 px hole took 20 s).
@@ -205,9 +206,9 @@ pub(crate) fn initial_parts(
         // The warning names the holes that stay filled: the small ones, or all of them if
         // the large ones were not cut open.
         let left = if opened {
-            mask.fill_holes().minus(&with_holes(mask, &holes, true))
+            solid.minus(&with_holes(mask, &holes, true))
         } else {
-            mask.fill_holes().minus(mask)
+            solid.minus(mask)
         };
         warnings.retain(|w| !matches!(w, InitWarning::HolesFilled { .. }));
         if !left.is_empty() {

@@ -143,8 +143,8 @@ pub(super) fn refine_parts(full: &Mask, coarse: &[Mask], steps: u32) -> Option<V
         .map(|k| Mask::from_fn(w, h, |x, y| label[y * w + x] == k as u8))
         .filter(|p| !p.is_empty())
         .collect();
-    // A part may still enclose a hole that its cut did not open (a cut through a small
-    // hole's crumbs joined back): its mesh paints over that hole, as a part split at full
+    // A part may still enclose a hole that its cut did not open (a small hole's cut whose
+    // two sides one part took back): its mesh paints over that hole, as a part split at full
     // resolution does (its holes filled), rather than the whole object's mesh painting
     // over every hole.
     let parts = cuts::complete(&local, parts)?;
