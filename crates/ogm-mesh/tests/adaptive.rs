@@ -172,3 +172,46 @@ fn detail_in_one_corner_is_drawn_better_than_by_a_uniform_grid_of_as_many_points
         "adaptive {a:.2} dB at {points} points, uniform 8x8 {u:.2} dB at 81"
     );
 }
+
+#[test]
+fn the_refinement_never_ends_below_the_uniform_grid_of_its_size() {
+    // Bumps of one period over the whole frame: the error is spread evenly, so the best
+    // lines are about even, and lines placed by a coarser fit's error can only lose to
+    // them. The refinement also fits its grid with even lines and keeps the better.
+    let (w, h) = (96, 72);
+    let mut image = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let t = std::f32::consts::TAU / 24.0;
+            let s = ((x as f32 + 0.5) * t).sin() * ((y as f32 + 0.5) * t).sin();
+            let c = [0.5 + 0.3 * s, 0.4 + 0.1 * s, 0.5 - 0.3 * s];
+            image.pixel_mut(x, y).copy_from_slice(&c);
+        }
+    }
+    let run = |options: &VectorizeOptions| {
+        vectorize(&image, Objects::Frame, &Guides::default(), options, |_| {
+            ControlFlow::Continue(())
+        })
+        .unwrap()
+    };
+    for budget in [49, 81] {
+        let mut options = VectorizeOptions::default();
+        options.init.patch_extent = Some(AdaptiveOptions::START_PATCH_EXTENT);
+        options.adaptive = Some(AdaptiveOptions {
+            max_points: Some(budget),
+            ..AdaptiveOptions::DEFAULT
+        });
+        let adaptive = run(&options);
+        let mesh = &adaptive.artwork.meshes[0];
+        let mut uniform = VectorizeOptions::default();
+        (uniform.init.cols, uniform.init.rows) = (mesh.cols(), mesh.rows());
+        let uniform = run(&uniform);
+        let (u, a) = (frame_psnr(&image, &uniform), frame_psnr(&image, &adaptive));
+        assert!(
+            a >= u,
+            "budget {budget}: adaptive {a:.3} dB, uniform {}x{} {u:.3} dB",
+            mesh.cols(),
+            mesh.rows()
+        );
+    }
+}

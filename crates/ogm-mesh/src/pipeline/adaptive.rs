@@ -26,7 +26,10 @@
 //! more than [`REACH_MARGIN`] times the budget; no line can be added; or the round
 //! limit. The best mesh is returned
 //! (a round that did not gain is still the base of the next: a mesh too coarse for the
-//! detail can gain nothing from a round where the next gains much).
+//! detail can gain nothing from a round where the next gains much), or, unless the target
+//! is met, the uniform grid of its size (its lines even, fitted in full; beside the last
+//! round when a budget ends the run) if that is better: the refinement never ends below
+//! the uniform grid of its size.
 
 use std::fmt;
 
@@ -211,6 +214,8 @@ pub(crate) fn refine(
     // The best mesh's lines, and whether it was fitted in full.
     let (mut best_lines, mut best_full) = ((ku.clone(), kv.clone()), true);
     let (mut steps, mut small, mut far) = (0, 0, 0);
+    // The uniform grid of the last round, when fitted beside it.
+    let mut even: Option<MeshObject> = None;
     let stop = loop {
         if options.target_psnr.is_some_and(|t| psnr >= t) {
             break StopReason::TargetReached;
@@ -254,9 +259,22 @@ pub(crate) fn refine(
             },
             ..*fit_options
         };
-        let (fitted, _) = fit::fit_with_lines(&fresh, target, None, lines, &round_fit, |_| {
-            std::ops::ControlFlow::Continue(())
-        })?;
+        // With a budget and no target, the last round's grid with even lines (see below)
+        // is fitted beside it.
+        let fit_round = || {
+            fit::fit_with_lines(&fresh, target, None, lines, &round_fit, |_| {
+                std::ops::ControlFlow::Continue(())
+            })
+        };
+        let fitted = if last && options.target_psnr.is_none() {
+            let (round, uniform) = rayon::join(fit_round, || {
+                fit_even(&object.boundary, cols, rows, target, lines, fit_options)
+            });
+            even = Some(uniform?);
+            round?.0
+        } else {
+            fit_round()?.0
+        };
         let p = object_psnr(&fitted, image, mask)?;
         let gain = p - psnr;
         steps += 1;
@@ -289,16 +307,37 @@ pub(crate) fn refine(
             }
         }
     };
-    // A best mesh from a round fitted with half the iterations gets its full fit (unless it
-    // already meets the target).
-    if !best_full && !matches!(stop, StopReason::Stopped | StopReason::TargetReached) {
-        let fresh = knots::rebuild(&best.boundary, &best_lines.0, &best_lines.1, target)?;
-        let (fitted, _) = fit::fit_with_lines(&fresh, target, None, lines, fit_options, |_| {
-            std::ops::ControlFlow::Continue(())
-        })?;
-        let p = object_psnr(&fitted, image, mask)?;
-        if p > psnr {
-            (best, psnr) = (fitted, p);
+    // Unless the target is met (or the observer stopped it), the best mesh's grid is also
+    // fitted in full with its lines even — the uniform grid of that size — and the better
+    // of the two kept, so the refinement never ends below the uniform grid of its size (on
+    // the fixtures at 169 and 289 points it did, by up to 0.65 dB: `docs/fit.md`). A best
+    // mesh from a round fitted with half the iterations gets its full fit beside it.
+    if !matches!(stop, StopReason::Stopped | StopReason::TargetReached) {
+        let (cols, rows) = (best.mesh.cols(), best.mesh.rows());
+        let refit = || -> Result<Option<MeshObject>, MeshError> {
+            if best_full {
+                return Ok(None);
+            }
+            let fresh = knots::rebuild(&best.boundary, &best_lines.0, &best_lines.1, target)?;
+            let (fitted, _) =
+                fit::fit_with_lines(&fresh, target, None, lines, fit_options, |_| {
+                    std::ops::ControlFlow::Continue(())
+                })?;
+            Ok(Some(fitted))
+        };
+        // The last round's, if fitted beside it (its grid is the budget's).
+        let uniform = || match even.take() {
+            Some(e) => Ok(Some(e)),
+            None if is_even(&best_lines) => Ok(None),
+            None => fit_even(&best.boundary, cols, rows, target, lines, fit_options).map(Some),
+        };
+        let (refit, uniform) = rayon::join(refit, uniform);
+        // In this order, so that of equal PSNRs the refined mesh is kept.
+        for fitted in [refit?, uniform?].into_iter().flatten() {
+            let p = object_psnr(&fitted, image, mask)?;
+            if p > psnr {
+                (best, psnr) = (fitted, p);
+            }
         }
     }
     let (cols, rows) = (best.mesh.cols(), best.mesh.rows());
@@ -312,6 +351,33 @@ pub(crate) fn refine(
             stop,
         },
     ))
+}
+
+/// The mesh of `cols × rows` patches with even lines on `boundary` (the uniform grid of
+/// that size, as `--grid` makes it), fitted in full.
+fn fit_even(
+    boundary: &ogm_geom::CoonsPatch,
+    cols: usize,
+    rows: usize,
+    target: &Image,
+    lines: &VectorLines,
+    options: &FitOptions,
+) -> Result<MeshObject, MeshError> {
+    let even = |n: usize| (0..=n).map(|i| i as f64 / n as f64).collect::<Vec<f64>>();
+    let fresh = knots::rebuild(boundary, &even(cols), &even(rows), target)?;
+    let (fitted, _) = fit::fit_with_lines(&fresh, target, None, lines, options, |_| {
+        std::ops::ControlFlow::Continue(())
+    })?;
+    Ok(fitted)
+}
+
+/// Whether the lines `(ku, kv)` are even (`i / n`).
+fn is_even((ku, kv): &(Vec<f64>, Vec<f64>)) -> bool {
+    let even = |k: &[f64]| {
+        let n = k.len().saturating_sub(1).max(1);
+        k.iter().enumerate().all(|(i, &t)| t == i as f64 / n as f64)
+    };
+    even(ku) && even(kv)
 }
 
 /// The order `p` of the error model `e ∝ h^p` of the equidistribution
