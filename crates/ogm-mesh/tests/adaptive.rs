@@ -174,10 +174,11 @@ fn detail_in_one_corner_is_drawn_better_than_by_a_uniform_grid_of_as_many_points
 }
 
 #[test]
-fn the_refinement_never_ends_below_the_uniform_grid_of_its_size() {
+fn the_refinement_never_ends_below_the_uniform_grid_of_its_budget() {
     // Bumps of one period over the whole frame: the error is spread evenly, so the best
     // lines are about even, and lines placed by a coarser fit's error can only lose to
-    // them. The refinement also fits its grid with even lines and keeps the better.
+    // them. The refinement also fits the uniform grid of its budget (what `--grid` makes)
+    // and keeps the better.
     let (w, h) = (96, 72);
     let mut image = Image::new(w, h, 3);
     for y in 0..h {
@@ -194,7 +195,7 @@ fn the_refinement_never_ends_below_the_uniform_grid_of_its_size() {
         })
         .unwrap()
     };
-    for budget in [49, 81] {
+    for (budget, n) in [(49, 6), (81, 8)] {
         let mut options = VectorizeOptions::default();
         options.init.patch_extent = Some(AdaptiveOptions::START_PATCH_EXTENT);
         options.adaptive = Some(AdaptiveOptions {
@@ -202,16 +203,14 @@ fn the_refinement_never_ends_below_the_uniform_grid_of_its_size() {
             ..AdaptiveOptions::DEFAULT
         });
         let adaptive = run(&options);
-        let mesh = &adaptive.artwork.meshes[0];
+        assert!(adaptive.artwork.point_count() <= budget);
         let mut uniform = VectorizeOptions::default();
-        (uniform.init.cols, uniform.init.rows) = (mesh.cols(), mesh.rows());
+        (uniform.init.cols, uniform.init.rows) = (n, n);
         let uniform = run(&uniform);
         let (u, a) = (frame_psnr(&image, &uniform), frame_psnr(&image, &adaptive));
         assert!(
             a >= u,
-            "budget {budget}: adaptive {a:.3} dB, uniform {}x{} {u:.3} dB",
-            mesh.cols(),
-            mesh.rows()
+            "budget {budget}: adaptive {a:.3} dB, uniform {n}x{n} {u:.3} dB"
         );
     }
 }

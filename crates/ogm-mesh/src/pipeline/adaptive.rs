@@ -27,9 +27,10 @@
 //! limit. The best mesh is returned
 //! (a round that did not gain is still the base of the next: a mesh too coarse for the
 //! detail can gain nothing from a round where the next gains much), or, unless the target
-//! is met, the uniform grid of its size (its lines even, fitted in full; beside the last
-//! round when a budget ends the run) if that is better: the refinement never ends below
-//! the uniform grid of its size.
+//! is met, the uniform grid if that is better — the `n × n` grid of even lines with
+//! `(n + 1)²` points at most the budget (without a budget, the best mesh's grid with its
+//! lines even), fitted in full, beside the last round when a budget ends the run: the
+//! refinement never ends below the uniform grid of its budget.
 
 use std::fmt;
 
@@ -214,7 +215,14 @@ pub(crate) fn refine(
     // The best mesh's lines, and whether it was fitted in full.
     let (mut best_lines, mut best_full) = ((ku.clone(), kv.clone()), true);
     let (mut steps, mut small, mut far) = (0, 0, 0);
-    // The uniform grid of the last round, when fitted beside it.
+    // The uniform grid of the budget (module docs), and its fit when done beside the last
+    // round.
+    let square = options.max_points.map(|_| {
+        let n = ((budget as f64).sqrt().floor() as usize)
+            .saturating_sub(1)
+            .max(1);
+        (n, n)
+    });
     let mut even: Option<MeshObject> = None;
     let stop = loop {
         if options.target_psnr.is_some_and(|t| psnr >= t) {
@@ -259,18 +267,19 @@ pub(crate) fn refine(
             },
             ..*fit_options
         };
-        // With a budget and no target, the last round's grid with even lines (see below)
-        // is fitted beside it.
+        // With a budget and no target, the uniform grid (see below) is fitted beside the
+        // last round.
         let fit_round = || {
             fit::fit_with_lines(&fresh, target, None, lines, &round_fit, |_| {
                 std::ops::ControlFlow::Continue(())
             })
         };
         let fitted = if last && options.target_psnr.is_none() {
+            let (c, r) = square.unwrap_or((cols, rows));
             let (round, uniform) = rayon::join(fit_round, || {
-                fit_even(&object.boundary, cols, rows, target, lines, fit_options)
+                fit_even(&object.boundary, c, r, target, lines, fit_options)
             });
-            even = Some(uniform?);
+            even = uniform.ok();
             round?.0
         } else {
             fit_round()?.0
@@ -307,13 +316,14 @@ pub(crate) fn refine(
             }
         }
     };
-    // Unless the target is met (or the observer stopped it), the best mesh's grid is also
-    // fitted in full with its lines even — the uniform grid of that size — and the better
-    // of the two kept, so the refinement never ends below the uniform grid of its size (on
-    // the fixtures at 169 and 289 points it did, by up to 0.65 dB: `docs/fit.md`). A best
-    // mesh from a round fitted with half the iterations gets its full fit beside it.
+    // Unless the target is met (or the observer stopped it), the uniform grid — the mesh
+    // `--grid` makes: `n × n` with `(n + 1)² ≤` the point budget if there is one, else the
+    // best mesh's grid with its lines even — is also fitted in full and the better kept,
+    // so the refinement never ends below it (on the fixtures at 169 and 289 points it did,
+    // by up to 0.65 dB: `docs/fit.md`). A best mesh from a round fitted with half the
+    // iterations gets its full fit beside it. A uniform grid that cannot be fitted is no
+    // candidate.
     if !matches!(stop, StopReason::Stopped | StopReason::TargetReached) {
-        let (cols, rows) = (best.mesh.cols(), best.mesh.rows());
         let refit = || -> Result<Option<MeshObject>, MeshError> {
             if best_full {
                 return Ok(None);
@@ -325,11 +335,16 @@ pub(crate) fn refine(
                 })?;
             Ok(Some(fitted))
         };
-        // The last round's, if fitted beside it (its grid is the budget's).
-        let uniform = || match even.take() {
-            Some(e) => Ok(Some(e)),
-            None if is_even(&best_lines) => Ok(None),
-            None => fit_even(&best.boundary, cols, rows, target, lines, fit_options).map(Some),
+        // The last round's, if fitted beside it.
+        let uniform = || -> Result<Option<MeshObject>, MeshError> {
+            if even.is_some() {
+                return Ok(even.take());
+            }
+            let (cols, rows) = square.unwrap_or((best.mesh.cols(), best.mesh.rows()));
+            if square.is_none() && is_even(&best_lines) {
+                return Ok(None);
+            }
+            Ok(fit_even(&best.boundary, cols, rows, target, lines, fit_options).ok())
         };
         let (refit, uniform) = rayon::join(refit, uniform);
         // In this order, so that of equal PSNRs the refined mesh is kept.
