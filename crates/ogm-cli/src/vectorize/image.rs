@@ -181,8 +181,16 @@ pub(super) fn vectorize_image(
                 ),
                 _ => String::new(),
             };
+            let kept = if a.uniform {
+                format!(
+                    "; the uniform {}x{} grid drew it better and is kept",
+                    o.grid.0, o.grid.1
+                )
+            } else {
+                String::new()
+            };
             said.push(format!(
-                "{who}refined from {}x{} to {}x{} in {} steps ({} + {} lines), {:.2} -> {:.2} dB; stopped: {}{short}",
+                "{who}refined from {}x{} to {}x{} in {} steps ({} + {} lines), {:.2} -> {:.2} dB; stopped: {}{short}{kept}",
                 a.start.0, a.start.1, o.grid.0, o.grid.1, a.steps, a.lines.0, a.lines.1, a.psnr.0, a.psnr.1, a.stop
             ));
         }

@@ -172,6 +172,9 @@ pub struct AdaptiveReport {
     pub psnr: (f64, f64),
     /// Why it stopped.
     pub stop: StopReason,
+    /// The uniform grid of the budget drew the object better than the refined lines and
+    /// is the result (module docs).
+    pub uniform: bool,
 }
 
 /// The object's PSNR on its mask (`None`: the whole canvas) against `image`.
@@ -224,6 +227,7 @@ pub(crate) fn refine(
         (n, n)
     });
     let mut even: Option<MeshObject> = None;
+    let mut uniform_won = false;
     let stop = loop {
         if options.target_psnr.is_some_and(|t| psnr >= t) {
             break StopReason::TargetReached;
@@ -348,10 +352,11 @@ pub(crate) fn refine(
         };
         let (refit, uniform) = rayon::join(refit, uniform);
         // In this order, so that of equal PSNRs the refined mesh is kept.
-        for fitted in [refit?, uniform?].into_iter().flatten() {
+        for (fitted, is_uniform) in [(refit?, false), (uniform?, true)] {
+            let Some(fitted) = fitted else { continue };
             let p = object_psnr(&fitted, image, mask)?;
             if p > psnr {
-                (best, psnr) = (fitted, p);
+                (best, psnr, uniform_won) = (fitted, p, is_uniform);
             }
         }
     }
@@ -364,6 +369,7 @@ pub(crate) fn refine(
             lines: (cols.saturating_sub(start.0), rows.saturating_sub(start.1)),
             psnr: (first, psnr),
             stop,
+            uniform: uniform_won,
         },
     ))
 }
