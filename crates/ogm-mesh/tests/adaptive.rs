@@ -214,3 +214,53 @@ fn the_refinement_never_ends_below_the_uniform_grid_of_its_budget() {
         );
     }
 }
+
+#[test]
+fn the_budget_holds_from_a_start_over_it_and_patches_keep_their_least_size() {
+    // A 10×10 frame mesh (121 points) asked for at most 50 points: the refinement makes the
+    // budget's grid (it kept the start, over the budget). And a budget larger than the
+    // frame carries: patches stay at least `min_patch_size` (2 px) across (a 64×64 frame
+    // went to 99×99 patches).
+    let (w, h) = (48, 24);
+    let mut image = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let c = [
+                x as f32 / w as f32,
+                y as f32 / h as f32,
+                ((x + y) % 5) as f32 / 5.0,
+            ];
+            image.pixel_mut(x, y).copy_from_slice(&c);
+        }
+    }
+    let run = |grid: Option<usize>, max_points: usize| {
+        let mut options = VectorizeOptions::default();
+        match grid {
+            Some(n) => (options.init.cols, options.init.rows) = (n, n),
+            None => options.init.patch_extent = Some(AdaptiveOptions::START_PATCH_EXTENT),
+        }
+        options.adaptive = Some(AdaptiveOptions {
+            max_points: Some(max_points),
+            ..AdaptiveOptions::DEFAULT
+        });
+        vectorize(&image, Objects::Frame, &Guides::default(), &options, |_| {
+            ControlFlow::Continue(())
+        })
+        .unwrap()
+    };
+    let coarse = run(Some(10), 50);
+    assert!(
+        coarse.artwork.point_count() <= 50,
+        "{}",
+        coarse.artwork.point_count()
+    );
+    let fine = run(None, 10_000);
+    let mesh = &fine.artwork.meshes[0];
+    let min = VectorizeOptions::default().init.min_patch_size;
+    assert!(
+        mesh.cols() as f64 <= w as f64 / min && mesh.rows() as f64 <= h as f64 / min,
+        "{}x{} patches on {w}x{h} px",
+        mesh.cols(),
+        mesh.rows()
+    );
+}

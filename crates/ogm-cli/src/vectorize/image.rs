@@ -189,8 +189,14 @@ pub(super) fn vectorize_image(
             } else {
                 String::new()
             };
+            // A start over the point budget is brought down to it.
+            let how = if o.points < (a.start.0 + 1) * (a.start.1 + 1) {
+                "brought down to the point budget"
+            } else {
+                "refined"
+            };
             said.push(format!(
-                "{who}refined from {}x{} to {}x{} in {} steps ({} + {} lines), {:.2} -> {:.2} dB; stopped: {}{short}{kept}",
+                "{who}{how} from {}x{} to {}x{} in {} steps ({} + {} lines), {:.2} -> {:.2} dB; stopped: {}{short}{kept}",
                 a.start.0, a.start.1, o.grid.0, o.grid.1, a.steps, a.lines.0, a.lines.1, a.psnr.0, a.psnr.1, a.stop
             ));
         }

@@ -202,19 +202,27 @@ pub(crate) fn refine(
     lines: &VectorLines,
     fit_options: &FitOptions,
     options: &AdaptiveOptions,
+    min_patch: f64,
     mut on_step: impl FnMut(usize, usize, f64) -> std::ops::ControlFlow<()>,
 ) -> Result<(MeshObject, AdaptiveReport), MeshError> {
     let first = object_psnr(&object, image, mask)?;
     let start = (object.mesh.cols(), object.mesh.rows());
     let (mut ku, mut kv) = (initial.us.clone(), initial.vs.clone());
+    // At most the points the object carries with patches of `min_patch` px (a 64×64
+    // checkerboard went to 99×99 patches of 0.65 px, 10,000 points, in 31 s).
+    let (most_cols, most_rows) = knots::carried(&object.boundary, min_patch);
     let budget = options
         .max_points
         .unwrap_or(usize::MAX)
-        .min(fit_options.max_points);
+        .min(fit_options.max_points)
+        .min((most_cols + 1) * (most_rows + 1));
+    // A start over the budget (a grid asked for, or the background of a photo cut into
+    // regions) is no result: the first round makes the budget's grid.
+    let over = object.mesh.points().len() > budget;
     // (points, PSNR) of the meshes fitted so far: how fast PSNR grows with points.
     let mut history = vec![(object.mesh.points().len(), first)];
     // The best mesh so far; `object` is the last one fitted, the next round's base.
-    let (mut best, mut psnr) = (object.clone(), first);
+    let (mut best, mut psnr) = (object.clone(), if over { f64::NEG_INFINITY } else { first });
     // The best mesh's lines, and whether it was fitted in full.
     let (mut best_lines, mut best_full) = ((ku.clone(), kv.clone()), true);
     let (mut steps, mut small, mut far) = (0, 0, 0);
@@ -223,6 +231,7 @@ pub(crate) fn refine(
     let square = options.max_points.map(|_| {
         let n = ((budget as f64).sqrt().floor() as usize)
             .saturating_sub(1)
+            .min(most_cols.min(most_rows))
             .max(1);
         (n, n)
     });
@@ -236,8 +245,11 @@ pub(crate) fn refine(
             break StopReason::MaxSteps;
         }
         let n = object.mesh.points().len();
-        let want = next_points(n, budget, options.growth, options.target_psnr, &history);
-        if want <= n {
+        let want = match n > budget {
+            true => budget,
+            false => next_points(n, budget, options.growth, options.target_psnr, &history),
+        };
+        if want <= n && n <= budget {
             break StopReason::MaxPoints;
         }
         let errors = residual::profile(&object.mesh, &ku, &kv, image, mask)?;
@@ -248,7 +260,7 @@ pub(crate) fn refine(
             let (c, r) = knots::grid_for(&object.boundary, budget);
             (c + 1) * (r + 1)
         };
-        if points <= n {
+        if points <= n && n <= budget {
             break match n >= top {
                 true => StopReason::MaxPoints,
                 false => StopReason::NothingToSplit,
@@ -320,6 +332,9 @@ pub(crate) fn refine(
             }
         }
     };
+    if psnr == f64::NEG_INFINITY {
+        psnr = first;
+    }
     // Unless the target is met (or the observer stopped it), the uniform grid — the mesh
     // `--grid` makes: `n × n` with `(n + 1)² ≤` the point budget if there is one, else the
     // best mesh's grid with its lines even — is also fitted in full and the better kept,

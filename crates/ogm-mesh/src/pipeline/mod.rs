@@ -557,6 +557,7 @@ fn fit_to_target(
                 lines,
                 &options.fit,
                 a,
+                options.init.min_patch_size,
                 |step, points, psnr| observer(ObjectEvent::Refined { step, points, psnr }),
             )?;
             stopped |= report.stop == StopReason::Stopped;

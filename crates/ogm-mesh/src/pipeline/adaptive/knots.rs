@@ -101,6 +101,13 @@ pub(super) fn grid_for(patch: &CoonsPatch, points: usize) -> (usize, usize) {
         .map_or((1, 1), |g| (g.0, g.1))
 }
 
+/// The most patches `(cols, rows)` of at least `min_patch` px that `patch` carries: its mean
+/// extents along `u` and `v` over `min_patch`, at least 1, at most [`MAX_SIDE`].
+pub(super) fn carried(patch: &CoonsPatch, min_patch: f64) -> (usize, usize) {
+    let most = |e: f64| ((e / min_patch).floor() as usize).clamp(1, MAX_SIDE);
+    (most(extent(patch, true)), most(extent(patch, false)))
+}
+
 /// The most patches along one side the refinement makes (the initial mesh's limit).
 const MAX_SIDE: usize = crate::init::MAX_GRID_SIDE;
 
