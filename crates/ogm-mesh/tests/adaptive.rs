@@ -233,7 +233,7 @@ fn the_budget_holds_from_a_start_over_it_and_patches_keep_their_least_size() {
             image.pixel_mut(x, y).copy_from_slice(&c);
         }
     }
-    let run = |grid: Option<usize>, max_points: usize| {
+    let run_to = |grid: Option<usize>, max_points: usize, target_psnr: Option<f64>| {
         let mut options = VectorizeOptions::default();
         match grid {
             Some(n) => (options.init.cols, options.init.rows) = (n, n),
@@ -241,6 +241,7 @@ fn the_budget_holds_from_a_start_over_it_and_patches_keep_their_least_size() {
         }
         options.adaptive = Some(AdaptiveOptions {
             max_points: Some(max_points),
+            target_psnr,
             ..AdaptiveOptions::DEFAULT
         });
         vectorize(&image, Objects::Frame, &Guides::default(), &options, |_| {
@@ -248,11 +249,20 @@ fn the_budget_holds_from_a_start_over_it_and_patches_keep_their_least_size() {
         })
         .unwrap()
     };
+    let run = |grid, max_points| run_to(grid, max_points, None);
     let coarse = run(Some(10), 50);
     assert!(
         coarse.artwork.point_count() <= 50,
         "{}",
         coarse.artwork.point_count()
+    );
+    assert!(coarse.objects[0].adaptive.as_ref().unwrap().reduced);
+    // Also with a target out of reach.
+    let aiming = run_to(Some(10), 50, Some(90.0));
+    assert!(
+        aiming.artwork.point_count() <= 50,
+        "{}",
+        aiming.artwork.point_count()
     );
     let fine = run(None, 10_000);
     let mesh = &fine.artwork.meshes[0];

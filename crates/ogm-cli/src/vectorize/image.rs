@@ -190,7 +190,7 @@ pub(super) fn vectorize_image(
                 String::new()
             };
             // A start over the point budget is brought down to it.
-            let how = if o.points < (a.start.0 + 1) * (a.start.1 + 1) {
+            let how = if a.reduced {
                 "brought down to the point budget"
             } else {
                 "refined"

@@ -28,8 +28,8 @@
 //! (a round that did not gain is still the base of the next: a mesh too coarse for the
 //! detail can gain nothing from a round where the next gains much), or, unless the target
 //! is met, the uniform grid if that is better — the `n × n` grid of even lines with
-//! `(n + 1)²` points at most the budget (without a budget, the best mesh's grid with its
-//! lines even), fitted in full, beside the last round when a budget ends the run: the
+//! `(n + 1)²` points at most the budget (without `--max-points`, the best mesh's grid with
+//! its lines even), fitted in full, beside the last round when a budget ends the run: the
 //! refinement never ends below the uniform grid of its budget.
 
 use std::fmt;
@@ -175,6 +175,9 @@ pub struct AdaptiveReport {
     /// The uniform grid of the budget drew the object better than the refined lines and
     /// is the result (module docs).
     pub uniform: bool,
+    /// The start had more points than the budget and the result is brought down to it
+    /// (then [`AdaptiveReport::lines`] counts no lines added).
+    pub reduced: bool,
 }
 
 /// The object's PSNR on its mask (`None`: the whole canvas) against `image`.
@@ -235,7 +238,7 @@ pub(crate) fn refine(
             .max(1);
         (n, n)
     });
-    let mut even: Option<MeshObject> = None;
+    let mut even: Option<Option<MeshObject>> = None;
     let mut uniform_won = false;
     let stop = loop {
         if options.target_psnr.is_some_and(|t| psnr >= t) {
@@ -295,7 +298,7 @@ pub(crate) fn refine(
             let (round, uniform) = rayon::join(fit_round, || {
                 fit_even(&object.boundary, c, r, target, lines, fit_options)
             });
-            even = uniform.ok();
+            even = Some(uniform.ok());
             round?.0
         } else {
             fit_round()?.0
@@ -332,17 +335,20 @@ pub(crate) fn refine(
             }
         }
     };
-    if psnr == f64::NEG_INFINITY {
-        psnr = first;
-    }
     // Unless the target is met (or the observer stopped it), the uniform grid — the mesh
-    // `--grid` makes: `n × n` with `(n + 1)² ≤` the point budget if there is one, else the
-    // best mesh's grid with its lines even — is also fitted in full and the better kept,
-    // so the refinement never ends below it (on the fixtures at 169 and 289 points it did,
-    // by up to 0.65 dB: `docs/fit.md`). A best mesh from a round fitted with half the
+    // `--grid` makes: `n × n` with `(n + 1)² ≤` the point budget with `--max-points`, else
+    // the best mesh's grid (the last round's, when fitted beside it; the budget's while the
+    // best is a start over it) with its lines even — is also fitted in full and the better
+    // kept, so the refinement never ends below it (on the fixtures at 169 and 289 points it
+    // did, by up to 0.65 dB: `docs/fit.md`). A best mesh from a round fitted with half the
     // iterations gets its full fit beside it. A uniform grid that cannot be fitted is no
     // candidate.
     if !matches!(stop, StopReason::Stopped | StopReason::TargetReached) {
+        let best_over = best.mesh.points().len() > budget;
+        let grid = square.unwrap_or_else(|| match best_over {
+            true => knots::grid_for(&best.boundary, budget),
+            false => (best.mesh.cols(), best.mesh.rows()),
+        });
         let refit = || -> Result<Option<MeshObject>, MeshError> {
             if best_full {
                 return Ok(None);
@@ -354,16 +360,15 @@ pub(crate) fn refine(
                 })?;
             Ok(Some(fitted))
         };
-        // The last round's, if fitted beside it.
+        // The last round's, if tried beside it.
         let uniform = || -> Result<Option<MeshObject>, MeshError> {
-            if even.is_some() {
-                return Ok(even.take());
+            if let Some(tried) = even.take() {
+                return Ok(tried);
             }
-            let (cols, rows) = square.unwrap_or((best.mesh.cols(), best.mesh.rows()));
-            if square.is_none() && is_even(&best_lines) {
+            if square.is_none() && !best_over && is_even(&best_lines) {
                 return Ok(None);
             }
-            Ok(fit_even(&best.boundary, cols, rows, target, lines, fit_options).ok())
+            Ok(fit_even(&best.boundary, grid.0, grid.1, target, lines, fit_options).ok())
         };
         let (refit, uniform) = rayon::join(refit, uniform);
         // In this order, so that of equal PSNRs the refined mesh is kept.
@@ -375,7 +380,12 @@ pub(crate) fn refine(
             }
         }
     }
+    // No mesh within the budget could be fitted: the start is what there is.
+    if psnr == f64::NEG_INFINITY {
+        psnr = first;
+    }
     let (cols, rows) = (best.mesh.cols(), best.mesh.rows());
+    let reduced = over && best.mesh.points().len() <= budget;
     Ok((
         best,
         AdaptiveReport {
@@ -385,6 +395,7 @@ pub(crate) fn refine(
             psnr: (first, psnr),
             stop,
             uniform: uniform_won,
+            reduced,
         },
     ))
 }
