@@ -214,11 +214,11 @@ pub(crate) fn refine(
     // At most the points the object carries with patches of `min_patch` px (a 64×64
     // checkerboard went to 99×99 patches of 0.65 px, 10,000 points, in 31 s).
     let (most_cols, most_rows) = knots::carried(&object.boundary, min_patch);
-    let budget = options
+    let asked = options
         .max_points
         .unwrap_or(usize::MAX)
-        .min(fit_options.max_points)
-        .min((most_cols + 1) * (most_rows + 1));
+        .min(fit_options.max_points);
+    let budget = asked.min((most_cols + 1) * (most_rows + 1));
     // A start over the budget (a grid asked for, or the background of a photo cut into
     // regions) is no result: the first round makes the budget's grid.
     let over = object.mesh.points().len() > budget;
@@ -325,7 +325,10 @@ pub(crate) fn refine(
         }
         if let Some(t) = options.target_psnr {
             if let Some(need) = points_for(&history, t.max(psnr), psnr) {
-                far = match need > REACH_MARGIN * budget as f64 {
+                // Against the budget asked for, not the patch size's cap: the first rounds
+                // of an object too coarse for its detail gain little (a disk of bumps at
+                // 4, 12, 20 points), and the cap of a small object is near.
+                far = match need > REACH_MARGIN * asked as f64 {
                     true => far + 1,
                     false => 0,
                 };
@@ -335,6 +338,57 @@ pub(crate) fn refine(
             }
         }
     };
+    // A target reached by a round that doubled the points may be reached with fewer:
+    // between the round before (which missed it) and the last, at their geometric mean,
+    // the refined lines and the uniform square grid are fitted in full side by side, and
+    // the one of fewer points than the best that reaches the target is kept (apple: 420
+    // points, where the uniform 16×16 reaches the target at 289; `docs/fit.md`).
+    if let (StopReason::TargetReached, Some(t), [.., (n0, p0), _]) =
+        (stop, options.target_psnr, &history[..])
+    {
+        let n1 = best.mesh.points().len();
+        let m = ((*n0 as f64) * (n1 as f64)).sqrt().floor() as usize;
+        let (cols, rows) = knots::grid_for(&object.boundary, m);
+        let side = ((m as f64).sqrt().floor() as usize)
+            .saturating_sub(1)
+            .min(most_cols.min(most_rows))
+            .max(1);
+        if *p0 < t && (cols + 1) * (rows + 1) < n1 {
+            let errors = residual::profile(&object.mesh, &ku, &kv, image, mask)?;
+            let p = order(&history);
+            let nu = knots::equidistribute(&object.boundary, &ku, &errors, true, cols, p);
+            let nv = knots::equidistribute(&object.boundary, &kv, &errors, false, rows, p);
+            let refined = || -> Option<MeshObject> {
+                let fresh = knots::rebuild(&object.boundary, &nu, &nv, target).ok()?;
+                fit::fit_with_lines(&fresh, target, None, lines, fit_options, |_| {
+                    std::ops::ControlFlow::Continue(())
+                })
+                .ok()
+                .map(|f| f.0)
+            };
+            let uniform = || {
+                let fits = (side + 1) * (side + 1) < n1;
+                fits.then(|| {
+                    fit_even(&object.boundary, side, side, target, lines, fit_options).ok()
+                })
+                .flatten()
+            };
+            let (refined, uniform) = rayon::join(refined, uniform);
+            // In this order, so that of equal points the refined mesh is kept.
+            let mut fewest: Option<(MeshObject, f64, bool)> = None;
+            for (fitted, is_uniform) in [(refined, false), (uniform, true)] {
+                let Some(fitted) = fitted else { continue };
+                let q = object_psnr(&fitted, image, mask)?;
+                let n = fitted.mesh.points().len();
+                if q >= t && fewest.as_ref().is_none_or(|f| n < f.0.mesh.points().len()) {
+                    fewest = Some((fitted, q, is_uniform));
+                }
+            }
+            if let Some((fitted, q, is_uniform)) = fewest {
+                (best, psnr, uniform_won) = (fitted, q, is_uniform);
+            }
+        }
+    }
     // Unless the target is met (or the observer stopped it), the uniform grid — the mesh
     // `--grid` makes: `n × n` with `(n + 1)² ≤` the point budget with `--max-points`, else
     // the best mesh's grid (the last round's, when fitted beside it; the budget's while the
