@@ -181,13 +181,16 @@ pub(super) fn vectorize_image(
                 ),
                 _ => String::new(),
             };
-            let kept = if a.uniform {
-                format!(
+            let kept = match (a.uniform, a.stop) {
+                (false, _) => String::new(),
+                (true, StopReason::TargetReached) => format!(
+                    "; the uniform {}x{} grid reaches the target with fewer points and is kept",
+                    o.grid.0, o.grid.1
+                ),
+                (true, _) => format!(
                     "; the uniform {}x{} grid drew it better and is kept",
                     o.grid.0, o.grid.1
-                )
-            } else {
-                String::new()
+                ),
             };
             // A start over the point budget is brought down to it.
             let how = if a.reduced {

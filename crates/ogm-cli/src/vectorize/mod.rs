@@ -21,7 +21,9 @@ use rayon::prelude::*;
 use ogm_mesh::fit::FitOptions;
 use ogm_mesh::geom::glam::DVec2;
 use ogm_mesh::metrics::{compare_render, Metrics};
-use ogm_mesh::pipeline::{vectorize, AdaptiveOptions, Event, Objects, VectorizeOptions};
+use ogm_mesh::pipeline::{
+    vectorize, AdaptiveOptions, Event, Objects, StopReason, VectorizeOptions,
+};
 use ogm_mesh::{Artwork, Detail, MeshError, ObjectSource, RegionOptions};
 use ogm_mesh::{Guides, InitOptions};
 use ogm_raster::{Image, LoadOptions, Mask};

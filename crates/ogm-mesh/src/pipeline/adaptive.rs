@@ -23,14 +23,16 @@
 //! **Stop** ([`StopReason`]): the target PSNR on the object is reached; the budget is
 //! reached; two rounds in a row gained less than [`AdaptiveOptions::min_gain`] dB over the
 //! best mesh so far; two rounds in a row gained at a rate at which the target needs
-//! more than [`REACH_MARGIN`] times the budget; no line can be added; or the round
-//! limit. The best mesh is returned
+//! more than [`REACH_MARGIN`] times the budget asked for; no line can be added; or the
+//! round limit. The best mesh is returned
 //! (a round that did not gain is still the base of the next: a mesh too coarse for the
 //! detail can gain nothing from a round where the next gains much), or, unless the target
 //! is met, the uniform grid if that is better — the `n × n` grid of even lines with
 //! `(n + 1)²` points at most the budget (without `--max-points`, the best mesh's grid with
 //! its lines even), fitted in full, beside the last round when a budget ends the run: the
-//! refinement never ends below the uniform grid of its budget.
+//! refinement never ends below the uniform grid of its budget. A target reached by the last
+//! round is also tried at the geometric mean of the last two rounds' points (refined lines
+//! and the uniform square grid, side by side), and the fewest points that reach it kept.
 
 use std::fmt;
 
@@ -135,7 +137,7 @@ pub enum StopReason {
     /// Two rounds in a row gained less than the minimum.
     SmallGain,
     /// Two rounds in a row measured a rate of gain at which the target needs more than
-    /// [`REACH_MARGIN`] times the point budget.
+    /// [`REACH_MARGIN`] times the point budget asked for.
     OutOfReach,
     /// The round limit was reached.
     MaxSteps,
@@ -172,8 +174,9 @@ pub struct AdaptiveReport {
     pub psnr: (f64, f64),
     /// Why it stopped.
     pub stop: StopReason,
-    /// The uniform grid of the budget drew the object better than the refined lines and
-    /// is the result (module docs).
+    /// The result is a uniform grid (module docs): without a target reached, the budget's,
+    /// which drew the object better than the refined lines; with one, a grid that reaches
+    /// it with fewer points.
     pub uniform: bool,
     /// The start had more points than the budget and the result is brought down to it
     /// (then [`AdaptiveReport::lines`] counts no lines added).
@@ -338,11 +341,12 @@ pub(crate) fn refine(
             }
         }
     };
-    // A target reached by a round that doubled the points may be reached with fewer:
-    // between the round before (which missed it) and the last, at their geometric mean,
-    // the refined lines and the uniform square grid are fitted in full side by side, and
-    // the one of fewer points than the best that reaches the target is kept (apple: 420
-    // points, where the uniform 16×16 reaches the target at 289; `docs/fit.md`).
+    // A target reached by the last round may be reached with fewer points: between the
+    // round before (which missed it) and the last, at their geometric mean, the refined
+    // lines and the uniform square grid are fitted in full side by side, and the one of
+    // fewer points than the best that reaches the target is kept (apple: 420 points, where
+    // the uniform 16×16 reaches the target at 289; `docs/fit.md`). A candidate that fails
+    // is none; the observer does not hear of them (the mesh in hand meets the target).
     if let (StopReason::TargetReached, Some(t), [.., (n0, p0), _]) =
         (stop, options.target_psnr, &history[..])
     {
@@ -353,8 +357,10 @@ pub(crate) fn refine(
             .saturating_sub(1)
             .min(most_cols.min(most_rows))
             .max(1);
-        if *p0 < t && (cols + 1) * (rows + 1) < n1 {
-            let errors = residual::profile(&object.mesh, &ku, &kv, image, mask)?;
+        let errors = (*p0 < t && (cols + 1) * (rows + 1) < n1)
+            .then(|| residual::profile(&object.mesh, &ku, &kv, image, mask).ok())
+            .flatten();
+        if let Some(errors) = errors {
             let p = order(&history);
             let nu = knots::equidistribute(&object.boundary, &ku, &errors, true, cols, p);
             let nv = knots::equidistribute(&object.boundary, &kv, &errors, false, rows, p);
@@ -378,7 +384,9 @@ pub(crate) fn refine(
             let mut fewest: Option<(MeshObject, f64, bool)> = None;
             for (fitted, is_uniform) in [(refined, false), (uniform, true)] {
                 let Some(fitted) = fitted else { continue };
-                let q = object_psnr(&fitted, image, mask)?;
+                let Ok(q) = object_psnr(&fitted, image, mask) else {
+                    continue;
+                };
                 let n = fitted.mesh.points().len();
                 if q >= t && fewest.as_ref().is_none_or(|f| n < f.0.mesh.points().len()) {
                     fewest = Some((fitted, q, is_uniform));
@@ -516,8 +524,9 @@ fn predicted(history: &[(usize, f64)], points: usize) -> Option<f64> {
     (history.len() > 2 && b > 0.0).then(|| p1 + b * (points as f64 / *n1 as f64).ln())
 }
 
-/// How many times the point budget the target may need, at the rounds' rate, before the
-/// refinement gives up on it ([`StopReason::OutOfReach`]). PSNR grows about linearly in
+/// How many times the point budget asked for (`--max-points`, else the fit's limit; not the
+/// patch-size cap) the target may need, at the rounds' rate, before the refinement gives
+/// up on it ([`StopReason::OutOfReach`]). PSNR grows about linearly in
 /// the log of the points and the rate falls as the mesh gets finer, so the rate of the
 /// last two rounds is mostly optimistic; but it is noisy (a round can gain nothing and the
 /// next much: the coffee frame at 30 dB went 25.46 → 25.50 → 26.84 dB from 1,120 to 4,480
