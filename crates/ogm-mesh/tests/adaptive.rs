@@ -274,3 +274,19 @@ fn the_budget_holds_from_a_start_over_it_and_patches_keep_their_least_size() {
         mesh.rows()
     );
 }
+
+#[test]
+fn a_target_within_reach_is_not_given_up_after_the_coarse_rounds() {
+    // The bumps gain little in the first rounds (16.71, 17.21, 18.27 dB at 4, 12, 20
+    // points): measured against the patch-size cap (2,025 points for this disk) instead of
+    // the budget asked for, that rate put 30.5 dB out of reach at 20 points.
+    let (image, mask) = bumps();
+    let options = AdaptiveOptions {
+        target_psnr: Some(30.5),
+        ..AdaptiveOptions::DEFAULT
+    };
+    let done = refined(&image, &mask, 1, options);
+    let a = done.objects[0].adaptive.clone().unwrap();
+    assert_eq!(a.stop, StopReason::TargetReached, "{a:?}");
+    assert!(a.psnr.1 >= 30.5, "{a:?}");
+}
