@@ -118,6 +118,25 @@ fn ramp_with_detail_in_a_corner() -> Image {
     image
 }
 
+/// A `w`×`h` frame of colours `f(x, y)` at pixel `(x, y)`.
+fn frame(w: usize, h: usize, f: impl Fn(usize, usize) -> [f32; 3]) -> Image {
+    let mut image = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            image.pixel_mut(x, y).copy_from_slice(&f(x, y));
+        }
+    }
+    image
+}
+
+/// `image` vectorized as one frame mesh with `options`.
+fn fit_frame(image: &Image, options: &VectorizeOptions) -> Vectorization {
+    vectorize(image, Objects::Frame, &Guides::default(), options, |_| {
+        ControlFlow::Continue(())
+    })
+    .unwrap()
+}
+
 /// The PSNR of `done`'s render on the whole of `image`.
 fn frame_psnr(image: &Image, done: &Vectorization) -> f64 {
     let rendered = done.artwork.render_at_scale(1.0).unwrap();
@@ -127,12 +146,7 @@ fn frame_psnr(image: &Image, done: &Vectorization) -> f64 {
 #[test]
 fn detail_in_one_corner_is_drawn_better_than_by_a_uniform_grid_of_as_many_points() {
     let image = ramp_with_detail_in_a_corner();
-    let run = |options: &VectorizeOptions| {
-        vectorize(&image, Objects::Frame, &Guides::default(), options, |_| {
-            ControlFlow::Continue(())
-        })
-        .unwrap()
-    };
+    let run = |options: &VectorizeOptions| fit_frame(&image, options);
     let mut uniform = VectorizeOptions::default();
     (uniform.init.cols, uniform.init.rows) = (8, 8);
     let uniform = run(&uniform);
@@ -179,22 +193,12 @@ fn the_refinement_never_ends_below_the_uniform_grid_of_its_budget() {
     // lines are about even, and lines placed by a coarser fit's error can only lose to
     // them. The refinement also fits the uniform grid of its budget (what `--grid` makes)
     // and keeps the better.
-    let (w, h) = (96, 72);
-    let mut image = Image::new(w, h, 3);
-    for y in 0..h {
-        for x in 0..w {
-            let t = std::f32::consts::TAU / 24.0;
-            let s = ((x as f32 + 0.5) * t).sin() * ((y as f32 + 0.5) * t).sin();
-            let c = [0.5 + 0.3 * s, 0.4 + 0.1 * s, 0.5 - 0.3 * s];
-            image.pixel_mut(x, y).copy_from_slice(&c);
-        }
-    }
-    let run = |options: &VectorizeOptions| {
-        vectorize(&image, Objects::Frame, &Guides::default(), options, |_| {
-            ControlFlow::Continue(())
-        })
-        .unwrap()
-    };
+    let image = frame(96, 72, |x, y| {
+        let t = std::f32::consts::TAU / 24.0;
+        let s = ((x as f32 + 0.5) * t).sin() * ((y as f32 + 0.5) * t).sin();
+        [0.5 + 0.3 * s, 0.4 + 0.1 * s, 0.5 - 0.3 * s]
+    });
+    let run = |options: &VectorizeOptions| fit_frame(&image, options);
     for (budget, n) in [(49, 6), (81, 8)] {
         let mut options = VectorizeOptions::default();
         options.init.patch_extent = Some(AdaptiveOptions::START_PATCH_EXTENT);
@@ -222,17 +226,13 @@ fn the_budget_holds_from_a_start_over_it_and_patches_keep_their_least_size() {
     // frame carries: patches stay at least `min_patch_size` (2 px) across (a 64×64 frame
     // went to 99×99 patches).
     let (w, h) = (48, 24);
-    let mut image = Image::new(w, h, 3);
-    for y in 0..h {
-        for x in 0..w {
-            let c = [
-                x as f32 / w as f32,
-                y as f32 / h as f32,
-                ((x + y) % 5) as f32 / 5.0,
-            ];
-            image.pixel_mut(x, y).copy_from_slice(&c);
-        }
-    }
+    let image = frame(w, h, |x, y| {
+        [
+            x as f32 / w as f32,
+            y as f32 / h as f32,
+            ((x + y) % 5) as f32 / 5.0,
+        ]
+    });
     let run_to = |grid: Option<usize>, max_points: usize, target_psnr: Option<f64>| {
         let mut options = VectorizeOptions::default();
         match grid {
@@ -244,10 +244,7 @@ fn the_budget_holds_from_a_start_over_it_and_patches_keep_their_least_size() {
             target_psnr,
             ..AdaptiveOptions::DEFAULT
         });
-        vectorize(&image, Objects::Frame, &Guides::default(), &options, |_| {
-            ControlFlow::Continue(())
-        })
-        .unwrap()
+        fit_frame(&image, &options)
     };
     let run = |grid, max_points| run_to(grid, max_points, None);
     let coarse = run(Some(10), 50);
