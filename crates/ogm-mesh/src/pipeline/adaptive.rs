@@ -234,13 +234,15 @@ pub(crate) fn refine(
     let (mut steps, mut small, mut far) = (0, 0, 0);
     // The uniform grid of the budget (module docs), and its fit when done beside the last
     // round.
-    let square = options.max_points.map(|_| {
-        let n = ((budget as f64).sqrt().floor() as usize)
+    let square_side = |points: usize| {
+        ((points as f64).sqrt().floor() as usize)
             .saturating_sub(1)
             .min(most_cols.min(most_rows))
-            .max(1);
-        (n, n)
-    });
+            .max(1)
+    };
+    let square = options
+        .max_points
+        .map(|_| (square_side(budget), square_side(budget)));
     let mut even: Option<Option<MeshObject>> = None;
     let mut uniform_won = false;
     let stop = loop {
@@ -275,7 +277,6 @@ pub(crate) fn refine(
         let p = order(&history);
         let nu = knots::equidistribute(&object.boundary, &ku, &errors, true, cols, p);
         let nv = knots::equidistribute(&object.boundary, &kv, &errors, false, rows, p);
-        let fresh = knots::rebuild(&object.boundary, &nu, &nv, target)?;
         // A round expected to end the refinement is fitted in full; the others, whose fits
         // only say where the next lines go, with half the iterations.
         let last = points >= top
@@ -291,20 +292,23 @@ pub(crate) fn refine(
         };
         // With a budget and no target, the uniform grid (see below) is fitted beside the
         // last round.
-        let fit_round = || {
-            fit::fit_with_lines(&fresh, target, None, lines, &round_fit, |_| {
-                std::ops::ControlFlow::Continue(())
-            })
-        };
+        let fit_round = || fit_lines(&object.boundary, &nu, &nv, target, lines, &round_fit);
         let fitted = if last && options.target_psnr.is_none() {
             let (c, r) = square.unwrap_or((cols, rows));
             let (round, uniform) = rayon::join(fit_round, || {
-                fit_even(&object.boundary, c, r, target, lines, fit_options)
+                fit_lines(
+                    &object.boundary,
+                    &knots::even(c),
+                    &knots::even(r),
+                    target,
+                    lines,
+                    fit_options,
+                )
             });
             even = Some(uniform.ok());
-            round?.0
+            round?
         } else {
-            fit_round()?.0
+            fit_round()?
         };
         let p = object_psnr(&fitted, image, mask)?;
         let gain = p - psnr;
@@ -353,10 +357,7 @@ pub(crate) fn refine(
         let n1 = best.mesh.points().len();
         let m = ((*n0 as f64) * (n1 as f64)).sqrt().floor() as usize;
         let (cols, rows) = knots::grid_for(&object.boundary, m);
-        let side = ((m as f64).sqrt().floor() as usize)
-            .saturating_sub(1)
-            .min(most_cols.min(most_rows))
-            .max(1);
+        let side = square_side(m);
         let errors = (*p0 < t && (cols + 1) * (rows + 1) < n1)
             .then(|| residual::profile(&object.mesh, &ku, &kv, image, mask).ok())
             .flatten();
@@ -364,18 +365,12 @@ pub(crate) fn refine(
             let p = order(&history);
             let nu = knots::equidistribute(&object.boundary, &ku, &errors, true, cols, p);
             let nv = knots::equidistribute(&object.boundary, &kv, &errors, false, rows, p);
-            let refined = || -> Option<MeshObject> {
-                let fresh = knots::rebuild(&object.boundary, &nu, &nv, target).ok()?;
-                fit::fit_with_lines(&fresh, target, None, lines, fit_options, |_| {
-                    std::ops::ControlFlow::Continue(())
-                })
-                .ok()
-                .map(|f| f.0)
-            };
+            let refined = || fit_lines(&object.boundary, &nu, &nv, target, lines, fit_options).ok();
             let uniform = || {
+                let even = knots::even(side);
                 let fits = (side + 1) * (side + 1) < n1;
                 fits.then(|| {
-                    fit_even(&object.boundary, side, side, target, lines, fit_options).ok()
+                    fit_lines(&object.boundary, &even, &even, target, lines, fit_options).ok()
                 })
                 .flatten()
             };
@@ -415,22 +410,20 @@ pub(crate) fn refine(
             if best_full {
                 return Ok(None);
             }
-            let fresh = knots::rebuild(&best.boundary, &best_lines.0, &best_lines.1, target)?;
-            let (fitted, _) =
-                fit::fit_with_lines(&fresh, target, None, lines, fit_options, |_| {
-                    std::ops::ControlFlow::Continue(())
-                })?;
-            Ok(Some(fitted))
+            let (ku, kv) = &best_lines;
+            fit_lines(&best.boundary, ku, kv, target, lines, fit_options).map(Some)
         };
         // The last round's, if tried beside it.
         let uniform = || -> Result<Option<MeshObject>, MeshError> {
             if let Some(tried) = even.take() {
                 return Ok(tried);
             }
-            if square.is_none() && !best_over && is_even(&best_lines) {
+            let (ku, kv) = &best_lines;
+            if square.is_none() && !best_over && knots::is_even(ku) && knots::is_even(kv) {
                 return Ok(None);
             }
-            Ok(fit_even(&best.boundary, grid.0, grid.1, target, lines, fit_options).ok())
+            let (eu, ev) = (knots::even(grid.0), knots::even(grid.1));
+            Ok(fit_lines(&best.boundary, &eu, &ev, target, lines, fit_options).ok())
         };
         let (refit, uniform) = rayon::join(refit, uniform);
         // In this order, so that of equal PSNRs the refined mesh is kept.
@@ -462,31 +455,21 @@ pub(crate) fn refine(
     ))
 }
 
-/// The mesh of `cols × rows` patches with even lines on `boundary` (the uniform grid of
-/// that size, as `--grid` makes it), fitted in full.
-fn fit_even(
+/// The mesh with lines at `ku`, `kv` on `boundary` ([`knots::rebuild`]), fitted coarse to
+/// fine with `options` (with [`knots::even`] lines: the uniform grid, as `--grid` makes it).
+fn fit_lines(
     boundary: &ogm_geom::CoonsPatch,
-    cols: usize,
-    rows: usize,
+    ku: &[f64],
+    kv: &[f64],
     target: &Image,
     lines: &VectorLines,
     options: &FitOptions,
 ) -> Result<MeshObject, MeshError> {
-    let even = |n: usize| (0..=n).map(|i| i as f64 / n as f64).collect::<Vec<f64>>();
-    let fresh = knots::rebuild(boundary, &even(cols), &even(rows), target)?;
+    let fresh = knots::rebuild(boundary, ku, kv, target)?;
     let (fitted, _) = fit::fit_with_lines(&fresh, target, None, lines, options, |_| {
         std::ops::ControlFlow::Continue(())
     })?;
     Ok(fitted)
-}
-
-/// Whether the lines `(ku, kv)` are even (`i / n`).
-fn is_even((ku, kv): &(Vec<f64>, Vec<f64>)) -> bool {
-    let even = |k: &[f64]| {
-        let n = k.len().saturating_sub(1).max(1);
-        k.iter().enumerate().all(|(i, &t)| t == i as f64 / n as f64)
-    };
-    even(ku) && even(kv)
 }
 
 /// The order `p` of the error model `e ∝ h^p` of the equidistribution

@@ -43,11 +43,7 @@ pub(super) fn rebuild(
         colors.sample_bilinear(p.x, p.y, &mut s[..c]);
         DVec3::new(f64::from(s[0]), f64::from(s[1]), f64::from(s[2]))
     };
-    let even = |k: &[f64]| {
-        let n = k.len() - 1;
-        k.iter().enumerate().all(|(i, &t)| t == i as f64 / n as f64)
-    };
-    let mesh = if even(ku) && even(kv) {
+    let mesh = if is_even(ku) && is_even(kv) {
         GradientMesh::even(patch, ku.len() - 1, kv.len() - 1, color_at)?
     } else {
         GradientMesh::from_surface(patch, ku, kv, color_at)?
@@ -58,6 +54,17 @@ pub(super) fn rebuild(
         ku.to_vec(),
         kv.to_vec(),
     ))
+}
+
+/// The `n + 1` evenly spaced lines `i / n` of `n` patches: a uniform grid's.
+pub(super) fn even(n: usize) -> Vec<f64> {
+    (0..=n).map(|i| i as f64 / n as f64).collect()
+}
+
+/// Whether the lines `k` are [`even`] (exactly `i / n`).
+pub(super) fn is_even(k: &[f64]) -> bool {
+    let n = k.len().saturating_sub(1).max(1);
+    k.iter().enumerate().all(|(i, &t)| t == i as f64 / n as f64)
 }
 
 /// The mean length, pixels, of the iso-lines `v = const` (`along_u`) or `u = const` of
