@@ -4,11 +4,15 @@
 //! Layout (ISO 32000-1, 8.7.4.5.8): the vertex stream holds per patch an 8-bit edge flag
 //! ([`records`]: 0, or 1–3 when the patch starts on an edge of the previous one and sends
 //! only 12 points and 2 colours; painting through a pattern, not `sh`, keeps PDFium from
-//! mis-clipping flagged patches), the 16 (or 12) control points as unsigned integers of [`coordinate_bits`] bits (16 while a step
-//! `span / 65535` of the mesh's bounding box is at most 1/100 px, i.e. boxes up to 655 px;
-//! then 24, then 32) mapped by `/Decode` onto that box, then 4 RGB colours as 8-bit integers
-//! mapped onto `[0, 1]`. Every patch is thus a whole number of bytes (77 at 16 bits, 55 flagged), which
-//! sidesteps the renderers' disagreement on byte alignment between patches. The 16 points go in the order, as `(row, col)` of
+//! mis-clipping flagged patches), the 16 (or 12) control points as unsigned integers of
+//! [`coordinate_bits`] bits (the fewest of 12, 16, 24 and 32 whose step `span / (2^b − 1)`
+//! over the shading's bounding box is at most [`MAX_COORD_STEP`] = 1/16 px: 12 bits for
+//! boxes up to 255 px, 16 up to 4095 px) mapped by `/Decode` onto that box, then 4 RGB
+//! colours as 8-bit integers mapped onto `[0, 1]`. Every patch is thus a whole number of
+//! bytes (77 at 16 bits, 55 flagged; 61 and 43 at 12 bits: the points come in pairs), which
+//! sidesteps the renderers' disagreement on byte alignment between patches. A run of
+//! sub-patches larger than 255 px is written as [`tiles`] of 12-bit shadings when that makes
+//! the file smaller. The 16 points go in the order, as `(row, col)` of
 //! ogm's `points[row][col]` (row along `v`, column along `u`):
 //! `(0,0) (1,0) (2,0) (3,0) (3,1) (3,2) (3,3) (2,3) (1,3) (0,3) (0,2) (0,1)` (the boundary
 //! loop, down the `u = 0` side first), then the interior `(1,1) (2,1) (2,2) (1,2)`; colours
@@ -20,6 +24,7 @@
 //! The pattern's `/Matrix [1 0 0 −1 0 H]` maps ogm's y-down canvas onto PDF's y-up page.
 
 use std::io::Write;
+use std::ops::Range;
 use std::path::Path;
 
 use flate2::write::ZlibEncoder;
@@ -70,35 +75,73 @@ pub(crate) fn num(x: f64, digits: usize) -> String {
     }
 }
 
-/// The `/Decode` box of a set of patches: their control points' bounds, widened by 1 % (at
-/// least one unit) and rounded out to integers.
-fn decode_box(patches: &[MeshPatch]) -> (DVec2, DVec2) {
-    let mut lo = DVec2::splat(f64::INFINITY);
-    let mut hi = DVec2::splat(f64::NEG_INFINITY);
-    for p in patches {
-        for row in &p.points {
-            for &q in row {
-                lo = lo.min(q);
-                hi = hi.max(q);
-            }
+/// The bounds `(lo, hi)` of some patches' control points, grown by `p`'s.
+fn grow((mut lo, mut hi): (DVec2, DVec2), p: &MeshPatch) -> (DVec2, DVec2) {
+    for row in &p.points {
+        for &q in row {
+            lo = lo.min(q);
+            hi = hi.max(q);
         }
     }
+    (lo, hi)
+}
+
+const EMPTY_BOUNDS: (DVec2, DVec2) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
+
+/// The `/Decode` box of control-point bounds: widened by 1 % (at least one unit) and rounded
+/// out to integers.
+fn widen((lo, hi): (DVec2, DVec2)) -> (DVec2, DVec2) {
     let margin = ((hi - lo) * 0.01).max(DVec2::ONE);
     ((lo - margin).floor(), (hi + margin).ceil())
 }
 
-/// Largest coordinate step accepted, in canvas units: 1/100 px.
-pub(crate) const MAX_COORD_STEP: f64 = 0.01;
+/// The `/Decode` box of a set of patches ([`widen`] of their control points' bounds).
+fn decode_box(patches: &[MeshPatch]) -> (DVec2, DVec2) {
+    widen(patches.iter().fold(EMPTY_BOUNDS, grow))
+}
+
+/// `range` of `patches` cut, in order, into the longest pieces whose decode box is at most
+/// [`TILE_SPAN`] wide and high (so their coordinates take 12 bits); a patch larger than that
+/// is a piece of its own.
+pub(crate) fn tiles(patches: &[MeshPatch], range: Range<usize>) -> Vec<Range<usize>> {
+    let mut out = Vec::new();
+    let (mut start, mut bounds) = (range.start, EMPTY_BOUNDS);
+    for i in range.clone() {
+        let grown = grow(bounds, &patches[i]);
+        let (lo, hi) = widen(grown);
+        if i > start && (hi - lo).max_element() > TILE_SPAN {
+            out.push(start..i);
+            (start, bounds) = (i, grow(EMPTY_BOUNDS, &patches[i]));
+        } else {
+            bounds = grown;
+        }
+    }
+    if start < range.end {
+        out.push(start..range.end);
+    }
+    out
+}
+
+/// Largest coordinate step accepted, in canvas units: 1/16 px (16 bits then cover a 4k
+/// image). Measured on the renderer test's meshes (`docs/formats.md`, *PDF*) against the
+/// earlier 1/100 px (16 bits up to 655 px): 12–14 % fewer bytes; means within 0.005 level
+/// in pdftoppm and Ghostscript on the fitted meshes, MuPDF +0.02–0.03, and pdftoppm +0.08
+/// on the unfitted 10×10 coffee mesh (its seams move). At 1/32 px the fitted meshes save
+/// 9 % and the smaller ones nothing.
+pub(crate) const MAX_COORD_STEP: f64 = 1.0 / 16.0;
+
+/// Widest decode box of a 12-bit shading: `(2¹² − 1) ·` [`MAX_COORD_STEP`], 255.9 px.
+pub(crate) const TILE_SPAN: f64 = 4095.0 * MAX_COORD_STEP;
 
 /// Bits per colour component in the stream (8: the renderers' own output is 8-bit; the
 /// rounding, at most half a level at the corners, is measured in `docs/formats.md`).
 pub(crate) const BITS_PER_COMPONENT: u32 = 8;
 
-/// Bits per coordinate for a decode box of `span` units: the smallest of 16, 24 and 32
-/// whose step `span / (2^b − 1)` is at most [`MAX_COORD_STEP`] (whole bytes, so every patch is
-/// byte-aligned whatever a renderer assumes).
+/// Bits per coordinate for a decode box of `span` units: the smallest of 12, 16, 24 and 32
+/// whose step `span / (2^b − 1)` is at most [`MAX_COORD_STEP`] (a patch sends an even number
+/// of coordinates, so it stays a whole number of bytes whatever a renderer assumes).
 pub(crate) fn coordinate_bits(span: f64) -> u32 {
-    [16u32, 24]
+    [12u32, 16, 24]
         .into_iter()
         .find(|&b| span / ((1u64 << b) - 1) as f64 <= MAX_COORD_STEP)
         .unwrap_or(32)
@@ -206,9 +249,25 @@ pub(crate) fn records(patches: &[MeshPatch]) -> Vec<Record> {
     out
 }
 
-/// Appends the `bytes` low big-endian bytes of `v`.
-fn push_be(out: &mut Vec<u8>, v: u64, bytes: usize) {
-    out.extend_from_slice(&v.to_be_bytes()[8 - bytes..]);
+/// Values packed high bit first, as the vertex stream holds them (ISO 32000-1, 8.7.4.5.5).
+#[derive(Default)]
+struct BitWriter {
+    bytes: Vec<u8>,
+    acc: u64,
+    pending: u32,
+}
+
+impl BitWriter {
+    /// Appends the `bits` low bits of `v` (`bits ≤ 32`).
+    fn push(&mut self, v: u64, bits: u32) {
+        self.acc = (self.acc << bits) | (v & ((1u64 << bits) - 1));
+        self.pending += bits;
+        while self.pending >= 8 {
+            self.pending -= 8;
+            self.bytes.push((self.acc >> self.pending) as u8);
+        }
+        self.acc &= (1u64 << self.pending) - 1;
+    }
 }
 
 /// Largest distance, in canvas units, between a sub-patch's interior control points and
@@ -218,7 +277,7 @@ fn push_be(out: &mut Vec<u8>, v: u64, bytes: usize) {
 /// `(B_1 + B_2)² · max|δ| = (3/4)² · 0.05 ≤ 0.03 px` (`B_1(t) + B_2(t) = 3t(1 − t) ≤ 3/4`).
 /// The renderer derives the interior from the quantised boundary; the formula's weights sum
 /// to `(4 + 12 + 4 + 6 + 1)/9 = 3` in absolute value, so that adds at most `3 · step/2`
-/// (0.015 px at [`MAX_COORD_STEP`]). Measured (`docs/formats.md`, *PDF*): the renders move
+/// (0.094 px at [`MAX_COORD_STEP`], 0.015 px at 16 bits on a 655 px box). Measured (`docs/formats.md`, *PDF*): the renders move
 /// by at most 0.005 level in mean against 1/100 px, which keeps 3× fewer patches type 6.
 pub(crate) const COONS_TOLERANCE: f64 = 0.05;
 
@@ -281,29 +340,51 @@ fn vertex_stream(patches: &[MeshPatch], kind: u8) -> (Vec<u8>, (DVec2, DVec2), u
     let span = hi - lo;
     let bits = coordinate_bits(span.max_element());
     let cmax = ((1u64 << bits) - 1) as f64;
-    let cbytes = bits as usize / 8;
     let kmax = ((1u64 << BITS_PER_COMPONENT) - 1) as f64;
-    let kbytes = BITS_PER_COMPONENT as usize / 8;
     let npoints = if kind == 6 { 12 } else { 16 };
-    let mut out = Vec::with_capacity(patches.len() * patch_bytes(bits));
+    let mut out = BitWriter {
+        bytes: Vec::with_capacity(patches.len() * patch_bytes(bits)),
+        ..BitWriter::default()
+    };
     for rec in records(patches) {
         let p = &rec.patch;
         // A flagged patch omits its first 4 points and 2 colours (the previous one's edge).
         let (skip_p, skip_c) = if rec.flag == 0 { (0, 0) } else { (4, 2) };
-        out.push(rec.flag);
+        out.push(rec.flag.into(), 8);
         for &(r, c) in &STREAM_ORDER[skip_p..npoints] {
             let q = (p.points[r][c] - lo) / span;
             for t in [q.x, q.y] {
-                push_be(&mut out, (t.clamp(0.0, 1.0) * cmax).round() as u64, cbytes);
+                out.push((t.clamp(0.0, 1.0) * cmax).round() as u64, bits);
             }
         }
         for &(r, c) in &COLOR_ORDER[skip_c..] {
             for v in p.colors[r][c].to_array() {
-                push_be(&mut out, (v.clamp(0.0, 1.0) * kmax).round() as u64, kbytes);
+                out.push(
+                    (v.clamp(0.0, 1.0) * kmax).round() as u64,
+                    BITS_PER_COMPONENT,
+                );
             }
         }
+        debug_assert_eq!(out.pending, 0, "every record is whole bytes");
     }
-    (out, (lo, hi), bits)
+    (out.bytes, (lo, hi), bits)
+}
+
+/// Bytes a shading costs besides its stream: its dictionary, a pattern object, a content
+/// line and two cross-reference entries.
+const SHADING_OVERHEAD: usize = 300;
+
+/// One shading of type `kind`: its dictionary and its deflated vertex stream.
+fn shading(patches: &[MeshPatch], kind: u8) -> (String, Vec<u8>) {
+    let (data, (lo, hi), bits) = vertex_stream(patches, kind);
+    let dict = format!(
+        "/ShadingType {kind} /ColorSpace /DeviceRGB /BitsPerCoordinate {bits} /BitsPerComponent {BITS_PER_COMPONENT} /BitsPerFlag 8 /Decode [{} {} {} {} 0 1 0 1 0 1]",
+        num(lo.x, 4),
+        num(hi.x, 4),
+        num(lo.y, 4),
+        num(hi.y, 4)
+    );
+    (dict, deflate(&data))
 }
 
 fn deflate(data: &[u8]) -> Vec<u8> {
@@ -318,20 +399,24 @@ fn deflate(data: &[u8]) -> Vec<u8> {
 pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     let (w, h) = (art.width as f64, art.height as f64);
     let mut report = SplitReport::default();
-    // (shading dictionary, uncompressed stream) in paint order.
+    // (shading dictionary, deflated stream) in paint order.
     let mut shadings: Vec<(String, Vec<u8>)> = Vec::new();
     for mesh in &art.meshes {
         let (patches, rep) = split_patches(mesh, opts);
         for (kind, range) in shading_runs(&patches) {
-            let (data, (lo, hi), bits) = vertex_stream(&patches[range], kind);
-            let dict = format!(
-                "/ShadingType {kind} /ColorSpace /DeviceRGB /BitsPerCoordinate {bits} /BitsPerComponent {BITS_PER_COMPONENT} /BitsPerFlag 8 /Decode [{} {} {} {} 0 1 0 1 0 1]",
-                num(lo.x, 4),
-                num(hi.x, 4),
-                num(lo.y, 4),
-                num(hi.y, 4)
-            );
-            shadings.push((dict, data));
+            let whole = vec![shading(&patches[range.clone()], kind)];
+            let tiled: Vec<_> = tiles(&patches, range)
+                .into_iter()
+                .map(|r| shading(&patches[r], kind))
+                .collect();
+            let cost = |s: &[(String, Vec<u8>)]| -> usize {
+                s.iter().map(|(_, d)| d.len() + SHADING_OVERHEAD).sum()
+            };
+            shadings.extend(if cost(&tiled) < cost(&whole) {
+                tiled
+            } else {
+                whole
+            });
         }
         report.merge(&rep);
     }
@@ -363,10 +448,10 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
         "",
         content.as_bytes(),
         // Content streams this small do not gain from compression.
-        false,
+        Deflated::No,
     ));
     for (dict, data) in &shadings {
-        objs.push(stream(dict, data, true));
+        objs.push(stream(dict, data, Deflated::Yes));
         // The shading just pushed is object number objs.len() (numbers start at 1).
         objs.push(
             format!(
@@ -401,14 +486,22 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
 }
 
 /// A stream object with extra dictionary entries `dict`.
-fn stream(dict: &str, data: &[u8], compress: bool) -> Vec<u8> {
-    let (data, filter) = if compress {
-        (deflate(data), " /Filter /FlateDecode")
+/// Whether a stream's bytes are Flate-compressed.
+#[derive(Clone, Copy, PartialEq)]
+enum Deflated {
+    Yes,
+    No,
+}
+
+/// A stream object of `dict` and `data` (already deflated or not).
+fn stream(dict: &str, data: &[u8], deflated: Deflated) -> Vec<u8> {
+    let filter = if deflated == Deflated::Yes {
+        " /Filter /FlateDecode"
     } else {
-        (data.to_vec(), "")
+        ""
     };
     let mut o = format!("<< {dict}{filter} /Length {} >>\nstream\n", data.len()).into_bytes();
-    o.extend_from_slice(&data);
+    o.extend_from_slice(data);
     o.extend_from_slice(b"\nendstream");
     o
 }
@@ -457,30 +550,33 @@ mod tests {
 
     #[test]
     fn coordinate_bits_follow_the_box() {
-        assert_eq!(coordinate_bits(600.0), 16);
-        assert_eq!(coordinate_bits(655.35), 16);
-        assert_eq!(coordinate_bits(656.0), 24);
+        assert_eq!(coordinate_bits(255.0), 12);
+        assert_eq!(coordinate_bits(TILE_SPAN), 12);
+        assert_eq!(coordinate_bits(256.0), 16);
+        assert_eq!(coordinate_bits(4095.0), 16);
         assert_eq!(coordinate_bits(4096.0), 24);
-        assert_eq!(coordinate_bits(200_000.0), 32);
+        assert_eq!(coordinate_bits(2_000_000.0), 32);
     }
 
     /// Decodes a vertex stream (flags included) back into patches, as a renderer reads it.
     /// Type 6: 12 points per patch, the interior derived by the spec's Coons formula.
     fn decode(data: &[u8], (lo, hi): (DVec2, DVec2), bits: u32, kind: u8) -> Vec<MeshPatch> {
         let npoints = if kind == 6 { 12 } else { 16 };
-        let cb = bits as usize / 8;
         let cmax = ((1u64 << bits) - 1) as f64;
+        // Read position in bits; values are packed high bit first.
         let at = std::cell::Cell::new(0usize);
-        let rd = |n: usize| {
-            let v = data[at.get()..at.get() + n]
-                .iter()
-                .fold(0u64, |a, &b| (a << 8) | u64::from(b));
-            at.set(at.get() + n);
+        let rd = |n: u32| {
+            let mut v = 0u64;
+            for _ in 0..n {
+                let (byte, bit) = (at.get() / 8, 7 - at.get() % 8);
+                v = (v << 1) | u64::from((data[byte] >> bit) & 1);
+                at.set(at.get() + 1);
+            }
             v
         };
         let mut out: Vec<MeshPatch> = Vec::new();
-        while at.get() < data.len() {
-            let flag = rd(1) as usize;
+        while at.get() < data.len() * 8 {
+            let flag = rd(8) as usize;
             let mut pts = [DVec2::ZERO; 16];
             let mut cols = [glam::DVec3::ZERO; 4];
             let (first_p, first_c) = if flag == 0 {
@@ -499,12 +595,12 @@ mod tests {
                 (4, 2)
             };
             for q in pts.iter_mut().take(npoints).skip(first_p) {
-                let x = rd(cb) as f64 / cmax;
-                let y = rd(cb) as f64 / cmax;
+                let x = rd(bits) as f64 / cmax;
+                let y = rd(bits) as f64 / cmax;
                 *q = lo + DVec2::new(x, y) * (hi - lo);
             }
             for c in cols.iter_mut().skip(first_c) {
-                *c = glam::DVec3::new(rd(1) as f64, rd(1) as f64, rd(1) as f64) / 255.0;
+                *c = glam::DVec3::new(rd(8) as f64, rd(8) as f64, rd(8) as f64) / 255.0;
             }
             let mut p = MeshPatch {
                 points: [[DVec2::ZERO; 4]; 4],
@@ -535,19 +631,20 @@ mod tests {
         let m = ogm_mesh::samples::curved(2, 1, 64.0);
         let (patches, _) = split_patches(&m, &SplitOptions::default());
         let (data, (lo, hi), bits) = vertex_stream(&patches, 7);
-        assert_eq!(bits, 16);
-        assert_eq!(patch_bytes(bits), 1 + 64 + 12);
+        // A 64 px mesh: 12-bit coordinates.
+        assert_eq!(bits, 12);
+        assert_eq!(patch_bytes(bits), 1 + 48 + 12);
         let recs = records(&patches);
         let flagged = recs.iter().filter(|r| r.flag != 0).count();
         assert!(
             flagged * 2 > patches.len(),
             "most sub-patches share an edge"
         );
-        // Whole bytes: 77 per unflagged patch, 55 per flagged one.
-        assert_eq!(data.len(), patches.len() * 77 - flagged * 22);
+        // Whole bytes: 61 per unflagged patch, 43 per flagged one.
+        assert_eq!(data.len(), patches.len() * 61 - flagged * 18);
         let decoded = decode(&data, (lo, hi), bits, 7);
         assert_eq!(decoded.len(), patches.len());
-        let step = (hi - lo).max_element() / 65535.0;
+        let step = (hi - lo).max_element() / 4095.0;
         assert!(step <= MAX_COORD_STEP);
         for (k, ((d, rec), p)) in decoded.iter().zip(&recs).zip(&patches).enumerate() {
             // Each record is its patch, or the patch with v reversed (the same surface).
@@ -637,12 +734,13 @@ mod tests {
         let recs = records(&ps);
         let flagged = recs.iter().filter(|r| r.flag != 0).count();
         assert!(flagged > 0);
-        // 1 + 24 · 2 + 12 bytes unflagged, 1 + 16 · 2 + 6 flagged.
-        assert_eq!(data.len(), ps.len() * 61 - flagged * 22);
+        // 12-bit coordinates: 1 + 24 · 1.5 + 12 bytes unflagged, 1 + 16 · 1.5 + 6 flagged.
+        assert_eq!(bits, 12);
+        assert_eq!(data.len(), ps.len() * 49 - flagged * 18);
         let decoded = decode(&data, (lo, hi), bits, 6);
         assert_eq!(decoded.len(), ps.len());
         // The spec's interior from the quantised boundary: within 3 half-steps (module docs).
-        let step = (hi - lo).max_element() / 65535.0;
+        let step = (hi - lo).max_element() / 4095.0;
         for (d, rec) in decoded.iter().zip(&recs) {
             for (u, v) in [(0.0, 0.0), (0.3, 0.7), (0.5, 0.5), (1.0, 0.2)] {
                 let e = (d.point_at(u, v) - rec.patch.point_at(u, v)).length();
@@ -651,6 +749,60 @@ mod tests {
             let c = (d.color_at(0.3, 0.6) - rec.patch.color_at(0.3, 0.6)).abs();
             assert!(c.max_element() <= 0.5 / 255.0 + 1e-12);
         }
+    }
+
+    #[test]
+    fn tiles_cover_the_run_in_order_within_the_12_bit_box() {
+        // A 640 × 640 px mesh: its sub-patches span far more than one 12-bit box.
+        let m = ogm_mesh::samples::curved(10, 10, 640.0);
+        let (patches, _) = split_patches(&m, &SplitOptions::default());
+        let (lo, hi) = decode_box(&patches);
+        assert!((hi - lo).max_element() > TILE_SPAN);
+        let run = 3..patches.len() - 2;
+        let t = tiles(&patches, run.clone());
+        assert!(t.len() > 1);
+        assert_eq!(t.first().map(|r| r.start), Some(run.start));
+        assert_eq!(t.last().map(|r| r.end), Some(run.end));
+        for (a, b) in t.iter().zip(t.iter().skip(1)) {
+            assert_eq!(a.end, b.start, "consecutive, in paint order");
+        }
+        for r in &t {
+            let (lo, hi) = decode_box(&patches[r.clone()]);
+            assert!((hi - lo).max_element() <= TILE_SPAN, "{r:?}");
+            assert_eq!(coordinate_bits((hi - lo).max_element()), 12);
+            // Each tile is as long as it can be: one more patch would not fit.
+            if r.end < run.end {
+                let (lo, hi) = decode_box(&patches[r.start..r.end + 1]);
+                assert!((hi - lo).max_element() > TILE_SPAN);
+            }
+        }
+        // Split finely (many sub-patches a tile), the PDF takes the tiles: smaller than one
+        // 16-bit shading per run.
+        let art = Artwork {
+            width: 640,
+            height: 640,
+            meshes: vec![m],
+        };
+        let fine = SplitOptions {
+            tolerance: 0.25 / 255.0,
+            ..SplitOptions::default()
+        };
+        let (pdf, _) = to_pdf(&art, &fine);
+        let text = String::from_utf8_lossy(&pdf);
+        assert!(text.matches("/BitsPerCoordinate 12").count() > 1);
+        assert!(!text.contains("/BitsPerCoordinate 16"));
+        // Coarsely split (few sub-patches), one 16-bit shading per run costs less.
+        let coarse = SplitOptions {
+            tolerance: 64.0 / 255.0,
+            ..SplitOptions::default()
+        };
+        let (pdf, _) = to_pdf(&art, &coarse);
+        let text = String::from_utf8_lossy(&pdf);
+        assert!(!text.contains("/BitsPerCoordinate 12"));
+        assert_eq!(
+            text.matches("/BitsPerCoordinate 16").count(),
+            shading_runs(&split_patches(&art.meshes[0], &coarse).0).len()
+        );
     }
 
     #[test]

@@ -46,7 +46,7 @@ use crate::pdf::{is_coons, num};
 use crate::subdivide::{split_grid, split_patch, MeshPatch, PatchGrid, SplitOptions, SplitReport};
 use crate::IoError;
 
-/// Decimals written for coordinates: 1/100 px, the step of the PDF writer's coordinates. Every
+/// Decimals written for coordinates: 1/100 px (the PDF writer's step before its 12-bit tiles). Every
 /// relative number is the difference of two absolute positions rounded to this step
 /// ([`snap`]), so the rounding never adds up along a row of stops (Inkscape finds each corner
 /// by summing the stops' relative paths): every point is within half a step of its place.
