@@ -46,22 +46,28 @@ use crate::pdf::{is_coons, num};
 use crate::subdivide::{split_grid, split_patch, MeshPatch, PatchGrid, SplitOptions, SplitReport};
 use crate::IoError;
 
-/// Decimals written for coordinates: 1/100 px (the PDF writer's step before its 12-bit tiles). Every
-/// relative number is the difference of two absolute positions rounded to this step
-/// ([`snap`]), so the rounding never adds up along a row of stops (Inkscape finds each corner
-/// by summing the stops' relative paths): every point is within half a step of its place.
-const DIGITS: usize = 2;
+/// Decimals written for coordinates of the editable SVG: 1/100 px, the file a designer edits
+/// and that reads back as the same grid. Every relative number is the difference of two
+/// absolute positions rounded to the step ([`snap`]), so the rounding never adds up along a
+/// row of stops (Inkscape finds each corner by summing the stops' relative paths): every
+/// point is within half a step of its place.
+const EDITABLE_DIGITS: usize = 2;
 
-/// `p` rounded to the [`DIGITS`] step.
-fn snap(p: DVec2) -> DVec2 {
-    let s = 10f64.powi(DIGITS as i32);
+/// Decimals written for coordinates of the exact (subdivided) SVG: 1/10 px. Measured in
+/// Inkscape 1.2.2 on the renderer test's four meshes (`docs/formats.md`, *SVG numbers*): its
+/// means move by 0.001–0.014 level against 1/100 px, for 8 % fewer bytes.
+const EXACT_DIGITS: usize = 1;
+
+/// `p` rounded to `digits` decimals.
+fn snap(p: DVec2, digits: usize) -> DVec2 {
+    let s = 10f64.powi(digits as i32);
     (p * s).round() / s
 }
 
-/// [`num`] at [`DIGITS`] without a leading zero (`.25`, `-.5`: SVG's number grammar and
-/// C's `strtod`, which Inkscape reads `tensor` with, both accept it).
-fn short(x: f64) -> String {
-    let s = num(x, DIGITS);
+/// [`num`] at `digits` decimals without a leading zero (`.25`, `-.5`: SVG's number grammar
+/// and C's `strtod`, which Inkscape reads `tensor` with, both accept it).
+fn short(x: f64, digits: usize) -> String {
+    let s = num(x, digits);
     if let Some(rest) = s.strip_prefix("0.") {
         format!(".{rest}")
     } else if let Some(rest) = s.strip_prefix("-0.") {
@@ -107,33 +113,35 @@ fn side(p: &[[DVec2; 4]; 4], s: usize) -> [DVec2; 4] {
     }
 }
 
-fn pt(v: DVec2) -> String {
-    format!("{},{}", short(v.x), short(v.y))
+fn pt(v: DVec2, digits: usize) -> String {
+    format!("{},{}", short(v.x, digits), short(v.y, digits))
 }
 
 /// `b − a` of the snapped points ([`snap`]), for relative coordinates.
-fn rel(b: DVec2, a: DVec2) -> String {
-    pt(snap(b) - snap(a))
+fn rel(b: DVec2, a: DVec2, digits: usize) -> String {
+    pt(snap(b, digits) - snap(a, digits), digits)
 }
 
 /// The path data `c x1,y1 x2,y2 x3,y3` of points relative to a side's start (no space
 /// after the command letter: `c.2,1 -.4,-3 …`). Every two numbers keep a separator, as
 /// Inkscape's mesh polyfill for browsers (saved into the files it writes) splits them on
 /// spaces and commas.
-fn curve_data(pts: [DVec2; 3]) -> String {
-    let pairs: Vec<String> = pts.iter().map(|&v| pt(v)).collect();
+fn curve_data(pts: [DVec2; 3], digits: usize) -> String {
+    let pairs: Vec<String> = pts.iter().map(|&v| pt(v, digits)).collect();
     format!("c{}", pairs.join(" "))
 }
 
-/// The `<meshgradient>` element of one grid, with `type="{ty}"` when given.
-fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, out: &mut String) {
-    let p0 = snap(grid.patches[0].points[0][0]);
+/// The `<meshgradient>` element of one grid, with `type="{ty}"` when given, coordinates at
+/// `digits` decimals.
+fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, digits: usize, out: &mut String) {
+    let d = digits;
+    let p0 = snap(grid.patches[0].points[0][0], d);
     let ty = ty.map_or(String::new(), |t| format!(" type=\"{t}\""));
     let _ = writeln!(
         out,
         "<meshgradient id=\"{id}\" gradientUnits=\"userSpaceOnUse\"{ty} x=\"{}\" y=\"{}\">",
-        short(p0.x),
-        short(p0.y)
+        short(p0.x, d),
+        short(p0.y, d)
     );
     // Colour of the corner where side s starts, as (row, col) of MeshPatch::colors.
     const START: [(usize, usize); 4] = [(0, 0), (0, 1), (1, 1), (1, 0)];
@@ -148,10 +156,10 @@ fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, out: &mut String) {
                 let _ = write!(
                     out,
                     "<meshpatch tensor=\"{} {} {} {}\">",
-                    rel(p[1][1], p[0][0]),
-                    rel(p[1][2], p[0][3]),
-                    rel(p[2][2], p[3][3]),
-                    rel(p[2][1], p[3][0])
+                    rel(p[1][1], p[0][0], d),
+                    rel(p[1][2], p[0][3], d),
+                    rel(p[2][2], p[3][3], d),
+                    rel(p[2][1], p[3][0], d)
                 );
             } else {
                 out.push_str("<meshpatch>");
@@ -161,12 +169,12 @@ fn mesh_xml(grid: &PatchGrid, id: &str, ty: Option<&str>, out: &mut String) {
             for s in first..last {
                 let q = side(p, s);
                 let (rc, cc) = START[s];
-                let o = snap(q[0]);
-                let rel3 = [snap(q[1]) - o, snap(q[2]) - o, snap(q[3]) - o];
+                let o = snap(q[0], d);
+                let rel3 = [snap(q[1], d) - o, snap(q[2], d) - o, snap(q[3], d) - o];
                 let _ = write!(
                     out,
                     "<stop path=\"{}\" stop-color=\"{}\"/>",
-                    curve_data(rel3),
+                    curve_data(rel3, d),
                     hex(patch.colors[rc][cc])
                 );
             }
@@ -229,7 +237,8 @@ fn control_box(p: &[[DVec2; 4]; 4]) -> (DVec2, DVec2) {
 /// column down, bottom row right to left, left column up), plus the control-point box of
 /// every folded patch drawn with the same orientation as the boundary, so that under the
 /// nonzero rule the union is filled and the parts of folds outside the outline still paint.
-fn paint_region(mesh: &GradientMesh) -> String {
+fn paint_region(mesh: &GradientMesh, digits: usize) -> String {
+    let pt = |v: DVec2| pt(v, digits);
     let (cols, rows) = (mesh.cols(), mesh.rows());
     let bez = |c: usize, r: usize| mesh.patch_geometry(c, r).to_bezier().points;
     let mut d = format!("M {}", pt(bez(0, 0)[0][0]));
@@ -257,10 +266,10 @@ fn paint_region(mesh: &GradientMesh) -> String {
             }
             let (lo, hi) = control_box(&bez(c, r));
             let (x0, y0, x1, y1) = (
-                num(lo.x, DIGITS),
-                num(lo.y, DIGITS),
-                num(hi.x, DIGITS),
-                num(hi.y, DIGITS),
+                num(lo.x, digits),
+                num(lo.y, digits),
+                num(hi.x, digits),
+                num(hi.y, digits),
             );
             // x right then y down is the boundary's sense when the mesh runs positively.
             if positive {
@@ -313,22 +322,22 @@ pub fn to_svg(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
         let _ = writeln!(
             defs,
             "<clipPath id=\"{clip}\"><path d=\"{}\"/></clipPath>",
-            paint_region(mesh)
+            paint_region(mesh, EXACT_DIGITS)
         );
         let _ = writeln!(body, "<g clip-path=\"url(#{clip})\">");
         for r in 0..mesh.rows() {
             for c in 0..mesh.cols() {
                 let (grid, rep) = split_patch(mesh, c, r, opts);
                 let id = format!("ogm-mesh-{k}-{c}-{r}");
-                mesh_xml(&grid, &id, None, &mut defs);
+                mesh_xml(&grid, &id, None, EXACT_DIGITS, &mut defs);
                 let (lo, hi) = control_box(&mesh.patch_geometry(c, r).to_bezier().points);
                 let _ = writeln!(
                     body,
                     "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"url(#{id}) {}\"/>",
-                    num(lo.x, DIGITS),
-                    num(lo.y, DIGITS),
-                    num(hi.x - lo.x, DIGITS),
-                    num(hi.y - lo.y, DIGITS),
+                    num(lo.x, EXACT_DIGITS),
+                    num(lo.y, EXACT_DIGITS),
+                    num(hi.x - lo.x, EXACT_DIGITS),
+                    num(hi.y - lo.y, EXACT_DIGITS),
                     hex(mean_color(&grid.patches))
                 );
                 report.merge(&rep);
@@ -421,11 +430,11 @@ pub fn to_svg_editable(art: &Artwork, opts: &EditableOptions) -> (Vec<u8>, Edita
             EditableInterpolation::Bilinear => None,
             EditableInterpolation::Bicubic => Some("bicubic"),
         };
-        mesh_xml(&grid, &id, ty, &mut defs);
+        mesh_xml(&grid, &id, ty, EDITABLE_DIGITS, &mut defs);
         let _ = writeln!(
             body,
             "<path d=\"{}\" fill=\"url(#{id}) {}\"/>",
-            paint_region(mesh),
+            paint_region(mesh, EDITABLE_DIGITS),
             hex(mean_color(&grid.patches))
         );
         let positive = positive_orientation(mesh);
@@ -465,15 +474,17 @@ mod tests {
             DVec2::new(1.0, 0.0),
             DVec2::new(-0.25, 12.004),
         ];
-        let d = curve_data(pts);
+        let d = curve_data(pts, 2);
         assert_eq!(d, "c.5,-.5 1,0 -.25,12");
+        let tenths = [pts[0], pts[1], DVec2::new(-0.26, 12.04)];
+        assert_eq!(curve_data(tenths, 1), "c.5,-.5 1,0 -.3,12");
         let numbers: Vec<f64> = d[1..]
             .split([' ', ','])
             .map(|t| t.parse().unwrap())
             .collect();
         assert_eq!(numbers, [0.5, -0.5, 1.0, 0.0, -0.25, 12.0]);
-        assert_eq!(short(-0.001), "0");
-        assert_eq!(short(-0.25), "-.25");
+        assert_eq!(short(-0.001, 2), "0");
+        assert_eq!(short(-0.25, 2), "-.25");
     }
 
     #[test]
@@ -574,10 +585,10 @@ mod tests {
         // samples::folded: one patch whose v tangents reverse, folding the lower part up.
         let mesh = ogm_mesh::samples::folded(64.0);
         assert!(folds(&mesh, 0, 0, positive_orientation(&mesh)));
-        let d = paint_region(&mesh);
+        let d = paint_region(&mesh, 2);
         assert_eq!(d.matches('M').count(), 2, "{d}");
         let flat = ogm_mesh::samples::curved(2, 2, 64.0);
-        assert_eq!(paint_region(&flat).matches('M').count(), 1);
+        assert_eq!(paint_region(&flat, 2).matches('M').count(), 1);
     }
 
     #[test]

@@ -38,16 +38,16 @@ fn written_svg_reads_back_close_to_the_mesh() {
     // The exact SVG writes one mesh gradient a mesh patch (issue 14: fold order).
     assert_eq!((r.meshes, r.patches), (art.patch_count(), split.subpatches));
     assert_eq!((back.artwork.width, back.artwork.height), (256, 256));
-    // Geometry: up to the 2 decimals written (every control point within half a step,
-    // 0.005 px, in x and y, so the surface within √2 · 0.005 px; the α projection is exact
+    // Geometry: up to the 1 decimal the exact SVG writes (every control point within half a
+    // step, 0.05 px, in x and y, so the surface within √2 · 0.05 px; the α projection is exact
     // here), and where a sub-patch's interior points lie within the writer's Coons
     // tolerance (0.05 px, `pdf::COONS_TOLERANCE`, as for PDF's type-6 patches) of the
     // Coons interior they are left out (no `tensor`), which moves the surface by up to
     // (3/4)² · 0.05 px (plus the rounding of the boundary the reader derives the interior
     // from; the importer's refit of the sub-patches into Ferguson patches is measured
-    // against the patches read). Measured 0.009 px.
+    // against the patches read). Measured 0.062 px (0.009 px at 2 decimals).
     assert!(
-        r.max_geometry_error < 0.005 * std::f64::consts::SQRT_2 + 0.75 * 0.75 * 0.05,
+        r.max_geometry_error < 0.05 * std::f64::consts::SQRT_2 + 0.75 * 0.75 * 0.05,
         "{r:?}"
     );
     // Colour: within two 8-bit levels of the bilinear sub-patches.
