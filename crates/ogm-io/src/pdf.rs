@@ -124,10 +124,9 @@ pub(crate) fn tiles(patches: &[MeshPatch], range: Range<usize>) -> Vec<Range<usi
 
 /// Largest coordinate step accepted, in canvas units: 1/16 px (16 bits then cover a 4k
 /// image). Measured on the renderer test's meshes (`docs/formats.md`, *PDF*) against the
-/// earlier 1/100 px (16 bits up to 655 px): 12–14 % fewer bytes; means within 0.005 level
-/// in pdftoppm and Ghostscript on the fitted meshes, MuPDF +0.02–0.03, and pdftoppm +0.08
-/// on the unfitted 10×10 coffee mesh (its seams move). At 1/32 px the fitted meshes save
-/// 9 % and the smaller ones nothing.
+/// earlier 1/100 px (16 bits up to 655 px), with the 12-bit tiles on one lattice: 15–22 %
+/// fewer bytes; means within 0.005 level in pdftoppm and Ghostscript, MuPDF +0.05 on the
+/// fitted meshes. At 1/32 px the fitted meshes saved 9 % and the smaller ones nothing.
 pub(crate) const MAX_COORD_STEP: f64 = 1.0 / 16.0;
 
 /// Widest decode box of a 12-bit shading: `(2¹² − 1) ·` [`MAX_COORD_STEP`], 255.9 px.
@@ -301,6 +300,7 @@ pub(crate) fn is_coons(p: &MeshPatch) -> bool {
 /// this stays in the surrounding type-7 shading (a separate shading costs its dictionary, a
 /// pattern, a content line and two cross-reference entries, about 300 bytes, and it splits
 /// the type-7 run around it into two; a type-6 patch saves 16 bytes of 16-bit coordinates
+/// (12 at 12 bits)
 /// before compression, fewer after; 64 measured smallest of 8, 24 and 64 on the fitted
 /// coffee meshes, by 0.1–1 %).
 pub(crate) const MIN_COONS_RUN: usize = 64;
@@ -336,9 +336,15 @@ pub(crate) fn shading_runs(patches: &[MeshPatch]) -> Vec<(u8, std::ops::Range<us
 /// The vertex stream of one shading of type `kind` (6: the 12 boundary points per patch, 8
 /// flagged; 7: 16, 12 flagged), uncompressed, its decode box and coordinate bits.
 fn vertex_stream(patches: &[MeshPatch], kind: u8) -> (Vec<u8>, (DVec2, DVec2), u32) {
-    let (lo, hi) = decode_box(patches);
+    let (lo, mut hi) = decode_box(patches);
+    let bits = coordinate_bits((hi - lo).max_element());
+    if bits == 12 {
+        // A 12-bit box of exactly TILE_SPAN from a whole-pixel corner: a step of exactly
+        // MAX_COORD_STEP, so neighbouring tiles round a point they share to the same place
+        // (no hairline between them).
+        hi = lo + DVec2::splat(TILE_SPAN);
+    }
     let span = hi - lo;
-    let bits = coordinate_bits(span.max_element());
     let cmax = ((1u64 << bits) - 1) as f64;
     let kmax = ((1u64 << BITS_PER_COMPONENT) - 1) as f64;
     let npoints = if kind == 6 { 12 } else { 16 };
@@ -370,9 +376,10 @@ fn vertex_stream(patches: &[MeshPatch], kind: u8) -> (Vec<u8>, (DVec2, DVec2), u
     (out.bytes, (lo, hi), bits)
 }
 
-/// Bytes a shading costs besides its stream: its dictionary, a pattern object, a content
-/// line and two cross-reference entries.
-const SHADING_OVERHEAD: usize = 300;
+/// Bytes a shading costs besides its dictionary and its stream: the stream's framing, a
+/// pattern object, a content line, a resource entry and two cross-reference entries (about
+/// 180 bytes as [`to_pdf`] writes them).
+const SHADING_OVERHEAD: usize = 180;
 
 /// One shading of type `kind`: its dictionary and its deflated vertex stream.
 fn shading(patches: &[MeshPatch], kind: u8) -> (String, Vec<u8>) {
@@ -405,12 +412,19 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
         let (patches, rep) = split_patches(mesh, opts);
         for (kind, range) in shading_runs(&patches) {
             let whole = vec![shading(&patches[range.clone()], kind)];
-            let tiled: Vec<_> = tiles(&patches, range)
+            let pieces = tiles(&patches, range);
+            if pieces.len() == 1 {
+                shadings.extend(whole);
+                continue;
+            }
+            let tiled: Vec<_> = pieces
                 .into_iter()
                 .map(|r| shading(&patches[r], kind))
                 .collect();
             let cost = |s: &[(String, Vec<u8>)]| -> usize {
-                s.iter().map(|(_, d)| d.len() + SHADING_OVERHEAD).sum()
+                s.iter()
+                    .map(|(dict, d)| dict.len() + d.len() + SHADING_OVERHEAD)
+                    .sum()
             };
             shadings.extend(if cost(&tiled) < cost(&whole) {
                 tiled
@@ -485,7 +499,6 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     (buf, report)
 }
 
-/// A stream object with extra dictionary entries `dict`.
 /// Whether a stream's bytes are Flate-compressed.
 #[derive(Clone, Copy, PartialEq)]
 enum Deflated {
@@ -493,7 +506,8 @@ enum Deflated {
     No,
 }
 
-/// A stream object of `dict` and `data` (already deflated or not).
+/// A stream object with extra dictionary entries `dict` and the bytes `data` (already
+/// deflated or not).
 fn stream(dict: &str, data: &[u8], deflated: Deflated) -> Vec<u8> {
     let filter = if deflated == Deflated::Yes {
         " /Filter /FlateDecode"
@@ -627,38 +641,53 @@ mod tests {
     }
 
     #[test]
+    fn the_bit_writer_packs_high_bit_first() {
+        let mut w = BitWriter::default();
+        w.push(0xABC, 12);
+        w.push(0xDEF, 12);
+        w.push(0x1, 8);
+        w.push(0xFFFF_FFFF, 32);
+        assert_eq!(w.bytes, [0xAB, 0xCD, 0xEF, 0x01, 0xFF, 0xFF, 0xFF, 0xFF]);
+        assert_eq!(w.pending, 0);
+    }
+
+    #[test]
     fn the_flagged_stream_decodes_back_to_the_same_surfaces() {
-        let m = ogm_mesh::samples::curved(2, 1, 64.0);
-        let (patches, _) = split_patches(&m, &SplitOptions::default());
-        let (data, (lo, hi), bits) = vertex_stream(&patches, 7);
-        // A 64 px mesh: 12-bit coordinates.
-        assert_eq!(bits, 12);
-        assert_eq!(patch_bytes(bits), 1 + 48 + 12);
-        let recs = records(&patches);
-        let flagged = recs.iter().filter(|r| r.flag != 0).count();
-        assert!(
-            flagged * 2 > patches.len(),
-            "most sub-patches share an edge"
-        );
-        // Whole bytes: 61 per unflagged patch, 43 per flagged one.
-        assert_eq!(data.len(), patches.len() * 61 - flagged * 18);
-        let decoded = decode(&data, (lo, hi), bits, 7);
-        assert_eq!(decoded.len(), patches.len());
-        let step = (hi - lo).max_element() / 4095.0;
-        assert!(step <= MAX_COORD_STEP);
-        for (k, ((d, rec), p)) in decoded.iter().zip(&recs).zip(&patches).enumerate() {
-            // Each record is its patch, or the patch with v reversed (the same surface).
-            assert!(rec.patch == *p || rec.patch == flip_v(p), "patch {k}");
-            for (u, v) in [(0.0, 0.0), (0.3, 0.7), (1.0, 0.5), (0.5, 1.0)] {
-                let e = (d.point_at(u, v) - rec.patch.point_at(u, v)).length();
-                assert!(e <= step, "patch {k} at ({u}, {v}): {e}");
-                let c = (d.color_at(u, v) - rec.patch.color_at(u, v))
-                    .abs()
-                    .max_element();
-                assert!(
-                    c <= 0.5 / 255.0 + 1e-12,
-                    "patch {k} colour at ({u}, {v}): {c}"
-                );
+        // 64, 1000 and 5000 px meshes: 12-, 16- and 24-bit coordinates.
+        for (size, want_bits) in [(64.0, 12), (1000.0, 16), (5000.0, 24)] {
+            let m = ogm_mesh::samples::curved(2, 1, size);
+            let (patches, _) = split_patches(&m, &SplitOptions::default());
+            let (data, (lo, hi), bits) = vertex_stream(&patches, 7);
+            assert_eq!(bits, want_bits, "{size} px");
+            let recs = records(&patches);
+            let flagged = recs.iter().filter(|r| r.flag != 0).count();
+            assert!(
+                flagged * 2 > patches.len(),
+                "most sub-patches share an edge"
+            );
+            // Whole bytes: a flag, 16 points and 4 colours unflagged, 12 and 2 flagged
+            // (61 and 43 bytes at 12 bits, 77 and 55 at 16).
+            let full = patch_bytes(bits);
+            let saved = 4 * 2 * bits as usize / 8 + 2 * 3;
+            assert_eq!(data.len(), patches.len() * full - flagged * saved);
+            let decoded = decode(&data, (lo, hi), bits, 7);
+            assert_eq!(decoded.len(), patches.len());
+            let step = (hi - lo).max_element() / ((1u64 << bits) - 1) as f64;
+            assert!(step <= MAX_COORD_STEP);
+            for (k, ((d, rec), p)) in decoded.iter().zip(&recs).zip(&patches).enumerate() {
+                // Each record is its patch, or the patch with v reversed (the same surface).
+                assert!(rec.patch == *p || rec.patch == flip_v(p), "patch {k}");
+                for (u, v) in [(0.0, 0.0), (0.3, 0.7), (1.0, 0.5), (0.5, 1.0)] {
+                    let e = (d.point_at(u, v) - rec.patch.point_at(u, v)).length();
+                    assert!(e <= step, "{size} px, patch {k} at ({u}, {v}): {e}");
+                    let c = (d.color_at(u, v) - rec.patch.color_at(u, v))
+                        .abs()
+                        .max_element();
+                    assert!(
+                        c <= 0.5 / 255.0 + 1e-12,
+                        "patch {k} colour at ({u}, {v}): {c}"
+                    );
+                }
             }
         }
     }
@@ -766,16 +795,39 @@ mod tests {
         for (a, b) in t.iter().zip(t.iter().skip(1)) {
             assert_eq!(a.end, b.start, "consecutive, in paint order");
         }
+        // Every tile decodes on its own (its first record unflagged), and a corner that two
+        // tiles share decodes to the same point in both: one lattice of MAX_COORD_STEP.
+        let mut decoded_at: Vec<(DVec2, DVec2)> = Vec::new();
         for r in &t {
             let (lo, hi) = decode_box(&patches[r.clone()]);
             assert!((hi - lo).max_element() <= TILE_SPAN, "{r:?}");
             assert_eq!(coordinate_bits((hi - lo).max_element()), 12);
+            let (data, bounds, bits) = vertex_stream(&patches[r.clone()], 7);
+            assert_eq!(bits, 12);
+            assert_eq!(data[0], 0, "a tile starts unflagged");
+            assert_eq!(bounds.1 - bounds.0, DVec2::splat(TILE_SPAN));
+            let recs = records(&patches[r.clone()]);
+            for (d, rec) in decode(&data, bounds, bits, 7).iter().zip(&recs) {
+                for (a, b) in [(0, 0), (0, 3), (3, 0), (3, 3)] {
+                    decoded_at.push((rec.patch.points[a][b], d.points[a][b]));
+                }
+            }
             // Each tile is as long as it can be: one more patch would not fit.
             if r.end < run.end {
                 let (lo, hi) = decode_box(&patches[r.start..r.end + 1]);
                 assert!((hi - lo).max_element() > TILE_SPAN);
             }
         }
+        let mut shared = 0;
+        for (i, (p, d)) in decoded_at.iter().enumerate() {
+            for (q, e) in &decoded_at[i + 1..] {
+                if (*p - *q).length() < 1e-9 {
+                    assert_eq!(d, e, "a shared corner at {p} decodes alike");
+                    shared += 1;
+                }
+            }
+        }
+        assert!(shared > 100, "{shared} shared corners");
         // Split finely (many sub-patches a tile), the PDF takes the tiles: smaller than one
         // 16-bit shading per run.
         let art = Artwork {
@@ -806,8 +858,9 @@ mod tests {
     }
 
     #[test]
-    fn every_run_is_one_shading_in_paint_order() {
-        // Whatever the mix of kinds, the runs cover the patches and each is one shading.
+    fn every_run_within_a_tile_is_one_shading_in_paint_order() {
+        // Whatever the mix of kinds, the runs cover the patches, and on a mesh within one
+        // tile (64 px) each is one shading.
         let m = ogm_mesh::samples::curved(2, 1, 64.0);
         let (patches, _) = split_patches(&m, &SplitOptions::default());
         let runs = shading_runs(&patches);

@@ -64,6 +64,13 @@ fn snap(p: DVec2, digits: usize) -> DVec2 {
     (p * s).round() / s
 }
 
+/// A box `(lo, hi)` rounded outwards to `digits` decimals, so that it still holds what it
+/// held (a rounded patch box or fold box never cuts into its patch).
+fn outward((lo, hi): (DVec2, DVec2), digits: usize) -> (DVec2, DVec2) {
+    let s = 10f64.powi(digits as i32);
+    ((lo * s).floor() / s, (hi * s).ceil() / s)
+}
+
 /// [`num`] at `digits` decimals without a leading zero (`.25`, `-.5`: SVG's number grammar
 /// and C's `strtod`, which Inkscape reads `tensor` with, both accept it).
 fn short(x: f64, digits: usize) -> String {
@@ -264,7 +271,7 @@ fn paint_region(mesh: &GradientMesh, digits: usize) -> String {
             if !folds(mesh, c, r, positive) {
                 continue;
             }
-            let (lo, hi) = control_box(&bez(c, r));
+            let (lo, hi) = outward(control_box(&bez(c, r)), digits);
             let (x0, y0, x1, y1) = (
                 num(lo.x, digits),
                 num(lo.y, digits),
@@ -330,7 +337,10 @@ pub fn to_svg(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
                 let (grid, rep) = split_patch(mesh, c, r, opts);
                 let id = format!("ogm-mesh-{k}-{c}-{r}");
                 mesh_xml(&grid, &id, None, EXACT_DIGITS, &mut defs);
-                let (lo, hi) = control_box(&mesh.patch_geometry(c, r).to_bezier().points);
+                let (lo, hi) = outward(
+                    control_box(&mesh.patch_geometry(c, r).to_bezier().points),
+                    EXACT_DIGITS,
+                );
                 let _ = writeln!(
                     body,
                     "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"url(#{id}) {}\"/>",
@@ -580,6 +590,37 @@ mod tests {
         assert!(text.contains(" type=\"bicubic\""));
     }
 
+    /// The most decimals of any number in the `path="…"` attributes of `svg`.
+    fn path_decimals(svg: &str) -> usize {
+        svg.split("path=\"")
+            .skip(1)
+            .flat_map(|rest| {
+                let d = &rest[1..rest.find('"').unwrap()];
+                d.split([' ', ','])
+                    .map(|t| t.find('.').map_or(0, |i| t.len() - i - 1))
+            })
+            .max()
+            .unwrap()
+    }
+
+    #[test]
+    fn the_exact_svg_writes_tenths_and_the_editable_hundredths() {
+        let art = Artwork::single(100, 90, ogm_mesh::samples::curved(3, 2, 97.3));
+        let exact = String::from_utf8(to_svg(&art, &SplitOptions::default()).0).unwrap();
+        let editable =
+            String::from_utf8(to_svg_editable(&art, &EditableOptions::default()).0).unwrap();
+        assert_eq!(path_decimals(&exact), EXACT_DIGITS);
+        assert_eq!(path_decimals(&editable), EDITABLE_DIGITS);
+        // The exact file's patch boxes are rounded outwards: each holds its patch.
+        for r in 0..2 {
+            for c in 0..3 {
+                let (lo, hi) = control_box(&art.meshes[0].patch_geometry(c, r).to_bezier().points);
+                let (a, b) = outward((lo, hi), EXACT_DIGITS);
+                assert!(a.x <= lo.x && a.y <= lo.y && b.x >= hi.x && b.y >= hi.y);
+            }
+        }
+    }
+
     #[test]
     fn a_fold_adds_its_box_to_the_painted_region() {
         // samples::folded: one patch whose v tangents reverse, folding the lower part up.
@@ -601,9 +642,14 @@ mod tests {
         let m = &back.artwork.meshes[0];
         assert_eq!((m.cols(), m.rows()), (4, 3));
         for (a, b) in m.points().iter().zip(mesh.points()) {
-            // Relative `c` paths at 3 decimals: rounding accumulates along a row (as in
-            // tests/svg_import.rs).
-            assert!((a.pos - b.pos).length() < 5e-3, "{:?} {:?}", a.pos, b.pos);
+            // Relative paths of positions rounded to EDITABLE_DIGITS (1/100 px): each point
+            // within half a step in x and y, √2 · 0.005 px, however long the row.
+            assert!(
+                (a.pos - b.pos).length() < 0.005 * std::f64::consts::SQRT_2 + 1e-9,
+                "{:?} {:?}",
+                a.pos,
+                b.pos
+            );
         }
     }
 }

@@ -39,15 +39,15 @@ fn written_svg_reads_back_close_to_the_mesh() {
     assert_eq!((r.meshes, r.patches), (art.patch_count(), split.subpatches));
     assert_eq!((back.artwork.width, back.artwork.height), (256, 256));
     // Geometry: up to the 1 decimal the exact SVG writes (every control point within half a
-    // step, 0.05 px, in x and y, so the surface within √2 · 0.05 px; the α projection is exact
-    // here), and where a sub-patch's interior points lie within the writer's Coons
-    // tolerance (0.05 px, `pdf::COONS_TOLERANCE`, as for PDF's type-6 patches) of the
-    // Coons interior they are left out (no `tensor`), which moves the surface by up to
-    // (3/4)² · 0.05 px (plus the rounding of the boundary the reader derives the interior
-    // from; the importer's refit of the sub-patches into Ferguson patches is measured
-    // against the patches read). Measured 0.062 px (0.009 px at 2 decimals).
+    // step, 0.05 px, in x and y: √2 · 0.05 px), and where a sub-patch's interior points lie
+    // within the writer's Coons tolerance (0.05 px, `pdf::COONS_TOLERANCE`, as for PDF's
+    // type-6 patches) of the Coons interior they are left out (no `tensor`) and the reader
+    // derives them from the rounded boundary, whose formula's weights sum to 3 in absolute
+    // value (3 half-steps in x and y); interior points move the surface by at most (3/4)²
+    // of their error. Measured 0.062 px (0.009 px at 2 decimals).
+    let half = 0.05 * std::f64::consts::SQRT_2;
     assert!(
-        r.max_geometry_error < 0.05 * std::f64::consts::SQRT_2 + 0.75 * 0.75 * 0.05,
+        r.max_geometry_error < half + 0.75 * 0.75 * (0.05 + 3.0 * half),
         "{r:?}"
     );
     // Colour: within two 8-bit levels of the bilinear sub-patches.
