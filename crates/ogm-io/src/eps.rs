@@ -1,13 +1,24 @@
-//! EPS output: the same type-7 patch meshes as the PDF writer, painted with PostScript
-//! LanguageLevel 3 `shfill` (PLRM 3rd ed., 4.9.3, "Type 7 shadings").
+//! EPS output: the same shadings as the PDF writer, painted with PostScript LanguageLevel 3
+//! `shfill` (PLRM 3rd ed., 4.9.3, shading types 6 and 7).
 //!
-//! Each shading's `/DataSource` is an array of plain numbers per patch: the flag (0), the 16
-//! points in PDF stream order (x y each, in ogm's y-down canvas units), then the 4 RGB
-//! colours; with an array no `/BitsPer…` or `/Decode` entries are needed. The PLRM limits
-//! arrays to 65 535 elements, so a mesh is painted by several `shfill` calls of at most
-//! [`PATCHES_PER_SHFILL`] patches (45 numbers each); later calls paint over earlier ones,
-//! which is the same paint order as one big shading. `[1 0 0 −1 0 H] concat` makes the
-//! user space y-down.
+//! Each shading is the PDF's ([`crate::pdf`]: the same runs of Coons and tensor-product
+//! sub-patches, 12-bit tiles, edge flags, coordinate bits and `/Decode` box), its vertex
+//! stream deflated (zlib, as PDF's `/FlateDecode`) and written as an ASCII85 string
+//! (`<~ … ~>`, LanguageLevel 2) that a `/FlateDecode filter` reads as the `/DataSource`:
+//!
+//! ```text
+//! << /ShadingType 6 /ColorSpace /DeviceRGB /BitsPerCoordinate 12 … /Decode [ … ]
+//!    /DataSource <~ …ASCII85… ~> /FlateDecode filter >> shfill
+//! ```
+//!
+//! The PLRM limits a string to 65 535 bytes, so a shading whose deflated stream is longer is
+//! painted by several `shfill` calls over consecutive parts of its sub-patches, each at most
+//! [`MAX_SHFILL_DATA`] bytes; later calls paint over earlier ones, the paint order of one big
+//! shading. `[1 0 0 −1 0 H] concat` makes the user space y-down.
+//!
+//! Before (session 14 and earlier) each `/DataSource` was an array of decimal numbers, 45 a
+//! patch: the fitted 16×16 coffee meshes took 3.3 and 5.1 MB as EPS against 0.2 and 0.3 MB
+//! as PDF (`docs/formats.md`, *EPS*).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -15,12 +26,67 @@ use std::path::Path;
 use ogm_mesh::Artwork;
 
 use crate::atomic::write_bytes;
-use crate::pdf::{num, COLOR_ORDER, STREAM_ORDER};
-use crate::subdivide::{split_patches, SplitOptions, SplitReport};
+use crate::pdf::{mesh_shadings, shading, Shading};
+use crate::subdivide::{split_patches, MeshPatch, SplitOptions, SplitReport};
 use crate::IoError;
 
-/// Most patches in one `shfill` (45 numbers each, under the 65 535-element array limit).
-pub const PATCHES_PER_SHFILL: usize = 1000;
+/// Most bytes of deflated data in one `shfill`'s string (the PLRM's 65 535-byte string limit,
+/// less a margin).
+pub const MAX_SHFILL_DATA: usize = 65_000;
+
+/// ASCII85 (PLRM 3.13.3) of `data`, lines of at most 75 characters, with the `~>` end: every
+/// 4 bytes `b` (big-endian, the last group padded with zeros) become 5 digits of base 85
+/// plus 33 (`!` … `u`), or `z` for four zero bytes; a last group of `n < 4` bytes writes its
+/// first `n + 1` digits.
+fn ascii85(data: &[u8], out: &mut String) {
+    let mut line = 0;
+    let mut put = |out: &mut String, c: char| {
+        if line == 75 {
+            out.push('\n');
+            line = 0;
+        }
+        out.push(c);
+        line += 1;
+    };
+    for group in data.chunks(4) {
+        let mut b = [0u8; 4];
+        b[..group.len()].copy_from_slice(group);
+        let mut v = u32::from_be_bytes(b);
+        if group.len() == 4 && v == 0 {
+            put(out, 'z');
+            continue;
+        }
+        let mut digits = [0u8; 5];
+        for d in digits.iter_mut().rev() {
+            *d = (v % 85) as u8 + b'!';
+            v /= 85;
+        }
+        for &d in &digits[..group.len() + 1] {
+            put(out, char::from(d));
+        }
+    }
+    out.push_str("~>");
+}
+
+/// The shadings of a mesh's sub-patches as `shfill` calls: [`mesh_shadings`], a shading
+/// over [`MAX_SHFILL_DATA`] bytes cut into consecutive parts that are not (halving until
+/// each fits).
+fn shfill_pieces(patches: &[MeshPatch]) -> Vec<Shading> {
+    let mut out = Vec::new();
+    let mut todo: Vec<Shading> = mesh_shadings(patches);
+    todo.reverse();
+    while let Some(s) = todo.pop() {
+        if s.data.len() <= MAX_SHFILL_DATA || s.range.len() < 2 {
+            out.push(s);
+            continue;
+        }
+        let mid = s.range.start + s.range.len() / 2;
+        // The second half first onto the stack, so the first is painted first.
+        todo.push(shading(patches, mid..s.range.end, s.kind));
+        todo.push(shading(patches, s.range.start..mid, s.kind));
+    }
+    out
+}
 
 /// The artwork as an Encapsulated PostScript file (bounding box = canvas).
 pub fn to_eps(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
@@ -34,22 +100,10 @@ pub fn to_eps(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     let mut report = SplitReport::default();
     for mesh in &art.meshes {
         let (patches, rep) = split_patches(mesh, opts);
-        for chunk in patches.chunks(PATCHES_PER_SHFILL) {
-            s.push_str("<< /ShadingType 7 /ColorSpace /DeviceRGB /DataSource [\n");
-            for p in chunk {
-                s.push('0');
-                for &(r, c) in &STREAM_ORDER {
-                    let q = p.points[r][c];
-                    let _ = write!(s, " {} {}", num(q.x, 2), num(q.y, 2));
-                }
-                for &(r, c) in &COLOR_ORDER {
-                    for v in p.colors[r][c].to_array() {
-                        let _ = write!(s, " {}", num(v, 3));
-                    }
-                }
-                s.push('\n');
-            }
-            s.push_str("] >> shfill\n");
+        for piece in shfill_pieces(&patches) {
+            let _ = writeln!(s, "<< {} /DataSource <~", piece.dict);
+            ascii85(&piece.data, &mut s);
+            s.push_str("\n/FlateDecode filter >> shfill\n");
         }
         report.merge(&rep);
     }
@@ -71,27 +125,92 @@ pub fn write_eps(
 
 #[cfg(test)]
 mod tests {
+    use std::io::Read;
+
     use super::*;
 
+    /// Reads ASCII85 back (the inverse of [`ascii85`]), whitespace ignored.
+    fn un_ascii85(text: &str) -> Vec<u8> {
+        let body = text.trim_end_matches("~>");
+        let mut out = Vec::new();
+        let mut group: Vec<u32> = Vec::new();
+        for c in body.chars().filter(|c| !c.is_whitespace()) {
+            if c == 'z' {
+                out.extend_from_slice(&[0; 4]);
+                continue;
+            }
+            group.push(u32::from(c as u8 - b'!'));
+            if group.len() == 5 {
+                let v = group.iter().fold(0u32, |a, &d| a * 85 + d);
+                out.extend_from_slice(&v.to_be_bytes());
+                group.clear();
+            }
+        }
+        if !group.is_empty() {
+            let n = group.len() - 1;
+            group.resize(5, 84);
+            let v = group.iter().fold(0u32, |a, &d| a * 85 + d);
+            out.extend_from_slice(&v.to_be_bytes()[..n]);
+        }
+        out
+    }
+
     #[test]
-    fn big_meshes_are_split_into_several_shfills() {
-        // 12x12 patches of a curved mesh at a tight tolerance: well over 1000 sub-patches.
-        let m = ogm_mesh::samples::curved(12, 12, 512.0);
-        let art = Artwork::single(512, 512, m);
+    fn ascii85_round_trips_every_group_length() {
+        // The PLRM's example bytes, zero groups and partial last groups.
+        let mut s = String::new();
+        ascii85(b"Man ", &mut s);
+        assert_eq!(s, "9jqo^~>");
+        for n in 0..40 {
+            let data: Vec<u8> = (0..n)
+                .map(|i| (i * 37 % 256) as u8 & if i % 9 < 4 { 0 } else { 255 })
+                .collect();
+            let mut s = String::new();
+            ascii85(&data, &mut s);
+            assert!(s.lines().all(|l| l.len() <= 77), "{s}");
+            assert_eq!(un_ascii85(&s), data, "{n} bytes");
+        }
+    }
+
+    #[test]
+    fn shfills_carry_the_pdf_shadings_within_the_string_limit() {
+        // 12x12 patches of a curved 240 px mesh (one tile) split very finely: a shading far
+        // over the string limit.
+        let m = ogm_mesh::samples::curved(12, 12, 240.0);
+        let art = Artwork::single(240, 240, m.clone());
         let opts = SplitOptions {
-            tolerance: 0.2 / 255.0,
+            tolerance: 0.01 / 255.0,
+            min_size: 0.5,
             ..SplitOptions::default()
         };
         let (bytes, rep) = to_eps(&art, &opts);
         let text = String::from_utf8(bytes).unwrap();
-        let calls = text.matches("shfill").count();
-        assert!(rep.subpatches > PATCHES_PER_SHFILL);
-        assert_eq!(calls, rep.subpatches.div_ceil(PATCHES_PER_SHFILL));
-        // Every array holds at most 65 535 numbers.
-        for body in text.split("/DataSource [").skip(1) {
-            let arr = &body[..body.find(']').unwrap()];
-            assert!(arr.split_whitespace().count() <= 65_535);
-            assert_eq!(arr.split_whitespace().count() % 45, 0);
+        let (patches, _) = split_patches(&m, &opts);
+        let pieces = shfill_pieces(&patches);
+        assert_eq!(text.matches("shfill").count(), pieces.len());
+        assert!(
+            pieces.len() > mesh_shadings(&patches).len(),
+            "some shading was cut"
+        );
+        // The pieces cover the sub-patches in order, each within the string limit.
+        let mut next = 0;
+        for p in &pieces {
+            assert_eq!(p.range.start, next);
+            next = p.range.end;
+            assert!(p.data.len() <= MAX_SHFILL_DATA);
+        }
+        assert_eq!(next, rep.subpatches);
+        // Each string inflates to the PDF writer's vertex stream of its sub-patches.
+        for (body, p) in text.split("/DataSource <~").skip(1).zip(&pieces) {
+            let a85 = &body[..body.find("~>").unwrap() + 2];
+            let deflated = un_ascii85(a85);
+            assert_eq!(deflated, p.data);
+            let mut raw = Vec::new();
+            flate2::read::ZlibDecoder::new(&deflated[..])
+                .read_to_end(&mut raw)
+                .unwrap();
+            assert!(!raw.is_empty());
+            assert_eq!(raw[0], 0, "a shading starts with an unflagged patch");
         }
     }
 }

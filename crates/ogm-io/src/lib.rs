@@ -48,7 +48,7 @@ mod svg_import;
 mod validate;
 
 pub use crate::atomic::{remove_pending_temporaries, write_atomic, write_atomic_file};
-pub use crate::eps::{to_eps, write_eps, PATCHES_PER_SHFILL};
+pub use crate::eps::{to_eps, write_eps, MAX_SHFILL_DATA};
 pub use crate::error::{IoError, JsonError};
 pub use crate::guides::{guides_from_str, read_guides, MAX_GUIDES_BYTES};
 pub use crate::json::{

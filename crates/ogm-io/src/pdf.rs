@@ -381,9 +381,21 @@ fn vertex_stream(patches: &[MeshPatch], kind: u8) -> (Vec<u8>, (DVec2, DVec2), u
 /// 180 bytes as [`to_pdf`] writes them).
 const SHADING_OVERHEAD: usize = 180;
 
-/// One shading of type `kind`: its dictionary and its deflated vertex stream.
-fn shading(patches: &[MeshPatch], kind: u8) -> (String, Vec<u8>) {
-    let (data, (lo, hi), bits) = vertex_stream(patches, kind);
+/// One shading of a mesh's sub-patches, as PDF and EPS write it.
+pub(crate) struct Shading {
+    /// The sub-patches it paints, a range of the mesh's [`split_patches`], in paint order.
+    pub range: Range<usize>,
+    /// 6 (Coons) or 7 (tensor product).
+    pub kind: u8,
+    /// Its dictionary entries: type, colour space, bits, `/Decode` (no data source).
+    pub dict: String,
+    /// Its vertex stream, deflated (zlib).
+    pub data: Vec<u8>,
+}
+
+/// One shading of type `kind` of `patches[range]`.
+pub(crate) fn shading(patches: &[MeshPatch], range: Range<usize>, kind: u8) -> Shading {
+    let (data, (lo, hi), bits) = vertex_stream(&patches[range.clone()], kind);
     let dict = format!(
         "/ShadingType {kind} /ColorSpace /DeviceRGB /BitsPerCoordinate {bits} /BitsPerComponent {BITS_PER_COMPONENT} /BitsPerFlag 8 /Decode [{} {} {} {} 0 1 0 1 0 1]",
         num(lo.x, 4),
@@ -391,7 +403,41 @@ fn shading(patches: &[MeshPatch], kind: u8) -> (String, Vec<u8>) {
         num(lo.y, 4),
         num(hi.y, 4)
     );
-    (dict, deflate(&data))
+    Shading {
+        range,
+        kind,
+        dict,
+        data: deflate(&data),
+    }
+}
+
+/// The shadings of one mesh's sub-patches (`split_patches`), in paint order: each run of
+/// [`shading_runs`] as one shading, or as its [`tiles`] when they cost fewer bytes.
+pub(crate) fn mesh_shadings(patches: &[MeshPatch]) -> Vec<Shading> {
+    let mut out = Vec::new();
+    for (kind, range) in shading_runs(patches) {
+        let whole = vec![shading(patches, range.clone(), kind)];
+        let pieces = tiles(patches, range);
+        if pieces.len() == 1 {
+            out.extend(whole);
+            continue;
+        }
+        let tiled: Vec<_> = pieces
+            .into_iter()
+            .map(|r| shading(patches, r, kind))
+            .collect();
+        let cost = |s: &[Shading]| -> usize {
+            s.iter()
+                .map(|s| s.dict.len() + s.data.len() + SHADING_OVERHEAD)
+                .sum()
+        };
+        out.extend(if cost(&tiled) < cost(&whole) {
+            tiled
+        } else {
+            whole
+        });
+    }
+    out
 }
 
 fn deflate(data: &[u8]) -> Vec<u8> {
@@ -410,28 +456,11 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     let mut shadings: Vec<(String, Vec<u8>)> = Vec::new();
     for mesh in &art.meshes {
         let (patches, rep) = split_patches(mesh, opts);
-        for (kind, range) in shading_runs(&patches) {
-            let whole = vec![shading(&patches[range.clone()], kind)];
-            let pieces = tiles(&patches, range);
-            if pieces.len() == 1 {
-                shadings.extend(whole);
-                continue;
-            }
-            let tiled: Vec<_> = pieces
+        shadings.extend(
+            mesh_shadings(&patches)
                 .into_iter()
-                .map(|r| shading(&patches[r], kind))
-                .collect();
-            let cost = |s: &[(String, Vec<u8>)]| -> usize {
-                s.iter()
-                    .map(|(dict, d)| dict.len() + d.len() + SHADING_OVERHEAD)
-                    .sum()
-            };
-            shadings.extend(if cost(&tiled) < cost(&whole) {
-                tiled
-            } else {
-                whole
-            });
-        }
+                .map(|s| (s.dict, s.data)),
+        );
         report.merge(&rep);
     }
     let n = shadings.len();
