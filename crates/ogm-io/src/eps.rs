@@ -26,7 +26,7 @@ use std::path::Path;
 use ogm_mesh::Artwork;
 
 use crate::atomic::write_bytes;
-use crate::pdf::{mesh_shadings, shading, Shading};
+use crate::shading::{mesh_shadings, shading, Shading};
 use crate::subdivide::{split_patches, MeshPatch, SplitOptions, SplitReport};
 use crate::IoError;
 

@@ -40,6 +40,7 @@ mod pdf;
 mod png;
 mod read;
 mod scene;
+mod shading;
 mod subdivide;
 mod svg;
 mod svg_colors;

@@ -24,7 +24,7 @@
 //! attribute: Inkscape's default ("coons") interpolates colour bilinearly, as PDF does.
 //! SVG mesh patches are Coons patches, so where a sub-patch's interior Bézier points differ
 //! from the Coons interior (ISO 32000-1, 8.7.4.5.7) by more than the PDF writer's type-6
-//! tolerance (`pdf::COONS_TOLERANCE`, 0.05 px: the surface then moves by at most 0.03 px)
+//! tolerance (`shading::COONS_TOLERANCE`, 0.05 px: the surface then moves by at most 0.03 px)
 //! they go into Inkscape's own `tensor="dx,dy dx,dy dx,dy dx,dy"` attribute (interior
 //! points next to the top-left, top-right, bottom-right, bottom-left corners, each relative
 //! to its corner).
@@ -42,7 +42,8 @@ use glam::{DVec2, DVec3};
 use ogm_mesh::{Artwork, GradientMesh};
 
 use crate::atomic::write_bytes;
-use crate::pdf::{is_coons, num};
+use crate::pdf::num;
+use crate::shading::is_coons;
 use crate::subdivide::{split_grid, split_patch, MeshPatch, PatchGrid, SplitOptions, SplitReport};
 use crate::IoError;
 

@@ -40,7 +40,7 @@ fn written_svg_reads_back_close_to_the_mesh() {
     assert_eq!((back.artwork.width, back.artwork.height), (256, 256));
     // Geometry: up to the 1 decimal the exact SVG writes (every control point within half a
     // step, 0.05 px, in x and y: √2 · 0.05 px), and where a sub-patch's interior points lie
-    // within the writer's Coons tolerance (0.05 px, `pdf::COONS_TOLERANCE`, as for PDF's
+    // within the writer's Coons tolerance (0.05 px, `shading::COONS_TOLERANCE`, as for PDF's
     // type-6 patches) of the Coons interior they are left out (no `tensor`) and the reader
     // derives them from the rounded boundary, whose formula's weights sum to 3 in absolute
     // value (3 half-steps in x and y); interior points move the surface by at most (3/4)²
