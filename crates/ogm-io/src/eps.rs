@@ -1,10 +1,11 @@
 //! EPS output: the same shadings as the PDF writer, painted with PostScript LanguageLevel 3
 //! `shfill` (PLRM 3rd ed., 4.9.3, shading types 6 and 7).
 //!
-//! Each shading is the PDF's ([`crate::pdf`]: the same runs of Coons and tensor-product
+//! Each shading is the PDF's ([`crate::shading`]: the same runs of Coons and tensor-product
 //! sub-patches, 12-bit tiles, edge flags, coordinate bits and `/Decode` box), its vertex
 //! stream deflated (zlib, as PDF's `/FlateDecode`) and written as an ASCII85 string
-//! (`<~ … ~>`, LanguageLevel 2) that a `/FlateDecode filter` reads as the `/DataSource`:
+//! (`<~ … ~>`, LanguageLevel 2) that a `/FlateDecode filter` (LanguageLevel 3) reads as the
+//! `/DataSource`:
 //!
 //! ```text
 //! << /ShadingType 6 /ColorSpace /DeviceRGB /BitsPerCoordinate 12 … /Decode [ … ]
@@ -13,8 +14,10 @@
 //!
 //! The PLRM limits a string to 65 535 bytes, so a shading whose deflated stream is longer is
 //! painted by several `shfill` calls over consecutive parts of its sub-patches, each at most
-//! [`MAX_SHFILL_DATA`] bytes; later calls paint over earlier ones, the paint order of one big
-//! shading. `[1 0 0 −1 0 H] concat` makes the user space y-down.
+//! [`MAX_SHFILL_DATA`] bytes and on the shading's own `/Decode` box (so the parts round the
+//! points they share alike); later calls paint over earlier ones, the paint order of one
+//! big shading. No line of the ASCII85 text starts with `%` (a DSC reader would take `%%…`
+//! for a comment): such a line starts with a space, which ASCII85 ignores. `[1 0 0 −1 0 H] concat` makes the user space y-down.
 //!
 //! Before (session 14 and earlier) each `/DataSource` was an array of decimal numbers, 45 a
 //! patch: the fitted 16×16 coffee meshes took 3.3 and 5.1 MB as EPS against 0.2 and 0.3 MB
@@ -26,7 +29,7 @@ use std::path::Path;
 use ogm_mesh::Artwork;
 
 use crate::atomic::write_bytes;
-use crate::shading::{mesh_shadings, shading, Shading};
+use crate::shading::{mesh_shadings, shading_in, Shading};
 use crate::subdivide::{split_patches, MeshPatch, SplitOptions, SplitReport};
 use crate::IoError;
 
@@ -37,13 +40,16 @@ pub const MAX_SHFILL_DATA: usize = 65_000;
 /// ASCII85 (PLRM 3.13.3) of `data`, lines of at most 75 characters, with the `~>` end: every
 /// 4 bytes `b` (big-endian, the last group padded with zeros) become 5 digits of base 85
 /// plus 33 (`!` … `u`), or `z` for four zero bytes; a last group of `n < 4` bytes writes its
-/// first `n + 1` digits.
+/// first `n + 1` digits. A line that would start with `%` starts with a space.
 fn ascii85(data: &[u8], out: &mut String) {
     let mut line = 0;
     let mut put = |out: &mut String, c: char| {
         if line == 75 {
             out.push('\n');
             line = 0;
+        }
+        if line == 0 && c == '%' {
+            out.push(' ');
         }
         out.push(c);
         line += 1;
@@ -70,7 +76,7 @@ fn ascii85(data: &[u8], out: &mut String) {
 
 /// The shadings of a mesh's sub-patches as `shfill` calls: [`mesh_shadings`], a shading
 /// over [`MAX_SHFILL_DATA`] bytes cut into consecutive parts that are not (halving until
-/// each fits).
+/// each fits), each on the shading's box.
 fn shfill_pieces(patches: &[MeshPatch]) -> Vec<Shading> {
     let mut out = Vec::new();
     let mut todo: Vec<Shading> = mesh_shadings(patches);
@@ -82,8 +88,8 @@ fn shfill_pieces(patches: &[MeshPatch]) -> Vec<Shading> {
         }
         let mid = s.range.start + s.range.len() / 2;
         // The second half first onto the stack, so the first is painted first.
-        todo.push(shading(patches, mid..s.range.end, s.kind));
-        todo.push(shading(patches, s.range.start..mid, s.kind));
+        todo.push(shading_in(patches, mid..s.range.end, s.kind, s.bounds));
+        todo.push(shading_in(patches, s.range.start..mid, s.kind, s.bounds));
     }
     out
 }
@@ -157,19 +163,47 @@ mod tests {
 
     #[test]
     fn ascii85_round_trips_every_group_length() {
-        // The PLRM's example bytes, zero groups and partial last groups.
+        // The PLRM's example bytes.
         let mut s = String::new();
         ascii85(b"Man ", &mut s);
         assert_eq!(s, "9jqo^~>");
-        for n in 0..40 {
+        // Zero groups (`z`) at several places, partial last groups of every length, and
+        // lines to wrap.
+        for n in (0..12).chain([299, 300, 301, 302, 303]) {
             let data: Vec<u8> = (0..n)
-                .map(|i| (i * 37 % 256) as u8 & if i % 9 < 4 { 0 } else { 255 })
+                .map(|i| {
+                    if (i / 4) % 5 == 1 {
+                        0
+                    } else {
+                        (i * 37 % 251) as u8
+                    }
+                })
                 .collect();
             let mut s = String::new();
             ascii85(&data, &mut s);
-            assert!(s.lines().all(|l| l.len() <= 77), "{s}");
             assert_eq!(un_ascii85(&s), data, "{n} bytes");
+            let lines: Vec<&str> = s.lines().collect();
+            for l in &lines[..lines.len() - 1] {
+                assert_eq!(l.trim_start().len(), 75, "{l}");
+            }
+            assert!(lines.iter().all(|l| l.len() <= 78 && !l.starts_with('%')));
+            if n >= 8 {
+                assert!(s.contains('z'));
+            }
         }
+        // A zero partial group is digits, not `z`.
+        let mut s = String::new();
+        ascii85(&[0, 0], &mut s);
+        assert_eq!(s, "!!!~>");
+        // A line that would begin with `%` begins with a space: groups whose five digits are
+        // all `%` (digit 4: 4 · (85⁴ + 85³ + 85² + 85 + 1)).
+        let v: u32 = 4 * (85u32.pow(4) + 85u32.pow(3) + 85 * 85 + 85 + 1);
+        let data: Vec<u8> = (0..40).flat_map(|_| v.to_be_bytes()).collect();
+        let mut s = String::new();
+        ascii85(&data, &mut s);
+        assert!(s.lines().count() > 1);
+        assert!(s.lines().all(|l| !l.starts_with('%')), "{s}");
+        assert_eq!(un_ascii85(&s), data);
     }
 
     #[test]
@@ -200,17 +234,49 @@ mod tests {
             assert!(p.data.len() <= MAX_SHFILL_DATA);
         }
         assert_eq!(next, rep.subpatches);
-        // Each string inflates to the PDF writer's vertex stream of its sub-patches.
-        for (body, p) in text.split("/DataSource <~").skip(1).zip(&pieces) {
-            let a85 = &body[..body.find("~>").unwrap() + 2];
-            let deflated = un_ascii85(a85);
+        // The file holds each part's dictionary and data; the parts of a cut shading keep
+        // its dictionary (bits and /Decode box), so they round shared points alike.
+        let shadings = mesh_shadings(&patches);
+        let calls: Vec<&str> = text.split("<< ").skip(1).collect();
+        assert_eq!(calls.len(), pieces.len());
+        let mut raw_len = 0;
+        for (call, p) in calls.iter().zip(&pieces) {
+            assert!(call.starts_with(&format!("{} /DataSource <~\n", p.dict)));
+            let body = &call[call.find("<~").unwrap() + 2..];
+            let deflated = un_ascii85(&body[..body.find("~>").unwrap() + 2]);
             assert_eq!(deflated, p.data);
+            let parent = shadings
+                .iter()
+                .find(|s| s.range.start <= p.range.start && p.range.end <= s.range.end)
+                .expect("each part lies in one shading");
+            assert_eq!(p.dict, parent.dict);
             let mut raw = Vec::new();
             flate2::read::ZlibDecoder::new(&deflated[..])
                 .read_to_end(&mut raw)
                 .unwrap();
-            assert!(!raw.is_empty());
-            assert_eq!(raw[0], 0, "a shading starts with an unflagged patch");
+            assert_eq!(raw[0], 0, "a part starts with an unflagged patch");
+            raw_len += raw.len();
+        }
+        // Cutting costs only the restarted edge flags: at most one full record more a part.
+        let whole: usize = shadings
+            .iter()
+            .map(|s| {
+                let mut raw = Vec::new();
+                flate2::read::ZlibDecoder::new(&s.data[..])
+                    .read_to_end(&mut raw)
+                    .unwrap();
+                raw.len()
+            })
+            .sum();
+        assert!(raw_len >= whole && raw_len <= whole + 30 * pieces.len());
+        assert!(text.lines().all(|l| l.len() <= 255));
+        // Under the limit the EPS carries exactly the PDF writer's shadings.
+        let (small, _) = split_patches(&m, &SplitOptions::default());
+        let eps = shfill_pieces(&small);
+        let pdf = mesh_shadings(&small);
+        assert_eq!(eps.len(), pdf.len());
+        for (a, b) in eps.iter().zip(&pdf) {
+            assert_eq!((&a.dict, &a.data, &a.range), (&b.dict, &b.data, &b.range));
         }
     }
 }

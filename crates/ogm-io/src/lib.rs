@@ -35,6 +35,7 @@ mod eps;
 mod error;
 mod guides;
 mod json;
+mod number;
 mod ogm;
 mod pdf;
 mod png;

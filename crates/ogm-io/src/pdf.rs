@@ -9,24 +9,10 @@ use std::path::Path;
 use ogm_mesh::Artwork;
 
 use crate::atomic::write_bytes;
+use crate::number::num;
 use crate::shading::mesh_shadings;
 use crate::subdivide::{split_patches, SplitOptions, SplitReport};
 use crate::IoError;
-
-/// A number for PDF/PostScript text: at most `digits` decimals, no trailing zeros, no `-0`.
-pub(crate) fn num(x: f64, digits: usize) -> String {
-    let s = format!("{x:.digits$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
-    if s == "-0" {
-        "0".into()
-    } else {
-        s
-    }
-}
 
 /// The artwork as a one-page PDF document: every mesh split by [`split_patches`] and
 /// painted, in order, as the shadings of [`mesh_shadings`] (type 6 for long runs of Coons
@@ -149,15 +135,6 @@ mod tests {
     use super::*;
     use crate::shading::shading_runs;
     use crate::subdivide::split_patches;
-
-    #[test]
-    fn numbers_are_short_and_never_negative_zero() {
-        assert_eq!(num(1.5, 4), "1.5");
-        assert_eq!(num(-0.00001, 4), "0");
-        assert_eq!(num(256.0, 4), "256");
-        assert_eq!(num(-3.25, 4), "-3.25");
-        assert_eq!(num(100.0, 0), "100");
-    }
 
     #[test]
     fn every_run_within_a_tile_is_one_shading_in_paint_order() {

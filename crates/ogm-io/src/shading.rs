@@ -30,12 +30,12 @@ use flate2::Compression;
 use glam::DVec2;
 use ogm_geom::{BezierPatch, FergusonPatch};
 
-use crate::pdf::num;
+use crate::number::num;
 use crate::subdivide::MeshPatch;
 use crate::svg::coons_interior;
 
 /// Stream order of the 16 points, as `(row, col)` of [`MeshPatch::points`].
-pub(crate) const STREAM_ORDER: [(usize, usize); 16] = [
+const STREAM_ORDER: [(usize, usize); 16] = [
     (0, 0),
     (1, 0),
     (2, 0),
@@ -54,7 +54,7 @@ pub(crate) const STREAM_ORDER: [(usize, usize); 16] = [
     (1, 2),
 ];
 /// Stream order of the 4 corner colours, as `(row, col)` of [`MeshPatch::colors`].
-pub(crate) const COLOR_ORDER: [(usize, usize); 4] = [(0, 0), (1, 0), (1, 1), (0, 1)];
+const COLOR_ORDER: [(usize, usize); 4] = [(0, 0), (1, 0), (1, 1), (0, 1)];
 /// The bounds `(lo, hi)` of some patches' control points, grown by `p`'s.
 fn grow((mut lo, mut hi): (DVec2, DVec2), p: &MeshPatch) -> (DVec2, DVec2) {
     for row in &p.points {
@@ -83,7 +83,7 @@ fn decode_box(patches: &[MeshPatch]) -> (DVec2, DVec2) {
 /// `range` of `patches` cut, in order, into the longest pieces whose decode box is at most
 /// [`TILE_SPAN`] wide and high (so their coordinates take 12 bits); a patch larger than that
 /// is a piece of its own.
-pub(crate) fn tiles(patches: &[MeshPatch], range: Range<usize>) -> Vec<Range<usize>> {
+fn tiles(patches: &[MeshPatch], range: Range<usize>) -> Vec<Range<usize>> {
     let mut out = Vec::new();
     let (mut start, mut bounds) = (range.start, EMPTY_BOUNDS);
     for i in range.clone() {
@@ -107,19 +107,19 @@ pub(crate) fn tiles(patches: &[MeshPatch], range: Range<usize>) -> Vec<Range<usi
 /// earlier 1/100 px (16 bits up to 655 px), with the 12-bit tiles on one lattice: 15–22 %
 /// fewer bytes; means within 0.005 level in pdftoppm and Ghostscript, MuPDF +0.05 on the
 /// fitted meshes. At 1/32 px the fitted meshes saved 9 % and the smaller ones nothing.
-pub(crate) const MAX_COORD_STEP: f64 = 1.0 / 16.0;
+const MAX_COORD_STEP: f64 = 1.0 / 16.0;
 
 /// Widest decode box of a 12-bit shading: `(2¹² − 1) ·` [`MAX_COORD_STEP`], 255.9 px.
-pub(crate) const TILE_SPAN: f64 = 4095.0 * MAX_COORD_STEP;
+const TILE_SPAN: f64 = 4095.0 * MAX_COORD_STEP;
 
 /// Bits per colour component in the stream (8: the renderers' own output is 8-bit; the
 /// rounding, at most half a level at the corners, is measured in `docs/formats.md`).
-pub(crate) const BITS_PER_COMPONENT: u32 = 8;
+const BITS_PER_COMPONENT: u32 = 8;
 
 /// Bits per coordinate for a decode box of `span` units: the smallest of 12, 16, 24 and 32
 /// whose step `span / (2^b − 1)` is at most [`MAX_COORD_STEP`] (a patch sends an even number
 /// of coordinates, so it stays a whole number of bytes whatever a renderer assumes).
-pub(crate) fn coordinate_bits(span: f64) -> u32 {
+fn coordinate_bits(span: f64) -> u32 {
     [12u32, 16, 24]
         .into_iter()
         .find(|&b| span / ((1u64 << b) - 1) as f64 <= MAX_COORD_STEP)
@@ -127,13 +127,13 @@ pub(crate) fn coordinate_bits(span: f64) -> u32 {
 }
 
 /// Bytes of one patch in the stream with `bits` per coordinate.
-pub(crate) fn patch_bytes(bits: u32) -> usize {
+fn patch_bytes(bits: u32) -> usize {
     1 + 32 * bits as usize / 8 + 12 * BITS_PER_COMPONENT as usize / 8
 }
 
 /// One patch as the stream carries it: its edge flag and the patch, possibly re-oriented.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Record {
+struct Record {
     /// 0: all 16 points and 4 colours follow; 1, 2, 3: the patch's first 4 stream points and
     /// first 2 colours are the previous record's edge [`SHARED`]`[f − 1]` and are not sent.
     pub flag: u8,
@@ -147,7 +147,7 @@ pub(crate) struct Record {
 /// `p00 p01 p02 p03` and colours `c1 c2` (ISO 32000-1, Table 85: f = 1 shares
 /// `p03 p13 p23 p33` and `c2 c3`, f = 2 `p33 p32 p31 p30` and `c3 c4`, f = 3
 /// `p30 p20 p10 p00` and `c4 c1`).
-pub(crate) const SHARED: [([usize; 4], [usize; 2]); 3] = [
+const SHARED: [([usize; 4], [usize; 2]); 3] = [
     ([3, 4, 5, 6], [1, 2]),
     ([6, 7, 8, 9], [2, 3]),
     ([9, 10, 11, 0], [3, 0]),
@@ -209,7 +209,7 @@ fn shared_flag(prev: &MeshPatch, p: &MeshPatch) -> Option<u8> {
 /// sends 12 points and 2 colours. Row-major sub-patches of one mesh patch chain along each
 /// sub-row with f = 2, every other one flipped (each one's `u = 0` side is the previous
 /// one's `u = 1` side, which flag 2 reads bottom-up).
-pub(crate) fn records(patches: &[MeshPatch]) -> Vec<Record> {
+fn records(patches: &[MeshPatch]) -> Vec<Record> {
     let mut out: Vec<Record> = Vec::with_capacity(patches.len());
     for p in patches {
         let rec = out.last().and_then(|prev| {
@@ -283,7 +283,7 @@ pub(crate) fn is_coons(p: &MeshPatch) -> bool {
 /// (12 at 12 bits)
 /// before compression, fewer after; 64 measured smallest of 8, 24 and 64 on the fitted
 /// coffee meshes, by 0.1–1 %).
-pub(crate) const MIN_COONS_RUN: usize = 64;
+const MIN_COONS_RUN: usize = 64;
 
 /// The shading type (6 or 7) of each consecutive run of `patches`, as `(type, range)`:
 /// maximal runs of [`is_coons`] sub-patches of at least [`MIN_COONS_RUN`] become type 6,
@@ -313,17 +313,34 @@ pub(crate) fn shading_runs(patches: &[MeshPatch]) -> Vec<(u8, std::ops::Range<us
     runs
 }
 
-/// The vertex stream of one shading of type `kind` (6: the 12 boundary points per patch, 8
-/// flagged; 7: 16, 12 flagged), uncompressed, its decode box and coordinate bits.
-fn vertex_stream(patches: &[MeshPatch], kind: u8) -> (Vec<u8>, (DVec2, DVec2), u32) {
-    let (lo, mut hi) = decode_box(patches);
-    let bits = coordinate_bits((hi - lo).max_element());
-    if bits == 12 {
-        // A 12-bit box of exactly TILE_SPAN from a whole-pixel corner: a step of exactly
-        // MAX_COORD_STEP, so neighbouring tiles round a point they share to the same place
-        // (no hairline between them).
-        hi = lo + DVec2::splat(TILE_SPAN);
+/// The `/Decode` box a shading of `patches` is written on: [`decode_box`], and for 12 bits
+/// exactly [`TILE_SPAN`] from its whole-pixel corner, a step of exactly [`MAX_COORD_STEP`],
+/// so that neighbouring tiles round a point they share to the same place (no hairline
+/// between them).
+fn stream_box(patches: &[MeshPatch]) -> (DVec2, DVec2) {
+    let (lo, hi) = decode_box(patches);
+    if coordinate_bits((hi - lo).max_element()) == 12 {
+        (lo, lo + DVec2::splat(TILE_SPAN))
+    } else {
+        (lo, hi)
     }
+}
+
+/// The vertex stream of one shading of type `kind` (6: the 12 boundary points per patch, 8
+/// flagged; 7: 16, 12 flagged), uncompressed, on its [`stream_box`]: the bytes, the box and
+/// the coordinate bits (what the tests decode; the writers go through [`shading`]).
+#[cfg(test)]
+fn vertex_stream(patches: &[MeshPatch], kind: u8) -> (Vec<u8>, (DVec2, DVec2), u32) {
+    vertex_stream_in(patches, kind, stream_box(patches))
+}
+
+/// [`vertex_stream`] on a given box `(lo, hi)` holding every control point of `patches`.
+fn vertex_stream_in(
+    patches: &[MeshPatch],
+    kind: u8,
+    (lo, hi): (DVec2, DVec2),
+) -> (Vec<u8>, (DVec2, DVec2), u32) {
+    let bits = coordinate_bits((hi - lo).max_element());
     let span = hi - lo;
     let cmax = ((1u64 << bits) - 1) as f64;
     let kmax = ((1u64 << BITS_PER_COMPONENT) - 1) as f64;
@@ -358,24 +375,39 @@ fn vertex_stream(patches: &[MeshPatch], kind: u8) -> (Vec<u8>, (DVec2, DVec2), u
 
 /// Bytes a shading costs besides its dictionary and its stream: the stream's framing, a
 /// pattern object, a content line, a resource entry and two cross-reference entries (about
-/// 180 bytes as [`to_pdf`] writes them).
+/// 180 bytes as [`crate::to_pdf`] writes them).
 const SHADING_OVERHEAD: usize = 180;
 
 /// One shading of a mesh's sub-patches, as PDF and EPS write it.
 pub(crate) struct Shading {
-    /// The sub-patches it paints, a range of the mesh's [`split_patches`], in paint order.
+    /// The sub-patches it paints, a range of the mesh's [`crate::split_patches`], in paint
+    /// order.
     pub range: Range<usize>,
     /// 6 (Coons) or 7 (tensor product).
     pub kind: u8,
+    /// Its `/Decode` box.
+    pub bounds: (DVec2, DVec2),
     /// Its dictionary entries: type, colour space, bits, `/Decode` (no data source).
     pub dict: String,
     /// Its vertex stream, deflated (zlib).
     pub data: Vec<u8>,
 }
 
-/// One shading of type `kind` of `patches[range]`.
+/// One shading of type `kind` of `patches[range]`, on its own box.
 pub(crate) fn shading(patches: &[MeshPatch], range: Range<usize>, kind: u8) -> Shading {
-    let (data, (lo, hi), bits) = vertex_stream(&patches[range.clone()], kind);
+    shading_in(patches, range.clone(), kind, stream_box(&patches[range]))
+}
+
+/// One shading of type `kind` of `patches[range]` on the box `bounds` (which must hold their
+/// control points): the parts of a shading cut for a size limit ([`crate::write_eps`]) keep
+/// its box, so they round the points they share alike.
+pub(crate) fn shading_in(
+    patches: &[MeshPatch],
+    range: Range<usize>,
+    kind: u8,
+    bounds: (DVec2, DVec2),
+) -> Shading {
+    let (data, (lo, hi), bits) = vertex_stream_in(&patches[range.clone()], kind, bounds);
     let dict = format!(
         "/ShadingType {kind} /ColorSpace /DeviceRGB /BitsPerCoordinate {bits} /BitsPerComponent {BITS_PER_COMPONENT} /BitsPerFlag 8 /Decode [{} {} {} {} 0 1 0 1 0 1]",
         num(lo.x, 4),
@@ -386,6 +418,7 @@ pub(crate) fn shading(patches: &[MeshPatch], range: Range<usize>, kind: u8) -> S
     Shading {
         range,
         kind,
+        bounds: (lo, hi),
         dict,
         data: deflate(&data),
     }

@@ -42,7 +42,7 @@ use glam::{DVec2, DVec3};
 use ogm_mesh::{Artwork, GradientMesh};
 
 use crate::atomic::write_bytes;
-use crate::pdf::num;
+use crate::number::num;
 use crate::shading::is_coons;
 use crate::subdivide::{split_grid, split_patch, MeshPatch, PatchGrid, SplitOptions, SplitReport};
 use crate::IoError;
