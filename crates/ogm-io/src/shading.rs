@@ -168,6 +168,36 @@ fn flip_v(p: &MeshPatch) -> MeshPatch {
     q
 }
 
+/// The patch with `u` and `v` swapped: `points'[r][c] = points[c][r]`, `colors'[r][c] =
+/// colors[c][r]` (the same surface and colours, `S'(u, v) = S(v, u)`).
+fn transpose(p: &MeshPatch) -> MeshPatch {
+    let mut q = *p;
+    for r in 0..4 {
+        for c in 0..4 {
+            q.points[r][c] = p.points[c][r];
+        }
+    }
+    q.colors = [
+        [p.colors[0][0], p.colors[1][0]],
+        [p.colors[0][1], p.colors[1][1]],
+    ];
+    q
+}
+
+/// The 8 orientations of a patch (reflections in `u`, `v` and the diagonal): the same
+/// surface and colours, parameterised differently. The first is the patch itself, the
+/// second its `v`-flip.
+fn orientations(p: &MeshPatch) -> [MeshPatch; 8] {
+    let v = flip_v(p);
+    let t = transpose(p);
+    let tv = transpose(&v);
+    let vt = flip_v(&t);
+    let vtv = flip_v(&tv);
+    let tvt = transpose(&vt);
+    let vtvt = flip_v(&tvt);
+    [*p, v, t, tv, vt, vtv, tvt, vtvt]
+}
+
 /// Whether a patch may fold: its Jacobian `det(∂S/∂u, ∂S/∂v)` is zero or takes both signs on
 /// a 5 × 5 grid. Inside a fold the renderers' rule (larger `v` wins) depends on the
 /// orientation, so such a patch is never re-oriented.
@@ -205,10 +235,11 @@ fn shared_flag(prev: &MeshPatch, p: &MeshPatch) -> Option<u8> {
 }
 
 /// The stream records of `patches`, in their order: a patch that starts on an edge of the
-/// previous record (as is or `v`-flipped, the flip only where it cannot fold) is flagged and
-/// sends 12 points and 2 colours. Row-major sub-patches of one mesh patch chain along each
+/// previous record (as is, or in another of its [`orientations`] where it cannot fold) is
+/// flagged and sends 12 points and 2 colours. Sub-patches of one mesh patch chain along each
 /// sub-row with f = 2, every other one flipped (each one's `u = 0` side is the previous
-/// one's `u = 1` side, which flag 2 reads bottom-up).
+/// one's `u = 1` side, which flag 2 reads bottom-up), and, in the boustrophedon order of
+/// [`crate::split_patches`], from one sub-row to the next through a transposed patch.
 fn records(patches: &[MeshPatch]) -> Vec<Record> {
     let mut out: Vec<Record> = Vec::with_capacity(patches.len());
     for p in patches {
@@ -220,8 +251,9 @@ fn records(patches: &[MeshPatch]) -> Vec<Record> {
             if may_fold(p) {
                 return None;
             }
-            let q = flip_v(p);
-            shared_flag(prev, &q).map(|flag| Record { flag, patch: q })
+            orientations(p)[1..]
+                .iter()
+                .find_map(|q| shared_flag(prev, q).map(|flag| Record { flag, patch: *q }))
         });
         out.push(rec.unwrap_or(Record { flag: 0, patch: *p }));
     }
@@ -597,7 +629,7 @@ mod tests {
             assert!(step <= MAX_COORD_STEP);
             for (k, ((d, rec), p)) in decoded.iter().zip(&recs).zip(&patches).enumerate() {
                 // Each record is its patch, or the patch with v reversed (the same surface).
-                assert!(rec.patch == *p || rec.patch == flip_v(p), "patch {k}");
+                assert!(orientations(p).contains(&rec.patch), "patch {k}");
                 for (u, v) in [(0.0, 0.0), (0.3, 0.7), (1.0, 0.5), (0.5, 1.0)] {
                     let e = (d.point_at(u, v) - rec.patch.point_at(u, v)).length();
                     assert!(e <= step, "{size} px, patch {k} at ({u}, {v}): {e}");
@@ -609,6 +641,34 @@ mod tests {
                         "patch {k} colour at ({u}, {v}): {c}"
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn a_boustrophedon_patch_is_one_chain_of_edge_flags() {
+        // One smooth patch split finely: after the first sub-patch every record starts on
+        // an edge of the one before (along a sub-row, and from each sub-row to the next).
+        let opts = SplitOptions {
+            tolerance: 0.1 / 255.0,
+            ..SplitOptions::default()
+        };
+        let m = ogm_mesh::samples::curved(1, 1, 200.0);
+        let (patches, _) = split_patches(&m, &opts);
+        assert!(patches.len() >= 9);
+        let recs = records(&patches);
+        assert_eq!(recs[0].flag, 0);
+        assert!(recs[1..].iter().all(|r| r.flag != 0));
+        // Each record is its sub-patch in one of its orientations, and it decodes back.
+        for (rec, p) in recs.iter().zip(&patches) {
+            assert!(orientations(p).contains(&rec.patch));
+        }
+        let (data, bounds, bits) = vertex_stream(&patches, 7);
+        let decoded = decode(&data, bounds, bits, 7);
+        let step = (bounds.1 - bounds.0).max_element() / ((1u64 << bits) - 1) as f64;
+        for (d, rec) in decoded.iter().zip(&recs) {
+            for (u, v) in [(0.0, 0.0), (0.4, 0.9), (1.0, 1.0)] {
+                assert!((d.point_at(u, v) - rec.patch.point_at(u, v)).length() <= step);
             }
         }
     }
@@ -757,7 +817,7 @@ mod tests {
             meshes: vec![m],
         };
         let fine = SplitOptions {
-            tolerance: 0.25 / 255.0,
+            tolerance: 0.1 / 255.0,
             ..SplitOptions::default()
         };
         let (pdf, _) = to_pdf(&art, &fine);

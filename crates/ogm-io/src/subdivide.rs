@@ -521,18 +521,49 @@ pub fn split_patch(
 }
 
 /// Splits every patch of `mesh` by [`split_patch`], in paint order: patches row-major, and
-/// within a patch its sub-patches row-major.
+/// within a patch its sub-patches row-major — for a patch that does not fold (its Jacobian
+/// keeps one sign), whose sub-patches cannot overlap, as a boustrophedon (odd sub-rows right
+/// to left), which paints the same pixels.
 pub fn split_patches(mesh: &GradientMesh, opts: &SplitOptions) -> (Vec<MeshPatch>, SplitReport) {
     let mut out = Vec::new();
     let mut rep = SplitReport::default();
     for r in 0..mesh.rows() {
         for c in 0..mesh.cols() {
             let (grid, one) = split_patch(mesh, c, r, opts);
-            out.extend(grid.patches);
+            if one_signed(&mesh.patch_geometry(c, r)) {
+                // Sub-patches of a patch that does not fold do not overlap, so their order
+                // within it paints the same: a boustrophedon, every odd sub-row right to
+                // left, lets each sub-row start on an edge of the last one (PDF edge flags).
+                for (j, row) in grid.patches.chunks(grid.cols).enumerate() {
+                    if j % 2 == 1 {
+                        out.extend(row.iter().rev());
+                    } else {
+                        out.extend_from_slice(row);
+                    }
+                }
+            } else {
+                out.extend(grid.patches);
+            }
             rep.merge(&one);
         }
     }
     (out, rep)
+}
+
+/// Whether a patch's Jacobian `det(∂S/∂u, ∂S/∂v)` keeps one strict sign on a 9 × 9 grid
+/// (edges included): the patch does not fold.
+fn one_signed(geom: &FergusonPatch<DVec2>) -> bool {
+    const N: usize = 9;
+    let (mut pos, mut neg) = (false, false);
+    for j in 0..N {
+        for i in 0..N {
+            let (u, v) = (i as f64 / (N - 1) as f64, j as f64 / (N - 1) as f64);
+            let d = geom.deriv_u(u, v).perp_dot(geom.deriv_v(u, v));
+            pos |= d >= 0.0;
+            neg |= d <= 0.0;
+        }
+    }
+    pos != neg
 }
 
 /// Splits `mesh` into one regular grid: column `c` of the mesh is cut `k_u[c]` times and row
@@ -674,6 +705,35 @@ mod tests {
                 assert!(split_error(&col, k, k, 17) <= 1.5 * opts.tolerance);
             }
         }
+    }
+
+    #[test]
+    fn a_patch_that_does_not_fold_is_split_as_a_boustrophedon() {
+        // One smooth patch: its sub-rows alternate direction, each starting below the last
+        // one's end; a folded patch keeps the row-major order (its paint order matters).
+        let opts = SplitOptions {
+            tolerance: 0.1 / 255.0,
+            ..SplitOptions::default()
+        };
+        let smooth = samples::curved(1, 1, 200.0);
+        let (grid, _) = split_patch(&smooth, 0, 0, &opts);
+        assert!(grid.rows >= 3 && grid.cols >= 3);
+        let (order, _) = split_patches(&smooth, &opts);
+        for (j, row) in order.chunks(grid.cols).enumerate() {
+            let want = &grid.patches[j * grid.cols..(j + 1) * grid.cols];
+            if j % 2 == 1 {
+                assert!(
+                    row.iter().eq(want.iter().rev()),
+                    "sub-row {j} right to left"
+                );
+            } else {
+                assert_eq!(row, want, "sub-row {j} left to right");
+            }
+        }
+        let folded = samples::folded(64.0);
+        let (grid, _) = split_patch(&folded, 0, 0, &opts);
+        assert!(grid.rows > 1);
+        assert_eq!(split_patches(&folded, &opts).0, grid.patches);
     }
 
     #[test]
