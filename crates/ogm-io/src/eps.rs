@@ -239,6 +239,7 @@ mod tests {
         let shadings = mesh_shadings(&patches);
         let calls: Vec<&str> = text.split("<< ").skip(1).collect();
         assert_eq!(calls.len(), pieces.len());
+        let mut raw_len = 0;
         for (call, p) in calls.iter().zip(&pieces) {
             assert!(call.starts_with(&format!("{} /DataSource <~\n", p.dict)));
             let body = &call[call.find("<~").unwrap() + 2..];
@@ -254,7 +255,25 @@ mod tests {
                 .read_to_end(&mut raw)
                 .unwrap();
             assert_eq!(raw[0], 0, "a part starts with an unflagged patch");
+            raw_len += raw.len();
         }
+        // A cut costs only the restarted edge flags: one full record more a part (an
+        // unflagged record is oriented so that the next one chains on).
+        let whole: usize = shadings
+            .iter()
+            .map(|s| {
+                let mut raw = Vec::new();
+                flate2::read::ZlibDecoder::new(&s.data[..])
+                    .read_to_end(&mut raw)
+                    .unwrap();
+                raw.len()
+            })
+            .sum();
+        assert!(
+            raw_len >= whole && raw_len <= whole + 30 * pieces.len(),
+            "{raw_len} bytes in {} parts, {whole} uncut",
+            pieces.len()
+        );
         assert!(text.lines().all(|l| l.len() <= 255));
         // Under the limit the EPS carries exactly the PDF writer's shadings.
         let (small, _) = split_patches(&m, &SplitOptions::default());

@@ -137,8 +137,8 @@ struct Record {
     /// 0: all 16 points and 4 colours follow; 1, 2, 3: the patch's first 4 stream points and
     /// first 2 colours are the previous record's edge [`SHARED`]`[f − 1]` and are not sent.
     pub flag: u8,
-    /// The patch in the orientation written (the `v`-flip of the input for a shared edge that
-    /// runs the other way).
+    /// The patch in the orientation written (one of its [`orientations`], for an edge shared
+    /// the other way round).
     pub patch: MeshPatch,
 }
 
@@ -242,22 +242,42 @@ fn shared_flag(prev: &MeshPatch, p: &MeshPatch) -> Option<u8> {
 /// [`crate::split_patches`], from one sub-row to the next through a transposed patch.
 fn records(patches: &[MeshPatch]) -> Vec<Record> {
     let mut out: Vec<Record> = Vec::with_capacity(patches.len());
-    for p in patches {
-        let rec = out.last().and_then(|prev| {
-            let prev = &prev.patch;
-            if let Some(flag) = shared_flag(prev, p) {
-                return Some(Record { flag, patch: *p });
-            }
-            if may_fold(p) {
-                return None;
-            }
-            orientations(p)[1..]
-                .iter()
-                .find_map(|q| shared_flag(prev, q).map(|flag| Record { flag, patch: *q }))
-        });
-        out.push(rec.unwrap_or(Record { flag: 0, patch: *p }));
+    for (i, p) in patches.iter().enumerate() {
+        let rec = out.last().and_then(|prev| chained(&prev.patch, p));
+        out.push(rec.unwrap_or_else(|| Record {
+            flag: 0,
+            patch: unflagged(p, patches.get(i + 1)),
+        }));
     }
     out
+}
+
+/// `p` as a record that starts on an edge of `prev`: as is, or in another of its
+/// [`orientations`] where it cannot fold.
+fn chained(prev: &MeshPatch, p: &MeshPatch) -> Option<Record> {
+    if let Some(flag) = shared_flag(prev, p) {
+        return Some(Record { flag, patch: *p });
+    }
+    if may_fold(p) {
+        return None;
+    }
+    orientations(p)[1..]
+        .iter()
+        .find_map(|q| shared_flag(prev, q).map(|flag| Record { flag, patch: *q }))
+}
+
+/// The orientation of an unflagged record `p`: the first of its [`orientations`] that the
+/// `next` patch can start on (in a right-to-left sub-row the patch as it is offers its left
+/// edge, which is not the one the next needs), else `p` itself; a patch that may fold keeps
+/// its own.
+fn unflagged(p: &MeshPatch, next: Option<&MeshPatch>) -> MeshPatch {
+    match next {
+        Some(n) if !may_fold(p) => orientations(p)
+            .into_iter()
+            .find(|q| chained(q, n).is_some())
+            .unwrap_or(*p),
+        _ => *p,
+    }
 }
 
 /// Values packed high bit first, as the vertex stream holds them (ISO 32000-1, 8.7.4.5.5).
@@ -628,7 +648,7 @@ mod tests {
             let step = (hi - lo).max_element() / ((1u64 << bits) - 1) as f64;
             assert!(step <= MAX_COORD_STEP);
             for (k, ((d, rec), p)) in decoded.iter().zip(&recs).zip(&patches).enumerate() {
-                // Each record is its patch, or the patch with v reversed (the same surface).
+                // Each record is its patch in one of its orientations (the same surface).
                 assert!(orientations(p).contains(&rec.patch), "patch {k}");
                 for (u, v) in [(0.0, 0.0), (0.3, 0.7), (1.0, 0.5), (0.5, 1.0)] {
                     let e = (d.point_at(u, v) - rec.patch.point_at(u, v)).length();
@@ -643,6 +663,61 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn orientations_are_the_eight_reparameterisations_of_one_surface() {
+        // An asymmetric patch: every orientation is distinct, and each is the patch read
+        // through one of the square's 8 symmetries of (u, v), points and colours alike.
+        let mut p = MeshPatch {
+            points: [[DVec2::ZERO; 4]; 4],
+            colors: [[glam::DVec3::ZERO; 2]; 2],
+        };
+        for r in 0..4 {
+            for c in 0..4 {
+                let (x, y) = (c as f64, r as f64);
+                p.points[r][c] = DVec2::new(10.0 * x + 0.7 * y * y, 8.0 * y + 0.3 * x * y);
+            }
+        }
+        p.colors = [
+            [
+                glam::DVec3::new(0.1, 0.2, 0.3),
+                glam::DVec3::new(0.9, 0.1, 0.5),
+            ],
+            [
+                glam::DVec3::new(0.4, 0.8, 0.2),
+                glam::DVec3::new(0.6, 0.3, 0.7),
+            ],
+        ];
+        type Map = fn(f64, f64) -> (f64, f64);
+        let maps: [Map; 8] = [
+            |u, v| (u, v),
+            |u, v| (u, 1.0 - v),
+            |u, v| (v, u),
+            |u, v| (1.0 - v, u),
+            |u, v| (v, 1.0 - u),
+            |u, v| (1.0 - v, 1.0 - u),
+            |u, v| (1.0 - u, v),
+            |u, v| (1.0 - u, 1.0 - v),
+        ];
+        let all = orientations(&p);
+        assert_eq!(all[0], p);
+        let mut used = [false; 8];
+        for (k, o) in all.iter().enumerate() {
+            assert!(all[..k].iter().all(|q| q != o), "orientation {k} repeats");
+            let m = maps
+                .iter()
+                .position(|m| {
+                    [(0.3, 0.7), (0.0, 1.0), (0.9, 0.2)].iter().all(|&(u, v)| {
+                        let (a, b) = m(u, v);
+                        (o.point_at(u, v) - p.point_at(a, b)).length() < 1e-9
+                            && (o.color_at(u, v) - p.color_at(a, b)).length() < 1e-12
+                    })
+                })
+                .expect("a symmetry of the square");
+            used[m] = true;
+        }
+        assert!(used.iter().all(|&u| u));
     }
 
     #[test]

@@ -522,8 +522,8 @@ pub fn split_patch(
 
 /// Splits every patch of `mesh` by [`split_patch`], in paint order: patches row-major, and
 /// within a patch its sub-patches row-major — for a patch that does not fold (its Jacobian
-/// keeps one sign), whose sub-patches cannot overlap, as a boustrophedon (odd sub-rows right
-/// to left), which paints the same pixels.
+/// keeps one strict sign on a 9 × 9 grid), whose sub-patches then do not overlap, as a
+/// boustrophedon (odd sub-rows right to left), which paints the same pixels.
 pub fn split_patches(mesh: &GradientMesh, opts: &SplitOptions) -> (Vec<MeshPatch>, SplitReport) {
     let mut out = Vec::new();
     let mut rep = SplitReport::default();
@@ -531,7 +531,8 @@ pub fn split_patches(mesh: &GradientMesh, opts: &SplitOptions) -> (Vec<MeshPatch
         for c in 0..mesh.cols() {
             let (grid, one) = split_patch(mesh, c, r, opts);
             if one_signed(&mesh.patch_geometry(c, r)) {
-                // Sub-patches of a patch that does not fold do not overlap, so their order
+                // Sub-patches of a patch that does not fold do not overlap (short of a patch
+                // bent round onto itself, which fitted meshes do not make), so their order
                 // within it paints the same: a boustrophedon, every odd sub-row right to
                 // left, lets each sub-row start on an edge of the last one (PDF edge flags).
                 for (j, row) in grid.patches.chunks(grid.cols).enumerate() {
@@ -732,7 +733,7 @@ mod tests {
         }
         let folded = samples::folded(64.0);
         let (grid, _) = split_patch(&folded, 0, 0, &opts);
-        assert!(grid.rows > 1);
+        assert!(grid.rows > 1 && grid.cols > 1);
         assert_eq!(split_patches(&folded, &opts).0, grid.patches);
     }
 
@@ -768,7 +769,7 @@ mod tests {
         let g = m.patch_geometry(0, 0);
         let col = m.patch_color(0, 0);
         assert!((p0.point_at(0.3, 0.7) - g.eval(0.3 / kf, 0.7 / kf)).length() < 1e-9);
-        let last = &patches[k * k - 1];
+        let last = &g0.patches[k * k - 1];
         assert!((last.points[3][3] - g.eval(1.0, 1.0)).length() < 1e-9);
         assert!((last.colors[1][1] - clamp01(col.eval(1.0, 1.0))).length() < 1e-12);
     }
