@@ -17,7 +17,8 @@
 //! [`MAX_SHFILL_DATA`] bytes and on the shading's own `/Decode` box (so the parts round the
 //! points they share alike); later calls paint over earlier ones, the paint order of one
 //! big shading. No line of the ASCII85 text starts with `%` (a DSC reader would take `%%…`
-//! for a comment): such a line starts with a space, which ASCII85 ignores. `[1 0 0 −1 0 H] concat` makes the user space y-down.
+//! for a comment): such a line starts with a space, which ASCII85 ignores.
+//! `[1 0 0 −1 0 H] concat` makes the user space y-down.
 //!
 //! Before (session 14 and earlier) each `/DataSource` was an array of decimal numbers, 45 a
 //! patch: the fitted 16×16 coffee meshes took 3.3 and 5.1 MB as EPS against 0.2 and 0.3 MB
@@ -135,6 +136,15 @@ mod tests {
 
     use super::*;
 
+    /// The bytes a zlib stream inflates to.
+    fn inflate(data: &[u8]) -> Vec<u8> {
+        let mut raw = Vec::new();
+        flate2::read::ZlibDecoder::new(data)
+            .read_to_end(&mut raw)
+            .unwrap();
+        raw
+    }
+
     /// Reads ASCII85 back (the inverse of [`ascii85`]), whitespace ignored.
     fn un_ascii85(text: &str) -> Vec<u8> {
         let body = text.trim_end_matches("~>");
@@ -250,25 +260,13 @@ mod tests {
                 .find(|s| s.range.start <= p.range.start && p.range.end <= s.range.end)
                 .expect("each part lies in one shading");
             assert_eq!(p.dict, parent.dict);
-            let mut raw = Vec::new();
-            flate2::read::ZlibDecoder::new(&deflated[..])
-                .read_to_end(&mut raw)
-                .unwrap();
+            let raw = inflate(&deflated);
             assert_eq!(raw[0], 0, "a part starts with an unflagged patch");
             raw_len += raw.len();
         }
         // A cut costs only the restarted edge flags: one full record more a part (an
         // unflagged record is oriented so that the next one chains on).
-        let whole: usize = shadings
-            .iter()
-            .map(|s| {
-                let mut raw = Vec::new();
-                flate2::read::ZlibDecoder::new(&s.data[..])
-                    .read_to_end(&mut raw)
-                    .unwrap();
-                raw.len()
-            })
-            .sum();
+        let whole: usize = shadings.iter().map(|s| inflate(&s.data).len()).sum();
         assert!(
             raw_len >= whole && raw_len <= whole + 30 * pieces.len(),
             "{raw_len} bytes in {} parts, {whole} uncut",

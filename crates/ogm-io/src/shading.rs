@@ -31,8 +31,9 @@ use glam::DVec2;
 use ogm_geom::{BezierPatch, FergusonPatch};
 
 use crate::number::num;
+use crate::subdivide::one_signed;
 use crate::subdivide::MeshPatch;
-use crate::svg::coons_interior;
+use crate::svg::{control_box, coons_interior};
 
 /// Stream order of the 16 points, as `(row, col)` of [`MeshPatch::points`].
 const STREAM_ORDER: [(usize, usize); 16] = [
@@ -55,15 +56,11 @@ const STREAM_ORDER: [(usize, usize); 16] = [
 ];
 /// Stream order of the 4 corner colours, as `(row, col)` of [`MeshPatch::colors`].
 const COLOR_ORDER: [(usize, usize); 4] = [(0, 0), (1, 0), (1, 1), (0, 1)];
+
 /// The bounds `(lo, hi)` of some patches' control points, grown by `p`'s.
-fn grow((mut lo, mut hi): (DVec2, DVec2), p: &MeshPatch) -> (DVec2, DVec2) {
-    for row in &p.points {
-        for &q in row {
-            lo = lo.min(q);
-            hi = hi.max(q);
-        }
-    }
-    (lo, hi)
+fn grow((lo, hi): (DVec2, DVec2), p: &MeshPatch) -> (DVec2, DVec2) {
+    let (a, b) = control_box(&p.points);
+    (lo.min(a), hi.max(b))
 }
 
 const EMPTY_BOUNDS: (DVec2, DVec2) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
@@ -202,17 +199,10 @@ fn orientations(p: &MeshPatch) -> [MeshPatch; 8] {
 /// a 5 × 5 grid. Inside a fold the renderers' rule (larger `v` wins) depends on the
 /// orientation, so such a patch is never re-oriented.
 fn may_fold(p: &MeshPatch) -> bool {
-    let g = FergusonPatch::from_bezier(&BezierPatch { points: p.points });
-    let (mut pos, mut neg) = (false, false);
-    for j in 0..5 {
-        for i in 0..5 {
-            let (u, v) = (i as f64 / 4.0, j as f64 / 4.0);
-            let d = g.deriv_u(u, v).perp_dot(g.deriv_v(u, v));
-            pos |= d >= 0.0;
-            neg |= d <= 0.0;
-        }
-    }
-    pos && neg
+    !one_signed(
+        &FergusonPatch::from_bezier(&BezierPatch { points: p.points }),
+        5,
+    )
 }
 
 /// The flag (1–3) under which `p` can follow `prev`: its points `p00 … p03` and colours
@@ -669,16 +659,7 @@ mod tests {
     fn orientations_are_the_eight_reparameterisations_of_one_surface() {
         // An asymmetric patch: every orientation is distinct, and each is the patch read
         // through one of the square's 8 symmetries of (u, v), points and colours alike.
-        let mut p = MeshPatch {
-            points: [[DVec2::ZERO; 4]; 4],
-            colors: [[glam::DVec3::ZERO; 2]; 2],
-        };
-        for r in 0..4 {
-            for c in 0..4 {
-                let (x, y) = (c as f64, r as f64);
-                p.points[r][c] = DVec2::new(10.0 * x + 0.7 * y * y, 8.0 * y + 0.3 * x * y);
-            }
-        }
+        let mut p = patch_of(|x, y| DVec2::new(10.0 * x + 0.7 * y * y, 8.0 * y + 0.3 * x * y));
         p.colors = [
             [
                 glam::DVec3::new(0.1, 0.2, 0.3),
@@ -752,19 +733,25 @@ mod tests {
     fn folded_patches_are_never_flipped() {
         // A patch whose top-right corner is pulled over to the left folds; flipping it would
         // change which layer a renderer paints on top.
+        let mut p = patch_of(DVec2::new);
+        assert!(!may_fold(&p));
+        p.points[0][3] = DVec2::new(-3.0, 0.5);
+        p.points[0][2] = DVec2::new(-2.0, 0.2);
+        assert!(may_fold(&p));
+    }
+
+    /// A patch with control point `(r, c)` at `point(c, r)` and black corners.
+    fn patch_of(point: impl Fn(f64, f64) -> DVec2) -> MeshPatch {
         let mut p = MeshPatch {
             points: [[DVec2::ZERO; 4]; 4],
             colors: [[glam::DVec3::ZERO; 2]; 2],
         };
         for r in 0..4 {
             for c in 0..4 {
-                p.points[r][c] = DVec2::new(c as f64, r as f64);
+                p.points[r][c] = point(c as f64, r as f64);
             }
         }
-        assert!(!may_fold(&p));
-        p.points[0][3] = DVec2::new(-3.0, 0.5);
-        p.points[0][2] = DVec2::new(-2.0, 0.2);
-        assert!(may_fold(&p));
+        p
     }
 
     /// A `k × k` grid of bilinear (hence Coons) unit patches, then `n` with a moved interior.
@@ -772,15 +759,8 @@ mod tests {
         let mut out = Vec::new();
         for idx in 0..k * k + n {
             let (x0, y0) = ((idx % k) as f64 * 3.0, (idx / k) as f64 * 3.0);
-            let mut p = MeshPatch {
-                points: [[DVec2::ZERO; 4]; 4],
-                colors: [[glam::DVec3::splat(0.5); 2]; 2],
-            };
-            for r in 0..4 {
-                for c in 0..4 {
-                    p.points[r][c] = DVec2::new(x0 + c as f64, y0 + r as f64);
-                }
-            }
+            let mut p = patch_of(|x, y| DVec2::new(x0 + x, y0 + y));
+            p.colors = [[glam::DVec3::splat(0.5); 2]; 2];
             if idx >= k * k {
                 p.points[1][2] += DVec2::new(0.4, -0.3);
             }

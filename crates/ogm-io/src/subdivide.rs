@@ -530,7 +530,7 @@ pub fn split_patches(mesh: &GradientMesh, opts: &SplitOptions) -> (Vec<MeshPatch
     for r in 0..mesh.rows() {
         for c in 0..mesh.cols() {
             let (grid, one) = split_patch(mesh, c, r, opts);
-            if one_signed(&mesh.patch_geometry(c, r)) {
+            if one_signed(&mesh.patch_geometry(c, r), 9) {
                 // Sub-patches of a patch that does not fold do not overlap (short of a patch
                 // bent round onto itself, which fitted meshes do not make), so their order
                 // within it paints the same: a boustrophedon, every odd sub-row right to
@@ -551,14 +551,14 @@ pub fn split_patches(mesh: &GradientMesh, opts: &SplitOptions) -> (Vec<MeshPatch
     (out, rep)
 }
 
-/// Whether a patch's Jacobian `det(∂S/∂u, ∂S/∂v)` keeps one strict sign on a 9 × 9 grid
-/// (edges included): the patch does not fold.
-fn one_signed(geom: &FergusonPatch<DVec2>) -> bool {
-    const N: usize = 9;
+/// Whether a patch's Jacobian `det(∂S/∂u, ∂S/∂v)` keeps one strict sign on an `n × n` grid
+/// (edges included, `n ≥ 2`): the patch does not fold there.
+pub(crate) fn one_signed(geom: &FergusonPatch<DVec2>, n: usize) -> bool {
+    let last = (n.max(2) - 1) as f64;
     let (mut pos, mut neg) = (false, false);
-    for j in 0..N {
-        for i in 0..N {
-            let (u, v) = (i as f64 / (N - 1) as f64, j as f64 / (N - 1) as f64);
+    for j in 0..n.max(2) {
+        for i in 0..n.max(2) {
+            let (u, v) = (i as f64 / last, j as f64 / last);
             let d = geom.deriv_u(u, v).perp_dot(geom.deriv_v(u, v));
             pos |= d >= 0.0;
             neg |= d <= 0.0;

@@ -231,7 +231,7 @@ pub(crate) fn folds(mesh: &GradientMesh, c: usize, r: usize, positive: bool) -> 
 }
 
 /// The bounding box of a Bézier patch's control points (it holds the whole patch).
-fn control_box(p: &[[DVec2; 4]; 4]) -> (DVec2, DVec2) {
+pub(crate) fn control_box(p: &[[DVec2; 4]; 4]) -> (DVec2, DVec2) {
     let mut lo = DVec2::splat(f64::INFINITY);
     let mut hi = DVec2::splat(f64::NEG_INFINITY);
     for q in p.iter().flatten() {
@@ -612,13 +612,31 @@ mod tests {
             String::from_utf8(to_svg_editable(&art, &EditableOptions::default()).0).unwrap();
         assert_eq!(path_decimals(&exact), EXACT_DIGITS);
         assert_eq!(path_decimals(&editable), EDITABLE_DIGITS);
-        // The exact file's patch boxes are rounded outwards: each holds its patch.
-        for r in 0..2 {
-            for c in 0..3 {
-                let (lo, hi) = control_box(&art.meshes[0].patch_geometry(c, r).to_bezier().points);
-                let (a, b) = outward((lo, hi), EXACT_DIGITS);
-                assert!(a.x <= lo.x && a.y <= lo.y && b.x >= hi.x && b.y >= hi.y);
-            }
+        // Each `<rect>` the exact file paints a patch on (row-major) holds the patch's
+        // control box, as written to tenths.
+        let attr = |tag: &str, name: &str| -> f64 {
+            let at = tag.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+            tag[at..at + tag[at..].find('"').unwrap()].parse().unwrap()
+        };
+        let rects: Vec<&str> = exact.split("<rect").skip(1).collect();
+        assert_eq!(rects.len(), 6);
+        for (k, tag) in rects.iter().enumerate() {
+            let g = art.meshes[0]
+                .patch_geometry(k % 3, k / 3)
+                .to_bezier()
+                .points;
+            let (lo, hi) = control_box(&g);
+            let (x, y) = (attr(tag, "x"), attr(tag, "y"));
+            let (w, h) = (attr(tag, "width"), attr(tag, "height"));
+            let eps = 1e-9;
+            assert!(
+                x <= lo.x + eps && y <= lo.y + eps,
+                "patch {k}: {x},{y} vs {lo}"
+            );
+            assert!(
+                x + w >= hi.x - eps && y + h >= hi.y - eps,
+                "patch {k}: {w}x{h} vs {hi}"
+            );
         }
     }
 
