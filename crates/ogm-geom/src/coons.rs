@@ -178,6 +178,36 @@ impl CoonsPatch {
         let dv = b - t + lv * iu + rv * u - ((p01 - p00) * iu + (p11 - p10) * u);
         (p, du, dv)
     }
+
+    /// `(∂C/∂u, ∂C/∂v)` at every `(us[i], vs[j])`, row-major (`j · us.len() + i`): the same
+    /// numbers as [`CoonsPatch::eval_with_derivs`], bit for bit, with each side evaluated
+    /// once per parameter instead of once per sample (`2·(|us| + |vs|)` curve evaluations
+    /// and as many derivatives, not `4·|us|·|vs|` of each): the module docs' `∂C/∂u`
+    /// needs `T′(u), B′(u)` per column and `L(v), R(v)` per row, `∂C/∂v` needs `T(u), B(u)`
+    /// per column and `L′(v), R′(v)` per row.
+    pub fn derivs_on_grid(&self, us: &[f64], vs: &[f64]) -> Vec<(DVec2, DVec2)> {
+        let [p00, p10, p01, p11] = self.corners;
+        let along_u: Vec<_> = us
+            .iter()
+            .map(|&u| {
+                let (t, b) = (self.top.eval(u), self.bottom.eval(u));
+                (t, b, self.top.deriv(u), self.bottom.deriv(u))
+            })
+            .collect();
+        let mut out = Vec::with_capacity(us.len() * vs.len());
+        for &v in vs {
+            let (l, r) = (self.left.eval(v), self.right.eval(v));
+            let (lv, rv) = (self.left.deriv(v), self.right.deriv(v));
+            let iv = 1.0 - v;
+            for (&u, &(t, b, tu, bu)) in us.iter().zip(&along_u) {
+                let iu = 1.0 - u;
+                let du = tu * iv + bu * v - l + r - ((p10 - p00) * iv + (p11 - p01) * v);
+                let dv = b - t + lv * iu + rv * u - ((p01 - p00) * iu + (p11 - p10) * u);
+                out.push((du, dv));
+            }
+        }
+        out
+    }
 }
 
 impl Surface for CoonsPatch {
@@ -201,6 +231,37 @@ impl Surface for CoonsPatch {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use kurbo::{CubicBez, Point};
+
+    #[test]
+    fn derivs_on_grid_are_eval_with_derivs_bit_for_bit() {
+        let s = |a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]| {
+            BezierSpline::try_new(vec![CubicBez::new(
+                Point::new(a[0], a[1]),
+                Point::new(b[0], b[1]),
+                Point::new(c[0], c[1]),
+                Point::new(d[0], d[1]),
+            )])
+            .unwrap()
+        };
+        let patch = CoonsPatch::try_new(
+            s([0.0, 0.0], [3.0, -2.0], [7.0, 1.0], [10.0, 0.0]),
+            s([10.0, 0.0], [12.0, 3.0], [9.0, 6.0], [11.0, 8.0]),
+            s([0.5, 8.5], [4.0, 11.0], [7.0, 7.0], [11.0, 8.0]),
+            s([0.0, 0.0], [-2.0, 3.0], [2.0, 5.0], [0.5, 8.5]),
+            0.0,
+        )
+        .unwrap();
+        let (us, vs) = ([0.0, 0.1, 0.37, 0.9, 1.0], [0.05, 0.5, 0.77]);
+        let grid = patch.derivs_on_grid(&us, &vs);
+        assert_eq!(grid.len(), us.len() * vs.len());
+        for (j, &v) in vs.iter().enumerate() {
+            for (i, &u) in us.iter().enumerate() {
+                let (_, du, dv) = patch.eval_with_derivs(u, v);
+                assert_eq!(grid[j * us.len() + i], (du, dv), "at ({u}, {v})");
+            }
+        }
+    }
 
     #[test]
     fn rect_is_affine() {

@@ -394,14 +394,15 @@ pub(super) fn fold_check(patch: &CoonsPatch) -> Option<f64> {
     let mut folded = 0;
     let mut checked = 0;
     let near = |t: f64| !(CORNER_ZONE..=1.0 - CORNER_ZONE).contains(&t);
-    for j in 0..n {
-        for i in 0..n {
-            let (u, v) = ((i as f64 + 0.5) / n as f64, (j as f64 + 0.5) / n as f64);
+    let ts: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) / n as f64).collect();
+    let derivs = patch.derivs_on_grid(&ts, &ts);
+    for (j, &v) in ts.iter().enumerate() {
+        for (i, &u) in ts.iter().enumerate() {
             if near(u) && near(v) {
                 continue;
             }
             checked += 1;
-            let (_, du, dv) = patch.eval_with_derivs(u, v);
+            let (du, dv) = derivs[j * n + i];
             if du.perp_dot(dv) <= 0.0 {
                 folded += 1;
             }
