@@ -777,6 +777,20 @@ fn ordinary_but_awkward_images_vectorize() {
             _ => shade(x, y),
         }),
     );
+    // A screenshot with rounded corners: 3 px of each corner transparent. Specks, not a
+    // cut-out: the photo is cut into regions over a background mesh.
+    let corner = |x: usize, y: usize| {
+        let (cx, cy) = (x.min(79 - x), y.min(59 - y));
+        cx + cy < 2
+    };
+    w(
+        "rounded.png",
+        &png(80, 60, 4, |x, y, c| match c {
+            3 if corner(x, y) => 0,
+            3 => 255,
+            _ => shade(x, y),
+        }),
+    );
     let mut sixteen = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::new(80, 60);
     for (x, y, p) in sixteen.enumerate_pixels_mut() {
         p.0 = [u16::from(shade(x as usize, y as usize)) * 257];
@@ -853,7 +867,14 @@ fn ordinary_but_awkward_images_vectorize() {
         (&["vectorize", "photo.jpg", "--grid", "4x4"], ""),
         (&["vectorize", "black.png"], ""),
         (&["vectorize", "white.png", "--grid", "4x4"], ""),
-        (&["vectorize", "cutout.png", "--grid", "4x4"], ""),
+        (
+            &["vectorize", "cutout.png", "--grid", "4x4"],
+            "on 2640 pixels",
+        ),
+        (
+            &["vectorize", "rounded.png", "--grid", "4x4"],
+            "background mesh",
+        ),
         (&["vectorize", "photo.webp", "--grid", "4x4"], ""),
         (&["vectorize", "photo.tif", "--grid", "4x4"], ""),
         (&["vectorize", "photo.bmp", "--grid", "4x4"], ""),

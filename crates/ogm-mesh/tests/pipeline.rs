@@ -145,6 +145,51 @@ fn an_opaque_alpha_channel_is_the_frame_and_a_transparent_one_an_error() {
     assert!(err.to_string().contains("fully transparent"), "{err}");
 }
 
+#[test]
+fn transparent_specks_do_not_cut_an_object_out_but_a_transparent_background_does() {
+    use ogm_mesh::pipeline::alpha_cutout;
+    let options = VectorizeOptions::default();
+    // A screenshot with rounded corners: 3 px of each corner transparent.
+    let (w, h) = (120, 90);
+    let mut rounded = uniform(w, h, 4, 0.6);
+    for (x, y) in [(0, 0), (1, 0), (0, 1)] {
+        for (cx, cy) in [
+            (x, y),
+            (w - 1 - x, y),
+            (x, h - 1 - y),
+            (w - 1 - x, h - 1 - y),
+        ] {
+            rounded.pixel_mut(cx, cy)[3] = 0.2;
+        }
+    }
+    assert_eq!(alpha_cutout(&rounded, &options.init), None);
+    let done = run(&rounded, Objects::Auto, &options).unwrap();
+    assert!(done.coverage.is_none(), "the whole frame, no traced mask");
+    // A cut-out: a disk on a transparent background.
+    let inside = disk(w, h, (60.0, 45.0), 30.0);
+    let mut cutout = uniform(w, h, 4, 0.6);
+    for y in 0..h {
+        for x in 0..w {
+            if !inside.get_or_false(x as isize, y as isize) {
+                cutout.pixel_mut(x, y)[3] = 0.0;
+            }
+        }
+    }
+    assert_eq!(alpha_cutout(&cutout, &options.init), Some(inside));
+    assert!(run(&cutout, Objects::Auto, &options)
+        .unwrap()
+        .coverage
+        .is_some());
+    // A 16x16 icon: its transparent corners (6 px each) are more than 1 % of it.
+    let mut icon = uniform(16, 16, 4, 0.6);
+    for (x, y) in [(0, 0), (1, 0), (2, 0), (0, 1), (1, 1), (0, 2)] {
+        for (cx, cy) in [(x, y), (15 - x, y), (x, 15 - y), (15 - x, 15 - y)] {
+            icon.pixel_mut(cx, cy)[3] = 0.0;
+        }
+    }
+    assert!(alpha_cutout(&icon, &options.init).is_some());
+}
+
 /// A disk of radius `r` at `c` on a `w × h` canvas.
 fn disk(w: usize, h: usize, c: (f64, f64), r: f64) -> Mask {
     Mask::from_fn(w, h, |x, y| {

@@ -42,7 +42,9 @@ pub(super) fn vectorize_image(
         (Some(l), _) => Objects::Labels(l),
         (None, false) => Objects::Masks(&masks),
         (None, true) => match &s.regions {
-            Some(r) if !places_objects(&guides) && !has_cutout(&image) => Objects::Regions(r),
+            Some(r) if !places_objects(&guides) && !has_cutout(&image, &s.options.init) => {
+                Objects::Regions(r)
+            }
             _ => Objects::Auto,
         },
     };
@@ -253,9 +255,10 @@ pub(super) fn places_objects(g: &Guides) -> bool {
     *g != Guides::default()
 }
 
-/// Whether the image's alpha channel cuts an object out (some pixel is not opaque).
-pub(super) fn has_cutout(image: &Image) -> bool {
-    image.channels() == 4 && Mask::from_alpha(image).is_ok_and(|m| m.count() < m.data().len())
+/// Whether the image's alpha channel cuts an object out: transparent parts larger than
+/// specks ([`ogm_mesh::pipeline::alpha_cutout`]; rounded corners do not).
+pub(super) fn has_cutout(image: &Image, init: &ogm_mesh::InitOptions) -> bool {
+    ogm_mesh::pipeline::alpha_cutout(image, init).is_some()
 }
 
 /// The artwork rendered at scale 1 as 8-bit RGBA, and its error against `image` on

@@ -5,7 +5,7 @@
 //! The steps, each documented where it lives:
 //!
 //! 1. **Objects** (`docs/init.md`): the masks given, one mask per label of a label image,
-//!    the image's alpha channel ([`Objects::Auto`], when it is not fully opaque), or the
+//!    the image's alpha channel ([`Objects::Auto`], when it cuts an object out), or the
 //!    whole frame; every 8-connected part of a mask is one object, in paint order.
 //! 2. **Initial meshes** ([`initial_objects`](crate::initial_objects)): boundary, four sides, Coons patch, colours.
 //!    Each masked object is initialised and fitted in its own window of the image (its
@@ -38,7 +38,7 @@ use std::time::Instant;
 
 use glam::DVec2;
 use ogm_geom::BezierSpline;
-use ogm_raster::{foreground_colors, GradientPyramid, Image, Mask, PixelRect};
+use ogm_raster::{foreground_colors, Connectivity, GradientPyramid, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
 pub use self::adaptive::{AdaptiveOptions, AdaptiveReport, StopReason, REACH_MARGIN};
@@ -48,14 +48,16 @@ pub use self::report::{ObjectReport, Vectorization};
 use crate::fit::{self, VectorLines};
 use crate::init::{initial_objects_from, LabelMap, PlacedMask, OBJECT_MARGIN};
 use crate::{
-    Artwork, GradientMesh, Guides, Initial, MeshError, MeshObject, ObjectSource, RegionOptions,
+    Artwork, GradientMesh, Guides, InitOptions, Initial, MeshError, MeshObject, ObjectSource,
+    RegionOptions,
 };
 
 /// What to vectorize in the image.
 #[derive(Clone, Copy, Debug, Default)]
 pub enum Objects<'a> {
-    /// The image's alpha channel as the object mask if it has one and it is not fully
-    /// opaque (and the guides give no boundary), otherwise the whole frame.
+    /// The image's alpha channel as the object mask if it has one that cuts an object out
+    /// ([`alpha_cutout`]: transparent parts larger than specks) and the guides give no
+    /// boundary, otherwise the whole frame.
     #[default]
     Auto,
     /// The whole frame (or the guides' boundary), whatever the alpha channel says.
@@ -212,7 +214,7 @@ where
         let rgb = image.to_rgb();
         return regions::vectorize_regions(&rgb, regions, options, &observer, start);
     }
-    let (masks, sources) = object_masks(image, objects, guides)?;
+    let (masks, sources) = object_masks(image, objects, guides, &options.init)?;
     // Each object in its own window of the image (`initial_objects_from`): 200 small
     // objects on a 12 MP photo are 200 small fits, not 200 fits of the frame.
     let inits = initial_objects_from(
@@ -329,6 +331,31 @@ where
     })
 }
 
+/// The object an RGBA image's alpha channel cuts out ([`Mask::from_alpha`]: alpha ≥ ½), or
+/// `None` if it cuts nothing out: the image has no alpha channel, or each 8-connected part
+/// of its transparent pixels is a speck — smaller than [`InitOptions::speck_area`] (as a
+/// mask's parts that small are specks, [`initial_objects`](crate::initial_objects)) and
+/// than 1 % of the image (so a small icon's transparent corners still cut it out): the
+/// rounded corners of a screenshot, a few stray pixels. [`Objects::Auto`] fits the frame
+/// then. A fully transparent image gives an empty mask.
+pub fn alpha_cutout(image: &Image, options: &InitOptions) -> Option<Mask> {
+    if image.channels() != 4 {
+        return None;
+    }
+    let alpha = Mask::from_alpha(image).ok()?;
+    if alpha.is_empty() {
+        return Some(alpha);
+    }
+    let pixels = alpha.width() * alpha.height();
+    let speck = options.speck_area().min(pixels / 100).max(1);
+    let transparent = alpha.inverted().components(Connectivity::Eight);
+    transparent
+        .regions()
+        .iter()
+        .any(|r| r.area >= speck)
+        .then_some(alpha)
+}
+
 /// Most frames that the bounding boxes of a label image's labels may add up to: each label
 /// is a mask over its box, and a photo given as a label image has tens of thousands of
 /// colours, each spread over the frame (24 GB for a 512×512 JPEG, before this limit).
@@ -340,6 +367,7 @@ fn object_masks<'a>(
     image: &Image,
     objects: Objects<'a>,
     guides: &Guides,
+    init: &InitOptions,
 ) -> Result<(Vec<PlacedMask<'a>>, Vec<ObjectSource>), MeshError> {
     let (w, h) = (image.width(), image.height());
     let numbered = |masks: Vec<PlacedMask<'a>>| {
@@ -393,13 +421,13 @@ fn object_masks<'a>(
             Ok((masks, sources))
         }
         Objects::Auto => {
-            if guides.boundary.is_some() || image.channels() != 4 {
+            if guides.boundary.is_some() {
                 return Ok(numbered(Vec::new()));
             }
-            let alpha = Mask::from_alpha(image)?;
-            if alpha.count() == w * h {
-                Ok(numbered(Vec::new()))
-            } else if alpha.is_empty() {
+            let Some(alpha) = alpha_cutout(image, init) else {
+                return Ok(numbered(Vec::new()));
+            };
+            if alpha.is_empty() {
                 Err(MeshError::Object(
                     "the image is fully transparent: its alpha channel leaves no object".into(),
                 ))
