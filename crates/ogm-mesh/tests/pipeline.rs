@@ -162,7 +162,7 @@ fn transparent_specks_do_not_cut_an_object_out_but_a_transparent_background_does
             rounded.pixel_mut(cx, cy)[3] = 0.2;
         }
     }
-    assert_eq!(alpha_cutout(&rounded, &options.init), None);
+    assert_eq!(alpha_cutout(&rounded), None);
     let done = run(&rounded, Objects::Auto, &options).unwrap();
     assert!(done.coverage.is_none(), "the whole frame, no traced mask");
     // A cut-out: a disk on a transparent background.
@@ -175,7 +175,7 @@ fn transparent_specks_do_not_cut_an_object_out_but_a_transparent_background_does
             }
         }
     }
-    assert_eq!(alpha_cutout(&cutout, &options.init), Some(inside));
+    assert_eq!(alpha_cutout(&cutout), Some(inside));
     assert!(run(&cutout, Objects::Auto, &options)
         .unwrap()
         .coverage
@@ -187,7 +187,24 @@ fn transparent_specks_do_not_cut_an_object_out_but_a_transparent_background_does
             icon.pixel_mut(cx, cy)[3] = 0.0;
         }
     }
-    assert!(alpha_cutout(&icon, &options.init).is_some());
+    assert!(alpha_cutout(&icon).is_some());
+    // The rule does not depend on the options: corners of 21 px are specks (under 1 % of
+    // the image, 108 px) for a 2x2 grid too, whose own speck area is 16 px.
+    let mut rounder = uniform(w, h, 4, 0.6);
+    for y in 0..h {
+        for x in 0..w {
+            if x.min(w - 1 - x) + y.min(h - 1 - y) < 6 {
+                rounder.pixel_mut(x, y)[3] = 0.0;
+            }
+        }
+    }
+    let mut coarse = VectorizeOptions::default();
+    coarse.init.cols = 2;
+    coarse.init.rows = 2;
+    assert!(coarse.init.speck_area() < 21);
+    assert_eq!(alpha_cutout(&rounder), None);
+    let done = run(&rounder, Objects::Auto, &coarse).unwrap();
+    assert!(done.coverage.is_none(), "the whole frame");
 }
 
 /// A disk of radius `r` at `c` on a `w × h` canvas.

@@ -42,9 +42,7 @@ pub(super) fn vectorize_image(
         (Some(l), _) => Objects::Labels(l),
         (None, false) => Objects::Masks(&masks),
         (None, true) => match &s.regions {
-            Some(r) if !places_objects(&guides) && !has_cutout(&image, &s.options.init) => {
-                Objects::Regions(r)
-            }
+            Some(r) if !places_objects(&guides) && !has_cutout(&image) => Objects::Regions(r),
             _ => Objects::Auto,
         },
     };
@@ -257,8 +255,8 @@ pub(super) fn places_objects(g: &Guides) -> bool {
 
 /// Whether the image's alpha channel cuts an object out: transparent parts larger than
 /// specks ([`ogm_mesh::pipeline::alpha_cutout`]; rounded corners do not).
-pub(super) fn has_cutout(image: &Image, init: &ogm_mesh::InitOptions) -> bool {
-    ogm_mesh::pipeline::alpha_cutout(image, init).is_some()
+pub(super) fn has_cutout(image: &Image) -> bool {
+    ogm_mesh::pipeline::alpha_cutout(image).is_some()
 }
 
 /// The artwork rendered at scale 1 as 8-bit RGBA, and its error against `image` on

@@ -214,7 +214,7 @@ where
         let rgb = image.to_rgb();
         return regions::vectorize_regions(&rgb, regions, options, &observer, start);
     }
-    let (masks, sources) = object_masks(image, objects, guides, &options.init)?;
+    let (masks, sources) = object_masks(image, objects, guides)?;
     // Each object in its own window of the image (`initial_objects_from`): 200 small
     // objects on a 12 MP photo are 200 small fits, not 200 fits of the frame.
     let inits = initial_objects_from(
@@ -333,12 +333,14 @@ where
 
 /// The object an RGBA image's alpha channel cuts out ([`Mask::from_alpha`]: alpha ≥ ½), or
 /// `None` if it cuts nothing out: the image has no alpha channel, or each 8-connected part
-/// of its transparent pixels is a speck — smaller than [`InitOptions::speck_area`] (as a
-/// mask's parts that small are specks, [`initial_objects`](crate::initial_objects)) and
-/// than 1 % of the image (so a small icon's transparent corners still cut it out): the
-/// rounded corners of a screenshot, a few stray pixels. [`Objects::Auto`] fits the frame
-/// then. A fully transparent image gives an empty mask.
-pub fn alpha_cutout(image: &Image, options: &InitOptions) -> Option<Mask> {
+/// of its transparent pixels (holes included) is a speck — smaller than the default grid's
+/// [`InitOptions::speck_area`] (400 px: a mask's parts that small are specks,
+/// [`initial_objects`](crate::initial_objects)) and than 1 % of the image (so a small
+/// icon's transparent corners still cut it out): the rounded corners of a screenshot, a few
+/// stray pixels. The rule does not depend on the options, so a photo is a cut-out or not
+/// whatever grid or target is asked for. [`Objects::Auto`] fits the frame then, the specks'
+/// hidden colours included. A fully transparent image gives an empty mask.
+pub fn alpha_cutout(image: &Image) -> Option<Mask> {
     if image.channels() != 4 {
         return None;
     }
@@ -347,7 +349,7 @@ pub fn alpha_cutout(image: &Image, options: &InitOptions) -> Option<Mask> {
         return Some(alpha);
     }
     let pixels = alpha.width() * alpha.height();
-    let speck = options.speck_area().min(pixels / 100).max(1);
+    let speck = InitOptions::default().speck_area().min(pixels / 100).max(1);
     let transparent = alpha.inverted().components(Connectivity::Eight);
     transparent
         .regions()
@@ -367,7 +369,6 @@ fn object_masks<'a>(
     image: &Image,
     objects: Objects<'a>,
     guides: &Guides,
-    init: &InitOptions,
 ) -> Result<(Vec<PlacedMask<'a>>, Vec<ObjectSource>), MeshError> {
     let (w, h) = (image.width(), image.height());
     let numbered = |masks: Vec<PlacedMask<'a>>| {
@@ -424,7 +425,7 @@ fn object_masks<'a>(
             if guides.boundary.is_some() {
                 return Ok(numbered(Vec::new()));
             }
-            let Some(alpha) = alpha_cutout(image, init) else {
+            let Some(alpha) = alpha_cutout(image) else {
                 return Ok(numbered(Vec::new()));
             };
             if alpha.is_empty() {
