@@ -94,7 +94,7 @@ impl Detail {
         let (scale, min_region, max_regions, background, patch_extent) = match self {
             Detail::Low => (800.0, 0.01, 16, (10, 10), 40.0),
             Detail::Medium => (500.0, 0.004, 32, (10, 10), 22.0),
-            Detail::High => (300.0, 0.0015, 64, (14, 14), 14.0),
+            Detail::High => (300.0, 0.0015, 64, (30, 30), 14.0),
         };
         RegionOptions {
             segment: SegmentOptions {
