@@ -35,8 +35,9 @@ pub(crate) struct Args {
     /// object is split into parts, one mesh each; see docs/init.md).
     #[arg(long)]
     pub(super) no_split: bool,
-    /// Without a mask, labels or a cut-out alpha channel: how finely the photo is cut into regions, one mesh
-    /// each over a background mesh (low, medium, high; see docs/regions.md).
+    /// Without a mask, labels or a cut-out alpha channel: how finely the photo is cut into
+    /// regions, one mesh each over a background mesh (low, medium, high; see
+    /// docs/regions.md).
     #[arg(long, value_parser = parse_detail, default_value = "medium", conflicts_with_all = ["mask", "labels", "frame"])]
     pub(super) detail: Detail,
     /// A photo cut into regions with more pixels than this is cut and fitted resampled to
