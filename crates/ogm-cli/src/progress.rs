@@ -154,12 +154,19 @@ impl JobProgress<'_> {
                 points,
                 psnr,
             } => {
-                if let Some(bar) = objects.get(object) {
-                    bar.set_message(format!(
-                        "  object {}: refinement step {step}, {points} points, PSNR {psnr:.2} dB",
-                        object + 1
-                    ));
-                    bar.tick();
+                match objects.get(object) {
+                    // A photo cut into regions refines the whole artwork after its fits.
+                    Some(bar) if bar.is_finished() => self.stage(&format!(
+                        "refinement run {step}, {points} points, PSNR {psnr:.2} dB"
+                    )),
+                    Some(bar) => {
+                        bar.set_message(format!(
+                            "  object {}: refinement step {step}, {points} points, PSNR {psnr:.2} dB",
+                            object + 1
+                        ));
+                        bar.tick();
+                    }
+                    None => {}
                 }
             }
             Event::Fitted { object } => {

@@ -521,3 +521,41 @@ fn the_report_is_one_self_contained_page() {
         .unwrap();
     assert!(html.contains(&format!("PSNR {psnr} dB")), "{summary}");
 }
+
+/// The control points the summary line gives: `(N points)`.
+fn summary_points(out: &str) -> usize {
+    let at = out.find(" points)").expect("a point count");
+    let from = out[..at].rfind('(').expect("an opening parenthesis") + 1;
+    out[from..at].parse().expect("a number")
+}
+
+#[test]
+fn a_photo_cut_into_regions_keeps_to_max_points_and_says_how_far_a_target_got() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(CREMA, d.join("crema.png")).unwrap();
+    let o = ogm(d, &["vectorize", "crema.png", "--max-points", "60"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(summary_points(&out) <= 60, "{out}");
+    assert!(stderr(&o).contains("for a budget of 60"), "{}", stderr(&o));
+    // A target out of reach within the budget: the budget holds, the run succeeds, and it
+    // says how far it got.
+    let args = [
+        "vectorize",
+        "crema.png",
+        "--target-psnr",
+        "99",
+        "--max-points",
+        "120",
+    ];
+    let o = ogm(d, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(summary_points(&out) <= 120, "{out}");
+    let err = stderr(&o);
+    assert!(
+        err.contains("target 99.00 dB not reached") && err.contains("stopped: point budget"),
+        "{err}"
+    );
+}

@@ -1,11 +1,13 @@
 //! Whole-photo vectorization (`Objects::Regions`, docs/regions.md): regions cover the
 //! frame, a disk on a gradient becomes two meshes, layers never make the picture worse,
-//! the result does not depend on the thread count.
+//! a point budget is the whole artwork's, the result does not depend on the thread count.
 
 use std::ops::ControlFlow;
 
 use glam::DVec2;
-use ogm_mesh::pipeline::{vectorize, Event, Objects, Vectorization, VectorizeOptions};
+use ogm_mesh::pipeline::{
+    vectorize, AdaptiveOptions, Event, Objects, StopReason, Vectorization, VectorizeOptions,
+};
 use ogm_mesh::raster::Image;
 use ogm_mesh::{metrics, Click, Guides, LineKind, MeshError, RegionOptions};
 
@@ -164,6 +166,98 @@ fn regions_cover_the_frame_and_layers_never_make_it_worse() {
         with > without + 1.0,
         "{with:.2} dB with the regions, {without:.2} without"
     );
+}
+
+/// `scene` vectorized with an adaptive refinement's budget or target.
+fn refined(image: &Image, adaptive: AdaptiveOptions) -> Vectorization {
+    let mut options = VectorizeOptions::default();
+    options.adaptive = Some(adaptive);
+    vectorize(
+        image,
+        Objects::Regions(&RegionOptions::default()),
+        &Guides::default(),
+        &options,
+        |_| ControlFlow::Continue(()),
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_point_budget_is_the_artworks_and_more_points_draw_it_better() {
+    let image = scene(128, 96);
+    let plain = run(&image, &RegionOptions::default()).unwrap();
+    let p0 = plain.artwork.point_count();
+    let psnr = |v: &Vectorization| {
+        let rendered = v.artwork.render_at_scale(1.0).unwrap();
+        metrics::compare(&image, &rendered, None).unwrap().psnr
+    };
+    let mut last = f64::NEG_INFINITY;
+    // A patch, half the plain artwork's points, and three times them.
+    for n in [4, p0 / 2, 3 * p0] {
+        let done = refined(
+            &image,
+            AdaptiveOptions {
+                max_points: Some(n),
+                ..AdaptiveOptions::default()
+            },
+        );
+        let points = done.artwork.point_count();
+        assert!(points <= n, "{points} points for a budget of {n}");
+        let covered = done.artwork.render_at_scale(1.0).unwrap();
+        assert!(covered.data().chunks_exact(4).all(|p| p[3] > 1.0 - 1e-6));
+        let now = psnr(&done);
+        assert!(now > last, "{n} points: {now:.2} dB, fewer: {last:.2} dB");
+        last = now;
+    }
+    // Measured: 19.50 dB at 4 points, 29.01 at 64, 36.60 at 388 (of 393); 32.05 dB plain
+    // (131 points).
+    let plain = psnr(&plain);
+    assert!(
+        last > plain + 1.0,
+        "{last:.2} dB against {plain:.2} dB plain"
+    );
+}
+
+#[test]
+fn a_target_is_met_on_the_whole_frame_or_the_budget_says_why_not() {
+    let image = scene(128, 96);
+    let psnr = |v: &Vectorization| {
+        let rendered = v.artwork.render_at_scale(1.0).unwrap();
+        metrics::compare(&image, &rendered, None).unwrap().psnr
+    };
+    let plain = run(&image, &RegionOptions::default()).unwrap();
+    let (p0, q0) = (plain.artwork.point_count(), psnr(&plain));
+    // 3 dB above the detail's artwork: met by the whole frame's PSNR, the summary's.
+    let target = q0 + 3.0;
+    let done = refined(
+        &image,
+        AdaptiveOptions {
+            target_psnr: Some(target),
+            ..AdaptiveOptions::default()
+        },
+    );
+    let r = done.regions.as_ref().unwrap().refinement.clone().unwrap();
+    assert_eq!(r.stop, StopReason::TargetReached, "{r:?}");
+    assert_eq!(r.runs[0].0, p0, "the first artwork is the detail's");
+    let q = psnr(&done);
+    assert!(q >= target, "{q:.2} dB for a target of {target:.2} ({r:?})");
+    assert_eq!(r.runs[r.chosen], (done.artwork.point_count(), q));
+    // Out of reach within a budget: the budget holds and the report says so.
+    let done = refined(
+        &image,
+        AdaptiveOptions {
+            target_psnr: Some(99.0),
+            max_points: Some(2 * p0),
+            ..AdaptiveOptions::default()
+        },
+    );
+    let r = done.regions.as_ref().unwrap().refinement.clone().unwrap();
+    assert!(done.artwork.point_count() <= 2 * p0);
+    assert!(
+        matches!(r.stop, StopReason::MaxPoints | StopReason::SmallGain),
+        "{r:?}"
+    );
+    assert!(psnr(&done) > q0, "{r:?}");
 }
 
 #[test]

@@ -88,10 +88,13 @@ pub(crate) struct Args {
     #[arg(long, default_value_t = FitOptions::DEFAULT.beta, allow_negative_numbers = true)]
     pub(super) beta: f64,
     /// Refine adaptively after the fit: insert mesh lines where the error is largest until
-    /// the PSNR on the objects reaches this many dB (see docs/fit.md, Adaptive meshes).
+    /// the PSNR on the objects reaches this many dB (see docs/fit.md, Adaptive meshes); a
+    /// photo cut into regions is refined as one artwork until the PSNR on the whole photo
+    /// does (docs/regions.md, Targets and budgets).
     #[arg(long, allow_negative_numbers = true)]
     pub(super) target_psnr: Option<f64>,
-    /// Refine adaptively, up to this many control points per object.
+    /// Refine adaptively, up to this many control points per object; a photo cut into
+    /// regions: in the whole artwork, shared among its meshes by where the error is.
     #[arg(long)]
     pub(super) max_points: Option<usize>,
     /// Print the fit's progress (one line per LM iteration) on stderr.

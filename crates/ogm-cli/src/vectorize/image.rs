@@ -204,6 +204,14 @@ pub(super) fn vectorize_image(
             ));
         }
     }
+    // A photo cut into regions meets a target or budget as one artwork.
+    if let Some(r) = result.regions.as_ref().filter(|r| r.refinement.is_some()) {
+        said.push(artwork_refined(
+            r,
+            s.options.adaptive.as_ref(),
+            art.point_count(),
+        ));
+    }
     let what = match (&result.regions, &result.objects[..]) {
         (Some(r), [bg, ..]) => format!(
             "{}x{} background mesh and {} region meshes ({} regions found, {} meshed{})",
@@ -245,6 +253,44 @@ pub(super) fn vectorize_image(
         png: job.png.clone(),
     };
     Ok((done, notes, warnings, said))
+}
+
+/// What a target or budget did to a photo cut into regions: the artworks made, the one
+/// kept, why it stopped, and how far a target not reached is.
+fn artwork_refined(r: &RegionReport, asked: Option<&AdaptiveOptions>, points: usize) -> String {
+    let Some(a) = &r.refinement else {
+        return String::new();
+    };
+    let (first, kept) = (a.runs[0], a.runs[a.chosen]);
+    let target = asked.and_then(|x| x.target_psnr);
+    let made = match (target, a.runs.len()) {
+        (None, _) => format!(
+            "{points} points for a budget of {}, shared by where the detail's {} points left \
+             the error: {:.2} -> {:.2} dB",
+            asked.and_then(|x| x.max_points).unwrap_or(points),
+            first.0,
+            first.1,
+            kept.1
+        ),
+        (Some(_), 1) => format!("the detail's artwork: {points} points, {:.2} dB", kept.1),
+        (Some(_), n) => format!(
+            "the artwork refined in {n} runs: {} -> {points} points, {:.2} -> {:.2} dB",
+            first.0, first.1, kept.1
+        ),
+    };
+    let short = match target {
+        Some(t) if kept.1 < t => format!(
+            "; target {t:.2} dB not reached: {:.2} dB at {points} points, {:.2} dB short",
+            kept.1,
+            t - kept.1
+        ),
+        _ => String::new(),
+    };
+    let stop = match target {
+        Some(_) => format!("; stopped: {}", a.stop),
+        None => String::new(),
+    };
+    format!("{made}{stop}{short}")
 }
 
 /// Whether there are guides: they are drawn on one object (the frame, or a boundary), so

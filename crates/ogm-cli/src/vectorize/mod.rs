@@ -22,7 +22,7 @@ use ogm_mesh::fit::FitOptions;
 use ogm_mesh::geom::glam::DVec2;
 use ogm_mesh::metrics::{compare_render, Metrics};
 use ogm_mesh::pipeline::{
-    vectorize, AdaptiveOptions, Event, Objects, StopReason, VectorizeOptions,
+    vectorize, AdaptiveOptions, Event, Objects, RegionReport, StopReason, VectorizeOptions,
 };
 use ogm_mesh::{Artwork, Detail, MeshError, ObjectSource, RegionOptions};
 use ogm_mesh::{Guides, InitOptions};

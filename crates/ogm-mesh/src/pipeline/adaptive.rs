@@ -472,6 +472,27 @@ fn fit_lines(
     Ok(fitted)
 }
 
+/// The uniform grid of at most `points` control points on `initial`'s Coons patch, patches
+/// closest to square ([`knots::grid_for`]) and at least `min_patch` px
+/// ([`knots::carried`]), coloured from `target`: the mesh a point budget gives an object
+/// without a refinement (`pipeline::regions`, a budget's shares).
+pub(crate) fn uniform_within(
+    initial: &MeshObject,
+    points: usize,
+    target: &Image,
+    min_patch: f64,
+) -> Result<MeshObject, MeshError> {
+    let (cols, rows) = knots::grid_for(&initial.boundary, points);
+    let (most_cols, most_rows) = knots::carried(&initial.boundary, min_patch);
+    let (cols, rows) = (cols.min(most_cols), rows.min(most_rows));
+    knots::rebuild(
+        &initial.boundary,
+        &knots::even(cols),
+        &knots::even(rows),
+        target,
+    )
+}
+
 /// The order `p` of the error model `e ∝ h^p` of the equidistribution
 /// ([`knots::equidistribute`]). Measured on the fixtures against `p = 4` (flatter) and the
 /// greedy line-by-line splits tried before it (`docs/fit.md`).

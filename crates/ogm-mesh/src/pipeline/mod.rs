@@ -43,7 +43,7 @@ use rayon::prelude::*;
 
 pub use self::adaptive::{AdaptiveOptions, AdaptiveReport, StopReason, REACH_MARGIN};
 pub use self::options::VectorizeOptions;
-pub use self::regions::RegionReport;
+pub use self::regions::{ArtworkRefinement, RegionReport};
 pub use self::report::{ObjectReport, Vectorization};
 use crate::fit::{self, VectorLines};
 use crate::init::{initial_objects_from, LabelMap, PlacedMask, OBJECT_MARGIN};
@@ -66,7 +66,7 @@ pub enum Objects<'a> {
     /// ones); each 8-connected part of a mask is one object.
     Masks(&'a [Mask]),
     /// A label image, the size of the image: one mask per non-zero label, in increasing
-    /// label order ([`masks_from_labels`]).
+    /// label order ([`masks_from_labels`](crate::masks_from_labels)).
     Labels(&'a Image),
     /// The whole photo, no mask needed: a background mesh over the frame and one mesh per
     /// region of coherent colour, layered (`regions` module, `docs/regions.md`). Guides

@@ -25,6 +25,13 @@
 //!    pixels it paints by more than [`RegionOptions::point_cost`] per control point;
 //!    otherwise it is dropped. So every pixel is painted (the background covers the frame)
 //!    and the artwork is never worse than the background alone — the single frame mesh.
+//!
+//! **Targets and budgets** ([`VectorizeOptions::adaptive`], `docs/regions.md`). A photo cut
+//! into regions is refined as one artwork, not mesh by mesh: after the detail's artwork,
+//! each further one is made anew from the initial meshes with a point budget shared among
+//! them by where the last artwork left its error ([`share_weights`]), each mesh the uniform
+//! grid of its share, fitted once; the budgets grow until the PSNR on the photo reaches
+//! the target ([`refine_artwork`]), within `max_points` (or the fit's limit on one mesh).
 
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -37,11 +44,14 @@ use rayon::prelude::*;
 
 use ogm_solve::Iteration;
 
+use super::adaptive::uniform_within;
 use super::{
-    fit_to_target, to_frame, Event, ObjectEvent, ObjectReport, Vectorization, VectorizeOptions,
+    fit_to_target, to_frame, AdaptiveOptions, Event, ObjectEvent, ObjectReport, StopReason,
+    Vectorization, VectorizeOptions,
 };
 use crate::fit::{Progress, VectorLines};
 use crate::init::{initial_object_with, initial_parts, region_masks};
+use crate::metrics::compare_render;
 use crate::render::{render, RenderOptions};
 use crate::{
     Artwork, GradientMesh, Guides, InitOptions, InitWarning, Initial, MeshError, ObjectSource,
@@ -49,7 +59,7 @@ use crate::{
 };
 
 /// What the whole-photo vectorization did with the photo's regions.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub struct RegionReport {
     /// Regions the segmentation found, all sizes.
@@ -65,10 +75,13 @@ pub struct RegionReport {
     /// The size the photo was vectorized at, if it was resampled
     /// ([`RegionOptions::work_pixels`]); the meshes are mapped back onto its frame.
     pub work_size: Option<(usize, usize)>,
+    /// What a target or budget did (`VectorizeOptions::adaptive`): the artworks made.
+    pub refinement: Option<ArtworkRefinement>,
 }
 
 /// One mesh to fit: its initial object, what it is fitted to (`None`: the photo), its region
 /// and the region's window (`None` for the background).
+#[derive(Clone)]
 struct Job {
     init: Initial,
     target: Option<Image>,
@@ -95,11 +108,12 @@ where
     regions.validate()?;
     let (w, h) = (rgb.width(), rgb.height());
     let Some((wr, hr)) = work_size(w, h, regions.work_pixels) else {
-        return vectorize_at(rgb, regions, options, observer, start);
+        return vectorize_at(rgb, None, regions, options, observer, start);
     };
-    let mut v = vectorize_at(&rgb.resampled(wr, hr), regions, options, observer, start)?;
     // Pixel centres map onto footprint centres: x by w/wr, y by h/hr.
     let scale = DVec2::new(w as f64 / wr as f64, h as f64 / hr as f64);
+    let work = rgb.resampled(wr, hr);
+    let mut v = vectorize_at(&work, Some((rgb, scale)), regions, options, observer, start)?;
     for mesh in &mut v.artwork.meshes {
         mesh.map_geometry(scale, DVec2::ZERO);
     }
@@ -138,9 +152,12 @@ fn work_size(w: usize, h: usize, work_pixels: usize) -> Option<(usize, usize)> {
     })
 }
 
-/// The whole-photo pipeline (module docs) on `rgb` at its own size.
+/// The whole-photo pipeline (module docs) on `rgb` at its own size; `photo` is the photo
+/// `rgb` was resampled from and the scale from `rgb`'s pixels to its, if it was: a target
+/// is met on it.
 fn vectorize_at<O>(
     rgb: &Image,
+    photo: Option<(&Image, DVec2)>,
     regions: &RegionOptions,
     options: &VectorizeOptions,
     observer: &O,
@@ -187,15 +204,19 @@ where
         ..options.init.clone()
     };
     type Fitted = Result<(GradientMesh, ObjectReport), MeshError>;
-    let fit_job = |k: usize,
-                   job: Job,
-                   seen: &(dyn Fn(ObjectEvent<'_>) -> ControlFlow<()> + Sync)|
-     -> Fitted {
+    type Seen<'s> = &'s (dyn Fn(ObjectEvent<'_>) -> ControlFlow<()> + Sync);
+    // Every mesh is fitted once at its grid: an artwork's target or budget is met by the
+    // meshes' grids (`refine_artwork`), not by refining each mesh on its own.
+    let fit_options = VectorizeOptions {
+        adaptive: None,
+        ..options.clone()
+    };
+    let fit_job = |k: usize, job: Job, seen: Seen<'_>| -> Fitted {
         let target = job.target.as_ref().unwrap_or(rgb);
         // A region's window is fitted as on the frame (`FitOptions::frame_size`): with the
         // window's own diagonal its smoothness weighed more the smaller it was (the frame's
         // gave +0.03 … +0.18 dB on the sample photos, session 12).
-        let mut windowed = options.clone();
+        let mut windowed = fit_options.clone();
         if job.placement.is_some() {
             windowed.fit.frame_size = Some((w, h));
         }
@@ -223,17 +244,26 @@ where
             })
             .map_err(|e| MeshError::in_object(k, source, e))
     };
-    // The background is fitted while the regions are initialised and fitted (it needs no
-    // region); its events are held until the observer has heard how many meshes there are.
+    // The first fits' events go to the observer: the background's held until it has heard
+    // how many meshes there are. A refinement's later fits tell it only how each ended
+    // (`Event::Refined`); a `Break` answered to that stops them.
     let relay = Relay::new(observer);
-    let background = || {
-        let fitted = fit_job(0, background_job, &|e| relay.tell(e));
-        relay.fitted();
-        fitted
+    let stopped = AtomicBool::new(false);
+    let quiet = |_: ObjectEvent<'_>| match stopped.load(Ordering::Relaxed) {
+        true => ControlFlow::Break(()),
+        false => ControlFlow::Continue(()),
     };
-    let regions_side = || {
-        // Each region is initialised and fitted in its own window of the photo (its
-        // bounding box and a margin): the work is in proportion to the region.
+    let fit_background = |job: Job, told: bool| match told {
+        true => {
+            let fitted = fit_job(0, job, &|e| relay.tell(e));
+            relay.fitted();
+            fitted
+        }
+        false => fit_job(0, job, &quiet),
+    };
+    // Each region is initialised in its own window of the photo (its bounding box and a
+    // margin), so that the work is in proportion to the region.
+    let init_regions = || {
         let prepared: Vec<Option<(Vec<Initial>, Image, PixelRect)>> = (0..found.masks.len())
             .into_par_iter()
             .map(|k| {
@@ -266,6 +296,9 @@ where
         }
         let init_time = start.elapsed();
         relay.initialised(1 + jobs.len());
+        (jobs, unmeshable, init_time)
+    };
+    let fit_regions = |jobs: Vec<Job>, told: bool| {
         // Largest first (a fit's cost follows its pixels), one job at a time per thread, so
         // that no large fit is left to run alone at the end; the results in paint order.
         let size = |job: &Job| job.init.mask.as_ref().map_or(usize::MAX, Mask::count);
@@ -274,47 +307,184 @@ where
         let results: Vec<Mutex<Option<Fitted>>> = order.iter().map(|_| Mutex::new(None)).collect();
         rayon::scope_fifo(|scope| {
             for (j, job) in order {
-                let (fit_job, results) = (&fit_job, &results);
+                let (fit_job, results, quiet) = (&fit_job, &results, &quiet);
                 scope.spawn_fifo(move |_| {
                     let k = j + 1;
-                    let fitted = fit_job(k, job, &|e| observer(e.of_object(k)));
-                    let _ = observer(Event::Fitted { object: k });
+                    let fitted = match told {
+                        true => {
+                            let fitted = fit_job(k, job, &|e| observer(e.of_object(k)));
+                            let _ = observer(Event::Fitted { object: k });
+                            fitted
+                        }
+                        false => fit_job(k, job, quiet),
+                    };
                     *results[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(fitted);
                 });
             }
         });
-        let fitted: Vec<Fitted> = results
+        results
             .into_iter()
             .map(|r| {
                 r.into_inner()
                     .unwrap_or_else(|e| e.into_inner())
                     .expect("every job ran")
             })
-            .collect();
-        (fitted, unmeshable, init_time)
+            .collect::<Vec<Fitted>>()
     };
-    let (background_fit, (fitted, unmeshable, init_time)) = rayon::join(background, regions_side);
-    let mut fitted = std::iter::once(background_fit)
-        .chain(fitted)
-        .collect::<Result<Vec<_>, _>>()?;
-    let region_meshes = fitted.len() - 1;
+    let collect = |background: Fitted, regions: Vec<Fitted>| {
+        std::iter::once(background)
+            .chain(regions)
+            .collect::<Result<Vec<_>, _>>()
+    };
+    // The meshes of a budget's shares, fitted (`share_budget`).
+    let within = |n: usize, jobs: &[Job], weights: &[f64]| {
+        let (background, jobs) = share_budget(
+            n,
+            weights,
+            &background_job,
+            jobs,
+            rgb,
+            options.init.min_patch_size,
+            options.fit.max_points,
+        )?;
+        let (b, f) = rayon::join(
+            || fit_background(background, false),
+            || fit_regions(jobs, false),
+        );
+        layer(
+            collect(b, f)?,
+            Some(n),
+            rgb,
+            Some(photo),
+            regions.point_cost,
+        )
+    };
+    let initial_points = |jobs: &[Job]| -> Vec<usize> {
+        let points = |job: &Job| job.init.object.mesh.points().len();
+        std::iter::once(points(&background_job))
+            .chain(jobs.iter().map(points))
+            .collect()
+    };
+    let adaptive = options.adaptive;
+    // The detail's artwork: the background fitted while the regions are initialised.
+    let (b, (f, jobs, unmeshable, init_time)) = rayon::join(
+        || fit_background(background_job.clone(), true),
+        || {
+            let (jobs, unmeshable, init_time) = init_regions();
+            // A refinement makes the meshes anew from their initial ones.
+            let kept = match adaptive {
+                Some(_) => jobs.clone(),
+                None => Vec::new(),
+            };
+            let count = jobs.len();
+            (
+                fit_regions(jobs, true),
+                (kept, count),
+                unmeshable,
+                init_time,
+            )
+        },
+    );
+    let (jobs, region_meshes) = jobs;
+    // Measured only for a refinement.
+    let photo = adaptive.map(|_| photo);
+    let first = layer(collect(b, f)?, None, rgb, photo, regions.point_cost)?;
+    let (layers, refinement) = match adaptive {
+        Some(a) => {
+            let on_run = |run: usize, l: &Layers| {
+                let e = Event::Refined {
+                    object: 0,
+                    step: run,
+                    points: l.points,
+                    psnr: l.psnr,
+                };
+                if observer(e).is_break() {
+                    stopped.store(true, Ordering::Relaxed);
+                }
+                !stopped.load(Ordering::Relaxed)
+            };
+            let initial = initial_points(&jobs);
+            let more =
+                |n, last: &Layers, rate| within(n, &jobs, &share_weights(last, &initial, rate));
+            let ceiling = options.fit.max_points;
+            let (layers, r) = refine_artwork(first, &a, ceiling, more, on_run)?;
+            (layers, Some(r))
+        }
+        None => (first, None),
+    };
+    let regions = RegionReport {
+        segments: found.segments,
+        candidates: found.masks.len(),
+        unmeshable,
+        fitted: region_meshes,
+        kept: layers.meshes.len() - 1,
+        work_size: None,
+        refinement,
+    };
+    let vectorization = Vectorization {
+        artwork: Artwork {
+            width: w as u32,
+            height: h as u32,
+            meshes: layers.meshes,
+        },
+        objects: layers.reports,
+        coverage: None,
+        init_time,
+        total_time: start.elapsed(),
+        regions: Some(regions),
+    };
+    Ok(vectorization)
+}
 
-    // Layers: keep a region's mesh where it pays (module docs, step 5).
+/// An artwork's layers (module docs, step 5): its meshes in paint order with their reports,
+/// points, and PSNR on the photo.
+struct Layers {
+    meshes: Vec<GradientMesh>,
+    reports: Vec<ObjectReport>,
+    points: usize,
+    psnr: f64,
+    /// Per mesh fitted (the background first, kept or not): its points and the squared
+    /// error it leaves on the pixels it draws on top (more than half covered), channels in
+    /// 0–1.
+    need: Vec<(usize, f64)>,
+}
+
+/// Layers the fitted meshes (background first): from the background's render, each
+/// region's mesh in paint order is composited over what lies under it and kept if it lowers
+/// the squared error of the pixels it paints by more than `point_cost` per control point
+/// and, with a `budget`, if the artwork's points stay within it. With `measure`, the PSNR
+/// is measured on the photo `rgb` was resampled from, if it was (the meshes scaled onto its
+/// frame), else on `rgb`, and each mesh's error is counted; without, they are NaN and 0.
+fn layer(
+    mut fitted: Vec<(GradientMesh, ObjectReport)>,
+    budget: Option<usize>,
+    rgb: &Image,
+    measure: Option<Option<(&Image, DVec2)>>,
+    point_cost: f64,
+) -> Result<Layers, MeshError> {
     let opts = RenderOptions {
-        width: w,
-        height: h,
+        width: rgb.width(),
+        height: rgb.height(),
         ..RenderOptions::default()
     };
+    let mut need: Vec<(usize, f64)> = fitted.iter().map(|f| (f.0.points().len(), 0.0)).collect();
     let (bg_mesh, mut bg_report) = fitted.remove(0);
     bg_report.mask = None;
     let mut canvas = composite_opaque(&render(std::slice::from_ref(&bg_mesh), &opts)?);
+    let mut owner = vec![0; rgb.width() * rgb.height()];
+    let mut points = bg_mesh.points().len();
     let mut meshes = vec![bg_mesh];
     let mut reports = vec![bg_report];
-    for (mesh, mut report) in fitted {
+    for (j, (mesh, mut report)) in fitted.into_iter().enumerate() {
+        // A budget's shares round up to a patch's four points: the artwork keeps to it.
+        if budget.is_some_and(|n| points + mesh.points().len() > n) {
+            continue;
+        }
         let layer = render(std::slice::from_ref(&mesh), &opts)?;
         let gain = over_gain(&canvas, &layer, rgb);
-        if gain > regions.point_cost * mesh.points().len() as f64 {
-            paint_over(&mut canvas, &layer);
+        if gain > point_cost * mesh.points().len() as f64 {
+            points += mesh.points().len();
+            paint_over(&mut canvas, &layer, &mut owner, j + 1);
             // The mask and a split's object mask are in the region's window.
             report.mask = None;
             report.part = None;
@@ -322,28 +492,213 @@ where
             reports.push(report);
         }
     }
-    let kept = meshes.len() - 1;
-    let regions = RegionReport {
-        segments: found.segments,
-        candidates: found.masks.len(),
-        unmeshable,
-        fitted: region_meshes,
-        kept,
-        work_size: None,
-    };
-    let vectorization = Vectorization {
-        artwork: Artwork {
-            width: w as u32,
-            height: h as u32,
+    let Some(photo) = measure else {
+        let psnr = f64::NAN;
+        return Ok(Layers {
             meshes,
-        },
-        objects: reports,
-        coverage: None,
-        init_time,
-        total_time: start.elapsed(),
-        regions: Some(regions),
+            reports,
+            points,
+            psnr,
+            need,
+        });
     };
-    Ok(vectorization)
+    let pixels = canvas.chunks_exact(3).zip(rgb.data().chunks_exact(3));
+    for ((c, i), &o) in pixels.zip(&owner) {
+        need[o].1 += (0..3).map(|k| f64::from(c[k] - i[k]).powi(2)).sum::<f64>();
+    }
+    // The PSNR the summary gives (`docs/metrics.md`).
+    let psnr = match photo {
+        None => compare_render(&meshes, rgb, None, |_| {})?.psnr,
+        Some((photo, scale)) => {
+            let mut on_photo = meshes.clone();
+            for m in &mut on_photo {
+                m.map_geometry(scale, DVec2::ZERO);
+            }
+            compare_render(&on_photo, photo, None, |_| {})?.psnr
+        }
+    };
+    Ok(Layers {
+        meshes,
+        reports,
+        points,
+        psnr,
+        need,
+    })
+}
+
+/// What an artwork's refinement did (`docs/regions.md`, Targets and budgets).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct ArtworkRefinement {
+    /// Each artwork made, in order: its control points and its PSNR on the photo, dB.
+    pub runs: Vec<(usize, f64)>,
+    /// The run whose artwork is the result.
+    pub chosen: usize,
+    /// Why it stopped.
+    pub stop: StopReason,
+}
+
+/// Most artworks a target's refinement makes (the first included).
+const MAX_RUNS: usize = 6;
+
+/// Refines an artwork to an adaptive refinement's target or budget (`docs/regions.md`,
+/// Targets and budgets): `first` is the detail's artwork, and `within(n, last, g)` makes
+/// the artwork of a budget of `n` points shared by where `last` left its error at a gain
+/// of `g` dB per doubling ([`share_weights`]). The budget `B` is the one asked for, or
+/// `ceiling` (the fit's limit on one mesh,
+/// [`FitOptions::max_points`](crate::fit::FitOptions::max_points)). Without a target, the
+/// artwork of `B` is made (1 dB per doubling). With target `T`, budgets grow from the
+/// first artwork until one reaches it: the second run doubles the points (or makes `B`
+/// if the first exceeds it), later ones aim at `T` along the last two runs' rate of gain
+/// per doubling `g`: `n = p·2^((T − q)/g)·1.15`, within `[1.25·p, 4·p]` of the last
+/// run's points `p`, and `B`. Stops at the target, at `B`, at [`MAX_RUNS`], after two
+/// runs in a row gaining less than [`AdaptiveOptions::min_gain`] over the best, or after a
+/// run that adds fewer than 10 % points. Returns, of the artworks within `B`, the first to
+/// reach the target, or else the best. `on_run` sees every later run and may stop them
+/// (`false`).
+fn refine_artwork(
+    first: Layers,
+    options: &AdaptiveOptions,
+    ceiling: usize,
+    mut within: impl FnMut(usize, &Layers, f64) -> Result<Layers, MeshError>,
+    mut on_run: impl FnMut(usize, &Layers) -> bool,
+) -> Result<(Layers, ArtworkRefinement), MeshError> {
+    let budget = options.max_points.unwrap_or(ceiling);
+    let target = options.target_psnr;
+    let mut runs = vec![(first.points, first.psnr)];
+    // The best artwork within the budget (its PSNR, −∞ if none is), and the last made
+    // when it is not the best.
+    let within_budget = first.points <= budget;
+    let mut best_psnr = if within_budget {
+        first.psnr
+    } else {
+        f64::NEG_INFINITY
+    };
+    let (mut best, mut latest) = ((first, 0), None::<Layers>);
+    let (mut last_n, mut small) = (None, 0);
+    let stop = loop {
+        let &(p, q) = runs.last().expect("a first run");
+        let fits = p <= budget;
+        let Some(t) = target else {
+            if runs.len() > 1 || (fits && p >= budget) {
+                break StopReason::MaxPoints;
+            }
+            let made = within(budget, &best.0, 1.0)?;
+            runs.push((made.points, made.psnr));
+            if made.psnr > best_psnr || !within_budget {
+                (best, best_psnr) = ((made, 1), runs[1].1);
+            }
+            continue;
+        };
+        if fits && q >= t {
+            break StopReason::TargetReached;
+        }
+        if runs.len() >= MAX_RUNS {
+            break StopReason::MaxSteps;
+        }
+        let rate = match runs[..] {
+            [.., (p0, q0), (p1, q1)] if p1 > p0 => (q1 - q0) / (p1 as f64 / p0 as f64).log2(),
+            _ => 0.0,
+        };
+        let p_f = p as f64;
+        let aim = match rate > 0.0 {
+            true => p_f * 2f64.powf((t - q) / rate) * 1.15,
+            false => 2.0 * p_f,
+        };
+        let n = match fits {
+            true => (aim.clamp(1.25 * p_f, 4.0 * p_f) as usize).min(budget),
+            false => budget,
+        };
+        if (fits && n <= p) || Some(n) == last_n {
+            break StopReason::MaxPoints;
+        }
+        last_n = Some(n);
+        // The shares follow the last artwork's errors, at its rate of gain (1 dB per
+        // doubling before there are two artworks).
+        let last = latest.as_ref().unwrap_or(&best.0);
+        let made = within(n, last, if rate > 0.0 { rate } else { 1.0 })?;
+        let grew = made.points as f64 >= 1.1 * p_f;
+        runs.push((made.points, made.psnr));
+        let go_on = on_run(runs.len() - 1, &made);
+        let gain = made.psnr - best_psnr;
+        small = if gain < options.min_gain {
+            small + 1
+        } else {
+            0
+        };
+        if gain > 0.0 {
+            best_psnr = made.psnr;
+            best = (made, runs.len() - 1);
+            latest = None;
+        } else {
+            latest = Some(made);
+        }
+        if !go_on {
+            break StopReason::Stopped;
+        }
+        if runs.last().is_some_and(|r| r.1 >= t) {
+            break StopReason::TargetReached;
+        }
+        if small >= 2 {
+            break StopReason::SmallGain;
+        }
+        if fits && !grew {
+            break StopReason::NothingToSplit;
+        }
+    };
+    let chosen = best.1;
+    Ok((best.0, ArtworkRefinement { runs, chosen, stop }))
+}
+
+/// The meshes of an artwork's point budget `n` (`docs/regions.md`, Targets and budgets):
+/// each job's initial mesh (the background's first) made the uniform grid of its share
+/// `⌊n·w/Σw⌋` of `n` by its weight `w` ([`uniform_within`], at least a patch's 4 points,
+/// at most `most`, the fit's limit); all of `n` for the background if there is no region.
+fn share_budget(
+    n: usize,
+    weights: &[f64],
+    background: &Job,
+    regions: &[Job],
+    rgb: &Image,
+    min_patch: f64,
+    most: usize,
+) -> Result<(Job, Vec<Job>), MeshError> {
+    let total: f64 = weights.iter().sum();
+    let share = |job: &Job, w: f64| -> Result<Job, MeshError> {
+        let of = match total > 0.0 {
+            true => (n as f64 * w / total).floor() as usize,
+            false => n / weights.len(),
+        };
+        let mut job = job.clone();
+        let colors = job.target.as_ref().unwrap_or(rgb);
+        let of = of.clamp(4, most);
+        job.init.object = uniform_within(&job.init.object, of, colors, min_patch)?;
+        Ok(job)
+    };
+    let regions = (regions.iter().zip(&weights[1..]))
+        .map(|(job, &w)| share(job, w))
+        .collect::<Result<_, _>>()?;
+    Ok((share(background, weights[0])?, regions))
+}
+
+/// The weights of a budget's shares (`share_budget`), from where an artwork `made` leaves
+/// its error: if mesh `j` with `p_j` points leaves the squared error `D_j` on the pixels it
+/// draws on top, and `D_j ∝ p_j^(−β)`, the shares `p_j ∝ (D_j·p_j^β)^(1/(1+β))` give the
+/// least `Σ D_j` for the budget (Lagrange: `β·D_j/p_j` equal for all `j`). `β` follows from
+/// the PSNR's gain per doubling of the points, `g` dB: `D ∝ 10^(−PSNR/10)` gives
+/// `β = g / (10·log₁₀ 2)`, within `[0.1, 1]`. An artwork without error anywhere shares by
+/// the `initial` meshes' points.
+fn share_weights(made: &Layers, initial: &[usize], gain_per_doubling: f64) -> Vec<f64> {
+    let beta = (gain_per_doubling / (10.0 * 2f64.log10())).clamp(0.1, 1.0);
+    let weights: Vec<f64> = made
+        .need
+        .iter()
+        .map(|&(p, d)| (d * (p as f64).powf(beta)).powf(1.0 / (1.0 + beta)))
+        .collect();
+    match weights.iter().sum::<f64>() > 0.0 {
+        true => weights,
+        false => initial.iter().map(|&p| p as f64).collect(),
+    }
 }
 
 /// The RGB of a straight-alpha RGBA render over black (the background covers the frame, so
@@ -385,14 +740,19 @@ fn over_gain(canvas: &[f32], layer: &Image, image: &Image) -> f64 {
         .sum()
 }
 
-/// Composites `layer` (straight-alpha RGBA) over `canvas` (RGB) in place.
-fn paint_over(canvas: &mut [f32], layer: &Image) {
-    for (c, l) in canvas.chunks_exact_mut(3).zip(layer.data().chunks_exact(4)) {
+/// Composites `layer` (straight-alpha RGBA) over `canvas` (RGB) in place
+/// and marks the pixels it covers more than half as drawn by mesh `j` in `owner`.
+fn paint_over(canvas: &mut [f32], layer: &Image, owner: &mut [usize], j: usize) {
+    let pixels = canvas.chunks_exact_mut(3).zip(layer.data().chunks_exact(4));
+    for ((c, l), o) in pixels.zip(owner) {
         let a = l[3];
         if a > 0.0 {
             for k in 0..3 {
                 c[k] = a * l[k] + (1.0 - a) * c[k];
             }
+        }
+        if a > 0.5 {
+            *o = j;
         }
     }
 }
