@@ -206,11 +206,7 @@ pub(super) fn vectorize_image(
     }
     // A photo cut into regions meets a target or budget as one artwork.
     if let Some(r) = result.regions.as_ref().filter(|r| r.refinement.is_some()) {
-        said.push(artwork_refined(
-            r,
-            s.options.adaptive.as_ref(),
-            art.point_count(),
-        ));
+        said.push(artwork_refined(r, &s.options, art.point_count()));
     }
     let what = match (&result.regions, &result.objects[..]) {
         (Some(r), [bg, ..]) => format!(
@@ -257,7 +253,8 @@ pub(super) fn vectorize_image(
 
 /// What a target or budget did to a photo cut into regions: the artworks made, the one
 /// kept, why it stopped, and how far a target not reached is.
-fn artwork_refined(r: &RegionReport, asked: Option<&AdaptiveOptions>, points: usize) -> String {
+fn artwork_refined(r: &RegionReport, options: &VectorizeOptions, points: usize) -> String {
+    let asked = options.adaptive.as_ref();
     let Some(a) = &r.refinement else {
         return String::new();
     };
@@ -278,9 +275,17 @@ fn artwork_refined(r: &RegionReport, asked: Option<&AdaptiveOptions>, points: us
             first.0, first.1, kept.1
         ),
     };
+    // Without --max-points the artwork stops at the fit's limit on one mesh.
+    let ceiling = match (a.stop, asked.and_then(|x| x.max_points)) {
+        (StopReason::MaxPoints, None) => format!(
+            " (at most {} points without --max-points: raise it for more)",
+            options.fit.max_points
+        ),
+        _ => String::new(),
+    };
     let short = match target {
         Some(t) if kept.1 < t => format!(
-            "; target {t:.2} dB not reached: {:.2} dB at {points} points, {:.2} dB short",
+            "; target {t:.2} dB not reached: {:.2} dB at {points} points, {:.2} dB short{ceiling}",
             kept.1,
             t - kept.1
         ),

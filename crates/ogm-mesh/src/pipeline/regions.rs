@@ -553,9 +553,11 @@ const MAX_RUNS: usize = 6;
 /// per doubling `g`: `n = p·2^((T − q)/g)·1.15`, within `[1.25·p, 4·p]` of the last
 /// run's points `p`, and `B`. Stops at the target, at `B`, at [`MAX_RUNS`], after two
 /// runs in a row gaining less than [`AdaptiveOptions::min_gain`] over the best, or after a
-/// run that adds fewer than 10 % points. Returns, of the artworks within `B`, the first to
-/// reach the target, or else the best. `on_run` sees every later run and may stop them
-/// (`false`).
+/// run that adds fewer than 10 % points. An artwork past the target by more than
+/// [`OVERSHOOT`] is followed by smaller budgets, `n = p·2^((T − q)/2)·1.15` within
+/// `[p/4, 0.8·p]` ([`SHRINK_RATE`]), while they still reach it. Returns, of the artworks
+/// within `B`, the one of fewest points that reaches the target, or else the best.
+/// `on_run` sees every later run and may stop them (`false`).
 fn refine_artwork(
     first: Layers,
     options: &AdaptiveOptions,
@@ -575,7 +577,7 @@ fn refine_artwork(
         f64::NEG_INFINITY
     };
     let (mut best, mut latest) = ((first, 0), None::<Layers>);
-    let (mut last_n, mut small) = (None, 0);
+    let (mut last_n, mut small, mut stopped) = (None, 0, false);
     let stop = loop {
         let &(p, q) = runs.last().expect("a first run");
         let fits = p <= budget;
@@ -620,6 +622,7 @@ fn refine_artwork(
         let grew = made.points as f64 >= 1.1 * p_f;
         runs.push((made.points, made.psnr));
         let go_on = on_run(runs.len() - 1, &made);
+        stopped = !go_on;
         let gain = made.psnr - best_psnr;
         small = if gain < options.min_gain {
             small + 1
@@ -646,9 +649,34 @@ fn refine_artwork(
             break StopReason::NothingToSplit;
         }
     };
+    // A target passed by more than `OVERSHOOT`: budgets shrink from the artwork with the
+    // fewest points that reaches it while the next still does.
+    if stop == StopReason::TargetReached {
+        let t = target.unwrap_or(f64::INFINITY);
+        while runs.len() < MAX_RUNS && runs[best.1].1 - t > OVERSHOOT && !stopped {
+            let (p, q) = runs[best.1];
+            let p_f = p as f64;
+            let aim = p_f * 2f64.powf((t - q) / SHRINK_RATE) * 1.15;
+            let n = (aim.clamp(0.25 * p_f, 0.8 * p_f) as usize).max(4);
+            let made = within(n, &best.0, SHRINK_RATE)?;
+            runs.push((made.points, made.psnr));
+            stopped = !on_run(runs.len() - 1, &made);
+            if !(made.psnr >= t && made.points < p) {
+                break;
+            }
+            best = (made, runs.len() - 1);
+        }
+    }
     let chosen = best.1;
     Ok((best.0, ArtworkRefinement { runs, chosen, stop }))
 }
+
+/// How far past a target an artwork may be before fewer points are tried, dB.
+const OVERSHOOT: f64 = 0.25;
+
+/// The gain per doubling of the points a shrinking budget assumes, dB: the first doubling
+/// from the detail's artwork gained 0.7–2.2 dB on the seven sample photos (1.9–2.2 on five).
+const SHRINK_RATE: f64 = 2.0;
 
 /// The meshes of an artwork's point budget `n` (`docs/regions.md`, Targets and budgets):
 /// each job's initial mesh (the background's first) made the uniform grid of its share
