@@ -338,6 +338,26 @@ fn an_observer_answering_break_stops_the_region_fits() {
 }
 
 #[test]
+fn an_observer_answering_break_stops_a_refinement_after_the_first_artwork() {
+    let image = scene(96, 72);
+    let mut options = VectorizeOptions::default();
+    options.adaptive = Some(AdaptiveOptions {
+        target_psnr: Some(99.0),
+        ..AdaptiveOptions::default()
+    });
+    let done = vectorize(
+        &image,
+        Objects::Regions(&RegionOptions::default()),
+        &Guides::default(),
+        &options,
+        |_| ControlFlow::Break(()),
+    )
+    .unwrap();
+    let r = done.regions.unwrap().refinement.unwrap();
+    assert_eq!((r.runs.len(), r.stop), (1, StopReason::Stopped), "{r:?}");
+}
+
+#[test]
 fn a_uniform_photo_is_one_exact_mesh() {
     let mut image = Image::new(64, 48, 3);
     image.data_mut().fill(0.4);

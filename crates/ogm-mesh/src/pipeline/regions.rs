@@ -246,16 +246,22 @@ where
     };
     // The first fits' events go to the observer: the background's held until it has heard
     // how many meshes there are. A refinement's later fits tell it only how each ended
-    // (`Event::Refined`); a `Break` answered to that stops them.
+    // (`Event::Refined`). A `Break` answered to any event stops the fits and the refinement.
     let relay = Relay::new(observer);
     let stopped = AtomicBool::new(false);
+    let noted = |flow: ControlFlow<()>| {
+        if flow.is_break() {
+            stopped.store(true, Ordering::Relaxed);
+        }
+        flow
+    };
     let quiet = |_: ObjectEvent<'_>| match stopped.load(Ordering::Relaxed) {
         true => ControlFlow::Break(()),
         false => ControlFlow::Continue(()),
     };
     let fit_background = |job: Job, told: bool| match told {
         true => {
-            let fitted = fit_job(0, job, &|e| relay.tell(e));
+            let fitted = fit_job(0, job, &|e| noted(relay.tell(e)));
             relay.fitted();
             fitted
         }
@@ -307,12 +313,12 @@ where
         let results: Vec<Mutex<Option<Fitted>>> = order.iter().map(|_| Mutex::new(None)).collect();
         rayon::scope_fifo(|scope| {
             for (j, job) in order {
-                let (fit_job, results, quiet) = (&fit_job, &results, &quiet);
+                let (fit_job, results, quiet, noted) = (&fit_job, &results, &quiet, &noted);
                 scope.spawn_fifo(move |_| {
                     let k = j + 1;
                     let fitted = match told {
                         true => {
-                            let fitted = fit_job(k, job, &|e| observer(e.of_object(k)));
+                            let fitted = fit_job(k, job, &|e| noted(observer(e.of_object(k))));
                             let _ = observer(Event::Fitted { object: k });
                             fitted
                         }
@@ -390,6 +396,15 @@ where
     let photo = adaptive.map(|_| photo);
     let first = layer(collect(b, f)?, None, rgb, photo, regions.point_cost)?;
     let (layers, refinement) = match adaptive {
+        // Stopped during the detail's artwork: no refinement.
+        Some(_) if stopped.load(Ordering::Relaxed) => {
+            let refinement = ArtworkRefinement {
+                runs: vec![(first.points, first.psnr)],
+                chosen: 0,
+                stop: StopReason::Stopped,
+            };
+            (first, Some(refinement))
+        }
         Some(a) => {
             let on_run = |run: usize, l: &Layers| {
                 let e = Event::Refined {
@@ -398,9 +413,7 @@ where
                     points: l.points,
                     psnr: l.psnr,
                 };
-                if observer(e).is_break() {
-                    stopped.store(true, Ordering::Relaxed);
-                }
+                let _ = noted(observer(e));
                 !stopped.load(Ordering::Relaxed)
             };
             let initial = initial_points(&jobs);
@@ -587,6 +600,7 @@ fn refine_artwork(
             }
             let made = within(budget, &best.0, 1.0)?;
             runs.push((made.points, made.psnr));
+            let _ = on_run(1, &made);
             if made.psnr > best_psnr || !within_budget {
                 (best, best_psnr) = ((made, 1), runs[1].1);
             }
