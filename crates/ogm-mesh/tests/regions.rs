@@ -271,6 +271,20 @@ fn the_result_is_the_same_for_any_thread_count() {
             .install(|| run(&image, &RegionOptions::default()).unwrap().artwork)
     };
     assert_eq!(at(1), at(3));
+    // And a refinement's artworks, shared by the errors that the fits left.
+    let refined_at = |threads: usize| {
+        let adaptive = AdaptiveOptions {
+            target_psnr: Some(40.0),
+            max_points: Some(300),
+            ..AdaptiveOptions::default()
+        };
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| refined(&image, adaptive).artwork)
+    };
+    assert_eq!(refined_at(1), refined_at(3));
 }
 
 #[test]

@@ -261,6 +261,12 @@ fn artwork_refined(r: &RegionReport, options: &VectorizeOptions, points: usize) 
     let (first, kept) = (a.runs[0], a.runs[a.chosen]);
     let target = asked.and_then(|x| x.target_psnr);
     let made = match (target, a.runs.len()) {
+        (None, _) if a.chosen == 0 => format!(
+            "the detail's artwork ({points} points, {:.2} dB) is within the budget of {} and \
+             drew the photo better than the budget's shares",
+            kept.1,
+            asked.and_then(|x| x.max_points).unwrap_or(points),
+        ),
         (None, _) => format!(
             "{points} points for a budget of {}, shared by where the detail's {} points left \
              the error: {:.2} -> {:.2} dB",

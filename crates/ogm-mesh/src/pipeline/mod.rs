@@ -90,7 +90,10 @@ pub enum Event<'a> {
         /// The fit's progress record.
         progress: fit::Progress<'a>,
     },
-    /// A step of the adaptive refinement ended ([`AdaptiveOptions`]).
+    /// A step of the adaptive refinement ended ([`AdaptiveOptions`]). For a photo cut into
+    /// regions ([`Objects::Regions`]) it is an artwork made: `object` 0, `step` the
+    /// artwork's number (the detail's is 0), and the whole artwork's points and PSNR, kept
+    /// or not.
     Refined {
         /// The object (index in paint order).
         object: usize,

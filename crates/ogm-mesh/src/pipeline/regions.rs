@@ -31,7 +31,9 @@
 //! each further one is made anew from the initial meshes with a point budget shared among
 //! them by where the last artwork left its error ([`share_weights`]), each mesh the uniform
 //! grid of its share, fitted once; the budgets grow until the PSNR on the photo reaches
-//! the target ([`refine_artwork`]), within `max_points` (or the fit's limit on one mesh).
+//! the target, then shrink while it still does ([`refine_artwork`]), within `max_points`
+//! (or the fit's limit on one mesh). `max_steps` and `growth` are the per-mesh
+//! refinement's and do not apply: at most [`MAX_RUNS`] artworks.
 
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -319,7 +321,7 @@ where
                     let fitted = match told {
                         true => {
                             let fitted = fit_job(k, job, &|e| noted(observer(e.of_object(k))));
-                            let _ = observer(Event::Fitted { object: k });
+                            let _ = noted(observer(Event::Fitted { object: k }));
                             fitted
                         }
                         false => fit_job(k, job, quiet),
@@ -397,7 +399,7 @@ where
     let first = layer(collect(b, f)?, None, rgb, photo, regions.point_cost)?;
     let (layers, refinement) = match adaptive {
         // Stopped during the detail's artwork: no refinement.
-        Some(_) if stopped.load(Ordering::Relaxed) => {
+        Some(_) if stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed) => {
             let refinement = ArtworkRefinement {
                 runs: vec![(first.points, first.psnr)],
                 chosen: 0,
@@ -625,8 +627,15 @@ fn refine_artwork(
             true => (aim.clamp(1.25 * p_f, 4.0 * p_f) as usize).min(budget),
             false => budget,
         };
-        if (fits && n <= p) || Some(n) == last_n {
+        if fits && n <= p {
             break StopReason::MaxPoints;
+        }
+        // The same budget as the last run's makes the same artwork.
+        if Some(n) == last_n {
+            break match n == budget {
+                true => StopReason::MaxPoints,
+                false => StopReason::NothingToSplit,
+            };
         }
         last_n = Some(n);
         // The shares follow the last artwork's errors, at its rate of gain (1 dB per
@@ -695,7 +704,8 @@ const SHRINK_RATE: f64 = 2.0;
 /// The meshes of an artwork's point budget `n` (`docs/regions.md`, Targets and budgets):
 /// each job's initial mesh (the background's first) made the uniform grid of its share
 /// `⌊n·w/Σw⌋` of `n` by its weight `w` ([`uniform_within`], at least a patch's 4 points,
-/// at most `most`, the fit's limit); all of `n` for the background if there is no region.
+/// at most `most`, the fit's limit). The 4-point floor can take the shares past `n`: the
+/// layers keep to it (`layer`).
 fn share_budget(
     n: usize,
     weights: &[f64],
@@ -705,6 +715,7 @@ fn share_budget(
     min_patch: f64,
     most: usize,
 ) -> Result<(Job, Vec<Job>), MeshError> {
+    debug_assert_eq!(weights.len(), 1 + regions.len());
     let total: f64 = weights.iter().sum();
     let share = |job: &Job, w: f64| -> Result<Job, MeshError> {
         let of = match total > 0.0 {
