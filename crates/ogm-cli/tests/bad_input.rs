@@ -95,6 +95,13 @@ fn set_up(dir: &Path) {
     w("empty_mask.png", &png(60, 40, 1, |_, _, _| 0));
     w("speck_mask.png", &png(60, 40, 1, rect(3, 5, 3, 5)));
     w("thin_mask.png", &png(60, 40, 1, rect(2, 58, 20, 21)));
+    // Noise: 280 one-pixel specks 3 px apart; a photo's gradient as labels: a label a pixel.
+    let every_third = |x: usize, y: usize, _| if x % 3 == 0 && y % 3 == 0 { 255 } else { 0 };
+    w("noise_mask.png", &png(60, 40, 1, every_third));
+    w(
+        "pixel_labels.png",
+        &png(60, 40, 3, |x, y, c| [4 * x as u8, 6 * y as u8, 9][c]),
+    );
     w("zero_labels.png", &png(60, 40, 1, |_, _, _| 0));
     w("small_labels.png", &png(30, 20, 1, rect(5, 25, 5, 15)));
     w("not_xml.svg", b"<svg><circle");
@@ -365,6 +372,15 @@ const CASES: &[(&[&str], &str)] = &[
             "2x2",
         ],
         "too thin",
+    ),
+    (
+        &["vectorize", "img.png", "--mask", "noise_mask.png"],
+        "the object is 280 separate specks of at most 1 px (280 px in all), each fewer than \
+         the minimum of 16 px",
+    ),
+    (
+        &["vectorize", "img.png", "--labels", "pixel_labels.png"],
+        "the 2400 objects are 2400 separate specks of at most 1 px (2400 px in all)",
     ),
     (
         &["vectorize", "img.png", "--labels", "zero_labels.png"],

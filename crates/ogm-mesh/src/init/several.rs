@@ -256,21 +256,37 @@ pub(crate) fn initial_objects_from(
         }
     }
     if parts.is_empty() {
-        let largest = dropped
-            .iter()
-            .map(|w| match w {
-                InitWarning::SmallPartsDropped { largest, .. } => *largest,
-                _ => 0,
-            })
-            .max()
-            .unwrap_or(0);
+        let (mut count, mut pixels, mut largest) = (0, 0, 0);
+        for w in &dropped {
+            if let InitWarning::SmallPartsDropped {
+                parts: n,
+                pixels: p,
+                largest: l,
+                ..
+            } = w
+            {
+                (count, pixels, largest) = (count + n, pixels + p, largest.max(*l));
+            }
+        }
+        // One part: its size; many (a label image of a photo, a mask of noise): how many.
+        let object = match (count, masks.len()) {
+            (0 | 1, _) => format!("the object has {largest} px,"),
+            (_, 1) => format!(
+                "the object is {count} separate specks of at most {largest} px \
+                 ({pixels} px in all), each"
+            ),
+            (_, m) => format!(
+                "the {m} objects are {count} separate specks of at most {largest} px \
+                 ({pixels} px in all), each"
+            ),
+        };
         if options.reduce_grid {
             return Err(MeshError::Object(format!(
-                "the object has {largest} px, fewer than the minimum of {threshold} px"
+                "{object} fewer than the minimum of {threshold} px"
             )));
         }
         return Err(MeshError::Object(format!(
-            "the object has {largest} px, fewer than the {threshold} px a {}x{} grid of \
+            "{object} fewer than the {threshold} px a {}x{} grid of \
              patches of at least {} px needs: use a coarser grid",
             options.cols, options.rows, options.min_patch_size
         )));
