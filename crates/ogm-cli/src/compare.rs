@@ -45,7 +45,6 @@ fn json_of(m: &Metrics) -> String {
     )
 }
 
-#[allow(clippy::print_stdout)]
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let named = |p: &PathBuf, e: &dyn std::fmt::Display| {
         let (msg, name) = (e.to_string(), p.display().to_string());
@@ -81,7 +80,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let whole = compare(&image, &render, Some(mask.data()))?;
     let inner = compare(&image, &render, Some(eroded.data())).ok();
     if args.json {
-        println!(
+        say!(
             "{{\"mask\":{},\"eroded\":{}}}",
             json_of(&whole),
             inner.as_ref().map_or("null".into(), json_of)
@@ -89,19 +88,25 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         return Ok(());
     }
     let what = if args.mask.is_some() { "mask" } else { "frame" };
-    println!("| pixels | E_px | RMSE | PSNR dB | MAE R / G / B |");
-    println!("|---|---|---|---|---|");
+    say!("| pixels | E_px | RMSE | PSNR dB | MAE R / G / B |");
+    say!("|---|---|---|---|---|");
     let rows = [
         (what.to_string(), Some(whole)),
         (format!("{what} eroded 2 px"), inner),
     ];
     for (name, m) in rows {
         match m {
-            Some(m) => println!(
+            Some(m) => say!(
                 "| {name}: {} | {:.2} | {:.2} | {:.2} | {:.2} / {:.2} / {:.2} |",
-                m.pixels, m.e_px, m.rmse, m.psnr, m.mae[0], m.mae[1], m.mae[2]
+                m.pixels,
+                m.e_px,
+                m.rmse,
+                m.psnr,
+                m.mae[0],
+                m.mae[1],
+                m.mae[2]
             ),
-            None => println!("| {name}: 0 | – | – | – | – |"),
+            None => say!("| {name}: 0 | – | – | – | – |"),
         }
     }
     Ok(())

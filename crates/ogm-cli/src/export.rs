@@ -1,4 +1,4 @@
-//! `ogm export MESH -o OUT.{pdf,eps,svg,ogm,ogm.json} [--exact] [--tolerance T] [--min-size PX]
+//! `ogm export MESH -o OUT.{pdf,eps,svg,svgz,ogm,ogm.json} [--exact] [--tolerance T] [--min-size PX]
 //! [--quality Q]`: write a mesh in the formats vector tools open (SVG: the mesh's own grid,
 //! editable; `--exact`: subdivided, appearance-exact), or convert between ogm's two native
 //! forms (or read an SVG mesh gradient back into ogm's format).
@@ -16,11 +16,11 @@ use crate::CliError;
     after_help = "Example:\n  ogm vectorize photo.png --mask m.png -o photo.ogm.json\n  ogm export photo.ogm.json -o photo.svg\n      the mesh's own grid, to edit in Inkscape's mesh tool\n  ogm export photo.ogm.json -o photo.pdf\n      appearance-exact PDF (bilinear sub-patches within --tolerance levels)\n  ogm export photo.svg -o edited.ogm.json\n      an edited SVG read back into ogm's format"
 )]
 pub(crate) struct Args {
-    /// The mesh file: *.ogm.json, *.ogm, or an SVG with mesh gradients (e.g. saved by
-    /// Inkscape).
+    /// The mesh file: *.ogm.json, *.ogm, or an SVG (or .svgz) with mesh gradients (e.g.
+    /// saved by Inkscape).
     mesh: PathBuf,
-    /// The file to write; its extension picks the format: .pdf, .eps, .svg, .ogm (compact
-    /// binary) or .ogm.json.
+    /// The file to write; its extension picks the format: .pdf, .eps, .svg (.svgz: the
+    /// same, gzip-compressed), .ogm (compact binary) or .ogm.json.
     #[arg(short, long)]
     output: PathBuf,
     /// Largest colour error of the bilinear sub-patches, in 8-bit levels (PDF/EPS, and SVG
@@ -60,14 +60,28 @@ pub(crate) fn format_of(p: &Path) -> Result<Format, CliError> {
     match () {
         _ if name.ends_with(".pdf") => Ok(Format::Pdf),
         _ if name.ends_with(".eps") => Ok(Format::Eps),
-        _ if name.ends_with(".svg") => Ok(Format::Svg),
+        _ if name.ends_with(".svg") || name.ends_with(".svgz") => Ok(Format::Svg),
         _ if name.ends_with(".json") => Ok(Format::Json),
         _ if name.ends_with(".ogm") => Ok(Format::Ogm),
         _ => Err(CliError(format!(
-            "{}: unknown output format (use .pdf, .eps, .svg, .ogm or .ogm.json)",
+            "{}: unknown output format (use .pdf, .eps, .svg, .svgz, .ogm or .ogm.json)",
             p.display()
         ))),
     }
+}
+
+/// `bytes` as written to `path`: gzip-compressed for a `.svgz` (`ogm_io::to_svgz`).
+pub(crate) fn for_file(path: &Path, bytes: Vec<u8>) -> Vec<u8> {
+    match ogm_io::is_svgz_path(path) {
+        true => ogm_io::to_svgz(&bytes),
+        false => bytes,
+    }
+}
+
+/// Whether a mesh input is read as SVG (`.svg`, `.svgz`; `ogm_io::read_svg`).
+pub(crate) fn is_svg_input(path: &Path) -> bool {
+    let name = path.to_string_lossy().to_ascii_lowercase();
+    name.ends_with(".svg") || name.ends_with(".svgz")
 }
 
 /// The default colour tolerance of the sub-patches, in 8-bit levels (ogm-io's).
@@ -146,7 +160,7 @@ pub(crate) fn describe(rep: &SplitReport) -> String {
     )
 }
 
-#[allow(clippy::print_stdout, clippy::print_stderr)]
+#[allow(clippy::print_stderr)]
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let mut opts = split_options(args.tolerance)?;
     if !(args.min_size.is_finite() && args.min_size >= 0.0) {
@@ -162,11 +176,10 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         f => f,
     };
     crate::output::check(&[&args.mesh], &[&args.output])?;
-    let input = args.mesh.to_string_lossy().to_ascii_lowercase();
-    let art = if input.ends_with(".svg") {
+    let art = if is_svg_input(&args.mesh) {
         let got = ogm_io::read_svg(&args.mesh)
             .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
-        println!(
+        say!(
             "{}: {} meshes, {} patches; as ogm meshes within {:.4} px and {:.2} levels",
             args.mesh.display(),
             got.report.meshes,
@@ -181,15 +194,16 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     };
     ogm_io::validate(&art).map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
     let (bytes, report) = encode(&art, format, &opts, &quant)?;
+    let bytes = for_file(&args.output, bytes);
     crate::output::write_all(&[(args.output.clone(), bytes)])?;
     match report {
-        Some(rep) => println!("wrote {}: {}", args.output.display(), describe(&rep)),
-        None if format == Format::Svg => println!(
+        Some(rep) => say!("wrote {}: {}", args.output.display(), describe(&rep)),
+        None if format == Format::Svg => say!(
             "wrote {}: {} patches, one SVG mesh patch each (editable; --exact for the subdivided SVG)",
             args.output.display(),
             art.patch_count()
         ),
-        None => println!("wrote {}", args.output.display()),
+        None => say!("wrote {}", args.output.display()),
     }
     if let Some(rep) = report
         .filter(|r| format == Format::SvgExact && r.subpatches > ogm_io::EXACT_SVG_WARN_SUBPATCHES)

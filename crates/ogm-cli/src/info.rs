@@ -82,14 +82,12 @@ fn facts(mesh: &GradientMesh) -> Facts {
     }
 }
 
-#[allow(clippy::print_stdout)]
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let bytes = std::fs::metadata(&args.mesh)
         .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?
         .len();
     let named = |e: ogm_io::IoError| CliError(format!("{}: {e}", args.mesh.display()));
-    let lower = args.mesh.to_string_lossy().to_ascii_lowercase();
-    let art: Artwork = if lower.ends_with(".svg") {
+    let art: Artwork = if crate::export::is_svg_input(&args.mesh) {
         ogm_io::read_svg(&args.mesh).map_err(named)?.artwork
     } else {
         ogm_io::read_artwork(&args.mesh).map_err(named)?
@@ -102,7 +100,9 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     for (name, format) in ENCODINGS {
         let (bytes, _) = crate::export::encode(&art, *format, &split, &quant)
             .map_err(|e| CliError(format!("{}: as {name}: {}", args.mesh.display(), e.msg)))?;
+        let svgz = (*format == crate::export::Format::Svg).then(|| ogm_io::to_svgz(&bytes).len());
         encodings.push((*name, bytes.len()));
+        encodings.extend(svgz.map(|n| ("svgz", n)));
     }
     let points: usize = all.iter().map(|f| f.points).sum();
     let patches = art.patch_count();
@@ -122,7 +122,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             .iter()
             .map(|(n, b)| format!("\"{n}\":{b}"))
             .collect();
-        println!(
+        say!(
             "{{\"width\":{},\"height\":{},\"bytes\":{bytes},\"points\":{points},\"patches\":{patches},\"bytes_per_point\":{:.2},\"encodings\":{{{}}},\"meshes\":[{}]}}",
             art.width,
             art.height,
@@ -132,7 +132,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         );
         return Ok(());
     }
-    println!(
+    say!(
         "{}: {}x{} canvas, {} mesh(es), {points} points, {patches} patches, {bytes} bytes ({:.1} per point)",
         args.mesh.display(),
         art.width,
@@ -149,9 +149,9 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             )
         })
         .collect();
-    println!("bytes per encoding: {}", enc.join(", "));
+    say!("bytes per encoding: {}", enc.join(", "));
     for (k, f) in all.iter().enumerate() {
-        println!(
+        say!(
             "mesh {}: {}x{} patches, {} points, bounds ({:.1}, {:.1})–({:.1}, {:.1}), colours {:.3}–{:.3} / {:.3}–{:.3} / {:.3}–{:.3}, {} folded patch(es)",
             k + 1,
             f.cols,

@@ -149,7 +149,6 @@ fn read(path: &Path) -> Result<Artwork, CliError> {
     Ok(art)
 }
 
-#[allow(clippy::print_stdout)]
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     if !(2..=MAX_FRAMES).contains(&args.frames) {
         return Err(CliError(format!(
@@ -289,7 +288,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             if args.bounce { ", forth and back" } else { "" }
         ));
     }
-    println!(
+    say!(
         "{} -> {}: {n} frames of {}x{} patches in {} mesh(es), {w}x{h} px; wrote {}",
         args.a.display(),
         args.b.display(),

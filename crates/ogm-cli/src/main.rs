@@ -2,6 +2,22 @@
 //! describe and interpolate mesh files. Exit status: 0 success, 1 a failure during the
 //! work, 2 bad input or usage, 130 interrupted.
 
+/// `println!` that never panics: standard output closed early (`ogm info X | head -1`) is
+/// not a failure of the work, so what is left to say is dropped and the work goes on (the
+/// files still written, the exit status the work's); `println!` panics there.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::say_line(format_args!($($arg)*))
+    };
+}
+
+/// One line on standard output for [`say!`], write errors ignored.
+fn say_line(line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_fmt(line).and_then(|()| out.write_all(b"\n"));
+}
+
 mod compare;
 mod export;
 mod info;

@@ -1027,3 +1027,32 @@ fn an_interrupt_removes_temporary_files_and_keeps_the_old_output() {
     assert_eq!(temporary(), None, "temporary files left behind");
     assert_eq!(std::fs::read(d.join("big.png")).unwrap(), b"OLD");
 }
+
+#[test]
+fn standard_output_closed_early_is_no_panic_and_the_work_is_done() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(
+        format!("{ROOT}/fixtures/meshes/curved-4x3.ogm.json"),
+        d.join("mesh.ogm.json"),
+    )
+    .unwrap();
+    // `ogm info mesh | head -0`: the pipe's reader is gone before ogm says anything.
+    for args in [
+        &["info", "mesh.ogm.json"][..],
+        &["export", "mesh.ogm.json", "-o", "mesh.svgz"],
+    ] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = Command::new(env!("CARGO_BIN_EXE_ogm"))
+            .current_dir(d)
+            .args(args)
+            .stdout(writer)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{args:?}: {:?} {err}", out.status);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    assert!(d.join("mesh.svgz").exists(), "the export was written");
+}

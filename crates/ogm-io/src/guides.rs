@@ -43,8 +43,8 @@ const MAX_BOUNDARY_POINTS: usize = 1 << 20;
 /// Reads a guide file, SVG or JSON ([`guides_from_str`]); errors name the file.
 pub fn read_guides(path: impl AsRef<Path>) -> Result<Guides, IoError> {
     let path = path.as_ref();
-    let text = crate::atomic::read_text_limited(path, MAX_GUIDES_BYTES as u64)
-        .map_err(|e| e.in_file(path))?;
+    let text =
+        crate::svgz::read_svg_text(path, MAX_GUIDES_BYTES as u64).map_err(|e| e.in_file(path))?;
     guides_from_str(&text).map_err(|e| e.in_file(path))
 }
 

@@ -2,7 +2,7 @@
 //! [`write_json`]), its compact binary form `*.ogm` ([`to_ogm`], [`from_ogm_bytes`],
 //! [`read_ogm`], [`write_ogm`], [`Quantization`]; [`read_artwork`] reads either), PNG output ([`write_png`]), the formats real vector tools open — PDF
 //! and EPS mesh shadings ([`write_pdf`], [`write_eps`]) and SVG 2 mesh gradients
-//! ([`write_svg`], read back by [`read_svg`]) — guide files for object initialisation
+//! ([`write_svg`], read back by [`read_svg`]; compressed as `*.svgz`, [`to_svgz`]) — guide files for object initialisation
 //! ([`read_guides`], [`guides_from_str`]: SVG or JSON into [`ogm_mesh::Guides`]), and atomic
 //! file writing ([`write_atomic`]).
 //!
@@ -47,6 +47,7 @@ mod svg;
 mod svg_colors;
 mod svg_doc;
 mod svg_import;
+mod svgz;
 mod validate;
 
 pub use crate::atomic::{remove_pending_temporaries, write_atomic, write_atomic_file};
@@ -74,4 +75,5 @@ pub use crate::svg::{
     EditableReport, EXACT_SVG_WARN_SUBPATCHES,
 };
 pub use crate::svg_import::{from_svg_str, read_svg, ImportReport, SvgImport};
+pub use crate::svgz::{is_gzip, is_svgz_path, to_svgz, GZIP_MAGIC};
 pub use crate::validate::{validate, MAX_ALPHA, MAX_COLOR, MAX_COORDINATE};

@@ -34,6 +34,12 @@ pub fn read_artwork(path: impl AsRef<Path>) -> Result<Artwork, IoError> {
             format!("a {kind} image, not a mesh file (`ogm vectorize` makes one of it)"),
         ));
     }
+    if crate::is_gzip(head) {
+        return Err(IoError::invalid(
+            "(file)",
+            "gzip-compressed (an .svgz?), not a mesh file: `ogm export` reads an .svgz",
+        ));
+    }
     if head.is_empty() {
         return Err(IoError::invalid(
             "(file)",

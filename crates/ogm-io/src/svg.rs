@@ -359,7 +359,8 @@ pub fn to_svg(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     (document(art, &defs, &body), report)
 }
 
-/// Writes [`to_svg`] to `path`, atomically; returns the split report.
+/// Writes [`to_svg`] to `path`, atomically, compressed if `path` names a `.svgz`
+/// ([`to_svgz`](crate::to_svgz)); returns the split report.
 pub fn write_svg(
     path: impl AsRef<Path>,
     art: &Artwork,
@@ -367,7 +368,8 @@ pub fn write_svg(
 ) -> Result<SplitReport, IoError> {
     crate::validate(art)?;
     let (bytes, report) = to_svg(art, opts);
-    write_bytes(path.as_ref(), &bytes)?;
+    let path = path.as_ref();
+    write_bytes(path, &crate::svgz::for_path(path, bytes))?;
     Ok(report)
 }
 
@@ -459,7 +461,8 @@ pub fn to_svg_editable(art: &Artwork, opts: &EditableOptions) -> (Vec<u8>, Edita
     (document(art, &defs, &body), report)
 }
 
-/// Writes [`to_svg_editable`] to `path`, atomically.
+/// Writes [`to_svg_editable`] to `path`, atomically, compressed if `path` names a `.svgz`
+/// ([`to_svgz`](crate::to_svgz)).
 pub fn write_svg_editable(
     path: impl AsRef<Path>,
     art: &Artwork,
@@ -467,7 +470,8 @@ pub fn write_svg_editable(
 ) -> Result<EditableReport, IoError> {
     crate::validate(art)?;
     let (bytes, report) = to_svg_editable(art, opts);
-    write_bytes(path.as_ref(), &bytes)?;
+    let path = path.as_ref();
+    write_bytes(path, &crate::svgz::for_path(path, bytes))?;
     Ok(report)
 }
 

@@ -57,6 +57,34 @@ fn written_svg_reads_back_close_to_the_mesh() {
 }
 
 #[test]
+fn a_compressed_svg_is_written_by_its_name_and_read_by_its_content() {
+    let dir = tempfile::tempdir().unwrap();
+    let art = Artwork::single(256, 256, samples::curved(3, 3, 256.0));
+    let opts = ogm_io::EditableOptions::default();
+    let (plain, z) = (dir.path().join("m.svg"), dir.path().join("m.svgz"));
+    ogm_io::write_svg_editable(&plain, &art, &opts).unwrap();
+    ogm_io::write_svg_editable(&z, &art, &opts).unwrap();
+    let (plain_bytes, z_bytes) = (std::fs::read(&plain).unwrap(), std::fs::read(&z).unwrap());
+    assert!(ogm_io::is_gzip(&z_bytes) && !ogm_io::is_gzip(&plain_bytes));
+    assert!(
+        z_bytes.len() * 3 < plain_bytes.len(),
+        "{} of {}",
+        z_bytes.len(),
+        plain_bytes.len()
+    );
+    // The same mesh back, from the .svgz and from gzip under a .svg name.
+    let want = read_svg(&plain).unwrap().artwork;
+    assert_eq!(read_svg(&z).unwrap().artwork, want);
+    let renamed = dir.path().join("renamed.svg");
+    std::fs::write(&renamed, &z_bytes).unwrap();
+    assert_eq!(read_svg(&renamed).unwrap().artwork, want);
+    // A truncated one is a clear error.
+    std::fs::write(&renamed, &z_bytes[..z_bytes.len() / 2]).unwrap();
+    let e = read_svg(&renamed).expect_err("truncated");
+    assert!(e.to_string().contains("corrupt compressed SVG"), "{e}");
+}
+
+#[test]
 fn a_file_saved_by_inkscape_reads() {
     // fixtures/meshes/inkscape-1.2.2-saved.svg: `write_svg` of samples::curved(2, 1, 64)
     // at tolerance 0.05, opened and saved by Inkscape 1.2.2 (ids, namespaces, its mesh

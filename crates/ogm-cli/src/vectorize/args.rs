@@ -71,7 +71,8 @@ pub(crate) struct Args {
     /// Also write the mesh as EPS (LanguageLevel 3 shfill).
     #[arg(long)]
     pub(super) eps: Option<PathBuf>,
-    /// Also write the mesh as SVG 2 mesh gradients (Inkscape).
+    /// Also write the mesh as SVG 2 mesh gradients (Inkscape), its own grid; a .svgz name
+    /// writes it gzip-compressed.
     #[arg(long)]
     pub(super) svg: Option<PathBuf>,
     /// Most Levenberg–Marquardt iterations per pyramid level (0: the initial mesh, unfitted).

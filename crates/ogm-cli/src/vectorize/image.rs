@@ -142,7 +142,7 @@ pub(super) fn vectorize_image(
                 crate::export::describe(&rep)
             ));
         }
-        files.push((path.clone(), bytes));
+        files.push((path.clone(), crate::export::for_file(path, bytes)));
     }
     let trace = trace.into_inner().unwrap_or_default();
     if let Some(path) = &job.report {

@@ -152,7 +152,7 @@ fn images_in(dir: &Path) -> Result<Vec<PathBuf>, CliError> {
     Ok(found)
 }
 
-#[allow(clippy::print_stdout, clippy::print_stderr)]
+#[allow(clippy::print_stderr)]
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     // Everything that can be checked before the work is: the options, the outputs.
     let mut options = VectorizeOptions::default();
@@ -351,7 +351,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         (&args.png, "--png", "PNG", &["png"][..]),
         (&args.pdf, "--pdf", "PDF", &["pdf"][..]),
         (&args.eps, "--eps", "EPS", &["eps", "ps"][..]),
-        (&args.svg, "--svg", "SVG", &["svg"][..]),
+        (&args.svg, "--svg", "SVG", &["svg", "svgz"][..]),
     ] {
         if let Some(p) = path {
             crate::output::check_extension(p, flag, format, ext)?;
@@ -364,7 +364,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         progress.finish();
         let done = done?;
         if !settings.quiet {
-            println!("{}", done.summary());
+            say!("{}", done.summary());
         }
         return Ok(());
     }
@@ -373,7 +373,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         .map(|job| {
             let r = vectorize_job(job, &settings, &progress);
             progress.suspend(|| match &r {
-                Ok(done) if !settings.quiet => println!("{}", done.summary()),
+                Ok(done) if !settings.quiet => say!("{}", done.summary()),
                 Ok(_) => {}
                 Err(e) => eprintln!(
                     "error: {}",
@@ -389,7 +389,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         .collect();
     progress.finish();
     if !settings.quiet {
-        println!("{}", batch_table(&jobs, &results));
+        say!("{}", batch_table(&jobs, &results));
     }
     let failed: Vec<&Job> = jobs
         .iter()
@@ -480,7 +480,7 @@ fn command_line() -> String {
 }
 
 /// Vectorizes one image and writes its outputs.
-#[allow(clippy::print_stdout, clippy::print_stderr)]
+#[allow(clippy::print_stderr)]
 fn vectorize_job(job: &Job, s: &Settings, progress: &Progress) -> Result<Done, CliError> {
     let start = Instant::now();
     let bar = progress.job(&job.stem);
@@ -500,7 +500,7 @@ fn vectorize_job(job: &Job, s: &Settings, progress: &Progress) -> Result<Done, C
                 eprintln!("{who}{n}");
             }
             for n in &notes {
-                println!("{n}");
+                say!("{n}");
             }
         });
     }

@@ -92,7 +92,7 @@ pub struct SvgImport {
 
 /// Reads an SVG file's mesh gradients.
 pub fn read_svg(path: impl AsRef<Path>) -> Result<SvgImport, IoError> {
-    from_svg_str(&crate::atomic::read_text_limited(path.as_ref(), MAX_BYTES)?)
+    from_svg_str(&crate::svgz::read_svg_text(path.as_ref(), MAX_BYTES)?)
 }
 
 /// Parses SVG text and converts its mesh gradients.
