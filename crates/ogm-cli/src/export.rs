@@ -177,8 +177,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     };
     crate::output::check(&[&args.mesh], &[&args.output])?;
     let art = if is_svg_input(&args.mesh) {
-        let got = ogm_io::read_svg(&args.mesh)
-            .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
+        let got = ogm_io::read_svg(&args.mesh).map_err(|e| crate::read_error(&args.mesh, e))?;
         say!(
             "{}: {} meshes, {} patches; as ogm meshes within {:.4} px and {:.2} levels",
             args.mesh.display(),
@@ -189,10 +188,9 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         );
         got.artwork
     } else {
-        ogm_io::read_artwork(&args.mesh)
-            .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?
+        ogm_io::read_artwork(&args.mesh).map_err(|e| crate::read_error(&args.mesh, e))?
     };
-    ogm_io::validate(&art).map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
+    ogm_io::validate(&art).map_err(|e| crate::read_error(&args.mesh, e))?;
     let (bytes, report) = encode(&art, format, &opts, &quant)?;
     let bytes = for_file(&args.output, bytes);
     crate::output::write_all(&[(args.output.clone(), bytes)])?;

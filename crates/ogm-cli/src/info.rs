@@ -86,7 +86,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let bytes = std::fs::metadata(&args.mesh)
         .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?
         .len();
-    let named = |e: ogm_io::IoError| CliError(format!("{}: {e}", args.mesh.display()));
+    let named = |e: ogm_io::IoError| crate::read_error(&args.mesh, e);
     let art: Artwork = if crate::export::is_svg_input(&args.mesh) {
         ogm_io::read_svg(&args.mesh).map_err(named)?.artwork
     } else {

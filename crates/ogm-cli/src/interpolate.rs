@@ -143,9 +143,8 @@ impl Pattern {
 }
 
 fn read(path: &Path) -> Result<Artwork, CliError> {
-    let art =
-        ogm_io::read_artwork(path).map_err(|e| CliError(format!("{}: {e}", path.display())))?;
-    ogm_io::validate(&art).map_err(|e| CliError(format!("{}: {e}", path.display())))?;
+    let art = ogm_io::read_artwork(path).map_err(|e| crate::read_error(path, e))?;
+    ogm_io::validate(&art).map_err(|e| crate::read_error(path, e))?;
     Ok(art)
 }
 

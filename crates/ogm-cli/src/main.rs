@@ -32,6 +32,12 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+/// An error reading `path`, the file named once (`ogm_io::IoError::in_file`: an OS error
+/// names it already; `nonexist.ogm: nonexist.ogm: No such file` before).
+fn read_error(path: &std::path::Path, e: ogm_io::IoError) -> CliError {
+    CliError(e.in_file(path).to_string())
+}
+
 /// Whether two paths name the same file (by canonical path when both exist).
 fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
     match (a.canonicalize(), b.canonicalize()) {

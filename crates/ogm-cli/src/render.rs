@@ -48,8 +48,7 @@ pub(crate) const MAX_RENDER_PIXELS: u64 = 1 << 30;
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     crate::output::check(&[&args.mesh], &[&args.output])?;
     crate::output::check_extension(&args.output, "ogm render", "PNG", &["png"])?;
-    let art = ogm_io::read_artwork(&args.mesh)
-        .map_err(|e| CliError(format!("{}: {e}", args.mesh.display())))?;
+    let art = ogm_io::read_artwork(&args.mesh).map_err(|e| crate::read_error(&args.mesh, e))?;
     let opts = match (args.scale, args.size) {
         (_, Some((w, h))) => RenderOptions::fit(art.width as f64, art.height as f64, w, h),
         (Some(s), None) if !(s.is_finite() && s > 0.0) => {

@@ -521,7 +521,8 @@ const CASES: &[(&[&str], &str)] = &[
     ),
     (
         &["render", "missing.ogm.json", "-o", "keep.png"],
-        "missing.ogm.json",
+        // The file named once (it was "missing.ogm.json: missing.ogm.json: No such …").
+        "error: missing.ogm.json: No such file",
     ),
     (
         &["render", "garbage.ogm.json", "-o", "keep.png"],
@@ -611,7 +612,8 @@ const CASES: &[(&[&str], &str)] = &[
     ),
     (
         &["export", "missing.ogm.json", "-o", "out.pdf"],
-        "missing.ogm.json",
+        // The file named once (it was "missing.ogm.json: missing.ogm.json: No such …").
+        "error: missing.ogm.json: No such file",
     ),
     (
         &["export", "not_xml.svg", "-o", "out.ogm.json"],

@@ -178,7 +178,7 @@ impl IoError {
     }
 
     /// Puts `path` in front of an error that does not name its file already.
-    pub(crate) fn in_file(self, path: &std::path::Path) -> Self {
+    pub fn in_file(self, path: &std::path::Path) -> Self {
         match self {
             e @ (IoError::Io { .. } | IoError::File { .. }) => e,
             e => IoError::File {
