@@ -383,6 +383,15 @@ const CASES: &[(&[&str], &str)] = &[
         "the 2400 objects are 2400 separate specks of at most 1 px (2400 px in all)",
     ),
     (
+        &["vectorize", "img.png", "--max-bytes", "900", "-o", "m.ogm.json"],
+        "--max-bytes 900 keeps the .ogm file within 900 bytes; name -o X.ogm",
+    ),
+    (&["vectorize", "img.png", "--max-bytes", "0"], "--max-bytes 0: must be at least 1"),
+    (
+        &["vectorize", "img.png", "--frame", "--max-bytes", "50"],
+        "--max-bytes 50: the smallest artwork made is a",
+    ),
+    (
         &["vectorize", "img.png", "--labels", "zero_labels.png"],
         "no non-zero label",
     ),

@@ -530,6 +530,43 @@ fn summary_points(out: &str) -> usize {
 }
 
 #[test]
+fn max_bytes_keeps_the_ogm_file_within_it_and_says_how() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(CREMA, d.join("crema.png")).unwrap();
+    // The default artwork's .ogm is about 1 KB: a budget of 2500 bytes draws it better,
+    // one of 700 smaller; the mesh file is then crema.ogm.
+    let mut psnr = Vec::new();
+    for limit in [700, 2500] {
+        let o = ogm(
+            d,
+            &["vectorize", "crema.png", "--max-bytes", &limit.to_string()],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let bytes = std::fs::read(d.join("crema.ogm")).unwrap();
+        assert!(bytes.len() <= limit, "{limit}: {} bytes", bytes.len());
+        assert!(
+            bytes.len() * 10 >= limit * 8,
+            "{limit}: {} bytes",
+            bytes.len()
+        );
+        let err = stderr(&o);
+        assert!(
+            err.contains(&format!(
+                "kept within --max-bytes {limit}: {} B",
+                bytes.len()
+            )),
+            "{err}"
+        );
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        let at = out.find(" dB on").expect("a PSNR");
+        let db: f64 = out[..at].rsplit(' ').next().unwrap().parse().unwrap();
+        psnr.push(db);
+    }
+    assert!(psnr[1] > psnr[0] + 1.0, "{psnr:?}");
+}
+
+#[test]
 fn a_photo_cut_into_regions_keeps_to_max_points_and_says_how_far_a_target_got() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();

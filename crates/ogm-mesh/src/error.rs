@@ -99,6 +99,15 @@ pub enum MeshError {
         /// The limit.
         limit: usize,
     },
+    /// No artwork of a size budget's runs was within it
+    /// ([`vectorize_within_size`](crate::pipeline::vectorize_within_size)).
+    #[error("the smallest artwork made measures {smallest}, more than the limit of {limit}")]
+    OverSize {
+        /// The smallest size made.
+        smallest: usize,
+        /// The limit.
+        limit: usize,
+    },
     /// The Levenberg–Marquardt solver failed.
     #[error("the solver failed: {0}")]
     Solve(#[from] ogm_solve::SolveError),

@@ -98,6 +98,11 @@ pub(crate) struct Args {
     /// regions: in the whole artwork, shared among its meshes by where the error is.
     #[arg(long)]
     pub(super) max_points: Option<usize>,
+    /// Keep the .ogm file within this many bytes (at --quality): point budgets are tried in
+    /// 1-4 whole runs, the best artwork within it kept (with --target-psnr: the fewest
+    /// points reaching it). The mesh file is then <stem>.ogm.
+    #[arg(long)]
+    pub(super) max_bytes: Option<usize>,
     /// Print the fit's progress (one line per LM iteration) on stderr.
     #[arg(short, long)]
     pub(super) verbose: bool,

@@ -49,7 +49,7 @@ pub(super) fn vectorize_image(
     bar.stage("building the initial meshes");
     let verbose = s.verbose;
     let trace: Mutex<Trace> = Mutex::new(Vec::new());
-    let result = vectorize(&image, objects, &guides, &s.options, |event| {
+    let observer = |event: Event<'_>| {
         bar.event(&event);
         if let Event::Iteration { object, progress } = event {
             if let Ok(mut t) = trace.lock() {
@@ -92,8 +92,30 @@ pub(super) fn vectorize_image(
             );
         }
         ControlFlow::Continue(())
-    })
-    .map_err(|e| mask_error(e, &s.masks))?;
+    };
+    // With --max-bytes, point budgets are tried until the .ogm file is within it.
+    let (result, sized) = match s.max_bytes {
+        None => (
+            vectorize(&image, objects, &guides, &s.options, observer),
+            None,
+        ),
+        Some(limit) => {
+            let size =
+                |art: &Artwork| ogm_io::to_ogm(art, &s.quant).map_or(usize::MAX, |b| b.len());
+            match vectorize_within_size(&image, objects, &guides, &s.options, limit, size, observer)
+            {
+                Ok((v, r)) => (Ok(v), Some(r)),
+                Err(e) => (Err(e), None),
+            }
+        }
+    };
+    let result = result.map_err(|e| match e {
+        MeshError::OverSize { smallest, limit } => CliError(format!(
+            "--max-bytes {limit}: the smallest artwork made is a {smallest}-byte .ogm file; \
+             allow more bytes, or a lower --quality"
+        )),
+        e => mask_error(e, &s.masks),
+    })?;
     bar.stage("rendering and writing");
     let several = result.objects.len() > 1;
     let mut warnings = Vec::new();
@@ -204,6 +226,9 @@ pub(super) fn vectorize_image(
             ));
         }
     }
+    if let Some(r) = &sized {
+        said.push(size_kept(r));
+    }
     // A photo cut into regions meets a target or budget as one artwork.
     if let Some(r) = result.regions.as_ref().filter(|r| r.refinement.is_some()) {
         said.push(artwork_refined(r, &s.options, art.point_count()));
@@ -253,6 +278,26 @@ pub(super) fn vectorize_image(
 
 /// What a target or budget did to a photo cut into regions: the artworks made, the one
 /// kept, why it stopped, and how far a target not reached is.
+/// The line saying how `--max-bytes` was kept: the runs' points and bytes, the one kept.
+fn size_kept(r: &SizeRefinement) -> String {
+    let runs: Vec<String> = r
+        .runs
+        .iter()
+        .map(|x| format!("{} points {} B {:.2} dB", x.points, x.size, x.psnr))
+        .collect();
+    let kept = r.runs[r.chosen];
+    format!(
+        "kept within --max-bytes {}: {} B, {} points, {:.2} dB (run {} of {}: {})",
+        r.limit,
+        kept.size,
+        kept.points,
+        kept.psnr,
+        r.chosen + 1,
+        r.runs.len(),
+        runs.join("; ")
+    )
+}
+
 fn artwork_refined(r: &RegionReport, options: &VectorizeOptions, points: usize) -> String {
     let asked = options.adaptive.as_ref();
     let Some(a) = &r.refinement else {

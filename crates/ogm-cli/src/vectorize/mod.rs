@@ -22,7 +22,8 @@ use ogm_mesh::fit::FitOptions;
 use ogm_mesh::geom::glam::DVec2;
 use ogm_mesh::metrics::{compare_render, Metrics};
 use ogm_mesh::pipeline::{
-    vectorize, AdaptiveOptions, Event, Objects, RegionReport, StopReason, VectorizeOptions,
+    vectorize, vectorize_within_size, AdaptiveOptions, Event, Objects, RegionReport,
+    SizeRefinement, StopReason, VectorizeOptions,
 };
 use ogm_mesh::{Artwork, Detail, MeshError, ObjectSource, RegionOptions};
 use ogm_mesh::{Guides, InitOptions};
@@ -49,6 +50,8 @@ struct Settings {
     options: VectorizeOptions,
     split: ogm_io::SplitOptions,
     quant: ogm_io::Quantization,
+    /// `--max-bytes`: the `.ogm` file's most bytes.
+    max_bytes: Option<usize>,
     verbose: bool,
     quiet: bool,
     max_pixels: u64,
@@ -182,6 +185,14 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         });
     }
     options.validate().map_err(flag_error)?;
+    if args.max_bytes == Some(0) {
+        return Err(CliError("--max-bytes 0: must be at least 1".into()));
+    }
+    // A size budget is the compact file's: the mesh is written as `.ogm`.
+    let mesh_ext = match args.max_bytes {
+        Some(_) => "ogm",
+        None => "ogm.json",
+    };
     let regions = match args.frame {
         true => None,
         false => {
@@ -199,6 +210,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         options,
         split: crate::export::split_options(args.tolerance)?,
         quant: crate::export::quantization(args.quality)?,
+        max_bytes: args.max_bytes,
         verbose: args.verbose,
         quiet: args.quiet,
         max_pixels: args.max_pixels,
@@ -281,7 +293,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             .zip(names)
             .map(|(p, stem)| {
                 Ok(Job {
-                    mesh: in_dir(format!("{stem}.ogm.json")),
+                    mesh: in_dir(format!("{stem}.{mesh_ext}")),
                     png: in_dir(format!("{stem}.ogm.png")),
                     source: Source::File(p),
                     stem,
@@ -299,7 +311,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             mesh: args
                 .output
                 .clone()
-                .unwrap_or_else(|| in_dir(format!("{stem}.ogm.json"))),
+                .unwrap_or_else(|| in_dir(format!("{stem}.{mesh_ext}"))),
             png: args
                 .png
                 .clone()
@@ -337,6 +349,14 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         })
         .collect();
     crate::output::check(&inputs, &outputs)?;
+    if let (Some(p), Some(n)) = (&args.output, args.max_bytes) {
+        if !ogm_io::is_ogm_path(p) {
+            return Err(CliError(format!(
+                "{}: --max-bytes {n} keeps the .ogm file within {n} bytes; name -o X.ogm",
+                p.display()
+            )));
+        }
+    }
     if let Some(p) = &args.output {
         let name = p.to_string_lossy().to_ascii_lowercase();
         if !(name.ends_with(".json") || name.ends_with(".ogm")) {

@@ -25,12 +25,16 @@
 //!    where the residual is largest, warm re-fits, until a target PSNR, a point budget or
 //!    a too-small gain (`adaptive` module docs).
 //!
+//! [`vectorize_within_size`] runs it within a size budget in the caller's measure (e.g.
+//! the `.ogm` bytes), by point budgets (`size` module docs).
+//!
 //! [`InitOptions::foreground`]: crate::InitOptions::foreground
 
 mod adaptive;
 mod options;
 mod regions;
 mod report;
+mod size;
 
 use std::borrow::Cow;
 use std::ops::ControlFlow;
@@ -45,6 +49,7 @@ pub use self::adaptive::{AdaptiveOptions, AdaptiveReport, StopReason, REACH_MARG
 pub use self::options::VectorizeOptions;
 pub use self::regions::{ArtworkRefinement, RegionReport};
 pub use self::report::{ObjectReport, Vectorization};
+pub use self::size::{vectorize_within_size, SizeRefinement, SizeRun, MAX_SIZE_RUNS};
 use crate::fit::{self, VectorLines};
 use crate::init::{initial_objects_from, LabelMap, PlacedMask, OBJECT_MARGIN};
 use crate::{

@@ -1,0 +1,124 @@
+//! Vectorization within a size budget (`pipeline::size`): the size is the caller's measure;
+//! here a stand-in for a file format's bytes, a header and a fixed cost per point, so the
+//! expected budgets are known.
+
+use std::ops::ControlFlow;
+
+use ogm_mesh::pipeline::{vectorize_within_size, Event, Objects, VectorizeOptions};
+use ogm_mesh::raster::{Image, Mask};
+use ogm_mesh::{Artwork, Guides, MeshError};
+
+/// A 120×90 ramp with bumps in one corner: more points draw it better.
+fn photo() -> Image {
+    let mut image = Image::new(120, 90, 3);
+    for y in 0..90 {
+        for x in 0..120 {
+            let (fx, fy) = (x as f32 / 120.0, y as f32 / 90.0);
+            let bump = if x > 60 && y > 45 {
+                0.2 * (x as f32 * 0.4).sin() * (y as f32 * 0.4).sin()
+            } else {
+                0.0
+            };
+            image.pixel_mut(x, y).copy_from_slice(&[
+                0.2 + 0.6 * fx + bump,
+                0.3 + 0.4 * fy,
+                0.5 - bump,
+            ]);
+        }
+    }
+    image
+}
+
+/// The stand-in size: 40 bytes of header and 13 a point.
+fn bytes(art: &Artwork) -> usize {
+    40 + 13 * art.point_count()
+}
+
+fn within(objects: Objects<'_>, limit: usize) -> Result<(usize, f64, usize), MeshError> {
+    let image = photo();
+    let (made, r) = vectorize_within_size(
+        &image,
+        objects,
+        &Guides::default(),
+        &VectorizeOptions::default(),
+        limit,
+        bytes,
+        |_: Event<'_>| ControlFlow::Continue(()),
+    )?;
+    let kept = r.runs[r.chosen];
+    assert_eq!(
+        kept.size,
+        bytes(&made.artwork),
+        "the run reported is the artwork returned"
+    );
+    assert!(r.runs.len() <= ogm_mesh::pipeline::MAX_SIZE_RUNS);
+    Ok((kept.size, kept.psnr, made.artwork.point_count()))
+}
+
+#[test]
+fn a_size_budget_is_kept_and_mostly_used() {
+    // The default 10×10 frame mesh: 121 points, 1613 bytes.
+    for limit in [700, 1200, 3000] {
+        let (size, _, points) = within(Objects::Frame, limit).unwrap();
+        assert!(size <= limit, "{limit}: {size} bytes");
+        // At least 80 % of the limit is used (a grid cannot hit every point count).
+        assert!(
+            size as f64 >= 0.8 * limit as f64,
+            "{limit}: {size} bytes, {points} points"
+        );
+    }
+    // More bytes draw the photo better.
+    let (_, small, _) = within(Objects::Frame, 700).unwrap();
+    let (_, large, _) = within(Objects::Frame, 3000).unwrap();
+    assert!(
+        large > small + 1.0,
+        "{small:.2} dB at 700 B, {large:.2} at 3000 B"
+    );
+}
+
+#[test]
+fn several_objects_keep_to_a_total() {
+    // Two objects: a point budget holds for each mesh, so the runs change the grids'
+    // patch extent instead; the total keeps to the limit.
+    let (w, h) = (120, 90);
+    let left = Mask::from_fn(w, h, |x, y| x < 55 && (10..80).contains(&y));
+    let right = Mask::from_fn(w, h, |x, y| x > 64 && (10..80).contains(&y));
+    let masks = [left, right];
+    for limit in [900, 2500] {
+        let (size, _, points) = within(Objects::Masks(&masks), limit).unwrap();
+        assert!(size <= limit, "{limit}: {size} bytes");
+        assert!(
+            size as f64 >= 0.7 * limit as f64,
+            "{limit}: {size} bytes, {points} points"
+        );
+    }
+}
+
+#[test]
+fn a_limit_below_the_smallest_artwork_is_an_error() {
+    // A mesh has at least 4 points: 92 bytes.
+    match within(Objects::Frame, 60) {
+        Err(MeshError::OverSize { smallest, limit }) => {
+            assert_eq!(limit, 60);
+            assert!(smallest > 60, "{smallest}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_break_stops_after_the_run_it_was_answered_in() {
+    let image = photo();
+    let (_, r) = vectorize_within_size(
+        &image,
+        Objects::Frame,
+        &Guides::default(),
+        &VectorizeOptions::default(),
+        3000,
+        bytes,
+        |_: Event<'_>| ControlFlow::Break(()),
+    )
+    .unwrap();
+    // Without the break a 3000-byte limit takes a second, larger run (above).
+    assert_eq!(r.runs.len(), 1);
+}
