@@ -596,3 +596,27 @@ fn a_photo_cut_into_regions_keeps_to_max_points_and_says_how_far_a_target_got() 
         "{err}"
     );
 }
+
+#[test]
+fn an_ordinary_masked_photo_has_no_warning_and_minor_ones_come_with_verbose() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let guides = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/guides/");
+    for f in ["apple.png", "apple_mask.png"] {
+        std::fs::copy(format!("{guides}{f}"), d.join(f)).unwrap();
+    }
+    // Its sides miss the 0.5 px tolerance by up to 0.4 px and its Coons patch folds over
+    // 0.03 % of its parameters: nothing to act on, so said only with -v.
+    let o = ogm(d, &["vectorize", "apple.png", "--mask", "apple_mask.png"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("warning:"), "{}", stderr(&o));
+    let o = ogm(
+        d,
+        &["vectorize", "apple.png", "--mask", "apple_mask.png", "-v"],
+    );
+    let err = stderr(&o);
+    assert!(
+        err.contains("tolerance not met") && err.contains("(a sliver along the outline)"),
+        "{err}"
+    );
+}

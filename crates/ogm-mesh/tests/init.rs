@@ -476,3 +476,29 @@ fn reduce_grid_meshes_what_is_too_small_for_the_grid_and_an_exact_grid_refuses_i
         .iter()
         .any(|w| matches!(w, InitWarning::GridReduced { to: (3, 2), .. })));
 }
+
+#[test]
+fn minor_warnings_are_told_apart_and_a_sliver_is_said_as_one() {
+    use ogm_mesh::InitWarning;
+    let side = |max_error| InitWarning::Tolerance {
+        side: "top",
+        max_error,
+    };
+    assert!(side(0.9).is_minor() && !side(3.0).is_minor());
+    let fold = |fraction| InitWarning::Folded { fraction };
+    assert!(fold(0.0003).is_minor() && !fold(0.03).is_minor() && !fold(0.005).is_minor());
+    // It read "0.0 %" for the apple's mask.
+    let said = fold(0.0003).to_string();
+    assert!(
+        said.contains("0.03 % of its parameters (a sliver along the outline)"),
+        "{said}"
+    );
+    assert!(fold(0.03)
+        .to_string()
+        .contains("3.0 % of its parameters; give corners"));
+    assert!(!InitWarning::HolesFilled {
+        holes: 1,
+        pixels: 9
+    }
+    .is_minor());
+}

@@ -126,7 +126,8 @@ pub(super) fn vectorize_image(
         None => result.objects.len(),
     };
     for (k, o) in result.objects.iter().enumerate().take(warned) {
-        for w in &o.warnings {
+        // A minor warning (a side just past its tolerance, a sliver of fold) only with -v.
+        for w in o.warnings.iter().filter(|w| s.verbose || !w.is_minor()) {
             warnings.push(if several {
                 format!("object {}: {w}", k + 1)
             } else {

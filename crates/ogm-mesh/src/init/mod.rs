@@ -13,7 +13,10 @@ mod single;
 pub mod split;
 
 pub use self::guides::{Click, Guides, LineKind};
-pub use self::options::{InitOptions, InitWarning, Initial, ObjectSource, Part, MAX_GRID_SIDE};
+pub use self::options::{
+    InitOptions, InitWarning, Initial, ObjectSource, Part, MAX_GRID_SIDE, MINOR_FOLD,
+    MINOR_SIDE_ERROR,
+};
 pub use self::regions::{region_masks, Detail, RegionMasks, RegionOptions};
 pub use self::several::{initial_objects, masks_from_labels};
 pub(crate) use self::several::{initial_objects_from, LabelMap, PlacedMask, OBJECT_MARGIN};

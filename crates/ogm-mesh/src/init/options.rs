@@ -232,6 +232,29 @@ pub enum InitWarning {
     },
 }
 
+impl InitWarning {
+    /// Whether the warning asks nothing of the user: a side fitted to within
+    /// [`MINOR_SIDE_ERROR`] px (the 0.5 px tolerance missed on a hand-made mask's ragged
+    /// outline), or a fold over less than [`MINOR_FOLD`] of the parameters (a sliver along
+    /// the outline). `ogm vectorize` says these with `-v` only.
+    pub fn is_minor(&self) -> bool {
+        match self {
+            Self::Tolerance { max_error, .. } => *max_error <= MINOR_SIDE_ERROR,
+            Self::Folded { fraction } => *fraction < MINOR_FOLD,
+            _ => false,
+        }
+    }
+}
+
+/// A side's largest distance to the outline, px, up to which its
+/// [`InitWarning::Tolerance`] is minor: 4× the default tolerance; the five sample photos'
+/// masks leave 0.51–0.88 px.
+pub const MINOR_SIDE_ERROR: f64 = 2.0;
+
+/// The fold fraction under which [`InitWarning::Folded`] is minor: 0.1 % of the
+/// parameters (the apple's mask: 0.03 %, some 50 px along its 1,400 px outline).
+pub const MINOR_FOLD: f64 = 0.001;
+
 impl fmt::Display for InitWarning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -259,6 +282,14 @@ impl fmt::Display for InitWarning {
             Self::Tolerance { side, max_error } => write!(
                 f,
                 "{side} side fitted to {max_error:.2} px only (tolerance not met)"
+            ),
+            // Under the split's threshold a fold is a sliver along the outline (`docs/init.md`):
+            // said as one (it read "0.0 %"), with two digits that show its size.
+            Self::Folded { fraction } if *fraction < super::split::MIN_SPLIT_FOLD => write!(
+                f,
+                "the Coons patch folds over {:.2} % of its parameters (a sliver along the \
+                 outline); give corners to remove the fold",
+                fraction * 100.0
             ),
             Self::Folded { fraction } => write!(
                 f,
