@@ -123,6 +123,11 @@ impl JobProgress<'_> {
         };
         match *event {
             Event::Initialised { objects: n } => {
+                // A size budget's next run (`--max-bytes`) starts over: its objects'
+                // lines replace the last run's.
+                for bar in objects.drain(..) {
+                    bar.finish_and_clear();
+                }
                 self.stage(&format!("fitting {n} object(s)"));
                 // Each object's line below the image's, in paint order.
                 let mut last = self.bar.clone();
