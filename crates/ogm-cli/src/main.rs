@@ -11,11 +11,25 @@ macro_rules! say {
     };
 }
 
-/// One line on standard output for [`say!`], write errors ignored.
+/// One line on standard output for [`say!`]: a pipe closed early is ignored, another
+/// write error (a full disk under `> file`) said once on stderr.
 fn say_line(line: std::fmt::Arguments<'_>) {
     use std::io::Write;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static SAID: AtomicBool = AtomicBool::new(false);
     let mut out = std::io::stdout().lock();
-    let _ = out.write_fmt(line).and_then(|()| out.write_all(b"\n"));
+    match out.write_fmt(line).and_then(|()| out.write_all(b"\n")) {
+        Err(e)
+            if e.kind() != std::io::ErrorKind::BrokenPipe
+                && !SAID.swap(true, Ordering::Relaxed) =>
+        {
+            let _ = writeln!(
+                std::io::stderr(),
+                "error: cannot write to standard output: {e}"
+            );
+        }
+        _ => {}
+    }
 }
 
 mod compare;

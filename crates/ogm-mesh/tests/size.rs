@@ -95,6 +95,33 @@ fn several_objects_keep_to_a_total() {
 }
 
 #[test]
+fn several_objects_with_a_refinement_asked_for_keep_to_a_total_too() {
+    // Each mesh refined to up to 300 points: the runs give each its share of the budget.
+    let (w, h) = (120, 90);
+    let left = Mask::from_fn(w, h, |x, y| x < 55 && (10..80).contains(&y));
+    let right = Mask::from_fn(w, h, |x, y| x > 64 && (10..80).contains(&y));
+    let masks = [left, right];
+    let mut options = VectorizeOptions::default();
+    options.adaptive = Some(ogm_mesh::pipeline::AdaptiveOptions {
+        max_points: Some(300),
+        ..ogm_mesh::pipeline::AdaptiveOptions::DEFAULT
+    });
+    let image = photo();
+    let (made, r) = vectorize_within_size(
+        &image,
+        Objects::Masks(&masks),
+        &Guides::default(),
+        &options,
+        2000,
+        bytes,
+        |_: Event<'_>| ControlFlow::Continue(()),
+    )
+    .unwrap();
+    let size = bytes(&made.artwork);
+    assert!((1400..=2000).contains(&size), "{size} bytes: {r:?}");
+}
+
+#[test]
 fn a_limit_below_the_smallest_artwork_is_an_error() {
     // A mesh has at least 4 points: 92 bytes.
     match within(Objects::Frame, 60) {
@@ -121,4 +148,39 @@ fn a_break_stops_after_the_run_it_was_answered_in() {
     .unwrap();
     // Without the break a 3000-byte limit takes a second, larger run (above).
     assert_eq!(r.runs.len(), 1);
+}
+
+#[test]
+fn a_photo_cut_into_regions_keeps_to_a_budget_in_one_call() {
+    // The detail's artwork is the first run, then the budgets' shares: the sizes are those
+    // of the artworks made, and the one returned is within the limit.
+    let regions = ogm_mesh::RegionOptions::default();
+    let mut detail = None;
+    for limit in [1000, 4000] {
+        let image = photo();
+        let (made, r) = vectorize_within_size(
+            &image,
+            Objects::Regions(&regions),
+            &Guides::default(),
+            &VectorizeOptions::default(),
+            limit,
+            bytes,
+            |_: Event<'_>| ControlFlow::Continue(()),
+        )
+        .unwrap();
+        let kept = r.runs[r.chosen];
+        assert_eq!(kept.size, bytes(&made.artwork));
+        assert!(
+            kept.size <= limit && kept.size * 10 >= limit * 7,
+            "{limit}: {r:?}"
+        );
+        // Every run's size is its points' stand-in bytes.
+        assert!(r.runs.iter().all(|x| x.size == 40 + 13 * x.points), "{r:?}");
+        let first = r.runs[0];
+        assert_eq!(
+            *detail.get_or_insert(first),
+            first,
+            "the same detail's artwork first"
+        );
+    }
 }

@@ -48,16 +48,24 @@ pub(super) fn vectorize_image(
     };
     bar.stage("building the initial meshes");
     let verbose = s.verbose;
-    let trace: Mutex<Trace> = Mutex::new(Vec::new());
+    // Per run of the pipeline (a size budget's runs each start with `Initialised`).
+    let traces: Mutex<Vec<Trace>> = Mutex::new(vec![Vec::new()]);
     let observer = |event: Event<'_>| {
         bar.event(&event);
-        if let Event::Iteration { object, progress } = event {
-            if let Ok(mut t) = trace.lock() {
-                if t.len() <= object {
-                    t.resize(object + 1, Vec::new());
+        if let Ok(mut all) = traces.lock() {
+            match event {
+                Event::Initialised { .. } if all.last().is_some_and(|t| !t.is_empty()) => {
+                    all.push(Vec::new());
                 }
-                let it = progress.iteration;
-                t[object].push((progress.level, it.iteration, it.cost, it.accepted));
+                Event::Iteration { object, progress } => {
+                    let t = all.last_mut().expect("a run's trace");
+                    if t.len() <= object {
+                        t.resize(object + 1, Vec::new());
+                    }
+                    let it = progress.iteration;
+                    t[object].push((progress.level, it.iteration, it.cost, it.accepted));
+                }
+                _ => {}
             }
         }
         if let (
@@ -93,15 +101,24 @@ pub(super) fn vectorize_image(
         }
         ControlFlow::Continue(())
     };
-    // With --max-bytes, point budgets are tried until the .ogm file is within it.
+    // With --max-bytes, point budgets are tried until the .ogm file is within it; an
+    // artwork the encoder refuses is a failure of the work, not a size.
+    let unmeasured: Mutex<Option<String>> = Mutex::new(None);
     let (result, sized) = match s.max_bytes {
         None => (
             vectorize(&image, objects, &guides, &s.options, observer),
             None,
         ),
         Some(limit) => {
-            let size =
-                |art: &Artwork| ogm_io::to_ogm(art, &s.quant).map_or(usize::MAX, |b| b.len());
+            let size = |art: &Artwork| match ogm_io::to_ogm(art, &s.quant) {
+                Ok(b) => b.len(),
+                Err(e) => {
+                    if let Ok(mut f) = unmeasured.lock() {
+                        f.get_or_insert(e.to_string());
+                    }
+                    usize::MAX
+                }
+            };
             match vectorize_within_size(&image, objects, &guides, &s.options, limit, size, observer)
             {
                 Ok((v, r)) => (Ok(v), Some(r)),
@@ -109,6 +126,9 @@ pub(super) fn vectorize_image(
             }
         }
     };
+    if let Some(e) = unmeasured.into_inner().ok().flatten() {
+        return Err(CliError::work(format!("the .ogm encoding: {e}")));
+    }
     let result = result.map_err(|e| match e {
         MeshError::OverSize { smallest, limit } => CliError(format!(
             "--max-bytes {limit}: the smallest artwork made is a {smallest}-byte .ogm file; \
@@ -167,7 +187,14 @@ pub(super) fn vectorize_image(
         }
         files.push((path.clone(), crate::export::for_file(path, bytes)));
     }
-    let trace = trace.into_inner().unwrap_or_default();
+    // The trace of the run kept: a size budget's runs are whole pipelines, but for a photo
+    // cut into regions, whose budgets are fitted in one.
+    let mut traces = traces.into_inner().unwrap_or_default();
+    let kept = match (&sized, &result.regions) {
+        (Some(r), None) if r.chosen < traces.len() => r.chosen,
+        _ => traces.len().saturating_sub(1),
+    };
+    let trace = traces.swap_remove(kept);
     if let Some(path) = &job.report {
         let html = crate::report::html(&crate::report::Input {
             name: &job.stem,
@@ -231,7 +258,9 @@ pub(super) fn vectorize_image(
         said.push(size_kept(r));
     }
     // A photo cut into regions meets a target or budget as one artwork.
-    if let Some(r) = result.regions.as_ref().filter(|r| r.refinement.is_some()) {
+    // (A size budget's runs are said above.)
+    let refined = result.regions.as_ref().filter(|r| r.refinement.is_some());
+    if let Some(r) = refined.filter(|_| sized.is_none()) {
         said.push(artwork_refined(r, &s.options, art.point_count()));
     }
     let what = match (&result.regions, &result.objects[..]) {
@@ -277,8 +306,6 @@ pub(super) fn vectorize_image(
     Ok((done, notes, warnings, said))
 }
 
-/// What a target or budget did to a photo cut into regions: the artworks made, the one
-/// kept, why it stopped, and how far a target not reached is.
 /// The line saying how `--max-bytes` was kept: the runs' points and bytes, the one kept.
 fn size_kept(r: &SizeRefinement) -> String {
     let runs: Vec<String> = r
@@ -299,6 +326,8 @@ fn size_kept(r: &SizeRefinement) -> String {
     )
 }
 
+/// What a target or budget did to a photo cut into regions: the artworks made, the one
+/// kept, why it stopped, and how far a target not reached is.
 fn artwork_refined(r: &RegionReport, options: &VectorizeOptions, points: usize) -> String {
     let asked = options.adaptive.as_ref();
     let Some(a) = &r.refinement else {

@@ -201,6 +201,21 @@ pub fn vectorize<O>(
 where
     O: Fn(Event<'_>) -> ControlFlow<()> + Sync,
 {
+    vectorize_with(image, objects, guides, options, observer, None)
+}
+
+/// [`vectorize`], a photo cut into regions kept within `sized` if given (`size` module).
+fn vectorize_with<O>(
+    image: &Image,
+    objects: Objects<'_>,
+    guides: &Guides,
+    options: &VectorizeOptions,
+    observer: O,
+    sized: Option<size::SizeBudget<'_>>,
+) -> Result<Vectorization, MeshError>
+where
+    O: Fn(Event<'_>) -> ControlFlow<()> + Sync,
+{
     options.validate()?;
     let start = Instant::now();
     let (w, h) = (image.width(), image.height());
@@ -220,7 +235,7 @@ where
             ));
         }
         let rgb = image.to_rgb();
-        return regions::vectorize_regions(&rgb, regions, options, &observer, start);
+        return regions::vectorize_regions(&rgb, regions, options, &observer, start, sized);
     }
     let (masks, sources) = object_masks(image, objects, guides)?;
     // Each object in its own window of the image (`initial_objects_from`): 200 small

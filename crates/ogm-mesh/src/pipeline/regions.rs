@@ -49,7 +49,8 @@ use ogm_solve::Iteration;
 mod refine;
 
 pub use self::refine::ArtworkRefinement;
-use self::refine::{refine_artwork, share_budget, share_weights};
+use self::refine::{refine_artwork, share_budget, share_weights, size_artwork};
+use super::size::SizeBudget;
 
 use super::{
     fit_to_target, to_frame, Event, ObjectEvent, ObjectReport, StopReason, Vectorization,
@@ -107,6 +108,7 @@ pub(super) fn vectorize_regions<O>(
     options: &VectorizeOptions,
     observer: &O,
     start: Instant,
+    sized: Option<SizeBudget<'_>>,
 ) -> Result<Vectorization, MeshError>
 where
     O: Fn(Event<'_>) -> ControlFlow<()> + Sync,
@@ -114,12 +116,20 @@ where
     regions.validate()?;
     let (w, h) = (rgb.width(), rgb.height());
     let Some((wr, hr)) = work_size(w, h, regions.work_pixels) else {
-        return vectorize_at(rgb, None, regions, options, observer, start);
+        return vectorize_at(rgb, None, regions, options, observer, start, sized);
     };
     // Pixel centres map onto footprint centres: x by w/wr, y by h/hr.
     let scale = DVec2::new(w as f64 / wr as f64, h as f64 / hr as f64);
     let work = rgb.resampled(wr, hr);
-    let mut v = vectorize_at(&work, Some((rgb, scale)), regions, options, observer, start)?;
+    let mut v = vectorize_at(
+        &work,
+        Some((rgb, scale)),
+        regions,
+        options,
+        observer,
+        start,
+        sized,
+    )?;
     for mesh in &mut v.artwork.meshes {
         mesh.map_geometry(scale, DVec2::ZERO);
     }
@@ -168,6 +178,7 @@ fn vectorize_at<O>(
     options: &VectorizeOptions,
     observer: &O,
     start: Instant,
+    sized: Option<SizeBudget<'_>>,
 ) -> Result<Vectorization, MeshError>
 where
     O: Fn(Event<'_>) -> ControlFlow<()> + Sync,
@@ -378,15 +389,16 @@ where
             .collect()
     };
     let adaptive = options.adaptive;
+    let sized_too = sized.is_some();
     // The detail's artwork: the background fitted while the regions are initialised.
     let (b, (f, jobs, unmeshable, init_time)) = rayon::join(
         || fit_background(background_job.clone(), true),
         || {
             let (jobs, unmeshable, init_time) = init_regions();
             // A refinement makes the meshes anew from their initial ones.
-            let kept = match adaptive {
-                Some(_) => jobs.clone(),
-                None => Vec::new(),
+            let kept = match adaptive.is_some() || sized_too {
+                true => jobs.clone(),
+                false => Vec::new(),
             };
             let count = jobs.len();
             (
@@ -398,20 +410,75 @@ where
         },
     );
     let (jobs, region_meshes) = jobs;
+    // The artwork on the photo's frame, as written (a size budget measures it so).
+    let on_frame = |l: &Layers| -> Artwork {
+        let mut meshes = l.meshes.clone();
+        let (fw, fh) = match photo {
+            Some((p, scale)) => {
+                for m in &mut meshes {
+                    m.map_geometry(scale, DVec2::ZERO);
+                }
+                (p.width(), p.height())
+            }
+            None => (w, h),
+        };
+        Artwork {
+            width: fw as u32,
+            height: fh as u32,
+            meshes,
+        }
+    };
     // Measured only for a refinement.
-    let photo = adaptive.map(|_| photo);
+    let photo = (adaptive.is_some() || sized.is_some()).then_some(photo);
     let first = layer(collect(b, f)?, None, rgb, photo, regions.point_cost)?;
-    let (layers, refinement) = match adaptive {
-        // Stopped during the detail's artwork: no refinement.
-        Some(_) if stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed) => {
+    let halted = stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed);
+    let (layers, refinement) = match (adaptive, sized) {
+        // Stopped during the detail's artwork: no refinement (a size budget measures it).
+        (Some(_), _) | (_, Some(_)) if halted => {
+            let sizes = sized.map(|b| vec![(b.size)(&on_frame(&first))]);
+            if let (Some(b), Some(&[s])) = (sized, sizes.as_deref()) {
+                if s > b.limit {
+                    return Err(MeshError::OverSize {
+                        smallest: s,
+                        limit: b.limit,
+                    });
+                }
+            }
             let refinement = ArtworkRefinement {
                 runs: vec![(first.points, first.psnr)],
                 chosen: 0,
                 stop: StopReason::Stopped,
+                sizes: sizes.unwrap_or_default(),
             };
             (first, Some(refinement))
         }
-        Some(a) => {
+        // A size budget: the detail's artwork made once, then the budgets' shares.
+        (_, Some(b)) => {
+            let on_run = |run: usize, l: &Layers| {
+                let e = Event::Refined {
+                    object: 0,
+                    step: run,
+                    points: l.points,
+                    psnr: l.psnr,
+                };
+                let _ = noted(observer(e));
+                !stopped.load(Ordering::Relaxed)
+            };
+            let weights = share_weights(&first, &initial_points(&jobs), 1.0);
+            let cap = adaptive.and_then(|a| a.max_points);
+            let size_of = |l: &Layers| (b.size)(&on_frame(l));
+            let made = |n| within(n, &jobs, &weights);
+            let (kept, r) = size_artwork(first, b.limit, cap, size_of, made, on_run)?;
+            let Some(kept) = kept else {
+                let smallest = r.sizes.iter().copied().min().unwrap_or(0);
+                return Err(MeshError::OverSize {
+                    smallest,
+                    limit: b.limit,
+                });
+            };
+            (kept, Some(r))
+        }
+        (Some(a), None) => {
             let on_run = |run: usize, l: &Layers| {
                 let e = Event::Refined {
                     object: 0,
@@ -429,7 +496,7 @@ where
             let (layers, r) = refine_artwork(first, &a, ceiling, more, on_run)?;
             (layers, Some(r))
         }
-        None => (first, None),
+        (None, None) => (first, None),
     };
     let regions = RegionReport {
         segments: found.segments,

@@ -6,21 +6,25 @@
 //! many bytes a point takes depends on the image: 7–17 bytes a `.ogm` point on the sample
 //! photos (`docs/format.md`). So the budget is found by runs: the first run is the one asked
 //! for (its grid, detail, target and point budget); each later one is the same with a
-//! point budget (of the whole artwork for a photo cut into regions or one object, else of
-//! each object's mesh, as [`AdaptiveOptions::max_points`] holds) aimed at 97 % of the limit
-//! `L`: between the largest budget so far under the aim and the smallest over it, along the
-//! power law `size ∝ budget^b` through the two, or, before two runs bracket it, the last
-//! budget `n` scaled to `n·0.97·L/s` (`s` its size; the first run's budget is its points,
-//! of the artwork or of its largest mesh). Scaling the budget rather than the points made
+//! budget of `n` points aimed at 97 % of the limit `L`: between the largest budget so far
+//! under the aim and the smallest over it, along the power law `size ∝ budget^b` through
+//! the two, or, before two runs bracket it, the last budget scaled to `n·0.97·L/s` (`s` its
+//! size; the first run's budget is its points). The budget is the artwork's
+//! [`AdaptiveOptions::max_points`] for one mesh or a photo cut into regions; for several
+//! objects, whose point budget would hold for each mesh, it is the patch extent of every
+//! object's grid (`Knob::Extent`; the specks dropped kept the first run's, and a refinement
+//! asked for gets each mesh's share of `n`). Scaling the budget rather than the points made
 //! corrects for an artwork that keeps fewer points than its budget (a region's mesh that
-//! does not pay is left out), and the bracket for objects' meshes that a per-mesh budget
-//! does not shrink in proportion. Within the point budget asked for. A run over the
-//! limit is followed by a smaller one; a run under it by a larger one only while the
-//! limit is not yet 90 % used (and, with a target PSNR, only while the target is not met);
-//! at most [`MAX_SIZE_RUNS`] runs. Of the runs within the limit the result is, with a target,
-//! the one of fewest points that reaches it, else the one of highest PSNR. Each run is a
-//! whole [`vectorize`] call (its initialisation included), so a budget costs 1–4 times the
-//! time of one.
+//! does not pay is left out). Within the point budget asked for and the fit's limit on a
+//! mesh. A run over the limit is followed by a smaller one; a run under it by a larger one
+//! only while the limit is not yet 90 % used and, with a target PSNR, the target is not
+//! met; it stops too when a budget repeats, when a larger one is not possible, when a run
+//! fails after one within the limit (that one is kept), and after [`MAX_SIZE_RUNS`] runs.
+//! Of the runs within the limit the result is, with a target, the one of fewest points
+//! that reaches it, else the one of highest PSNR. Each run is a whole [`vectorize`] call
+//! (its initialisation included) — but for a photo cut into regions without a target,
+//! whose runs are made in one call: the detail's artwork once (the first run), then each
+//! budget's shares by where it left its error, fitted (`regions::refine::size_artwork`).
 
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -35,11 +39,21 @@ use crate::{Artwork, Guides, MeshError};
 pub const MAX_SIZE_RUNS: usize = 4;
 
 /// How much of the limit a run under it may leave unused before a larger one is tried.
-const FILLED: f64 = 0.9;
+pub(super) const FILLED: f64 = 0.9;
 
 /// The margin below the limit that a run's point budget aims at (bytes a point vary a
 /// little with the points).
-const AIM: f64 = 0.97;
+pub(super) const AIM: f64 = 0.97;
+
+/// A size budget handed to a photo's regions (`regions::refine::size_artwork`), which keep
+/// to it without making the detail's artwork again for every budget.
+#[derive(Clone, Copy)]
+pub(super) struct SizeBudget<'a> {
+    /// The caller's measure.
+    pub(super) size: &'a dyn Fn(&Artwork) -> usize,
+    /// The limit.
+    pub(super) limit: usize,
+}
 
 /// One run of [`vectorize_within_size`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -96,6 +110,47 @@ where
         }
         flow
     };
+    // A photo cut into regions keeps to the budget in one call: the detail's artwork once,
+    // then the budgets' shares (`regions::refine::size_artwork`, these rules), not a whole
+    // vectorization per budget. With a target, the runs below.
+    if let (Objects::Regions(_), None) = (objects, target) {
+        let budget = SizeBudget { size: &size, limit };
+        let made = super::vectorize_with(image, objects, guides, options, &observer, Some(budget))?;
+        let refinement = made.regions.as_ref().and_then(|r| r.refinement.as_ref());
+        let (runs, chosen) = match refinement {
+            Some(r) => (
+                (r.runs.iter().zip(&r.sizes))
+                    .map(|(&(points, psnr), &size)| SizeRun { points, size, psnr })
+                    .collect(),
+                r.chosen,
+            ),
+            // Not seen: an artwork made without the refinement is measured as it is.
+            None => {
+                let mask = made.coverage.as_ref().map(Mask::data);
+                let psnr = compare_render(&made.artwork.meshes, image, mask, |_| {})?.psnr;
+                let run = SizeRun {
+                    points: made.artwork.point_count(),
+                    size: size(&made.artwork),
+                    psnr,
+                };
+                if run.size > limit {
+                    return Err(MeshError::OverSize {
+                        smallest: run.size,
+                        limit,
+                    });
+                }
+                (vec![run], 0)
+            }
+        };
+        return Ok((
+            made,
+            SizeRefinement {
+                runs,
+                chosen,
+                limit,
+            },
+        ));
+    }
     let run = |opts: &VectorizeOptions| -> Result<(Vectorization, SizeRun), MeshError> {
         let made = vectorize(image, objects, guides, opts, heard)?;
         let mask = made.coverage.as_ref().map(Mask::data);
@@ -112,7 +167,13 @@ where
     // Every run's point budget and size.
     let mut budgets: Vec<(usize, usize)> = Vec::new();
     loop {
-        let (made, r) = run(&opts)?;
+        // A later run that fails (a budget too large for the fit, say) ends the runs: what
+        // is within the limit is kept.
+        let (made, r) = match run(&opts) {
+            Ok(made) => made,
+            Err(_) if best.is_some() => break,
+            Err(e) => return Err(e),
+        };
         // The budget's knob, from the first run: points for one mesh or a photo's artwork
         // (a point budget holds for them), else the patch extent of every object's grid.
         let knob = *knob.get_or_insert_with(|| {
@@ -124,9 +185,14 @@ where
                         .as_ref()
                         .map_or(image.width() * image.height(), Mask::count);
                     let patches = made.artwork.patch_count().max(1);
+                    let largest = (made.artwork.meshes.iter())
+                        .map(|m| m.points().len())
+                        .max()
+                        .unwrap_or(0);
                     Knob::Extent {
                         extent: (pixels as f64 / patches as f64).sqrt(),
                         points: r.points,
+                        largest: largest as f64 / r.points.max(1) as f64,
                     }
                 }
             }
@@ -165,10 +231,16 @@ where
         // points than its budget (a region's mesh that does not pay is left out).
         let this = asked.unwrap_or(r.points);
         budgets.push((this, r.size));
+        if tried.is_empty() {
+            tried.push(this);
+        }
         let aim = next_budget(&budgets, AIM * limit as f64);
         let n = match knob {
             Knob::Points => cap.map_or(aim, |c| aim.min(c)),
-            Knob::Extent { .. } => aim,
+            // No mesh past the fit's limit (its share of the points as in the first run).
+            Knob::Extent { largest, .. } => {
+                aim.min((options.fit.max_points as f64 / largest.max(1e-9)) as usize)
+            }
         }
         .max(4);
         // A budget tried already (or, within the limit, no larger one) makes no new artwork.
@@ -184,10 +256,24 @@ where
                     ..adaptive
                 });
             }
-            // Points go as the inverse square of the patch extent.
-            Knob::Extent { extent, points } => {
+            // Points go as the inverse square of the patch extent. The specks dropped stay
+            // the first run's (an extent's grid would keep parts of 16 px), and a refinement
+            // asked for gets each mesh's share of the budget as its own.
+            Knob::Extent {
+                extent,
+                points,
+                largest,
+            } => {
                 let e = extent * (points as f64 / n as f64).sqrt();
+                opts.init.min_area = options.init.speck_area();
                 opts.init.patch_extent = Some(e.max(opts.init.min_patch_size));
+                if let Some(a) = options.adaptive {
+                    let each = ((n as f64 * largest) as usize).max(4);
+                    opts.adaptive = Some(AdaptiveOptions {
+                        max_points: Some(cap.map_or(each, |c| each.min(c))),
+                        ..a
+                    });
+                }
             }
         }
     }
@@ -213,16 +299,22 @@ enum Knob {
     /// [`InitOptions::patch_extent`](crate::InitOptions::patch_extent) of every object's
     /// grid (a point budget holds for each mesh, which does not keep several objects'
     /// meshes to a total): `extent·√(points/n)` for a budget of `n` points, the first run's
-    /// mean patch extent (`√(pixels/patches)` on its objects) and points.
-    Extent { extent: f64, points: usize },
+    /// mean patch extent (`√(pixels/patches)` on its objects) and points; `largest` is the
+    /// share of them its largest mesh had (with a refinement asked for, each mesh's point
+    /// budget is that share of `n`).
+    Extent {
+        extent: f64,
+        points: usize,
+        largest: f64,
+    },
 }
 
 /// The point budget whose size the runs so far (point budget, size) put at `aim`: between
 /// the largest budget under `aim` and the smallest over it, if they bracket it, along the
 /// power law `s ∝ n^b` through the two (regula falsi in `ln n`, `ln s`); else in proportion
-/// to the last run's (`b = 1`; several objects' meshes under a per-mesh budget do not
-/// shrink in proportion, which the bracket then corrects).
-fn next_budget(runs: &[(usize, usize)], aim: f64) -> usize {
+/// to the last run's (`b = 1`; where the size does not follow the budget in proportion —
+/// a grid's rounding, meshes left out —, the bracket corrects it).
+pub(super) fn next_budget(runs: &[(usize, usize)], aim: f64) -> usize {
     let &(n, s) = runs.last().expect("a run");
     let under = runs
         .iter()
@@ -248,8 +340,10 @@ mod tests {
         // One run, or runs on one side: in proportion to the last.
         assert_eq!(next_budget(&[(100, 2000)], 1000.0), 50);
         assert_eq!(next_budget(&[(100, 2000), (50, 1500)], 1000.0), 33);
-        // Bracketed: along the power law through the two (here s ∝ √n).
-        assert_eq!(next_budget(&[(100, 2000), (400, 4000)], 3000.0), 225);
+        // Bracketed: along the power law through the two (here s ∝ √n: 225 exactly, but
+        // for rounding).
+        let n = next_budget(&[(100, 2000), (400, 4000)], 3000.0);
+        assert!((224..=225).contains(&n), "{n}");
         // A bracket that is not monotone is not one.
         assert_eq!(next_budget(&[(400, 1000), (100, 4000)], 2000.0), 50);
     }

@@ -19,6 +19,9 @@ pub struct ArtworkRefinement {
     pub chosen: usize,
     /// Why it stopped.
     pub stop: StopReason,
+    /// With a size budget ([`vectorize_within_size`](crate::pipeline::vectorize_within_size)):
+    /// each artwork's size in the caller's measure, in the order of `runs`; else empty.
+    pub sizes: Vec<usize>,
 }
 
 /// Most artworks a target's refinement makes (the first included).
@@ -159,7 +162,71 @@ pub(super) fn refine_artwork(
         }
     }
     let chosen = best.1;
-    Ok((best.0, ArtworkRefinement { runs, chosen, stop }))
+    let sizes = Vec::new();
+    Ok((
+        best.0,
+        ArtworkRefinement {
+            runs,
+            chosen,
+            stop,
+            sizes,
+        },
+    ))
+}
+
+/// An artwork kept within a size budget (`pipeline::size`, whose rules it follows) without
+/// making the detail's artwork again for every budget: `first` is the detail's artwork,
+/// `within(n)` makes the artwork of a budget of `n` points (shared by where `first` left its
+/// error), `size_of` measures an artwork; budgets aim at 97 % of `limit`, within `cap`
+/// points. Returns the artwork of highest PSNR within the limit, or `None` if none is (the
+/// refinement then lists them all). `on_run` sees every later run and may stop them.
+pub(super) fn size_artwork(
+    first: Layers,
+    limit: usize,
+    cap: Option<usize>,
+    size_of: impl Fn(&Layers) -> usize,
+    mut within: impl FnMut(usize) -> Result<Layers, MeshError>,
+    mut on_run: impl FnMut(usize, &Layers) -> bool,
+) -> Result<(Option<Layers>, ArtworkRefinement), MeshError> {
+    use crate::pipeline::size::{next_budget, AIM, FILLED, MAX_SIZE_RUNS};
+    let s0 = size_of(&first);
+    let (mut runs, mut sizes) = (vec![(first.points, first.psnr)], vec![s0]);
+    let mut budgets = vec![(first.points, s0)];
+    let mut best = (s0 <= limit).then_some((first, 0));
+    let mut stop = StopReason::MaxPoints;
+    while runs.len() < MAX_SIZE_RUNS {
+        let &s = sizes.last().expect("a run");
+        if s <= limit && s as f64 >= FILLED * limit as f64 {
+            break;
+        }
+        let aim = next_budget(&budgets, AIM * limit as f64);
+        let n = cap.map_or(aim, |c| aim.min(c)).max(4);
+        let last = budgets.last().expect("a run").0;
+        if budgets.iter().any(|b| b.0 == n) || (s <= limit && n <= last) {
+            break;
+        }
+        let made = within(n)?;
+        let size = size_of(&made);
+        runs.push((made.points, made.psnr));
+        sizes.push(size);
+        budgets.push((n, size));
+        let go_on = on_run(runs.len() - 1, &made);
+        if size <= limit && best.as_ref().is_none_or(|b| made.psnr > b.0.psnr) {
+            best = Some((made, runs.len() - 1));
+        }
+        if !go_on {
+            stop = StopReason::Stopped;
+            break;
+        }
+    }
+    let chosen = best.as_ref().map_or(0, |b| b.1);
+    let refinement = ArtworkRefinement {
+        runs,
+        chosen,
+        stop,
+        sizes,
+    };
+    Ok((best.map(|b| b.0), refinement))
 }
 
 /// How far past a target an artwork may be before fewer points are tried, dB.
