@@ -518,7 +518,7 @@ const CASES: &[(&[&str], &str)] = &[
     ),
     (
         &["render", "img.png", "-o", "keep.png"],
-        "img.png: (file): a PNG image, not a mesh file",
+        "error: img.png: a PNG image, not a mesh file",
     ),
     (
         &["vectorize", "img.png", "-o", "out.pdf"],

@@ -28,7 +28,7 @@ pub enum IoError {
     },
     /// The JSON has the right shape but is not a valid ogm document; names the offending
     /// field.
-    #[error("{}: {}", clean(.field), clean(.message))]
+    #[error("{}", invalid_text(.field, .message))]
     Invalid {
         /// Where, as a path such as `meshes[0].points[3].m_u`.
         field: String,
@@ -112,6 +112,16 @@ pub enum IoError {
 /// parser's message): longer ones keep their start and end around ` … `, so that an error
 /// about a megabyte of input is still one readable line.
 pub(crate) const MAX_PIECE: usize = 200;
+
+/// An [`IoError::Invalid`]'s line: `field: message`, or the message alone for the whole
+/// file (field `(file)`: `photo.png: a PNG image, not a mesh file`, not `photo.png: (file):
+/// …` once the file is named).
+fn invalid_text(field: &str, message: &str) -> String {
+    match field {
+        "(file)" => clean(message),
+        _ => format!("{}: {}", clean(field), clean(message)),
+    }
+}
 
 /// `s` fit for a one-line message: control characters (a newline in an attribute value,
 /// a NUL quoted by a parser) escaped as `\n`, `\u{0}`, and clipped to [`MAX_PIECE`]
