@@ -39,6 +39,10 @@ pub(crate) struct Args {
     /// (about one bit a number less, twice the error); see docs/format.md.
     #[arg(long, default_value_t = Quantization::DEFAULT_QUALITY, allow_negative_numbers = true)]
     quality: u8,
+    /// A .ogm output of at most this many bytes: the highest quantisation level up to
+    /// --quality whose file fits (each level down about one bit a number less).
+    #[arg(long)]
+    max_bytes: Option<usize>,
 }
 
 /// The output formats.
@@ -141,6 +145,24 @@ pub(crate) fn encode(
     })
 }
 
+/// The `.ogm` bytes of `art` at the highest quantisation level `q ≤ most` whose file has at
+/// most `limit` bytes, and `q`.
+fn within_bytes(art: &Artwork, most: u8, limit: usize) -> Result<(u8, Vec<u8>), CliError> {
+    let mut smallest = usize::MAX;
+    for q in (1..=most).rev() {
+        let bytes =
+            ogm_io::to_ogm(art, &quantization(q)?).map_err(|e| CliError::work(e.to_string()))?;
+        if bytes.len() <= limit {
+            return Ok((q, bytes));
+        }
+        smallest = bytes.len();
+    }
+    Err(CliError(format!(
+        "--max-bytes {limit}: the mesh is {smallest} bytes even at --quality 1; fewer points \
+         are needed (ogm vectorize --max-bytes)"
+    )))
+}
+
 /// One line describing a split.
 pub(crate) fn describe(rep: &SplitReport) -> String {
     format!(
@@ -171,6 +193,14 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     }
     opts.min_size = args.min_size;
     let quant = quantization(args.quality)?;
+    if let Some(n) = args.max_bytes {
+        if format_of(&args.output)? != Format::Ogm {
+            return Err(CliError(format!(
+                "--max-bytes {n} limits a .ogm output; {} is not one",
+                args.output.display()
+            )));
+        }
+    }
     let format = match format_of(&args.output)? {
         Format::Svg if args.exact => Format::SvgExact,
         f => f,
@@ -191,8 +221,17 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         ogm_io::read_artwork(&args.mesh).map_err(|e| crate::read_error(&args.mesh, e))?
     };
     ogm_io::validate(&art).map_err(|e| crate::read_error(&args.mesh, e))?;
-    let (bytes, report) = encode(&art, format, &opts, &quant)?;
-    let bytes = for_file(&args.output, bytes);
+    let (bytes, report, level) = match args.max_bytes {
+        None => {
+            let (bytes, report) = encode(&art, format, &opts, &quant)?;
+            (for_file(&args.output, bytes), report, None)
+        }
+        Some(limit) => {
+            let (q, bytes) = within_bytes(&art, args.quality, limit)?;
+            (bytes, None, Some(q))
+        }
+    };
+    let written = bytes.len();
     crate::output::write_all(&[(args.output.clone(), bytes)])?;
     match report {
         Some(rep) => say!("wrote {}: {}", args.output.display(), describe(&rep)),
@@ -201,7 +240,16 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             args.output.display(),
             art.patch_count()
         ),
-        None => say!("wrote {}", args.output.display()),
+        None => match level {
+            Some(q) => say!(
+                "wrote {}: {} bytes at --quality {q} (the highest up to {} within --max-bytes {})",
+                args.output.display(),
+                written,
+                args.quality,
+                args.max_bytes.unwrap_or(0)
+            ),
+            None => say!("wrote {}", args.output.display()),
+        },
     }
     if let Some(rep) = report
         .filter(|r| format == Format::SvgExact && r.subpatches > ogm_io::EXACT_SVG_WARN_SUBPATCHES)

@@ -620,6 +620,14 @@ const CASES: &[(&[&str], &str)] = &[
         "unknown output format",
     ),
     (
+        &["export", "mesh.ogm.json", "-o", "out.svg", "--max-bytes", "900"],
+        "--max-bytes 900 limits a .ogm output; out.svg is not one",
+    ),
+    (
+        &["export", "mesh.ogm.json", "-o", "out.ogm", "--max-bytes", "20"],
+        "even at --quality 1; fewer points are needed",
+    ),
+    (
         &["export", "missing.ogm.json", "-o", "out.pdf"],
         // The file named once (it was "missing.ogm.json: missing.ogm.json: No such …").
         "error: missing.ogm.json: No such file",

@@ -620,3 +620,43 @@ fn an_ordinary_masked_photo_has_no_warning_and_minor_ones_come_with_verbose() {
         "{err}"
     );
 }
+
+#[test]
+fn export_max_bytes_picks_the_finest_quality_that_fits() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mesh = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/meshes/fitted-coffee-16x16.ogm.json"
+    );
+    // The file at each level, to know the answer.
+    let sizes: Vec<usize> = (1..=6)
+        .map(|q| {
+            let out = d.join(format!("q{q}.ogm"));
+            let q = q.to_string();
+            let args = ["export", mesh, "-o", out.to_str().unwrap(), "--quality", &q];
+            assert!(ogm(d, &args).status.success());
+            std::fs::metadata(&out).unwrap().len() as usize
+        })
+        .collect();
+    assert!(sizes.windows(2).all(|w| w[0] < w[1]), "{sizes:?}");
+    // A limit between levels 3 and 4 takes level 3, the finest that fits.
+    let limit = (sizes[2] + sizes[3]) / 2;
+    let o = ogm(
+        d,
+        &[
+            "export",
+            mesh,
+            "-o",
+            "m.ogm",
+            "--max-bytes",
+            &limit.to_string(),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::metadata(d.join("m.ogm")).unwrap().len() as usize,
+        sizes[2]
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("at --quality 3"));
+}
