@@ -468,7 +468,9 @@ where
             let cap = adaptive.and_then(|a| a.max_points);
             let size_of = |l: &Layers| (b.size)(&on_frame(l));
             let made = |n| within(n, &jobs, &weights);
-            let (kept, r) = size_artwork(first, b.limit, cap, size_of, made, on_run)?;
+            let min_gain =
+                adaptive.map_or(super::AdaptiveOptions::DEFAULT.min_gain, |a| a.min_gain);
+            let (kept, r) = size_artwork(first, b.limit, cap, min_gain, size_of, made, on_run)?;
             let Some(kept) = kept else {
                 let smallest = r.sizes.iter().copied().min().unwrap_or(0);
                 return Err(MeshError::OverSize {

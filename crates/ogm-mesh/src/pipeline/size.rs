@@ -16,10 +16,14 @@
 //! asked for gets each mesh's share of `n`). Scaling the budget rather than the points made
 //! corrects for an artwork that keeps fewer points than its budget (a region's mesh that
 //! does not pay is left out). Within the point budget asked for and the fit's limit on a
-//! mesh. A run over the limit is followed by a smaller one; a run under it by a larger one
+//! mesh, and at most 4× the last budget. A run over the limit is followed by a smaller one
+//! (while none is within it, aimed 5 % lower for each run over it after the first); a run
+//! under it by a larger one
 //! only while the limit is not yet 90 % used and, with a target PSNR, the target is not
 //! met; it stops too when a budget repeats, when a larger one is not possible, when a run
-//! fails after one within the limit (that one is kept), and after [`MAX_SIZE_RUNS`] runs.
+//! makes what the one before made, when a larger run within the limit draws no better than
+//! the best by [`AdaptiveOptions::min_gain`], when a run fails after one within the limit
+//! (that one is kept), and after [`MAX_SIZE_RUNS`] runs.
 //! Of the runs within the limit the result is, with a target, the one of fewest points
 //! that reaches it, else the one of highest PSNR. Each run is a whole [`vectorize`] call
 //! (its initialisation included) — but for a photo cut into regions without a target,
@@ -214,8 +218,16 @@ where
                 }
                 (Some((_, b)), None) => r.psnr > runs[*b].psnr,
             };
+            // A larger artwork within the limit that draws no better than the best by
+            // `min_gain` ends the growth (a smooth image gains nothing from more points).
+            let gained = best.as_ref().is_none_or(|(_, b)| {
+                r.points <= runs[*b].points || r.psnr >= runs[*b].psnr + adaptive.min_gain
+            });
             if better {
                 best = Some((made, k));
+            }
+            if !gained {
+                break;
             }
         }
         if runs.len() >= MAX_SIZE_RUNS || stopped.load(Ordering::Relaxed) {
@@ -234,7 +246,21 @@ where
         if tried.is_empty() {
             tried.push(this);
         }
-        let aim = next_budget(&budgets, AIM * limit as f64);
+        // A run that made what the one before made (an object that takes no more points)
+        // says the next would too.
+        if let [.., a, b] = &runs[..] {
+            if (a.points, a.size) == (b.points, b.size) {
+                break;
+            }
+        }
+        // The first run's budget is in other units than an extent's (its grid's points).
+        let known = match knob {
+            Knob::Extent { .. } if budgets.len() > 1 => &budgets[1..],
+            _ => &budgets[..],
+        };
+        // At most 4× the points a run (a smooth image's points cost almost nothing: a budget
+        // from its bytes a point alone ran to the fit's limit).
+        let aim = next_budget(known, aim_at(known, limit)).min(4 * this);
         let n = match knob {
             Knob::Points => cap.map_or(aim, |c| aim.min(c)),
             // No mesh past the fit's limit (its share of the points as in the first run).
@@ -291,6 +317,19 @@ where
     ))
 }
 
+/// The size the next budget aims at: 97 % of the limit ([`AIM`]); while no run is within
+/// it, 5 % lower for every run over it after the first (a size that does not fall in
+/// proportion to the budget — a larger canvas's coordinates, meshes left out — is then
+/// still reached within [`MAX_SIZE_RUNS`]).
+pub(super) fn aim_at(runs: &[(usize, usize)], limit: usize) -> f64 {
+    let over = runs.iter().filter(|r| r.1 > limit).count();
+    let decay = match over == runs.len() {
+        true => over.saturating_sub(1) as i32,
+        false => 0,
+    };
+    AIM * limit as f64 * 0.95f64.powi(decay)
+}
+
 /// What a size budget's runs change.
 #[derive(Clone, Copy, Debug)]
 enum Knob {
@@ -312,8 +351,9 @@ enum Knob {
 /// The point budget whose size the runs so far (point budget, size) put at `aim`: between
 /// the largest budget under `aim` and the smallest over it, if they bracket it, along the
 /// power law `s ∝ n^b` through the two (regula falsi in `ln n`, `ln s`); else in proportion
-/// to the last run's (`b = 1`; where the size does not follow the budget in proportion —
-/// a grid's rounding, meshes left out —, the bracket corrects it).
+/// to the last run's (`b = 1`). (Unbracketed, the last two runs' power law was tried: on
+/// the masked cherries at 1,500 bytes it jumped from 1,703 to 1,152 bytes where the
+/// proportion gives 1,411.)
 pub(super) fn next_budget(runs: &[(usize, usize)], aim: f64) -> usize {
     let &(n, s) = runs.last().expect("a run");
     let under = runs

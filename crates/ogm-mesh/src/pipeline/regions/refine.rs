@@ -177,18 +177,21 @@ pub(super) fn refine_artwork(
 /// An artwork kept within a size budget (`pipeline::size`, whose rules it follows) without
 /// making the detail's artwork again for every budget: `first` is the detail's artwork,
 /// `within(n)` makes the artwork of a budget of `n` points (shared by where `first` left its
-/// error), `size_of` measures an artwork; budgets aim at 97 % of `limit`, within `cap`
-/// points. Returns the artwork of highest PSNR within the limit, or `None` if none is (the
+/// error), `size_of` measures an artwork; budgets aim at 97 % of `limit` (lower after
+/// runs over it, `size::aim_at`), within `cap` points; a larger artwork within it that draws
+/// no better than the best by `min_gain` ends the growth. Returns the artwork of highest
+/// PSNR within the limit, or `None` if none is (the
 /// refinement then lists them all). `on_run` sees every later run and may stop them.
 pub(super) fn size_artwork(
     first: Layers,
     limit: usize,
     cap: Option<usize>,
+    min_gain: f64,
     size_of: impl Fn(&Layers) -> usize,
     mut within: impl FnMut(usize) -> Result<Layers, MeshError>,
     mut on_run: impl FnMut(usize, &Layers) -> bool,
 ) -> Result<(Option<Layers>, ArtworkRefinement), MeshError> {
-    use crate::pipeline::size::{next_budget, AIM, FILLED, MAX_SIZE_RUNS};
+    use crate::pipeline::size::{aim_at, next_budget, FILLED, MAX_SIZE_RUNS};
     let s0 = size_of(&first);
     let (mut runs, mut sizes) = (vec![(first.points, first.psnr)], vec![s0]);
     let mut budgets = vec![(first.points, s0)];
@@ -199,9 +202,16 @@ pub(super) fn size_artwork(
         if s <= limit && s as f64 >= FILLED * limit as f64 {
             break;
         }
-        let aim = next_budget(&budgets, AIM * limit as f64);
-        let n = cap.map_or(aim, |c| aim.min(c)).max(4);
+        // A run that made what the one before made says the next would too.
+        if let [.., a, b] = &runs[..] {
+            if a.0 == b.0 && sizes[sizes.len() - 2] == s {
+                break;
+            }
+        }
         let last = budgets.last().expect("a run").0;
+        // At most 4× the points a run (`size` module).
+        let aim = next_budget(&budgets, aim_at(&budgets, limit)).min(4 * last);
+        let n = cap.map_or(aim, |c| aim.min(c)).max(4);
         if budgets.iter().any(|b| b.0 == n) || (s <= limit && n <= last) {
             break;
         }
@@ -211,8 +221,15 @@ pub(super) fn size_artwork(
         sizes.push(size);
         budgets.push((n, size));
         let go_on = on_run(runs.len() - 1, &made);
+        // A larger artwork within the limit that draws no better ends the growth.
+        let gained = best
+            .as_ref()
+            .is_none_or(|b| made.points <= b.0.points || made.psnr >= b.0.psnr + min_gain);
         if size <= limit && best.as_ref().is_none_or(|b| made.psnr > b.0.psnr) {
             best = Some((made, runs.len() - 1));
+        }
+        if size <= limit && !gained {
+            break;
         }
         if !go_on {
             stop = StopReason::Stopped;
