@@ -105,6 +105,15 @@ pub(crate) fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
 /// Reads a whole text file, refusing one larger than `max_bytes` (a resource limit on
 /// readers) with an error on the field `(file)`.
 pub(crate) fn read_text_limited(path: &Path, max_bytes: u64) -> Result<String, IoError> {
+    let bytes = read_limited(path, max_bytes)?;
+    String::from_utf8(bytes).map_err(|e| IoError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::new(std::io::ErrorKind::InvalidData, e),
+    })
+}
+
+/// Reads a whole file, refusing one larger than `max_bytes` (as [`read_text_limited`]).
+pub(crate) fn read_limited(path: &Path, max_bytes: u64) -> Result<Vec<u8>, IoError> {
     let io = |source| IoError::Io {
         path: path.to_path_buf(),
         source,
@@ -116,5 +125,5 @@ pub(crate) fn read_text_limited(path: &Path, max_bytes: u64) -> Result<String, I
             format!("{len} bytes is more than the {max_bytes} accepted"),
         ));
     }
-    std::fs::read_to_string(path).map_err(io)
+    std::fs::read(path).map_err(io)
 }

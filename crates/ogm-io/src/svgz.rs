@@ -46,18 +46,7 @@ pub(crate) fn for_path(path: &Path, bytes: Vec<u8>) -> Vec<u8> {
 /// The SVG text of the file at `path`, plain or compressed ([`svg_text`]): a file, or the
 /// text it inflates to, over `max_bytes` is refused.
 pub(crate) fn read_svg_text(path: &Path, max_bytes: u64) -> Result<String, IoError> {
-    let io = |source| IoError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let len = std::fs::metadata(path).map_err(io)?.len();
-    if len > max_bytes {
-        return Err(IoError::invalid(
-            "(file)",
-            format!("{len} bytes is more than the {max_bytes} accepted"),
-        ));
-    }
-    svg_text(std::fs::read(path).map_err(io)?, max_bytes)
+    svg_text(crate::atomic::read_limited(path, max_bytes)?, max_bytes)
 }
 
 /// The SVG text of `bytes`, inflated if they are gzip ([`is_gzip`]): at most `max_bytes`

@@ -432,6 +432,17 @@ where
     let photo = (adaptive.is_some() || sized.is_some()).then_some(photo);
     let first = layer(collect(b, f)?, None, rgb, photo, regions.point_cost)?;
     let halted = stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed);
+    // Every later artwork of a target, budget or size budget is told; a `Break` stops them.
+    let on_run = |run: usize, l: &Layers| {
+        let e = Event::Refined {
+            object: 0,
+            step: run,
+            points: l.points,
+            psnr: l.psnr,
+        };
+        let _ = noted(observer(e));
+        !stopped.load(Ordering::Relaxed)
+    };
     let (layers, refinement) = match (adaptive, sized) {
         // Stopped during the detail's artwork: no refinement (a size budget measures it).
         (Some(_), _) | (_, Some(_)) if halted => {
@@ -454,16 +465,6 @@ where
         }
         // A size budget: the detail's artwork made once, then the budgets' shares.
         (_, Some(b)) => {
-            let on_run = |run: usize, l: &Layers| {
-                let e = Event::Refined {
-                    object: 0,
-                    step: run,
-                    points: l.points,
-                    psnr: l.psnr,
-                };
-                let _ = noted(observer(e));
-                !stopped.load(Ordering::Relaxed)
-            };
             let weights = share_weights(&first, &initial_points(&jobs), 1.0);
             let cap = adaptive.and_then(|a| a.max_points);
             let size_of = |l: &Layers| (b.size)(&on_frame(l));
@@ -481,16 +482,6 @@ where
             (kept, Some(r))
         }
         (Some(a), None) => {
-            let on_run = |run: usize, l: &Layers| {
-                let e = Event::Refined {
-                    object: 0,
-                    step: run,
-                    points: l.points,
-                    psnr: l.psnr,
-                };
-                let _ = noted(observer(e));
-                !stopped.load(Ordering::Relaxed)
-            };
             let initial = initial_points(&jobs);
             let more =
                 |n, last: &Layers, rate| within(n, &jobs, &share_weights(last, &initial, rate));
