@@ -29,6 +29,14 @@ fn photo() -> Image {
     image
 }
 
+/// Two objects side by side on [`photo`]'s frame.
+fn two_objects() -> [Mask; 2] {
+    let (w, h) = (120, 90);
+    let left = Mask::from_fn(w, h, |x, y| x < 55 && (10..80).contains(&y));
+    let right = Mask::from_fn(w, h, |x, y| x > 64 && (10..80).contains(&y));
+    [left, right]
+}
+
 /// The stand-in size: 40 bytes of header and 13 a point.
 fn bytes(art: &Artwork) -> usize {
     40 + 13 * art.point_count()
@@ -80,10 +88,7 @@ fn a_size_budget_is_kept_and_mostly_used() {
 fn several_objects_keep_to_a_total() {
     // Two objects: a point budget holds for each mesh, so the runs change the grids'
     // patch extent instead; the total keeps to the limit.
-    let (w, h) = (120, 90);
-    let left = Mask::from_fn(w, h, |x, y| x < 55 && (10..80).contains(&y));
-    let right = Mask::from_fn(w, h, |x, y| x > 64 && (10..80).contains(&y));
-    let masks = [left, right];
+    let masks = two_objects();
     for limit in [900, 2500] {
         let (size, _, points) = within(Objects::Masks(&masks), limit).unwrap();
         assert!(size <= limit, "{limit}: {size} bytes");
@@ -97,10 +102,7 @@ fn several_objects_keep_to_a_total() {
 #[test]
 fn several_objects_with_a_refinement_asked_for_keep_to_a_total_too() {
     // Each mesh refined to up to 300 points: the runs give each its share of the budget.
-    let (w, h) = (120, 90);
-    let left = Mask::from_fn(w, h, |x, y| x < 55 && (10..80).contains(&y));
-    let right = Mask::from_fn(w, h, |x, y| x > 64 && (10..80).contains(&y));
-    let masks = [left, right];
+    let masks = two_objects();
     let mut options = VectorizeOptions::default();
     options.adaptive = Some(ogm_mesh::pipeline::AdaptiveOptions {
         max_points: Some(300),

@@ -114,6 +114,14 @@ where
         }
         flow
     };
+    // A run's points, size and PSNR on the objects' pixels.
+    let measure = |made: &Vectorization| -> Result<SizeRun, MeshError> {
+        let mask = made.coverage.as_ref().map(Mask::data);
+        let psnr = compare_render(&made.artwork.meshes, image, mask, |_| {})?.psnr;
+        let points = made.artwork.point_count();
+        let size = size(&made.artwork);
+        Ok(SizeRun { points, size, psnr })
+    };
     // A photo cut into regions keeps to the budget in one call: the detail's artwork once,
     // then the budgets' shares (`regions::refine::size_artwork`, these rules), not a whole
     // vectorization per budget. With a target, the runs below.
@@ -130,13 +138,7 @@ where
             ),
             // Not seen: an artwork made without the refinement is measured as it is.
             None => {
-                let mask = made.coverage.as_ref().map(Mask::data);
-                let psnr = compare_render(&made.artwork.meshes, image, mask, |_| {})?.psnr;
-                let run = SizeRun {
-                    points: made.artwork.point_count(),
-                    size: size(&made.artwork),
-                    psnr,
-                };
+                let run = measure(&made)?;
                 if run.size > limit {
                     return Err(MeshError::OverSize {
                         smallest: run.size,
@@ -157,16 +159,12 @@ where
     }
     let run = |opts: &VectorizeOptions| -> Result<(Vectorization, SizeRun), MeshError> {
         let made = vectorize(image, objects, guides, opts, heard)?;
-        let mask = made.coverage.as_ref().map(Mask::data);
-        let psnr = compare_render(&made.artwork.meshes, image, mask, |_| {})?.psnr;
-        let points = made.artwork.point_count();
-        let size = size(&made.artwork);
-        Ok((made, SizeRun { points, size, psnr }))
+        let r = measure(&made)?;
+        Ok((made, r))
     };
     let mut runs = Vec::new();
     let mut best: Option<(Vectorization, usize)> = None;
     let mut opts = options.clone();
-    let mut tried = Vec::new();
     let (mut knob, mut asked) = (None, None);
     // Every run's point budget and size.
     let mut budgets: Vec<(usize, usize)> = Vec::new();
@@ -243,9 +241,6 @@ where
         // points than its budget (a region's mesh that does not pay is left out).
         let this = asked.unwrap_or(r.points);
         budgets.push((this, r.size));
-        if tried.is_empty() {
-            tried.push(this);
-        }
         // A run that made what the one before made (an object that takes no more points)
         // says the next would too.
         if let [.., a, b] = &runs[..] {
@@ -270,10 +265,9 @@ where
         }
         .max(4);
         // A budget tried already (or, within the limit, no larger one) makes no new artwork.
-        if tried.contains(&n) || (fits && n <= this) {
+        if budgets.iter().any(|b| b.0 == n) || (fits && n <= this) {
             break;
         }
-        tried.push(n);
         asked = Some(n);
         match knob {
             Knob::Points => {
