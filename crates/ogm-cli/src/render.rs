@@ -67,15 +67,30 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let renderer = Renderer::new(&art.meshes, &opts)?;
     crate::output::write_with(&args.output, |out| {
         let mut png = PngRows::new(std::io::BufWriter::new(out), w, h, 4)?;
+        // Runs of rows are rendered on one thread (itself using rayon's pool) while this one
+        // compresses the run before: DEFLATE is serial and took as long as the render (a
+        // 12-megapixel render, 3.8 → 2.6 s). At most two runs wait, so memory stays bounded.
         let step = 16 * Renderer::ROW_ALIGN;
-        for y0 in (0..h).step_by(step) {
-            let rows: Vec<u8> = renderer
-                .render_rows(y0, y0 + step)
-                .iter()
-                .map(|&s| quantize_u8(s))
-                .collect();
-            png.write_rows(&rows)?;
-        }
+        std::thread::scope(|scope| {
+            let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(2);
+            let renderer = &renderer;
+            scope.spawn(move || {
+                for y0 in (0..h).step_by(step) {
+                    let rows = renderer.render_rows(y0, y0 + step);
+                    // A closed channel: the writer failed and stopped reading.
+                    if tx
+                        .send(rows.iter().map(|&s| quantize_u8(s)).collect())
+                        .is_err()
+                    {
+                        return;
+                    }
+                }
+            });
+            for rows in rx {
+                png.write_rows(&rows)?;
+            }
+            Ok::<(), CliError>(())
+        })?;
         Ok(png.finish()?)
     })
 }

@@ -6,6 +6,8 @@
 //! polygon's winding-weighted area inside that pixel. `|sum|` clamped to 1 is the coverage
 //! of a simple polygon, whatever its orientation.
 
+use std::ops::Range;
+
 use glam::DVec2;
 
 /// A coverage accumulator for rows `y0 .. y0 + height` of a `width`-pixel-wide image.
@@ -28,6 +30,20 @@ impl Coverage {
             height,
             acc: vec![0.0; (width + 2) * height],
             touched: vec![false; width * height],
+        }
+    }
+
+    /// Empties the columns `span` of every row, for the next polygon: it must add nothing
+    /// outside them (the rest is left as it was, and [`Self::row`] reads only `span`).
+    pub(crate) fn clear(&mut self, span: Range<usize>) {
+        let stride = self.width + 2;
+        // An edge at `x` adds to the cells `⌊x⌋` to `⌈x⌉` (`accumulate`).
+        let end = (span.end + 2).min(stride);
+        for (acc, touched) in (self.acc.chunks_exact_mut(stride))
+            .zip(self.touched.chunks_exact_mut(self.width.max(1)))
+        {
+            acc[span.start..end].fill(0.0);
+            touched[span.clone()].fill(false);
         }
     }
 
@@ -92,13 +108,14 @@ impl Coverage {
         self.touched[row * self.width + x]
     }
 
-    /// The coverage of the pixels of band row `row`, after all polygons were added: the
-    /// row's running sum, `|sum|` clamped to 1.
-    pub(crate) fn row(&self, row: usize, out: &mut [f32]) {
+    /// The coverage of the pixels `span` of band row `row`, after all polygons were added
+    /// (none of them left of `span`): the row's running sum, `|sum|` clamped to 1, into
+    /// `out[span]`.
+    pub(crate) fn row(&self, row: usize, span: Range<usize>, out: &mut [f32]) {
         let stride = self.width + 2;
-        let line = &self.acc[row * stride..row * stride + self.width];
+        let line = &self.acc[row * stride + span.start..row * stride + span.end];
         let mut sum = 0.0f32;
-        for (o, &a) in out.iter_mut().zip(line) {
+        for (o, &a) in out[span].iter_mut().zip(line) {
             sum += a;
             *o = sum.abs().min(1.0);
         }
@@ -149,7 +166,7 @@ mod tests {
         c.add_polygon(pts);
         let mut out = vec![0.0; w * h];
         for r in 0..h {
-            c.row(r, &mut out[r * w..(r + 1) * w]);
+            c.row(r, 0..w, &mut out[r * w..(r + 1) * w]);
         }
         out
     }

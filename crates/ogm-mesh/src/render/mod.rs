@@ -33,6 +33,8 @@ mod overlay;
 pub use self::options::RenderOptions;
 pub use self::overlay::{overlay, OverlayOptions};
 
+use std::ops::Range;
+
 use glam::{DVec2, DVec3};
 use ogm_geom::PowerPatch;
 use ogm_raster::Image;
@@ -48,6 +50,10 @@ const BAND: usize = 16;
 const OVERSHOOT: f64 = 0.02;
 /// Extra rows a band's layer covers above and below it, for the fringe colour fill.
 const MARGIN: usize = 2;
+/// Pixels a mesh's span in a band ([`Tessellation::span`]) reaches past its cells: the
+/// pixel an edge ends in, then the fringe fill's [`MARGIN`] and the interior test's
+/// neighbour beyond it.
+const SPAN_MARGIN: usize = MARGIN + 2;
 /// Largest output side accepted, in pixels.
 pub const MAX_RENDER_SIDE: usize = 1 << 15;
 
@@ -131,21 +137,23 @@ impl Renderer {
                 let y0 = b * BAND;
                 let rows = out.len() / (w * 4);
                 let mut layer = Layer::new(w, h, y0, rows);
+                let mut cov = self.antialias.then(|| Coverage::new(w, y0, rows));
                 for t in &self.tess {
                     // A mesh with no cell near the band paints nothing in it (its outline is
                     // made of cell edges, so its coverage is zero there too).
-                    if t.bands[b].is_empty() {
+                    let Some(span) = t.span(b, w) else {
                         continue;
-                    }
-                    layer.clear();
+                    };
+                    layer.clear(span.clone());
                     t.rasterize(b, &mut layer);
-                    layer.resolve_colors(&t.color);
-                    if self.antialias {
-                        let mut cov = Coverage::new(w, y0, rows);
-                        cov.add_polygon(&t.outline);
-                        layer.composite_over(out, Some(&cov));
-                    } else {
-                        layer.composite_over(out, None);
+                    layer.resolve_colors(&t.color, span.clone());
+                    match cov.as_mut() {
+                        Some(cov) => {
+                            cov.clear(span.clone());
+                            cov.add_polygon(&t.outline);
+                            layer.composite_over(out, Some(cov), span);
+                        }
+                        None => layer.composite_over(out, None, span),
                     }
                 }
             });
@@ -169,6 +177,8 @@ struct Tessellation {
     cols: usize,
     /// Cell ids (`J · NU + I`) whose bounding box meets each band.
     bands: Vec<Vec<u32>>,
+    /// The smallest and largest `x` of those cells' vertices, per band.
+    band_x: Vec<(f64, f64)>,
     /// The outer ring of the grid, clockwise in parameter order.
     outline: Vec<DVec2>,
 }
@@ -225,6 +235,7 @@ impl Tessellation {
         }
         let nbands = height.div_ceil(BAND);
         let mut bands = vec![Vec::new(); nbands];
+        let mut band_x = vec![(f64::INFINITY, f64::NEG_INFINITY); nbands];
         for jj in 0..nv {
             for ii in 0..nu {
                 let k = jj * (nu + 1) + ii;
@@ -238,8 +249,11 @@ impl Tessellation {
                 let reach = MARGIN as f64 + 0.5;
                 let b0 = ((lo - reach).max(0.0) / BAND as f64) as usize;
                 let b1 = (((hi + reach).max(0.0) / BAND as f64) as usize).min(nbands - 1);
-                for band in &mut bands[b0..=b1] {
+                let left = q.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
+                let right = q.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max);
+                for (band, x) in bands[b0..=b1].iter_mut().zip(&mut band_x[b0..=b1]) {
                     band.push((jj * nu + ii) as u32);
+                    *x = (x.0.min(left), x.1.max(right));
                 }
             }
         }
@@ -257,8 +271,24 @@ impl Tessellation {
             color,
             cols,
             bands,
+            band_x,
             outline,
         }
+    }
+
+    /// The pixel columns of an output `width` pixels wide where this mesh may paint in band
+    /// `b`, or `None` if it has no cell near the band: its cells' extent there, widened by
+    /// [`SPAN_MARGIN`]. The outline's edges in the band are edges of those cells, so the
+    /// coverage is zero outside it, and the fringe fill reads within it.
+    fn span(&self, b: usize, width: usize) -> Option<Range<usize>> {
+        if self.bands[b].is_empty() {
+            return None;
+        }
+        let (lo, hi) = self.band_x[b];
+        let margin = SPAN_MARGIN as f64;
+        let x0 = (lo.floor() - margin).clamp(0.0, width as f64) as usize;
+        let x1 = (hi.ceil() + margin).clamp(0.0, width as f64) as usize;
+        Some(x0..x1)
     }
 
     /// Covers the pixel centres of band `b` and records colour and fold key.
@@ -314,27 +344,18 @@ impl Tessellation {
         if px1 < px0 as i64 || py1 < py0 as i64 {
             return;
         }
-        let edges = [(1, 2), (2, 0), (0, 1)];
         let geom = &self.geometry[cell.patch];
         let slack = (cell.hi - cell.lo).max_element();
         for py in py0..=py1 as usize {
             let cy = py as f64 + 0.5;
-            for px in px0..=px1 as usize {
+            let Some((qx0, qx1)) = row_span(&p, cy, px0, px1 as usize) else {
+                continue;
+            };
+            for px in qx0..=qx1 {
                 let centre = DVec2::new(px as f64 + 0.5, cy);
-                let mut w_ = [0.0; 3];
-                let mut inside = true;
-                for (e, &(a, b)) in edges.iter().enumerate() {
-                    let v = edge_function(tri[a].0, p[a], tri[b].0, p[b], centre);
-                    let d = p[b] - p[a];
-                    if v < 0.0 || (v == 0.0 && !(d.y > 0.0 || (d.y == 0.0 && d.x > 0.0))) {
-                        inside = false;
-                        break;
-                    }
-                    w_[e] = v;
-                }
-                if !inside {
+                let Some(w_) = edge_weights(tri.map(|t| t.0), &p, centre) else {
                     continue;
-                }
+                };
                 let guess = (tri[0].1 * w_[0] + tri[1].1 * w_[1] + tri[2].1 * w_[2]) / area;
                 // Not clamped to the patch: where the flat cells of two patches meet, a
                 // pixel just across the true (curved) border is evaluated on this patch's
@@ -353,6 +374,62 @@ impl Tessellation {
         }
     }
 }
+
+/// The edge functions of the centre `c` for the triangle `p` (vertex ids `ids`,
+/// counter-clockwise in pixel space), opposite each vertex, if `c` is inside: all positive,
+/// or zero on an edge that the tie rule gives this side (one pointing down, or right).
+#[inline]
+fn edge_weights(ids: [usize; 3], p: &[DVec2; 3], c: DVec2) -> Option<[f64; 3]> {
+    let mut w = [0.0; 3];
+    for (e, (a, b)) in [(1, 2), (2, 0), (0, 1)].into_iter().enumerate() {
+        let v = edge_function(ids[a], p[a], ids[b], p[b], c);
+        let d = p[b] - p[a];
+        if v < 0.0 || (v == 0.0 && !(d.y > 0.0 || (d.y == 0.0 && d.x > 0.0))) {
+            return None;
+        }
+        w[e] = v;
+    }
+    Some(w)
+}
+
+/// The pixel columns `px0 ..= px1` of the row of centres at `y = cy` that may lie in the
+/// triangle `p` (counter-clockwise in pixel space: its edge functions are positive inside),
+/// or `None` if none can: each edge `a → b` bounds the row on one side at its crossing
+/// `x* = a.x + (b.x − a.x)(cy − a.y)/(b.y − a.y)`. The span is widened by [`SPAN_SLACK`]
+/// either side, far more than the rounding of `x*` or of the edge functions, so it only
+/// skips centres the exact test (`Tessellation::triangle`) would refuse.
+#[inline]
+fn row_span(p: &[DVec2; 3], cy: f64, px0: usize, px1: usize) -> Option<(usize, usize)> {
+    let (mut lo, mut hi) = (px0 as f64 + 0.5, px1 as f64 + 0.5);
+    for (a, b) in [(p[1], p[2]), (p[2], p[0]), (p[0], p[1])] {
+        let d = b - a;
+        if d.y == 0.0 {
+            // Parallel to the row: all of it on one side.
+            if d.x * (cy - a.y) < -SPAN_SLACK {
+                return None;
+            }
+            continue;
+        }
+        let x = a.x + d.x * (cy - a.y) / d.y;
+        // `(b − a) × (c − a) = d.x·(cy − a.y) − d.y·(c.x − a.x)` grows with `c.x` when
+        // `d.y < 0`.
+        if d.y < 0.0 {
+            lo = lo.max(x - SPAN_SLACK);
+        } else {
+            hi = hi.min(x + SPAN_SLACK);
+        }
+    }
+    if !(lo <= hi) {
+        return None;
+    }
+    let q0 = ((lo - 0.5).ceil().max(px0 as f64)) as usize;
+    let q1 = ((hi - 0.5).floor().min(px1 as f64)) as usize;
+    (q0 <= q1).then_some((q0, q1))
+}
+
+/// Pixels [`row_span`] widens a row's span by: coordinates up to 2¹⁷ px round to 2⁻³⁶ px,
+/// so a crossing is far within it of where the edge function changes sign.
+const SPAN_SLACK: f64 = 1e-3;
 
 /// One tessellation cell: its patch and its parameter box.
 struct Cell {
@@ -491,16 +568,23 @@ impl Layer {
         }
     }
 
-    fn clear(&mut self) {
-        self.key.fill(0);
+    /// Uncovers the columns `span` of every row (the rest is not read until cleared).
+    fn clear(&mut self, span: Range<usize>) {
+        for row in self.key.chunks_exact_mut(self.width) {
+            row[span.clone()].fill(0);
+        }
     }
 
-    /// Evaluates the colour patch of every covered pixel at its winning `(u, v)`.
-    fn resolve_colors(&mut self, color: &[PowerPatch<DVec3>]) {
-        for (k, rgb) in self.key.iter().zip(&mut self.rgb) {
-            if let Some((patch, v, u)) = unpack_key(*k) {
-                let c = color[patch].eval(u, v);
-                *rgb = [c.x as f32, c.y as f32, c.z as f32];
+    /// Evaluates the colour patch of every covered pixel of the columns `span` at its
+    /// winning `(u, v)`.
+    fn resolve_colors(&mut self, color: &[PowerPatch<DVec3>], span: Range<usize>) {
+        let rows = self.key.chunks_exact(self.width);
+        for (keys, rgbs) in rows.zip(self.rgb.chunks_exact_mut(self.width)) {
+            for (k, rgb) in keys[span.clone()].iter().zip(&mut rgbs[span.clone()]) {
+                if let Some((patch, v, u)) = unpack_key(*k) {
+                    let c = color[patch].eval(u, v);
+                    *rgb = [c.x as f32, c.y as f32, c.z as f32];
+                }
             }
         }
     }
@@ -523,17 +607,18 @@ impl Layer {
         (n > 0).then(|| sum.map(|s| (s / n as f64) as f32))
     }
 
-    /// Composites this layer over the band's output pixels (straight-alpha RGBA), with
-    /// alpha from `coverage` (anti-aliased) or from centre coverage alone.
-    fn composite_over(&self, out: &mut [f32], coverage: Option<&Coverage>) {
+    /// Composites the columns `span` of this layer over the band's output pixels
+    /// (straight-alpha RGBA), with alpha from `coverage` (anti-aliased) or from centre
+    /// coverage alone.
+    fn composite_over(&self, out: &mut [f32], coverage: Option<&Coverage>, span: Range<usize>) {
         let w = self.width;
         let mut cov_row = vec![0.0f32; w];
         for row in 0..self.rows {
             let ly = self.y0 + row - self.ly0;
             if let Some(cov) = coverage {
-                cov.row(row, &mut cov_row);
+                cov.row(row, span.clone(), &mut cov_row);
             }
-            for x in 0..w {
+            for x in span.clone() {
                 let i = ly * w + x;
                 let covered = self.key[i] != 0;
                 let (rgb, a) = match coverage {
@@ -592,5 +677,64 @@ impl Layer {
                 o[3] = oa;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `row_span` keeps every centre the exact test takes, on random triangles of every
+    /// shape and size (slivers, rows through vertices, edges parallel to the rows, far
+    /// from the origin).
+    #[test]
+    fn row_spans_keep_every_centre_inside() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut inside, mut outside_span) = (0, 0);
+        for case in 0..4000 {
+            let (origin, size) = match case % 4 {
+                0 => (DVec2::new(3.0, 3.0), 6.0),
+                1 => (DVec2::new(40_000.5, 17.25), 30.0),
+                2 => (DVec2::new(10.0, 10.0), 0.8),
+                _ => (DVec2::new(5.0, 5.0), 12.0),
+            };
+            let mut p = [0; 3].map(|_| origin + DVec2::new(next(), next()) * size);
+            if case % 7 == 0 {
+                // Rows and columns through vertices and edges.
+                p = p.map(|q| (q * 2.0).round() / 2.0);
+            }
+            if (p[1] - p[0]).perp_dot(p[2] - p[0]) < 0.0 {
+                p.swap(1, 2);
+            }
+            let ids = [3 * case, 3 * case + 2, 3 * case + 1];
+            let (x0, x1) = ((origin.x - 2.0) as usize, (origin.x + size + 2.0) as usize);
+            for py in (origin.y - 2.0) as usize..(origin.y + size + 2.0) as usize {
+                let cy = py as f64 + 0.5;
+                let span = row_span(&p, cy, x0, x1);
+                for px in x0..=x1 {
+                    let c = DVec2::new(px as f64 + 0.5, cy);
+                    if edge_weights(ids, &p, c).is_some() {
+                        inside += 1;
+                        assert!(
+                            span.is_some_and(|(a, b)| (a..=b).contains(&px)),
+                            "case {case}: ({px}, {py}) is inside {p:?} but not in {span:?}"
+                        );
+                    } else if span.is_none_or(|(a, b)| !(a..=b).contains(&px)) {
+                        outside_span += 1;
+                    }
+                }
+            }
+        }
+        // The spans do skip what is outside: most of the boxes' centres.
+        assert!(
+            inside > 10_000 && outside_span > inside,
+            "{inside} {outside_span}"
+        );
     }
 }
