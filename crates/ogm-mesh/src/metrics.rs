@@ -59,8 +59,8 @@ pub fn compare(
 /// [`compare`] of `meshes` rendered at scale 1 on `reference`'s canvas, made in runs of
 /// rows ([`crate::Renderer`]) so that no float copy of the whole render is held; `each`
 /// sees every run (straight-alpha RGBA floats, in order), e.g. to encode it. A run is
-/// compared (and given to `each`) while the next renders (`rayon::join`): the comparison is
-/// serial, and took a third of the time of a 12-megapixel render and compare (2.0 → 1.3 s).
+/// compared (and given to `each`) while the next renders (`rayon::join`), since the
+/// comparison is serial (a 12-megapixel artwork: 2.0 → 1.85 s for the render and compare).
 /// The runs are compared in order, so the figures are the same.
 ///
 /// # Errors
