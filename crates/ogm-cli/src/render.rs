@@ -65,11 +65,13 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         )));
     }
     let renderer = Renderer::new(&art.meshes, &opts)?;
+    // A failed write (a full disk) names the file.
+    let named = |e: ogm_raster::RasterError| CliError(format!("{}: {e}", args.output.display()));
     crate::output::write_with(&args.output, |out| {
-        let mut png = PngRows::new(std::io::BufWriter::new(out), w, h, 4)?;
+        let mut png = PngRows::new(std::io::BufWriter::new(out), w, h, 4).map_err(named)?;
         // Runs of rows are rendered on one thread (itself using rayon's pool) while this one
         // compresses the run before: DEFLATE is serial and took as long as the render (a
-        // 12-megapixel render, 3.8 → 2.6 s). At most two runs wait, so memory stays bounded.
+        // 4000×3000 artwork, 4.0 → 3.0 s). At most two runs wait, so memory stays bounded.
         let step = 16 * Renderer::ROW_ALIGN;
         std::thread::scope(|scope| {
             let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(2);
@@ -87,10 +89,10 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
                 }
             });
             for rows in rx {
-                png.write_rows(&rows)?;
+                png.write_rows(&rows).map_err(named)?;
             }
             Ok::<(), CliError>(())
         })?;
-        Ok(png.finish()?)
+        png.finish().map_err(named)
     })
 }
