@@ -331,6 +331,60 @@ fn the_observer_hears_the_mesh_count_first_and_every_mesh_fitted_once() {
 }
 
 #[test]
+fn each_run_of_a_refinement_is_told_like_the_first() {
+    // A point budget past the detail's artwork makes a second run: it starts with the mesh
+    // count again, every mesh's fit is heard (iterations, then one Fitted), and the run
+    // ends with `Refined`.
+    let image = scene(96, 72);
+    let mut options = VectorizeOptions::default();
+    options.adaptive = Some(AdaptiveOptions {
+        max_points: Some(400),
+        ..AdaptiveOptions::default()
+    });
+    let heard = std::sync::Mutex::new(Vec::new());
+    let done = vectorize(
+        &image,
+        Objects::Regions(&RegionOptions::default()),
+        &Guides::default(),
+        &options,
+        |e| {
+            let what = match e {
+                Event::Initialised { objects } => ("initialised", objects),
+                Event::Iteration { object, .. } => ("iteration", object),
+                Event::Fitted { object } => ("fitted", object),
+                Event::Refined { step, .. } => ("refined", step),
+                _ => ("other", 0),
+            };
+            heard.lock().unwrap().push(what);
+            ControlFlow::Continue(())
+        },
+    )
+    .unwrap();
+    let r = done.regions.as_ref().unwrap();
+    let runs = r.refinement.as_ref().unwrap().runs.len();
+    assert!(runs >= 2, "{:?}", r.refinement);
+    let heard = heard.into_inner().unwrap();
+    let starts: Vec<usize> = (0..heard.len())
+        .filter(|&i| heard[i].0 == "initialised")
+        .collect();
+    assert_eq!(starts.len(), runs, "{heard:?}");
+    let meshes = 1 + r.fitted;
+    for (run, &start) in starts.iter().enumerate() {
+        let end = starts.get(run + 1).copied().unwrap_or(heard.len());
+        let events = &heard[start..end];
+        assert_eq!(events[0], ("initialised", meshes));
+        if run > 0 {
+            assert_eq!(events.last(), Some(&("refined", run)), "run {run}");
+        }
+        for k in 0..meshes {
+            let of = |what: &str| events.iter().filter(|e| **e == (what, k)).count();
+            assert_eq!(of("fitted"), 1, "run {run}, mesh {k}");
+            assert!(of("iteration") > 0, "run {run}, mesh {k}");
+        }
+    }
+}
+
+#[test]
 fn an_observer_answering_break_stops_the_region_fits() {
     // The regions' fits hear their events as they come and stop at the first `Break`; the
     // background's are held until `Initialised` (it stops at its first event after, if it

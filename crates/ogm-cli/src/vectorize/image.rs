@@ -187,13 +187,17 @@ pub(super) fn vectorize_image(
         }
         files.push((path.clone(), crate::export::for_file(path, bytes)));
     }
-    // The trace of the run kept: a size budget's runs are whole pipelines, but for a photo
-    // cut into regions, whose budgets are fitted in one.
+    // The trace of the run kept (every run starts with `Initialised`): a size budget's runs
+    // are whole pipelines, a photo cut into regions refines its artwork in one.
     let mut traces = traces.into_inner().unwrap_or_default();
-    let kept = match (&sized, &result.regions) {
-        (Some(r), None) if r.chosen < traces.len() => r.chosen,
-        _ => traces.len().saturating_sub(1),
+    let chosen = match (&sized, &result.regions) {
+        (_, Some(regions)) => regions.refinement.as_ref().map(|r| r.chosen),
+        (Some(r), None) => Some(r.chosen),
+        (None, None) => None,
     };
+    let kept = chosen
+        .filter(|&c| c < traces.len())
+        .unwrap_or(traces.len().saturating_sub(1));
     let trace = traces.swap_remove(kept);
     if let Some(path) = &job.report {
         let html = crate::report::html(&crate::report::Input {

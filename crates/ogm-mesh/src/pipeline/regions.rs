@@ -261,9 +261,10 @@ where
             })
             .map_err(|e| MeshError::in_object(k, source, e))
     };
-    // The first fits' events go to the observer: the background's held until it has heard
-    // how many meshes there are. A refinement's later fits tell it only how each ended
-    // (`Event::Refined`). A `Break` answered to any event stops the fits and the refinement.
+    // The fits' events go to the observer: in the first run the background's are held until
+    // it has heard how many meshes there are; a refinement's later runs tell it the count
+    // first (`Event::Initialised` again), then each ends with `Event::Refined`. A `Break`
+    // answered to any event stops the fits and the refinement.
     let relay = Relay::new(observer);
     let stopped = AtomicBool::new(false);
     let noted = |flow: ControlFlow<()>| {
@@ -272,17 +273,10 @@ where
         }
         flow
     };
-    let quiet = |_: ObjectEvent<'_>| match stopped.load(Ordering::Relaxed) {
-        true => ControlFlow::Break(()),
-        false => ControlFlow::Continue(()),
-    };
-    let fit_background = |job: Job, told: bool| match told {
-        true => {
-            let fitted = fit_job(0, job, &|e| noted(relay.tell(e)));
-            relay.fitted();
-            fitted
-        }
-        false => fit_job(0, job, &quiet),
+    let fit_background = |job: Job| {
+        let fitted = fit_job(0, job, &|e| noted(relay.tell(e)));
+        relay.fitted();
+        fitted
     };
     // Each region is initialised in its own window of the photo (its bounding box and a
     // margin), so that the work is in proportion to the region.
@@ -321,7 +315,7 @@ where
         relay.initialised(1 + jobs.len());
         (jobs, unmeshable, init_time)
     };
-    let fit_regions = |jobs: Vec<Job>, told: bool| {
+    let fit_regions = |jobs: Vec<Job>| {
         // Largest first (a fit's cost follows its pixels), one job at a time per thread, so
         // that no large fit is left to run alone at the end; the results in paint order.
         let size = |job: &Job| job.init.mask.as_ref().map_or(usize::MAX, Mask::count);
@@ -330,17 +324,11 @@ where
         let results: Vec<Mutex<Option<Fitted>>> = order.iter().map(|_| Mutex::new(None)).collect();
         rayon::scope_fifo(|scope| {
             for (j, job) in order {
-                let (fit_job, results, quiet, noted) = (&fit_job, &results, &quiet, &noted);
+                let (fit_job, results, noted) = (&fit_job, &results, &noted);
                 scope.spawn_fifo(move |_| {
                     let k = j + 1;
-                    let fitted = match told {
-                        true => {
-                            let fitted = fit_job(k, job, &|e| noted(observer(e.of_object(k))));
-                            let _ = noted(observer(Event::Fitted { object: k }));
-                            fitted
-                        }
-                        false => fit_job(k, job, quiet),
-                    };
+                    let fitted = fit_job(k, job, &|e| noted(observer(e.of_object(k))));
+                    let _ = noted(observer(Event::Fitted { object: k }));
                     *results[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(fitted);
                 });
             }
@@ -370,10 +358,11 @@ where
             options.init.min_patch_size,
             options.fit.max_points,
         )?;
-        let (b, f) = rayon::join(
-            || fit_background(background, false),
-            || fit_regions(jobs, false),
-        );
+        // Each run is told as the first: the mesh count, then every fit's events.
+        let _ = noted(observer(Event::Initialised {
+            objects: 1 + jobs.len(),
+        }));
+        let (b, f) = rayon::join(|| fit_background(background), || fit_regions(jobs));
         layer(
             collect(b, f)?,
             Some(n),
@@ -392,7 +381,7 @@ where
     let sized_too = sized.is_some();
     // The detail's artwork: the background fitted while the regions are initialised.
     let (b, (f, jobs, unmeshable, init_time)) = rayon::join(
-        || fit_background(background_job.clone(), true),
+        || fit_background(background_job.clone()),
         || {
             let (jobs, unmeshable, init_time) = init_regions();
             // A refinement makes the meshes anew from their initial ones.
@@ -401,12 +390,7 @@ where
                 false => Vec::new(),
             };
             let count = jobs.len();
-            (
-                fit_regions(jobs, true),
-                (kept, count),
-                unmeshable,
-                init_time,
-            )
+            (fit_regions(jobs), (kept, count), unmeshable, init_time)
         },
     );
     let (jobs, region_meshes) = jobs;

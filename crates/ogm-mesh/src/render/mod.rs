@@ -419,7 +419,8 @@ fn row_span(p: &[DVec2; 3], cy: f64, px0: usize, px1: usize) -> Option<(usize, u
             hi = hi.min(x + SPAN_SLACK);
         }
     }
-    if !(lo <= hi) {
+    // NaN (an edge at infinity) is no span either.
+    if lo.is_nan() || hi.is_nan() || lo > hi {
         return None;
     }
     let q0 = ((lo - 0.5).ceil().max(px0 as f64)) as usize;
