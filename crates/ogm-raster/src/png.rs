@@ -2,6 +2,7 @@
 //! streamed row by row ([`PngRows`]) for outputs too large to hold.
 
 use std::io::Write;
+use std::sync::{Arc, Mutex};
 
 use crate::RasterError;
 
@@ -105,9 +106,51 @@ pub fn encode_png_u8_with(
 
 /// A PNG written row by row: memory stays a few rows whatever the image's size.
 pub struct PngRows<W: Write + 'static> {
-    stream: png::StreamWriter<'static, W>,
+    stream: png::StreamWriter<'static, Latched<W>>,
+    /// The first error of the writer, kept past the encoder that owns it.
+    error: Arc<Mutex<Option<std::io::Error>>>,
     row_len: usize,
     rows_left: usize,
+}
+
+/// The output of a [`PngRows`], keeping its first error: the `png` crate writes the last
+/// image chunk and the IEND chunk as its writers are dropped, and drops their errors, so a
+/// disk that fills in the last few kilobytes would go unnoticed. The writer given is
+/// flushed (and any error kept) when this is dropped, last.
+struct Latched<W: Write> {
+    inner: W,
+    error: Arc<Mutex<Option<std::io::Error>>>,
+}
+
+impl<W: Write> Latched<W> {
+    fn keep<T>(&self, r: std::io::Result<T>) -> std::io::Result<T> {
+        if let Err(e) = &r {
+            let mut first = self.error.lock().unwrap_or_else(|p| p.into_inner());
+            if first.is_none() {
+                *first = Some(std::io::Error::new(e.kind(), e.to_string()));
+            }
+        }
+        r
+    }
+}
+
+impl<W: Write> Write for Latched<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let r = self.inner.write(buf);
+        self.keep(r)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let r = self.inner.flush();
+        self.keep(r)
+    }
+}
+
+impl<W: Write> Drop for Latched<W> {
+    fn drop(&mut self) {
+        let r = self.inner.flush();
+        let _ = self.keep(r);
+    }
 }
 
 impl<W: Write + 'static> PngRows<W> {
@@ -116,6 +159,11 @@ impl<W: Write + 'static> PngRows<W> {
     /// # Errors
     /// As [`encode_png_u8`].
     pub fn new(out: W, width: usize, height: usize, channels: usize) -> Result<Self, RasterError> {
+        let error = Arc::new(Mutex::new(None));
+        let out = Latched {
+            inner: out,
+            error: Arc::clone(&error),
+        };
         let stream = encoder(out, width, height, channels, PngCompression::Balanced)?
             .write_header()
             .map_err(encode_error)?
@@ -123,6 +171,7 @@ impl<W: Write + 'static> PngRows<W> {
             .map_err(encode_error)?;
         Ok(Self {
             stream,
+            error,
             row_len: width * channels,
             rows_left: height,
         })
@@ -150,10 +199,11 @@ impl<W: Write + 'static> PngRows<W> {
         Ok(())
     }
 
-    /// Ends the PNG.
+    /// Ends the PNG: the last chunks written and the writer flushed.
     ///
     /// # Errors
-    /// [`RasterError::Size`] if rows are missing; [`RasterError::Encode`].
+    /// [`RasterError::Size`] if rows are missing; [`RasterError::Encode`], also for an
+    /// error of the writer in the last chunks.
     pub fn finish(self) -> Result<(), RasterError> {
         if self.rows_left > 0 {
             return Err(RasterError::Size(format!(
@@ -161,7 +211,14 @@ impl<W: Write + 'static> PngRows<W> {
                 self.rows_left
             )));
         }
-        self.stream.finish().map_err(encode_error)
+        let error = self.error;
+        // Consumes the encoder, its writers and the `Latched` output, in that order.
+        self.stream.finish().map_err(encode_error)?;
+        let first = error.lock().unwrap_or_else(|p| p.into_inner()).take();
+        match first {
+            Some(e) => Err(encode_error(png::EncodingError::IoError(e))),
+            None => Ok(()),
+        }
     }
 }
 
@@ -183,6 +240,53 @@ mod tests {
         }
         fn flush(&mut self) -> std::io::Result<()> {
             Ok(())
+        }
+    }
+
+    /// A writer that takes `room` bytes, then fails as a full disk does.
+    struct Full {
+        room: usize,
+        buffered: Vec<u8>,
+    }
+
+    impl Write for Full {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if self.room == 0 {
+                return Err(std::io::Error::other("no space left"));
+            }
+            let n = buf.len().min(self.room);
+            self.room -= n;
+            self.buffered.extend_from_slice(&buf[..n]);
+            Ok(n)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_writer_failing_in_the_last_chunks_fails_the_png() {
+        // The whole PNG's length, then room for all but its last few bytes (the IEND
+        // chunk, written as the encoder is dropped), and for all but its last kilobyte.
+        let (w, h) = (64, 48);
+        let data: Vec<u8> = (0..w * h * 3).map(|i| (i * 7 % 251) as u8).collect();
+        let whole = {
+            let out = Shared::default();
+            let mut png = PngRows::new(out.clone(), w, h, 3).unwrap();
+            png.write_rows(&data).unwrap();
+            png.finish().unwrap();
+            let n = out.0.borrow().len();
+            n
+        };
+        for short in [1, 12, 1024.min(whole - 100)] {
+            let full = Full {
+                room: whole - short,
+                buffered: Vec::new(),
+            };
+            let mut png = PngRows::new(std::io::BufWriter::new(full), w, h, 3).unwrap();
+            let written = png.write_rows(&data);
+            let finished = written.and_then(|()| png.finish());
+            assert!(finished.is_err(), "{short} bytes short: no error");
         }
     }
 
