@@ -71,19 +71,18 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         let mut png = PngRows::new(std::io::BufWriter::new(out), w, h, 4).map_err(named)?;
         // Runs of rows are rendered on one thread (itself using rayon's pool) while this one
         // compresses the run before: DEFLATE is serial and took as long as the render (a
-        // 4000×3000 artwork, 4.0 → 3.0 s). At most two runs wait, so memory stays bounded.
+        // 4000×3000 artwork, 4.0 → 3.0 s). One run waits, so memory stays a few runs.
         let step = 16 * Renderer::ROW_ALIGN;
         std::thread::scope(|scope| {
-            let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(2);
+            let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(1);
             let renderer = &renderer;
             scope.spawn(move || {
                 for y0 in (0..h).step_by(step) {
-                    let rows = renderer.render_rows(y0, y0 + step);
+                    let rows: Vec<u8> = (renderer.render_rows(y0, y0 + step).iter())
+                        .map(|&s| quantize_u8(s))
+                        .collect();
                     // A closed channel: the writer failed and stopped reading.
-                    if tx
-                        .send(rows.iter().map(|&s| quantize_u8(s)).collect())
-                        .is_err()
-                    {
+                    if tx.send(rows).is_err() {
                         return;
                     }
                 }

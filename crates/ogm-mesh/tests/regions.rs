@@ -385,6 +385,51 @@ fn each_run_of_a_refinement_is_told_like_the_first() {
 }
 
 #[test]
+fn a_break_answered_to_a_later_run_stops_its_fits_and_the_refinement() {
+    // `Break` to the second run's `Initialised`: every fit of that run stops at its first
+    // event, and no third run is made.
+    let image = scene(96, 72);
+    let mut options = VectorizeOptions::default();
+    options.adaptive = Some(AdaptiveOptions {
+        target_psnr: Some(99.0),
+        ..AdaptiveOptions::default()
+    });
+    let (starts, late) = (
+        std::sync::atomic::AtomicUsize::new(0),
+        std::sync::Mutex::new(Vec::new()),
+    );
+    let done = vectorize(
+        &image,
+        Objects::Regions(&RegionOptions::default()),
+        &Guides::default(),
+        &options,
+        |e| match e {
+            Event::Initialised { .. } => {
+                match starts.fetch_add(1, std::sync::atomic::Ordering::Relaxed) {
+                    0 => ControlFlow::Continue(()),
+                    _ => ControlFlow::Break(()),
+                }
+            }
+            Event::Iteration { object, .. } => {
+                if starts.load(std::sync::atomic::Ordering::Relaxed) > 1 {
+                    late.lock().unwrap().push(object);
+                }
+                ControlFlow::Continue(())
+            }
+            _ => ControlFlow::Continue(()),
+        },
+    )
+    .unwrap();
+    let r = done.regions.unwrap().refinement.unwrap();
+    assert_eq!((r.runs.len(), r.stop), (2, StopReason::Stopped), "{r:?}");
+    let mut late = late.into_inner().unwrap();
+    let heard = late.len();
+    late.sort_unstable();
+    late.dedup();
+    assert_eq!(heard, late.len(), "one iteration a mesh in the stopped run");
+}
+
+#[test]
 fn an_observer_answering_break_stops_the_region_fits() {
     // The regions' fits hear their events as they come and stop at the first `Break`; the
     // background's are held until `Initialised` (it stops at its first event after, if it

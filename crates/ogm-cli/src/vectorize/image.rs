@@ -48,16 +48,18 @@ pub(super) fn vectorize_image(
     };
     bar.stage("building the initial meshes");
     let verbose = s.verbose;
-    // Per run of the pipeline (a size budget's runs each start with `Initialised`).
-    let traces: Mutex<Vec<Trace>> = Mutex::new(vec![Vec::new()]);
+    // Per run (each starts with `Initialised`: a size budget's whole pipelines, a photo's
+    // refinement runs).
+    let traces: Mutex<Vec<Trace>> = Mutex::new(Vec::new());
     let observer = |event: Event<'_>| {
         bar.event(&event);
         if let Ok(mut all) = traces.lock() {
             match event {
-                Event::Initialised { .. } if all.last().is_some_and(|t| !t.is_empty()) => {
-                    all.push(Vec::new());
-                }
+                Event::Initialised { .. } => all.push(Vec::new()),
                 Event::Iteration { object, progress } => {
+                    if all.is_empty() {
+                        all.push(Vec::new());
+                    }
                     let t = all.last_mut().expect("a run's trace");
                     if t.len() <= object {
                         t.resize(object + 1, Vec::new());
@@ -187,17 +189,23 @@ pub(super) fn vectorize_image(
         }
         files.push((path.clone(), crate::export::for_file(path, bytes)));
     }
-    // The trace of the run kept (every run starts with `Initialised`): a size budget's runs
-    // are whole pipelines, a photo cut into regions refines its artwork in one.
+    // The trace of the run kept: a size budget's runs are whole pipelines; a photo cut into
+    // regions refines its artwork in one, whose runs are the last traces (with a target and
+    // a size budget both, the pipelines' runs follow each other: exact when the kept
+    // pipeline is the last).
     let mut traces = traces.into_inner().unwrap_or_default();
+    if traces.is_empty() {
+        traces.push(Vec::new());
+    }
     let chosen = match (&sized, &result.regions) {
-        (_, Some(regions)) => regions.refinement.as_ref().map(|r| r.chosen),
-        (Some(r), None) => Some(r.chosen),
+        (_, Some(regions)) => (regions.refinement.as_ref())
+            .map(|r| (traces.len() + r.chosen).checked_sub(r.runs.len())),
+        (Some(r), None) => Some(Some(r.chosen)),
         (None, None) => None,
     };
-    let kept = chosen
+    let kept = (chosen.flatten())
         .filter(|&c| c < traces.len())
-        .unwrap_or(traces.len().saturating_sub(1));
+        .unwrap_or(traces.len() - 1);
     let trace = traces.swap_remove(kept);
     if let Some(path) = &job.report {
         let html = crate::report::html(&crate::report::Input {

@@ -273,8 +273,13 @@ where
         }
         flow
     };
+    // A `Break` answered to any event (a later run's `Initialised` too) stops every fit.
+    let halt = |flow: ControlFlow<()>| match stopped.load(Ordering::Relaxed) {
+        true => ControlFlow::Break(()),
+        false => flow,
+    };
     let fit_background = |job: Job| {
-        let fitted = fit_job(0, job, &|e| noted(relay.tell(e)));
+        let fitted = fit_job(0, job, &|e| halt(noted(relay.tell(e))));
         relay.fitted();
         fitted
     };
@@ -324,10 +329,10 @@ where
         let results: Vec<Mutex<Option<Fitted>>> = order.iter().map(|_| Mutex::new(None)).collect();
         rayon::scope_fifo(|scope| {
             for (j, job) in order {
-                let (fit_job, results, noted) = (&fit_job, &results, &noted);
+                let (fit_job, results, noted, halt) = (&fit_job, &results, &noted, &halt);
                 scope.spawn_fifo(move |_| {
                     let k = j + 1;
-                    let fitted = fit_job(k, job, &|e| noted(observer(e.of_object(k))));
+                    let fitted = fit_job(k, job, &|e| halt(noted(observer(e.of_object(k)))));
                     let _ = noted(observer(Event::Fitted { object: k }));
                     *results[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(fitted);
                 });

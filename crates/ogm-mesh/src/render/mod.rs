@@ -138,6 +138,7 @@ impl Renderer {
                 let rows = out.len() / (w * 4);
                 let mut layer = Layer::new(w, h, y0, rows);
                 let mut cov = self.antialias.then(|| Coverage::new(w, y0, rows));
+                let mut cov_row = vec![0.0f32; w];
                 for t in &self.tess {
                     // A mesh with no cell near the band paints nothing in it (its outline is
                     // made of cell edges, so its coverage is zero there too).
@@ -151,7 +152,7 @@ impl Renderer {
                         Some(cov) => {
                             cov.clear(span.clone());
                             cov.add_polygon(&t.outline);
-                            layer.composite_over(out, Some(cov), span);
+                            layer.composite_over(out, Some((cov, &mut cov_row)), span);
                         }
                         None => layer.composite_over(out, None, span),
                     }
@@ -285,6 +286,10 @@ impl Tessellation {
             return None;
         }
         let (lo, hi) = self.band_x[b];
+        // No finite `x` among the cells (a mesh of NaN coordinates) paints nothing.
+        if lo > hi {
+            return None;
+        }
         let margin = SPAN_MARGIN as f64;
         let x0 = (lo.floor() - margin).clamp(0.0, width as f64) as usize;
         let x1 = (hi.ceil() + margin).clamp(0.0, width as f64) as usize;
@@ -419,8 +424,9 @@ fn row_span(p: &[DVec2; 3], cy: f64, px0: usize, px1: usize) -> Option<(usize, u
             hi = hi.min(x + SPAN_SLACK);
         }
     }
-    // NaN (an edge at infinity) is no span either.
-    if lo.is_nan() || hi.is_nan() || lo > hi {
+    // `f64::max` and `min` pass over a NaN crossing: like the exact test, which takes a NaN
+    // edge function, it bounds nothing.
+    if lo > hi {
         return None;
     }
     let q0 = ((lo - 0.5).ceil().max(px0 as f64)) as usize;
@@ -609,16 +615,24 @@ impl Layer {
     }
 
     /// Composites the columns `span` of this layer over the band's output pixels
-    /// (straight-alpha RGBA), with alpha from `coverage` (anti-aliased) or from centre
-    /// coverage alone.
-    fn composite_over(&self, out: &mut [f32], coverage: Option<&Coverage>, span: Range<usize>) {
+    /// (straight-alpha RGBA), with alpha from `coverage` (anti-aliased; with a row's buffer
+    /// the width of the image) or from centre coverage alone.
+    fn composite_over(
+        &self,
+        out: &mut [f32],
+        mut coverage: Option<(&Coverage, &mut Vec<f32>)>,
+        span: Range<usize>,
+    ) {
         let w = self.width;
-        let mut cov_row = vec![0.0f32; w];
         for row in 0..self.rows {
             let ly = self.y0 + row - self.ly0;
-            if let Some(cov) = coverage {
-                cov.row(row, span.clone(), &mut cov_row);
-            }
+            let (coverage, cov_row): (Option<&Coverage>, &[f32]) = match coverage.as_mut() {
+                Some((cov, buf)) => {
+                    cov.row(row, span.clone(), buf);
+                    (Some(*cov), &buf[..])
+                }
+                None => (None, &[]),
+            };
             for x in span.clone() {
                 let i = ly * w + x;
                 let covered = self.key[i] != 0;
