@@ -78,6 +78,9 @@ pub struct Renderer {
     width: usize,
     height: usize,
     antialias: bool,
+    /// Every mesh's work over whole rows, not its span (a test's reference).
+    #[cfg(test)]
+    full_rows: bool,
 }
 
 impl Renderer {
@@ -113,6 +116,8 @@ impl Renderer {
             width: w,
             height: h,
             antialias: opts.antialias,
+            #[cfg(test)]
+            full_rows: false,
         })
     }
 
@@ -145,6 +150,8 @@ impl Renderer {
                     let Some(span) = t.span(b, w) else {
                         continue;
                     };
+                    #[cfg(test)]
+                    let span = if self.full_rows { 0..w } else { span };
                     layer.clear(span.clone());
                     t.rasterize(b, &mut layer);
                     layer.resolve_colors(&t.color, span.clone());
@@ -698,6 +705,44 @@ impl Layer {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A mesh's work limited to its span in each band draws the same pixels as over whole
+    /// rows: overlapping meshes, meshes past the left and right edges, a fold, a width
+    /// that is no multiple of anything, with and without anti-aliasing.
+    #[test]
+    fn spans_draw_what_whole_rows_draw() {
+        let mut meshes = vec![crate::samples::curved(5, 4, 120.0)];
+        for (k, (scale, shift)) in [
+            (0.3, (-20.0, 10.0)),
+            (0.25, (150.0, 40.0)),
+            (0.2, (60.0, 70.0)),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut m = crate::samples::curved(2 + k, 3, 120.0);
+            m.map_geometry(DVec2::splat(scale), DVec2::new(shift.0, shift.1));
+            meshes.push(m);
+        }
+        let mut fold = crate::samples::folded(60.0);
+        fold.map_geometry(DVec2::ONE, DVec2::new(100.0, 5.0));
+        meshes.push(fold);
+        for antialias in [true, false] {
+            let opts = RenderOptions {
+                width: 173,
+                height: 131,
+                antialias,
+                ..RenderOptions::default()
+            };
+            let spans = Renderer::new(&meshes, &opts).unwrap();
+            let mut rows = Renderer::new(&meshes, &opts).unwrap();
+            rows.full_rows = true;
+            let (a, b) = (spans.render_rows(0, 131), rows.render_rows(0, 131));
+            assert!(a.iter().any(|&x| x > 0.0));
+            let same = a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits());
+            assert!(same, "antialias {antialias}: the spans changed pixels");
+        }
+    }
 
     /// `row_span` keeps every centre the exact test takes, on random triangles of every
     /// shape and size (slivers, rows through vertices, edges parallel to the rows, far
