@@ -27,6 +27,7 @@
 //! output is the same bytes for any thread count.
 
 mod coverage;
+mod layer;
 mod options;
 mod overlay;
 
@@ -41,6 +42,7 @@ use ogm_raster::Image;
 use rayon::prelude::*;
 
 use self::coverage::Coverage;
+use self::layer::{pack_key, Layer};
 use crate::{GradientMesh, MeshError};
 
 /// Rows per parallel work unit.
@@ -529,177 +531,6 @@ fn locate_cell(starts: &[usize], k: usize) -> (usize, (f64, f64)) {
         (k + 1 - s) as f64 / n
     };
     (p, ((k - s) as f64 / n, hi))
-}
-
-/// Fold key of a covered pixel: `(patch index + 1, v + 1, u + 1)` packed so that integer
-/// order is lexicographic order (positive `f32`s order like their bit patterns; `u`, `v`
-/// stay above −1 as Newton's box allows at most one cell of overshoot); the largest wins,
-/// and 0 means "not covered".
-type Key = u128;
-
-#[inline]
-fn pack_key(patch: usize, uv: DVec2) -> Key {
-    let (u, v) = ((uv.x + 1.0).max(0.0) as f32, (uv.y + 1.0).max(0.0) as f32);
-    ((patch as u128 + 1) << 64) | (v.to_bits() as u128) << 32 | u.to_bits() as u128
-}
-
-#[inline]
-fn unpack_key(k: Key) -> Option<(usize, f64, f64)> {
-    (k != 0).then(|| {
-        let patch = (k >> 64) as usize - 1;
-        let v = f32::from_bits((k >> 32) as u32) as f64 - 1.0;
-        let u = f32::from_bits(k as u32) as f64 - 1.0;
-        (patch, v, u)
-    })
-}
-
-/// One mesh's pixels for one band, plus [`MARGIN`] rows either side.
-struct Layer {
-    width: usize,
-    /// The band's own rows.
-    y0: usize,
-    rows: usize,
-    /// The layer's rows (band plus margins, clipped to the image).
-    ly0: usize,
-    lrows: usize,
-    key: Vec<Key>,
-    rgb: Vec<[f32; 3]>,
-}
-
-impl Layer {
-    fn new(width: usize, height: usize, y0: usize, rows: usize) -> Self {
-        let ly0 = y0.saturating_sub(MARGIN);
-        let lrows = (y0 + rows + MARGIN).min(height) - ly0;
-        let n = width * lrows;
-        Self {
-            width,
-            y0,
-            rows,
-            ly0,
-            lrows,
-            key: vec![0; n],
-            rgb: vec![[0.0; 3]; n],
-        }
-    }
-
-    /// Uncovers the columns `span` of every row (the rest is not read until cleared).
-    fn clear(&mut self, span: Range<usize>) {
-        for row in self.key.chunks_exact_mut(self.width) {
-            row[span.clone()].fill(0);
-        }
-    }
-
-    /// Evaluates the colour patch of every covered pixel of the columns `span` at its
-    /// winning `(u, v)`.
-    fn resolve_colors(&mut self, color: &[PowerPatch<DVec3>], span: Range<usize>) {
-        let rows = self.key.chunks_exact(self.width);
-        for (keys, rgbs) in rows.zip(self.rgb.chunks_exact_mut(self.width)) {
-            for (k, rgb) in keys[span.clone()].iter().zip(&mut rgbs[span.clone()]) {
-                if let Some((patch, v, u)) = unpack_key(*k) {
-                    let c = color[patch].eval(u, v);
-                    *rgb = [c.x as f32, c.y as f32, c.z as f32];
-                }
-            }
-        }
-    }
-
-    /// The mean colour of covered pixels within `radius` of layer pixel `(x, ly)`.
-    fn neighbour_color(&self, x: usize, ly: usize, radius: usize) -> Option<[f32; 3]> {
-        // f64 sums: the mean of equal colours is that colour exactly.
-        let (mut sum, mut n) = ([0.0f64; 3], 0u32);
-        for yy in ly.saturating_sub(radius)..(ly + radius + 1).min(self.lrows) {
-            for xx in x.saturating_sub(radius)..(x + radius + 1).min(self.width) {
-                let i = yy * self.width + xx;
-                if self.key[i] != 0 {
-                    for c in 0..3 {
-                        sum[c] += self.rgb[i][c] as f64;
-                    }
-                    n += 1;
-                }
-            }
-        }
-        (n > 0).then(|| sum.map(|s| (s / n as f64) as f32))
-    }
-
-    /// Composites the columns `span` of this layer over the band's output pixels
-    /// (straight-alpha RGBA), with alpha from `coverage` (anti-aliased; with a row's buffer
-    /// the width of the image) or from centre coverage alone.
-    fn composite_over(
-        &self,
-        out: &mut [f32],
-        mut coverage: Option<(&Coverage, &mut Vec<f32>)>,
-        span: Range<usize>,
-    ) {
-        let w = self.width;
-        for row in 0..self.rows {
-            let ly = self.y0 + row - self.ly0;
-            let (coverage, cov_row): (Option<&Coverage>, &[f32]) = match coverage.as_mut() {
-                Some((cov, buf)) => {
-                    cov.row(row, span.clone(), buf);
-                    (Some(*cov), &buf[..])
-                }
-                None => (None, &[]),
-            };
-            for x in span.clone() {
-                let i = ly * w + x;
-                let covered = self.key[i] != 0;
-                let (rgb, a) = match coverage {
-                    None if covered => (self.rgb[i], 1.0),
-                    None => continue,
-                    Some(cov) => {
-                        // Away from the outline coverage is exactly 0 or 1: trust the centre
-                        // sample there (folds can paint outside the outline polygon, whose
-                        // winding there is 0). On the outline, the area coverage is alpha.
-                        let interior = |x: usize, ly: usize| {
-                            // All four neighbours covered: the outline passing here is a
-                            // fold's inner edge, not the mesh's silhouette.
-                            let k = |xx: usize, yy: usize| self.key[yy * w + xx] != 0;
-                            x > 0
-                                && x + 1 < w
-                                && ly > 0
-                                && ly + 1 < self.lrows
-                                && k(x - 1, ly)
-                                && k(x + 1, ly)
-                                && k(x, ly - 1)
-                                && k(x, ly + 1)
-                        };
-                        let a = if cov.touched(row, x) && !(covered && interior(x, ly)) {
-                            cov_row[x]
-                        } else if covered {
-                            1.0
-                        } else {
-                            0.0
-                        };
-                        if covered {
-                            (self.rgb[i], if a > 0.0 { a } else { 1.0 })
-                        } else if a > 0.0 {
-                            match self
-                                .neighbour_color(x, ly, 1)
-                                .or_else(|| self.neighbour_color(x, ly, MARGIN))
-                            {
-                                Some(rgb) => (rgb, a),
-                                None => continue,
-                            }
-                        } else {
-                            continue;
-                        }
-                    }
-                };
-                let o = &mut out[(row * w + x) * 4..(row * w + x) * 4 + 4];
-                if o[3] == 0.0 || a == 1.0 {
-                    o.copy_from_slice(&[rgb[0], rgb[1], rgb[2], a]);
-                    continue;
-                }
-                // Straight-alpha `over`: α = a + α_o(1 − a), C = (a·c + α_o(1 − a)·C_o)/α.
-                let ob = o[3] * (1.0 - a);
-                let oa = a + ob;
-                for c in 0..3 {
-                    o[c] = (rgb[c] * a + o[c] * ob) / oa;
-                }
-                o[3] = oa;
-            }
-        }
-    }
 }
 
 #[cfg(test)]
