@@ -65,6 +65,7 @@ impl Progress {
             name: name.to_string(),
             bar,
             objects: Mutex::new(Vec::new()),
+            runs: std::sync::atomic::AtomicUsize::new(0),
         }
     }
 
@@ -105,6 +106,8 @@ pub(crate) struct JobProgress<'a> {
     name: String,
     bar: ProgressBar,
     objects: Mutex<Vec<ProgressBar>>,
+    /// The pipeline's runs so far (each starts with `Event::Initialised`).
+    runs: std::sync::atomic::AtomicUsize,
 }
 
 impl JobProgress<'_> {
@@ -128,7 +131,11 @@ impl JobProgress<'_> {
                 for bar in objects.drain(..) {
                     bar.finish_and_clear();
                 }
-                self.stage(&format!("fitting {n} object(s)"));
+                let run = 1 + self.runs.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                match run {
+                    1 => self.stage(&format!("fitting {n} object(s)")),
+                    _ => self.stage(&format!("run {run}: fitting {n} object(s)")),
+                }
                 // Each object's line below the image's, in paint order.
                 let mut last = self.bar.clone();
                 for k in 0..n {

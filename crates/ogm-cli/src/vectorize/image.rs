@@ -55,7 +55,13 @@ pub(super) fn vectorize_image(
         bar.event(&event);
         if let Ok(mut all) = traces.lock() {
             match event {
-                Event::Initialised { .. } => all.push(Vec::new()),
+                Event::Initialised { objects } => {
+                    all.push(Vec::new());
+                    // A refinement's or size budget's next artwork.
+                    if verbose && all.len() > 1 {
+                        eprintln!("run {}: {objects} mesh(es)", all.len());
+                    }
+                }
                 Event::Iteration { object, progress } => {
                     if all.is_empty() {
                         all.push(Vec::new());
