@@ -8,6 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use ogm_mesh::{interpolate_artwork, Artwork, RenderOptions};
+use rayon::prelude::*;
 
 use crate::CliError;
 
@@ -148,6 +149,14 @@ fn read(path: &Path) -> Result<Artwork, CliError> {
     Ok(art)
 }
 
+/// What one frame makes: its mesh file, its PNG file, its pixels for the animation.
+#[derive(Default)]
+struct Frame {
+    mesh: Option<(PathBuf, Vec<u8>)>,
+    png: Option<(PathBuf, Vec<u8>)>,
+    rgba: Option<Vec<u8>>,
+}
+
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     if !(2..=MAX_FRAMES).contains(&args.frames) {
         return Err(CliError(format!(
@@ -232,12 +241,13 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         )));
     }
 
-    // Every byte is made before the first file is written.
-    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
-    let mut animation: Vec<Vec<u8>> = Vec::new();
-    for k in 0..n {
+    // Every byte is made before the first file is written. The frames are made in parallel
+    // (a PNG's DEFLATE is serial: 24 frames at 1280x720 took 2.8–2.9 s on two cores, now
+    // 1.8 s), and taken in order, the first failure first: the same bytes.
+    let frame = |k: usize| -> Result<Frame, CliError> {
         let t = k as f64 / (n - 1) as f64;
         let art = interpolate_artwork(&a, &b, t).map_err(|e| CliError::work(e.to_string()))?;
+        let mut made = Frame::default();
         if let Some(p) = &frames_mesh {
             let path = p.name(k);
             let bytes = if ogm_io::is_ogm_path(&path) {
@@ -245,7 +255,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             } else {
                 ogm_io::to_json_string(&art).into_bytes()
             };
-            files.push((path, bytes));
+            made.mesh = Some((path, bytes));
         }
         if rendering {
             let rgba = ogm_mesh::render(&art.meshes, &opts)
@@ -254,12 +264,22 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             if let Some(p) = &frames_png {
                 let png = ogm_raster::encode_png_u8(w, h, 4, &rgba)
                     .map_err(|e| CliError::work(e.to_string()))?;
-                files.push((p.name(k), png));
+                made.png = Some((p.name(k), png));
             }
             if args.apng.is_some() {
-                animation.push(rgba);
+                made.rgba = Some(rgba);
             }
         }
+        Ok(made)
+    };
+    let made: Vec<Result<Frame, CliError>> = (0..n).into_par_iter().map(frame).collect();
+    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    let mut animation: Vec<Vec<u8>> = Vec::new();
+    for f in made {
+        let f = f?;
+        files.extend(f.mesh);
+        files.extend(f.png);
+        animation.extend(f.rgba);
     }
     if let Some(path) = &args.apng {
         if args.bounce && n > 2 {
