@@ -124,7 +124,9 @@ struct Latched<W: Write> {
 
 impl<W: Write> Latched<W> {
     fn keep<T>(&self, r: std::io::Result<T>) -> std::io::Result<T> {
-        if let Err(e) = &r {
+        // An interrupted write is retried by the encoder (`write_all`), not a failure.
+        let failed = r.as_ref().err();
+        if let Some(e) = failed.filter(|e| e.kind() != std::io::ErrorKind::Interrupted) {
             let mut first = self.error.lock().unwrap_or_else(|p| p.into_inner());
             if first.is_none() {
                 *first = Some(std::io::Error::new(e.kind(), e.to_string()));
@@ -288,6 +290,32 @@ mod tests {
             let finished = written.and_then(|()| png.finish());
             assert!(finished.is_err(), "{short} bytes short: no error");
         }
+    }
+
+    /// A writer interrupted (a signal) on every other write, as a retry would see.
+    struct Interrupted {
+        odd: bool,
+    }
+
+    impl Write for Interrupted {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.odd = !self.odd;
+            match self.odd {
+                true => Err(std::io::ErrorKind::Interrupted.into()),
+                false => Ok(buf.len()),
+            }
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn an_interrupted_write_is_retried_not_a_failure() {
+        let data = vec![90u8; 16 * 8 * 3];
+        let mut png = PngRows::new(Interrupted { odd: false }, 16, 8, 3).unwrap();
+        png.write_rows(&data).unwrap();
+        png.finish().unwrap();
     }
 
     #[test]
