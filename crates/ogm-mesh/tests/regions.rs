@@ -541,3 +541,27 @@ fn a_photo_larger_than_the_work_size_gets_the_meshes_of_that_size_mapped_onto_it
         s.psnr
     );
 }
+
+#[test]
+fn a_region_filling_the_frame_gives_the_background_its_grid() {
+    // The gradient under the disk fills the frame once its hole is filled: it is left to
+    // the background, which takes the gradient region's grid (the frame's sides over the
+    // patch extent) where that is finer than its own — unless told not to.
+    let image = disk_on_gradient(120, 80);
+    let options = RegionOptions {
+        background: (4, 4),
+        patch_extent: 10.0,
+        ..RegionOptions::default()
+    };
+    let grid = |o: &RegionOptions| {
+        let done = run(&image, o).unwrap();
+        let bg = &done.artwork.meshes[0];
+        (bg.cols(), bg.rows())
+    };
+    assert_eq!(grid(&options), (12, 8));
+    let fixed = RegionOptions {
+        background_takes_region: false,
+        ..options.clone()
+    };
+    assert_eq!(grid(&fixed), (4, 4));
+}

@@ -283,11 +283,13 @@ pub(super) fn vectorize_image(
     }
     let what = match (&result.regions, &result.objects[..]) {
         (Some(r), [bg, ..]) => format!(
-            "{}x{} background mesh and {} region meshes ({} regions found, {} meshed{})",
+            "{}x{} background mesh and {} region mesh{} ({} region{} found, {} meshed{})",
             bg.grid.0,
             bg.grid.1,
             r.kept,
+            if r.kept == 1 { "" } else { "es" },
             r.segments,
+            if r.segments == 1 { "" } else { "s" },
             r.candidates,
             r.work_size
                 .map(|(w, h)| format!(", at {w}x{h}"))

@@ -199,6 +199,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             let mut r = args.detail.options();
             if let Some(g) = args.grid {
                 r.background = g.0;
+                r.background_takes_region = false;
             }
             r.work_pixels = args.work_pixels;
             r.validate().map_err(flag_error)?;

@@ -20,6 +20,7 @@ pub use self::options::{
 pub use self::regions::{region_masks, Detail, RegionMasks, RegionOptions};
 pub use self::several::{initial_objects, masks_from_labels};
 pub(crate) use self::several::{initial_objects_from, LabelMap, PlacedMask, OBJECT_MARGIN};
+pub(crate) use self::single::grid_for_extent;
 pub use self::single::{
     initial_mesh, initial_object, initial_object_with, polygon_mask, CORNER_ZONE,
 };

@@ -37,6 +37,11 @@ pub struct RegionOptions {
     /// The background mesh's grid, `(cols, rows)`: one mesh over the whole frame, painted
     /// first, so that no pixel is left unpainted.
     pub background: (usize, usize),
+    /// When the first region fills the frame (holes filled), it is left to the background,
+    /// and with this the background takes that region's grid (the frame's sides over
+    /// [`RegionOptions::patch_extent`]) where it is finer than [`RegionOptions::background`].
+    /// On by default; the CLI turns it off when `--grid` is given.
+    pub background_takes_region: bool,
     /// Tracing and fitting of a region's outline: looser than an object's by default
     /// (tolerance 1 px, at most 16 segments a side), since the regions painted over it
     /// hide its border's small errors and a ragged outline would take many segments.
@@ -92,9 +97,9 @@ impl Detail {
     /// The level's options.
     pub fn options(self) -> RegionOptions {
         let (scale, min_region, max_regions, background, patch_extent) = match self {
-            Detail::Low => (800.0, 0.01, 16, (10, 10), 40.0),
-            Detail::Medium => (500.0, 0.004, 32, (10, 10), 22.0),
-            Detail::High => (300.0, 0.0015, 64, (30, 30), 14.0),
+            Detail::Low => (800.0, 0.01, 64, (10, 10), 40.0),
+            Detail::Medium => (500.0, 0.004, 128, (10, 10), 22.0),
+            Detail::High => (300.0, 0.0015, 256, (30, 30), 14.0),
         };
         RegionOptions {
             segment: SegmentOptions {
@@ -112,6 +117,7 @@ impl Detail {
                 ..BoundaryOptions::default()
             },
             background,
+            background_takes_region: true,
             patch_extent,
             point_cost: 0.0,
             work_pixels: RegionOptions::DEFAULT_WORK_PIXELS,
@@ -224,31 +230,63 @@ pub fn region_masks(image: &Image, options: &RegionOptions) -> Result<RegionMask
     let (w, h) = (image.width(), image.height());
     let seg = segment(image, &options.segment)?;
     let min_area = ((options.min_region * (w * h) as f64).ceil() as usize).max(1);
-    // Each region is made meshable in its bounding box grown by one pixel, in parallel, in
-    // label order. The ring of background around it is all that any step sees beyond the
+    // Each region is opened in its bounding box grown by one pixel, and each core is
+    // smoothed in the bounding box of its pixels grown by one pixel, in parallel, in label
+    // order. The ring of background around it is all that any step sees beyond the
     // region, so the masks are those of the whole frame (test below): the erosion's nearest
     // background pixel is never farther than the ring's, the dilation is cut back to the
     // region, the blur repeats the ring at the window's edge (clamp-to-edge) and the ring
     // leaves no hole open to the outside.
     let margin = 1;
     let boxes = seg.bounding_boxes();
-    let made: Vec<Option<(usize, u32, Mask, PixelRect)>> = (0..seg.len() as u32)
+    // 1. Cores: every large region opened (tendrils cut off), each part large enough.
+    let cores: Vec<Vec<(Mask, PixelRect)>> = (0..seg.len() as u32)
         .into_par_iter()
         .map(|label| {
             if seg.area(label) < min_area || seg.area(label) == w * h {
-                return Ok(None);
+                return Vec::new();
             }
             let rect = boxes[label as usize].grown(margin, w, h);
-            let m = meshable(seg.mask_in(label, rect), options)?;
-            let comps = m.components(Connectivity::Eight);
-            let Some(main) = comps.largest() else {
-                return Ok(None);
+            let opened = open(seg.mask_in(label, rect), options.open_radius);
+            let comps = opened.components(Connectivity::Eight);
+            comps
+                .regions()
+                .iter()
+                .filter(|part| part.area >= min_area)
+                .map(|part| (comps.mask(part.label), rect))
+                .collect()
+        })
+        .collect();
+    let cored: Vec<bool> = cores.iter().map(|c| !c.is_empty()).collect();
+    let cores: Vec<(Mask, PixelRect)> = cores.into_iter().flatten().collect();
+    // 2. The pixels of regions with no core — the thin bands the segmentation leaves along
+    //    strong edges, small regions — go to the nearest core.
+    let labels = seg.labels();
+    let owner = nearest_core(&cores, w, h, |i| !cored[labels[i] as usize]);
+    let owned = owned_boxes(&owner, w, cores.len());
+    // 3. Each core with what it took, smoothed, every part large enough, holes filled.
+    let made: Vec<Vec<(usize, usize, Mask, PixelRect)>> = owned
+        .into_par_iter()
+        .enumerate()
+        .map(|(k, rect)| {
+            let Some(rect) = rect else {
+                return Ok(Vec::new());
             };
-            if main.area < min_area {
-                return Ok(None);
-            }
-            let filled = comps.mask(main.label).fill_holes();
-            Ok(Some((filled.count(), label, filled, rect)))
+            let rect = rect.grown(margin, w, h);
+            let m = Mask::from_fn(rect.width(), rect.height(), |x, y| {
+                owner[(y + rect.y0) * w + x + rect.x0] == k as u32
+            });
+            let m = smooth(m, options.smooth)?;
+            let comps = m.components(Connectivity::Eight);
+            Ok(comps
+                .regions()
+                .iter()
+                .filter(|part| part.area >= min_area)
+                .map(|part| {
+                    let filled = comps.mask(part.label).fill_holes();
+                    (filled.count(), k, filled, rect)
+                })
+                .collect())
         })
         .collect::<Result<_, MeshError>>()?;
     let mut found: Vec<_> = made.into_iter().flatten().collect();
@@ -263,20 +301,87 @@ pub fn region_masks(image: &Image, options: &RegionOptions) -> Result<RegionMask
     })
 }
 
-/// A region's mask opened by [`RegionOptions::open_radius`] and smoothed by
-/// [`RegionOptions::smooth`] (module docs).
-fn meshable(mut m: Mask, options: &RegionOptions) -> Result<Mask, MeshError> {
-    if options.open_radius > 0.0 {
-        m = m
-            .erode(options.open_radius)
-            .dilate(options.open_radius)
-            .and(&m);
+/// `m` opened by a disk of `radius` px, cut back to `m`.
+fn open(m: Mask, radius: f32) -> Mask {
+    if radius > 0.0 {
+        m.erode(radius).dilate(radius).and(&m)
+    } else {
+        m
     }
-    if options.smooth > 0.0 {
-        let blurred = gaussian_blur(&m.to_image(), options.smooth)?;
-        m = Mask::from_channel(&blurred, 0, 0.5);
+}
+
+/// `m` blurred by a Gaussian of σ = `sigma` px and cut at ½.
+fn smooth(m: Mask, sigma: f32) -> Result<Mask, MeshError> {
+    if sigma > 0.0 {
+        let blurred = gaussian_blur(&m.to_image(), sigma)?;
+        Ok(Mask::from_channel(&blurred, 0, 0.5))
+    } else {
+        Ok(m)
     }
-    Ok(m)
+}
+
+/// Which core owns each pixel of the `w × h` frame (`u32::MAX`: none): a core's own
+/// pixels, and every pixel that `free` allows to the nearest core in 4-neighbour steps
+/// through such pixels (breadth first from the cores' pixels in scan order, so a tie goes
+/// to the core seen first, the same on every run).
+fn nearest_core(
+    cores: &[(Mask, PixelRect)],
+    w: usize,
+    h: usize,
+    free: impl Fn(usize) -> bool,
+) -> Vec<u32> {
+    let mut owner = vec![u32::MAX; w * h];
+    for (k, (core, rect)) in cores.iter().enumerate() {
+        for (y, row) in core.data().chunks(rect.width()).enumerate() {
+            let at = (y + rect.y0) * w + rect.x0;
+            for (o, &inside) in owner[at..at + rect.width()].iter_mut().zip(row) {
+                if inside {
+                    *o = k as u32;
+                }
+            }
+        }
+    }
+    let mut front: Vec<usize> = (0..w * h).filter(|&i| owner[i] != u32::MAX).collect();
+    while !front.is_empty() {
+        let mut next = Vec::new();
+        for &i in &front {
+            let (x, y) = (i % w, i / w);
+            let k = owner[i];
+            let mut take = |j: usize| {
+                if owner[j] == u32::MAX && free(j) {
+                    owner[j] = k;
+                    next.push(j);
+                }
+            };
+            if x > 0 {
+                take(i - 1);
+            }
+            if x + 1 < w {
+                take(i + 1);
+            }
+            if y > 0 {
+                take(i - w);
+            }
+            if y + 1 < h {
+                take(i + w);
+            }
+        }
+        front = next;
+    }
+    owner
+}
+
+/// The bounding box of the pixels `owner` gives to each of `n` cores (`None`: no pixel).
+fn owned_boxes(owner: &[u32], w: usize, n: usize) -> Vec<Option<PixelRect>> {
+    let mut boxes = vec![None; n];
+    for (y, row) in owner.chunks(w).enumerate() {
+        for (x, &k) in row.iter().enumerate() {
+            if let Some(b) = boxes.get_mut(k as usize) {
+                *b = Some(PixelRect::with_run(*b, x, x + 1, y));
+            }
+        }
+    }
+    boxes
 }
 
 #[cfg(test)]
@@ -335,21 +440,120 @@ mod tests {
         assert!(found.masks.len() >= 2);
         let seg = segment(&img, &options.segment).unwrap();
         let min_area = ((options.min_region * (w * h) as f64).ceil() as usize).max(1);
-        let mut whole: Vec<(usize, u32, Mask)> = (0..seg.len() as u32)
-            .filter(|&l| seg.area(l) >= min_area && seg.area(l) < w * h)
-            .filter_map(|l| {
-                let m = meshable(seg.mask(l), &options).unwrap();
-                let comps = m.components(Connectivity::Eight);
-                let main = *comps.largest()?;
-                (main.area >= min_area).then(|| {
-                    let f = comps.mask(main.label).fill_holes();
-                    (f.count(), l, f)
-                })
+        let frame = PixelRect::of_size(w, h);
+        let mut cored = vec![false; seg.len()];
+        let mut cores: Vec<(Mask, PixelRect)> = Vec::new();
+        for l in (0..seg.len() as u32).filter(|&l| seg.area(l) >= min_area && seg.area(l) < w * h) {
+            let comps = open(seg.mask(l), options.open_radius).components(Connectivity::Eight);
+            for part in comps.regions().iter().filter(|part| part.area >= min_area) {
+                cores.push((comps.mask(part.label), frame));
+                cored[l as usize] = true;
+            }
+        }
+        let owner = nearest_core(&cores, w, h, |i| !cored[seg.labels()[i] as usize]);
+        let mut whole: Vec<(usize, usize, Mask)> = (0..cores.len())
+            .flat_map(|k| {
+                let m = Mask::from_fn(w, h, |x, y| owner[y * w + x] == k as u32);
+                let comps = smooth(m, options.smooth)
+                    .unwrap()
+                    .components(Connectivity::Eight);
+                comps
+                    .regions()
+                    .iter()
+                    .filter(|part| part.area >= min_area)
+                    .map(|part| {
+                        let f = comps.mask(part.label).fill_holes();
+                        (f.count(), k, f)
+                    })
+                    .collect::<Vec<_>>()
             })
             .collect();
         whole.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
         let whole: Vec<Mask> = whole.into_iter().map(|(_, _, m)| m).collect();
         assert_eq!(found.masks, whole);
+    }
+
+    /// Four flat blocks parted by a 1 px cross of a fifth colour at `x = 160`, `y = 120`:
+    /// the segmentation makes the cross, widened by its blur, a region of its own.
+    fn blocks_and_a_cross() -> Image {
+        let (w, h) = (320, 240);
+        let mut img = Image::new(w, h, 3);
+        for y in 0..h {
+            for x in 0..w {
+                let px = if x == 160 || y == 120 {
+                    [0.5, 0.5, 0.5]
+                } else {
+                    match (x < 160, y < 120) {
+                        (true, true) => [0.9, 0.1, 0.1],
+                        (false, true) => [0.1, 0.8, 0.1],
+                        (true, false) => [0.1, 0.2, 0.9],
+                        (false, false) => [0.9, 0.9, 0.2],
+                    }
+                };
+                img.pixel_mut(x, y).copy_from_slice(&px);
+            }
+        }
+        img
+    }
+
+    #[test]
+    fn a_thin_region_between_regions_goes_to_the_nearest() {
+        let img = blocks_and_a_cross();
+        // An opening wide enough that no core of the cross survives it.
+        let options = RegionOptions {
+            open_radius: 4.0,
+            ..RegionOptions::default()
+        };
+        let seg = segment(&img, &options.segment).unwrap();
+        assert_eq!(seg.len(), 5, "four blocks and the cross");
+        let r = region_masks(&img, &options).unwrap();
+        assert_eq!(r.masks.len(), 4, "the cross has no mask of its own");
+        // Every pixel of the cross farther than 8 px from its centre (where the blocks'
+        // corners are rounded) is in the mask of one block it touches, and of no other.
+        for (x, y) in (0..320).flat_map(|x| (0..240).map(move |y| (x, y))) {
+            let centre = (x as i32 - 160).abs().max((y as i32 - 120).abs()) < 8;
+            if !(x == 160 || y == 120) || centre {
+                continue;
+            }
+            let owners: Vec<usize> = (0..4).filter(|&k| r.masks[k].get(x, y)).collect();
+            assert_eq!(owners.len(), 1, "({x}, {y}) is in masks {owners:?}");
+            let m = &r.masks[owners[0]];
+            let touches = if x == 160 {
+                m.get(x - 1, y) || m.get(x + 1, y)
+            } else {
+                m.get(x, y - 1) || m.get(x, y + 1)
+            };
+            assert!(touches, "({x}, {y}) went to a block it does not touch");
+        }
+    }
+
+    #[test]
+    fn parts_of_a_region_are_regions_of_their_own() {
+        // Two red squares joined by a bridge 2 px wide: one region of the segmentation
+        // (unblurred, so that the bridge keeps its colour), which the opening parts. Each
+        // part gets a mask.
+        let (w, h) = (160, 100);
+        let mut img = Image::new(w, h, 3);
+        for y in 0..h {
+            for x in 0..w {
+                let red = ((20..60).contains(&x) || (100..140).contains(&x))
+                    && (30..70).contains(&y)
+                    || (60..100).contains(&x) && (49..51).contains(&y);
+                let px = if red {
+                    [0.9, 0.1, 0.1]
+                } else {
+                    [0.1, 0.3, 0.8]
+                };
+                img.pixel_mut(x, y).copy_from_slice(&px);
+            }
+        }
+        let mut options = RegionOptions::default();
+        options.segment.sigma = 0.0;
+        assert_eq!(segment(&img, &options.segment).unwrap().len(), 2);
+        let r = region_masks(&img, &options).unwrap();
+        let holding = |x, y| (1..r.masks.len()).find(|&k| r.masks[k].get(x, y));
+        let (a, b) = (holding(40, 50), holding(120, 50));
+        assert!(a.is_some() && b.is_some() && a != b, "{a:?} {b:?}");
     }
 
     #[test]

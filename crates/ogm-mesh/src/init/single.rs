@@ -368,7 +368,7 @@ pub(super) fn side_lengths(fit: &BoundaryFit) -> [f64; 4] {
 /// patch extent of `extent` px: the mean of two opposite sides over the extent, rounded, at
 /// least 1 and at most what the shorter of the two carries with patches of
 /// `min_patch_size` px (and [`MAX_GRID_SIDE`]).
-pub(super) fn grid_for_extent(
+pub(crate) fn grid_for_extent(
     lengths: [f64; 4],
     extent: f64,
     min_patch_size: f64,

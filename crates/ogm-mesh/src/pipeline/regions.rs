@@ -6,7 +6,9 @@
 //!
 //! 1. **Regions** ([`region_masks`]): the photo segmented, each large region a meshable
 //!    mask (holes filled), in paint order, largest first. A first region whose filled mask
-//!    is the whole frame (it encloses all the others) is left to the background.
+//!    is the whole frame (it encloses all the others) is left to the background, which
+//!    then takes that region's grid where it is finer than its own
+//!    ([`RegionOptions::background_takes_region`]).
 //! 2. **Background.** The frame's Coons patch at [`RegionOptions::background`], fitted to
 //!    the photo: the mesh [`Objects::Frame`](super::Objects::Frame) makes with that grid.
 //! 3. **Region meshes.** Each region is initialised and fitted in its own window of the
@@ -57,7 +59,7 @@ use super::{
     VectorizeOptions,
 };
 use crate::fit::{Progress, VectorLines};
-use crate::init::{initial_object_with, initial_parts, region_masks};
+use crate::init::{grid_for_extent, initial_object_with, initial_parts, region_masks};
 use crate::metrics::compare_render;
 use crate::render::{render, RenderOptions};
 use crate::{
@@ -186,9 +188,16 @@ where
     let (w, h) = (rgb.width(), rgb.height());
     let mut found = region_masks(rgb, regions)?;
     // A first region that encloses all others (its mask, holes filled, is the frame) is
-    // the background's business.
+    // the background's business, at that region's grid where it is finer.
+    let mut grid = regions.background;
     if found.masks.first().is_some_and(|m| m.count() == w * h) {
         found.masks.remove(0);
+        if regions.background_takes_region {
+            let s = options.init.min_patch_size;
+            let side = [w as f64, h as f64, w as f64, h as f64];
+            let (c, r) = grid_for_extent(side, regions.patch_extent, s);
+            grid = (grid.0.max(c), grid.1.max(r));
+        }
     }
     // The background: the frame at the background grid, fitted to the whole photo — the
     // mesh `Objects::Frame` makes with that grid, so that the layers can only improve on it.
@@ -196,15 +205,15 @@ where
     let s = options.init.min_patch_size;
     let fits = |n: usize, side: usize| n.min(((side as f64 / s).floor() as usize).max(1));
     let background = InitOptions {
-        cols: fits(regions.background.0, w),
-        rows: fits(regions.background.1, h),
+        cols: fits(grid.0, w),
+        rows: fits(grid.1, h),
         patch_extent: None,
         ..options.init.clone()
     };
     let mut first = initial_object_with(rgb, None, &Guides::default(), &background)?;
-    if (background.cols, background.rows) != regions.background {
+    if (background.cols, background.rows) != grid {
         first.warnings.push(InitWarning::GridReduced {
-            from: regions.background,
+            from: grid,
             to: (background.cols, background.rows),
         });
     }
