@@ -2,14 +2,17 @@
 //! regions of coherent colour bounded by strong edges ([`ogm_raster::segment`]), and each
 //! region large enough to carry a mesh made into a meshable mask, in paint order.
 //!
-//! Per region: the 8-connected part of the region with most pixels (a region whose parts
-//! touch only at corners keeps its main part), opened by a disk of radius
-//! [`RegionOptions::open_radius`] (thin tendrils along an edge, which a four-sided Coons
-//! patch cannot follow, are cut off; what is cut off stays with the mesh underneath) and
-//! with its holes filled (its mesh runs under what it encloses, which is painted later).
+//! Per region, in three steps ([`region_masks`]): *cores* — the region opened by a disk of
+//! radius [`RegionOptions::open_radius`] (thin tendrils along an edge, which a four-sided
+//! Coons patch cannot follow, are cut off and stay with the mesh underneath), each
+//! 8-connected part left with at least [`RegionOptions::min_region`] of the frame a core of
+//! its own; then the pixels of every region with no core (the thin bands the segmentation
+//! leaves along strong edges, small regions) go to the nearest core; then each core with
+//! what it took is smoothed ([`RegionOptions::smooth`]), and each large part of it, holes
+//! filled, is a mask (its mesh runs under what it encloses, which is painted later).
 //!
 //! Paint order: by filled area, largest first, so an enclosing region comes before the
-//! regions it encloses (its filled area holds theirs); ties by label (scan order).
+//! regions it encloses (its filled area holds theirs); ties by core (label order, then part).
 
 use ogm_raster::{gaussian_blur, segment, Connectivity, Image, Mask, PixelRect, SegmentOptions};
 use rayon::prelude::*;
