@@ -546,22 +546,30 @@ fn a_photo_larger_than_the_work_size_gets_the_meshes_of_that_size_mapped_onto_it
 fn a_region_filling_the_frame_gives_the_background_its_grid() {
     // The gradient under the disk fills the frame once its hole is filled: it is left to
     // the background, which takes the gradient region's grid (the frame's sides over the
-    // patch extent) where that is finer than its own — unless told not to.
+    // patch extent) where that is finer than its own — unless told not to, when the
+    // gradient is a region mesh of that grid over the background.
     let image = disk_on_gradient(120, 80);
     let options = RegionOptions {
         background: (4, 4),
         patch_extent: 10.0,
         ..RegionOptions::default()
     };
-    let grid = |o: &RegionOptions| {
+    let grids = |o: &RegionOptions| {
         let done = run(&image, o).unwrap();
-        let bg = &done.artwork.meshes[0];
-        (bg.cols(), bg.rows())
+        let meshes = &done.artwork.meshes;
+        meshes
+            .iter()
+            .map(|m| (m.cols(), m.rows()))
+            .collect::<Vec<_>>()
     };
-    assert_eq!(grid(&options), (12, 8));
+    let taken = grids(&options);
+    assert_eq!(taken[0], (12, 8), "{taken:?}");
+    assert!(!taken[1..].contains(&(12, 8)), "{taken:?}");
     let fixed = RegionOptions {
         background_takes_region: false,
         ..options.clone()
     };
-    assert_eq!(grid(&fixed), (4, 4));
+    let kept = grids(&fixed);
+    assert_eq!(kept[0], (4, 4), "{kept:?}");
+    assert_eq!(kept[1], (12, 8), "the gradient's own mesh: {kept:?}");
 }

@@ -40,9 +40,10 @@ pub struct RegionOptions {
     /// The background mesh's grid, `(cols, rows)`: one mesh over the whole frame, painted
     /// first, so that no pixel is left unpainted.
     pub background: (usize, usize),
-    /// When the first region fills the frame (holes filled), it is left to the background,
-    /// and with this the background takes that region's grid (the frame's sides over
-    /// [`RegionOptions::patch_extent`]) where it is finer than [`RegionOptions::background`].
+    /// When the first region fills the frame (holes filled): with this, it is left to the
+    /// background, which takes that region's grid (the frame's sides over
+    /// [`RegionOptions::patch_extent`]) where it is finer than [`RegionOptions::background`];
+    /// without, the background keeps its grid and the region is meshed like any other.
     /// On by default; the CLI turns it off when `--grid` is given.
     pub background_takes_region: bool,
     /// Tracing and fitting of a region's outline: looser than an object's by default

@@ -8,7 +8,8 @@
 //!    mask (holes filled), in paint order, largest first. A first region whose filled mask
 //!    is the whole frame (it encloses all the others) is left to the background, which
 //!    then takes that region's grid where it is finer than its own
-//!    ([`RegionOptions::background_takes_region`]).
+//!    ([`RegionOptions::background_takes_region`]; without it, such a region is meshed
+//!    like any other, over the background).
 //! 2. **Background.** The frame's Coons patch at [`RegionOptions::background`], fitted to
 //!    the photo: the mesh [`Objects::Frame`](super::Objects::Frame) makes with that grid.
 //! 3. **Region meshes.** Each region is initialised and fitted in its own window of the
@@ -188,16 +189,16 @@ where
     let (w, h) = (rgb.width(), rgb.height());
     let mut found = region_masks(rgb, regions)?;
     // A first region that encloses all others (its mask, holes filled, is the frame) is
-    // the background's business, at that region's grid where it is finer.
+    // the background's business, at that region's grid where it is finer — or, with the
+    // background's grid fixed, a region like any other.
     let mut grid = regions.background;
-    if found.masks.first().is_some_and(|m| m.count() == w * h) {
+    let fills = found.masks.first().is_some_and(|m| m.count() == w * h);
+    if fills && regions.background_takes_region {
         found.masks.remove(0);
-        if regions.background_takes_region {
-            let s = options.init.min_patch_size;
-            let side = [w as f64, h as f64, w as f64, h as f64];
-            let (c, r) = grid_for_extent(side, regions.patch_extent, s);
-            grid = (grid.0.max(c), grid.1.max(r));
-        }
+        let s = options.init.min_patch_size;
+        let side = [w as f64, h as f64, w as f64, h as f64];
+        let (c, r) = grid_for_extent(side, regions.patch_extent, s);
+        grid = (grid.0.max(c), grid.1.max(r));
     }
     // The background: the frame at the background grid, fitted to the whole photo — the
     // mesh `Objects::Frame` makes with that grid, so that the layers can only improve on it.
