@@ -54,6 +54,7 @@ mod png;
 mod pyramid;
 mod sample;
 mod segment;
+mod spread;
 
 pub use crate::components::{Components, Connectivity, PixelRect, Region};
 pub use crate::contour::{Contour, ContourOptions};
@@ -68,6 +69,7 @@ pub use crate::mask::Mask;
 pub use crate::png::{encode_png_u8, encode_png_u8_with, PngCompression, PngRows};
 pub use crate::pyramid::{GradientPyramid, Pyramid, PyramidOptions};
 pub use crate::segment::{segment, SegmentOptions, Segmentation};
+pub use crate::spread::spread_nearest;
 
 /// Helpers shared by this crate's unit tests.
 #[cfg(test)]

@@ -14,7 +14,9 @@
 //! Paint order: by filled area, largest first, so an enclosing region comes before the
 //! regions it encloses (its filled area holds theirs); ties by core (label order, then part).
 
-use ogm_raster::{gaussian_blur, segment, Connectivity, Image, Mask, PixelRect, SegmentOptions};
+use ogm_raster::{
+    gaussian_blur, segment, spread_nearest, Connectivity, Image, Mask, PixelRect, SegmentOptions,
+};
 use rayon::prelude::*;
 
 use super::boundary::BoundaryOptions;
@@ -326,8 +328,8 @@ fn smooth(m: Mask, sigma: f32) -> Result<Mask, MeshError> {
 
 /// Which core owns each pixel of the `w × h` frame (`u32::MAX`: none): a core's own
 /// pixels, and every pixel that `free` allows to the nearest core in 4-neighbour steps
-/// through such pixels (breadth first from the cores' pixels in scan order, so a tie goes
-/// to the core seen first, the same on every run).
+/// through such pixels ([`spread_nearest`]: a tie goes to the core seen first in scan
+/// order, the same on every run).
 fn nearest_core(
     cores: &[(Mask, PixelRect)],
     w: usize,
@@ -345,33 +347,7 @@ fn nearest_core(
             }
         }
     }
-    let mut front: Vec<usize> = (0..w * h).filter(|&i| owner[i] != u32::MAX).collect();
-    while !front.is_empty() {
-        let mut next = Vec::new();
-        for &i in &front {
-            let (x, y) = (i % w, i / w);
-            let k = owner[i];
-            let mut take = |j: usize| {
-                if owner[j] == u32::MAX && free(j) {
-                    owner[j] = k;
-                    next.push(j);
-                }
-            };
-            if x > 0 {
-                take(i - 1);
-            }
-            if x + 1 < w {
-                take(i + 1);
-            }
-            if y > 0 {
-                take(i - w);
-            }
-            if y + 1 < h {
-                take(i + w);
-            }
-        }
-        front = next;
-    }
+    spread_nearest(w, h, &mut owner, |&o| o != u32::MAX, free);
     owner
 }
 

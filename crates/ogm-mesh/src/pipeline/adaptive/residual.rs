@@ -1,9 +1,7 @@
 //! The error a mesh leaves, as the PSNR counts it, binned by mesh-line parameter: where
 //! along `u` and along `v` of the initial Coons patch a new mesh line would meet it.
 
-use std::collections::VecDeque;
-
-use ogm_raster::{quantize_u8, Image, Mask};
+use ogm_raster::{quantize_u8, spread_nearest, Image, Mask};
 
 use crate::{render, GradientMesh, MeshError, RenderOptions};
 
@@ -95,22 +93,7 @@ pub(super) fn profile(
         }
     }
     // Pixels no sample reached: the parameters of the nearest one that was.
-    let mut queue: VecDeque<usize> = (0..w * h).filter(|&k| !at[k].0.is_nan()).collect();
-    while let Some(k) = queue.pop_front() {
-        let (x, y) = (k % w, k / w);
-        let near = [
-            (x > 0).then(|| k - 1),
-            (x + 1 < w).then(|| k + 1),
-            (y > 0).then(|| k - w),
-            (y + 1 < h).then(|| k + w),
-        ];
-        for j in near.into_iter().flatten() {
-            if at[j].0.is_nan() {
-                at[j] = at[k];
-                queue.push_back(j);
-            }
-        }
-    }
+    spread_nearest(w, h, &mut at, |a| !a.0.is_nan(), |_| true);
     let (rc, rgba) = (image.channels(), render.data());
     let channel = |c: usize| if rc < 3 { 0 } else { c };
     let cell = |t: f32| ((f64::from(t) * BINS as f64).floor().max(0.0) as usize).min(BINS - 1);
