@@ -49,8 +49,10 @@ use rayon::prelude::*;
 
 use ogm_solve::Iteration;
 
+mod layers;
 mod refine;
 
+use self::layers::{layer, Layers};
 pub use self::refine::ArtworkRefinement;
 use self::refine::{refine_artwork, share_budget, share_weights, size_artwork};
 use super::size::SizeBudget;
@@ -61,8 +63,6 @@ use super::{
 };
 use crate::fit::{Progress, VectorLines};
 use crate::init::{grid_for_extent, initial_object_with, initial_parts, region_masks};
-use crate::metrics::compare_render;
-use crate::render::{render, RenderOptions};
 use crate::{
     Artwork, GradientMesh, Guides, InitOptions, InitWarning, Initial, MeshError, ObjectSource,
     RegionOptions,
@@ -512,152 +512,6 @@ where
         regions: Some(regions),
     };
     Ok(vectorization)
-}
-
-/// An artwork's layers (module docs, step 5): its meshes in paint order with their reports,
-/// points, and PSNR on the photo.
-struct Layers {
-    meshes: Vec<GradientMesh>,
-    reports: Vec<ObjectReport>,
-    points: usize,
-    psnr: f64,
-    /// Per mesh fitted (the background first, kept or not): its points and the squared
-    /// error it leaves on the pixels it draws on top (more than half covered), channels in
-    /// 0–1.
-    need: Vec<(usize, f64)>,
-}
-
-/// Layers the fitted meshes (background first): from the background's render, each
-/// region's mesh in paint order is composited over what lies under it and kept if it lowers
-/// the squared error of the pixels it paints by more than `point_cost` per control point
-/// and, with a `budget`, if the artwork's points stay within it. With `measure`, the PSNR
-/// is measured on the photo `rgb` was resampled from, if it was (the meshes scaled onto its
-/// frame), else on `rgb`, and each mesh's error is counted; without, they are NaN and 0.
-fn layer(
-    mut fitted: Vec<(GradientMesh, ObjectReport)>,
-    budget: Option<usize>,
-    rgb: &Image,
-    measure: Option<Option<(&Image, DVec2)>>,
-    point_cost: f64,
-) -> Result<Layers, MeshError> {
-    let opts = RenderOptions {
-        width: rgb.width(),
-        height: rgb.height(),
-        ..RenderOptions::default()
-    };
-    let mut need: Vec<(usize, f64)> = fitted.iter().map(|f| (f.0.points().len(), 0.0)).collect();
-    let (bg_mesh, mut bg_report) = fitted.remove(0);
-    bg_report.mask = None;
-    let mut canvas = composite_opaque(&render(std::slice::from_ref(&bg_mesh), &opts)?);
-    let mut owner = vec![0; rgb.width() * rgb.height()];
-    let mut points = bg_mesh.points().len();
-    let mut meshes = vec![bg_mesh];
-    let mut reports = vec![bg_report];
-    for (j, (mesh, mut report)) in fitted.into_iter().enumerate() {
-        // A budget's shares round up to a patch's four points: the artwork keeps to it.
-        if budget.is_some_and(|n| points + mesh.points().len() > n) {
-            continue;
-        }
-        let layer = render(std::slice::from_ref(&mesh), &opts)?;
-        let gain = over_gain(&canvas, &layer, rgb);
-        if gain > point_cost * mesh.points().len() as f64 {
-            points += mesh.points().len();
-            paint_over(&mut canvas, &layer, &mut owner, j + 1);
-            // The mask and a split's object mask are in the region's window.
-            report.mask = None;
-            report.part = None;
-            meshes.push(mesh);
-            reports.push(report);
-        }
-    }
-    let Some(photo) = measure else {
-        let psnr = f64::NAN;
-        return Ok(Layers {
-            meshes,
-            reports,
-            points,
-            psnr,
-            need,
-        });
-    };
-    let pixels = canvas.chunks_exact(3).zip(rgb.data().chunks_exact(3));
-    for ((c, i), &o) in pixels.zip(&owner) {
-        need[o].1 += (0..3).map(|k| f64::from(c[k] - i[k]).powi(2)).sum::<f64>();
-    }
-    // The PSNR the summary gives (`docs/metrics.md`).
-    let psnr = match photo {
-        None => compare_render(&meshes, rgb, None, |_| {})?.psnr,
-        Some((photo, scale)) => {
-            let mut on_photo = meshes.clone();
-            for m in &mut on_photo {
-                m.map_geometry(scale, DVec2::ZERO);
-            }
-            compare_render(&on_photo, photo, None, |_| {})?.psnr
-        }
-    };
-    Ok(Layers {
-        meshes,
-        reports,
-        points,
-        psnr,
-        need,
-    })
-}
-
-/// The RGB of a straight-alpha RGBA render over black (the background covers the frame, so
-/// alpha is 1 but for anti-aliased edges' rounding).
-fn composite_opaque(rgba: &Image) -> Vec<f32> {
-    rgba.data()
-        .chunks_exact(4)
-        .flat_map(|p| [p[0] * p[3], p[1] * p[3], p[2] * p[3]])
-        .collect()
-}
-
-/// How much compositing `layer` (straight-alpha RGBA) over `canvas` (RGB) lowers the squared
-/// error against `image` (RGB): `Σ ‖c − I‖² − ‖α·l + (1 − α)·c − I‖²` over the pixels the
-/// layer paints, channels in 0–1.
-fn over_gain(canvas: &[f32], layer: &Image, image: &Image) -> f64 {
-    let img = image.data();
-    layer
-        .data()
-        .par_chunks(4 * layer.width())
-        .enumerate()
-        .map(|(y, row)| {
-            let mut gain = 0.0f64;
-            for (x, l) in row.chunks_exact(4).enumerate() {
-                let a = l[3];
-                if a <= 0.0 {
-                    continue;
-                }
-                let i = 3 * (y * layer.width() + x);
-                for c in 0..3 {
-                    let before = canvas[i + c] - img[i + c];
-                    let after = a * l[c] + (1.0 - a) * canvas[i + c] - img[i + c];
-                    gain += (before * before - after * after) as f64;
-                }
-            }
-            gain
-        })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .sum()
-}
-
-/// Composites `layer` (straight-alpha RGBA) over `canvas` (RGB) in place
-/// and marks the pixels it covers more than half as drawn by mesh `j` in `owner`.
-fn paint_over(canvas: &mut [f32], layer: &Image, owner: &mut [usize], j: usize) {
-    let pixels = canvas.chunks_exact_mut(3).zip(layer.data().chunks_exact(4));
-    for ((c, l), o) in pixels.zip(owner) {
-        let a = l[3];
-        if a > 0.0 {
-            for k in 0..3 {
-                c[k] = a * l[k] + (1.0 - a) * c[k];
-            }
-        }
-        if a > 0.5 {
-            *o = j;
-        }
-    }
 }
 
 /// The background's events while the regions are initialised: held until the observer has

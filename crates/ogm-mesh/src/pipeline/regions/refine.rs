@@ -4,7 +4,8 @@
 
 use ogm_raster::Image;
 
-use super::{Job, Layers};
+use super::layers::Layers;
+use super::Job;
 use crate::pipeline::adaptive::uniform_within;
 use crate::pipeline::{AdaptiveOptions, StopReason};
 use crate::MeshError;
