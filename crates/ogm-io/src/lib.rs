@@ -58,8 +58,9 @@ pub use crate::json::{
     from_json_str, read_json, to_json_string, write_json, FORMAT_NAME, FORMAT_VERSION,
 };
 pub use crate::ogm::{
-    from_ogm_bytes, is_ogm_path, read_ogm, to_ogm, write_ogm, Quantization, MAX_EXPONENT,
-    MAX_OGM_BYTES, MAX_OGM_MESHES, MAX_OGM_POINTS, MIN_EXPONENT, OGM_MAGIC, OGM_VERSION,
+    coarsest_within, from_ogm_bytes, is_ogm_path, mean_level_difference, read_ogm, to_ogm,
+    write_ogm, Chosen, LossBound, Quantization, MAX_EXPONENT, MAX_OGM_BYTES, MAX_OGM_MESHES,
+    MAX_OGM_POINTS, MAX_REFINE, MIN_EXPONENT, OGM_MAGIC, OGM_VERSION,
 };
 pub use crate::pdf::{to_pdf, write_pdf};
 pub use crate::png::{encode_png, write_png};

@@ -5,34 +5,15 @@
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 
-use ogm_io::{from_ogm_bytes, to_ogm, Quantization};
+use ogm_io::{
+    coarsest_within, from_ogm_bytes, mean_level_difference, to_ogm, LossBound, Quantization,
+};
 use ogm_mesh::pipeline::{vectorize, Objects, VectorizeOptions};
 use ogm_mesh::{metrics, samples, Artwork, Guides};
-use ogm_raster::{quantize_u8, Image, Mask};
+use ogm_raster::{Image, Mask};
 
 fn root() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
-
-/// Mean absolute difference of two RGBA renders on `mask`, per channel, in 8-bit levels
-/// (each composited over black and rounded to 8 bits, as shown).
-fn mean_difference(a: &Image, b: &Image, mask: &Mask) -> f64 {
-    let (mut sum, mut n) = (0.0, 0usize);
-    let shown = |p: &[f32], c: usize| quantize_u8(p[c] * p[3].clamp(0.0, 1.0)) as f64;
-    for ((p, q), &m) in a
-        .data()
-        .chunks_exact(4)
-        .zip(b.data().chunks_exact(4))
-        .zip(mask.data())
-    {
-        if m {
-            for c in 0..3 {
-                sum += (shown(p, c) - shown(q, c)).abs();
-            }
-            n += 3;
-        }
-    }
-    sum / n as f64
 }
 
 /// The bound the default steps were chosen for: decoded render within a mean of 0.25
@@ -78,10 +59,43 @@ fn default_steps_keep_fitted_fixture_meshes_within_the_bound() {
             back.render_at_scale(1.0).unwrap(),
         );
         let psnr = |r: &Image| metrics::compare(&image, r, Some(mask.data())).unwrap().psnr;
-        let mean = mean_difference(&r0, &r1, &mask);
+        let mean = mean_level_difference(&r0, &r1, mask.data());
         let loss = psnr(&r0) - psnr(&r1);
         assert!(mean <= 0.25, "{photo}: mean difference {mean:.3} levels");
         assert!(loss <= 0.1, "{photo}: PSNR loss {loss:.3} dB");
+        // The steps chosen per file keep the same bound, measured here on their own, and
+        // give no larger a file; on the smooth crop, which has room, a smaller one
+        // (measured: 825 against 1005 bytes).
+        let bound = LossBound {
+            photo: Some((&image, 0.1)),
+            object: Some(mask.data()),
+            ..LossBound::default()
+        };
+        let chosen = coarsest_within(&art, &bound).unwrap();
+        assert!(chosen.within && !chosen.exact, "{photo}");
+        let r2 = from_ogm_bytes(&chosen.bytes)
+            .unwrap()
+            .render_at_scale(1.0)
+            .unwrap();
+        let mean2 = mean_level_difference(&r0, &r2, mask.data());
+        let loss2 = psnr(&r0) - psnr(&r2);
+        assert!(
+            mean2 <= 0.25,
+            "{photo}: chosen steps: mean {mean2:.3} levels"
+        );
+        assert!(
+            loss2 <= 0.1,
+            "{photo}: chosen steps: PSNR loss {loss2:.3} dB"
+        );
+        assert!(
+            (mean2 - chosen.mean_levels).abs() < 1e-9,
+            "{photo}: as measured"
+        );
+        assert!(chosen.bytes.len() <= bytes.len(), "{photo}");
+        if photo.contains("crema") {
+            let (a, b) = (chosen.bytes.len(), bytes.len());
+            assert!(10 * a < 9 * b, "{photo}: {a} against {b} bytes");
+        }
         // Far smaller than the JSON (about 400 bytes a point).
         let per_point = bytes.len() as f64 / art.point_count() as f64;
         assert!(per_point < 25.0, "{photo}: {per_point:.1} bytes a point");
@@ -109,6 +123,54 @@ fn artworks() -> Vec<(String, Artwork)> {
     v.push(("inserted".into(), Artwork::single(64, 64, inserted)));
     v.push(("two meshes".into(), two));
     v
+}
+
+#[test]
+fn chosen_steps_are_stable_on_the_second_trip_and_never_lose_twice() {
+    for (name, art) in artworks() {
+        let first = coarsest_within(&art, &LossBound::default()).unwrap();
+        assert!(first.within, "{name}");
+        // A decoded file lies on its steps: encoded again on them, no search, same bytes.
+        let json = ogm_io::to_json_string(&from_ogm_bytes(&first.bytes).unwrap());
+        let again = coarsest_within(
+            &ogm_io::from_json_str(&json).unwrap(),
+            &LossBound::default(),
+        )
+        .unwrap();
+        assert!(again.exact, "{name}");
+        assert_eq!(again.bytes, first.bytes, "{name}");
+        assert_eq!(again.quantization, first.quantization, "{name}");
+    }
+}
+
+#[test]
+fn a_tighter_bound_refines_the_steps_and_a_wrong_photo_is_an_error() {
+    let art =
+        ogm_io::read_json(root().join("fixtures/meshes/fitted-coffee-16x16.ogm.json")).unwrap();
+    let tight = LossBound {
+        mean_levels: 0.05,
+        ..LossBound::default()
+    };
+    let chosen = coarsest_within(&art, &tight).unwrap();
+    assert!(chosen.within && chosen.mean_levels <= 0.05, "{chosen:?}");
+    let d = Quantization::DEFAULT;
+    assert!(chosen.quantization.position < d.position || chosen.quantization.color < d.color);
+    let default = to_ogm(&art, &d).unwrap();
+    assert!(chosen.bytes.len() > default.len());
+    let small = Image::new(10, 10, 3);
+    let wrong = LossBound {
+        photo: Some((&small, 0.1)),
+        ..LossBound::default()
+    };
+    let err = coarsest_within(&art, &wrong).unwrap_err().to_string();
+    assert!(err.contains("is not the canvas's 600x400"), "{err}");
+    let flags = vec![true; 7];
+    let wrong = LossBound {
+        object: Some(&flags),
+        ..LossBound::default()
+    };
+    let err = coarsest_within(&art, &wrong).unwrap_err().to_string();
+    assert!(err.contains("7 flags for a 600x400 canvas"), "{err}");
 }
 
 #[test]

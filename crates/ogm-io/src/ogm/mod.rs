@@ -3,6 +3,7 @@
 //! version 1 (still read) as zigzag varints deflated in a zlib stream (`codec`); the byte
 //! layout is in `docs/format.md` and in [`to_ogm`].
 
+mod bound;
 mod codec;
 mod predict;
 mod quantize;
@@ -13,6 +14,7 @@ use std::path::Path;
 use glam::{DVec2, DVec3};
 use ogm_mesh::{Artwork, ControlPoint, GradientMesh};
 
+pub use self::bound::{coarsest_within, mean_level_difference, Chosen, LossBound, MAX_REFINE};
 use self::predict::{Shape, PLANES, PLANES_TWIST};
 use self::quantize::{dequantize, quantize};
 pub use self::quantize::{Quantization, MAX_EXPONENT, MIN_EXPONENT};

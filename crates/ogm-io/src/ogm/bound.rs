@@ -1,0 +1,464 @@
+//! Steps chosen per file: the coarsest [`Quantization`] whose decoded artwork renders within
+//! a stated distance of the unquantised one (`docs/format.md`, *Steps chosen per file*).
+//!
+//! The default steps keep the worst fitted sample mesh within the bound, so most files have
+//! room to spare, and where the room is differs from file to file (a smooth crop's α and
+//! tangents cost nothing to the render; a masked photo's colour derivatives do). From the
+//! default, each round coarsens by one level (doubles the step of) the one group —
+//! position, tangent, α, colour, colour derivative, and the twists where a mesh has them —
+//! whose coarsening gives the smallest file still within the bound, until none does; a group
+//! that once leaves the bound is not tried again (coarser steps only add error). If the
+//! default itself is outside the bound, every step is first refined a level at a time (at
+//! most [`MAX_REFINE`] levels) until it is inside.
+//!
+//! The distance is the bound the default steps were chosen by (`docs/format.md`):
+//!
+//! ```text
+//! mean Δ = (1 / 3N) Σ_pixels Σ_c | q8(α·c) − q8(α′·c′) |   (8-bit levels)
+//! ```
+//!
+//! over the `N` pixels of the object (given, or those the unquantised artwork paints: alpha
+//! ≥ ½), both renders composited
+//! over black and rounded to 8 bits as a viewer shows them ([`mean_level_difference`]),
+//! and optionally the loss of PSNR against the photo on those pixels. Renders are made at
+//! the canvas's own scale, on every row, or on a larger canvas on an even sample of its
+//! runs of rows within [`LossBound::max_pixels`] pixels.
+//!
+//! An artwork whose every number already lies on a step lattice (a decoded `.ogm` file) is
+//! encoded on those steps, without loss and without a search; and a chosen step is made
+//! canonical (raised while the decoded numbers stay on its lattice), so that
+//! `.ogm → .ogm.json → .ogm` gives the same bytes.
+
+use ogm_mesh::{metrics, Artwork, RenderOptions, Renderer};
+use ogm_raster::{quantize_u8, Image};
+use rayon::prelude::*;
+
+use super::{from_ogm_bytes, to_ogm, Quantization, MAX_EXPONENT, MIN_EXPONENT};
+use crate::IoError;
+
+/// Most levels [`coarsest_within`] refines every step by when the default steps are
+/// outside the bound.
+pub const MAX_REFINE: i8 = 6;
+
+/// The fraction of the bound [`coarsest_within`] keeps in reserve when it measures on a
+/// sample of the rows: 5 % (measured on the sample photos: the sample's mean differed from
+/// all rows' by at most 0.003 levels, its PSNR loss by 0.01 dB).
+pub(crate) const SAMPLE_MARGIN: f64 = 0.05;
+
+/// How far quantisation may move an artwork's render ([`coarsest_within`]).
+#[derive(Clone, Copy, Debug)]
+pub struct LossBound<'a> {
+    /// Largest mean difference, 8-bit levels per channel, between the decoded and the
+    /// unquantised render (module docs). Default [`LossBound::DEFAULT_MEAN_LEVELS`].
+    pub mean_levels: f64,
+    /// The photo the artwork was fitted to (its canvas size) and the largest PSNR loss on
+    /// the object's pixels, dB; `None`: the render difference alone.
+    pub photo: Option<(&'a Image, f64)>,
+    /// The object's pixels (a flag a pixel of the canvas, row-major), where both measures
+    /// are taken; `None`: the pixels the unquantised artwork paints (alpha ≥ ½).
+    pub object: Option<&'a [bool]>,
+    /// Most pixels a render of the search takes: on a larger canvas, an even sample of its
+    /// runs of rows (module docs). Default [`LossBound::DEFAULT_MAX_PIXELS`].
+    pub max_pixels: usize,
+}
+
+impl LossBound<'_> {
+    /// The bound the default steps were chosen by: a mean of 0.25 levels.
+    pub const DEFAULT_MEAN_LEVELS: f64 = 0.25;
+    /// The PSNR loss the default steps were chosen by: 0.1 dB.
+    pub const DEFAULT_PSNR_LOSS: f64 = 0.1;
+    /// Renders of at most 2,097,152 pixels (2 MP, e.g. 1774 × 1182): a photo up to that
+    /// size is measured on every row; a larger canvas on a sample, with the bound kept at
+    /// 95 % ([`SAMPLE_MARGIN`]).
+    pub const DEFAULT_MAX_PIXELS: usize = 1 << 21;
+}
+
+impl Default for LossBound<'_> {
+    fn default() -> Self {
+        Self {
+            mean_levels: Self::DEFAULT_MEAN_LEVELS,
+            photo: None,
+            object: None,
+            max_pixels: Self::DEFAULT_MAX_PIXELS,
+        }
+    }
+}
+
+/// What [`coarsest_within`] chose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Chosen {
+    /// The steps.
+    pub quantization: Quantization,
+    /// The `.ogm` file at those steps.
+    pub bytes: Vec<u8>,
+    /// Its mean render difference, 8-bit levels ([`LossBound::mean_levels`]).
+    pub mean_levels: f64,
+    /// Its PSNR loss on the photo, dB, if one was given.
+    pub psnr_loss: Option<f64>,
+    /// Whether the bound holds (false only if even [`MAX_REFINE`] levels finer did not
+    /// reach it; the finest steps tried are then kept).
+    pub within: bool,
+    /// Whether the artwork already lay on these steps (a decoded `.ogm` file): encoded
+    /// without loss, no search made.
+    pub exact: bool,
+}
+
+/// The mean absolute difference, 8-bit levels per channel, of two straight-alpha RGBA
+/// renders of one size on the pixels `on` marks, each composited over black and rounded
+/// to 8 bits (module docs).
+///
+/// # Panics
+/// If the images are not RGBA of one size or `on` is not one flag a pixel.
+pub fn mean_level_difference(a: &Image, b: &Image, on: &[bool]) -> f64 {
+    assert!(a.channels() == 4 && b.channels() == 4, "RGBA renders");
+    assert_eq!(a.data().len(), b.data().len(), "renders of one size");
+    assert_eq!(on.len() * 4, a.data().len(), "a flag a pixel");
+    let shown = |p: &[f32], c: usize| f64::from(quantize_u8(p[c] * p[3].clamp(0.0, 1.0)));
+    let (mut sum, mut n) = (0.0, 0usize);
+    for ((p, q), _) in a
+        .data()
+        .chunks_exact(4)
+        .zip(b.data().chunks_exact(4))
+        .zip(on)
+        .filter(|(_, &m)| m)
+    {
+        for c in 0..3 {
+            sum += (shown(p, c) - shown(q, c)).abs();
+        }
+        n += 3;
+    }
+    sum / n.max(1) as f64
+}
+
+/// One candidate's figures: bytes, mean difference, PSNR loss.
+struct Trial {
+    q: Quantization,
+    bytes: Vec<u8>,
+    mean: f64,
+    psnr_loss: Option<f64>,
+}
+
+/// The coarsest steps within `bound` (module docs) and the file they make.
+///
+/// # Errors
+/// As [`to_ogm`] (an artwork it cannot encode), and [`IoError::Invalid`] if it cannot be
+/// rendered or the photo is not of the canvas size.
+pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, IoError> {
+    // A decoded file is re-encoded exactly, on its own steps: no loss a second time.
+    if let Some(q) = lattice(art, Quantization::DEFAULT) {
+        return Ok(Chosen {
+            quantization: q,
+            bytes: to_ogm(art, &q)?,
+            mean_levels: 0.0,
+            psnr_loss: Some(0.0).filter(|_| bound.photo.is_some()),
+            within: true,
+            exact: true,
+        });
+    }
+    let (w, h) = (art.width as usize, art.height as usize);
+    if let Some(object) = bound.object {
+        if object.len() != w * h {
+            return Err(IoError::invalid(
+                "object",
+                format!("{} flags for a {w}x{h} canvas", object.len()),
+            ));
+        }
+    }
+    if let Some((photo, _)) = bound.photo {
+        if (photo.width(), photo.height()) != (w, h) {
+            return Err(IoError::invalid(
+                "photo",
+                format!(
+                    "{}x{} is not the canvas's {w}x{h}",
+                    photo.width(),
+                    photo.height()
+                ),
+            ));
+        }
+    }
+    let rows = sampled_rows(w, h, bound.max_pixels);
+    let render = |a: &Artwork| render_rows(a, &rows);
+    let reference = render(art)?;
+    let on: Vec<bool> = match bound.object {
+        Some(object) => rows
+            .iter()
+            .flat_map(|&(y0, y1)| object[y0 * w..y1 * w].iter().copied())
+            .collect(),
+        None => reference
+            .data()
+            .chunks_exact(4)
+            .map(|p| p[3] >= 0.5)
+            .collect(),
+    };
+    // The photo's rows of the renders, and the PSNR loss allowed on them.
+    let photo: Option<(Image, f64)> = bound
+        .photo
+        .map(|(photo, loss)| (rows_of(&photo.to_rgb(), &rows), loss));
+    let psnr = |r: &Image| -> Result<Option<f64>, IoError> {
+        photo
+            .as_ref()
+            .map(|(p, _)| {
+                metrics::compare(p, r, Some(&on))
+                    .map(|m| m.psnr)
+                    .map_err(|e| IoError::invalid("photo", e.to_string()))
+            })
+            .transpose()
+    };
+    let base = psnr(&reference)?;
+    let trial = |q: Quantization| -> Result<Trial, IoError> {
+        let bytes = to_ogm(art, &q)?;
+        let decoded = render(&from_ogm_bytes(&bytes)?)?;
+        let mean = mean_level_difference(&reference, &decoded, &on);
+        let psnr_loss = match (base, psnr(&decoded)?) {
+            (Some(b), Some(p)) => Some(b - p),
+            _ => None,
+        };
+        Ok(Trial {
+            q,
+            bytes,
+            mean,
+            psnr_loss,
+        })
+    };
+    // A sample of the rows measures within a few percent of all of them (`docs/format.md`):
+    // the bound is then kept with that margin.
+    let margin = match rows.len() * Renderer::ROW_ALIGN >= h {
+        true => 1.0,
+        false => 1.0 - SAMPLE_MARGIN,
+    };
+    let within = |t: &Trial| {
+        t.mean <= bound.mean_levels * margin
+            && match (&photo, t.psnr_loss) {
+                (Some((_, most)), Some(loss)) => loss <= *most * margin,
+                _ => true,
+            }
+    };
+    let mut best = trial(Quantization::DEFAULT)?;
+    let mut finer = 0;
+    while !within(&best) && finer < MAX_REFINE {
+        finer += 1;
+        best = trial(Quantization::DEFAULT.shifted(-finer))?;
+    }
+    if !within(&best) {
+        return chosen(best, false);
+    }
+    let twists = art
+        .meshes
+        .iter()
+        .flat_map(|m| m.points())
+        .any(|p| p.m_uv != glam::DVec2::ZERO || p.c_uv != glam::DVec3::ZERO);
+    let mut groups: Vec<usize> = (0..if twists { 7 } else { 5 }).collect();
+    loop {
+        // The round's candidates are tried in parallel, then taken in group order, so the
+        // choice does not depend on the thread count.
+        let trials: Vec<Option<Trial>> = groups
+            .par_iter()
+            .map(|&g| coarser(best.q, g).map(&trial).transpose())
+            .collect::<Result<_, _>>()?;
+        let mut round: Option<Trial> = None;
+        let mut failed = Vec::new();
+        for (&g, t) in groups.iter().zip(trials) {
+            match t {
+                Some(t) if within(&t) => {
+                    if t.bytes.len() < best.bytes.len()
+                        && round.as_ref().is_none_or(|r| t.bytes.len() < r.bytes.len())
+                    {
+                        round = Some(t);
+                    }
+                }
+                _ => failed.push(g),
+            }
+        }
+        groups.retain(|g| !failed.contains(g));
+        match round {
+            Some(t) => best = t,
+            None => return chosen(best, true),
+        }
+    }
+}
+
+/// `q` with group `g` (file order: position, tangent, α, colour, colour derivative,
+/// geometric twist, colour twist) one level coarser, or `None` at [`MAX_EXPONENT`].
+fn coarser(q: Quantization, g: usize) -> Option<Quantization> {
+    let mut e = q.to_array();
+    if e[g] >= MAX_EXPONENT {
+        return None;
+    }
+    e[g] += 1;
+    Quantization::from_array(e).ok()
+}
+
+/// The choice made of trial `t`, its steps made canonical: each group's exponent raised to
+/// the coarsest whose lattice still holds every decoded value (the same numbers, so the
+/// same render), so that the decoded file, encoded again ([`lattice`]), gives these bytes.
+fn chosen(t: Trial, within: bool) -> Result<Chosen, IoError> {
+    let decoded = from_ogm_bytes(&t.bytes)?;
+    let q = lattice(&decoded, Quantization::DEFAULT).unwrap_or(t.q);
+    let bytes = match q == t.q {
+        true => t.bytes,
+        false => to_ogm(&decoded, &q)?,
+    };
+    Ok(Chosen {
+        quantization: q,
+        bytes,
+        mean_levels: t.mean,
+        psnr_loss: t.psnr_loss,
+        within,
+        exact: false,
+    })
+}
+
+/// The steps on whose lattice every number of `art` lies exactly, each group's the
+/// coarsest (up to [`MAX_EXPONENT`]; a group of zeros only keeps its exponent in `keep`),
+/// or `None` if some number needs a step finer than [`MIN_EXPONENT`] (a fitted mesh's
+/// numbers do: they are not multiples of any such power of two).
+pub(crate) fn lattice(art: &Artwork, keep: Quantization) -> Option<Quantization> {
+    // Per group (file order), the largest `e` with every value a multiple of `2^e`.
+    let mut e: [Option<i32>; 7] = [None; 7];
+    let mut take = |g: usize, x: f64| {
+        if x != 0.0 {
+            let k = lowest_bit(x);
+            e[g] = Some(e[g].map_or(k, |m: i32| m.min(k)));
+        }
+    };
+    for p in art.meshes.iter().flat_map(|m| m.points()) {
+        for x in p.pos.to_array() {
+            take(0, x);
+        }
+        for x in p.m_u.to_array().into_iter().chain(p.m_v.to_array()) {
+            take(1, x);
+        }
+        take(2, p.alpha_u);
+        take(2, p.alpha_v);
+        for x in p.color.to_array() {
+            take(3, x);
+        }
+        for x in p.c_u.to_array().into_iter().chain(p.c_v.to_array()) {
+            take(4, x);
+        }
+        for x in p.m_uv.to_array() {
+            take(5, x);
+        }
+        for x in p.c_uv.to_array() {
+            take(6, x);
+        }
+    }
+    let mut out = keep.to_array();
+    for (o, k) in out.iter_mut().zip(e) {
+        if let Some(k) = k {
+            if k < i32::from(MIN_EXPONENT) {
+                return None;
+            }
+            *o = k.min(i32::from(MAX_EXPONENT)) as i8;
+        }
+    }
+    Quantization::from_array(out).ok()
+}
+
+/// The exponent of the lowest set bit of finite, non-zero `x`: the largest `k` with
+/// `x / 2^k` an integer (`x = m · 2^k`, `m` odd); very small for a number with a full
+/// mantissa. Not finite: `i32::MIN` (on no lattice).
+fn lowest_bit(x: f64) -> i32 {
+    if !x.is_finite() {
+        return i32::MIN;
+    }
+    let bits = x.abs().to_bits();
+    let exponent = ((bits >> 52) & 0x7ff) as i32;
+    let mantissa = bits & ((1u64 << 52) - 1);
+    match exponent {
+        // Subnormal: `mantissa · 2^−1074`.
+        0 => mantissa.trailing_zeros() as i32 - 1074,
+        _ => (mantissa | (1u64 << 52)).trailing_zeros() as i32 + exponent - 1075,
+    }
+}
+
+/// The runs of rows a search renders of a `w × h` canvas: every row if it has at most
+/// `max_pixels` pixels, else every `k`-th run of [`Renderer::ROW_ALIGN`] rows, `k` the
+/// smallest that keeps within `max_pixels` (a systematic sample of the rows, at the
+/// canvas's own scale, so a fold or an outline weighs as much as in the whole render).
+fn sampled_rows(w: usize, h: usize, max_pixels: usize) -> Vec<(usize, usize)> {
+    let band = Renderer::ROW_ALIGN;
+    let runs = h.div_ceil(band).max(1);
+    let per_run = (w * band).max(1);
+    let k = (runs * per_run)
+        .div_ceil(max_pixels.max(per_run) / per_run * per_run)
+        .max(1);
+    (0..runs)
+        .step_by(k)
+        .map(|r| (r * band, ((r + 1) * band).min(h)))
+        .collect()
+}
+
+/// `art` rendered at scale 1 on the runs of rows `rows` only, stacked into one RGBA image.
+fn render_rows(art: &Artwork, rows: &[(usize, usize)]) -> Result<Image, IoError> {
+    let (w, h) = (art.width as usize, art.height as usize);
+    let renderer = Renderer::new(&art.meshes, &RenderOptions::at_scale(w, h, 1.0))
+        .map_err(|e| IoError::invalid("artwork", e.to_string()))?;
+    let runs: Vec<Vec<f32>> = rows
+        .par_iter()
+        .map(|&(y0, y1)| renderer.render_rows(y0, y1))
+        .collect();
+    let height = rows.iter().map(|(a, b)| b - a).sum();
+    Image::try_from_vec(w, height, 4, runs.concat())
+        .map_err(|e| IoError::invalid("artwork", e.to_string()))
+}
+
+/// The rows `rows` of `image`, stacked.
+fn rows_of(image: &Image, rows: &[(usize, usize)]) -> Image {
+    let (w, c) = (image.width(), image.channels());
+    let data: Vec<f32> = rows
+        .iter()
+        .flat_map(|&(y0, y1)| image.data()[y0 * w * c..y1 * w * c].iter().copied())
+        .collect();
+    let height = rows.iter().map(|(a, b)| b - a).sum();
+    Image::try_from_vec(w, height, c, data).expect("rows of the image")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_lowest_bit_is_the_step_a_number_is_a_multiple_of() {
+        assert_eq!(lowest_bit(1.0), 0);
+        assert_eq!(lowest_bit(-3.0), 0);
+        assert_eq!(lowest_bit(12.0), 2);
+        assert_eq!(lowest_bit(0.75), -2);
+        assert_eq!(lowest_bit(2f64.powi(-30)), -30);
+        assert_eq!(lowest_bit(f64::from_bits(1)), -1074);
+        assert_eq!(lowest_bit(f64::NAN), i32::MIN);
+        // A decimal is no dyadic number: its lowest bit is far below any step.
+        assert!(lowest_bit(0.1) < -50);
+    }
+
+    #[test]
+    fn a_mesh_on_a_lattice_gives_its_steps_and_a_fitted_one_none() {
+        let mut mesh = ogm_mesh::samples::curved(2, 2, 32.0);
+        let art = Artwork::single(64, 64, mesh.clone());
+        let q = Quantization::DEFAULT.shifted(-2);
+        let decoded = from_ogm_bytes(&to_ogm(&art, &q).unwrap()).unwrap();
+        let l = lattice(&decoded, Quantization::DEFAULT).unwrap();
+        // Each group at least as coarse as the steps it was written at, and exact.
+        for (a, b) in l.to_array().iter().zip(q.to_array()) {
+            assert!(*a >= b);
+        }
+        assert_eq!(
+            from_ogm_bytes(&to_ogm(&decoded, &l).unwrap()).unwrap(),
+            decoded
+        );
+        mesh.point_mut(1, 1).color.x = 0.1;
+        assert_eq!(
+            lattice(&Artwork::single(64, 64, mesh), Quantization::DEFAULT),
+            None
+        );
+    }
+
+    #[test]
+    fn mean_level_difference_counts_the_shown_levels_on_the_flagged_pixels() {
+        let a = Image::try_from_vec(2, 1, 4, vec![0.5, 0.5, 0.5, 1.0, 0.2, 0.2, 0.2, 1.0]).unwrap();
+        let b = Image::try_from_vec(2, 1, 4, vec![0.5, 0.5, 0.5, 1.0, 0.4, 0.2, 0.2, 1.0]).unwrap();
+        assert_eq!(mean_level_difference(&a, &b, &[true, false]), 0.0);
+        let d = mean_level_difference(&a, &b, &[false, true]);
+        assert!((d - (102.0 - 51.0) / 3.0).abs() < 1e-9, "{d}");
+    }
+}
