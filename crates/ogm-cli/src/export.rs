@@ -35,12 +35,15 @@ pub(crate) struct Args {
     /// mesh patch) instead of the editable one (one SVG mesh patch per mesh patch).
     #[arg(long)]
     exact: bool,
-    /// Quantisation level of a .ogm output, 1 … 12: each level down doubles every step
-    /// (about one bit a number less, twice the error); see docs/format.md.
-    #[arg(long, default_value_t = Quantization::DEFAULT_QUALITY, allow_negative_numbers = true)]
-    quality: u8,
-    /// A .ogm output of at most this many bytes: the highest quantisation level up to
-    /// --quality whose file fits (each level down about one bit a number less).
+    /// Quantisation of a .ogm output: auto (the coarsest steps whose render stays within a
+    /// mean of 0.25 levels of the unquantised one), or a level 1 … 12, each level down
+    /// doubling every step (about one bit a number less, twice the error); see
+    /// docs/format.md.
+    #[arg(long, default_value_t = Quality::Auto, allow_negative_numbers = true)]
+    quality: Quality,
+    /// A .ogm output of at most this many bytes: the --quality steps if they fit, else the
+    /// highest quantisation level below them whose file fits (each level down about one bit
+    /// a number less).
     #[arg(long)]
     max_bytes: Option<usize>,
 }
@@ -106,6 +109,78 @@ pub(crate) fn split_options(levels: f64) -> Result<SplitOptions, CliError> {
     })
 }
 
+/// `--quality`: steps chosen per file within the render bound, or a fixed level.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Quality {
+    /// The coarsest steps within [`ogm_io::LossBound`]'s default bound
+    /// ([`ogm_io::coarsest_within`]).
+    Auto,
+    /// A quantisation level, 1 … 12 ([`Quantization::at_quality`]).
+    Level(u8),
+}
+
+impl Quality {
+    /// The level a `--max-bytes` search starts below: the level itself, or for `auto` the
+    /// default level.
+    fn top_level(self) -> u8 {
+        match self {
+            Quality::Auto => Quantization::DEFAULT_QUALITY,
+            Quality::Level(q) => q,
+        }
+    }
+}
+
+impl std::fmt::Display for Quality {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Quality::Auto => write!(f, "auto"),
+            Quality::Level(q) => write!(f, "{q}"),
+        }
+    }
+}
+
+impl std::str::FromStr for Quality {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s.eq_ignore_ascii_case("auto") {
+            return Ok(Quality::Auto);
+        }
+        match s.parse::<u8>() {
+            Ok(q) if (1..=Quantization::MAX_QUALITY).contains(&q) => Ok(Quality::Level(q)),
+            _ => Err(format!(
+                "expected auto or a level within 1 … {}, got '{s}'",
+                Quantization::MAX_QUALITY
+            )),
+        }
+    }
+}
+
+/// The `.ogm` file of `art` at `quality`: for `auto`, the coarsest steps whose render stays
+/// within the default bound of the unquantised one (and, given the `photo` it was fitted to
+/// and the object's pixels on it, within 0.1 dB of its PSNR there); the file, and for `auto` its mean render difference in
+/// levels (`None` when the mesh already lay on a file's steps and was encoded without loss).
+pub(crate) fn ogm_bytes(
+    art: &Artwork,
+    quality: Quality,
+    photo: Option<(&ogm_raster::Image, Option<&[bool]>)>,
+) -> Result<(Vec<u8>, Option<f64>), CliError> {
+    let work = |e: ogm_io::IoError| CliError::work(e.to_string());
+    match quality {
+        Quality::Level(q) => Ok((ogm_io::to_ogm(art, &quantization(q)?).map_err(work)?, None)),
+        Quality::Auto => {
+            let bound = ogm_io::LossBound {
+                photo: photo.map(|(p, _)| (p, ogm_io::LossBound::DEFAULT_PSNR_LOSS)),
+                object: photo.and_then(|(_, object)| object),
+                ..ogm_io::LossBound::default()
+            };
+            let chosen = ogm_io::coarsest_within(art, &bound).map_err(work)?;
+            let mean = (!chosen.exact).then_some(chosen.mean_levels);
+            Ok((chosen.bytes, mean))
+        }
+    }
+}
+
 /// The `.ogm` steps of `--quality Q`.
 pub(crate) fn quantization(q: u8) -> Result<Quantization, CliError> {
     Quantization::at_quality(q).map_err(|_| {
@@ -121,7 +196,7 @@ pub(crate) fn encode(
     art: &Artwork,
     format: Format,
     opts: &SplitOptions,
-    quant: &Quantization,
+    quality: Quality,
 ) -> Result<(Vec<u8>, Option<SplitReport>), CliError> {
     Ok(match format {
         Format::Pdf => {
@@ -141,26 +216,48 @@ pub(crate) fn encode(
             (b, Some(r))
         }
         Format::Json => (ogm_io::to_json_string(art).into_bytes(), None),
-        Format::Ogm => (ogm_io::to_ogm(art, quant)?, None),
+        Format::Ogm => (ogm_bytes(art, quality, None)?.0, None),
     })
 }
 
-/// The `.ogm` bytes of `art` at the highest quantisation level `q ≤ most` whose file has at
-/// most `limit` bytes, and `q`.
-fn within_bytes(art: &Artwork, most: u8, limit: usize) -> Result<(u8, Vec<u8>), CliError> {
-    let mut smallest = usize::MAX;
-    for q in (1..=most).rev() {
+/// The `.ogm` bytes of `art` within `limit` bytes: at `quality` if they fit (`None`), else at
+/// the highest quantisation level `q` below it whose file fits (`Some(q)`).
+fn within_bytes(
+    art: &Artwork,
+    quality: Quality,
+    limit: usize,
+) -> Result<(Option<u8>, Vec<u8>), CliError> {
+    let (bytes, _) = ogm_bytes(art, quality, None)?;
+    if bytes.len() <= limit {
+        return Ok((None, bytes));
+    }
+    let mut smallest = bytes.len();
+    let below = match quality {
+        Quality::Auto => quality.top_level(),
+        Quality::Level(q) => q - 1,
+    };
+    for q in (1..=below).rev() {
         let bytes =
             ogm_io::to_ogm(art, &quantization(q)?).map_err(|e| CliError::work(e.to_string()))?;
         if bytes.len() <= limit {
-            return Ok((q, bytes));
+            return Ok((Some(q), bytes));
         }
-        smallest = bytes.len();
+        smallest = smallest.min(bytes.len());
     }
     Err(CliError(format!(
         "--max-bytes {limit}: the mesh is {smallest} bytes even at --quality 1; fewer points \
          are needed (ogm vectorize --max-bytes)"
     )))
+}
+
+/// How a `.ogm` output's steps were chosen (the message `ogm export` prints).
+enum Chose {
+    /// `--quality auto`, at this mean render difference (levels).
+    Auto(f64),
+    /// `--max-bytes`: the `--quality` steps fit.
+    Fits,
+    /// `--max-bytes`: this level below `--quality`, the highest that fits.
+    Level(u8),
 }
 
 /// One line describing a split.
@@ -192,7 +289,6 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         )));
     }
     opts.min_size = args.min_size;
-    let quant = quantization(args.quality)?;
     if let Some(n) = args.max_bytes {
         if format_of(&args.output)? != Format::Ogm {
             return Err(CliError(format!(
@@ -221,14 +317,18 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         ogm_io::read_artwork(&args.mesh).map_err(|e| crate::read_error(&args.mesh, e))?
     };
     ogm_io::validate(&art).map_err(|e| crate::read_error(&args.mesh, e))?;
-    let (bytes, report, level) = match args.max_bytes {
-        None => {
-            let (bytes, report) = encode(&art, format, &opts, &quant)?;
+    let (bytes, report, level) = match (args.max_bytes, format) {
+        (None, Format::Ogm) => {
+            let (bytes, mean) = ogm_bytes(&art, args.quality, None)?;
+            (bytes, None, mean.map(Chose::Auto))
+        }
+        (None, _) => {
+            let (bytes, report) = encode(&art, format, &opts, args.quality)?;
             (for_file(&args.output, bytes), report, None)
         }
-        Some(limit) => {
+        (Some(limit), _) => {
             let (q, bytes) = within_bytes(&art, args.quality, limit)?;
-            (bytes, None, Some(q))
+            (bytes, None, Some(q.map_or(Chose::Fits, Chose::Level)))
         }
     };
     let written = bytes.len();
@@ -241,12 +341,30 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             art.patch_count()
         ),
         None => match level {
-            Some(q) => say!(
-                "wrote {}: {} bytes at --quality {q} (the highest up to {} within --max-bytes {})",
+            Some(Chose::Level(q)) => say!(
+                "wrote {}: {} bytes at --quality {q} (the highest below --quality {} within --max-bytes {})",
                 args.output.display(),
                 written,
                 args.quality,
                 args.max_bytes.unwrap_or(0)
+            ),
+            Some(Chose::Fits) => say!(
+                "wrote {}: {} bytes at --quality {} (within --max-bytes {})",
+                args.output.display(),
+                written,
+                args.quality,
+                args.max_bytes.unwrap_or(0)
+            ),
+            Some(Chose::Auto(mean)) => say!(
+                "wrote {}: {} bytes, steps chosen within {} levels of the unquantised render (mean difference {mean:.3})",
+                args.output.display(),
+                written,
+                ogm_io::LossBound::DEFAULT_MEAN_LEVELS
+            ),
+            None if format == Format::Ogm && args.quality == Quality::Auto => say!(
+                "wrote {}: {} bytes, on the steps the mesh already lies on (no loss)",
+                args.output.display(),
+                written
             ),
             None => say!("wrote {}", args.output.display()),
         },

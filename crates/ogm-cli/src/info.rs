@@ -95,10 +95,10 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let all: Vec<Facts> = art.meshes.iter().map(facts).collect();
     // The bytes of the same artwork in every encoding ogm writes, at the default settings.
     let split = crate::export::split_options(crate::export::default_tolerance())?;
-    let quant = ogm_io::Quantization::DEFAULT;
+    let quality = crate::export::Quality::Level(ogm_io::Quantization::DEFAULT_QUALITY);
     let mut encodings = Vec::new();
     for (name, format) in ENCODINGS {
-        let (bytes, _) = crate::export::encode(&art, *format, &split, &quant)
+        let (bytes, _) = crate::export::encode(&art, *format, &split, quality)
             .map_err(|e| CliError(format!("{}: as {name}: {}", args.mesh.display(), e.msg)))?;
         let svgz = (*format == crate::export::Format::Svg).then(|| ogm_io::to_svgz(&bytes).len());
         encodings.push((*name, bytes.len()));

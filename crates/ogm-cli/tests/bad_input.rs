@@ -688,11 +688,11 @@ const CASES: &[(&[&str], &str)] = &[
     (&["info", "cut.ogm"], "truncated or extended"),
     (
         &["export", "mesh.ogm", "-o", "out.ogm", "--quality", "13"],
-        "--quality 13",
+        "invalid value '13' for '--quality <QUALITY>'",
     ),
     (
         &["vectorize", "img.png", "-o", "out.ogm", "--quality", "0"],
-        "--quality 0",
+        "invalid value '0' for '--quality <QUALITY>'",
     ),
     // Batches, threads.
     (

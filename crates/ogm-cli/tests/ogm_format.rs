@@ -111,10 +111,16 @@ fn bad_ogm_files_are_one_line_errors() {
         dir.path(),
         &["export", MESH, "-o", "x.ogm", "--quality", "0"],
     ));
-    assert_eq!(err, "error: --quality 0 must be a level within 1 … 12\n");
+    assert_eq!(
+        err,
+        "error: invalid value '0' for '--quality <QUALITY>': expected auto or a level within 1 … 12, got '0'\n"
+    );
     let err = clean_failure(&ogm(
         dir.path(),
         &["vectorize", "-o", "x.ogm", "--quality", "13"],
     ));
-    assert_eq!(err, "error: --quality 13 must be a level within 1 … 12\n");
+    assert_eq!(
+        err,
+        "error: invalid value '13' for '--quality <QUALITY>': expected auto or a level within 1 … 12, got '13'\n"
+    );
 }

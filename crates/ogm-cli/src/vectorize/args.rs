@@ -58,10 +58,12 @@ pub(crate) struct Args {
     /// a name ending in .ogm writes the compact binary form.
     #[arg(short, long)]
     pub(super) output: Option<PathBuf>,
-    /// Quantisation level of a .ogm output, 1 … 12: each level down doubles every step
-    /// (about one bit a number less, twice the error); see docs/format.md.
-    #[arg(long, default_value_t = ogm_io::Quantization::DEFAULT_QUALITY, allow_negative_numbers = true)]
-    pub(super) quality: u8,
+    /// Quantisation of a .ogm output: auto (the coarsest steps whose render stays within a
+    /// mean of 0.25 levels of the unquantised one and within 0.1 dB of its PSNR on the
+    /// photo), or a level 1 … 12, each level down doubling every step (about one bit a
+    /// number less, twice the error); see docs/format.md.
+    #[arg(long, default_value_t = crate::export::Quality::Auto, allow_negative_numbers = true)]
+    pub(super) quality: crate::export::Quality,
     /// The rendered PNG to write (default: <image stem>.ogm.png in the current directory).
     #[arg(long)]
     pub(super) png: Option<PathBuf>,

@@ -118,11 +118,18 @@ pub(super) fn vectorize_image(
             None,
         ),
         Some(limit) => {
-            let size = |art: &Artwork| match ogm_io::to_ogm(art, &s.quant) {
-                Ok(b) => b.len(),
+            // Each budget is measured on the file that would be written: at the steps
+            // --quality gives (for auto, chosen within the render bound on the photo,
+            // the object being the render's opaque pixels, as no coverage is known yet).
+            let size = |art: &Artwork| match crate::export::ogm_bytes(
+                art,
+                s.quality,
+                Some((&image, None)),
+            ) {
+                Ok((b, _)) => b.len(),
                 Err(e) => {
                     if let Ok(mut f) = unmeasured.lock() {
-                        f.get_or_insert(e.to_string());
+                        f.get_or_insert(e.msg);
                     }
                     usize::MAX
                 }
@@ -176,7 +183,13 @@ pub(super) fn vectorize_image(
         .map_err(|e| work(&e))?;
     // All bytes are made before the first file is written.
     let mesh_bytes = if ogm_io::is_ogm_path(&job.mesh) {
-        ogm_io::to_ogm(art, &s.quant).map_err(|e| work(&e))?
+        // Under --max-bytes, the bytes the budget measured (the same call, deterministic).
+        let object = if s.max_bytes.is_some() {
+            None
+        } else {
+            coverage
+        };
+        crate::export::ogm_bytes(art, s.quality, Some((&image, object)))?.0
     } else {
         ogm_io::to_json_string(art).into_bytes()
     };
@@ -184,8 +197,8 @@ pub(super) fn vectorize_image(
         vec![(job.mesh.clone(), mesh_bytes), (job.png.clone(), rendered)];
     let mut notes = Vec::new();
     for (path, format) in &job.exports {
-        let (bytes, rep) =
-            crate::export::encode(art, *format, &s.split, &s.quant).map_err(CliError::into_work)?;
+        let (bytes, rep) = crate::export::encode(art, *format, &s.split, s.quality)
+            .map_err(CliError::into_work)?;
         if let Some(rep) = rep {
             notes.push(format!(
                 "wrote {}: {}",

@@ -49,7 +49,7 @@ const SAMPLE_STEM: &str = "coffee";
 struct Settings {
     options: VectorizeOptions,
     split: ogm_io::SplitOptions,
-    quant: ogm_io::Quantization,
+    quality: crate::export::Quality,
     /// `--max-bytes`: the `.ogm` file's most bytes.
     max_bytes: Option<usize>,
     verbose: bool,
@@ -210,7 +210,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let settings = Settings {
         options,
         split: crate::export::split_options(args.tolerance)?,
-        quant: crate::export::quantization(args.quality)?,
+        quality: args.quality,
         max_bytes: args.max_bytes,
         verbose: args.verbose,
         quiet: args.quiet,
