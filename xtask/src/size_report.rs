@@ -1,7 +1,8 @@
-//! `cargo xtask size-report [IMAGES_DIR]` (issue 13): the fitted meshes' `.ogm` bytes, bytes
-//! per point and quantisation loss, beside the smallest JPEG and lossy WebP reaching the
-//! same PSNR on the object, for every masked photo and crop ([`size_cases`]) at 10×10 and
-//! 20×20; then the loss of each quality level and of each step coarsened alone.
+//! `cargo xtask size-report [IMAGES_DIR]` (issue 13): the fitted meshes' `.ogm` bytes (at the
+//! steps `--quality auto` chooses, and at the default level), bytes per point and
+//! quantisation loss, beside the smallest JPEG and lossy WebP reaching the same PSNR on the
+//! object, for every masked photo and crop ([`size_cases`]) at 10×10 and 20×20; then the
+//! steps chosen, and the loss of each quality level and of each step coarsened alone.
 
 use std::ops::ControlFlow;
 use std::path::Path;
@@ -71,31 +72,10 @@ fn ogm_loss(
         .psnr;
     Ok((
         bytes.len(),
-        mean_difference(reference, &render, mask),
+        ogm_io::mean_level_difference(reference, &render, mask.data()),
         psnr0 - psnr1,
         psnr1,
     ))
-}
-
-/// Mean absolute difference of two RGBA renders on `mask`, per channel, in 8-bit levels,
-/// each composited over black and rounded to 8 bits as a PNG viewer would show it.
-fn mean_difference(a: &Image, b: &Image, mask: &Mask) -> f64 {
-    let (mut sum, mut n) = (0.0, 0usize);
-    let shown = |p: &[f32], c: usize| ogm_raster::quantize_u8(p[c] * p[3].clamp(0.0, 1.0)) as f64;
-    for ((p, q), &m) in a
-        .data()
-        .chunks_exact(4)
-        .zip(b.data().chunks_exact(4))
-        .zip(mask.data())
-    {
-        if m {
-            for c in 0..3 {
-                sum += (shown(p, c) - shown(q, c)).abs();
-            }
-            n += 3;
-        }
-    }
-    sum / n.max(1) as f64
 }
 
 /// `cargo xtask size-report [IMAGES_DIR]`: for every masked photo and crop at 10×10 and
@@ -112,11 +92,13 @@ pub(crate) fn sizes(dir: &Path) -> Result<(), String> {
             dir.display()
         ));
     }
-    println!("| image | grid | points | mesh PSNR on object | .ogm.json | gzipped | .ogm | B/point | mean Δ (levels) | PSNR loss | JPEG of ≥ same PSNR | .ogm ≤ JPEG | WebP of ≥ same PSNR | .ogm ≤ WebP |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| image | grid | points | mesh PSNR on object | .ogm.json | gzipped | .ogm at --quality 6 | .ogm (auto) | B/point | mean Δ (levels) | PSNR loss | JPEG of ≥ same PSNR | .ogm ≤ JPEG | WebP of ≥ same PSNR | .ogm ≤ WebP |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let q0 = ogm_io::Quantization::DEFAULT;
     let mut sweeps = Vec::new();
+    let mut searched = Vec::new();
     let (mut wins, mut total, mut bytes_sum, mut points_sum) = (0, 0, 0usize, 0usize);
+    let mut bytes6_sum = 0usize;
     let mut webp_wins = 0;
     for (name, path, mask_path) in &cases {
         let image = Image::load(path).map_err(|e| format!("{name}: {e}"))?;
@@ -143,7 +125,18 @@ pub(crate) fn sizes(dir: &Path) -> Result<(), String> {
                 .map_err(|e| e.to_string())?
                 .psnr;
             let json = ogm_io::to_json_string(&art);
-            let (n, mean, loss, psnr1) = ogm_loss(&art, &image, &reference, &mask, &q0)?;
+            // The file `ogm` writes by default: steps chosen within the bound (`--quality
+            // auto`); beside it the fixed default level's.
+            let bound = ogm_io::LossBound {
+                photo: Some((&image, ogm_io::LossBound::DEFAULT_PSNR_LOSS)),
+                object: Some(mask.data()),
+                ..ogm_io::LossBound::default()
+            };
+            let chosen = ogm_io::coarsest_within(&art, &bound).map_err(|e| e.to_string())?;
+            let qs = chosen.quantization;
+            let (n6, mean6, _, _) = ogm_loss(&art, &image, &reference, &mask, &q0)?;
+            let ls = ogm_loss(&art, &image, &reference, &mask, &qs)?;
+            let (n, mean, loss, psnr1) = ls;
             let points = art.point_count();
             let (jpeg, win) = match matching_jpeg(&image, &mask, psnr1) {
                 Some((q, jn, p)) => (format!("{jn} B (q {q}, {p:.2} dB)"), n <= jn),
@@ -157,15 +150,31 @@ pub(crate) fn sizes(dir: &Path) -> Result<(), String> {
             wins += usize::from(win);
             webp_wins += usize::from(webp_win);
             bytes_sum += n;
+            bytes6_sum += n6;
             points_sum += points;
             println!(
-                "| {name} | {grid}×{grid} | {points} | {psnr:.2} dB | {} B | {} B | {n} B | {:.2} | {mean:.3} | {loss:.3} dB | {jpeg} | {} | {webp} | {} |",
+                "| {name} | {grid}×{grid} | {points} | {psnr:.2} dB | {} B | {} B | {n6} B | {n} B | {:.2} | {mean:.3} | {loss:.3} dB | {jpeg} | {} | {webp} | {} |",
                 json.len(),
                 deflated(json.as_bytes()),
                 n as f64 / points as f64,
                 if win { "yes" } else { "no" },
                 if webp_win { "yes" } else { "no" }
             );
+            let d = ogm_io::Quantization::DEFAULT;
+            searched.push(format!(
+                "| {name} | {grid}×{grid} | {n6} B / {mean6:.3} | {} B / {:.3} / {:.3} dB | {:.3} / {:.3} dB | {:.2} | {:+} {:+} {:+} {:+} {:+} |",
+                ls.0,
+                ls.1,
+                ls.2,
+                chosen.mean_levels,
+                chosen.psnr_loss.unwrap_or(f64::NAN),
+                ls.0 as f64 / points as f64,
+                qs.position - d.position,
+                qs.tangent - d.tangent,
+                qs.alpha - d.alpha,
+                qs.color - d.color,
+                qs.color_derivative - d.color_derivative,
+            ));
             let mut row = Vec::new();
             for level in 3..=8u8 {
                 let q = ogm_io::Quantization::at_quality(level).map_err(|e| e.to_string())?;
@@ -189,9 +198,16 @@ pub(crate) fn sizes(dir: &Path) -> Result<(), String> {
         }
     }
     println!(
-        "\n.ogm no larger than the JPEG of the same PSNR in {wins} of {total} cases, than the WebP in {webp_wins}; {:.2} bytes per point on average ({bytes_sum} B for {points_sum} points)",
-        bytes_sum as f64 / points_sum as f64
+        "\n.ogm (auto) no larger than the JPEG of the same PSNR in {wins} of {total} cases, than the WebP in {webp_wins}; {:.2} bytes per point on average ({bytes_sum} B for {points_sum} points; at --quality 6: {:.2}, {bytes6_sum} B)",
+        bytes_sum as f64 / points_sum as f64,
+        bytes6_sum as f64 / points_sum as f64
     );
+    println!("\nThe steps `--quality auto` chose (`ogm_io::coarsest_within`: mean Δ ≤ 0.25 levels, PSNR loss ≤ 0.1 dB on the object), against the default level's:\n");
+    println!("| case | grid | default steps: bytes / mean Δ | chosen steps: bytes / mean Δ / PSNR loss | as the search measured them | B/point | levels coarsened: position, tangent, α, colour, colour derivative |");
+    println!("|---|---|---|---|---|---|---|");
+    for line in &searched {
+        println!("{line}");
+    }
     println!("\nQuantisation loss (bytes / mean Δ levels / PSNR loss dB) by quality level (default {}), and with one step coarsened alone by one level from the default:\n", ogm_io::Quantization::DEFAULT_QUALITY);
     println!("| case | q3 | q4 | q5 | q6 | q7 | q8 | position×2 | tangent×2 | α×2 | colour×2 | colour derivative×2 | twist×2 | colour twist×2 |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
