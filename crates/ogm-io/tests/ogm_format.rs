@@ -143,6 +143,39 @@ fn chosen_steps_are_stable_on_the_second_trip_and_never_lose_twice() {
     }
 }
 
+/// A uniform photo is drawn exactly (infinite PSNR): quantisation that the 8-bit render
+/// cannot show must not count as an infinite loss and make the search refine every step.
+#[test]
+fn a_uniform_photo_drawn_exactly_keeps_the_default_steps_or_coarser() {
+    let mut image = Image::new(64, 48, 3);
+    for v in image.data_mut() {
+        *v = 128.0 / 255.0;
+    }
+    let art = vectorize(
+        &image,
+        Objects::Frame,
+        &Guides::default(),
+        &VectorizeOptions::default(),
+        |_| ControlFlow::Continue(()),
+    )
+    .unwrap()
+    .artwork;
+    let bound = LossBound {
+        photo: Some((&image, 0.1)),
+        ..LossBound::default()
+    };
+    let chosen = coarsest_within(&art, &bound).unwrap();
+    assert!(chosen.within, "{chosen:?}");
+    let e = |q: Quantization| [q.position, q.tangent, q.alpha, q.color, q.color_derivative];
+    let (c, d) = (e(chosen.quantization), e(Quantization::DEFAULT));
+    assert!(
+        c.iter().zip(d).all(|(&c, d)| c >= d),
+        "{c:?} finer than {d:?}"
+    );
+    let default = to_ogm(&art, &Quantization::DEFAULT).unwrap();
+    assert!(chosen.bytes.len() <= default.len());
+}
+
 #[test]
 fn a_tighter_bound_refines_the_steps_and_a_wrong_photo_is_an_error() {
     let art =

@@ -45,6 +45,12 @@ pub const MAX_REFINE: i8 = 6;
 /// all rows' by at most 0.003 levels, its PSNR loss by 0.01 dB).
 pub(crate) const SAMPLE_MARGIN: f64 = 0.05;
 
+/// The PSNR of 8-bit rounding noise, `10·log10(255² · 12)` ≈ 58.9 dB (uniform error of
+/// ±½ level): a PSNR above it counts as it in the loss, so that a render that matches its
+/// photo exactly (a uniform image: infinite PSNR) does not make every step "lose" an
+/// infinite number of dB to differences smaller than the 8-bit file itself shows.
+pub(crate) const PSNR_CEILING: f64 = 58.92;
+
 /// How far quantisation may move an artwork's render ([`coarsest_within`]).
 #[derive(Clone, Copy, Debug)]
 pub struct LossBound<'a> {
@@ -210,7 +216,7 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
         let decoded = render(&from_ogm_bytes(&bytes)?)?;
         let mean = mean_level_difference(&reference, &decoded, &on);
         let psnr_loss = match (base, psnr(&decoded)?) {
-            (Some(b), Some(p)) => Some(b - p),
+            (Some(b), Some(p)) => Some(b.min(PSNR_CEILING) - p.min(PSNR_CEILING)),
             _ => None,
         };
         Ok(Trial {
