@@ -21,8 +21,12 @@
 //! ≥ ½), both renders composited
 //! over black and rounded to 8 bits as a viewer shows them ([`mean_level_difference`]),
 //! and optionally the loss of PSNR against the photo on those pixels. Renders are made at
-//! the canvas's own scale, on every row, or on a larger canvas on an even sample of its
-//! runs of rows within [`LossBound::max_pixels`] pixels.
+//! the canvas's own scale, or, on a canvas of more than [`LossBound::max_pixels`] pixels,
+//! at the scale that brings it within them, the photo and the object area-averaged to that
+//! size: a mean difference and a PSNR are ratios of an error to an area, and an edge moved
+//! by `δ` canvas pixels moves `s·δ` pixels along a perimeter `s` times shorter on an area
+//! `s²` times smaller, so both are about the same at any scale `s` (measured in
+//! `docs/format.md`); the bound is then kept with a margin, [`REDUCED_MARGIN`].
 //!
 //! An artwork whose every number already lies on a step lattice (a decoded `.ogm` file) is
 //! encoded on those steps, without loss and without a search; and a chosen step is made
@@ -40,10 +44,9 @@ use crate::IoError;
 /// outside the bound.
 pub const MAX_REFINE: i8 = 6;
 
-/// The fraction of the bound [`coarsest_within`] keeps in reserve when it measures on a
-/// sample of the rows: 5 % (measured on the sample photos: the sample's mean differed from
-/// all rows' by at most 0.003 levels, its PSNR loss by 0.01 dB).
-pub(crate) const SAMPLE_MARGIN: f64 = 0.05;
+/// The fraction of the bound [`coarsest_within`] keeps in reserve when it measures at a
+/// reduced scale: 5 % (module docs; measured in `docs/format.md`).
+pub(crate) const REDUCED_MARGIN: f64 = 0.05;
 
 /// The PSNR of 8-bit rounding noise, `10·log10(255² · 12)` ≈ 58.9 dB (uniform error of
 /// ±½ level): a PSNR above it counts as it in the loss, so that a render that matches its
@@ -63,8 +66,8 @@ pub struct LossBound<'a> {
     /// The object's pixels (a flag a pixel of the canvas, row-major), where both measures
     /// are taken; `None`: the pixels the unquantised artwork paints (alpha ≥ ½).
     pub object: Option<&'a [bool]>,
-    /// Most pixels a render of the search takes: on a larger canvas, an even sample of its
-    /// runs of rows (module docs). Default [`LossBound::DEFAULT_MAX_PIXELS`].
+    /// Most pixels a render of the search takes: a larger canvas is measured at the scale
+    /// that brings it within them (module docs). Default [`LossBound::DEFAULT_MAX_PIXELS`].
     pub max_pixels: usize,
 }
 
@@ -73,10 +76,11 @@ impl LossBound<'_> {
     pub const DEFAULT_MEAN_LEVELS: f64 = 0.25;
     /// The PSNR loss the default steps were chosen by: 0.1 dB.
     pub const DEFAULT_PSNR_LOSS: f64 = 0.1;
-    /// Renders of at most 2,097,152 pixels (2 MP, e.g. 1774 × 1182): a photo up to that
-    /// size is measured on every row; a larger canvas on a sample, with the bound kept at
-    /// 95 % ([`SAMPLE_MARGIN`]).
-    pub const DEFAULT_MAX_PIXELS: usize = 1 << 21;
+    /// Renders of at most 262,144 pixels (e.g. 627 × 418, 512 × 512): a photo up to that
+    /// size (the bundled 600 × 400 one) is measured at its own scale; a larger canvas at a
+    /// reduced one. A trial's cost follows the pixels rendered (the renderer
+    /// tessellates the whole canvas), so a bound in pixels bounds the search's time.
+    pub const DEFAULT_MAX_PIXELS: usize = 1 << 18;
 }
 
 impl Default for LossBound<'_> {
@@ -182,24 +186,44 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
             ));
         }
     }
-    let rows = sampled_rows(w, h, bound.max_pixels);
-    let render = |a: &Artwork| render_rows(a, &rows);
+    // The size the renders are made at (module docs).
+    let (rw, rh) = reduced_size(w, h, bound.max_pixels);
+    let reduced = (rw, rh) != (w, h);
+    let options = RenderOptions::fit(w as f64, h as f64, rw, rh);
+    let render = |a: &Artwork| -> Result<Image, IoError> {
+        let renderer = Renderer::new(&a.meshes, &options)
+            .map_err(|e| IoError::invalid("artwork", e.to_string()))?;
+        Image::try_from_vec(rw, rh, 4, renderer.render_rows(0, rh))
+            .map_err(|e| IoError::invalid("artwork", e.to_string()))
+    };
     let reference = render(art)?;
     let on: Vec<bool> = match bound.object {
-        Some(object) => rows
-            .iter()
-            .flat_map(|&(y0, y1)| object[y0 * w..y1 * w].iter().copied())
-            .collect(),
+        Some(object) if reduced => {
+            let flags = object.iter().map(|&m| f32::from(u8::from(m))).collect();
+            let flags = Image::try_from_vec(w, h, 1, flags)
+                .map_err(|e| IoError::invalid("object", e.to_string()))?;
+            flags
+                .resampled(rw, rh)
+                .data()
+                .iter()
+                .map(|&f| f >= 0.5)
+                .collect()
+        }
+        Some(object) => object.to_vec(),
         None => reference
             .data()
             .chunks_exact(4)
             .map(|p| p[3] >= 0.5)
             .collect(),
     };
-    // The photo's rows of the renders, and the PSNR loss allowed on them.
-    let photo: Option<(Image, f64)> = bound
-        .photo
-        .map(|(photo, loss)| (rows_of(&photo.to_rgb(), &rows), loss));
+    // The photo at the renders' size, and the PSNR loss allowed on it.
+    let photo: Option<(Image, f64)> = bound.photo.map(|(photo, loss)| {
+        let rgb = photo.to_rgb();
+        match reduced {
+            true => (rgb.resampled(rw, rh), loss),
+            false => (rgb, loss),
+        }
+    });
     let psnr = |r: &Image| -> Result<Option<f64>, IoError> {
         photo
             .as_ref()
@@ -226,11 +250,11 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
             psnr_loss,
         })
     };
-    // A sample of the rows measures within a few percent of all of them (`docs/format.md`):
-    // the bound is then kept with that margin.
-    let margin = match rows.len() * Renderer::ROW_ALIGN >= h {
-        true => 1.0,
-        false => 1.0 - SAMPLE_MARGIN,
+    // At a reduced scale the measures agree with the canvas's within a few percent
+    // (`docs/format.md`): the bound is then kept with that margin.
+    let margin = match reduced {
+        false => 1.0,
+        true => 1.0 - REDUCED_MARGIN,
     };
     let within = |t: &Trial| {
         t.mean <= bound.mean_levels * margin
@@ -378,46 +402,19 @@ fn lowest_bit(x: f64) -> i32 {
     }
 }
 
-/// The runs of rows a search renders of a `w × h` canvas: every row if it has at most
-/// `max_pixels` pixels, else every `k`-th run of [`Renderer::ROW_ALIGN`] rows, `k` the
-/// smallest that keeps within `max_pixels` (a systematic sample of the rows, at the
-/// canvas's own scale, so a fold or an outline weighs as much as in the whole render).
-fn sampled_rows(w: usize, h: usize, max_pixels: usize) -> Vec<(usize, usize)> {
-    let band = Renderer::ROW_ALIGN;
-    let runs = h.div_ceil(band).max(1);
-    let per_run = (w * band).max(1);
-    let k = (runs * per_run)
-        .div_ceil(max_pixels.max(per_run) / per_run * per_run)
-        .max(1);
-    (0..runs)
-        .step_by(k)
-        .map(|r| (r * band, ((r + 1) * band).min(h)))
-        .collect()
-}
-
-/// `art` rendered at scale 1 on the runs of rows `rows` only, stacked into one RGBA image.
-fn render_rows(art: &Artwork, rows: &[(usize, usize)]) -> Result<Image, IoError> {
-    let (w, h) = (art.width as usize, art.height as usize);
-    let renderer = Renderer::new(&art.meshes, &RenderOptions::at_scale(w, h, 1.0))
-        .map_err(|e| IoError::invalid("artwork", e.to_string()))?;
-    let runs: Vec<Vec<f32>> = rows
-        .par_iter()
-        .map(|&(y0, y1)| renderer.render_rows(y0, y1))
-        .collect();
-    let height = rows.iter().map(|(a, b)| b - a).sum();
-    Image::try_from_vec(w, height, 4, runs.concat())
-        .map_err(|e| IoError::invalid("artwork", e.to_string()))
-}
-
-/// The rows `rows` of `image`, stacked.
-fn rows_of(image: &Image, rows: &[(usize, usize)]) -> Image {
-    let (w, c) = (image.width(), image.channels());
-    let data: Vec<f32> = rows
-        .iter()
-        .flat_map(|&(y0, y1)| image.data()[y0 * w * c..y1 * w * c].iter().copied())
-        .collect();
-    let height = rows.iter().map(|(a, b)| b - a).sum();
-    Image::try_from_vec(w, height, c, data).expect("rows of the image")
+/// The size a search renders a `w × h` canvas at: itself if it has at most `max_pixels`
+/// pixels, else scaled by `s = √(max_pixels / (w·h))` (each side rounded down, at least 1;
+/// a side held at 1 leaves the other the whole of `max_pixels`).
+fn reduced_size(w: usize, h: usize, max_pixels: usize) -> (usize, usize) {
+    let most = max_pixels.max(1);
+    if w * h <= most {
+        return (w, h);
+    }
+    let s = (most as f64 / (w as f64 * h as f64)).sqrt();
+    let side = |n: usize| ((n as f64 * s).floor() as usize).clamp(1, n);
+    let (rw, rh) = (side(w), side(h));
+    let rw = rw.min(most / rh).max(1);
+    (rw, rh.min(most / rw).max(1))
 }
 
 #[cfg(test)]
@@ -457,6 +454,15 @@ mod tests {
             lattice(&Artwork::single(64, 64, mesh), Quantization::DEFAULT),
             None
         );
+    }
+
+    #[test]
+    fn a_large_canvas_is_measured_reduced_within_the_pixels() {
+        assert_eq!(reduced_size(600, 400, 1 << 18), (600, 400));
+        let (w, h) = reduced_size(4000, 3000, 1 << 18);
+        assert!(w * h <= 1 << 18 && w * h > (1 << 18) * 99 / 100, "{w}x{h}");
+        assert!((w as f64 / h as f64 - 4.0 / 3.0).abs() < 0.01, "{w}x{h}");
+        assert_eq!(reduced_size(100_000, 2, 1000), (1000, 1));
     }
 
     #[test]
