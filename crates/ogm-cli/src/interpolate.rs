@@ -55,9 +55,11 @@ pub(crate) struct Args {
     /// Size of the rendered frames, e.g. 640x480 (the canvas is stretched to fit).
     #[arg(long, value_parser = crate::render::parse_size, allow_hyphen_values = true)]
     size: Option<(usize, usize)>,
-    /// Quantisation level of .ogm mesh outputs, 1 … 12 (docs/format.md).
-    #[arg(long, default_value_t = ogm_io::Quantization::DEFAULT_QUALITY, allow_negative_numbers = true)]
-    quality: u8,
+    /// Quantisation of .ogm mesh outputs: auto (each frame at the coarsest steps whose
+    /// render stays within a mean of 0.25 levels of the unquantised one), or a level
+    /// 1 … 12 (docs/format.md).
+    #[arg(long, default_value_t = crate::export::Quality::Auto, allow_negative_numbers = true)]
+    quality: crate::export::Quality,
     /// Worker threads (default: one per core); the outputs are the same for any count.
     #[arg(long)]
     threads: Option<usize>,
@@ -173,7 +175,6 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             "nothing to write: give -o FRAME-%03d.png, --mesh-out MESH-%03d.ogm.json or --apng OUT.png".into(),
         ));
     }
-    let quant = crate::export::quantization(args.quality)?;
     crate::set_threads(args.threads)?;
     let frames_png = args
         .output
@@ -251,7 +252,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         if let Some(p) = &frames_mesh {
             let path = p.name(k);
             let bytes = if ogm_io::is_ogm_path(&path) {
-                ogm_io::to_ogm(&art, &quant).map_err(|e| CliError::work(e.to_string()))?
+                crate::export::ogm_bytes(&art, args.quality, None)?.0
             } else {
                 ogm_io::to_json_string(&art).into_bytes()
             };
