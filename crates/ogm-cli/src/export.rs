@@ -159,12 +159,13 @@ impl std::str::FromStr for Quality {
 /// The `.ogm` file of `art` at `quality`: for `auto`, the coarsest steps whose render stays
 /// within the default bound of the unquantised one (and, given the `photo` it was fitted to
 /// and the object's pixels on it, within 0.1 dB of its PSNR there); the file, and for `auto` its mean render difference in
-/// levels (`None` when the mesh already lay on a file's steps and was encoded without loss).
+/// levels and whether the bound holds (`None` when the mesh already lay on a file's steps
+/// and was encoded without loss).
 pub(crate) fn ogm_bytes(
     art: &Artwork,
     quality: Quality,
     photo: Option<(&ogm_raster::Image, Option<&[bool]>)>,
-) -> Result<(Vec<u8>, Option<f64>), CliError> {
+) -> Result<(Vec<u8>, Option<(f64, bool)>), CliError> {
     let work = |e: ogm_io::IoError| CliError::work(e.to_string());
     match quality {
         Quality::Level(q) => Ok((ogm_io::to_ogm(art, &quantization(q)?).map_err(work)?, None)),
@@ -175,7 +176,7 @@ pub(crate) fn ogm_bytes(
                 ..ogm_io::LossBound::default()
             };
             let chosen = ogm_io::coarsest_within(art, &bound).map_err(work)?;
-            let mean = (!chosen.exact).then_some(chosen.mean_levels);
+            let mean = (!chosen.exact).then_some((chosen.mean_levels, chosen.within));
             Ok((chosen.bytes, mean))
         }
     }
@@ -252,8 +253,8 @@ fn within_bytes(
 
 /// How a `.ogm` output's steps were chosen (the message `ogm export` prints).
 enum Chose {
-    /// `--quality auto`, at this mean render difference (levels).
-    Auto(f64),
+    /// `--quality auto`, at this mean render difference (levels), within the bound or not.
+    Auto(f64, bool),
     /// `--max-bytes`: the `--quality` steps fit.
     Fits,
     /// `--max-bytes`: this level below `--quality`, the highest that fits.
@@ -320,7 +321,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let (bytes, report, level) = match (args.max_bytes, format) {
         (None, Format::Ogm) => {
             let (bytes, mean) = ogm_bytes(&art, args.quality, None)?;
-            (bytes, None, mean.map(Chose::Auto))
+            (bytes, None, mean.map(|(m, within)| Chose::Auto(m, within)))
         }
         (None, _) => {
             let (bytes, report) = encode(&art, format, &opts, args.quality)?;
@@ -355,10 +356,17 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
                 args.quality,
                 args.max_bytes.unwrap_or(0)
             ),
-            Some(Chose::Auto(mean)) => say!(
+            Some(Chose::Auto(mean, true)) => say!(
                 "wrote {}: {} bytes, steps chosen within {} levels of the unquantised render (mean difference {mean:.3})",
                 args.output.display(),
                 written,
+                ogm_io::LossBound::DEFAULT_MEAN_LEVELS
+            ),
+            Some(Chose::Auto(mean, false)) => say!(
+                "wrote {}: {} bytes at the finest steps tried ({} levels below the default): the mean difference to the unquantised render, {mean:.3} levels, stays over the {}-level bound",
+                args.output.display(),
+                written,
+                ogm_io::MAX_REFINE,
                 ogm_io::LossBound::DEFAULT_MEAN_LEVELS
             ),
             None if format == Format::Ogm && args.quality == Quality::Auto => say!(

@@ -176,6 +176,43 @@ fn a_uniform_photo_drawn_exactly_keeps_the_default_steps_or_coarser() {
     assert!(chosen.bytes.len() <= default.len());
 }
 
+/// A canvas over `max_pixels` is measured at a reduced scale; the steps chosen there keep
+/// the bound at full scale too (measured here on every pixel). An object no pixel of which
+/// survives, and a canvas wider than the renderer's largest side, still give a file.
+#[test]
+fn a_reduced_measure_keeps_the_bound_at_full_scale() {
+    let image = Image::load(root().join("fixtures/coffee.png")).unwrap();
+    let mask = Mask::load_for(root().join("fixtures/masks/coffee_mask.png"), &image).unwrap();
+    let art =
+        ogm_io::read_json(root().join("fixtures/meshes/fitted-coffee-16x16.ogm.json")).unwrap();
+    let bound = LossBound {
+        photo: Some((&image, 0.1)),
+        object: Some(mask.data()),
+        max_pixels: 30_000,
+        ..LossBound::default()
+    };
+    let chosen = coarsest_within(&art, &bound).unwrap();
+    assert!(chosen.within && !chosen.exact, "{chosen:?}");
+    let r0 = art.render_at_scale(1.0).unwrap();
+    let r1 = from_ogm_bytes(&chosen.bytes)
+        .unwrap()
+        .render_at_scale(1.0)
+        .unwrap();
+    let mean = mean_level_difference(&r0, &r1, mask.data());
+    let psnr = |r: &Image| metrics::compare(&image, r, Some(mask.data())).unwrap().psnr;
+    assert!(mean <= 0.25, "mean {mean:.3} at full scale");
+    assert!(psnr(&r0) - psnr(&r1) <= 0.1, "PSNR loss at full scale");
+    let empty = vec![false; 600 * 400];
+    let none = LossBound {
+        object: Some(&empty),
+        ..LossBound::default()
+    };
+    let chosen = coarsest_within(&art, &none).unwrap();
+    assert_eq!(chosen.quantization, Quantization::DEFAULT);
+    let wide = Artwork::single(40_000, 4, samples::curved(2, 1, 3.0));
+    assert!(coarsest_within(&wide, &LossBound::default()).is_ok());
+}
+
 #[test]
 fn a_tighter_bound_refines_the_steps_and_a_wrong_photo_is_an_error() {
     let art =

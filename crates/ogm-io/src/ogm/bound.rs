@@ -22,7 +22,8 @@
 //! over black and rounded to 8 bits as a viewer shows them ([`mean_level_difference`]),
 //! and optionally the loss of PSNR against the photo on those pixels. Renders are made at
 //! the canvas's own scale, or, on a canvas of more than [`LossBound::max_pixels`] pixels,
-//! at the scale that brings it within them, the photo and the object area-averaged to that
+//! at the scale that brings it within them, the photo area-averaged to that size and the
+//! object made of the pixels whose footprint it touches (so no thin object vanishes) at that
 //! size: a mean difference and a PSNR are ratios of an error to an area, and an edge moved
 //! by `δ` canvas pixels moves `s·δ` pixels along a perimeter `s` times shorter on an area
 //! `s²` times smaller, so both are about the same at any scale `s` (measured in
@@ -33,7 +34,7 @@
 //! canonical (raised while the decoded numbers stay on its lattice), so that
 //! `.ogm → .ogm.json → .ogm` gives the same bytes.
 
-use ogm_mesh::{metrics, Artwork, RenderOptions, Renderer};
+use ogm_mesh::{metrics, Artwork, RenderOptions, Renderer, MAX_RENDER_SIDE};
 use ogm_raster::{quantize_u8, Image};
 use rayon::prelude::*;
 
@@ -154,17 +155,6 @@ struct Trial {
 /// As [`to_ogm`] (an artwork it cannot encode), and [`IoError::Invalid`] if it cannot be
 /// rendered or the photo is not of the canvas size.
 pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, IoError> {
-    // A decoded file is re-encoded exactly, on its own steps: no loss a second time.
-    if let Some(q) = lattice(art, Quantization::DEFAULT) {
-        return Ok(Chosen {
-            quantization: q,
-            bytes: to_ogm(art, &q)?,
-            mean_levels: 0.0,
-            psnr_loss: Some(0.0).filter(|_| bound.photo.is_some()),
-            within: true,
-            exact: true,
-        });
-    }
     let (w, h) = (art.width as usize, art.height as usize);
     if let Some(object) = bound.object {
         if object.len() != w * h {
@@ -186,6 +176,23 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
             ));
         }
     }
+    // A decoded file is re-encoded exactly, on its own steps: no loss a second time. Only
+    // steps the search could have chosen count (no finer than `MAX_REFINE` levels below
+    // the default): an artwork of f32 samples on a binary grid lies on some very fine
+    // lattice, and is searched like any other.
+    let finest = Quantization::DEFAULT.shifted(-MAX_REFINE).to_array();
+    if let Some(q) = lattice(art, Quantization::DEFAULT)
+        .filter(|q| q.to_array().iter().zip(finest).all(|(&e, f)| e >= f))
+    {
+        return Ok(Chosen {
+            quantization: q,
+            bytes: to_ogm(art, &q)?,
+            mean_levels: 0.0,
+            psnr_loss: Some(0.0).filter(|_| bound.photo.is_some()),
+            within: true,
+            exact: true,
+        });
+    }
     // The size the renders are made at (module docs).
     let (rw, rh) = reduced_size(w, h, bound.max_pixels);
     let reduced = (rw, rh) != (w, h);
@@ -206,7 +213,7 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
                 .resampled(rw, rh)
                 .data()
                 .iter()
-                .map(|&f| f >= 0.5)
+                .map(|&f| f > 0.0)
                 .collect()
         }
         Some(object) => object.to_vec(),
@@ -234,6 +241,18 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
             })
             .transpose()
     };
+    // No pixel to measure on (an artwork that paints nothing opaque, an empty object): no
+    // measure can hold the steps, so they stay the default ones.
+    if !on.contains(&true) {
+        return Ok(Chosen {
+            quantization: Quantization::DEFAULT,
+            bytes: to_ogm(art, &Quantization::DEFAULT)?,
+            mean_levels: 0.0,
+            psnr_loss: None,
+            within: true,
+            exact: false,
+        });
+    }
     let base = psnr(&reference)?;
     let trial = |q: Quantization| -> Result<Trial, IoError> {
         let bytes = to_ogm(art, &q)?;
@@ -404,13 +423,16 @@ fn lowest_bit(x: f64) -> i32 {
 
 /// The size a search renders a `w × h` canvas at: itself if it has at most `max_pixels`
 /// pixels, else scaled by `s = √(max_pixels / (w·h))` (each side rounded down, at least 1;
-/// a side held at 1 leaves the other the whole of `max_pixels`).
+/// a side held at 1 leaves the other the whole of `max_pixels`), and no side over the
+/// renderer's [`MAX_RENDER_SIDE`].
 fn reduced_size(w: usize, h: usize, max_pixels: usize) -> (usize, usize) {
     let most = max_pixels.max(1);
-    if w * h <= most {
+    if w * h <= most && w.max(h) <= MAX_RENDER_SIDE {
         return (w, h);
     }
-    let s = (most as f64 / (w as f64 * h as f64)).sqrt();
+    let s = (most as f64 / (w as f64 * h as f64))
+        .sqrt()
+        .min(MAX_RENDER_SIDE as f64 / w.max(h) as f64);
     let side = |n: usize| ((n as f64 * s).floor() as usize).clamp(1, n);
     let (rw, rh) = (side(w), side(h));
     let rw = rw.min(most / rh).max(1);
@@ -463,6 +485,7 @@ mod tests {
         assert!(w * h <= 1 << 18 && w * h > (1 << 18) * 99 / 100, "{w}x{h}");
         assert!((w as f64 / h as f64 - 4.0 / 3.0).abs() < 0.01, "{w}x{h}");
         assert_eq!(reduced_size(100_000, 2, 1000), (1000, 1));
+        assert_eq!(reduced_size(40_000, 4, 1 << 18), (32_768, 3));
     }
 
     #[test]
