@@ -231,12 +231,15 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
             false => (rgb, loss),
         }
     });
-    let psnr = |r: &Image| -> Result<Option<f64>, IoError> {
+    // The mean squared error against the photo on the object, levels² (floored at the
+    // 8-bit rounding noise's, [`PSNR_CEILING`]).
+    let floor = 255.0f64.powi(2) * 10f64.powf(-PSNR_CEILING / 10.0);
+    let mse = |r: &Image| -> Result<Option<f64>, IoError> {
         photo
             .as_ref()
             .map(|(p, _)| {
                 metrics::compare(p, r, Some(&on))
-                    .map(|m| m.psnr)
+                    .map(|m| m.rmse * m.rmse)
                     .map_err(|e| IoError::invalid("photo", e.to_string()))
             })
             .transpose()
@@ -253,13 +256,30 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
             exact: false,
         });
     }
-    let base = psnr(&reference)?;
+    let base = mse(&reference)?;
+    // The error quantisation adds is measured at the renders' size, but the error it adds
+    // to is the canvas's: averaging a photo down removes much of the fit's fine residual
+    // and little of the smooth quantisation error, so a reduced base would overstate the
+    // loss (the sky crop: 0.094 dB measured reduced, 0.056 dB at full scale). With the
+    // object given, the base is measured once at full scale (rendered in runs of rows).
+    let full_base = match (reduced, bound.photo, bound.object) {
+        (true, Some((photo, _)), Some(object)) => Some(
+            metrics::compare_render(&art.meshes, photo, Some(object), |_| {})
+                .map(|m| m.rmse * m.rmse)
+                .map_err(|e| IoError::invalid("photo", e.to_string()))?,
+        ),
+        _ => base,
+    };
     let trial = |q: Quantization| -> Result<Trial, IoError> {
         let bytes = to_ogm(art, &q)?;
         let decoded = render(&from_ogm_bytes(&bytes)?)?;
         let mean = mean_level_difference(&reference, &decoded, &on);
-        let psnr_loss = match (base, psnr(&decoded)?) {
-            (Some(b), Some(p)) => Some(b.min(PSNR_CEILING) - p.min(PSNR_CEILING)),
+        // PSNR loss = 10·log10(MSE′ / MSE), the added error `MSE′_r − MSE_r` carried onto
+        // the canvas's MSE.
+        let psnr_loss = match (base, full_base, mse(&decoded)?) {
+            (Some(b), Some(f), Some(d)) => {
+                Some(10.0 * ((f + d - b).max(floor) / f.max(floor)).log10())
+            }
             _ => None,
         };
         Ok(Trial {
