@@ -159,13 +159,13 @@ impl std::str::FromStr for Quality {
 /// The `.ogm` file of `art` at `quality`: for `auto`, the coarsest steps whose render stays
 /// within the default bound of the unquantised one (and, given the `photo` it was fitted to
 /// and the object's pixels on it, within 0.1 dB of its PSNR there); the file, and for `auto` its mean render difference in
-/// levels and whether the bound holds (`None` when the mesh already lay on a file's steps
-/// and was encoded without loss).
+/// levels and whether the bound holds, as a [`Chose::Auto`] (`None` when the mesh already
+/// lay on a file's steps and was encoded without loss).
 pub(crate) fn ogm_bytes(
     art: &Artwork,
     quality: Quality,
     photo: Option<(&ogm_raster::Image, Option<&[bool]>)>,
-) -> Result<(Vec<u8>, Option<(f64, bool)>), CliError> {
+) -> Result<(Vec<u8>, Option<Chose>), CliError> {
     let work = |e: ogm_io::IoError| CliError::work(e.to_string());
     match quality {
         Quality::Level(q) => Ok((ogm_io::to_ogm(art, &quantization(q)?).map_err(work)?, None)),
@@ -176,8 +176,8 @@ pub(crate) fn ogm_bytes(
                 ..ogm_io::LossBound::default()
             };
             let chosen = ogm_io::coarsest_within(art, &bound).map_err(work)?;
-            let mean = (!chosen.exact).then_some((chosen.mean_levels, chosen.within));
-            Ok((chosen.bytes, mean))
+            let how = (!chosen.exact).then_some(Chose::Auto(chosen.mean_levels, chosen.within));
+            Ok((chosen.bytes, how))
         }
     }
 }
@@ -252,7 +252,7 @@ fn within_bytes(
 }
 
 /// How a `.ogm` output's steps were chosen (the message `ogm export` prints).
-enum Chose {
+pub(crate) enum Chose {
     /// `--quality auto`, at this mean render difference (levels), within the bound or not.
     Auto(f64, bool),
     /// `--max-bytes`: the `--quality` steps fit.
@@ -320,8 +320,8 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     ogm_io::validate(&art).map_err(|e| crate::read_error(&args.mesh, e))?;
     let (bytes, report, level) = match (args.max_bytes, format) {
         (None, Format::Ogm) => {
-            let (bytes, mean) = ogm_bytes(&art, args.quality, None)?;
-            (bytes, None, mean.map(|(m, within)| Chose::Auto(m, within)))
+            let (bytes, how) = ogm_bytes(&art, args.quality, None)?;
+            (bytes, None, how)
         }
         (None, _) => {
             let (bytes, report) = encode(&art, format, &opts, args.quality)?;
