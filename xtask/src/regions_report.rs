@@ -40,8 +40,17 @@ fn run_ogm(image: &Image, objects: Objects<'_>) -> Result<Run, String> {
     let psnr = metrics::compare(&image.to_rgb(), &rendered, None)
         .map_err(|e| e.to_string())?
         .psnr;
-    let ogm = ogm_io::to_ogm(&v.artwork, &ogm_io::Quantization::default())
+    // The file `ogm vectorize -o X.ogm` writes: steps chosen within the render bound on the
+    // photo and the artwork's coverage (the search is not in `seconds`).
+    let rgb = image.to_rgb();
+    let bound = ogm_io::LossBound {
+        photo: Some((&rgb, ogm_io::LossBound::DEFAULT_PSNR_LOSS)),
+        object: v.coverage.as_ref().map(|m| m.data()),
+        ..ogm_io::LossBound::default()
+    };
+    let ogm = ogm_io::coarsest_within(&v.artwork, &bound)
         .map_err(|e| e.to_string())?
+        .bytes
         .len();
     let json_gz = deflated(ogm_io::to_json_string(&v.artwork).as_bytes());
     Ok(Run {
