@@ -363,10 +363,10 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
                 ogm_io::LossBound::DEFAULT_MEAN_LEVELS
             ),
             Some(Chose::Auto(mean, false)) => say!(
-                "wrote {}: {} bytes at the finest steps tried ({} levels below the default): the mean difference to the unquantised render, {mean:.3} levels, stays over the {}-level bound",
+                "wrote {}: {} bytes at the finest steps tried (every step 2^{} of the default's), which still miss the render bound of {} levels (mean difference {mean:.3})",
                 args.output.display(),
                 written,
-                ogm_io::MAX_REFINE,
+                -ogm_io::MAX_REFINE,
                 ogm_io::LossBound::DEFAULT_MEAN_LEVELS
             ),
             None if format == Format::Ogm && args.quality == Quality::Auto => say!(

@@ -211,6 +211,13 @@ fn a_reduced_measure_keeps_the_bound_at_full_scale() {
     assert_eq!(chosen.quantization, Quantization::DEFAULT);
     let wide = Artwork::single(40_000, 4, samples::curved(2, 1, 3.0));
     assert!(coarsest_within(&wide, &LossBound::default()).is_ok());
+    let (photo, all) = (Image::new(40_000, 4, 3), vec![true; 40_000 * 4]);
+    let with_photo = LossBound {
+        photo: Some((&photo, 0.1)),
+        object: Some(&all),
+        ..LossBound::default()
+    };
+    assert!(coarsest_within(&wide, &with_photo).is_ok());
 }
 
 #[test]

@@ -23,7 +23,7 @@
 //! and optionally the loss of PSNR against the photo on those pixels. Renders are made at
 //! the canvas's own scale, or, on a canvas of more than [`LossBound::max_pixels`] pixels,
 //! at the scale that brings it within them, the photo area-averaged to that size and the
-//! object made of the pixels whose footprint it touches (so no thin object vanishes) at that
+//! object made of the pixels whose footprint it touches (so no thin object vanishes), at that
 //! size: a mean difference and a PSNR are ratios of an error to an area, and an edge moved
 //! by `δ` canvas pixels moves `s·δ` pixels along a perimeter `s` times shorter on an area
 //! `s²` times smaller, so both are about the same at any scale `s` (measured in
@@ -48,6 +48,10 @@ pub const MAX_REFINE: i8 = 6;
 /// The fraction of the bound [`coarsest_within`] keeps in reserve when it measures at a
 /// reduced scale: 5 % (module docs; measured in `docs/format.md`).
 pub(crate) const REDUCED_MARGIN: f64 = 0.05;
+
+/// The least share of a reduced pixel's footprint that makes it part of a reduced object
+/// (module docs): above the area weights' rounding, far below any real overlap.
+const TOUCHED: f32 = 1e-4;
 
 /// The PSNR of 8-bit rounding noise, `10·log10(255² · 12)` ≈ 58.9 dB (uniform error of
 /// ±½ level): a PSNR above it counts as it in the loss, so that a render that matches its
@@ -104,7 +108,8 @@ pub struct Chosen {
     pub bytes: Vec<u8>,
     /// Its mean render difference, 8-bit levels ([`LossBound::mean_levels`]).
     pub mean_levels: f64,
-    /// Its PSNR loss on the photo, dB, if one was given.
+    /// Its PSNR loss on the photo, dB, if one was given and the object has a pixel to
+    /// measure it on.
     pub psnr_loss: Option<f64>,
     /// Whether the bound holds (false only if even [`MAX_REFINE`] levels finer did not
     /// reach it; the finest steps tried are then kept).
@@ -213,7 +218,7 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
                 .resampled(rw, rh)
                 .data()
                 .iter()
-                .map(|&f| f > 0.0)
+                .map(|&f| f > TOUCHED)
                 .collect()
         }
         Some(object) => object.to_vec(),
@@ -263,7 +268,7 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
     // loss (the sky crop: 0.094 dB measured reduced, 0.056 dB at full scale). With the
     // object given, the base is measured once at full scale (rendered in runs of rows).
     let full_base = match (reduced, bound.photo, bound.object) {
-        (true, Some((photo, _)), Some(object)) => Some(
+        (true, Some((photo, _)), Some(object)) if w.max(h) <= MAX_RENDER_SIDE => Some(
             metrics::compare_render(&art.meshes, photo, Some(object), |_| {})
                 .map(|m| m.rmse * m.rmse)
                 .map_err(|e| IoError::invalid("photo", e.to_string()))?,
