@@ -193,6 +193,7 @@ pub(super) fn vectorize_image(
     } else {
         ogm_io::to_json_string(art).into_bytes()
     };
+    let mesh_size = mesh_bytes.len();
     let mut files: Vec<(PathBuf, Vec<u8>)> =
         vec![(job.mesh.clone(), mesh_bytes), (job.png.clone(), rendered)];
     let mut notes = Vec::new();
@@ -334,6 +335,7 @@ pub(super) fn vectorize_image(
         seconds: start.elapsed().as_secs_f64(),
         metrics: m,
         mesh: job.mesh.clone(),
+        mesh_size,
         png: job.png.clone(),
     };
     Ok((done, notes, warnings, said))

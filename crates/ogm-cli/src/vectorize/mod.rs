@@ -94,13 +94,15 @@ pub(crate) struct Done {
     seconds: f64,
     metrics: Metrics,
     mesh: PathBuf,
+    /// The mesh file's bytes.
+    mesh_size: usize,
     png: PathBuf,
 }
 
 impl Done {
     fn summary(&self) -> String {
         format!(
-            "{}: {} ({} points), {} LM iterations, {:.2} s; E_px {:.2}, PSNR {:.2} dB on {} pixels; wrote {} and {}",
+            "{}: {} ({} points), {} LM iterations, {:.2} s; E_px {:.2}, PSNR {:.2} dB on {} pixels; wrote {} ({} bytes) and {}",
             self.stem,
             self.what,
             self.points,
@@ -110,6 +112,7 @@ impl Done {
             self.metrics.psnr,
             self.metrics.pixels,
             self.mesh.display(),
+            self.mesh_size,
             self.png.display()
         )
     }
