@@ -119,17 +119,6 @@ pub(crate) enum Quality {
     Level(u8),
 }
 
-impl Quality {
-    /// The level a `--max-bytes` search starts below: the level itself, or for `auto` the
-    /// default level.
-    fn top_level(self) -> u8 {
-        match self {
-            Quality::Auto => Quantization::DEFAULT_QUALITY,
-            Quality::Level(q) => q,
-        }
-    }
-}
-
 impl std::fmt::Display for Quality {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -158,9 +147,10 @@ impl std::str::FromStr for Quality {
 
 /// The `.ogm` file of `art` at `quality`: for `auto`, the coarsest steps whose render stays
 /// within the default bound of the unquantised one (and, given the `photo` it was fitted to
-/// and the object's pixels on it, within 0.1 dB of its PSNR there); the file, and for `auto` its mean render difference in
-/// levels and whether the bound holds, as a [`Chose::Auto`] (`None` when the mesh already
-/// lay on a file's steps and was encoded without loss).
+/// and the object's pixels on it, within 0.1 dB of its PSNR there). Returns the file and,
+/// for `auto`, how the steps were chosen ([`Chose::Auto`]: the mean render difference in
+/// levels and whether the bound holds; `None` when the mesh already lay on a file's steps
+/// and was encoded without loss).
 pub(crate) fn ogm_bytes(
     art: &Artwork,
     quality: Quality,
@@ -233,8 +223,9 @@ fn within_bytes(
         return Ok((None, bytes));
     }
     let mut smallest = bytes.len();
+    // Below the fixed level asked for; for auto, from the default level down.
     let below = match quality {
-        Quality::Auto => quality.top_level(),
+        Quality::Auto => Quantization::DEFAULT_QUALITY,
         Quality::Level(q) => q - 1,
     };
     for q in (1..=below).rev() {
