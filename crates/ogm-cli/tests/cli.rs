@@ -32,10 +32,7 @@ fn vectorize_without_arguments_uses_the_bundled_sample() {
     let out = String::from_utf8(o.stdout).unwrap();
     assert_eq!(out.lines().count(), 1, "one summary line: {out:?}");
     // The photo has no mask: it is cut into regions over a background mesh.
-    assert!(
-        out.starts_with("coffee: 10x10 background mesh and "),
-        "{out}"
-    );
+    assert!(out.starts_with("coffee: 10x10 background mesh, "), "{out}");
     assert!(
         out.contains("region meshes") && out.contains("PSNR"),
         "{out}"
@@ -241,7 +238,11 @@ fn compare_and_info_report_what_they_measure() {
     );
     let o = ogm(d, &["info", "m.ogm.json", "--json"]);
     let json = String::from_utf8(o.stdout).unwrap();
-    assert!(json.contains("\"points\":15,\"patches\":8"), "{json}");
+    // The 4x2 background first (a spot may follow it: docs/regions.md, Spots).
+    assert!(
+        json.contains("\"meshes\":[{\"cols\":4,\"rows\":2,\"points\":15,"),
+        "{json}"
+    );
     // Bytes per encoding: the .ogm.json figure is the file's own size.
     let size = std::fs::metadata(d.join("m.ogm.json")).unwrap().len();
     assert!(json.contains(&format!("\"ogm_json\":{size},")), "{json}");

@@ -168,6 +168,108 @@ fn regions_cover_the_frame_and_layers_never_make_it_worse() {
     );
 }
 
+/// Twelve small bright disks (radius 2 to 3.5 px): centre, radius, colour.
+fn marks(w: usize, h: usize) -> Vec<(f32, f32, f32, [f32; 3])> {
+    (0..12)
+        .map(|k| {
+            let (i, j) = (k % 4, k / 4);
+            let cx = (i as f32 + 0.5) * w as f32 / 4.0 + 3.0 * (j as f32 - 1.0);
+            let cy = (j as f32 + 0.5) * h as f32 / 3.0 + 2.0 * (i as f32 - 1.5);
+            let r = 2.0 + 0.5 * (k % 4) as f32;
+            let c = [
+                0.6 + 0.03 * k as f32,
+                0.9 - 0.05 * k as f32,
+                0.5 + 0.04 * (k % 5) as f32,
+            ];
+            (cx, cy, r, c)
+        })
+        .collect()
+}
+
+/// The [`marks`] on a dark gradient: marks far under the smallest region, as stars or
+/// glints are.
+fn marks_on_gradient(w: usize, h: usize) -> Image {
+    let mut img = Image::new(w, h, 3);
+    let marks = marks(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            let (u, v) = (x as f32 / w as f32, y as f32 / h as f32);
+            let mut out = [0.08 + 0.1 * u, 0.06 + 0.08 * v, 0.12];
+            for &(cx, cy, r, c) in &marks {
+                let a = coverage(x, y, |sx, sy| (sx - cx).powi(2) + (sy - cy).powi(2) < r * r);
+                for k in 0..3 {
+                    out[k] = a * c[k] + (1.0 - a) * out[k];
+                }
+            }
+            img.pixel_mut(x, y).copy_from_slice(&out);
+        }
+    }
+    img
+}
+
+#[test]
+fn small_marks_become_spots_that_draw_them() {
+    let image = marks_on_gradient(160, 120);
+    let none = RegionOptions {
+        max_spots: 0,
+        ..RegionOptions::default()
+    };
+    let without = run(&image, &none).unwrap();
+    assert_eq!(without.regions.as_ref().unwrap().spots, (0, 0));
+    let done = run(&image, &RegionOptions::default()).unwrap();
+    let r = done.regions.as_ref().unwrap();
+    // The marks are far under the smallest region: the segmentation meshes none of them.
+    assert_eq!(r.kept, 0, "{r:?}");
+    assert!(
+        r.spots.1 >= 10,
+        "most marks are drawn by a spot of their own: {r:?}"
+    );
+    assert_eq!(done.artwork.meshes.len(), 1 + r.spots.1);
+    let rendered = done.artwork.render_at_scale(1.0).unwrap();
+    let unpainted = rendered
+        .data()
+        .chunks_exact(4)
+        .filter(|p| p[3] < 1.0 - 1e-6)
+        .count();
+    assert_eq!(unpainted, 0, "every pixel is painted");
+    let with = metrics::compare(&image, &rendered, None).unwrap().psnr;
+    let alone = without.artwork.render_at_scale(1.0).unwrap();
+    let before = metrics::compare(&image, &alone, None).unwrap().psnr;
+    // Measured 32.62 dB with the spots (13 found, 13 kept), 25.70 dB without.
+    assert!(
+        with > before + 3.0,
+        "{with:.2} dB with the spots, {before:.2} without"
+    );
+    // The marks are the spots': a spot's points' bounding box holds the mark's centre.
+    let boxes: Vec<(DVec2, DVec2)> = done.artwork.meshes[1..]
+        .iter()
+        .map(|mesh| {
+            let far = (DVec2::MAX, DVec2::MIN);
+            let points = mesh.points().iter();
+            points.fold(far, |(lo, hi), p| (lo.min(p.pos), hi.max(p.pos)))
+        })
+        .collect();
+    let on_a_spot = marks(160, 120)
+        .iter()
+        .filter(|&&(cx, cy, _, _)| {
+            let c = DVec2::new(f64::from(cx), f64::from(cy));
+            boxes
+                .iter()
+                .any(|&(lo, hi)| c.cmpge(lo).all() && c.cmple(hi).all())
+        })
+        .count();
+    // Measured: all 12.
+    assert!(on_a_spot >= 10, "{on_a_spot} of 12 marks are on a spot");
+    let at = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run(&image, &RegionOptions::default()).unwrap().artwork)
+    };
+    assert_eq!(at(1), at(3));
+}
+
 /// `scene` vectorized with an adaptive refinement's budget or target.
 fn refined(image: &Image, adaptive: AdaptiveOptions) -> Vectorization {
     let mut options = VectorizeOptions::default();

@@ -297,11 +297,16 @@ pub(super) fn vectorize_image(
     }
     let what = match (&result.regions, &result.objects[..]) {
         (Some(r), [bg, ..]) => format!(
-            "{}x{} background mesh and {} region mesh{} ({} region{} found, {} meshed{})",
+            "{}x{} background mesh, {} region mesh{}{} ({} region{} found, {} meshed{})",
             bg.grid.0,
             bg.grid.1,
             r.kept,
             if r.kept == 1 { "" } else { "es" },
+            match r.spots.1 {
+                0 => String::new(),
+                1 => " and 1 spot".to_string(),
+                n => format!(" and {n} spots"),
+            },
             r.segments,
             if r.segments == 1 { "" } else { "s" },
             r.candidates,
@@ -446,7 +451,7 @@ fn render_and_compare(
 pub(super) fn mask_error(e: MeshError, masks: &[PathBuf]) -> CliError {
     let file = |s: &ObjectSource| match s {
         ObjectSource::Mask(k) => masks.get(*k).map(|p| p.display().to_string()),
-        ObjectSource::Label(_) | ObjectSource::Region(_) => None,
+        ObjectSource::Label(_) | ObjectSource::Region(_) | ObjectSource::Spot(_) => None,
     };
     match &e {
         MeshError::EmptyMask { mask } => match file(mask) {

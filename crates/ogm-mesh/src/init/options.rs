@@ -164,6 +164,8 @@ pub enum ObjectSource {
     /// The region at this index of the photo's regions in paint order
     /// ([`region_masks`](super::region_masks)).
     Region(usize),
+    /// The spot at this index of the photo's spots, worst first (`docs/regions.md`, Spots).
+    Spot(usize),
 }
 
 impl fmt::Display for ObjectSource {
@@ -172,6 +174,7 @@ impl fmt::Display for ObjectSource {
             Self::Mask(k) => write!(f, "mask {}", k + 1),
             Self::Label(l) => write!(f, "label {l}"),
             Self::Region(k) => write!(f, "region {}", k + 1),
+            Self::Spot(k) => write!(f, "spot {}", k + 1),
         }
     }
 }

@@ -62,6 +62,19 @@ pub struct RegionOptions {
     /// only if it lowers the squared error of the pixels it paints (channels in 0–1,
     /// summed over pixels and channels) by more than this per point it costs.
     pub point_cost: f64,
+    /// Most spots: small meshes laid last over what the layered meshes still draw wrong
+    /// (stars, glints, marks smaller than [`RegionOptions::min_region`]), the worst first,
+    /// each kept only as a region's mesh is (`docs/regions.md`, Spots). 0: none. Made only
+    /// without a target or budget (`VectorizeOptions::adaptive`, a size budget).
+    pub max_spots: usize,
+    /// A pixel seeds a spot when the layers draw it more than this far from the photo
+    /// (Euclidean RGB distance, channels in 0–1).
+    pub spot_error: f32,
+    /// What a spot's control point must buy for the spot to be kept: the squared error
+    /// (channels in 0–1, summed over pixels and channels) it lowers per point, at the work
+    /// size ([`RegionOptions::work_pixels`]; on a smaller photo in proportion to its
+    /// pixels). At least [`RegionOptions::point_cost`].
+    pub spot_cost: f64,
     /// Most pixels a photo is cut and fitted at: a larger photo is resampled (area
     /// average, [`Image::resampled`]) to about this many pixels, vectorized, and its meshes
     /// mapped back onto the photo's frame. A mesh is resolution-free, and the lengths
@@ -102,10 +115,10 @@ impl Detail {
 
     /// The level's options.
     pub fn options(self) -> RegionOptions {
-        let (scale, min_region, max_regions, background, patch_extent) = match self {
-            Detail::Low => (800.0, 0.01, 64, (10, 10), 40.0),
-            Detail::Medium => (500.0, 0.004, 128, (10, 10), 22.0),
-            Detail::High => (300.0, 0.0015, 256, (30, 30), 14.0),
+        let (scale, min_region, max_regions, background, patch_extent, max_spots) = match self {
+            Detail::Low => (800.0, 0.01, 64, (10, 10), 40.0, 128),
+            Detail::Medium => (500.0, 0.004, 128, (10, 10), 22.0, 512),
+            Detail::High => (300.0, 0.0015, 256, (30, 30), 14.0, 1024),
         };
         RegionOptions {
             segment: SegmentOptions {
@@ -126,6 +139,9 @@ impl Detail {
             background_takes_region: true,
             patch_extent,
             point_cost: 0.0,
+            max_spots,
+            spot_error: RegionOptions::DEFAULT_SPOT_ERROR,
+            spot_cost: RegionOptions::DEFAULT_SPOT_COST,
             work_pixels: RegionOptions::DEFAULT_WORK_PIXELS,
         }
     }
@@ -140,6 +156,12 @@ impl Default for RegionOptions {
 impl RegionOptions {
     /// The default [`RegionOptions::work_pixels`]: 640 × 480 (VGA).
     pub const DEFAULT_WORK_PIXELS: usize = 640 * 480;
+
+    /// The default [`RegionOptions::spot_error`]: 30/255, 30 levels in one channel.
+    pub const DEFAULT_SPOT_ERROR: f32 = 30.0 / 255.0;
+
+    /// The default [`RegionOptions::spot_cost`].
+    pub const DEFAULT_SPOT_COST: f64 = 0.5;
 
     /// Checks every field against its range.
     ///
@@ -203,6 +225,20 @@ impl RegionOptions {
                 "regions.work_pixels",
                 self.work_pixels,
                 "must be at least 4096 (64 x 64)",
+            ));
+        }
+        if !(self.spot_error.is_finite() && self.spot_error > 0.0) {
+            return Err(MeshError::invalid_option(
+                "regions.spot_error",
+                self.spot_error,
+                "must be a finite number > 0",
+            ));
+        }
+        if !(self.spot_cost.is_finite() && self.spot_cost >= 0.0) {
+            return Err(MeshError::invalid_option(
+                "regions.spot_cost",
+                self.spot_cost,
+                "must be a finite number >= 0",
             ));
         }
         if !(self.point_cost.is_finite() && self.point_cost >= 0.0) {

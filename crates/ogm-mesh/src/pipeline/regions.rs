@@ -51,10 +51,12 @@ use ogm_solve::Iteration;
 
 mod layers;
 mod refine;
+mod spots;
 
-use self::layers::{layer, Layers};
+use self::layers::{layer, psnr_on, Layers};
 pub use self::refine::ArtworkRefinement;
 use self::refine::{refine_artwork, share_budget, share_weights, size_artwork};
+use self::spots::add_spots;
 use super::size::SizeBudget;
 
 use super::{
@@ -82,6 +84,10 @@ pub struct RegionReport {
     pub fitted: usize,
     /// Region meshes kept (they draw the photo better than what lies under them).
     pub kept: usize,
+    /// Spots found ([`RegionOptions::max_spots`] at most), and the spot meshes kept (a
+    /// split spot has several); the meshes are counted apart from
+    /// [`RegionReport::kept`].
+    pub spots: (usize, usize),
     /// The size the photo was vectorized at, if it was resampled
     /// ([`RegionOptions::work_pixels`]); the meshes are mapped back onto its frame.
     pub work_size: Option<(usize, usize)>,
@@ -362,7 +368,32 @@ where
             .chain(regions)
             .collect::<Result<Vec<_>, _>>()
     };
-    // The meshes of a budget's shares, fitted (`share_budget`).
+    // Spots over what an artwork's layers still draw wrong (`spots`), within a point
+    // `budget`; with `measure`, its PSNR measured again if any was kept.
+    let spotted = |mut l: Layers,
+                   budget: Option<usize>,
+                   measure: Option<Option<(&Image, DVec2)>>,
+                   first_spot: usize|
+     -> Result<Layers, MeshError> {
+        if stopped.load(Ordering::Relaxed) {
+            return Ok(l);
+        }
+        let fit_spot = |k: usize, job: Job| fit_job(k, job, &|_| halt(ControlFlow::Continue(())));
+        let spots = add_spots(
+            &mut l,
+            rgb,
+            regions,
+            &region_init,
+            budget,
+            first_spot,
+            &fit_spot,
+        )?;
+        if let (Some(photo), true) = (measure, spots.1 > 0) {
+            l.psnr = psnr_on(&l.meshes, rgb, photo)?;
+        }
+        Ok(l)
+    };
+    // The meshes of a budget's shares, fitted (`share_budget`), and their spots.
     let within = |n: usize, jobs: &[Job], weights: &[f64]| {
         let (background, jobs) = share_budget(
             n,
@@ -377,14 +408,16 @@ where
         let _ = noted(observer(Event::Initialised {
             objects: 1 + jobs.len(),
         }));
+        let first_spot = 1 + jobs.len();
         let (b, f) = rayon::join(|| fit_background(background), || fit_regions(jobs));
-        layer(
+        let l = layer(
             collect(b, f)?,
             Some(n),
             rgb,
             Some(photo),
             regions.point_cost,
-        )
+        )?;
+        spotted(l, Some(n), Some(photo), first_spot)
     };
     let initial_points = |jobs: &[Job]| -> Vec<usize> {
         let points = |job: &Job| job.init.object.mesh.points().len();
@@ -430,6 +463,7 @@ where
     // Measured only for a refinement.
     let photo = (adaptive.is_some() || sized.is_some()).then_some(photo);
     let first = layer(collect(b, f)?, None, rgb, photo, regions.point_cost)?;
+    let first = spotted(first, None, photo, 1 + region_meshes)?;
     let halted = stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed);
     // Every later artwork of a target, budget or size budget is told; a `Break` stops them.
     let on_run = |run: usize, l: &Layers| {
@@ -495,7 +529,8 @@ where
         candidates: found.masks.len(),
         unmeshable,
         fitted: region_meshes,
-        kept: layers.meshes.len() - 1,
+        kept: layers.meshes.len() - 1 - layers.spots.1,
+        spots: layers.spots,
         work_size: None,
         refinement,
     };

@@ -22,6 +22,12 @@ pub(super) struct Layers {
     /// error it leaves on the pixels it draws on top (more than half covered), channels in
     /// 0–1.
     pub(super) need: Vec<(usize, f64)>,
+    /// The artwork's render (RGB over black, channels in 0–1, the size of the photo the
+    /// layers were made on).
+    pub(super) canvas: Vec<f32>,
+    /// Spots found and spot meshes kept (`spots`; the last meshes), `(0, 0)` until
+    /// [`add_spots`](super::spots::add_spots).
+    pub(super) spots: (usize, usize),
 }
 
 /// Layers the fitted meshes (background first): from the background's render, each
@@ -75,29 +81,43 @@ pub(super) fn layer(
             points,
             psnr,
             need,
+            canvas,
+            spots: (0, 0),
         });
     };
     let pixels = canvas.chunks_exact(3).zip(rgb.data().chunks_exact(3));
     for ((c, i), &o) in pixels.zip(&owner) {
         need[o].1 += (0..3).map(|k| f64::from(c[k] - i[k]).powi(2)).sum::<f64>();
     }
-    // The PSNR the summary gives (`docs/metrics.md`).
-    let psnr = match photo {
-        None => compare_render(&meshes, rgb, None, |_| {})?.psnr,
-        Some((photo, scale)) => {
-            let mut on_photo = meshes.clone();
-            for m in &mut on_photo {
-                m.map_geometry(scale, DVec2::ZERO);
-            }
-            compare_render(&on_photo, photo, None, |_| {})?.psnr
-        }
-    };
+    let psnr = psnr_on(&meshes, rgb, photo)?;
     Ok(Layers {
         meshes,
         reports,
         points,
         psnr,
         need,
+        canvas,
+        spots: (0, 0),
+    })
+}
+
+/// The PSNR the summary gives (`docs/metrics.md`) of `meshes` (made on `rgb`): on the
+/// photo `rgb` was resampled from, if it was (the meshes scaled onto its frame), else on
+/// `rgb`.
+pub(super) fn psnr_on(
+    meshes: &[GradientMesh],
+    rgb: &Image,
+    photo: Option<(&Image, DVec2)>,
+) -> Result<f64, MeshError> {
+    Ok(match photo {
+        None => compare_render(meshes, rgb, None, |_| {})?.psnr,
+        Some((photo, scale)) => {
+            let mut on_photo = meshes.to_vec();
+            for m in &mut on_photo {
+                m.map_geometry(scale, DVec2::ZERO);
+            }
+            compare_render(&on_photo, photo, None, |_| {})?.psnr
+        }
     })
 }
 
