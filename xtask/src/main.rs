@@ -55,9 +55,19 @@ fn main() -> ExitCode {
         Some("regions-report") => {
             let mut details = Vec::new();
             let mut rest = Vec::new();
+            let mut spots = None;
             let mut it = args.iter().cloned();
             while let Some(a) = it.next() {
-                if a == "--detail" {
+                if a == "--spots" {
+                    let n = it.next().unwrap_or_default();
+                    match n.parse::<usize>() {
+                        Ok(n) => spots = Some(n),
+                        Err(_) => {
+                            eprintln!("error: --spots takes a count, got '{n}'");
+                            return ExitCode::FAILURE;
+                        }
+                    }
+                } else if a == "--detail" {
                     let d = it.next().unwrap_or_default();
                     match ogm_mesh::Detail::from_name(&d) {
                         Some(d) => details.push(d),
@@ -73,10 +83,10 @@ fn main() -> ExitCode {
             if details.is_empty() {
                 details.push(ogm_mesh::Detail::Medium);
             }
-            regions_report::run_all(&images_dir(&rest), &details)
+            regions_report::run_all(&images_dir(&rest), &details, spots)
         }
         Some("quality") => quality::run(&root(), args[1..].iter().any(|a| a == "--bless")),
-        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask quality [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR] | cargo xtask rd-report [IMAGES_DIR] | cargo xtask regions-report [IMAGES_DIR] [--detail D]... | cargo xtask shape-report [IMAGES_DIR] [--pictures DIR]".to_string()),
+        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask quality [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR] | cargo xtask rd-report [IMAGES_DIR] | cargo xtask regions-report [IMAGES_DIR] [--detail D]... [--spots N] | cargo xtask shape-report [IMAGES_DIR] [--pictures DIR]".to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,4 +1,5 @@
-//! `cargo xtask regions-report [IMAGES_DIR] [--detail low|medium|high]...`: whole-photo
+//! `cargo xtask regions-report [IMAGES_DIR] [--detail low|medium|high]... [--spots N]`
+//! (`--spots`: the most spots at every level, instead of the level's): whole-photo
 //! vectorization (no mask) on every photo of a folder, beside the single frame mesh, the
 //! smallest JPEG of the same PSNR and — when `vtracer` and `resvg` are on the PATH —
 //! VTracer at its defaults, rendered by resvg at the photo's size. Runs of ogm and VTracer
@@ -106,7 +107,7 @@ fn run_vtracer(path: &Path, image: &Image, dir: &Path) -> Option<(f64, usize, f6
 }
 
 #[allow(clippy::print_stdout)]
-pub(crate) fn run_all(dir: &Path, details: &[Detail]) -> Result<(), String> {
+pub(crate) fn run_all(dir: &Path, details: &[Detail], spots: Option<usize>) -> Result<(), String> {
     let photos = pngs(dir);
     if photos.is_empty() {
         return Err(format!("{}: no photos", dir.display()));
@@ -141,7 +142,10 @@ pub(crate) fn run_all(dir: &Path, details: &[Detail]) -> Result<(), String> {
             jpeg(frame.psnr)
         );
         for (k, &d) in details.iter().enumerate() {
-            let options = d.options();
+            let mut options = d.options();
+            if let Some(n) = spots {
+                options.max_spots = n;
+            }
             let r = run_ogm(&image, Objects::Regions(&options))?;
             println!(
                 "| {name} | regions, {} | {} | {} | {} | {:.2} dB | {} | {} | {:.2} s | {} |",

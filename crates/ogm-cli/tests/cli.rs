@@ -243,6 +243,24 @@ fn compare_and_info_report_what_they_measure() {
         json.contains("\"meshes\":[{\"cols\":4,\"rows\":2,\"points\":15,"),
         "{json}"
     );
+    // With --spots 0, the background alone (the crop has no region to mesh).
+    let o = ogm(
+        d,
+        &[
+            "vectorize",
+            "in.png",
+            "--grid",
+            "4x2",
+            "--spots",
+            "0",
+            "-o",
+            "n.ogm.json",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ogm(d, &["info", "n.ogm.json", "--json"]);
+    let alone = String::from_utf8(o.stdout).unwrap();
+    assert!(alone.contains("\"points\":15,\"patches\":8"), "{alone}");
     // Bytes per encoding: the .ogm.json figure is the file's own size.
     let size = std::fs::metadata(d.join("m.ogm.json")).unwrap().len();
     assert!(json.contains(&format!("\"ogm_json\":{size},")), "{json}");

@@ -40,6 +40,11 @@ pub(crate) struct Args {
     /// docs/regions.md).
     #[arg(long, value_parser = parse_detail, default_value = "medium", conflicts_with_all = ["mask", "labels", "frame"])]
     pub(super) detail: Detail,
+    /// Without a mask: the most spots, small meshes laid last over what the region meshes
+    /// still draw wrong (stars, glints, small marks; each kept only where it pays; 0: none;
+    /// default by --detail: 128, 512, 1024; see docs/regions.md, Spots).
+    #[arg(long, conflicts_with_all = ["mask", "labels", "frame"])]
+    pub(super) spots: Option<usize>,
     /// A photo cut into regions with more pixels than this is cut and fitted resampled to
     /// about this many, and its meshes are scaled back to its size (docs/regions.md, Large
     /// photos; 307200 = 640x480).

@@ -205,6 +205,9 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
                 r.background_takes_region = false;
             }
             r.work_pixels = args.work_pixels;
+            if let Some(n) = args.spots {
+                r.max_spots = n;
+            }
             r.validate().map_err(flag_error)?;
             Some(r)
         }
