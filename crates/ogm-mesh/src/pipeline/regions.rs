@@ -28,6 +28,9 @@
 //!    pixels it paints by more than [`RegionOptions::point_cost`] per control point;
 //!    otherwise it is dropped. So every pixel is painted (the background covers the frame)
 //!    and the artwork is never worse than the background alone — the single frame mesh.
+//! 6. **Spots** (`spots`): small meshes laid last over what the layers still draw wrong
+//!    (stars, glints, marks under [`RegionOptions::min_region`]), each kept, as a region's
+//!    mesh is, only where it pays ([`RegionOptions::spot_cost`] a point).
 //!
 //! **Targets and budgets** ([`VectorizeOptions::adaptive`], `docs/regions.md`). A photo cut
 //! into regions is refined as one artwork, not mesh by mesh: after the detail's artwork,
