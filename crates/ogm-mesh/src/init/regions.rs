@@ -60,7 +60,10 @@ pub struct RegionOptions {
     pub patch_extent: f64,
     /// What a control point of a region's mesh must buy to be kept: a region's mesh stays
     /// only if it lowers the squared error of the pixels it paints (channels in 0–1,
-    /// summed over pixels and channels) by more than this per point it costs.
+    /// summed over pixels and channels) by more than this per point it costs, at the work
+    /// size ([`RegionOptions::work_pixels`]; on a smaller photo in proportion to its
+    /// pixels, [`RegionOptions::cost_on`]). Default 0.1: a region mesh that buys less draws
+    /// too little for its bytes (`docs/regions.md`, Layers).
     pub point_cost: f64,
     /// Most spots: small meshes laid last over what the layered meshes still draw wrong
     /// (stars, glints, marks smaller than [`RegionOptions::min_region`]), the worst first,
@@ -72,8 +75,7 @@ pub struct RegionOptions {
     pub spot_error: f32,
     /// What a spot's control point must buy for the spot to be kept: the squared error
     /// (channels in 0–1, summed over pixels and channels) it lowers per point, at the work
-    /// size ([`RegionOptions::work_pixels`]; on a smaller photo in proportion to its
-    /// pixels). At least [`RegionOptions::point_cost`].
+    /// size as [`RegionOptions::point_cost`] is. At least that.
     pub spot_cost: f64,
     /// Most pixels a photo is cut and fitted at: a larger photo is resampled (area
     /// average, [`Image::resampled`]) to about this many pixels, vectorized, and its meshes
@@ -138,7 +140,7 @@ impl Detail {
             background,
             background_takes_region: true,
             patch_extent,
-            point_cost: 0.0,
+            point_cost: RegionOptions::DEFAULT_POINT_COST,
             max_spots,
             spot_error: RegionOptions::DEFAULT_SPOT_ERROR,
             spot_cost: RegionOptions::DEFAULT_SPOT_COST,
@@ -159,6 +161,16 @@ impl RegionOptions {
 
     /// The default [`RegionOptions::spot_error`]: 30/255, 30 levels in one channel.
     pub const DEFAULT_SPOT_ERROR: f32 = 30.0 / 255.0;
+
+    /// The default [`RegionOptions::point_cost`].
+    pub const DEFAULT_POINT_COST: f64 = 0.1;
+
+    /// A cost per point given at the work size ([`RegionOptions::point_cost`],
+    /// [`RegionOptions::spot_cost`]) on a photo of `pixels` pixels: in proportion to its
+    /// pixels, since the squared error a mesh lowers grows with the pixels it paints.
+    pub fn cost_on(&self, cost: f64, pixels: usize) -> f64 {
+        cost * pixels as f64 / self.work_pixels as f64
+    }
 
     /// The default [`RegionOptions::spot_cost`].
     pub const DEFAULT_SPOT_COST: f64 = 0.5;

@@ -371,6 +371,8 @@ where
             .chain(regions)
             .collect::<Result<Vec<_>, _>>()
     };
+    // What a region mesh's point must buy, on this photo's pixels.
+    let point_cost = regions.cost_on(regions.point_cost, w * h);
     // Spots over what an artwork's layers still draw wrong (`spots`), within a point
     // `budget`; with `measure`, its PSNR measured again if any was kept.
     let spotted = |mut l: Layers,
@@ -413,13 +415,7 @@ where
         }));
         let first_spot = 1 + jobs.len();
         let (b, f) = rayon::join(|| fit_background(background), || fit_regions(jobs));
-        let l = layer(
-            collect(b, f)?,
-            Some(n),
-            rgb,
-            Some(photo),
-            regions.point_cost,
-        )?;
+        let l = layer(collect(b, f)?, Some(n), rgb, Some(photo), point_cost)?;
         spotted(l, Some(n), Some(photo), first_spot)
     };
     let initial_points = |jobs: &[Job]| -> Vec<usize> {
@@ -465,7 +461,7 @@ where
     };
     // Measured only for a refinement.
     let photo = (adaptive.is_some() || sized.is_some()).then_some(photo);
-    let first = layer(collect(b, f)?, None, rgb, photo, regions.point_cost)?;
+    let first = layer(collect(b, f)?, None, rgb, photo, point_cost)?;
     let first = spotted(first, None, photo, 1 + region_meshes)?;
     let halted = stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed);
     // Every later artwork of a target, budget or size budget is told; a `Break` stops them.

@@ -38,9 +38,8 @@ pub(super) fn add_spots(
     first: usize,
     fit: &(dyn Fn(usize, Job) -> Result<(GradientMesh, ObjectReport), MeshError> + Sync),
 ) -> Result<(usize, usize), MeshError> {
-    // A point must buy `spot_cost` at the work size: the cost scales with the pixels.
-    let cost = options.spot_cost * (rgb.width() * rgb.height()) as f64 / options.work_pixels as f64;
-    let cost = cost.max(options.point_cost);
+    let pixels = rgb.width() * rgb.height();
+    let cost = options.cost_on(options.spot_cost.max(options.point_cost), pixels);
     let found = find_spots(&layers.canvas, rgb, options, cost);
     let jobs: Vec<Job> = found
         .par_iter()
