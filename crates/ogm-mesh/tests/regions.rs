@@ -146,6 +146,8 @@ fn regions_cover_the_frame_and_layers_never_make_it_worse() {
     let done = run(&image, &options).unwrap();
     let r = done.regions.as_ref().unwrap();
     assert_eq!(r.kept, 3, "the disk, the rectangle and the triangle: {r:?}");
+    // The background, the region meshes, then the spots' meshes.
+    assert_eq!(done.artwork.meshes.len(), 1 + r.kept + r.spot_meshes);
     let rendered = done.artwork.render_at_scale(1.0).unwrap();
     let unpainted = rendered
         .data()
@@ -224,7 +226,8 @@ fn small_marks_become_spots_that_draw_them() {
         r.spots.1 >= 10,
         "most marks are drawn by a spot of their own: {r:?}"
     );
-    assert_eq!(done.artwork.meshes.len(), 1 + r.spots.1);
+    assert_eq!(done.artwork.meshes.len(), 1 + r.spot_meshes);
+    assert!(r.spot_meshes >= r.spots.1);
     let rendered = done.artwork.render_at_scale(1.0).unwrap();
     let unpainted = rendered
         .data()
@@ -235,7 +238,7 @@ fn small_marks_become_spots_that_draw_them() {
     let with = metrics::compare(&image, &rendered, None).unwrap().psnr;
     let alone = without.artwork.render_at_scale(1.0).unwrap();
     let before = metrics::compare(&image, &alone, None).unwrap().psnr;
-    // Measured 32.62 dB with the spots (13 found, 13 kept), 25.70 dB without.
+    // Measured 31.92 dB with the spots (12 found, 12 kept), 25.70 dB without.
     assert!(
         with > before + 3.0,
         "{with:.2} dB with the spots, {before:.2} without"
@@ -258,7 +261,7 @@ fn small_marks_become_spots_that_draw_them() {
                 .any(|&(lo, hi)| c.cmpge(lo).all() && c.cmple(hi).all())
         })
         .count();
-    // Measured: all 12.
+    // Measured: 11.
     assert!(on_a_spot >= 10, "{on_a_spot} of 12 marks are on a spot");
     let at = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
@@ -268,6 +271,16 @@ fn small_marks_become_spots_that_draw_them() {
             .install(|| run(&image, &RegionOptions::default()).unwrap().artwork)
     };
     assert_eq!(at(1), at(3));
+    // Within a point budget, the spots keep to what it leaves.
+    let budget = done.artwork.point_count() / 2;
+    let within = refined(
+        &image,
+        AdaptiveOptions {
+            max_points: Some(budget),
+            ..AdaptiveOptions::default()
+        },
+    );
+    assert!(within.artwork.point_count() <= budget);
 }
 
 /// `scene` vectorized with an adaptive refinement's budget or target.

@@ -302,10 +302,11 @@ pub(super) fn vectorize_image(
             bg.grid.1,
             r.kept,
             if r.kept == 1 { "" } else { "es" },
-            match r.spots.1 {
-                0 => String::new(),
-                1 => " and 1 spot".to_string(),
-                n => format!(" and {n} spots"),
+            match (r.spots.1, r.spot_meshes) {
+                (0, _) => String::new(),
+                (1, 1) => " and 1 spot".to_string(),
+                (n, m) if n == m => format!(" and {n} spots"),
+                (n, m) => format!(" and {n} spots ({m} meshes)"),
             },
             r.segments,
             if r.segments == 1 { "" } else { "s" },

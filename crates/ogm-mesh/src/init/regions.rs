@@ -63,12 +63,13 @@ pub struct RegionOptions {
     /// summed over pixels and channels) by more than this per point it costs, at the work
     /// size ([`RegionOptions::work_pixels`]; on a smaller photo in proportion to its
     /// pixels, [`RegionOptions::cost_on`]). Default 0.1: a region mesh that buys less draws
-    /// too little for its bytes (`docs/regions.md`, Layers).
+    /// too little for its bytes (`docs/regions.md`, Spots: what a region mesh must buy).
     pub point_cost: f64,
     /// Most spots: small meshes laid last over what the layered meshes still draw wrong
     /// (stars, glints, marks smaller than [`RegionOptions::min_region`]), the worst first,
-    /// each kept only as a region's mesh is (`docs/regions.md`, Spots). 0: none. Made only
-    /// without a target or budget (`VectorizeOptions::adaptive`, a size budget).
+    /// each kept only as a region's mesh is (`docs/regions.md`, Spots). 0: none. With a
+    /// target or budget every artwork of the refinement gets its spots, within the points
+    /// its budget leaves.
     pub max_spots: usize,
     /// A pixel seeds a spot when the layers draw it more than this far from the photo
     /// (Euclidean RGB distance, channels in 0–1).

@@ -87,10 +87,12 @@ pub struct RegionReport {
     pub fitted: usize,
     /// Region meshes kept (they draw the photo better than what lies under them).
     pub kept: usize,
-    /// Spots found ([`RegionOptions::max_spots`] at most), and the spot meshes kept (a
-    /// split spot has several); the meshes are counted apart from
-    /// [`RegionReport::kept`].
+    /// Spots found ([`RegionOptions::max_spots`] at most) and spots kept
+    /// (`docs/regions.md`, Spots).
     pub spots: (usize, usize),
+    /// The kept spots' meshes (a split spot may have several): the artwork's last meshes,
+    /// counted apart from [`RegionReport::kept`].
+    pub spot_meshes: usize,
     /// The size the photo was vectorized at, if it was resampled
     /// ([`RegionOptions::work_pixels`]); the meshes are mapped back onto its frame.
     pub work_size: Option<(usize, usize)>,
@@ -377,23 +379,15 @@ where
     // `budget`; with `measure`, its PSNR measured again if any was kept.
     let spotted = |mut l: Layers,
                    budget: Option<usize>,
-                   measure: Option<Option<(&Image, DVec2)>>,
-                   first_spot: usize|
+                   measure: Option<Option<(&Image, DVec2)>>|
      -> Result<Layers, MeshError> {
-        if stopped.load(Ordering::Relaxed) {
+        if stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed) {
             return Ok(l);
         }
-        let fit_spot = |k: usize, job: Job| fit_job(k, job, &|_| halt(ControlFlow::Continue(())));
-        let spots = add_spots(
-            &mut l,
-            rgb,
-            regions,
-            &region_init,
-            budget,
-            first_spot,
-            &fit_spot,
-        )?;
-        if let (Some(photo), true) = (measure, spots.1 > 0) {
+        // Spot fits tell the observer nothing (their errors are dropped with them).
+        let fit_spot = |job: Job| fit_job(0, job, &|_| halt(ControlFlow::Continue(()))).ok();
+        add_spots(&mut l, rgb, regions, &region_init, budget, &fit_spot);
+        if let (Some(photo), true) = (measure, l.spots.meshes > 0) {
             l.psnr = psnr_on(&l.meshes, rgb, photo)?;
         }
         Ok(l)
@@ -413,10 +407,9 @@ where
         let _ = noted(observer(Event::Initialised {
             objects: 1 + jobs.len(),
         }));
-        let first_spot = 1 + jobs.len();
         let (b, f) = rayon::join(|| fit_background(background), || fit_regions(jobs));
         let l = layer(collect(b, f)?, Some(n), rgb, Some(photo), point_cost)?;
-        spotted(l, Some(n), Some(photo), first_spot)
+        spotted(l, Some(n), Some(photo))
     };
     let initial_points = |jobs: &[Job]| -> Vec<usize> {
         let points = |job: &Job| job.init.object.mesh.points().len();
@@ -462,7 +455,7 @@ where
     // Measured only for a refinement.
     let photo = (adaptive.is_some() || sized.is_some()).then_some(photo);
     let first = layer(collect(b, f)?, None, rgb, photo, point_cost)?;
-    let first = spotted(first, None, photo, 1 + region_meshes)?;
+    let first = spotted(first, None, photo)?;
     let halted = stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed);
     // Every later artwork of a target, budget or size budget is told; a `Break` stops them.
     let on_run = |run: usize, l: &Layers| {
@@ -528,8 +521,9 @@ where
         candidates: found.masks.len(),
         unmeshable,
         fitted: region_meshes,
-        kept: layers.meshes.len() - 1 - layers.spots.1,
-        spots: layers.spots,
+        kept: layers.meshes.len() - 1 - layers.spots.meshes,
+        spots: (layers.spots.found, layers.spots.kept),
+        spot_meshes: layers.spots.meshes,
         work_size: None,
         refinement,
     };

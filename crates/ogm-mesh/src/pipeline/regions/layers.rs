@@ -6,6 +6,7 @@ use glam::DVec2;
 use ogm_raster::Image;
 use rayon::prelude::*;
 
+use super::spots::SpotCount;
 use crate::metrics::compare_render;
 use crate::pipeline::ObjectReport;
 use crate::render::{render, RenderOptions};
@@ -25,9 +26,9 @@ pub(super) struct Layers {
     /// The artwork's render (RGB over black, channels in 0–1, the size of the photo the
     /// layers were made on).
     pub(super) canvas: Vec<f32>,
-    /// Spots found and spot meshes kept (`spots`; the last meshes), `(0, 0)` until
+    /// Spots found and kept (`spots`; their meshes are the last), none until
     /// [`add_spots`](super::spots::add_spots).
-    pub(super) spots: (usize, usize),
+    pub(super) spots: SpotCount,
 }
 
 /// Layers the fitted meshes (background first): from the background's render, each
@@ -62,10 +63,16 @@ pub(super) fn layer(
             continue;
         }
         let layer = render(std::slice::from_ref(&mesh), &opts)?;
-        let gain = over_gain(&canvas, &layer, rgb);
+        let gain = over_gain(&canvas, &layer, rgb, (0, 0));
         if gain > point_cost * mesh.points().len() as f64 {
             points += mesh.points().len();
-            paint_over(&mut canvas, &layer, &mut owner, j + 1);
+            paint_over(
+                &mut canvas,
+                rgb.width(),
+                &layer,
+                (0, 0),
+                Some((&mut owner, j + 1)),
+            );
             // The mask and a split's object mask are in the region's window.
             report.mask = None;
             report.part = None;
@@ -82,7 +89,7 @@ pub(super) fn layer(
             psnr,
             need,
             canvas,
-            spots: (0, 0),
+            spots: SpotCount::default(),
         });
     };
     let pixels = canvas.chunks_exact(3).zip(rgb.data().chunks_exact(3));
@@ -97,7 +104,7 @@ pub(super) fn layer(
         psnr,
         need,
         canvas,
-        spots: (0, 0),
+        spots: SpotCount::default(),
     })
 }
 
@@ -130,11 +137,12 @@ fn composite_opaque(rgba: &Image) -> Vec<f32> {
         .collect()
 }
 
-/// How much compositing `layer` (straight-alpha RGBA) over `canvas` (RGB) lowers the squared
-/// error against `image` (RGB): `Σ ‖c − I‖² − ‖α·l + (1 − α)·c − I‖²` over the pixels the
-/// layer paints, channels in 0–1.
-fn over_gain(canvas: &[f32], layer: &Image, image: &Image) -> f64 {
-    let img = image.data();
+/// How much compositing `layer` (straight-alpha RGBA, placed with its top-left pixel at
+/// `at` of the canvas) over `canvas` (RGB, `image`'s size) lowers the squared error against
+/// `image` (RGB): `Σ ‖c − I‖² − ‖α·l + (1 − α)·c − I‖²` over the pixels the layer paints,
+/// channels in 0–1. Rows are summed in order (the same sum for any thread count).
+pub(super) fn over_gain(canvas: &[f32], layer: &Image, image: &Image, at: (usize, usize)) -> f64 {
+    let (img, w) = (image.data(), image.width());
     layer
         .data()
         .par_chunks(4 * layer.width())
@@ -146,7 +154,7 @@ fn over_gain(canvas: &[f32], layer: &Image, image: &Image) -> f64 {
                 if a <= 0.0 {
                     continue;
                 }
-                let i = 3 * (y * layer.width() + x);
+                let i = 3 * ((y + at.1) * w + x + at.0);
                 for c in 0..3 {
                     let before = canvas[i + c] - img[i + c];
                     let after = a * l[c] + (1.0 - a) * canvas[i + c] - img[i + c];
@@ -160,19 +168,30 @@ fn over_gain(canvas: &[f32], layer: &Image, image: &Image) -> f64 {
         .sum()
 }
 
-/// Composites `layer` (straight-alpha RGBA) over `canvas` (RGB) in place
-/// and marks the pixels it covers more than half as drawn by mesh `j` in `owner`.
-fn paint_over(canvas: &mut [f32], layer: &Image, owner: &mut [usize], j: usize) {
-    let pixels = canvas.chunks_exact_mut(3).zip(layer.data().chunks_exact(4));
-    for ((c, l), o) in pixels.zip(owner) {
+/// Composites `layer` (straight-alpha RGBA, its top-left pixel at `at`) over `canvas` (RGB,
+/// `width` pixels a row) in place; with an `owner` map (the canvas's size) and a mesh index
+/// `j`, marks the pixels it covers more than half as drawn by mesh `j`.
+pub(super) fn paint_over(
+    canvas: &mut [f32],
+    width: usize,
+    layer: &Image,
+    at: (usize, usize),
+    mut owner: Option<(&mut [usize], usize)>,
+) {
+    for (p, l) in layer.data().chunks_exact(4).enumerate() {
         let a = l[3];
+        let (x, y) = (p % layer.width() + at.0, p / layer.width() + at.1);
+        let i = y * width + x;
         if a > 0.0 {
             for k in 0..3 {
-                c[k] = a * l[k] + (1.0 - a) * c[k];
+                let c = &mut canvas[3 * i + k];
+                *c = a * l[k] + (1.0 - a) * *c;
             }
         }
-        if a > 0.5 {
-            *o = j;
+        if let Some((owner, j)) = owner.as_mut() {
+            if a > 0.5 {
+                owner[i] = *j;
+            }
         }
     }
 }

@@ -5,43 +5,65 @@
 //! A pixel is a *seed* when its error under the layers, `‖c − I‖` (RGB, channels in 0–1),
 //! exceeds [`RegionOptions::spot_error`]. The seeds grown by one pixel (8-neighbours, so a
 //! blob's soft rim joins it) fall into 8-connected components; a component with at least
-//! [`MIN_SEEDS`] seeds and at most the smallest region's pixels is a candidate, scored by
-//! its squared error `Σ ‖c − I‖²`. The [`RegionOptions::max_spots`] worst are kept (ties to
-//! the lower label, so the same on every run); each one's mask is its component grown by
-//! [`RIM`] px, holes filled, so its mesh's outline runs over pixels the layers already draw
-//! well and its edge does not show. Each spot is then initialised and fitted like a region
-//! (its own window) and kept, as a region is ([`layers::layer`](super::layers)), only if it
-//! lowers the squared error of the pixels it paints by more than `point_cost` a point.
+//! [`MIN_SEEDS`] seeds, a squared error `Σ ‖c − I‖²` above four points' cost (no mesh on
+//! less can pay) and, once grown by [`RIM`] px with its holes filled (its mask), at most
+//! [`SPOT_REGIONS`] smallest regions' pixels is a candidate. The
+//! [`RegionOptions::max_spots`] candidates of most squared error are the spots (ties to the
+//! lower label, so the same on every run); a spot's mask reaches past the wrong pixels, so
+//! its mesh's outline runs over pixels the layers already draw well. Each spot is
+//! initialised and fitted like a region (in its own window) and kept, as a region's mesh
+//! is ([`layer`](super::layers::layer)), only if it lowers the squared error of the pixels
+//! it paints by more than [`RegionOptions::spot_cost`] (at least
+//! [`RegionOptions::point_cost`]) a point, both at the work size
+//! ([`RegionOptions::cost_on`]). Spot fits send the observer no events and are not counted
+//! in [`Event::Initialised`](crate::pipeline::Event::Initialised).
 
 use glam::DVec2;
 use ogm_raster::{Connectivity, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
-use super::layers::Layers;
+use super::layers::{over_gain, paint_over, Layers};
 use super::Job;
 use crate::init::initial_parts;
 use crate::pipeline::ObjectReport;
 use crate::render::{render, RenderOptions};
-use crate::{GradientMesh, Guides, InitOptions, MeshError, ObjectSource, RegionOptions};
+use crate::{GradientMesh, Guides, InitOptions, ObjectSource, RegionOptions};
+
+/// Spots found and kept (`Layers::spots`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct SpotCount {
+    /// Spots found (candidates initialised).
+    pub(super) found: usize,
+    /// Spots with a mesh kept.
+    pub(super) kept: usize,
+    /// Spot meshes kept (a split spot may have several): the artwork's last meshes.
+    pub(super) meshes: usize,
+}
+
+/// The fewest points a mesh has (a 1×1 patch).
+const FEWEST_POINTS: usize = 4;
 
 /// Finds the spots of `layers` (made on `rgb`), initialises each in its window with
-/// `init` (at least two patches a side where the spot carries them), fits them with
-/// `fit` (object numbers from `first`), and lays them over the layers (module docs) while
-/// the artwork's points stay within `budget`. The spots found and the spot meshes kept,
-/// also in [`Layers::spots`].
+/// `init` (at least two patches a side where the spot carries them), fits them with `fit`,
+/// and lays them over the layers (module docs) while the artwork's points stay within
+/// `budget`; what was found and kept goes to [`Layers::spots`].
 pub(super) fn add_spots(
     layers: &mut Layers,
     rgb: &Image,
     options: &RegionOptions,
     init: &InitOptions,
     budget: Option<usize>,
-    first: usize,
-    fit: &(dyn Fn(usize, Job) -> Result<(GradientMesh, ObjectReport), MeshError> + Sync),
-) -> Result<(usize, usize), MeshError> {
+    fit: &(dyn Fn(Job) -> Option<(GradientMesh, ObjectReport)> + Sync),
+) {
+    let room = budget.map(|n| n.saturating_sub(layers.points));
+    if room.is_some_and(|r| r < FEWEST_POINTS) {
+        return;
+    }
     let pixels = rgb.width() * rgb.height();
     let cost = options.cost_on(options.spot_cost.max(options.point_cost), pixels);
     let found = find_spots(&layers.canvas, rgb, options, cost);
-    let jobs: Vec<Job> = found
+    // Each spot's parts (`init::split`), with the spot's index.
+    let jobs: Vec<(usize, Job)> = found
         .par_iter()
         .enumerate()
         .map(|(k, spot)| {
@@ -58,42 +80,44 @@ pub(super) fn add_spots(
             let parts = initial_parts(&image, &spot.mask, &[], &Guides::default(), &spot_init);
             let jobs = parts.unwrap_or_default().into_iter().map(|mut init| {
                 init.source = Some(ObjectSource::Spot(k));
-                Job {
+                let job = Job {
                     init,
                     target: Some(image.clone()),
                     region: None,
                     placement: Some(spot.window),
-                }
+                };
+                (k, job)
             });
             jobs.collect::<Vec<_>>()
         })
         .flatten()
         .collect();
     // A spot whose fit fails is left out too, as one that does not pay is.
-    let fitted: Vec<(GradientMesh, ObjectReport)> = jobs
+    let fitted: Vec<(usize, GradientMesh, ObjectReport)> = jobs
         .into_par_iter()
-        .enumerate()
-        .filter_map(|(j, job)| fit(first + j, job).ok())
+        .filter_map(|(k, job)| fit(job).map(|(mesh, report)| (k, mesh, report)))
         .collect();
-    let placed: Vec<(&GradientMesh, PixelRect)> = fitted
-        .iter()
-        .map(|(m, r)| (m, r.window.expect("a spot has its window")))
-        .collect();
-    let room = budget.map(|n| n.saturating_sub(layers.points));
-    let kept = lay_spots(&mut layers.canvas, rgb, &placed, cost, room)?;
-    let n = kept.len();
-    let mut fitted: Vec<Option<(GradientMesh, ObjectReport)>> =
+    let meshes: Vec<&GradientMesh> = fitted.iter().map(|(_, m, _)| m).collect();
+    let kept = lay_spots(&mut layers.canvas, rgb, &meshes, cost, room);
+    let mut spots = SpotCount {
+        found: found.len(),
+        kept: 0,
+        meshes: kept.len(),
+    };
+    let mut fitted: Vec<Option<(usize, GradientMesh, ObjectReport)>> =
         fitted.into_iter().map(Some).collect();
+    let mut last = None;
     for j in kept {
-        let (mesh, mut report) = fitted[j].take().expect("kept once");
+        let (k, mesh, mut report) = fitted[j].take().expect("kept once");
+        spots.kept += usize::from(last != Some(k));
+        last = Some(k);
         report.mask = None;
         report.part = None;
         layers.points += mesh.points().len();
         layers.meshes.push(mesh);
         layers.reports.push(report);
     }
-    layers.spots = (found.len(), n);
-    Ok(layers.spots)
+    layers.spots = spots;
 }
 
 /// Fewest seed pixels a spot has (fewer: single noisy pixels, which no mesh draws).
@@ -151,54 +175,68 @@ pub(super) fn find_spots(
         }
     }
     // A spot is a few times the smallest region the segmentation meshes at most (what it
-    // draws wrong around a small mark spreads past the mark).
-    let largest = ((SPOT_REGIONS * options.min_region * (w * h) as f64) as usize).max(MIN_SEEDS);
+    // draws wrong around a small mark spreads past the mark), its holes filled: a ring of
+    // wrong pixels around a large area is no spot.
+    let largest = (SPOT_REGIONS * options.min_region * (w * h) as f64) as usize;
     let mut candidates: Vec<usize> = (0..n)
         .filter(|&k| seeds_in[k] >= MIN_SEEDS && components.regions()[k].area <= largest)
-        .filter(|&k| score[k] > 4.0 * cost)
+        .filter(|&k| score[k] > FEWEST_POINTS as f64 * cost)
         .collect();
     candidates.sort_by(|&a, &b| score[b].total_cmp(&score[a]).then(a.cmp(&b)));
-    candidates.truncate(options.max_spots);
     let labels = components.labels();
+    let rim = RIM.ceil() as usize;
+    let spot = |k: usize| {
+        let region = &components.regions()[k];
+        let window = region.bbox.grown(SPOT_MARGIN + rim, w, h);
+        let (x0, y0) = (window.x0, window.y0);
+        let local = Mask::from_fn(window.width(), window.height(), |x, y| {
+            labels[(y + y0) * w + x + x0] == region.label
+        });
+        let mask = local.dilate(RIM).fill_holes();
+        (mask.count() <= largest).then_some(Spot { window, mask })
+    };
     candidates
         .into_iter()
-        .map(|k| {
-            let region = &components.regions()[k];
-            let label = region.label;
-            let rim = RIM.ceil() as usize;
-            let window = region.bbox.grown(SPOT_MARGIN + rim, w, h);
-            let (x0, y0) = (window.x0, window.y0);
-            let local = Mask::from_fn(window.width(), window.height(), |x, y| {
-                labels[(y + y0) * w + x + x0] == label
-            });
-            Spot {
-                window,
-                mask: local.dilate(RIM).fill_holes(),
-            }
-        })
+        .filter_map(spot)
+        .take(options.max_spots)
         .collect()
 }
 
-/// Lays the fitted spot meshes (on the frame, each with its window) over `canvas` in
-/// order, keeping those that lower the squared error of the pixels they paint by more than
-/// `point_cost` a point (as [`layer`](super::layers::layer) keeps a region's mesh), with
-/// at most `room` points in all; the kept ones' indices, `canvas` painted with them.
+/// Lays the fitted spot meshes (on the frame) over `canvas` in order, keeping those that
+/// lower the squared error of the pixels they paint by more than `cost` a point (as
+/// [`layer`](super::layers::layer) keeps a region's mesh), with at most `room` points in
+/// all; the kept ones' indices, `canvas` painted with them. Each is rendered on the box of
+/// its control polygons (grown by a pixel for the anti-aliased edge) within the frame; one
+/// that cannot be rendered is left out.
 pub(super) fn lay_spots(
     canvas: &mut [f32],
     rgb: &Image,
-    fitted: &[(&GradientMesh, PixelRect)],
-    point_cost: f64,
+    fitted: &[&GradientMesh],
+    cost: f64,
     mut room: Option<usize>,
-) -> Result<Vec<usize>, MeshError> {
-    let w = rgb.width();
-    let img = rgb.data();
+) -> Vec<usize> {
+    let (w, h) = (rgb.width(), rgb.height());
     let mut kept = Vec::new();
-    for (j, &(mesh, win)) in fitted.iter().enumerate() {
+    for (j, &mesh) in fitted.iter().enumerate() {
         let points = mesh.points().len();
         if room.is_some_and(|r| points > r) {
             continue;
         }
-        // The mesh on its window, rendered there.
+        let (lo, hi) = mesh.bounds();
+        if !(lo.is_finite() && hi.is_finite()) {
+            continue;
+        }
+        let clamp = |v: f64, n: usize| v.clamp(0.0, n as f64) as usize;
+        let win = PixelRect {
+            x0: clamp(lo.x.floor() - 1.0, w),
+            y0: clamp(lo.y.floor() - 1.0, h),
+            x1: clamp(hi.x.ceil() + 1.0, w),
+            y1: clamp(hi.y.ceil() + 1.0, h),
+        };
+        if win.width() == 0 || win.height() == 0 {
+            continue;
+        }
+        // The mesh on its box, rendered there.
         let mut local = GradientMesh::clone(mesh);
         local.map_geometry(DVec2::ONE, -DVec2::new(win.x0 as f64, win.y0 as f64));
         let opts = RenderOptions {
@@ -206,34 +244,15 @@ pub(super) fn lay_spots(
             height: win.height(),
             ..RenderOptions::default()
         };
-        let layer = render(std::slice::from_ref(&local), &opts)?;
-        let at = |x: usize, y: usize| 3 * ((y + win.y0) * w + x + win.x0);
-        let mut gain = 0.0f64;
-        for (p, l) in layer.data().chunks_exact(4).enumerate() {
-            let a = l[3];
-            if a <= 0.0 {
-                continue;
-            }
-            let i = at(p % win.width(), p / win.width());
-            for c in 0..3 {
-                let before = canvas[i + c] - img[i + c];
-                let after = a * l[c] + (1.0 - a) * canvas[i + c] - img[i + c];
-                gain += f64::from(before * before - after * after);
-            }
-        }
-        if gain > point_cost * points as f64 {
+        let Ok(layer) = render(std::slice::from_ref(&local), &opts) else {
+            continue;
+        };
+        let gain = over_gain(canvas, &layer, rgb, (win.x0, win.y0));
+        if gain > cost * points as f64 {
             room = room.map(|r| r - points);
-            for (p, l) in layer.data().chunks_exact(4).enumerate() {
-                let a = l[3];
-                if a > 0.0 {
-                    let i = at(p % win.width(), p / win.width());
-                    for c in 0..3 {
-                        canvas[i + c] = a * l[c] + (1.0 - a) * canvas[i + c];
-                    }
-                }
-            }
+            paint_over(canvas, w, &layer, (win.x0, win.y0), None);
             kept.push(j);
         }
     }
-    Ok(kept)
+    kept
 }
