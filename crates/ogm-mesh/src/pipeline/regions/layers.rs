@@ -62,15 +62,18 @@ pub(super) fn layer(
         if budget.is_some_and(|n| points + mesh.points().len() > n) {
             continue;
         }
-        let layer = render(std::slice::from_ref(&mesh), &opts)?;
-        let gain = over_gain(&canvas, &layer, rgb, (0, 0));
+        // A mesh that draws nothing on the canvas buys nothing.
+        let Some((layer, at)) = render_on_box(&mesh, rgb.width(), rgb.height())? else {
+            continue;
+        };
+        let gain = over_gain(&canvas, &layer, rgb, at);
         if gain > point_cost * mesh.points().len() as f64 {
             points += mesh.points().len();
             paint_over(
                 &mut canvas,
                 rgb.width(),
                 &layer,
-                (0, 0),
+                at,
                 Some((&mut owner, j + 1)),
             );
             // The mask and a split's object mask are in the region's window.
@@ -126,6 +129,48 @@ pub(super) fn psnr_on(
             compare_render(&on_photo, photo, None, |_| {})?.psnr
         }
     })
+}
+
+/// A render of part of a canvas and the canvas pixel of its top-left pixel.
+pub(super) type Placed = (Image, (usize, usize));
+
+/// `mesh` rendered (straight-alpha RGBA) on the box of its control polygons, grown by a
+/// pixel for the anti-aliased edge, within a `width × height` canvas, and the box's top-left
+/// pixel; `None` if the box misses the canvas or the mesh is not finite. The same pixels
+/// as a render of the whole canvas, at the cost of the mesh's size (each region's and
+/// spot's mesh is rendered so to be layered).
+pub(super) fn render_on_box(
+    mesh: &GradientMesh,
+    width: usize,
+    height: usize,
+) -> Result<Option<Placed>, MeshError> {
+    let (lo, hi) = mesh.bounds();
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Ok(None);
+    }
+    let clamp = |v: f64, n: usize| v.clamp(0.0, n as f64) as usize;
+    let (x0, y0) = (
+        clamp(lo.x.floor() - 1.0, width),
+        clamp(lo.y.floor() - 1.0, height),
+    );
+    let (x1, y1) = (
+        clamp(hi.x.ceil() + 1.0, width),
+        clamp(hi.y.ceil() + 1.0, height),
+    );
+    if x1 <= x0 || y1 <= y0 {
+        return Ok(None);
+    }
+    let mut local = mesh.clone();
+    local.map_geometry(DVec2::ONE, -DVec2::new(x0 as f64, y0 as f64));
+    let opts = RenderOptions {
+        width: x1 - x0,
+        height: y1 - y0,
+        ..RenderOptions::default()
+    };
+    Ok(Some((
+        render(std::slice::from_ref(&local), &opts)?,
+        (x0, y0),
+    )))
 }
 
 /// The RGB of a straight-alpha RGBA render over black (the background covers the frame, so

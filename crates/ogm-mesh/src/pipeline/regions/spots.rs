@@ -18,15 +18,13 @@
 //! ([`RegionOptions::cost_on`]). Spot fits send the observer no events and are not counted
 //! in [`Event::Initialised`](crate::pipeline::Event::Initialised).
 
-use glam::DVec2;
 use ogm_raster::{Connectivity, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
-use super::layers::{over_gain, paint_over, Layers};
+use super::layers::{over_gain, paint_over, render_on_box, Layers};
 use super::Job;
 use crate::init::initial_parts;
 use crate::pipeline::ObjectReport;
-use crate::render::{render, RenderOptions};
 use crate::{GradientMesh, Guides, InitOptions, ObjectSource, RegionOptions};
 
 /// Spots found and kept (`Layers::spots`).
@@ -222,35 +220,13 @@ pub(super) fn lay_spots(
         if room.is_some_and(|r| points > r) {
             continue;
         }
-        let (lo, hi) = mesh.bounds();
-        if !(lo.is_finite() && hi.is_finite()) {
-            continue;
-        }
-        let clamp = |v: f64, n: usize| v.clamp(0.0, n as f64) as usize;
-        let win = PixelRect {
-            x0: clamp(lo.x.floor() - 1.0, w),
-            y0: clamp(lo.y.floor() - 1.0, h),
-            x1: clamp(hi.x.ceil() + 1.0, w),
-            y1: clamp(hi.y.ceil() + 1.0, h),
-        };
-        if win.width() == 0 || win.height() == 0 {
-            continue;
-        }
-        // The mesh on its box, rendered there.
-        let mut local = GradientMesh::clone(mesh);
-        local.map_geometry(DVec2::ONE, -DVec2::new(win.x0 as f64, win.y0 as f64));
-        let opts = RenderOptions {
-            width: win.width(),
-            height: win.height(),
-            ..RenderOptions::default()
-        };
-        let Ok(layer) = render(std::slice::from_ref(&local), &opts) else {
+        let Ok(Some((layer, at))) = render_on_box(mesh, w, h) else {
             continue;
         };
-        let gain = over_gain(canvas, &layer, rgb, (win.x0, win.y0));
+        let gain = over_gain(canvas, &layer, rgb, at);
         if gain > cost * points as f64 {
             room = room.map(|r| r - points);
-            paint_over(canvas, w, &layer, (win.x0, win.y0), None);
+            paint_over(canvas, w, &layer, at, None);
             kept.push(j);
         }
     }
