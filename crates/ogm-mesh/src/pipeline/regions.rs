@@ -381,13 +381,13 @@ where
                    budget: Option<usize>,
                    measure: Option<Option<(&Image, DVec2)>>|
      -> Result<Layers, MeshError> {
-        if stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed) {
-            return Ok(l);
+        let halted = stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed);
+        if !halted {
+            // Spot fits tell the observer nothing (their errors are dropped with them).
+            let fit_spot = |job: Job| fit_job(0, job, &|_| halt(ControlFlow::Continue(()))).ok();
+            add_spots(&mut l, rgb, regions, &region_init, budget, &fit_spot);
         }
-        // Spot fits tell the observer nothing (their errors are dropped with them).
-        let fit_spot = |job: Job| fit_job(0, job, &|_| halt(ControlFlow::Continue(()))).ok();
-        add_spots(&mut l, rgb, regions, &region_init, budget, &fit_spot);
-        if let (Some(photo), true) = (measure, l.spots.meshes > 0) {
+        if let Some(photo) = measure {
             l.psnr = psnr_on(&l.meshes, rgb, photo)?;
         }
         Ok(l)
@@ -408,7 +408,7 @@ where
             objects: 1 + jobs.len(),
         }));
         let (b, f) = rayon::join(|| fit_background(background), || fit_regions(jobs));
-        let l = layer(collect(b, f)?, Some(n), rgb, Some(photo), point_cost)?;
+        let l = layer(collect(b, f)?, Some(n), rgb, true, point_cost)?;
         spotted(l, Some(n), Some(photo))
     };
     let initial_points = |jobs: &[Job]| -> Vec<usize> {
@@ -454,7 +454,7 @@ where
     };
     // Measured only for a refinement.
     let photo = (adaptive.is_some() || sized.is_some()).then_some(photo);
-    let first = layer(collect(b, f)?, None, rgb, photo, point_cost)?;
+    let first = layer(collect(b, f)?, None, rgb, photo.is_some(), point_cost)?;
     let first = spotted(first, None, photo)?;
     let halted = stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed);
     // Every later artwork of a target, budget or size budget is told; a `Break` stops them.

@@ -18,6 +18,7 @@ pub(super) struct Layers {
     pub(super) meshes: Vec<GradientMesh>,
     pub(super) reports: Vec<ObjectReport>,
     pub(super) points: usize,
+    /// The PSNR on the photo ([`psnr_on`]), NaN where it is not measured.
     pub(super) psnr: f64,
     /// Per mesh fitted (the background first, kept or not): its points and the squared
     /// error it leaves on the pixels it draws on top (more than half covered), channels in
@@ -34,14 +35,14 @@ pub(super) struct Layers {
 /// Layers the fitted meshes (background first): from the background's render, each
 /// region's mesh in paint order is composited over what lies under it and kept if it lowers
 /// the squared error of the pixels it paints by more than `point_cost` per control point
-/// and, with a `budget`, if the artwork's points stay within it. With `measure`, the PSNR
-/// is measured on the photo `rgb` was resampled from, if it was (the meshes scaled onto its
-/// frame), else on `rgb`, and each mesh's error is counted; without, they are NaN and 0.
+/// and, with a `budget`, if the artwork's points stay within it. With `measure`, each
+/// mesh's error is counted (else 0). The PSNR is left NaN: it is measured once the spots
+/// are laid too ([`psnr_on`]).
 pub(super) fn layer(
     mut fitted: Vec<(GradientMesh, ObjectReport)>,
     budget: Option<usize>,
     rgb: &Image,
-    measure: Option<Option<(&Image, DVec2)>>,
+    measure: bool,
     point_cost: f64,
 ) -> Result<Layers, MeshError> {
     let opts = RenderOptions {
@@ -83,28 +84,17 @@ pub(super) fn layer(
             reports.push(report);
         }
     }
-    let Some(photo) = measure else {
-        let psnr = f64::NAN;
-        return Ok(Layers {
-            meshes,
-            reports,
-            points,
-            psnr,
-            need,
-            canvas,
-            spots: SpotCount::default(),
-        });
-    };
-    let pixels = canvas.chunks_exact(3).zip(rgb.data().chunks_exact(3));
-    for ((c, i), &o) in pixels.zip(&owner) {
-        need[o].1 += (0..3).map(|k| f64::from(c[k] - i[k]).powi(2)).sum::<f64>();
+    if measure {
+        let pixels = canvas.chunks_exact(3).zip(rgb.data().chunks_exact(3));
+        for ((c, i), &o) in pixels.zip(&owner) {
+            need[o].1 += (0..3).map(|k| f64::from(c[k] - i[k]).powi(2)).sum::<f64>();
+        }
     }
-    let psnr = psnr_on(&meshes, rgb, photo)?;
     Ok(Layers {
         meshes,
         reports,
         points,
-        psnr,
+        psnr: f64::NAN,
         need,
         canvas,
         spots: SpotCount::default(),
