@@ -21,6 +21,15 @@ fn run(image: &Image, regions: &RegionOptions) -> Result<Vectorization, MeshErro
     )
 }
 
+/// The default artwork of `image` made on a pool of `threads` threads.
+fn on_threads(image: &Image, threads: usize) -> ogm_mesh::Artwork {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| run(image, &RegionOptions::default()).unwrap().artwork)
+}
+
 /// Coverage of pixel `(x, y)` by a shape, 4×4 supersampled (anti-aliased edges, as a
 /// camera gives them).
 fn coverage(x: usize, y: usize, inside: impl Fn(f32, f32) -> bool) -> f32 {
@@ -263,14 +272,7 @@ fn small_marks_become_spots_that_draw_them() {
         .count();
     // Measured: 11.
     assert!(on_a_spot >= 10, "{on_a_spot} of 12 marks are on a spot");
-    let at = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| run(&image, &RegionOptions::default()).unwrap().artwork)
-    };
-    assert_eq!(at(1), at(3));
+    assert_eq!(on_threads(&image, 1), on_threads(&image, 3));
     // Within a point budget, the spots keep to what it leaves.
     let budget = done.artwork.point_count() / 2;
     let within = refined(
@@ -378,14 +380,7 @@ fn a_target_is_met_on_the_whole_frame_or_the_budget_says_why_not() {
 #[test]
 fn the_result_is_the_same_for_any_thread_count() {
     let image = scene(96, 72);
-    let at = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| run(&image, &RegionOptions::default()).unwrap().artwork)
-    };
-    assert_eq!(at(1), at(3));
+    assert_eq!(on_threads(&image, 1), on_threads(&image, 3));
     // And a refinement's artworks, shared by the errors that the fits left.
     let refined_at = |threads: usize| {
         let adaptive = AdaptiveOptions {
