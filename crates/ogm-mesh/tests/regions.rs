@@ -21,6 +21,12 @@ fn run(image: &Image, regions: &RegionOptions) -> Result<Vectorization, MeshErro
     )
 }
 
+/// Pixels of an RGBA render that are not fully painted.
+fn unpainted(rendered: &Image) -> usize {
+    let pixels = rendered.data().chunks_exact(4);
+    pixels.filter(|p| p[3] < 1.0 - 1e-6).count()
+}
+
 /// The default artwork of `image` made on a pool of `threads` threads.
 fn on_threads(image: &Image, threads: usize) -> ogm_mesh::Artwork {
     rayon::ThreadPoolBuilder::new()
@@ -158,12 +164,7 @@ fn regions_cover_the_frame_and_layers_never_make_it_worse() {
     // The background, the region meshes, then the spots' meshes.
     assert_eq!(done.artwork.meshes.len(), 1 + r.kept + r.spot_meshes);
     let rendered = done.artwork.render_at_scale(1.0).unwrap();
-    let unpainted = rendered
-        .data()
-        .chunks_exact(4)
-        .filter(|p| p[3] < 1.0 - 1e-6)
-        .count();
-    assert_eq!(unpainted, 0, "every pixel is painted");
+    assert_eq!(unpainted(&rendered), 0, "every pixel is painted");
     // The background alone against the whole artwork: each kept layer lowered the error.
     let background = ogm_mesh::Artwork {
         meshes: done.artwork.meshes[..1].to_vec(),
@@ -238,12 +239,7 @@ fn small_marks_become_spots_that_draw_them() {
     assert_eq!(done.artwork.meshes.len(), 1 + r.spot_meshes);
     assert!(r.spot_meshes >= r.spots.1);
     let rendered = done.artwork.render_at_scale(1.0).unwrap();
-    let unpainted = rendered
-        .data()
-        .chunks_exact(4)
-        .filter(|p| p[3] < 1.0 - 1e-6)
-        .count();
-    assert_eq!(unpainted, 0, "every pixel is painted");
+    assert_eq!(unpainted(&rendered), 0, "every pixel is painted");
     let with = metrics::compare(&image, &rendered, None).unwrap().psnr;
     let alone = without.artwork.render_at_scale(1.0).unwrap();
     let before = metrics::compare(&image, &alone, None).unwrap().psnr;
@@ -321,7 +317,7 @@ fn a_point_budget_is_the_artworks_and_more_points_draw_it_better() {
         let points = done.artwork.point_count();
         assert!(points <= n, "{points} points for a budget of {n}");
         let covered = done.artwork.render_at_scale(1.0).unwrap();
-        assert!(covered.data().chunks_exact(4).all(|p| p[3] > 1.0 - 1e-6));
+        assert_eq!(unpainted(&covered), 0, "every pixel is painted");
         let now = psnr(&done);
         assert!(now > last, "{n} points: {now:.2} dB, fewer: {last:.2} dB");
         last = now;

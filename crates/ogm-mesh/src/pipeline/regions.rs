@@ -376,7 +376,7 @@ where
     // What a region mesh's point must buy, on this photo's pixels.
     let point_cost = regions.cost_on(regions.point_cost, w * h);
     // Spots over what an artwork's layers still draw wrong (`spots`), within a point
-    // `budget`; with `measure`, its PSNR measured again if any was kept.
+    // `budget`; with `measure`, the artwork's PSNR, measured once its spots are laid.
     let spotted = |mut l: Layers,
                    budget: Option<usize>,
                    measure: Option<Option<(&Image, DVec2)>>|

@@ -126,8 +126,9 @@ pub(super) type Placed = (Image, (usize, usize));
 
 /// `mesh` rendered (straight-alpha RGBA) on the box of its control polygons, grown by a
 /// pixel for the anti-aliased edge, within a `width × height` canvas, and the box's top-left
-/// pixel; `None` if the box misses the canvas or the mesh is not finite. The same pixels
-/// as a render of the whole canvas, at the cost of the mesh's size (each region's and
+/// pixel; `None` if the box misses the canvas or the mesh is not finite. The pixels of a
+/// render of the whole canvas (up to the rounding of the shift), at the cost of the mesh's
+/// size (each region's and
 /// spot's mesh is rendered so to be layered).
 pub(super) fn render_on_box(
     mesh: &GradientMesh,
