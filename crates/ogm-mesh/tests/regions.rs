@@ -243,7 +243,7 @@ fn small_marks_become_spots_that_draw_them() {
     let with = metrics::compare(&image, &rendered, None).unwrap().psnr;
     let alone = without.artwork.render_at_scale(1.0).unwrap();
     let before = metrics::compare(&image, &alone, None).unwrap().psnr;
-    // Measured 31.92 dB with the spots (12 found, 12 kept), 25.70 dB without.
+    // Measured 32.90 dB with the spots (13 found, 13 kept), 25.70 dB without.
     assert!(
         with > before + 3.0,
         "{with:.2} dB with the spots, {before:.2} without"
@@ -266,7 +266,7 @@ fn small_marks_become_spots_that_draw_them() {
                 .any(|&(lo, hi)| c.cmpge(lo).all() && c.cmple(hi).all())
         })
         .count();
-    // Measured: 11.
+    // Measured: 12.
     assert!(on_a_spot >= 10, "{on_a_spot} of 12 marks are on a spot");
     assert_eq!(on_threads(&image, 1), on_threads(&image, 3));
     // Within a point budget, the spots keep to what it leaves.
@@ -678,4 +678,111 @@ fn a_region_filling_the_frame_gives_the_background_its_grid() {
     let kept = grids(&fixed);
     assert_eq!(kept[0], (4, 4), "{kept:?}");
     assert_eq!(kept[1], (12, 8), "the gradient's own mesh: {kept:?}");
+}
+
+/// The [`marks`] on a dark gradient, joined by a lattice of faint 1-px lines through them
+/// (37 levels brighter, which no background mesh draws): the wrong pixels join every mark
+/// into one component over the whole frame, far over a spot's size, as a blurred face's
+/// texture joins its eyes and mouth.
+fn marks_on_a_lattice(w: usize, h: usize) -> Image {
+    let mut img = marks_on_gradient(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            if y % 40 == 20 || x % 40 == 20 {
+                let p = img.pixel_mut(x, y);
+                for c in p.iter_mut() {
+                    *c = (*c + 0.085).min(1.0);
+                }
+            }
+        }
+    }
+    img
+}
+
+/// Mean |a − b| (8-bit levels a channel) over the pixels `on` flags.
+fn mean_levels(a: &Image, b: &Image, on: &[bool]) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for ((p, q), _) in a
+        .data()
+        .chunks_exact(4)
+        .zip(b.data().chunks_exact(4))
+        .zip(on)
+        .filter(|(_, &m)| m)
+    {
+        sum += (0..3).map(|c| f64::from((p[c] - q[c]).abs())).sum::<f64>() * 255.0;
+        n += 3;
+    }
+    sum / n.max(1) as f64
+}
+
+#[test]
+fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers() {
+    let (w, h) = (160, 120);
+    let image = marks_on_a_lattice(w, h);
+    let none = RegionOptions {
+        max_spots: 0,
+        ..RegionOptions::default()
+    };
+    let without = run(&image, &none).unwrap();
+    let done = run(&image, &RegionOptions::default()).unwrap();
+    let r = done.regions.as_ref().unwrap();
+    let spots = &done.artwork.meshes[done.artwork.meshes.len() - r.spot_meshes..];
+    // The marks are the spots': a spot's points' bounding box holds the mark's centre.
+    let on_a_spot = marks(w, h)
+        .iter()
+        .filter(|&&(cx, cy, _, _)| {
+            let c = DVec2::new(f64::from(cx), f64::from(cy));
+            spots.iter().any(|mesh| {
+                let far = (DVec2::MAX, DVec2::MIN);
+                let points = mesh.points().iter();
+                let (lo, hi) = points.fold(far, |(lo, hi), p| (lo.min(p.pos), hi.max(p.pos)));
+                c.cmpge(lo).all() && c.cmple(hi).all()
+            })
+        })
+        .count();
+    // Measured: 11 (7 with the seeds taken at the first threshold alone).
+    assert!(
+        on_a_spot >= 10,
+        "{on_a_spot} of 12 marks are on a spot: {r:?}"
+    );
+    let rendered = done.artwork.render_at_scale(1.0).unwrap();
+    let alone = without.artwork.render_at_scale(1.0).unwrap();
+    let with = metrics::compare(&image, &rendered, None).unwrap().psnr;
+    let before = metrics::compare(&image, &alone, None).unwrap().psnr;
+    // Measured 29.61 dB with the spots, 25.94 dB without (27.70 dB with the seeds taken at
+    // the first threshold alone; 28.92 dB for spots fitted to the photo up to their edge).
+    assert!(
+        with > before + 3.0,
+        "{with:.2} dB with the spots, {before:.2} without"
+    );
+    // A spot's edge: the pixels its mesh paints with an unpainted 4-neighbour. There the
+    // artwork differs little from the layers under the spots.
+    let mut edge = vec![false; w * h];
+    for mesh in spots {
+        let own = ogm_mesh::render(
+            std::slice::from_ref(mesh),
+            &ogm_mesh::RenderOptions::at_scale(w, h, 1.0),
+        )
+        .unwrap();
+        let painted = |x: usize, y: usize| own.data()[(y * w + x) * 4 + 3] > 0.0;
+        for y in 1..h - 1 {
+            for x in 1..w - 1 {
+                if painted(x, y)
+                    && !(painted(x - 1, y)
+                        && painted(x + 1, y)
+                        && painted(x, y - 1)
+                        && painted(x, y + 1))
+                {
+                    edge[y * w + x] = true;
+                }
+            }
+        }
+    }
+    let seam = mean_levels(&rendered, &alone, &edge);
+    // Measured 2.36 levels (3.76 for spots fitted to the photo up to their edge).
+    assert!(
+        seam < 3.0,
+        "a spot's edge is {seam:.2} levels from the layers under it"
+    );
+    assert_eq!(on_threads(&image, 1), on_threads(&image, 3));
 }

@@ -27,6 +27,9 @@ pub(super) struct Layers {
     /// The artwork's render (RGB over black, channels in 0–1, the size of the photo the
     /// layers were made on).
     pub(super) canvas: Vec<f32>,
+    /// Per pixel of the canvas, the mesh drawing on top of it (more than half covered):
+    /// 0 the background, `j + 1` the `j`-th region mesh fitted.
+    pub(super) owner: Vec<usize>,
     /// Spots found and kept (`spots`; their meshes are the last), none until
     /// [`add_spots`](super::spots::add_spots).
     pub(super) spots: SpotCount,
@@ -97,6 +100,7 @@ pub(super) fn layer(
         psnr: f64::NAN,
         need,
         canvas,
+        owner,
         spots: SpotCount::default(),
     })
 }

@@ -7,11 +7,17 @@
 //! blob's soft rim joins it) fall into 8-connected components; a component with at least
 //! [`MIN_SEEDS`] seeds, a squared error `Σ ‖c − I‖²` above four points' cost (no mesh on
 //! less can pay) and, once grown by [`RIM`] px with its holes filled (its mask), at most
-//! [`SPOT_REGIONS`] smallest regions' pixels is a candidate. The
-//! [`RegionOptions::max_spots`] candidates of most squared error are the spots (ties to the
+//! [`SPOT_REGIONS`] smallest regions' pixels is a candidate. A component too large by its
+//! own area (a textured area, or a blurred face whose eyes and mouth the wrong pixels
+//! between them join) is seeded again within its pixels at an error threshold
+//! [`SPOT_STEP`] times higher, away from the regions' outlines ([`OUTLINE`]), until its worst
+//! marks fall apart into candidates ([`find_spots`]). The [`RegionOptions::max_spots`]
+//! candidates of most squared error are the spots (ties to the lower threshold, then the
 //! lower label, so the same on every run); a spot's mask reaches past the wrong pixels, so
-//! its mesh's outline runs over pixels the layers already draw well. Each spot is
-//! initialised and fitted like a region (in its own window) and kept, as a region's mesh
+//! its mesh's outline runs over pixels the layers already draw well, and its mesh reaches
+//! [`BLEND`] px further, fitted there to the layers' render, so that its edge fades into what
+//! it is laid on. Each spot is initialised and fitted like a region (in its own window) and
+//! kept, as a region's mesh
 //! is ([`layer`](super::layers::layer)), only if it lowers the squared error of the pixels
 //! it paints by more than [`RegionOptions::spot_cost`] (at least
 //! [`RegionOptions::point_cost`]) a point, both at the work size
@@ -59,13 +65,13 @@ pub(super) fn add_spots(
     }
     let pixels = rgb.width() * rgb.height();
     let cost = options.cost_on(options.spot_cost.max(options.point_cost), pixels);
-    let found = find_spots(&layers.canvas, rgb, options, cost);
+    let found = find_spots(&layers.canvas, &layers.owner, rgb, options, cost);
     // Each spot's parts (`init::split`), with the spot's index.
     let jobs: Vec<(usize, Job)> = found
         .par_iter()
         .enumerate()
         .map(|(k, spot)| {
-            let image = rgb.crop(spot.window);
+            let (mask, image) = blended(spot, &layers.canvas, rgb);
             // A 1×1 patch cannot draw a peak inside a rim of another colour.
             let b = spot.mask.bounding_box().unwrap_or(spot.window);
             let side = b.width().min(b.height()) as f64;
@@ -75,7 +81,7 @@ pub(super) fn add_spots(
                 ..init.clone()
             };
             // A spot that cannot be meshed is left out.
-            let parts = initial_parts(&image, &spot.mask, &[], &Guides::default(), &spot_init);
+            let parts = initial_parts(&image, &mask, &[], &Guides::default(), &spot_init);
             let jobs = parts.unwrap_or_default().into_iter().map(|mut init| {
                 init.source = Some(ObjectSource::Spot(k));
                 let job = Job {
@@ -130,17 +136,66 @@ pub(super) const RIM: f32 = 1.0;
 /// Pixels around a spot's bounding box in its window.
 pub(super) const SPOT_MARGIN: usize = 4;
 
+/// Pixels a spot's mesh reaches past its mask ([`Spot::mask`]), over which it is fitted to
+/// the layers' render instead of the photo, so that its edge takes the colour of what it is
+/// laid on and shows no seam ([`blended`]).
+pub(super) const BLEND: f32 = 1.0;
+
+/// A spot's mesh mask and target, in its window: the spot's mask grown by [`BLEND`] px, and
+/// the photo `rgb` on the spot's mask with the layers' render `canvas` (RGB, `rgb`'s size)
+/// on the ring around it. The fit then draws the photo inside and fades into the colours
+/// under the spot along its edge: a spot fitted to the photo alone ended in a hard edge
+/// wherever the layers under it were wrong (the spots that are a face's eyes and mouth on
+/// a blurred face, a star's true sky on a hazy background).
+fn blended(spot: &Spot, canvas: &[f32], rgb: &Image) -> (Mask, Image) {
+    let mask = spot.mask.dilate(BLEND);
+    let mut image = rgb.crop(spot.window);
+    let (w, win) = (rgb.width(), spot.window);
+    let local_w = win.width();
+    let data = image.data_mut();
+    for (i, (&m, &core)) in mask.data().iter().zip(spot.mask.data()).enumerate() {
+        if m && !core {
+            let (x, y) = (win.x0 + i % local_w, win.y0 + i / local_w);
+            let c = 3 * (y * w + x);
+            data[3 * i..3 * i + 3].copy_from_slice(&canvas[c..c + 3]);
+        }
+    }
+    (mask, image)
+}
+
 /// One spot: its window of the frame and its mask there.
 pub(super) struct Spot {
     pub(super) window: PixelRect,
     pub(super) mask: Mask,
 }
 
+/// Each level of seeds [`find_spots`] tries after the first takes the error threshold this
+/// many times higher, within the components that were too large for a spot at the level
+/// before (module docs).
+pub(super) const SPOT_STEP: f32 = 1.5;
+
+/// Pixels from a region's outline within which a large wrong area's pixels are not seeded
+/// again ([`find_spots`]): a region drawn a pixel off along its outline leaves a ring of
+/// wrong pixels, too large for a spot, whose worst arcs would pass as spots at a higher
+/// threshold; they are the region's edge, not marks.
+pub(super) const OUTLINE: f32 = 2.0;
+
+/// The largest RGB error, `√3` (channels in 0–1): no pixel is a seed above it.
+const MOST_ERROR: f32 = 1.732_051;
+
 /// The spots of an artwork whose render is `canvas` (RGB, channels in 0–1, `rgb`'s size)
 /// against the photo `rgb`, worst first (module docs); a component whose squared error is
 /// not above `cost` times a 1×1 mesh's four points is left out, since no mesh on it can pay.
+///
+/// The seeds are taken at a rising error threshold `t_k = spot_error · SPOT_STEP^k`: a
+/// component too large for a spot (a textured area, or a face whose eyes and mouth the
+/// region blurs, all joined by the wrong pixels between them) is seeded again at the next
+/// threshold within its own pixels, where its worst marks fall apart into components that
+/// fit. The spots are thus the largest components of the error's upper level sets within
+/// the size bound (a component tree cut at that bound).
 pub(super) fn find_spots(
     canvas: &[f32],
+    owner: &[usize],
     rgb: &Image,
     options: &RegionOptions,
     cost: f64,
@@ -154,49 +209,89 @@ pub(super) fn find_spots(
         .zip(rgb.data().chunks_exact(3))
         .map(|(c, i)| (0..3).map(|k| (c[k] - i[k]).powi(2)).sum())
         .collect();
-    let t = options.spot_error * options.spot_error;
-    let seeds =
-        Mask::try_from_vec(w, h, error.iter().map(|&e| e > t).collect()).expect("sizes match");
-    if seeds.is_empty() {
-        return Vec::new();
-    }
-    let grown = seeds.dilate(1.5);
-    let components = grown.components(Connectivity::Eight);
-    let n = components.len();
-    let mut seeds_in = vec![0usize; n];
-    let mut score = vec![0.0f64; n];
-    for (i, &l) in components.labels().iter().enumerate() {
-        if l > 0 {
-            let k = l as usize - 1;
-            seeds_in[k] += usize::from(seeds.data()[i]);
-            score[k] += f64::from(error[i]);
-        }
-    }
     // A spot is a few times the smallest region the segmentation meshes at most (what it
     // draws wrong around a small mark spreads past the mark), its holes filled: a ring of
     // wrong pixels around a large area is no spot.
     let largest = (SPOT_REGIONS * options.min_region * (w * h) as f64) as usize;
-    let mut candidates: Vec<usize> = (0..n)
-        .filter(|&k| seeds_in[k] >= MIN_SEEDS && components.regions()[k].area <= largest)
-        .filter(|&k| score[k] > FEWEST_POINTS as f64 * cost)
-        .collect();
-    candidates.sort_by(|&a, &b| score[b].total_cmp(&score[a]).then(a.cmp(&b)));
-    let labels = components.labels();
     let rim = RIM.ceil() as usize;
-    let spot = |k: usize| {
-        let region = &components.regions()[k];
-        let window = region.bbox.grown(SPOT_MARGIN + rim, w, h);
-        let (x0, y0) = (window.x0, window.y0);
-        let local = Mask::from_fn(window.width(), window.height(), |x, y| {
-            labels[(y + y0) * w + x + x0] == region.label
+    // (squared error, level, label, spot) of every candidate.
+    let mut found: Vec<(f64, usize, u32, Spot)> = Vec::new();
+    // The pixels still open to seeds: everywhere, then the too-large components'.
+    let mut open: Option<Mask> = None;
+    // The pixels within `OUTLINE` px of where another mesh draws on top: a region's outline.
+    let outline = Mask::from_fn(w, h, |x, y| {
+        let o = owner[y * w + x];
+        (x + 1 < w && owner[y * w + x + 1] != o)
+            || (y + 1 < h && owner[(y + 1) * w + x] != o)
+            || (x + 1 < w && y + 1 < h && owner[(y + 1) * w + x + 1] != o)
+            || (x > 0 && y + 1 < h && owner[(y + 1) * w + x - 1] != o)
+    })
+    .dilate(OUTLINE);
+    let mut t = options.spot_error;
+    let mut level = 0;
+    while t < MOST_ERROR {
+        let t2 = t * t;
+        // Seeded again, a large wrong area's pixels count away from the regions' outlines.
+        let seeds = Mask::from_fn(w, h, |x, y| {
+            error[y * w + x] > t2
+                && open
+                    .as_ref()
+                    .is_none_or(|o| o.get(x, y) && !outline.get(x, y))
         });
-        let mask = local.dilate(RIM).fill_holes();
-        (mask.count() <= largest).then_some(Spot { window, mask })
-    };
-    candidates
+        if seeds.is_empty() {
+            break;
+        }
+        let grown = seeds.dilate(1.5);
+        let components = grown.components(Connectivity::Eight);
+        let n = components.len();
+        let mut seeds_in = vec![0usize; n];
+        let mut score = vec![0.0f64; n];
+        for (i, &l) in components.labels().iter().enumerate() {
+            if l > 0 {
+                let k = l as usize - 1;
+                seeds_in[k] += usize::from(seeds.data()[i]);
+                score[k] += f64::from(error[i]);
+            }
+        }
+        let labels = components.labels();
+        let mut too_large = Vec::new();
+        for (k, region) in components.regions().iter().enumerate() {
+            // Fewer seeds, or too little error to pay for a mesh: nor will any part of it.
+            if seeds_in[k] < MIN_SEEDS || score[k] <= FEWEST_POINTS as f64 * cost {
+                continue;
+            }
+            if region.area > largest {
+                too_large.push(region.label);
+                continue;
+            }
+            let window = region.bbox.grown(SPOT_MARGIN + rim, w, h);
+            let (x0, y0) = (window.x0, window.y0);
+            let local = Mask::from_fn(window.width(), window.height(), |x, y| {
+                labels[(y + y0) * w + x + x0] == region.label
+            });
+            let mask = local.dilate(RIM).fill_holes();
+            if mask.count() > largest {
+                too_large.push(region.label);
+                continue;
+            }
+            found.push((score[k], level, region.label, Spot { window, mask }));
+        }
+        if too_large.is_empty() {
+            break;
+        }
+        too_large.sort_unstable();
+        open = Some(Mask::from_fn(w, h, |x, y| {
+            too_large.binary_search(&labels[y * w + x]).is_ok()
+        }));
+        t *= SPOT_STEP;
+        level += 1;
+    }
+    // Worst first; ties to the lower level, then the lower label (the same on every run).
+    found.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    found
         .into_iter()
-        .filter_map(spot)
         .take(options.max_spots)
+        .map(|(_, _, _, spot)| spot)
         .collect()
 }
 
