@@ -176,6 +176,44 @@ fn a_uniform_photo_drawn_exactly_keeps_the_default_steps_or_coarser() {
     assert!(chosen.bytes.len() <= default.len());
 }
 
+/// The search's trials are rendered small first (`search_pixels`); whatever they choose,
+/// the file kept is within the bound at the canvas's scale, where its choice is measured
+/// once, and searched again if it is not (a thumbnail of 64 pixels measures nothing
+/// faithfully).
+#[test]
+fn a_quick_search_keeps_the_bound_at_full_scale() {
+    let image = Image::load(root().join("fixtures/coffee.png")).unwrap();
+    let mask = Mask::load_for(root().join("fixtures/masks/coffee_mask.png"), &image).unwrap();
+    let art =
+        ogm_io::read_json(root().join("fixtures/meshes/fitted-coffee-16x16.ogm.json")).unwrap();
+    let r0 = art.render_at_scale(1.0).unwrap();
+    let psnr = |r: &Image| metrics::compare(&image, r, Some(mask.data())).unwrap().psnr;
+    let default = to_ogm(&art, &Quantization::DEFAULT).unwrap();
+    for search_pixels in [64, 2_000, LossBound::DEFAULT_SEARCH_PIXELS, usize::MAX] {
+        let bound = LossBound {
+            photo: Some((&image, 0.1)),
+            object: Some(mask.data()),
+            search_pixels,
+            ..LossBound::default()
+        };
+        let chosen = coarsest_within(&art, &bound).unwrap();
+        assert!(
+            chosen.within && !chosen.exact,
+            "{search_pixels}: {chosen:?}"
+        );
+        let r1 = from_ogm_bytes(&chosen.bytes)
+            .unwrap()
+            .render_at_scale(1.0)
+            .unwrap();
+        let mean = mean_level_difference(&r0, &r1, mask.data());
+        let loss = psnr(&r0) - psnr(&r1);
+        assert!(mean <= 0.25, "{search_pixels}: mean {mean:.3} levels");
+        assert!(loss <= 0.1, "{search_pixels}: PSNR loss {loss:.3} dB");
+        assert!((mean - chosen.mean_levels).abs() < 1e-9, "as measured");
+        assert!(chosen.bytes.len() <= default.len(), "{search_pixels}");
+    }
+}
+
 /// A canvas over `max_pixels` is measured at a reduced scale; the steps chosen there keep
 /// the bound at full scale too (measured here on every pixel). An object no pixel of which
 /// survives, and a canvas wider than the renderer's largest side, still give a file.

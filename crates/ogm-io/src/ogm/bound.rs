@@ -29,6 +29,15 @@
 //! `s²` times smaller, so both are about the same at any scale `s` (measured in
 //! `docs/format.md`); the bound is then kept with a margin, [`REDUCED_MARGIN`].
 //!
+//! The search is made first on renders of at most [`LossBound::search_pixels`] (65,536)
+//! pixels — the *quick judge*, a quarter of a 600 × 400 canvas' pixels, with the same
+//! bound and margin — and its choice is then measured once at the scale above (the *full
+//! judge*) and kept if it is within the bound there. If it is not, or if the quick judge
+//! finds even the default steps outside the bound, the full judge makes the search alone.
+//! So the file kept always holds the bound as the full judge measures it; the quick judge
+//! only saves the renders of most trials, and may choose a slightly larger file than the
+//! full judge would (measured in `docs/format.md`).
+//!
 //! An artwork whose every number already lies on a step lattice (a decoded `.ogm` file) is
 //! encoded on those steps, without loss and without a search; and a chosen step is made
 //! canonical (raised while the decoded numbers stay on its lattice), so that
@@ -74,6 +83,11 @@ pub struct LossBound<'a> {
     /// Most pixels a render of the search takes: a larger canvas is measured at the scale
     /// that brings it within them (module docs). Default [`LossBound::DEFAULT_MAX_PIXELS`].
     pub max_pixels: usize,
+    /// Most pixels the search's trials are rendered at first: its choice is then measured
+    /// once at [`LossBound::max_pixels`] scale and kept if it is within the bound there;
+    /// if not, the search is made again at that scale (module docs). Default
+    /// [`LossBound::DEFAULT_SEARCH_PIXELS`]; at least `max_pixels`: one search.
+    pub search_pixels: usize,
 }
 
 impl LossBound<'_> {
@@ -86,6 +100,8 @@ impl LossBound<'_> {
     /// reduced one. A trial's cost follows the pixels rendered (the renderer
     /// tessellates the whole canvas), so a bound in pixels bounds the search's time.
     pub const DEFAULT_MAX_PIXELS: usize = 1 << 18;
+    /// Trials of at most 65,536 pixels (e.g. 313 × 209 for a 600 × 400 canvas).
+    pub const DEFAULT_SEARCH_PIXELS: usize = 1 << 16;
 }
 
 impl Default for LossBound<'_> {
@@ -95,6 +111,7 @@ impl Default for LossBound<'_> {
             photo: None,
             object: None,
             max_pixels: Self::DEFAULT_MAX_PIXELS,
+            search_pixels: Self::DEFAULT_SEARCH_PIXELS,
         }
     }
 }
@@ -198,60 +215,34 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
             exact: true,
         });
     }
-    // The size the renders are made at (module docs).
-    let (rw, rh) = reduced_size(w, h, bound.max_pixels);
-    let reduced = (rw, rh) != (w, h);
-    let options = RenderOptions::fit(w as f64, h as f64, rw, rh);
-    let render = |a: &Artwork| -> Result<Image, IoError> {
-        let renderer = Renderer::new(&a.meshes, &options)
-            .map_err(|e| IoError::invalid("artwork", e.to_string()))?;
-        Image::try_from_vec(rw, rh, 4, renderer.render_rows(0, rh))
-            .map_err(|e| IoError::invalid("artwork", e.to_string()))
+    let full = reduced_size(w, h, bound.max_pixels);
+    let quick = reduced_size(w, h, bound.search_pixels.min(bound.max_pixels));
+    // The photo's error on the given object at full scale, which a judge at a reduced size
+    // takes as its base (`Judge::new`): at the canvas's own size, the full judge's; else
+    // measured once on the canvas (rendered in runs of rows).
+    let margin = if full == (w, h) {
+        1.0
+    } else {
+        1.0 - REDUCED_MARGIN
     };
-    let reference = render(art)?;
-    let on: Vec<bool> = match bound.object {
-        Some(object) if reduced => {
-            let flags = object.iter().map(|&m| f32::from(u8::from(m))).collect();
-            let flags = Image::try_from_vec(w, h, 1, flags)
-                .map_err(|e| IoError::invalid("object", e.to_string()))?;
-            flags
-                .resampled(rw, rh)
-                .data()
-                .iter()
-                .map(|&f| f > TOUCHED)
-                .collect()
-        }
-        Some(object) => object.to_vec(),
-        None => reference
-            .data()
-            .chunks_exact(4)
-            .map(|p| p[3] >= 0.5)
-            .collect(),
-    };
-    // The photo at the renders' size, and the PSNR loss allowed on it.
-    let photo: Option<(Image, f64)> = bound.photo.map(|(photo, loss)| {
-        let rgb = photo.to_rgb();
-        match reduced {
-            true => (rgb.resampled(rw, rh), loss),
-            false => (rgb, loss),
-        }
-    });
-    // The mean squared error against the photo on the object, levels² (floored at the
-    // 8-bit rounding noise's, [`PSNR_CEILING`]).
-    let floor = 255.0f64.powi(2) * 10f64.powf(-PSNR_CEILING / 10.0);
-    let mse = |r: &Image| -> Result<Option<f64>, IoError> {
-        photo
-            .as_ref()
-            .map(|(p, _)| {
-                metrics::compare(p, r, Some(&on))
+    let (judge, full_mse) = if full == (w, h) {
+        let judge = Judge::new(art, bound, full, margin, None)?;
+        let base = judge.as_ref().and_then(|j| j.base);
+        (judge, base.filter(|_| bound.object.is_some()))
+    } else {
+        let full_mse = match (bound.photo, bound.object) {
+            (Some((photo, _)), Some(object)) if w.max(h) <= MAX_RENDER_SIDE => Some(
+                metrics::compare_render(&art.meshes, photo, Some(object), |_| {})
                     .map(|m| m.rmse * m.rmse)
-                    .map_err(|e| IoError::invalid("photo", e.to_string()))
-            })
-            .transpose()
+                    .map_err(|e| IoError::invalid("photo", e.to_string()))?,
+            ),
+            _ => None,
+        };
+        (Judge::new(art, bound, full, margin, full_mse)?, full_mse)
     };
     // No pixel to measure on (an artwork that paints nothing opaque, an empty object): no
     // measure can hold the steps, so they stay the default ones.
-    if !on.contains(&true) {
+    let Some(judge) = judge else {
         return Ok(Chosen {
             quantization: Quantization::DEFAULT,
             bytes: to_ogm(art, &Quantization::DEFAULT)?,
@@ -260,28 +251,141 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
             within: true,
             exact: false,
         });
-    }
-    let base = mse(&reference)?;
-    // The error quantisation adds is measured at the renders' size, but the error it adds
-    // to is the canvas's: averaging a photo down removes much of the fit's fine residual
-    // and little of the smooth quantisation error, so a reduced base would overstate the
-    // loss (the sky crop: 0.094 dB measured reduced, 0.056 dB at full scale). With the
-    // object given, the base is measured once at full scale (rendered in runs of rows).
-    let full_base = match (reduced, bound.photo, bound.object) {
-        (true, Some((photo, _)), Some(object)) if w.max(h) <= MAX_RENDER_SIDE => Some(
-            metrics::compare_render(&art.meshes, photo, Some(object), |_| {})
-                .map(|m| m.rmse * m.rmse)
-                .map_err(|e| IoError::invalid("photo", e.to_string()))?,
-        ),
-        _ => base,
     };
-    let trial = |q: Quantization| -> Result<Trial, IoError> {
+    // The quick search, its choice then measured once by the full judge: kept if within.
+    // If the quick judge finds even the default steps outside the bound, the full judge
+    // searches alone (it may find them within, and a file finer than theirs is no gain).
+    if quick != full {
+        if let Some(fast) = Judge::new(art, bound, quick, margin, full_mse)? {
+            let found = search(&fast, art, false)?;
+            if found.within {
+                let t = judge.measure(found.trial.q, found.trial.bytes)?;
+                if judge.within(&t) {
+                    return chosen(t, true);
+                }
+            }
+        }
+    }
+    let found = search(&judge, art, true)?;
+    chosen(found.trial, found.within)
+}
+
+/// What a search measures a trial by, at one render size (module docs): the unquantised
+/// render, the pixels measured, the photo at that size and its error there, the bound's
+/// margin.
+struct Judge<'b, 'p> {
+    bound: &'b LossBound<'p>,
+    size: (usize, usize),
+    options: RenderOptions,
+    reference: Image,
+    on: Vec<bool>,
+    /// The photo at the render size.
+    photo: Option<Image>,
+    /// The unquantised render's squared error on the object at this size and at full
+    /// scale, levels² (channels in 0–1).
+    base: Option<f64>,
+    full_base: Option<f64>,
+    /// The share of the bound a trial must keep within (1, or `1 − REDUCED_MARGIN` when
+    /// the canvas is measured reduced and the choice is final).
+    margin: f64,
+}
+
+impl<'b, 'p> Judge<'b, 'p> {
+    /// The judge of `art` at `size` (`full_mse`: the photo's error on the given object at
+    /// full scale, for a reduced size), or `None` if it has no pixel to measure on.
+    fn new(
+        art: &Artwork,
+        bound: &'b LossBound<'p>,
+        size: (usize, usize),
+        margin: f64,
+        full_mse: Option<f64>,
+    ) -> Result<Option<Self>, IoError> {
+        let (w, h) = (art.width as usize, art.height as usize);
+        let (rw, rh) = size;
+        let reduced = size != (w, h);
+        let options = RenderOptions::fit(w as f64, h as f64, rw, rh);
+        let reference = render_with(art, &options, size)?;
+        let on: Vec<bool> = match bound.object {
+            Some(object) if reduced => {
+                let flags = object.iter().map(|&m| f32::from(u8::from(m))).collect();
+                let flags = Image::try_from_vec(w, h, 1, flags)
+                    .map_err(|e| IoError::invalid("object", e.to_string()))?;
+                flags
+                    .resampled(rw, rh)
+                    .data()
+                    .iter()
+                    .map(|&f| f > TOUCHED)
+                    .collect()
+            }
+            Some(object) => object.to_vec(),
+            None => reference
+                .data()
+                .chunks_exact(4)
+                .map(|p| p[3] >= 0.5)
+                .collect(),
+        };
+        if !on.contains(&true) {
+            return Ok(None);
+        }
+        // The photo at the renders' size.
+        let photo = bound.photo.map(|(photo, _)| {
+            let rgb = photo.to_rgb();
+            match reduced {
+                true => rgb.resampled(rw, rh),
+                false => rgb,
+            }
+        });
+        let mut judge = Self {
+            bound,
+            size,
+            options,
+            reference,
+            on,
+            photo,
+            base: None,
+            full_base: None,
+            margin,
+        };
+        judge.base = judge.mse(&judge.reference)?;
+        // The error quantisation adds is measured at the renders' size, but the error it
+        // adds to is the canvas's: averaging a photo down removes much of the fit's fine
+        // residual and little of the smooth quantisation error, so a reduced base would
+        // overstate the loss (the sky crop: 0.094 dB measured reduced, 0.056 dB at full
+        // scale). With the object given, the base is measured once at full scale.
+        judge.full_base = match (reduced, full_mse) {
+            (true, Some(f)) => Some(f),
+            _ => judge.base,
+        };
+        Ok(Some(judge))
+    }
+
+    /// The mean squared error against the photo on the object, levels² (floored at the
+    /// 8-bit rounding noise's, [`PSNR_CEILING`]).
+    fn mse(&self, r: &Image) -> Result<Option<f64>, IoError> {
+        self.photo
+            .as_ref()
+            .map(|p| {
+                metrics::compare(p, r, Some(&self.on))
+                    .map(|m| m.rmse * m.rmse)
+                    .map_err(|e| IoError::invalid("photo", e.to_string()))
+            })
+            .transpose()
+    }
+
+    /// Steps `q` tried: encoded, decoded, rendered and measured.
+    fn trial(&self, art: &Artwork, q: Quantization) -> Result<Trial, IoError> {
         let bytes = to_ogm(art, &q)?;
-        let decoded = render(&from_ogm_bytes(&bytes)?)?;
-        let mean = mean_level_difference(&reference, &decoded, &on);
+        self.measure(q, bytes)
+    }
+
+    /// The file `bytes` (at steps `q`) decoded, rendered and measured.
+    fn measure(&self, q: Quantization, bytes: Vec<u8>) -> Result<Trial, IoError> {
+        let decoded = render_with(&from_ogm_bytes(&bytes)?, &self.options, self.size)?;
+        let mean = mean_level_difference(&self.reference, &decoded, &self.on);
         // PSNR loss = 10·log10(MSE′ / MSE), the added error `MSE′_r − MSE_r` carried onto
         // the canvas's MSE.
-        let psnr_loss = match (base, full_base, mse(&decoded)?) {
+        let floor = 255.0f64.powi(2) * 10f64.powf(-PSNR_CEILING / 10.0);
+        let psnr_loss = match (self.base, self.full_base, self.mse(&decoded)?) {
             (Some(b), Some(f), Some(d)) => {
                 Some(10.0 * ((f + d - b).max(floor) / f.max(floor)).log10())
             }
@@ -293,28 +397,53 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
             mean,
             psnr_loss,
         })
-    };
-    // At a reduced scale the measures agree with the canvas's within a few percent
-    // (`docs/format.md`): the bound is then kept with that margin.
-    let margin = match reduced {
-        false => 1.0,
-        true => 1.0 - REDUCED_MARGIN,
-    };
-    let within = |t: &Trial| {
-        t.mean <= bound.mean_levels * margin
-            && match (&photo, t.psnr_loss) {
-                (Some((_, most)), Some(loss)) => loss <= *most * margin,
+    }
+
+    /// Whether trial `t` keeps within the bound (with the judge's margin).
+    fn within(&self, t: &Trial) -> bool {
+        t.mean <= self.bound.mean_levels * self.margin
+            && match (self.bound.photo, t.psnr_loss) {
+                (Some((_, most)), Some(loss)) => loss <= most * self.margin,
                 _ => true,
             }
-    };
+    }
+}
+
+/// The render of `art` at `size` with `options`, RGBA.
+fn render_with(
+    art: &Artwork,
+    options: &RenderOptions,
+    (rw, rh): (usize, usize),
+) -> Result<Image, IoError> {
+    let renderer = Renderer::new(&art.meshes, options)
+        .map_err(|e| IoError::invalid("artwork", e.to_string()))?;
+    Image::try_from_vec(rw, rh, 4, renderer.render_rows(0, rh))
+        .map_err(|e| IoError::invalid("artwork", e.to_string()))
+}
+
+/// What [`search`] found.
+struct Found {
+    /// The last trial within the bound (or the finest tried).
+    trial: Trial,
+    /// Whether it is within (false only if even the finest steps tried were not).
+    within: bool,
+}
+
+/// The module docs' search with `judge`: the default steps (with `refine`, refined until
+/// within, at most [`MAX_REFINE`] levels), then rounds of one group coarsened.
+fn search(judge: &Judge<'_, '_>, art: &Artwork, refine: bool) -> Result<Found, IoError> {
+    let trial = |q: Quantization| judge.trial(art, q);
     let mut best = trial(Quantization::DEFAULT)?;
     let mut finer = 0;
-    while !within(&best) && finer < MAX_REFINE {
+    while refine && !judge.within(&best) && finer < MAX_REFINE {
         finer += 1;
         best = trial(Quantization::DEFAULT.shifted(-finer))?;
     }
-    if !within(&best) {
-        return chosen(best, false);
+    if !judge.within(&best) {
+        return Ok(Found {
+            trial: best,
+            within: false,
+        });
     }
     let twists = art
         .meshes
@@ -327,13 +456,13 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
         // choice does not depend on the thread count.
         let trials: Vec<Option<Trial>> = groups
             .par_iter()
-            .map(|&g| coarser(best.q, g).map(&trial).transpose())
+            .map(|&g| coarser(best.q, g).map(trial).transpose())
             .collect::<Result<_, _>>()?;
         let mut round: Option<Trial> = None;
         let mut failed = Vec::new();
         for (&g, t) in groups.iter().zip(trials) {
             match t {
-                Some(t) if within(&t) => {
+                Some(t) if judge.within(&t) => {
                     if t.bytes.len() < best.bytes.len()
                         && round.as_ref().is_none_or(|r| t.bytes.len() < r.bytes.len())
                     {
@@ -346,7 +475,12 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
         groups.retain(|g| !failed.contains(g));
         match round {
             Some(t) => best = t,
-            None => return chosen(best, true),
+            None => {
+                return Ok(Found {
+                    trial: best,
+                    within: true,
+                })
+            }
         }
     }
 }
