@@ -66,7 +66,8 @@ pub(super) fn add_spots(
     let pixels = rgb.width() * rgb.height();
     let cost = options.cost_on(options.spot_cost.max(options.point_cost), pixels);
     let found = find_spots(&layers.canvas, &layers.owner, rgb, options, cost);
-    // Each spot's parts (`init::split`), with the spot's index.
+    // Each spot's parts (`init::split`), with the spot's index; a part whose pixels' error
+    // cannot pay for its points is not fitted (no fit could keep it: `most_gain`).
     let jobs: Vec<(usize, Job)> = found
         .par_iter()
         .enumerate()
@@ -82,7 +83,11 @@ pub(super) fn add_spots(
             };
             // A spot that cannot be meshed is left out.
             let parts = initial_parts(&image, &mask, &[], &Guides::default(), &spot_init);
-            let jobs = parts.unwrap_or_default().into_iter().map(|mut init| {
+            let most = most_gain(&mask, spot.window, &layers.canvas, rgb);
+            let jobs = parts.unwrap_or_default().into_iter().map(move |mut init| {
+                if most <= cost * init.object.mesh.points().len() as f64 {
+                    return None;
+                }
                 init.source = Some(ObjectSource::Spot(k));
                 let job = Job {
                     init,
@@ -90,9 +95,9 @@ pub(super) fn add_spots(
                     region: None,
                     placement: Some(spot.window),
                 };
-                (k, job)
+                Some((k, job))
             });
-            jobs.collect::<Vec<_>>()
+            jobs.flatten().collect::<Vec<_>>()
         })
         .flatten()
         .collect();
@@ -161,6 +166,26 @@ fn blended(spot: &Spot, canvas: &[f32], rgb: &Image) -> (Mask, Image) {
         }
     }
     (mask, image)
+}
+
+/// The squared error (channels in 0–1) the layers' render `canvas` leaves on the pixels of
+/// `mask` (in `window`) grown by a pixel: the most a mesh fitted to the mask can lower the
+/// error by ([`over_gain`]), since its outline runs along the mask's and it paints no pixel
+/// beyond the anti-aliased one. A part that cannot pay its points with it is not fitted
+/// (8–31 % of the spot fits on seven photos, the same artworks).
+fn most_gain(mask: &Mask, window: PixelRect, canvas: &[f32], rgb: &Image) -> f64 {
+    let grown = mask.dilate(1.0);
+    let (w, lw) = (rgb.width(), window.width());
+    let img = rgb.data();
+    let mut sum = 0.0f64;
+    for (i, _) in grown.data().iter().enumerate().filter(|(_, &m)| m) {
+        let (x, y) = (window.x0 + i % lw, window.y0 + i / lw);
+        let c = 3 * (y * w + x);
+        for k in 0..3 {
+            sum += f64::from(canvas[c + k] - img[c + k]).powi(2);
+        }
+    }
+    sum
 }
 
 /// One spot: its window of the frame and its mask there.
