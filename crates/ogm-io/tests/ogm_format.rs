@@ -183,34 +183,55 @@ fn a_uniform_photo_drawn_exactly_keeps_the_default_steps_or_coarser() {
 #[test]
 fn a_quick_search_keeps_the_bound_at_full_scale() {
     let image = Image::load(root().join("fixtures/coffee.png")).unwrap();
-    let mask = Mask::load_for(root().join("fixtures/masks/coffee_mask.png"), &image).unwrap();
-    let art =
-        ogm_io::read_json(root().join("fixtures/meshes/fitted-coffee-16x16.ogm.json")).unwrap();
-    let r0 = art.render_at_scale(1.0).unwrap();
-    let psnr = |r: &Image| metrics::compare(&image, r, Some(mask.data())).unwrap().psnr;
-    let default = to_ogm(&art, &Quantization::DEFAULT).unwrap();
-    for search_pixels in [64, 2_000, LossBound::DEFAULT_SEARCH_PIXELS, usize::MAX] {
-        let bound = LossBound {
-            photo: Some((&image, 0.1)),
-            object: Some(mask.data()),
-            search_pixels,
-            ..LossBound::default()
-        };
-        let chosen = coarsest_within(&art, &bound).unwrap();
+    let cases = [
+        (
+            "fixtures/meshes/fitted-coffee-16x16.ogm.json",
+            Mask::load_for(root().join("fixtures/masks/coffee_mask.png"), &image).unwrap(),
+        ),
+        (
+            "fixtures/meshes/fitted-coffee-frame-16x16.ogm.json",
+            Mask::filled(image.width(), image.height(), true),
+        ),
+    ];
+    for (mesh, mask) in cases {
+        let art = ogm_io::read_json(root().join(mesh)).unwrap();
+        let r0 = art.render_at_scale(1.0).unwrap();
+        let psnr = |r: &Image| metrics::compare(&image, r, Some(mask.data())).unwrap().psnr;
+        let default = to_ogm(&art, &Quantization::DEFAULT).unwrap();
+        let mut sizes = Vec::new();
+        for search_pixels in [64, 2_000, LossBound::DEFAULT_SEARCH_PIXELS, usize::MAX] {
+            let bound = LossBound {
+                photo: Some((&image, 0.1)),
+                object: Some(mask.data()),
+                search_pixels,
+                ..LossBound::default()
+            };
+            let chosen = coarsest_within(&art, &bound).unwrap();
+            let at = format!("{mesh}, {search_pixels} px");
+            assert!(chosen.within && !chosen.exact, "{at}: {chosen:?}");
+            let r1 = from_ogm_bytes(&chosen.bytes)
+                .unwrap()
+                .render_at_scale(1.0)
+                .unwrap();
+            let mean = mean_level_difference(&r0, &r1, mask.data());
+            let loss = psnr(&r0) - psnr(&r1);
+            assert!(mean <= 0.25, "{at}: mean {mean:.3} levels");
+            assert!(loss <= 0.1, "{at}: PSNR loss {loss:.3} dB");
+            assert!(
+                (mean - chosen.mean_levels).abs() < 1e-9,
+                "{at}: as measured"
+            );
+            assert!(chosen.bytes.len() <= default.len(), "{at}");
+            sizes.push(chosen.bytes.len());
+        }
+        // The quick judge saves renders, not bytes: at its default size the file is within
+        // 3 % of the one the full search alone chooses (measured: the same bytes on both
+        // meshes; the frame mesh 4,496 against 4,408 bytes with a 2,000-pixel quick judge).
+        let (quick, alone) = (sizes[2] as f64, sizes[3] as f64);
         assert!(
-            chosen.within && !chosen.exact,
-            "{search_pixels}: {chosen:?}"
+            quick <= 1.03 * alone,
+            "{mesh}: {quick} bytes against {alone}"
         );
-        let r1 = from_ogm_bytes(&chosen.bytes)
-            .unwrap()
-            .render_at_scale(1.0)
-            .unwrap();
-        let mean = mean_level_difference(&r0, &r1, mask.data());
-        let loss = psnr(&r0) - psnr(&r1);
-        assert!(mean <= 0.25, "{search_pixels}: mean {mean:.3} levels");
-        assert!(loss <= 0.1, "{search_pixels}: PSNR loss {loss:.3} dB");
-        assert!((mean - chosen.mean_levels).abs() < 1e-9, "as measured");
-        assert!(chosen.bytes.len() <= default.len(), "{search_pixels}");
     }
 }
 

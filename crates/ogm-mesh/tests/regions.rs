@@ -681,9 +681,9 @@ fn a_region_filling_the_frame_gives_the_background_its_grid() {
 }
 
 /// The [`marks`] on a dark gradient, joined by a lattice of faint 1-px lines through them
-/// (37 levels brighter, which no background mesh draws): the wrong pixels join every mark
-/// into one component over the whole frame, far over a spot's size, as a blurred face's
-/// texture joins its eyes and mouth.
+/// (21.7 levels brighter in each channel, 37.5 levels of RGB distance, which no background
+/// mesh draws): the wrong pixels join every mark into one component over the whole frame,
+/// far over a spot's size, as a blurred face's texture joins its eyes and mouth.
 fn marks_on_a_lattice(w: usize, h: usize) -> Image {
     let mut img = marks_on_gradient(w, h);
     for y in 0..h {
@@ -740,7 +740,7 @@ fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers(
             })
         })
         .count();
-    // Measured: 11 (7 with the seeds taken at the first threshold alone).
+    // Measured: 12 (7 with the seeds taken at the first threshold alone).
     assert!(
         on_a_spot >= 10,
         "{on_a_spot} of 12 marks are on a spot: {r:?}"
@@ -749,7 +749,7 @@ fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers(
     let alone = without.artwork.render_at_scale(1.0).unwrap();
     let with = metrics::compare(&image, &rendered, None).unwrap().psnr;
     let before = metrics::compare(&image, &alone, None).unwrap().psnr;
-    // Measured 29.61 dB with the spots, 25.94 dB without (27.70 dB with the seeds taken at
+    // Measured 29.97 dB with the spots, 25.94 dB without (27.70 dB with the seeds taken at
     // the first threshold alone; 28.92 dB for spots fitted to the photo up to their edge).
     assert!(
         with > before + 3.0,
@@ -779,7 +779,7 @@ fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers(
         }
     }
     let seam = mean_levels(&rendered, &alone, &edge);
-    // Measured 2.36 levels (3.76 for spots fitted to the photo up to their edge).
+    // Measured 2.42 levels (3.76 for spots fitted to the photo up to their edge).
     assert!(
         seam < 3.0,
         "a spot's edge is {seam:.2} levels from the layers under it"

@@ -217,18 +217,15 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
     }
     let full = reduced_size(w, h, bound.max_pixels);
     let quick = reduced_size(w, h, bound.search_pixels.min(bound.max_pixels));
-    // The photo's error on the given object at full scale, which a judge at a reduced size
-    // takes as its base (`Judge::new`): at the canvas's own size, the full judge's; else
-    // measured once on the canvas (rendered in runs of rows).
-    let margin = if full == (w, h) {
-        1.0
-    } else {
-        1.0 - REDUCED_MARGIN
-    };
-    let (judge, full_mse) = if full == (w, h) {
+    let at_full = full == (w, h);
+    let margin = if at_full { 1.0 } else { 1.0 - REDUCED_MARGIN };
+    // The photo's error at full scale, which a judge at a reduced size takes as its base
+    // (`Judge::new`): at the canvas's own size, the full judge's; on a larger canvas, on
+    // the given object, measured once (rendered in runs of rows).
+    let (judge, full_mse) = if at_full {
         let judge = Judge::new(art, bound, full, margin, None)?;
         let base = judge.as_ref().and_then(|j| j.base);
-        (judge, base.filter(|_| bound.object.is_some()))
+        (judge, base)
     } else {
         let full_mse = match (bound.photo, bound.object) {
             (Some((photo, _)), Some(object)) if w.max(h) <= MAX_RENDER_SIDE => Some(
@@ -281,18 +278,18 @@ struct Judge<'b, 'p> {
     on: Vec<bool>,
     /// The photo at the render size.
     photo: Option<Image>,
-    /// The unquantised render's squared error on the object at this size and at full
-    /// scale, levels² (channels in 0–1).
+    /// The unquantised render's mean squared error against the photo on the measured
+    /// pixels, at this size and at full scale, 8-bit levels².
     base: Option<f64>,
     full_base: Option<f64>,
-    /// The share of the bound a trial must keep within (1, or `1 − REDUCED_MARGIN` when
-    /// the canvas is measured reduced and the choice is final).
+    /// The share of the bound a trial must keep within: 1, or `1 − REDUCED_MARGIN` when
+    /// the full judge measures a reduced canvas (the quick judge then keeps the same).
     margin: f64,
 }
 
 impl<'b, 'p> Judge<'b, 'p> {
-    /// The judge of `art` at `size` (`full_mse`: the photo's error on the given object at
-    /// full scale, for a reduced size), or `None` if it has no pixel to measure on.
+    /// The judge of `art` at `size` (`full_mse`: the photo's error at full scale, the base
+    /// of a reduced size's PSNR loss), or `None` if it has no pixel to measure on.
     fn new(
         art: &Artwork,
         bound: &'b LossBound<'p>,
@@ -351,7 +348,7 @@ impl<'b, 'p> Judge<'b, 'p> {
         // adds to is the canvas's: averaging a photo down removes much of the fit's fine
         // residual and little of the smooth quantisation error, so a reduced base would
         // overstate the loss (the sky crop: 0.094 dB measured reduced, 0.056 dB at full
-        // scale). With the object given, the base is measured once at full scale.
+        // scale). The base at full scale is taken where the caller knows it (`full_mse`).
         judge.full_base = match (reduced, full_mse) {
             (true, Some(f)) => Some(f),
             _ => judge.base,

@@ -7,9 +7,9 @@
 //! blob's soft rim joins it) fall into 8-connected components; a component with at least
 //! [`MIN_SEEDS`] seeds, a squared error `Σ ‖c − I‖²` above four points' cost (no mesh on
 //! less can pay) and, once grown by [`RIM`] px with its holes filled (its mask), at most
-//! [`SPOT_REGIONS`] smallest regions' pixels is a candidate. A component too large by its
-//! own area (a textured area, or a blurred face whose eyes and mouth the wrong pixels
-//! between them join) is seeded again within its pixels at an error threshold
+//! [`SPOT_REGIONS`] smallest regions' pixels is a candidate. A component too large (a
+//! textured area, a blurred face whose eyes and mouth the wrong pixels between them join, or
+//! a ring of them, too large once filled) is seeded again within its pixels at an error threshold
 //! [`SPOT_STEP`] times higher, away from the regions' outlines ([`OUTLINE`]), until its worst
 //! marks fall apart into candidates ([`find_spots`]). The [`RegionOptions::max_spots`]
 //! candidates of most squared error are the spots (ties to the lower threshold, then the
@@ -17,12 +17,12 @@
 //! its mesh's outline runs over pixels the layers already draw well, and its mesh reaches
 //! [`BLEND`] px further, fitted there to the layers' render, so that its edge fades into what
 //! it is laid on. Each spot is initialised and fitted like a region (in its own window) and
-//! kept, as a region's mesh
-//! is ([`layer`](super::layers::layer)), only if it lowers the squared error of the pixels
-//! it paints by more than [`RegionOptions::spot_cost`] (at least
-//! [`RegionOptions::point_cost`]) a point, both at the work size
-//! ([`RegionOptions::cost_on`]). Spot fits send the observer no events and are not counted
-//! in [`Event::Initialised`](crate::pipeline::Event::Initialised).
+//! kept, as a region's mesh is ([`layer`](super::layers::layer)), only if it lowers the
+//! squared error of the pixels it paints by more than [`RegionOptions::spot_cost`] (at least
+//! [`RegionOptions::point_cost`]) a point, both at the work size ([`RegionOptions::cost_on`]);
+//! a part of a spot whose mask holds too little error to pay for its points is not fitted
+//! ([`most_gain`]). Spot fits send the observer no events and are not counted in
+//! [`Event::Initialised`](crate::pipeline::Event::Initialised).
 
 use ogm_raster::{Connectivity, Image, Mask, PixelRect};
 use rayon::prelude::*;
@@ -199,11 +199,28 @@ pub(super) struct Spot {
 /// before (module docs).
 pub(super) const SPOT_STEP: f32 = 1.5;
 
-/// Pixels from a region's outline within which a large wrong area's pixels are not seeded
-/// again ([`find_spots`]): a region drawn a pixel off along its outline leaves a ring of
-/// wrong pixels, too large for a spot, whose worst arcs would pass as spots at a higher
-/// threshold; they are the region's edge, not marks.
-pub(super) const OUTLINE: f32 = 2.0;
+/// Pixels past a region's outline pixels within which a large wrong area's pixels are not
+/// seeded again ([`find_spots`]; a band 2 px wide on either side of the outline): a region
+/// drawn a pixel off along its outline leaves a ring of wrong pixels, too large for a spot,
+/// whose worst arcs would pass as spots at a higher threshold; they are the region's edge,
+/// not marks. (2 px past them, a band of 3, lost 0.04–0.19 dB on four of seven photos.)
+pub(super) const OUTLINE: f32 = 1.0;
+
+/// The pixels within [`OUTLINE`] px of a region's outline: of a pixel with an 8-neighbour
+/// that another mesh draws on top (`owner`, a mesh index a pixel of the `w × h` canvas), on
+/// either side.
+fn outline_band(owner: &[usize], w: usize, h: usize) -> Mask {
+    Mask::from_fn(w, h, |x, y| {
+        let o = owner[y * w + x];
+        let (xs, ys) = (
+            x.saturating_sub(1)..(x + 2).min(w),
+            y.saturating_sub(1)..(y + 2).min(h),
+        );
+        ys.flat_map(|yy| xs.clone().map(move |xx| (xx, yy)))
+            .any(|(xx, yy)| owner[yy * w + xx] != o)
+    })
+    .dilate(OUTLINE)
+}
 
 /// The largest RGB error, `√3` (channels in 0–1): no pixel is a seed above it.
 const MOST_ERROR: f32 = 1.732_051;
@@ -213,11 +230,13 @@ const MOST_ERROR: f32 = 1.732_051;
 /// not above `cost` times a 1×1 mesh's four points is left out, since no mesh on it can pay.
 ///
 /// The seeds are taken at a rising error threshold `t_k = spot_error · SPOT_STEP^k`: a
-/// component too large for a spot (a textured area, or a face whose eyes and mouth the
-/// region blurs, all joined by the wrong pixels between them) is seeded again at the next
-/// threshold within its own pixels, where its worst marks fall apart into components that
-/// fit. The spots are thus the largest components of the error's upper level sets within
-/// the size bound (a component tree cut at that bound).
+/// component too large for a spot by its area or once its holes are filled (a textured
+/// area, a face whose eyes and mouth the region blurs, all joined by the wrong pixels
+/// between them, or a ring of wrong pixels) is seeded again at the next threshold within its
+/// own pixels but those of the regions' outlines ([`outline_band`]), where its worst marks
+/// fall apart into components that fit. The spots are thus the largest components of the
+/// error's upper level sets within the size bound (a component tree cut at that bound).
+/// The levels end at the largest error, `√3`: at most `log_1.5(√3 / spot_error)` of them.
 pub(super) fn find_spots(
     canvas: &[f32],
     owner: &[usize],
@@ -243,25 +262,15 @@ pub(super) fn find_spots(
     let mut found: Vec<(f64, usize, u32, Spot)> = Vec::new();
     // The pixels still open to seeds: everywhere, then the too-large components'.
     let mut open: Option<Mask> = None;
-    // The pixels within `OUTLINE` px of where another mesh draws on top: a region's outline.
-    let outline = Mask::from_fn(w, h, |x, y| {
-        let o = owner[y * w + x];
-        (x + 1 < w && owner[y * w + x + 1] != o)
-            || (y + 1 < h && owner[(y + 1) * w + x] != o)
-            || (x + 1 < w && y + 1 < h && owner[(y + 1) * w + x + 1] != o)
-            || (x > 0 && y + 1 < h && owner[(y + 1) * w + x - 1] != o)
-    })
-    .dilate(OUTLINE);
+    // The regions' outlines ([`outline_band`]), made when a component is first too large.
+    let mut outline: Option<Mask> = None;
     let mut t = options.spot_error;
     let mut level = 0;
     while t < MOST_ERROR {
         let t2 = t * t;
         // Seeded again, a large wrong area's pixels count away from the regions' outlines.
         let seeds = Mask::from_fn(w, h, |x, y| {
-            error[y * w + x] > t2
-                && open
-                    .as_ref()
-                    .is_none_or(|o| o.get(x, y) && !outline.get(x, y))
+            error[y * w + x] > t2 && open.as_ref().is_none_or(|o| o.get(x, y))
         });
         if seeds.is_empty() {
             break;
@@ -304,9 +313,10 @@ pub(super) fn find_spots(
         if too_large.is_empty() {
             break;
         }
-        too_large.sort_unstable();
+        // Labels were pushed in increasing order.
+        let outline = outline.get_or_insert_with(|| outline_band(owner, w, h));
         open = Some(Mask::from_fn(w, h, |x, y| {
-            too_large.binary_search(&labels[y * w + x]).is_ok()
+            too_large.binary_search(&labels[y * w + x]).is_ok() && !outline.get(x, y)
         }));
         t *= SPOT_STEP;
         level += 1;
