@@ -5,6 +5,7 @@
 
 mod bound;
 mod codec;
+mod judge;
 mod predict;
 mod quantize;
 mod range;
@@ -14,7 +15,8 @@ use std::path::Path;
 use glam::{DVec2, DVec3};
 use ogm_mesh::{Artwork, ControlPoint, GradientMesh};
 
-pub use self::bound::{coarsest_within, mean_level_difference, Chosen, LossBound, MAX_REFINE};
+pub use self::bound::{coarsest_within, Chosen, LossBound, MAX_REFINE};
+pub use self::judge::mean_level_difference;
 use self::predict::{Shape, PLANES, PLANES_TWIST};
 use self::quantize::{dequantize, quantize};
 pub use self::quantize::{Quantization, MAX_EXPONENT, MIN_EXPONENT};
