@@ -786,3 +786,96 @@ fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers(
     );
     assert_eq!(on_threads(&image, 1), on_threads(&image, 3));
 }
+
+/// Six clusters of three small bright disks (radius 2 to 2.5 px, 11 to 12 px apart) on a
+/// dark gradient, each cluster in a faint glow (10 levels of each channel at its centre,
+/// falling off over 7 px) that joins its disks into one wrong area, as the halo of a
+/// group of stars or a face's eye and brow do: centre, radius, colour of each disk.
+fn clustered_marks(w: usize, h: usize) -> Vec<(f32, f32, f32, [f32; 3])> {
+    let mut disks = Vec::new();
+    for k in 0..6 {
+        let (i, j) = (k % 3, k / 3);
+        let cx = (i as f32 + 0.5) * w as f32 / 3.0;
+        let cy = (j as f32 + 0.5) * h as f32 / 2.0;
+        for (m, (dx, dy)) in [(-6.0, -3.0), (6.0, -3.0), (0.0, 6.0)]
+            .into_iter()
+            .enumerate()
+        {
+            let c = [
+                0.9 - 0.1 * m as f32,
+                0.6 + 0.05 * k as f32,
+                0.4 + 0.2 * m as f32,
+            ];
+            disks.push((cx + dx, cy + dy, 2.0 + 0.25 * m as f32, c));
+        }
+    }
+    disks
+}
+
+fn clusters_on_gradient(w: usize, h: usize) -> Image {
+    let mut img = Image::new(w, h, 3);
+    let disks = clustered_marks(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            let (u, v) = (x as f32 / w as f32, y as f32 / h as f32);
+            let mut out = [0.08 + 0.1 * u, 0.06 + 0.08 * v, 0.12];
+            for cluster in disks.chunks_exact(3) {
+                let cx = cluster.iter().map(|d| d.0).sum::<f32>() / 3.0;
+                let cy = cluster.iter().map(|d| d.1).sum::<f32>() / 3.0;
+                let d2 = (x as f32 + 0.5 - cx).powi(2) + (y as f32 + 0.5 - cy).powi(2);
+                let glow = 0.1 * (-d2 / (2.0 * 7.0 * 7.0)).exp();
+                for c in out.iter_mut() {
+                    *c += glow;
+                }
+            }
+            for &(cx, cy, r, c) in &disks {
+                let a = coverage(x, y, |sx, sy| (sx - cx).powi(2) + (sy - cy).powi(2) < r * r);
+                for k in 0..3 {
+                    out[k] = a * c[k] + (1.0 - a) * out[k];
+                }
+            }
+            img.pixel_mut(x, y).copy_from_slice(&out);
+        }
+    }
+    img
+}
+
+#[test]
+fn a_spot_over_several_marks_is_laid_as_a_spot_for_each() {
+    let (w, h) = (180, 120);
+    let image = clusters_on_gradient(w, h);
+    let done = run(&image, &RegionOptions::default()).unwrap();
+    let r = done.regions.as_ref().unwrap();
+    let spots = &done.artwork.meshes[done.artwork.meshes.len() - r.spot_meshes..];
+    let disks = clustered_marks(w, h);
+    // A disk is drawn by a spot of its own when some spot's points' bounding box holds its
+    // centre and no other disk's.
+    let boxes: Vec<(DVec2, DVec2)> = spots
+        .iter()
+        .map(|mesh| {
+            let far = (DVec2::MAX, DVec2::MIN);
+            let points = mesh.points().iter();
+            points.fold(far, |(lo, hi), p| (lo.min(p.pos), hi.max(p.pos)))
+        })
+        .collect();
+    let centre = |d: &(f32, f32, f32, [f32; 3])| DVec2::new(f64::from(d.0), f64::from(d.1));
+    let holds = |b: &(DVec2, DVec2), c: DVec2| c.cmpge(b.0).all() && c.cmple(b.1).all();
+    let own = disks
+        .iter()
+        .filter(|d| {
+            boxes.iter().any(|b| {
+                holds(b, centre(d)) && disks.iter().filter(|e| holds(b, centre(e))).count() == 1
+            })
+        })
+        .count();
+    let rendered = done.artwork.render_at_scale(1.0).unwrap();
+    let psnr = metrics::compare(&image, &rendered, None).unwrap().psnr;
+    // Measured 18 of 18 and 33.81 dB; 7 and 28.02 dB when each cluster's first spot was
+    // final (a mesh over three disks draws them as one blob and lifts the dark between).
+    assert!(
+        own >= 14,
+        "{own} of 18 disks have a spot of their own: {r:?}"
+    );
+    assert!(psnr > 31.0, "{psnr:.2} dB");
+    assert_eq!(on_threads(&image, 1), on_threads(&image, 3));
+}

@@ -11,9 +11,14 @@
 //! textured area, a blurred face whose eyes and mouth the wrong pixels between them join, or
 //! a ring of them, too large once filled) is seeded again within its pixels at an error threshold
 //! [`SPOT_STEP`] times higher, away from the regions' outlines ([`OUTLINE`]), until its worst
-//! marks fall apart into candidates ([`find_spots`]). The [`RegionOptions::max_spots`]
-//! candidates of most squared error are the spots (ties to the lower threshold, then the
-//! lower label, so the same on every run); a spot's mask reaches past the wrong pixels, so
+//! marks fall apart into candidates ([`find_spots`]). A candidate that holds two or more
+//! candidates at the next threshold ([`SPLIT_PARTS`], each with the error to pay for a
+//! 2×2-patch mesh, [`PART_POINTS`]) — a cluster of stars, an eye and its brow, which one
+//! mesh draws as a blob — is split: its parts are candidates too, and each split spot is
+//! laid whole or as its parts, whichever lowers the error more for its points, measured
+//! once all are fitted ([`choose_spots`]). The [`RegionOptions::max_spots`] unsplit
+//! candidates of most squared error and the split ones above them are the spots (ties to
+//! the lower threshold, then the lower label, so the same on every run); a spot's mask reaches past the wrong pixels, so
 //! its mesh's outline runs over pixels the layers already draw well, and its mesh reaches
 //! [`BLEND`] px further, fitted there to the layers' render, so that its edge fades into what
 //! it is laid on. Each spot is initialised and fitted like a region (in its own window) and
@@ -36,7 +41,7 @@ use crate::{GradientMesh, Guides, InitOptions, ObjectSource, RegionOptions};
 /// Spots found and kept (`Layers::spots`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(super) struct SpotCount {
-    /// Spots found (candidates initialised).
+    /// Spots found (candidates initialised, both a split spot and its parts).
     pub(super) found: usize,
     /// Spots with a mesh kept.
     pub(super) kept: usize,
@@ -71,7 +76,7 @@ pub(super) fn add_spots(
     let jobs: Vec<(usize, Job)> = found
         .par_iter()
         .enumerate()
-        .map(|(k, spot)| {
+        .map(|(k, FoundSpot { spot, .. })| {
             let (mask, image) = blended(spot, &layers.canvas, rgb);
             // A 1×1 patch cannot draw a peak inside a rim of another colour.
             let b = spot.mask.bounding_box().unwrap_or(spot.window);
@@ -106,8 +111,30 @@ pub(super) fn add_spots(
         .into_par_iter()
         .filter_map(|(k, job)| fit(job).map(|(mesh, report)| (k, mesh, report)))
         .collect();
-    let meshes: Vec<&GradientMesh> = fitted.iter().map(|(_, m, _)| m).collect();
-    let kept = lay_spots(&mut layers.canvas, rgb, &meshes, cost, room);
+    let (w, h) = (rgb.width(), rgb.height());
+    // What each fitted mesh would lower the error by, laid alone on the layers, less its
+    // points' cost (those that do not pay count nothing: `lay_spots` would not keep them).
+    let net: Vec<f64> = fitted
+        .par_iter()
+        .map(|(_, mesh, _)| match render_on_box(mesh, w, h) {
+            Ok(Some((layer, at))) => {
+                let gain = over_gain(&layers.canvas, &layer, rgb, at);
+                (gain - cost * mesh.points().len() as f64).max(0.0)
+            }
+            _ => 0.0,
+        })
+        .collect();
+    let chosen = choose_spots(
+        &found,
+        &fitted.iter().map(|f| f.0).collect::<Vec<_>>(),
+        &net,
+    );
+    let candidates: Vec<usize> = (0..fitted.len()).filter(|&j| chosen[fitted[j].0]).collect();
+    let meshes: Vec<&GradientMesh> = candidates.iter().map(|&j| &fitted[j].1).collect();
+    let kept: Vec<usize> = lay_spots(&mut layers.canvas, rgb, &meshes, cost, room)
+        .into_iter()
+        .map(|i| candidates[i])
+        .collect();
     let mut spots = SpotCount {
         found: found.len(),
         kept: 0,
@@ -127,6 +154,44 @@ pub(super) fn add_spots(
         layers.reports.push(report);
     }
     layers.spots = spots;
+}
+
+/// Which of the `found` spots to lay: a spot split into parts ([`find_spots`]) is laid
+/// whole or as its parts, whichever lowers the error more for its points. `spot_of[j]` is
+/// the spot of fitted mesh `j`, `net[j]` what that mesh lowers the squared error by, laid
+/// alone on the layers, less its points' cost (zero if it does not pay). A spot's value is
+/// the sum of its meshes', a split spot's the better of its own and the sum of its parts'
+/// values; a part is laid only if its parent's parts are chosen (and so on up).
+fn choose_spots(found: &[FoundSpot], spot_of: &[usize], net: &[f64]) -> Vec<bool> {
+    let mut own = vec![0.0f64; found.len()];
+    for (&k, &v) in spot_of.iter().zip(net) {
+        own[k] += v;
+    }
+    // Parts come after their parent: their values are complete when it is reached.
+    let mut parts = vec![0.0f64; found.len()];
+    let mut has_parts = vec![false; found.len()];
+    let mut value = vec![0.0f64; found.len()];
+    for k in (0..found.len()).rev() {
+        value[k] = if has_parts[k] {
+            own[k].max(parts[k])
+        } else {
+            own[k]
+        };
+        if let Some(p) = found[k].parent {
+            parts[p] += value[k];
+            has_parts[p] = true;
+        }
+    }
+    let by_parts: Vec<bool> = (0..found.len())
+        .map(|k| has_parts[k] && parts[k] > own[k])
+        .collect();
+    let mut open = vec![false; found.len()];
+    let mut chosen = vec![false; found.len()];
+    for k in 0..found.len() {
+        open[k] = found[k].parent.is_none_or(|p| open[p] && by_parts[p]);
+        chosen[k] = open[k] && !by_parts[k];
+    }
+    chosen
 }
 
 /// Fewest seed pixels a spot has (fewer: single noisy pixels, which no mesh draws).
@@ -199,6 +264,17 @@ pub(super) struct Spot {
 /// before (module docs).
 pub(super) const SPOT_STEP: f32 = 1.5;
 
+/// Parts at the next error threshold for which a spot gives way to them ([`find_spots`]):
+/// a spot over several marks (a cluster of stars, an eye and its brow) whose mesh would
+/// draw them as one blob and lift the gaps between them.
+pub(super) const SPLIT_PARTS: usize = 2;
+
+/// The points of a spot's mesh of 2×2 patches, the least one gets where it can carry them
+/// ([`add_spots`]): a part counts towards [`SPLIT_PARTS`] only if its squared error could
+/// pay for them (with a 1×1 patch's 4, parts too weak to be kept took the place of spots
+/// that were: −0.05 to −0.13 dB on three photos).
+const PART_POINTS: usize = 9;
+
 /// Pixels past a region's outline pixels within which a large wrong area's pixels are not
 /// seeded again ([`find_spots`]; a band 2 px wide on either side of the outline): a region
 /// drawn a pixel off along its outline leaves a ring of wrong pixels, too large for a spot,
@@ -236,6 +312,11 @@ const MOST_ERROR: f32 = 1.732_051;
 /// own pixels but those of the regions' outlines ([`outline_band`]), where its worst marks
 /// fall apart into components that fit. The spots are thus the largest components of the
 /// error's upper level sets within the size bound (a component tree cut at that bound).
+/// A spot with [`SPLIT_PARTS`] or more such components at the next threshold, each with
+/// more error than [`PART_POINTS`] points cost, is split: seeded again the same way, its
+/// parts follow it in the list as the alternative to it ([`FoundSpot::parent`], chosen by
+/// [`choose_spots`]), and the tree goes on below them. A part's squared error is within
+/// its parent's, so a parent comes before its parts.
 /// The levels end at the largest error, `√3`: at most `log_1.5(√3 / spot_error)` of them.
 pub(super) fn find_spots(
     canvas: &[f32],
@@ -243,7 +324,7 @@ pub(super) fn find_spots(
     rgb: &Image,
     options: &RegionOptions,
     cost: f64,
-) -> Vec<Spot> {
+) -> Vec<FoundSpot> {
     let (w, h) = (rgb.width(), rgb.height());
     if options.max_spots == 0 {
         return Vec::new();
@@ -258,23 +339,27 @@ pub(super) fn find_spots(
     // wrong pixels around a large area is no spot.
     let largest = (SPOT_REGIONS * options.min_region * (w * h) as f64) as usize;
     let rim = RIM.ceil() as usize;
-    // (squared error, level, label, spot) of every candidate.
-    let mut found: Vec<(f64, usize, u32, Spot)> = Vec::new();
-    // The pixels still open to seeds: everywhere, then the too-large components'.
+    // Every candidate: (squared error, level, label, spot, parent candidate, split).
+    let mut nodes: Vec<Node> = Vec::new();
+    // The last level's candidates (indices into `nodes`), by increasing label: each is also
+    // tried as its parts at the next level if it holds `SPLIT_PARTS` or more of them.
+    let mut provisional: Vec<usize> = Vec::new();
+    // The last level's too-large components' labels, increasing.
+    let mut too_large: Vec<u32> = Vec::new();
+    // The last level's component labels: a part's parent at each of its pixels (each
+    // level's seeds lie within the last level's, so a part lies within one parent).
+    let mut parents: Vec<u32> = Vec::new();
+    // The pixels open to seeds: everywhere, then those of the last level's too-large
+    // components and candidates, but the regions' outlines ([`outline_band`]).
     let mut open: Option<Mask> = None;
-    // The regions' outlines ([`outline_band`]), made when a component is first too large.
     let mut outline: Option<Mask> = None;
     let mut t = options.spot_error;
     let mut level = 0;
     while t < MOST_ERROR {
         let t2 = t * t;
-        // Seeded again, a large wrong area's pixels count away from the regions' outlines.
         let seeds = Mask::from_fn(w, h, |x, y| {
             error[y * w + x] > t2 && open.as_ref().is_none_or(|o| o.get(x, y))
         });
-        if seeds.is_empty() {
-            break;
-        }
         let grown = seeds.dilate(1.5);
         let components = grown.components(Connectivity::Eight);
         let n = components.len();
@@ -288,14 +373,24 @@ pub(super) fn find_spots(
             }
         }
         let labels = components.labels();
-        let mut too_large = Vec::new();
+        let is_large = |parent: u32| level == 0 || too_large.binary_search(&parent).is_ok();
+        let mut larger = Vec::new();
+        // This level's candidates, each with its parent's label (0 at the first level).
+        let mut candidates: Vec<(u32, Node)> = Vec::new();
         for (k, region) in components.regions().iter().enumerate() {
             // Fewer seeds, or too little error to pay for a mesh: nor will any part of it.
             if seeds_in[k] < MIN_SEEDS || score[k] <= FEWEST_POINTS as f64 * cost {
                 continue;
             }
+            let parent = parents
+                .get(region.seed.1 * w + region.seed.0)
+                .copied()
+                .unwrap_or(0);
             if region.area > largest {
-                too_large.push(region.label);
+                // (A candidate's part is never larger than the candidate.)
+                if is_large(parent) {
+                    larger.push(region.label);
+                }
                 continue;
             }
             let window = region.bbox.grown(SPOT_MARGIN + rim, w, h);
@@ -305,29 +400,118 @@ pub(super) fn find_spots(
             });
             let mask = local.dilate(RIM).fill_holes();
             if mask.count() > largest {
-                too_large.push(region.label);
+                if is_large(parent) {
+                    larger.push(region.label);
+                }
                 continue;
             }
-            found.push((score[k], level, region.label, Spot { window, mask }));
+            let node = Node {
+                score: score[k],
+                level,
+                label: region.label,
+                spot: Spot { window, mask },
+                parent: None,
+                split: false,
+            };
+            candidates.push((parent, node));
         }
-        if too_large.is_empty() {
+        // A candidate of the level before with `SPLIT_PARTS` or more parts here that could
+        // pay for a mesh is split: its parts are candidates too, the alternative to it
+        // (`add_spots` keeps the better). The parts of a too-large component are candidates.
+        let mut parts = vec![0usize; provisional.len()];
+        for (parent, c) in &candidates {
+            let at = provisional.binary_search_by(|&j| nodes[j].label.cmp(parent));
+            if let Ok(j) = at {
+                parts[j] += usize::from(c.score > PART_POINTS as f64 * cost);
+            }
+        }
+        let mut split = Vec::new();
+        for (&j, &p) in provisional.iter().zip(&parts) {
+            if p >= SPLIT_PARTS {
+                nodes[j].split = true;
+                split.push((nodes[j].label, j));
+            }
+        }
+        provisional.clear();
+        for (parent, mut node) in candidates {
+            let of_split = split.binary_search_by(|s| s.0.cmp(&parent));
+            if let Ok(i) = of_split {
+                node.parent = Some(split[i].1);
+            } else if !is_large(parent) {
+                continue;
+            }
+            provisional.push(nodes.len());
+            nodes.push(node);
+        }
+        too_large = larger;
+        if too_large.is_empty() && provisional.is_empty() {
             break;
         }
-        // Labels were pushed in increasing order.
         let outline = outline.get_or_insert_with(|| outline_band(owner, w, h));
+        let mut live: Vec<u32> = too_large.clone();
+        live.extend(provisional.iter().map(|&j| nodes[j].label));
+        live.sort_unstable();
         open = Some(Mask::from_fn(w, h, |x, y| {
-            too_large.binary_search(&labels[y * w + x]).is_ok() && !outline.get(x, y)
+            live.binary_search(&labels[y * w + x]).is_ok() && !outline.get(x, y)
         }));
+        parents = labels.to_vec();
         t *= SPOT_STEP;
         level += 1;
     }
-    // Worst first; ties to the lower level, then the lower label (the same on every run).
-    found.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    found
-        .into_iter()
-        .take(options.max_spots)
-        .map(|(_, _, _, spot)| spot)
+    // The `max_spots` unsplit candidates of most squared error, and the split ones above
+    // them; worst first, ties to the lower level, then the lower label (the same on every
+    // run). A part's error is within its parent's, so a parent comes before its parts.
+    let order = |a: &Node, b: &Node| {
+        b.score
+            .total_cmp(&a.score)
+            .then(a.level.cmp(&b.level))
+            .then(a.label.cmp(&b.label))
+    };
+    let mut leaves: Vec<usize> = (0..nodes.len()).filter(|&j| !nodes[j].split).collect();
+    leaves.sort_by(|&a, &b| order(&nodes[a], &nodes[b]));
+    let mut keep = vec![false; nodes.len()];
+    for &j in leaves.iter().take(options.max_spots) {
+        let mut at = Some(j);
+        while let Some(k) = at.filter(|&k| !keep[k]) {
+            keep[k] = true;
+            at = nodes[k].parent;
+        }
+    }
+    let mut kept: Vec<usize> = (0..nodes.len()).filter(|&j| keep[j]).collect();
+    kept.sort_by(|&a, &b| order(&nodes[a], &nodes[b]));
+    let mut position = vec![usize::MAX; nodes.len()];
+    for (i, &j) in kept.iter().enumerate() {
+        position[j] = i;
+    }
+    let mut nodes: Vec<Option<Node>> = nodes.into_iter().map(Some).collect();
+    kept.iter()
+        .map(|&j| {
+            let node = nodes[j].take().expect("each once");
+            FoundSpot {
+                spot: node.spot,
+                parent: node.parent.map(|p| position[p]),
+            }
+        })
         .collect()
+}
+
+/// A candidate of [`find_spots`].
+struct Node {
+    score: f64,
+    level: usize,
+    label: u32,
+    spot: Spot,
+    /// The split candidate this is a part of.
+    parent: Option<usize>,
+    /// Tried as its parts too.
+    split: bool,
+}
+
+/// A spot of [`find_spots`]: its window and mask, and the spot (earlier in the list) of
+/// which it is a part, the alternative to it.
+pub(super) struct FoundSpot {
+    pub(super) spot: Spot,
+    pub(super) parent: Option<usize>,
 }
 
 /// Lays the fitted spot meshes (on the frame) over `canvas` in order, keeping those that
@@ -361,4 +545,51 @@ pub(super) fn lay_spots(
         }
     }
     kept
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spot(parent: Option<usize>) -> FoundSpot {
+        let window = PixelRect {
+            x0: 0,
+            y0: 0,
+            x1: 1,
+            y1: 1,
+        };
+        let mask = Mask::from_fn(1, 1, |_, _| true);
+        FoundSpot {
+            spot: Spot { window, mask },
+            parent,
+        }
+    }
+
+    #[test]
+    fn a_split_spot_is_laid_whole_or_as_its_parts_whichever_pays_more() {
+        // 0 splits into 1 and 2; 2 into 3 and 4; 5 stands alone. Spot 2 has two meshes.
+        let found: Vec<FoundSpot> = [None, Some(0), Some(0), Some(2), Some(2), None]
+            .into_iter()
+            .map(spot)
+            .collect();
+        let spot_of = [0, 1, 2, 2, 3, 4, 5];
+        // 2 alone: 3 + 1 = 4 < its parts' 2.5 + 2.5; 0 alone: 5.5 < 1 + 5 (parts 1 and 2).
+        let net = [5.5, 1.0, 3.0, 1.0, 2.5, 2.5, 0.5];
+        assert_eq!(
+            choose_spots(&found, &spot_of, &net),
+            [false, true, false, true, true, true]
+        );
+        // 0 alone now pays more than its parts' best (1 + 5).
+        let net = [6.5, 1.0, 3.0, 1.0, 2.5, 2.5, 0.5];
+        assert_eq!(
+            choose_spots(&found, &spot_of, &net),
+            [true, false, false, false, false, true]
+        );
+        // Spot 2 whole beats its parts; 0's parts (1 + 4.5) beat 0 (5).
+        let net = [5.0, 1.0, 3.0, 1.5, 2.0, 2.0, 0.0];
+        assert_eq!(
+            choose_spots(&found, &spot_of, &net),
+            [false, true, true, false, false, true]
+        );
+    }
 }
