@@ -59,6 +59,10 @@ pub const MAX_REFINE: i8 = 6;
 /// reduced scale: 5 % (module docs; measured in `docs/format.md`).
 pub(crate) const REDUCED_MARGIN: f64 = 0.05;
 
+/// Most searches [`coarsest_within`] makes with the quick judge, each calibrated by the
+/// full judge's measure of the last one's choice, before the full judge searches alone.
+const QUICK_ROUNDS: usize = 2;
+
 /// How far quantisation may move an artwork's render ([`coarsest_within`]).
 #[derive(Clone, Copy, Debug)]
 pub struct LossBound<'a> {
@@ -206,20 +210,38 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
         });
     };
     // The quick search, its choice then measured once by the full judge: kept if within.
-    // If the quick judge finds even the default steps outside the bound, the full judge
-    // searches alone (it may find them within, and a file finer than theirs is no gain).
+    // If the quick judge finds even the default steps outside the bound, they are measured
+    // by the full judge too and the quick judge is calibrated by the two figures
+    // ([`Judge::calibrate`]) before it searches, from finer steps if need be; a choice
+    // the full judge finds outside calibrates it again for a second search
+    // ([`QUICK_ROUNDS`]). If no choice holds, the full judge searches alone.
+    let mut first = None;
     if quick != full {
-        if let Some(fast) = Judge::new(art, bound, quick, margin, full_mse)? {
-            let found = search(&fast, art, false)?;
-            if found.within {
-                let t = judge.measure(found.trial.q, found.trial.bytes)?;
+        if let Some(mut fast) = Judge::new(art, bound, quick, margin, full_mse)? {
+            let quick_default = fast.trial(art, Quantization::DEFAULT)?;
+            // Finer steps than the default only where the full judge finds it outside: a
+            // file finer than one within is no gain.
+            let mut refine = false;
+            if !fast.within(&quick_default) {
+                let default = judge.trial(art, Quantization::DEFAULT)?;
+                fast.calibrate(&quick_default, &default);
+                refine = !judge.within(&default);
+                first = Some(default);
+            }
+            for _ in 0..QUICK_ROUNDS {
+                let found = search(&fast, art, refine, Some(quick_default.clone()))?;
+                if !found.within {
+                    break;
+                }
+                let t = judge.measure(found.trial.q, found.trial.bytes.clone())?;
                 if judge.within(&t) {
                     return chosen(t, true);
                 }
+                fast.calibrate(&found.trial, &t);
             }
         }
     }
-    let found = search(&judge, art, true)?;
+    let found = search(&judge, art, true, first)?;
     chosen(found.trial, found.within)
 }
 
@@ -231,11 +253,20 @@ struct Found {
     within: bool,
 }
 
-/// The module docs' search with `judge`: the default steps (with `refine`, refined until
-/// within, at most [`MAX_REFINE`] levels), then rounds of one group coarsened.
-fn search(judge: &Judge<'_, '_>, art: &Artwork, refine: bool) -> Result<Found, IoError> {
+/// The module docs' search with `judge`: the default steps (their trial `default` if made
+/// already; with `refine`, refined until within, at most [`MAX_REFINE`] levels), then
+/// rounds of one group coarsened.
+fn search(
+    judge: &Judge<'_, '_>,
+    art: &Artwork,
+    refine: bool,
+    default: Option<Trial>,
+) -> Result<Found, IoError> {
     let trial = |q: Quantization| judge.trial(art, q);
-    let mut best = trial(Quantization::DEFAULT)?;
+    let mut best = match default {
+        Some(t) => t,
+        None => trial(Quantization::DEFAULT)?,
+    };
     let mut finer = 0;
     while refine && !judge.within(&best) && finer < MAX_REFINE {
         finer += 1;

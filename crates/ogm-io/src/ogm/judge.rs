@@ -47,6 +47,7 @@ pub fn mean_level_difference(a: &Image, b: &Image, on: &[bool]) -> f64 {
 }
 
 /// One candidate's figures: bytes, mean difference, PSNR loss.
+#[derive(Clone)]
 pub(super) struct Trial {
     pub(super) q: Quantization,
     pub(super) bytes: Vec<u8>,
@@ -72,6 +73,9 @@ pub(super) struct Judge<'b, 'p> {
     /// The share of the bound a trial must keep within: 1, or `1 − REDUCED_MARGIN` when
     /// the full judge measures a reduced canvas (the quick judge then keeps the same).
     margin: f64,
+    /// What this judge's mean difference and PSNR loss are taken as a multiple of, to
+    /// stand for the full judge's ([`Judge::calibrate`]); 1 until calibrated.
+    scale: (f64, f64),
 }
 
 impl<'b, 'p> Judge<'b, 'p> {
@@ -129,6 +133,7 @@ impl<'b, 'p> Judge<'b, 'p> {
             base: None,
             full_base: None,
             margin,
+            scale: (1.0, 1.0),
         };
         judge.base = judge.mse(&judge.reference)?;
         // The error quantisation adds is measured at the renders' size, but the error it
@@ -183,15 +188,35 @@ impl<'b, 'p> Judge<'b, 'p> {
         })
     }
 
-    /// Whether trial `t` keeps within the bound (with the judge's margin).
+    /// Whether trial `t` keeps within the bound (with the judge's margin and scale).
     pub(super) fn within(&self, t: &Trial) -> bool {
-        t.mean <= self.bound.mean_levels * self.margin
+        t.mean <= self.bound.mean_levels * self.margin * self.scale.0
             && match (self.bound.photo, t.psnr_loss) {
-                (Some((_, most)), Some(loss)) => loss <= most * self.margin,
+                (Some((_, most)), Some(loss)) => loss <= most * self.margin * self.scale.1,
                 _ => true,
             }
     }
+
+    /// Takes this judge's measures as standing for the full judge's in the ratio of their
+    /// figures for the same steps, `mine` and `full`'s (each ratio within
+    /// [`CALIBRATION`] and its inverse; 1 where a figure is too small to divide by):
+    /// renders at a reduced size can differ from the full ones by a fifth either way on an
+    /// artwork of many small meshes, whose edges the reduction blurs.
+    pub(super) fn calibrate(&mut self, mine: &Trial, full: &Trial) {
+        let ratio = |a: f64, b: f64| match b > 1e-9 && a > 1e-9 {
+            true => (a / b).clamp(1.0 / CALIBRATION, CALIBRATION),
+            false => 1.0,
+        };
+        let psnr = match (mine.psnr_loss, full.psnr_loss) {
+            (Some(a), Some(b)) => ratio(a, b),
+            _ => 1.0,
+        };
+        self.scale = (ratio(mine.mean, full.mean), psnr);
+    }
 }
+
+/// The most [`Judge::calibrate`] scales a bound by, either way.
+pub(super) const CALIBRATION: f64 = 2.0;
 
 /// The render of `art` at `size` with `options`, RGBA.
 fn render_with(
@@ -235,6 +260,38 @@ mod tests {
         assert!((w as f64 / h as f64 - 4.0 / 3.0).abs() < 0.01, "{w}x{h}");
         assert_eq!(reduced_size(100_000, 2, 1000), (1000, 1));
         assert_eq!(reduced_size(40_000, 4, 1 << 18), (32_768, 3));
+    }
+
+    #[test]
+    fn a_calibrated_judge_takes_its_figures_in_the_ratio_of_the_full_ones() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/meshes/export-coffee-10x10.ogm.json"
+        );
+        let art = crate::read_json(path).unwrap();
+        let bound = LossBound::default();
+        let mut judge = Judge::new(&art, &bound, (60, 40), 1.0, None)
+            .unwrap()
+            .unwrap();
+        let t = |mean: f64| Trial {
+            q: Quantization::DEFAULT,
+            bytes: Vec::new(),
+            mean,
+            psnr_loss: None,
+        };
+        let edge = bound.mean_levels;
+        assert!(judge.within(&t(edge)) && !judge.within(&t(edge * 1.01)));
+        // This judge measured 0.3 where the full one measured 0.25: it overstates by 1.2.
+        judge.calibrate(&t(0.3), &t(0.25));
+        assert!(judge.within(&t(edge * 1.19)) && !judge.within(&t(edge * 1.21)));
+        // At most `CALIBRATION` either way.
+        judge.calibrate(&t(10.0), &t(1.0));
+        assert!(judge.within(&t(edge * 1.99)) && !judge.within(&t(edge * 2.01)));
+        judge.calibrate(&t(0.1), &t(1.0));
+        assert!(judge.within(&t(edge * 0.49)) && !judge.within(&t(edge * 0.51)));
+        // A figure too small to divide by leaves the bound as it is.
+        judge.calibrate(&t(0.0), &t(1.0));
+        assert!(judge.within(&t(edge)) && !judge.within(&t(edge * 1.01)));
     }
 
     #[test]
