@@ -32,8 +32,11 @@
 //! The search is made first on renders of at most [`LossBound::search_pixels`] (65,536)
 //! pixels — the *quick judge*, a quarter of a 600 × 400 canvas' pixels, with the same
 //! bound and margin — and its choice is then measured once at the scale above (the *full
-//! judge*) and kept if it is within the bound there. If it is not, or if the quick judge
-//! finds even the default steps outside the bound, the full judge makes the search alone.
+//! judge*) and kept if it is within the bound there. Where the quick judge finds even the
+//! default steps outside the bound, the full judge measures them too and the quick judge is
+//! calibrated by the two figures (`Judge::calibrate`) before it searches; a choice the full
+//! judge refuses calibrates it again for one more search ([`QUICK_ROUNDS`]). If no choice
+//! holds, the full judge makes the search alone.
 //! So the file kept always holds the bound as the full judge measures it; the quick judge
 //! only saves the renders of most trials, and may choose a slightly larger file than the
 //! full judge would (measured in `docs/format.md`).
