@@ -740,7 +740,8 @@ fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers(
             })
         })
         .count();
-    // Measured: 12 (7 with the seeds taken at the first threshold alone).
+    // Measured: 11 (12 before spots were split, session 24; 7 with the seeds taken at the
+    // first threshold alone).
     assert!(
         on_a_spot >= 10,
         "{on_a_spot} of 12 marks are on a spot: {r:?}"
@@ -749,7 +750,7 @@ fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers(
     let alone = without.artwork.render_at_scale(1.0).unwrap();
     let with = metrics::compare(&image, &rendered, None).unwrap().psnr;
     let before = metrics::compare(&image, &alone, None).unwrap().psnr;
-    // Measured 29.97 dB with the spots, 25.94 dB without (27.70 dB with the seeds taken at
+    // Measured 29.99 dB with the spots (29.97 before they were split), 25.94 dB without (27.70 dB with the seeds taken at
     // the first threshold alone; 28.92 dB for spots fitted to the photo up to their edge).
     assert!(
         with > before + 3.0,
@@ -779,7 +780,8 @@ fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers(
         }
     }
     let seam = mean_levels(&rendered, &alone, &edge);
-    // Measured 2.42 levels (3.76 for spots fitted to the photo up to their edge).
+    // Measured 2.90 levels (2.42 before spots were split, session 24; 3.76 for spots fitted
+    // to the photo up to their edge).
     assert!(
         seam < 3.0,
         "a spot's edge is {seam:.2} levels from the layers under it"

@@ -236,7 +236,11 @@ pub fn coarsest_within(art: &Artwork, bound: &LossBound<'_>) -> Result<Chosen, I
                 if !found.within {
                     break;
                 }
-                let t = judge.measure(found.trial.q, found.trial.bytes.clone())?;
+                // (The default steps measured at full scale already are not rendered again.)
+                let t = match first.as_ref().filter(|d| d.q == found.trial.q) {
+                    Some(d) => d.clone(),
+                    None => judge.measure(found.trial.q, found.trial.bytes.clone())?,
+                };
                 if judge.within(&t) {
                     return chosen(t, true);
                 }

@@ -173,8 +173,11 @@ impl RegionOptions {
         cost * pixels as f64 / self.work_pixels as f64
     }
 
-    /// The default [`RegionOptions::spot_cost`].
-    pub const DEFAULT_SPOT_COST: f64 = 0.5;
+    /// The default [`RegionOptions::spot_cost`]: 0.75 since spots are split into their
+    /// marks (0.5 before, session 22: with the split it bought 0.15–0.17 dB a KB where the
+    /// detail's next level buys 0.22–0.36; at 0.75 every one of fourteen photos took the
+    /// same or fewer bytes than before the split, `docs/regions.md`).
+    pub const DEFAULT_SPOT_COST: f64 = 0.75;
 
     /// Checks every field against its range.
     ///

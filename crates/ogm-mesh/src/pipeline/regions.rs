@@ -87,7 +87,8 @@ pub struct RegionReport {
     pub fitted: usize,
     /// Region meshes kept (they draw the photo better than what lies under them).
     pub kept: usize,
-    /// Spots found ([`RegionOptions::max_spots`] at most) and spots kept
+    /// Spots found (split spots and their parts both counted, so more than
+    /// [`RegionOptions::max_spots`] may be found, but at most that many laid) and spots kept
     /// (`docs/regions.md`, Spots).
     pub spots: (usize, usize),
     /// The kept spots' meshes (a split spot may have several): the artwork's last meshes,

@@ -16,9 +16,10 @@
 //! 2×2-patch mesh, [`PART_POINTS`]) — a cluster of stars, an eye and its brow, which one
 //! mesh draws as a blob — is split: its parts are candidates too, and each split spot is
 //! laid whole or as its parts, whichever lowers the error more for its points, measured
-//! once all are fitted ([`choose_spots`]). The [`RegionOptions::max_spots`] unsplit
-//! candidates of most squared error and the split ones above them are the spots (ties to
-//! the lower threshold, then the lower label, so the same on every run); a spot's mask reaches past the wrong pixels, so
+//! once all are fitted ([`choose_spots`]). The candidates are taken by squared error, worst
+//! first (ties to the lower threshold, then the lower label, so the same on every run),
+//! while the spots they can lay are at most [`RegionOptions::max_spots`] ([`within_spots`]);
+//! a spot's mask reaches past the wrong pixels, so
 //! its mesh's outline runs over pixels the layers already draw well, and its mesh reaches
 //! [`BLEND`] px further, fitted there to the layers' render, so that its edge fades into what
 //! it is laid on. Each spot is initialised and fitted like a region (in its own window) and
@@ -339,7 +340,7 @@ pub(super) fn find_spots(
     // wrong pixels around a large area is no spot.
     let largest = (SPOT_REGIONS * options.min_region * (w * h) as f64) as usize;
     let rim = RIM.ceil() as usize;
-    // Every candidate: (squared error, level, label, spot, parent candidate, split).
+    // Every candidate, with its parent candidate and whether it is split.
     let mut nodes: Vec<Node> = Vec::new();
     // The last level's candidates (indices into `nodes`), by increasing label: each is also
     // tried as its parts at the next level if it holds `SPLIT_PARTS` or more of them.
@@ -417,7 +418,7 @@ pub(super) fn find_spots(
         }
         // A candidate of the level before with `SPLIT_PARTS` or more parts here that could
         // pay for a mesh is split: its parts are candidates too, the alternative to it
-        // (`add_spots` keeps the better). The parts of a too-large component are candidates.
+        // (`choose_spots` takes the better). The parts of a too-large component are candidates.
         let mut parts = vec![0usize; provisional.len()];
         for (parent, c) in &candidates {
             let at = provisional.binary_search_by(|&j| nodes[j].label.cmp(parent));
@@ -458,41 +459,71 @@ pub(super) fn find_spots(
         t *= SPOT_STEP;
         level += 1;
     }
-    // The `max_spots` unsplit candidates of most squared error, and the split ones above
-    // them; worst first, ties to the lower level, then the lower label (the same on every
-    // run). A part's error is within its parent's, so a parent comes before its parts.
+    // Worst first, ties to the lower level, then the lower label (the same on every run).
+    // A part's error is within its parent's, so a parent comes before its parts.
     let order = |a: &Node, b: &Node| {
         b.score
             .total_cmp(&a.score)
             .then(a.level.cmp(&b.level))
             .then(a.label.cmp(&b.label))
     };
-    let mut leaves: Vec<usize> = (0..nodes.len()).filter(|&j| !nodes[j].split).collect();
-    leaves.sort_by(|&a, &b| order(&nodes[a], &nodes[b]));
-    let mut keep = vec![false; nodes.len()];
-    for &j in leaves.iter().take(options.max_spots) {
-        let mut at = Some(j);
-        while let Some(k) = at.filter(|&k| !keep[k]) {
-            keep[k] = true;
-            at = nodes[k].parent;
-        }
-    }
-    let mut kept: Vec<usize> = (0..nodes.len()).filter(|&j| keep[j]).collect();
-    kept.sort_by(|&a, &b| order(&nodes[a], &nodes[b]));
+    let mut all: Vec<usize> = (0..nodes.len()).collect();
+    all.sort_by(|&a, &b| order(&nodes[a], &nodes[b]));
     let mut position = vec![usize::MAX; nodes.len()];
-    for (i, &j) in kept.iter().enumerate() {
+    for (i, &j) in all.iter().enumerate() {
         position[j] = i;
     }
+    let parents: Vec<Option<usize>> = all
+        .iter()
+        .map(|&j| nodes[j].parent.map(|p| position[p]))
+        .collect();
+    let keep = within_spots(&parents, options.max_spots);
+    // The kept ones' indices among themselves.
+    let mut index = vec![usize::MAX; all.len()];
+    let mut n = 0;
+    for (i, &k) in keep.iter().enumerate() {
+        if k {
+            index[i] = n;
+            n += 1;
+        }
+    }
     let mut nodes: Vec<Option<Node>> = nodes.into_iter().map(Some).collect();
-    kept.iter()
-        .map(|&j| {
-            let node = nodes[j].take().expect("each once");
-            FoundSpot {
-                spot: node.spot,
-                parent: node.parent.map(|p| position[p]),
-            }
+    all.iter()
+        .zip(&parents)
+        .zip(&keep)
+        .filter(|(_, &k)| k)
+        .map(|((&j, parent), _)| FoundSpot {
+            spot: nodes[j].take().expect("each once").spot,
+            parent: parent.map(|p| index[p]),
         })
         .collect()
+}
+
+/// Which candidates to keep, given worst first with their parents (`parents[i]` before
+/// `i`): each in turn, if its parent is kept, while the kept tree's leaves — the most
+/// spots it can lay — are at most `max_spots`. A root adds a leaf, a split spot's first
+/// part none (it takes its parent's place as a leaf), any further part one. So a split spot
+/// comes in as early as its score says, and one none of whose parts fits is laid whole.
+fn within_spots(parents: &[Option<usize>], max_spots: usize) -> Vec<bool> {
+    let mut keep = vec![false; parents.len()];
+    let mut has_part = vec![false; parents.len()];
+    let mut leaves = 0;
+    for (i, &parent) in parents.iter().enumerate() {
+        let adds = match parent {
+            None => 1,
+            Some(p) if !keep[p] => continue,
+            Some(p) => usize::from(has_part[p]),
+        };
+        if leaves + adds > max_spots {
+            continue;
+        }
+        leaves += adds;
+        keep[i] = true;
+        if let Some(p) = parent {
+            has_part[p] = true;
+        }
+    }
+    keep
 }
 
 /// A candidate of [`find_spots`].
@@ -563,6 +594,18 @@ mod tests {
             spot: Spot { window, mask },
             parent,
         }
+    }
+
+    #[test]
+    fn a_split_spot_competes_for_the_most_spots_by_its_own_error() {
+        // Worst first: 0 (split into 3 and 4), then 1 and 2 alone, then 0's parts.
+        let parents = [None, None, None, Some(0), Some(0)];
+        assert_eq!(within_spots(&parents, 2), [true, true, false, true, false]);
+        assert_eq!(within_spots(&parents, 3), [true, true, true, true, false]);
+        assert_eq!(within_spots(&parents, 4), [true; 5]);
+        assert_eq!(within_spots(&parents, 0), [false; 5]);
+        // A part whose parent is left out is left out too.
+        assert_eq!(within_spots(&[None, Some(0)], 0), [false, false]);
     }
 
     #[test]
