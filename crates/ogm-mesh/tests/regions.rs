@@ -52,6 +52,24 @@ fn coverage(x: usize, y: usize, inside: impl Fn(f32, f32) -> bool) -> f32 {
     n as f32 / 16.0
 }
 
+/// Pixel `(x, y)`'s colour `out` with the anti-aliased `disks` (centre, radius, colour)
+/// painted over it.
+fn paint_disks(out: &mut [f32; 3], x: usize, y: usize, disks: &[(f32, f32, f32, [f32; 3])]) {
+    for &(cx, cy, r, c) in disks {
+        let a = coverage(x, y, |sx, sy| (sx - cx).powi(2) + (sy - cy).powi(2) < r * r);
+        for k in 0..3 {
+            out[k] = a * c[k] + (1.0 - a) * out[k];
+        }
+    }
+}
+
+/// The bounding box of a mesh's points.
+fn points_box(mesh: &ogm_mesh::GradientMesh) -> (DVec2, DVec2) {
+    let far = (DVec2::MAX, DVec2::MIN);
+    let points = mesh.points().iter();
+    points.fold(far, |(lo, hi), p| (lo.min(p.pos), hi.max(p.pos)))
+}
+
 /// A red disk on a blue-to-green horizontal gradient.
 fn disk_on_gradient(w: usize, h: usize) -> Image {
     let mut img = Image::new(w, h, 3);
@@ -207,12 +225,7 @@ fn marks_on_gradient(w: usize, h: usize) -> Image {
         for x in 0..w {
             let (u, v) = (x as f32 / w as f32, y as f32 / h as f32);
             let mut out = [0.08 + 0.1 * u, 0.06 + 0.08 * v, 0.12];
-            for &(cx, cy, r, c) in &marks {
-                let a = coverage(x, y, |sx, sy| (sx - cx).powi(2) + (sy - cy).powi(2) < r * r);
-                for k in 0..3 {
-                    out[k] = a * c[k] + (1.0 - a) * out[k];
-                }
-            }
+            paint_disks(&mut out, x, y, &marks);
             img.pixel_mut(x, y).copy_from_slice(&out);
         }
     }
@@ -249,14 +262,7 @@ fn small_marks_become_spots_that_draw_them() {
         "{with:.2} dB with the spots, {before:.2} without"
     );
     // The marks are the spots': a spot's points' bounding box holds the mark's centre.
-    let boxes: Vec<(DVec2, DVec2)> = done.artwork.meshes[1..]
-        .iter()
-        .map(|mesh| {
-            let far = (DVec2::MAX, DVec2::MIN);
-            let points = mesh.points().iter();
-            points.fold(far, |(lo, hi), p| (lo.min(p.pos), hi.max(p.pos)))
-        })
-        .collect();
+    let boxes: Vec<(DVec2, DVec2)> = done.artwork.meshes[1..].iter().map(points_box).collect();
     let on_a_spot = marks(160, 120)
         .iter()
         .filter(|&&(cx, cy, _, _)| {
@@ -732,12 +738,10 @@ fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers(
         .iter()
         .filter(|&&(cx, cy, _, _)| {
             let c = DVec2::new(f64::from(cx), f64::from(cy));
-            spots.iter().any(|mesh| {
-                let far = (DVec2::MAX, DVec2::MIN);
-                let points = mesh.points().iter();
-                let (lo, hi) = points.fold(far, |(lo, hi), p| (lo.min(p.pos), hi.max(p.pos)));
-                c.cmpge(lo).all() && c.cmple(hi).all()
-            })
+            spots
+                .iter()
+                .map(points_box)
+                .any(|(lo, hi)| c.cmpge(lo).all() && c.cmple(hi).all())
         })
         .count();
     // Measured: 11 (12 before spots were split, session 24; 7 with the seeds taken at the
@@ -830,12 +834,7 @@ fn clusters_on_gradient(w: usize, h: usize) -> Image {
                     *c += glow;
                 }
             }
-            for &(cx, cy, r, c) in &disks {
-                let a = coverage(x, y, |sx, sy| (sx - cx).powi(2) + (sy - cy).powi(2) < r * r);
-                for k in 0..3 {
-                    out[k] = a * c[k] + (1.0 - a) * out[k];
-                }
-            }
+            paint_disks(&mut out, x, y, &disks);
             img.pixel_mut(x, y).copy_from_slice(&out);
         }
     }
@@ -852,14 +851,7 @@ fn a_spot_over_several_marks_is_laid_as_a_spot_for_each() {
     let disks = clustered_marks(w, h);
     // A disk is drawn by a spot of its own when some spot's points' bounding box holds its
     // centre and no other disk's.
-    let boxes: Vec<(DVec2, DVec2)> = spots
-        .iter()
-        .map(|mesh| {
-            let far = (DVec2::MAX, DVec2::MIN);
-            let points = mesh.points().iter();
-            points.fold(far, |(lo, hi), p| (lo.min(p.pos), hi.max(p.pos)))
-        })
-        .collect();
+    let boxes: Vec<(DVec2, DVec2)> = spots.iter().map(points_box).collect();
     let centre = |d: &(f32, f32, f32, [f32; 3])| DVec2::new(f64::from(d.0), f64::from(d.1));
     let holds = |b: &(DVec2, DVec2), c: DVec2| c.cmpge(b.0).all() && c.cmple(b.1).all();
     let own = disks
