@@ -33,7 +33,7 @@
 use ogm_raster::{Connectivity, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
-use super::layers::{over_gain, paint_over, render_on_box, Layers};
+use super::layers::{over_gain, paint_over, render_on_box, Layers, Placed};
 use super::Job;
 use crate::init::initial_parts;
 use crate::pipeline::ObjectReport;
@@ -113,28 +113,36 @@ pub(super) fn add_spots(
         .filter_map(|(k, job)| fit(job).map(|(mesh, report)| (k, mesh, report)))
         .collect();
     let (w, h) = (rgb.width(), rgb.height());
-    // What each fitted mesh would lower the error by, laid alone on the layers, less its
-    // points' cost (those that do not pay count nothing: `lay_spots` would not keep them).
-    let net: Vec<f64> = fitted
+    // Each fitted mesh rendered on its box, once (one that cannot be is left out), and what
+    // it would lower the error by laid alone on the layers, less its points' cost (those
+    // that do not pay count nothing: `lay_spots` would not keep them).
+    let placed: Vec<Option<Placed>> = fitted
         .par_iter()
-        .map(|(_, mesh, _)| match render_on_box(mesh, w, h) {
-            Ok(Some((layer, at))) => {
-                let gain = over_gain(&layers.canvas, &layer, rgb, at);
+        .map(|(_, mesh, _)| render_on_box(mesh, w, h).ok().flatten())
+        .collect();
+    let net: Vec<f64> = fitted
+        .iter()
+        .zip(&placed)
+        .map(|((_, mesh, _), p)| {
+            p.as_ref().map_or(0.0, |(layer, at)| {
+                let gain = over_gain(&layers.canvas, layer, rgb, *at);
                 (gain - cost * mesh.points().len() as f64).max(0.0)
-            }
-            _ => 0.0,
+            })
         })
         .collect();
-    let chosen = choose_spots(
-        &found,
-        &fitted.iter().map(|f| f.0).collect::<Vec<_>>(),
-        &net,
-    );
-    let candidates: Vec<usize> = (0..fitted.len()).filter(|&j| chosen[fitted[j].0]).collect();
-    let meshes: Vec<&GradientMesh> = candidates.iter().map(|&j| &fitted[j].1).collect();
-    let kept: Vec<usize> = lay_spots(&mut layers.canvas, rgb, &meshes, cost, room)
+    let spot_of: Vec<usize> = fitted.iter().map(|f| f.0).collect();
+    let chosen = choose_spots(&found, &spot_of, &net);
+    let candidates: Vec<(usize, usize, &Placed)> = fitted
+        .iter()
+        .zip(&placed)
+        .enumerate()
+        .filter(|(_, ((k, _, _), _))| chosen[*k])
+        .filter_map(|(j, ((_, mesh, _), p))| p.as_ref().map(|p| (j, mesh.points().len(), p)))
+        .collect();
+    let laid: Vec<(usize, &Placed)> = candidates.iter().map(|&(_, n, p)| (n, p)).collect();
+    let kept: Vec<usize> = lay_spots(&mut layers.canvas, rgb, &laid, cost, room)
         .into_iter()
-        .map(|i| candidates[i])
+        .map(|i| candidates[i].0)
         .collect();
     let mut spots = SpotCount {
         found: found.len(),
@@ -340,7 +348,7 @@ pub(super) fn find_spots(
     // wrong pixels around a large area is no spot.
     let largest = (SPOT_REGIONS * options.min_region * (w * h) as f64) as usize;
     let rim = RIM.ceil() as usize;
-    // Every candidate, with its parent candidate and whether it is split.
+    // Every candidate, with the split candidate it is a part of.
     let mut nodes: Vec<Node> = Vec::new();
     // The last level's candidates (indices into `nodes`), by increasing label: each is also
     // tried as its parts at the next level if it holds `SPLIT_PARTS` or more of them.
@@ -412,7 +420,6 @@ pub(super) fn find_spots(
                 label: region.label,
                 spot: Spot { window, mask },
                 parent: None,
-                split: false,
             };
             candidates.push((parent, node));
         }
@@ -429,7 +436,6 @@ pub(super) fn find_spots(
         let mut split = Vec::new();
         for (&j, &p) in provisional.iter().zip(&parts) {
             if p >= SPLIT_PARTS {
-                nodes[j].split = true;
                 split.push((nodes[j].label, j));
             }
         }
@@ -473,11 +479,11 @@ pub(super) fn find_spots(
     for (i, &j) in all.iter().enumerate() {
         position[j] = i;
     }
-    let parents: Vec<Option<usize>> = all
+    let parent_of: Vec<Option<usize>> = all
         .iter()
         .map(|&j| nodes[j].parent.map(|p| position[p]))
         .collect();
-    let keep = within_spots(&parents, options.max_spots);
+    let keep = within_spots(&parent_of, options.max_spots);
     // The kept ones' indices among themselves.
     let mut index = vec![usize::MAX; all.len()];
     let mut n = 0;
@@ -489,7 +495,7 @@ pub(super) fn find_spots(
     }
     let mut nodes: Vec<Option<Node>> = nodes.into_iter().map(Some).collect();
     all.iter()
-        .zip(&parents)
+        .zip(&parent_of)
         .zip(&keep)
         .filter(|(_, &k)| k)
         .map(|((&j, parent), _)| FoundSpot {
@@ -534,8 +540,6 @@ struct Node {
     spot: Spot,
     /// The split candidate this is a part of.
     parent: Option<usize>,
-    /// Tried as its parts too.
-    split: bool,
 }
 
 /// A spot of [`find_spots`]: its window and mask, and the spot (earlier in the list) of
@@ -545,33 +549,28 @@ pub(super) struct FoundSpot {
     pub(super) parent: Option<usize>,
 }
 
-/// Lays the fitted spot meshes (on the frame) over `canvas` in order, keeping those that
-/// lower the squared error of the pixels they paint by more than `cost` a point (as
+/// Lays the fitted spot meshes over `canvas` in order, each given by its points and its
+/// render on the box of its control polygons ([`render_on_box`]), keeping those that lower
+/// the squared error of the pixels they paint by more than `cost` a point (as
 /// [`layer`](super::layers::layer) keeps a region's mesh), with at most `room` points in
-/// all; the kept ones' indices, `canvas` painted with them. Each is rendered on the box of
-/// its control polygons (grown by a pixel for the anti-aliased edge) within the frame; one
-/// that cannot be rendered is left out.
+/// all; the kept ones' indices, `canvas` painted with them.
 pub(super) fn lay_spots(
     canvas: &mut [f32],
     rgb: &Image,
-    fitted: &[&GradientMesh],
+    fitted: &[(usize, &Placed)],
     cost: f64,
     mut room: Option<usize>,
 ) -> Vec<usize> {
-    let (w, h) = (rgb.width(), rgb.height());
+    let w = rgb.width();
     let mut kept = Vec::new();
-    for (j, &mesh) in fitted.iter().enumerate() {
-        let points = mesh.points().len();
+    for (j, &(points, (layer, at))) in fitted.iter().enumerate() {
         if room.is_some_and(|r| points > r) {
             continue;
         }
-        let Ok(Some((layer, at))) = render_on_box(mesh, w, h) else {
-            continue;
-        };
-        let gain = over_gain(canvas, &layer, rgb, at);
+        let gain = over_gain(canvas, layer, rgb, *at);
         if gain > cost * points as f64 {
             room = room.map(|r| r - points);
-            paint_over(canvas, w, &layer, at, None);
+            paint_over(canvas, w, layer, *at, None);
             kept.push(j);
         }
     }
