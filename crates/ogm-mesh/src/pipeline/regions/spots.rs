@@ -30,7 +30,7 @@
 //! ([`most_gain`]). Spot fits send the observer no events and are not counted in
 //! [`Event::Initialised`](crate::pipeline::Event::Initialised).
 
-use ogm_raster::{Connectivity, Image, Mask, PixelRect};
+use ogm_raster::{Connectivity, ForegroundOptions, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
 use super::layers::{over_gain, paint_over, render_on_box, Layers, Placed};
@@ -83,14 +83,27 @@ pub(super) fn add_spots(
             let b = spot.mask.bounding_box().unwrap_or(spot.window);
             let side = b.width().min(b.height()) as f64;
             let extent = options.patch_extent.min(side / 2.0);
+            // Its colours from its target as it is, with no foreground estimate: the target
+            // is the photo inside the spot and the layers' render on its rim, where its
+            // edge should meet them (the estimate, made for a cut-out object's mixed outline
+            // pixels, pushed the spot's own colour out onto the rim, and took a quarter of
+            // the spots' initialisation).
             let spot_init = InitOptions {
                 patch_extent: Some(extent.max(init.min_patch_size)),
+                foreground: ForegroundOptions {
+                    inner_margin: 0.0,
+                    outer_band: 0.0,
+                    ..init.foreground
+                },
                 ..init.clone()
             };
             // A spot that cannot be meshed is left out.
             let parts = initial_parts(&image, &mask, &[], &Guides::default(), &spot_init);
-            let most = most_gain(&mask, spot.window, &layers.canvas, rgb);
+            let canvas: &[f32] = &layers.canvas;
             let jobs = parts.unwrap_or_default().into_iter().map(move |mut init| {
+                // On the part's own pixels: a part of a split spot paints only those.
+                let part = init.mask.as_ref().unwrap_or(&mask);
+                let most = most_gain(part, spot.window, canvas, rgb);
                 if most <= cost * init.object.mesh.points().len() as f64 {
                     return None;
                 }
@@ -246,7 +259,9 @@ fn blended(spot: &Spot, canvas: &[f32], rgb: &Image) -> (Mask, Image) {
 /// `mask` (in `window`) grown by a pixel: the most a mesh fitted to the mask can lower the
 /// error by ([`over_gain`]), since its outline runs along the mask's and it paints no pixel
 /// beyond the anti-aliased one. A part that cannot pay its points with it is not fitted
-/// (8–31 % of the spot fits on seven photos, the same artworks).
+/// (8–31 % of the spot fits on seven photos, the same artworks; measured on the part's own
+/// mask rather than its spot's since session 25, 6 % fewer fits on eight photos, none of
+/// which paid).
 fn most_gain(mask: &Mask, window: PixelRect, canvas: &[f32], rgb: &Image) -> f64 {
     let grown = mask.dilate(1.0);
     let (w, lw) = (rgb.width(), window.width());
