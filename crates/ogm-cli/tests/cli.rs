@@ -120,6 +120,8 @@ fn bad_input_fails_cleanly_and_writes_nothing() {
         &["vectorize", "broken.png"],
         &["vectorize", "--grid", "0x3"],
         &["vectorize", "--grid", "ten"],
+        &["vectorize", "--colors", "exact"],
+        &["vectorize", "--colors", "free", "--free-colors"],
         &["vectorize", "--mask", "small.png"],
         &["vectorize", "small.png", "-o", "small.png"],
         &["render", "bad.ogm.json", "-o", "out.png"],

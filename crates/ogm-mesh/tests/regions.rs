@@ -159,7 +159,8 @@ fn a_disk_on_a_gradient_gives_two_meshes_that_draw_it() {
         m.psnr,
         f.psnr
     );
-    // Measured 36.81 dB, E_px 2.30 (the frame mesh alone: 34.87 dB).
+    // Measured 36.78 dB, E_px 2.29 (the frame mesh alone: 34.87 dB; 36.81 dB, E_px 2.30
+    // before the regions' colours were free, session 25).
     assert!(
         m.psnr > 35.0 && m.e_px < 3.0,
         "{:.2} dB, E_px {:.2}",
@@ -191,7 +192,7 @@ fn regions_cover_the_frame_and_layers_never_make_it_worse() {
     let alone = background.render_at_scale(1.0).unwrap();
     let with = metrics::compare(&image, &rendered, None).unwrap().psnr;
     let without = metrics::compare(&image, &alone, None).unwrap().psnr;
-    // Measured 24.34 dB with the regions, 22.64 dB without.
+    // Measured 30.31 dB with the regions and spots, 26.83 dB without (session 25).
     assert!(
         with > without + 1.0,
         "{with:.2} dB with the regions, {without:.2} without"
@@ -256,7 +257,8 @@ fn small_marks_become_spots_that_draw_them() {
     let with = metrics::compare(&image, &rendered, None).unwrap().psnr;
     let alone = without.artwork.render_at_scale(1.0).unwrap();
     let before = metrics::compare(&image, &alone, None).unwrap().psnr;
-    // Measured 32.90 dB with the spots (13 found, 13 kept), 25.70 dB without.
+    // Measured 33.17 dB with the spots (13 found, 13 kept), 25.70 dB without (32.90 dB with
+    // the spots' colours sampled, before session 25).
     assert!(
         with > before + 3.0,
         "{with:.2} dB with the spots, {before:.2} without"
@@ -302,6 +304,29 @@ fn refined(image: &Image, adaptive: AdaptiveOptions) -> Vectorization {
 }
 
 #[test]
+fn regions_and_spots_take_free_colours_and_the_background_stays_the_frame_mesh() {
+    let image = scene(128, 96);
+    let free = run(&image, &RegionOptions::default()).unwrap();
+    let sampled = RegionOptions {
+        free_colors: false,
+        ..RegionOptions::default()
+    };
+    let sampled = run(&image, &sampled).unwrap();
+    // The background is the frame mesh of the fit options (sampled colours) either way.
+    assert_eq!(free.artwork.meshes[0], sampled.artwork.meshes[0]);
+    let psnr = |v: &Vectorization| {
+        let rendered = v.artwork.render_at_scale(1.0).unwrap();
+        metrics::compare(&image, &rendered, None).unwrap().psnr
+    };
+    let (f, s) = (psnr(&free), psnr(&sampled));
+    // Measured 33.08 against 32.73 dB (194 and 188 points).
+    assert!(
+        f > s + 0.2,
+        "{f:.2} dB with free colours, {s:.2} dB sampled"
+    );
+}
+
+#[test]
 fn a_point_budget_is_the_artworks_and_more_points_draw_it_better() {
     let image = scene(128, 96);
     let plain = run(&image, &RegionOptions::default()).unwrap();
@@ -328,8 +353,8 @@ fn a_point_budget_is_the_artworks_and_more_points_draw_it_better() {
         assert!(now > last, "{n} points: {now:.2} dB, fewer: {last:.2} dB");
         last = now;
     }
-    // Measured: 19.50 dB at 4 points, 29.01 at 64, 36.60 at 388 (of 393); 32.05 dB plain
-    // (131 points).
+    // Measured (session 25): 19.50 dB at 4 points, 30.92 at 94 (of 97), 37.13 at 525 (of
+    // 582); 33.08 dB plain (194 points).
     let plain = psnr(&plain);
     assert!(
         last > plain + 1.0,
@@ -639,7 +664,7 @@ fn a_photo_larger_than_the_work_size_gets_the_meshes_of_that_size_mapped_onto_it
         "{corner}"
     );
     // It draws the large photo as the small photo's meshes scaled by 2 do (measured 33.61
-    // against 33.53 dB): the detail of the work size. (Fitted at 240×160 with the lengths
+    // against 33.52 dB): the detail of the work size. (Fitted at 240×160 with the lengths
     // meant for 120×80, the frame mesh alone gives 38.0 dB on these 1-px anti-aliased
     // edges: docs/regions.md, Large photos.)
     let rendered = large.artwork.render_at_scale(1.0).unwrap();
@@ -744,7 +769,8 @@ fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers(
                 .any(|(lo, hi)| c.cmpge(lo).all() && c.cmple(hi).all())
         })
         .count();
-    // Measured: 11 (12 before spots were split, session 24; 7 with the seeds taken at the
+    // Measured: 12 (11 before the spots' colours were free, session 25; 12 before spots were
+    // split, session 24; 7 with the seeds taken at the
     // first threshold alone).
     assert!(
         on_a_spot >= 10,
@@ -754,7 +780,8 @@ fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers(
     let alone = without.artwork.render_at_scale(1.0).unwrap();
     let with = metrics::compare(&image, &rendered, None).unwrap().psnr;
     let before = metrics::compare(&image, &alone, None).unwrap().psnr;
-    // Measured 29.99 dB with the spots (29.97 before they were split), 25.94 dB without (27.70 dB with the seeds taken at
+    // Measured 30.19 dB with the spots, 26.21 dB without (29.99 and 25.94 with sampled
+    // colours before session 25; 29.97 before they were split; 27.70 dB with the seeds taken at
     // the first threshold alone; 28.92 dB for spots fitted to the photo up to their edge).
     assert!(
         with > before + 3.0,
@@ -784,7 +811,8 @@ fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers(
         }
     }
     let seam = mean_levels(&rendered, &alone, &edge);
-    // Measured 2.90 levels (2.42 before spots were split, session 24; 3.76 for spots fitted
+    // Measured 2.49 levels (2.90 with sampled colours before session 25; 2.42 before spots
+    // were split, session 24; 3.76 for spots fitted
     // to the photo up to their edge).
     assert!(
         seam < 3.0,

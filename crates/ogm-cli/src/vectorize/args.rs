@@ -126,7 +126,12 @@ pub(crate) struct Args {
     /// heat map, metrics, energy per LM iteration, warnings and the settings.
     #[arg(long)]
     pub(super) report: Option<PathBuf>,
-    /// Fit point colours as unknowns instead of sampling them from the image.
+    /// Point colours: free (fitted as unknowns) or sampled (taken from the image where the
+    /// point lies, the paper's) [default: free for a photo cut into regions, sampled for
+    /// an object or the frame; see docs/fit.md and docs/regions.md]
+    #[arg(long, value_parser = parse_colors, conflicts_with = "free_colors")]
+    pub(super) colors: Option<Colors>,
+    /// The same as --colors free.
     #[arg(long)]
     pub(super) free_colors: bool,
     /// Refuse images (and masks, label images) of more pixels than this, checked from the
@@ -150,6 +155,24 @@ impl fmt::Display for Grid {
 
 pub(super) fn parse_grid(s: &str) -> Result<Grid, String> {
     crate::render::parse_size(s).map(Grid)
+}
+
+/// A `--colors` value: how point colours are fitted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Colors {
+    /// Unknowns of the fit.
+    Free,
+    /// `c = I(x, y)`, sampled from the image.
+    Sampled,
+}
+
+/// A `--colors` value.
+pub(super) fn parse_colors(s: &str) -> Result<Colors, String> {
+    match s {
+        "free" => Ok(Colors::Free),
+        "sampled" => Ok(Colors::Sampled),
+        _ => Err(format!("expected free or sampled, got '{s}'")),
+    }
 }
 
 /// A `--detail` value.

@@ -1,6 +1,6 @@
 //! `ogm vectorize [IMAGE|DIR]... [--mask MASK.png]... [--labels LABELS.png] [--guides G.svg|G.json]
 //! [--corners X,Y,X,Y,X,Y,X,Y] [--no-fill-holes] [--grid CxR] [--iterations N] [--levels N]
-//! [--lambda L] [--beta B] [--free-colors] [-v|-q] [--threads N] [--out-dir DIR]
+//! [--lambda L] [--beta B] [--colors free|sampled] [-v|-q] [--threads N] [--out-dir DIR]
 //! [-o OUT.ogm.json|OUT.ogm] [--quality Q] [--png OUT.png] [--pdf OUT.pdf] [--eps OUT.eps]
 //! [--svg OUT.svg] [--report OUT.html] [--tolerance LEVELS]`.
 //!
@@ -37,7 +37,7 @@ mod args;
 mod image;
 
 pub(crate) use self::args::Args;
-use self::args::Grid;
+use self::args::{Colors, Grid};
 pub(crate) use self::image::Trace;
 use self::image::{flag_error, vectorize_image};
 
@@ -173,7 +173,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         iterations: args.iterations,
         lambda: args.lambda,
         beta: args.beta,
-        free_colors: args.free_colors,
+        free_colors: args.free_colors || args.colors == Some(Colors::Free),
         levels: args.levels,
         ..options.fit
     };
@@ -205,6 +205,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
                 r.background_takes_region = false;
             }
             r.work_pixels = args.work_pixels;
+            r.free_colors = args.colors != Some(Colors::Sampled);
             if let Some(n) = args.spots {
                 r.max_spots = n;
             }

@@ -78,6 +78,12 @@ pub struct RegionOptions {
     /// (channels in 0–1, summed over pixels and channels) it lowers per point, at the work
     /// size as [`RegionOptions::point_cost`] is. At least that.
     pub spot_cost: f64,
+    /// Fit the point colours of the region and spot meshes as unknowns
+    /// ([`FitOptions::free_colors`](crate::fit::FitOptions::free_colors)) whatever the fit
+    /// options say; the background stays the frame mesh of the fit options. Default true:
+    /// on fourteen photos +0.0 to +0.4 dB for about the same bytes (`docs/regions.md`,
+    /// Free colours). With false, the fit options decide for every mesh.
+    pub free_colors: bool,
     /// Most pixels a photo is cut and fitted at: a larger photo is resampled (area
     /// average, [`Image::resampled`]) to about this many pixels, vectorized, and its meshes
     /// mapped back onto the photo's frame. A mesh is resolution-free, and the lengths
@@ -145,6 +151,7 @@ impl Detail {
             max_spots,
             spot_error: RegionOptions::DEFAULT_SPOT_ERROR,
             spot_cost: RegionOptions::DEFAULT_SPOT_COST,
+            free_colors: true,
             work_pixels: RegionOptions::DEFAULT_WORK_PIXELS,
         }
     }

@@ -258,6 +258,9 @@ where
         let mut windowed = fit_options.clone();
         if job.placement.is_some() {
             windowed.fit.frame_size = Some((w, h));
+            // A region's or spot's colours free (`RegionOptions::free_colors`); the
+            // background stays the frame mesh.
+            windowed.fit.free_colors |= regions.free_colors;
         }
         let fitted = fit_to_target(
             target,
