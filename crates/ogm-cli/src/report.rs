@@ -36,6 +36,8 @@ pub(crate) struct Input<'a> {
     pub(crate) command: &'a str,
     /// The options the pipeline ran with.
     pub(crate) options: &'a ogm_mesh::VectorizeOptions,
+    /// The region options of a photo cut into regions.
+    pub(crate) regions: Option<&'a ogm_mesh::init::RegionOptions>,
     /// Wall time so far, seconds.
     pub(crate) seconds: f64,
 }
@@ -541,7 +543,10 @@ pub(crate) fn html(input: &Input<'_>) -> Result<String, CliError> {
         "<h2>Settings to reproduce</h2><pre>{}</pre><p>ogm {}; the outputs are the same bytes for any thread count.</p><details><summary>Every option as the pipeline received it</summary><pre>{}</pre></details>",
         esc(input.command),
         env!("CARGO_PKG_VERSION"),
-        esc(&format!("{:#?}", input.options))
+        esc(&match input.regions {
+            Some(r) => format!("{:#?}\n{r:#?}", input.options),
+            None => format!("{:#?}", input.options),
+        })
     );
     s.push_str("</body></html>\n");
     Ok(s)

@@ -138,6 +138,35 @@ fn bad_input_fails_cleanly_and_writes_nothing() {
 }
 
 #[test]
+fn colors_free_is_the_regions_default_and_sampled_changes_their_meshes() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/coffee.png"),
+        d.join("in.png"),
+    )
+    .unwrap();
+    // At a small work size (173x115) the photo still has region meshes and spots.
+    let run = |tag: &str, colors: &[&str]| {
+        let out = format!("{tag}.ogm.json");
+        let mut args = vec!["vectorize", "in.png", "--work-pixels", "20000", "-o", &out];
+        args.extend(["--png", "p.png"]);
+        args.extend(colors);
+        let o = ogm(d, &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let summary = String::from_utf8(o.stdout).unwrap();
+        assert!(!summary.contains(" 0 region meshes"), "{summary}");
+        std::fs::read(d.join(&out)).unwrap()
+    };
+    let default = run("a", &[]);
+    // `--colors free` frees the regions' and spots' colours, as the default does, and
+    // leaves the background the frame mesh.
+    assert_eq!(default, run("b", &["--colors", "free"]));
+    assert_eq!(default, run("c", &["--free-colors"]));
+    assert_ne!(default, run("d", &["--colors", "sampled"]));
+}
+
+#[test]
 fn the_same_bytes_on_every_run_and_thread_count() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(

@@ -127,8 +127,9 @@ pub(crate) struct Args {
     #[arg(long)]
     pub(super) report: Option<PathBuf>,
     /// Point colours: free (fitted as unknowns) or sampled (taken from the image where the
-    /// point lies, the paper's) [default: free for a photo cut into regions, sampled for
-    /// an object or the frame; see docs/fit.md and docs/regions.md]
+    /// point lies, the paper's) [default: free for the region and spot meshes of a photo
+    /// cut into regions, whose background stays the sampled frame mesh; sampled for an
+    /// object or the frame; see docs/fit.md and docs/regions.md]
     #[arg(long, value_parser = parse_colors, conflicts_with = "free_colors")]
     pub(super) colors: Option<Colors>,
     /// The same as --colors free.

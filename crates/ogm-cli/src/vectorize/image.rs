@@ -46,6 +46,17 @@ pub(super) fn vectorize_image(
             _ => Objects::Auto,
         },
     };
+    // A photo cut into regions takes its meshes' colours from `RegionOptions::free_colors`
+    // (`--colors`), its background staying the frame mesh; the fit options' choice is an
+    // object's (`--colors free` on regions would free the background too).
+    let regions = match objects {
+        Objects::Regions(r) => Some(r),
+        _ => None,
+    };
+    let mut options = s.options.clone();
+    if regions.is_some() {
+        options.fit.free_colors = false;
+    }
     bar.stage("building the initial meshes");
     let verbose = s.verbose;
     // Per run (each starts with `Initialised`: a size budget's whole pipelines, a photo's
@@ -114,7 +125,7 @@ pub(super) fn vectorize_image(
     let unmeasured: Mutex<Option<String>> = Mutex::new(None);
     let (result, sized) = match s.max_bytes {
         None => (
-            vectorize(&image, objects, &guides, &s.options, observer),
+            vectorize(&image, objects, &guides, &options, observer),
             None,
         ),
         Some(limit) => {
@@ -134,8 +145,7 @@ pub(super) fn vectorize_image(
                     usize::MAX
                 }
             };
-            match vectorize_within_size(&image, objects, &guides, &s.options, limit, size, observer)
-            {
+            match vectorize_within_size(&image, objects, &guides, &options, limit, size, observer) {
                 Ok((v, r)) => (Ok(v), Some(r)),
                 Err(e) => (Err(e), None),
             }
@@ -237,7 +247,8 @@ pub(super) fn vectorize_image(
             trace: &trace,
             warnings: &warnings,
             command: &s.command,
-            options: &s.options,
+            options: &options,
+            regions,
             seconds: start.elapsed().as_secs_f64(),
         })
         .map_err(CliError::into_work)?;
@@ -254,7 +265,7 @@ pub(super) fn vectorize_image(
                 String::new()
             };
             // A target not reached is said with how far it got.
-            let short = match s.options.adaptive.and_then(|x| x.target_psnr) {
+            let short = match options.adaptive.and_then(|x| x.target_psnr) {
                 Some(t) if a.psnr.1 < t => format!(
                     "; target {t:.2} dB not reached: {:.2} dB at {} points, {:.2} dB short",
                     a.psnr.1,
@@ -293,7 +304,7 @@ pub(super) fn vectorize_image(
     // (A size budget's runs are said above.)
     let refined = result.regions.as_ref().filter(|r| r.refinement.is_some());
     if let Some(r) = refined.filter(|_| sized.is_none()) {
-        said.push(artwork_refined(r, &s.options, art.point_count()));
+        said.push(artwork_refined(r, &options, art.point_count()));
     }
     let what = match (&result.regions, &result.objects[..]) {
         (Some(r), [bg, ..]) => format!(

@@ -16,8 +16,9 @@
 //!    photo (bounding box and [`WINDOW_MARGIN`] px), so its cost follows its size: a grid
 //!    from its size ([`RegionOptions::patch_extent`]), split if its Coons patch would fold
 //!    (`init::split`, at most [`RegionOptions::max_parts`] parts), fitted as on the frame
-//!    ([`FitOptions::frame_size`](crate::fit::FitOptions::frame_size)) to the photo's
-//!    pixels as they are (the regions it encloses paint over it; filling them in smoothly
+//!    ([`FitOptions::frame_size`](crate::fit::FitOptions::frame_size)), its point colours
+//!    free unknowns with [`RegionOptions::free_colors`] (the background's are the fit
+//!    options'), to the photo's pixels as they are (the regions it encloses paint over it; filling them in smoothly
 //!    was measured worse: a region that misses a pixel then shows the filled colour). A
 //!    region that cannot be meshed (too thin, too small) is left to the meshes under it.
 //! 4. **Fits** of all meshes in parallel (rayon; same bytes for any thread count): the

@@ -22,7 +22,9 @@
 //! a spot's mask reaches past the wrong pixels, so
 //! its mesh's outline runs over pixels the layers already draw well, and its mesh reaches
 //! [`BLEND`] px further, fitted there to the layers' render, so that its edge fades into what
-//! it is laid on. Each spot is initialised and fitted like a region (in its own window) and
+//! it is laid on. Each spot is initialised and fitted like a region (in its own window, its
+//! colours free with [`RegionOptions::free_colors`]), but with its initial colours taken
+//! from its target as it is (no foreground estimate), and
 //! kept, as a region's mesh is ([`layer`](super::layers::layer)), only if it lowers the
 //! squared error of the pixels it paints by more than [`RegionOptions::spot_cost`] (at least
 //! [`RegionOptions::point_cost`]) a point, both at the work size ([`RegionOptions::cost_on`]);
