@@ -18,9 +18,10 @@
 //!    (`init::split`, at most [`RegionOptions::max_parts`] parts), fitted as on the frame
 //!    ([`FitOptions::frame_size`](crate::fit::FitOptions::frame_size)), its point colours
 //!    free unknowns with [`RegionOptions::free_colors`] (the background's are the fit
-//!    options'), to the photo's pixels as they are (the regions it encloses paint over it; filling them in smoothly
-//!    was measured worse: a region that misses a pixel then shows the filled colour). A
-//!    region that cannot be meshed (too thin, too small) is left to the meshes under it.
+//!    options'), to the photo's pixels as they are (the regions it encloses paint over
+//!    it; filling them in smoothly was measured worse: a region that misses a pixel then
+//!    shows the filled colour). A region that cannot be meshed (too thin, too small) is
+//!    left to the meshes under it.
 //! 4. **Fits** of all meshes in parallel (rayon; same bytes for any thread count): the
 //!    background's while the regions are initialised and fitted, its observer events held
 //!    until [`Event::Initialised`] has told the mesh count; the regions', largest first.
