@@ -54,7 +54,8 @@
 //! Objects whose corners the guides give are never split; `InitOptions::split = false`
 //! turns the rule off.
 
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
 
 use glam::DVec2;
 use ogm_raster::{Connectivity, Image, Mask, PixelRect};
@@ -170,12 +171,13 @@ pub(crate) fn initial_parts(
             )
         }
     };
+    let folds = Folds::default();
     let (whole, fold_before) = if steps == 0 {
         let whole = make_whole()?;
         let fold = folded(&whole.warnings);
         (Some(whole), fold)
     } else {
-        (None, coons_fold(&small(&filled), options))
+        (None, folds.of(&small(&filled), options))
     };
     let keep_whole = move || -> Result<Vec<Initial>, MeshError> {
         match whole {
@@ -188,14 +190,15 @@ pub(crate) fn initial_parts(
     }
     // The parts, and those whose sides give the grids, with their scale.
     let (pieces, sided, opened) = if steps == 0 {
-        let (pieces, opened) = pieces_of(&filled, &holes, fold_before, options);
+        let (pieces, opened) = pieces_of(&filled, &holes, fold_before, options, &folds);
         (Some(pieces), None, opened)
     } else {
         let holes_small: Vec<Hole> = holes
             .iter()
             .map(|h| (0..steps).fold(h.clone(), |h, _| h.downsample()))
             .collect();
-        let (coarse, opened) = pieces_of(&small(&filled), &holes_small, fold_before, options);
+        let (coarse, opened) =
+            pieces_of(&small(&filled), &holes_small, fold_before, options, &folds);
         // The parts are carried onto the object's pixels without its large holes, also
         // when those are left filled: they are not fitted, and a hole on a seam between
         // parts is left unpainted there.
@@ -291,7 +294,13 @@ pub(crate) fn initial_parts(
 /// `options.max_parts` pieces: a mask of noise, one object with hundreds of holes, was cut
 /// into 399 parts that took 269 s to fit (`docs/reliability.md`). Each piece is then
 /// split as an object is, so a thin ring may end in more parts than that.
-fn pieces_of(filled: &Mask, holes: &[Hole], fold: f64, options: &InitOptions) -> (Vec<Mask>, bool) {
+fn pieces_of(
+    filled: &Mask,
+    holes: &[Hole],
+    fold: f64,
+    options: &InitOptions,
+    folds: &Folds,
+) -> (Vec<Mask>, bool) {
     let most = options.max_parts;
     let opened = (!holes.is_empty())
         .then(|| cut_holes(&with_holes(filled, holes, false), holes))
@@ -302,17 +311,17 @@ fn pieces_of(filled: &Mask, holes: &[Hole], fold: f64, options: &InitOptions) ->
                 .into_iter()
                 .flat_map(|p| {
                     let p = p.fill_holes();
-                    let f = coons_fold(&p, options);
-                    decompose(&p, f, options)
+                    let f = folds.of(&p, options);
+                    decompose(&p, f, options, folds)
                 })
                 .collect();
-            merge_parts(pieces, options)
+            merge_parts(pieces, options, folds)
         });
     match opened {
         Some(pieces) => (pieces, true),
         None if fold < MIN_SPLIT_FOLD => (vec![filled.clone()], false),
         None => (
-            merge_parts(decompose(filled, fold, options), options),
+            merge_parts(decompose(filled, fold, options, folds), options, folds),
             false,
         ),
     }
@@ -376,16 +385,57 @@ fn coons_fold(mask: &Mask, options: &InitOptions) -> f64 {
         .map_or(1.0, |fit| fold_check(&fit.patch).unwrap_or(0.0))
 }
 
+/// The fold fractions ([`coons_fold`]) one object's split has measured, by the mask's
+/// pixels in its window (so a mask met again anywhere in the object gives the same key).
+/// The merge measures the parts the cuts measured, and unions of two parts are often the
+/// mask they were cut from (22 % of the fold checks on three sample photos were repeats):
+/// each is traced and fitted once. A value is what [`coons_fold`] computes, so the split
+/// does not depend on what was cached, nor on which thread measured it first.
+#[derive(Default)]
+pub(super) struct Folds(Mutex<HashMap<(usize, usize, Vec<u64>), f64>>);
+
+impl Folds {
+    /// [`coons_fold`] of `mask`, measured once.
+    fn of(&self, mask: &Mask, options: &InitOptions) -> f64 {
+        let Some(rect) = window(mask, 4) else {
+            return 1.0;
+        };
+        let local = mask.crop(rect);
+        let mut bits = vec![0u64; local.data().len().div_ceil(64)];
+        for (i, _) in local.data().iter().enumerate().filter(|(_, &m)| m) {
+            bits[i / 64] |= 1 << (i % 64);
+        }
+        let key = (local.width(), local.height(), bits);
+        let seen = |k| {
+            self.0
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .get(k)
+                .copied()
+        };
+        if let Some(f) = seen(&key) {
+            return f;
+        }
+        // Measured outside the lock; a mask measured twice at once gives the same value.
+        let f = coons_fold(mask, options);
+        self.0
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(key, f);
+        f
+    }
+}
+
 /// `mask` (one part, holes filled) cut into parts in paint order (module docs, 2–4); the
 /// mask itself if no cut lowers the fold fraction `fold`.
-pub(crate) fn decompose(mask: &Mask, fold: f64, options: &InitOptions) -> Vec<Mask> {
+fn decompose(mask: &Mask, fold: f64, options: &InitOptions, folds: &Folds) -> Vec<Mask> {
     let Some(rect) = window(mask, 4) else {
         return vec![mask.clone()];
     };
     let local = mask.crop(rect);
     let mut parts = Vec::new();
     let mut budget = options.max_parts.clamp(2, MAX_PARTS) - 1;
-    split_into(local, fold, options, &mut budget, &mut parts);
+    split_into(local, fold, options, folds, &mut budget, &mut parts);
     let total: f64 = parts.iter().map(|(m, f)| m.count() as f64 * f).sum::<f64>()
         / parts.iter().map(|(m, _)| m.count() as f64).sum::<f64>();
     if parts.len() < 2 || total >= fold {
@@ -402,6 +452,7 @@ fn split_into(
     mask: Mask,
     fold: f64,
     options: &InitOptions,
+    folds: &Folds,
     budget: &mut usize,
     out: &mut Vec<(Mask, f64)>,
 ) {
@@ -409,12 +460,12 @@ fn split_into(
         out.push((mask, fold));
         return;
     }
-    match best_cut(&mask, fold, options) {
+    match best_cut(&mask, fold, options, folds) {
         None => out.push((mask, fold)),
         Some(cut) => {
             *budget -= 1;
-            split_into(cut.first, cut.first_fold, options, budget, out);
-            split_into(cut.second, cut.second_fold, options, budget, out);
+            split_into(cut.first, cut.first_fold, options, folds, budget, out);
+            split_into(cut.second, cut.second_fold, options, folds, budget, out);
         }
     }
 }
@@ -438,7 +489,7 @@ struct Cut {
 /// best cut folds less than `fold` gives the cut (the least exact cost in it, the first
 /// among equals); if none does, the least exact cost of all. Doing that for every
 /// candidate took about a third of a whole-photo vectorization (`docs/regions.md`).
-fn best_cut(mask: &Mask, fold: f64, options: &InitOptions) -> Option<Cut> {
+fn best_cut(mask: &Mask, fold: f64, options: &InitOptions, folds: &Folds) -> Option<Cut> {
     let outline = outline(mask, options)?;
     let candidates = candidate_cuts(&outline, mask);
     // Ranked in parallel; among equal costs the first candidate wins, as in order.
@@ -463,7 +514,7 @@ fn best_cut(mask: &Mask, fold: f64, options: &InitOptions) -> Option<Cut> {
             .map(|&(_, k)| {
                 let (i, j) = candidates[k];
                 let (first, second) = apply_cut(mask, outline[i], outline[j])?;
-                let (f1, f2) = (coons_fold(&first, options), coons_fold(&second, options));
+                let (f1, f2) = (folds.of(&first, options), folds.of(&second, options));
                 let (n1, n2) = (first.count() as f64, second.count() as f64);
                 let cut = Cut {
                     first_fold: f1,

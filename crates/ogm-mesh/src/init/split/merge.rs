@@ -5,7 +5,7 @@ use rayon::prelude::*;
 
 use super::super::options::InitOptions;
 use super::cuts::solidity;
-use super::{coons_fold, window, MIN_SPLIT_FOLD};
+use super::{window, Folds, MIN_SPLIT_FOLD};
 
 /// `parts` (in paint order, each reaching under the later ones it touches) with
 /// neighbouring parts merged back (module docs, 3): cuts are chosen one at a time, and a
@@ -18,7 +18,7 @@ use super::{coons_fold, window, MIN_SPLIT_FOLD};
 /// qualifying pair whose union folds least (the earlier indices first among equals) into
 /// the earlier one's place in the paint order, so the overlaps still cover every seam; a
 /// union with a hole is never formed (its mesh would paint over the hole).
-pub(super) fn merge_parts(parts: Vec<Mask>, options: &InitOptions) -> Vec<Mask> {
+pub(super) fn merge_parts(parts: Vec<Mask>, options: &InitOptions, folds: &Folds) -> Vec<Mask> {
     if parts.len() < 2 {
         return parts;
     }
@@ -27,7 +27,7 @@ pub(super) fn merge_parts(parts: Vec<Mask>, options: &InitOptions) -> Vec<Mask> 
     let Some(rect) = window(&all, 4) else {
         return parts;
     };
-    let shape = |m: &Mask| (coons_fold(m, options), solidity(m, options));
+    let shape = |m: &Mask| (folds.of(m, options), solidity(m, options));
     let mut local: Vec<Mask> = parts.iter().map(|p| p.crop(rect)).collect();
     let mut shapes: Vec<(f64, f64)> = local.par_iter().map(shape).collect();
     // The union of two neighbours (they overlap: the earlier reaches under the later) and

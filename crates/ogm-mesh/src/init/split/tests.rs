@@ -60,12 +60,36 @@ fn split_masks(mask: &Mask) -> Vec<Mask> {
 }
 
 #[test]
+fn folds_are_measured_once_per_shape_and_as_coons_fold_measures_them() {
+    let options = InitOptions::default();
+    let mask = plus(120, 30);
+    let folds = Folds::default();
+    let fold = folds.of(&mask, &options);
+    assert_eq!(fold, coons_fold(&mask, &options));
+    assert!(fold >= MIN_SPLIT_FOLD, "the plus folds: {fold}");
+    // The same shape elsewhere in a larger frame is the same mask in its window: one entry.
+    let moved = Mask::from_fn(160, 150, |x, y| {
+        (x >= 17 && y >= 9) && mask.get_or_false(x as isize - 17, y as isize - 9)
+    });
+    assert_eq!(folds.of(&moved, &options), fold);
+    let entries = |f: &Folds| f.0.lock().map(|m| m.len()).unwrap_or(0);
+    assert_eq!(entries(&folds), 1);
+    // Another shape is measured anew, and its value is coons_fold's.
+    let round = disk(120, 40.0);
+    assert_eq!(folds.of(&round, &options), coons_fold(&round, &options));
+    assert_eq!(entries(&folds), 2);
+    // The split with the cache makes the parts it makes without one.
+    let parts = decompose(&mask, fold, &options, &folds);
+    assert_eq!(parts, decompose(&mask, fold, &options, &Folds::default()));
+}
+
+#[test]
 fn a_plus_sign_is_cut_into_parts_that_fold_less_and_cover_it() {
     let options = InitOptions::default();
     let mask = plus(120, 30);
     let fold = coons_fold(&mask, &options);
     assert!(fold >= MIN_SPLIT_FOLD, "the uncut plus folds: {fold}");
-    let parts = decompose(&mask, fold, &options);
+    let parts = decompose(&mask, fold, &options, &Folds::default());
     assert!(parts.len() >= 2, "{} parts", parts.len());
     assert_eq!(union(&parts), mask, "the parts' union is the object");
     assert!(parts.iter().all(|p| p.count() >= MIN_PART_AREA));
