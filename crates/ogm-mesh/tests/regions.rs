@@ -141,7 +141,13 @@ fn a_disk_on_a_gradient_gives_two_meshes_that_draw_it() {
     assert_eq!(r.kept, 1);
     let rendered = done.artwork.render_at_scale(1.0).unwrap();
     let m = metrics::compare(&image, &rendered, None).unwrap();
-    // The background is the frame mesh; the disk's layer is kept only where it helps.
+    // Without its refit the background is the frame mesh; the disk's layer is kept only
+    // where it helps.
+    let once = RegionOptions {
+        refit_background: false,
+        ..RegionOptions::default()
+    };
+    let once = run(&image, &once).unwrap();
     let frame = vectorize(
         &image,
         Objects::Frame,
@@ -150,7 +156,8 @@ fn a_disk_on_a_gradient_gives_two_meshes_that_draw_it() {
         |_| ControlFlow::Continue(()),
     )
     .unwrap();
-    assert_eq!(frame.artwork.meshes[0], done.artwork.meshes[0]);
+    assert_eq!(frame.artwork.meshes[0], once.artwork.meshes[0]);
+    assert_eq!(once.artwork.meshes[1..], done.artwork.meshes[1..]);
     let alone = frame.artwork.render_at_scale(1.0).unwrap();
     let f = metrics::compare(&image, &alone, None).unwrap();
     assert!(
@@ -306,12 +313,16 @@ fn refined(image: &Image, adaptive: AdaptiveOptions) -> Vectorization {
 #[test]
 fn regions_and_spots_take_free_colours_and_the_background_stays_the_frame_mesh() {
     let image = scene(128, 96);
-    let free = run(&image, &RegionOptions::default()).unwrap();
-    let sampled = RegionOptions {
-        free_colors: false,
+    // Without the background's refit (the next test), which depends on what lies over it.
+    let free = RegionOptions {
+        refit_background: false,
         ..RegionOptions::default()
     };
-    let sampled = run(&image, &sampled).unwrap();
+    let sampled = RegionOptions {
+        free_colors: false,
+        ..free.clone()
+    };
+    let (free, sampled) = (run(&image, &free).unwrap(), run(&image, &sampled).unwrap());
     // The background is the frame mesh of the fit options (sampled colours) either way.
     assert_eq!(free.artwork.meshes[0], sampled.artwork.meshes[0]);
     let psnr = |v: &Vectorization| {
@@ -323,6 +334,63 @@ fn regions_and_spots_take_free_colours_and_the_background_stays_the_frame_mesh()
     assert!(
         f > s + 0.2,
         "{f:.2} dB with free colours, {s:.2} dB sampled"
+    );
+}
+
+/// A dark disk with a hard (aliased) edge on a flat grey ground.
+fn disk_on_grey(w: usize, h: usize) -> (Image, Vec<bool>) {
+    let mut image = Image::new(w, h, 3);
+    let (cx, cy, r) = (w as f32 * 0.5, h as f32 * 0.5, h as f32 * 0.3);
+    let mut far = vec![false; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let d = ((x as f32 + 0.5 - cx).powi(2) + (y as f32 + 0.5 - cy).powi(2)).sqrt();
+            let c = if d < r { 0.12 } else { 0.5 };
+            image.data_mut()[3 * (y * w + x)..3 * (y * w + x) + 3].copy_from_slice(&[c; 3]);
+            far[y * w + x] = d > r + 3.0;
+        }
+    }
+    (image, far)
+}
+
+#[test]
+fn the_background_is_fitted_again_to_what_shows_of_it() {
+    let (image, far) = disk_on_grey(160, 120);
+    let refit = RegionOptions {
+        refit_background: true,
+        ..RegionOptions::default()
+    };
+    let (refit, once) = (
+        run(&image, &refit).unwrap(),
+        run(&image, &RegionOptions::default()).unwrap(),
+    );
+    let render = |v: &Vectorization| v.artwork.render_at_scale(1.0).unwrap();
+    let (with, without) = (render(&refit), render(&once));
+    assert_eq!(unpainted(&with), 0, "every pixel is painted");
+    // The same meshes over it: only the background changed.
+    assert_eq!(refit.artwork.meshes.len(), once.artwork.meshes.len());
+    assert_eq!(refit.artwork.meshes[1..], once.artwork.meshes[1..]);
+    assert_ne!(refit.artwork.meshes[0], once.artwork.meshes[0]);
+    let psnr = |r: &Image| metrics::compare(&image, r, None).unwrap().psnr;
+    let (a, b) = (psnr(&with), psnr(&without));
+    // Measured 37.16 against 33.92 dB (session 26).
+    assert!(a > b + 1.0, "{a:.2} dB refitted, {b:.2} dB fitted once");
+    // The ground away from the disk: fitted once, the background rings there (it was spent
+    // on the disk's edge); refitted, it is flat grey.
+    let ring = |r: &Image| {
+        let pixels = image.data().chunks_exact(3).zip(r.data().chunks_exact(4));
+        let off: Vec<f64> = pixels
+            .zip(&far)
+            .filter(|(_, &f)| f)
+            .map(|((p, q), _)| (0..3).map(|c| f64::from((p[c] - q[c]).abs())).sum::<f64>())
+            .collect();
+        off.iter().sum::<f64>() / (3 * off.len()) as f64 * 255.0
+    };
+    let (ra, rb) = (ring(&with), ring(&without));
+    // Measured 0.31 against 1.03 levels.
+    assert!(
+        ra < 0.5 * rb,
+        "{ra:.2} levels refitted, {rb:.2} fitted once"
     );
 }
 

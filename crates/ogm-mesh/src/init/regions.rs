@@ -80,10 +80,19 @@ pub struct RegionOptions {
     pub spot_cost: f64,
     /// Fit the point colours of the region and spot meshes as unknowns
     /// ([`FitOptions::free_colors`](crate::fit::FitOptions::free_colors)) whatever the fit
-    /// options say; the background stays the frame mesh of the fit options. Default true:
+    /// options say; the background keeps the fit options' colours (with
+    /// [`RegionOptions::refit_background`] off, it is the frame mesh of the fit options). Default true:
     /// on fourteen photos +0.0 to +0.4 dB for about the same bytes (`docs/regions.md`,
     /// Free colours). With false, the fit options decide for every mesh.
     pub free_colors: bool,
+    /// Once the region meshes are laid, before the spots, fit the background again to what
+    /// shows of it: the pixels the region meshes cover filled in from the rest, warm from
+    /// its fit, on the finest level with half the iterations; kept only if the artwork then
+    /// draws the photo better (`docs/regions.md`, Background refit). Default false: on
+    /// fourteen photos −0.11 to +0.68 dB (mean +0.12; a logo, fruit on a plain ground, skies)
+    /// and 1.8 % fewer bytes, for 20–40 % more time, a worse trade than the LM iterations'
+    /// at the margin. With false, the background is the frame mesh of the fit options.
+    pub refit_background: bool,
     /// Most pixels a photo is cut and fitted at: a larger photo is resampled (area
     /// average, [`Image::resampled`]) to about this many pixels, vectorized, and its meshes
     /// mapped back onto the photo's frame. A mesh is resolution-free, and the lengths
@@ -152,6 +161,7 @@ impl Detail {
             spot_error: RegionOptions::DEFAULT_SPOT_ERROR,
             spot_cost: RegionOptions::DEFAULT_SPOT_COST,
             free_colors: true,
+            refit_background: false,
             work_pixels: RegionOptions::DEFAULT_WORK_PIXELS,
         }
     }

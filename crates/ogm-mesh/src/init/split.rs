@@ -392,7 +392,10 @@ fn coons_fold(mask: &Mask, options: &InitOptions) -> f64 {
 /// each is traced and fitted once. A value is what [`coons_fold`] computes, so the split
 /// does not depend on what was cached, nor on which thread measured it first.
 #[derive(Default)]
-pub(super) struct Folds(Mutex<HashMap<(usize, usize, Vec<u64>), f64>>);
+pub(super) struct Folds(Mutex<HashMap<MaskKey, f64>>);
+
+/// A mask in its window: width, height and its pixels, 64 to a word.
+type MaskKey = (usize, usize, Vec<u64>);
 
 impl Folds {
     /// [`coons_fold`] of `mask`, measured once.

@@ -33,6 +33,10 @@
 //! 6. **Spots** (`spots`): small meshes laid last over what the layers still draw wrong
 //!    (stars, glints, marks under [`RegionOptions::min_region`]), each kept, as a region's
 //!    mesh is, only where it pays ([`RegionOptions::spot_cost`] a point).
+//! 7. **Background refit** (`background`, [`RegionOptions::refit_background`], off by
+//!    default; between steps 5 and 6): the background fitted again, warm, to the photo with
+//!    the pixels the region meshes cover filled in from the rest, and kept if the artwork
+//!    then draws the photo better.
 //!
 //! **Targets and budgets** ([`VectorizeOptions::adaptive`], `docs/regions.md`). A photo cut
 //! into regions is refined as one artwork, not mesh by mesh: after the detail's artwork,
@@ -54,10 +58,12 @@ use rayon::prelude::*;
 
 use ogm_solve::Iteration;
 
+mod background;
 mod layers;
 mod refine;
 mod spots;
 
+use self::background::refit_background;
 use self::layers::{layer, psnr_on, Layers};
 pub use self::refine::ArtworkRefinement;
 use self::refine::{refine_artwork, share_budget, share_weights, size_artwork};
@@ -388,6 +394,29 @@ where
                    measure: Option<Option<(&Image, DVec2)>>|
      -> Result<Layers, MeshError> {
         let halted = stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed);
+        // The background fitted again to what shows of it under the region meshes
+        // (`background`): warm, on the finest level, half the iterations; no events, as for
+        // spots. Before the spots, which fade into what they are laid on.
+        if !halted && regions.refit_background && fit_options.fit.iterations > 0 {
+            let refit = |init: Initial, target: Image| {
+                let mut o = fit_options.clone();
+                o.fit.levels = Some(1);
+                o.fit.iterations = o.fit.iterations.div_ceil(2);
+                let seen = |_: ObjectEvent<'_>| halt(ControlFlow::Continue(()));
+                let f = fit_to_target(
+                    &target,
+                    &target,
+                    None,
+                    init,
+                    &VectorLines::none(),
+                    &o,
+                    Instant::now(),
+                    &seen,
+                );
+                f.ok().map(|(object, report)| (object.mesh, report))
+            };
+            refit_background(&mut l, rgb, &background_job.init, &refit)?;
+        }
         if !halted {
             // Spot fits tell the observer nothing (their errors are dropped with them).
             let fit_spot = |job: Job| fit_job(0, job, &|_| halt(ControlFlow::Continue(()))).ok();
