@@ -410,6 +410,10 @@ const CASES: &[(&[&str], &str)] = &[
         ],
         "cannot be used with",
     ),
+    (
+        &["vectorize", "img.png", "--frame", "--refit-background"],
+        "cannot be used with",
+    ),
     // Outputs.
     (
         &["vectorize", "img.png", "-o", "nodir/out.ogm.json"],

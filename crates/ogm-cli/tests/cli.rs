@@ -167,6 +167,39 @@ fn colors_free_is_the_regions_default_and_sampled_changes_their_meshes() {
 }
 
 #[test]
+fn refit_background_fits_the_background_again_and_draws_the_photo_no_worse() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/coffee.png"),
+        d.join("in.png"),
+    )
+    .unwrap();
+    let run = |tag: &str, extra: &[&str]| {
+        let out = format!("{tag}.ogm.json");
+        let mut args = vec!["vectorize", "in.png", "--work-pixels", "20000", "-o", &out];
+        args.extend(["--png", "p.png"]);
+        args.extend(extra);
+        let o = ogm(d, &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let summary = String::from_utf8(o.stdout).unwrap();
+        let psnr: f64 = summary
+            .split("PSNR ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no PSNR in {summary}"));
+        (std::fs::read(d.join(&out)).unwrap(), psnr)
+    };
+    let (plain, plain_psnr) = run("a", &[]);
+    let (refit, refit_psnr) = run("b", &["--refit-background"]);
+    // The background mesh is fitted again (kept only where it lowers the error at the
+    // work size), so the file changes and the photo is drawn no worse.
+    assert_ne!(plain, refit);
+    assert!(refit_psnr >= plain_psnr, "{refit_psnr} < {plain_psnr}");
+}
+
+#[test]
 fn the_same_bytes_on_every_run_and_thread_count() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(

@@ -50,6 +50,11 @@ pub(crate) struct Args {
     /// photos; 307200 = 640x480).
     #[arg(long, default_value_t = RegionOptions::DEFAULT_WORK_PIXELS, conflicts_with_all = ["mask", "labels", "frame"])]
     pub(super) work_pixels: usize,
+    /// Without a mask: fit the background mesh again to what the region meshes leave of
+    /// it (better on flat graphics and objects on a plain ground, up to +0.7 dB; 20-40 %
+    /// more time; docs/regions.md, Background refit).
+    #[arg(long, conflicts_with_all = ["mask", "labels", "frame"])]
+    pub(super) refit_background: bool,
     /// Fit one mesh to the whole frame (or the alpha channel's object) instead of cutting
     /// the photo into regions.
     #[arg(long, conflicts_with_all = ["mask", "labels"])]

@@ -206,6 +206,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             }
             r.work_pixels = args.work_pixels;
             r.free_colors = args.colors != Some(Colors::Sampled);
+            r.refit_background = args.refit_background;
             if let Some(n) = args.spots {
                 r.max_spots = n;
             }
