@@ -200,6 +200,34 @@ fn refit_background_fits_the_background_again_and_draws_the_photo_no_worse() {
 }
 
 #[test]
+fn a_smooth_photo_says_its_region_meshes_were_fitted_and_dropped() {
+    // Smooth colour waves: the segmentation finds regions, but the background alone draws
+    // the photo (above 50 dB), so every fitted region mesh is dropped, and the summary
+    // says so instead of "4 meshed" next to "0 region meshes".
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    image::RgbImage::from_fn(240, 180, |x, y| {
+        let (x, y) = (x as f64, y as f64);
+        let c = |v: f64| (v * 255.0) as u8;
+        image::Rgb([
+            c(0.5 + 0.3 * (x / 30.0).sin()),
+            c(0.4 + 0.3 * (y / 25.0).cos()),
+            c(0.5 + 0.2 * ((x + y) / 40.0).sin()),
+        ])
+    })
+    .save(d.join("waves.png"))
+    .unwrap();
+    let o = ogm(d, &["vectorize", "waves.png", "-o", "w.ogm"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        summary.contains(" 0 region meshes (") && summary.contains("fitted meshes dropped)"),
+        "{summary}"
+    );
+    assert!(!summary.contains("meshed"), "{summary}");
+}
+
+#[test]
 fn the_same_bytes_on_every_run_and_thread_count() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(

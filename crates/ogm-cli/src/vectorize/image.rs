@@ -308,7 +308,7 @@ pub(super) fn vectorize_image(
     }
     let what = match (&result.regions, &result.objects[..]) {
         (Some(r), [bg, ..]) => format!(
-            "{}x{} background mesh, {} region mesh{}{} ({} region{} found, {} meshed{})",
+            "{}x{} background mesh, {} region mesh{}{} ({} region{} found, {} large enough{}{})",
             bg.grid.0,
             bg.grid.1,
             r.kept,
@@ -322,6 +322,11 @@ pub(super) fn vectorize_image(
             r.segments,
             if r.segments == 1 { "" } else { "s" },
             r.candidates,
+            // Fitted region meshes that drew the photo no better than what lies under them.
+            match r.fitted - r.kept.min(r.fitted) {
+                0 => String::new(),
+                n => format!(", {n} of {} fitted meshes dropped", r.fitted),
+            },
             r.work_size
                 .map(|(w, h)| format!(", at {w}x{h}"))
                 .unwrap_or_default()
