@@ -444,7 +444,7 @@ pub(super) fn fold_check(patch: &CoonsPatch) -> Option<f64> {
 }
 
 /// Distance (px) from the outline within which [`fold_check`] does not count a fold.
-pub const SLIVER: f64 = 0.5;
+pub(super) const SLIVER: f64 = 0.5;
 
 /// Parameter distance from a corner within which `fold_check` ignores folds.
 pub const CORNER_ZONE: f64 = 0.125;
