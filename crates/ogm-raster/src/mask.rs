@@ -63,7 +63,8 @@ impl Mask {
     /// whatever the colour of its pixels — a dark object's cut-out included); otherwise the
     /// brightest of the stored channels (a grey mask's grey, so white on black; a mask
     /// painted in red or blue counts too). 16-bit files are compared at the same relative
-    /// level (`>= 128/255`).
+    /// level (`>= 128/255`). A file of two levels that are both below 128, 0 and some `v`
+    /// (a 0/1 array saved as it is), reads `v` as the object.
     ///
     /// # Errors
     /// As [`Image::load_with`] with the default [`LoadOptions`].
@@ -110,27 +111,33 @@ impl Mask {
         let on = |v: u16| f32::from(v) / 65535.0 >= THRESHOLD;
         // A grey mask, the usual kind: read as it is (its 16-bit value is `257·v`, as
         // below) instead of through a copy at 8 bytes a pixel.
-        if let image::DynamicImage::ImageLuma8(grey) = img {
-            return Self {
-                width: w,
-                height: h,
-                data: grey
-                    .as_raw()
-                    .iter()
-                    .map(|&v| on(u16::from(v) * 257))
-                    .collect(),
-            };
-        }
-        // 16 bits a channel keep every file's levels (8 bytes a pixel, not 16 as floats).
-        let rgba = img.to_rgba16();
-        let translucent = img.color().has_alpha() && rgba.pixels().any(|p| !on(p.0[3]));
-        let data = rgba
-            .pixels()
-            .map(|p| {
-                let [r, g, b, a] = p.0;
-                on(if translucent { a } else { r.max(g).max(b) })
-            })
-            .collect();
+        let levels: Vec<u16> = if let image::DynamicImage::ImageLuma8(grey) = img {
+            grey.as_raw().iter().map(|&v| u16::from(v) * 257).collect()
+        } else {
+            // 16 bits a channel keep every file's levels (8 bytes a pixel, not 16 as floats).
+            let rgba = img.to_rgba16();
+            let translucent = img.color().has_alpha() && rgba.pixels().any(|p| !on(p.0[3]));
+            rgba.pixels()
+                .map(|p| {
+                    let [r, g, b, a] = p.0;
+                    if translucent {
+                        a
+                    } else {
+                        r.max(g).max(b)
+                    }
+                })
+                .collect()
+        };
+        let top = levels.iter().copied().max().unwrap_or(0);
+        let two_low_levels = top > 0
+            && !on(top)
+            && levels.contains(&0)
+            && levels.iter().all(|&v| v == 0 || v == top);
+        let data = if two_low_levels {
+            levels.iter().map(|&v| v == top).collect()
+        } else {
+            levels.iter().map(|&v| on(v)).collect()
+        };
         Self {
             width: w,
             height: h,
@@ -485,6 +492,38 @@ mod tests {
         assert_eq!(tight.uncrop(b.x0, b.y0, 9, 7), m);
         let grown = m.crop(b.grown(1, 9, 7));
         assert_eq!(grown.uncrop(1, 2, 9, 7), m);
+    }
+
+    #[test]
+    fn a_mask_of_two_low_levels_reads_the_higher_as_object() {
+        // A 0/1 array saved as it is, in 8 and 16 bits; and 0/100.
+        let pattern = |x: u32| x % 3 == 0;
+        for one in [1u8, 100] {
+            let grey =
+                image::GrayImage::from_fn(6, 2, |x, _| image::Luma([one * u8::from(pattern(x))]));
+            let m = Mask::from_dynamic(&image::DynamicImage::ImageLuma8(grey));
+            assert_eq!(m.count(), 4, "level {one}");
+            assert!(m.data()[0] && !m.data()[1]);
+        }
+        let grey16 = image::ImageBuffer::<image::Luma<u16>, _>::from_fn(6, 2, |x, _| {
+            image::Luma([u16::from(pattern(x))])
+        });
+        assert_eq!(
+            Mask::from_dynamic(&image::DynamicImage::ImageLuma16(grey16)).count(),
+            4
+        );
+        // Three levels below 128 are not a mask of two: nothing is object.
+        let three = image::GrayImage::from_fn(3, 1, |x, _| image::Luma([[0, 1, 2][x as usize]]));
+        assert_eq!(
+            Mask::from_dynamic(&image::DynamicImage::ImageLuma8(three)).count(),
+            0
+        );
+        // Nor is a uniform level.
+        let flat = image::GrayImage::from_pixel(3, 1, image::Luma([1]));
+        assert_eq!(
+            Mask::from_dynamic(&image::DynamicImage::ImageLuma8(flat)).count(),
+            0
+        );
     }
 
     #[test]
