@@ -429,11 +429,27 @@ pub(super) fn fold_check(patch: &CoonsPatch) -> Option<f64> {
         .chunks(k + 1)
         .flat_map(|side| side.windows(2).map(|w| (w[0], w[1])))
         .collect();
+    // Runs of 8 chords with their bounding boxes grown by `SLIVER`: a point outside a box
+    // is farther than that from its chords (most folded samples are far from all but a few).
+    let runs: Vec<(DVec2, DVec2, &[(DVec2, DVec2)])> = chords
+        .chunks(8)
+        .map(|run| {
+            let (lo, hi) = run.iter().fold(
+                (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+                |(lo, hi), &(a, b)| (lo.min(a).min(b), hi.max(a).max(b)),
+            );
+            (lo - SLIVER, hi + SLIVER, run)
+        })
+        .collect();
     let far = |p: DVec2| {
-        chords.iter().all(|&(a, b)| {
-            let ab = b - a;
-            let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
-            p.distance_squared(a + ab * t) > SLIVER * SLIVER
+        runs.iter().all(|&(lo, hi, run)| {
+            p.cmplt(lo).any()
+                || p.cmpgt(hi).any()
+                || run.iter().all(|&(a, b)| {
+                    let ab = b - a;
+                    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+                    p.distance_squared(a + ab * t) > SLIVER * SLIVER
+                })
         })
     };
     let counted = folded
