@@ -51,6 +51,46 @@ fn several_masks_and_parts_give_meshes_in_paint_order() {
 }
 
 #[test]
+fn many_masks_without_a_part_big_enough_are_said_in_one_warning() {
+    // An anti-aliased label image: one object, and a mask for each blended edge colour,
+    // every one of them specks (2 px each, 3 of them per mask).
+    let img = Image::new(120, 80, 3);
+    let speck = |k: usize| {
+        Mask::from_fn(120, 80, move |x, y| {
+            y == 2 * k && (x == 1 || x == 2 || x == 50 || x == 51 || x == 100 || x == 101)
+        })
+    };
+    let warnings = |lost: usize| {
+        let mut masks = vec![disk((60.0, 45.0), 20.0)];
+        masks.extend((0..lost).map(speck));
+        let out = initial_objects(&img, &masks, &Guides::default(), &opts()).unwrap();
+        assert_eq!(out.len(), 1);
+        out[0].warnings.clone()
+    };
+    let named = |w: &Vec<InitWarning>| {
+        w.iter()
+            .filter(|w| matches!(w, InitWarning::SmallPartsDropped { .. }))
+            .count()
+    };
+    // Three are named one by one ...
+    assert_eq!(named(&warnings(3)), 3);
+    // ... more in one warning.
+    let w = warnings(12);
+    assert_eq!(named(&w), 0, "{w:?}");
+    assert!(w.contains(&InitWarning::MasksDropped {
+        masks: 12,
+        labels: false,
+        parts: 36,
+        pixels: 72,
+        largest: 2,
+        threshold: 36,
+    }));
+    assert!(w.iter().any(|w| w
+        .to_string()
+        .starts_with("12 masks had no part of 36 px or more")));
+}
+
+#[test]
 fn label_images_give_one_mask_per_label_in_label_order() {
     let mut labels = Image::new(120, 80, 1);
     let (right, left) = (disk((90.0, 40.0), 20.0), disk((30.0, 40.0), 20.0));

@@ -205,6 +205,23 @@ pub enum InitWarning {
         /// The area below which a part is dropped, pixels.
         threshold: usize,
     },
+    /// Many masks (or labels) had no part big enough for the grid: all their parts were
+    /// dropped, said once instead of a [`InitWarning::SmallPartsDropped`] each (an
+    /// anti-aliased label image has a label for every colour its blended edges take).
+    MasksDropped {
+        /// How many masks were dropped.
+        masks: usize,
+        /// Whether they were all labels of a label image.
+        labels: bool,
+        /// Their parts, all together.
+        parts: usize,
+        /// Their pixels, all together.
+        pixels: usize,
+        /// The largest part's pixels.
+        largest: usize,
+        /// The area below which a part is dropped, pixels.
+        threshold: usize,
+    },
     /// A side could not be fitted within the tolerance with the allowed segments.
     Tolerance {
         /// `"top"`, `"right"`, `"bottom"` or `"left"`.
@@ -281,6 +298,29 @@ impl fmt::Display for InitWarning {
                     "{source}: dropped {parts} part(s) of under {threshold} px (the largest \
                      {largest} px, {pixels} px in all)"
                 )
+            }
+            Self::MasksDropped {
+                masks,
+                labels,
+                parts,
+                pixels,
+                largest,
+                threshold,
+            } => {
+                let what = if *labels { "labels" } else { "masks" };
+                write!(
+                    f,
+                    "{masks} {what} had no part of {threshold} px or more and were dropped \
+                     ({parts} parts of at most {largest} px, {pixels} px in all)"
+                )?;
+                if *labels {
+                    write!(
+                        f,
+                        "; an anti-aliased label image has a label for each colour of its \
+                         blended edges: paint each object in one flat colour"
+                    )?;
+                }
+                Ok(())
             }
             Self::Tolerance { side, max_error } => write!(
                 f,

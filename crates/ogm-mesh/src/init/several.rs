@@ -426,15 +426,49 @@ pub(crate) fn initial_objects_from(
         }
         out.extend(inits.into_iter().map(|init| (init, *win)));
     }
-    // Masks none of whose parts was kept: their warnings go on the first object.
-    let kept: Vec<usize> = parts.iter().map(|p| p.0).collect();
-    for (w, k) in dropped.into_iter().zip(dropped_of) {
-        if !kept.contains(&k) {
-            out[0].0.warnings.push(w);
+    // Masks none of whose parts was kept: their warnings go on the first object, one each,
+    // or one for all of them when there are more than `NAMED_LOST_MASKS`.
+    let mut kept = vec![false; masks.len()];
+    for p in &parts {
+        kept[p.0] = true;
+    }
+    let lost: Vec<(InitWarning, usize)> = dropped
+        .into_iter()
+        .zip(dropped_of)
+        .filter(|&(_, k)| !kept[k])
+        .collect();
+    if lost.len() > NAMED_LOST_MASKS {
+        let (mut count, mut pixels, mut largest) = (0, 0, 0);
+        for (w, _) in &lost {
+            if let InitWarning::SmallPartsDropped {
+                parts: n,
+                pixels: p,
+                largest: l,
+                ..
+            } = w
+            {
+                (count, pixels, largest) = (count + n, pixels + p, largest.max(*l));
+            }
         }
+        out[0].0.warnings.push(InitWarning::MasksDropped {
+            masks: lost.len(),
+            labels: lost
+                .iter()
+                .all(|&(_, k)| matches!(sources[k], ObjectSource::Label(_))),
+            parts: count,
+            pixels,
+            largest,
+            threshold,
+        });
+    } else {
+        out[0].0.warnings.extend(lost.into_iter().map(|(w, _)| w));
     }
     Ok(out)
 }
+
+/// Most masks without a kept part that are named one by one in the warnings; more are
+/// said in one [`InitWarning::MasksDropped`].
+const NAMED_LOST_MASKS: usize = 3;
 
 /// Sets in `target` (the pixels of the window `to`) the object pixels of `mask` (those of
 /// the window `from`), over the windows' overlap only.
