@@ -431,7 +431,8 @@ pub(super) fn fold_check(patch: &CoonsPatch) -> Option<f64> {
         .collect();
     // Runs of 8 chords with their bounding boxes grown by `SLIVER`: a point outside a box
     // is farther than that from its chords (most folded samples are far from all but a few).
-    let runs: Vec<(DVec2, DVec2, &[(DVec2, DVec2)])> = chords
+    type Chord = (DVec2, DVec2);
+    let runs: Vec<(DVec2, DVec2, &[Chord])> = chords
         .chunks(8)
         .map(|run| {
             let (lo, hi) = run.iter().fold(
