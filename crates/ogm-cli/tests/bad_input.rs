@@ -891,7 +891,9 @@ fn ordinary_but_awkward_images_vectorize() {
         &png(80, 60, 1, |x, y, _| {
             if (20..60).contains(&x) && (10..50).contains(&y) {
                 5
-            } else if (x, y) == (70, 3) {
+            } else if (69..72).contains(&x) && (2..5).contains(&y) {
+                // A flat 3x3 speck (a lone pixel of another label is a blended edge's, given
+                // to the label around it).
                 3
             } else {
                 0

@@ -91,6 +91,60 @@ fn many_masks_without_a_part_big_enough_are_said_in_one_warning() {
 }
 
 #[test]
+fn an_anti_aliased_label_image_gives_the_masks_of_its_flat_colours() {
+    // Two flat labels on a black ground, their edges blended over 3 px as a painting
+    // program's anti-aliased brush leaves them: every blend is a colour of its own.
+    let (w, h) = (120, 80);
+    let hard = |x: f64, y: f64| -> [f64; 3] {
+        if (x - 35.0).hypot(y - 40.0) < 22.0 {
+            [1.0, 0.0, 0.0]
+        } else if (x - 85.0).hypot(y - 40.0) < 18.0 {
+            [0.0, 0.0, 1.0]
+        } else {
+            [0.0; 3]
+        }
+    };
+    let mut sharp = Image::new(w, h, 3);
+    let mut soft = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let (fx, fy) = (x as f64 + 0.5, y as f64 + 0.5);
+            let c = hard(fx, fy);
+            // The mean of 7 x 7 samples over 3 px: the blended edge.
+            let mut s = [0.0; 3];
+            for j in 0..7 {
+                for i in 0..7 {
+                    let q = hard(fx + (i as f64 - 3.0) * 0.5, fy + (j as f64 - 3.0) * 0.5);
+                    (0..3).for_each(|k| s[k] += q[k] / 49.0);
+                }
+            }
+            for k in 0..3 {
+                sharp.pixel_mut(x, y)[k] = c[k] as f32;
+                soft.pixel_mut(x, y)[k] = ((s[k] * 255.0).round() / 255.0) as f32;
+            }
+        }
+    }
+    let labels = |img: &Image| masks_from_labels(img);
+    let soft_masks = labels(&soft);
+    // The blends were dozens of labels; now the two flat ones, cut half-way.
+    assert_eq!(
+        soft_masks.iter().map(|m| m.0).collect::<Vec<_>>(),
+        [0x0000ff, 0xff0000]
+    );
+    for ((_, a), (_, b)) in labels(&sharp).iter().zip(&soft_masks) {
+        let differ = (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .filter(|&(x, y)| a.get(x, y) != b.get(x, y))
+            .count();
+        assert!(
+            differ * 20 < a.count(),
+            "{differ} of {} px differ",
+            a.count()
+        );
+    }
+}
+
+#[test]
 fn label_images_give_one_mask_per_label_in_label_order() {
     let mut labels = Image::new(120, 80, 1);
     let (right, left) = (disk((90.0, 40.0), 20.0), disk((30.0, 40.0), 20.0));

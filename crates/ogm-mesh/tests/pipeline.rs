@@ -268,7 +268,14 @@ fn a_stray_label_pixel_is_dropped_and_named_by_its_label() {
             }
         }
     }
-    labels.pixel_mut(3, 3)[0] = 3.0 / 255.0;
+    // A flat 3x3 speck of label 3 is dropped and named; a lone pixel of label 4 is no flat
+    // area (a blended edge's colour) and goes to the label around it, unsaid.
+    for y in 2..5 {
+        for x in 2..5 {
+            labels.pixel_mut(x, y)[0] = 3.0 / 255.0;
+        }
+    }
+    labels.pixel_mut(190, 140)[0] = 4.0 / 255.0;
     let done = run(
         &image,
         Objects::Labels(&labels),
@@ -286,6 +293,7 @@ fn a_stray_label_pixel_is_dropped_and_named_by_its_label() {
             .any(|t| t.starts_with("label 3: dropped 1 part(s)")),
         "{text:?}"
     );
+    assert!(!text.iter().any(|t| t.contains("label 4")), "{text:?}");
 }
 
 #[test]

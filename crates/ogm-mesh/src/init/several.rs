@@ -18,7 +18,9 @@ use crate::MeshError;
 
 /// One mask per non-zero label of a label image, in increasing label order. A pixel's label
 /// is its 8-bit grey value, or for colour images the packed `0xRRGGBB` of its 8-bit
-/// channels (alpha ignored), so both grey-coded and colour-coded label images work.
+/// channels (alpha ignored), so both grey-coded and colour-coded label images work. The
+/// colours of an anti-aliased image's blended edges are given to the flat labels they blend
+/// (`resolve_blends`, `docs/init.md`).
 pub fn masks_from_labels(labels: &Image) -> Vec<(u32, Mask)> {
     let (w, h) = (labels.width(), labels.height());
     LabelMap::new(labels)
@@ -72,11 +74,16 @@ impl LabelMap {
             }
         };
         let mut map = vec![0u32; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                map[y * w + x] = label_of(labels.pixel(x, y));
+            }
+        }
+        let map = resolve_blends(labels, map);
         let mut boxes: std::collections::BTreeMap<u32, PixelRect> = Default::default();
         for y in 0..h {
             for x in 0..w {
-                let l = label_of(labels.pixel(x, y));
-                map[y * w + x] = l;
+                let l = map[y * w + x];
                 if l != 0 {
                     let b = boxes.get(&l).copied();
                     boxes.insert(l, PixelRect::with_run(b, x, x + 1, y));
@@ -104,6 +111,70 @@ impl LabelMap {
             .collect()
     }
 }
+
+/// A label image's blended edges given to the labels they blend: a label with no pixel
+/// whose 8 neighbours (those in the frame) all have it is no flat-colour area but a colour
+/// an anti-aliased edge takes between two (each a line a pixel wide along an edge, dropped
+/// as specks, the objects shrunk by the fringe). Its pixels are resolved in waves out from
+/// the flat areas, at most [`BLEND_REACH`]: a pixel next to resolved ones takes, of their
+/// labels, the one whose flat colour is nearest its own (the first in scan order among
+/// equals), so an edge is cut where its blend is half-way. Pixels out of reach keep theirs.
+fn resolve_blends(labels: &Image, map: Vec<u32>) -> Vec<u32> {
+    let (w, h) = (labels.width(), labels.height());
+    let around = |x: usize, y: usize| {
+        let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
+        (y.saturating_sub(1)..=(y + 1).min(h - 1)).flat_map(move |v| (x0..=x1).map(move |u| (u, v)))
+    };
+    // Each flat label's colour: that of its first pixel with all its neighbours alike.
+    let mut flat: std::collections::HashMap<u32, &[f32]> = Default::default();
+    for y in 0..h {
+        for x in 0..w {
+            let l = map[y * w + x];
+            if !flat.contains_key(&l) && around(x, y).all(|(u, v)| map[v * w + u] == l) {
+                flat.insert(l, labels.pixel(x, y));
+            }
+        }
+    }
+    let mut resolved: Vec<Option<u32>> = map
+        .iter()
+        .map(|l| flat.contains_key(l).then_some(*l))
+        .collect();
+    let mut open: Vec<usize> = (0..w * h).filter(|&i| resolved[i].is_none()).collect();
+    for _ in 0..BLEND_REACH {
+        let taken: Vec<(usize, u32)> = open
+            .iter()
+            .filter_map(|&i| {
+                let c = labels.pixel(i % w, i / w);
+                let mut best: Option<(f32, u32)> = None;
+                for (u, v) in around(i % w, i / w) {
+                    let Some(l) = resolved[v * w + u] else {
+                        continue;
+                    };
+                    let d: f32 = c.iter().zip(flat[&l]).map(|(a, b)| (a - b) * (a - b)).sum();
+                    if best.is_none_or(|(e, _)| d < e) {
+                        best = Some((d, l));
+                    }
+                }
+                best.map(|(_, l)| (i, l))
+            })
+            .collect();
+        if taken.is_empty() {
+            break;
+        }
+        for &(i, l) in &taken {
+            resolved[i] = Some(l);
+        }
+        open.retain(|&i| resolved[i].is_none());
+    }
+    map.iter()
+        .zip(resolved)
+        .map(|(&l, r)| r.unwrap_or(l))
+        .collect()
+}
+
+/// Most pixels a label image's blended edge reaches out from a flat area
+/// ([`resolve_blends`]): a Gaussian blur of σ = 2 px spreads an edge over about 12 px.
+const BLEND_REACH: usize = 8;
 
 /// The initial objects of several masks, in paint order (module docs): every 8-connected
 /// part of every mask becomes one object ([`initial_object_with`]); parts smaller than
