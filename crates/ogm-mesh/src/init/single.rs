@@ -460,8 +460,10 @@ pub(super) fn fold_check(patch: &CoonsPatch) -> Option<f64> {
     (counted > 0).then_some(counted as f64 / checked as f64)
 }
 
-/// Distance (px) from the outline within which [`fold_check`] does not count a fold.
-pub(super) const SLIVER: f64 = 0.5;
+/// Distance (px) from the outline within which [`fold_check`] does not count a fold: the
+/// thin objects' layers are 0.15 px thick; at 0.5 px small spots kept folds that move their
+/// edge pixels (`docs/init.md`, rule 5).
+pub(super) const SLIVER: f64 = 0.2;
 
 /// Parameter distance from a corner within which `fold_check` ignores folds.
 pub const CORNER_ZONE: f64 = 0.125;
