@@ -230,8 +230,8 @@ pub enum InitWarning {
         max_error: f64,
     },
     /// The Coons patch folds (its Jacobian changes sign) away from its corners (see
-    /// [`CORNER_ZONE`](super::CORNER_ZONE)) and its outline (farther than 0.2 px from it):
-    /// the object is far from convex, consider other corners or sub-objects.
+    /// [`CORNER_ZONE`](super::CORNER_ZONE)): the object is far from convex, consider other corners or
+    /// sub-objects.
     Folded {
         /// The folded fraction of the parameter square (corner zones excluded).
         fraction: f64,

@@ -389,16 +389,9 @@ pub(crate) fn grid_for_extent(
 /// both coordinates) folds are expected and not counted: where a smooth boundary is split
 /// the two sides are tangent at the corner, the determinant is 0 there, and the slightest
 /// curvature difference between the sides makes it change sign in a sliver.
-///
-/// Nor is a fold counted where the patch lies within [`SLIVER`] px of its boundary: along
-/// a thin object whose ends are round (a stem, a band, a comb's tooth, 6 px wide), the end
-/// sides leave their corners almost along the long sides, and their tangents, blended
-/// along the whole long side, fold a strip of parameters (12 % of a 6 × 140 px bar's)
-/// onto a layer 0.15 px thick at the outline: no pixel is drawn twice, yet it counted as a
-/// fold and its object was cut where no cut helps (`docs/init.md`, rule 5).
 pub(super) fn fold_check(patch: &CoonsPatch) -> Option<f64> {
     let n = 64;
-    let mut folded = Vec::new();
+    let mut folded = 0;
     let mut checked = 0;
     let near = |t: f64| !(CORNER_ZONE..=1.0 - CORNER_ZONE).contains(&t);
     let ts: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) / n as f64).collect();
@@ -411,59 +404,12 @@ pub(super) fn fold_check(patch: &CoonsPatch) -> Option<f64> {
             checked += 1;
             let (du, dv) = derivs[j * n + i];
             if du.perp_dot(dv) <= 0.0 {
-                folded.push((u, v));
+                folded += 1;
             }
         }
     }
-    if folded.is_empty() {
-        return None;
-    }
-    // The outline as a polygon of 4 × 128 chords (within 0.01 px of the sides on fitted
-    // outlines); a folded sample counts if its point is farther than `SLIVER` from it.
-    let k = 128;
-    let outline: Vec<DVec2> = [patch.top(), patch.right(), patch.bottom(), patch.left()]
-        .iter()
-        .flat_map(|side| (0..=k).map(move |s| side.eval(s as f64 / k as f64)))
-        .collect();
-    let chords: Vec<(DVec2, DVec2)> = outline
-        .chunks(k + 1)
-        .flat_map(|side| side.windows(2).map(|w| (w[0], w[1])))
-        .collect();
-    // Runs of 8 chords with their bounding boxes grown by `SLIVER`: a point outside a box
-    // is farther than that from its chords (most folded samples are far from all but a few).
-    type Chord = (DVec2, DVec2);
-    let runs: Vec<(DVec2, DVec2, &[Chord])> = chords
-        .chunks(8)
-        .map(|run| {
-            let (lo, hi) = run.iter().fold(
-                (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
-                |(lo, hi), &(a, b)| (lo.min(a).min(b), hi.max(a).max(b)),
-            );
-            (lo - SLIVER, hi + SLIVER, run)
-        })
-        .collect();
-    let far = |p: DVec2| {
-        runs.iter().all(|&(lo, hi, run)| {
-            p.cmplt(lo).any()
-                || p.cmpgt(hi).any()
-                || run.iter().all(|&(a, b)| {
-                    let ab = b - a;
-                    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
-                    p.distance_squared(a + ab * t) > SLIVER * SLIVER
-                })
-        })
-    };
-    let counted = folded
-        .iter()
-        .filter(|&&(u, v)| far(patch.eval_with_derivs(u, v).0))
-        .count();
-    (counted > 0).then_some(counted as f64 / checked as f64)
+    (folded > 0).then_some(folded as f64 / checked as f64)
 }
-
-/// Distance (px) from the outline within which [`fold_check`] does not count a fold: the
-/// thin objects' layers are 0.15 px thick; at 0.5 px small spots kept folds that move their
-/// edge pixels (`docs/init.md`, rule 5).
-pub(super) const SLIVER: f64 = 0.2;
 
 /// Parameter distance from a corner within which `fold_check` ignores folds.
 pub const CORNER_ZONE: f64 = 0.125;

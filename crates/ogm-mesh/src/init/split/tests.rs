@@ -513,25 +513,3 @@ fn an_outline_a_pixel_wide_is_refused_as_too_thin() {
     };
     assert!(err.to_string().contains("too thin"), "{err}");
 }
-
-#[test]
-fn a_thin_bar_is_not_folded_by_the_layer_its_round_ends_fold_onto_its_outline() {
-    // Its end sides leave their corners almost along the long sides, and the Coons
-    // patch folds a strip of parameters onto a layer 0.15 px thick at the outline
-    // (12 % of a 6 x 140 px bar's parameters before `SLIVER`): no pixel drawn twice.
-    let options = InitOptions::default();
-    for w in [3, 4, 6] {
-        for len in [40, 140] {
-            let tall = Mask::from_fn(60, 200, |x, y| {
-                (20..20 + w).contains(&x) && (30..30 + len).contains(&y)
-            });
-            let wide = Mask::from_fn(200, 60, |x, y| {
-                (30..30 + len).contains(&x) && (20..20 + w).contains(&y)
-            });
-            for mask in [tall, wide] {
-                let f = coons_fold(&mask, &options);
-                assert_eq!(f, 0.0, "{w} x {len} px bar folds over {f}");
-            }
-        }
-    }
-}
