@@ -308,7 +308,7 @@ pub(super) fn vectorize_image(
     }
     let what = match (&result.regions, &result.objects[..]) {
         (Some(r), [bg, ..]) => format!(
-            "{}x{} background mesh, {} region mesh{}{} ({} region{} found, {} large enough{}{})",
+            "{}x{} background mesh, {} region mesh{}{} ({} region{} found, {} mask{} large enough{}{})",
             bg.grid.0,
             bg.grid.1,
             r.kept,
@@ -316,12 +316,15 @@ pub(super) fn vectorize_image(
             match (r.spots.1, r.spot_meshes) {
                 (0, _) => String::new(),
                 (1, 1) => " and 1 spot".to_string(),
+                (1, m) => format!(" and 1 spot ({m} meshes)"),
                 (n, m) if n == m => format!(" and {n} spots"),
                 (n, m) => format!(" and {n} spots ({m} meshes)"),
             },
             r.segments,
             if r.segments == 1 { "" } else { "s" },
             r.candidates,
+            // A region opened into parts gives a mask for each.
+            if r.candidates == 1 { "" } else { "s" },
             // Fitted region meshes that drew the photo no better than what lies under them.
             match r.fitted - r.kept.min(r.fitted) {
                 0 => String::new(),
