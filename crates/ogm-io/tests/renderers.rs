@@ -1,8 +1,9 @@
 //! PDF, EPS and SVG exports rendered by third-party renderers (poppler `pdftoppm`, MuPDF
 //! `mutool draw`, Ghostscript for PDF and EPS, Inkscape for SVG) against ogm's own render.
 //!
-//! For each fixture mesh (`fixtures/meshes/export-*.ogm.json`, and the fitted meshes with
-//! folds `fixtures/meshes/fitted-*.ogm.json`) the mean absolute difference
+//! For each fixture mesh (`fixtures/meshes/export-*.ogm.json`, the fitted meshes with
+//! folds `fixtures/meshes/fitted-*.ogm.json`, and the whole-photo artwork
+//! `fixtures/meshes/regions-coffee.ogm`) the mean absolute difference
 //! per channel, in 8-bit levels, over the pixels at least 2 px inside the mesh must be at
 //! most 1.5. A render that leaves most of the mesh as background is a failure (renderers
 //! without mesh support exit 0 and paint nothing). A missing renderer is skipped with a
@@ -23,9 +24,11 @@ const MAX_MEAN_DIFF: f64 = 1.5;
 
 /// Fitted meshes of the bundled photo with folds (`fixtures/PROVENANCE.md`): the cup and
 /// saucer (its mask) and the whole frame, 16 × 16 patches each.
-const FITTED: [&str; 2] = [
+const FITTED: [&str; 3] = [
     "fitted-coffee-16x16.ogm.json",
     "fitted-coffee-frame-16x16.ogm.json",
+    // The default output of `ogm vectorize fixtures/coffee.png`: 50 meshes layered.
+    "regions-coffee.ogm",
 ];
 
 /// (renderer, fixture, regression bound) for the pairs known to exceed [`MAX_MEAN_DIFF`]
@@ -36,10 +39,15 @@ const FITTED: [&str; 2] = [
 /// [`mutool_shades_rows_at_their_top_edge`]; poppler fills its last subdivisions flat with
 /// one corner's colour). Measured 1.68 and 1.93 at the default split; they miss the issue's
 /// bound, are printed as such, and are held to what was measured (+0.06 level) so that they
-/// cannot get worse.
-const KNOWN_OVER: [(&str, &str, f64); 2] = [
+/// cannot get worse. The whole-photo artwork's layers meet in such edges everywhere: 1.919,
+/// 1.915 and (Inkscape) 1.605 measured (session 28; finer sub-patches do not lower them,
+/// `docs/formats.md`).
+const KNOWN_OVER: [(&str, &str, f64); 5] = [
     ("pdftoppm", "fitted-coffee-16x16", 1.74),
     ("mutool", "fitted-coffee-16x16", 1.99),
+    ("pdftoppm", "regions-coffee", 1.98),
+    ("mutool", "regions-coffee", 1.98),
+    ("inkscape", "regions-coffee", 1.67),
 ];
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -217,8 +225,13 @@ fn check(r: &Renderer) {
     let mut failures = Vec::new();
     let mut lines = Vec::new();
     for name in common::FIXTURE_NAMES.iter().chain(FITTED.iter()) {
-        let art = ogm_io::read_json(common::root().join("fixtures/meshes").join(name)).unwrap();
-        let stem = name.trim_end_matches(".ogm.json");
+        let path = common::root().join("fixtures/meshes").join(name);
+        let art = match name.ends_with(".ogm") {
+            true => ogm_io::read_ogm(path),
+            false => ogm_io::read_json(path),
+        }
+        .unwrap();
+        let stem = name.trim_end_matches(".ogm.json").trim_end_matches(".ogm");
         let opts = SplitOptions::default();
         let input: PathBuf = match r.format {
             Format::Pdf => {
