@@ -327,18 +327,7 @@ pub(crate) fn initial_objects_from(
         }
     }
     if parts.is_empty() {
-        let (mut count, mut pixels, mut largest) = (0, 0, 0);
-        for w in &dropped {
-            if let InitWarning::SmallPartsDropped {
-                parts: n,
-                pixels: p,
-                largest: l,
-                ..
-            } = w
-            {
-                (count, pixels, largest) = (count + n, pixels + p, largest.max(*l));
-            }
-        }
+        let (count, pixels, largest) = dropped_totals(&dropped);
         // One part: its size; many (a label image of a photo, a mask of noise): how many.
         let object = match (count, masks.len()) {
             (0 | 1, _) => format!("the object has {largest} px,"),
@@ -509,18 +498,7 @@ pub(crate) fn initial_objects_from(
         .filter(|&(_, k)| !kept[k])
         .collect();
     if lost.len() > NAMED_LOST_MASKS {
-        let (mut count, mut pixels, mut largest) = (0, 0, 0);
-        for (w, _) in &lost {
-            if let InitWarning::SmallPartsDropped {
-                parts: n,
-                pixels: p,
-                largest: l,
-                ..
-            } = w
-            {
-                (count, pixels, largest) = (count + n, pixels + p, largest.max(*l));
-            }
-        }
+        let (count, pixels, largest) = dropped_totals(lost.iter().map(|(w, _)| w));
         out[0].0.warnings.push(InitWarning::MasksDropped {
             masks: lost.len(),
             labels: lost
@@ -535,6 +513,24 @@ pub(crate) fn initial_objects_from(
         out[0].0.warnings.extend(lost.into_iter().map(|(w, _)| w));
     }
     Ok(out)
+}
+
+/// The parts, pixels and largest part of the [`InitWarning::SmallPartsDropped`] among
+/// `warnings`, all together.
+fn dropped_totals<'a>(
+    warnings: impl IntoIterator<Item = &'a InitWarning>,
+) -> (usize, usize, usize) {
+    warnings
+        .into_iter()
+        .fold((0, 0, 0), |(n, p, l), w| match w {
+            InitWarning::SmallPartsDropped {
+                parts,
+                pixels,
+                largest,
+                ..
+            } => (n + parts, p + pixels, l.max(*largest)),
+            _ => (n, p, l),
+        })
 }
 
 /// Most masks without a kept part that are named one by one in the warnings; more are
