@@ -816,6 +816,17 @@ fn ordinary_but_awkward_images_vectorize() {
             _ => shade(x, y),
         }),
     );
+    // The cut-out with an opaque speck in a corner: its warning names the alpha channel
+    // (it said "mask 1", a mask nobody gave).
+    w(
+        "cutout_speck.png",
+        &png(80, 60, 4, |x, y, c| match c {
+            3 if (10..70).contains(&x) && (8..52).contains(&y) => 255,
+            3 if x < 2 && y < 2 => 255,
+            3 => 0,
+            _ => shade(x, y),
+        }),
+    );
     // A screenshot with rounded corners: 3 px of each corner transparent. Specks, not a
     // cut-out: the photo is cut into regions over a background mesh.
     let corner = |x: usize, y: usize| {
@@ -911,6 +922,10 @@ fn ordinary_but_awkward_images_vectorize() {
         (
             &["vectorize", "cutout.png", "--grid", "4x4"],
             "on 2640 pixels",
+        ),
+        (
+            &["vectorize", "cutout_speck.png", "--grid", "4x4"],
+            "warning: the alpha channel: dropped 1 part(s)",
         ),
         (
             &["vectorize", "rounded.png", "--grid", "4x4"],

@@ -471,7 +471,10 @@ fn render_and_compare(
 pub(super) fn mask_error(e: MeshError, masks: &[PathBuf]) -> CliError {
     let file = |s: &ObjectSource| match s {
         ObjectSource::Mask(k) => masks.get(*k).map(|p| p.display().to_string()),
-        ObjectSource::Label(_) | ObjectSource::Region(_) | ObjectSource::Spot(_) => None,
+        ObjectSource::Label(_)
+        | ObjectSource::Region(_)
+        | ObjectSource::Spot(_)
+        | ObjectSource::Alpha => None,
     };
     match &e {
         MeshError::EmptyMask { mask } => match file(mask) {

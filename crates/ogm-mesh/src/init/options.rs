@@ -166,6 +166,8 @@ pub enum ObjectSource {
     Region(usize),
     /// The spot at this index of the photo's spots, worst first (`docs/regions.md`, Spots).
     Spot(usize),
+    /// The image's alpha channel, cutting the object out (no mask given).
+    Alpha,
 }
 
 impl fmt::Display for ObjectSource {
@@ -175,6 +177,7 @@ impl fmt::Display for ObjectSource {
             Self::Label(l) => write!(f, "label {l}"),
             Self::Region(k) => write!(f, "region {}", k + 1),
             Self::Spot(k) => write!(f, "spot {}", k + 1),
+            Self::Alpha => write!(f, "the alpha channel"),
         }
     }
 }

@@ -458,7 +458,7 @@ fn object_masks<'a>(
             } else {
                 let rect = PixelRect::of_size(w, h);
                 let mask = Cow::Owned(alpha);
-                Ok(numbered(vec![PlacedMask { mask, rect }]))
+                Ok((vec![PlacedMask { mask, rect }], vec![ObjectSource::Alpha]))
             }
         }
     }
