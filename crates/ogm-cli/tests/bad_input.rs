@@ -897,6 +897,21 @@ fn ordinary_but_awkward_images_vectorize() {
             }
         }),
     );
+    // Two objects and a speck: the speck's warning names its label, no object.
+    w(
+        "labels2.png",
+        &png(80, 60, 1, |x, y, _| {
+            if (5..35).contains(&x) && (10..50).contains(&y) {
+                5
+            } else if (45..75).contains(&x) && (10..50).contains(&y) {
+                7
+            } else if (38..41).contains(&x) && (2..5).contains(&y) {
+                3
+            } else {
+                0
+            }
+        }),
+    );
     w(
         "labels.png",
         &png(80, 60, 1, |x, y, _| {
@@ -968,6 +983,17 @@ fn ordinary_but_awkward_images_vectorize() {
                 "4x4",
             ],
             "label 3: dropped 1 part(s)",
+        ),
+        (
+            &[
+                "vectorize",
+                "grey.png",
+                "--labels",
+                "labels2.png",
+                "--grid",
+                "4x4",
+            ],
+            "warning: label 3: dropped 1 part(s)",
         ),
     ];
     // Each run succeeds and says `expected` (a warning, or part of the summary).

@@ -173,7 +173,9 @@ pub(super) fn vectorize_image(
     for (k, o) in result.objects.iter().enumerate().take(warned) {
         // A minor warning (a side just past its tolerance, a sliver of fold) only with -v.
         for w in o.warnings.iter().filter(|w| s.verbose || !w.is_minor()) {
-            warnings.push(if several {
+            // Dropped specks and masks name their mask: "object 1:" before them read as if
+            // they were about the first object.
+            warnings.push(if several && !w.names_its_mask() {
                 format!("object {}: {w}", k + 1)
             } else {
                 w.to_string()

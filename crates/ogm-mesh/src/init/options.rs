@@ -256,6 +256,15 @@ pub enum InitWarning {
 }
 
 impl InitWarning {
+    /// Whether the warning names the mask (or masks) it is about, so that it needs no
+    /// object to say where it belongs: dropped specks, dropped masks.
+    pub fn names_its_mask(&self) -> bool {
+        matches!(
+            self,
+            Self::SmallPartsDropped { .. } | Self::MasksDropped { .. }
+        )
+    }
+
     /// Whether the warning asks nothing of the user: a side fitted to within
     /// [`MINOR_SIDE_ERROR`] px (the 0.5 px tolerance missed on a hand-made mask's ragged
     /// outline), or a fold over less than [`MINOR_FOLD`] of the parameters (a sliver along
