@@ -137,26 +137,33 @@ fn bad_input_fails_cleanly_and_writes_nothing() {
     assert!(stderr(&o).contains("version"), "{}", stderr(&o));
 }
 
+/// `ogm vectorize` of the bundled photo at a small work size (173x115, where it still has
+/// region meshes and spots) in `d`, with `extra` options: the JSON written and the summary.
+fn small_coffee(d: &Path, tag: &str, extra: &[&str]) -> (Vec<u8>, String) {
+    if !d.join("in.png").exists() {
+        std::fs::copy(
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/coffee.png"),
+            d.join("in.png"),
+        )
+        .unwrap();
+    }
+    let out = format!("{tag}.ogm.json");
+    let mut args = vec!["vectorize", "in.png", "--work-pixels", "20000", "-o", &out];
+    args.extend(["--png", "p.png"]);
+    args.extend(extra);
+    let o = ogm(d, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = String::from_utf8(o.stdout).unwrap();
+    (std::fs::read(d.join(&out)).unwrap(), summary)
+}
+
 #[test]
 fn colors_free_is_the_regions_default_and_sampled_changes_their_meshes() {
     let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    std::fs::copy(
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/coffee.png"),
-        d.join("in.png"),
-    )
-    .unwrap();
-    // At a small work size (173x115) the photo still has region meshes and spots.
     let run = |tag: &str, colors: &[&str]| {
-        let out = format!("{tag}.ogm.json");
-        let mut args = vec!["vectorize", "in.png", "--work-pixels", "20000", "-o", &out];
-        args.extend(["--png", "p.png"]);
-        args.extend(colors);
-        let o = ogm(d, &args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let summary = String::from_utf8(o.stdout).unwrap();
+        let (bytes, summary) = small_coffee(dir.path(), tag, colors);
         assert!(!summary.contains(" 0 region meshes"), "{summary}");
-        std::fs::read(d.join(&out)).unwrap()
+        bytes
     };
     let default = run("a", &[]);
     // `--colors free` frees the regions' and spots' colours, as the default does, and
@@ -169,27 +176,15 @@ fn colors_free_is_the_regions_default_and_sampled_changes_their_meshes() {
 #[test]
 fn refit_background_fits_the_background_again_and_draws_the_photo_no_worse() {
     let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    std::fs::copy(
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/coffee.png"),
-        d.join("in.png"),
-    )
-    .unwrap();
     let run = |tag: &str, extra: &[&str]| {
-        let out = format!("{tag}.ogm.json");
-        let mut args = vec!["vectorize", "in.png", "--work-pixels", "20000", "-o", &out];
-        args.extend(["--png", "p.png"]);
-        args.extend(extra);
-        let o = ogm(d, &args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let summary = String::from_utf8(o.stdout).unwrap();
+        let (bytes, summary) = small_coffee(dir.path(), tag, extra);
         let psnr: f64 = summary
             .split("PSNR ")
             .nth(1)
             .and_then(|s| s.split(' ').next())
             .and_then(|s| s.parse().ok())
             .unwrap_or_else(|| panic!("no PSNR in {summary}"));
-        (std::fs::read(d.join(&out)).unwrap(), psnr)
+        (bytes, psnr)
     };
     let (plain, plain_psnr) = run("a", &[]);
     let (refit, refit_psnr) = run("b", &["--refit-background"]);
