@@ -400,6 +400,10 @@ const CASES: &[(&[&str], &str)] = &[
         "the label image is 30x20, the image 60x40",
     ),
     (
+        &["vectorize", "img.png", "--labels", "photo.jpg"],
+        "photo.jpg: a JPEG label image: its compression adds colours",
+    ),
+    (
         &[
             "vectorize",
             "img.png",

@@ -18,7 +18,9 @@ pub(crate) struct Args {
     /// each separate part of a mask gets its own mesh.
     #[arg(long)]
     pub(super) mask: Vec<PathBuf>,
-    /// Label image (PNG): one mesh per non-zero label, in increasing label order.
+    /// Label image (PNG, or another lossless format; not JPEG): one mesh per non-zero label,
+    /// in increasing label order; an anti-aliased image's blended edges go to the labels
+    /// they blend.
     #[arg(long, conflicts_with = "mask")]
     pub(super) labels: Option<PathBuf>,
     /// Guide file (SVG or JSON): corners, mesh-line clicks, vector lines, boundary

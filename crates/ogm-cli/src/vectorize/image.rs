@@ -28,7 +28,10 @@ pub(super) fn vectorize_image(
         masks.push(Mask::load_for(p, &image).map_err(|e| named(p, e))?);
     }
     let labels = match &s.labels {
-        Some(p) => Some(Image::load_with(p, &limits).map_err(|e| named(p, e))?),
+        Some(p) => {
+            refuse_lossy_labels(p)?;
+            Some(Image::load_with(p, &limits).map_err(|e| named(p, e))?)
+        }
         None => None,
     };
     let mut guides = match &s.guides {
@@ -467,6 +470,26 @@ fn render_and_compare(
         rgba.extend(rows.iter().map(|&s| ogm_raster::quantize_u8(s)));
     })?;
     Ok((rgba, m))
+}
+
+/// A label image stored as JPEG is refused: its compression shifts the colours along every
+/// edge and in flat areas by a level or two, and each shifted colour is a label of its own
+/// (a two-disk label image saved at quality 90 had 1,854 colours; with its blends resolved,
+/// the near-black ones became objects that folded over 15 %).
+fn refuse_lossy_labels(path: &Path) -> Result<(), CliError> {
+    use std::io::Read;
+    let mut magic = [0u8; 3];
+    let jpeg = std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut magic))
+        .is_ok_and(|()| magic == [0xFF, 0xD8, 0xFF]);
+    match jpeg {
+        true => Err(CliError(format!(
+            "{}: a JPEG label image: its compression adds colours, each a label; save the \
+             labels without loss (PNG, TIFF, BMP, GIF)",
+            path.display()
+        ))),
+        false => Ok(()),
+    }
 }
 
 /// A library error about the `k`-th `--mask` named by its file.
