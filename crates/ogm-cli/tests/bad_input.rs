@@ -820,6 +820,17 @@ fn ordinary_but_awkward_images_vectorize() {
             _ => shade(x, y),
         }),
     );
+    // A mask drawn the wrong way round: black object on white.
+    w(
+        "inverted_mask.png",
+        &png(80, 60, 1, |x, y, _| {
+            if (20..60).contains(&x) && (15..45).contains(&y) {
+                0
+            } else {
+                255
+            }
+        }),
+    );
     // The cut-out with an opaque speck in a corner: its warning names the alpha channel
     // (it said "mask 1", a mask nobody gave).
     w(
@@ -941,6 +952,17 @@ fn ordinary_but_awkward_images_vectorize() {
         (
             &["vectorize", "cutout.png", "--grid", "4x4"],
             "on 2640 pixels",
+        ),
+        (
+            &[
+                "vectorize",
+                "grey.png",
+                "--mask",
+                "inverted_mask.png",
+                "--grid",
+                "4x4",
+            ],
+            "inverted_mask.png: the object is all but a hole (it covers 75 % of the image",
         ),
         (
             &["vectorize", "cutout_speck.png", "--grid", "4x4"],

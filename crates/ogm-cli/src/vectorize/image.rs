@@ -185,6 +185,17 @@ pub(super) fn vectorize_image(
             });
         }
     }
+    for (p, m) in s.masks.iter().zip(&masks) {
+        if let Some(share) = inverted_share(m) {
+            warnings.push(format!(
+                "{}: the object is all but a hole (it covers {:.0} % of the image and its whole \
+                 border): is the mask inverted? An object mask is white on black, or opaque \
+                 on transparent",
+                p.display(),
+                100.0 * share
+            ));
+        }
+    }
     let art = &result.artwork;
     // The fit made these numbers: a failure from here on is one of the work.
     let work = |e: &dyn fmt::Display| CliError::work(e.to_string());
@@ -470,6 +481,18 @@ fn render_and_compare(
         rgba.extend(rows.iter().map(|&s| ogm_raster::quantize_u8(s)));
     })?;
     Ok((rgba, m))
+}
+
+/// The share of the image that `mask` covers if it looks inverted — the object on every
+/// pixel of the image's border and on more than half the image, the background only inside
+/// (black on white: the mask of a photo's object drawn the wrong way round) — else `None`.
+fn inverted_share(mask: &Mask) -> Option<f64> {
+    let (w, h) = (mask.width(), mask.height());
+    let border = (0..w)
+        .flat_map(|x| [(x, 0), (x, h - 1)])
+        .chain((0..h).flat_map(|y| [(0, y), (w - 1, y)]));
+    let share = mask.count() as f64 / (w * h) as f64;
+    (share > 0.5 && share < 1.0 && border.into_iter().all(|(x, y)| mask.get(x, y))).then_some(share)
 }
 
 /// A label image stored as JPEG is refused: its compression shifts the colours along every
