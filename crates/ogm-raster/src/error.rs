@@ -59,7 +59,8 @@ pub enum RasterError {
     Size(String),
     /// A mask and the image it belongs to have different sizes.
     #[error(
-        "mask is {mask_width}x{mask_height} pixels but the image is {image_width}x{image_height}"
+        "mask is {mask_width}x{mask_height} pixels but the image is {image_width}x{image_height}{}",
+        mask_size_hint((*mask_width, *mask_height), (*image_width, *image_height))
     )]
     MaskSize {
         /// Mask width in pixels.
@@ -107,5 +108,48 @@ impl RasterError {
             Self::Truncated { .. } => Self::Truncated { path },
             e => e,
         }
+    }
+}
+
+/// What a mask of size `mask` against an image of size `image` suggests: turned by 90°
+/// (one of them rotated, e.g. by its EXIF orientation), or the same shape at another scale.
+fn mask_size_hint(mask: (usize, usize), image: (usize, usize)) -> String {
+    if mask == (image.1, image.0) {
+        return " (turned by 90°: was one of them rotated?)".into();
+    }
+    let (sx, sy) = (
+        mask.0 as f64 / image.0.max(1) as f64,
+        mask.1 as f64 / image.1.max(1) as f64,
+    );
+    if mask.0 > 0 && (sx - sy).abs() <= 2.0 / image.0.min(image.1).max(1) as f64 {
+        return format!(" (the same shape at {sx:.3}x: resize the mask to the image)");
+    }
+    String::new()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn said(mask: (usize, usize), image: (usize, usize)) -> String {
+        RasterError::MaskSize {
+            mask_width: mask.0,
+            mask_height: mask.1,
+            image_width: image.0,
+            image_height: image.1,
+        }
+        .to_string()
+    }
+
+    #[test]
+    fn a_mask_of_the_wrong_size_says_if_it_is_turned_or_scaled() {
+        assert!(said((180, 240), (240, 180)).ends_with("(turned by 90°: was one of them rotated?)"));
+        assert!(said((120, 90), (240, 180))
+            .ends_with("(the same shape at 0.500x: resize the mask to the image)"));
+        // Neither: said as it is.
+        assert_eq!(
+            said((240, 100), (240, 180)),
+            "mask is 240x100 pixels but the image is 240x180"
+        );
     }
 }
