@@ -49,6 +49,9 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     crate::output::check(&[&args.mesh], &[&args.output])?;
     crate::output::check_extension(&args.output, "ogm render", "PNG", &["png"])?;
     let art = ogm_io::read_artwork(&args.mesh).map_err(|e| crate::read_error(&args.mesh, e))?;
+    // As `export` and `info` do: a number out of range is the file's fault, said before the
+    // render (a point at 1e300 was drawn, and the same file refused by every export).
+    ogm_io::validate(&art).map_err(|e| crate::read_error(&args.mesh, e))?;
     let opts = match (args.scale, args.size) {
         (_, Some((w, h))) => RenderOptions::fit(art.width as f64, art.height as f64, w, h),
         (Some(s), None) if !(s.is_finite() && s > 0.0) => {

@@ -624,6 +624,10 @@ const CASES: &[(&[&str], &str)] = &[
         "is not a finite coordinate",
     ),
     (
+        &["render", "far.ogm.json", "-o", "out.png"],
+        "far.ogm.json: meshes[0].points[0].pos: 1e300 is not a finite coordinate",
+    ),
+    (
         &["export", "mesh.ogm.json", "-o", "out.bmp"],
         "unknown output format",
     ),
