@@ -4,7 +4,10 @@
 //! JSON).
 //!
 //! SVG: coordinates are user units = image pixels (make the document the image's size;
-//! `transform`s on elements and groups are applied). Recognised elements, by `class`:
+//! `transform`s on elements and groups are applied); read for an image
+//! ([`read_guides_over`], as `ogm vectorize --guides` does), they are mapped from the box of
+//! the photo's `<image>` onto its pixels instead, so a document at any scale or in any
+//! units lines up. Recognised elements, by `class`:
 //!
 //! | element | class | meaning |
 //! |---|---|---|
@@ -15,7 +18,8 @@
 //! | `<path>` | `u` / `v` | a vector line guiding the `u` / `v` mesh lines (Sec. 4.2) |
 //! | `<path>` | `boundary` | the object's boundary (one closed sub-path), instead of a mask |
 //!
-//! Other elements (`svg`, `g`, `image`, `defs`, `title`, Inkscape metadata, …) are ignored;
+//! Other elements (`svg`, `g`, `image` but for that mapping, `defs`, `title`, Inkscape
+//! metadata, …) are ignored;
 //! a `<circle>` or `<path>` without a recognised class, and malformed geometry, are errors
 //! that name the element (tag, `id`, line). JSON holds the same:
 //! `{"corners": [[x, y], ×4], "clicks": [{"at": [x, y], "lines": "u"|"v"|"uv"}],
@@ -25,7 +29,7 @@
 use std::path::Path;
 
 use glam::DVec2;
-use kurbo::{BezPath, CubicBez, ParamCurve, PathEl, Point};
+use kurbo::{Affine, BezPath, CubicBez, ParamCurve, PathEl, Point};
 use ogm_geom::{from_point, to_point, BezierSpline};
 use ogm_mesh::{signed_area, Click, Guides, LineKind};
 use roxmltree::Node;
@@ -48,9 +52,35 @@ pub fn read_guides(path: impl AsRef<Path>) -> Result<Guides, IoError> {
     guides_from_str(&text).map_err(|e| e.in_file(path))
 }
 
+/// Reads a guide file drawn over an image of `width × height` pixels: as [`read_guides`],
+/// and if the SVG holds an `<image>` of that aspect ratio (within 1 %; the first such) — the
+/// photo the guides were drawn on — every guide is mapped from that image's box (its `x`,
+/// `y`, `width`, `height` and the transforms above it) onto the image's pixels, so a
+/// document in other units (A4 in mm), at another scale, or with the photo placed at its
+/// 300 dpi size still lines up. Without such an image, user units are pixels.
+pub fn read_guides_over(
+    path: impl AsRef<Path>,
+    width: usize,
+    height: usize,
+) -> Result<Guides, IoError> {
+    let path = path.as_ref();
+    let text =
+        crate::svgz::read_svg_text(path, MAX_GUIDES_BYTES as u64).map_err(|e| e.in_file(path))?;
+    guides_over(&text, Some((width, height))).map_err(|e| e.in_file(path))
+}
+
 /// Parses the SVG or the JSON form of a guide file (module docs), told apart by the first
 /// non-blank character (`{` is JSON), and checks the result ([`Guides::check`]).
 pub fn guides_from_str(text: &str) -> Result<Guides, IoError> {
+    guides_over(text, None)
+}
+
+/// [`guides_from_str`], mapped onto an image of `frame` pixels as [`read_guides_over`] does.
+pub fn guides_from_str_over(text: &str, width: usize, height: usize) -> Result<Guides, IoError> {
+    guides_over(text, Some((width, height)))
+}
+
+fn guides_over(text: &str, frame: Option<(usize, usize)>) -> Result<Guides, IoError> {
     if text.len() > MAX_GUIDES_BYTES {
         return Err(IoError::guides(
             "(file)",
@@ -63,7 +93,7 @@ pub fn guides_from_str(text: &str) -> Result<Guides, IoError> {
     let g = if text.trim_start().starts_with('{') {
         guides_from_json(text)?
     } else {
-        guides_from_svg(text)?
+        guides_from_svg(text, frame)?
     };
     g.check().map_err(|source| IoError::Mesh {
         context: "guides".into(),
@@ -115,8 +145,34 @@ fn in_range(g: &Guides) -> Result<(), IoError> {
     Ok(())
 }
 
-/// The SVG form.
-fn guides_from_svg(text: &str) -> Result<Guides, IoError> {
+/// The map from the document's user space to the pixels of an image of `frame` pixels,
+/// through the first `<image>` of its aspect ratio (within 1 %): the inverse of the image's
+/// placement `T · translate(x, y) · scale(width / w, height / h)` (`T` its transforms).
+fn photo_placement(root: Node<'_, '_>, (w, h): (usize, usize)) -> Option<Affine> {
+    let aspect = w as f64 / h.max(1) as f64;
+    root.descendants()
+        .filter(|n| n.is_element() && n.tag_name().name() == "image")
+        .find_map(|img| {
+            let length = |a: &str, default: Option<f64>| match img.attribute(a) {
+                Some(v) => svg_doc::user_length(v).ok(),
+                None => default,
+            };
+            let (x, y) = (length("x", Some(0.0))?, length("y", Some(0.0))?);
+            let (iw, ih) = (length("width", None)?, length("height", None)?);
+            if !(iw > 0.0 && ih > 0.0) || ((iw / ih) / aspect - 1.0).abs() > 0.01 {
+                return None;
+            }
+            let t = svg_doc::ancestor_transform(img).ok()?;
+            let place = t
+                * Affine::translate((x, y))
+                * Affine::scale_non_uniform(iw / w as f64, ih / h as f64);
+            (place.determinant().abs() > 1e-12).then(|| place.inverse())
+        })
+}
+
+/// The SVG form; with `frame`, mapped onto the pixels through the photo's `<image>`
+/// ([`photo_placement`]).
+fn guides_from_svg(text: &str, frame: Option<(usize, usize)>) -> Result<Guides, IoError> {
     let doc = svg_doc::parse_document(text, 1_000_000)?;
     svg_doc::check_depth(&doc).map_err(|m| IoError::guides("svg", m))?;
     let root = doc.root_element();
@@ -126,6 +182,9 @@ fn guides_from_svg(text: &str) -> Result<Guides, IoError> {
             "the root element is not <svg>",
         ));
     }
+    let to_pixels = frame
+        .and_then(|f| photo_placement(root, f))
+        .unwrap_or(Affine::IDENTITY);
     let mut g = Guides::default();
     let mut corners = Vec::new();
     let mut rows = svg_doc::Rows::new(&doc);
@@ -136,20 +195,21 @@ fn guides_from_svg(text: &str) -> Result<Guides, IoError> {
         }
         let name = rows.describe(node);
         let kind = role(node, &name)?;
-        let transform = svg_doc::ancestor_transform(node).map_err(|e| {
-            let element = if e.node == node {
-                name.clone()
-            } else {
-                format!("{name} in {}", describe(e.node))
-            };
-            IoError::Attribute {
-                element,
-                name: "transform",
-                value: e.value.into(),
-                expected: "a transform list",
-                source: Box::new(e.source),
-            }
-        })?;
+        let transform = to_pixels
+            * svg_doc::ancestor_transform(node).map_err(|e| {
+                let element = if e.node == node {
+                    name.clone()
+                } else {
+                    format!("{name} in {}", describe(e.node))
+                };
+                IoError::Attribute {
+                    element,
+                    name: "transform",
+                    value: e.value.into(),
+                    expected: "a transform list",
+                    source: Box::new(e.source),
+                }
+            })?;
         if tag == "circle" {
             let coord = |a: &'static str| -> Result<f64, IoError> {
                 let s = node

@@ -53,7 +53,9 @@ mod validate;
 pub use crate::atomic::{remove_pending_temporaries, write_atomic, write_atomic_file};
 pub use crate::eps::{to_eps, write_eps, MAX_SHFILL_DATA};
 pub use crate::error::{IoError, JsonError};
-pub use crate::guides::{guides_from_str, read_guides, MAX_GUIDES_BYTES};
+pub use crate::guides::{
+    guides_from_str, guides_from_str_over, read_guides, read_guides_over, MAX_GUIDES_BYTES,
+};
 pub use crate::json::{
     from_json_str, read_json, to_json_string, write_json, FORMAT_NAME, FORMAT_VERSION,
 };

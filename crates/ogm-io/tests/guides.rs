@@ -2,7 +2,7 @@
 //! messages naming the element.
 
 use glam::DVec2;
-use ogm_io::{guides_from_str, read_guides, IoError};
+use ogm_io::{guides_from_str, guides_from_str_over, read_guides, IoError};
 use ogm_mesh::raster::{Image, Mask};
 use ogm_mesh::{initial_object_with, InitOptions, LineKind};
 
@@ -41,6 +41,41 @@ fn example_svg_and_json_say_the_same() {
     assert_eq!((svg.u_lines.len(), svg.v_lines.len()), (1, 0));
     assert_eq!(svg.u_lines[0].start(), DVec2::new(90.0, 300.0));
     assert_eq!(svg.u_lines[0].end(), json.u_lines[0].end());
+}
+
+#[test]
+fn guides_drawn_over_a_placed_photo_are_mapped_onto_its_pixels() {
+    // An A4-style document in millimetres, the 400x300 px photo placed at 100 x 75 mm from
+    // (20, 30) mm (15 mm in a group translated by 5): the corners are drawn at the photo's corners
+    // inset by a tenth, the click at its centre.
+    let svg = r#"<svg xmlns="http://www.w3.org/2000/svg" width="210mm" height="297mm" viewBox="0 0 210 297">
+      <g transform="translate(5 0)">
+        <image x="15" y="30" width="100" height="75" href="photo.png"/>
+        <circle class="corner" cx="25" cy="37.5" r="1"/>
+        <circle class="corner" cx="105" cy="37.5" r="1"/>
+        <circle class="corner" cx="105" cy="97.5" r="1"/>
+        <circle class="corner" cx="25" cy="97.5" r="1"/>
+        <circle class="uvline" cx="65" cy="67.5" r="1"/>
+      </g>
+    </svg>"#;
+    let g = guides_from_str_over(svg, 400, 300).unwrap();
+    let want = [(40.0, 30.0), (360.0, 30.0), (360.0, 270.0), (40.0, 270.0)];
+    for (got, (x, y)) in g.corners.unwrap().iter().zip(want) {
+        assert!(got.distance(DVec2::new(x, y)) < 1e-9, "{got}");
+    }
+    assert!(g.clicks[0].at.distance(DVec2::new(200.0, 150.0)) < 1e-9);
+    // Without the image's size, user units are pixels, as before.
+    let plain = guides_from_str(svg).unwrap();
+    assert_eq!(plain.corners.unwrap()[0], DVec2::new(30.0, 37.5));
+    // An image of another aspect ratio is not the photo: no mapping.
+    let other = guides_from_str_over(svg, 400, 400).unwrap();
+    assert_eq!(other.corners, plain.corners);
+    // The example fixture's image is the photo at its pixel size: the same guides.
+    let apple = fixture("apple.guides.svg");
+    assert_eq!(
+        guides_from_str_over(&apple, 512, 512).unwrap(),
+        guides_from_str(&apple).unwrap()
+    );
 }
 
 #[test]

@@ -35,7 +35,7 @@ pub(super) fn vectorize_image(
         None => None,
     };
     let mut guides = match &s.guides {
-        Some(p) => ogm_io::read_guides(p)?,
+        Some(p) => ogm_io::read_guides_over(p, image.width(), image.height())?,
         None => Guides::default(),
     };
     if s.corners.is_some() {
