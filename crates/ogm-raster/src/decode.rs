@@ -38,6 +38,38 @@ impl Default for LoadOptions {
 /// we read.
 const BYTES_PER_PIXEL: u64 = 16;
 
+/// What to say of a file in a format that is recognised by its first bytes but not read:
+/// a phone's HEIC, AVIF, JPEG XL, a Photoshop file, or an SVG (a vector image already).
+/// Without it they were "The image format could not be determined".
+fn unsupported_format(bytes: &[u8]) -> Option<&'static str> {
+    if bytes.len() >= 12 && &bytes[4..8] == b"ftyp" {
+        return match &bytes[8..12] {
+            b"heic" | b"heix" | b"hevc" | b"hevx" | b"heim" | b"heis" | b"mif1" | b"msf1" => {
+                Some("a HEIC/HEIF photo, which ogm does not read: convert it to PNG or JPEG")
+            }
+            b"avif" | b"avis" => {
+                Some("an AVIF image, which ogm does not read: convert it to PNG or JPEG")
+            }
+            _ => None,
+        };
+    }
+    if bytes.starts_with(&[0xFF, 0x0A]) || bytes.starts_with(b"\0\0\0\x0cJXL \r\n\x87\n") {
+        return Some("a JPEG XL image, which ogm does not read: convert it to PNG or JPEG");
+    }
+    if bytes.starts_with(b"8BPS") {
+        return Some("a Photoshop (PSD) file, which ogm does not read: export the image as PNG");
+    }
+    let text = String::from_utf8_lossy(&bytes[..bytes.len().min(512)]);
+    let head = text.trim_start_matches('\u{feff}').trim_start();
+    if head.starts_with("<svg") || (head.starts_with("<?xml") && text.contains("<svg")) {
+        return Some(
+            "an SVG, a vector image already: ogm vectorizes raster images (PNG, JPEG, …); \
+             an SVG mesh gradient is read by `ogm export X.svg -o Y.ogm.json`",
+        );
+    }
+    None
+}
+
 /// Reads `path` and decodes it within `options` ([`decode`]).
 pub(crate) fn load(path: &Path, options: &LoadOptions) -> Result<image::DynamicImage, RasterError> {
     let bytes = std::fs::read(path).map_err(|e| RasterError::Read {
@@ -57,6 +89,12 @@ pub(crate) fn decode(
     bytes: &[u8],
     options: &LoadOptions,
 ) -> Result<image::DynamicImage, RasterError> {
+    if let Some(what) = unsupported_format(bytes) {
+        return Err(RasterError::Unsupported {
+            path: "<memory>".into(),
+            what,
+        });
+    }
     let reader = || {
         image::ImageReader::new(Cursor::new(bytes))
             .with_guessed_format()
@@ -207,5 +245,26 @@ mod tests {
         );
         let err = decode(cut, &LoadOptions::default()).unwrap_err();
         assert!(matches!(err, RasterError::Truncated { .. }), "{err}");
+    }
+
+    #[test]
+    fn formats_known_but_not_read_are_named() {
+        let said = |bytes: &[u8]| match decode(bytes, &LoadOptions::default()) {
+            Err(RasterError::Unsupported { what, .. }) => what,
+            other => panic!("expected Unsupported, got {other:?}"),
+        };
+        let heic = b"\0\0\0\x18ftypheic\0\0\0\0mif1heic";
+        assert!(said(heic).starts_with("a HEIC/HEIF photo"));
+        assert!(said(b"\0\0\0\x1cftypavif\0\0\0\0avifmif1").starts_with("an AVIF image"));
+        assert!(said(&[0xFF, 0x0A, 0, 0]).starts_with("a JPEG XL image"));
+        assert!(said(b"8BPS\0\x01").starts_with("a Photoshop"));
+        let svg = b"<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\"/>";
+        assert!(said(svg).starts_with("an SVG, a vector image already"));
+        // Another ISO media file (an MP4) is not named: the decoder's own message.
+        let mp4 = b"\0\0\0\x18ftypisom\0\0\0\0isomiso2";
+        assert!(matches!(
+            decode(mp4, &LoadOptions::default()),
+            Err(RasterError::Decode { .. })
+        ));
     }
 }

@@ -34,6 +34,14 @@ pub enum RasterError {
         /// The limit.
         max_pixels: u64,
     },
+    /// A file in a format that is recognised but not read (HEIC, AVIF, JPEG XL, PSD, SVG).
+    #[error("cannot read image {path}: {what}")]
+    Unsupported {
+        /// The file.
+        path: PathBuf,
+        /// The format and what to do instead.
+        what: &'static str,
+    },
     /// A JPEG file ends before its end-of-image marker: it was cut short.
     #[error("{path}: the JPEG is truncated (it ends before its end-of-image marker)")]
     Truncated {
@@ -106,6 +114,7 @@ impl RasterError {
                 max_pixels,
             },
             Self::Truncated { .. } => Self::Truncated { path },
+            Self::Unsupported { what, .. } => Self::Unsupported { path, what },
             e => e,
         }
     }
