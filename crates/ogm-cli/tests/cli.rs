@@ -400,6 +400,42 @@ fn batch_dirs() -> tempfile::TempDir {
 }
 
 #[test]
+fn a_batch_says_which_images_it_skipped_as_formats_it_does_not_read() {
+    let dir = batch_dirs();
+    let d = dir.path();
+    let heic = b"\0\0\0\x18ftypheic\0\0\0\0mif1heic";
+    std::fs::write(d.join("in/phone.HEIC"), heic).unwrap();
+    let o = ogm(
+        d,
+        &[
+            "vectorize",
+            "in",
+            "--out-dir",
+            "out",
+            "--frame",
+            "--grid",
+            "2x2",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: in: 1 HEIC, AVIF, JPEG XL or PSD file(s) skipped"),
+        "{}",
+        stderr(&o)
+    );
+    // A directory of such files alone: the error says why it found no image.
+    std::fs::create_dir(d.join("phone")).unwrap();
+    std::fs::write(d.join("phone/a.heic"), heic).unwrap();
+    let o = ogm(d, &["vectorize", "phone", "--out-dir", "out"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("no image (PNG, JPEG, WebP, TIFF, BMP, GIF) in this directory; 1 HEIC"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
 fn a_batch_names_images_of_the_same_stem_by_their_file_names() {
     // `a.png` and `a.bmp` would both write `a.ogm.json`: the batch names their outputs
     // after the whole file names, and `c.png` keeps its stem.

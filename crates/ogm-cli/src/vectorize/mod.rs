@@ -121,12 +121,17 @@ impl Done {
 /// File extensions a directory batch picks up (lower case).
 const IMAGE_EXTENSIONS: &[&str] = &["png", "jpg", "jpeg", "webp", "tif", "tiff", "bmp", "gif"];
 
+/// Image extensions a directory batch does not read but says it skipped (a phone's HEIC).
+const UNREAD_EXTENSIONS: &[&str] = &["heic", "heif", "avif", "jxl", "psd"];
+
 /// Image files in a directory (by extension: PNG, JPEG, WebP, TIFF, BMP, GIF; not ogm's own
-/// renders, `*.ogm.png`), sorted by name.
-fn images_in(dir: &Path) -> Result<Vec<PathBuf>, CliError> {
+/// renders, `*.ogm.png`), sorted by name, and what to say of the images skipped as
+/// formats ogm does not read ([`UNREAD_EXTENSIONS`]).
+fn images_in(dir: &Path) -> Result<(Vec<PathBuf>, Option<String>), CliError> {
     let entries =
         std::fs::read_dir(dir).map_err(|e| CliError(format!("{}: {e}", dir.display())))?;
     let mut found = Vec::new();
+    let mut unread = 0;
     for e in entries {
         let path = e
             .map_err(|e| CliError(format!("{}: {e}", dir.display())))?
@@ -146,16 +151,35 @@ fn images_in(dir: &Path) -> Result<Vec<PathBuf>, CliError> {
                 .is_some_and(|x| IMAGE_EXTENSIONS.contains(&x))
         {
             found.push(path);
+        } else if path.is_file()
+            && ext
+                .as_deref()
+                .is_some_and(|x| UNREAD_EXTENSIONS.contains(&x))
+        {
+            unread += 1;
         }
     }
+    let skipped = match unread {
+        0 => String::new(),
+        n => format!(
+            "{n} HEIC, AVIF, JPEG XL or PSD file(s) skipped (ogm does not read them: convert \
+             them to PNG or JPEG)"
+        ),
+    };
     if found.is_empty() {
         return Err(CliError(format!(
-            "{}: no image (PNG, JPEG, WebP, TIFF, BMP, GIF) in this directory",
-            dir.display()
+            "{}: no image (PNG, JPEG, WebP, TIFF, BMP, GIF) in this directory{}",
+            dir.display(),
+            if skipped.is_empty() {
+                String::new()
+            } else {
+                format!("; {skipped}")
+            }
         )));
     }
     found.sort();
-    Ok(found)
+    let skipped = (!skipped.is_empty()).then(|| format!("{}: {skipped}", dir.display()));
+    Ok((found, skipped))
 }
 
 #[allow(clippy::print_stderr)]
@@ -253,7 +277,11 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         let mut files = Vec::new();
         for p in &args.images {
             if p.is_dir() {
-                files.extend(images_in(p)?);
+                let (found, skipped) = images_in(p)?;
+                files.extend(found);
+                if let Some(s) = skipped.filter(|_| !args.quiet) {
+                    eprintln!("warning: {s}");
+                }
             } else {
                 files.push(p.clone());
             }
