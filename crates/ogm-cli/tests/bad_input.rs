@@ -400,6 +400,17 @@ const CASES: &[(&[&str], &str)] = &[
         "the label image is 30x20, the image 60x40",
     ),
     (
+        &[
+            "vectorize",
+            "img.png",
+            "--mask",
+            "mask.png",
+            "--corners",
+            "30,20,30,20,30,20,30,20",
+        ],
+        "not four distinct points in order around the boundary; give four corners spread",
+    ),
+    (
         &["vectorize", "img.png", "--labels", "photo.jpg"],
         "photo.jpg: a JPEG label image: its compression adds colours",
     ),

@@ -278,11 +278,15 @@ pub(crate) fn split_sides_snapped(
     let keys = pos.map(Position::key);
     let distinct = (0..4).all(|k| (keys[k] - keys[(k + 1) % 4]).abs() > 1e-9);
     if !distinct || !cyclic_order(keys) {
-        return Err(MeshError::Object(
-            "the corners are not four distinct points in order around the boundary; give the \
-             corners explicitly"
-                .into(),
-        ));
+        // Given corners that fall on the same boundary point (the same click twice, or all
+        // off to one side of the object) cannot be helped by giving corners.
+        let advice = match corners {
+            None => "give the corners explicitly",
+            Some(_) => "give four corners spread around the object's outline",
+        };
+        return Err(MeshError::Object(format!(
+            "the corners are not four distinct points in order around the boundary; {advice}"
+        )));
     }
     let [tl, tr, br, bl] = pos;
     let top = walk(polygon, tl, tr);
