@@ -165,6 +165,23 @@ impl LevenbergMarquardt {
                     x.copy_from_slice(&x_new);
                     report.accepted += 1;
                     info.accepted = true;
+                    if it + 1 == opts.max_iterations {
+                        // The last iteration: no step follows, so the normal equations at
+                        // the new point would go unused (one build in ten at ten
+                        // iterations); its cost is the trial's.
+                        f = ft;
+                        info.cost = f;
+                        report.iterations += 1;
+                        report.cost_history.push(f);
+                        let stop = observer(&info).is_break();
+                        if actual_rel <= opts.cost_tolerance && predicted_rel <= opts.cost_tolerance
+                        {
+                            report.termination = Termination::ConvergedCost;
+                        } else if stop {
+                            report.termination = Termination::UserStop;
+                        }
+                        break;
+                    }
                     a.set_zero();
                     g.fill(0.0);
                     report.normal_evaluations += 1;

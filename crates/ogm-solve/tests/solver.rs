@@ -526,3 +526,44 @@ fn gemm_assembly_with_transposed_pairs_matches_direct_sums() {
         }
     }
 }
+
+#[test]
+fn the_last_iteration_builds_no_normal_equations_and_returns_the_same_point() {
+    // k iterations give the point and costs of the first k of a longer run (stopped by its
+    // observer after iteration k − 1), with one normal-equation build fewer when the last
+    // step is accepted: no step follows it, so its JᵀJ would go unused.
+    let k = 4;
+    let grid = Grid::new(12, 9);
+    let opts = Options {
+        max_iterations: k,
+        ..Options::default()
+    };
+    let mut x_short = grid.start();
+    let mut p = SparseLeastSquares::new(grid.clone()).unwrap();
+    let short = LevenbergMarquardt::new(opts)
+        .solve(&mut p, &mut x_short)
+        .unwrap();
+    let mut x_long = grid.start();
+    let mut p = SparseLeastSquares::new(grid).unwrap();
+    let long = LevenbergMarquardt::default()
+        .solve_with_observer(&mut p, &mut x_long, |it| {
+            if it.iteration + 1 == k {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+        .unwrap();
+    assert_eq!(short.iterations, k);
+    assert_eq!(long.iterations, k);
+    assert_eq!(short.termination, Termination::IterationLimit);
+    assert!(x_short
+        .iter()
+        .zip(&x_long)
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert_eq!(short.cost_history, long.cost_history);
+    assert_eq!(short.final_cost, long.final_cost);
+    assert_eq!(short.accepted, k, "every step of this problem is accepted");
+    assert_eq!(long.normal_evaluations, 1 + k);
+    assert_eq!(short.normal_evaluations, k);
+}
