@@ -89,6 +89,44 @@ impl Lin {
     }
 }
 
+/// At most [`CAP`] `(index, coefficient)` pairs held in place: a [`Lin`]'s terms mapped to
+/// other indices (a patch's local unknowns), without a heap allocation each.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Terms {
+    len: usize,
+    pairs: [(usize, f64); CAP],
+}
+
+impl Terms {
+    /// `(index, coefficient)` pairs, in the order they were given.
+    pub(crate) fn from_pairs(pairs: impl Iterator<Item = (usize, f64)>) -> Self {
+        let mut t = Self {
+            len: 0,
+            pairs: [(0, 0.0); CAP],
+        };
+        for p in pairs {
+            t.pairs[t.len] = p;
+            t.len += 1;
+        }
+        t
+    }
+
+    /// The pairs.
+    #[inline]
+    pub(crate) fn as_slice(&self) -> &[(usize, f64)] {
+        &self.pairs[..self.len]
+    }
+}
+
+impl<'a> IntoIterator for &'a Terms {
+    type Item = &'a (usize, f64);
+    type IntoIter = std::slice::Iter<'a, (usize, f64)>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.as_slice().iter()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -7,6 +7,7 @@ use rayon::prelude::*;
 
 use super::{Energy, LocalSystem, Rows};
 use crate::fit::layout::CornerData;
+use crate::fit::lin::Terms;
 
 /// Patches whose dense local systems are made (in parallel) and added at a time.
 const LOCAL_CHUNK: usize = 256;
@@ -15,11 +16,7 @@ impl Energy<'_> {
     /// A patch's local unknowns (the blocks of its four corner points `ids`, concatenated)
     /// and, for each of its 60 corner scalars (`q`, flattened corner by corner), the
     /// scalar's linear terms in those local unknowns.
-    fn local_terms(
-        &self,
-        q: &[CornerData; 4],
-        ids: &[usize; 4],
-    ) -> (Vec<usize>, Vec<Vec<(usize, f64)>>) {
+    fn local_terms(&self, q: &[CornerData; 4], ids: &[usize; 4]) -> (Vec<usize>, [Terms; 60]) {
         let mut starts = [0; 4];
         let mut vars = Vec::with_capacity(4 * 17);
         for (k, &id) in ids.iter().enumerate() {
@@ -37,11 +34,11 @@ impl Energy<'_> {
                 })
                 .expect("a patch's data depend on its corners")
         };
-        let terms = q
-            .iter()
-            .flat_map(|c| c.iter())
-            .map(|l| l.terms().map(|(v, c)| (local(v), c)).collect())
-            .collect();
+        let mut scalars = q.iter().flat_map(|c| c.iter());
+        let terms = std::array::from_fn(|_| {
+            let l = scalars.next().expect("60 corner scalars");
+            Terms::from_pairs(l.terms().map(|(v, c)| (local(v), c)))
+        });
         (vars, terms)
     }
 
@@ -145,62 +142,61 @@ impl Energy<'_> {
         let mut cost = 0.0;
         let mut locals: Vec<LocalSystem> = Vec::with_capacity(corners.len());
         for (c, chunk) in corners.chunks(LOCAL_CHUNK).enumerate() {
-            let made: Option<Vec<LocalSystem>> = chunk
-                .par_iter()
-                .enumerate()
-                .map(|(i, (q, ids))| {
-                    let p = c * LOCAL_CHUNK + i;
-                    let sums = self.patch_sums(q, p, true)?;
-                    let (hq, gq) = Self::q_system(&sums);
-                    let (vars, terms) = self.local_terms(q, ids);
-                    let nl = vars.len();
-                    // M = Lᵀ Hq (nl × 60), then H = M L.
-                    let mut m = vec![0.0; nl * 60];
-                    for i in 0..60 {
-                        for &(a, ca) in &terms[i] {
-                            for j in 0..60 {
-                                m[a * 60 + j] += ca * hq[i * 60 + j];
+            let made: Option<Vec<LocalSystem>> =
+                chunk
+                    .par_iter()
+                    .enumerate()
+                    .map(|(i, (q, ids))| {
+                        let p = c * LOCAL_CHUNK + i;
+                        let sums = self.patch_sums(q, p, true)?;
+                        let (hq, gq) = Self::q_system(&sums);
+                        let (vars, terms) = self.local_terms(q, ids);
+                        let nl = vars.len();
+                        // M = Lᵀ Hq (nl × 60), then H = M L.
+                        let mut m = vec![0.0; nl * 60];
+                        for i in 0..60 {
+                            for &(a, ca) in &terms[i] {
+                                for j in 0..60 {
+                                    m[a * 60 + j] += ca * hq[i * 60 + j];
+                                }
                             }
                         }
-                    }
-                    let mut h = vec![0.0; nl * nl];
-                    for j in 0..60 {
-                        for &(b, cb) in &terms[j] {
-                            for a in 0..nl {
-                                h[a * nl + b] += m[a * 60 + j] * cb;
+                        let mut h = vec![0.0; nl * nl];
+                        for j in 0..60 {
+                            for &(b, cb) in &terms[j] {
+                                for a in 0..nl {
+                                    h[a * nl + b] += m[a * 60 + j] * cb;
+                                }
                             }
                         }
-                    }
-                    let mut g = vec![0.0; nl];
-                    for i in 0..60 {
-                        for &(a, ca) in &terms[i] {
-                            g[a] += ca * gq[i];
+                        let mut g = vec![0.0; nl];
+                        for i in 0..60 {
+                            for &(a, ca) in &terms[i] {
+                                g[a] += ca * gq[i];
+                            }
                         }
-                    }
-                    let geo_q = |i: usize, d: usize| 15 * (i / 3) + 2 * (i % 3) + d;
-                    let mut geo_rows: Vec<usize> = (0..24)
-                        .flat_map(|n| terms[geo_q(n / 2, n % 2)].iter().map(|t| t.0))
-                        .collect();
-                    geo_rows.sort_unstable();
-                    geo_rows.dedup();
-                    let geo_terms = (0..24)
-                        .map(|n| {
-                            terms[geo_q(n / 2, n % 2)]
-                                .iter()
-                                .map(|&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c))
-                                .collect()
+                        let geo_q = |i: usize, d: usize| 15 * (i / 3) + 2 * (i % 3) + d;
+                        let mut geo_rows: Vec<usize> = (0..24)
+                            .flat_map(|n| terms[geo_q(n / 2, n % 2)].as_slice().iter().map(|t| t.0))
+                            .collect();
+                        geo_rows.sort_unstable();
+                        geo_rows.dedup();
+                        let geo_terms =
+                            std::array::from_fn(|n| {
+                                Terms::from_pairs(terms[geo_q(n / 2, n % 2)].as_slice().iter().map(
+                                    |&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c),
+                                ))
+                            });
+                        Some(LocalSystem {
+                            vars,
+                            geo_rows,
+                            geo_terms,
+                            h,
+                            g,
+                            cost: sums.cost + sums.line_cost,
                         })
-                        .collect();
-                    Some(LocalSystem {
-                        vars,
-                        geo_rows,
-                        geo_terms,
-                        h,
-                        g,
-                        cost: sums.cost + sums.line_cost,
                     })
-                })
-                .collect();
+                    .collect();
             for (mut l, (_, ids)) in made?.into_iter().zip(chunk) {
                 cost += l.cost;
                 for (&v, &g) in l.vars.iter().zip(&l.g) {

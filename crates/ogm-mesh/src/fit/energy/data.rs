@@ -55,8 +55,9 @@ impl Energy<'_> {
         // every weight is a product U_α(u)·V_β(v) of Hermite basis functions (Eq. 2), so per
         // row of samples `y[q] = Σ_b V_q(v_b)·vals_b` over the 10 products `q` of two
         // v-basis functions, then `z[p][q] += U_p(u_a)·y[q]`; `acc[i][j]` is
-        // `z[(α_i, α_j)][(β_i, β_j)]`. 100 instead of 780 products per sample.
-        let mut z = [[[0.0f64; 10]; 10]; 10];
+        // `z[(α_i, α_j)][(β_i, β_j)]`. 100 instead of 780 products per sample. Only the 67
+        // of the 100 pairs `(p, q)` that some `(i, j)` uses are summed ([`Z_PAIRS`]).
+        let mut z = [[0.0f64; 10]; Z_COUNT];
         let param = |k: usize| (k as f64 + 0.5) / n as f64;
         // The basis at the sample parameters (the same in u and v) and its pair products.
         let basis: Vec<[f64; 4]> = (0..n).map(|k| hermite::basis(param(k))).collect();
@@ -119,11 +120,10 @@ impl Energy<'_> {
                         s.g_col[i][ch] += c * yb[2 + ch];
                     }
                 }
-                for (zp, &c) in z.iter_mut().zip(&pairs[a]) {
-                    for (zq, yq) in zp.iter_mut().zip(&y) {
-                        for (ze, ye) in zq.iter_mut().zip(yq) {
-                            *ze += c * ye;
-                        }
+                for (zk, &(p, q)) in z.iter_mut().zip(&Z_PAIRS.0) {
+                    let c = pairs[a][p];
+                    for (ze, ye) in zk.iter_mut().zip(&y[q]) {
+                        *ze += c * ye;
                     }
                 }
             }
@@ -131,9 +131,7 @@ impl Energy<'_> {
         if with_jacobian {
             for i in 0..12 {
                 for j in i..12 {
-                    let (ui, vi) = TENSOR_INDEX[i];
-                    let (uj, vj) = TENSOR_INDEX[j];
-                    s.acc[i][j] = z[PAIR[ui][uj]][PAIR[vi][vj]];
+                    s.acc[i][j] = z[Z_PAIRS.1[i][j]];
                 }
             }
         }
@@ -336,6 +334,41 @@ const PAIR: [[usize; 4]; 4] = {
         x += 1;
     }
     p
+};
+
+/// How many `(u-pair, v-pair)` products of [`PAIR`] indices the weight pairs `(i, j)`,
+/// `i ≤ j`, of a patch use: 67 of the 10 × 10 (no weight is `U_{2|3}·V_{2|3}`, a twist).
+const Z_COUNT: usize = 67;
+
+/// The `(u-pair, v-pair)` products that weight pairs use, in first-use order, and for each
+/// `(i, j)`, `i ≤ j`, the index of its own (`(PAIR[α_i][α_j], PAIR[β_i][β_j])`,
+/// [`TENSOR_INDEX`]).
+const Z_PAIRS: ([(usize, usize); Z_COUNT], [[usize; 12]; 12]) = {
+    let mut list = [(0, 0); Z_COUNT];
+    let mut index = [[0; 12]; 12];
+    let mut n = 0;
+    let mut i = 0;
+    while i < 12 {
+        let mut j = i;
+        while j < 12 {
+            let (ui, vi) = TENSOR_INDEX[i];
+            let (uj, vj) = TENSOR_INDEX[j];
+            let pq = (PAIR[ui][uj], PAIR[vi][vj]);
+            let mut k = 0;
+            while k < n && (list[k].0 != pq.0 || list[k].1 != pq.1) {
+                k += 1;
+            }
+            if k == n {
+                list[n] = pq;
+                n += 1;
+            }
+            index[i][j] = k;
+            j += 1;
+        }
+        i += 1;
+    }
+    assert!(n == Z_COUNT, "Z_COUNT is the number of products used");
+    (list, index)
 };
 
 /// The 10 products `b_x·b_y`, `x ≤ y`, of four basis values, in [`PAIR`] order.

@@ -47,6 +47,7 @@ use self::folds::{exemptions, fold_basis};
 use self::smoothness::{smooth_forms, stencils, Stencil};
 use super::field::Field;
 use super::layout::{CornerData, Layout};
+use super::lin::Terms;
 use super::lines::VectorLines;
 use crate::{GradientMesh, StartProblem};
 
@@ -102,7 +103,7 @@ struct LocalSystem {
     /// geometry scalar (`2i + d`: weight index `i`, coordinate `d`) over them, by position
     /// in `geo_rows`: what the smoothness term needs.
     geo_rows: Vec<usize>,
-    geo_terms: Vec<Vec<(usize, f64)>>,
+    geo_terms: [Terms; 24],
     /// `JᵀJ`, `vars.len()²`, row-major.
     h: Vec<f64>,
     /// `Jᵀr`.
