@@ -5,6 +5,7 @@
 use ogm_solve::BlockSymMatrix;
 use rayon::prelude::*;
 
+use super::data::q_geo;
 use super::{Energy, LocalSystem, Rows};
 use crate::fit::layout::CornerData;
 use crate::fit::lin::Terms;
@@ -149,15 +150,20 @@ impl Energy<'_> {
                     .map(|(i, (q, ids))| {
                         let p = c * LOCAL_CHUNK + i;
                         let sums = self.patch_sums(q, p, true)?;
-                        let (hq, gq) = Self::q_system(&sums);
+                        let gq = Self::q_gradient(&sums);
                         let (vars, terms) = self.local_terms(q, ids);
                         let nl = vars.len();
-                        // M = Lᵀ Hq (nl × 60), then H = M L.
+                        // M = Lᵀ Hq (nl × 60), a row of Hq at a time, then H = M L.
                         let mut m = vec![0.0; nl * 60];
+                        let mut hq = [0.0; 60];
                         for i in 0..60 {
+                            if terms[i].as_slice().is_empty() {
+                                continue;
+                            }
+                            Self::q_row(&sums, i, &mut hq);
                             for &(a, ca) in &terms[i] {
                                 for j in 0..60 {
-                                    m[a * 60 + j] += ca * hq[i * 60 + j];
+                                    m[a * 60 + j] += ca * hq[j];
                                 }
                             }
                         }
@@ -175,15 +181,14 @@ impl Energy<'_> {
                                 g[a] += ca * gq[i];
                             }
                         }
-                        let geo_q = |i: usize, d: usize| 15 * (i / 3) + 2 * (i % 3) + d;
                         let mut geo_rows: Vec<usize> = (0..24)
-                            .flat_map(|n| terms[geo_q(n / 2, n % 2)].as_slice().iter().map(|t| t.0))
+                            .flat_map(|n| terms[q_geo(n / 2, n % 2)].as_slice().iter().map(|t| t.0))
                             .collect();
                         geo_rows.sort_unstable();
                         geo_rows.dedup();
                         let geo_terms =
                             std::array::from_fn(|n| {
-                                Terms::from_pairs(terms[geo_q(n / 2, n % 2)].as_slice().iter().map(
+                                Terms::from_pairs(terms[q_geo(n / 2, n % 2)].as_slice().iter().map(
                                     |&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c),
                                 ))
                             });

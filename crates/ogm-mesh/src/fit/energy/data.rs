@@ -166,51 +166,63 @@ impl Energy<'_> {
         Some(cost)
     }
 
-    /// The Gauss–Newton matrix and gradient of one patch in `q` space (60 corner scalars:
-    /// 15 per corner, `[P DU DV C CU CV]`), from its sums.
-    pub(super) fn q_system(s: &PatchSums) -> (Vec<f64>, [f64; 60]) {
-        let mut h = vec![0.0; 60 * 60];
+    /// The Gauss–Newton gradient of one patch in `q` space (60 corner scalars: 15 per
+    /// corner, `[P DU DV C CU CV]`, [`q_geo`], [`q_col`]), from its sums.
+    pub(super) fn q_gradient(s: &PatchSums) -> [f64; 60] {
         let mut g = [0.0; 60];
-        let geo = |i: usize, d: usize| 15 * (i / 3) + 2 * (i % 3) + d;
-        let col = |i: usize, c: usize| 15 * (i / 3) + 6 + 3 * (i % 3) + c;
         for i in 0..12 {
             for d in 0..2 {
-                g[geo(i, d)] = s.g_geo[i][d];
+                g[q_geo(i, d)] = s.g_geo[i][d];
             }
             for c in 0..3 {
-                g[col(i, c)] = -s.g_col[i][c];
-            }
-            for j in 0..12 {
-                let (lo, hi) = if i <= j { (i, j) } else { (j, i) };
-                let acc = &s.acc[lo][hi];
-                let st = [acc[1], acc[2], acc[3]];
-                let tm = [[st[0], st[1]], [st[1], st[2]]];
-                for d in 0..2 {
-                    for e in 0..2 {
-                        h[geo(i, d) * 60 + geo(j, e)] = tm[d][e];
-                    }
-                    for c in 0..3 {
-                        // ∂r_c/∂geo(i,d) · ∂r_c/∂col(j,c) = w_i G[c][d] · (−w_j).
-                        let v = -acc[4 + 2 * c + d];
-                        h[geo(i, d) * 60 + col(j, c)] = v;
-                        h[col(j, c) * 60 + geo(i, d)] = v;
-                    }
-                }
-                for c in 0..3 {
-                    h[col(i, c) * 60 + col(j, c)] = acc[0];
-                }
+                g[q_col(i, c)] = -s.g_col[i][c];
             }
         }
         if !s.line_h.is_empty() {
             for a in 0..24 {
-                let qa = geo(a / 2, a % 2);
-                g[qa] += s.line_g[a];
-                for b in 0..24 {
-                    h[qa * 60 + geo(b / 2, b % 2)] += s.line_h[a * 24 + b];
-                }
+                g[q_geo(a / 2, a % 2)] += s.line_g[a];
             }
         }
-        (h, g)
+        g
+    }
+
+    /// Row `r` of the patch's Gauss–Newton matrix in `q` space (symmetric, 60 × 60), from
+    /// its sums: with weights `w_i` (`acc` holds `Σ w_i w_j·[1, T, G]`),
+    /// `geo(i,d)·geo(j,e)` is `Σ w_i w_j T_de`, `geo(i,d)·col(j,c)` is `−Σ w_i w_j G_cd`
+    /// (`∂r_c/∂geo(i,d) = w_i G_cd`, `∂r_c/∂col(j,c) = −w_j`), `col(i,c)·col(j,c)` is
+    /// `Σ w_i w_j`, other channels 0; the `E''` term's block added to the geometry. One row
+    /// at a time, so that no 60 × 60 matrix is made per patch.
+    pub(super) fn q_row(s: &PatchSums, r: usize, row: &mut [f64; 60]) {
+        row.fill(0.0);
+        let (k, o) = (r / 15, r % 15);
+        let acc = |i: usize, j: usize| &s.acc[i.min(j)][i.max(j)];
+        if o < 6 {
+            let (i, d) = (3 * k + o / 2, o % 2);
+            for j in 0..12 {
+                let a = acc(i, j);
+                for e in 0..2 {
+                    row[q_geo(j, e)] = a[1 + d + e];
+                }
+                for c in 0..3 {
+                    row[q_col(j, c)] = -a[4 + 2 * c + d];
+                }
+            }
+            if !s.line_h.is_empty() {
+                let a = 2 * i + d;
+                for b in 0..24 {
+                    row[q_geo(b / 2, b % 2)] += s.line_h[a * 24 + b];
+                }
+            }
+        } else {
+            let (i, c) = (3 * k + (o - 6) / 3, (o - 6) % 3);
+            for j in 0..12 {
+                let a = acc(i, j);
+                for d in 0..2 {
+                    row[q_geo(j, d)] = -a[4 + 2 * c + d];
+                }
+                row[q_col(j, c)] = a[0];
+            }
+        }
     }
 
     /// `Σ` data cost over patches (in patch order: deterministic), or `None` on a fold.
@@ -240,6 +252,20 @@ impl Energy<'_> {
             by_sums.map(|c| 0.5 * self.data_weight * c.iter().sum::<f64>()),
         )
     }
+}
+
+/// The `q`-space index of coordinate `d` of geometry weight `i` (`P`, `DU`, `DV` of corner
+/// `i / 3`): 15 scalars a corner, geometry first.
+#[inline]
+pub(super) fn q_geo(i: usize, d: usize) -> usize {
+    15 * (i / 3) + 2 * (i % 3) + d
+}
+
+/// The `q`-space index of channel `c` of colour weight `i` (`C`, `CU`, `CV` of corner
+/// `i / 3`).
+#[inline]
+pub(super) fn q_col(i: usize, c: usize) -> usize {
+    15 * (i / 3) + 6 + 3 * (i % 3) + c
 }
 
 /// A patch's corner data values grouped per weight index `3k + g` ([`flat_weights`]):
