@@ -113,8 +113,20 @@ impl Terms {
 
     /// The pairs.
     #[inline]
-    pub(crate) fn as_slice(&self) -> &[(usize, f64)] {
+    fn as_slice(&self) -> &[(usize, f64)] {
         &self.pairs[..self.len]
+    }
+
+    /// The pairs, in order.
+    #[inline]
+    pub(crate) fn iter(&self) -> std::slice::Iter<'_, (usize, f64)> {
+        self.as_slice().iter()
+    }
+
+    /// Whether there is no pair (a constant).
+    #[inline]
+    pub(crate) fn is_empty(&self) -> bool {
+        self.len == 0
     }
 }
 
@@ -123,7 +135,7 @@ impl<'a> IntoIterator for &'a Terms {
     type IntoIter = std::slice::Iter<'a, (usize, f64)>;
 
     fn into_iter(self) -> Self::IntoIter {
-        self.as_slice().iter()
+        self.iter()
     }
 }
 

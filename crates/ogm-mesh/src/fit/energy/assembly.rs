@@ -143,65 +143,65 @@ impl Energy<'_> {
         let mut cost = 0.0;
         let mut locals: Vec<LocalSystem> = Vec::with_capacity(corners.len());
         for (c, chunk) in corners.chunks(LOCAL_CHUNK).enumerate() {
-            let made: Option<Vec<LocalSystem>> =
-                chunk
-                    .par_iter()
-                    .enumerate()
-                    .map(|(i, (q, ids))| {
-                        let p = c * LOCAL_CHUNK + i;
-                        let sums = self.patch_sums(q, p, true)?;
-                        let gq = Self::q_gradient(&sums);
-                        let (vars, terms) = self.local_terms(q, ids);
-                        let nl = vars.len();
-                        // M = Lᵀ Hq (nl × 60), a row of Hq at a time, then H = M L.
-                        let mut m = vec![0.0; nl * 60];
-                        let mut hq = [0.0; 60];
-                        for i in 0..60 {
-                            if terms[i].as_slice().is_empty() {
-                                continue;
-                            }
-                            Self::q_row(&sums, i, &mut hq);
-                            for &(a, ca) in &terms[i] {
-                                for j in 0..60 {
-                                    m[a * 60 + j] += ca * hq[j];
-                                }
+            let made: Option<Vec<LocalSystem>> = chunk
+                .par_iter()
+                .enumerate()
+                .map(|(i, (q, ids))| {
+                    let p = c * LOCAL_CHUNK + i;
+                    let sums = self.patch_sums(q, p, true)?;
+                    let gq = Self::q_gradient(&sums);
+                    let (vars, terms) = self.local_terms(q, ids);
+                    let nl = vars.len();
+                    // M = Lᵀ Hq (nl × 60), a row of Hq at a time, then H = M L.
+                    let mut m = vec![0.0; nl * 60];
+                    let mut hq = [0.0; 60];
+                    for i in 0..60 {
+                        if terms[i].is_empty() {
+                            continue;
+                        }
+                        Self::q_row(&sums, i, &mut hq);
+                        for &(a, ca) in &terms[i] {
+                            for j in 0..60 {
+                                m[a * 60 + j] += ca * hq[j];
                             }
                         }
-                        let mut h = vec![0.0; nl * nl];
-                        for j in 0..60 {
-                            for &(b, cb) in &terms[j] {
-                                for a in 0..nl {
-                                    h[a * nl + b] += m[a * 60 + j] * cb;
-                                }
+                    }
+                    let mut h = vec![0.0; nl * nl];
+                    for j in 0..60 {
+                        for &(b, cb) in &terms[j] {
+                            for a in 0..nl {
+                                h[a * nl + b] += m[a * 60 + j] * cb;
                             }
                         }
-                        let mut g = vec![0.0; nl];
-                        for i in 0..60 {
-                            for &(a, ca) in &terms[i] {
-                                g[a] += ca * gq[i];
-                            }
+                    }
+                    let mut g = vec![0.0; nl];
+                    for i in 0..60 {
+                        for &(a, ca) in &terms[i] {
+                            g[a] += ca * gq[i];
                         }
-                        let mut geo_rows: Vec<usize> = (0..24)
-                            .flat_map(|n| terms[q_geo(n / 2, n % 2)].as_slice().iter().map(|t| t.0))
-                            .collect();
-                        geo_rows.sort_unstable();
-                        geo_rows.dedup();
-                        let geo_terms =
-                            std::array::from_fn(|n| {
-                                Terms::from_pairs(terms[q_geo(n / 2, n % 2)].as_slice().iter().map(
-                                    |&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c),
-                                ))
-                            });
-                        Some(LocalSystem {
-                            vars,
-                            geo_rows,
-                            geo_terms,
-                            h,
-                            g,
-                            cost: sums.cost + sums.line_cost,
-                        })
+                    }
+                    let mut geo_rows: Vec<usize> = (0..24)
+                        .flat_map(|n| terms[q_geo(n / 2, n % 2)].iter().map(|t| t.0))
+                        .collect();
+                    geo_rows.sort_unstable();
+                    geo_rows.dedup();
+                    let geo_terms = std::array::from_fn(|n| {
+                        Terms::from_pairs(
+                            terms[q_geo(n / 2, n % 2)]
+                                .iter()
+                                .map(|&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c)),
+                        )
+                    });
+                    Some(LocalSystem {
+                        vars,
+                        geo_rows,
+                        geo_terms,
+                        h,
+                        g,
+                        cost: sums.cost + sums.line_cost,
                     })
-                    .collect();
+                })
+                .collect();
             for (mut l, (_, ids)) in made?.into_iter().zip(chunk) {
                 cost += l.cost;
                 for (&v, &g) in l.vars.iter().zip(&l.g) {
