@@ -390,6 +390,10 @@ pub struct EditableOptions {
     /// Corner colours fitted by least squares to ogm's colour over each patch
     /// (`svg_colors.rs`) instead of the mesh points' own colours.
     pub fitted_colors: bool,
+    /// With `fitted_colors`: fitted to what each mesh shows in the artwork (its pixels not
+    /// covered by a later mesh, the visible layer of its folds), the hidden parts weighing
+    /// little (`svg_colors.rs`), instead of over each patch's whole area.
+    pub visible_colors: bool,
 }
 
 impl Default for EditableOptions {
@@ -398,6 +402,7 @@ impl Default for EditableOptions {
         Self {
             interpolation: EditableInterpolation::Bilinear,
             fitted_colors: true,
+            visible_colors: true,
         }
     }
 }
@@ -422,6 +427,9 @@ pub fn to_svg_editable(art: &Artwork, opts: &EditableOptions) -> (Vec<u8>, Edita
     let mut defs = String::new();
     let mut body = String::new();
     let mut report = EditableReport::default();
+    let visible = (opts.fitted_colors && opts.visible_colors)
+        .then(|| crate::svg_colors::visible_samples(art))
+        .flatten();
     for (k, mesh) in art.meshes.iter().enumerate() {
         let no_split = SplitOptions {
             max_split: 1,
@@ -429,7 +437,8 @@ pub fn to_svg_editable(art: &Artwork, opts: &EditableOptions) -> (Vec<u8>, Edita
         };
         let (mut grid, _) = split_grid(mesh, &no_split);
         if opts.fitted_colors {
-            let fitted = crate::svg_colors::fit_corner_colors(mesh);
+            let seen = visible.as_ref().map(|(v, area)| (&v[k][..], *area));
+            let fitted = crate::svg_colors::fit_corner_colors(mesh, seen);
             for r in 0..mesh.rows() {
                 for c in 0..mesh.cols() {
                     let at = |i: usize, j: usize| fitted[mesh.index(i, j)];

@@ -72,7 +72,7 @@ pub use crate::model::{check_topology, interpolate, interpolate_artwork, Topolog
 pub use crate::model::{monotone_slopes, Artwork, ControlPoint, GradientMesh, MeshObject};
 pub use crate::pipeline::{vectorize, Objects, Vectorization, VectorizeOptions};
 pub use crate::render::{
-    overlay, render, OverlayOptions, RenderOptions, Renderer, MAX_RENDER_SIDE,
+    locate, overlay, render, OverlayOptions, RenderOptions, Renderer, Seen, MAX_RENDER_SIDE,
 };
 
 pub use ogm_geom as geom;

@@ -2,7 +2,7 @@
 
 use glam::{DVec2, DVec3};
 use ogm_geom::FergusonPatch;
-use ogm_mesh::{render, samples, ControlPoint, GradientMesh, RenderOptions};
+use ogm_mesh::{locate, render, samples, ControlPoint, GradientMesh, RenderOptions};
 use ogm_raster::Image;
 
 /// `(u, v)` with `patch(u, v) = target`, by a dense search and Newton polishing — an
@@ -310,4 +310,50 @@ fn rows_rendered_in_pieces_are_the_whole_render() {
             "rows {y0}..{y1} differ from the whole render"
         );
     }
+}
+
+#[test]
+fn locate_names_the_mesh_patch_and_point_whose_colour_each_pixel_shows() {
+    // A curved mesh, a folded one over part of it (two layers where it folds: the colour
+    // check holds only for the layer the fold rule keeps), and uncovered canvas.
+    let mut folded = samples::folded(60.0);
+    folded.map_geometry(DVec2::ONE, DVec2::new(30.0, 20.0));
+    let meshes = [samples::curved(4, 3, 100.0), folded];
+    let opts = RenderOptions {
+        antialias: false,
+        ..RenderOptions::at_scale(120, 110, 1.0)
+    };
+    let img = render(&meshes, &opts).unwrap();
+    let seen = locate(&meshes, &opts).unwrap();
+    assert_eq!(seen.len(), 120 * 110);
+    let mut shown = [0usize; 2];
+    for (k, (s, px)) in seen.iter().zip(img.data().chunks_exact(4)).enumerate() {
+        let Some(s) = s else {
+            assert_eq!(px[3], 0.0, "pixel {k}: uncovered but painted");
+            continue;
+        };
+        assert_eq!(px[3], 1.0, "pixel {k}: located but not painted");
+        let mesh = &meshes[s.mesh as usize];
+        let (c, r) = (
+            s.patch as usize % mesh.cols(),
+            s.patch as usize / mesh.cols(),
+        );
+        let want = mesh.patch_color(c, r).eval(f64::from(s.u), f64::from(s.v));
+        for ch in 0..3 {
+            assert!(
+                (f64::from(px[ch]) - want[ch]).abs() < 1e-5,
+                "pixel {k}: channel {ch} {} against the located point's {}",
+                px[ch],
+                want[ch]
+            );
+        }
+        // The located point lies under the pixel centre.
+        let at = mesh
+            .patch_geometry(c, r)
+            .eval(f64::from(s.u), f64::from(s.v));
+        let centre = DVec2::new((k % 120) as f64 + 0.5, (k / 120) as f64 + 0.5);
+        assert!((at - centre).length() < 1e-3, "pixel {k}: point at {at}");
+        shown[s.mesh as usize] += 1;
+    }
+    assert!(shown[0] > 1000 && shown[1] > 1000, "{shown:?}");
 }

@@ -81,6 +81,25 @@ impl Layer {
         }
     }
 
+    /// Calls `f(row, x, patch, u, v)` for every covered pixel of the columns `span` in the
+    /// band's own rows (`row` counted from the band's first): the patch point the fold rule
+    /// keeps there.
+    pub(super) fn for_each_seen(
+        &self,
+        span: Range<usize>,
+        mut f: impl FnMut(usize, usize, usize, f64, f64),
+    ) {
+        for row in 0..self.rows {
+            let ly = self.y0 + row - self.ly0;
+            let keys = &self.key[ly * self.width..(ly + 1) * self.width];
+            for x in span.clone() {
+                if let Some((patch, v, u)) = unpack_key(keys[x]) {
+                    f(row, x, patch, u, v);
+                }
+            }
+        }
+    }
+
     /// The mean colour of covered pixels within `radius` of layer pixel `(x, ly)`.
     fn neighbour_color(&self, x: usize, ly: usize, radius: usize) -> Option<[f32; 3]> {
         // f64 sums: the mean of equal colours is that colour exactly.

@@ -176,6 +176,78 @@ impl Renderer {
     }
 }
 
+/// What the renderer shows at a pixel centre: the topmost mesh covering it (meshes paint in
+/// order) and the point of that mesh its fold rule keeps there (module docs, step 3) — the
+/// point whose colour the pixel takes, before anti-aliasing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Seen {
+    /// Index of the mesh in the list rendered.
+    pub mesh: u32,
+    /// Patch index in that mesh (`row · cols + col`).
+    pub patch: u32,
+    /// The patch parameters `(u, v)` of the point, in `[0, 1]` up to the renderer's
+    /// overshoot along a curved border.
+    pub u: f32,
+    /// See [`Seen::u`].
+    pub v: f32,
+}
+
+/// For each pixel centre of the output, row-major, what the renderer shows there
+/// ([`Seen`]), `None` where no mesh covers the centre: the same coverage, paint order and
+/// fold rule as [`render`], without colours or anti-aliasing (so an outline pixel whose
+/// centre is outside shows `None`). For hit tests, and for fitting other representations
+/// to what is visible.
+///
+/// # Errors
+/// As [`Renderer::new`].
+pub fn locate(
+    meshes: &[GradientMesh],
+    opts: &RenderOptions,
+) -> Result<Vec<Option<Seen>>, MeshError> {
+    let renderer = Renderer::new(meshes, opts)?;
+    Ok(renderer.locate_rows(0, opts.height))
+}
+
+impl Renderer {
+    /// Rows `y0..y1` (clamped to the output) of [`locate`], row-major.
+    pub fn locate_rows(&self, y0: usize, y1: usize) -> Vec<Option<Seen>> {
+        let (w, h) = (self.width, self.height);
+        let y1 = y1.min(h);
+        let y0 = y0.min(y1);
+        let (b0, b1) = (y0 / BAND, y1.div_ceil(BAND));
+        let top = b0 * BAND;
+        let bottom = (b1 * BAND).min(h);
+        let mut seen = vec![None; w * (bottom - top)];
+        seen.par_chunks_mut(w * BAND)
+            .enumerate()
+            .for_each(|(i, out)| {
+                let b = b0 + i;
+                let rows = out.len() / w;
+                let mut layer = Layer::new(w, h, b * BAND, rows);
+                for (m, t) in self.tess.iter().enumerate() {
+                    let Some(span) = t.span(b, w) else {
+                        continue;
+                    };
+                    layer.clear(span.clone());
+                    t.rasterize(b, &mut layer);
+                    layer.for_each_seen(span, |row, x, patch, u, v| {
+                        out[row * w + x] = Some(Seen {
+                            mesh: m as u32,
+                            patch: patch as u32,
+                            u: u as f32,
+                            v: v as f32,
+                        });
+                    });
+                }
+            });
+        if top == y0 && bottom == y1 {
+            seen
+        } else {
+            seen[(y0 - top) * w..(y1 - top) * w].to_vec()
+        }
+    }
+}
+
 /// A mesh cut into cells, in pixel space.
 struct Tessellation {
     /// First grid index of each patch column (len `cols + 1`), likewise rows.
@@ -238,9 +310,9 @@ impl Tessellation {
         let (nu, nv) = (starts_u[cols], starts_v[rows]);
         let mut verts = Vec::with_capacity((nu + 1) * (nv + 1));
         for jj in 0..=nv {
-            let (r, v) = locate(&starts_v, jj);
+            let (r, v) = line_param(&starts_v, jj);
             for ii in 0..=nu {
-                let (c, u) = locate(&starts_u, ii);
+                let (c, u) = line_param(&starts_u, ii);
                 verts.push(geometry[r * cols + c].eval(u, v));
             }
         }
@@ -501,7 +573,7 @@ fn newton(
 
 /// The patch containing grid line `k` and the local parameter there (the last line of a
 /// patch belongs to that patch, at parameter 1).
-fn locate(starts: &[usize], k: usize) -> (usize, f64) {
+fn line_param(starts: &[usize], k: usize) -> (usize, f64) {
     let n = starts.len() - 1;
     let p = match starts.binary_search(&k) {
         Ok(i) => i.min(n - 1),
