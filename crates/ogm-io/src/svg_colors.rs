@@ -38,10 +38,13 @@ pub(crate) const HIDDEN_WEIGHT: f64 = 1e-2;
 /// patches get samples and large canvases cost no more.
 const VISIBLE_PIXELS: f64 = 2.5e5;
 
-/// The visible samples of every mesh of `art` (module docs): per mesh, `(patch, u, v)` of
-/// each pixel centre where it shows, and the canvas area of one pixel. `None` if the
+/// A visible sample (module docs): the patch index and the `(u, v)` shown at a pixel centre.
+pub(crate) type Shown = (usize, f64, f64);
+
+/// The visible samples of every mesh of `art` (module docs): per mesh, the [`Shown`] point
+/// of each pixel centre where it shows, and the canvas area of one pixel. `None` if the
 /// artwork cannot be located (an empty or too large canvas).
-pub(crate) fn visible_samples(art: &Artwork) -> Option<(Vec<Vec<(usize, f64, f64)>>, f64)> {
+pub(crate) fn visible_samples(art: &Artwork) -> Option<(Vec<Vec<Shown>>, f64)> {
     let (w, h) = (f64::from(art.width), f64::from(art.height));
     let s = (VISIBLE_PIXELS / (w * h)).sqrt().min(4.0);
     if !(s.is_finite() && s > 0.0) {
@@ -61,7 +64,7 @@ pub(crate) fn visible_samples(art: &Artwork) -> Option<(Vec<Vec<(usize, f64, f64
 /// (`(patch, u, v)` and the canvas area each stands for) if given.
 pub(crate) fn fit_corner_colors(
     mesh: &GradientMesh,
-    visible: Option<(&[(usize, f64, f64)], f64)>,
+    visible: Option<(&[Shown], f64)>,
 ) -> Vec<DVec3> {
     let (cols, rows) = (mesh.cols(), mesh.rows());
     let (nx, ny) = (cols + 1, rows + 1);
@@ -189,11 +192,11 @@ mod tests {
     use glam::{DVec2, DVec3};
     use ogm_mesh::{samples, Artwork, ControlPoint, GradientMesh};
 
-    use super::{fit_corner_colors, visible_samples};
+    use super::{fit_corner_colors, visible_samples, Shown};
 
     /// The squared error of the bilinear interpolation of `colors` (indexed like the mesh's
     /// points) against the mesh's own colour at `samples`.
-    fn bilinear_error(mesh: &GradientMesh, colors: &[DVec3], samples: &[(usize, f64, f64)]) -> f64 {
+    fn bilinear_error(mesh: &GradientMesh, colors: &[DVec3], samples: &[Shown]) -> f64 {
         samples
             .iter()
             .map(|&(patch, u, v)| {
