@@ -195,10 +195,11 @@ fn refit_background_fits_the_background_again_and_draws_the_photo_no_worse() {
 }
 
 #[test]
-fn a_smooth_photo_says_its_region_meshes_were_fitted_and_dropped() {
+fn a_smooth_photo_says_its_region_meshes_were_dropped_or_not_fitted() {
     // Smooth colour waves: the segmentation finds regions, but the background alone draws
-    // the photo (above 50 dB), so every fitted region mesh is dropped, and the summary
-    // says so instead of "4 meshed" next to "0 region meshes".
+    // the photo (above 50 dB), so every region mesh is dropped — fitted and dropped, or not
+    // fitted where the background's error could not pay for its points — and the summary
+    // accounts for every region instead of "4 meshed" next to "0 region meshes".
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     image::RgbImage::from_fn(240, 180, |x, y| {
@@ -215,11 +216,29 @@ fn a_smooth_photo_says_its_region_meshes_were_fitted_and_dropped() {
     let o = ogm(d, &["vectorize", "waves.png", "-o", "w.ogm"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let summary = String::from_utf8(o.stdout).unwrap();
-    assert!(
-        summary.contains(" 0 region meshes (") && summary.contains("fitted meshes dropped)"),
-        "{summary}"
-    );
+    assert!(summary.contains(" 0 region meshes ("), "{summary}");
     assert!(!summary.contains("meshed"), "{summary}");
+    // "N masks large enough", "D of F fitted meshes dropped", "U left to the background
+    // unfitted": every mask accounted for (each region here is one mesh).
+    let number_before = |tail: &str| -> usize {
+        summary.find(tail).map_or(0, |at| {
+            let head = &summary[..at];
+            let start = head
+                .rfind(|c: char| !c.is_ascii_digit())
+                .map_or(0, |i| i + 1);
+            head[start..].parse().unwrap()
+        })
+    };
+    let masks = number_before(" masks large enough");
+    let dropped = number_before(" of ");
+    let fitted = summary.find(" of ").map_or(0, |at| {
+        let rest = &summary[at + 4..];
+        rest[..rest.find(' ').unwrap()].parse().unwrap()
+    });
+    let unfitted = number_before(" left to the background unfitted");
+    assert!(masks > 0, "{summary}");
+    assert_eq!(dropped, fitted, "{summary}");
+    assert_eq!(fitted + unfitted, masks, "{summary}");
 }
 
 #[test]

@@ -969,3 +969,85 @@ fn a_spot_over_several_marks_is_laid_as_a_spot_for_each() {
     assert!(psnr > 31.0, "{psnr:.2} dB");
     assert_eq!(on_threads(&image, 1), on_threads(&image, 3));
 }
+
+/// A sky: a vertical gradient, a sharp sun, a dark horizon band.
+fn sky(w: usize, h: usize) -> Image {
+    let mut img = Image::new(w, h, 3);
+    let (cx, cy, r) = (0.7 * w as f32, 0.3 * h as f32, 0.1 * h as f32);
+    for y in 0..h {
+        for x in 0..w {
+            let t = y as f32 / (h - 1) as f32;
+            let sky = [0.35 + 0.3 * t, 0.55 + 0.2 * t, 0.9 - 0.1 * t];
+            let sun = coverage(x, y, |sx, sy| (sx - cx).powi(2) + (sy - cy).powi(2) < r * r);
+            let land = coverage(x, y, |_, sy| sy > 0.8 * h as f32);
+            let mut out = [0.0; 3];
+            for c in 0..3 {
+                let s = sun * [1.0, 0.95, 0.7][c] + (1.0 - sun) * sky[c];
+                out[c] = land * [0.2, 0.25, 0.1][c] + (1.0 - land) * s;
+            }
+            img.pixel_mut(x, y).copy_from_slice(&out);
+        }
+    }
+    img
+}
+
+/// A dark ring on grey around a disk of the same grey: a region inside a region.
+fn ring(w: usize, h: usize) -> Image {
+    let mut img = Image::new(w, h, 3);
+    let (cx, cy) = (0.5 * w as f32, 0.5 * h as f32);
+    let (r0, r1) = (0.25 * h as f32, 0.4 * h as f32);
+    for y in 0..h {
+        for x in 0..w {
+            let d2 = |sx: f32, sy: f32| (sx - cx).powi(2) + (sy - cy).powi(2);
+            let a = coverage(x, y, |sx, sy| d2(sx, sy) < r1 * r1 && d2(sx, sy) >= r0 * r0);
+            let px: [f32; 3] = std::array::from_fn(|c| a * [0.1, 0.05, 0.3][c] + (1.0 - a) * 0.6);
+            img.pixel_mut(x, y).copy_from_slice(&px);
+        }
+    }
+    img
+}
+
+/// Smooth colour waves, which the segmentation cuts into regions that the background alone
+/// draws (above 50 dB).
+fn waves(w: usize, h: usize) -> Image {
+    let mut img = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let (x, y) = (x as f32, y as f32);
+            let px = [
+                0.5 + 0.3 * (x / 30.0).sin(),
+                0.4 + 0.3 * (y / 25.0).cos(),
+                0.5 + 0.2 * ((x + y) / 40.0).sin(),
+            ];
+            img.pixel_mut(x as usize, y as usize).copy_from_slice(&px);
+        }
+    }
+    img
+}
+
+#[test]
+fn regions_left_unfitted_are_ones_no_fit_would_keep() {
+    // Fitting every region (margin 0) gives the same artwork: the regions the rule leaves
+    // to the background are dropped when fitted. The waves' regions are left unfitted.
+    let every = RegionOptions {
+        unfitted_margin: 0.0,
+        ..RegionOptions::default()
+    };
+    for (name, image) in [
+        ("waves", waves(240, 180)),
+        ("sky", sky(240, 160)),
+        ("ring", ring(160, 120)),
+        ("scene", scene(160, 120)),
+        ("disk", disk_on_gradient(120, 80)),
+    ] {
+        let rule = run(&image, &RegionOptions::default()).unwrap();
+        let all = run(&image, &every).unwrap();
+        assert_eq!(rule.artwork, all.artwork, "{name}");
+        let (r, a) = (rule.regions.unwrap(), all.regions.unwrap());
+        assert_eq!(a.unfitted, 0, "{name}");
+        assert_eq!(r.fitted + r.unfitted, a.fitted, "{name}");
+        if name == "waves" {
+            assert!(r.unfitted > 0, "{name}: {r:?}");
+        }
+    }
+}

@@ -324,7 +324,7 @@ pub(super) fn vectorize_image(
     }
     let what = match (&result.regions, &result.objects[..]) {
         (Some(r), [bg, ..]) => format!(
-            "{}x{} background mesh, {} region mesh{}{} ({} region{} found, {} mask{} large enough{}{})",
+            "{}x{} background mesh, {} region mesh{}{} ({} region{} found, {} mask{} large enough{}{}{})",
             bg.grid.0,
             bg.grid.1,
             r.kept,
@@ -345,6 +345,11 @@ pub(super) fn vectorize_image(
             match r.fitted - r.kept.min(r.fitted) {
                 0 => String::new(),
                 n => format!(", {n} of {} fitted meshes dropped", r.fitted),
+            },
+            // Regions the background already drew within their points' cost.
+            match r.unfitted {
+                0 => String::new(),
+                n => format!(", {n} left to the background unfitted"),
             },
             r.work_size
                 .map(|(w, h)| format!(", at {w}x{h}"))

@@ -64,7 +64,7 @@ mod refine;
 mod spots;
 
 use self::background::refit_background;
-use self::layers::{layer, psnr_on, Layers};
+use self::layers::{background_canvas, layer, layer_on, psnr_on, Layers};
 pub use self::refine::ArtworkRefinement;
 use self::refine::{refine_artwork, share_budget, share_weights, size_artwork};
 use self::spots::add_spots;
@@ -93,6 +93,9 @@ pub struct RegionReport {
     pub unmeshable: usize,
     /// Region meshes fitted (a split region has several).
     pub fitted: usize,
+    /// Region meshes not fitted: the background already draws their region so well that no
+    /// mesh there could pay for its points ([`RegionOptions::unfitted_margin`]).
+    pub unfitted: usize,
     /// Region meshes kept (they draw the photo better than what lies under them).
     pub kept: usize,
     /// Spots found (split spots and their parts both counted, so more than
@@ -171,6 +174,74 @@ where
     }
     v.total_time = start.elapsed();
     Ok(v)
+}
+
+/// At most this fraction of a region's pixels (grown by a pixel) may lie in earlier regions'
+/// masks for it to be left unfitted: a region enclosed by an earlier one (whose mesh runs
+/// under it, holes filled) has that mesh's colours under it, not the background's.
+const UNFITTED_MAX_OVERLAP: f64 = 0.1;
+
+/// Whether a mesh fitted to `job`'s region could pay for its points over the background's
+/// render `canvas` (RGB, the photo's size): the background's squared error on the region's
+/// mask grown by a pixel, against `margin` ([`RegionOptions::unfitted_margin`]) times its
+/// points' cost (`point_cost` each). A mesh lowers the error of the pixels it paints by at
+/// most the error they had (`layers::over_gain`) and paints within a pixel of its mask.
+fn job_can_pay(job: &Job, canvas: &[f32], rgb: &Image, point_cost: f64, margin: f64) -> bool {
+    let (Some(mask), Some(window)) = (&job.init.mask, job.placement) else {
+        return true;
+    };
+    let cost = point_cost * job.init.object.mesh.points().len() as f64;
+    let grown = mask.dilate(1.0);
+    let (w, lw) = (rgb.width(), window.width());
+    let img = rgb.data();
+    let mut error = 0.0f64;
+    for (i, _) in grown.data().iter().enumerate().filter(|(_, &m)| m) {
+        let (x, y) = (window.x0 + i % lw, window.y0 + i / lw);
+        let c = 3 * (y * w + x);
+        for k in 0..3 {
+            error += f64::from(canvas[c + k] - img[c + k]).powi(2);
+        }
+    }
+    error > margin * cost
+}
+
+/// The jobs to fit and how many are left unfitted: a region kept whole (one job), at most
+/// [`UNFITTED_MAX_OVERLAP`] of its grown mask in earlier regions' `masks` (the frame's
+/// size, in paint order), whose mesh cannot pay (`pay`), is not fitted. The rest keep
+/// their order.
+fn unfitted_jobs(
+    jobs: Vec<Job>,
+    masks: &[Mask],
+    pay: impl Fn(&Job) -> bool + Sync,
+) -> (Vec<Job>, usize) {
+    let parts = |k: usize| jobs.iter().filter(|j| j.region == Some(k)).count();
+    let under = |job: &Job| -> bool {
+        let (Some(k), Some(mask), Some(win)) = (job.region, &job.init.mask, job.placement) else {
+            return true;
+        };
+        if parts(k) != 1 {
+            return true;
+        }
+        let grown = mask.dilate(1.0);
+        let lw = win.width();
+        let (mut inside, mut total) = (0usize, 0usize);
+        for (i, _) in grown.data().iter().enumerate().filter(|(_, &m)| m) {
+            let (x, y) = (win.x0 + i % lw, win.y0 + i / lw);
+            total += 1;
+            if masks[..k].iter().any(|m| m.get(x, y)) {
+                inside += 1;
+            }
+        }
+        inside as f64 > UNFITTED_MAX_OVERLAP * total as f64
+    };
+    let fit: Vec<bool> = jobs.par_iter().map(|j| under(j) || pay(j)).collect();
+    let unfitted = fit.iter().filter(|&&f| !f).count();
+    let kept = jobs
+        .into_iter()
+        .zip(fit)
+        .filter_map(|(j, f)| f.then_some(j))
+        .collect();
+    (kept, unfitted)
 }
 
 /// The size a `w × h` photo is vectorized at: `None` if it has at most `work_pixels`
@@ -349,9 +420,7 @@ where
                 });
             }
         }
-        let init_time = start.elapsed();
-        relay.initialised(1 + jobs.len());
-        (jobs, unmeshable, init_time)
+        (jobs, unmeshable, start.elapsed())
     };
     let fit_regions = |jobs: Vec<Job>| {
         // Largest first (a fit's cost follows its pixels), one job at a time per thread, so
@@ -453,22 +522,34 @@ where
             .collect()
     };
     let adaptive = options.adaptive;
-    let sized_too = sized.is_some();
+    let refines = adaptive.is_some() || sized.is_some();
     // The detail's artwork: the background fitted while the regions are initialised.
-    let (b, (f, jobs, unmeshable, init_time)) = rayon::join(
-        || fit_background(background_job.clone()),
-        || {
-            let (jobs, unmeshable, init_time) = init_regions();
-            // A refinement makes the meshes anew from their initial ones.
-            let kept = match adaptive.is_some() || sized_too {
-                true => jobs.clone(),
-                false => Vec::new(),
-            };
-            let count = jobs.len();
-            (fit_regions(jobs), (kept, count), unmeshable, init_time)
-        },
-    );
-    let (jobs, region_meshes) = jobs;
+    let (b, (jobs, unmeshable, init_time)) =
+        rayon::join(|| fit_background(background_job.clone()), init_regions);
+    // Without a refinement, a region mesh that cannot pay for its points over the
+    // background is not fitted (`unfitted`); a refinement shares its budgets among all the
+    // jobs, and fits every one.
+    let bg_canvas = match &b {
+        Ok((mesh, _)) if !refines && regions.unfitted_margin > 0.0 => {
+            Some(background_canvas(mesh, w, h)?)
+        }
+        _ => None,
+    };
+    // A refinement makes the meshes anew from their initial ones (`jobs`).
+    let (to_fit, unfitted, jobs) = match &bg_canvas {
+        Some(canvas) => {
+            let margin = regions.unfitted_margin;
+            let pay = |job: &Job| job_can_pay(job, canvas, rgb, point_cost, margin);
+            let (to_fit, unfitted) = unfitted_jobs(jobs, &found.masks, pay);
+            (to_fit, unfitted, Vec::new())
+        }
+        None if refines => (jobs.clone(), 0, jobs),
+        None => (jobs, 0, Vec::new()),
+    };
+    let region_meshes = to_fit.len();
+    // The observer hears the count of meshes to fit, then the background's events so far.
+    relay.initialised(1 + region_meshes);
+    let f = fit_regions(to_fit);
     // The artwork on the photo's frame, as written (a size budget measures it so).
     let on_frame = |l: &Layers| -> Artwork {
         let mut meshes = l.meshes.clone();
@@ -489,7 +570,14 @@ where
     };
     // Measured only for a refinement.
     let photo = (adaptive.is_some() || sized.is_some()).then_some(photo);
-    let first = layer(collect(b, f)?, None, rgb, photo.is_some(), point_cost)?;
+    let first = layer_on(
+        collect(b, f)?,
+        None,
+        rgb,
+        photo.is_some(),
+        point_cost,
+        bg_canvas,
+    )?;
     let first = spotted(first, None, photo)?;
     let halted = stopped.load(Ordering::Relaxed) || relay.stopped.load(Ordering::Relaxed);
     // Every later artwork of a target, budget or size budget is told; a `Break` stops them.
@@ -556,6 +644,7 @@ where
         candidates: found.masks.len(),
         unmeshable,
         fitted: region_meshes,
+        unfitted,
         kept: layers.meshes.len() - 1 - layers.spots.meshes,
         spots: (layers.spots.found, layers.spots.kept),
         spot_meshes: layers.spots.meshes,

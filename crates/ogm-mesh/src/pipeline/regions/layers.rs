@@ -42,21 +42,50 @@ pub(super) struct Layers {
 /// mesh's error is counted (else 0). The PSNR is left NaN: it is measured once the spots
 /// are laid too ([`psnr_on`]).
 pub(super) fn layer(
-    mut fitted: Vec<(GradientMesh, ObjectReport)>,
+    fitted: Vec<(GradientMesh, ObjectReport)>,
     budget: Option<usize>,
     rgb: &Image,
     measure: bool,
     point_cost: f64,
 ) -> Result<Layers, MeshError> {
+    layer_on(fitted, budget, rgb, measure, point_cost, None)
+}
+
+/// The background mesh's render over black on a `width × height` canvas, RGB (the canvas
+/// [`layer`] starts from).
+pub(super) fn background_canvas(
+    mesh: &GradientMesh,
+    width: usize,
+    height: usize,
+) -> Result<Vec<f32>, MeshError> {
     let opts = RenderOptions {
-        width: rgb.width(),
-        height: rgb.height(),
+        width,
+        height,
         ..RenderOptions::default()
     };
+    Ok(composite_opaque(&render(
+        std::slice::from_ref(mesh),
+        &opts,
+    )?))
+}
+
+/// [`layer`], with the background's render ([`background_canvas`] of the first mesh) if it
+/// is at hand.
+pub(super) fn layer_on(
+    mut fitted: Vec<(GradientMesh, ObjectReport)>,
+    budget: Option<usize>,
+    rgb: &Image,
+    measure: bool,
+    point_cost: f64,
+    background: Option<Vec<f32>>,
+) -> Result<Layers, MeshError> {
     let mut need: Vec<(usize, f64)> = fitted.iter().map(|f| (f.0.points().len(), 0.0)).collect();
     let (bg_mesh, mut bg_report) = fitted.remove(0);
     bg_report.mask = None;
-    let mut canvas = composite_opaque(&render(std::slice::from_ref(&bg_mesh), &opts)?);
+    let mut canvas = match background {
+        Some(canvas) => canvas,
+        None => background_canvas(&bg_mesh, rgb.width(), rgb.height())?,
+    };
     let mut owner = vec![0; rgb.width() * rgb.height()];
     let mut points = bg_mesh.points().len();
     let mut meshes = vec![bg_mesh];
