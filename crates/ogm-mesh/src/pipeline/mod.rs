@@ -109,7 +109,8 @@ pub enum Event<'a> {
         /// The PSNR on the object now, dB.
         psnr: f64,
     },
-    /// One object's fit ended.
+    /// One object's fit ended (for a photo cut into regions, also a region mesh left
+    /// unfitted because it could not pay for its points: `RegionReport::unfitted`).
     Fitted {
         /// The object (index in paint order).
         object: usize,

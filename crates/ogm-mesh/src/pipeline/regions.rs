@@ -205,43 +205,29 @@ fn job_can_pay(job: &Job, canvas: &[f32], rgb: &Image, point_cost: f64, margin: 
     error > margin * cost
 }
 
-/// The jobs to fit and how many are left unfitted: a region kept whole (one job), at most
-/// [`UNFITTED_MAX_OVERLAP`] of its grown mask in earlier regions' `masks` (the frame's
-/// size, in paint order), whose mesh cannot pay (`pay`), is not fitted. The rest keep
-/// their order.
-fn unfitted_jobs(
-    jobs: Vec<Job>,
-    masks: &[Mask],
-    pay: impl Fn(&Job) -> bool + Sync,
-) -> (Vec<Job>, usize) {
-    let parts = |k: usize| jobs.iter().filter(|j| j.region == Some(k)).count();
-    let under = |job: &Job| -> bool {
-        let (Some(k), Some(mask), Some(win)) = (job.region, &job.init.mask, job.placement) else {
-            return true;
-        };
-        if parts(k) != 1 {
-            return true;
-        }
-        let grown = mask.dilate(1.0);
-        let lw = win.width();
-        let (mut inside, mut total) = (0usize, 0usize);
-        for (i, _) in grown.data().iter().enumerate().filter(|(_, &m)| m) {
-            let (x, y) = (win.x0 + i % lw, win.y0 + i / lw);
-            total += 1;
-            if masks[..k].iter().any(|m| m.get(x, y)) {
-                inside += 1;
-            }
-        }
-        inside as f64 > UNFITTED_MAX_OVERLAP * total as f64
+/// Whether `job` is fitted whatever the background draws: a part of a region split in
+/// several (`jobs` holds its other parts), or a region of which more than
+/// [`UNFITTED_MAX_OVERLAP`] (its mask grown by a pixel) lies in earlier regions' `masks`
+/// (the frame's size, in paint order) — enclosed by one, whose mesh runs under it, so what
+/// lies under its mesh is not the background.
+fn always_fitted(job: &Job, jobs: &[Job], masks: &[Mask]) -> bool {
+    let (Some(k), Some(mask), Some(win)) = (job.region, &job.init.mask, job.placement) else {
+        return true;
     };
-    let fit: Vec<bool> = jobs.par_iter().map(|j| under(j) || pay(j)).collect();
-    let unfitted = fit.iter().filter(|&&f| !f).count();
-    let kept = jobs
-        .into_iter()
-        .zip(fit)
-        .filter_map(|(j, f)| f.then_some(j))
-        .collect();
-    (kept, unfitted)
+    if jobs.iter().filter(|j| j.region == Some(k)).count() != 1 {
+        return true;
+    }
+    let grown = mask.dilate(1.0);
+    let lw = win.width();
+    let (mut inside, mut total) = (0usize, 0usize);
+    for (i, _) in grown.data().iter().enumerate().filter(|(_, &m)| m) {
+        let (x, y) = (win.x0 + i % lw, win.y0 + i / lw);
+        total += 1;
+        if masks[..k].iter().any(|m| m.get(x, y)) {
+            inside += 1;
+        }
+    }
+    inside as f64 > UNFITTED_MAX_OVERLAP * total as f64
 }
 
 /// The size a `w × h` photo is vectorized at: `None` if it has at most `work_pixels`
@@ -422,32 +408,41 @@ where
         }
         (jobs, unmeshable, start.elapsed())
     };
-    let fit_regions = |jobs: Vec<Job>| {
+    // Fits `jobs`, each with its index in paint order (object `index + 1`); the results in
+    // that order.
+    let fit_regions = |jobs: Vec<(usize, Job)>| -> Vec<(usize, Fitted)> {
         // Largest first (a fit's cost follows its pixels), one job at a time per thread, so
-        // that no large fit is left to run alone at the end; the results in paint order.
+        // that no large fit is left to run alone at the end.
         let size = |job: &Job| job.init.mask.as_ref().map_or(usize::MAX, Mask::count);
-        let mut order: Vec<(usize, Job)> = jobs.into_iter().enumerate().collect();
+        let mut order = jobs;
         order.sort_by_key(|(j, job)| (std::cmp::Reverse(size(job)), *j));
-        let results: Vec<Mutex<Option<Fitted>>> = order.iter().map(|_| Mutex::new(None)).collect();
+        let results: Vec<Mutex<Option<(usize, Fitted)>>> =
+            order.iter().map(|_| Mutex::new(None)).collect();
         rayon::scope_fifo(|scope| {
-            for (j, job) in order {
+            for (slot, (j, job)) in order.into_iter().enumerate() {
                 let (fit_job, results, noted, halt) = (&fit_job, &results, &noted, &halt);
                 scope.spawn_fifo(move |_| {
                     let k = j + 1;
                     let fitted = fit_job(k, job, &|e| halt(noted(observer(e.of_object(k)))));
                     let _ = noted(observer(Event::Fitted { object: k }));
-                    *results[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(fitted);
+                    *results[slot].lock().unwrap_or_else(|e| e.into_inner()) = Some((j, fitted));
                 });
             }
         });
-        results
+        let mut done: Vec<(usize, Fitted)> = results
             .into_iter()
             .map(|r| {
                 r.into_inner()
                     .unwrap_or_else(|e| e.into_inner())
                     .expect("every job ran")
             })
-            .collect::<Vec<Fitted>>()
+            .collect();
+        done.sort_by_key(|(j, _)| *j);
+        done
+    };
+    let fit_all = |jobs: Vec<Job>| -> Vec<Fitted> {
+        let done = fit_regions(jobs.into_iter().enumerate().collect());
+        done.into_iter().map(|(_, f)| f).collect()
     };
     let collect = |background: Fitted, regions: Vec<Fitted>| {
         std::iter::once(background)
@@ -511,7 +506,7 @@ where
         let _ = noted(observer(Event::Initialised {
             objects: 1 + jobs.len(),
         }));
-        let (b, f) = rayon::join(|| fit_background(background), || fit_regions(jobs));
+        let (b, f) = rayon::join(|| fit_background(background), || fit_all(jobs));
         let l = layer(collect(b, f)?, Some(n), rgb, true, point_cost)?;
         spotted(l, Some(n), Some(photo))
     };
@@ -523,33 +518,64 @@ where
     };
     let adaptive = options.adaptive;
     let refines = adaptive.is_some() || sized.is_some();
-    // The detail's artwork: the background fitted while the regions are initialised.
-    let (b, (jobs, unmeshable, init_time)) =
-        rayon::join(|| fit_background(background_job.clone()), init_regions);
-    // Without a refinement, a region mesh that cannot pay for its points over the
-    // background is not fitted (`unfitted`); a refinement shares its budgets among all the
-    // jobs, and fits every one.
+    // A region mesh that cannot pay for its points over the background is not fitted
+    // (`unfitted`): the regions the rule cannot apply to are fitted while the background
+    // is, the others once it is, if they can pay. A refinement shares its budgets among all
+    // the jobs, and fits every one.
+    let rule = !refines && regions.unfitted_margin > 0.0;
+    let (b, (jobs, unmeshable, init_time, early, waiting)) = rayon::join(
+        || fit_background(background_job.clone()),
+        || {
+            let (jobs, unmeshable, init_time) = init_regions();
+            relay.initialised(1 + jobs.len());
+            let now: Vec<bool> = jobs
+                .par_iter()
+                .map(|job| !rule || always_fitted(job, &jobs, &found.masks))
+                .collect();
+            // A refinement makes the meshes anew from their initial ones.
+            let kept = if refines { jobs.clone() } else { Vec::new() };
+            let (now, waiting): (Vec<_>, Vec<_>) = jobs
+                .into_iter()
+                .enumerate()
+                .zip(now)
+                .partition(|(_, now)| *now);
+            let strip = |v: Vec<((usize, Job), bool)>| -> Vec<(usize, Job)> {
+                v.into_iter().map(|(job, _)| job).collect()
+            };
+            let early = fit_regions(strip(now));
+            (kept, unmeshable, init_time, early, strip(waiting))
+        },
+    );
     let bg_canvas = match &b {
-        Ok((mesh, _)) if !refines && regions.unfitted_margin > 0.0 => {
-            Some(background_canvas(mesh, w, h)?)
-        }
+        Ok((mesh, _)) if rule => Some(background_canvas(mesh, w, h)?),
         _ => None,
     };
-    // A refinement makes the meshes anew from their initial ones (`jobs`).
-    let (to_fit, unfitted, jobs) = match &bg_canvas {
+    let (late, unfitted) = match &bg_canvas {
         Some(canvas) => {
             let margin = regions.unfitted_margin;
-            let pay = |job: &Job| job_can_pay(job, canvas, rgb, point_cost, margin);
-            let (to_fit, unfitted) = unfitted_jobs(jobs, &found.masks, pay);
-            (to_fit, unfitted, Vec::new())
+            let pay: Vec<bool> = waiting
+                .par_iter()
+                .map(|(_, job)| job_can_pay(job, canvas, rgb, point_cost, margin))
+                .collect();
+            let mut late = Vec::new();
+            let mut unfitted = 0;
+            for ((j, job), pays) in waiting.into_iter().zip(pay) {
+                if pays {
+                    late.push((j, job));
+                } else {
+                    // Told as done: no fit could have been kept.
+                    let _ = noted(observer(Event::Fitted { object: j + 1 }));
+                    unfitted += 1;
+                }
+            }
+            (fit_regions(late), unfitted)
         }
-        None if refines => (jobs.clone(), 0, jobs),
-        None => (jobs, 0, Vec::new()),
+        None => (fit_regions(waiting), 0),
     };
-    let region_meshes = to_fit.len();
-    // The observer hears the count of meshes to fit, then the background's events so far.
-    relay.initialised(1 + region_meshes);
-    let f = fit_regions(to_fit);
+    let region_meshes = early.len() + late.len();
+    let mut f: Vec<(usize, Fitted)> = early.into_iter().chain(late).collect();
+    f.sort_by_key(|(j, _)| *j);
+    let f: Vec<Fitted> = f.into_iter().map(|(_, fitted)| fitted).collect();
     // The artwork on the photo's frame, as written (a size budget measures it so).
     let on_frame = |l: &Layers| -> Artwork {
         let mut meshes = l.meshes.clone();
