@@ -219,23 +219,22 @@ fn a_smooth_photo_says_its_region_meshes_were_dropped_or_not_fitted() {
     assert!(summary.contains(" 0 region meshes ("), "{summary}");
     assert!(!summary.contains("meshed"), "{summary}");
     // "N masks large enough", "D of F fitted meshes dropped", "U left to the background
-    // unfitted": every mask accounted for (each region here is one mesh).
-    let number_before = |tail: &str| -> usize {
-        summary.find(tail).map_or(0, |at| {
-            let head = &summary[..at];
-            let start = head
-                .rfind(|c: char| !c.is_ascii_digit())
-                .map_or(0, |i| i + 1);
-            head[start..].parse().unwrap()
-        })
+    // unfitted": every mask accounted for (each region here is one mesh). The numbers
+    // just before a phrase (0 if it is not said).
+    let before = |tail: &str| -> Vec<usize> {
+        let Some(at) = summary.find(tail) else {
+            return vec![0];
+        };
+        let head = &summary[..at];
+        let words: Vec<&str> = head.rsplit(' ').take(3).collect();
+        words.iter().filter_map(|w| w.parse().ok()).collect()
     };
-    let masks = number_before(" masks large enough");
-    let dropped = number_before(" of ");
-    let fitted = summary.find(" of ").map_or(0, |at| {
-        let rest = &summary[at + 4..];
-        rest[..rest.find(' ').unwrap()].parse().unwrap()
-    });
-    let unfitted = number_before(" left to the background unfitted");
+    let masks = before(" masks large enough")[0];
+    let (dropped, fitted) = match before(" fitted meshes dropped")[..] {
+        [f, d] => (d, f),
+        _ => (0, 0),
+    };
+    let unfitted = before(" left to the background unfitted")[0];
     assert!(masks > 0, "{summary}");
     assert_eq!(dropped, fitted, "{summary}");
     assert_eq!(fitted + unfitted, masks, "{summary}");

@@ -32,7 +32,7 @@ const SAMPLES: usize = 8;
 /// Weight `ε` of the pull towards each point's own colour.
 const EPS: f64 = 1e-3;
 /// Weight of the patch samples beside the visible ones (module docs).
-pub(crate) const HIDDEN_WEIGHT: f64 = 1e-2;
+const HIDDEN_WEIGHT: f64 = 1e-2;
 /// About how many pixel centres the visible samples are taken on: the artwork is located at
 /// the scale that gives it about this many pixels (at most 4 per canvas unit), so that small
 /// patches get samples and large canvases cost no more.

@@ -495,44 +495,62 @@ fn the_result_is_the_same_for_any_thread_count() {
 #[test]
 fn the_observer_hears_the_mesh_count_first_and_every_mesh_fitted_once() {
     // The background is fitted while the regions are initialised; its events must still
-    // come after `Initialised`, under object 0.
-    let image = scene(96, 72);
-    let heard = std::sync::Mutex::new(Vec::new());
-    let done = vectorize(
-        &image,
-        Objects::Regions(&RegionOptions::default()),
-        &Guides::default(),
-        &VectorizeOptions::default(),
-        |e| {
-            let what = match e {
-                Event::Initialised { objects } => ("initialised", objects),
-                Event::Iteration { object, .. } => ("iteration", object),
-                Event::Fitted { object } => ("fitted", object),
-                _ => ("other", 0),
-            };
-            heard.lock().unwrap().push(what);
-            ControlFlow::Continue(())
-        },
-    )
-    .unwrap();
-    let heard = heard.into_inner().unwrap();
-    let fitted = 1 + done.regions.as_ref().unwrap().fitted;
-    assert_eq!(heard[0], ("initialised", fitted), "{:?}", &heard[..3]);
-    assert_eq!(heard.iter().filter(|e| e.0 == "initialised").count(), 1);
-    for k in 0..fitted {
-        let at: Vec<usize> = (0..heard.len())
-            .filter(|&i| heard[i].1 == k && heard[i].0 != "initialised")
-            .collect();
-        let last = *at.last().unwrap();
+    // come after `Initialised`, under object 0. A region left unfitted (the waves') is told
+    // as fitted, with no iterations.
+    for (name, image) in [("scene", scene(96, 72)), ("waves", waves(240, 180))] {
+        let heard = std::sync::Mutex::new(Vec::new());
+        let done = vectorize(
+            &image,
+            Objects::Regions(&RegionOptions::default()),
+            &Guides::default(),
+            &VectorizeOptions::default(),
+            |e| {
+                let what = match e {
+                    Event::Initialised { objects } => ("initialised", objects),
+                    Event::Iteration { object, .. } => ("iteration", object),
+                    Event::Fitted { object } => ("fitted", object),
+                    _ => ("other", 0),
+                };
+                heard.lock().unwrap().push(what);
+                ControlFlow::Continue(())
+            },
+        )
+        .unwrap();
+        let heard = heard.into_inner().unwrap();
+        let r = done.regions.as_ref().unwrap();
+        let objects = 1 + r.fitted + r.unfitted;
         assert_eq!(
-            heard[last],
-            ("fitted", k),
-            "object {k} ends with its Fitted"
+            heard[0],
+            ("initialised", objects),
+            "{name}: {:?}",
+            &heard[..3]
         );
-        assert_eq!(at.iter().filter(|&&i| heard[i].0 == "fitted").count(), 1);
-        assert!(at.len() > 1, "object {k} has iterations");
+        assert_eq!(heard.iter().filter(|e| e.0 == "initialised").count(), 1);
+        let mut silent = 0;
+        for k in 0..objects {
+            let at: Vec<usize> = (0..heard.len())
+                .filter(|&i| heard[i].1 == k && heard[i].0 != "initialised")
+                .collect();
+            let last = *at.last().unwrap();
+            assert_eq!(
+                heard[last],
+                ("fitted", k),
+                "{name}: object {k} ends with its Fitted"
+            );
+            assert_eq!(at.iter().filter(|&&i| heard[i].0 == "fitted").count(), 1);
+            if at.len() == 1 {
+                silent += 1;
+            }
+        }
+        assert_eq!(
+            silent, r.unfitted,
+            "{name}: only the unfitted have no iterations"
+        );
+        assert!(heard[1..].iter().all(|e| e.1 < objects));
+        if name == "waves" {
+            assert!(r.unfitted > 0, "{name}: {r:?}");
+        }
     }
-    assert!(heard[1..].iter().all(|e| e.1 < fitted));
 }
 
 #[test]
@@ -1027,10 +1045,10 @@ fn waves(w: usize, h: usize) -> Image {
 
 #[test]
 fn regions_left_unfitted_are_ones_no_fit_would_keep() {
-    // Fitting every region (margin 0) gives the same artwork: the regions the rule leaves
+    // Fitting every region (fraction 0) gives the same artwork: the regions the rule leaves
     // to the background are dropped when fitted. The waves' regions are left unfitted.
     let every = RegionOptions {
-        unfitted_margin: 0.0,
+        unfitted_fraction: 0.0,
         ..RegionOptions::default()
     };
     for (name, image) in [

@@ -66,15 +66,16 @@ pub struct RegionOptions {
     /// too little for its bytes (`docs/regions.md`, Spots: what a region mesh must buy).
     pub point_cost: f64,
     /// Regions not fitted: a region mesh is fitted only if the background's squared error
-    /// on the region's pixels (its mask grown by a pixel) exceeds this many times what its
+    /// on the region's pixels (its mask grown by a pixel) exceeds this fraction of what its
     /// points cost ([`RegionOptions::point_cost`] each). A mesh cannot lower the error of
-    /// the pixels it paints by more than they had, and it paints within a pixel of its
-    /// mask, so where the background alone lies under it a mesh below 1 would be dropped
-    /// however it were fitted; the default 2 leaves room for the rims of earlier regions'
-    /// meshes. Only a region kept whole, at most a tenth of it inside earlier regions'
-    /// masks (not enclosed by one, whose mesh runs under it), and only without a target or
-    /// budget. 0: every region is fitted (`docs/regions.md`, *Regions not fitted*).
-    pub unfitted_margin: f64,
+    /// the pixels it paints by more than they had, and it paints within about a pixel of
+    /// its mask, so where the background alone lies under it a mesh on a region under 1
+    /// would be dropped however it were fitted; the default ½ leaves room for the rims of
+    /// earlier regions' meshes, which lie under it too. Only for a region kept whole, at
+    /// most a tenth of it inside earlier regions' masks (not enclosed by one, whose mesh
+    /// runs under it), and only without a target or budget. 0: every region is fitted
+    /// (`docs/regions.md`, *Regions not fitted*).
+    pub unfitted_fraction: f64,
     /// Most spots: small meshes laid last over what the layered meshes still draw wrong
     /// (stars, glints, marks smaller than [`RegionOptions::min_region`]), the worst first,
     /// each kept only as a region's mesh is (`docs/regions.md`, Spots). 0: none. With a
@@ -167,7 +168,7 @@ impl Detail {
             background_takes_region: true,
             patch_extent,
             point_cost: RegionOptions::DEFAULT_POINT_COST,
-            unfitted_margin: RegionOptions::DEFAULT_UNFITTED_MARGIN,
+            unfitted_fraction: RegionOptions::DEFAULT_UNFITTED_FRACTION,
             max_spots,
             spot_error: RegionOptions::DEFAULT_SPOT_ERROR,
             spot_cost: RegionOptions::DEFAULT_SPOT_COST,
@@ -194,8 +195,8 @@ impl RegionOptions {
     /// The default [`RegionOptions::point_cost`].
     pub const DEFAULT_POINT_COST: f64 = 0.1;
 
-    /// The default [`RegionOptions::unfitted_margin`].
-    pub const DEFAULT_UNFITTED_MARGIN: f64 = 2.0;
+    /// The default [`RegionOptions::unfitted_fraction`].
+    pub const DEFAULT_UNFITTED_FRACTION: f64 = 0.5;
 
     /// A cost per point given at the work size ([`RegionOptions::point_cost`],
     /// [`RegionOptions::spot_cost`]) on a photo of `pixels` pixels: in proportion to its
@@ -295,10 +296,10 @@ impl RegionOptions {
                 "must be a finite number >= 0",
             ));
         }
-        if !(self.unfitted_margin.is_finite() && self.unfitted_margin >= 0.0) {
+        if !(self.unfitted_fraction.is_finite() && self.unfitted_fraction >= 0.0) {
             return Err(MeshError::invalid_option(
-                "regions.unfitted_margin",
-                self.unfitted_margin,
+                "regions.unfitted_fraction",
+                self.unfitted_fraction,
                 "must be a finite number >= 0",
             ));
         }

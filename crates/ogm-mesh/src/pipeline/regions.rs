@@ -48,7 +48,7 @@
 //! refinement's and do not apply: at most six artworks (`refine::MAX_RUNS`).
 
 use std::ops::ControlFlow;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -93,8 +93,8 @@ pub struct RegionReport {
     pub unmeshable: usize,
     /// Region meshes fitted (a split region has several).
     pub fitted: usize,
-    /// Region meshes not fitted: the background already draws their region so well that no
-    /// mesh there could pay for its points ([`RegionOptions::unfitted_margin`]).
+    /// Region meshes not fitted: the background already draws their region so well that a
+    /// mesh there would not pay for its points ([`RegionOptions::unfitted_fraction`]).
     pub unfitted: usize,
     /// Region meshes kept (they draw the photo better than what lies under them).
     pub kept: usize,
@@ -176,17 +176,20 @@ where
     Ok(v)
 }
 
-/// At most this fraction of a region's pixels (grown by a pixel) may lie in earlier regions'
-/// masks for it to be left unfitted: a region enclosed by an earlier one (whose mesh runs
-/// under it, holes filled) has that mesh's colours under it, not the background's.
+/// At most this fraction of a region's mask may lie in earlier regions' masks for it to be
+/// left unfitted: a region enclosed by an earlier one (whose mesh runs under it, holes
+/// filled) has that mesh's colours under it, not the background's. (Masks touch, and
+/// overlap only where holes are filled.)
 const UNFITTED_MAX_OVERLAP: f64 = 0.1;
 
-/// Whether a mesh fitted to `job`'s region could pay for its points over the background's
+/// Whether a mesh fitted to `job`'s region may pay for its points over the background's
 /// render `canvas` (RGB, the photo's size): the background's squared error on the region's
-/// mask grown by a pixel, against `margin` ([`RegionOptions::unfitted_margin`]) times its
+/// mask grown by a pixel against `fraction` ([`RegionOptions::unfitted_fraction`]) of its
 /// points' cost (`point_cost` each). A mesh lowers the error of the pixels it paints by at
-/// most the error they had (`layers::over_gain`) and paints within a pixel of its mask.
-fn job_can_pay(job: &Job, canvas: &[f32], rgb: &Image, point_cost: f64, margin: f64) -> bool {
+/// most the error they had (`layers::over_gain`), and paints within about a pixel of its
+/// mask; a fraction under 1 leaves room for what that bound does not hold (the rims of
+/// earlier regions' meshes under it, a pixel painted past the grown mask).
+fn job_can_pay(job: &Job, canvas: &[f32], rgb: &Image, point_cost: f64, fraction: f64) -> bool {
     let (Some(mask), Some(window)) = (&job.init.mask, job.placement) else {
         return true;
     };
@@ -202,32 +205,61 @@ fn job_can_pay(job: &Job, canvas: &[f32], rgb: &Image, point_cost: f64, margin: 
             error += f64::from(canvas[c + k] - img[c + k]).powi(2);
         }
     }
-    error > margin * cost
+    error > fraction * cost
+}
+
+/// A region whose error under the initial background is this many times what the rule asks
+/// ([`job_can_pay`]) is fitted without waiting for the background's fit (measured in
+/// `docs/regions.md`, *Regions not fitted*).
+const SURE_TO_PAY: f64 = 8.0;
+
+/// Per pixel of the frame, the first of `masks` (the frame's size, in paint order) that
+/// holds it, `u32::MAX` where none does.
+fn first_masks(masks: &[Mask], w: usize, h: usize) -> Vec<u32> {
+    let mut first = vec![u32::MAX; w * h];
+    for (k, m) in masks.iter().enumerate() {
+        let Some(b) = m.bounding_box() else {
+            continue;
+        };
+        for y in b.y0..b.y1 {
+            for x in b.x0..b.x1 {
+                let f = &mut first[y * w + x];
+                if *f == u32::MAX && m.get(x, y) {
+                    *f = k as u32;
+                }
+            }
+        }
+    }
+    first
 }
 
 /// Whether `job` is fitted whatever the background draws: a part of a region split in
 /// several (`jobs` holds its other parts), or a region of which more than
-/// [`UNFITTED_MAX_OVERLAP`] (its mask grown by a pixel) lies in earlier regions' `masks`
-/// (the frame's size, in paint order) — enclosed by one, whose mesh runs under it, so what
-/// lies under its mesh is not the background.
-fn always_fitted(job: &Job, jobs: &[Job], masks: &[Mask]) -> bool {
+/// [`UNFITTED_MAX_OVERLAP`] of its mask lies in earlier regions' masks (`first`, from
+/// [`first_masks`]) — enclosed by one, whose mesh runs under it, so that what lies under
+/// its mesh is not the background.
+fn always_fitted(job: &Job, jobs: &[Job], first: &[u32], w: usize) -> bool {
     let (Some(k), Some(mask), Some(win)) = (job.region, &job.init.mask, job.placement) else {
         return true;
     };
     if jobs.iter().filter(|j| j.region == Some(k)).count() != 1 {
         return true;
     }
-    let grown = mask.dilate(1.0);
     let lw = win.width();
     let (mut inside, mut total) = (0usize, 0usize);
-    for (i, _) in grown.data().iter().enumerate().filter(|(_, &m)| m) {
+    for (i, _) in mask.data().iter().enumerate().filter(|(_, &m)| m) {
         let (x, y) = (win.x0 + i % lw, win.y0 + i / lw);
         total += 1;
-        if masks[..k].iter().any(|m| m.get(x, y)) {
+        if (first[y * w + x] as usize) < k {
             inside += 1;
         }
     }
     inside as f64 > UNFITTED_MAX_OVERLAP * total as f64
+}
+
+/// `m` locked, whether or not a thread panicked holding it.
+fn locked<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 /// The size a `w × h` photo is vectorized at: `None` if it has at most `work_pixels`
@@ -520,58 +552,116 @@ where
     let refines = adaptive.is_some() || sized.is_some();
     // A region mesh that cannot pay for its points over the background is not fitted
     // (`unfitted`): the regions the rule cannot apply to are fitted while the background
-    // is, the others once it is, if they can pay. A refinement shares its budgets among all
-    // the jobs, and fits every one.
-    let rule = !refines && regions.unfitted_margin > 0.0;
-    let (b, (jobs, unmeshable, init_time, early, waiting)) = rayon::join(
-        || fit_background(background_job.clone()),
-        || {
-            let (jobs, unmeshable, init_time) = init_regions();
-            relay.initialised(1 + jobs.len());
-            let now: Vec<bool> = jobs
-                .par_iter()
-                .map(|job| !rule || always_fitted(job, &jobs, &found.masks))
-                .collect();
-            // A refinement makes the meshes anew from their initial ones.
-            let kept = if refines { jobs.clone() } else { Vec::new() };
-            let (now, waiting): (Vec<_>, Vec<_>) = jobs
-                .into_iter()
-                .enumerate()
-                .zip(now)
-                .partition(|(_, now)| *now);
-            let strip = |v: Vec<((usize, Job), bool)>| -> Vec<(usize, Job)> {
-                v.into_iter().map(|(job, _)| job).collect()
-            };
-            let early = fit_regions(strip(now));
-            (kept, unmeshable, init_time, early, strip(waiting))
-        },
-    );
-    let bg_canvas = match &b {
-        Ok((mesh, _)) if rule => Some(background_canvas(mesh, w, h)?),
-        _ => None,
-    };
-    let (late, unfitted) = match &bg_canvas {
-        Some(canvas) => {
-            let margin = regions.unfitted_margin;
-            let pay: Vec<bool> = waiting
-                .par_iter()
-                .map(|(_, job)| job_can_pay(job, canvas, rgb, point_cost, margin))
-                .collect();
-            let mut late = Vec::new();
-            let mut unfitted = 0;
-            for ((j, job), pays) in waiting.into_iter().zip(pay) {
-                if pays {
-                    late.push((j, job));
-                } else {
-                    // Told as done: no fit could have been kept.
-                    let _ = noted(observer(Event::Fitted { object: j + 1 }));
-                    unfitted += 1;
+    // is; the others once it is, if they can pay. A refinement shares its budgets among
+    // all the jobs, and fits every one.
+    let rule = !refines && regions.unfitted_fraction > 0.0;
+    // The background's fit and render, and the regions waiting for them, meet here:
+    // whichever of the two ends second fits the waiting regions that can pay (`late`).
+    type Canvas = Result<Option<Vec<f32>>, MeshError>;
+    // The late fits in paint order, and the regions left unfitted.
+    type Late = (Vec<(usize, Fitted)>, usize);
+    let background: Mutex<Option<Fitted>> = Mutex::new(None);
+    let canvas: Mutex<Option<Canvas>> = Mutex::new(None);
+    let waiting: Mutex<Option<Vec<(usize, Job)>>> = Mutex::new(None);
+    let late: Mutex<Option<Late>> = Mutex::new(None);
+    let arrived = AtomicUsize::new(0);
+    let late_fits = || {
+        let jobs = locked(&waiting).take().unwrap_or_default();
+        let guard = locked(&canvas);
+        let done = match guard.as_ref() {
+            Some(Ok(Some(canvas))) => {
+                let fraction = regions.unfitted_fraction;
+                let pay: Vec<bool> = jobs
+                    .par_iter()
+                    .map(|(_, job)| job_can_pay(job, canvas, rgb, point_cost, fraction))
+                    .collect();
+                let mut fit = Vec::new();
+                let mut unfitted = 0;
+                for ((j, job), pays) in jobs.into_iter().zip(pay) {
+                    if pays {
+                        fit.push((j, job));
+                    } else {
+                        // Told as done: a fit would have been dropped.
+                        let _ = noted(observer(Event::Fitted { object: j + 1 }));
+                        unfitted += 1;
+                    }
                 }
+                (fit_regions(fit), unfitted)
             }
-            (fit_regions(late), unfitted)
-        }
-        None => (fit_regions(waiting), 0),
+            // Without the background's fit or render the artwork fails anyway.
+            _ if locked(&background).as_ref().is_none_or(|b| b.is_err()) => (Vec::new(), 0),
+            Some(Err(_)) => (Vec::new(), 0),
+            _ => (fit_regions(jobs), 0),
+        };
+        drop(guard);
+        *locked(&late) = Some(done);
     };
+    let arrive = || {
+        if arrived.fetch_add(1, Ordering::AcqRel) == 1 {
+            late_fits();
+        }
+    };
+    let (jobs, unmeshable, init_time, early) = rayon::scope(|scope| {
+        scope.spawn(|_| {
+            let b = fit_background(background_job.clone());
+            let c = match &b {
+                Ok((mesh, _)) if rule => background_canvas(mesh, w, h).map(Some),
+                _ => Ok(None),
+            };
+            *locked(&background) = Some(b);
+            *locked(&canvas) = Some(c);
+            arrive();
+        });
+        let (jobs, unmeshable, init_time) = init_regions();
+        relay.initialised(1 + jobs.len());
+        let first = if rule {
+            first_masks(&found.masks, w, h)
+        } else {
+            Vec::new()
+        };
+        // A region that the initial background draws far worse than the rule asks is
+        // fitted now too: the fitted background would have to draw it `SURE_TO_PAY` times
+        // better for the rule to leave it (the rule decides on the fitted one; this only
+        // sets when a region is fitted, not whether).
+        let start_canvas = match rule {
+            true => Some(background_canvas(&background_job.init.object.mesh, w, h)),
+            false => None,
+        };
+        let now: Vec<bool> = jobs
+            .par_iter()
+            .map(|job| {
+                !rule
+                    || always_fitted(job, &jobs, &first, w)
+                    || start_canvas.as_ref().is_some_and(|c| {
+                        c.as_ref().is_ok_and(|c| {
+                            let sure = SURE_TO_PAY * regions.unfitted_fraction;
+                            job_can_pay(job, c, rgb, point_cost, sure)
+                        })
+                    })
+            })
+            .collect();
+        // A refinement makes the meshes anew from their initial ones.
+        let kept = if refines { jobs.clone() } else { Vec::new() };
+        let (now, wait): (Vec<_>, Vec<_>) = jobs
+            .into_iter()
+            .enumerate()
+            .zip(now)
+            .partition(|(_, now)| *now);
+        let strip = |v: Vec<((usize, Job), bool)>| -> Vec<(usize, Job)> {
+            v.into_iter().map(|(job, _)| job).collect()
+        };
+        // Arrived before the early fits: if the background is still being fitted, its
+        // side fits the waiting regions when it ends, beside these.
+        *locked(&waiting) = Some(strip(wait));
+        arrive();
+        let early = fit_regions(strip(now));
+        (kept, unmeshable, init_time, early)
+    });
+    let b = locked(&background).take().expect("the background job ran");
+    let bg_canvas = locked(&canvas).take().expect("the background job ran")?;
+    let (late, unfitted) = locked(&late)
+        .take()
+        .expect("the second to arrive fitted them");
     let region_meshes = early.len() + late.len();
     let mut f: Vec<(usize, Fitted)> = early.into_iter().chain(late).collect();
     f.sort_by_key(|(j, _)| *j);

@@ -196,7 +196,8 @@ pub struct Seen {
 /// ([`Seen`]), `None` where no mesh covers the centre: the same coverage, paint order and
 /// fold rule as [`render`], without colours or anti-aliasing (so an outline pixel whose
 /// centre is outside shows `None`). For hit tests, and for fitting other representations
-/// to what is visible.
+/// to what is visible. For outputs too large to hold (about 20 bytes a pixel),
+/// [`Renderer::locate_rows`] gives any run of rows.
 ///
 /// # Errors
 /// As [`Renderer::new`].
