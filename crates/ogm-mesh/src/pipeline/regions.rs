@@ -623,23 +623,22 @@ where
         // fitted now too: the fitted background would have to draw it `SURE_TO_PAY` times
         // better for the rule to leave it (the rule decides on the fitted one; this only
         // sets when a region is fitted, not whether).
-        let start_canvas = match rule {
-            true => Some(background_canvas(&background_job.init.object.mesh, w, h)),
-            false => None,
-        };
-        let now: Vec<bool> = jobs
+        let mut now: Vec<bool> = jobs
             .par_iter()
-            .map(|job| {
-                !rule
-                    || always_fitted(job, &jobs, &first, w)
-                    || start_canvas.as_ref().is_some_and(|c| {
-                        c.as_ref().is_ok_and(|c| {
-                            let sure = SURE_TO_PAY * regions.unfitted_fraction;
-                            job_can_pay(job, c, rgb, point_cost, sure)
-                        })
-                    })
-            })
+            .map(|job| !rule || always_fitted(job, &jobs, &first, w))
             .collect();
+        // (The initial background is rendered only if some region may wait.)
+        if now.iter().any(|&n| !n) {
+            if let Ok(start) = background_canvas(&background_job.init.object.mesh, w, h) {
+                let sure = SURE_TO_PAY * regions.unfitted_fraction;
+                let pays: Vec<bool> = jobs
+                    .par_iter()
+                    .zip(&now)
+                    .map(|(job, &n)| n || job_can_pay(job, &start, rgb, point_cost, sure))
+                    .collect();
+                now = pays;
+            }
+        }
         // A refinement makes the meshes anew from their initial ones.
         let kept = if refines { jobs.clone() } else { Vec::new() };
         let (now, wait): (Vec<_>, Vec<_>) = jobs
