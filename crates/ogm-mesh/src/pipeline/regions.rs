@@ -184,11 +184,12 @@ const UNFITTED_MAX_OVERLAP: f64 = 0.1;
 
 /// Whether a mesh fitted to `job`'s region may pay for its points over the background's
 /// render `canvas` (RGB, the photo's size): the background's squared error on the region's
-/// mask grown by a pixel against `fraction` ([`RegionOptions::unfitted_fraction`]) of its
-/// points' cost (`point_cost` each). A mesh lowers the error of the pixels it paints by at
-/// most the error they had (`layers::over_gain`), and paints within about a pixel of its
-/// mask; a fraction under 1 leaves room for what that bound does not hold (the rims of
-/// earlier regions' meshes under it, a pixel painted past the grown mask).
+/// mask grown by a pixel against `fraction` (the rule's is
+/// [`RegionOptions::unfitted_fraction`]) of its points' cost (`point_cost` each). A mesh
+/// lowers the error of the pixels it paints by at most the error they had
+/// (`layers::over_gain`), and paints within about a pixel of its mask; a fraction under 1
+/// leaves room for where that bound does not hold (the rims of earlier regions' meshes
+/// under it, a pixel painted past the grown mask).
 fn job_can_pay(job: &Job, canvas: &[f32], rgb: &Image, point_cost: f64, fraction: f64) -> bool {
     let (Some(mask), Some(window)) = (&job.init.mask, job.placement) else {
         return true;
@@ -396,7 +397,9 @@ where
         flow
     };
     // A `Break` answered to any event (a later run's `Initialised` too) stops every fit.
-    let halt = |flow: ControlFlow<()>| match stopped.load(Ordering::Relaxed) {
+    let halt = |flow: ControlFlow<()>| match stopped.load(Ordering::Relaxed)
+        || relay.stopped.load(Ordering::Relaxed)
+    {
         true => ControlFlow::Break(()),
         false => flow,
     };
@@ -555,79 +558,84 @@ where
     // is; the others once it is, if they can pay. A refinement shares its budgets among
     // all the jobs, and fits every one.
     let rule = !refines && regions.unfitted_fraction > 0.0;
-    // The background's fit and render, and the regions waiting for them, meet here:
-    // whichever of the two ends second fits the waiting regions that can pay (`late`).
+    // The background's side (its fit and render) and the regions' side (initialised, the
+    // waiting regions set apart) meet here: the second to arrive decides which waiting
+    // regions can pay (`decide`); the background's side fits them, the regions' side fits
+    // them with its own.
     type Canvas = Result<Option<Vec<f32>>, MeshError>;
-    // The late fits in paint order, and the regions left unfitted.
-    type Late = (Vec<(usize, Fitted)>, usize);
     let background: Mutex<Option<Fitted>> = Mutex::new(None);
     let canvas: Mutex<Option<Canvas>> = Mutex::new(None);
     let waiting: Mutex<Option<Vec<(usize, Job)>>> = Mutex::new(None);
-    let late: Mutex<Option<Late>> = Mutex::new(None);
+    // The late fits in paint order, and the regions left unfitted.
+    let late: Mutex<Vec<(usize, Fitted)>> = Mutex::new(Vec::new());
+    let unfitted = AtomicUsize::new(0);
     let arrived = AtomicUsize::new(0);
-    let late_fits = || {
+    // The waiting regions that can pay; the others are counted and told as done.
+    let decide = || -> Vec<(usize, Job)> {
         let jobs = locked(&waiting).take().unwrap_or_default();
-        let guard = locked(&canvas);
-        let done = match guard.as_ref() {
+        let pay: Vec<bool> = match locked(&canvas).as_ref() {
             Some(Ok(Some(canvas))) => {
                 let fraction = regions.unfitted_fraction;
-                let pay: Vec<bool> = jobs
-                    .par_iter()
+                jobs.par_iter()
                     .map(|(_, job)| job_can_pay(job, canvas, rgb, point_cost, fraction))
-                    .collect();
-                let mut fit = Vec::new();
-                let mut unfitted = 0;
-                for ((j, job), pays) in jobs.into_iter().zip(pay) {
-                    if pays {
-                        fit.push((j, job));
-                    } else {
-                        // Told as done: a fit would have been dropped.
-                        let _ = noted(observer(Event::Fitted { object: j + 1 }));
-                        unfitted += 1;
-                    }
-                }
-                (fit_regions(fit), unfitted)
+                    .collect()
             }
             // Without the background's fit or render the artwork fails anyway.
-            _ if locked(&background).as_ref().is_none_or(|b| b.is_err()) => (Vec::new(), 0),
-            Some(Err(_)) => (Vec::new(), 0),
-            _ => (fit_regions(jobs), 0),
+            _ if locked(&background).as_ref().is_none_or(|b| b.is_err()) => {
+                return Vec::new();
+            }
+            Some(Err(_)) => return Vec::new(),
+            // No rule: every region is fitted (none waits then).
+            _ => vec![true; jobs.len()],
         };
-        drop(guard);
-        *locked(&late) = Some(done);
-    };
-    let arrive = || {
-        if arrived.fetch_add(1, Ordering::AcqRel) == 1 {
-            late_fits();
+        let mut fit = Vec::new();
+        for ((j, job), pays) in jobs.into_iter().zip(pay) {
+            if pays {
+                fit.push((j, job));
+            } else {
+                // Told as done: a fit would have been dropped.
+                let _ = noted(observer(Event::Fitted { object: j + 1 }));
+                unfitted.fetch_add(1, Ordering::Relaxed);
+            }
         }
+        fit
     };
+    // Whether this side arrived second (and must `decide`).
+    let arrive = || arrived.fetch_add(1, Ordering::AcqRel) == 1;
     let (jobs, unmeshable, init_time, early) = rayon::scope(|scope| {
         scope.spawn(|_| {
             let b = fit_background(background_job.clone());
+            if b.is_err() {
+                // The artwork fails: the regions' fits need not run on.
+                stopped.store(true, Ordering::Relaxed);
+            }
             let c = match &b {
                 Ok((mesh, _)) if rule => background_canvas(mesh, w, h).map(Some),
                 _ => Ok(None),
             };
             *locked(&background) = Some(b);
             *locked(&canvas) = Some(c);
-            arrive();
+            if arrive() {
+                let fitted = fit_regions(decide());
+                *locked(&late) = fitted;
+            }
         });
         let (jobs, unmeshable, init_time) = init_regions();
-        relay.initialised(1 + jobs.len());
+        let _ = noted(relay.initialised(1 + jobs.len()));
         let first = if rule {
             first_masks(&found.masks, w, h)
         } else {
             Vec::new()
         };
-        // A region that the initial background draws far worse than the rule asks is
-        // fitted now too: the fitted background would have to draw it `SURE_TO_PAY` times
-        // better for the rule to leave it (the rule decides on the fitted one; this only
-        // sets when a region is fitted, not whether).
         let mut now: Vec<bool> = jobs
             .par_iter()
             .map(|job| !rule || always_fitted(job, &jobs, &first, w))
             .collect();
-        // (The initial background is rendered only if some region may wait.)
+        // A region that the initial background draws `SURE_TO_PAY` times worse than the
+        // rule asks is fitted at once too, rather than wait: a bet that the fitted
+        // background will not draw it that much better. Lost, it is fitted where the rule
+        // would have left it, and the layers drop it (as before the rule). (The initial
+        // background is rendered only if some region may wait.)
         if now.iter().any(|&n| !n) {
             if let Ok(start) = background_canvas(&background_job.init.object.mesh, w, h) {
                 let sure = SURE_TO_PAY * regions.unfitted_fraction;
@@ -649,18 +657,21 @@ where
         let strip = |v: Vec<((usize, Job), bool)>| -> Vec<(usize, Job)> {
             v.into_iter().map(|(job, _)| job).collect()
         };
-        // Arrived before the early fits: if the background is still being fitted, its
-        // side fits the waiting regions when it ends, beside these.
+        // Arrived before the early fits: if the background is still being fitted, its side
+        // fits the waiting regions when it ends, beside these; if it is done, the waiting
+        // regions that can pay join these.
         *locked(&waiting) = Some(strip(wait));
-        arrive();
-        let early = fit_regions(strip(now));
+        let mut now = strip(now);
+        if arrive() {
+            now.extend(decide());
+        }
+        let early = fit_regions(now);
         (kept, unmeshable, init_time, early)
     });
     let b = locked(&background).take().expect("the background job ran");
     let bg_canvas = locked(&canvas).take().expect("the background job ran")?;
-    let (late, unfitted) = locked(&late)
-        .take()
-        .expect("the second to arrive fitted them");
+    let late = std::mem::take(&mut *locked(&late));
+    let unfitted = unfitted.into_inner();
     let region_meshes = early.len() + late.len();
     let mut f: Vec<(usize, Fitted)> = early.into_iter().chain(late).collect();
     f.sort_by_key(|(j, _)| *j);
@@ -863,14 +874,16 @@ where
         let _ = self.hold_or_pass(Held::Fitted);
     }
 
-    /// Tells the observer the mesh count, then what was held, in order.
-    fn initialised(&self, objects: usize) {
+    /// Tells the observer the mesh count, then what was held, in order; the observer's
+    /// answer to the count.
+    fn initialised(&self, objects: usize) -> ControlFlow<()> {
         let mut guard = self.held.lock().unwrap_or_else(|e| e.into_inner());
-        let _ = (self.observer)(Event::Initialised { objects });
+        let flow = (self.observer)(Event::Initialised { objects });
         for h in guard.take().unwrap_or_default() {
             if self.pass(&h).is_break() {
                 self.stopped.store(true, Ordering::Relaxed);
             }
         }
+        flow
     }
 }
