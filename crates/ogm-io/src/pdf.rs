@@ -15,7 +15,7 @@ use crate::subdivide::{split_patches, SplitOptions, SplitReport};
 use crate::IoError;
 
 /// The artwork as a one-page PDF document: every mesh split by [`split_patches`] and
-/// painted, in order, as the shadings of [`mesh_shadings`] (type 6 for long runs of Coons
+/// painted, in order, as the shadings of `shading::mesh_shadings` (type 6 for long runs of Coons
 /// sub-patches, type 7 otherwise, 12-bit tiles where they cost less), each through its own
 /// pattern.
 pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
