@@ -128,15 +128,19 @@ impl Renderer {
     /// run renders correctly; aligned ones waste no work).
     pub const ROW_ALIGN: usize = BAND;
 
+    /// The rows `y0..y1` clamped to the output, the first whole band holding them, and the
+    /// rows `top..bottom` of the whole bands that cover them.
+    fn bands(&self, y0: usize, y1: usize) -> (usize, usize, usize, usize, usize) {
+        let y1 = y1.min(self.height);
+        let y0 = y0.min(y1);
+        let (b0, b1) = (y0 / BAND, y1.div_ceil(BAND));
+        (y0, y1, b0, b0 * BAND, (b1 * BAND).min(self.height))
+    }
+
     /// Rows `y0..y1` (clamped to the output) as straight-alpha RGBA floats, row-major.
     pub fn render_rows(&self, y0: usize, y1: usize) -> Vec<f32> {
         let (w, h) = (self.width, self.height);
-        let y1 = y1.min(h);
-        let y0 = y0.min(y1);
-        // Whole bands, then the rows asked for.
-        let (b0, b1) = (y0 / BAND, y1.div_ceil(BAND));
-        let top = b0 * BAND;
-        let bottom = (b1 * BAND).min(h);
+        let (y0, y1, b0, top, bottom) = self.bands(y0, y1);
         let mut data = vec![0.0f32; w * (bottom - top) * 4];
         data.par_chunks_mut(w * 4 * BAND)
             .enumerate()
@@ -213,11 +217,7 @@ impl Renderer {
     /// Rows `y0..y1` (clamped to the output) of [`locate`], row-major.
     pub fn locate_rows(&self, y0: usize, y1: usize) -> Vec<Option<Seen>> {
         let (w, h) = (self.width, self.height);
-        let y1 = y1.min(h);
-        let y0 = y0.min(y1);
-        let (b0, b1) = (y0 / BAND, y1.div_ceil(BAND));
-        let top = b0 * BAND;
-        let bottom = (b1 * BAND).min(h);
+        let (y0, y1, b0, top, bottom) = self.bands(y0, y1);
         let mut seen = vec![None; w * (bottom - top)];
         seen.par_chunks_mut(w * BAND)
             .enumerate()

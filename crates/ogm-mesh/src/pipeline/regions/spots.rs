@@ -35,7 +35,7 @@
 use ogm_raster::{Connectivity, ForegroundOptions, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
-use super::layers::{over_gain, paint_over, render_on_box, Layers, Placed};
+use super::layers::{most_gain, over_gain, paint_over, render_on_box, Layers, Placed};
 use super::Job;
 use crate::init::initial_parts;
 use crate::pipeline::ObjectReport;
@@ -255,28 +255,6 @@ fn blended(spot: &Spot, canvas: &[f32], rgb: &Image) -> (Mask, Image) {
         }
     }
     (mask, image)
-}
-
-/// The squared error (channels in 0–1) the layers' render `canvas` leaves on the pixels of
-/// `mask` (in `window`) grown by a pixel: the most a mesh fitted to the mask can lower the
-/// error by ([`over_gain`]), since its outline runs along the mask's and it paints no pixel
-/// beyond the anti-aliased one. A part that cannot pay its points with it is not fitted
-/// (8–31 % of the spot fits on seven photos, the same artworks; measured on the part's own
-/// mask rather than its spot's since session 25, 6 % fewer fits on eight photos, none of
-/// which paid).
-fn most_gain(mask: &Mask, window: PixelRect, canvas: &[f32], rgb: &Image) -> f64 {
-    let grown = mask.dilate(1.0);
-    let (w, lw) = (rgb.width(), window.width());
-    let img = rgb.data();
-    let mut sum = 0.0f64;
-    for (i, _) in grown.data().iter().enumerate().filter(|(_, &m)| m) {
-        let (x, y) = (window.x0 + i % lw, window.y0 + i / lw);
-        let c = 3 * (y * w + x);
-        for k in 0..3 {
-            sum += f64::from(canvas[c + k] - img[c + k]).powi(2);
-        }
-    }
-    sum
 }
 
 /// One spot: its window of the frame and its mask there.
