@@ -554,8 +554,8 @@ where
         // A region that the initial background draws `SURE_TO_PAY` times worse than the
         // rule asks is fitted at once too, rather than wait: a bet that the fitted
         // background will not draw it that much better. Lost, it is fitted where the rule
-        // would have left it, and the layers drop it (as before the rule). (The initial
-        // background is rendered only if some region may wait.)
+        // would have left it, and the layers judge it as they did before the rule. (The
+        // initial background is rendered only if some region may wait.)
         if now.iter().any(|&n| !n) {
             if let Ok(start) = background_canvas(&background_job.init.object.mesh, w, h) {
                 let sure = SURE_TO_PAY * regions.unfitted_fraction;
