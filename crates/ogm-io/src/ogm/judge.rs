@@ -2,6 +2,8 @@
 //! the decoded file rendered at one size against the unquantised artwork, as the mean
 //! difference of the shown 8-bit levels and the loss of PSNR against the photo.
 
+use std::sync::Mutex;
+
 use ogm_mesh::{metrics, Artwork, RenderOptions, Renderer, MAX_RENDER_SIDE};
 use ogm_raster::{quantize_u8, Image};
 
@@ -76,6 +78,10 @@ pub(super) struct Judge<'b, 'p> {
     /// What this judge's mean difference and PSNR loss are taken as a multiple of, to
     /// stand for the full judge's ([`Judge::calibrate`]); 1 until calibrated.
     scale: (f64, f64),
+    /// The steps measured so far and their trials: a search after a calibration tries
+    /// many of the steps the one before did, and a trial's figures do not depend on the
+    /// calibration (only [`Judge::within`] does).
+    measured: Mutex<Vec<Trial>>,
 }
 
 impl<'b, 'p> Judge<'b, 'p> {
@@ -134,6 +140,7 @@ impl<'b, 'p> Judge<'b, 'p> {
             full_base: None,
             margin,
             scale: (1.0, 1.0),
+            measured: Mutex::new(Vec::new()),
         };
         judge.base = judge.mse(&judge.reference)?;
         // The error quantisation adds is measured at the renders' size, but the error it
@@ -161,14 +168,27 @@ impl<'b, 'p> Judge<'b, 'p> {
             .transpose()
     }
 
-    /// Steps `q` tried: encoded, decoded, rendered and measured.
+    /// Steps `q` tried: encoded, decoded, rendered and measured (once per judge).
     pub(super) fn trial(&self, art: &Artwork, q: Quantization) -> Result<Trial, IoError> {
+        if let Some(t) = self.seen(q) {
+            return Ok(t);
+        }
         let bytes = to_ogm(art, &q)?;
         self.measure(q, bytes)
     }
 
-    /// The file `bytes` (at steps `q`) decoded, rendered and measured.
+    /// The trial of steps `q` if this judge has measured them.
+    fn seen(&self, q: Quantization) -> Option<Trial> {
+        let measured = self.measured.lock().unwrap_or_else(|e| e.into_inner());
+        measured.iter().find(|t| t.q == q).cloned()
+    }
+
+    /// The file `bytes` (the artwork at steps `q`) decoded, rendered and measured (once per
+    /// judge).
     pub(super) fn measure(&self, q: Quantization, bytes: Vec<u8>) -> Result<Trial, IoError> {
+        if let Some(t) = self.seen(q) {
+            return Ok(t);
+        }
         let decoded = render_with(&from_ogm_bytes(&bytes)?, &self.options, self.size)?;
         let mean = mean_level_difference(&self.reference, &decoded, &self.on);
         // PSNR loss = 10·log10(MSE′ / MSE), the added error `MSE′_r − MSE_r` carried onto
@@ -180,12 +200,15 @@ impl<'b, 'p> Judge<'b, 'p> {
             }
             _ => None,
         };
-        Ok(Trial {
+        let t = Trial {
             q,
             bytes,
             mean,
             psnr_loss,
-        })
+        };
+        let mut measured = self.measured.lock().unwrap_or_else(|e| e.into_inner());
+        measured.push(t.clone());
+        Ok(t)
     }
 
     /// Whether trial `t` keeps within the bound (with the judge's margin and scale).
