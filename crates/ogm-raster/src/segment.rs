@@ -17,6 +17,7 @@
 //! on every run.
 
 use crate::{gaussian_blur, Image, Mask, PixelRect, RasterError};
+use rayon::prelude::*;
 
 /// Options of [`segment`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -139,9 +140,10 @@ pub fn segment(image: &Image, options: &SegmentOptions) -> Result<Segmentation, 
         let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
         (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
     };
-    // Edges to the right, down, down-right and down-left neighbours: each pair once.
-    let mut edges: Vec<(f32, u32, u32)> = Vec::with_capacity(4 * n);
-    for y in 0..h {
+    // Edges to the right, down-left, down and down-right neighbours: each pair once, made a
+    // row at a time in parallel and kept in row order, so in increasing `(i, j)`.
+    let row_edges = |y: usize| {
+        let mut edges: Vec<(f32, u32, u32)> = Vec::with_capacity(4 * w);
         for x in 0..w {
             let i = y * w + x;
             let c = px(i);
@@ -150,17 +152,24 @@ pub fn segment(image: &Image, options: &SegmentOptions) -> Result<Segmentation, 
                 join(i + 1);
             }
             if y + 1 < h {
+                if x > 0 {
+                    join(i + w - 1);
+                }
                 join(i + w);
                 if x + 1 < w {
                     join(i + w + 1);
                 }
-                if x > 0 {
-                    join(i + w - 1);
-                }
             }
         }
+        edges
+    };
+    let rows: Vec<Vec<(f32, u32, u32)>> = (0..h).into_par_iter().map(row_edges).collect();
+    let mut edges = Vec::with_capacity(4 * n);
+    for row in rows {
+        edges.extend(row);
     }
-    edges.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    // By weight, then by `(i, j)`: a stable sort on the weight alone keeps that order.
+    radix_sort_by_key(&mut edges, |e| total_order_key(e.0));
 
     let mut sets = DisjointSets::new(n);
     let mut internal = vec![0.0f32; n];
@@ -203,6 +212,45 @@ pub fn segment(image: &Image, options: &SegmentOptions) -> Result<Segmentation, 
         labels,
         areas,
     })
+}
+
+/// A key whose unsigned order is `f32::total_cmp`'s: the sign bit flipped for
+/// non-negative values, every bit for negative ones.
+fn total_order_key(x: f32) -> u32 {
+    let bits = x.to_bits();
+    match bits >> 31 {
+        0 => bits | 0x8000_0000,
+        _ => !bits,
+    }
+}
+
+/// Sorts `items` by `key`, stably: least significant digit radix sort, four passes of one
+/// byte each (a pass whose byte is the same for every item is skipped). `O(n)` where a
+/// comparison sort of the million edges of a 600×400 photo took most of the segmentation.
+fn radix_sort_by_key<T: Copy>(items: &mut Vec<T>, key: impl Fn(&T) -> u32) {
+    let mut scratch = Vec::with_capacity(items.len());
+    for shift in [0, 8, 16, 24] {
+        let digit = |t: &T| ((key(t) >> shift) & 0xFF) as usize;
+        let mut counts = [0usize; 256];
+        for t in items.iter() {
+            counts[digit(t)] += 1;
+        }
+        if counts.contains(&items.len()) {
+            continue;
+        }
+        let mut start = [0usize; 256];
+        for d in 1..256 {
+            start[d] = start[d - 1] + counts[d - 1];
+        }
+        scratch.clear();
+        scratch.resize(items.len(), items[0]);
+        for t in items.iter() {
+            let d = digit(t);
+            scratch[start[d]] = *t;
+            start[d] += 1;
+        }
+        std::mem::swap(items, &mut scratch);
+    }
 }
 
 /// Union–find with union by size and path halving.
@@ -356,5 +404,49 @@ mod tests {
             ..SegmentOptions::default()
         };
         assert!(segment(&halves(8, 8), &o).is_err());
+    }
+
+    #[test]
+    fn the_key_orders_floats_as_total_cmp() {
+        let values = [
+            f32::NEG_INFINITY,
+            -3.5,
+            -f32::MIN_POSITIVE,
+            -0.0,
+            0.0,
+            f32::MIN_POSITIVE,
+            1.0,
+            441.7,
+            f32::INFINITY,
+            f32::NAN,
+            -f32::NAN,
+        ];
+        for a in values {
+            for b in values {
+                assert_eq!(
+                    total_order_key(a).cmp(&total_order_key(b)),
+                    a.total_cmp(&b),
+                    "{a} against {b}"
+                );
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// The radix sort gives the comparison sort's order of (weight, index): sorted by
+        /// the key, equal keys in their input order.
+        #[test]
+        fn the_radix_sort_is_a_stable_sort(keys in proptest::collection::vec(0u32..2000, 0..600), big in 0u32..4) {
+            let items: Vec<(u32, usize)> = keys
+                .iter()
+                .enumerate()
+                .map(|(i, &k)| (k.wrapping_mul(1 + big * 0x0101_0101), i))
+                .collect();
+            let mut radix = items.clone();
+            radix_sort_by_key(&mut radix, |t| t.0);
+            let mut expected = items;
+            expected.sort_by_key(|t| t.0);
+            proptest::prop_assert_eq!(radix, expected);
+        }
     }
 }
