@@ -122,6 +122,34 @@ impl Coverage {
     }
 }
 
+impl Coverage {
+    /// Records `id` in `top` (the band's pixels, row-major) at the pixels of the columns
+    /// `span` inside the polygon added and away from its edges — its winding number there
+    /// is a nonzero integer, `|sum| ≥ ½` — where `top` holds 0. Such a pixel's centre lies
+    /// in a triangle of a tessellation whose outer ring the polygon is (the triangles'
+    /// signed coverage adds up to the winding number), so the mesh paints it opaque, with
+    /// or without anti-aliasing. Called for the meshes in reverse paint order, `top` ends
+    /// with the topmost mesh that does so at each pixel. `buf` is a row's buffer, `width`
+    /// long.
+    pub(crate) fn mark_inside(
+        &self,
+        span: Range<usize>,
+        top: &mut [u32],
+        id: u32,
+        buf: &mut [f32],
+    ) {
+        for row in 0..self.height {
+            self.row(row, span.clone(), buf);
+            let base = row * self.width;
+            for x in span.clone() {
+                if top[base + x] == 0 && !self.touched[base + x] && buf[x] >= 0.5 {
+                    top[base + x] = id;
+                }
+            }
+        }
+    }
+}
+
 /// One row's share of an edge running from `x = x0` at the row's top to `x = x1` at its
 /// bottom, carrying signed height `d`: the cell areas right of the edge.
 fn accumulate(line: &mut [f32], xt: f64, xb: f64, d: f32) {

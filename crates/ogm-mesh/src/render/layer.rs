@@ -42,6 +42,9 @@ pub(super) struct Layer {
     pub(super) lrows: usize,
     pub(super) key: Vec<Key>,
     rgb: Vec<[f32; 3]>,
+    /// Per layer pixel, the least `m + 1` over the band pixels within [`MARGIN`] of it of
+    /// the topmost mesh `m` that paints them opaque (0: none does; [`Layer::occlude`]).
+    pub(super) hidden: Vec<u32>,
 }
 
 impl Layer {
@@ -57,6 +60,57 @@ impl Layer {
             lrows,
             key: vec![0; n],
             rgb: vec![[0.0; 3]; n],
+            hidden: Vec::new(),
+        }
+    }
+
+    /// Whether the pixel `(x, ly)` of the layer is covered with its four neighbours: the
+    /// outline passing there is a fold's inner edge, not the mesh's silhouette.
+    fn interior(&self, x: usize, ly: usize) -> bool {
+        let w = self.width;
+        let k = |xx: usize, yy: usize| self.key[yy * w + xx] != 0;
+        x > 0
+            && x + 1 < w
+            && ly > 0
+            && ly + 1 < self.lrows
+            && k(x - 1, ly)
+            && k(x + 1, ly)
+            && k(x, ly - 1)
+            && k(x, ly + 1)
+    }
+
+    /// Sets [`Layer::hidden`] from `top` (the band's pixels, row-major: `m + 1` for the
+    /// topmost mesh `m` known to paint the pixel opaque, 0 if none; [`Coverage::mark_inside`]):
+    /// the least `top` over the band pixels within [`MARGIN`] of each layer pixel. Mesh `m`
+    /// need not cover nor evaluate the pixels whose `hidden` is over `m + 1`: later meshes
+    /// paint every band pixel within reach opaque, and what an output pixel reads of its
+    /// layer — its neighbours' coverage ([`Layer::interior`]) and the colours of its fringe
+    /// fill ([`Layer::neighbour_color`]) — lies within [`MARGIN`] of it.
+    pub(super) fn occlude(&mut self, top: &[u32]) {
+        let w = self.width;
+        // The least over `x − MARGIN ..= x + MARGIN` in each band row, then over the rows.
+        let mut across = vec![0u32; w * self.rows];
+        for (t, a) in top.chunks_exact(w).zip(across.chunks_exact_mut(w)) {
+            for (x, a) in a.iter_mut().enumerate() {
+                let lo = x.saturating_sub(MARGIN);
+                let hi = (x + MARGIN + 1).min(w);
+                *a = t[lo..hi].iter().copied().min().unwrap_or(0);
+            }
+        }
+        self.hidden.clear();
+        self.hidden.resize(w * self.lrows, 0);
+        for ly in 0..self.lrows {
+            // Band rows within MARGIN of the layer row.
+            let y = self.ly0 + ly;
+            let r0 = y.saturating_sub(MARGIN).max(self.y0) - self.y0;
+            let r1 = (y + MARGIN + 1).min(self.y0 + self.rows) - self.y0;
+            let out = &mut self.hidden[ly * w..(ly + 1) * w];
+            out.fill(u32::MAX);
+            for r in r0..r1 {
+                for (o, &a) in out.iter_mut().zip(&across[r * w..(r + 1) * w]) {
+                    *o = (*o).min(a);
+                }
+            }
         }
     }
 
@@ -147,20 +201,7 @@ impl Layer {
                         // Away from the outline coverage is exactly 0 or 1: trust the centre
                         // sample there (folds can paint outside the outline polygon, whose
                         // winding there is 0). On the outline, the area coverage is alpha.
-                        let interior = |x: usize, ly: usize| {
-                            // All four neighbours covered: the outline passing here is a
-                            // fold's inner edge, not the mesh's silhouette.
-                            let k = |xx: usize, yy: usize| self.key[yy * w + xx] != 0;
-                            x > 0
-                                && x + 1 < w
-                                && ly > 0
-                                && ly + 1 < self.lrows
-                                && k(x - 1, ly)
-                                && k(x + 1, ly)
-                                && k(x, ly - 1)
-                                && k(x, ly + 1)
-                        };
-                        let a = if cov.touched(row, x) && !(covered && interior(x, ly)) {
+                        let a = if cov.touched(row, x) && !(covered && self.interior(x, ly)) {
                             cov_row[x]
                         } else if covered {
                             1.0

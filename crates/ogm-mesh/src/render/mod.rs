@@ -22,6 +22,13 @@
 //!    polygon (the tessellation's outer ring) becomes alpha; boundary pixels whose centre
 //!    lies just outside the mesh take the mean colour of covered neighbours.
 //!
+//! 6. **Occlusion.** Where several meshes meet a band of rows, the pixels inside each mesh's
+//!    outline and away from it (nonzero winding number, no edge through the pixel) are
+//!    found first, from the top mesh down: a later mesh paints them opaque, so an earlier
+//!    mesh neither covers nor evaluates a pixel whose every band pixel within the fringe
+//!    fill's reach is so painted. The output is the same as evaluating every mesh
+//!    everywhere.
+//!
 //! Meshes composite with the `over` operator in the given order. Work is split in bands of
 //! rows processed in parallel (rayon); each band's pixels depend only on the input, so the
 //! output is the same bytes for any thread count.
@@ -83,6 +90,9 @@ pub struct Renderer {
     /// Every mesh's work over whole rows, not its span (a test's reference).
     #[cfg(test)]
     full_rows: bool,
+    /// Every mesh evaluated everywhere, without occlusion (a test's reference).
+    #[cfg(test)]
+    every_mesh: bool,
 }
 
 impl Renderer {
@@ -121,6 +131,8 @@ impl Renderer {
             antialias: opts.antialias,
             #[cfg(test)]
             full_rows: false,
+            #[cfg(test)]
+            every_mesh: false,
         })
     }
 
@@ -151,7 +163,25 @@ impl Renderer {
                 let mut layer = Layer::new(w, h, y0, rows);
                 let mut cov = self.antialias.then(|| Coverage::new(w, y0, rows));
                 let mut cov_row = vec![0.0f32; w];
-                for t in &self.tess {
+                // Where later meshes paint opaque, earlier ones are not evaluated (module
+                // docs, step 6).
+                let occluding = self.tess.iter().filter(|t| t.span(b, w).is_some()).count() > 1;
+                #[cfg(test)]
+                let occluding = occluding && !self.every_mesh;
+                if occluding {
+                    let mut inside = Coverage::new(w, y0, rows);
+                    let mut top = vec![0u32; w * rows];
+                    for (m, t) in self.tess.iter().enumerate().rev() {
+                        let Some(span) = t.span(b, w).filter(|_| t.finite) else {
+                            continue;
+                        };
+                        inside.clear(span.clone());
+                        inside.add_polygon(&t.outline);
+                        inside.mark_inside(span, &mut top, m as u32 + 1, &mut cov_row);
+                    }
+                    layer.occlude(&top);
+                }
+                for (m, t) in self.tess.iter().enumerate() {
                     // A mesh with no cell near the band paints nothing in it (its outline is
                     // made of cell edges, so its coverage is zero there too).
                     let Some(span) = t.span(b, w) else {
@@ -160,7 +190,7 @@ impl Renderer {
                     #[cfg(test)]
                     let span = if self.full_rows { 0..w } else { span };
                     layer.clear(span.clone());
-                    t.rasterize(b, &mut layer);
+                    t.rasterize(b, &mut layer, occluding.then_some(m as u32 + 1));
                     layer.resolve_colors(&t.color, span.clone());
                     match cov.as_mut() {
                         Some(cov) => {
@@ -230,7 +260,7 @@ impl Renderer {
                         continue;
                     };
                     layer.clear(span.clone());
-                    t.rasterize(b, &mut layer);
+                    t.rasterize(b, &mut layer, None);
                     layer.for_each_seen(span, |row, x, patch, u, v| {
                         out[row * w + x] = Some(Seen {
                             mesh: m as u32,
@@ -265,6 +295,9 @@ struct Tessellation {
     band_x: Vec<(f64, f64)>,
     /// The outer ring of the grid, clockwise in parameter order.
     outline: Vec<DVec2>,
+    /// Whether every grid vertex is finite: only then do the cells cover the outline's
+    /// inside (step 6).
+    finite: bool,
 }
 
 impl Tessellation {
@@ -347,7 +380,9 @@ impl Tessellation {
         outline.extend((0..nv).map(|jj| at(nu, jj)));
         outline.extend((1..=nu).rev().map(|ii| at(ii, nv)));
         outline.extend((1..=nv).rev().map(|jj| at(0, jj)));
+        let finite = verts.iter().all(|v| v.is_finite());
         Self {
+            finite,
             starts_u,
             starts_v,
             verts,
@@ -379,8 +414,9 @@ impl Tessellation {
         Some(x0..x1)
     }
 
-    /// Covers the pixel centres of band `b` and records colour and fold key.
-    fn rasterize(&self, b: usize, layer: &mut Layer) {
+    /// Covers the pixel centres of band `b` and records their fold keys; with `shown =
+    /// Some(m + 1)`, only those mesh `m` may show ([`Layer::occlude`]).
+    fn rasterize(&self, b: usize, layer: &mut Layer, shown: Option<u32>) {
         let nu = self.starts_u[self.cols];
         for &id in &self.bands[b] {
             let (ii, jj) = (id as usize % nu, id as usize / nu);
@@ -401,12 +437,18 @@ impl Tessellation {
                 hi: DVec2::new(uc.1, vc.1),
             };
             for tri in [[0, 1, 3], [0, 3, 2]] {
-                self.triangle(&cell, tri.map(|t| (ids[t], params[t])), layer);
+                self.triangle(&cell, tri.map(|t| (ids[t], params[t])), layer, shown);
             }
         }
     }
 
-    fn triangle(&self, cell: &Cell, tri: [(usize, DVec2); 3], layer: &mut Layer) {
+    fn triangle(
+        &self,
+        cell: &Cell,
+        tri: [(usize, DVec2); 3],
+        layer: &mut Layer,
+        shown: Option<u32>,
+    ) {
         let p = tri.map(|(id, _)| self.verts[id]);
         let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
         if area == 0.0 || area.is_nan() {
@@ -440,6 +482,10 @@ impl Tessellation {
                 continue;
             };
             for px in qx0..=qx1 {
+                let i = (py - y0) * w + px;
+                if shown.is_some_and(|id| layer.hidden[i] > id) {
+                    continue;
+                }
                 let centre = DVec2::new(px as f64 + 0.5, cy);
                 let Some(w_) = edge_weights(tri.map(|t| t.0), &p, centre) else {
                     continue;
@@ -454,7 +500,6 @@ impl Tessellation {
                 let uv = newton(geom, centre, guess, lo, hi)
                     .unwrap_or_else(|| guess.clamp(DVec2::ZERO, DVec2::ONE));
                 let key = pack_key(cell.patch, uv);
-                let i = (py - y0) * w + px;
                 if key >= layer.key[i] {
                     layer.key[i] = key;
                 }
@@ -647,6 +692,60 @@ mod tests {
             let same = a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits());
             assert!(same, "antialias {antialias}: the spans changed pixels");
         }
+    }
+
+    /// Occlusion (module docs, step 6) draws the same pixels as evaluating every mesh
+    /// everywhere: many meshes over each other at random places and sizes, folded ones
+    /// (which paint outside their outline and inside it twice), meshes meeting the image's
+    /// edges, one with non-finite points, with and without anti-aliasing.
+    #[test]
+    fn occlusion_draws_what_every_mesh_draws() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut meshes = vec![crate::samples::curved(4, 3, 150.0)];
+        for k in 0..40 {
+            let mut m = match k % 5 {
+                0 => crate::samples::folded(40.0),
+                _ => crate::samples::curved(1 + k % 3, 1 + k % 4, 120.0),
+            };
+            let scale = 0.05 + 0.4 * next();
+            m.map_geometry(
+                DVec2::splat(scale),
+                DVec2::new(200.0 * next() - 30.0, 150.0 * next() - 20.0),
+            );
+            meshes.push(m);
+        }
+        // A point inside: a hole in the cells within a finite outline.
+        let mut broken = crate::samples::curved(4, 4, 90.0);
+        broken.map_geometry(DVec2::ONE, DVec2::new(30.0, 20.0));
+        broken.point_mut(2, 2).pos = DVec2::new(f64::NAN, 50.0);
+        meshes.push(broken);
+        let mut covering = 0;
+        for antialias in [true, false] {
+            let opts = RenderOptions {
+                width: 181,
+                height: 139,
+                antialias,
+                ..RenderOptions::default()
+            };
+            let occluded = Renderer::new(&meshes, &opts).unwrap();
+            let mut all = Renderer::new(&meshes, &opts).unwrap();
+            all.every_mesh = true;
+            let (a, b) = (occluded.render_rows(0, 139), all.render_rows(0, 139));
+            covering += a.chunks_exact(4).filter(|p| p[3] > 0.0).count();
+            let differ = a
+                .iter()
+                .zip(&b)
+                .filter(|(x, y)| x.to_bits() != y.to_bits())
+                .count();
+            assert_eq!(differ, 0, "antialias {antialias}: occlusion changed pixels");
+        }
+        assert!(covering > 181 * 139, "the meshes cover the image");
     }
 
     /// `row_span` keeps every centre the exact test takes, on random triangles of every
