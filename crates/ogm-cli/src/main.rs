@@ -52,10 +52,22 @@ fn read_error(path: &std::path::Path, e: ogm_io::IoError) -> CliError {
     CliError(e.in_file(path).to_string())
 }
 
-/// Whether two paths name the same file (by canonical path when both exist).
+/// Whether two paths name the same file: by canonical path, a file that does not exist yet
+/// by its directory's canonical path and its name (`./x.png` and `../out/x.png` from `out`
+/// are one file).
 fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
+    let resolved = |p: &std::path::Path| {
+        p.canonicalize().ok().or_else(|| {
+            let name = p.file_name()?;
+            let dir = match p.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d,
+                _ => std::path::Path::new("."),
+            };
+            Some(dir.canonicalize().ok()?.join(name))
+        })
+    };
+    match (resolved(a), resolved(b)) {
+        (Some(x), Some(y)) => x == y,
         _ => a == b,
     }
 }
@@ -90,11 +102,18 @@ enum Command {
     Interpolate(interpolate::Args),
 }
 
+/// The most worker threads `--threads` takes.
+const MAX_THREADS: usize = 1024;
+
 /// Sets the worker threads of the whole run (rayon's global pool), if asked.
 pub(crate) fn set_threads(threads: Option<usize>) -> Result<(), CliError> {
     match threads {
         None => Ok(()),
         Some(0) => Err(CliError("--threads 0: must be at least 1".into())),
+        // Each thread takes a stack; 100,000 of them exhausted the memory and hung.
+        Some(n) if n > MAX_THREADS => {
+            Err(CliError(format!("--threads {n}: at most {MAX_THREADS}")))
+        }
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()

@@ -478,6 +478,18 @@ const CASES: &[(&[&str], &str)] = &[
         "two outputs would be the same file",
     ),
     (
+        // The same file spelled two ways (the second does not exist yet either).
+        &[
+            "vectorize",
+            "img.png",
+            "-o",
+            "./dup.ogm.json",
+            "--report",
+            "adir/../dup.ogm.json",
+        ],
+        "two outputs would be the same file",
+    ),
+    (
         &["vectorize", "img.png", "-o", "adir"],
         "adir: is a directory",
     ),
@@ -737,6 +749,10 @@ const CASES: &[(&[&str], &str)] = &[
     (
         &["vectorize", "img.png", "--threads", "0"],
         "--threads 0: must be at least 1",
+    ),
+    (
+        &["vectorize", "img.png", "--threads", "100000"],
+        "--threads 100000: at most 1024",
     ),
     (
         &["vectorize", "img.png", "--quiet", "--verbose"],

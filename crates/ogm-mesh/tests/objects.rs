@@ -169,6 +169,26 @@ fn label_images_give_one_mask_per_label_in_label_order() {
 }
 
 #[test]
+fn sixteen_bit_grey_labels_keep_their_values() {
+    // Values 8 bits cannot hold: labels 1, 2, 3 (all 0 at 8 bits) and 256, 257 (one label).
+    for values in [[1.0, 2.0, 3.0], [256.0, 257.0, 40000.0]] {
+        let mut labels = Image::new(90, 30, 1);
+        for y in 0..30 {
+            for x in 0..90 {
+                labels.pixel_mut(x, y)[0] = values[x / 30] / 65535.0;
+            }
+        }
+        let masks = masks_from_labels(&labels);
+        let ids: Vec<u32> = masks.iter().map(|m| m.0).collect();
+        assert_eq!(ids, values.map(|v| v as u32));
+        for (k, (_, m)) in masks.iter().enumerate() {
+            assert_eq!(m.count(), 30 * 30);
+            assert!(m.get(30 * k + 15, 15));
+        }
+    }
+}
+
+#[test]
 fn clicks_go_to_the_object_that_contains_them() {
     let img = Image::new(120, 80, 3);
     let masks = [disk((30.0, 40.0), 20.0), disk((90.0, 40.0), 20.0)];

@@ -17,8 +17,10 @@ use super::split::initial_parts;
 use crate::MeshError;
 
 /// One mask per non-zero label of a label image, in increasing label order. A pixel's label
-/// is its 8-bit grey value, or for colour images the packed `0xRRGGBB` of its 8-bit
-/// channels (alpha ignored), so both grey-coded and colour-coded label images work. The
+/// is its grey value — 8-bit, or 16-bit (0 … 65535) where the image holds values between
+/// the 8-bit levels (a 16-bit grey PNG of labels 1, 2, 3 or 256 …) — or for colour images
+/// the packed `0xRRGGBB` of its 8-bit channels (alpha ignored), so both grey-coded and
+/// colour-coded label images work. The
 /// colours of an anti-aliased image's blended edges are given to the flat labels they blend
 /// (`resolve_blends`, `docs/init.md`).
 pub fn masks_from_labels(labels: &Image) -> Vec<(u32, Mask)> {
@@ -61,8 +63,16 @@ impl LabelMap {
     /// The labels of `labels`, in one pass.
     pub(crate) fn new(labels: &Image) -> Self {
         let (w, h, c) = (labels.width(), labels.height(), labels.channels());
+        // A grey image with values between the 8-bit levels is read at 16 bits: quantised to
+        // 8, its labels 1, 2, 3 were all 0 ("no non-zero label") and 256 … 258 one label.
+        let level16 = |v: f32| (f64::from(v.clamp(0.0, 1.0)) * 65535.0).round() as u32;
+        // The 8-bit level k is 257·k at 16 bits.
+        let off_level = |v: f32| level16(v) % 257 != 0;
+        let deep = c < 3 && labels.data().chunks_exact(c).any(|px| off_level(px[0]));
         let label_of = |px: &[f32]| -> u32 {
-            if c < 3 {
+            if deep {
+                level16(px[0])
+            } else if c < 3 {
                 quantize_u8(px[0]) as u32
             } else {
                 let [r, g, b] = [px[0], px[1], px[2]].map(|s| quantize_u8(s) as u32);
