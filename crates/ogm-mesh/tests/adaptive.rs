@@ -287,3 +287,25 @@ fn a_target_within_reach_is_not_given_up_after_the_coarse_rounds() {
     assert_eq!(a.stop, StopReason::TargetReached, "{a:?}");
     assert!(a.psnr.1 >= 30.5, "{a:?}");
 }
+
+#[test]
+fn a_target_out_of_reach_is_not_given_up_while_the_rounds_gain_fast() {
+    // 80 dB is out of reach of any mesh of the bumps; from the 1x1 start the rounds gain
+    // fast once past the first lines, and the refinement stopped at 20 points and 18 dB,
+    // below the uniform 6x6 (49 points, 28.25 dB) and below what a lower target reached.
+    let (image, mask) = bumps();
+    let run = |target: f64| {
+        let options = AdaptiveOptions {
+            target_psnr: Some(target),
+            max_points: Some(200),
+            ..AdaptiveOptions::DEFAULT
+        };
+        let done = refined(&image, &mask, 1, options);
+        done.objects[0].adaptive.clone().unwrap()
+    };
+    let far = run(80.0);
+    assert!(far.psnr.1 > 28.5, "{far:?}");
+    let near = run(28.0);
+    assert_eq!(near.stop, StopReason::TargetReached, "{near:?}");
+    assert!(far.psnr.1 >= near.psnr.1, "{far:?} against {near:?}");
+}

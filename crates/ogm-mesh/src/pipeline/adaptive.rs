@@ -23,7 +23,8 @@
 //! **Stop** ([`StopReason`]): the target PSNR on the object is reached; the budget is
 //! reached; two rounds in a row gained less than [`AdaptiveOptions::min_gain`] dB over the
 //! best mesh so far; two rounds in a row gained at a rate at which the target needs
-//! more than [`REACH_MARGIN`] times the budget asked for; no line can be added; or the
+//! more than [`REACH_MARGIN`] times the budget asked for, and less than [`SLOW_GAIN`] dB
+//! a doubling; no line can be added; or the
 //! round limit. The best mesh is returned
 //! (a round that did not gain is still the base of the next: a mesh too coarse for the
 //! detail can gain nothing from a round where the next gains much), or, unless the target
@@ -335,7 +336,11 @@ pub(crate) fn refine(
                 // Against the budget asked for, not the patch size's cap: the first rounds
                 // of an object too coarse for its detail gain little (a disk of bumps at
                 // 4, 12, 20 points), and the cap of a small object is near.
-                far = match need > REACH_MARGIN * asked as f64 {
+                // And only while the rounds gain slowly: a target far out of reach from a
+                // coarse mesh that still gains fast (80 dB from 20 points at 3 dB a
+                // doubling) stopped there, far below what a lower target reached.
+                let slow = rate_per_doubling(&history).is_none_or(|r| r < SLOW_GAIN);
+                far = match need > REACH_MARGIN * asked as f64 && slow {
                     true => far + 1,
                     false => 0,
                 };
@@ -538,6 +543,26 @@ fn predicted(history: &[(usize, f64)], points: usize) -> Option<f64> {
 /// on a 1200×900 photo at `--target-psnr 30` took 46,620 points and 129 s, four of them
 /// to the 10,201-point limit at about 3 px a point and 0.03–0.1 dB a doubling.
 pub const REACH_MARGIN: f64 = 4.0;
+
+/// dB a doubling of the points under which the rounds gain slowly: a target out of reach
+/// at the rate they gain ([`REACH_MARGIN`]) ends the refinement only then. Above it a
+/// refinement towards a target out of reach goes on as towards one within it (to the
+/// budget, or until the gains fall): with `--target-psnr 80` an ellipse of a photo stopped
+/// at 20 points and 23.05 dB, where 35 dB gave 31.63 dB and no target 24.35 dB. The mesh
+/// grows by about a doubling a round, and half a dB a doubling is a poor rate for its
+/// bytes (a JPEG gains 1 dB for 15–25 % more).
+pub const SLOW_GAIN: f64 = 0.5;
+
+/// The PSNR gained per doubling of the points between the last round and the one before
+/// it with other points; `None` before two rounds.
+fn rate_per_doubling(history: &[(usize, f64)]) -> Option<f64> {
+    let &(n1, p1) = history.last()?;
+    let &(n0, p0) = history[..history.len() - 1]
+        .iter()
+        .rev()
+        .find(|(n, _)| *n != n1)?;
+    Some((p1 - p0) / (n1 as f64 / n0 as f64).log2())
+}
 
 /// The points that the rate between the last round and the one before it with other
 /// points (`PSNR` linear in `ln points`) says reach `target` from `best` (the best PSNR so

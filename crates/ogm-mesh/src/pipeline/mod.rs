@@ -45,7 +45,7 @@ use ogm_geom::BezierSpline;
 use ogm_raster::{foreground_colors, Connectivity, GradientPyramid, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
-pub use self::adaptive::{AdaptiveOptions, AdaptiveReport, StopReason, REACH_MARGIN};
+pub use self::adaptive::{AdaptiveOptions, AdaptiveReport, StopReason, REACH_MARGIN, SLOW_GAIN};
 pub use self::options::VectorizeOptions;
 pub use self::regions::{ArtworkRefinement, RegionReport};
 pub use self::report::{ObjectReport, Vectorization};
