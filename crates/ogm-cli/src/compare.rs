@@ -15,7 +15,8 @@ use crate::CliError;
     after_help = "Example:\n  ogm vectorize photo.png --mask m.png -o photo.ogm.json --png photo.ogm.png\n  ogm compare photo.png photo.ogm.png --mask m.png"
 )]
 pub(crate) struct Args {
-    /// The source image (PNG, JPEG, WebP, TIFF, BMP or GIF).
+    /// The source image (PNG, JPEG, WebP, TIFF, BMP or GIF; alpha is composited over
+    /// black).
     image: PathBuf,
     /// The render to judge, the same size (alpha is composited over black).
     render: PathBuf,
@@ -45,6 +46,19 @@ fn json_of(m: &Metrics) -> String {
     )
 }
 
+/// `image` composited over black (`c·α`), RGB; an image without alpha as it is.
+fn over_black(image: Image) -> Image {
+    if image.channels() != 4 {
+        return image;
+    }
+    let data = image
+        .data()
+        .chunks_exact(4)
+        .flat_map(|p| [p[0] * p[3], p[1] * p[3], p[2] * p[3]])
+        .collect();
+    Image::try_from_vec(image.width(), image.height(), 3, data).unwrap_or(image)
+}
+
 pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let named = |p: &PathBuf, e: &dyn std::fmt::Display| {
         let (msg, name) = (e.to_string(), p.display().to_string());
@@ -66,6 +80,9 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
             image.height()
         )));
     }
+    // An image with alpha is seen over black, as the render is: `compare X.png X.png` of
+    // a cut-out gave 7 dB, the transparent pixels' colours against black.
+    let image = over_black(image);
     // Grey renders compare as RGB.
     let render = if render.channels() < 3 {
         render.to_rgb()

@@ -304,6 +304,16 @@ fn compare_and_info_report_what_they_measure() {
         out.starts_with("{\"mask\":{\"pixels\":5040,\"e_px\":0.0000,\"rmse\":0.0000,\"psnr\":null"),
         "{out}"
     );
+    // So is a cut-out (alpha 0, 128 and 255 over colours), both seen over black.
+    let rgba: Vec<u8> = (0..40 * 30)
+        .flat_map(|i| [(i % 251) as u8, 90, 200, [0, 128, 255][i % 3]])
+        .collect();
+    let cut = ogm_raster::encode_png_u8(40, 30, 4, &rgba).unwrap();
+    std::fs::write(d.join("cut.png"), cut).unwrap();
+    let o = ogm(d, &["compare", "cut.png", "cut.png", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(out.contains("\"rmse\":0.0000,\"psnr\":null"), "{out}");
     // A fit against its source: the figures of the summary line.
     let o = ogm(
         d,
