@@ -42,6 +42,59 @@ fn vectorize_writes_ogm_and_render_reads_it() {
 }
 
 #[test]
+fn a_fixed_quality_says_what_the_file_it_wrote_draws() {
+    // The summary and the PNG are the unquantised mesh's; at --quality 1 the file draws
+    // worse, and the run says how much: the figures `compare` gives for its render.
+    let dir = tempfile::tempdir().unwrap();
+    let o = ogm(
+        dir.path(),
+        &[
+            "vectorize",
+            "--frame",
+            "-o",
+            "q.ogm",
+            "--png",
+            "q.png",
+            "--quality",
+            "1",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let said: f64 = out
+        .split("at --quality 1 renders at PSNR ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no figure for the file: {out}"));
+    let summary: f64 = out
+        .split(" PSNR ")
+        .last()
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(said < summary, "{said} against {summary}");
+    let o = ogm(dir.path(), &["render", "q.ogm", "-o", "r.png"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bundled = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/coffee.png");
+    let o = ogm(dir.path(), &["compare", bundled, "r.png", "--json"]);
+    let json = String::from_utf8(o.stdout).unwrap();
+    let psnr: f64 = json
+        .split("\"psnr\":")
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((psnr - said).abs() < 0.006, "{psnr} against {said}");
+}
+
+#[test]
 fn export_converts_both_ways_and_the_second_trip_changes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let run = |args: &[&str]| {

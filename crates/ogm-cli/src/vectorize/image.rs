@@ -220,9 +220,23 @@ pub(super) fn vectorize_image(
         ogm_io::to_json_string(art).into_bytes()
     };
     let mesh_size = mesh_bytes.len();
+    let mut notes = Vec::new();
+    // A fixed --quality can lose much more than auto's bound: the file's own figures, since
+    // the summary's (and the PNG) are the unquantised mesh's.
+    if let (crate::export::Quality::Level(q), true) = (s.quality, ogm_io::is_ogm_path(&job.mesh)) {
+        let written = ogm_io::from_ogm_bytes(&mesh_bytes).map_err(|e| work(&e))?;
+        let mq = compare_render(&written.meshes, &image, coverage, |_| {}).map_err(|e| work(&e))?;
+        notes.push(format!(
+            "{} at --quality {q} renders at PSNR {:.2} dB, E_px {:.2} (the summary and {} are the \
+             unquantised mesh's)",
+            job.mesh.display(),
+            mq.psnr,
+            mq.e_px,
+            job.png.display()
+        ));
+    }
     let mut files: Vec<(PathBuf, Vec<u8>)> =
         vec![(job.mesh.clone(), mesh_bytes), (job.png.clone(), rendered)];
-    let mut notes = Vec::new();
     for (path, format) in &job.exports {
         let (bytes, rep) = crate::export::encode(art, *format, &s.split, s.quality)
             .map_err(CliError::into_work)?;
