@@ -120,6 +120,10 @@ fn set_up(dir: &Path) {
         br#"{"boundary": [[10, 5], [50, 5], [50, 35], [10, 35]]}"#,
     );
     w(
+        "huge_boundary.guides.json",
+        br#"{"boundary": [[-100, -100], [1000, -100], [1000, 1000], [-100, 1000]]}"#,
+    );
+    w(
         "three_corners.guides.json",
         br#"{"corners": [[1, 2], [3, 4], [5, 6]]}"#,
     );
@@ -537,6 +541,10 @@ const CASES: &[(&[&str], &str)] = &[
             "mask.png",
         ],
         "either masks or a guide boundary",
+    ),
+    (
+        &["vectorize", "img.png", "--guides", "huge_boundary.guides.json"],
+        "is outside the",
     ),
     (
         &["vectorize", "img.png", "--corners", "1,1,50,1,50,30,1,30"],

@@ -100,7 +100,35 @@ fn guides_over(text: &str, frame: Option<(usize, usize)>) -> Result<Guides, IoEr
         source,
     })?;
     in_range(&g)?;
+    if let (Some((w, h)), Some(b)) = (frame, &g.boundary) {
+        within_frame(b, w, h)?;
+    }
     Ok(g)
+}
+
+/// How far a boundary point may lie outside the image, px (an outline traced along the
+/// image's edge).
+const FRAME_SLACK: f64 = 1.0;
+
+/// A boundary guide is the object's outline, and the object is part of the image: a
+/// boundary around `[−100, 1000]²` on a 300×200 image made a mesh reaching far off the
+/// canvas (15 dB, with a warning that its boundary followed the image edge).
+fn within_frame(boundary: &[DVec2], w: usize, h: usize) -> Result<(), IoError> {
+    let (w, h) = (w as f64, h as f64);
+    let outside = |p: &&DVec2| {
+        p.x < -FRAME_SLACK || p.y < -FRAME_SLACK || p.x > w + FRAME_SLACK || p.y > h + FRAME_SLACK
+    };
+    match boundary.iter().find(outside) {
+        Some(p) => Err(IoError::guides(
+            "boundary",
+            format!(
+                "the point ({:.1}, {:.1}) is outside the {w}x{h} image; an object's boundary \
+                 lies within the image",
+                p.x, p.y
+            ),
+        )),
+        None => Ok(()),
+    }
 }
 
 fn coord_ok(p: DVec2) -> bool {
