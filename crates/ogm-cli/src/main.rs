@@ -210,12 +210,18 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 };
             }
-            // clap's message, first line only (it starts with "error: ").
+            // clap's message, its first paragraph on one line (it starts with "error: "; a
+            // missing argument's names are on the lines after the first).
             let msg = e.to_string();
-            eprintln!(
-                "{}",
-                msg.lines().next().unwrap_or("error: invalid arguments")
-            );
+            let first: Vec<&str> = msg
+                .lines()
+                .take_while(|l| !l.trim().is_empty())
+                .map(str::trim)
+                .collect();
+            match first.is_empty() {
+                true => eprintln!("error: invalid arguments"),
+                false => eprintln!("{}", first.join(" ")),
+            }
             return ExitCode::from(2);
         }
     };

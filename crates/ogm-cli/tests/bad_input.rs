@@ -236,7 +236,7 @@ const CASES: &[(&[&str], &str)] = &[
     ),
     (
         &["vectorize", "img.png", "--max-pixels", "2000"],
-        "more than the limit of 0.0 megapixels",
+        "more than the limit of 2000 pixels",
     ),
     (&["vectorize", "adir", "-o", "keep.ogm.json"], "adir"),
     // Images too small for the grid.
@@ -765,6 +765,11 @@ const CASES: &[(&[&str], &str)] = &[
     (
         &["vectorize", "img.png", "--quiet", "--verbose"],
         "cannot be used with",
+    ),
+    (
+        // The missing argument is named on the same line.
+        &["render", "mesh.ogm"],
+        "the following required arguments were not provided: --output <OUTPUT>",
     ),
     (
         &["vectorize", "img.png", "--report", "nodir/r.html"],

@@ -90,14 +90,23 @@ fn guides_over(text: &str, frame: Option<(usize, usize)>) -> Result<Guides, IoEr
             ),
         ));
     }
-    let g = if text.trim_start().starts_with('{') {
-        guides_from_json(text)?
+    let body = text.trim_start_matches('\u{feff}').trim_start();
+    if body.is_empty() {
+        return Err(IoError::invalid("(file)", "the file is empty: no guides"));
+    }
+    // JSON is an object; an array (or other JSON) is a JSON mistake, not bad XML.
+    let g = if body.starts_with('{') || body.starts_with('[') {
+        guides_from_json(body)?
     } else {
         guides_from_svg(text, frame)?
     };
-    g.check().map_err(|source| IoError::Mesh {
-        context: "guides".into(),
-        source,
+    g.check().map_err(|source| match source {
+        // Its message already says "guides: ".
+        ogm_mesh::MeshError::Guides(message) => IoError::guides("guides", message),
+        source => IoError::Mesh {
+            context: "guides".into(),
+            source,
+        },
     })?;
     in_range(&g)?;
     if let (Some((w, h)), Some(b)) = (frame, &g.boundary) {
@@ -105,6 +114,10 @@ fn guides_over(text: &str, frame: Option<(usize, usize)>) -> Result<Guides, IoEr
     }
     Ok(g)
 }
+
+/// The message of a boundary of no signed area.
+const NO_AREA: &str = "the boundary encloses no area (or crosses itself so that its parts \
+                       cancel, as a figure eight's do: draw it without crossing)";
 
 /// How far a boundary point may lie outside the image, px (an outline traced along the
 /// image's edge).
@@ -497,7 +510,7 @@ fn closed_polygon(path: &BezPath, name: &str) -> Result<Vec<DVec2>, IoError> {
         return Err(IoError::guides(name, "a boundary needs at least 3 points"));
     }
     if signed_area(&pts).abs() < 1e-9 {
-        return Err(IoError::guides(name, "the boundary encloses no area"));
+        return Err(IoError::guides(name, NO_AREA));
     }
     Ok(pts)
 }

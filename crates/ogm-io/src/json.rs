@@ -329,6 +329,8 @@ impl<const N: usize> Default for Numbers<N> {
 
 /// Parses a document from JSON text.
 pub fn from_json_str(text: &str) -> Result<Artwork, IoError> {
+    // A byte-order mark, as some Windows editors save UTF-8 text, is no part of the JSON.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     // Format and version first: a file of another format or version is named as such,
     // not by the first field this version misses.
     if let Ok(Object(head)) = parse_json::<Object<HeaderIn>>(text) {

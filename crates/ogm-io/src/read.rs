@@ -46,13 +46,18 @@ pub fn read_artwork(path: impl AsRef<Path>) -> Result<Artwork, IoError> {
             "the file is empty: not a mesh file",
         ));
     }
-    // JSON text starts with `{` (after blanks): other text is not a mesh file either, and a
-    // parser's "expected value at line 1" would not say so.
-    if head
-        .iter()
-        .find(|b| !b.is_ascii_whitespace())
-        .is_some_and(|&b| b != b'{')
-    {
+    // JSON text starts with `{` (after blanks and a byte-order mark): other text is not a
+    // mesh file either, and a parser's "expected value at line 1" would not say so.
+    let text = head.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(head);
+    let first = text.iter().find(|b| !b.is_ascii_whitespace());
+    if first == Some(&b'<') {
+        return Err(IoError::invalid(
+            "(file)",
+            "XML text (an SVG?), not a mesh file: `ogm export X.svg -o X.ogm.json` reads an \
+             SVG mesh gradient",
+        ));
+    }
+    if first.is_some_and(|&b| b != b'{') {
         return Err(IoError::invalid(
             "(file)",
             "not a mesh file: neither .ogm nor .ogm.json text (which starts with `{`)",
@@ -111,6 +116,16 @@ mod tests {
             e.to_string().contains("a PNG image, not a mesh file"),
             "{e}"
         );
+        // UTF-8 text with a byte-order mark is read as without.
+        let json = crate::to_json_string(&art);
+        let bom = dir.path().join("bom.ogm.json");
+        std::fs::write(&bom, format!("\u{feff}{json}")).expect("writes");
+        assert_eq!(read_artwork(&bom).expect("reads").meshes, art.meshes);
+        // An SVG is named.
+        let svg = dir.path().join("art.ogm.json");
+        std::fs::write(&svg, b"<?xml version=\"1.0\"?><svg/>").expect("writes");
+        let e = read_artwork(&svg).expect_err("an SVG is not a mesh file");
+        assert!(e.to_string().contains("`ogm export X.svg"), "{e}");
         // An empty file.
         let empty = dir.path().join("empty.ogm.json");
         std::fs::write(&empty, b"").expect("writes");

@@ -171,12 +171,12 @@ impl<'a> Comparison<'a> {
     /// The figures over the rows added.
     ///
     /// # Errors
-    /// [`MeshError::SizeMismatch`] if no pixel was compared (an empty mask).
+    /// [`MeshError::Object`] if no pixel was compared (an empty mask).
     pub fn finish(self) -> Result<Metrics, MeshError> {
         let n = self.n;
         if n == 0 {
-            return Err(MeshError::SizeMismatch(
-                "no pixels to compare (empty mask)".into(),
+            return Err(MeshError::Object(
+                "no pixels to compare: the mask is empty".into(),
             ));
         }
         let nf = n as f64;

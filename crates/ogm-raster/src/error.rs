@@ -23,7 +23,7 @@ pub enum RasterError {
     },
     /// An image is larger than the pixel limit of [`LoadOptions`](crate::LoadOptions);
     /// refused before decoding.
-    #[error("{path}: the image is {width}x{height} ({:.1} megapixels), more than the limit of {:.1} megapixels", (*.width as f64) * (*.height as f64) / 1e6, *.max_pixels as f64 / 1e6)]
+    #[error("{path}: the image is {width}x{height} ({}), more than the limit of {}", pixels(u64::from(*.width) * u64::from(*.height)), pixels(*.max_pixels))]
     TooLarge {
         /// The file.
         path: PathBuf,
@@ -122,6 +122,15 @@ impl RasterError {
 
 /// What a mask of size `mask` against an image of size `image` suggests: turned by 90°
 /// (one of them rotated, e.g. by its EXIF orientation), or the same shape at another scale.
+/// A pixel count as people say it: megapixels from a tenth of one, else pixels (a limit of
+/// 100 pixels read "0.0 megapixels").
+fn pixels(n: u64) -> String {
+    match n >= 100_000 {
+        true => format!("{:.1} megapixels", n as f64 / 1e6),
+        false => format!("{n} pixels"),
+    }
+}
+
 fn mask_size_hint(mask: (usize, usize), image: (usize, usize)) -> String {
     if mask == (image.1, image.0) {
         return " (turned by 90°: was one of them rotated?)".into();

@@ -59,7 +59,11 @@ impl Guides {
         }
         if let Some(b) = &self.boundary {
             if crate::signed_area(b).abs() < 1e-9 {
-                return Err(MeshError::Guides("the boundary encloses no area".into()));
+                return Err(MeshError::Guides(
+                    "the boundary encloses no area (or crosses itself so that its parts \
+                     cancel, as a figure eight's do: draw it without crossing)"
+                        .into(),
+                ));
             }
         }
         Ok(())

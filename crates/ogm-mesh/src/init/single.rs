@@ -236,6 +236,11 @@ pub fn initial_object_with(
         }
         (None, Some(poly)) => {
             let m = polygon_mask(w, h, poly);
+            if m.count() == 0 {
+                return Err(MeshError::Guides(
+                    "the boundary encloses no pixel centre: draw it at least a pixel across".into(),
+                ));
+            }
             let (m, rgb) = prepare_mask(image, &m, options, &mut warnings)?;
             let fit = fit_boundary(poly, guides.corners, &options.boundary)?;
             finish(
