@@ -297,6 +297,41 @@ fn a_stray_label_pixel_is_dropped_and_named_by_its_label() {
 }
 
 #[test]
+fn labels_that_tile_the_frame_leave_no_seam() {
+    // Ten labels tiling a 90x60 frame, borders straight and slanted, meeting in
+    // T-junctions: each mesh reaches 2 px under the labels painted after it, so the render
+    // is opaque inside the frame (the meshes only meeting left every border pixel partly
+    // transparent, alpha 246-254, and holes where the outlines' rounded corners meet; 1 px
+    // left 63 such pixels here).
+    let (w, h) = (90, 60);
+    let mut image = Image::new(w, h, 3);
+    let mut labels = Image::new(w, h, 1);
+    for y in 0..h {
+        for x in 0..w {
+            let band = (x + y / 3) / 24;
+            let l = 1 + band + 4 * usize::from(y >= 30);
+            labels.pixel_mut(x, y)[0] = (10 * l) as f32 / 255.0;
+            let t = l as f32 / 8.0;
+            image
+                .pixel_mut(x, y)
+                .copy_from_slice(&[t, 1.0 - t, 0.3 + 0.004 * x as f32]);
+        }
+    }
+    let mut options = VectorizeOptions::default();
+    (options.init.cols, options.init.rows) = (2, 2);
+    let done = run(&image, Objects::Labels(&labels), &options).unwrap();
+    assert_eq!(done.artwork.meshes.len(), 10);
+    let rendered = done.artwork.render_at_scale(1.0).unwrap();
+    // (Within 2 px of the frame's edge the outlines' smoothing rounds the labels' corners
+    // where a border meets the edge; a mesh over the frame is not asked for.)
+    let seams = (3..h - 3)
+        .flat_map(|y| (3..w - 3).map(move |x| (x, y)))
+        .filter(|&(x, y)| rendered.pixel(x, y)[3] < 1.0)
+        .count();
+    assert_eq!(seams, 0, "pixels inside the frame not painted opaque");
+}
+
+#[test]
 fn labels_are_fitted_in_their_boxes_and_a_photo_as_labels_is_refused() {
     // Two labelled disks, colour-coded: the same meshes as the same disks given as masks.
     let (w, h) = (200, 150);

@@ -107,6 +107,43 @@ impl LabelMap {
         }
     }
 
+    /// One mask per label, in increasing label order (paint order), reaching `reach` px
+    /// (8-neighbour steps) into the labels painted after it: a label image tiles the frame,
+    /// and meshes that only meet left a seam of partial alpha along every border (their
+    /// anti-aliased edges over each other: alpha 246–254 of 255 on a 250-label tiling).
+    /// Under the later label's edge the earlier mesh paints what shows through it.
+    pub(crate) fn masks_reaching(&self, reach: usize) -> Vec<(u32, PlacedMask<'static>)> {
+        let h = self.labels.len() / self.width.max(1);
+        self.boxes
+            .iter()
+            .map(|(&id, &rect)| {
+                let rect = rect.grown(reach, self.width, h);
+                let at = |x: usize, y: usize| self.labels[y * self.width + x];
+                let mut mask = Mask::from_fn(rect.width(), rect.height(), |x, y| {
+                    at(x + rect.x0, y + rect.y0) == id
+                });
+                for _ in 0..reach {
+                    let grown = mask.clone();
+                    let near = |x: usize, y: usize| {
+                        let (x0, y0) = (x.saturating_sub(1), y.saturating_sub(1));
+                        (y0..(y + 2).min(rect.height()))
+                            .any(|v| (x0..(x + 2).min(rect.width())).any(|u| grown.get(u, v)))
+                    };
+                    mask = Mask::from_fn(rect.width(), rect.height(), |x, y| {
+                        grown.get(x, y) || (at(x + rect.x0, y + rect.y0) > id && near(x, y))
+                    });
+                }
+                (
+                    id,
+                    PlacedMask {
+                        mask: Cow::Owned(mask),
+                        rect,
+                    },
+                )
+            })
+            .collect()
+    }
+
     /// One mask per label over its bounding box, in increasing label order.
     pub(crate) fn masks(&self) -> Vec<(u32, PlacedMask<'static>)> {
         self.boxes
