@@ -107,43 +107,6 @@ impl LabelMap {
         }
     }
 
-    /// One mask per label, in increasing label order (paint order), reaching `reach` px
-    /// (8-neighbour steps) into the labels painted after it: a label image tiles the frame,
-    /// and meshes that only meet left a seam of partial alpha along every border (their
-    /// anti-aliased edges over each other: alpha 246–254 of 255 on a 250-label tiling).
-    /// Under the later label's edge the earlier mesh paints what shows through it.
-    pub(crate) fn masks_reaching(&self, reach: usize) -> Vec<(u32, PlacedMask<'static>)> {
-        let h = self.labels.len() / self.width.max(1);
-        self.boxes
-            .iter()
-            .map(|(&id, &rect)| {
-                let rect = rect.grown(reach, self.width, h);
-                let at = |x: usize, y: usize| self.labels[y * self.width + x];
-                let mut mask = Mask::from_fn(rect.width(), rect.height(), |x, y| {
-                    at(x + rect.x0, y + rect.y0) == id
-                });
-                for _ in 0..reach {
-                    let grown = mask.clone();
-                    let near = |x: usize, y: usize| {
-                        let (x0, y0) = (x.saturating_sub(1), y.saturating_sub(1));
-                        (y0..(y + 2).min(rect.height()))
-                            .any(|v| (x0..(x + 2).min(rect.width())).any(|u| grown.get(u, v)))
-                    };
-                    mask = Mask::from_fn(rect.width(), rect.height(), |x, y| {
-                        grown.get(x, y) || (at(x + rect.x0, y + rect.y0) > id && near(x, y))
-                    });
-                }
-                (
-                    id,
-                    PlacedMask {
-                        mask: Cow::Owned(mask),
-                        rect,
-                    },
-                )
-            })
-            .collect()
-    }
-
     /// One mask per label over its bounding box, in increasing label order.
     pub(crate) fn masks(&self) -> Vec<(u32, PlacedMask<'static>)> {
         self.boxes
@@ -157,6 +120,29 @@ impl LabelMap {
             })
             .collect()
     }
+}
+
+/// Pixels an object's mask reaches into the masks (labels) painted after it
+/// ([`initial_objects_from`]): 1 px closes straight borders but not the holes where the
+/// outlines' rounded corners meet (63 pixels of a test's 10-label tiling); 2 px closes
+/// both. A 300×200 crop of the bundled photo with labels tiling it in 80 and 250 cells:
+/// 30.03 / 26.79 dB before, 31.29 / 28.73 dB at 1 px, 31.86 / 29.74 dB at 2 px.
+pub(crate) const UNDER_LATER: usize = 2;
+
+/// `mask` grown `reach` times by one 8-neighbour step into the pixels where `later(x, y)`
+/// (those of objects painted after it): its mesh then runs under their anti-aliased edges.
+fn reach_under(mask: Mask, later: impl Fn(usize, usize) -> bool, reach: usize) -> Mask {
+    let (w, h) = (mask.width(), mask.height());
+    let mut mask = mask;
+    for _ in 0..reach {
+        let grown = mask;
+        let near = |x: usize, y: usize| {
+            let (x0, y0) = (x.saturating_sub(1), y.saturating_sub(1));
+            (y0..(y + 2).min(h)).any(|v| (x0..(x + 2).min(w)).any(|u| grown.get(u, v)))
+        };
+        mask = Mask::from_fn(w, h, |x, y| grown.get(x, y) || (later(x, y) && near(x, y)));
+    }
+    mask
 }
 
 /// A label image's blended edges given to the labels they blend: a label with no pixel
@@ -397,6 +383,26 @@ pub(crate) fn initial_objects_from(
              patches of at least {} px needs: use a coarser grid",
             options.cols, options.rows, options.min_patch_size
         )));
+    }
+    // Masks (labels) that meet, as those tiling the frame do, left a seam of partial alpha
+    // along every border (their meshes' anti-aliased edges over each other: alpha 246–254 of
+    // 255) and holes where outlines' rounded corners meet: each part (specks already out)
+    // reaches `UNDER_LATER` px under the masks painted after it.
+    if masks.len() > 1 {
+        let mut owner = vec![0usize; w * h];
+        for (k, placed) in masks.iter().enumerate() {
+            let r = placed.rect;
+            for y in 0..r.height() {
+                for x in (0..r.width()).filter(|&x| placed.mask.get(x, y)) {
+                    owner[(y + r.y0) * w + x + r.x0] = k + 1;
+                }
+            }
+        }
+        for (k, part, window) in &mut parts {
+            let (win, id) = (*window, *k + 1);
+            let later = |x: usize, y: usize| owner[(y + win.y0) * w + x + win.x0] > id;
+            *part = reach_under(part.clone(), later, UNDER_LATER);
+        }
     }
     // Distribute the guides, each moved into its object's window.
     let offset = |win: &PixelRect| DVec2::new(win.x0 as f64, win.y0 as f64);

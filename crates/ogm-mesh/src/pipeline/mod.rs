@@ -387,13 +387,6 @@ pub fn alpha_cutout(image: &Image) -> Option<Mask> {
 /// colours, each spread over the frame (24 GB for a 512×512 JPEG, before this limit).
 pub const MAX_LABEL_FRAMES: usize = 64;
 
-/// Pixels a label's mask reaches into the labels painted after it (`LabelMap::masks_reaching`):
-/// 1 px closes the straight borders but not the holes where outlines' rounded corners meet
-/// (63 pixels of a test's 8-label tiling); 2 px closes both. The crop of the bundled photo
-/// with labels tiling it in 80 and 250 cells: 30.03 / 26.79 dB before, 31.29 / 28.73 dB at
-/// 1 px, 31.86 / 29.74 dB at 2 px.
-const LABEL_REACH: usize = 2;
-
 /// The masks that [`initial_objects`](crate::initial_objects) splits into objects (empty: the frame or the guides'
 /// boundary), each over its rectangle of the frame, with their sources.
 fn object_masks<'a>(
@@ -446,7 +439,7 @@ fn object_masks<'a>(
                 )));
             }
             let (sources, masks) = map
-                .masks_reaching(LABEL_REACH)
+                .masks()
                 .into_iter()
                 .map(|(label, m)| (ObjectSource::Label(label), m))
                 .unzip();
