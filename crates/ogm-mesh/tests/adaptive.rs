@@ -309,3 +309,35 @@ fn a_target_out_of_reach_is_not_given_up_while_the_rounds_gain_fast() {
     assert_eq!(near.stop, StopReason::TargetReached, "{near:?}");
     assert!(far.psnr.1 >= near.psnr.1, "{far:?} against {near:?}");
 }
+
+#[test]
+fn a_split_object_keeps_its_point_budget_in_all() {
+    // A thick ring is cut open into parts, one mesh each: the budget is the object's, shared
+    // by its parts (each took the whole of it).
+    let size = 96;
+    let c = size as f32 / 2.0;
+    let ring = |x: usize, y: usize| {
+        let r = (x as f32 + 0.5 - c).hypot(y as f32 + 0.5 - c);
+        (18.0..44.0).contains(&r)
+    };
+    let mut image = Image::new(size, size, 3);
+    for y in 0..size {
+        for x in 0..size {
+            let t = (x + 2 * y) as f32 / (3 * size) as f32;
+            image.pixel_mut(x, y).copy_from_slice(&[t, 0.5, 1.0 - t]);
+        }
+    }
+    let mask = Mask::from_fn(size, size, ring);
+    let done = refined(
+        &image,
+        &mask,
+        4,
+        AdaptiveOptions {
+            max_points: Some(60),
+            ..AdaptiveOptions::DEFAULT
+        },
+    );
+    assert!(done.objects.len() >= 2, "the ring is cut into parts");
+    let points: usize = done.objects.iter().map(|o| o.points).sum();
+    assert!(points <= 60, "{points} points for a budget of 60");
+}

@@ -286,11 +286,32 @@ where
                     Err(e) => return vec![(parts[0].0, Err((parts[0].1.source, e)))],
                 },
             };
+            // A point budget is the object's: its parts share it in proportion to their
+            // initial points (each had the whole budget: a ring cut in two at
+            // `--max-points 50` took 99 points).
+            let initial_points: usize = parts
+                .iter()
+                .map(|(_, i)| i.object.mesh.points().len())
+                .sum();
+            let split = parts.len() > 1;
+            let budget_of = |init: &Initial| -> Option<VectorizeOptions> {
+                let a = options.adaptive?;
+                let n = a.max_points.filter(|_| split)?;
+                let share = init.object.mesh.points().len() as f64 / initial_points.max(1) as f64;
+                let mut o = options.clone();
+                o.adaptive = Some(AdaptiveOptions {
+                    max_points: Some(((n as f64 * share).floor() as usize).max(4)),
+                    ..a
+                });
+                Some(o)
+            };
             parts
                 .into_par_iter()
                 .map(|(k, init)| {
                     let from = init.source;
                     let seen = |e: ObjectEvent<'_>| observer(e.of_object(k));
+                    let budgeted = budget_of(&init);
+                    let options = budgeted.as_ref().unwrap_or(options);
                     let fitted = match &shared {
                         Some(s) => fit_to_target(
                             &rgb,
