@@ -66,12 +66,12 @@ pub(crate) fn format_of(p: &Path) -> Result<Format, CliError> {
     let name = p.to_string_lossy().to_ascii_lowercase();
     match () {
         _ if name.ends_with(".pdf") => Ok(Format::Pdf),
-        _ if name.ends_with(".eps") => Ok(Format::Eps),
+        _ if name.ends_with(".eps") || name.ends_with(".ps") => Ok(Format::Eps),
         _ if name.ends_with(".svg") || name.ends_with(".svgz") => Ok(Format::Svg),
         _ if name.ends_with(".json") => Ok(Format::Json),
         _ if name.ends_with(".ogm") => Ok(Format::Ogm),
         _ => Err(CliError(format!(
-            "{}: unknown output format (use .pdf, .eps, .svg, .svgz, .ogm or .ogm.json)",
+            "{}: unknown output format (use .pdf, .eps (.ps), .svg, .svgz, .ogm or .ogm.json)",
             p.display()
         ))),
     }
@@ -293,6 +293,19 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         Format::Svg if args.exact => Format::SvgExact,
         f => f,
     };
+    // Options the output does not take are said, not silently dropped.
+    if args.exact && format != Format::SvgExact {
+        eprintln!(
+            "warning: --exact is for an SVG output; {} ignores it",
+            args.output.display()
+        );
+    }
+    if matches!(args.quality, Quality::Level(_)) && format != Format::Ogm {
+        eprintln!(
+            "warning: --quality is for a .ogm output; {} ignores it",
+            args.output.display()
+        );
+    }
     crate::output::check(&[&args.mesh], &[&args.output])?;
     let art = if is_svg_input(&args.mesh) {
         let got = ogm_io::read_svg(&args.mesh).map_err(|e| crate::read_error(&args.mesh, e))?;
