@@ -133,14 +133,26 @@ pub(crate) const UNDER_LATER: usize = 2;
 /// (those of objects painted after it): its mesh then runs under their anti-aliased edges.
 fn reach_under(mask: Mask, later: impl Fn(usize, usize) -> bool, reach: usize) -> Mask {
     let (w, h) = (mask.width(), mask.height());
+    // Only the mask's box, grown by the reach, can change (a part in a frame-sized window
+    // is not a frame of work).
+    let Some(b) = mask.bounding_box() else {
+        return mask;
+    };
+    let b = b.grown(reach, w, h);
     let mut mask = mask;
     for _ in 0..reach {
-        let grown = mask;
+        let grown = mask.clone();
         let near = |x: usize, y: usize| {
             let (x0, y0) = (x.saturating_sub(1), y.saturating_sub(1));
             (y0..(y + 2).min(h)).any(|v| (x0..(x + 2).min(w)).any(|u| grown.get(u, v)))
         };
-        mask = Mask::from_fn(w, h, |x, y| grown.get(x, y) || (later(x, y) && near(x, y)));
+        for y in b.y0..b.y1 {
+            for x in b.x0..b.x1 {
+                if !grown.get(x, y) && later(x, y) && near(x, y) {
+                    mask.set(x, y, true);
+                }
+            }
+        }
     }
     mask
 }
@@ -389,17 +401,17 @@ pub(crate) fn initial_objects_from(
     // 255) and holes where outlines' rounded corners meet: each part (specks already out)
     // reaches `UNDER_LATER` px under the masks painted after it.
     if masks.len() > 1 {
-        let mut owner = vec![0usize; w * h];
+        let mut owner = vec![0u32; w * h];
         for (k, placed) in masks.iter().enumerate() {
             let r = placed.rect;
             for y in 0..r.height() {
                 for x in (0..r.width()).filter(|&x| placed.mask.get(x, y)) {
-                    owner[(y + r.y0) * w + x + r.x0] = k + 1;
+                    owner[(y + r.y0) * w + x + r.x0] = k as u32 + 1;
                 }
             }
         }
         for (k, part, window) in &mut parts {
-            let (win, id) = (*window, *k + 1);
+            let (win, id) = (*window, *k as u32 + 1);
             let later = |x: usize, y: usize| owner[(y + win.y0) * w + x + win.x0] > id;
             *part = reach_under(part.clone(), later, UNDER_LATER);
         }
