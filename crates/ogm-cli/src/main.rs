@@ -107,8 +107,20 @@ const MAX_THREADS: usize = 1024;
 
 /// Sets the worker threads of the whole run (rayon's global pool), if asked.
 pub(crate) fn set_threads(threads: Option<usize>) -> Result<(), CliError> {
+    // The environment's count too: RAYON_NUM_THREADS=100000 hung as --threads did.
+    let from_env = || {
+        std::env::var("RAYON_NUM_THREADS")
+            .ok()
+            .and_then(|v| v.trim().parse::<usize>().ok())
+            .filter(|&n| n > MAX_THREADS)
+    };
     match threads {
-        None => Ok(()),
+        None => match from_env() {
+            Some(n) => Err(CliError(format!(
+                "RAYON_NUM_THREADS={n}: at most {MAX_THREADS}"
+            ))),
+            None => Ok(()),
+        },
         Some(0) => Err(CliError("--threads 0: must be at least 1".into())),
         // Each thread takes a stack; 100,000 of them exhausted the memory and hung.
         Some(n) if n > MAX_THREADS => {

@@ -171,11 +171,21 @@ fn label_images_give_one_mask_per_label_in_label_order() {
 #[test]
 fn sixteen_bit_grey_labels_keep_their_values() {
     // Values 8 bits cannot hold: labels 1, 2, 3 (all 0 at 8 bits) and 256, 257 (one label).
-    for values in [[1.0, 2.0, 3.0], [256.0, 257.0, 40000.0]] {
-        let mut labels = Image::new(90, 30, 1);
+    // Also grey with alpha (read as RGBA).
+    let cases = [
+        ([1.0, 2.0, 3.0], 1),
+        ([256.0, 257.0, 40000.0], 1),
+        ([1.0, 2.0, 3.0], 4),
+    ];
+    for (values, channels) in cases {
+        let mut labels = Image::new(90, 30, channels);
         for y in 0..30 {
             for x in 0..90 {
-                labels.pixel_mut(x, y)[0] = values[x / 30] / 65535.0;
+                let px = labels.pixel_mut(x, y);
+                px.fill(values[x / 30] / 65535.0);
+                if channels == 4 {
+                    px[3] = 1.0;
+                }
             }
         }
         let masks = masks_from_labels(&labels);
@@ -258,4 +268,26 @@ fn a_mask_of_another_size_is_refused() {
         matches!(err, ogm_mesh::MeshError::SizeMismatch(_)) && err.to_string().contains("mask 2"),
         "{err}"
     );
+}
+
+#[test]
+fn corners_near_a_seam_go_to_the_object_they_lie_in() {
+    // Each object reaches 2 px under the objects painted after it; the corners are given
+    // on the objects' own pixels: these, 1 px inside the right half, are the right half's.
+    let img = Image::new(256, 128, 3);
+    let masks = [
+        Mask::from_fn(256, 128, |x, _| x < 128),
+        Mask::from_fn(256, 128, |x, _| x >= 128),
+    ];
+    let g = Guides {
+        corners: Some([
+            DVec2::new(129.0, 1.0),
+            DVec2::new(255.0, 1.0),
+            DVec2::new(255.0, 127.0),
+            DVec2::new(129.0, 127.0),
+        ]),
+        ..Guides::default()
+    };
+    let out = initial_objects(&img, &masks, &g, &opts()).unwrap();
+    assert_eq!(out.len(), 2);
 }

@@ -168,8 +168,16 @@ pub fn segment(image: &Image, options: &SegmentOptions) -> Result<Segmentation, 
     for row in rows {
         edges.extend(row);
     }
-    // By weight, then by `(i, j)`: a stable sort on the weight alone keeps that order.
-    radix_sort_by_key(&mut edges, |e| total_order_key(e.0));
+    // By weight, then by `(i, j)`: a stable sort on the weight alone keeps that order. The
+    // radix sort holds a second copy of the edges; past RADIX_EDGES they are sorted in place
+    // (the same order: no two edges join the same pair).
+    if edges.len() <= RADIX_EDGES {
+        radix_sort_by_key(&mut edges, |e| total_order_key(e.0));
+    } else {
+        edges.par_sort_unstable_by(|a, b| {
+            a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2))
+        });
+    }
 
     let mut sets = DisjointSets::new(n);
     let mut internal = vec![0.0f32; n];
@@ -213,6 +221,10 @@ pub fn segment(image: &Image, options: &SegmentOptions) -> Result<Segmentation, 
         areas,
     })
 }
+
+/// Most edges sorted by [`radix_sort_by_key`] (its scratch copy: 12 bytes an edge, 200 MB
+/// here, about a 4-megapixel image); more are sorted in place.
+const RADIX_EDGES: usize = 1 << 24;
 
 /// A key whose unsigned order is `f32::total_cmp`'s: the sign bit flipped for
 /// non-negative values, every bit for negative ones.

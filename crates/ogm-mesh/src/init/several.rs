@@ -17,12 +17,12 @@ use super::split::initial_parts;
 use crate::MeshError;
 
 /// One mask per non-zero label of a label image, in increasing label order. A pixel's label
-/// is its grey value — 8-bit, or 16-bit (0 … 65535) where the image holds values between
-/// the 8-bit levels (a 16-bit grey PNG of labels 1, 2, 3 or 256 …) — or for colour images
-/// the packed `0xRRGGBB` of its 8-bit channels (alpha ignored), so both grey-coded and
-/// colour-coded label images work. The
-/// colours of an anti-aliased image's blended edges are given to the flat labels they blend
-/// (`resolve_blends`, `docs/init.md`).
+/// is its grey value — 8-bit, or 16-bit (0 … 65535) where a grey image (one channel, or
+/// colour channels alike; alpha ignored) holds values between the 8-bit levels: a 16-bit
+/// grey PNG of labels 1, 2, 3 or 256 … — or for colour images the packed `0xRRGGBB` of its
+/// 8-bit channels (alpha ignored), so both grey-coded and colour-coded label images work.
+/// The colours of an anti-aliased image's blended edges are given to the flat labels they
+/// blend (`resolve_blends`, `docs/init.md`).
 pub fn masks_from_labels(labels: &Image) -> Vec<(u32, Mask)> {
     let (w, h) = (labels.width(), labels.height());
     LabelMap::new(labels)
@@ -68,7 +68,14 @@ impl LabelMap {
         let level16 = |v: f32| (f64::from(v.clamp(0.0, 1.0)) * 65535.0).round() as u32;
         // The 8-bit level k is 257·k at 16 bits.
         let off_level = |v: f32| level16(v) % 257 != 0;
-        let deep = c < 3 && labels.data().chunks_exact(c).any(|px| off_level(px[0]));
+        // Grey: one channel, or colour channels alike everywhere (a grey PNG with alpha is
+        // read as RGBA, a grey one saved as RGB16 is RGB).
+        let grey = c < 3
+            || labels
+                .data()
+                .chunks_exact(c)
+                .all(|px| px[0] == px[1] && px[1] == px[2]);
+        let deep = grey && labels.data().chunks_exact(c).any(|px| off_level(px[0]));
         let label_of = |px: &[f32]| -> u32 {
             if deep {
                 level16(px[0])
@@ -396,26 +403,6 @@ pub(crate) fn initial_objects_from(
             options.cols, options.rows, options.min_patch_size
         )));
     }
-    // Masks (labels) that meet, as those tiling the frame do, left a seam of partial alpha
-    // along every border (their meshes' anti-aliased edges over each other: alpha 246–254 of
-    // 255) and holes where outlines' rounded corners meet: each part (specks already out)
-    // reaches `UNDER_LATER` px under the masks painted after it.
-    if masks.len() > 1 {
-        let mut owner = vec![0u32; w * h];
-        for (k, placed) in masks.iter().enumerate() {
-            let r = placed.rect;
-            for y in 0..r.height() {
-                for x in (0..r.width()).filter(|&x| placed.mask.get(x, y)) {
-                    owner[(y + r.y0) * w + x + r.x0] = k as u32 + 1;
-                }
-            }
-        }
-        for (k, part, window) in &mut parts {
-            let (win, id) = (*window, *k as u32 + 1);
-            let later = |x: usize, y: usize| owner[(y + win.y0) * w + x + win.x0] > id;
-            *part = reach_under(part.clone(), later, UNDER_LATER);
-        }
-    }
     // Distribute the guides, each moved into its object's window.
     let offset = |win: &PixelRect| DVec2::new(win.x0 as f64, win.y0 as f64);
     let filled: Vec<Mask> = match guides.clicks.is_empty() && guides.corners.is_none() {
@@ -464,6 +451,28 @@ pub(crate) fn initial_objects_from(
                     )))
                 }
             }
+        }
+    }
+    // Masks (labels) that meet, as those tiling the frame do, left a seam of partial alpha
+    // along every border (their meshes' anti-aliased edges over each other: alpha 246–254 of
+    // 255) and holes where outlines' rounded corners meet: each part (specks already out)
+    // reaches `UNDER_LATER` px under the masks painted after it. After the guides went to
+    // their objects, on the objects' own pixels (a corner 2 px inside the later object
+    // went to the earlier one, which then had two of the four).
+    if masks.len() > 1 {
+        let mut owner = vec![0u32; w * h];
+        for (k, placed) in masks.iter().enumerate() {
+            let r = placed.rect;
+            for y in 0..r.height() {
+                for x in (0..r.width()).filter(|&x| placed.mask.get(x, y)) {
+                    owner[(y + r.y0) * w + x + r.x0] = k as u32 + 1;
+                }
+            }
+        }
+        for (k, part, window) in &mut parts {
+            let (win, id) = (*window, *k as u32 + 1);
+            let later = |x: usize, y: usize| owner[(y + win.y0) * w + x + win.x0] > id;
+            *part = reach_under(part.clone(), later, UNDER_LATER);
         }
     }
     let mut out = Vec::with_capacity(parts.len());
