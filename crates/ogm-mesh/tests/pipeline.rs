@@ -297,6 +297,61 @@ fn a_stray_label_pixel_is_dropped_and_named_by_its_label() {
 }
 
 #[test]
+fn a_split_star_leaves_no_hole_between_its_parts() {
+    // A 10-point star is split into parts, one mesh each; where cuts meet the parts'
+    // outlines round their corners, and holes showed there (10 transparent pixels more than
+    // 3 px inside a star cut from the bundled photo). Each part now reaches 3 px under the
+    // parts painted after it.
+    let (w, h) = (200, 200);
+    let mut image = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let t = (x + y) as f32 / (w + h) as f32;
+            image.pixel_mut(x, y).copy_from_slice(&[
+                t,
+                1.0 - t,
+                0.5 + 0.3 * (x as f32 * 0.05).sin(),
+            ]);
+        }
+    }
+    let star: Vec<(f64, f64)> = (0..20)
+        .map(|k| {
+            let a = std::f64::consts::PI * k as f64 / 10.0;
+            let r = if k % 2 == 0 { 90.0 } else { 38.0 };
+            (100.0 + r * a.sin(), 100.0 - r * a.cos())
+        })
+        .collect();
+    let inside = |x: f64, y: f64| {
+        // Even–odd crossings of the star polygon.
+        let mut c = false;
+        for i in 0..star.len() {
+            let (a, b) = (star[i], star[(i + 1) % star.len()]);
+            if (a.1 > y) != (b.1 > y) && x < a.0 + (y - a.1) * (b.0 - a.0) / (b.1 - a.1) {
+                c = !c;
+            }
+        }
+        c
+    };
+    let mask = Mask::from_fn(w, h, |x, y| inside(x as f64 + 0.5, y as f64 + 0.5));
+    let done = run(
+        &image,
+        Objects::Masks(std::slice::from_ref(&mask)),
+        &VectorizeOptions::default(),
+    )
+    .unwrap();
+    assert!(done.artwork.meshes.len() >= 2, "the star is split");
+    let rendered = done.artwork.render_at_scale(1.0).unwrap();
+    let deep = mask.erode(3.0);
+    // (A pixel or two where three parts meet may stay a little translucent; with no reach
+    // this star has one at alpha 0.25, and the star of the photo fully transparent ones.)
+    let holes = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&(x, y)| deep.get(x, y) && rendered.pixel(x, y)[3] < 0.5)
+        .count();
+    assert_eq!(holes, 0, "pixels inside the star left (mostly) unpainted");
+}
+
+#[test]
 fn labels_that_tile_the_frame_leave_no_seam() {
     // Ten labels tiling a 90x60 frame, borders straight and slanted, meeting in
     // T-junctions: each mesh reaches 2 px under the labels painted after it, so the render

@@ -53,6 +53,12 @@ pub struct InitOptions {
     /// The most parts a split makes of one object, 2 to
     /// [`split::MAX_PARTS`](super::split::MAX_PARTS) (the default).
     pub max_parts: usize,
+    /// How far (px) each part of a split object reaches under the parts painted after it,
+    /// past the cut's own overlap: where cuts meet, or a cut meets the outline, the parts'
+    /// outlines round their corners and left holes (a star, a ring, a letter). Default
+    /// [`split::PART_REACH`](super::split::PART_REACH) (3); the regions of a photo, over a
+    /// background mesh, take 0.
+    pub part_reach: usize,
 }
 
 /// The most patches along either side of a grid that [`InitOptions::validate`] accepts.
@@ -149,6 +155,7 @@ impl Default for InitOptions {
             patch_extent: None,
             split: true,
             max_parts: super::split::MAX_PARTS,
+            part_reach: super::split::PART_REACH,
         }
     }
 }

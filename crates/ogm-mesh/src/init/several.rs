@@ -138,7 +138,7 @@ pub(crate) const UNDER_LATER: usize = 2;
 
 /// `mask` grown `reach` times by one 8-neighbour step into the pixels where `later(x, y)`
 /// (those of objects painted after it): its mesh then runs under their anti-aliased edges.
-fn reach_under(mask: Mask, later: impl Fn(usize, usize) -> bool, reach: usize) -> Mask {
+pub(crate) fn reach_under(mask: Mask, later: impl Fn(usize, usize) -> bool, reach: usize) -> Mask {
     let (w, h) = (mask.width(), mask.height());
     // Only the mask's box, grown by the reach, can change (a part in a frame-sized window
     // is not a frame of work).

@@ -255,6 +255,10 @@ pub(crate) fn initial_parts(
             per[k].clicks.push(*c);
         }
     }
+    // Each part reaches `part_reach` px under the parts painted after it, past the cut's
+    // own overlap (module docs, 4): where cuts meet, or a cut meets the outline, the parts'
+    // outlines round their corners, and a split star, ring or letter showed holes there.
+    let pieces = reach_under_later(pieces, options.part_reach);
     let n = pieces.len();
     let mut out = Vec::with_capacity(n);
     for (k, (piece, g)) in pieces.into_iter().zip(per).enumerate() {
@@ -538,6 +542,36 @@ fn best_cut(mask: &Mask, fold: f64, options: &InitOptions, folds: &Folds) -> Opt
         }
     }
     best.map(|b| b.1)
+}
+
+/// How far (px) a part reaches under the parts painted after it ([`initial_parts`],
+/// [`InitOptions::part_reach`]): the masked coffee photo's star (10 points), ring and thick
+/// letter G, masks made with PIL: 10, 17 and 94 transparent pixels more than 3 px inside
+/// the mask before, 0, 0 and 82 at 3 px (the G's are at its sharp outer corners, which
+/// the outline rounds: no seam).
+pub const PART_REACH: usize = 3;
+
+/// `pieces` (masks of one size, in paint order), each grown `reach` px into the pixels
+/// of the pieces after it ([`super::several::reach_under`]).
+fn reach_under_later(pieces: Vec<Mask>, reach: usize) -> Vec<Mask> {
+    if reach == 0 || pieces.len() < 2 {
+        return pieces;
+    }
+    let w = pieces[0].width();
+    let mut owner = vec![0u32; pieces[0].data().len()];
+    for (k, p) in pieces.iter().enumerate() {
+        for (o, _) in owner.iter_mut().zip(p.data()).filter(|(_, &on)| on) {
+            *o = k as u32 + 1;
+        }
+    }
+    pieces
+        .into_iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let later = |x: usize, y: usize| owner[y * w + x] > k as u32 + 1;
+            super::several::reach_under(p, later, reach)
+        })
+        .collect()
 }
 
 /// Candidates of the best rank that [`best_cut`] cuts exactly.

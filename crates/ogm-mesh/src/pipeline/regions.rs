@@ -258,6 +258,8 @@ where
         patch_extent: Some(regions.patch_extent),
         max_parts: regions.max_parts.min(options.init.max_parts),
         boundary: regions.boundary,
+        // The background runs under every region.
+        part_reach: 0,
         ..options.init.clone()
     };
     type Fitted = Result<(GradientMesh, ObjectReport), MeshError>;

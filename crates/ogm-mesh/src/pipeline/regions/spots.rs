@@ -97,6 +97,7 @@ pub(super) fn add_spots(
                     outer_band: 0.0,
                     ..init.foreground
                 },
+                part_reach: 0,
                 ..init.clone()
             };
             // A spot that cannot be meshed is left out.
