@@ -32,7 +32,8 @@ fn vectorize_without_arguments_uses_the_bundled_sample() {
     let out = String::from_utf8(o.stdout).unwrap();
     assert_eq!(out.lines().count(), 1, "one summary line: {out:?}");
     // The photo has no mask: it is cut into regions over a background mesh.
-    assert!(out.starts_with("coffee: 10x10 background mesh, "), "{out}");
+    assert!(out.starts_with("coffee: "), "{out}");
+    assert!(out.contains(" meshes: 10x10 background mesh, "), "{out}");
     assert!(
         out.contains("region meshes") && out.contains("PSNR"),
         "{out}"
@@ -41,6 +42,9 @@ fn vectorize_without_arguments_uses_the_bundled_sample() {
     let art = ogm_io::read_json(dir.path().join("coffee.ogm.json")).unwrap();
     assert_eq!((art.width, art.height), (600, 400));
     assert!(art.meshes.len() > 5, "{} meshes", art.meshes.len());
+    // The summary's count is the file's.
+    let said = format!("coffee: {} meshes: ", art.meshes.len());
+    assert!(out.starts_with(&said), "{out}");
     let png = ogm_raster::Image::load(dir.path().join("coffee.ogm.png")).unwrap();
     assert_eq!((png.width(), png.height()), (600, 400));
     // --frame: today's single mesh over the whole frame.

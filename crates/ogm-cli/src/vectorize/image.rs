@@ -338,7 +338,8 @@ pub(super) fn vectorize_image(
     }
     let what = match (&result.regions, &result.objects[..]) {
         (Some(r), [bg, ..]) => format!(
-            "{}x{} background mesh, {} region mesh{}{} ({} region{} found, {} mask{} large enough{}{}{})",
+            "{} meshes: {}x{} background mesh, {} region mesh{}{} ({} region{} found, {} mask{} large enough{}{}{}{})",
+            art.meshes.len(),
             bg.grid.0,
             bg.grid.1,
             r.kept,
@@ -346,15 +347,22 @@ pub(super) fn vectorize_image(
             match (r.spots.1, r.spot_meshes) {
                 (0, _) => String::new(),
                 (1, 1) => " and 1 spot".to_string(),
-                (1, m) => format!(" and 1 spot ({m} meshes)"),
+                (1, m) => format!(" and 1 spot ({m} spot meshes)"),
                 (n, m) if n == m => format!(" and {n} spots"),
-                (n, m) => format!(" and {n} spots ({m} meshes)"),
+                (n, m) => format!(" and {n} spots ({m} spot meshes)"),
             },
             r.segments,
             if r.segments == 1 { "" } else { "s" },
             r.candidates,
             // A region opened into parts gives a mask for each.
             if r.candidates == 1 { "" } else { "s" },
+            // The detail's cap on regions.
+            match (r.over_cap, s.regions.as_ref().map(|o| o.max_regions)) {
+                (0, _) | (_, None) => String::new(),
+                (n, Some(cap)) => {
+                    format!(", {n} smaller left out (at most {cap} regions at this --detail)")
+                }
+            },
             // Fitted region meshes that drew the photo no better than what lies under them.
             match r.fitted - r.kept.min(r.fitted) {
                 0 => String::new(),

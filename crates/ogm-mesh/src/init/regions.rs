@@ -315,6 +315,9 @@ pub struct RegionMasks {
     pub masks: Vec<Mask>,
     /// Regions the segmentation found, all sizes.
     pub segments: usize,
+    /// Regions large enough to mesh left out, the smallest, past
+    /// [`RegionOptions::max_regions`].
+    pub over_cap: usize,
 }
 
 /// The regions of `image` to mesh, in paint order (module docs).
@@ -388,8 +391,10 @@ pub fn region_masks(image: &Image, options: &RegionOptions) -> Result<RegionMask
         .collect::<Result<_, MeshError>>()?;
     let mut found: Vec<_> = made.into_iter().flatten().collect();
     found.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    let over_cap = found.len().saturating_sub(options.max_regions);
     found.truncate(options.max_regions);
     Ok(RegionMasks {
+        over_cap,
         masks: found
             .into_iter()
             .map(|(_, _, m, r)| m.uncrop(r.x0, r.y0, w, h))

@@ -91,6 +91,9 @@ pub struct RegionReport {
     pub segments: usize,
     /// Regions large enough to mesh.
     pub candidates: usize,
+    /// Regions large enough to mesh left out, the smallest, past
+    /// [`RegionOptions::max_regions`] (the detail's cap).
+    pub over_cap: usize,
     /// Of those, regions that could not be meshed (too thin or too small for a patch).
     pub unmeshable: usize,
     /// Region meshes fitted (a split region has several).
@@ -690,6 +693,7 @@ where
     let regions = RegionReport {
         segments: found.segments,
         candidates: found.masks.len(),
+        over_cap: found.over_cap,
         unmeshable,
         fitted: region_meshes,
         unfitted,
