@@ -17,9 +17,10 @@ use crate::CliError;
 #[command(
     after_help = "Frames are numbered from 0: frame 0 is A, frame N-1 is B.
 
-Example (two photos of one size, vectorized on the same grid, have the same topology):
-  ogm vectorize day.jpg --grid 8x8 -o a.ogm.json
-  ogm vectorize dusk.jpg --grid 8x8 -o b.ogm.json
+Example (two photos of one size, each vectorized as one frame mesh of the same grid, have
+the same topology; cut into regions, their regions differ):
+  ogm vectorize day.jpg --frame --grid 8x8 -o a.ogm.json
+  ogm vectorize dusk.jpg --frame --grid 8x8 -o b.ogm.json
   ogm interpolate a.ogm.json b.ogm.json --frames 24 -o frame-%03d.png --apng anim.png --bounce
       24 PNG frames frame-000.png ... frame-023.png, and anim.png, which a browser plays"
 )]
@@ -213,7 +214,8 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
     let (a, b) = (read(&args.a)?, read(&args.b)?);
     ogm_mesh::check_topology(&a, &b).map_err(|e| {
         CliError(format!(
-            "{} and {} cannot be interpolated: {e} (the keys need the same canvas, meshes and grids)",
+            "{} and {} cannot be interpolated: {e} (the keys need the same canvas, meshes and \
+             grids: vectorize both with --frame and one --grid, or with the same masks)",
             args.a.display(),
             args.b.display()
         ))

@@ -173,13 +173,28 @@ pub(super) fn vectorize_image(
         Some(_) => 1,
         None => result.objects.len(),
     };
+    // The meshes' names: "object N", and the parts of a split object "object N, part i of
+    // p" ("part i of p" when it is the only object; its parts were called objects 11, 12).
+    let mut names = Vec::with_capacity(result.objects.len());
+    let mut object = 0;
+    for o in &result.objects {
+        if o.part.as_ref().is_none_or(|p| p.index == 0) {
+            object += 1;
+        }
+        names.push((object, o.part.as_ref().map(|p| (p.index + 1, p.parts))));
+    }
+    let name = |(n, part): (usize, Option<(usize, usize)>)| match (part, object) {
+        (None, _) => format!("object {n}"),
+        (Some((i, p)), 1) => format!("part {i} of {p}"),
+        (Some((i, p)), _) => format!("object {n}, part {i} of {p}"),
+    };
     for (k, o) in result.objects.iter().enumerate().take(warned) {
         // A minor warning (a side just past its tolerance, a sliver of fold) only with -v.
         for w in o.warnings.iter().filter(|w| s.verbose || !w.is_minor()) {
             // Dropped specks and masks name their mask: "object 1:" before them read as if
             // they were about the first object.
             warnings.push(if several && !w.names_its_mask() {
-                format!("object {}: {w}", k + 1)
+                format!("{}: {w}", name(names[k]))
             } else {
                 w.to_string()
             });
