@@ -145,8 +145,8 @@ impl Detail {
     /// The level's options.
     pub fn options(self) -> RegionOptions {
         let (scale, min_region, max_regions, background, patch_extent, max_spots) = match self {
-            Detail::Low => (800.0, 0.01, 64, (10, 10), 40.0, 128),
-            Detail::Medium => (500.0, 0.004, 128, (10, 10), 22.0, 512),
+            Detail::Low => (800.0, 0.01, 128, (10, 10), 40.0, 128),
+            Detail::Medium => (500.0, 0.004, 256, (10, 10), 22.0, 512),
             Detail::High => (300.0, 0.0015, 256, (30, 30), 14.0, 1024),
         };
         RegionOptions {
