@@ -496,6 +496,13 @@ fn minor_warnings_are_told_apart_and_a_sliver_is_said_as_one() {
     assert!(fold(0.03)
         .to_string()
         .contains("3.0 % of its parameters; give corners"));
+    // A split object's part: corners are no remedy (they turn the split off).
+    let part = InitWarning::PartFolded { fraction: 0.035 }.to_string();
+    assert!(
+        part.contains("3.5 % of its parameters after the object's split"),
+        "{part}"
+    );
+    assert!(!part.contains("give corners"), "{part}");
     assert!(!InitWarning::HolesFilled {
         holes: 1,
         pixels: 9

@@ -246,6 +246,13 @@ pub enum InitWarning {
         /// The folded fraction of the parameter square (corner zones excluded).
         fraction: f64,
     },
+    /// A part of a split object still folds as [`InitWarning::Folded`] says: the split
+    /// lowered the object's fold but did not remove it here. (Guide corners, the remedy of
+    /// an unsplit object's fold, turn the split off.)
+    PartFolded {
+        /// The folded fraction of the part's parameter square (corner zones excluded).
+        fraction: f64,
+    },
     /// One of several objects was too small for the grid asked for and got a coarser one.
     GridReduced {
         /// The grid asked for, `(cols, rows)`.
@@ -279,7 +286,7 @@ impl InitWarning {
     pub fn is_minor(&self) -> bool {
         match self {
             Self::Tolerance { max_error, .. } => *max_error <= MINOR_SIDE_ERROR,
-            Self::Folded { fraction } => *fraction < MINOR_FOLD,
+            Self::Folded { fraction } | Self::PartFolded { fraction } => *fraction < MINOR_FOLD,
             _ => false,
         }
     }
@@ -357,6 +364,13 @@ impl fmt::Display for InitWarning {
                 f,
                 "the Coons patch folds over {:.1} % of its parameters; give corners to remove \
                  the fold",
+                fraction * 100.0
+            ),
+            Self::PartFolded { fraction } => write!(
+                f,
+                "the Coons patch of this part still folds over {:.1} % of its parameters after \
+                 the object's split (guide corners would turn the split off; --no-split keeps \
+                 the object whole)",
                 fraction * 100.0
             ),
             Self::GridReduced { from, to } => write!(

@@ -275,9 +275,13 @@ pub(crate) fn initial_parts(
         // A part's fold under the split threshold is a sliver along its outline, as an
         // unsplit object's would be; it is reported in `Part::fold_after`, not warned
         // about (the warning's remedy, guide corners, turns the split off).
-        if fold_after < MIN_SPLIT_FOLD {
-            init.warnings
-                .retain(|w| !matches!(w, InitWarning::Folded { .. }));
+        // Over it, the warning is a part's (whose remedy is not corners).
+        init.warnings
+            .retain(|w| !matches!(w, InitWarning::Folded { .. }));
+        if fold_after >= MIN_SPLIT_FOLD {
+            init.warnings.push(InitWarning::PartFolded {
+                fraction: fold_after,
+            });
         }
         init.part = Some(Part {
             index: k,
