@@ -120,9 +120,7 @@ impl Coverage {
             *o = sum.abs().min(1.0);
         }
     }
-}
 
-impl Coverage {
     /// Records `id` in `top` (the band's pixels, row-major) at the pixels of the columns
     /// `span` inside the polygon added and away from its edges — its winding number there
     /// is a nonzero integer, `|sum| ≥ ½` — where `top` holds 0. Such a pixel's centre lies
