@@ -99,6 +99,10 @@ impl LevenbergMarquardt {
         let mut shift = vec![0.0; n];
         let mut h = vec![0.0; n];
         let mut x_new = vec![0.0; n];
+        // The normal equations at the trial point (`normal_equations_on_trial`).
+        let mut trial_eq = opts
+            .normal_equations_on_trial
+            .then(|| (BlockSymMatrix::zeros(a.pattern().clone()), vec![0.0; n]));
 
         for it in 0..opts.max_iterations {
             if gradient_cosine(&g, &diag, f) <= opts.gradient_tolerance {
@@ -154,8 +158,22 @@ impl LevenbergMarquardt {
                 for ((xn, &xj), &hj) in x_new.iter_mut().zip(x.iter()).zip(&h) {
                     *xn = xj + hj;
                 }
-                report.cost_evaluations += 1;
-                let trial = problem.cost(&x_new).filter(|c| c.is_finite());
+                // Judged by its cost, or by the normal equations built there, which are
+                // kept if the step is accepted (`normal_equations_on_trial`).
+                let last = it + 1 == opts.max_iterations;
+                let trial = match trial_eq.as_mut().filter(|_| !last) {
+                    Some((ta, tg)) => {
+                        ta.set_zero();
+                        tg.fill(0.0);
+                        report.normal_evaluations += 1;
+                        build(problem, &x_new, ta, tg)
+                    }
+                    None => {
+                        report.cost_evaluations += 1;
+                        problem.cost(&x_new).filter(|c| c.is_finite())
+                    }
+                };
+                let built = trial_eq.is_some() && !last;
                 info.trial_cost = trial;
                 info.gain_ratio = trial.map(|ft| (f - ft) / predicted);
                 if let Some(ft) = trial.filter(|&ft| ft < f && predicted > 0.0) {
@@ -182,10 +200,20 @@ impl LevenbergMarquardt {
                         }
                         break;
                     }
-                    a.set_zero();
-                    g.fill(0.0);
-                    report.normal_evaluations += 1;
-                    match build(problem, x, &mut a, &mut g) {
+                    let rebuilt = match trial_eq.as_mut().filter(|_| built) {
+                        Some((ta, tg)) => {
+                            std::mem::swap(&mut a, ta);
+                            std::mem::swap(&mut g, tg);
+                            Some(ft)
+                        }
+                        None => {
+                            a.set_zero();
+                            g.fill(0.0);
+                            report.normal_evaluations += 1;
+                            build(problem, x, &mut a, &mut g)
+                        }
+                    };
+                    match rebuilt {
                         Some(fr) => {
                             f = fr;
                             diag = a.diagonal();

@@ -33,6 +33,13 @@ pub struct Options {
     /// Keep the largest `diag(JᵀJ)` seen so far as scaling (Moré's choice, robust
     /// on badly scaled problems) instead of the current one.
     pub monotone_scaling: bool,
+    /// Judge each trial point by the normal equations built there (their `F`) instead of
+    /// by [`cost`](crate::NormalProblem::cost) first and the normal equations after
+    /// acceptance: one evaluation of the problem per accepted step instead of two, at the
+    /// price of a build (rather than a cost) per rejected one — worth it where builds cost
+    /// little more than costs and most steps are accepted. The last iteration's trial is
+    /// still judged by its cost (no step follows it). Off by default.
+    pub normal_equations_on_trial: bool,
 }
 
 impl Default for Options {
@@ -47,6 +54,7 @@ impl Default for Options {
             min_scaling: 1e-12,
             linear_solver_threads: 1,
             monotone_scaling: true,
+            normal_equations_on_trial: false,
         }
     }
 }

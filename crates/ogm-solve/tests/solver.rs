@@ -567,3 +567,50 @@ fn the_last_iteration_builds_no_normal_equations_and_returns_the_same_point() {
     assert_eq!(long.normal_evaluations, 1 + k);
     assert_eq!(short.normal_evaluations, k);
 }
+
+#[test]
+fn trials_judged_by_their_normal_equations_take_the_same_steps_with_one_evaluation_each() {
+    // Where the problem's cost and its normal equations' F come from the same residuals,
+    // judging a trial by the normal equations built there gives the same iterates bit for
+    // bit, with one evaluation per trial instead of a cost and then a build per accepted
+    // step; rejected trials (the fence) are rejected all the same.
+    let run = |on: bool, fenced: bool, k: usize| {
+        let opts = Options {
+            max_iterations: k,
+            normal_equations_on_trial: on,
+            initial_damping: if fenced { 1e-8 } else { 1e-3 },
+            ..Options::default()
+        };
+        let solver = LevenbergMarquardt::new(opts);
+        if fenced {
+            let mut p = DenseLeastSquares::new(Fenced).unwrap();
+            let mut x = vec![0.5];
+            let r = solver.solve(&mut p, &mut x).unwrap();
+            (x, r)
+        } else {
+            let grid = Grid::new(12, 9);
+            let mut x = grid.start();
+            let mut p = SparseLeastSquares::new(grid).unwrap();
+            let r = solver.solve(&mut p, &mut x).unwrap();
+            (x, r)
+        }
+    };
+    for (fenced, k) in [(false, 6), (true, 40)] {
+        let (x_off, off) = run(false, fenced, k);
+        let (x_on, on) = run(true, fenced, k);
+        assert!(x_off
+            .iter()
+            .zip(&x_on)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert_eq!(off.cost_history, on.cost_history);
+        assert_eq!(off.termination, on.termination);
+        assert_eq!(off.accepted, on.accepted);
+        // Off: a cost per trial, a build per accepted step that is not the last iteration's.
+        // On: a build per trial, a cost only for the last iteration's.
+        let trials = off.cost_evaluations;
+        let last = usize::from(on.iterations == k);
+        assert_eq!(on.cost_evaluations, last, "fenced {fenced}");
+        assert_eq!(on.normal_evaluations, 1 + trials - last, "fenced {fenced}");
+        assert!(on.normal_evaluations + on.cost_evaluations < off.normal_evaluations + trials);
+    }
+}

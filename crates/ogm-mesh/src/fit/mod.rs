@@ -368,6 +368,9 @@ pub(crate) fn fit_on_pyramids(
             // The factorisation splits over rayon's pool; its results are bit-identical
             // for any thread count (ogm-solve's guarantee), so the fit stays deterministic.
             linear_solver_threads: 0,
+            // Steps are mostly accepted (94 % on a photo's region meshes): a trial is judged
+            // by the normal equations built there, kept if accepted (`docs/solver.md`).
+            normal_equations_on_trial: true,
             ..Options::default()
         });
         let report = solver.solve_with_observer(&mut energy, &mut x, |it: &Iteration| {
