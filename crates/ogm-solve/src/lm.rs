@@ -173,7 +173,6 @@ impl LevenbergMarquardt {
                         problem.cost(&x_new).filter(|c| c.is_finite())
                     }
                 };
-                let built = trial_eq.is_some() && !last;
                 info.trial_cost = trial;
                 info.gain_ratio = trial.map(|ft| (f - ft) / predicted);
                 if let Some(ft) = trial.filter(|&ft| ft < f && predicted > 0.0) {
@@ -200,7 +199,8 @@ impl LevenbergMarquardt {
                         }
                         break;
                     }
-                    let rebuilt = match trial_eq.as_mut().filter(|_| built) {
+                    // (Not the last iteration: that one has ended above.)
+                    let rebuilt = match trial_eq.as_mut() {
                         Some((ta, tg)) => {
                             std::mem::swap(&mut a, ta);
                             std::mem::swap(&mut g, tg);

@@ -36,7 +36,8 @@ pub trait NormalProblem {
     /// it changed `h`. The solver judges a changed step by its own quadratic model,
     /// `L(0) − L(h) = −hᵀJᵀr − ½hᵀJᵀJh`, and still evaluates `x + h` (its
     /// [`cost`](Self::cost), or its normal equations with
-    /// [`Options::normal_equations_on_trial`](crate::Options::normal_equations_on_trial)). The default leaves every step whole.
+    /// [`Options::normal_equations_on_trial`](crate::Options::normal_equations_on_trial)).
+    /// The default leaves every step whole.
     fn limit_step(&mut self, x: &[f64], h: &mut [f64]) -> bool {
         let _ = (x, h);
         false
