@@ -1098,9 +1098,14 @@ fn ordinary_but_awkward_images_vectorize() {
         "{}",
         &mesh[..80]
     );
-    // Uniform images come out exact.
+    // Uniform images come out exact, as the background alone ("1 mesh", not "1 meshes").
     let o = ogm(d, &["vectorize", "black.png"]);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("E_px 0.00"));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("E_px 0.00"), "{out}");
+    assert!(
+        out.contains("black: 1 mesh: 10x10 background mesh, 0 region meshes"),
+        "{out}"
+    );
 }
 
 #[cfg(unix)]

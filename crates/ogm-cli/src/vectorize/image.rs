@@ -353,8 +353,9 @@ pub(super) fn vectorize_image(
     }
     let what = match (&result.regions, &result.objects[..]) {
         (Some(r), [bg, ..]) => format!(
-            "{} meshes: {}x{} background mesh, {} region mesh{}{} ({} region{} found, {} mask{} large enough{}{}{}{})",
+            "{} mesh{}: {}x{} background mesh, {} region mesh{}{} ({} region{} found, {} mask{} large enough{}{}{}{})",
             art.meshes.len(),
+            if art.meshes.len() == 1 { "" } else { "es" },
             bg.grid.0,
             bg.grid.1,
             r.kept,
