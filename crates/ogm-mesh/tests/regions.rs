@@ -188,7 +188,7 @@ fn regions_cover_the_frame_and_layers_never_make_it_worse() {
     let r = done.regions.as_ref().unwrap();
     assert_eq!(r.kept, 3, "the disk, the rectangle and the triangle: {r:?}");
     // The background, the region meshes, then the spots' meshes.
-    assert_eq!(done.artwork.meshes.len(), 1 + r.kept + r.spot_meshes);
+    assert_eq!(done.artwork.meshes.len(), 1 + r.kept + r.spots.1);
     let rendered = done.artwork.render_at_scale(1.0).unwrap();
     assert_eq!(unpainted(&rendered), 0, "every pixel is painted");
     // The background alone against the whole artwork: each kept layer lowered the error.
@@ -257,8 +257,7 @@ fn small_marks_become_spots_that_draw_them() {
         r.spots.1 >= 10,
         "most marks are drawn by a spot of their own: {r:?}"
     );
-    assert_eq!(done.artwork.meshes.len(), 1 + r.spot_meshes);
-    assert!(r.spot_meshes >= r.spots.1);
+    assert_eq!(done.artwork.meshes.len(), 1 + r.spots.1);
     let rendered = done.artwork.render_at_scale(1.0).unwrap();
     assert_eq!(unpainted(&rendered), 0, "every pixel is painted");
     let with = metrics::compare(&image, &rendered, None).unwrap().psnr;
@@ -843,7 +842,7 @@ fn marks_joined_by_wrong_pixels_are_seeded_again_and_spots_fade_into_the_layers(
     let without = run(&image, &none).unwrap();
     let done = run(&image, &RegionOptions::default()).unwrap();
     let r = done.regions.as_ref().unwrap();
-    let spots = &done.artwork.meshes[done.artwork.meshes.len() - r.spot_meshes..];
+    let spots = &done.artwork.meshes[done.artwork.meshes.len() - r.spots.1..];
     // The marks are the spots': a spot's points' bounding box holds the mark's centre.
     let on_a_spot = marks(w, h)
         .iter()
@@ -961,7 +960,7 @@ fn a_spot_over_several_marks_is_laid_as_a_spot_for_each() {
     let image = clusters_on_gradient(w, h);
     let done = run(&image, &RegionOptions::default()).unwrap();
     let r = done.regions.as_ref().unwrap();
-    let spots = &done.artwork.meshes[done.artwork.meshes.len() - r.spot_meshes..];
+    let spots = &done.artwork.meshes[done.artwork.meshes.len() - r.spots.1..];
     let disks = clustered_marks(w, h);
     // A disk is drawn by a spot of its own when some spot's points' bounding box holds its
     // centre and no other disk's.

@@ -360,12 +360,10 @@ pub(super) fn vectorize_image(
             bg.grid.1,
             r.kept,
             if r.kept == 1 { "" } else { "es" },
-            match (r.spots.1, r.spot_meshes) {
-                (0, _) => String::new(),
-                (1, 1) => " and 1 spot".to_string(),
-                (1, m) => format!(" and 1 spot ({m} spot meshes)"),
-                (n, m) if n == m => format!(" and {n} spots"),
-                (n, m) => format!(" and {n} spots ({m} spot meshes)"),
+            match r.spots.1 {
+                0 => String::new(),
+                1 => " and 1 spot".to_string(),
+                n => format!(" and {n} spots"),
             },
             r.segments,
             if r.segments == 1 { "" } else { "s" },

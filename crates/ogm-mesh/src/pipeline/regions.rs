@@ -105,11 +105,9 @@ pub struct RegionReport {
     pub kept: usize,
     /// Spots found (split spots and their parts both counted, so more than
     /// [`RegionOptions::max_spots`] may be found, but at most that many laid) and spots kept
-    /// (`docs/regions.md`, Spots).
+    /// (`docs/regions.md`, Spots), one mesh each: the artwork's last meshes, counted apart
+    /// from [`RegionReport::kept`].
     pub spots: (usize, usize),
-    /// The kept spots' meshes (a split spot may have several): the artwork's last meshes,
-    /// counted apart from [`RegionReport::kept`].
-    pub spot_meshes: usize,
     /// The size the photo was vectorized at, if it was resampled
     /// ([`RegionOptions::work_pixels`]); the meshes are mapped back onto its frame.
     pub work_size: Option<(usize, usize)>,
@@ -697,9 +695,8 @@ where
         unmeshable,
         fitted: region_meshes,
         unfitted,
-        kept: layers.meshes.len() - 1 - layers.spots.meshes,
+        kept: layers.meshes.len() - 1 - layers.spots.kept,
         spots: (layers.spots.found, layers.spots.kept),
-        spot_meshes: layers.spots.meshes,
         work_size: None,
         refinement,
     };

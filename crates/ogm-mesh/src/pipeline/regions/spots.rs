@@ -28,7 +28,7 @@
 //! kept, as a region's mesh is ([`layer`](super::layers::layer)), only if it lowers the
 //! squared error of the pixels it paints by more than [`RegionOptions::spot_cost`] (at least
 //! [`RegionOptions::point_cost`]) a point, both at the work size ([`RegionOptions::cost_on`]);
-//! a part of a spot whose mask holds too little error to pay for its points is not fitted
+//! a spot whose mask holds too little error to pay for its points is not fitted
 //! ([`most_gain`]). Spot fits send the observer no events and are not counted in
 //! [`Event::Initialised`](crate::pipeline::Event::Initialised).
 
@@ -37,19 +37,16 @@ use rayon::prelude::*;
 
 use super::layers::{most_gain, over_gain, paint_over, render_on_box, Layers, Placed};
 use super::Job;
-use crate::init::initial_parts;
 use crate::pipeline::ObjectReport;
-use crate::{GradientMesh, Guides, InitOptions, ObjectSource, RegionOptions};
+use crate::{initial_object_with, GradientMesh, Guides, InitOptions, ObjectSource, RegionOptions};
 
 /// Spots found and kept (`Layers::spots`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(super) struct SpotCount {
     /// Spots found (candidates initialised, both a split spot and its parts).
     pub(super) found: usize,
-    /// Spots with a mesh kept.
+    /// Spots kept, one mesh each: the artwork's last meshes.
     pub(super) kept: usize,
-    /// Spot meshes kept (a split spot may have several): the artwork's last meshes.
-    pub(super) meshes: usize,
 }
 
 /// The fewest points a mesh has (a 1×1 patch).
@@ -74,12 +71,12 @@ pub(super) fn add_spots(
     let pixels = rgb.width() * rgb.height();
     let cost = options.cost_on(options.spot_cost.max(options.point_cost), pixels);
     let found = find_spots(&layers.canvas, &layers.owner, rgb, options, cost);
-    // Each spot's parts (`init::split`), with the spot's index; a part whose pixels' error
-    // cannot pay for its points is not fitted (no fit could keep it: `most_gain`).
+    // Each spot's mesh, with the spot's index; a spot whose pixels' error cannot pay for
+    // its points is not fitted (no fit could keep it: `most_gain`).
     let jobs: Vec<(usize, Job)> = found
         .par_iter()
         .enumerate()
-        .map(|(k, FoundSpot { spot, .. })| {
+        .filter_map(|(k, FoundSpot { spot, .. })| {
             let (mask, image) = blended(spot, &layers.canvas, rgb);
             // A 1×1 patch cannot draw a peak inside a rim of another colour.
             let b = spot.mask.bounding_box().unwrap_or(spot.window);
@@ -89,7 +86,8 @@ pub(super) fn add_spots(
             // is the photo inside the spot and the layers' render on its rim, where its
             // edge should meet them (the estimate, made for a cut-out object's mixed outline
             // pixels, pushed the spot's own colour out onto the rim, and took a quarter of
-            // the spots' initialisation).
+            // the spots' initialisation). One mesh a spot, folds and all: no shape split
+            // (`docs/regions.md`, Spots: it took a quarter of the spots' CPU for no gain).
             let spot_init = InitOptions {
                 patch_extent: Some(extent.max(init.min_patch_size)),
                 foreground: ForegroundOptions {
@@ -97,31 +95,26 @@ pub(super) fn add_spots(
                     outer_band: 0.0,
                     ..init.foreground
                 },
-                part_reach: 0,
+                split: false,
                 ..init.clone()
             };
             // A spot that cannot be meshed is left out.
-            let parts = initial_parts(&image, &mask, &[], &Guides::default(), &spot_init);
-            let canvas: &[f32] = &layers.canvas;
-            let jobs = parts.unwrap_or_default().into_iter().map(move |mut init| {
-                // On the part's own pixels: a part of a split spot paints only those.
-                let part = init.mask.as_ref().unwrap_or(&mask);
-                let most = most_gain(part, spot.window, canvas, rgb);
-                if most <= cost * init.object.mesh.points().len() as f64 {
-                    return None;
-                }
-                init.source = Some(ObjectSource::Spot(k));
-                let job = Job {
-                    init,
-                    target: Some(image.clone()),
-                    region: None,
-                    placement: Some(spot.window),
-                };
-                Some((k, job))
-            });
-            jobs.flatten().collect::<Vec<_>>()
+            let mut init =
+                initial_object_with(&image, Some(&mask), &Guides::default(), &spot_init).ok()?;
+            let own = init.mask.as_ref().unwrap_or(&mask);
+            let most = most_gain(own, spot.window, &layers.canvas, rgb);
+            if most <= cost * init.object.mesh.points().len() as f64 {
+                return None;
+            }
+            init.source = Some(ObjectSource::Spot(k));
+            let job = Job {
+                init,
+                target: Some(image),
+                region: None,
+                placement: Some(spot.window),
+            };
+            Some((k, job))
         })
-        .flatten()
         .collect();
     // A spot whose fit fails is left out too, as one that does not pay is.
     let fitted: Vec<(usize, GradientMesh, ObjectReport)> = jobs
@@ -160,25 +153,20 @@ pub(super) fn add_spots(
         .into_iter()
         .map(|i| candidates[i].0)
         .collect();
-    let mut spots = SpotCount {
+    layers.spots = SpotCount {
         found: found.len(),
-        kept: 0,
-        meshes: kept.len(),
+        kept: kept.len(),
     };
     let mut fitted: Vec<Option<(usize, GradientMesh, ObjectReport)>> =
         fitted.into_iter().map(Some).collect();
-    let mut last = None;
     for j in kept {
-        let (k, mesh, mut report) = fitted[j].take().expect("kept once");
-        spots.kept += usize::from(last != Some(k));
-        last = Some(k);
+        let (_, mesh, mut report) = fitted[j].take().expect("kept once");
         report.mask = None;
         report.part = None;
         layers.points += mesh.points().len();
         layers.meshes.push(mesh);
         layers.reports.push(report);
     }
-    layers.spots = spots;
 }
 
 /// Which of the `found` spots to lay: a spot split into parts ([`find_spots`]) is laid
