@@ -509,3 +509,53 @@ fn minor_warnings_are_told_apart_and_a_sliver_is_said_as_one() {
     }
     .is_minor());
 }
+
+#[test]
+fn convex_sharp_corners_become_patch_corners() {
+    // A quarter disk cut out by the frame's bottom-left corner has three sharp corners: the
+    // frame corner and the two points where the arc meets the frame. Each becomes a patch
+    // corner, so no side's spline has to round one off (before, the automatic corners left
+    // the frame corner and the arc's ends inside sides: `[0, 91] [41, 37] [113, 109]
+    // [59, 150]`).
+    let (w, h) = (200, 150);
+    let m = mask(w, h, |x, y| {
+        x * x + (y - 150.0) * (y - 150.0) < 120.0 * 120.0
+    });
+    let poly = trace_boundary(&m, &Default::default()).unwrap();
+    let fit = fit_boundary(&poly, None, &BoundaryOptions::default()).unwrap();
+    for want in [
+        DVec2::new(0.0, 30.0),
+        DVec2::new(120.0, 150.0),
+        DVec2::new(0.0, 150.0),
+    ] {
+        let d = fit
+            .corners
+            .iter()
+            .map(|c| c.distance(want))
+            .fold(f64::INFINITY, f64::min);
+        assert!(d < 1.5, "no corner at {want}: {:?}", fit.corners);
+    }
+
+    // A triangle has its three vertices as patch corners (the fourth on a side).
+    let (a, b, c) = (
+        DVec2::new(30.0, 130.0),
+        DVec2::new(180.0, 120.0),
+        DVec2::new(90.0, 20.0),
+    );
+    let inside = |x: f64, y: f64| {
+        let p = DVec2::new(x, y);
+        let s = |u: DVec2, v: DVec2| (v - u).perp_dot(p - u);
+        let (d1, d2, d3) = (s(a, b), s(b, c), s(c, a));
+        (d1 >= 0.0 && d2 >= 0.0 && d3 >= 0.0) || (d1 <= 0.0 && d2 <= 0.0 && d3 <= 0.0)
+    };
+    let poly = trace_boundary(&mask(w, h, inside), &Default::default()).unwrap();
+    let fit = fit_boundary(&poly, None, &BoundaryOptions::default()).unwrap();
+    for want in [a, b, c] {
+        let d = fit
+            .corners
+            .iter()
+            .map(|c| c.distance(want))
+            .fold(f64::INFINITY, f64::min);
+        assert!(d < 1.5, "no corner at {want}: {:?}", fit.corners);
+    }
+}

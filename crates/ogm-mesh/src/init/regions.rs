@@ -162,6 +162,7 @@ impl Detail {
             boundary: BoundaryOptions {
                 tolerance: 1.0,
                 max_segments: 16,
+                all_sharp_corners: false,
                 ..BoundaryOptions::default()
             },
             background,

@@ -10,6 +10,7 @@ use std::borrow::Cow;
 use glam::DVec2;
 use ogm_raster::{quantize_u8, Connectivity, Image, Mask, PixelRect};
 
+use super::boundary::BoundaryOptions;
 use super::guides::{Click, Guides};
 use super::options::{InitOptions, InitWarning, Initial, ObjectSource};
 use super::single::initial_object_with;
@@ -459,6 +460,11 @@ pub(crate) fn initial_objects_from(
     // reaches `UNDER_LATER` px under the masks painted after it. After the guides went to
     // their objects, on the objects' own pixels (a corner 2 px inside the later object
     // went to the earlier one, which then had two of the four).
+    // Masks that meet another keep the corner rule of regions (no `all_sharp_corners`):
+    // their outlines are shared borders whose sharp corners are T-junctions, and a patch
+    // corner there left slivers under full alpha where the meshes meet (two made masks
+    // splitting coffee along a wave: 21.98 → 21.49 dB).
+    let mut meets = vec![false; masks.len()];
     if masks.len() > 1 {
         let mut owner = vec![0u32; w * h];
         for (k, placed) in masks.iter().enumerate() {
@@ -468,6 +474,20 @@ pub(crate) fn initial_objects_from(
                     owner[(y + r.y0) * w + x + r.x0] = k as u32 + 1;
                 }
             }
+        }
+        for (k, placed) in masks.iter().enumerate() {
+            let (r, id) = (placed.rect, k as u32 + 1);
+            meets[k] = (0..r.height()).any(|y| {
+                (0..r.width()).filter(|&x| placed.mask.get(x, y)).any(|x| {
+                    let (fx, fy) = (x + r.x0, y + r.y0);
+                    let other = |o: u32| o != 0 && o != id;
+                    other(owner[fy * w + fx])
+                        || (fx > 0 && other(owner[fy * w + fx - 1]))
+                        || (fx + 1 < w && other(owner[fy * w + fx + 1]))
+                        || (fy > 0 && other(owner[(fy - 1) * w + fx]))
+                        || (fy + 1 < h && other(owner[(fy + 1) * w + fx]))
+                })
+            });
         }
         for (k, part, window) in &mut parts {
             let (win, id) = (*window, *k as u32 + 1);
@@ -500,6 +520,19 @@ pub(crate) fn initial_objects_from(
             false => Cow::Owned(image.crop(*win)),
         };
         let image = &*image;
+        let meeting;
+        let options = if meets[*k] {
+            meeting = InitOptions {
+                boundary: BoundaryOptions {
+                    all_sharp_corners: false,
+                    ..options.boundary
+                },
+                ..options.clone()
+            };
+            &meeting
+        } else {
+            options
+        };
         let mut first = initial_parts(image, m, &later, &per[i], options);
         // One of several objects too small for the grid gets a coarser one (halving its
         // finer direction until its sides carry it), rather than stopping the others.

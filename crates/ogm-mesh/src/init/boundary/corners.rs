@@ -160,6 +160,94 @@ fn snap(poly: &[DVec2], mut pos: [Position; 4], sharp: &[usize]) -> [Position; 4
     pos
 }
 
+/// An outline with at most four convex sharp corners (a quarter disk cut out by a frame
+/// corner, a half disk, a triangle, a box) has a patch corner on each: as many of the
+/// corners `auto` moved onto the sharp vertices (order kept), the others left where they
+/// are — or, if no such choice is `valid`, spread evenly over the arc between their moved
+/// neighbours; of the valid choices, the one that moves the corners least along the
+/// outline. `None` if
+/// there are no sharp corners, more than four, or no valid choice. A sharp corner left
+/// inside a side is rounded by the side's C2 spline, and with it the mesh (a quarter disk
+/// in the frame's corner left a bevel of partly transparent pixels 6–9 px across there).
+fn take_all_sharp(
+    poly: &[DVec2],
+    auto: [Position; 4],
+    sharp: &[usize],
+    valid: &dyn Fn(&[Position; 4]) -> bool,
+) -> Option<[Position; 4]> {
+    let n = poly.len();
+    if n < 8 {
+        return None;
+    }
+    // Convex corners only: a notch (the outline turning inwards, a face mask's ear) would
+    // make a patch corner wider than a half turn.
+    let orientation = super::signed_area(poly).signum();
+    let mut sorted: Vec<usize> = sharp
+        .iter()
+        .copied()
+        .filter(|&i| {
+            let (a, b, c) = (poly[(i + n - 2) % n], poly[i], poly[(i + 2) % n]);
+            (b - a).perp_dot(c - b) * orientation > 0.0
+        })
+        .collect();
+    sorted.sort_unstable();
+    let k = sorted.len();
+    if k == 0 || k > 4 {
+        return None;
+    }
+    let nf = n as f64;
+    let arc = |a: f64, b: f64| {
+        let d = (a - b).abs();
+        d.min(nf - d)
+    };
+    let at = |key: f64| {
+        let key = key.rem_euclid(nf);
+        let edge = (key.floor() as usize).min(n - 1);
+        Position {
+            edge,
+            t: key - edge as f64,
+        }
+    };
+    // Every set of `k` of the four corners, in their order, onto the sharp corners in theirs
+    // from each starting one: the other corners where they are, or spread over their arc.
+    let mut kept_best: Option<(f64, [Position; 4])> = None;
+    let mut spread_best: Option<(f64, [Position; 4])> = None;
+    let consider = |best: &mut Option<(f64, [Position; 4])>, pos: [Position; 4]| {
+        let cost: f64 = (0..4).map(|j| arc(auto[j].key(), pos[j].key())).sum();
+        if valid(&pos) && best.as_ref().is_none_or(|b| cost < b.0) {
+            *best = Some((cost, pos));
+        }
+    };
+    for slots in (1u8..16).filter(|m| m.count_ones() as usize == k) {
+        let chosen: Vec<usize> = (0..4).filter(|&j| slots & (1 << j) != 0).collect();
+        for start in 0..k {
+            let mut kept = auto;
+            for (r, &slot) in chosen.iter().enumerate() {
+                kept[slot] = Position {
+                    edge: sorted[(start + r) % k],
+                    t: 0.0,
+                };
+            }
+            consider(&mut kept_best, kept);
+            if k == 1 {
+                continue;
+            }
+            let mut spread = kept;
+            for (r, &p) in chosen.iter().enumerate() {
+                let q = chosen[(r + 1) % k];
+                let free = (q + 3 - p) % 4;
+                let (from, to) = (kept[p].key(), kept[q].key());
+                let gap = (to - from).rem_euclid(nf);
+                for f in 1..=free {
+                    spread[(p + f) % 4] = at(from + gap * f as f64 / (free + 1) as f64);
+                }
+            }
+            consider(&mut spread_best, spread);
+        }
+    }
+    kept_best.or(spread_best).map(|b| b.1)
+}
+
 /// The position on the polygon nearest to `p`.
 fn project(poly: &[DVec2], p: DVec2) -> Position {
     let n = poly.len();
@@ -218,19 +306,21 @@ pub fn split_sides(
     corners: Option<[DVec2; 4]>,
     axes: &Axes,
 ) -> Result<([Vec<DVec2>; 4], [DVec2; 4]), MeshError> {
-    split_sides_snapped(polygon, corners, axes, &[])
+    split_sides_snapped(polygon, corners, axes, &[], false)
 }
 
 /// [`split_sides`], with each automatic corner moved to the nearest of the polygon's
 /// `sharp` corners (vertex indices) within `L/16` of arc (`L` the perimeter), one sharp
 /// corner per patch corner: where the outline has a real corner (a star's point) the
 /// patch has its corner there, so the two sides meet at the outline's angle instead of
-/// one side rounding it.
+/// one side rounding it. With `all_sharp`, an outline of one to four convex sharp corners
+/// has a patch corner on each wherever they are ([`take_all_sharp`]).
 pub(crate) fn split_sides_snapped(
     polygon: &[DVec2],
     corners: Option<[DVec2; 4]>,
     axes: &Axes,
     sharp: &[usize],
+    all_sharp: bool,
 ) -> Result<([Vec<DVec2>; 4], [DVec2; 4]), MeshError> {
     if polygon.len() < 4 {
         return Err(MeshError::Object(format!(
@@ -241,21 +331,27 @@ pub(crate) fn split_sides_snapped(
     let pos: [Position; 4] = match corners {
         None => {
             let auto = auto_corners(polygon, axes);
-            let snapped = snap(polygon, auto, sharp);
-            // Snapping must keep the order and not shorten the shortest side much (on a
-            // thin bar the middle of a short side turns as sharply as its corners).
+            // Moving corners must keep their order and not shorten the shortest side much
+            // (on a thin bar the middle of a short side turns as sharply as its corners).
             let n = polygon.len() as f64;
             let shortest = |keys: [f64; 4]| {
                 (0..4)
                     .map(|k| (keys[(k + 1) % 4] - keys[k]).rem_euclid(n))
                     .fold(f64::INFINITY, f64::min)
             };
-            let keys = snapped.map(Position::key);
-            let distinct = (0..4).all(|k| (keys[k] - keys[(k + 1) % 4]).abs() > 1e-9);
-            if distinct
-                && cyclic_order(keys)
-                && shortest(keys) >= 0.75 * shortest(auto.map(Position::key))
-            {
+            let least = 0.75 * shortest(auto.map(Position::key));
+            let valid = |pos: &[Position; 4]| {
+                let keys = pos.map(Position::key);
+                let distinct = (0..4).all(|k| (keys[k] - keys[(k + 1) % 4]).abs() > 1e-9);
+                distinct && cyclic_order(keys) && shortest(keys) >= least
+            };
+            let snapped = snap(polygon, auto, sharp);
+            let all = all_sharp
+                .then(|| take_all_sharp(polygon, auto, sharp, &valid))
+                .flatten();
+            if let Some(all) = all {
+                all
+            } else if valid(&snapped) {
                 snapped
             } else {
                 auto

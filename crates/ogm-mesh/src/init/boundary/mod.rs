@@ -48,6 +48,13 @@ pub struct BoundaryOptions {
     /// moments exceeds this; rounder objects take the image axes, so the split of a
     /// near-circle does not spin with pixel noise. Default 0.05 (axis ratio ≈ 1.05).
     pub isotropy: f64,
+    /// An outline with one to four convex sharp corners (a quarter disk cut out by the
+    /// frame's corner, a triangle, a box) gets a patch corner on each, however far from the
+    /// automatic corners; otherwise (and with `false`) only an automatic corner near a sharp
+    /// one moves onto it (`docs/init.md`, the corner rule). Default true; false for the
+    /// regions of a photo, where a background mesh runs under every outline
+    /// ([`crate::RegionOptions`]).
+    pub all_sharp_corners: bool,
 }
 
 impl BoundaryOptions {
@@ -106,6 +113,7 @@ impl Default for BoundaryOptions {
             tolerance: 0.5,
             max_segments: 48,
             isotropy: 0.05,
+            all_sharp_corners: true,
         }
     }
 }
@@ -203,7 +211,8 @@ pub fn fit_boundary(
     let resampled = sharpen_corners(&resampled, h, &sharp);
     let smoothed = smooth_keeping_corners(&resampled, h, options.smooth_sigma, &sharp);
     let axes = principal_axes(&smoothed, options.isotropy)?;
-    let (sides, corners) = split_sides_snapped(&smoothed, corners, &axes, &sharp)?;
+    let (sides, corners) =
+        split_sides_snapped(&smoothed, corners, &axes, &sharp, options.all_sharp_corners)?;
     let fits = sides.map(|s| fit_side(&s, options.tolerance, options.max_segments));
     let [t, r, b, l] = fits.clone().map(|f| f.spline);
     let patch = CoonsPatch::try_new(t, r, b, l, 1e-9)?;
