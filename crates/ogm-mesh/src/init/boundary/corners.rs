@@ -165,10 +165,10 @@ fn snap(poly: &[DVec2], mut pos: [Position; 4], sharp: &[usize]) -> [Position; 4
 /// corners `auto` moved onto the sharp vertices (order kept), the others left where they
 /// are — or, if no such choice is `valid`, spread evenly over the arc between their moved
 /// neighbours; of the valid choices, the one that moves the corners least along the
-/// outline. `None` if
-/// there are no sharp corners, more than four, or no valid choice. A sharp corner left
-/// inside a side is rounded by the side's C2 spline, and with it the mesh (a quarter disk
-/// in the frame's corner left a bevel of partly transparent pixels 6–9 px across there).
+/// outline (the sum of the four arc distances). `None` if there are no sharp corners, more
+/// than four, or no valid choice. A sharp corner left inside a side is rounded by the
+/// side's C2 spline, and with it the mesh (a quarter disk in the frame's corner left a
+/// bevel of partly transparent pixels 6–9 px across there).
 fn take_all_sharp(
     poly: &[DVec2],
     auto: [Position; 4],

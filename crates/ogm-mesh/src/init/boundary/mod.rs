@@ -53,7 +53,8 @@ pub struct BoundaryOptions {
     /// automatic corners; otherwise (and with `false`) only an automatic corner near a sharp
     /// one moves onto it (`docs/init.md`, the corner rule). Default true; false for the
     /// regions of a photo, where a background mesh runs under every outline
-    /// ([`crate::RegionOptions`]).
+    /// ([`crate::RegionOptions`]), and turned off for a mask or label that meets another
+    /// (their shared borders' sharp corners are T-junctions).
     pub all_sharp_corners: bool,
 }
 
