@@ -754,3 +754,26 @@ fn small_objects_are_fitted_in_their_windows_as_on_the_frame() {
         "in windows {windowed:.2} dB, on the frame {framed:.2} dB"
     );
 }
+
+#[test]
+fn a_split_that_draws_worse_than_the_whole_object_is_not_kept() {
+    // A blob with a ragged outline over the coffee photo: its Coons patch folds along the
+    // rag and the split cuts it into 10 parts that share the object's points; on this photo
+    // their small grids draw it worse than the whole object's mesh (18.91 against 19.18 dB
+    // when the split was always kept). Both are fitted and the better kept, so the artwork
+    // is never worse than the object unsplit.
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures");
+    let image = Image::load(format!("{root}/coffee.png")).unwrap();
+    let mask = Mask::load(format!("{root}/masks/coffee_ragged.png")).unwrap();
+    let masks = [mask];
+    let default = run(&image, Objects::Masks(&masks), &VectorizeOptions::default()).unwrap();
+    let mut whole_only = VectorizeOptions::default();
+    whole_only.init.split = false;
+    let whole = run(&image, Objects::Masks(&masks), &whole_only).unwrap();
+    let (kept, unsplit) = (psnr(&image, &default), psnr(&image, &whole));
+    assert!(
+        kept >= unsplit - 1e-9,
+        "kept {kept:.3} dB ({} meshes) below the whole object's {unsplit:.3} dB",
+        default.artwork.meshes.len()
+    );
+}

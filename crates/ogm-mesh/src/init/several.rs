@@ -14,7 +14,7 @@ use super::boundary::BoundaryOptions;
 use super::guides::{Click, Guides};
 use super::options::{InitOptions, InitWarning, Initial, ObjectSource};
 use super::single::initial_object_with;
-use super::split::initial_parts;
+use super::split::initial_parts_or_whole;
 use crate::MeshError;
 
 /// One mask per non-zero label of a label image, in increasing label order. A pixel's label
@@ -267,7 +267,7 @@ pub fn initial_objects(
     let sources: Vec<ObjectSource> = (0..masks.len()).map(ObjectSource::Mask).collect();
     let masks: Vec<PlacedMask<'_>> = masks.iter().map(PlacedMask::frame).collect();
     let placed = initial_objects_from(image, &masks, &sources, guides, options, None)?;
-    Ok(placed.into_iter().map(|(init, _)| init).collect())
+    Ok(placed.into_iter().map(|(init, _, _)| init).collect())
 }
 
 /// How far (px) an object's window reaches past its bounding box ([`initial_objects_from`]):
@@ -284,7 +284,9 @@ pub(crate) const OBJECT_ALIGN: usize = 32;
 /// initialised on the image cropped to it, in its coordinates (frame pixel `(x, y)` is
 /// `(x − x0, y − y0)` there), so the work and memory follow the object, not the frame; with
 /// `None` every window is the frame. The whole frame and a guide boundary have the frame as
-/// window.
+/// window. The first part of an object split into parts also carries the whole object's
+/// mesh when the split made it ([`super::split::initial_parts_or_whole`]), for the fit to
+/// keep whichever draws the object better.
 pub(crate) fn initial_objects_from(
     image: &Image,
     masks: &[PlacedMask<'_>],
@@ -292,7 +294,7 @@ pub(crate) fn initial_objects_from(
     guides: &Guides,
     options: &InitOptions,
     margin: Option<usize>,
-) -> Result<Vec<(Initial, PixelRect)>, MeshError> {
+) -> Result<Vec<(Initial, PixelRect, Option<Initial>)>, MeshError> {
     let (w, h) = (image.width(), image.height());
     let frame = PixelRect::of_size(w, h);
     if guides.boundary.is_some() {
@@ -304,12 +306,14 @@ pub(crate) fn initial_objects_from(
         return Ok(vec![(
             initial_object_with(image, None, guides, options)?,
             frame,
+            None,
         )]);
     }
     if masks.is_empty() {
         return Ok(vec![(
             initial_object_with(image, None, guides, options)?,
             frame,
+            None,
         )]);
     }
     options.validate()?;
@@ -533,7 +537,7 @@ pub(crate) fn initial_objects_from(
         } else {
             options
         };
-        let mut first = initial_parts(image, m, &later, &per[i], options);
+        let mut first = initial_parts_or_whole(image, m, &later, &per[i], options);
         // One of several objects too small for the grid gets a coarser one (halving its
         // finer direction until its sides carry it), rather than stopping the others.
         let mut reduced = None;
@@ -556,10 +560,10 @@ pub(crate) fn initial_objects_from(
                 rows,
                 ..options.clone()
             };
-            first = initial_parts(image, m, &later, &per[i], &coarser);
+            first = initial_parts_or_whole(image, m, &later, &per[i], &coarser);
             reduced = Some((cols, rows));
         }
-        let mut inits = first.map_err(|e| {
+        let (mut inits, mut whole) = first.map_err(|e| {
             if parts.len() > 1 {
                 MeshError::in_object(i, Some(sources[*k]), e)
             } else {
@@ -567,14 +571,19 @@ pub(crate) fn initial_objects_from(
             }
         })?;
         // Warnings name points in the frame's coordinates.
-        for w in inits.iter_mut().flat_map(|init| &mut init.warnings) {
+        for w in inits
+            .iter_mut()
+            .chain(whole.as_mut())
+            .flat_map(|init| &mut init.warnings)
+        {
             if let InitWarning::ClickIgnored { at, .. } = w {
                 *at += offset(win);
             }
         }
-        let init = &mut inits[0];
+        // The object's own warnings go on its first part, and on the whole object's mesh.
+        let mut own = Vec::new();
         if let Some(to) = reduced {
-            init.warnings.push(InitWarning::GridReduced {
+            own.push(InitWarning::GridReduced {
                 from: (options.cols, options.rows),
                 to,
             });
@@ -582,16 +591,20 @@ pub(crate) fn initial_objects_from(
         let first_of_mask = i == 0 || parts[i - 1].0 != *k;
         if first_of_mask {
             for (w, _) in dropped.iter().zip(&dropped_of).filter(|d| d.1 == k) {
-                init.warnings.push(w.clone());
+                own.push(w.clone());
             }
         }
         if i == 0 {
-            init.warnings.append(&mut stray);
+            own.append(&mut stray);
         }
-        for init in &mut inits {
+        for init in inits.iter_mut().take(1).chain(whole.as_mut()) {
+            init.warnings.extend(own.iter().cloned());
+        }
+        for init in inits.iter_mut().chain(whole.as_mut()) {
             init.source = Some(sources[*k]);
         }
-        out.extend(inits.into_iter().map(|init| (init, *win)));
+        let mut whole = whole.into_iter();
+        out.extend(inits.into_iter().map(|init| (init, *win, whole.next())));
     }
     // Masks none of whose parts was kept: their warnings go on the first object, one each,
     // or one for all of them when there are more than `NAMED_LOST_MASKS`.
@@ -606,7 +619,7 @@ pub(crate) fn initial_objects_from(
         .collect();
     if lost.len() > NAMED_LOST_MASKS {
         let (count, pixels, largest) = dropped_totals(lost.iter().map(|(w, _)| w));
-        out[0].0.warnings.push(InitWarning::MasksDropped {
+        let all = InitWarning::MasksDropped {
             masks: lost.len(),
             labels: lost
                 .iter()
@@ -615,9 +628,16 @@ pub(crate) fn initial_objects_from(
             pixels,
             largest,
             threshold,
-        });
+        };
+        let first = &mut out[0];
+        for init in std::iter::once(&mut first.0).chain(first.2.as_mut()) {
+            init.warnings.push(all.clone());
+        }
     } else {
-        out[0].0.warnings.extend(lost.into_iter().map(|(w, _)| w));
+        let first = &mut out[0];
+        for init in std::iter::once(&mut first.0).chain(first.2.as_mut()) {
+            init.warnings.extend(lost.iter().map(|(w, _)| w.clone()));
+        }
     }
     Ok(out)
 }

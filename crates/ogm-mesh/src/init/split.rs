@@ -110,9 +110,23 @@ pub(crate) fn initial_parts(
     guides: &Guides,
     options: &InitOptions,
 ) -> Result<Vec<Initial>, MeshError> {
+    initial_parts_or_whole(image, mask, later, guides, options).map(|(parts, _)| parts)
+}
+
+/// [`initial_parts`], and with the parts of a split the whole object's mesh when it was
+/// made on the way (an object under the size of module docs, 6) and the split cut open no
+/// hole larger than one of its patches (the whole mesh paints over its holes), for the
+/// fit to choose between them.
+pub(crate) fn initial_parts_or_whole(
+    image: &Image,
+    mask: &Mask,
+    later: &[&Mask],
+    guides: &Guides,
+    options: &InitOptions,
+) -> Result<(Vec<Initial>, Option<Initial>), MeshError> {
     let same_size = (mask.width(), mask.height()) == (image.width(), image.height());
     if !options.split || guides.corners.is_some() || guides.boundary.is_some() || !same_size {
-        return initial_object_with(image, Some(mask), guides, options).map(|w| vec![w]);
+        return initial_object_with(image, Some(mask), guides, options).map(|w| (vec![w], None));
     }
     // The whole object as `initial_object_with` makes it, keeping the prepared mask and
     // image (holes filled, inpainted) for the parts.
@@ -179,14 +193,15 @@ pub(crate) fn initial_parts(
     } else {
         (None, folds.of(&small(&filled), options))
     };
-    let keep_whole = move || -> Result<Vec<Initial>, MeshError> {
-        match whole {
-            Some(w) => Ok(vec![w]),
-            None => make_whole().map(|w| vec![w]),
-        }
-    };
+    let keep_whole =
+        |whole: Option<Initial>| -> Result<(Vec<Initial>, Option<Initial>), MeshError> {
+            match whole {
+                Some(w) => Ok((vec![w], None)),
+                None => make_whole().map(|w| (vec![w], None)),
+            }
+        };
     if fold_before < MIN_SPLIT_FOLD && holes.is_empty() {
-        return keep_whole();
+        return keep_whole(whole);
     }
     // The parts, and those whose sides give the grids, with their scale.
     let (pieces, sided, opened) = if steps == 0 {
@@ -222,7 +237,7 @@ pub(crate) fn initial_parts(
         }
     }
     let Some(pieces) = pieces.filter(|p| p.len() >= 2) else {
-        return keep_whole();
+        return keep_whole(whole);
     };
     let points = (options.cols + 1) * (options.rows + 1);
     let extent = match (options.patch_extent, &sided) {
@@ -269,7 +284,7 @@ pub(crate) fn initial_parts(
         };
         let mut init = match from_prepared(&rgb, piece, &g, &part_options, w) {
             Ok(i) => i,
-            Err(_) => return keep_whole(),
+            Err(_) => return keep_whole(whole),
         };
         let fold_after = folded(&init.warnings);
         // A part's fold under the split threshold is a sliver along its outline, as an
@@ -292,7 +307,15 @@ pub(crate) fn initial_parts(
         });
         out.push(init);
     }
-    Ok(out)
+    // The whole object's mesh paints over its holes: it is a choice only where the split
+    // opened none, or none larger than one of the whole mesh's patches (whose outline
+    // that grid could not draw anyway: the specks of a thresholded mask, not a ring's hole).
+    let whole = whole.filter(|w| {
+        let patches = (w.object.mesh.cols() * w.object.mesh.rows()).max(1);
+        let patch_area = solid.count() / patches;
+        !opened || holes.iter().all(|h| h.count() < patch_area)
+    });
+    Ok((out, whole))
 }
 
 /// The parts of `filled` (one object, its holes filled) with `holes` cut open (module

@@ -266,7 +266,12 @@ where
     let jobs = object_groups(inits);
     let fitted: Vec<Vec<(usize, Fitted)>> = jobs
         .into_par_iter()
-        .map(|(window, parts)| {
+        .map(|job| {
+            let ObjectJob {
+                window,
+                parts,
+                whole: whole_mesh,
+            } = job;
             // The job's image and guide lines, in its window, fitted as on the frame.
             let whole = window == PixelRect::of_size(w, h);
             let (rgb, options) = match whole {
@@ -305,27 +310,57 @@ where
                 });
                 Some(o)
             };
-            parts
-                .into_par_iter()
-                .map(|(k, init)| {
-                    let from = init.source;
-                    let seen = |e: ObjectEvent<'_>| observer(e.of_object(k));
-                    let budgeted = budget_of(&init);
-                    let options = budgeted.as_ref().unwrap_or(options);
-                    let fitted = match &shared {
-                        Some(s) => fit_to_target(
-                            &rgb,
-                            &s.target,
-                            Some(&s.pyramid),
-                            init,
-                            &lines,
-                            options,
-                            Instant::now(),
-                            seen,
-                        ),
-                        None => fit_initial(&rgb, init, &lines, options, seen),
-                    };
-                    let _ = observer(Event::Fitted { object: k });
+            let first = parts[0].0;
+            let evaluated_on = parts[0].1.part.as_ref().map(|p| p.object_mask.clone());
+            let fit_parts = || -> Vec<PartFit> {
+                parts
+                    .into_par_iter()
+                    .map(|(k, init)| {
+                        let from = init.source;
+                        let seen = |e: ObjectEvent<'_>| observer(e.of_object(k));
+                        let budgeted = budget_of(&init);
+                        let options = budgeted.as_ref().unwrap_or(options);
+                        let fitted = match &shared {
+                            Some(s) => fit_to_target(
+                                &rgb,
+                                &s.target,
+                                Some(&s.pyramid),
+                                init,
+                                &lines,
+                                options,
+                                Instant::now(),
+                                seen,
+                            ),
+                            None => fit_initial(&rgb, init, &lines, options, seen),
+                        };
+                        let _ = observer(Event::Fitted { object: k });
+                        (k, from, fitted)
+                    })
+                    .collect()
+            };
+            // A split object is also fitted whole, beside its parts (its events told as
+            // its first part's), and the one that draws the object better is kept
+            // (`whole_draws_better`).
+            let fit_whole = |init: Initial| {
+                let seen = |e: ObjectEvent<'_>| observer(e.of_object(first));
+                fit_initial(&rgb, init, &lines, options, seen)
+            };
+            let (mut chosen, whole_fit) = match whole_mesh {
+                Some(w) => {
+                    let (p, w) = rayon::join(fit_parts, || fit_whole(w));
+                    (p, Some(w))
+                }
+                None => (fit_parts(), None),
+            };
+            if let (Some(Ok(w)), Some(mask)) = (whole_fit, evaluated_on) {
+                if whole_draws_better(&rgb, &chosen, &w.0.mesh, &mask) {
+                    let from = chosen[0].1;
+                    chosen = vec![(first, from, Ok(w))];
+                }
+            }
+            chosen
+                .into_iter()
+                .map(|(k, from, fitted)| {
                     let fitted = fitted
                         .map(|(object, mut report)| {
                             if whole {
@@ -531,20 +566,69 @@ struct SharedTarget {
 /// `inits` in jobs of one object each, numbered, with the object's window: the parts of a
 /// split object (their `Part::object_mask` is one `Arc`, and their window one) together, in
 /// order of their first part.
-fn object_groups(inits: Vec<(Initial, PixelRect)>) -> Vec<(PixelRect, Vec<(usize, Initial)>)> {
-    let mut groups: Vec<(PixelRect, Vec<(usize, Initial)>)> = Vec::new();
-    for (k, (init, window)) in inits.into_iter().enumerate() {
-        let same = |g: &&mut (PixelRect, Vec<(usize, Initial)>)| match (&g.1[0].1.part, &init.part)
-        {
+fn object_groups(inits: Vec<(Initial, PixelRect, Option<Initial>)>) -> Vec<ObjectJob> {
+    let mut groups: Vec<ObjectJob> = Vec::new();
+    for (k, (init, window, whole)) in inits.into_iter().enumerate() {
+        let same = |g: &&mut ObjectJob| match (&g.parts[0].1.part, &init.part) {
             (Some(a), Some(b)) => std::sync::Arc::ptr_eq(&a.object_mask, &b.object_mask),
             _ => false,
         };
         match groups.iter_mut().find(same) {
-            Some(g) => g.1.push((k, init)),
-            None => groups.push((window, vec![(k, init)])),
+            Some(g) => g.parts.push((k, init)),
+            None => groups.push(ObjectJob {
+                window,
+                parts: vec![(k, init)],
+                whole,
+            }),
         }
     }
     groups
+}
+
+/// Whether the whole object's fitted `mesh` draws the object better than its fitted
+/// `parts` do, as a cut-out: the lower RMS error of the render over black (the parts in
+/// paint order) against `rgb` (the window's image) cut out by `mask` (the parts' pixels)
+/// over black, on the whole window, so that colour painted outside the object counts as
+/// much as colour wrong inside it (`docs/init.md`, Objects of any shape, 8). Parts that
+/// failed lose to the whole.
+fn whole_draws_better(rgb: &Image, parts: &[PartFit], mesh: &GradientMesh, mask: &Mask) -> bool {
+    let meshes: Option<Vec<GradientMesh>> = parts
+        .iter()
+        .map(|(_, _, f)| f.as_ref().ok().map(|(o, _)| o.mesh.clone()))
+        .collect();
+    let Some(meshes) = meshes else {
+        return true;
+    };
+    // The photo cut out by the object's mask, over black.
+    let mut cutout = rgb.clone();
+    let c = cutout.channels();
+    for (px, &m) in cutout.data_mut().chunks_exact_mut(c).zip(mask.data()) {
+        if !m {
+            px.fill(0.0);
+        }
+    }
+    let error = |meshes: &[GradientMesh]| {
+        crate::metrics::compare_render(meshes, &cutout, None, |_| {})
+            .map_or(f64::INFINITY, |m| m.rmse)
+    };
+    error(std::slice::from_ref(mesh)) < error(&meshes)
+}
+
+/// A part's fit, before it is moved to the frame: its number in paint order, its source
+/// and the fitted mesh with its report.
+type PartFit = (
+    usize,
+    Option<ObjectSource>,
+    Result<(MeshObject, ObjectReport), MeshError>,
+);
+
+/// One object to fit ([`object_groups`]): its window, its parts numbered in paint order
+/// (one if it was not split), and for a split object the whole object's mesh, when the
+/// split made it.
+struct ObjectJob {
+    window: PixelRect,
+    parts: Vec<(usize, Initial)>,
+    whole: Option<Initial>,
 }
 
 /// The guides' vector lines in the coordinates of the window `rect`.
