@@ -114,9 +114,9 @@ pub(crate) fn initial_parts(
 }
 
 /// [`initial_parts`], and with the parts of a split the whole object's mesh when it was
-/// made on the way (an object under the size of module docs, 6) and the split cut open no
-/// hole larger than one of its patches (the whole mesh paints over its holes), for the
-/// fit to choose between them.
+/// made on the way (an object under the size of module docs, 6), for the fit to choose
+/// between them (`pipeline`'s `whole_draws_better`: the whole mesh also paints over the
+/// holes the split opened, which counts against it there).
 pub(crate) fn initial_parts_or_whole(
     image: &Image,
     mask: &Mask,
@@ -307,14 +307,6 @@ pub(crate) fn initial_parts_or_whole(
         });
         out.push(init);
     }
-    // The whole object's mesh paints over its holes: it is a choice only where the split
-    // opened none, or none larger than one of the whole mesh's patches (whose outline
-    // that grid could not draw anyway: the specks of a thresholded mask, not a ring's hole).
-    let whole = whole.filter(|w| {
-        let patches = (w.object.mesh.cols() * w.object.mesh.rows()).max(1);
-        let patch_area = solid.count() / patches;
-        !opened || holes.iter().all(|h| h.count() < patch_area)
-    });
     Ok((out, whole))
 }
 
