@@ -776,4 +776,10 @@ fn a_split_that_draws_worse_than_the_whole_object_is_not_kept() {
         "kept {kept:.3} dB ({} meshes) below the whole object's {unsplit:.3} dB",
         default.artwork.meshes.len()
     );
+    // Here the whole mesh is the one kept, and the user is told why there is no split.
+    assert_eq!(default.artwork.meshes.len(), 1);
+    assert!(default.objects[0]
+        .warnings
+        .iter()
+        .any(|w| matches!(w, InitWarning::SplitNotKept { parts } if *parts > 1)));
 }

@@ -253,6 +253,13 @@ pub enum InitWarning {
         /// The folded fraction of the part's parameter square (corner zones excluded).
         fraction: f64,
     },
+    /// The object was split into parts (its Coons patch folds), but the parts, fitted,
+    /// drew it worse as a cut-out than its one mesh did, which was kept
+    /// (`docs/init.md`, Objects of any shape, 8).
+    SplitNotKept {
+        /// How many parts the split made.
+        parts: usize,
+    },
     /// One of several objects was too small for the grid asked for and got a coarser one.
     GridReduced {
         /// The grid asked for, `(cols, rows)`.
@@ -372,6 +379,11 @@ impl fmt::Display for InitWarning {
                  the object's split (guide corners would turn the split off; --no-split keeps \
                  the object whole)",
                 fraction * 100.0
+            ),
+            Self::SplitNotKept { parts } => write!(
+                f,
+                "its split into {parts} parts (which fold less) drew it worse than one mesh: \
+                 kept as one mesh"
             ),
             Self::GridReduced { from, to } => write!(
                 f,

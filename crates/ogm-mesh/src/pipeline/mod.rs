@@ -53,8 +53,8 @@ pub use self::size::{vectorize_within_size, SizeRefinement, SizeRun, MAX_SIZE_RU
 use crate::fit::{self, VectorLines};
 use crate::init::{initial_objects_from, LabelMap, PlacedMask, OBJECT_MARGIN};
 use crate::{
-    Artwork, GradientMesh, Guides, InitOptions, Initial, MeshError, MeshObject, ObjectSource,
-    RegionOptions,
+    Artwork, GradientMesh, Guides, InitOptions, InitWarning, Initial, MeshError, MeshObject,
+    ObjectSource, RegionOptions,
 };
 
 /// What to vectorize in the image.
@@ -352,9 +352,12 @@ where
                 }
                 None => (fit_parts(), None),
             };
-            if let (Some(Ok(w)), Some(mask)) = (whole_fit, evaluated_on) {
+            if let (Some(Ok(mut w)), Some(mask)) = (whole_fit, evaluated_on) {
                 if whole_draws_better(&rgb, &chosen, &w.0.mesh, &mask) {
                     let from = chosen[0].1;
+                    w.1.warnings.push(InitWarning::SplitNotKept {
+                        parts: chosen.len(),
+                    });
                     chosen = vec![(first, from, Ok(w))];
                 }
             }
