@@ -523,18 +523,14 @@ fn convex_sharp_corners_become_patch_corners() {
     });
     let poly = trace_boundary(&m, &Default::default()).unwrap();
     let fit = fit_boundary(&poly, None, &BoundaryOptions::default()).unwrap();
-    for want in [
-        DVec2::new(0.0, 30.0),
-        DVec2::new(120.0, 150.0),
-        DVec2::new(0.0, 150.0),
-    ] {
-        let d = fit
-            .corners
-            .iter()
-            .map(|c| c.distance(want))
-            .fold(f64::INFINITY, f64::min);
-        assert!(d < 1.5, "no corner at {want}: {:?}", fit.corners);
-    }
+    has_corners_at(
+        &fit,
+        &[
+            DVec2::new(0.0, 30.0),
+            DVec2::new(120.0, 150.0),
+            DVec2::new(0.0, 150.0),
+        ],
+    );
 
     // A triangle has its three vertices as patch corners (the fourth on a side).
     let (a, b, c) = (
@@ -550,12 +546,17 @@ fn convex_sharp_corners_become_patch_corners() {
     };
     let poly = trace_boundary(&mask(w, h, inside), &Default::default()).unwrap();
     let fit = fit_boundary(&poly, None, &BoundaryOptions::default()).unwrap();
-    for want in [a, b, c] {
+    has_corners_at(&fit, &[a, b, c]);
+}
+
+/// Asserts that a patch corner of `fit` lies within 1.5 px of each point of `want`.
+fn has_corners_at(fit: &ogm_mesh::BoundaryFit, want: &[DVec2]) {
+    for &p in want {
         let d = fit
             .corners
             .iter()
-            .map(|c| c.distance(want))
+            .map(|c| c.distance(p))
             .fold(f64::INFINITY, f64::min);
-        assert!(d < 1.5, "no corner at {want}: {:?}", fit.corners);
+        assert!(d < 1.5, "no corner at {p}: {:?}", fit.corners);
     }
 }
