@@ -31,7 +31,7 @@ use ogm_mesh::Artwork;
 
 use crate::atomic::write_bytes;
 use crate::shading::{mesh_shadings, shading_in, Shading};
-use crate::subdivide::{split_patches, MeshPatch, SplitOptions, SplitReport};
+use crate::subdivide::{split_patches_where, visibility, MeshPatch, SplitOptions, SplitReport};
 use crate::IoError;
 
 /// Most bytes of deflated data in one `shfill`'s string (the PLRM's 65 535-byte string limit,
@@ -105,8 +105,9 @@ pub fn to_eps(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     s.push_str("%%Creator: ogm\n%%LanguageLevel: 3\n%%Pages: 0\n%%EndComments\n");
     let _ = writeln!(s, "gsave [1 0 0 -1 0 {h}] concat");
     let mut report = SplitReport::default();
-    for mesh in &art.meshes {
-        let (patches, rep) = split_patches(mesh, opts);
+    let vis = visibility(art, opts);
+    for (k, mesh) in art.meshes.iter().enumerate() {
+        let (patches, rep) = split_patches_where(mesh, opts, vis.as_ref().and_then(|v| v.mesh(k)));
         for piece in shfill_pieces(&patches) {
             let _ = writeln!(s, "<< {} /DataSource <~", piece.dict);
             ascii85(&piece.data, &mut s);
@@ -135,6 +136,7 @@ mod tests {
     use std::io::Read;
 
     use super::*;
+    use crate::subdivide::split_patches;
 
     /// The bytes a zlib stream inflates to.
     fn inflate(data: &[u8]) -> Vec<u8> {

@@ -49,6 +49,7 @@ mod svg_doc;
 mod svg_import;
 mod svgz;
 mod validate;
+mod visibility;
 
 pub use crate::atomic::{remove_pending_temporaries, write_atomic, write_atomic_file};
 pub use crate::eps::{to_eps, write_eps, MAX_SHFILL_DATA};
@@ -70,8 +71,8 @@ pub use crate::read::read_artwork;
 pub use crate::scene::{read_scene_boundary, scene_boundary};
 pub use crate::subdivide::{
     choose_split, control_extent, least_squares_nodes, split_artwork, split_error,
-    split_error_with, split_grid, split_limits, split_patch, split_patches, MeshPatch, PatchGrid,
-    SplitOptions, SplitReport,
+    split_error_with, split_grid, split_limits, split_patch, split_patch_where, split_patches,
+    split_patches_where, visibility, MeshPatch, PatchGrid, SplitOptions, SplitReport,
 };
 pub use crate::svg::{
     to_svg, to_svg_editable, write_svg, write_svg_editable, EditableInterpolation, EditableOptions,
@@ -80,3 +81,4 @@ pub use crate::svg::{
 pub use crate::svg_import::{from_svg_str, read_svg, ImportReport, SvgImport};
 pub use crate::svgz::{is_gzip, is_svgz_path, to_svgz, GZIP_MAGIC};
 pub use crate::validate::{validate, MAX_ALPHA, MAX_COLOR, MAX_COORDINATE};
+pub use crate::visibility::{ShownMap, Visibility, MARGIN as VISIBILITY_MARGIN};

@@ -11,7 +11,7 @@ use ogm_mesh::Artwork;
 use crate::atomic::write_bytes;
 use crate::number::num;
 use crate::shading::mesh_shadings;
-use crate::subdivide::{split_patches, SplitOptions, SplitReport};
+use crate::subdivide::{split_patches_where, visibility, SplitOptions, SplitReport};
 use crate::IoError;
 
 /// The artwork as a one-page PDF document: every mesh split by [`split_patches`] and
@@ -23,8 +23,9 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     let mut report = SplitReport::default();
     // (shading dictionary, deflated stream) in paint order.
     let mut shadings: Vec<(String, Vec<u8>)> = Vec::new();
-    for mesh in &art.meshes {
-        let (patches, rep) = split_patches(mesh, opts);
+    let vis = visibility(art, opts);
+    for (k, mesh) in art.meshes.iter().enumerate() {
+        let (patches, rep) = split_patches_where(mesh, opts, vis.as_ref().and_then(|v| v.mesh(k)));
         shadings.extend(
             mesh_shadings(&patches)
                 .into_iter()

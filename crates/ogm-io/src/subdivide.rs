@@ -51,10 +51,25 @@
 //! result is clamped to `[0, 1]` (renderers clamp colour components). The split error is
 //! then measured with these colours, and a patch keeps the exact corner colours of a split
 //! when they happen to meet a smaller error ([`SplitOptions::least_squares`] off: always).
+//!
+//! # Only what shows
+//!
+//! In an artwork of several meshes much of each lies under later ones (a photo cut into
+//! regions: the background between the regions only, each region's rim under its
+//! neighbours and the spots). With [`SplitOptions::only_what_shows`] the writers locate the
+//! artwork once ([`Visibility`]: per mesh, the canvas pixels where it is the one shown,
+//! grown by [`crate::VISIBILITY_MARGIN`] for the anti-aliased edges of the meshes over it)
+//! and the error `e(k_u, k_v)` above counts only the samples whose canvas point shows
+//! ([`split_patch_where`]); a patch that shows nowhere is one sub-patch with its exact
+//! corner colours. Every sub-patch is still written: left out, the pixels that MuPDF's
+//! rasteriser leaves unpainted at the seams of the mesh on top (151 of the bundled photo's
+//! 240 000) showed the page through instead of the mesh beneath (`docs/formats.md`).
 
 use glam::{DVec2, DVec3};
 use ogm_geom::{BezierPatch, FergusonPatch};
 use ogm_mesh::{Artwork, GradientMesh};
+
+use crate::visibility::{PatchShown, ShownMap, Visibility};
 
 /// How finely to split patches for a bilinear-colour format.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,6 +88,10 @@ pub struct SplitOptions {
     /// Sub-patch corner colours by least squares (module docs, *Least-squares colours*)
     /// instead of the exact colours at the corners (default true).
     pub least_squares: bool,
+    /// Measure the colour error only where the artwork shows each mesh (module docs, *Only
+    /// what shows*; [`Visibility`]): parts under later meshes or off the canvas are not
+    /// split for colour (default true).
+    pub only_what_shows: bool,
 }
 
 impl SplitOptions {
@@ -92,6 +111,7 @@ impl Default for SplitOptions {
             samples: 5,
             min_size: Self::DEFAULT_MIN_SIZE,
             least_squares: true,
+            only_what_shows: true,
         }
     }
 }
@@ -371,15 +391,42 @@ pub fn split_error_with(
     samples: usize,
     nodes: &[DVec3],
 ) -> f64 {
+    split_error_where(color, ku, kv, samples, nodes, None)
+}
+
+/// [`split_error_with`] over the samples whose point shows (`shown`; all if `None`); 0 if
+/// none does.
+fn split_error_where(
+    color: &FergusonPatch<DVec3>,
+    ku: usize,
+    kv: usize,
+    samples: usize,
+    nodes: &[DVec3],
+    shown: Option<&PatchShown>,
+) -> f64 {
     let power = color.to_power();
     let n = samples.max(2);
     let (nu, nv) = (ku * (n - 1), kv * (n - 1));
     assert_eq!(nodes.len(), (ku + 1) * (kv + 1), "one colour per node");
-    // Exact (clamped) colours on the union of all sub-patch sample grids.
-    let exact: Vec<DVec3> = (0..=nv)
-        .flat_map(|j| (0..=nu).map(move |i| (i, j)))
-        .map(|(i, j)| clamp01(power.eval(i as f64 / nu as f64, j as f64 / nv as f64)))
-        .collect();
+    let grid = || {
+        (0..=nv)
+            .flat_map(|j| (0..=nu).map(move |i| (i, j)))
+            .map(|(i, j)| (i as f64 / nu as f64, j as f64 / nv as f64))
+    };
+    // Exact (clamped) colours on the union of all sub-patch sample grids, NaN where the
+    // sample does not show.
+    let exact: Vec<DVec3> = match shown {
+        None => grid().map(|(u, v)| clamp01(power.eval(u, v))).collect(),
+        Some(s) => grid()
+            .map(|(u, v)| {
+                if s.at(u, v) {
+                    clamp01(power.eval(u, v))
+                } else {
+                    DVec3::NAN
+                }
+            })
+            .collect(),
+    };
     let at = |i: usize, j: usize| exact[j * (nu + 1) + i];
     let node = |a: usize, b: usize| nodes[b * (ku + 1) + a];
     let mut worst = 0.0f64;
@@ -395,9 +442,13 @@ pub fn split_error_with(
             for t in 0..n {
                 for s in 0..n {
                     let (x, y) = (s as f64 / (n - 1) as f64, t as f64 / (n - 1) as f64);
+                    let f = at(i0 + s, j0 + t);
+                    if f.x.is_nan() {
+                        continue;
+                    }
                     let bl =
                         (c00 * (1.0 - x) + c10 * x) * (1.0 - y) + (c01 * (1.0 - x) + c11 * x) * y;
-                    worst = worst.max((at(i0 + s, j0 + t) - bl).abs().max_element());
+                    worst = worst.max((f - bl).abs().max_element());
                 }
             }
         }
@@ -413,7 +464,7 @@ pub fn choose_split(color: &FergusonPatch<DVec3>, opts: &SplitOptions) -> (usize
         least_squares: false,
         ..*opts
     };
-    let (k, _, err, _) = choose_split_limited(color, &exact, (kmax, kmax));
+    let (k, _, err, _) = choose_split_limited(color, &exact, (kmax, kmax), None);
     (k, err)
 }
 
@@ -454,17 +505,18 @@ fn choose_split_limited(
     color: &FergusonPatch<DVec3>,
     opts: &SplitOptions,
     (lim_u, lim_v): (usize, usize),
+    shown: Option<&PatchShown>,
 ) -> (usize, usize, f64, Vec<DVec3>) {
     let top = lim_u.max(lim_v).max(1);
     let mut last = (1, 1, f64::INFINITY, Vec::new());
     for k in 1..=top {
         let (ku, kv) = (k.min(lim_u).max(1), k.min(lim_v).max(1));
         let exact = exact_nodes(color, ku, kv);
-        let mut err = split_error_with(color, ku, kv, opts.samples, &exact);
+        let mut err = split_error_where(color, ku, kv, opts.samples, &exact, shown);
         let mut nodes = exact;
         if opts.least_squares && err > 0.0 {
             let ls = least_squares_nodes(color, ku, kv);
-            let e = split_error_with(color, ku, kv, opts.samples, &ls);
+            let e = split_error_where(color, ku, kv, opts.samples, &ls, shown);
             if e < err {
                 (err, nodes) = (e, ls);
             }
@@ -486,10 +538,28 @@ pub fn split_patch(
     r: usize,
     opts: &SplitOptions,
 ) -> (PatchGrid, SplitReport) {
+    split_patch_where(mesh, c, r, opts, None)
+}
+
+/// [`split_patch`] with the colour error measured only where the mesh shows (`shown`,
+/// module docs, *Only what shows*; everywhere if `None`): a patch that shows nowhere is
+/// one sub-patch with its exact corner colours.
+pub fn split_patch_where(
+    mesh: &GradientMesh,
+    c: usize,
+    r: usize,
+    opts: &SplitOptions,
+    shown: Option<&ShownMap>,
+) -> (PatchGrid, SplitReport) {
     let geom = mesh.patch_geometry(c, r);
     let color = mesh.patch_color(c, r);
     let lim = split_limits(&geom, opts);
-    let (ku, kv, err, nodes) = choose_split_limited(&color, opts, lim);
+    let shown = shown.map(|map| PatchShown::of(&geom, map));
+    let (ku, kv, err, nodes) = if shown.as_ref().is_some_and(PatchShown::is_nowhere) {
+        (1, 1, 0.0, exact_nodes(&color, 1, 1))
+    } else {
+        choose_split_limited(&color, opts, lim, shown.as_ref())
+    };
     let kmax = opts.max_split.max(1);
     let over = err > opts.tolerance;
     let (fu, fv) = (ku as f64, kv as f64);
@@ -525,11 +595,20 @@ pub fn split_patch(
 /// keeps one strict sign on a 9 × 9 grid), whose sub-patches then do not overlap, as a
 /// boustrophedon (odd sub-rows right to left), which paints the same pixels.
 pub fn split_patches(mesh: &GradientMesh, opts: &SplitOptions) -> (Vec<MeshPatch>, SplitReport) {
+    split_patches_where(mesh, opts, None)
+}
+
+/// [`split_patches`] with each patch split by [`split_patch_where`].
+pub fn split_patches_where(
+    mesh: &GradientMesh,
+    opts: &SplitOptions,
+    shown: Option<&ShownMap>,
+) -> (Vec<MeshPatch>, SplitReport) {
     let mut out = Vec::new();
     let mut rep = SplitReport::default();
     for r in 0..mesh.rows() {
         for c in 0..mesh.cols() {
-            let (grid, one) = split_patch(mesh, c, r, opts);
+            let (grid, one) = split_patch_where(mesh, c, r, opts, shown);
             if one_signed(&mesh.patch_geometry(c, r), 9) {
                 // Sub-patches of a patch that does not fold do not overlap (short of a patch
                 // bent round onto itself, which fitted meshes do not make), so their order
@@ -641,12 +720,20 @@ pub fn split_grid(mesh: &GradientMesh, opts: &SplitOptions) -> (PatchGrid, Split
     )
 }
 
-/// [`split_patches`] over every mesh of an artwork, in paint order.
+/// Where each mesh of `art` shows, if `opts` measures the error only there
+/// ([`SplitOptions::only_what_shows`]) and the artwork can be located.
+pub fn visibility(art: &Artwork, opts: &SplitOptions) -> Option<Visibility> {
+    opts.only_what_shows.then(|| Visibility::of(art)).flatten()
+}
+
+/// [`split_patches_where`] over every mesh of an artwork, in paint order, each where it
+/// shows ([`visibility`]).
 pub fn split_artwork(art: &Artwork, opts: &SplitOptions) -> (Vec<MeshPatch>, SplitReport) {
+    let vis = visibility(art, opts);
     let mut all = Vec::new();
     let mut rep = SplitReport::default();
-    for m in &art.meshes {
-        let (p, r) = split_patches(m, opts);
+    for (k, m) in art.meshes.iter().enumerate() {
+        let (p, r) = split_patches_where(m, opts, vis.as_ref().and_then(|v| v.mesh(k)));
         all.extend(p);
         rep.merge(&r);
     }
@@ -689,6 +776,67 @@ mod tests {
         let (k, err) = choose_split(&m.patch_color(0, 0), &SplitOptions::default());
         assert_eq!(k, 1);
         assert!(err < 1e-12, "{err}");
+    }
+
+    #[test]
+    fn only_what_shows_is_split_for_colour_and_it_stays_within_the_tolerance() {
+        // A rainbow mesh whose top half lies under a flat, opaque later mesh.
+        let back = samples::curved(4, 4, 128.0);
+        let rect = ogm_geom::CoonsPatch::rect(0.0, 0.0, 128.0, 64.0);
+        let top = GradientMesh::even(&rect, 2, 1, |_| DVec3::splat(0.5)).expect("a grid");
+        let art = Artwork {
+            width: 128,
+            height: 128,
+            meshes: vec![back.clone(), top],
+        };
+        let opts = SplitOptions::default();
+        let vis = visibility(&art, &opts).expect("located");
+        let map = vis.mesh(0).expect("the first mesh");
+        let (mut all, mut shown_only, mut nowhere) = (0, 0, 0);
+        for r in 0..back.rows() {
+            for c in 0..back.cols() {
+                let (full, _) = split_patch(&back, c, r, &opts);
+                let (grid, rep) = split_patch_where(&back, c, r, &opts, Some(map));
+                all += full.patches.len();
+                shown_only += grid.patches.len();
+                let geom = back.patch_geometry(c, r);
+                if PatchShown::of(&geom, map).is_nowhere() {
+                    nowhere += 1;
+                    assert_eq!(grid.patches.len(), 1, "patch ({c}, {r}) shows nowhere");
+                }
+                if rep.size_limited > 0 {
+                    continue;
+                }
+                // Where the patch shows, its sub-patches' bilinear colour is within the
+                // tolerance, on a denser grid than the split measures (17 × 17 a sub-patch).
+                let color = back.patch_color(c, r);
+                let (ku, kv) = (grid.cols as f64, grid.rows as f64);
+                for (k, sp) in grid.patches.iter().enumerate() {
+                    let (i, j) = ((k % grid.cols) as f64, (k / grid.cols) as f64);
+                    for t in 0..17 {
+                        for s in 0..17 {
+                            let (x, y) = (s as f64 / 16.0, t as f64 / 16.0);
+                            let (u, v) = ((i + x) / ku, (j + y) / kv);
+                            if !map.shows(geom.eval(u, v)) {
+                                continue;
+                            }
+                            let f = clamp01(color.eval(u, v));
+                            let e = (f - sp.color_at(x, y)).abs().max_element();
+                            assert!(e <= 1.5 * opts.tolerance, "patch ({c}, {r}): {e}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(nowhere >= 4, "the top row is hidden: {nowhere} patches");
+        assert!(shown_only < all, "{shown_only} sub-patches against {all}");
+        // Without `only_what_shows` the writers split everything as before.
+        let everywhere = SplitOptions {
+            only_what_shows: false,
+            ..opts
+        };
+        assert!(visibility(&art, &everywhere).is_none());
+        assert_eq!(split_artwork(&art, &everywhere).1.subpatches, all + 2);
     }
 
     #[test]
@@ -830,7 +978,7 @@ mod tests {
                 assert!(sq(&ls) < sq(&ex), "patch ({c}, {r}) split {ku}x{kv}");
             }
             // The chosen split with least-squares colours is never coarser-than-needed worse.
-            let (ku, kv, err, nodes) = choose_split_limited(&col, &opts, (32, 32));
+            let (ku, kv, err, nodes) = choose_split_limited(&col, &opts, (32, 32), None);
             assert!(err <= opts.tolerance);
             assert_eq!(nodes.len(), (ku + 1) * (kv + 1));
             assert!(ku <= choose_split(&col, &opts).0);

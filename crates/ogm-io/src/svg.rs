@@ -44,7 +44,9 @@ use ogm_mesh::{Artwork, GradientMesh};
 use crate::atomic::write_bytes;
 use crate::number::num;
 use crate::shading::is_coons;
-use crate::subdivide::{split_grid, split_patch, MeshPatch, PatchGrid, SplitOptions, SplitReport};
+use crate::subdivide::{
+    split_grid, split_patch_where, visibility, MeshPatch, PatchGrid, SplitOptions, SplitReport,
+};
 use crate::IoError;
 
 /// Decimals written for coordinates of the editable SVG: 1/100 px, the file a designer edits
@@ -325,7 +327,9 @@ pub fn to_svg(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     let mut defs = String::new();
     let mut body = String::new();
     let mut report = SplitReport::default();
+    let vis = visibility(art, opts);
     for (k, mesh) in art.meshes.iter().enumerate() {
+        let shown = vis.as_ref().and_then(|v| v.mesh(k));
         let clip = format!("ogm-clip-{k}");
         let _ = writeln!(
             defs,
@@ -335,7 +339,7 @@ pub fn to_svg(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
         let _ = writeln!(body, "<g clip-path=\"url(#{clip})\">");
         for r in 0..mesh.rows() {
             for c in 0..mesh.cols() {
-                let (grid, rep) = split_patch(mesh, c, r, opts);
+                let (grid, rep) = split_patch_where(mesh, c, r, opts, shown);
                 let id = format!("ogm-mesh-{k}-{c}-{r}");
                 mesh_xml(&grid, &id, None, EXACT_DIGITS, &mut defs);
                 let (lo, hi) = outward(
@@ -487,6 +491,7 @@ pub fn write_svg_editable(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::subdivide::split_patch;
     use ogm_geom::{Corner, FergusonPatch};
 
     #[test]
