@@ -7,8 +7,11 @@ use super::holes::Hole;
 use super::{cuts, window};
 
 /// Most object pixels the split works on at full resolution: a larger object is split on
-/// its mask halved until it has at most this many (module docs, 6).
-pub const SPLIT_PIXELS: usize = 1 << 18;
+/// its mask halved until it has at most this many (module docs, 6). 2¹⁶ (a 256 × 256
+/// square); 2¹⁸ until session 34, when 2¹⁶ took 2–9 % less CPU on the sample photos, the
+/// made masks and resampled photos for the same PSNR on average (`docs/init.md`); 2¹⁴ lost
+/// up to 0.28 dB.
+pub const SPLIT_PIXELS: usize = 1 << 16;
 
 /// How many times `filled` is halved for the split: 0 up to [`SPLIT_PIXELS`] object
 /// pixels, else the fewest halvings that bring it there, or fewer if one of the `holes`

@@ -286,9 +286,9 @@ fn a_walk_out_of_a_hole_goes_past_a_pixel_it_grazes() {
 
 #[test]
 fn a_large_object_is_split_on_its_halved_mask_and_covered_exactly() {
-    // 288,000 object pixels: over SPLIT_PIXELS, so the cuts are found on the mask halved
+    // 72,000 object pixels: over SPLIT_PIXELS, so the cuts are found on the mask halved
     // once and carried back.
-    let mask = plus(900, 240);
+    let mask = plus(450, 120);
     assert!(mask.count() > SPLIT_PIXELS);
     assert_eq!(coarse_steps(&mask, &[]), 1);
     assert_eq!(coarse_steps(&plus(120, 30), &[]), 0);
@@ -340,7 +340,7 @@ fn parts_carried_back_follow_the_coarse_seam_smoothly() {
 
 #[test]
 fn a_large_mug_is_split_on_its_halved_mask_without_painting_its_hole() {
-    let (mask, body) = mug(3.0, false);
+    let (mask, body) = mug(1.5, false);
     assert_eq!(coarse_steps(&mask.fill_holes(), &large_holes(&mask)), 1);
     let holes = large_holes(&mask);
     let masks = split_masks(&mask);
