@@ -126,7 +126,9 @@ impl BezierSpline {
     fn locate(&self, t: f64) -> (usize, f64) {
         let n = self.segments.len();
         let s = t.clamp(0.0, 1.0) * n as f64;
-        let i = (s.floor() as usize).min(n - 1);
+        // `s ≥ 0` (or NaN, which casts to 0), so truncation is the floor, without the libm
+        // call `f64::floor` is on baseline x86-64 (this runs per point of every side fit).
+        let i = (s as usize).min(n - 1);
         (i, (s - i as f64).clamp(0.0, 1.0))
     }
 

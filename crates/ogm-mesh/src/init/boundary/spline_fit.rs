@@ -19,7 +19,9 @@ fn knots(n: usize) -> Vec<f64> {
 /// vector of `n` spans ([`knots`]), and the index of the first (Cox–de Boor recursion;
 /// Piegl & Tiller, *The NURBS Book*, algorithm A2.2).
 fn basis(knot: &[f64], n: usize, t: f64) -> (usize, [f64; 4]) {
-    let span = 3 + ((t * n as f64).floor().max(0.0) as usize).min(n - 1);
+    // Truncation of the non-negative `t·n` is its floor (NaN casts to 0), without the
+    // libm call of `f64::floor` on baseline x86-64.
+    let span = 3 + ((t * n as f64).max(0.0) as usize).min(n - 1);
     let (mut left, mut right) = ([0.0; 4], [0.0; 4]);
     let mut nb = [0.0; 4];
     nb[0] = 1.0;
