@@ -131,7 +131,8 @@ impl ShownMap {
     /// Whether the mesh shows nowhere (every patch of it lies under later meshes or off
     /// the canvas).
     pub fn is_nowhere(&self) -> bool {
-        !self.on.contains(&true)
+        // A window is made only around pixels where the mesh shows.
+        self.on.is_empty()
     }
 
     /// Whether the mesh shows at (or within [`MARGIN`] of) canvas point `p`.
