@@ -95,6 +95,12 @@ pub(crate) fn decode(
             what,
         });
     }
+    // An 8-bit palette TIFF, which the decoder refuses: its indices read as grey, then
+    // coloured (`palette_tiff`).
+    if let Some((grey, palette)) = crate::palette_tiff::as_grey(bytes) {
+        return decode(&grey, options)
+            .map(|indices| crate::palette_tiff::colour(&indices, &palette));
+    }
     let reader = || {
         image::ImageReader::new(Cursor::new(bytes))
             .with_guessed_format()

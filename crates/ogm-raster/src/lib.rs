@@ -50,6 +50,7 @@ mod image;
 mod kernel;
 mod mask;
 mod multigrid;
+mod palette_tiff;
 mod png;
 mod pyramid;
 mod sample;

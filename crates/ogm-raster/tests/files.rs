@@ -86,3 +86,25 @@ fn pipeline_on_a_loaded_picture() {
     let area = c.signed_area();
     assert!((area - 320.0).abs() < 4.0, "{area}");
 }
+
+#[test]
+fn palette_tiffs_load_as_their_colours() {
+    // 24×16 px of seven palette colours (PIL, `fixtures/PROVENANCE.md`), uncompressed and
+    // LZW: the `image` crate refuses palette TIFFs; the colours must be the PNG's exactly.
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/formats");
+    let want = Image::load(fixtures.join("palette_rgb.png")).unwrap();
+    assert_eq!((want.width(), want.height()), (24, 16));
+    for name in ["palette.tif", "palette_lzw.tif"] {
+        let got = Image::load(fixtures.join(name)).unwrap();
+        assert_eq!((got.width(), got.height()), (24, 16), "{name}");
+        for y in 0..16 {
+            for x in 0..24 {
+                assert_eq!(
+                    &got.pixel(x, y)[..3],
+                    &want.pixel(x, y)[..3],
+                    "{name} ({x}, {y})"
+                );
+            }
+        }
+    }
+}
