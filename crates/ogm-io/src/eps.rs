@@ -95,7 +95,8 @@ fn shfill_pieces(patches: &[MeshPatch]) -> Vec<Shading> {
     out
 }
 
-/// The artwork as an Encapsulated PostScript file (bounding box = canvas).
+/// The artwork as an Encapsulated PostScript file (bounding box = canvas): the PDF's shadings
+/// (each mesh split by [`split_patches_where`] where it shows, [`visibility`]).
 pub fn to_eps(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
     let (w, h) = (art.width, art.height);
     let mut s = String::new();

@@ -14,7 +14,8 @@ use crate::shading::mesh_shadings;
 use crate::subdivide::{split_patches_where, visibility, SplitOptions, SplitReport};
 use crate::IoError;
 
-/// The artwork as a one-page PDF document: every mesh split by [`split_patches`] and
+/// The artwork as a one-page PDF document: every mesh split by [`split_patches_where`] where
+/// it shows ([`visibility`], with [`SplitOptions::only_what_shows`]) and
 /// painted, in order, as the shadings of `shading::mesh_shadings` (type 6 for long runs of Coons
 /// sub-patches, type 7 otherwise, 12-bit tiles where they cost less), each through its own
 /// pattern.

@@ -316,7 +316,8 @@ fn document(art: &Artwork, defs: &str, body: &str) -> Vec<u8> {
 pub const EXACT_SVG_WARN_SUBPATCHES: usize = 20_000;
 
 /// The artwork as an appearance-exact SVG document (`width × height`, viewBox = canvas,
-/// y down): every mesh patch is split by [`split_patch`] (the same split as the PDF) and
+/// y down): every mesh patch is split by [`split_patch_where`] (the same split as the PDF:
+/// for colour only where the mesh shows, [`visibility`]) and
 /// becomes a `<meshgradient>` of its own, painted in ogm's paint order (patches row-major,
 /// sub-patches row-major within each), each on the control-point box of its patch (a mesh
 /// gradient paints only inside its patches, so boxes leave no seams), all clipped to
