@@ -61,7 +61,7 @@ use glam::DVec2;
 use ogm_raster::{Connectivity, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
-pub use self::coarse::SPLIT_PIXELS;
+pub use self::coarse::{HALVED_PIXELS, SPLIT_PIXELS};
 use self::coarse::{coarse_steps, refine_parts};
 use self::cuts::{apply_cut, candidate_cuts, outline};
 pub(super) use self::cuts::{seam_mask, separate};

@@ -7,18 +7,25 @@ use super::holes::Hole;
 use super::{cuts, window};
 
 /// Most object pixels the split works on at full resolution: a larger object is split on
-/// its mask halved until it has at most this many (module docs, 6). 2¹⁶ (a 256 × 256
-/// square); 2¹⁸ until session 34, when 2¹⁶ took 2–9 % less CPU on the sample photos, the
-/// made masks and resampled photos for the same PSNR on average (`docs/init.md`); 2¹⁴ lost
-/// up to 0.28 dB.
+/// its mask halved, once up to [`HALVED_PIXELS`], else until it has at most that many
+/// (module docs, 6). 2¹⁶ (a 256 × 256 square). Until session 34 objects up to 2¹⁸ px were
+/// split at full resolution: halving those above 2¹⁶ took 2–9 % less CPU on the sample
+/// photos, made masks and resampled photos for the same PSNR on average (`docs/init.md`);
+/// halving them down to 2¹⁴ px lost up to 0.28 dB.
 pub const SPLIT_PIXELS: usize = 1 << 16;
 
+/// Most object pixels of a mask halved for the split ([`SPLIT_PIXELS`]): a larger object
+/// is halved until it has at most this many. Halving objects of 2¹⁸–2²⁰ px twice, down to
+/// 2¹⁶, lost 0.66 dB on the cherries' mask at 2.5× (`docs/init.md`).
+pub const HALVED_PIXELS: usize = 1 << 18;
+
 /// How many times `filled` is halved for the split: 0 up to [`SPLIT_PIXELS`] object
-/// pixels, else the fewest halvings that bring it there, or fewer if one of the `holes`
-/// would vanish (it would be painted over).
+/// pixels, else at least once and as often as brings it to [`HALVED_PIXELS`], or fewer if
+/// one of the `holes` would vanish (it would be painted over).
 pub(super) fn coarse_steps(filled: &Mask, holes: &[Hole]) -> u32 {
-    let mut steps = 0;
-    while filled.count() >> (2 * steps) > SPLIT_PIXELS {
+    let count = filled.count();
+    let mut steps = u32::from(count > SPLIT_PIXELS);
+    while count >> (2 * steps) > HALVED_PIXELS {
         steps += 1;
     }
     let mut small: Vec<Hole> = holes.to_vec();
