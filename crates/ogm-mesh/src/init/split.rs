@@ -46,10 +46,11 @@
 //!    grid asked for the whole object (`InitOptions::cols`, `rows`), or the extent asked
 //!    for (`InitOptions::patch_extent`). So thin parts get thin grids.
 //! 6. **Large objects.** An object of more than [`SPLIT_PIXELS`] pixels is split on its
-//!    mask halved until it has at most that many (the shape's cuts do not need a 12 MP
-//!    photo's pixels; traced and fitted at full size they took most of the run), and the
-//!    parts are carried back to its pixels (`refine_parts`); the grids come from the
-//!    halved parts' sides, scaled. Its whole mesh is made only if it is kept whole.
+//!    mask halved, once and then until it has at most [`HALVED_PIXELS`] (the shape's cuts
+//!    do not need a 12 MP photo's pixels; traced and fitted at full size they took most of
+//!    the run), and the parts are carried back to its pixels (`refine_parts`); the grids
+//!    come from the halved parts' sides, scaled. Its whole mesh is made only if it is kept
+//!    whole.
 //!
 //! Objects whose corners the guides give are never split; `InitOptions::split = false`
 //! turns the rule off.
@@ -61,8 +62,8 @@ use glam::DVec2;
 use ogm_raster::{Connectivity, Image, Mask, PixelRect};
 use rayon::prelude::*;
 
-pub use self::coarse::{HALVED_PIXELS, SPLIT_PIXELS};
 use self::coarse::{coarse_steps, refine_parts};
+pub use self::coarse::{HALVED_PIXELS, SPLIT_PIXELS};
 use self::cuts::{apply_cut, candidate_cuts, outline};
 pub(super) use self::cuts::{seam_mask, separate};
 use self::holes::{cut_holes, large_holes, with_holes, Hole};
