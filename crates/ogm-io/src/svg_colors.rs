@@ -25,7 +25,7 @@
 //! `[0, 1]`.
 
 use glam::DVec3;
-use ogm_mesh::{locate, Artwork, GradientMesh, RenderOptions};
+use ogm_mesh::{Artwork, GradientMesh};
 
 /// Samples per patch side.
 const SAMPLES: usize = 8;
@@ -33,11 +33,6 @@ const SAMPLES: usize = 8;
 const EPS: f64 = 1e-3;
 /// Weight of the patch samples beside the visible ones (module docs).
 const HIDDEN_WEIGHT: f64 = 1e-2;
-/// About how many pixel centres the visible samples are taken on: the artwork is located at
-/// the scale that gives it about this many pixels (at most 4 per canvas unit), so that small
-/// patches get samples and large canvases cost no more.
-const VISIBLE_PIXELS: f64 = 2.5e5;
-
 /// A visible sample (module docs): the patch index and the `(u, v)` shown at a pixel centre.
 pub(crate) type Shown = (usize, f64, f64);
 
@@ -45,13 +40,8 @@ pub(crate) type Shown = (usize, f64, f64);
 /// of each pixel centre where it shows, and the canvas area of one pixel. `None` if the
 /// artwork cannot be located (an empty or too large canvas).
 pub(crate) fn visible_samples(art: &Artwork) -> Option<(Vec<Vec<Shown>>, f64)> {
-    let (w, h) = (f64::from(art.width), f64::from(art.height));
-    let s = (VISIBLE_PIXELS / (w * h)).sqrt().min(4.0);
-    if !(s.is_finite() && s > 0.0) {
-        return None;
-    }
-    let opts = RenderOptions::at_scale(art.width as usize, art.height as usize, s);
-    let seen = locate(&art.meshes, &opts).ok()?;
+    // Located at about 250,000 pixels, at most 4 a canvas unit (`visibility::located`).
+    let (s, _, seen) = crate::visibility::located(art)?;
     let mut out = vec![Vec::new(); art.meshes.len()];
     for p in seen.into_iter().flatten() {
         out[p.mesh as usize].push((p.patch as usize, f64::from(p.u), f64::from(p.v)));

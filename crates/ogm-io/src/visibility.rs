@@ -13,7 +13,7 @@
 
 use glam::DVec2;
 use ogm_geom::FergusonPatch;
-use ogm_mesh::{locate, Artwork, RenderOptions};
+use ogm_mesh::{locate, Artwork, RenderOptions, Seen};
 
 use crate::subdivide::control_extent;
 
@@ -23,10 +23,26 @@ use crate::subdivide::control_extent;
 pub const MARGIN: f64 = 2.0;
 
 /// About how many pixels the artwork is located at: its canvas scaled to about this many,
-/// at most [`MAX_SCALE`] pixels a canvas unit.
+/// at most [`MAX_SCALE`] pixels a canvas unit, so that small patches get pixels and large
+/// canvases cost no more.
 const LOCATED_PIXELS: f64 = 2.5e5;
 /// See [`LOCATED_PIXELS`].
 const MAX_SCALE: f64 = 4.0;
+
+/// `art` located ([`ogm_mesh::locate`]) at about [`LOCATED_PIXELS`] pixels: the scale (pixels
+/// a canvas unit), the render options used and what each pixel centre shows. `None` for an
+/// empty canvas or one the renderer cannot take. Shared with the editable SVG's colours
+/// (`svg_colors`), which fit each mesh to what shows of it.
+pub(crate) fn located(art: &Artwork) -> Option<(f64, RenderOptions, Vec<Option<Seen>>)> {
+    let (w, h) = (f64::from(art.width), f64::from(art.height));
+    let s = (LOCATED_PIXELS / (w * h)).sqrt().min(MAX_SCALE);
+    if !(s.is_finite() && s > 0.0) {
+        return None;
+    }
+    let opts = RenderOptions::at_scale(art.width as usize, art.height as usize, s);
+    let seen = locate(&art.meshes, &opts).ok()?;
+    Some((s, opts, seen))
+}
 
 /// Where each mesh of an artwork shows ([`Visibility::of`]).
 #[derive(Clone, Debug)]
@@ -39,14 +55,8 @@ impl Visibility {
     /// [`MARGIN`]. `None` if the artwork cannot be located (an empty canvas or one too
     /// large for the renderer); the writers then split everything as shown.
     pub fn of(art: &Artwork) -> Option<Self> {
-        let (w, h) = (f64::from(art.width), f64::from(art.height));
-        let s = (LOCATED_PIXELS / (w * h)).sqrt().min(MAX_SCALE);
-        if !(s.is_finite() && s > 0.0) {
-            return None;
-        }
-        let opts = RenderOptions::at_scale(art.width as usize, art.height as usize, s);
+        let (s, opts, seen) = located(art)?;
         let (pw, ph) = (opts.width, opts.height);
-        let seen = locate(&art.meshes, &opts).ok()?;
         // The mesh shown at each pixel, u32::MAX where none.
         let top: Vec<u32> = seen
             .iter()
