@@ -64,7 +64,7 @@ pub use crate::cholesky::SparseCholesky;
 pub use crate::dense::{DenseLeastSquares, DenseProblem};
 pub use crate::error::SolveError;
 pub use crate::lm::LevenbergMarquardt;
-pub use crate::matrix::BlockSymMatrix;
+pub use crate::matrix::{BlockColumnMut, BlockSymMatrix};
 pub use crate::options::{Iteration, Options, Report, Termination};
 pub use crate::pattern::BlockPattern;
 pub use crate::problem::NormalProblem;

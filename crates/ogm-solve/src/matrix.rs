@@ -60,6 +60,31 @@ impl BlockSymMatrix {
         Some(&mut self.values[range])
     }
 
+    /// The stored values cut by block column: item `j` holds the blocks `(i, j)`, `i ≤ j`,
+    /// of column `j`. The columns are disjoint, so they can be filled in parallel, each in
+    /// an order of its own (the same for any thread count).
+    pub fn columns_mut(&mut self) -> Vec<BlockColumnMut<'_>> {
+        let Self { pattern, values } = self;
+        let pattern = &*pattern;
+        let mut rest: &mut [f64] = values;
+        let mut out = Vec::with_capacity(pattern.num_blocks());
+        for column in 0..pattern.num_blocks() {
+            // Never empty: the diagonal block is always stored.
+            let blocks = pattern.column_blocks(column);
+            let start = pattern.value_range(blocks.start).start;
+            let end = pattern.value_range(blocks.end - 1).end;
+            let (values, tail) = std::mem::take(&mut rest).split_at_mut(end - start);
+            rest = tail;
+            out.push(BlockColumnMut {
+                pattern,
+                column,
+                start,
+                values,
+            });
+        }
+        out
+    }
+
     /// Entry `(r, c)` of the full symmetric matrix (zero outside the pattern).
     pub fn get(&self, r: usize, c: usize) -> f64 {
         let (r, c) = if r <= c { (r, c) } else { (c, r) };
@@ -135,5 +160,30 @@ impl BlockSymMatrix {
             }
         }
         lo
+    }
+}
+
+/// One block column of a [`BlockSymMatrix`], mutable ([`BlockSymMatrix::columns_mut`]).
+#[derive(Debug)]
+pub struct BlockColumnMut<'m> {
+    pattern: &'m BlockPattern,
+    column: usize,
+    /// Where the column's values start in the matrix's value array.
+    start: usize,
+    values: &'m mut [f64],
+}
+
+impl BlockColumnMut<'_> {
+    /// The block column `j`.
+    pub fn column(&self) -> usize {
+        self.column
+    }
+
+    /// Block `(i, j)` of this column, `i ≤ j`, column-major, mutable; `None` if not in the
+    /// pattern.
+    pub fn block_mut(&mut self, i: usize) -> Option<&mut [f64]> {
+        let k = self.pattern.block_index(i, self.column)?;
+        let r = self.pattern.value_range(k);
+        Some(&mut self.values[r.start - self.start..r.end - self.start])
     }
 }

@@ -33,6 +33,37 @@ fn pattern_merges_pairs_and_finds_blocks() {
     ));
 }
 
+#[test]
+fn columns_are_the_matrix_blocks_cut_by_column() {
+    // Every stored block, written through its column, is the block `block_mut` sees; a
+    // block outside the pattern is `None` in both.
+    let p = BlockPattern::new(&[2, 3, 1, 2], [(1, 0), (2, 0), (3, 1), (3, 2)]).unwrap();
+    let mut a = BlockSymMatrix::zeros(p.clone());
+    let mut b = BlockSymMatrix::zeros(p.clone());
+    let mut columns = a.columns_mut();
+    assert_eq!(columns.len(), 4);
+    for col in &mut columns {
+        let j = col.column();
+        for i in 0..4 {
+            match col.block_mut(i) {
+                Some(blk) => {
+                    for (e, v) in blk.iter_mut().enumerate() {
+                        *v = (100 * i + 10 * j + e) as f64;
+                    }
+                }
+                None => assert!(i > j || p.block_index(i, j).is_none(), "({i}, {j})"),
+            }
+        }
+    }
+    for k in 0..p.num_stored_blocks() {
+        let (i, j) = p.block_coords(k);
+        for (e, v) in b.block_mut(i, j).unwrap().iter_mut().enumerate() {
+            *v = (100 * i + 10 * j + e) as f64;
+        }
+    }
+    assert_eq!(a, b);
+}
+
 /// A random SPD block matrix: `A = BᵀB + I` restricted to a pattern by building it
 /// from per-pair outer products.
 fn random_spd(pattern: &BlockPattern, seed: u64) -> BlockSymMatrix {

@@ -43,56 +43,109 @@ impl Energy<'_> {
         (vars, terms)
     }
 
-    /// Adds `k·E_a H E_bᵀ` (and its transpose, unless `same`) into `JᵀJ` (upper block
-    /// storage, column-major blocks): `h` is `n_a × n_b` (row-major) over the local
-    /// unknowns of patches with corner points `ids_a` and `ids_b` ([`Self::local_terms`]).
-    /// With `same` (`a = b`), `h` is symmetric and added once.
+    /// Adds every addend `k·E_a H E_bᵀ` (and its transpose, unless `same`) into `JᵀJ`
+    /// (upper block storage, column-major blocks): `h` is `n_a × n_b` (row-major) over the
+    /// local unknowns of patches with corner points `ids_a` and `ids_b`
+    /// ([`Self::local_terms`]). With `same` (`a = b`), `h` is symmetric and added once.
     ///
-    /// A block of two points outside the pattern (two apart, coupled by a smoothness
-    /// stencil across a patch border) is kept aside ([`Assembly`]).
-    fn add_block(
-        &self,
-        asm: &mut Assembly<'_>,
-        a: Rows<'_>,
-        b: Rows<'_>,
-        h: &[f64],
-        same: bool,
-        k: f64,
-    ) {
+    /// The block columns are filled in parallel, each block summing its addends in their
+    /// order (and, within one, corner pair by corner pair): the same sums as adding them
+    /// one after another, for any thread count. A block of two points outside the pattern
+    /// (two apart, coupled by a smoothness stencil across a patch border) is kept aside
+    /// ([`Assembly`]), in the same order.
+    fn add_blocks(&self, asm: &mut Assembly<'_>, addends: &[Addend<'_>]) {
+        let sels: Vec<_> = addends
+            .par_iter()
+            .map(|d| (self.corner_rows(d.a), self.corner_rows(d.b)))
+            .collect();
+        let pattern = asm.jtj.pattern();
+        // The addends each block column takes, in order; those with blocks outside.
+        let mut touch: Vec<Vec<u32>> = vec![Vec::new(); pattern.num_blocks()];
+        let mut far = Vec::new();
+        for (s, d) in addends.iter().enumerate() {
+            for (pa, pb) in Self::pairs(d) {
+                let (lo, hi) = (pa.min(pb), pa.max(pb));
+                if pa == pb || pattern.block_index(lo, hi).is_some() {
+                    if touch[hi].last() != Some(&(s as u32)) {
+                        touch[hi].push(s as u32);
+                    }
+                } else if far.last() != Some(&s) {
+                    far.push(s);
+                }
+            }
+        }
         let size = |id: usize| self.layout.block_size(id);
-        let (sel_a, sel_b) = (self.corner_rows(a), self.corner_rows(b));
+        asm.jtj.columns_mut().par_iter_mut().for_each(|col| {
+            for &s in &touch[col.column()] {
+                let (d, (sel_a, sel_b)) = (&addends[s as usize], &sels[s as usize]);
+                Self::add_addend(d, sel_a, sel_b, size, col);
+            }
+        });
+        let mut aside = Far {
+            pattern: asm.jtj.pattern(),
+            far: &mut asm.far,
+            size,
+        };
+        for s in far {
+            let (d, (sel_a, sel_b)) = (&addends[s], &sels[s]);
+            Self::add_addend(d, sel_a, sel_b, size, &mut aside);
+        }
+    }
+
+    /// The corner-point pairs `(p_a, p_b)` of an addend that give a block (the mirror of an
+    /// upper block of a symmetric `h` gives none), in the order they are added.
+    fn pairs<'d>(d: &'d Addend<'_>) -> impl Iterator<Item = (usize, usize)> + 'd {
+        d.a.0.iter().flat_map(move |&pa| {
+            d.b.0
+                .iter()
+                .map(move |&pb| (pa, pb))
+                .filter(move |&(pa, pb)| !(d.same && pa > pb))
+        })
+    }
+
+    /// Adds the addend's entries into the blocks `block(lo, hi)` gives (`None`: not here).
+    fn add_addend(
+        d: &Addend<'_>,
+        sel_a: &[Vec<(usize, usize)>; 4],
+        sel_b: &[Vec<(usize, usize)>; 4],
+        size: impl Fn(usize) -> usize,
+        blocks: &mut impl Blocks,
+    ) {
+        let (h, k) = (d.h, d.k);
         let nb = sel_b.iter().map(Vec::len).sum::<usize>();
         for (ka, ea) in sel_a.iter().enumerate() {
             for (kb, eb) in sel_b.iter().enumerate() {
-                let (pa, pb) = (a.0[ka], b.0[kb]);
-                let (ra, rb) = (size(pa), size(pb));
-                // Each entry `(r, c)` of the block with its value in `h`.
-                let entries = ea.iter().flat_map(|&(ia, r)| {
-                    eb.iter().map(move |&(ib, c)| (r, c, k * h[ia * nb + ib]))
-                });
-                if pa == pb {
-                    // The same point: its diagonal block (stored whole), where for two
-                    // different patches H and Hᵀ meet.
-                    let block = asm.jtj.block_mut(pa, pa).expect("diagonal blocks exist");
-                    for (r, c, v) in entries {
-                        block[c * ra + r] += v;
-                        if !same {
-                            block[r * ra + c] += v;
-                        }
-                    }
-                } else if same && pa > pb {
+                let (pa, pb) = (d.a.0[ka], d.b.0[kb]);
+                if d.same && pa > pb {
                     // The mirror of an upper block of a symmetric `h`.
-                } else {
-                    let (lo, hi) = (pa.min(pb), pa.max(pb));
-                    let block = match asm.jtj.block_mut(lo, hi) {
-                        Some(block) => block,
-                        None => asm
-                            .far
-                            .entry((lo, hi))
-                            .or_insert_with(|| vec![0.0; size(lo) * size(hi)]),
-                    };
-                    for (r, c, v) in entries {
-                        block[if pa < pb { c * ra + r } else { r * rb + c }] += v;
+                    continue;
+                }
+                let Some(block) = blocks.block(pa.min(pb), pa.max(pb)) else {
+                    continue;
+                };
+                let (ra, rb) = (size(pa), size(pb));
+                // Each entry `(r, c)` of the block takes `k·h[ia][ib]`.
+                for &(ia, r) in ea {
+                    let hr = &h[ia * nb..(ia + 1) * nb];
+                    if pa == pb {
+                        // The same point: its diagonal block (stored whole), where for two
+                        // different patches H and Hᵀ meet.
+                        for &(ib, c) in eb {
+                            let v = k * hr[ib];
+                            block[c * ra + r] += v;
+                            if !d.same {
+                                block[r * ra + c] += v;
+                            }
+                        }
+                    } else if pa < pb {
+                        for &(ib, c) in eb {
+                            block[c * ra + r] += k * hr[ib];
+                        }
+                    } else {
+                        let row = &mut block[r * rb..(r + 1) * rb];
+                        for &(ib, c) in eb {
+                            row[c] += k * hr[ib];
+                        }
                     }
                 }
             }
@@ -143,71 +196,84 @@ impl Energy<'_> {
         let mut cost = 0.0;
         let mut locals: Vec<LocalSystem> = Vec::with_capacity(corners.len());
         for (c, chunk) in corners.chunks(LOCAL_CHUNK).enumerate() {
-            let made: Option<Vec<LocalSystem>> = chunk
-                .par_iter()
-                .enumerate()
-                .map(|(i, (q, ids))| {
-                    let p = c * LOCAL_CHUNK + i;
-                    let sums = self.patch_sums(q, p, true)?;
-                    let gq = Self::q_gradient(&sums);
-                    let (vars, terms) = self.local_terms(q, ids);
-                    let nl = vars.len();
-                    // M = Lᵀ Hq (nl × 60), a row of Hq at a time, then H = M L.
-                    let mut m = vec![0.0; nl * 60];
-                    let mut hq = [0.0; 60];
-                    for i in 0..60 {
-                        if terms[i].is_empty() {
-                            continue;
-                        }
-                        Self::q_row(&sums, i, &mut hq);
-                        for &(a, ca) in &terms[i] {
-                            for j in 0..60 {
-                                m[a * 60 + j] += ca * hq[j];
+            let made: Option<Vec<LocalSystem>> =
+                chunk
+                    .par_iter()
+                    .enumerate()
+                    .map(|(i, (q, ids))| {
+                        let p = c * LOCAL_CHUNK + i;
+                        let sums = self.patch_sums(q, p, true)?;
+                        let gq = Self::q_gradient(&sums);
+                        let (vars, terms) = self.local_terms(q, ids);
+                        let nl = vars.len();
+                        // M = Lᵀ Hq (nl × 60), a row of Hq at a time, then H = M L.
+                        let mut m = vec![0.0; nl * 60];
+                        let mut hq = [0.0; 60];
+                        for i in 0..60 {
+                            if terms[i].is_empty() {
+                                continue;
+                            }
+                            Self::q_row(&sums, i, &mut hq);
+                            for &(a, ca) in &terms[i] {
+                                for j in 0..60 {
+                                    m[a * 60 + j] += ca * hq[j];
+                                }
                             }
                         }
-                    }
-                    let mut h = vec![0.0; nl * nl];
-                    for j in 0..60 {
-                        for &(b, cb) in &terms[j] {
-                            for a in 0..nl {
-                                h[a * nl + b] += m[a * 60 + j] * cb;
+                        // H[a][b] = Σ_j M[a][j]·L[j][b], over the scalars `j` that depend on
+                        // `b` in increasing order: each entry summed once, in place.
+                        let by_unknown = by_unknown(&terms, nl);
+                        let mut h = Vec::with_capacity(nl * nl);
+                        for ma in m.chunks_exact(60) {
+                            h.extend(by_unknown.iter().map(|list| {
+                                list.iter().fold(0.0, |sum, &(j, cb)| sum + ma[j] * cb)
+                            }));
+                        }
+                        let mut g = vec![0.0; nl];
+                        for i in 0..60 {
+                            for &(a, ca) in &terms[i] {
+                                g[a] += ca * gq[i];
                             }
                         }
-                    }
-                    let mut g = vec![0.0; nl];
-                    for i in 0..60 {
-                        for &(a, ca) in &terms[i] {
-                            g[a] += ca * gq[i];
-                        }
-                    }
-                    let mut geo_rows: Vec<usize> = (0..24)
-                        .flat_map(|n| terms[q_geo(n / 2, n % 2)].iter().map(|t| t.0))
-                        .collect();
-                    geo_rows.sort_unstable();
-                    geo_rows.dedup();
-                    let geo_terms = std::array::from_fn(|n| {
-                        Terms::from_pairs(
-                            terms[q_geo(n / 2, n % 2)]
-                                .iter()
-                                .map(|&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c)),
-                        )
-                    });
-                    Some(LocalSystem {
-                        vars,
-                        geo_rows,
-                        geo_terms,
-                        h,
-                        g,
-                        cost: sums.cost + sums.line_cost,
+                        let mut geo_rows: Vec<usize> = (0..24)
+                            .flat_map(|n| terms[q_geo(n / 2, n % 2)].iter().map(|t| t.0))
+                            .collect();
+                        geo_rows.sort_unstable();
+                        geo_rows.dedup();
+                        let geo_terms =
+                            std::array::from_fn(|n| {
+                                Terms::from_pairs(terms[q_geo(n / 2, n % 2)].iter().map(
+                                    |&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c),
+                                ))
+                            });
+                        Some(LocalSystem {
+                            vars,
+                            geo_rows,
+                            geo_terms,
+                            h,
+                            g,
+                            cost: sums.cost + sums.line_cost,
+                        })
                     })
+                    .collect();
+            let made = made?;
+            let addends: Vec<Addend<'_>> = made
+                .iter()
+                .zip(chunk)
+                .map(|(l, (_, ids))| Addend {
+                    a: (ids, None),
+                    b: (ids, None),
+                    h: &l.h,
+                    same: true,
+                    k: dw,
                 })
                 .collect();
-            for (mut l, (_, ids)) in made?.into_iter().zip(chunk) {
+            self.add_blocks(&mut asm, &addends);
+            for mut l in made {
                 cost += l.cost;
                 for (&v, &g) in l.vars.iter().zip(&l.g) {
                     jtr[v] += dw * g;
                 }
-                self.add_block(&mut asm, (ids, None), (ids, None), &l.h, true, dw);
                 l.h = Vec::new();
                 locals.push(l);
             }
@@ -262,7 +328,8 @@ impl Energy<'_> {
                         (m, ga, gb)
                     })
                     .collect();
-                for ((pa, pb, _), (m, ga, gb)) in chunk.iter().zip(systems) {
+                let mut addends = Vec::with_capacity(chunk.len());
+                for ((pa, pb, _), (m, ga, gb)) in chunk.iter().zip(&systems) {
                     let (la, lb) = (&locals[*pa], &locals[*pb]);
                     for (&row, g) in la.geo_rows.iter().zip(ga) {
                         jtr[la.vars[row]] += sw * g;
@@ -272,15 +339,74 @@ impl Energy<'_> {
                             jtr[lb.vars[row]] += sw * g;
                         }
                     }
-                    let a = (&corners[*pa].1, Some(la.geo_rows.as_slice()));
-                    let b = (&corners[*pb].1, Some(lb.geo_rows.as_slice()));
-                    self.add_block(&mut asm, a, b, &m, pa == pb, sw);
+                    addends.push(Addend {
+                        a: (&corners[*pa].1, Some(la.geo_rows.as_slice())),
+                        b: (&corners[*pb].1, Some(lb.geo_rows.as_slice())),
+                        h: m,
+                        same: pa == pb,
+                        k: sw,
+                    });
                 }
+                self.add_blocks(&mut asm, &addends);
             }
         }
         asm.finish();
         Some(f)
     }
+}
+
+/// Per local unknown `b` (of `nl`), the corner scalars `j` that depend on it and their
+/// coefficients, `j` increasing: the columns of `L` in `q = L·x`.
+fn by_unknown(terms: &[Terms; 60], nl: usize) -> Vec<Vec<(usize, f64)>> {
+    let mut out = vec![Vec::new(); nl];
+    for (j, t) in terms.iter().enumerate() {
+        for &(b, cb) in t {
+            out[b].push((j, cb));
+        }
+    }
+    out
+}
+
+/// Where [`Energy::add_blocks`] adds: the blocks `(lo, hi)` that are here, or `None`.
+trait Blocks {
+    fn block(&mut self, lo: usize, hi: usize) -> Option<&mut [f64]>;
+}
+
+/// One block column of `JᵀJ`: its blocks in the pattern.
+impl Blocks for ogm_solve::BlockColumnMut<'_> {
+    fn block(&mut self, lo: usize, hi: usize) -> Option<&mut [f64]> {
+        if hi == self.column() {
+            self.block_mut(lo)
+        } else {
+            None
+        }
+    }
+}
+
+/// The blocks outside the pattern, summed aside ([`Assembly`]).
+struct Far<'a, S> {
+    pattern: &'a ogm_solve::BlockPattern,
+    far: &'a mut std::collections::BTreeMap<(usize, usize), Vec<f64>>,
+    size: S,
+}
+
+impl<S: Fn(usize) -> usize> Blocks for Far<'_, S> {
+    fn block(&mut self, lo: usize, hi: usize) -> Option<&mut [f64]> {
+        if lo == hi || self.pattern.block_index(lo, hi).is_some() {
+            return None;
+        }
+        let n = (self.size)(lo) * (self.size)(hi);
+        Some(self.far.entry((lo, hi)).or_insert_with(|| vec![0.0; n]))
+    }
+}
+
+/// `k·E_a H E_bᵀ` to add into `JᵀJ` ([`Energy::add_blocks`]).
+struct Addend<'s> {
+    a: Rows<'s>,
+    b: Rows<'s>,
+    h: &'s [f64],
+    same: bool,
+    k: f64,
 }
 
 /// `JᵀJ` under assembly: blocks inside the pattern go straight into the matrix; blocks
