@@ -25,7 +25,8 @@ use crate::{GradientMesh, MeshError, MeshObject};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitOptions {
     /// Most LM iterations per pyramid level, 0 to [`MAX_ITERATIONS`]; 0 returns the
-    /// initial mesh. Default 10.
+    /// initial mesh. Default 10. With free colours the levels after the coarsest take
+    /// [`FINER_FREE_COLOR_SHARE`] of it ([`level_iterations`]).
     pub iterations: usize,
     /// Smoothness weight `λ ≥ 0` (Eq. 5). Default 50, the paper's.
     pub lambda: f64,
@@ -51,6 +52,27 @@ pub struct FitOptions {
     /// frame's shorter side allows, so that an object fitted in a window of a photo is
     /// fitted as on the whole photo. `None` (the default): the image's own size.
     pub frame_size: Option<(usize, usize)>,
+}
+
+/// The initial LM damping of the levels after the coarsest in a fit with free colours
+/// (`docs/fit.md`, Levels): they start from the coarser level's fit, where the coarsest
+/// starts from the initial mesh at damping 1 (as every level of a fit with sampled colours
+/// does).
+pub const FINER_DAMPING: f64 = 0.1;
+
+/// The share of [`FitOptions::iterations`] that the levels after the coarsest take when
+/// the colours are unknowns (`docs/fit.md`, Levels): their colours enter the residual
+/// linearly, and from the coarser level's fit, less damped, they converge in fewer steps.
+pub const FINER_FREE_COLOR_SHARE: f64 = 0.6;
+
+/// The most LM iterations at a level: [`FitOptions::iterations`], or at a level after the
+/// coarsest of a fit with free colours (`finer`) ⌈[`FINER_FREE_COLOR_SHARE`] · it⌉.
+pub fn level_iterations(opts: &FitOptions, finer: bool) -> usize {
+    if finer {
+        (opts.iterations as f64 * FINER_FREE_COLOR_SHARE).ceil() as usize
+    } else {
+        opts.iterations
+    }
 }
 
 /// The most LM iterations per level [`FitOptions::validate`] accepts.
@@ -334,7 +356,10 @@ pub(crate) fn fit_on_pyramids(
     // The unknowns carry over from level to level (they are in level-0 units); each level
     // fixes its own sampling from the mesh as it stands.
     let mut stopped = false;
+    let coarsest = pyramid.len().min(levels) - 1;
     for level in (pyramid.finest()..pyramid.len().min(levels)).rev() {
+        // A finer level of a fit with free colours (`level_iterations`, `FINER_DAMPING`).
+        let finer = level < coarsest && opts.free_colors;
         let scale = Pyramid::scale(level);
         let field = LevelField {
             image: pyramid.level(level),
@@ -362,9 +387,10 @@ pub(crate) fn fit_on_pyramids(
             .diagnose(&x)
             .map_err(|problem| MeshError::BadStart { level, problem })?;
         let solver = LevenbergMarquardt::new(Options {
-            max_iterations: opts.iterations,
-            // Full Gauss–Newton steps from a fresh mesh mostly fold it: start damped.
-            initial_damping: 1.0,
+            max_iterations: level_iterations(opts, finer),
+            // Full Gauss–Newton steps from a fresh mesh mostly fold it: start damped. A
+            // finer level with free colours starts from the coarser one's fit: less damped.
+            initial_damping: if finer { FINER_DAMPING } else { 1.0 },
             // The factorisation splits over rayon's pool; its results are bit-identical
             // for any thread count (ogm-solve's guarantee), so the fit stays deterministic.
             linear_solver_threads: 0,

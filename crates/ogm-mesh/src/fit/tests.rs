@@ -399,3 +399,69 @@ fn a_shared_pyramid_with_more_levels_fits_as_one_of_its_own() {
         (&alone.0.us, &alone.0.vs)
     );
 }
+
+#[test]
+fn a_free_colour_fit_takes_fewer_steps_at_its_finer_levels_and_still_descends() {
+    use crate::fit::{fit_with_lines, level_iterations, FitOptions, FINER_FREE_COLOR_SHARE};
+    use ogm_raster::Image;
+    let (w, h) = (256usize, 192usize);
+    let mut image = Image::new(w, h, 3);
+    for y in 0..h {
+        for x in 0..w {
+            let c = Waves.sample(DVec2::new(x as f64, y as f64)).0;
+            image
+                .pixel_mut(x, y)
+                .copy_from_slice(&[c.x as f32, c.y as f32, c.z as f32]);
+        }
+    }
+    let coons = rectangle(w as f64, h as f64);
+    let even = (0..=6).map(|i| i as f64 / 6.0).collect::<Vec<_>>();
+    // Grey colours: far from the image's, so every level has work to do.
+    let mesh = GradientMesh::from_surface(&coons, &even, &even, |_| DVec3::splat(0.5)).unwrap();
+    let object = MeshObject::new(mesh, coons, even.clone(), even);
+    let fit = |free_colors: bool| {
+        let opts = FitOptions {
+            iterations: 10,
+            levels: Some(3),
+            free_colors,
+            ..FitOptions::default()
+        };
+        let none = VectorLines::none();
+        let (_, levels) = fit_with_lines(&object, &image, None, &none, &opts, |_| {
+            std::ops::ControlFlow::Continue(())
+        })
+        .unwrap();
+        (opts, levels)
+    };
+    let (opts, levels) = fit(true);
+    assert_eq!(levels.len(), 3);
+    let finer = (opts.iterations as f64 * FINER_FREE_COLOR_SHARE).ceil() as usize;
+    assert_eq!(level_iterations(&opts, true), finer);
+    assert!(finer < opts.iterations);
+    for (k, l) in levels.iter().enumerate() {
+        let most = if k == 0 { opts.iterations } else { finer };
+        assert!(
+            l.iterations <= most,
+            "level {}: {} steps",
+            l.level,
+            l.iterations
+        );
+        assert!(
+            l.iterations == most || l.termination.converged(),
+            "level {} stopped early: {:?}",
+            l.level,
+            l.termination
+        );
+        assert!(l.final_cost < l.initial_cost, "level {}: {l:?}", l.level);
+    }
+    // The finest level's energy is down by more than half from where it started.
+    let last = levels.last().unwrap();
+    assert!(last.final_cost < 0.5 * levels[0].initial_cost, "{levels:?}");
+    // Sampled colours keep every level's iterations.
+    let (opts, levels) = fit(false);
+    assert_eq!(level_iterations(&opts, false), opts.iterations);
+    assert!(
+        levels.iter().skip(1).any(|l| l.iterations > finer),
+        "{levels:?}"
+    );
+}
