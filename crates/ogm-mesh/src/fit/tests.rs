@@ -352,12 +352,9 @@ fn default_levels_keep_patches_at_least_min_patch_pixels() {
     }
 }
 
-#[test]
-fn a_shared_pyramid_with_more_levels_fits_as_one_of_its_own() {
-    use crate::fit::{fit_levels, fit_pyramid, fit_sharing, fit_with_lines, FitOptions};
-    use ogm_raster::Image;
-    let (w, h) = (256usize, 192usize);
-    let mut image = Image::new(w, h, 3);
+/// A `w × h` image of [`Waves`], pixel `(x, y)` its value at `(x, y)`.
+fn waves_image(w: usize, h: usize) -> ogm_raster::Image {
+    let mut image = ogm_raster::Image::new(w, h, 3);
     for y in 0..h {
         for x in 0..w {
             let c = Waves.sample(DVec2::new(x as f64, y as f64)).0;
@@ -366,6 +363,14 @@ fn a_shared_pyramid_with_more_levels_fits_as_one_of_its_own() {
                 .copy_from_slice(&[c.x as f32, c.y as f32, c.z as f32]);
         }
     }
+    image
+}
+
+#[test]
+fn a_shared_pyramid_with_more_levels_fits_as_one_of_its_own() {
+    use crate::fit::{fit_levels, fit_pyramid, fit_sharing, fit_with_lines, FitOptions};
+    let (w, h) = (256usize, 192usize);
+    let image = waves_image(w, h);
     let coons = rectangle(w as f64, h as f64);
     let even = |n: usize| (0..=n).map(|i| i as f64 / n as f64).collect::<Vec<_>>();
     let object = |n: usize| {
@@ -403,17 +408,8 @@ fn a_shared_pyramid_with_more_levels_fits_as_one_of_its_own() {
 #[test]
 fn a_free_colour_fit_takes_fewer_steps_at_its_finer_levels_and_still_descends() {
     use crate::fit::{fit_with_lines, level_iterations, FitOptions, FINER_FREE_COLOR_SHARE};
-    use ogm_raster::Image;
     let (w, h) = (256usize, 192usize);
-    let mut image = Image::new(w, h, 3);
-    for y in 0..h {
-        for x in 0..w {
-            let c = Waves.sample(DVec2::new(x as f64, y as f64)).0;
-            image
-                .pixel_mut(x, y)
-                .copy_from_slice(&[c.x as f32, c.y as f32, c.z as f32]);
-        }
-    }
+    let image = waves_image(w, h);
     let coons = rectangle(w as f64, h as f64);
     let even = (0..=6).map(|i| i as f64 / 6.0).collect::<Vec<_>>();
     // Grey colours: far from the image's, so every level has work to do.
