@@ -65,13 +65,24 @@ pub const FINER_DAMPING: f64 = 0.1;
 /// linearly, and from the coarser level's fit, less damped, they converge in fewer steps.
 pub const FINER_FREE_COLOR_SHARE: f64 = 0.6;
 
-/// The most LM iterations at a level: [`FitOptions::iterations`], or at a level after the
-/// coarsest of a fit with free colours (`finer`) ⌈[`FINER_FREE_COLOR_SHARE`] · it⌉.
+/// The most LM iterations at a level: [`FitOptions::iterations`], or, at a level after the
+/// coarsest (`finer`) of a fit with free colours, ⌈[`FINER_FREE_COLOR_SHARE`] · it⌉.
 pub fn level_iterations(opts: &FitOptions, finer: bool) -> usize {
-    if finer {
+    if finer && opts.free_colors {
         (opts.iterations as f64 * FINER_FREE_COLOR_SHARE).ceil() as usize
     } else {
         opts.iterations
+    }
+}
+
+/// The initial LM damping at a level: 1 (full Gauss–Newton steps from a fresh mesh mostly
+/// fold it), or, at a level after the coarsest (`finer`) of a fit with free colours, which
+/// starts from the coarser level's fit, [`FINER_DAMPING`].
+pub fn level_damping(opts: &FitOptions, finer: bool) -> f64 {
+    if finer && opts.free_colors {
+        FINER_DAMPING
+    } else {
+        1.0
     }
 }
 
@@ -358,8 +369,7 @@ pub(crate) fn fit_on_pyramids(
     let mut stopped = false;
     let coarsest = pyramid.len().min(levels) - 1;
     for level in (pyramid.finest()..pyramid.len().min(levels)).rev() {
-        // A finer level of a fit with free colours (`level_iterations`, `FINER_DAMPING`).
-        let finer = level < coarsest && opts.free_colors;
+        let finer = level < coarsest;
         let scale = Pyramid::scale(level);
         let field = LevelField {
             image: pyramid.level(level),
@@ -388,9 +398,7 @@ pub(crate) fn fit_on_pyramids(
             .map_err(|problem| MeshError::BadStart { level, problem })?;
         let solver = LevenbergMarquardt::new(Options {
             max_iterations: level_iterations(opts, finer),
-            // Full Gauss–Newton steps from a fresh mesh mostly fold it: start damped. A
-            // finer level with free colours starts from the coarser one's fit: less damped.
-            initial_damping: if finer { FINER_DAMPING } else { 1.0 },
+            initial_damping: level_damping(opts, finer),
             // The factorisation splits over rayon's pool; its results are bit-identical
             // for any thread count (ogm-solve's guarantee), so the fit stays deterministic.
             linear_solver_threads: 0,

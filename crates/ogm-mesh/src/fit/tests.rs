@@ -407,7 +407,10 @@ fn a_shared_pyramid_with_more_levels_fits_as_one_of_its_own() {
 
 #[test]
 fn a_free_colour_fit_takes_fewer_steps_at_its_finer_levels_and_still_descends() {
-    use crate::fit::{fit_with_lines, level_iterations, FitOptions, FINER_FREE_COLOR_SHARE};
+    use crate::fit::{
+        fit_with_lines, level_damping, level_iterations, FitOptions, FINER_DAMPING,
+        FINER_FREE_COLOR_SHARE,
+    };
     let (w, h) = (256usize, 192usize);
     let image = waves_image(w, h);
     let coons = rectangle(w as f64, h as f64);
@@ -433,6 +436,8 @@ fn a_free_colour_fit_takes_fewer_steps_at_its_finer_levels_and_still_descends() 
     assert_eq!(levels.len(), 3);
     let finer = (opts.iterations as f64 * FINER_FREE_COLOR_SHARE).ceil() as usize;
     assert_eq!(level_iterations(&opts, true), finer);
+    assert_eq!(level_damping(&opts, true), FINER_DAMPING);
+    assert_eq!(level_iterations(&opts, false), opts.iterations);
     assert!(finer < opts.iterations);
     for (k, l) in levels.iter().enumerate() {
         let most = if k == 0 { opts.iterations } else { finer };
@@ -455,7 +460,8 @@ fn a_free_colour_fit_takes_fewer_steps_at_its_finer_levels_and_still_descends() 
     assert!(last.final_cost < 0.5 * levels[0].initial_cost, "{levels:?}");
     // Sampled colours keep every level's iterations.
     let (opts, levels) = fit(false);
-    assert_eq!(level_iterations(&opts, false), opts.iterations);
+    assert_eq!(level_iterations(&opts, true), opts.iterations);
+    assert_eq!(level_damping(&opts, true), 1.0);
     assert!(
         levels.iter().skip(1).any(|l| l.iterations > finer),
         "{levels:?}"
