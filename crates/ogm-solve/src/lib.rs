@@ -2,7 +2,8 @@
 //!
 //! Minimises `F(x) = ½‖r(x)‖²` with damped Gauss–Newton steps
 //! `(JᵀJ + μD) h = −Jᵀr` solved by sparse Cholesky (faer; symbolic analysis once
-//! per solve, numeric refactorisation per iteration). It knows nothing of meshes.
+//! per solve, or once for solves of one pattern in a [`Workspace`], numeric
+//! refactorisation per iteration). It knows nothing of meshes.
 //!
 //! Three ways to state a problem:
 //! - [`NormalProblem`]: the problem fills `JᵀJ` (a [`BlockSymMatrix`] with a fixed
@@ -63,7 +64,7 @@ mod sparse;
 pub use crate::cholesky::SparseCholesky;
 pub use crate::dense::{DenseLeastSquares, DenseProblem};
 pub use crate::error::SolveError;
-pub use crate::lm::LevenbergMarquardt;
+pub use crate::lm::{LevenbergMarquardt, Workspace};
 pub use crate::matrix::{BlockColumnMut, BlockSymMatrix};
 pub use crate::options::{Iteration, Options, Report, Termination};
 pub use crate::pattern::BlockPattern;

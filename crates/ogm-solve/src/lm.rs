@@ -54,7 +54,25 @@ impl LevenbergMarquardt {
         &self,
         problem: &mut P,
         x: &mut [f64],
-        mut observer: O,
+        observer: O,
+    ) -> Result<Report, SolveError>
+    where
+        P: NormalProblem + ?Sized,
+        O: FnMut(&Iteration) -> ControlFlow<()>,
+    {
+        self.solve_in(problem, x, &mut Workspace::default(), observer)
+    }
+
+    /// Like [`solve_with_observer`](Self::solve_with_observer), in `workspace`: a solve
+    /// after one on a problem of the same [`BlockPattern`](crate::BlockPattern) (and the
+    /// same `linear_solver_threads`) takes over its sparse Cholesky's symbolic analysis
+    /// and its memory instead of making them anew. The results are the same bits.
+    pub fn solve_in<P, O>(
+        &self,
+        problem: &mut P,
+        x: &mut [f64],
+        workspace: &mut Workspace,
+        observer: O,
     ) -> Result<Report, SolveError>
     where
         P: NormalProblem + ?Sized,
@@ -62,7 +80,7 @@ impl LevenbergMarquardt {
     {
         let opts = &self.options;
         opts.validate()?;
-        let pattern = problem.pattern().clone();
+        let pattern = problem.pattern();
         let n = pattern.dim();
         if x.len() != n {
             return Err(SolveError::DimensionMismatch {
@@ -73,8 +91,39 @@ impl LevenbergMarquardt {
         if !all_finite(x) {
             return Err(SolveError::InvalidStart);
         }
-        let mut chol = SparseCholesky::new(&pattern, opts.linear_solver_threads)?;
-        let mut a = BlockSymMatrix::zeros(pattern);
+        let threads = opts.linear_solver_threads;
+        let mut held = match workspace.held.take() {
+            Some(h) if h.threads == threads && h.a.pattern() == pattern => h,
+            _ => Held {
+                threads,
+                chol: SparseCholesky::new(pattern, threads)?,
+                a: BlockSymMatrix::zeros(pattern.clone()),
+                trial: None,
+            },
+        };
+        let report = self.iterate(problem, x, &mut held, observer);
+        workspace.held = Some(held);
+        report
+    }
+
+    /// The iteration of [`solve_in`](Self::solve_in), on `held`'s factorisation and
+    /// matrices (of the problem's pattern).
+    fn iterate<P, O>(
+        &self,
+        problem: &mut P,
+        x: &mut [f64],
+        held: &mut Held,
+        mut observer: O,
+    ) -> Result<Report, SolveError>
+    where
+        P: NormalProblem + ?Sized,
+        O: FnMut(&Iteration) -> ControlFlow<()>,
+    {
+        let opts = &self.options;
+        let n = x.len();
+        let chol = &mut held.chol;
+        let mut a = &mut held.a;
+        a.set_zero();
         let mut g = vec![0.0; n];
         let mut report = Report {
             termination: Termination::IterationLimit,
@@ -100,9 +149,16 @@ impl LevenbergMarquardt {
         let mut h = vec![0.0; n];
         let mut x_new = vec![0.0; n];
         // The normal equations at the trial point (`normal_equations_on_trial`).
-        let mut trial_eq = opts
-            .normal_equations_on_trial
-            .then(|| (BlockSymMatrix::zeros(a.pattern().clone()), vec![0.0; n]));
+        let mut trial_eq = match opts.normal_equations_on_trial {
+            true => {
+                let pattern = a.pattern();
+                let ta = held
+                    .trial
+                    .get_or_insert_with(|| BlockSymMatrix::zeros(pattern.clone()));
+                Some((ta, vec![0.0; n]))
+            }
+            false => None,
+        };
 
         for it in 0..opts.max_iterations {
             if gradient_cosine(&g, &diag, f) <= opts.gradient_tolerance {
@@ -262,6 +318,32 @@ impl LevenbergMarquardt {
         report.final_cost = f;
         Ok(report)
     }
+}
+
+/// What a solve leaves to the next ([`LevenbergMarquardt::solve_in`]): its sparse
+/// Cholesky (symbolic analysis, factor memory) and its normal-equation matrices, taken
+/// over by a solve on a problem of the same pattern — one mesh fitted level after level
+/// (faer's habit: memory made once, handed to each call).
+#[derive(Default)]
+pub struct Workspace {
+    held: Option<Held>,
+}
+
+impl std::fmt::Debug for Workspace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Workspace")
+            .field("pattern", &self.held.as_ref().map(|h| h.a.pattern()))
+            .finish()
+    }
+}
+
+/// A [`Workspace`]'s contents, for one pattern and thread count.
+struct Held {
+    threads: usize,
+    chol: SparseCholesky,
+    /// `JᵀJ` at the current point, and at the trial point (`normal_equations_on_trial`).
+    a: BlockSymMatrix,
+    trial: Option<BlockSymMatrix>,
 }
 
 /// Builds the normal equations; `None` if invalid or non-finite.

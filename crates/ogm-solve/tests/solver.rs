@@ -7,7 +7,7 @@ use std::ops::ControlFlow;
 use ogm_solve::{
     BlockPattern, BlockSymMatrix, DenseLeastSquares, DenseProblem, LevenbergMarquardt,
     NormalProblem, Options, ResidualBlocks, SolveError, SparseCholesky, SparseLeastSquares,
-    Termination,
+    Termination, Workspace,
 };
 use support::grid::{noise, Grid};
 use support::meshlike::{MeshLike, UNKNOWNS};
@@ -643,5 +643,46 @@ fn trials_judged_by_their_normal_equations_take_the_same_steps_with_one_evaluati
         assert_eq!(on.cost_evaluations, last, "fenced {fenced}");
         assert_eq!(on.normal_evaluations, 1 + trials - last, "fenced {fenced}");
         assert!(on.normal_evaluations + on.cost_evaluations < off.normal_evaluations + trials);
+    }
+}
+
+#[test]
+fn solves_in_one_workspace_give_the_bits_of_fresh_solves() {
+    // A workspace taken over by solves of one pattern (the fit's levels) and handed on to
+    // another pattern: every solve's iterates and costs are those of a solve on its own,
+    // with the trial's normal equations (a second matrix held) and without.
+    let solves = [
+        (12, 9, 5, true),
+        (12, 9, 8, false),
+        (12, 9, 4, true),
+        (7, 5, 6, true),
+    ];
+    let solve = |(c, r, k, on): (usize, usize, usize, bool), ws: Option<&mut Workspace>| {
+        let solver = LevenbergMarquardt::new(Options {
+            max_iterations: k,
+            normal_equations_on_trial: on,
+            ..Options::default()
+        });
+        let grid = Grid::new(c, r);
+        let mut x = grid.start();
+        let mut p = SparseLeastSquares::new(grid).unwrap();
+        let report = match ws {
+            Some(ws) => solver.solve_in(&mut p, &mut x, ws, |_| ControlFlow::Continue(())),
+            None => solver.solve(&mut p, &mut x),
+        }
+        .unwrap();
+        (x, report)
+    };
+    let mut ws = Workspace::default();
+    for s in solves {
+        let (x_fresh, fresh) = solve(s, None);
+        let (x_kept, kept) = solve(s, Some(&mut ws));
+        assert!(fresh.final_cost < fresh.initial_cost, "{s:?}");
+        assert!(x_fresh
+            .iter()
+            .zip(&x_kept)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert_eq!(fresh.cost_history, kept.cost_history, "{s:?}");
+        assert_eq!(fresh.normal_evaluations, kept.normal_evaluations, "{s:?}");
     }
 }

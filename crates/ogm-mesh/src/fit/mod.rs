@@ -12,7 +12,7 @@ mod tests;
 use std::ops::ControlFlow;
 
 use ogm_raster::{GradientOptions, GradientPyramid, Image, Pyramid, PyramidOptions};
-use ogm_solve::{Iteration, LevenbergMarquardt, Options, Termination};
+use ogm_solve::{Iteration, LevenbergMarquardt, Options, Termination, Workspace};
 
 use self::energy::Energy;
 pub use self::field::{Field, LevelField, ValueField};
@@ -367,6 +367,8 @@ pub(crate) fn fit_on_pyramids(
     // The unknowns carry over from level to level (they are in level-0 units); each level
     // fixes its own sampling from the mesh as it stands.
     let mut stopped = false;
+    // Every level's system has the mesh's pattern: one symbolic analysis for all.
+    let mut workspace = Workspace::default();
     let coarsest = pyramid.len().min(levels) - 1;
     for level in (pyramid.finest()..pyramid.len().min(levels)).rev() {
         let finer = level < coarsest;
@@ -407,7 +409,7 @@ pub(crate) fn fit_on_pyramids(
             normal_equations_on_trial: true,
             ..Options::default()
         });
-        let report = solver.solve_with_observer(&mut energy, &mut x, |it: &Iteration| {
+        let report = solver.solve_in(&mut energy, &mut x, &mut workspace, |it: &Iteration| {
             let flow = observer(Progress {
                 level,
                 iteration: it,
