@@ -5,8 +5,8 @@
 /// mimalloc instead of the system allocator: a photo's fits each allocate and free tens of
 /// MB (their factorisations' stacks, the normal equations), which glibc's malloc hands
 /// back to the system and takes again page by page; mimalloc keeps them for the next fit
-/// (`docs/regions.md`, Time: about 5 % less CPU and 8–12 % less time on the sample
-/// photos, the same bytes).
+/// (`docs/regions.md`, Measured, session 36: 1–5 % less CPU and the fastest runs 8–12 %
+/// faster on five sample photos, the same bytes).
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
