@@ -136,7 +136,7 @@ impl LevenbergMarquardt {
             final_cost: f64::NAN,
             cost_history: Vec::new(),
         };
-        let mut f = build(problem, x, &mut a, &mut g).ok_or(SolveError::InvalidStart)?;
+        let mut f = build(problem, x, a, &mut g).ok_or(SolveError::InvalidStart)?;
         report.initial_cost = f;
         report.cost_history.push(f);
         let mut diag = a.diagonal();
@@ -168,7 +168,7 @@ impl LevenbergMarquardt {
             for (sh, &s) in shift.iter_mut().zip(&scale) {
                 *sh = mu * s;
             }
-            let solved = chol.factor(&a, &shift).is_ok() && {
+            let solved = chol.factor(a, &shift).is_ok() && {
                 for (hj, gj) in h.iter_mut().zip(&g) {
                     *hj = -gj;
                 }
@@ -266,7 +266,7 @@ impl LevenbergMarquardt {
                             a.set_zero();
                             g.fill(0.0);
                             report.normal_evaluations += 1;
-                            build(problem, x, &mut a, &mut g)
+                            build(problem, x, a, &mut g)
                         }
                     };
                     match rebuilt {
