@@ -32,11 +32,6 @@ fn images_dir(args: &[String]) -> PathBuf {
         .map_or_else(|| root().join("fixtures"), PathBuf::from)
 }
 
-/// The `ogm` command's allocator (`crates/ogm-cli/src/main.rs`): the reports time the
-/// pipeline as the command runs it.
-#[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
 #[allow(clippy::print_stderr)]
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();

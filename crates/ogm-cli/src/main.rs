@@ -2,14 +2,6 @@
 //! describe and interpolate mesh files. Exit status: 0 success, 1 a failure during the
 //! work, 2 bad input or usage, 130 interrupted.
 
-/// mimalloc instead of the system allocator: a photo's fits each allocate and free tens of
-/// MB (their factorisations' stacks, the normal equations), which glibc's malloc hands
-/// back to the system and takes again page by page; mimalloc keeps them for the next fit
-/// (`docs/regions.md`, Measured, session 36: 1–5 % less CPU and the fastest runs 8–12 %
-/// faster on five sample photos, the same bytes).
-#[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
 /// `println!` that never panics: standard output closed early (`ogm info X | head -1`) is
 /// not a failure of the work, so what is left to say is dropped and the work goes on (the
 /// files still written, the exit status the work's); `println!` panics there.
