@@ -56,9 +56,19 @@ fn main() -> ExitCode {
             let mut details = Vec::new();
             let mut rest = Vec::new();
             let mut spots = None;
+            let mut runs = 3;
             let mut it = args.iter().cloned();
             while let Some(a) = it.next() {
-                if a == "--spots" {
+                if a == "--runs" {
+                    let n = it.next().unwrap_or_default();
+                    match n.parse::<usize>() {
+                        Ok(n) if n > 0 => runs = n,
+                        _ => {
+                            eprintln!("error: --runs takes a count of at least 1, got '{n}'");
+                            return ExitCode::FAILURE;
+                        }
+                    }
+                } else if a == "--spots" {
                     let n = it.next().unwrap_or_default();
                     match n.parse::<usize>() {
                         Ok(n) => spots = Some(n),
@@ -83,10 +93,10 @@ fn main() -> ExitCode {
             if details.is_empty() {
                 details.push(ogm_mesh::Detail::Medium);
             }
-            regions_report::run_all(&images_dir(&rest), &details, spots)
+            regions_report::run_all(&images_dir(&rest), &details, spots, runs)
         }
         Some("quality") => quality::run(&root(), args[1..].iter().any(|a| a == "--bless")),
-        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask quality [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR] | cargo xtask rd-report [IMAGES_DIR] | cargo xtask regions-report [IMAGES_DIR] [--detail D]... [--spots N] | cargo xtask shape-report [IMAGES_DIR] [--pictures DIR]".to_string()),
+        _ => Err("usage: cargo xtask golden [--bless] | cargo xtask quality [--bless] | cargo xtask fixtures | cargo xtask fit-report [IMAGES_DIR] | cargo xtask size-report [IMAGES_DIR] | cargo xtask rd-report [IMAGES_DIR] | cargo xtask regions-report [IMAGES_DIR] [--detail D]... [--spots N] [--runs N] | cargo xtask shape-report [IMAGES_DIR] [--pictures DIR]".to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

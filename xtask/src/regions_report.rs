@@ -1,9 +1,11 @@
-//! `cargo xtask regions-report [IMAGES_DIR] [--detail low|medium|high]... [--spots N]`
-//! (`--spots`: the most spots at every level, instead of the level's): whole-photo
-//! vectorization (no mask) on every photo of a folder, beside the single frame mesh, the
-//! smallest JPEG of the same PSNR and — when `vtracer` and `resvg` are on the PATH —
-//! VTracer at its defaults, rendered by resvg at the photo's size. Runs of ogm and VTracer
-//! alternate per photo. Prints a Markdown table (docs/regions.md).
+//! `cargo xtask regions-report [IMAGES_DIR] [--detail low|medium|high]... [--spots N]
+//! [--runs N]` (`--spots`: the most spots at every level, instead of the level's):
+//! whole-photo vectorization (no mask) on every photo of a folder, beside the single frame
+//! mesh, the smallest JPEG of the same PSNR and — when `vtracer` and `resvg` are on the
+//! PATH — VTracer at its defaults, rendered by resvg at the photo's size. Runs of ogm and
+//! VTracer alternate per photo, `--runs` times each (default 3), and the time columns are
+//! the medians (the machine's speed drifts by tens of percent within minutes). Prints a
+//! Markdown table (docs/regions.md).
 
 use std::ops::ControlFlow;
 use std::path::Path;
@@ -29,14 +31,22 @@ struct Run {
     segments: usize,
 }
 
-fn run_ogm(image: &Image, objects: Objects<'_>) -> Result<Run, String> {
+/// The seconds of one `vectorize` call on `image`, and its result.
+fn timed(
+    image: &Image,
+    objects: Objects<'_>,
+) -> Result<(ogm_mesh::pipeline::Vectorization, f64), String> {
     let options = VectorizeOptions::default();
     let start = Instant::now();
     let v = vectorize(image, objects, &Guides::default(), &options, |_| {
         ControlFlow::Continue(())
     })
     .map_err(|e| e.to_string())?;
-    let seconds = start.elapsed().as_secs_f64();
+    Ok((v, start.elapsed().as_secs_f64()))
+}
+
+fn run_ogm(image: &Image, objects: Objects<'_>) -> Result<Run, String> {
+    let (v, seconds) = timed(image, objects)?;
     let rendered = v.artwork.render_at_scale(1.0).map_err(|e| e.to_string())?;
     let psnr = metrics::compare(&image.to_rgb(), &rendered, None)
         .map_err(|e| e.to_string())?
@@ -106,8 +116,23 @@ fn run_vtracer(path: &Path, image: &Image, dir: &Path) -> Option<(f64, usize, f6
     Some((psnr, bytes, seconds))
 }
 
+/// The median of `t` (not empty).
+fn median(mut t: Vec<f64>) -> f64 {
+    t.sort_by(f64::total_cmp);
+    if t.len() % 2 == 1 {
+        t[t.len() / 2]
+    } else {
+        (t[t.len() / 2 - 1] + t[t.len() / 2]) / 2.0
+    }
+}
+
 #[allow(clippy::print_stdout)]
-pub(crate) fn run_all(dir: &Path, details: &[Detail], spots: Option<usize>) -> Result<(), String> {
+pub(crate) fn run_all(
+    dir: &Path,
+    details: &[Detail],
+    spots: Option<usize>,
+    runs: usize,
+) -> Result<(), String> {
     let photos = pngs(dir);
     if photos.is_empty() {
         return Err(format!("{}: no photos", dir.display()));
@@ -146,7 +171,19 @@ pub(crate) fn run_all(dir: &Path, details: &[Detail], spots: Option<usize>) -> R
             if let Some(n) = spots {
                 options.max_spots = n;
             }
-            let r = run_ogm(&image, Objects::Regions(&options))?;
+            let mut r = run_ogm(&image, Objects::Regions(&options))?;
+            // VTracer right after each of ogm's runs; the times are the medians.
+            let mut vt = run_vtracer(path, &image, &scratch);
+            let (mut ours, mut theirs) = (vec![r.seconds], Vec::new());
+            theirs.extend(vt.map(|v| v.2));
+            for _ in 1..runs {
+                ours.push(timed(&image, Objects::Regions(&options))?.1);
+                theirs.extend(run_vtracer(path, &image, &scratch).map(|v| v.2));
+            }
+            r.seconds = median(ours);
+            if let Some(v) = &mut vt {
+                v.2 = median(theirs);
+            }
             println!(
                 "| {name} | regions, {} | {} | {} | {} | {:.2} dB | {} | {} | {:.2} s | {} |",
                 d.name(),
@@ -159,7 +196,7 @@ pub(crate) fn run_all(dir: &Path, details: &[Detail], spots: Option<usize>) -> R
                 r.seconds,
                 jpeg(r.psnr)
             );
-            if let Some((psnr, bytes, seconds)) = run_vtracer(path, &image, &scratch) {
+            if let Some((psnr, bytes, seconds)) = vt {
                 println!(
                     "| {name} | VTracer default | – | – | – | {psnr:.2} dB | – | {} (SVG) | {seconds:.2} s | {} |",
                     kb(bytes),
@@ -178,14 +215,6 @@ pub(crate) fn run_all(dir: &Path, details: &[Detail], spots: Option<usize>) -> R
         let n = pairs.len();
         let psnr = pairs.iter().filter(|(o, v)| o.0 >= v.0).count();
         let bytes = pairs.iter().filter(|(o, v)| 10 * o.1 <= v.1).count();
-        let median = |mut t: Vec<f64>| {
-            t.sort_by(f64::total_cmp);
-            if t.len() % 2 == 1 {
-                t[t.len() / 2]
-            } else {
-                (t[t.len() / 2 - 1] + t[t.len() / 2]) / 2.0
-            }
-        };
         let ours = median(pairs.iter().map(|p| p.0 .2).collect());
         let theirs = median(pairs.iter().map(|p| p.1 .2).collect());
         println!(
