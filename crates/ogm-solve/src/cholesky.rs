@@ -353,20 +353,26 @@ fn l_positions(
 ) -> Vec<usize> {
     let (begin, end) = (symbolic.supernode_begin(), symbolic.supernode_end());
     let mut dest = vec![0; row_idx.len()];
+    // Per supernode, the place of each row of its pattern (the rows below its columns):
+    // a row's entry is written before it is read, for every row of `A` below the
+    // supernode is in its pattern.
+    let mut place = vec![usize::MAX; symbolic.nrows()];
     for s in 0..symbolic.n_supernodes() {
         let pat = symbolic.supernode(s).pattern();
         let nc = end[s] - begin[s];
         let rows = nc + pat.len();
         let val = symbolic.col_ptr_for_val()[s];
+        for (k, &i) in pat.iter().enumerate() {
+            place[i] = k;
+        }
         for j in begin[s]..end[s] {
             for p in col_ptr[j]..col_ptr[j + 1] {
                 let i = row_idx[p];
                 let local = if i < end[s] {
                     i - begin[s]
                 } else {
-                    nc + pat
-                        .binary_search(&i)
-                        .unwrap_or_else(|_| unreachable!("A's pattern is inside L's"))
+                    debug_assert_eq!(pat.get(place[i]), Some(&i), "A's pattern is inside L's");
+                    nc + place[i]
                 };
                 dest[p] = val + local + (j - begin[s]) * rows;
             }
