@@ -1,6 +1,6 @@
 //! Criterion benchmark: the fit on a 512×512 image (issue 6): one LM iteration at full
 //! resolution (set-up included: gradient planes, sampling, symbolic factorisation), and a
-//! whole default fit, for 10×10 and 20×20 meshes.
+//! whole default fit, for 10×10 and 20×20 meshes, and with free colours at 20×20.
 
 use std::ops::ControlFlow;
 
@@ -40,6 +40,15 @@ fn bench_fit(c: &mut Criterion) {
             b.iter(|| fit(&object, &rgb, None, &full, |_| ControlFlow::Continue(())).unwrap())
         });
     }
+    // Free colours, as a photo's region meshes are fitted.
+    let free = FitOptions {
+        free_colors: true,
+        ..FitOptions::default()
+    };
+    let object = initial_object(&rgb, None, 20, 20).unwrap();
+    group.bench_function("default fit, 20x20, free colours", |b| {
+        b.iter(|| fit(&object, &rgb, None, &free, |_| ControlFlow::Continue(())).unwrap())
+    });
     group.finish();
 }
 
