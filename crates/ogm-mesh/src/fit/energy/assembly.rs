@@ -43,6 +43,14 @@ impl Energy<'_> {
         (vars, terms)
     }
 
+    /// The point of each local unknown of a patch with corner points `ids`
+    /// ([`Self::local_terms`]' order).
+    fn unknown_points(&self, ids: &[usize; 4]) -> Vec<usize> {
+        ids.iter()
+            .flat_map(|&id| std::iter::repeat_n(id, self.layout.block_size(id)))
+            .collect()
+    }
+
     /// Adds every addend `k·E_a H E_bᵀ` (and its transpose, unless `same`) into `JᵀJ`
     /// (upper block storage, column-major blocks): `h` is `n_a × n_b` (row-major) over the
     /// local unknowns of patches with corner points `ids_a` and `ids_b`
@@ -196,66 +204,73 @@ impl Energy<'_> {
         let mut cost = 0.0;
         let mut locals: Vec<LocalSystem> = Vec::with_capacity(corners.len());
         for (c, chunk) in corners.chunks(LOCAL_CHUNK).enumerate() {
-            let made: Option<Vec<LocalSystem>> =
-                chunk
-                    .par_iter()
-                    .enumerate()
-                    .map(|(i, (q, ids))| {
-                        let p = c * LOCAL_CHUNK + i;
-                        let sums = self.patch_sums(q, p, true)?;
-                        let gq = Self::q_gradient(&sums);
-                        let (vars, terms) = self.local_terms(q, ids);
-                        let nl = vars.len();
-                        // M = Lᵀ Hq (nl × 60), a row of Hq at a time, then H = M L.
-                        let mut m = vec![0.0; nl * 60];
-                        let mut hq = [0.0; 60];
-                        for i in 0..60 {
-                            if terms[i].is_empty() {
-                                continue;
-                            }
-                            Self::q_row(&sums, i, &mut hq);
-                            for &(a, ca) in &terms[i] {
-                                for j in 0..60 {
-                                    m[a * 60 + j] += ca * hq[j];
-                                }
+            let made: Option<Vec<LocalSystem>> = chunk
+                .par_iter()
+                .enumerate()
+                .map(|(i, (q, ids))| {
+                    let p = c * LOCAL_CHUNK + i;
+                    let sums = self.patch_sums(q, p, true)?;
+                    let gq = Self::q_gradient(&sums);
+                    let (vars, terms) = self.local_terms(q, ids);
+                    let nl = vars.len();
+                    // M = Lᵀ Hq (nl × 60), a row of Hq at a time, then H = M L.
+                    let mut m = vec![0.0; nl * 60];
+                    let mut hq = [0.0; 60];
+                    for i in 0..60 {
+                        if terms[i].is_empty() {
+                            continue;
+                        }
+                        Self::q_row(&sums, i, &mut hq);
+                        for &(a, ca) in &terms[i] {
+                            for j in 0..60 {
+                                m[a * 60 + j] += ca * hq[j];
                             }
                         }
-                        // H[a][b] = Σ_j M[a][j]·L[j][b], over the scalars `j` that depend on
-                        // `b` in increasing order: each entry summed once, in place.
-                        let by_unknown = by_unknown(&terms, nl);
-                        let mut h = Vec::with_capacity(nl * nl);
-                        for ma in m.chunks_exact(60) {
-                            h.extend(by_unknown.iter().map(|list| {
-                                list.iter().fold(0.0, |sum, &(j, cb)| sum + ma[j] * cb)
-                            }));
-                        }
-                        let mut g = vec![0.0; nl];
-                        for i in 0..60 {
-                            for &(a, ca) in &terms[i] {
-                                g[a] += ca * gq[i];
+                    }
+                    // H[a][b] = Σ_j M[a][j]·L[j][b], over the scalars `j` that depend on
+                    // `b` in increasing order: each entry summed once, in place. Only
+                    // the blocks that `add_blocks` reads (H is symmetric, added once:
+                    // corner pairs whose first point is not after the second); the
+                    // others stay 0.
+                    let by_unknown = by_unknown(&terms, nl);
+                    let point = self.unknown_points(ids);
+                    let mut h = Vec::with_capacity(nl * nl);
+                    for (ma, &pa) in m.chunks_exact(60).zip(&point) {
+                        h.extend(by_unknown.iter().zip(&point).map(|(list, &pb)| {
+                            if pa > pb {
+                                return 0.0;
                             }
+                            list.iter().fold(0.0, |sum, &(j, cb)| sum + ma[j] * cb)
+                        }));
+                    }
+                    let mut g = vec![0.0; nl];
+                    for i in 0..60 {
+                        for &(a, ca) in &terms[i] {
+                            g[a] += ca * gq[i];
                         }
-                        let mut geo_rows: Vec<usize> = (0..24)
-                            .flat_map(|n| terms[q_geo(n / 2, n % 2)].iter().map(|t| t.0))
-                            .collect();
-                        geo_rows.sort_unstable();
-                        geo_rows.dedup();
-                        let geo_terms =
-                            std::array::from_fn(|n| {
-                                Terms::from_pairs(terms[q_geo(n / 2, n % 2)].iter().map(
-                                    |&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c),
-                                ))
-                            });
-                        Some(LocalSystem {
-                            vars,
-                            geo_rows,
-                            geo_terms,
-                            h,
-                            g,
-                            cost: sums.cost + sums.line_cost,
-                        })
+                    }
+                    let mut geo_rows: Vec<usize> = (0..24)
+                        .flat_map(|n| terms[q_geo(n / 2, n % 2)].iter().map(|t| t.0))
+                        .collect();
+                    geo_rows.sort_unstable();
+                    geo_rows.dedup();
+                    let geo_terms = std::array::from_fn(|n| {
+                        Terms::from_pairs(
+                            terms[q_geo(n / 2, n % 2)]
+                                .iter()
+                                .map(|&(l, c)| (geo_rows.binary_search(&l).expect("listed"), c)),
+                        )
+                    });
+                    Some(LocalSystem {
+                        vars,
+                        geo_rows,
+                        geo_terms,
+                        h,
+                        g,
+                        cost: sums.cost + sums.line_cost,
                     })
-                    .collect();
+                })
+                .collect();
             let made = made?;
             let addends: Vec<Addend<'_>> = made
                 .iter()
