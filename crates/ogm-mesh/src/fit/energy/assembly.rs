@@ -43,14 +43,6 @@ impl Energy<'_> {
         (vars, terms)
     }
 
-    /// The point of each local unknown of a patch with corner points `ids`
-    /// ([`Self::local_terms`]' order).
-    fn unknown_points(&self, ids: &[usize; 4]) -> Vec<usize> {
-        ids.iter()
-            .flat_map(|&id| std::iter::repeat_n(id, self.layout.block_size(id)))
-            .collect()
-    }
-
     /// Adds every addend `k·E_a H E_bᵀ` (and its transpose, unless `same`) into `JᵀJ`
     /// (upper block storage, column-major blocks): `h` is `n_a × n_b` (row-major) over the
     /// local unknowns of patches with corner points `ids_a` and `ids_b`
@@ -233,15 +225,24 @@ impl Energy<'_> {
                     // corner pairs whose first point is not after the second); the
                     // others stay 0.
                     let by_unknown = by_unknown(&terms, nl);
-                    let point = self.unknown_points(ids);
+                    let sizes = ids.map(|id| self.layout.block_size(id));
                     let mut h = Vec::with_capacity(nl * nl);
-                    for (ma, &pa) in m.chunks_exact(60).zip(&point) {
-                        h.extend(by_unknown.iter().zip(&point).map(|(list, &pb)| {
-                            if pa > pb {
-                                return 0.0;
+                    let mut rows = m.chunks_exact(60);
+                    for (&pa, &na) in ids.iter().zip(&sizes) {
+                        for ma in rows.by_ref().take(na) {
+                            let mut cols = by_unknown.as_slice();
+                            for (&pb, &nb) in ids.iter().zip(&sizes) {
+                                let (these, rest) = cols.split_at(nb);
+                                cols = rest;
+                                if pa > pb {
+                                    h.extend(std::iter::repeat_n(0.0, nb));
+                                    continue;
+                                }
+                                h.extend(these.iter().map(|list| {
+                                    list.iter().fold(0.0, |sum, &(j, cb)| sum + ma[j] * cb)
+                                }));
                             }
-                            list.iter().fold(0.0, |sum, &(j, cb)| sum + ma[j] * cb)
-                        }));
+                        }
                     }
                     let mut g = vec![0.0; nl];
                     for i in 0..60 {
