@@ -292,6 +292,60 @@ fn the_same_bytes_on_every_run_and_thread_count() {
 }
 
 #[test]
+fn every_export_of_a_vectorize_run_is_said_with_its_patches() {
+    // The editable SVG was written without a word while the PDF was said: each export now
+    // has its line, the SVG's with the artwork's patches, one SVG mesh patch each.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/crops/coffee_crema.png"
+        ),
+        dir.path().join("in.png"),
+    )
+    .unwrap();
+    let o = ogm(
+        dir.path(),
+        &[
+            "vectorize",
+            "in.png",
+            "--grid",
+            "6x3",
+            "-o",
+            "a.ogm.json",
+            "--svg",
+            "a.svg",
+            "--pdf",
+            "a.pdf",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let line = |name: &str| {
+        out.lines()
+            .find(|l| l.starts_with(&format!("wrote {name}: ")))
+            .unwrap_or_else(|| panic!("no line for {name}: {out}"))
+            .to_string()
+    };
+    let patches = |l: &str| {
+        l.split_whitespace()
+            .nth(2)
+            .unwrap()
+            .parse::<usize>()
+            .unwrap()
+    };
+    let (svg, pdf) = (line("a.svg"), line("a.pdf"));
+    assert!(
+        svg.ends_with("patches, one SVG mesh patch each (editable)"),
+        "{svg}"
+    );
+    assert!(pdf.contains("sub-patches"), "{pdf}");
+    // Both count the artwork's patches (the 6x3 background and the spots').
+    assert!(patches(&svg) >= 18, "{svg}");
+    assert_eq!(patches(&svg), patches(&pdf), "{out}");
+}
+
+#[test]
 fn compare_and_info_report_what_they_measure() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();

@@ -255,12 +255,18 @@ pub(super) fn vectorize_image(
     for (path, format) in &job.exports {
         let (bytes, rep) = crate::export::encode(art, *format, &s.split, s.quality)
             .map_err(CliError::into_work)?;
-        if let Some(rep) = rep {
-            notes.push(format!(
-                "wrote {}: {}",
-                path.display(),
-                crate::export::describe(&rep)
-            ));
+        // Every export is said, as `ogm export` says it: its subdivision, or (the editable
+        // SVG) its patches.
+        let what = match rep {
+            Some(rep) => Some(crate::export::describe(&rep)),
+            None if *format == crate::export::Format::Svg => Some(format!(
+                "{} patches, one SVG mesh patch each (editable)",
+                art.patch_count()
+            )),
+            None => None,
+        };
+        if let Some(what) = what {
+            notes.push(format!("wrote {}: {what}", path.display()));
         }
         files.push((path.clone(), crate::export::for_file(path, bytes)));
     }
