@@ -246,15 +246,7 @@ fn a_smooth_photo_says_its_region_meshes_were_dropped_or_not_fitted() {
 
 #[test]
 fn the_same_bytes_on_every_run_and_thread_count() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::copy(
-        concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../fixtures/crops/coffee_crema.png"
-        ),
-        dir.path().join("in.png"),
-    )
-    .unwrap();
+    let dir = crema_dir();
     let run = |threads: &str, tag: &str| {
         let o = Command::new(env!("CARGO_BIN_EXE_ogm"))
             .current_dir(dir.path())
@@ -295,15 +287,7 @@ fn the_same_bytes_on_every_run_and_thread_count() {
 fn every_export_of_a_vectorize_run_is_said_with_its_patches() {
     // The editable SVG was written without a word while the PDF was said: each export now
     // has its line, the SVG's with the artwork's patches, one SVG mesh patch each.
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::copy(
-        concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../fixtures/crops/coffee_crema.png"
-        ),
-        dir.path().join("in.png"),
-    )
-    .unwrap();
+    let dir = crema_dir();
     let o = ogm(
         dir.path(),
         &[
@@ -347,13 +331,8 @@ fn every_export_of_a_vectorize_run_is_said_with_its_patches() {
 
 #[test]
 fn compare_and_info_report_what_they_measure() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = crema_dir();
     let d = dir.path();
-    let crop = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../fixtures/crops/coffee_crema.png"
-    );
-    std::fs::copy(crop, d.join("in.png")).unwrap();
     // An image against itself: no error at all.
     let o = ogm(d, &["compare", "in.png", "in.png", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -451,6 +430,13 @@ const CREMA: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../fixtures/crops/coffee_crema.png"
 );
+
+/// A scratch directory holding the crema crop as `in.png`.
+fn crema_dir() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(CREMA, dir.path().join("in.png")).unwrap();
+    dir
+}
 const CURVED: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../fixtures/meshes/curved-4x3.ogm.json"
