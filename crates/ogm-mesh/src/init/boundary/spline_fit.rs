@@ -15,12 +15,75 @@ fn knots(n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The clamped uniform cubic B-spline basis of `n` spans ([`knots`]) as polynomials: on
+/// span `i` (`i/n ≤ t ≤ (i+1)/n`) the four functions non-zero there are
+/// `N₍ᵢ₊ₖ₎(t) = Σₚ cᵢₖₚ uᵖ` in the local parameter `u = n·t − i`. The coefficients come
+/// from the Cox–de Boor recursion ([`basis_recursive`]) carried out on polynomials in `u`
+/// (`t = (i + u)/n`, so `t − κ` and `κ − t` are linear in `u` and the recursion's
+/// denominators are knot differences), once per span; a point's basis is then four cubics
+/// by Horner's rule, without the recursion's six divisions.
+struct Basis {
+    n: usize,
+    spans: Vec<[[f64; 4]; 4]>,
+}
+
+impl Basis {
+    fn new(n: usize) -> Self {
+        let knot = knots(n);
+        let nf = n as f64;
+        // `p · (a + b·u)` for `p` of degree at most 2.
+        let times = |p: [f64; 4], [a, b]: [f64; 2]| {
+            [
+                a * p[0],
+                a * p[1] + b * p[0],
+                a * p[2] + b * p[1],
+                a * p[3] + b * p[2],
+            ]
+        };
+        let spans = (0..n)
+            .map(|i| {
+                let span = 3 + i;
+                let t0 = i as f64 / nf;
+                let (mut left, mut right) = ([[0.0; 2]; 4], [[0.0; 2]; 4]);
+                let mut nb = [[0.0; 4]; 4];
+                nb[0][0] = 1.0;
+                for j in 1..=3 {
+                    left[j] = [t0 - knot[span + 1 - j], 1.0 / nf];
+                    right[j] = [knot[span + j] - t0, -1.0 / nf];
+                    let mut saved = [0.0; 4];
+                    for r in 0..j {
+                        let den = knot[span + r + 1] - knot[span + 1 - j + r];
+                        let temp = nb[r].map(|c| c / den);
+                        let next = times(temp, right[r + 1]);
+                        nb[r] = std::array::from_fn(|p| saved[p] + next[p]);
+                        saved = times(temp, left[j - r]);
+                    }
+                    nb[j] = saved;
+                }
+                nb
+            })
+            .collect();
+        Self { n, spans }
+    }
+
+    /// The four basis functions non-zero at `t` and the index of the first.
+    fn at(&self, t: f64) -> (usize, [f64; 4]) {
+        // Truncation of the non-negative `t·n` is its floor (NaN casts to 0), without the
+        // libm call of `f64::floor` on baseline x86-64.
+        let x = (t * self.n as f64).max(0.0);
+        let i = (x as usize).min(self.n - 1);
+        let u = x - i as f64;
+        let c = &self.spans[i];
+        (i, c.map(|p| ((p[3] * u + p[2]) * u + p[1]) * u + p[0]))
+    }
+}
+
 /// The four cubic B-spline basis functions non-zero at `t` on the clamped uniform knot
-/// vector of `n` spans ([`knots`]), and the index of the first (Cox–de Boor recursion;
-/// Piegl & Tiller, *The NURBS Book*, algorithm A2.2).
-fn basis(knot: &[f64], n: usize, t: f64) -> (usize, [f64; 4]) {
-    // Truncation of the non-negative `t·n` is its floor (NaN casts to 0), without the
-    // libm call of `f64::floor` on baseline x86-64.
+/// vector `knot` of `n` spans, and the index of the first, by the Cox–de Boor recursion
+/// (Piegl & Tiller, *The NURBS Book*, algorithm A2.2): the reference [`Basis`] is made
+/// and tested by.
+#[cfg(test)]
+fn basis_recursive(knot: &[f64], n: usize, t: f64) -> (usize, [f64; 4]) {
     let span = 3 + ((t * n as f64).max(0.0) as usize).min(n - 1);
     let (mut left, mut right) = ([0.0; 4], [0.0; 4]);
     let mut nb = [0.0; 4];
@@ -88,11 +151,11 @@ fn lsq_spline(pts: &[DVec2], ts: &[f64], n: usize) -> Option<BezierSpline> {
     let ncp = n + 3;
     let m = ncp - 2; // unknowns D_1 .. D_{n+1}
     let (p0, pm) = (pts[0], pts[pts.len() - 1]);
-    let knot = knots(n);
+    let basis = Basis::new(n);
     let mut a = vec![0.0; m * m];
     let mut rhs = vec![DVec2::ZERO; m];
     for (&p, &t) in pts.iter().zip(ts) {
-        let (first, nb) = basis(&knot, n, t);
+        let (first, nb) = basis.at(t);
         let mut target = p;
         for (k, &w) in nb.iter().enumerate() {
             let j = first + k;
@@ -146,7 +209,7 @@ fn lsq_spline(pts: &[DVec2], ts: &[f64], n: usize) -> Option<BezierSpline> {
     d.extend_from_slice(&rhs);
     d.push(pm);
     let eval = |t: f64| {
-        let (first, nb) = basis(&knot, n, t);
+        let (first, nb) = basis.at(t);
         (0..4).map(|k| d[first + k] * nb[k]).sum::<DVec2>()
     };
     let mut joins: Vec<DVec2> = (0..=n).map(|i| eval(i as f64 / n as f64)).collect();
@@ -301,4 +364,32 @@ pub fn fit_side(points: &[DVec2], tolerance: f64, max_segments: usize) -> SideFi
         max_error: f64::INFINITY,
         mean_error: f64::INFINITY,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The basis polynomials give the recursion's basis (to rounding) on every span,
+    /// and every basis is a partition of unity.
+    #[test]
+    fn the_basis_polynomials_are_the_recursions_basis() {
+        for n in 1..=20 {
+            let knot = knots(n);
+            let basis = Basis::new(n);
+            for k in 0..=997 {
+                let t = k as f64 / 997.0;
+                let (i, fast) = basis.at(t);
+                let (j, slow) = basis_recursive(&knot, n, t);
+                assert_eq!(i, j, "n {n} t {t}");
+                for (a, b) in fast.iter().zip(&slow) {
+                    assert!(
+                        (a - b).abs() < 1e-14,
+                        "n {n} t {t}: {fast:?} against {slow:?}"
+                    );
+                }
+                assert!((fast.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+            }
+        }
+    }
 }
