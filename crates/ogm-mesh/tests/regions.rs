@@ -206,6 +206,47 @@ fn regions_cover_the_frame_and_layers_never_make_it_worse() {
     );
 }
 
+/// A dark photo (the scene at 15 % of its brightness) is cut into the regions of the bright
+/// one: its regions are found with its contrast stretched (`contrast_gain`), where the
+/// colour distances of the bright scene's thresholds saw one region and a blur.
+#[test]
+fn a_dark_photo_is_cut_into_the_regions_of_the_bright_one() {
+    let bright = scene(128, 96);
+    let mut dark = bright.clone();
+    dark.data_mut().iter_mut().for_each(|v| *v *= 0.15);
+    let options = RegionOptions {
+        background: (2, 2),
+        ..RegionOptions::default()
+    };
+    let b = run(&bright, &options).unwrap();
+    let d = run(&dark, &options).unwrap();
+    let (rb, rd) = (b.regions.as_ref().unwrap(), d.regions.as_ref().unwrap());
+    assert_eq!(rb.contrast_gain, 1.0, "the bright scene spans the range");
+    assert!(
+        rd.contrast_gain > 3.0,
+        "the dark one is stretched: {}",
+        rd.contrast_gain
+    );
+    assert_eq!(
+        rd.kept, rb.kept,
+        "the disk, the rectangle and the triangle: {rd:?}"
+    );
+    let rendered = d.artwork.render_at_scale(1.0).unwrap();
+    assert_eq!(unpainted(&rendered), 0, "every pixel is painted");
+    // The same scene drawn as well relative to its contrast: within 3 dB of the bright
+    // scene's PSNR plus the 16.5 dB its 15 % brightness adds (measured: 30.31 dB bright).
+    let psnr = |image: &Image, v: &Vectorization| {
+        let r = v.artwork.render_at_scale(1.0).unwrap();
+        metrics::compare(image, &r, None).unwrap().psnr
+    };
+    let (pb, pd) = (psnr(&bright, &b), psnr(&dark, &d));
+    let shift = -20.0 * 0.15f64.log10();
+    assert!(
+        pd > pb + shift - 3.0,
+        "dark {pd:.2} dB, bright {pb:.2} dB (+{shift:.1})"
+    );
+}
+
 /// Twelve small bright disks (radius 2 to 3.5 px): centre, radius, colour.
 fn marks(w: usize, h: usize) -> Vec<(f32, f32, f32, [f32; 3])> {
     (0..12)

@@ -359,7 +359,7 @@ pub(super) fn vectorize_image(
     }
     let what = match (&result.regions, &result.objects[..]) {
         (Some(r), [bg, ..]) => format!(
-            "{} mesh{}: {}x{} background mesh, {} region mesh{}{} ({} region{} found, {} mask{} large enough{}{}{}{})",
+            "{} mesh{}: {}x{} background mesh, {} region mesh{}{} ({} region{} found{}, {} mask{} large enough{}{}{}{})",
             art.meshes.len(),
             if art.meshes.len() == 1 { "" } else { "es" },
             bg.grid.0,
@@ -373,6 +373,11 @@ pub(super) fn vectorize_image(
             },
             r.segments,
             if r.segments == 1 { "" } else { "s" },
+            // A dark or faded photo's regions are found on its contrast stretched.
+            match r.contrast_gain > 1.0 {
+                true => format!(" with the contrast stretched {:.1}x", r.contrast_gain),
+                false => String::new(),
+            },
             r.candidates,
             // A region opened into parts gives a mask for each.
             if r.candidates == 1 { "" } else { "s" },

@@ -17,7 +17,10 @@ pub use self::options::{
     InitOptions, InitWarning, Initial, ObjectSource, Part, MAX_GRID_SIDE, MINOR_FOLD,
     MINOR_SIDE_ERROR,
 };
-pub use self::regions::{region_masks, Detail, RegionMasks, RegionOptions};
+pub use self::regions::{
+    contrast_gain, region_masks, Detail, RegionMasks, RegionOptions, CONTRAST_RANGE,
+    MAX_CONTRAST_GAIN,
+};
 pub use self::several::{initial_objects, masks_from_labels};
 pub(crate) use self::several::{initial_objects_from, LabelMap, PlacedMask, OBJECT_MARGIN};
 pub(crate) use self::single::grid_for_extent;

@@ -212,6 +212,26 @@ impl RegionOptions {
     /// same or fewer bytes than before the split, `docs/regions.md`).
     pub const DEFAULT_SPOT_COST: f64 = 0.75;
 
+    /// These options for a photo whose contrast is stretched by `gain`
+    /// ([`contrast_gain`]): the thresholds in colour units scaled so that the regions'
+    /// decisions are those of the photo with its colours multiplied by `gain` — the
+    /// segmentation's scale `k` (edge weights are colour distances) and
+    /// [`RegionOptions::spot_error`] by `1/gain`, the costs in squared error
+    /// ([`RegionOptions::point_cost`], [`RegionOptions::spot_cost`]) by `1/gain²`. A
+    /// gain of 1 leaves them as they are.
+    pub fn for_contrast(&self, gain: f64) -> RegionOptions {
+        RegionOptions {
+            segment: SegmentOptions {
+                scale: (self.segment.scale as f64 / gain) as f32,
+                ..self.segment
+            },
+            point_cost: self.point_cost / (gain * gain),
+            spot_cost: self.spot_cost / (gain * gain),
+            spot_error: (self.spot_error as f64 / gain) as f32,
+            ..self.clone()
+        }
+    }
+
     /// Checks every field against its range.
     ///
     /// # Errors
@@ -319,6 +339,61 @@ pub struct RegionMasks {
     /// Regions large enough to mesh left out, the smallest, past
     /// [`RegionOptions::max_regions`].
     pub over_cap: usize,
+}
+
+/// The contrast a photo's colours are taken to span at least: the largest, over its
+/// channels, of the range between the 0.1th and the 99.9th percentiles. Photos spanning
+/// at least half the range (the sample photos span 0.78–1.0) are segmented as they are; a
+/// dark or faded one is segmented as if stretched to it ([`contrast_gain`]).
+pub const CONTRAST_RANGE: f64 = 0.5;
+
+/// The most [`contrast_gain`] stretches a photo by (two stops): a nearly uniform image's
+/// noise is not cut into regions.
+pub const MAX_CONTRAST_GAIN: f64 = 4.0;
+
+/// The factor the regions' decisions stretch `image`'s contrast by
+/// ([`RegionOptions::for_contrast`]): `CONTRAST_RANGE / r`, with `r` the largest over its
+/// (up to three) channels of the range between the 0.1th and 99.9th percentiles of its
+/// values (clamped to 0–1, from a 4096-bin histogram; so dark text on a page, a tenth of a
+/// percent of its pixels, counts), at least 1 and at most [`MAX_CONTRAST_GAIN`]; 1 for a
+/// uniform image. An
+/// underexposed photo (the chelsea photo darkened to 18 %, made for the check: `r` = 0.15)
+/// was one region and one 10×10 mesh, a blur; with the gain (3.3) its eyes and nose are
+/// regions (`docs/regions.md`, Dark and faded photos).
+pub fn contrast_gain(image: &Image) -> f64 {
+    const BINS: usize = 4096;
+    let c = image.channels();
+    let n = image.width() * image.height();
+    if n == 0 {
+        return 1.0;
+    }
+    let range = (0..c.min(3))
+        .map(|ch| {
+            let mut hist = vec![0usize; BINS];
+            for v in image.data().iter().skip(ch).step_by(c) {
+                // NaN casts to bin 0.
+                let b = (v.clamp(0.0, 1.0) * (BINS - 1) as f32).round() as usize;
+                hist[b.min(BINS - 1)] += 1;
+            }
+            // The first bin whose cumulative count reaches `q` of the pixels.
+            let at = |q: f64| {
+                let need = (q * n as f64).ceil().max(1.0) as usize;
+                let mut cum = 0;
+                hist.iter()
+                    .position(|&h| {
+                        cum += h;
+                        cum >= need
+                    })
+                    .unwrap_or(BINS - 1)
+            };
+            (at(0.999) - at(0.001).min(at(0.999))) as f64 / (BINS - 1) as f64
+        })
+        .fold(0.0f64, f64::max);
+    // A uniform image has no contrast to stretch.
+    match range > 0.0 {
+        true => (CONTRAST_RANGE / range).clamp(1.0, MAX_CONTRAST_GAIN),
+        false => 1.0,
+    }
 }
 
 /// The regions of `image` to mesh, in paint order (module docs).
@@ -464,6 +539,40 @@ fn owned_boxes(owner: &[u32], w: usize, n: usize) -> Vec<Option<PixelRect>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A grey ramp from `lo` to `hi` along x, one row a value.
+    fn ramp(lo: f32, hi: f32) -> Image {
+        let (w, h) = (200, 4);
+        let mut img = Image::new(w, h, 3);
+        for y in 0..h {
+            for x in 0..w {
+                let v = lo + (hi - lo) * x as f32 / (w - 1) as f32;
+                img.pixel_mut(x, y).copy_from_slice(&[v, v, v]);
+            }
+        }
+        img
+    }
+
+    /// The gain is `CONTRAST_RANGE` over the 1st–99th percentile range, from 1 (a photo
+    /// spanning half the range or more, or none at all) to `MAX_CONTRAST_GAIN` (a nearly
+    /// uniform one), and the options at gain 1 are the options.
+    #[test]
+    fn the_contrast_gain_stretches_a_narrow_range_to_half_the_range() {
+        assert_eq!(contrast_gain(&ramp(0.1, 0.9)), 1.0);
+        assert_eq!(contrast_gain(&ramp(0.0, 0.55)), 1.0);
+        // 0.3–0.5: the percentiles lie 0.2 % of the range inside, 0.1996 apart.
+        let g = contrast_gain(&ramp(0.3, 0.5));
+        assert!((g - 0.5 / 0.1996).abs() < 0.02, "{g}");
+        assert_eq!(contrast_gain(&ramp(0.4, 0.41)), MAX_CONTRAST_GAIN);
+        assert_eq!(contrast_gain(&Image::new(8, 8, 3)), 1.0);
+        let o = RegionOptions::default();
+        assert_eq!(o.for_contrast(1.0), o);
+        let s = o.for_contrast(2.0);
+        assert_eq!(s.segment.scale, o.segment.scale / 2.0);
+        assert_eq!(s.spot_error, o.spot_error / 2.0);
+        assert_eq!(s.point_cost, o.point_cost / 4.0);
+        assert_eq!(s.spot_cost, o.spot_cost / 4.0);
+    }
 
     /// A disk of one colour on a horizontal ramp of another.
     fn disk_on_ramp(w: usize, h: usize) -> Image {

@@ -77,7 +77,9 @@ use super::{
     VectorizeOptions,
 };
 use crate::fit::{Progress, VectorLines};
-use crate::init::{grid_for_extent, initial_object_with, initial_parts, region_masks};
+use crate::init::{
+    contrast_gain, grid_for_extent, initial_object_with, initial_parts, region_masks,
+};
 use crate::{
     Artwork, GradientMesh, Guides, InitOptions, InitWarning, Initial, MeshError, ObjectSource,
     RegionOptions,
@@ -113,6 +115,10 @@ pub struct RegionReport {
     pub work_size: Option<(usize, usize)>,
     /// What a target or budget did (`VectorizeOptions::adaptive`): the artworks made.
     pub refinement: Option<ArtworkRefinement>,
+    /// The factor the regions' decisions stretched the photo's contrast by
+    /// ([`contrast_gain`](crate::init::contrast_gain)): 1 for a photo spanning at least
+    /// [`CONTRAST_RANGE`](crate::init::CONTRAST_RANGE).
+    pub contrast_gain: f64,
 }
 
 /// One mesh to fit: its initial object, what it is fitted to (`None`: the photo), its region
@@ -218,6 +224,17 @@ where
     O: Fn(Event<'_>) -> ControlFlow<()> + Sync,
 {
     let (w, h) = (rgb.width(), rgb.height());
+    // A dark or faded photo's regions are decided as if its contrast were stretched
+    // (`contrast_gain`); the meshes are fitted to the photo as it is.
+    let gain = contrast_gain(rgb);
+    let stretched;
+    let regions = match gain > 1.0 {
+        true => {
+            stretched = regions.for_contrast(gain);
+            &stretched
+        }
+        false => regions,
+    };
     let mut found = region_masks(rgb, regions)?;
     // A first region that encloses all others (its mask, holes filled, is the frame) is
     // the background's business, at that region's grid where it is finer — or, with the
@@ -699,6 +716,7 @@ where
         spots: (layers.spots.found, layers.spots.kept),
         work_size: None,
         refinement,
+        contrast_gain: gain,
     };
     let vectorization = Vectorization {
         artwork: Artwork {
