@@ -116,7 +116,8 @@ pub struct RegionReport {
     /// What a target or budget did (`VectorizeOptions::adaptive`): the artworks made.
     pub refinement: Option<ArtworkRefinement>,
     /// The factor the regions' decisions stretched the photo's contrast by
-    /// ([`contrast_gain`](crate::init::contrast_gain)): 1 for a photo spanning at least
+    /// ([`contrast_gain`](crate::init::contrast_gain)), the meshes' smoothness weight
+    /// divided by its square: 1 for a photo spanning at least
     /// [`CONTRAST_RANGE`](crate::init::CONTRAST_RANGE).
     pub contrast_gain: f64,
 }
@@ -224,8 +225,9 @@ where
     O: Fn(Event<'_>) -> ControlFlow<()> + Sync,
 {
     let (w, h) = (rgb.width(), rgb.height());
-    // A dark or faded photo's regions are decided as if its contrast were stretched
-    // (`contrast_gain`); the meshes are fitted to the photo as it is.
+    // A dark or faded photo's regions are decided, and its meshes' smoothness weighed, as
+    // if its contrast were stretched (`contrast_gain`); the meshes are fitted to the photo
+    // as it is.
     let gain = contrast_gain(rgb);
     let stretched;
     let regions = match gain > 1.0 {
@@ -284,10 +286,14 @@ where
     type Seen<'s> = &'s (dyn Fn(ObjectEvent<'_>) -> ControlFlow<()> + Sync);
     // Every mesh is fitted once at its grid: an artwork's target or budget is met by the
     // meshes' grids (`refine_artwork`), not by refining each mesh on its own.
-    let fit_options = VectorizeOptions {
+    let mut fit_options = VectorizeOptions {
         adaptive: None,
         ..options.clone()
     };
+    // On a photo whose contrast is stretched by `gain`, the smoothness weighs against the
+    // data term as on the stretched photo: `λ/gain²` (the data term's squared errors are
+    // `gain²` times smaller).
+    fit_options.fit.lambda /= gain * gain;
     let fit_job = |k: usize, job: Job, seen: Seen<'_>| -> Fitted {
         let target = job.target.as_ref().unwrap_or(rgb);
         // A region's window is fitted as on the frame (`FitOptions::frame_size`): with the
