@@ -564,7 +564,7 @@ fn best_cut(mask: &Mask, fold: f64, options: &InitOptions, folds: &Folds) -> Opt
     best.map(|b| b.1)
 }
 
-/// How far (px) a part reaches under the parts painted after it ([`initial_parts`],
+/// How far (px) a part reaches under the parts painted after it (`initial_parts`,
 /// [`InitOptions::part_reach`]): the masked coffee photo's star (10 points), ring and thick
 /// letter G, masks made with PIL: 10, 17 and 94 transparent pixels more than 3 px inside
 /// the mask before, 0, 0 and 82 at 3 px (the G's are at its sharp outer corners, which
