@@ -251,7 +251,9 @@ where
         grid = (grid.0.max(c), grid.1.max(r));
     }
     // The background: the frame at the background grid, fitted to the whole photo — the
-    // mesh `Objects::Frame` makes with that grid, so that the layers can only improve on it.
+    // mesh `Objects::Frame` makes with that grid (on a photo whose contrast is stretched,
+    // with its smoothness weight divided by the gain's square, below), so that the layers can
+    // only improve on it.
     // A grid the photo cannot carry is reduced, with a warning.
     let s = options.init.min_patch_size;
     let fits = |n: usize, side: usize| n.min(((side as f64 / s).floor() as usize).max(1));
