@@ -358,7 +358,7 @@ pub const MAX_CONTRAST_GAIN: f64 = 4.0;
 /// percent of its pixels, counts), at least 1 and at most [`MAX_CONTRAST_GAIN`]; 1 for a
 /// uniform image. An
 /// underexposed photo (the chelsea photo darkened to 18 %, made for the check: `r` = 0.15)
-/// was one region and one 10×10 mesh, a blur; with the gain (3.3) its eyes and nose are
+/// was one region and one 10×10 mesh, a blur; with the gain (3.4) its eyes and nose are
 /// regions (`docs/regions.md`, Dark and faded photos).
 pub fn contrast_gain(image: &Image) -> f64 {
     const BINS: usize = 4096;
@@ -386,7 +386,7 @@ pub fn contrast_gain(image: &Image) -> f64 {
                     })
                     .unwrap_or(BINS - 1)
             };
-            (at(0.999) - at(0.001).min(at(0.999))) as f64 / (BINS - 1) as f64
+            (at(0.999) - at(0.001)) as f64 / (BINS - 1) as f64
         })
         .fold(0.0f64, f64::max);
     // A uniform image has no contrast to stretch.
@@ -553,7 +553,7 @@ mod tests {
         img
     }
 
-    /// The gain is `CONTRAST_RANGE` over the 1st–99th percentile range, from 1 (a photo
+    /// The gain is `CONTRAST_RANGE` over the 0.1th–99.9th percentile range, from 1 (a photo
     /// spanning half the range or more, or none at all) to `MAX_CONTRAST_GAIN` (a nearly
     /// uniform one), and the options at gain 1 are the options.
     #[test]
