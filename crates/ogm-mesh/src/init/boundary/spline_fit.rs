@@ -283,16 +283,15 @@ pub fn fit_side(points: &[DVec2], tolerance: f64, max_segments: usize) -> SideFi
     let base: Vec<f64> = chord.iter().map(|c| c / total).collect();
     // At least ~3 points per span keep the least-squares problem well posed.
     let cap = max_segments.max(1).min(((m - 1) / 3).max(1));
-    // The fit with `n` segments: three fit–reparametrise rounds, only the first if it
-    // leaves an error over `give_up`.
-    let fit_n = |n: usize, give_up: f64| -> Option<SideFit> {
-        let mut ts = base.clone();
-        let mut fit = None;
-        for round in 0..3 {
-            let Some(s) = lsq_spline(points, &ts, n) else {
+    // Rounds `from..3` of the fit with `n` segments, continuing from `fit` and the
+    // parameters `ts` it left (updated in place); after round 0, none more if it leaves an
+    // error over `give_up`.
+    let fit_n = |n: usize, ts: &mut [f64], from: usize, give_up: f64, mut fit: Option<SideFit>| {
+        for round in from..3 {
+            let Some(s) = lsq_spline(points, ts, n) else {
                 break;
             };
-            let errs = reparametrise(&s, points, &mut ts);
+            let errs = reparametrise(&s, points, ts);
             let max_error = errs.iter().copied().fold(0.0, f64::max);
             let mean_error = errs.iter().sum::<f64>() / m as f64;
             fit = Some(SideFit {
@@ -315,16 +314,19 @@ pub fn fit_side(points: &[DVec2], tolerance: f64, max_segments: usize) -> SideFi
     // their first round's error, while that error is at most [`REFIT_GAIN`] times the best
     // full fit's: the best of all is the answer, and the others would have to improve by
     // more than the rounds' 99th percentile to beat it.
+    // A count given up keeps its first round and the parameters it left: fitted in full,
+    // it goes on from there (the same rounds as from the start, one fewer).
     let mut fits: Vec<Option<SideFit>> = Vec::with_capacity(cap);
     let mut given_up = Vec::new();
     for n in 1..=cap {
-        let fit = fit_n(n, HOPELESS * tolerance);
+        let mut ts = base.clone();
+        let fit = fit_n(n, &mut ts, 0, HOPELESS * tolerance, None);
         if let Some(f) = &fit {
             if f.max_error <= tolerance {
                 return fit.expect("just matched");
             }
             if f.max_error > HOPELESS * tolerance {
-                given_up.push((f.max_error, n - 1));
+                given_up.push((f.max_error, n - 1, ts));
             }
         }
         fits.push(fit);
@@ -337,11 +339,11 @@ pub fn fit_side(points: &[DVec2], tolerance: f64, max_segments: usize) -> SideFi
         .filter(|&e| e <= HOPELESS * tolerance)
         .fold(f64::INFINITY, f64::min);
     let mut met: Option<usize> = None;
-    for &(first_round, k) in &given_up {
+    for (first_round, k, mut ts) in given_up {
         if first_round > REFIT_GAIN * best_full {
             break;
         }
-        fits[k] = fit_n(k + 1, f64::INFINITY);
+        fits[k] = fit_n(k + 1, &mut ts, 1, f64::INFINITY, fits[k].take());
         if let Some(f) = &fits[k] {
             best_full = best_full.min(f.max_error);
             // Never seen, but then the fewest segments within the tolerance win.
