@@ -274,6 +274,7 @@ pub(crate) fn initial_parts_or_whole(
     // Each part reaches `part_reach` px under the parts painted after it, past the cut's
     // own overlap (module docs, 4): where cuts meet, or a cut meets the outline, the parts'
     // outlines round their corners, and a split star, ring or letter showed holes there.
+    let bare = (options.part_reach > 0).then(|| pieces.clone());
     let pieces = reach_under_later(pieces, options.part_reach);
     let n = pieces.len();
     let mut out = Vec::with_capacity(n);
@@ -283,11 +284,25 @@ pub(crate) fn initial_parts_or_whole(
         } else {
             Vec::new()
         };
-        let mut init = match from_prepared(&rgb, piece, &g, &part_options, w) {
+        let mut init = match from_prepared(&rgb, piece, &g, &part_options, w.clone()) {
             Ok(i) => i,
             Err(_) => return keep_whole(whole),
         };
-        let fold_after = folded(&init.warnings);
+        let mut fold_after = folded(&init.warnings);
+        // The reach can move a part's patch corners (its band ends in a step where the
+        // seam meets the outline, a new sharp corner): a part cut fold-free then folds,
+        // and its mesh paints over the hole or background beside it. Such a part is
+        // meshed without its reach if that folds less (`docs/init.md`, Seams).
+        if fold_after >= MIN_SPLIT_FOLD {
+            let own = bare.as_ref().map(|b| b[k].clone());
+            if let Some(Ok(plain)) = own.map(|p| from_prepared(&rgb, p, &g, &part_options, w)) {
+                let fold = folded(&plain.warnings);
+                if fold < fold_after {
+                    init = plain;
+                    fold_after = fold;
+                }
+            }
+        }
         // A part's fold under the split threshold is a sliver along its outline, as an
         // unsplit object's would be; it is reported in `Part::fold_after`, not warned
         // about (the warning's remedy, guide corners, turns the split off).

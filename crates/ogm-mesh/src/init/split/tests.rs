@@ -513,3 +513,35 @@ fn an_outline_a_pixel_wide_is_refused_as_too_thin() {
     };
     assert!(err.to_string().contains("too thin"), "{err}");
 }
+
+#[test]
+fn a_part_whose_reach_would_fold_it_is_meshed_without_its_reach() {
+    // A backdrop: the whole 320 × 240 frame but an 80 × 60 rectangle turned by 0.4 rad.
+    // The hole is cut open along its long axis and the top part's 3 px reach under the
+    // bottom one ends in steps at the hole's corners, which became patch corners: its
+    // Coons patch folded over 13.6 % and its mesh painted 44 % of the hole.
+    let (w, h) = (320, 240);
+    let (c, s) = (0.4f64.cos(), 0.4f64.sin());
+    let hole = Mask::from_fn(w, h, |x, y| {
+        let (dx, dy) = (x as f64 - 100.0, y as f64 - 120.0);
+        (dx * c + dy * s).abs() < 40.0 && (dy * c - dx * s).abs() < 30.0
+    });
+    let backdrop = hole.inverted();
+    let image = Image::new(w, h, 3);
+    let options = InitOptions::default();
+    let parts =
+        initial_parts(&image, &backdrop, &[], &Guides::default(), &options).expect("meshes");
+    assert!(parts.len() >= 2, "{} parts", parts.len());
+    for p in &parts {
+        let part = p.part.as_ref().expect("a part");
+        assert!(
+            part.fold_after < MIN_SPLIT_FOLD,
+            "part {} of {} folds over {:.3}",
+            part.index + 1,
+            part.parts,
+            part.fold_after
+        );
+        let m = p.mask.as_ref().expect("a mask");
+        assert!(m.and(&hole).is_empty(), "a part covers the hole");
+    }
+}
