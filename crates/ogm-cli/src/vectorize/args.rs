@@ -90,7 +90,7 @@ pub(crate) struct Args {
     #[arg(long)]
     pub(super) svg: Option<PathBuf>,
     /// Most Levenberg–Marquardt iterations per pyramid level (0: the initial mesh, unfitted;
-    /// with free colours the levels after the coarsest take 60 % of it, see docs/fit.md).
+    /// with free colours every level takes 60 % of it, see docs/fit.md).
     #[arg(long, default_value_t = FitOptions::DEFAULT.iterations, allow_negative_numbers = true)]
     pub(super) iterations: usize,
     /// Gaussian-pyramid levels of the coarse-to-fine fit, 1 to 8 (default: as many as keep

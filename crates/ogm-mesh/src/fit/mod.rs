@@ -25,8 +25,8 @@ use crate::{GradientMesh, MeshError, MeshObject};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitOptions {
     /// Most LM iterations per pyramid level, 0 to [`MAX_ITERATIONS`]; 0 returns the
-    /// initial mesh. Default 10. With free colours the levels after the coarsest take
-    /// [`FINER_FREE_COLOR_SHARE`] of it ([`level_iterations`]).
+    /// initial mesh. Default 10. With free colours every level takes
+    /// [`FREE_COLOR_SHARE`] of it ([`level_iterations`]).
     pub iterations: usize,
     /// Smoothness weight `λ ≥ 0` (Eq. 5). Default 50, the paper's.
     pub lambda: f64,
@@ -54,33 +54,32 @@ pub struct FitOptions {
     pub frame_size: Option<(usize, usize)>,
 }
 
-/// The initial LM damping of the levels after the coarsest in a fit with free colours
-/// (`docs/fit.md`, Levels): they start from the coarser level's fit, where the coarsest
-/// starts from the initial mesh at damping 1 (as every level of a fit with sampled colours
-/// does).
-pub const FINER_DAMPING: f64 = 0.1;
+/// The initial LM damping of every level of a fit with free colours (`docs/fit.md`,
+/// Levels). Their colours enter the residual linearly, and the step limit keeps the
+/// geometry's steps from folding the mesh, so they start near Gauss–Newton steps, where a
+/// fit with sampled colours starts from the initial mesh at damping 1 at every level.
+pub const FREE_COLOR_DAMPING: f64 = 0.1;
 
-/// The share of [`FitOptions::iterations`] that the levels after the coarsest take when
-/// the colours are unknowns (`docs/fit.md`, Levels): their colours enter the residual
-/// linearly, and from the coarser level's fit, less damped, they converge in fewer steps.
-pub const FINER_FREE_COLOR_SHARE: f64 = 0.6;
+/// The share of [`FitOptions::iterations`] that every level takes when the colours are
+/// unknowns (`docs/fit.md`, Levels): started at [`FREE_COLOR_DAMPING`], they converge in
+/// fewer steps.
+pub const FREE_COLOR_SHARE: f64 = 0.6;
 
-/// The most LM iterations at a level: [`FitOptions::iterations`], or, at a level after the
-/// coarsest (`finer`) of a fit with free colours, ⌈[`FINER_FREE_COLOR_SHARE`] · it⌉.
-pub fn level_iterations(opts: &FitOptions, finer: bool) -> usize {
-    if finer && opts.free_colors {
-        (opts.iterations as f64 * FINER_FREE_COLOR_SHARE).ceil() as usize
+/// The most LM iterations at a level: [`FitOptions::iterations`], or, in a fit with free
+/// colours, ⌈[`FREE_COLOR_SHARE`] · it⌉.
+pub fn level_iterations(opts: &FitOptions) -> usize {
+    if opts.free_colors {
+        (opts.iterations as f64 * FREE_COLOR_SHARE).ceil() as usize
     } else {
         opts.iterations
     }
 }
 
 /// The initial LM damping at a level: 1 (full Gauss–Newton steps from a fresh mesh mostly
-/// fold it), or, at a level after the coarsest (`finer`) of a fit with free colours, which
-/// starts from the coarser level's fit, [`FINER_DAMPING`].
-pub fn level_damping(opts: &FitOptions, finer: bool) -> f64 {
-    if finer && opts.free_colors {
-        FINER_DAMPING
+/// fold it), or, in a fit with free colours, [`FREE_COLOR_DAMPING`].
+pub fn level_damping(opts: &FitOptions) -> f64 {
+    if opts.free_colors {
+        FREE_COLOR_DAMPING
     } else {
         1.0
     }
@@ -369,9 +368,7 @@ pub(crate) fn fit_on_pyramids(
     let mut stopped = false;
     // Every level's system has the mesh's pattern: one symbolic analysis for all.
     let mut workspace = Workspace::default();
-    let coarsest = pyramid.len().min(levels) - 1;
     for level in (pyramid.finest()..pyramid.len().min(levels)).rev() {
-        let finer = level < coarsest;
         let scale = Pyramid::scale(level);
         let field = LevelField {
             image: pyramid.level(level),
@@ -399,8 +396,8 @@ pub(crate) fn fit_on_pyramids(
             .diagnose(&x)
             .map_err(|problem| MeshError::BadStart { level, problem })?;
         let solver = LevenbergMarquardt::new(Options {
-            max_iterations: level_iterations(opts, finer),
-            initial_damping: level_damping(opts, finer),
+            max_iterations: level_iterations(opts),
+            initial_damping: level_damping(opts),
             // The factorisation splits over rayon's pool; its results are bit-identical
             // for any thread count (ogm-solve's guarantee), so the fit stays deterministic.
             linear_solver_threads: 0,

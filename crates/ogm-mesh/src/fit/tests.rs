@@ -406,10 +406,10 @@ fn a_shared_pyramid_with_more_levels_fits_as_one_of_its_own() {
 }
 
 #[test]
-fn a_free_colour_fit_takes_fewer_steps_at_its_finer_levels_and_still_descends() {
+fn a_free_colour_fit_takes_fewer_steps_at_every_level_and_still_descends() {
     use crate::fit::{
-        fit_with_lines, level_damping, level_iterations, FitOptions, FINER_DAMPING,
-        FINER_FREE_COLOR_SHARE,
+        fit_with_lines, level_damping, level_iterations, FitOptions, FREE_COLOR_DAMPING,
+        FREE_COLOR_SHARE,
     };
     let (w, h) = (256usize, 192usize);
     let image = waves_image(w, h);
@@ -434,13 +434,11 @@ fn a_free_colour_fit_takes_fewer_steps_at_its_finer_levels_and_still_descends() 
     };
     let (opts, levels) = fit(true);
     assert_eq!(levels.len(), 3);
-    let finer = (opts.iterations as f64 * FINER_FREE_COLOR_SHARE).ceil() as usize;
-    assert_eq!(level_iterations(&opts, true), finer);
-    assert_eq!(level_damping(&opts, true), FINER_DAMPING);
-    assert_eq!(level_iterations(&opts, false), opts.iterations);
-    assert!(finer < opts.iterations);
-    for (k, l) in levels.iter().enumerate() {
-        let most = if k == 0 { opts.iterations } else { finer };
+    let most = (opts.iterations as f64 * FREE_COLOR_SHARE).ceil() as usize;
+    assert_eq!(level_iterations(&opts), most);
+    assert_eq!(level_damping(&opts), FREE_COLOR_DAMPING);
+    assert!(most < opts.iterations);
+    for l in &levels {
         assert!(
             l.iterations <= most,
             "level {}: {} steps",
@@ -458,12 +456,9 @@ fn a_free_colour_fit_takes_fewer_steps_at_its_finer_levels_and_still_descends() 
     // The finest level's energy is down by more than half from where it started.
     let last = levels.last().unwrap();
     assert!(last.final_cost < 0.5 * levels[0].initial_cost, "{levels:?}");
-    // Sampled colours keep every level's iterations.
+    // Sampled colours keep every level's iterations, from damping 1.
     let (opts, levels) = fit(false);
-    assert_eq!(level_iterations(&opts, true), opts.iterations);
-    assert_eq!(level_damping(&opts, true), 1.0);
-    assert!(
-        levels.iter().skip(1).any(|l| l.iterations > finer),
-        "{levels:?}"
-    );
+    assert_eq!(level_iterations(&opts), opts.iterations);
+    assert_eq!(level_damping(&opts), 1.0);
+    assert!(levels.iter().any(|l| l.iterations > most), "{levels:?}");
 }
