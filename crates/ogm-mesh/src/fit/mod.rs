@@ -57,7 +57,7 @@ pub struct FitOptions {
 /// The initial LM damping of every level of a fit with free colours (`docs/fit.md`,
 /// Levels). Their colours enter the residual linearly, and the step limit keeps the
 /// geometry's steps from folding the mesh, so they start near Gauss–Newton steps, where a
-/// fit with sampled colours starts from the initial mesh at damping 1 at every level.
+/// fit with sampled colours starts every level at damping 1.
 pub const FREE_COLOR_DAMPING: f64 = 0.1;
 
 /// The share of [`FitOptions::iterations`] that every level takes when the colours are

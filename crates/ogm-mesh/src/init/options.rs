@@ -59,6 +59,11 @@ pub struct InitOptions {
     /// [`split::PART_REACH`](super::split::PART_REACH) (3); the regions of a photo, over a
     /// background mesh, take 0.
     pub part_reach: usize,
+    /// How a split spends its cuts (at most `max_parts − 1`): on the part that folds most
+    /// by area first (default true), or depth first, each cut's first part and its parts
+    /// before its second (false: the regions of a photo, whose background runs under
+    /// them). The two differ only when the cuts run out (`docs/init.md`, Coverage).
+    pub cut_most_folded_first: bool,
 }
 
 /// The most patches along either side of a grid that [`InitOptions::validate`] accepts.
@@ -156,6 +161,7 @@ impl Default for InitOptions {
             split: true,
             max_parts: super::split::MAX_PARTS,
             part_reach: super::split::PART_REACH,
+            cut_most_folded_first: true,
         }
     }
 }

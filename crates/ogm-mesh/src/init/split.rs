@@ -31,7 +31,9 @@
 //!    tried exactly — the mask is cut, both parts traced and their Coons patches built —
 //!    until a group holds a cut whose parts fold less than the shape, and the cut with the
 //!    least area-weighted fold fraction is taken.
-//!    Parts that still fold are split again the same way (at most [`MAX_PARTS`] in all);
+//!    Parts that still fold are split again the same way (at most [`MAX_PARTS`] in all;
+//!    each cut goes to the part whose fold weighs most by area, or depth first for the
+//!    regions of a photo, [`InitOptions::cut_most_folded_first`]);
 //!    the split is kept if its parts fold less, area-weighted, than the uncut object.
 //!    Finally neighbouring parts are merged back where their union folds no more than
 //!    the more folded of them, or under [`MIN_SPLIT_FOLD`] while about as convex as they
@@ -292,7 +294,8 @@ pub(crate) fn initial_parts_or_whole(
         // The reach can move a part's patch corners (its band ends in a step where the
         // seam meets the outline, a new sharp corner): a part cut fold-free then folds,
         // and its mesh paints over the hole or background beside it. Such a part is
-        // meshed without its reach if that folds less (`docs/init.md`, Seams).
+        // meshed without its reach if that folds less (`docs/init.md`, Coverage on every
+        // mask).
         if fold_after >= MIN_SPLIT_FOLD {
             let own = bare.as_ref().map(|b| b[k].clone());
             if let Some(Ok(plain)) = own.map(|p| from_prepared(&rgb, p, &g, &part_options, w)) {
@@ -475,9 +478,8 @@ fn decompose(mask: &Mask, fold: f64, options: &InitOptions, folds: &Folds) -> Ve
         return vec![mask.clone()];
     };
     let local = mask.crop(rect);
-    let mut parts = Vec::new();
-    let mut budget = options.max_parts.clamp(2, MAX_PARTS) - 1;
-    split_into(local, fold, options, folds, &mut budget, &mut parts);
+    let budget = options.max_parts.clamp(2, MAX_PARTS) - 1;
+    let parts = split_into(local, fold, options, folds, budget);
     let total: f64 = parts.iter().map(|(m, f)| m.count() as f64 * f).sum::<f64>()
         / parts.iter().map(|(m, _)| m.count() as f64).sum::<f64>();
     if parts.len() < 2 || total >= fold {
@@ -490,26 +492,53 @@ fn decompose(mask: &Mask, fold: f64, options: &InitOptions, folds: &Folds) -> Ve
         .collect()
 }
 
+/// `mask`, whose Coons patch folds over the fraction `fold`, cut by at most `budget` cuts
+/// ([`best_cut`]) into parts in paint order, with their fold fractions; a part that no cut
+/// improves is kept as it is. With [`InitOptions::cut_most_folded_first`] each cut goes to
+/// the part that folds most by area, `f · |part|` (the earliest in paint order among
+/// equals), and its two parts take its place; otherwise depth first, a cut's first part
+/// and all its parts before its second. With cuts enough for every part that folds, both
+/// give the same parts; when the cuts run out, depth first can spend them all on the first
+/// part's limbs and leave its second part folding (`docs/init.md`, Coverage: a mask of
+/// many limbs kept a part folding over 20 %, and its mesh painted 1,612 px outside it).
 fn split_into(
     mask: Mask,
     fold: f64,
     options: &InitOptions,
     folds: &Folds,
-    budget: &mut usize,
-    out: &mut Vec<(Mask, f64)>,
-) {
-    if fold <= 0.0 || *budget == 0 {
-        out.push((mask, fold));
-        return;
-    }
-    match best_cut(&mask, fold, options, folds) {
-        None => out.push((mask, fold)),
-        Some(cut) => {
-            *budget -= 1;
-            split_into(cut.first, cut.first_fold, options, folds, budget, out);
-            split_into(cut.second, cut.second_fold, options, folds, budget, out);
+    mut budget: usize,
+) -> Vec<(Mask, f64)> {
+    // Each part with its fold and whether no cut improves it.
+    let mut parts = vec![(mask, fold, false)];
+    while budget > 0 {
+        let open = |p: &(Mask, f64, bool)| !p.2 && p.1 > 0.0;
+        let weight = |(m, f, _): &(Mask, f64, bool)| *f * m.count() as f64;
+        let next = if options.cut_most_folded_first {
+            parts
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| open(p))
+                .max_by(|a, b| weight(a.1).total_cmp(&weight(b.1)).then(b.0.cmp(&a.0)))
+                .map(|(k, _)| k)
+        } else {
+            parts.iter().position(open)
+        };
+        let Some(k) = next else {
+            break;
+        };
+        match best_cut(&parts[k].0, parts[k].1, options, folds) {
+            None => parts[k].2 = true,
+            Some(cut) => {
+                budget -= 1;
+                let pair = [
+                    (cut.first, cut.first_fold, false),
+                    (cut.second, cut.second_fold, false),
+                ];
+                parts.splice(k..=k, pair);
+            }
         }
     }
+    parts.into_iter().map(|(m, f, _)| (m, f)).collect()
 }
 
 /// A mask cut in two: the part painted first (the larger, reaching under the other) and

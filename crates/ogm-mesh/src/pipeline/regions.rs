@@ -282,6 +282,7 @@ where
         boundary: regions.boundary,
         // The background runs under every region.
         part_reach: 0,
+        cut_most_folded_first: false,
         ..options.init.clone()
     };
     type Fitted = Result<(GradientMesh, ObjectReport), MeshError>;

@@ -45,18 +45,17 @@ fn parts_fold(parts: &[Mask], options: &InitOptions) -> f64 {
 /// The part masks `initial_parts` makes of `mask` with the default options (on a blank
 /// image of its size: the split looks at the mask only).
 fn split_masks(mask: &Mask) -> Vec<Mask> {
+    split_masks_with(mask, &InitOptions::default())
+}
+
+/// [`split_masks`] with `options`.
+fn split_masks_with(mask: &Mask, options: &InitOptions) -> Vec<Mask> {
     let image = Image::new(mask.width(), mask.height(), 3);
-    initial_parts(
-        &image,
-        mask,
-        &[],
-        &Guides::default(),
-        &InitOptions::default(),
-    )
-    .expect("meshes")
-    .into_iter()
-    .map(|i| i.mask.expect("a mask"))
-    .collect()
+    initial_parts(&image, mask, &[], &Guides::default(), options)
+        .expect("meshes")
+        .into_iter()
+        .map(|i| i.mask.expect("a mask"))
+        .collect()
 }
 
 #[test]
@@ -541,7 +540,57 @@ fn a_part_whose_reach_would_fold_it_is_meshed_without_its_reach() {
             part.parts,
             part.fold_after
         );
-        let m = p.mask.as_ref().expect("a mask");
-        assert!(m.and(&hole).is_empty(), "a part covers the hole");
     }
+    // The parts' initial meshes leave the hole unpainted, 2 px and more inside it (with the
+    // reach, the top part's mesh painted 2,078 of those 4,441 px).
+    let meshes: Vec<_> = parts.iter().map(|p| p.object.mesh.clone()).collect();
+    let render = crate::render::render(&meshes, &crate::RenderOptions::at_scale(w, h, 1.0))
+        .expect("a render");
+    let inside = hole.distance_to_background();
+    let painted = (0..w * h)
+        .filter(|&i| inside[i] >= 2.0 && render.data()[i * 4 + 3] > 0.5)
+        .count();
+    assert!(painted < 40, "the meshes paint {painted} px of the hole");
+}
+
+#[test]
+fn the_last_cuts_go_to_the_part_that_folds_most() {
+    // A 160 × 120 block with a shallow bay in its top (its Coons patch folds a little) and,
+    // through a 16 px neck, a 72 × 72 U whose slot folds its patch: with two cuts, the
+    // first (the neck) leaves the block painted first and the U second. Depth first, the
+    // second cut goes to the block and the U keeps its fold; most folded first, to the U.
+    let (w, h) = (330, 160);
+    let mask = Mask::from_fn(w, h, |x, y| {
+        let (x, y) = (x as f64 + 0.5, y as f64 + 0.5);
+        let bay = DVec2::new(x - 90.0, y - 10.0).length() < 28.0;
+        let block = (10.0..170.0).contains(&x) && (20.0..140.0).contains(&y) && !bay;
+        let neck = (170.0..200.0).contains(&x) && (72.0..88.0).contains(&y);
+        let u = (200.0..272.0).contains(&x) && (44.0..116.0).contains(&y);
+        let slot = (224.0..248.0).contains(&x) && y < 100.0;
+        block || neck || (u && !slot)
+    });
+    let options = |most_folded: bool| InitOptions {
+        max_parts: 3,
+        cut_most_folded_first: most_folded,
+        ..InitOptions::default()
+    };
+    let folds_of = |o: &InitOptions| {
+        let parts = split_masks_with(&mask, o);
+        let worst = parts
+            .iter()
+            .map(|p| coons_fold(p, o))
+            .fold(0.0f64, f64::max);
+        (parts.len(), worst, parts_fold(&parts, o))
+    };
+    let (n_depth, worst_depth, mean_depth) = folds_of(&options(false));
+    let (n_most, worst_most, mean_most) = folds_of(&options(true));
+    assert!(
+        worst_depth >= MIN_SPLIT_FOLD,
+        "depth first leaves a fold: {worst_depth}"
+    );
+    assert!(
+        worst_most < worst_depth,
+        "{n_most} parts folding up to {worst_most}, depth first {n_depth} up to {worst_depth}"
+    );
+    assert!(mean_most < mean_depth, "{mean_most} against {mean_depth}");
 }
