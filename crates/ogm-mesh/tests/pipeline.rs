@@ -758,28 +758,39 @@ fn small_objects_are_fitted_in_their_windows_as_on_the_frame() {
 #[test]
 fn a_split_that_draws_worse_than_the_whole_object_is_not_kept() {
     // A blob with a ragged outline over the coffee photo: its Coons patch folds along the
-    // rag and the split cuts it into 10 parts that share the object's points; on this photo
-    // their small grids draw it worse than the whole object's mesh (18.91 against 19.18 dB
-    // when the split was always kept). Both are fitted and the better kept, so the artwork
-    // is never worse than the object unsplit.
+    // rag. With its cuts spent depth first the split cuts it into 10 parts that share the
+    // object's points; on this photo their small grids draw it worse than the whole
+    // object's mesh (18.91 against 19.18 dB when the split was always kept). Both are
+    // fitted and the better kept, so the artwork is never worse than the object unsplit.
+    // With the cuts spent on the parts that fold most (the default) the split makes 12
+    // parts that draw it better (19.88 dB), and they are kept.
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures");
     let image = Image::load(format!("{root}/coffee.png")).unwrap();
     let mask = Mask::load(format!("{root}/masks/coffee_ragged.png")).unwrap();
     let masks = [mask];
+    let mut depth_first = VectorizeOptions::default();
+    depth_first.init.cut_most_folded_first = false;
+    let split_worse = run(&image, Objects::Masks(&masks), &depth_first).unwrap();
     let default = run(&image, Objects::Masks(&masks), &VectorizeOptions::default()).unwrap();
     let mut whole_only = VectorizeOptions::default();
     whole_only.init.split = false;
     let whole = run(&image, Objects::Masks(&masks), &whole_only).unwrap();
-    let (kept, unsplit) = (psnr(&image, &default), psnr(&image, &whole));
-    assert!(
-        kept >= unsplit - 1e-9,
-        "kept {kept:.3} dB ({} meshes) below the whole object's {unsplit:.3} dB",
-        default.artwork.meshes.len()
-    );
-    // Here the whole mesh is the one kept, and the user is told why there is no split.
-    assert_eq!(default.artwork.meshes.len(), 1);
-    assert!(default.objects[0]
+    let unsplit = psnr(&image, &whole);
+    for v in [&split_worse, &default] {
+        let kept = psnr(&image, v);
+        assert!(
+            kept >= unsplit - 1e-9,
+            "kept {kept:.3} dB ({} meshes) below the whole object's {unsplit:.3} dB",
+            v.artwork.meshes.len()
+        );
+    }
+    // Depth first the whole mesh is the one kept, and the user is told why there is no split.
+    assert_eq!(split_worse.artwork.meshes.len(), 1);
+    assert!(split_worse.objects[0]
         .warnings
         .iter()
         .any(|w| matches!(w, InitWarning::SplitNotKept { parts } if *parts > 1)));
+    // The default's parts draw the object better than the whole mesh, and are kept.
+    assert!(default.artwork.meshes.len() > 1);
+    assert!(psnr(&image, &default) > unsplit + 0.3);
 }
