@@ -276,7 +276,16 @@ pub(crate) fn initial_parts_or_whole(
     // Each part reaches `part_reach` px under the parts painted after it, past the cut's
     // own overlap (module docs, 4): where cuts meet, or a cut meets the outline, the parts'
     // outlines round their corners, and a split star, ring or letter showed holes there.
-    let bare = (options.part_reach > 0).then(|| pieces.clone());
+    // Each part as it was before its reach, in its own window (a large object's parts are
+    // frame-sized masks; kept whole they doubled the split's peak memory), for a part that
+    // its reach folds (below).
+    let (fw, fh) = (object_mask.width(), object_mask.height());
+    let bare: Option<Vec<Option<(PixelRect, Mask)>>> = (options.part_reach > 0).then(|| {
+        pieces
+            .iter()
+            .map(|p| window(p, 0).map(|r| (r, p.crop(r))))
+            .collect()
+    });
     let pieces = reach_under_later(pieces, options.part_reach);
     let n = pieces.len();
     let mut out = Vec::with_capacity(n);
@@ -297,7 +306,10 @@ pub(crate) fn initial_parts_or_whole(
         // meshed without its reach if that folds less (`docs/init.md`, Coverage on every
         // mask).
         if fold_after >= MIN_SPLIT_FOLD {
-            let own = bare.as_ref().map(|b| b[k].clone());
+            let own = bare
+                .as_ref()
+                .and_then(|b| b[k].as_ref())
+                .map(|(r, m)| m.uncrop(r.x0, r.y0, fw, fh));
             if let Some(Ok(plain)) = own.map(|p| from_prepared(&rgb, p, &g, &part_options, w)) {
                 let fold = folded(&plain.warnings);
                 if fold < fold_after {
