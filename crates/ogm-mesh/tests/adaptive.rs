@@ -27,7 +27,17 @@ fn disk(size: usize, r: f32, f: impl Fn(f32, f32) -> [f32; 3]) -> (Image, Mask) 
 
 /// `image`'s object `mask` fitted on a `grid`×`grid` start and refined.
 fn refined(image: &Image, mask: &Mask, grid: usize, adaptive: AdaptiveOptions) -> Vectorization {
-    let mut options = VectorizeOptions::default();
+    refined_with(image, mask, grid, adaptive, VectorizeOptions::default())
+}
+
+/// [`refined`] from other options than the defaults.
+fn refined_with(
+    image: &Image,
+    mask: &Mask,
+    grid: usize,
+    adaptive: AdaptiveOptions,
+    mut options: VectorizeOptions,
+) -> Vectorization {
     (options.init.cols, options.init.rows) = (grid, grid);
     options.adaptive = Some(adaptive);
     vectorize(
@@ -277,12 +287,17 @@ fn a_target_within_reach_is_not_given_up_after_the_coarse_rounds() {
     // The bumps gain little in the first rounds (16.71, 17.21, 18.27 dB at 4, 12, 20
     // points): measured against the patch-size cap (2,025 points for this disk) instead of
     // the budget asked for, that rate put 30.5 dB out of reach at 20 points.
+    // The rates were measured without the fit's outline term (`docs/fit.md`), and the case
+    // keeps them: with the term the refinement stops at 30.23 dB after 7 rounds, the next
+    // line's gain below the stopping fraction (`StopReason::SmallGain`).
     let (image, mask) = bumps();
     let options = AdaptiveOptions {
         target_psnr: Some(30.5),
         ..AdaptiveOptions::DEFAULT
     };
-    let done = refined(&image, &mask, 1, options);
+    let mut without = VectorizeOptions::default();
+    without.fit.outline = 0.0;
+    let done = refined_with(&image, &mask, 1, options, without);
     let a = done.objects[0].adaptive.clone().unwrap();
     assert_eq!(a.stop, StopReason::TargetReached, "{a:?}");
     assert!(a.psnr.1 >= 30.5, "{a:?}");

@@ -763,7 +763,7 @@ fn a_split_that_draws_worse_than_the_whole_object_is_not_kept() {
     // object's mesh (18.91 against 19.18 dB when the split was always kept). Both are
     // fitted and the better kept, so the artwork is never worse than the object unsplit.
     // With the cuts spent on the parts that fold most (the default) the split makes 12
-    // parts that draw it better (19.88 dB), and they are kept.
+    // parts.
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures");
     let image = Image::load(format!("{root}/coffee.png")).unwrap();
     let mask = Mask::load(format!("{root}/masks/coffee_ragged.png")).unwrap();
@@ -784,13 +784,50 @@ fn a_split_that_draws_worse_than_the_whole_object_is_not_kept() {
             v.artwork.meshes.len()
         );
     }
-    // Depth first the whole mesh is the one kept, and the user is told why there is no split.
-    assert_eq!(split_worse.artwork.meshes.len(), 1);
-    assert!(split_worse.objects[0]
-        .warnings
-        .iter()
-        .any(|w| matches!(w, InitWarning::SplitNotKept { parts } if *parts > 1)));
-    // The default's parts draw the object better than the whole mesh, and are kept.
-    assert!(default.artwork.meshes.len() > 1);
-    assert!(psnr(&image, &default) > unsplit + 0.3);
+    // The whole mesh is the one kept, and the user is told why there is no split.
+    // With the outline term (`docs/fit.md`) the whole mesh follows the rag closely enough
+    // to draw the object best in both orders (20.19 dB; the 12 parts of the default order
+    // drew it at 19.88 dB without the term, the whole mesh at 19.18).
+    for v in [&split_worse, &default] {
+        assert_eq!(v.artwork.meshes.len(), 1);
+        assert!(v.objects[0]
+            .warnings
+            .iter()
+            .any(|w| matches!(w, InitWarning::SplitNotKept { parts } if *parts > 1)));
+    }
+}
+
+/// Mask pixels 2 px or more inside `mask` that the artwork leaves unpainted (alpha < ½).
+fn holes(v: &Vectorization, mask: &Mask) -> usize {
+    let rendered = v.artwork.render_at_scale(1.0).unwrap();
+    let inner = mask.erode(2.0);
+    (0..mask.height())
+        .flat_map(|y| (0..mask.width()).map(move |x| (x, y)))
+        .filter(|&(x, y)| inner.get(x, y) && rendered.pixel(x, y)[3] < 0.5)
+        .count()
+}
+
+#[test]
+fn a_split_backdrop_leaves_no_hole_where_its_seam_meets_the_outline() {
+    // The frame but a disk: the split cuts it through the disk, and where each cut meets
+    // the disk the parts' outlines turn by 90° between two border points. Without the
+    // outline term the fit slid those points apart and the edges between them cut the
+    // corners off: a hole above and below the disk, painted by neither part.
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures");
+    let image = Image::load(format!("{root}/coffee.png")).unwrap();
+    let mask = Mask::from_fn(600, 400, |x, y| {
+        let (dx, dy) = (x as f64 + 0.5 - 250.0, y as f64 + 0.5 - 180.0);
+        dx * dx + dy * dy > 90.0 * 90.0
+    });
+    let masks = [mask.clone()];
+    let with = run(&image, Objects::Masks(&masks), &VectorizeOptions::default()).unwrap();
+    let mut off = VectorizeOptions::default();
+    off.fit.outline = 0.0;
+    let without = run(&image, Objects::Masks(&masks), &off).unwrap();
+    assert!(with.artwork.meshes.len() > 1, "the backdrop is split");
+    let (h_with, h_without) = (holes(&with, &mask), holes(&without, &mask));
+    // Measured: 0 and 605 px; 21.74 and 21.29 dB.
+    assert!(h_without > 300, "the case shows the holes: {h_without}");
+    assert!(h_with <= 5, "{h_with} px unpainted");
+    assert!(psnr(&image, &with) > psnr(&image, &without));
 }

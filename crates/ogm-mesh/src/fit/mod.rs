@@ -6,6 +6,7 @@ mod field;
 mod layout;
 mod lin;
 mod lines;
+mod outline;
 #[cfg(test)]
 mod tests;
 
@@ -18,6 +19,7 @@ use self::energy::Energy;
 pub use self::field::{Field, LevelField, ValueField};
 use self::layout::Layout;
 pub use self::lines::VectorLines;
+use self::outline::OutlineField;
 use crate::{GradientMesh, MeshError, MeshObject};
 
 /// Options of [`fit`]; [`FitOptions::DEFAULT`] gives each field's default, and
@@ -52,7 +54,16 @@ pub struct FitOptions {
     /// frame's shorter side allows, so that an object fitted in a window of a photo is
     /// fitted as on the whole photo. `None` (the default): the image's own size.
     pub frame_size: Option<(usize, usize)>,
+    /// Weight `μ ≥ 0` of the outline term (`docs/fit.md`, *The outline term*): the mesh's
+    /// border edges held on the object's outline, `½·μ·(1/N_o)·Σ (d/D)²` over `N_o`
+    /// samples of the border edges, `d` their distance to the outline and `D` the frame's
+    /// diagonal. 0 turns it off; a mesh whose sides are straight lines (the frame's) has
+    /// none. Default [`OUTLINE_WEIGHT`].
+    pub outline: f64,
 }
+
+/// The default [`FitOptions::outline`].
+pub const OUTLINE_WEIGHT: f64 = 3000.0;
 
 /// The initial LM damping of every level of a fit with free colours (`docs/fit.md`,
 /// Levels). Their colours enter the residual linearly, and the step limit keeps the
@@ -102,6 +113,7 @@ impl FitOptions {
         gradient_sigma: 1.0,
         max_points: 10_201,
         frame_size: None,
+        outline: OUTLINE_WEIGHT,
     };
 
     /// Checks every field against its range (field docs).
@@ -121,6 +133,13 @@ impl FitOptions {
             return Err(MeshError::invalid_option(
                 "fit.lambda",
                 self.lambda,
+                "must be a finite number >= 0",
+            ));
+        }
+        if !weight(self.outline) {
+            return Err(MeshError::invalid_option(
+                "fit.outline",
+                self.outline,
                 "must be a finite number >= 0",
             ));
         }
@@ -368,6 +387,12 @@ pub(crate) fn fit_on_pyramids(
     let mut stopped = false;
     // Every level's system has the mesh's pattern: one symbolic analysis for all.
     let mut workspace = Workspace::default();
+    // The outline's distance field, the same at every level (level-0 units).
+    let mu = opts.outline;
+    let outline = match mu > 0.0 {
+        true => OutlineField::new(&object.boundary),
+        false => None,
+    };
     for level in (pyramid.finest()..pyramid.len().min(levels)).rev() {
         let scale = Pyramid::scale(level);
         let field = LevelField {
@@ -391,6 +416,7 @@ pub(crate) fn fit_on_pyramids(
             diagonal,
             lines,
             opts.beta,
+            outline.as_ref().map(|f| (f, mu)),
         );
         energy
             .diagnose(&x)

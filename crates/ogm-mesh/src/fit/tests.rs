@@ -10,6 +10,7 @@ use super::energy::Energy;
 use super::field::Field;
 use super::layout::Layout;
 use super::lines::VectorLines;
+use super::outline::OutlineField;
 use crate::{GradientMesh, MeshObject};
 
 /// A smooth analytic image with exact gradients.
@@ -57,6 +58,7 @@ fn energy<'a>(
     obj: &'a MeshObject,
     lambda: f64,
     lines: &'a VectorLines,
+    outline: Option<&'a OutlineField>,
 ) -> Energy<'a> {
     Energy::new(
         layout,
@@ -69,7 +71,25 @@ fn energy<'a>(
         140.0,
         lines,
         20.0,
+        outline.map(|f| (f, 1e4)),
     )
+}
+
+/// The outline field of the object's boundary grown by 6 % about its centre, so that the
+/// border edges are 2–3 px inside it and the outline term's residuals are not zero.
+fn grown_outline(obj: &MeshObject) -> OutlineField {
+    let c = DVec2::new(50.0, 48.0);
+    let grow = |s: &BezierSpline| s.map_points(|p| c + (p - c) * 1.06);
+    let b = &obj.boundary;
+    let coons = CoonsPatch::try_new(
+        grow(b.top()),
+        grow(b.right()),
+        grow(b.bottom()),
+        grow(b.left()),
+        1e-9,
+    )
+    .unwrap();
+    OutlineField::new(&coons).expect("curved")
 }
 
 /// A `u` line across the object and a `v` line down it (both bands cover many samples).
@@ -130,15 +150,18 @@ fn jacobian_matches_finite_differences() {
     let obj = object();
     let with_lines = lines();
     assert!(!with_lines.is_empty());
+    let grown = grown_outline(&obj);
     // λ = 1e6 makes the smoothness term dominate `JᵀJ`, so that the check sees it.
-    for (free, lines, lambda) in [
-        (false, VectorLines::none(), 50.0),
-        (true, VectorLines::none(), 50.0),
-        (false, with_lines.clone(), 50.0),
-        (false, VectorLines::none(), 1e6),
+    for (free, lines, lambda, outline) in [
+        (false, VectorLines::none(), 50.0, None),
+        (true, VectorLines::none(), 50.0, None),
+        (false, with_lines.clone(), 50.0, None),
+        (false, VectorLines::none(), 1e6, None),
+        (false, VectorLines::none(), 50.0, Some(&grown)),
+        (true, with_lines.clone(), 50.0, Some(&grown)),
     ] {
         let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), free);
-        let mut e = energy(&layout, &obj, lambda, &lines);
+        let mut e = energy(&layout, &obj, lambda, &lines, outline);
         let x = perturbed(&layout.pack(&obj).unwrap());
         let mut jtj = BlockSymMatrix::zeros(e.pattern().clone());
         let mut jtr = vec![0.0; x.len()];
@@ -146,8 +169,16 @@ fn jacobian_matches_finite_differences() {
         let r0 = e.residuals(&x);
         if !lines.is_empty() {
             let none = VectorLines::none();
-            let plain = energy(&layout, &obj, 50.0, &none).residuals(&x).len();
+            let plain = energy(&layout, &obj, 50.0, &none, None).residuals(&x).len();
             assert!(r0.len() > plain + 20, "the vector lines reach the samples");
+        }
+        if outline.is_some() {
+            let mut plain = energy(&layout, &obj, lambda, &lines, None);
+            let (with, without) = (e.cost(&x).unwrap(), plain.cost(&x).unwrap());
+            assert!(
+                with > without * 1.01,
+                "the outline term counts: {with} vs {without}"
+            );
         }
         assert!(
             (0.5 * r0.iter().map(|r| r * r).sum::<f64>() - f).abs() < 1e-12 * f.max(1e-12),
@@ -238,7 +269,13 @@ fn trial_costs_equal_the_gauss_newton_sums_costs_bit_for_bit() {
         scale: 1.0,
     };
     let with_lines = lines();
-    for lines in [VectorLines::none(), with_lines] {
+    let grown = grown_outline(&obj);
+    for (lines, outline) in [
+        (VectorLines::none(), None),
+        (with_lines.clone(), None),
+        (VectorLines::none(), Some(&grown)),
+        (with_lines, Some(&grown)),
+    ] {
         let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), false);
         let x = perturbed(&layout.pack(&obj).unwrap());
         let e = Energy::new(
@@ -252,6 +289,7 @@ fn trial_costs_equal_the_gauss_newton_sums_costs_bit_for_bit() {
             140.0,
             &lines,
             20.0,
+            outline.map(|f| (f, 1e4)),
         );
         let (direct, by_sums) = e.data_costs_both_ways(&x);
         assert!(direct.is_some_and(|c| c > 0.0));
@@ -264,7 +302,7 @@ fn folding_steps_are_inadmissible() {
     let obj = object();
     let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), false);
     let none = VectorLines::none();
-    let mut e = energy(&layout, &obj, 0.0, &none);
+    let mut e = energy(&layout, &obj, 0.0, &none, None);
     let mut x = layout.pack(&obj).unwrap();
     assert!(e.cost(&x).is_some());
     // Drag interior point (1, 1) across its right neighbour: the patch flips.
@@ -283,7 +321,7 @@ fn limit_step_shortens_only_the_points_of_folding_patches() {
     let obj = object();
     let layout = Layout::new(obj.mesh.cols(), obj.mesh.rows(), false);
     let none = VectorLines::none();
-    let mut e = energy(&layout, &obj, 50.0, &none);
+    let mut e = energy(&layout, &obj, 50.0, &none, None);
     let x = layout.pack(&obj).unwrap();
     // A small step of border point (3, 1), on the right side, that folds nothing …
     let far = layout.offset(layout.index(3, 1));

@@ -134,8 +134,11 @@ impl LabelMap {
 /// ([`initial_objects_from`]): 1 px closes straight borders but not the holes where the
 /// outlines' rounded corners meet (63 pixels of a test's 10-label tiling); 2 px closes
 /// both. A 300×200 crop of the bundled photo with labels tiling it in 80 and 250 cells:
-/// 30.03 / 26.79 dB before, 31.29 / 28.73 dB at 1 px, 31.86 / 29.74 dB at 2 px.
-pub(crate) const UNDER_LATER: usize = 2;
+/// 30.03 / 26.79 dB before, 31.29 / 28.73 dB at 1 px, 31.86 / 29.74 dB at 2 px. 3 px since
+/// the fit's outline term (`docs/fit.md`): it holds each mesh's border edges on its
+/// outline, where before they bulged past it, and at 2 px the tiling then left 7 pixels
+/// where three labels meet 0.2–2.4 % transparent.
+pub(crate) const UNDER_LATER: usize = 3;
 
 /// `mask` grown `reach` times by one 8-neighbour step into the pixels where `later(x, y)`
 /// (those of objects painted after it): its mesh then runs under their anti-aliased edges.

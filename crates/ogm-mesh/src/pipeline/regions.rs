@@ -297,6 +297,10 @@ where
     // data term as on the stretched photo: `λ/gain²` (the data term's squared errors are
     // `gain²` times smaller).
     fit_options.fit.lambda /= gain * gain;
+    // The background runs under every region, so a region's border edges that cut inside
+    // its outline leave no hole: no outline term (`docs/fit.md`, The outline term; with it
+    // the seven sample photos moved by −0.21 … +0.01 dB).
+    fit_options.fit.outline = 0.0;
     let fit_job = |k: usize, job: Job, seen: Seen<'_>| -> Fitted {
         let target = job.target.as_ref().unwrap_or(rgb);
         // A region's window is fitted as on the frame (`FitOptions::frame_size`): with the

@@ -268,7 +268,7 @@ impl Energy<'_> {
                         geo_terms,
                         h,
                         g,
-                        cost: sums.cost + sums.line_cost,
+                        cost: sums.cost + sums.extra_cost,
                     })
                 })
                 .collect();

@@ -17,12 +17,14 @@ pub(super) struct PatchSums {
     pub(super) acc: [[[f64; 10]; 12]; 12],
     pub(super) g_geo: [[f64; 2]; 12],
     pub(super) g_col: [[f64; 3]; 12],
-    /// The `E''` term in corner geometry (12 weights × 2 coordinates), weighted.
-    pub(super) line_h: Vec<f64>,
-    pub(super) line_g: [f64; 24],
-    /// `Σ|r|²` of the data term, and the weighted `Σ r²` of the `E''` term.
+    /// The terms in the corner geometry alone (12 weights × 2 coordinates), weighted: the
+    /// `E''` term and the outline term. Empty unless the patch has one of them and the
+    /// Jacobian is wanted.
+    pub(super) extra_h: Vec<f64>,
+    pub(super) extra_g: [f64; 24],
+    /// `Σ|r|²` of the data term, and the weighted `Σ r²` of the `E''` and outline terms.
     pub(super) cost: f64,
-    pub(super) line_cost: f64,
+    pub(super) extra_cost: f64,
 }
 
 impl Energy<'_> {
@@ -38,14 +40,14 @@ impl Energy<'_> {
             acc: [[[0.0; 10]; 12]; 12],
             g_geo: [[0.0; 2]; 12],
             g_col: [[0.0; 3]; 12],
-            line_h: if with_jacobian && !self.lines.is_empty() {
+            extra_h: if with_jacobian && (!self.lines.is_empty() || self.has_outline(p)) {
                 vec![0.0; 24 * 24]
             } else {
                 Vec::new()
             },
-            line_g: [0.0; 24],
+            extra_g: [0.0; 24],
             cost: 0.0,
-            line_cost: 0.0,
+            extra_cost: 0.0,
         };
         let (geo, col) = corner_values(q);
         if self.folds(&geo, p) {
@@ -128,6 +130,10 @@ impl Energy<'_> {
                 }
             }
         }
+        if self.has_outline(p) {
+            let c = self.outline_terms(&geo, p, Some(&mut s));
+            s.extra_cost += c;
+        }
         if with_jacobian {
             for i in 0..12 {
                 for j in i..12 {
@@ -138,13 +144,13 @@ impl Energy<'_> {
         Some(s)
     }
 
-    /// The data cost `Σ|r|²` of patch `p` (with the `E''` term's, as in
+    /// The data cost `Σ|r|²` of patch `p` (with the `E''` and outline terms', as in
     /// [`Self::patch_sums`], which it equals bit for bit), or `None` if the patch folds at
     /// a sample: the energy without the sums its Gauss–Newton block needs, sampling only
     /// the image's values.
     pub(super) fn patch_cost(&self, q: &[CornerData; 4], p: usize) -> Option<f64> {
         if !self.lines.is_empty() {
-            return self.patch_sums(q, p, false).map(|s| s.cost + s.line_cost);
+            return self.patch_sums(q, p, false).map(|s| s.cost + s.extra_cost);
         }
         let n = self.samples[p];
         let (geo, col) = corner_values(q);
@@ -163,6 +169,9 @@ impl Energy<'_> {
                 cost += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
             }
         }
+        if self.has_outline(p) {
+            cost += self.outline_terms(&geo, p, None);
+        }
         Some(cost)
     }
 
@@ -178,9 +187,9 @@ impl Energy<'_> {
                 g[q_col(i, c)] = -s.g_col[i][c];
             }
         }
-        if !s.line_h.is_empty() {
+        if !s.extra_h.is_empty() {
             for a in 0..24 {
-                g[q_geo(a / 2, a % 2)] += s.line_g[a];
+                g[q_geo(a / 2, a % 2)] += s.extra_g[a];
             }
         }
         g
@@ -207,10 +216,10 @@ impl Energy<'_> {
                     row[q_col(j, c)] = -a[4 + 2 * c + d];
                 }
             }
-            if !s.line_h.is_empty() {
+            if !s.extra_h.is_empty() {
                 let a = 2 * i + d;
                 for b in 0..24 {
-                    row[q_geo(b / 2, b % 2)] += s.line_h[a * 24 + b];
+                    row[q_geo(b / 2, b % 2)] += s.extra_h[a * 24 + b];
                 }
             }
         } else {
@@ -245,7 +254,7 @@ impl Energy<'_> {
         let by_sums: Option<Vec<f64>> = corners
             .iter()
             .enumerate()
-            .map(|(p, (q, _))| self.patch_sums(q, p, false).map(|s| s.cost + s.line_cost))
+            .map(|(p, (q, _))| self.patch_sums(q, p, false).map(|s| s.cost + s.extra_cost))
             .collect();
         (
             self.data_cost(&corners),

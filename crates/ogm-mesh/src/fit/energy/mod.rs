@@ -1,5 +1,6 @@
 //! The fit's energy at one pyramid level, as an `ogm_solve::NormalProblem`:
-//! data term `E` (paper Eq. 4) plus smoothness `λ·E_s` (Eq. 5, erratum 2).
+//! data term `E` (paper Eq. 4) plus smoothness `λ·E_s` (Eq. 5, erratum 2), the vector
+//! lines' `E''` (Eq. 6) and the outline term (ours).
 //!
 //! **Data term.** For every patch, a fixed `n × n` grid of parameter samples (cell centres,
 //! `n` from the patch's size in pixels at this level); residual `r = I(m(u,v)) − f(u,v)` per
@@ -31,6 +32,11 @@
 //! mean: like the smoothness term, the tangents are measured in units of the image
 //! diagonal.
 //!
+//! **Outline** (`docs/fit.md`, The outline term). At `n` samples of each border edge,
+//! `r = √(μ/(N_o·D²))·d(m)` in the same `1/N` mean (`d` the signed distance to the
+//! object's outline, `OutlineField`): the border edges held on the outline their points
+//! slide on, where an edge between two far-apart border points would cut a sharp turn.
+//!
 //! **Folds.** A point where `det[∂m/∂u ∂m/∂v] ≤ 0` anywhere on a fixed 13×13 grid of a patch,
 //! except where the level's starting mesh was already degenerate there
 //! (the same at every level, so what a coarse level accepts the next accepts too), or whose border
@@ -49,11 +55,13 @@ use super::field::Field;
 use super::layout::{CornerData, Layout};
 use super::lin::Terms;
 use super::lines::VectorLines;
+use super::outline::OutlineField;
 use crate::{GradientMesh, StartProblem};
 
 mod assembly;
 mod data;
 mod folds;
+mod outline;
 #[cfg(test)]
 mod residuals;
 mod smoothness;
@@ -89,6 +97,10 @@ pub(crate) struct Energy<'a> {
     /// `1/N` where it is used).
     lines: &'a VectorLines,
     line_weight: f64,
+    /// The outline's distance field of the outline term, and the term's weight per
+    /// residual `μ·N/(N_o·D²)` (`outline_terms`).
+    outline: Option<&'a OutlineField>,
+    outline_weight: f64,
     pattern: BlockPattern,
 }
 
@@ -127,6 +139,7 @@ impl<'a> Energy<'a> {
         diagonal: f64,
         lines: &'a VectorLines,
         beta: f64,
+        outline: Option<(&'a OutlineField, f64)>,
     ) -> Self {
         let (cols, rows) = (layout.cols, layout.rows);
         let spacing = 1.5;
@@ -163,6 +176,22 @@ impl<'a> Energy<'a> {
             }
         }
         let pattern = BlockPattern::new(&layout.block_sizes(), pairs).expect("valid blocks");
+        // The outline term's samples: `samples[p]` along each border edge of a patch.
+        let border_edges = |p: usize| {
+            let (c, r) = (p % cols, p / cols);
+            [r == 0, r + 1 == rows, c == 0, c + 1 == cols]
+                .iter()
+                .filter(|&&b| b)
+                .count()
+        };
+        let n_outline: usize = (0..cols * rows).map(|p| border_edges(p) * samples[p]).sum();
+        let (outline, outline_weight) = match outline {
+            Some((field, mu)) if mu > 0.0 && n_outline > 0 => (
+                Some(field),
+                mu * n_data as f64 / (n_outline as f64 * diagonal * diagonal),
+            ),
+            _ => (None, 0.0),
+        };
         let smooth_pairs = smooth_forms(&stencils);
         let exempt = exemptions(mesh);
         let fold_basis = fold_basis();
@@ -180,8 +209,17 @@ impl<'a> Energy<'a> {
             smooth_weight,
             lines,
             line_weight: beta / (diagonal * diagonal),
+            outline,
+            outline_weight,
             pattern,
         }
+    }
+
+    /// Whether patch `p` has a border edge that the outline term holds.
+    pub(super) fn has_outline(&self, p: usize) -> bool {
+        let (cols, rows) = (self.layout.cols, self.layout.rows);
+        let (c, r) = (p % cols, p / cols);
+        self.outline.is_some() && (r == 0 || r + 1 == rows || c == 0 || c + 1 == cols)
     }
 
     /// The corner data of patch `p` (order `(0,0) (1,0) (0,1) (1,1)`) and its 4 point ids.

@@ -1,4 +1,4 @@
-//! Every residual of the energy as a vector (data, vector lines, smoothness), for the
+//! Every residual of the energy as a vector (data, vector lines, outline, smoothness), for the
 //! tests' finite-difference checks of the analytic Gauss–Newton system.
 
 use glam::DVec2;
@@ -54,6 +54,23 @@ impl Energy<'_> {
                         }
                     }
                 }
+            }
+        }
+        // The outline term, at each border sample.
+        for p in 0..self.layout.cols * self.layout.rows {
+            if !self.has_outline(p) {
+                continue;
+            }
+            let geo = self.patch_geometry(x, p);
+            let so = (self.data_weight * self.outline_weight).sqrt();
+            for (u, v) in self.outline_params(p) {
+                let w = PatchWeights::value(u, v);
+                let mut m = DVec2::ZERO;
+                for k in 0..4 {
+                    m += geo[3 * k] * w.p[k] + geo[3 * k + 1] * w.du[k] + geo[3 * k + 2] * w.dv[k];
+                }
+                let field = self.outline.expect("has_outline");
+                out.push(so * field.sample(m).0);
             }
         }
         let ss = self.smooth_weight.sqrt();

@@ -34,7 +34,7 @@ impl Energy<'_> {
             let dm: DVec2 = (0..12).map(|i| geo[i] * wd[i]).sum();
             let dn = dm.dot(fs.normal);
             let r = lw * fs.sqrt_w * dn;
-            s.line_cost += r * r;
+            s.extra_cost += r * r;
             if !with_jacobian {
                 continue;
             }
@@ -45,9 +45,9 @@ impl Energy<'_> {
                 g[2 * i + 1] = gi.y;
             }
             for a in 0..24 {
-                s.line_g[a] += g[a] * r;
+                s.extra_g[a] += g[a] * r;
                 for b in 0..24 {
-                    s.line_h[a * 24 + b] += g[a] * g[b];
+                    s.extra_h[a * 24 + b] += g[a] * g[b];
                 }
             }
         }
