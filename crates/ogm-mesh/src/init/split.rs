@@ -23,6 +23,8 @@
 //!    the *short-cut ratio* `r = |chord| / (shorter outline arc between its ends)` at most
 //!    [`MAX_CUT_RATIO`] and both sides at least [`MIN_PART_AREA`] px (Singh, Seyranian &
 //!    Hoffman's short-cut rule: people part shapes along short cuts between concavities).
+//!    An object that no such cut parts may take its first cut within
+//!    [`MAX_FALLBACK_CUT_RATIO`] (a notch at a corner of a backdrop mask).
 //! 3. **Which cut.** The [`CANDIDATES`] best ratios (with cuts whose ends lie within a few
 //!    px of a better one's dropped) are ranked by the area-weighted fold fraction of the
 //!    Coons patches over the two polygons the chord cuts the outline into (sides fitted
@@ -91,6 +93,10 @@ pub const MAX_PARTS: usize = 16;
 pub const CANDIDATES: usize = 8;
 /// Largest short-cut ratio `|chord| / shorter arc` of a cut.
 pub const MAX_CUT_RATIO: f64 = 0.5;
+/// Largest short-cut ratio of the first cut of an object that no cut within
+/// [`MAX_CUT_RATIO`] parts (module docs, 2): a notch at a corner of a backdrop mask, where
+/// every chord from the notch is long beside the arc it cuts off.
+pub const MAX_FALLBACK_CUT_RATIO: f64 = 0.8;
 /// Smallest part, in pixels.
 pub const MIN_PART_AREA: usize = 64;
 /// How far (px) the earlier part of a cut reaches under the later one.
@@ -538,7 +544,9 @@ fn split_into(
         let Some(k) = next else {
             break;
         };
-        match best_cut(&parts[k].0, parts[k].1, options, folds) {
+        // The whole object may take a looser cut than its parts (`MAX_FALLBACK_CUT_RATIO`).
+        let loose = parts.len() == 1;
+        match best_cut(&parts[k].0, parts[k].1, loose, options, folds) {
             None => parts[k].2 = true,
             Some(cut) => {
                 budget -= 1;
@@ -572,9 +580,15 @@ struct Cut {
 /// best cut folds less than `fold` gives the cut (the least exact cost in it, the first
 /// among equals); if none does, the least exact cost of all. Doing that for every
 /// candidate took about a third of a whole-photo vectorization (`docs/regions.md`).
-fn best_cut(mask: &Mask, fold: f64, options: &InitOptions, folds: &Folds) -> Option<Cut> {
+fn best_cut(
+    mask: &Mask,
+    fold: f64,
+    loose: bool,
+    options: &InitOptions,
+    folds: &Folds,
+) -> Option<Cut> {
     let outline = outline(mask, options)?;
-    let candidates = candidate_cuts(&outline, mask);
+    let candidates = candidate_cuts(&outline, mask, loose);
     // Ranked in parallel; among equal costs the first candidate wins, as in order.
     let costs: Vec<f64> = candidates
         .par_iter()

@@ -7,7 +7,10 @@ use ogm_raster::{Components, Connectivity, Mask, PixelRect, Region};
 
 use super::super::boundary::{signed_area, smooth_closed, trace_boundary};
 use super::super::options::InitOptions;
-use super::{CANDIDATES, CUT_OVERLAP, MAX_CUT_RATIO, MAX_OUTLINE_POINTS, MIN_PART_AREA};
+use super::{
+    CANDIDATES, CUT_OVERLAP, MAX_CUT_RATIO, MAX_FALLBACK_CUT_RATIO, MAX_OUTLINE_POINTS,
+    MIN_PART_AREA,
+};
 
 /// The smoothed outline of `mask`, subsampled to at most [`MAX_OUTLINE_POINTS`] points
 /// evenly spaced in arc length (positive orientation).
@@ -36,8 +39,9 @@ pub(super) fn solidity(mask: &Mask, options: &InitOptions) -> f64 {
 }
 
 /// Candidate cuts `(i, j)` of a closed outline, by point index (module docs, 2–3), best
-/// first.
-pub(super) fn candidate_cuts(pts: &[DVec2], mask: &Mask) -> Vec<(usize, usize)> {
+/// first; with `loose`, if no cut is within [`MAX_CUT_RATIO`], those within
+/// [`MAX_FALLBACK_CUT_RATIO`].
+pub(super) fn candidate_cuts(pts: &[DVec2], mask: &Mask, loose: bool) -> Vec<(usize, usize)> {
     let m = pts.len();
     let h = (0..m)
         .map(|i| pts[i].distance(pts[(i + 1) % m]))
@@ -70,24 +74,36 @@ pub(super) fn candidate_cuts(pts: &[DVec2], mask: &Mask) -> Vec<(usize, usize)> 
         0.5 * (along + pts[j].perp_dot(pts[i]))
     };
     let min_area = MIN_PART_AREA as f64;
+    // Cuts within the short-cut rule's ratio; if there is none, and `loose`, within the
+    // looser [`MAX_FALLBACK_CUT_RATIO`] (a notch at a corner of a backdrop: every chord
+    // from it is long beside the arc it cuts off).
     let mut cands: Vec<(f64, usize, usize)> = Vec::new();
-    for &i in &concave {
-        for j in 0..m {
-            let k = (j + m - i) % m;
-            let arc = k.min(m - k) as f64 * h;
-            let chord = pts[i].distance(pts[j]);
-            if k == 0 || chord < 1.0 || chord > MAX_CUT_RATIO * arc {
-                continue;
+    let ratios: &[f64] = match loose {
+        true => &[MAX_CUT_RATIO, MAX_FALLBACK_CUT_RATIO],
+        false => &[MAX_CUT_RATIO],
+    };
+    for &max_ratio in ratios {
+        for &i in &concave {
+            for j in 0..m {
+                let k = (j + m - i) % m;
+                let arc = k.min(m - k) as f64 * h;
+                let chord = pts[i].distance(pts[j]);
+                if k == 0 || chord < 1.0 || chord > max_ratio * arc {
+                    continue;
+                }
+                let one = side_area(i, j);
+                if one < min_area || area - one < min_area {
+                    continue;
+                }
+                if !chord_inside(mask, pts[i], pts[j]) {
+                    continue;
+                }
+                let (lo, hi) = (i.min(j), i.max(j));
+                cands.push((chord / arc, lo, hi));
             }
-            let one = side_area(i, j);
-            if one < min_area || area - one < min_area {
-                continue;
-            }
-            if !chord_inside(mask, pts[i], pts[j]) {
-                continue;
-            }
-            let (lo, hi) = (i.min(j), i.max(j));
-            cands.push((chord / arc, lo, hi));
+        }
+        if !cands.is_empty() {
+            break;
         }
     }
     cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));

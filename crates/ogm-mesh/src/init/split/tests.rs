@@ -594,3 +594,29 @@ fn the_last_cuts_go_to_the_part_that_folds_most() {
     );
     assert!(mean_most < mean_depth, "{mean_most} against {mean_depth}");
 }
+
+#[test]
+fn a_notch_at_a_corner_is_cut_by_the_looser_ratio() {
+    // The frame but a quarter disk at its corner (a backdrop behind an object in the
+    // photo's corner): its Coons patch folds over the notch, and every chord from the
+    // notch is long beside the arc it cuts off (the best about 0.7 of it), so no cut is
+    // within the short-cut rule's ratio; the whole object's first cut may take one within
+    // `MAX_FALLBACK_CUT_RATIO`. (Measured on the bundled photo with the frame but a disk
+    // of 150 px at the corner: one mesh folding over 4.2 % that painted 2,694 px of the
+    // notch, now two that paint none of it.)
+    let (w, h) = (300, 200);
+    let mask = Mask::from_fn(w, h, |x, y| {
+        DVec2::new(x as f64 + 0.5 - w as f64, y as f64 + 0.5 - h as f64).length() > 75.0
+    });
+    let options = InitOptions::default();
+    let pts = outline(&mask, &options).expect("an outline");
+    assert!(candidate_cuts(&pts, &mask, false).is_empty());
+    assert!(!candidate_cuts(&pts, &mask, true).is_empty());
+    let whole = coons_fold(&mask, &options);
+    assert!(whole >= MIN_SPLIT_FOLD, "the whole folds {whole}");
+    let parts = split_masks(&mask);
+    assert!(parts.len() >= 2, "{} parts", parts.len());
+    assert!(union(&parts) == mask);
+    let folded = parts_fold(&parts, &options);
+    assert!(folded < whole / 4.0, "parts fold {folded}, whole {whole}");
+}
