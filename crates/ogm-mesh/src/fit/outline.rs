@@ -23,15 +23,22 @@ const BAND: f64 = 3.0;
 /// Points of the outline's polygon per pixel of a segment's control polygon.
 const POINTS_PER_PIXEL: f64 = 2.0;
 
+/// Most cells of the grid: a larger box (a large photo's object) takes cells of several
+/// pixels, so that the field costs about as much as on a 4 MP box.
+const MAX_CELLS: f64 = 4.0e6;
+
 /// The signed distance `d(p)` to a Coons boundary's outline (negative inside), on a grid of
-/// pixel centres, bilinear between them.
+/// cell centres, bilinear between them. A cell is a pixel, or `⌈√(box / 4 MP)⌉` pixels a
+/// side on a larger box.
 ///
-/// `d` is exact to the outline's polygon (2 points a pixel) within [`BAND`] px of it; farther
-/// out it is the Euclidean distance transform of the polygon's pixels (Felzenszwalb &
-/// Huttenlocher), `± (d_pixels − ½)`, continuous with the band to about half a pixel.
+/// `d` is exact to the outline's polygon (2 points a pixel) within [`BAND`] cells of it;
+/// farther out it is the Euclidean distance transform of the polygon's cells (Felzenszwalb &
+/// Huttenlocher), `± (d_cells − ½)`, continuous with the band to about half a cell.
 pub(crate) struct OutlineField {
-    /// Position of the grid's pixel `(0, 0)`'s top-left corner (its centre is at `+½`).
+    /// Position of the grid's cell `(0, 0)`'s top-left corner (its centre is at `+½` cell).
     origin: DVec2,
+    /// The side of a cell, in pixels.
+    cell: f64,
     width: usize,
     height: usize,
     d: Vec<f32>,
@@ -69,9 +76,13 @@ impl OutlineField {
             return None;
         }
         let origin = (lo - DVec2::splat(MARGIN)).floor();
-        let size = ((hi + DVec2::splat(MARGIN)).ceil() - origin).max(DVec2::ONE);
+        let span = ((hi + DVec2::splat(MARGIN)).ceil() - origin).max(DVec2::ONE);
+        let cell = (span.x * span.y / MAX_CELLS).sqrt().ceil().max(1.0);
+        let size = (span / cell).ceil().max(DVec2::ONE);
         let (width, height) = (size.x as usize, size.y as usize);
-        let inside = fill(&poly, origin, width, height);
+        // In cell units from here to the end of the build.
+        let poly: Vec<DVec2> = poly.iter().map(|&p| (p - origin) / cell).collect();
+        let inside = fill(&poly, width, height);
         let to_out = inside.distance_to(false);
         let to_in = inside.distance_to(true);
         let mut d: Vec<f32> = inside
@@ -83,22 +94,23 @@ impl OutlineField {
                 false => n.min(1e6) - 0.5,
             })
             .collect();
+        drop((to_out, to_in));
         // Within the band: the exact distance to the polygon's segments, each segment
         // visiting the pixels its box (grown by the band) holds.
         let mut exact = vec![f32::INFINITY; width * height];
         for (k, &a) in poly.iter().enumerate() {
             let b = poly[(k + 1) % poly.len()];
             let (x0, y0) = (
-                ((a.x.min(b.x) - origin.x - BAND - 0.5).floor().max(0.0)) as usize,
-                ((a.y.min(b.y) - origin.y - BAND - 0.5).floor().max(0.0)) as usize,
+                ((a.x.min(b.x) - BAND - 0.5).floor().max(0.0)) as usize,
+                ((a.y.min(b.y) - BAND - 0.5).floor().max(0.0)) as usize,
             );
             let (x1, y1) = (
-                ((a.x.max(b.x) - origin.x + BAND + 0.5).ceil() as usize).min(width),
-                ((a.y.max(b.y) - origin.y + BAND + 0.5).ceil() as usize).min(height),
+                ((a.x.max(b.x) + BAND + 0.5).ceil() as usize).min(width),
+                ((a.y.max(b.y) + BAND + 0.5).ceil() as usize).min(height),
             );
             for y in y0..y1 {
                 for x in x0..x1 {
-                    let c = origin + DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
+                    let c = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
                     let e = &mut exact[y * width + x];
                     *e = e.min(segment_distance(c, a, b) as f32);
                 }
@@ -109,8 +121,12 @@ impl OutlineField {
                 *dv = if i { -e } else { e };
             }
         }
+        // Back to pixels.
+        let k = cell as f32;
+        d.iter_mut().for_each(|v| *v *= k);
         Some(Self {
             origin,
+            cell,
             width,
             height,
             d,
@@ -120,7 +136,7 @@ impl OutlineField {
     /// `(d(p), ∇d(p))`, bilinear between pixel centres (clamped to the grid, whose margin
     /// keeps a mesh's border well inside it).
     pub(crate) fn sample(&self, p: DVec2) -> (f64, DVec2) {
-        let q = p - self.origin - DVec2::splat(0.5);
+        let q = (p - self.origin) / self.cell - DVec2::splat(0.5);
         let (w, h) = (self.width, self.height);
         let fx = q.x.clamp(0.0, (w - 1) as f64);
         let fy = q.y.clamp(0.0, (h - 1) as f64);
@@ -144,7 +160,7 @@ impl OutlineField {
             0.0
         };
         let gy = if inside_y { bottom - top } else { 0.0 };
-        (value, DVec2::new(gx, gy))
+        (value, DVec2::new(gx, gy) / self.cell)
     }
 }
 
@@ -179,13 +195,13 @@ fn polyline(s: &BezierSpline) -> Vec<DVec2> {
     out
 }
 
-/// The pixels of the `width × height` grid at `origin` whose centres the closed polygon
-/// `poly` holds (even–odd rule, scanline at each row's centre).
-fn fill(poly: &[DVec2], origin: DVec2, width: usize, height: usize) -> Mask {
+/// The cells of the `width × height` grid whose centres the closed polygon `poly` (in cell
+/// units from the grid's corner) holds (even–odd rule, scanline at each row's centre).
+fn fill(poly: &[DVec2], width: usize, height: usize) -> Mask {
     let mut mask = Mask::filled(width, height, false);
     let mut xs: Vec<f64> = Vec::new();
     for y in 0..height {
-        let cy = origin.y + y as f64 + 0.5;
+        let cy = y as f64 + 0.5;
         xs.clear();
         for (k, &a) in poly.iter().enumerate() {
             let b = poly[(k + 1) % poly.len()];
@@ -195,9 +211,9 @@ fn fill(poly: &[DVec2], origin: DVec2, width: usize, height: usize) -> Mask {
         }
         xs.sort_by(f64::total_cmp);
         for pair in xs.chunks_exact(2) {
-            // Pixel centres x + ½ + origin.x in [pair[0], pair[1]).
-            let from = (pair[0] - origin.x - 0.5).ceil().max(0.0) as usize;
-            let to = ((pair[1] - origin.x - 0.5).ceil().max(0.0) as usize).min(width);
+            // Cell centres x + ½ in [pair[0], pair[1]).
+            let from = (pair[0] - 0.5).ceil().max(0.0) as usize;
+            let to = ((pair[1] - 0.5).ceil().max(0.0) as usize).min(width);
             for x in from..to {
                 mask.set(x, y, true);
             }
@@ -281,6 +297,30 @@ mod tests {
             let dx = (f.sample(p + DVec2::X * h).0 - f.sample(p - DVec2::X * h).0) / (2.0 * h);
             let dy = (f.sample(p + DVec2::Y * h).0 - f.sample(p - DVec2::Y * h).0) / (2.0 * h);
             assert!((g.x - dx).abs() < 1e-6 && (g.y - dy).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn a_large_box_takes_larger_cells_and_the_same_distances() {
+        // The disk scaled by 80: a 3,200 px disk in a box of about 11 MP, cells of 2 px.
+        let big = {
+            let d = disk();
+            let s = |b: &BezierSpline| b.map_points(|p| p * 80.0);
+            CoonsPatch::try_new(s(d.top()), s(d.right()), s(d.bottom()), s(d.left()), 1e-6).unwrap()
+        };
+        let f = OutlineField::new(&big).unwrap();
+        assert_eq!(f.cell, 2.0);
+        assert!((f.width * f.height) as f64 <= MAX_CELLS);
+        let c = DVec2::new(3200.0, 2400.0);
+        for k in 0..36 {
+            let dir = DVec2::from_angle(k as f64 * 0.17453);
+            for off in [-4.0, -1.0, 0.0, 2.0, 4.0] {
+                let (d, g) = f.sample(c + dir * (1600.0 + off));
+                // The four cubic arcs are off the circle by up to 2.7·10⁻⁴ of its radius
+                // (0.43 px here).
+                assert!((d - off).abs() < 0.5, "at {off}: {d}");
+                assert!((g.dot(dir) - 1.0).abs() < 0.1, "gradient {g:?}");
+            }
         }
     }
 
