@@ -304,6 +304,10 @@ const CASES: &[(&[&str], &str)] = &[
     (&["vectorize", "img.png", "--lambda", "inf"], "--lambda inf"),
     (&["vectorize", "img.png", "--beta", "-5"], "--beta -5"),
     (
+        &["vectorize", "img.png", "--outline", "-1"],
+        "--outline -1: must be a finite number >= 0",
+    ),
+    (
         &["vectorize", "img.png", "--iterations", "-1"],
         "--iterations",
     ),

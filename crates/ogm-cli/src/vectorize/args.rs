@@ -103,6 +103,11 @@ pub(crate) struct Args {
     /// Weight β of the vector lines drawn in --guides (paper Eq. 6).
     #[arg(long, default_value_t = FitOptions::DEFAULT.beta, allow_negative_numbers = true)]
     pub(super) beta: f64,
+    /// Weight μ of the outline term: a masked object's mesh border held on its outline, so
+    /// that its edges do not cut the outline's corners off (see docs/fit.md, The outline
+    /// term; 0 turns it off; a photo cut into regions does not use it).
+    #[arg(long, default_value_t = FitOptions::DEFAULT.outline, allow_negative_numbers = true)]
+    pub(super) outline: f64,
     /// Refine adaptively after the fit: insert mesh lines where the error is largest until
     /// the PSNR on the objects reaches this many dB (see docs/fit.md, Adaptive meshes); a
     /// photo cut into regions is refined as one artwork until the PSNR on the whole photo

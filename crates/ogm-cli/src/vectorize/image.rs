@@ -609,6 +609,7 @@ pub(super) fn flag_error(e: ogm_mesh::MeshError) -> CliError {
                 "fit.iterations" => "--iterations",
                 "fit.lambda" => "--lambda",
                 "fit.beta" => "--beta",
+                "fit.outline" => "--outline",
                 "fit.levels" => "--levels",
                 "adaptive.target_psnr" => "--target-psnr",
                 "adaptive.max_points" => "--max-points",

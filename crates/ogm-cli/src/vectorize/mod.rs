@@ -1,6 +1,6 @@
 //! `ogm vectorize [IMAGE|DIR]... [--mask MASK.png]... [--labels LABELS.png] [--guides G.svg|G.json]
 //! [--corners X,Y,X,Y,X,Y,X,Y] [--no-fill-holes] [--grid CxR] [--iterations N] [--levels N]
-//! [--lambda L] [--beta B] [--colors free|sampled] [-v|-q] [--threads N] [--out-dir DIR]
+//! [--lambda L] [--beta B] [--outline MU] [--colors free|sampled] [-v|-q] [--threads N] [--out-dir DIR]
 //! [-o OUT.ogm.json|OUT.ogm] [--quality Q] [--png OUT.png] [--pdf OUT.pdf] [--eps OUT.eps]
 //! [--svg OUT.svg] [--report OUT.html] [--tolerance LEVELS]`.
 //!
@@ -197,6 +197,7 @@ pub(crate) fn run(args: Args) -> Result<(), CliError> {
         iterations: args.iterations,
         lambda: args.lambda,
         beta: args.beta,
+        outline: args.outline,
         free_colors: args.free_colors || args.colors == Some(Colors::Free),
         levels: args.levels,
         ..options.fit
