@@ -15,6 +15,20 @@ impl Vector for f64 {}
 impl Vector for DVec2 {}
 impl Vector for DVec3 {}
 
+/// The distance from `p` to the segment `ab`: `|p − (a + t·(b − a))|` with
+/// `t = clamp(⟨p − a, b − a⟩ / |b − a|², 0, 1)` (the distance to `a` if the segment is a
+/// point).
+pub fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let ab = b - a;
+    let l2 = ab.length_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * t)).length()
+}
+
 /// Converts a glam vector to a kurbo point.
 pub fn to_point(v: DVec2) -> kurbo::Point {
     kurbo::Point::new(v.x, v.y)
@@ -28,4 +42,18 @@ pub fn from_point(p: kurbo::Point) -> DVec2 {
 /// Converts a kurbo vector to a glam vector.
 pub fn from_vec2(v: kurbo::Vec2) -> DVec2 {
     DVec2::new(v.x, v.y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_segment_distance_is_to_the_nearest_point_of_the_segment() {
+        let (a, b) = (DVec2::new(0.0, 0.0), DVec2::new(4.0, 0.0));
+        assert_eq!(segment_distance(DVec2::new(2.0, 3.0), a, b), 3.0);
+        assert_eq!(segment_distance(DVec2::new(7.0, 4.0), a, b), 5.0);
+        assert_eq!(segment_distance(DVec2::new(-3.0, -4.0), a, b), 5.0);
+        assert_eq!(segment_distance(DVec2::new(3.0, 4.0), a, a), 5.0);
+    }
 }

@@ -11,7 +11,7 @@
 //! at polyline vertices).
 
 use glam::DVec2;
-use ogm_geom::BezierSpline;
+use ogm_geom::{segment_distance, BezierSpline};
 
 /// One line: its polyline, band half-width and σ.
 #[derive(Clone, Debug, PartialEq)]
@@ -59,16 +59,6 @@ impl Line {
 /// Douglas–Peucker: the points of `p` (kept in order, ends kept) such that every dropped
 /// point is within `tol` of the segment that replaces it.
 fn simplify(p: &[DVec2], tol: f64) -> Vec<DVec2> {
-    fn dist(p: DVec2, a: DVec2, b: DVec2) -> f64 {
-        let ab = b - a;
-        let l2 = ab.length_squared();
-        let t = if l2 > 0.0 {
-            ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        (p - (a + ab * t)).length()
-    }
     if p.len() < 3 {
         return p.to_vec();
     }
@@ -79,7 +69,7 @@ fn simplify(p: &[DVec2], tol: f64) -> Vec<DVec2> {
     while let Some((i, j)) = stack.pop() {
         let (mut far, mut at) = (0.0, i);
         for k in i + 1..j {
-            let d = dist(p[k], p[i], p[j]);
+            let d = segment_distance(p[k], p[i], p[j]);
             if d > far {
                 (far, at) = (d, k);
             }

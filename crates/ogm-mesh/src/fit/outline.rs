@@ -10,7 +10,7 @@
 //! the outline, through this field.
 
 use glam::DVec2;
-use ogm_geom::{BezierSpline, CoonsPatch};
+use ogm_geom::{segment_distance, BezierSpline, CoonsPatch};
 use ogm_raster::Mask;
 
 /// Pixels of margin the field's grid has around the boundary's bounding box.
@@ -220,18 +220,6 @@ fn fill(poly: &[DVec2], width: usize, height: usize) -> Mask {
         }
     }
     mask
-}
-
-/// The distance from `p` to the segment `ab`.
-fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
-    let ab = b - a;
-    let l2 = ab.length_squared();
-    let t = if l2 > 0.0 {
-        ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + ab * t)).length()
 }
 
 #[cfg(test)]
