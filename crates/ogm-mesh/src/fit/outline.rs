@@ -11,7 +11,8 @@
 
 use glam::DVec2;
 use ogm_geom::{segment_distance, BezierSpline, CoonsPatch};
-use ogm_raster::Mask;
+
+use crate::polygon_mask;
 
 /// Pixels of margin the field's grid has around the boundary's bounding box.
 const MARGIN: f64 = 16.0;
@@ -82,7 +83,8 @@ impl OutlineField {
         let (width, height) = (size.x as usize, size.y as usize);
         // In cell units from here to the end of the build.
         let poly: Vec<DVec2> = poly.iter().map(|&p| (p - origin) / cell).collect();
-        let inside = fill(&poly, width, height);
+        // The cells whose centres the polygon holds (even–odd).
+        let inside = polygon_mask(width, height, &poly);
         let to_out = inside.distance_to(false);
         let to_in = inside.distance_to(true);
         let mut d: Vec<f32> = inside
@@ -193,33 +195,6 @@ fn polyline(s: &BezierSpline) -> Vec<DVec2> {
         }
     }
     out
-}
-
-/// The cells of the `width × height` grid whose centres the closed polygon `poly` (in cell
-/// units from the grid's corner) holds (even–odd rule, scanline at each row's centre).
-fn fill(poly: &[DVec2], width: usize, height: usize) -> Mask {
-    let mut mask = Mask::filled(width, height, false);
-    let mut xs: Vec<f64> = Vec::new();
-    for y in 0..height {
-        let cy = y as f64 + 0.5;
-        xs.clear();
-        for (k, &a) in poly.iter().enumerate() {
-            let b = poly[(k + 1) % poly.len()];
-            if (a.y <= cy) != (b.y <= cy) {
-                xs.push(a.x + (cy - a.y) / (b.y - a.y) * (b.x - a.x));
-            }
-        }
-        xs.sort_by(f64::total_cmp);
-        for pair in xs.chunks_exact(2) {
-            // Cell centres x + ½ in [pair[0], pair[1]).
-            let from = (pair[0] - 0.5).ceil().max(0.0) as usize;
-            let to = ((pair[1] - 0.5).ceil().max(0.0) as usize).min(width);
-            for x in from..to {
-                mask.set(x, y, true);
-            }
-        }
-    }
-    mask
 }
 
 #[cfg(test)]
