@@ -17,8 +17,8 @@ use crate::polygon_mask;
 /// Pixels of margin the field's grid has around the boundary's bounding box.
 const MARGIN: f64 = 16.0;
 
-/// Half-width, in pixels, of the band along the outline where the distance is exact (to
-/// the outline's polygon), not the pixel-centre distance transform's.
+/// Half-width, in cells, of the band along the outline where the distance is exact (to
+/// the outline's polygon), not the cell-centre distance transform's.
 const BAND: f64 = 3.0;
 
 /// Points of the outline's polygon per pixel of a segment's control polygon.
@@ -98,7 +98,7 @@ impl OutlineField {
             .collect();
         drop((to_out, to_in));
         // Within the band: the exact distance to the polygon's segments, each segment
-        // visiting the pixels its box (grown by the band) holds.
+        // visiting the cells its box (grown by the band) holds.
         let mut exact = vec![f32::INFINITY; width * height];
         for (k, &a) in poly.iter().enumerate() {
             let b = poly[(k + 1) % poly.len()];
@@ -135,8 +135,8 @@ impl OutlineField {
         })
     }
 
-    /// `(d(p), ∇d(p))`, bilinear between pixel centres (clamped to the grid, whose margin
-    /// keeps a mesh's border well inside it).
+    /// `(d(p), ∇d(p))` in pixels, bilinear between cell centres (clamped to the grid,
+    /// whose margin keeps a mesh's border well inside it).
     pub(crate) fn sample(&self, p: DVec2) -> (f64, DVec2) {
         let q = (p - self.origin) / self.cell - DVec2::splat(0.5);
         let (w, h) = (self.width, self.height);

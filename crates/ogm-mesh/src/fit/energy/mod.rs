@@ -50,6 +50,7 @@ use ogm_solve::{BlockPattern, BlockSymMatrix, NormalProblem};
 use rayon::prelude::*;
 
 use self::folds::{exemptions, fold_basis};
+use self::outline::border_sides;
 use self::smoothness::{smooth_forms, stencils, Stencil};
 use super::field::Field;
 use super::layout::{CornerData, Layout};
@@ -177,14 +178,12 @@ impl<'a> Energy<'a> {
         }
         let pattern = BlockPattern::new(&layout.block_sizes(), pairs).expect("valid blocks");
         // The outline term's samples: `samples[p]` along each border edge of a patch.
-        let border_edges = |p: usize| {
-            let (c, r) = (p % cols, p / cols);
-            [r == 0, r + 1 == rows, c == 0, c + 1 == cols]
-                .iter()
-                .filter(|&&b| b)
-                .count()
-        };
-        let n_outline: usize = (0..cols * rows).map(|p| border_edges(p) * samples[p]).sum();
+        let n_outline: usize = (0..cols * rows)
+            .map(|p| {
+                let edges = border_sides(cols, rows, p).iter().filter(|&&b| b).count();
+                edges * samples[p]
+            })
+            .sum();
         let (outline, outline_weight) = match outline {
             Some((field, mu)) if mu > 0.0 && n_outline > 0 => (
                 Some(field),
@@ -217,9 +216,10 @@ impl<'a> Energy<'a> {
 
     /// Whether patch `p` has a border edge that the outline term holds.
     pub(super) fn has_outline(&self, p: usize) -> bool {
-        let (cols, rows) = (self.layout.cols, self.layout.rows);
-        let (c, r) = (p % cols, p / cols);
-        self.outline.is_some() && (r == 0 || r + 1 == rows || c == 0 || c + 1 == cols)
+        self.outline.is_some()
+            && border_sides(self.layout.cols, self.layout.rows, p)
+                .iter()
+                .any(|&b| b)
     }
 
     /// The corner data of patch `p` (order `(0,0) (1,0) (0,1) (1,1)`) and its 4 point ids.

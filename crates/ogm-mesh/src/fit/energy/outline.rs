@@ -6,29 +6,30 @@ use ogm_geom::PatchWeights;
 use super::data::PatchSums;
 use super::{flat_weights, Energy};
 
+/// The sides of the mesh that patch `p` of a `cols × rows` grid lies on: `[top, bottom,
+/// left, right]` (`v = 0`, `v = 1`, `u = 0`, `u = 1`).
+pub(super) fn border_sides(cols: usize, rows: usize, p: usize) -> [bool; 4] {
+    let (c, r) = (p % cols, p / cols);
+    [r == 0, r + 1 == rows, c == 0, c + 1 == cols]
+}
+
 impl Energy<'_> {
-    /// The border edges of patch `p` (the sides of the mesh it lies on) as `(u, v)` of each
+    /// The border edges of patch `p` ([`border_sides`], in that order) as `(u, v)` of each
     /// of their `n` samples: `n = samples[p]` per edge, at the cell centres `(k + ½)/n`.
-    pub(super) fn outline_params(&self, p: usize) -> Vec<(f64, f64)> {
-        let (cols, rows) = (self.layout.cols, self.layout.rows);
-        let (c, r) = (p % cols, p / cols);
+    pub(super) fn outline_params(&self, p: usize) -> impl Iterator<Item = (f64, f64)> {
         let n = self.samples[p];
-        let mut out = Vec::new();
-        let param = |k: usize| (k as f64 + 0.5) / n as f64;
-        for (on, fixed, along_u) in [
-            (r == 0, 0.0, true),
-            (r + 1 == rows, 1.0, true),
-            (c == 0, 0.0, false),
-            (c + 1 == cols, 1.0, false),
-        ] {
-            if on {
-                out.extend((0..n).map(|k| match along_u {
+        let param = move |k: usize| (k as f64 + 0.5) / n as f64;
+        let edges = [(0.0, true), (1.0, true), (0.0, false), (1.0, false)];
+        edges
+            .into_iter()
+            .zip(border_sides(self.layout.cols, self.layout.rows, p))
+            .filter(|&(_, on)| on)
+            .flat_map(move |((fixed, along_u), _)| {
+                (0..n).map(move |k| match along_u {
                     true => (param(k), fixed),
                     false => (fixed, param(k)),
-                }));
-            }
-        }
-        out
+                })
+            })
     }
 
     /// The outline term of patch `p` (`docs/fit.md`, *The outline term*): at each sample of
