@@ -763,15 +763,19 @@ fn a_split_that_draws_worse_than_the_whole_object_is_not_kept() {
     // object's mesh (18.91 against 19.18 dB when the split was always kept). Both are
     // fitted and the better kept, so the artwork is never worse than the object unsplit.
     // With the cuts spent on the parts that fold most (the default) the split makes 12
-    // parts.
+    // parts. Their grids are those of the object's share of points here: with grids that
+    // carry the parts' outlines (`InitOptions::border_tolerance`, the default) the split
+    // has 434 points and draws the blob best (test below).
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures");
     let image = Image::load(format!("{root}/coffee.png")).unwrap();
     let mask = Mask::load(format!("{root}/masks/coffee_ragged.png")).unwrap();
     let masks = [mask];
-    let mut depth_first = VectorizeOptions::default();
+    let mut shared = VectorizeOptions::default();
+    shared.init.border_tolerance = None;
+    let mut depth_first = shared.clone();
     depth_first.init.cut_most_folded_first = false;
     let split_worse = run(&image, Objects::Masks(&masks), &depth_first).unwrap();
-    let default = run(&image, Objects::Masks(&masks), &VectorizeOptions::default()).unwrap();
+    let default = run(&image, Objects::Masks(&masks), &shared).unwrap();
     let mut whole_only = VectorizeOptions::default();
     whole_only.init.split = false;
     let whole = run(&image, Objects::Masks(&masks), &whole_only).unwrap();
@@ -819,9 +823,13 @@ fn a_split_backdrop_leaves_no_hole_where_its_seam_meets_the_outline() {
         let (dx, dy) = (x as f64 + 0.5 - 250.0, y as f64 + 0.5 - 180.0);
         dx * dx + dy * dy > 90.0 * 90.0
     });
+    // The parts' grids are their share of the object's points, as before the grids that
+    // carry their outlines (those alone took the holes to 128 px).
     let masks = [mask.clone()];
-    let with = run(&image, Objects::Masks(&masks), &VectorizeOptions::default()).unwrap();
-    let mut off = VectorizeOptions::default();
+    let mut shared = VectorizeOptions::default();
+    shared.init.border_tolerance = None;
+    let with = run(&image, Objects::Masks(&masks), &shared).unwrap();
+    let mut off = shared.clone();
     off.fit.outline = 0.0;
     let without = run(&image, Objects::Masks(&masks), &off).unwrap();
     assert!(with.artwork.meshes.len() > 1, "the backdrop is split");
@@ -830,4 +838,34 @@ fn a_split_backdrop_leaves_no_hole_where_its_seam_meets_the_outline() {
     assert!(h_without > 300, "the case shows the holes: {h_without}");
     assert!(h_with <= 5, "{h_with} px unpainted");
     assert!(psnr(&image, &with) > psnr(&image, &without));
+    let default = run(&image, Objects::Masks(&masks), &VectorizeOptions::default()).unwrap();
+    let h = holes(&default, &mask);
+    assert!(h <= 5, "{h} px unpainted at the defaults");
+}
+
+#[test]
+fn the_parts_of_a_ragged_object_get_grids_that_carry_their_outlines() {
+    // A blob with a ragged outline over the coffee photo, cut into parts. Sharing the
+    // object's 121 points, most parts were 1×1, whose four Hermite sides cannot follow
+    // their outlines' lobes: unpainted pixels inside, paint outside. With grids that keep
+    // each part's border within 4 px of its outline (the default) the split is kept and
+    // covers the blob. Measured: 89 → 13 px unpainted 2 px inside (the whole mesh, kept
+    // before, against the split), 20.19 → 23.16 dB, 121 → 434 points.
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures");
+    let image = Image::load(format!("{root}/coffee.png")).unwrap();
+    let mask = Mask::load(format!("{root}/masks/coffee_ragged.png")).unwrap();
+    let masks = [mask.clone()];
+    let mut shared = VectorizeOptions::default();
+    shared.init.border_tolerance = None;
+    let before = run(&image, Objects::Masks(&masks), &shared).unwrap();
+    let after = run(&image, Objects::Masks(&masks), &VectorizeOptions::default()).unwrap();
+    assert!(after.artwork.meshes.len() > 1, "the split is kept");
+    let (h_before, h_after) = (holes(&before, &mask), holes(&after, &mask));
+    assert!(h_before > 50, "the case shows the holes: {h_before}");
+    assert!(
+        h_after * 4 < h_before,
+        "{h_before} -> {h_after} px unpainted"
+    );
+    let (p_before, p_after) = (psnr(&image, &before), psnr(&image, &after));
+    assert!(p_after > p_before + 2.0, "{p_before:.2} -> {p_after:.2} dB");
 }

@@ -63,7 +63,9 @@ pub(crate) struct Args {
     pub(super) frame: bool,
     /// Patches, columns x rows [default: 10x10 at most, fewer for an object too small for
     /// it; with --target-psnr or --max-points, a coarse grid from each object's size,
-    /// refined; for a photo cut into regions, the background mesh's grid]
+    /// refined; for a photo cut into regions, the background mesh's grid]. The parts of an
+    /// object split by its shape share its points, with more where a part's outline needs
+    /// them (but not under --max-points or --max-bytes)
     #[arg(long, value_parser = parse_grid, allow_hyphen_values = true)]
     pub(super) grid: Option<Grid>,
     /// The mesh file to write (default: <image stem>.ogm.json in the current directory);

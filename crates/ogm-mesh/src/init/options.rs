@@ -46,6 +46,19 @@ pub struct InitOptions {
     /// pixels a patch along each direction (the sides' mean length over it, rounded, at
     /// least 1 and at most what [`InitOptions::min_patch_size`] allows). Default `None`.
     pub patch_extent: Option<f64>,
+    /// With a grid from [`InitOptions::patch_extent`] (the parts of a split object, and
+    /// objects of a `--target-psnr` run): the most (px) the mesh's border may stray from
+    /// the object's fitted outline, or [`InitOptions::BORDER_TOLERANCE_OF_SIZE`] of its
+    /// size if that is more; a side pair whose grid leaves more gets more patches, up to
+    /// what its shorter side carries (`init::single::grid_carrying_outline`). Each patch
+    /// edge of the border is one Hermite cubic through the outline's points and tangents
+    /// at the grid lines, so a wavy outline needs several edges a wave: a split part of a
+    /// ragged mask given a 1×1 grid for its share of the points left its outline's lobes
+    /// unpainted (`docs/init.md`, *Grids that carry the outline*). Default `Some(4.0)`
+    /// ([`InitOptions::BORDER_TOLERANCE`]); the pipeline ignores it under a point or size
+    /// budget, which the grids must not outgrow, and the regions of a photo, which a
+    /// background mesh runs under, take `None`.
+    pub border_tolerance: Option<f64>,
     /// Split an object whose single Coons patch would fold into parts that each mesh
     /// without folding (`init::split`, `docs/init.md`). Objects given corners by the guides
     /// are never split. Default true.
@@ -72,6 +85,15 @@ pub const MAX_GRID_SIDE: usize = 1000;
 impl InitOptions {
     /// The default grid, `(cols, rows)`.
     pub const DEFAULT_GRID: (usize, usize) = (10, 10);
+
+    /// The default [`InitOptions::border_tolerance`], px.
+    pub const BORDER_TOLERANCE: f64 = 4.0;
+
+    /// The border tolerance of an object (or part) larger than 400 px across: this
+    /// fraction of its size, `√area`. A 2000 × 2000 px ragged blob split in 12 parts took
+    /// 4,999 points and 2.7× the time of its 115 at a flat 4 px; with this, 3,756 points
+    /// and 1.8× (`docs/init.md`, *Grids that carry the outline*).
+    pub const BORDER_TOLERANCE_OF_SIZE: f64 = 0.01;
 
     /// The area below which a part of a mask is a speck that [`initial_objects`] drops
     /// (with a warning): the larger of [`InitOptions::min_area`] and the area of the
@@ -134,6 +156,15 @@ impl InitOptions {
                 ));
             }
         }
+        if let Some(t) = self.border_tolerance {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(MeshError::invalid_option(
+                    "init.border_tolerance",
+                    t,
+                    "must be a finite number of pixels > 0",
+                ));
+            }
+        }
         if !(2..=super::split::MAX_PARTS).contains(&self.max_parts) {
             return Err(MeshError::invalid_option(
                 "init.max_parts",
@@ -158,6 +189,7 @@ impl Default for InitOptions {
             min_thickness: 1.5,
             foreground: ForegroundOptions::default(),
             patch_extent: None,
+            border_tolerance: Some(Self::BORDER_TOLERANCE),
             split: true,
             max_parts: super::split::MAX_PARTS,
             part_reach: super::split::PART_REACH,

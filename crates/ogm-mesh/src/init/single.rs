@@ -8,7 +8,7 @@
 use std::borrow::Cow;
 
 use glam::{DVec2, DVec3};
-use ogm_geom::{CoonsPatch, InvertOptions, Inverter};
+use ogm_geom::{BezierSpline, CoonsPatch, Hermite, InvertOptions, Inverter};
 use ogm_raster::{foreground_colors, inpaint, Connectivity, FillOptions};
 use ogm_raster::{Image, Mask};
 
@@ -301,6 +301,16 @@ fn finish(
             None => [w as f64, h as f64, w as f64, h as f64],
         };
         (cols, rows) = grid_for_extent(lengths, extent, s);
+        // The grid carries the outline (a split part of a ragged mask, given a 1×1 grid
+        // for its share of the points, left its lobes unpainted): to the tolerance, or to
+        // a hundredth of the object's size on a large one.
+        if let (Some(t), Some(f)) = (options.border_tolerance, &fit) {
+            let size = used_mask
+                .as_ref()
+                .map_or(0.0, |m| (m.count() as f64).sqrt());
+            let t = t.max(size * InitOptions::BORDER_TOLERANCE_OF_SIZE);
+            (cols, rows) = grid_carrying_outline(&f.patch, lengths, (cols, rows), t, s);
+        }
     } else if let (true, Some(f)) = (options.reduce_grid, &fit) {
         // The grid is a most: what the shorter of two opposite sides carries.
         let [top, right, bottom, left] = side_lengths(f);
@@ -385,6 +395,54 @@ pub(crate) fn grid_for_extent(
     (
         pick(lengths[0], lengths[2]).min(MAX_GRID_SIDE),
         pick(lengths[1], lengths[3]).min(MAX_GRID_SIDE),
+    )
+}
+
+/// The grid, at least `(cols, rows)`, whose mesh border stays within `tolerance` px of
+/// the Coons `patch`'s boundary (the object's fitted outline): along each side pair the
+/// fewest patches `n` for which both sides pass, at most what the shorter side carries
+/// with patches of `min_patch_size` px (and [`MAX_GRID_SIDE`]).
+///
+/// The mesh takes the surface's points and tangents at its grid lines
+/// ([`GradientMesh::from_surface`]), so between `u_i` and `u_{i+1} = u_i + h` the top side
+/// `T(u)` is drawn as the Hermite cubic
+/// `H(t) = h₀₀(t)·T(u_i) + h₁₀(t)·h·T′(u_i) + h₀₁(t)·T(u_{i+1}) + h₁₁(t)·h·T′(u_{i+1})`
+/// (Sec. 3.1; the other sides alike in `u` or `v`); the distance is the largest
+/// `|H(t) − T(u_i + t·h)|` at 8 points a span, and more where a span holds several of the
+/// side's Bézier segments.
+pub(crate) fn grid_carrying_outline(
+    patch: &CoonsPatch,
+    lengths: [f64; 4],
+    (cols, rows): (usize, usize),
+    tolerance: f64,
+    min_patch_size: f64,
+) -> (usize, usize) {
+    let strays = |side: &BezierSpline, n: usize| -> bool {
+        let samples = 8.max(4 * side.num_segments() / n);
+        let h = 1.0 / n as f64;
+        (0..n).any(|i| {
+            let (u0, u1) = (i as f64 * h, (i + 1) as f64 * h);
+            let edge = Hermite::new(
+                side.eval(u0),
+                side.eval(u1),
+                side.deriv(u0) * h,
+                side.deriv(u1) * h,
+            );
+            (1..samples).any(|k| {
+                let t = k as f64 / samples as f64;
+                edge.eval(t).distance(side.eval(u0 + t * h)) > tolerance
+            })
+        })
+    };
+    let pick = |n: usize, a: &BezierSpline, b: &BezierSpline, la: f64, lb: f64| -> usize {
+        let most = ((la.min(lb) / min_patch_size).floor() as usize).clamp(1, MAX_GRID_SIDE);
+        (n..=most.max(n))
+            .find(|&k| !strays(a, k) && !strays(b, k))
+            .unwrap_or(most.max(n))
+    };
+    (
+        pick(cols, patch.top(), patch.bottom(), lengths[0], lengths[2]),
+        pick(rows, patch.right(), patch.left(), lengths[1], lengths[3]),
     )
 }
 
@@ -475,4 +533,95 @@ fn mesh_lines(
         }
     }
     Ok((us, vs))
+}
+
+#[cfg(test)]
+mod tests {
+    use kurbo::{CubicBez, Point};
+
+    use super::*;
+
+    /// The largest distance between a side and its mesh border at `n` even patches,
+    /// sampled densely (64 points a span), independently of `grid_carrying_outline`.
+    fn stray(side: &BezierSpline, n: usize) -> f64 {
+        let h = 1.0 / n as f64;
+        let mut worst: f64 = 0.0;
+        for i in 0..n {
+            let u0 = i as f64 * h;
+            let edge = Hermite::new(
+                side.eval(u0),
+                side.eval(u0 + h),
+                side.deriv(u0) * h,
+                side.deriv(u0 + h) * h,
+            );
+            for k in 0..=64 {
+                let t = k as f64 / 64.0;
+                worst = worst.max(edge.eval(t).distance(side.eval(u0 + t * h)));
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn a_wavy_side_gets_the_fewest_patches_that_follow_it() {
+        // A 200 × 60 px patch whose top is four waves of ±10 px; the other sides straight.
+        let half = |k: usize| {
+            let (x0, s) = (25.0 * k as f64, if k % 2 == 0 { -13.3 } else { 13.3 });
+            CubicBez::new(
+                Point::new(x0, 0.0),
+                Point::new(x0 + 25.0 / 3.0, s),
+                Point::new(x0 + 50.0 / 3.0, s),
+                Point::new(x0 + 25.0, 0.0),
+            )
+        };
+        let top = BezierSpline::try_new((0..8).map(half).collect()).unwrap();
+        let line = |a: (f64, f64), b: (f64, f64)| {
+            BezierSpline::line(DVec2::new(a.0, a.1), DVec2::new(b.0, b.1))
+        };
+        let patch = CoonsPatch::try_new(
+            top.clone(),
+            line((200.0, 0.0), (200.0, 60.0)),
+            line((0.0, 60.0), (200.0, 60.0)),
+            line((0.0, 0.0), (0.0, 60.0)),
+            1e-9,
+        )
+        .unwrap();
+        let lengths = [top.arc_length(1e-3), 60.0, 200.0, 60.0];
+        for tolerance in [1.0, 2.0, 4.0] {
+            let (cols, rows) = grid_carrying_outline(&patch, lengths, (1, 1), tolerance, 2.0);
+            assert_eq!(rows, 1, "straight sides need no more rows");
+            assert!(
+                stray(&top, cols) <= tolerance * 1.01,
+                "{cols} cols at {tolerance} px"
+            );
+            assert!(
+                stray(&top, cols - 1) > tolerance,
+                "{} cols would do at {tolerance} px",
+                cols - 1
+            );
+            // A finer grid asked for is a least (the stray need not fall with every patch
+            // more: the waves and the spans go in and out of phase).
+            let (c, r) = grid_carrying_outline(&patch, lengths, (cols + 3, 2), tolerance, 2.0);
+            assert!(c >= cols + 3 && r == 2, "{c}x{r}");
+            assert!(
+                stray(&top, c) <= tolerance * 1.01,
+                "{c} cols at {tolerance} px"
+            );
+        }
+        // A rectangle's sides are followed by any grid.
+        let rect = CoonsPatch::rect(0.0, 0.0, 200.0, 60.0);
+        let l = [200.0, 60.0, 200.0, 60.0];
+        assert_eq!(grid_carrying_outline(&rect, l, (1, 1), 0.5, 2.0), (1, 1));
+        // A span on each of the side's cubics draws it exactly (the Hermite cubic of a
+        // cubic's ends and tangents is that cubic).
+        assert_eq!(
+            grid_carrying_outline(&patch, lengths, (1, 1), 1e-6, 2.0).0,
+            8
+        );
+        // At most what the shorter side carries with patches of the smallest size.
+        assert_eq!(
+            grid_carrying_outline(&patch, lengths, (1, 1), 1e-6, 40.0).0,
+            5
+        );
+    }
 }

@@ -239,16 +239,17 @@ where
         return regions::vectorize_regions(&rgb, regions, options, &observer, start, sized);
     }
     let (masks, sources) = object_masks(image, objects, guides)?;
+    // A point budget is a most: the grids follow it, not the outlines.
+    let init = match options.adaptive.and_then(|a| a.max_points) {
+        Some(_) => Cow::Owned(InitOptions {
+            border_tolerance: None,
+            ..options.init.clone()
+        }),
+        None => Cow::Borrowed(&options.init),
+    };
     // Each object in its own window of the image (`initial_objects_from`): 200 small
     // objects on a 12 MP photo are 200 small fits, not 200 fits of the frame.
-    let inits = initial_objects_from(
-        image,
-        &masks,
-        &sources,
-        guides,
-        &options.init,
-        Some(OBJECT_MARGIN),
-    )?;
+    let inits = initial_objects_from(image, &masks, &sources, guides, &init, Some(OBJECT_MARGIN))?;
     let init_time = start.elapsed();
     // The observer's control flow is ignored here: nothing to stop yet.
     let _ = observer(Event::Initialised {

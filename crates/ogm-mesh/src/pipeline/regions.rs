@@ -282,6 +282,7 @@ where
         boundary: regions.boundary,
         // The background runs under every region.
         part_reach: 0,
+        border_tolerance: None,
         cut_most_folded_first: false,
         ..options.init.clone()
     };

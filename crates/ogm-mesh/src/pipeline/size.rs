@@ -165,6 +165,8 @@ where
     let mut runs = Vec::new();
     let mut best: Option<(Vectorization, usize)> = None;
     let mut opts = options.clone();
+    // The grids follow the budget, not the outlines.
+    opts.init.border_tolerance = None;
     let (mut knob, mut asked) = (None, None);
     // Every run's point budget and size.
     let mut budgets: Vec<(usize, usize)> = Vec::new();
