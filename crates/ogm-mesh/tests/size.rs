@@ -186,3 +186,34 @@ fn a_photo_cut_into_regions_keeps_to_a_budget_in_one_call() {
         );
     }
 }
+
+#[test]
+fn a_split_object_keeps_to_a_budget_and_mostly_uses_it() {
+    // A star cut into parts: the runs change the parts' patch extent, and their grids
+    // change in steps. Calibrated on the first run's mean area a patch (which understates
+    // the extent the parts shared its points at), the budget's runs made more points than
+    // the first, or the same, and at 1,500 bytes none was within the limit (an error), at
+    // 5,000 only the first run's 1,652 bytes were (33 %). Measured since: 1,119 and 4,278.
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/shapes");
+    let image = Image::load(format!("{root}/star.png")).unwrap();
+    let masks = [Mask::load(format!("{root}/star_mask.png")).unwrap()];
+    for limit in [1500, 5000] {
+        let (made, r) = vectorize_within_size(
+            &image,
+            Objects::Masks(&masks),
+            &Guides::default(),
+            &VectorizeOptions::default(),
+            limit,
+            bytes,
+            |_: Event<'_>| ControlFlow::Continue(()),
+        )
+        .unwrap_or_else(|e| panic!("{limit} bytes: {e}"));
+        assert!(made.artwork.meshes.len() > 1, "the star is split");
+        let size = bytes(&made.artwork);
+        assert!(size <= limit, "{limit}: {size} bytes");
+        assert!(
+            size as f64 >= 0.7 * limit as f64,
+            "{limit}: {size} bytes, {r:?}"
+        );
+    }
+}

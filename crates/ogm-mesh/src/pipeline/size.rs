@@ -168,6 +168,8 @@ where
     // The grids follow the budget, not the outlines.
     opts.init.border_tolerance = None;
     let (mut knob, mut asked) = (None, None);
+    // The patch extent the last run was made at, for an extent's budget.
+    let mut asked_extent: Option<f64> = None;
     // Every run's point budget and size.
     let mut budgets: Vec<(usize, usize)> = Vec::new();
     loop {
@@ -180,7 +182,7 @@ where
         };
         // The budget's knob, from the first run: points for one mesh or a photo's artwork
         // (a point budget holds for them), else the patch extent of every object's grid.
-        let knob = *knob.get_or_insert_with(|| {
+        let knob = knob.get_or_insert_with(|| {
             match made.regions.is_some() || made.artwork.meshes.len() < 2 {
                 true => Knob::Points,
                 false => {
@@ -194,13 +196,22 @@ where
                         .max()
                         .unwrap_or(0);
                     Knob::Extent {
-                        extent: (pixels as f64 / patches as f64).sqrt(),
+                        extent: mean_extent(&made.artwork)
+                            .unwrap_or_else(|| (pixels as f64 / patches as f64).sqrt()),
                         points: r.points,
                         largest: largest as f64 / r.points.max(1) as f64,
                     }
                 }
             }
         });
+        // An extent's calibration is the last run's: the extent it was made at and the
+        // points it made (a split object's parts take their extent from their shared
+        // points at the first run, not its mean patch extent; and they keep at least a
+        // patch each, so far from a run its points do not follow `extent·√(points/n)`).
+        if let (Knob::Extent { extent, points, .. }, Some(e)) = (&mut *knob, asked_extent) {
+            (*extent, *points) = (e, r.points);
+        }
+        let knob = *knob;
         runs.push(r);
         let k = runs.len() - 1;
         let reached = target.is_some_and(|t| r.psnr >= t);
@@ -240,21 +251,24 @@ where
         }
         // The next budget scales this run's (the points it was asked for, or made if none
         // was asked) by how far its size is from the limit: an artwork may keep fewer
-        // points than its budget (a region's mesh that does not pay is left out).
-        let this = asked.unwrap_or(r.points);
+        // points than its budget (a region's mesh that does not pay is left out). An
+        // extent's budget is the points made, which its size follows, so the first run
+        // is in the same units as the others.
+        let this = match knob {
+            Knob::Points => asked.unwrap_or(r.points),
+            Knob::Extent { .. } => r.points,
+        };
         budgets.push((this, r.size));
         // A run that made what the one before made (an object that takes no more points)
-        // says the next would too.
-        if let [.., a, b] = &runs[..] {
+        // says the next would too; not for an extent's budget, whose grids change in steps
+        // (a split cherries mask at 1,500 bytes made 122 points at the first run's extent
+        // and at 15 % more, and stopped with no run within the limit).
+        if let (Knob::Points, [.., a, b]) = (knob, &runs[..]) {
             if (a.points, a.size) == (b.points, b.size) {
                 break;
             }
         }
-        // The first run's budget is in other units than an extent's (its grid's points).
-        let known = match knob {
-            Knob::Extent { .. } if budgets.len() > 1 => &budgets[1..],
-            _ => &budgets[..],
-        };
+        let known = &budgets[..];
         // At most 4× the points a run (a smooth image's points cost almost nothing: a budget
         // from its bytes a point alone ran to the fit's limit).
         let aim = next_budget(known, aim_at(known, limit)).min(4 * this);
@@ -286,9 +300,10 @@ where
                 points,
                 largest,
             } => {
-                let e = extent * (points as f64 / n as f64).sqrt();
+                let e = (extent * (points as f64 / n as f64).sqrt()).max(opts.init.min_patch_size);
                 opts.init.min_area = options.init.speck_area();
-                opts.init.patch_extent = Some(e.max(opts.init.min_patch_size));
+                opts.init.patch_extent = Some(e);
+                asked_extent = Some(e);
                 if let Some(a) = options.adaptive {
                     let each = ((n as f64 * largest) as usize).max(4);
                     opts.adaptive = Some(AdaptiveOptions {
@@ -311,6 +326,27 @@ where
             limit,
         },
     ))
+}
+
+/// The patch extent that the artwork's grids were made at, as `grid_for_extent` takes it:
+/// its meshes' border lengths (chords between border points) over `2·(cols + rows)`,
+/// summed over the meshes (a split object's parts take their extent from the points they
+/// share, which the mean area a patch, `√(pixels/patches)`, understates on a star's arms).
+fn mean_extent(art: &Artwork) -> Option<f64> {
+    let (mut length, mut sides) = (0.0, 0usize);
+    for m in &art.meshes {
+        let (c, r) = (m.cols(), m.rows());
+        let border = (0..c)
+            .map(|i| ((i, 0), (i + 1, 0)))
+            .chain((0..r).map(|j| ((c, j), (c, j + 1))))
+            .chain((0..c).map(|i| ((i, r), (i + 1, r))))
+            .chain((0..r).map(|j| ((0, j), (0, j + 1))));
+        length += border
+            .map(|(a, b)| m.point(a.0, a.1).pos.distance(m.point(b.0, b.1).pos))
+            .sum::<f64>();
+        sides += 2 * (c + r);
+    }
+    (sides > 0 && length > 0.0).then(|| length / sides as f64)
 }
 
 /// The size the next budget aims at: 97 % of the limit ([`AIM`]); while no run is within
@@ -359,7 +395,15 @@ pub(super) fn next_budget(runs: &[(usize, usize)], aim: f64) -> usize {
     let over = runs.iter().filter(|r| r.1 as f64 > aim).min_by_key(|r| r.0);
     match (under, over) {
         (Some(&(n0, s0)), Some(&(n1, s1))) if n0 < n1 && s0 < s1 && s0 > 0 => {
-            let t = (aim / s0 as f64).ln() / (s1 as f64 / s0 as f64).ln();
+            let (mut f0, mut f1) = ((aim / s0 as f64).ln(), (s1 as f64 / aim).ln());
+            if let [.., a, b] = runs {
+                match (a.1 as f64 > aim, b.1 as f64 > aim) {
+                    (true, true) => f0 /= 2.0,
+                    (false, false) => f1 /= 2.0,
+                    _ => {}
+                }
+            }
+            let t = f0 / (f0 + f1);
             let (l0, l1) = ((n0 as f64).ln(), (n1 as f64).ln());
             ((l0 + t * (l1 - l0)).exp().floor() as usize).clamp(n0, n1)
         }
@@ -380,6 +424,13 @@ mod tests {
         // for rounding).
         let n = next_budget(&[(100, 2000), (400, 4000)], 3000.0);
         assert!((224..=225).contains(&n), "{n}");
+        // Two runs in a row over the aim: the run under it counts half (Illinois), so the
+        // next budget moves off the step the last two sat on: along the plain power law
+        // through (100, 1000) and (200, 2200) the aim of 2000 is at 183, and with the
+        // under-run's distance halved at 172.
+        let plain = next_budget(&[(100, 1000), (200, 2200)], 2000.0);
+        let halved = next_budget(&[(100, 1000), (300, 3000), (200, 2200)], 2000.0);
+        assert_eq!((plain, halved), (183, 172));
         // A bracket that is not monotone is not one.
         assert_eq!(next_budget(&[(400, 1000), (100, 4000)], 2000.0), 50);
     }
