@@ -217,3 +217,40 @@ fn a_split_object_keeps_to_a_budget_and_mostly_uses_it() {
         );
     }
 }
+
+#[test]
+fn objects_too_small_for_the_grid_stay_in_the_budget_runs() {
+    // 36 squares of 5 × 5 px: each too small for the default 10×10 grid, so the first run
+    // keeps them all at 1×1 (the grid a most, as `ogm vectorize` without `--grid` asks).
+    // The later runs dropped every one as a speck (the grid's 20 × 20 px), and a limit
+    // under the artwork's smallest size was answered with "the object is 36 separate
+    // specks" rather than with that size.
+    let mask = Mask::from_fn(120, 90, |x, y| x % 20 < 5 && y % 15 < 5);
+    let masks = [mask];
+    let mut options = VectorizeOptions::default();
+    options.init.reduce_grid = true;
+    let image = photo();
+    let go = |limit: usize| {
+        vectorize_within_size(
+            &image,
+            Objects::Masks(&masks),
+            &Guides::default(),
+            &options,
+            limit,
+            bytes,
+            |_: Event<'_>| ControlFlow::Continue(()),
+        )
+    };
+    // The first run's size by the stand-in measure: 4 points a square; it fills that
+    // limit, so it is the run kept.
+    let first = 40 + 13 * 36 * 4;
+    let (made, _) = go(first).unwrap();
+    assert_eq!(bytes(&made.artwork), first);
+    match go(first - 100) {
+        Err(MeshError::OverSize { smallest, limit }) => {
+            assert_eq!((smallest, limit), (first, first - 100));
+        }
+        Err(e) => panic!("{e}"),
+        Ok((m, _)) => panic!("{} bytes", bytes(&m.artwork)),
+    }
+}

@@ -170,6 +170,7 @@ where
     let (mut knob, mut asked) = (None, None);
     // The patch extent the last run was made at, for an extent's budget.
     let mut asked_extent: Option<f64> = None;
+    let mut kept_specks: Option<usize> = None;
     // Every run's point budget and size.
     let mut budgets: Vec<(usize, usize)> = Vec::new();
     loop {
@@ -182,6 +183,20 @@ where
         };
         // The budget's knob, from the first run: points for one mesh or a photo's artwork
         // (a point budget holds for them), else the patch extent of every object's grid.
+        // The smallest object the first run kept: the specks dropped stay its own (an
+        // extent's grid would keep parts of 16 px), and a mask whose every part is too
+        // small for the default grid keeps them all, as the first run did (195 squares of
+        // 31 px were all dropped at the extent's runs, and the budget failed).
+        if runs.is_empty() {
+            let smallest = (made.objects.iter())
+                .filter_map(|o| match &o.part {
+                    Some(p) => Some(p.object_mask.count()),
+                    None => o.mask.as_ref().map(Mask::count),
+                })
+                .min();
+            kept_specks =
+                smallest.map(|s| s.clamp(options.init.min_area, options.init.speck_area()));
+        }
         let knob = knob.get_or_insert_with(|| {
             match made.regions.is_some() || made.artwork.meshes.len() < 2 {
                 true => Knob::Points,
@@ -260,11 +275,12 @@ where
         };
         budgets.push((this, r.size));
         // A run that made what the one before made (an object that takes no more points)
-        // says the next would too; not for an extent's budget, whose grids change in steps
-        // (a split cherries mask at 1,500 bytes made 122 points at the first run's extent
-        // and at 15 % more, and stopped with no run within the limit).
-        if let (Knob::Points, [.., a, b]) = (knob, &runs[..]) {
-            if (a.points, a.size) == (b.points, b.size) {
+        // says the next would too; for an extent's budget, whose grids change in steps,
+        // only within the limit (a split cherries mask at 1,500 bytes made 122 points at
+        // the first run's extent and at 15 % more, and stopped with no run within it).
+        if let [.., a, b] = &runs[..] {
+            let within = matches!(knob, Knob::Points) || fits;
+            if within && (a.points, a.size) == (b.points, b.size) {
                 break;
             }
         }
@@ -301,7 +317,7 @@ where
                 largest,
             } => {
                 let e = (extent * (points as f64 / n as f64).sqrt()).max(opts.init.min_patch_size);
-                opts.init.min_area = options.init.speck_area();
+                opts.init.min_area = kept_specks.unwrap_or_else(|| options.init.speck_area());
                 opts.init.patch_extent = Some(e);
                 asked_extent = Some(e);
                 if let Some(a) = options.adaptive {
