@@ -181,8 +181,6 @@ where
             Err(_) if best.is_some() => break,
             Err(e) => return Err(e),
         };
-        // The budget's knob, from the first run: points for one mesh or a photo's artwork
-        // (a point budget holds for them), else the patch extent of every object's grid.
         // The smallest object the first run kept: the specks dropped stay its own (an
         // extent's grid would keep parts of 16 px), and a mask whose every part is too
         // small for the default grid keeps them all, as the first run did (195 squares of
@@ -197,6 +195,8 @@ where
             kept_specks =
                 smallest.map(|s| s.clamp(options.init.min_area, options.init.speck_area()));
         }
+        // The budget's knob, from the first run: points for one mesh or a photo's artwork
+        // (a point budget holds for them), else the patch extent of every object's grid.
         let knob = knob.get_or_insert_with(|| {
             match made.regions.is_some() || made.artwork.meshes.len() < 2 {
                 true => Knob::Points,
