@@ -60,7 +60,7 @@ pub use crate::ferguson::{
 };
 pub use crate::hermite::Hermite;
 pub use crate::surface::Surface;
-pub use crate::vector::{from_point, from_vec2, segment_distance, to_point, Vector};
+pub use crate::vector::{from_point, from_vec2, segment_distance, segment_param, to_point, Vector};
 
 pub use glam;
 pub use kurbo;

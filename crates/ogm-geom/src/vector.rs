@@ -15,18 +15,23 @@ impl Vector for f64 {}
 impl Vector for DVec2 {}
 impl Vector for DVec3 {}
 
-/// The distance from `p` to the segment `ab`: `|p − (a + t·(b − a))|` with
-/// `t = clamp(⟨p − a, b − a⟩ / |b − a|², 0, 1)` (the distance to `a` if the segment is a
-/// point).
-pub fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+/// The parameter of the point of the segment `ab` nearest to `p`:
+/// `t = clamp(⟨p − a, b − a⟩ / |b − a|², 0, 1)` (0 if the segment is a point).
+pub fn segment_param(p: DVec2, a: DVec2, b: DVec2) -> f64 {
     let ab = b - a;
     let l2 = ab.length_squared();
-    let t = if l2 > 0.0 {
+    if l2 > 0.0 {
         ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
     } else {
         0.0
-    };
-    (p - (a + ab * t)).length()
+    }
+}
+
+/// The distance from `p` to the segment `ab`: `|p − (a + t·(b − a))|` with `t` from
+/// [`segment_param`] (the distance to `a` if the segment is a point).
+pub fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let t = segment_param(p, a, b);
+    (p - (a + (b - a) * t)).length()
 }
 
 /// Converts a glam vector to a kurbo point.
@@ -55,5 +60,8 @@ mod tests {
         assert_eq!(segment_distance(DVec2::new(7.0, 4.0), a, b), 5.0);
         assert_eq!(segment_distance(DVec2::new(-3.0, -4.0), a, b), 5.0);
         assert_eq!(segment_distance(DVec2::new(3.0, 4.0), a, a), 5.0);
+        assert_eq!(segment_param(DVec2::new(2.0, 3.0), a, b), 0.5);
+        assert_eq!(segment_param(DVec2::new(-3.0, -4.0), a, b), 0.0);
+        assert_eq!(segment_param(DVec2::new(9.0, 1.0), a, b), 1.0);
     }
 }

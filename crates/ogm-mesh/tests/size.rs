@@ -4,7 +4,9 @@
 
 use std::ops::ControlFlow;
 
-use ogm_mesh::pipeline::{vectorize_within_size, Event, Objects, VectorizeOptions};
+use ogm_mesh::pipeline::{
+    vectorize_within_size, Event, Objects, SizeRefinement, Vectorization, VectorizeOptions,
+};
 use ogm_mesh::raster::{Image, Mask};
 use ogm_mesh::{Artwork, Guides, MeshError};
 
@@ -42,17 +44,27 @@ fn bytes(art: &Artwork) -> usize {
     40 + 13 * art.point_count()
 }
 
-fn within(objects: Objects<'_>, limit: usize) -> Result<(usize, f64, usize), MeshError> {
-    let image = photo();
-    let (made, r) = vectorize_within_size(
-        &image,
+/// `vectorize_within_size` with no guides, the stand-in size and an observer that lets
+/// every run go on.
+fn budgeted(
+    image: &Image,
+    objects: Objects<'_>,
+    options: &VectorizeOptions,
+    limit: usize,
+) -> Result<(Vectorization, SizeRefinement), MeshError> {
+    vectorize_within_size(
+        image,
         objects,
         &Guides::default(),
-        &VectorizeOptions::default(),
+        options,
         limit,
         bytes,
         |_: Event<'_>| ControlFlow::Continue(()),
-    )?;
+    )
+}
+
+fn within(objects: Objects<'_>, limit: usize) -> Result<(usize, f64, usize), MeshError> {
+    let (made, r) = budgeted(&photo(), objects, &VectorizeOptions::default(), limit)?;
     let kept = r.runs[r.chosen];
     assert_eq!(
         kept.size,
@@ -109,16 +121,7 @@ fn several_objects_with_a_refinement_asked_for_keep_to_a_total_too() {
         ..ogm_mesh::pipeline::AdaptiveOptions::DEFAULT
     });
     let image = photo();
-    let (made, r) = vectorize_within_size(
-        &image,
-        Objects::Masks(&masks),
-        &Guides::default(),
-        &options,
-        2000,
-        bytes,
-        |_: Event<'_>| ControlFlow::Continue(()),
-    )
-    .unwrap();
+    let (made, r) = budgeted(&image, Objects::Masks(&masks), &options, 2000).unwrap();
     let size = bytes(&made.artwork);
     assert!((1400..=2000).contains(&size), "{size} bytes: {r:?}");
 }
@@ -160,14 +163,11 @@ fn a_photo_cut_into_regions_keeps_to_a_budget_in_one_call() {
     let mut detail = None;
     for limit in [1000, 4000] {
         let image = photo();
-        let (made, r) = vectorize_within_size(
+        let (made, r) = budgeted(
             &image,
             Objects::Regions(&regions),
-            &Guides::default(),
             &VectorizeOptions::default(),
             limit,
-            bytes,
-            |_: Event<'_>| ControlFlow::Continue(()),
         )
         .unwrap();
         let kept = r.runs[r.chosen];
@@ -198,16 +198,8 @@ fn a_split_object_keeps_to_a_budget_and_mostly_uses_it() {
     let image = Image::load(format!("{root}/star.png")).unwrap();
     let masks = [Mask::load(format!("{root}/star_mask.png")).unwrap()];
     for limit in [1500, 5000] {
-        let (made, r) = vectorize_within_size(
-            &image,
-            Objects::Masks(&masks),
-            &Guides::default(),
-            &VectorizeOptions::default(),
-            limit,
-            bytes,
-            |_: Event<'_>| ControlFlow::Continue(()),
-        )
-        .unwrap_or_else(|e| panic!("{limit} bytes: {e}"));
+        let (made, r) = budgeted(&image, Objects::Masks(&masks), &Default::default(), limit)
+            .unwrap_or_else(|e| panic!("{limit} bytes: {e}"));
         assert!(made.artwork.meshes.len() > 1, "the star is split");
         let size = bytes(&made.artwork);
         assert!(size <= limit, "{limit}: {size} bytes");
@@ -230,17 +222,7 @@ fn objects_too_small_for_the_grid_stay_in_the_budget_runs() {
     let mut options = VectorizeOptions::default();
     options.init.reduce_grid = true;
     let image = photo();
-    let go = |limit: usize| {
-        vectorize_within_size(
-            &image,
-            Objects::Masks(&masks),
-            &Guides::default(),
-            &options,
-            limit,
-            bytes,
-            |_: Event<'_>| ControlFlow::Continue(()),
-        )
-    };
+    let go = |limit: usize| budgeted(&image, Objects::Masks(&masks), &options, limit);
     // The first run's size by the stand-in measure: 4 points a square; it fills that
     // limit, so it is the run kept.
     let first = 40 + 13 * 36 * 4;

@@ -2,6 +2,7 @@
 //! initial or fitted mesh.
 
 use glam::DVec2;
+use ogm_geom::segment_distance;
 use ogm_raster::Image;
 
 use crate::GradientMesh;
@@ -69,17 +70,10 @@ impl Layer {
         let y0 = lo.y.floor().max(0.0) as usize;
         let x1 = (hi.x.ceil().max(0.0) as usize).min(self.w);
         let y1 = (hi.y.ceil().max(0.0) as usize).min(self.h);
-        let ab = b - a;
-        let l2 = ab.length_squared();
         for y in y0..y1 {
             for x in x0..x1 {
                 let c = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
-                let t = if l2 > 0.0 {
-                    ((c - a).dot(ab) / l2).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                let d = c.distance(a + ab * t);
+                let d = segment_distance(c, a, b);
                 let k = ((r + 0.5 - d).clamp(0.0, 1.0)) as f32;
                 let p = &mut self.cov[y * self.w + x];
                 *p = p.max(k);

@@ -2,6 +2,7 @@
 //! corner rule along them (or the user's corners), and the split into four sides.
 
 use glam::DVec2;
+use ogm_geom::segment_param;
 
 use super::Axes;
 use crate::MeshError;
@@ -254,14 +255,8 @@ fn project(poly: &[DVec2], p: DVec2) -> Position {
     let mut best = (f64::INFINITY, Position { edge: 0, t: 0.0 });
     for i in 0..n {
         let (a, b) = (poly[i], poly[(i + 1) % n]);
-        let ab = b - a;
-        let l2 = ab.length_squared();
-        let t = if l2 > 0.0 {
-            ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let d = p.distance_squared(a + ab * t);
+        let t = segment_param(p, a, b);
+        let d = p.distance_squared(a + (b - a) * t);
         if d < best.0 {
             best = (d, Position { edge: i, t });
         }
