@@ -25,7 +25,7 @@
 //! let art = Artwork::single(64, 64, samples::curved(2, 2, 64.0));
 //! let opts = SplitOptions::default();
 //! let (pdf, report) = to_pdf(&art, &opts);
-//! assert!(pdf.starts_with(b"%PDF-1.4"));
+//! assert!(pdf.starts_with(b"%PDF-1.5"));
 //! // Over the tolerance only where sub-patches reached the default min size (6 px).
 //! assert_eq!(report.over_tolerance, report.size_limited);
 //! ```
@@ -37,6 +37,7 @@ mod guides;
 mod json;
 mod number;
 mod ogm;
+mod paint_order;
 mod pdf;
 mod png;
 mod read;

@@ -10,7 +10,7 @@ use ogm_mesh::Artwork;
 
 use crate::atomic::write_bytes;
 use crate::number::num;
-use crate::shading::mesh_shadings;
+use crate::shading::{deflate, mesh_shadings};
 use crate::subdivide::{split_patches_where, visibility, SplitOptions, SplitReport};
 use crate::IoError;
 
@@ -35,20 +35,21 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
         report.merge(&rep);
     }
     let n = shadings.len();
-    let mut objs: Vec<Vec<u8>> = Vec::new();
-    // 1 catalog, 2 pages, 3 page, 4 content, then shading 5 + 2k and pattern 6 + 2k.
-    objs.push(b"<< /Type /Catalog /Pages 2 0 R >>".to_vec());
-    objs.push(b"<< /Type /Pages /Kids [3 0 R] /Count 1 >>".to_vec());
+    // Each shading is painted through a shading pattern (not `sh`: PDFium clips `sh` of
+    // flagged patches, module docs), a direct dictionary in the page's resources.
     let pats: String = (0..n)
-        .map(|k| format!(" /P{k} {} 0 R", 6 + 2 * k))
+        .map(|k| {
+            format!(
+                " /P{k} << /PatternType 2 /Shading {} 0 R /Matrix [1 0 0 -1 0 {}] >>",
+                FIRST_SHADING + k,
+                num(h, 4)
+            )
+        })
         .collect();
-    objs.push(
-        format!(
-            "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 {} {}] /Resources << /Pattern <<{pats} >> >> /Contents 4 0 R >>",
-            num(w, 4),
-            num(h, 4)
-        )
-        .into_bytes(),
+    let page = format!(
+        "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 {} {}] /Resources << /Pattern <<{pats} >> >> /Contents 4 0 R >>",
+        num(w, 4),
+        num(h, 4)
     );
     let mut content = String::new();
     for k in 0..n {
@@ -58,63 +59,86 @@ pub fn to_pdf(art: &Artwork, opts: &SplitOptions) -> (Vec<u8>, SplitReport) {
             num(h, 4)
         ));
     }
-    objs.push(stream(
-        "",
-        content.as_bytes(),
-        // Content streams this small do not gain from compression.
-        Deflated::No,
-    ));
-    for (dict, data) in &shadings {
-        objs.push(stream(dict, data, Deflated::Yes));
-        // The shading just pushed is object number objs.len() (numbers start at 1).
-        objs.push(
-            format!(
-                "<< /PatternType 2 /Shading {} 0 R /Matrix [1 0 0 -1 0 {}] >>",
-                objs.len(),
-                num(h, 4)
-            )
-            .into_bytes(),
-        );
-    }
-    let mut buf = b"%PDF-1.4\n%\xe2\xe3\xcf\xd3\n".to_vec();
-    let mut offsets = Vec::with_capacity(objs.len());
-    for (i, o) in objs.iter().enumerate() {
+    // Objects 1–3 (catalog, pages, page) go compressed in an object stream; 4 is the content,
+    // then the shadings, the object stream and the cross-reference stream (PDF 1.5, ISO
+    // 32000-1, 7.5.7–7.5.8).
+    let compressed: [&[u8]; 3] = [
+        b"<< /Type /Catalog /Pages 2 0 R >>",
+        b"<< /Type /Pages /Kids [3 0 R] /Count 1 >>",
+        page.as_bytes(),
+    ];
+    let mut buf = b"%PDF-1.5\n%\xe2\xe3\xcf\xd3\n".to_vec();
+    let mut offsets = Vec::with_capacity(n + 3);
+    let mut put = |buf: &mut Vec<u8>, body: &[u8]| {
         offsets.push(buf.len());
-        buf.extend_from_slice(format!("{} 0 obj\n", i + 1).as_bytes());
-        buf.extend_from_slice(o);
+        let number = compressed.len() + offsets.len();
+        buf.extend_from_slice(format!("{number} 0 obj\n").as_bytes());
+        buf.extend_from_slice(body);
         buf.extend_from_slice(b"\nendobj\n");
+    };
+    put(&mut buf, &stream("", &deflate(content.as_bytes())));
+    for (dict, data) in &shadings {
+        put(&mut buf, &stream(dict, data));
     }
+    let object_stream = FIRST_SHADING + n;
+    put(&mut buf, &object_stream_of(&compressed));
+    // The cross-reference stream lists objects 0 (free), 1–3 (in the object stream),
+    // the others by offset, and itself.
     let xref = buf.len();
-    buf.extend_from_slice(format!("xref\n0 {}\n0000000000 65535 f \n", objs.len() + 1).as_bytes());
-    for o in offsets {
-        buf.extend_from_slice(format!("{o:010} 00000 n \n").as_bytes());
+    let size = object_stream + 2;
+    let mut rows: Vec<u8> = Vec::with_capacity(7 * size);
+    let mut row = |kind: u8, field: usize, index: u16| {
+        rows.push(kind);
+        rows.extend_from_slice(&(field as u32).to_be_bytes());
+        rows.extend_from_slice(&index.to_be_bytes());
+    };
+    row(0, 0, 0xffff);
+    for k in 0..compressed.len() {
+        row(2, object_stream, k as u16);
     }
-    buf.extend_from_slice(
-        format!(
-            "trailer\n<< /Size {} /Root 1 0 R >>\nstartxref\n{xref}\n%%EOF\n",
-            objs.len() + 1
-        )
-        .as_bytes(),
+    for &o in offsets.iter().chain([&xref]) {
+        row(1, o, 0);
+    }
+    let body = stream(
+        &format!("/Type /XRef /Size {size} /W [1 4 2] /Root 1 0 R"),
+        &deflate(&rows),
     );
+    buf.extend_from_slice(format!("{} 0 obj\n", size - 1).as_bytes());
+    buf.extend_from_slice(&body);
+    buf.extend_from_slice(format!("\nendobj\nstartxref\n{xref}\n%%EOF\n").as_bytes());
     (buf, report)
 }
 
-/// Whether a stream's bytes are Flate-compressed.
-#[derive(Clone, Copy, PartialEq)]
-enum Deflated {
-    Yes,
-    No,
+/// Object number of the first shading (after the catalog, pages, page and content).
+const FIRST_SHADING: usize = 5;
+
+/// An object stream (ISO 32000-1, 7.5.7) holding `objects` as objects 1, 2, …: pairs of
+/// object number and offset, then the objects, deflated.
+fn object_stream_of(objects: &[&[u8]]) -> Vec<u8> {
+    let mut header = String::new();
+    let mut body: Vec<u8> = Vec::new();
+    for (k, o) in objects.iter().enumerate() {
+        header.push_str(&format!("{} {} ", k + 1, body.len()));
+        body.extend_from_slice(o);
+        body.push(b'\n');
+    }
+    let mut data = header.into_bytes();
+    let first = data.len();
+    data.extend_from_slice(&body);
+    stream(
+        &format!("/Type /ObjStm /N {} /First {first}", objects.len()),
+        &deflate(&data),
+    )
 }
 
-/// A stream object with extra dictionary entries `dict` and the bytes `data` (already
-/// deflated or not).
-fn stream(dict: &str, data: &[u8], deflated: Deflated) -> Vec<u8> {
-    let filter = if deflated == Deflated::Yes {
-        " /Filter /FlateDecode"
-    } else {
-        ""
-    };
-    let mut o = format!("<< {dict}{filter} /Length {} >>\nstream\n", data.len()).into_bytes();
+/// A stream object with extra dictionary entries `dict` and the bytes `data`, already
+/// deflated ([`deflate`]).
+fn stream(dict: &str, data: &[u8]) -> Vec<u8> {
+    let mut o = format!(
+        "<< {dict} /Filter /FlateDecode /Length {} >>\nstream\n",
+        data.len()
+    )
+    .into_bytes();
     o.extend_from_slice(data);
     o.extend_from_slice(b"\nendstream");
     o

@@ -22,11 +22,8 @@
 //! asymmetric patches (`shared/tools/render-check/verify_order.py`). Folded patches are
 //! not a case to rely on: MuPDF paints them in stripes.
 
-use std::io::Write;
 use std::ops::Range;
 
-use flate2::write::ZlibEncoder;
-use flate2::Compression;
 use glam::DVec2;
 use ogm_geom::{BezierPatch, FergusonPatch};
 
@@ -108,6 +105,12 @@ const MAX_COORD_STEP: f64 = 1.0 / 16.0;
 
 /// Widest decode box of a 12-bit shading: `(2¹² − 1) ·` [`MAX_COORD_STEP`], 255.9 px.
 const TILE_SPAN: f64 = 4095.0 * MAX_COORD_STEP;
+
+/// Widest run of control points, in `x`, that [`crate::paint_order`] puts in one column
+/// block: a block row-major within it then cuts into tiles of 12-bit coordinates, whose
+/// decode box ([`widen`]: 1 % and up to 2 units more on each side) is at most
+/// [`TILE_SPAN`].
+pub(crate) const BLOCK_SPAN: f64 = (TILE_SPAN - 4.0) / 1.02;
 
 /// Bits per colour component in the stream (8: the renderers' own output is 8-bit; the
 /// rounding, at most half a level at the corners, is measured in `docs/formats.md`).
@@ -319,7 +322,7 @@ pub(crate) fn is_coons(p: &MeshPatch) -> bool {
 }
 
 /// Fewest consecutive Coons sub-patches worth a shading of their own: a run shorter than
-/// this stays in the surrounding type-7 shading (a separate shading costs its dictionary, a
+/// this stays in the surrounding type-7 shading (a separate shading cost its dictionary, a
 /// pattern, a content line and two cross-reference entries, about 300 bytes, and it splits
 /// the type-7 run around it into two; a type-6 patch saves 16 bytes of 16-bit coordinates
 /// (12 at 12 bits)
@@ -415,10 +418,13 @@ fn vertex_stream_in(
     (out.bytes, (lo, hi), bits)
 }
 
-/// Bytes a shading costs besides its dictionary and its stream: the stream's framing, a
-/// pattern object, a content line, a resource entry and two cross-reference entries (about
-/// 180 bytes as [`crate::to_pdf`] writes them).
-const SHADING_OVERHEAD: usize = 180;
+/// Bytes a shading costs besides its dictionary and its stream: the object's and the
+/// stream's framing (about 70), and its pattern in the page's resources, its content line
+/// and its cross-reference row, all three compressed (about 20, as [`crate::to_pdf`] writes
+/// them: an object stream and a cross-reference stream). 180 before those were compressed;
+/// on the renderer test's meshes the two give the same files but for 189 bytes fewer on
+/// the bundled photo's artwork.
+const SHADING_OVERHEAD: usize = 90;
 
 /// One shading of a mesh's sub-patches, as PDF and EPS write it.
 pub(crate) struct Shading {
@@ -495,10 +501,17 @@ pub(crate) fn mesh_shadings(patches: &[MeshPatch]) -> Vec<Shading> {
     out
 }
 
-fn deflate(data: &[u8]) -> Vec<u8> {
-    let mut z = ZlibEncoder::new(Vec::new(), Compression::best());
-    z.write_all(data).expect("writing to a Vec cannot fail");
-    z.finish().expect("writing to a Vec cannot fail")
+/// `data` as a zlib stream (RFC 1950, PDF's `/FlateDecode`), by libdeflate at its highest
+/// level (12): on the fitted frame mesh of the renderer test 1.0 % fewer bytes than zlib's
+/// level 9 (`docs/formats.md`, *PDF*), any inflater reads it.
+pub(crate) fn deflate(data: &[u8]) -> Vec<u8> {
+    let mut z = libdeflater::Compressor::new(libdeflater::CompressionLvl::best());
+    let mut out = vec![0; z.zlib_compress_bound(data.len())];
+    let n = z
+        .zlib_compress(data, &mut out)
+        .expect("the bound holds the stream");
+    out.truncate(n);
+    out
 }
 
 #[cfg(test)]

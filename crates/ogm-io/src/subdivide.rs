@@ -69,6 +69,8 @@ use glam::{DVec2, DVec3};
 use ogm_geom::{BezierPatch, FergusonPatch};
 use ogm_mesh::{Artwork, GradientMesh};
 
+use crate::paint_order::{any_overlap, patch_order};
+use crate::shading::BLOCK_SPAN;
 use crate::visibility::{PatchShown, ShownMap, Visibility};
 
 /// How finely to split patches for a bilinear-colour format.
@@ -606,8 +608,8 @@ pub fn split_patches_where(
 ) -> (Vec<MeshPatch>, SplitReport) {
     let mut out = Vec::new();
     let mut rep = SplitReport::default();
-    for r in 0..mesh.rows() {
-        for c in 0..mesh.cols() {
+    for (c, r) in patch_order(mesh, BLOCK_SPAN) {
+        {
             let (grid, one) = split_patch_where(mesh, c, r, opts, shown);
             if one_signed(&mesh.patch_geometry(c, r), 9) {
                 // Sub-patches of a patch that does not fold do not overlap (short of a patch
@@ -622,7 +624,16 @@ pub fn split_patches_where(
                     }
                 }
             } else {
-                out.extend(grid.patches);
+                // A patch that folds keeps its sub-rows in order (its fold rule, larger `v`
+                // on top, becomes paint order); a sub-row none of whose sub-patches overlap
+                // another of it paints the same either way, so it too may run right to left.
+                for (j, row) in grid.patches.chunks(grid.cols).enumerate() {
+                    if j % 2 == 1 && !any_overlap(row) {
+                        out.extend(row.iter().rev());
+                    } else {
+                        out.extend_from_slice(row);
+                    }
+                }
             }
             rep.merge(&one);
         }
@@ -743,7 +754,7 @@ pub fn split_artwork(art: &Artwork, opts: &SplitOptions) -> (Vec<MeshPatch>, Spl
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ogm_mesh::samples;
+    use ogm_mesh::{samples, ControlPoint};
 
     #[test]
     fn bilinear_colour_needs_no_split() {
@@ -859,7 +870,8 @@ mod tests {
     #[test]
     fn a_patch_that_does_not_fold_is_split_as_a_boustrophedon() {
         // One smooth patch: its sub-rows alternate direction, each starting below the last
-        // one's end; a folded patch keeps the row-major order (its paint order matters).
+        // one's end; a folded patch keeps its sub-rows in order (its paint order matters),
+        // and only the odd ones whose sub-patches do not overlap run right to left.
         let opts = SplitOptions {
             tolerance: 0.1 / 255.0,
             ..SplitOptions::default()
@@ -879,10 +891,54 @@ mod tests {
                 assert_eq!(row, want, "sub-row {j} left to right");
             }
         }
-        let folded = samples::folded(64.0);
-        let (grid, _) = split_patch(&folded, 0, 0, &opts);
-        assert!(grid.rows > 1 && grid.cols > 1);
-        assert_eq!(split_patches(&folded, &opts).0, grid.patches);
+        // Folded along `v` (its bottom over its middle: sub-rows over other sub-rows) and
+        // along `u` (its right side back over its middle: sub-patches of one sub-row over
+        // each other).
+        let size = 64.0;
+        let side = |x: f64, y: f64, m_u: DVec2, color: DVec3| ControlPoint {
+            pos: DVec2::new(x, y),
+            m_u,
+            m_v: DVec2::new(0.0, 0.8 * size),
+            color,
+            ..ControlPoint::default()
+        };
+        let (red, blue) = (DVec3::new(0.9, 0.15, 0.1), DVec3::new(0.1, 0.2, 0.9));
+        let (right, back) = (DVec2::new(0.9 * size, 0.0), DVec2::new(-1.6 * size, 0.0));
+        let folded_u = GradientMesh::try_new(
+            1,
+            1,
+            vec![
+                side(0.1 * size, 0.1 * size, right, red),
+                side(0.55 * size, 0.1 * size, back, blue),
+                side(0.1 * size, 0.9 * size, right, red),
+                side(0.55 * size, 0.9 * size, back, blue),
+            ],
+        )
+        .unwrap();
+        for (folded, fold_in_a_sub_row) in [(samples::folded(size), false), (folded_u, true)] {
+            let (grid, _) = split_patch(&folded, 0, 0, &opts);
+            assert!(grid.rows > 1 && grid.cols > 1);
+            assert!(!one_signed(&folded.patch_geometry(0, 0), 9));
+            let (order, _) = split_patches(&folded, &opts);
+            let mut kept = 0;
+            for (j, row) in order.chunks(grid.cols).enumerate() {
+                let want = &grid.patches[j * grid.cols..(j + 1) * grid.cols];
+                if j % 2 == 1 && !any_overlap(want) {
+                    assert!(
+                        row.iter().eq(want.iter().rev()),
+                        "sub-row {j} right to left"
+                    );
+                } else {
+                    assert_eq!(row, want, "sub-row {j} left to right");
+                    kept += usize::from(j % 2 == 1);
+                }
+            }
+            assert_eq!(
+                kept > 0,
+                fold_in_a_sub_row,
+                "the fold's sub-rows keep their order"
+            );
+        }
     }
 
     #[test]
