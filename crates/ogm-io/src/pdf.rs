@@ -189,4 +189,99 @@ mod tests {
             runs.iter().filter(|r| r.0 == 6).count()
         );
     }
+
+    /// The bytes a zlib stream inflates to.
+    fn inflate(data: &[u8]) -> Vec<u8> {
+        use std::io::Read;
+        let mut out = Vec::new();
+        flate2::read::ZlibDecoder::new(data)
+            .read_to_end(&mut out)
+            .expect("a zlib stream");
+        out
+    }
+
+    /// The stream of the object at byte `at`: its dictionary and its data, inflated.
+    fn object_stream_at(pdf: &[u8], at: usize) -> (String, Vec<u8>) {
+        let text = String::from_utf8_lossy(&pdf[at..]);
+        let dict_end = text.find(">>\nstream\n").expect("a stream object");
+        let dict = text[..dict_end].to_string();
+        let length: usize = dict
+            .split("/Length ")
+            .nth(1)
+            .and_then(|t| t.split(' ').next())
+            .and_then(|t| t.parse().ok())
+            .expect("a /Length");
+        let start = at + dict_end + ">>\nstream\n".len();
+        (dict, inflate(&pdf[start..start + length]))
+    }
+
+    #[test]
+    fn the_cross_reference_stream_finds_every_object() {
+        // Renderers repair a broken cross-reference table silently, so the test reads it: each
+        // object by offset starts there, each compressed one is where the object stream says.
+        let art = Artwork {
+            width: 640,
+            height: 480,
+            meshes: vec![
+                ogm_mesh::samples::curved(6, 3, 600.0),
+                ogm_mesh::samples::curved(2, 2, 200.0),
+            ],
+        };
+        let (pdf, _) = to_pdf(&art, &SplitOptions::default());
+        let text = String::from_utf8_lossy(&pdf);
+        let at: usize = text
+            .rsplit("startxref\n")
+            .next()
+            .and_then(|t| t.lines().next())
+            .and_then(|t| t.parse().ok())
+            .expect("startxref");
+        let (dict, rows) = object_stream_at(&pdf, at);
+        assert!(dict.contains("/Type /XRef") && dict.contains("/W [1 4 2]"));
+        let size: usize = dict
+            .split("/Size ")
+            .nth(1)
+            .and_then(|t| t.split(' ').next())
+            .and_then(|t| t.parse().ok())
+            .expect("/Size");
+        assert_eq!(rows.len(), 7 * size);
+        let row = |k: usize| {
+            let r = &rows[7 * k..7 * k + 7];
+            (
+                r[0],
+                u32::from_be_bytes([r[1], r[2], r[3], r[4]]) as usize,
+                u16::from_be_bytes([r[5], r[6]]) as usize,
+            )
+        };
+        assert_eq!(row(0).0, 0, "object 0 is free");
+        let mut compressed = 0;
+        for k in 1..size {
+            match row(k) {
+                (1, offset, 0) => {
+                    assert!(
+                        pdf[offset..].starts_with(format!("{k} 0 obj\n").as_bytes()),
+                        "object {k}"
+                    )
+                }
+                (2, holder, index) => {
+                    let (1, offset, _) = row(holder) else {
+                        panic!("object {k}: its object stream {holder} is not by offset")
+                    };
+                    let (dict, data) =
+                        object_stream_at(&pdf, offset + format!("{holder} 0 obj\n").len());
+                    assert!(dict.contains("/Type /ObjStm"));
+                    let header = String::from_utf8_lossy(&data);
+                    let pairs: Vec<usize> = header
+                        .split_whitespace()
+                        .map_while(|t| t.parse().ok())
+                        .collect();
+                    assert_eq!(pairs[2 * index], k, "object {k} at index {index}");
+                    compressed += 1;
+                }
+                other => panic!("object {k}: row {other:?}"),
+            }
+        }
+        assert_eq!(compressed, 3, "catalog, pages and page");
+        assert!(text.contains(&format!("{} 0 obj\n<< /Type /XRef", size - 1)));
+        assert_eq!(text.matches("/ShadingType ").count(), size - 7);
+    }
 }
