@@ -236,3 +236,36 @@ fn objects_too_small_for_the_grid_stay_in_the_budget_runs() {
         Ok((m, _)) => panic!("{} bytes", bytes(&m.artwork)),
     }
 }
+
+#[test]
+fn a_split_object_over_a_small_limit_is_kept_within_it_as_one_mesh() {
+    // The star's parts need a patch each, so no run with it split comes under 130 bytes
+    // (the smallest made, 157 bytes, is 9 points); it was an error ("the smallest artwork
+    // made is …"). As one mesh it can.
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/shapes");
+    let image = Image::load(format!("{root}/star.png")).unwrap();
+    let masks = [Mask::load(format!("{root}/star_mask.png")).unwrap()];
+    let limit = 130;
+    let (made, r) = budgeted(&image, Objects::Masks(&masks), &Default::default(), limit)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let first = r.unsplit.unwrap_or_else(|| panic!("made unsplit: {r:?}"));
+    assert!(first > 0 && r.chosen >= first, "{r:?}");
+    assert!(r.runs[..first].iter().all(|x| x.size > limit), "{r:?}");
+    assert_eq!(made.artwork.meshes.len(), 1, "one mesh");
+    assert!(bytes(&made.artwork) <= limit, "{r:?}");
+    assert_eq!(r.runs[r.chosen].size, bytes(&made.artwork));
+    // Under even one mesh's smallest (4 points, 92 bytes): the error gives the smallest
+    // size made over all the runs.
+    match budgeted(&image, Objects::Masks(&masks), &Default::default(), 80) {
+        Err(MeshError::OverSize { smallest, limit }) => {
+            assert_eq!(limit, 80);
+            assert!((92..=157).contains(&smallest), "{smallest}");
+        }
+        other => panic!("{:?}", other.map(|(_, r)| r)),
+    }
+    // With the split asked off, no fallback is reported.
+    let mut whole = VectorizeOptions::default();
+    whole.init.split = false;
+    let (_, r) = budgeted(&image, Objects::Masks(&masks), &whole, limit).unwrap();
+    assert_eq!(r.unsplit, None);
+}

@@ -442,8 +442,16 @@ fn size_kept(r: &SizeRefinement) -> String {
         .map(|x| format!("{} points {} B {:.2} dB", x.points, x.size, x.psnr))
         .collect();
     let kept = r.runs[r.chosen];
+    let unsplit = match r.unsplit {
+        Some(k) => format!(
+            "; every artwork with the objects split by their shapes was over it (the smallest {} B), so from run {} each object is one mesh, as with --no-split",
+            r.runs[..k].iter().map(|x| x.size).min().unwrap_or(0),
+            k + 1
+        ),
+        None => String::new(),
+    };
     format!(
-        "kept within --max-bytes {}: {} B, {} points, {:.2} dB (run {} of {}: {})",
+        "kept within --max-bytes {}: {} B, {} points, {:.2} dB (run {} of {}: {}){unsplit}",
         r.limit,
         kept.size,
         kept.points,

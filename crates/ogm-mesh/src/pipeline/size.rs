@@ -80,12 +80,21 @@ pub struct SizeRefinement {
     pub chosen: usize,
     /// The limit.
     pub limit: usize,
+    /// When every run with the objects split by their shapes was over the limit, and the
+    /// objects were fitted as one mesh each ([`crate::InitOptions::split`] off): the index
+    /// in [`Self::runs`] of the first such run.
+    pub unsplit: Option<usize>,
 }
 
 /// [`vectorize`] with the artwork's `size` (in the caller's measure, e.g. its `.ogm` bytes)
 /// at most `limit`, by point budgets (module docs): the artwork of the chosen run, and
 /// every run's points, size and PSNR. `observer` hears every run's events; a `Break` stops
 /// after the run it was answered in.
+///
+/// An object split by its shape (`docs/init.md`, Objects of any shape) needs at least a
+/// patch a part, which can keep every run over a small limit: then the runs are made again
+/// with each object as one mesh (its folds left, as `--no-split` does), and the result says
+/// so ([`SizeRefinement::unsplit`]).
 ///
 /// # Errors
 /// As [`vectorize`]; [`MeshError::OverSize`] if no run is within the limit (the smallest
@@ -154,6 +163,7 @@ where
                 runs,
                 chosen,
                 limit,
+                unsplit: None,
             },
         ));
     }
@@ -171,6 +181,8 @@ where
     // The patch extent the last run was made at, for an extent's budget.
     let mut asked_extent: Option<f64> = None;
     let mut kept_specks: Option<usize> = None;
+    // Whether a run split an object into parts.
+    let mut split_any = false;
     // Every run's point budget and size.
     let mut budgets: Vec<(usize, usize)> = Vec::new();
     loop {
@@ -185,6 +197,7 @@ where
         // extent's grid would keep parts of 16 px), and a mask whose every part is too
         // small for the default grid keeps them all, as the first run did (195 squares of
         // 31 px were all dropped at the extent's runs, and the budget failed).
+        split_any |= made.objects.iter().any(|o| o.part.is_some());
         if runs.is_empty() {
             let smallest = (made.objects.iter())
                 .filter_map(|o| match &o.part {
@@ -332,7 +345,34 @@ where
     }
     let Some((made, chosen)) = best else {
         let smallest = runs.iter().map(|r| r.size).min().unwrap_or(0);
-        return Err(MeshError::OverSize { smallest, limit });
+        let over = MeshError::OverSize { smallest, limit };
+        // Split objects' parts can hold every run over a small limit: each object as one
+        // mesh may be within it.
+        if !(split_any && options.init.split) || stopped.load(Ordering::Relaxed) {
+            return Err(over);
+        }
+        let mut whole = options.clone();
+        whole.init.split = false;
+        return match vectorize_within_size(image, objects, guides, &whole, limit, size, observer) {
+            Ok((made, r)) => {
+                let first = runs.len();
+                runs.extend(r.runs);
+                Ok((
+                    made,
+                    SizeRefinement {
+                        runs,
+                        chosen: first + r.chosen,
+                        limit,
+                        unsplit: Some(first),
+                    },
+                ))
+            }
+            Err(MeshError::OverSize { smallest: s, .. }) => Err(MeshError::OverSize {
+                smallest: smallest.min(s),
+                limit,
+            }),
+            Err(e) => Err(e),
+        };
     };
     Ok((
         made,
@@ -340,6 +380,7 @@ where
             runs,
             chosen,
             limit,
+            unsplit: None,
         },
     ))
 }
