@@ -54,13 +54,50 @@ pub(crate) fn patch_order(mesh: &GradientMesh, span: f64) -> Vec<(usize, usize)>
         .iter()
         .map(|&(c, r)| bounds(&mesh.patch_geometry(c, r).to_bezier().points))
         .collect();
+    if !boxes
+        .iter()
+        .all(|(lo, hi)| lo.is_finite() && hi.is_finite())
+    {
+        return row_major;
+    }
     // Two patches change order exactly when they lie in different blocks and rows, the
-    // block order disagreeing with the row order.
-    for (a, &(ca, ra)) in row_major.iter().enumerate() {
-        for (b, &(cb, rb)) in row_major.iter().enumerate() {
-            let flipped = block_of[ca] < block_of[cb] && ra > rb;
-            if flipped && boxes_meet(boxes[a], boxes[b]) && overlap(&geometry[a], &geometry[b]) {
-                return row_major;
+    // block order disagreeing with the row order. Only patches whose control boxes meet can
+    // overlap: the boxes are binned on a grid of cells, and a pair is looked at in the one
+    // cell that holds the lowest corner of their boxes' intersection.
+    let flipped = |a: usize, b: usize| {
+        let ((ca, ra), (cb, rb)) = (row_major[a], row_major[b]);
+        (block_of[ca] < block_of[cb] && ra > rb) || (block_of[cb] < block_of[ca] && rb > ra)
+    };
+    // Cells the size of the median box: a patch meets the few around it.
+    let mut sizes: Vec<f64> = (boxes.iter())
+        .map(|(lo, hi)| (*hi - *lo).max_element())
+        .collect();
+    sizes.sort_unstable_by(f64::total_cmp);
+    let cell = sizes.get(sizes.len() / 2).copied().unwrap_or(1.0).max(1.0);
+    let at = |v: f64| (v / cell).floor() as i64;
+    let mut bins: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+    for (k, (lo, hi)) in boxes.iter().enumerate() {
+        for cy in at(lo.y)..=at(hi.y) {
+            for cx in at(lo.x)..=at(hi.x) {
+                bins.entry((cx, cy)).or_default().push(k);
+            }
+        }
+    }
+    let mut keys: Vec<&(i64, i64)> = bins.keys().collect();
+    keys.sort_unstable();
+    for key in keys {
+        let bin = &bins[key];
+        for (i, &a) in bin.iter().enumerate() {
+            for &b in &bin[i + 1..] {
+                let (alo, blo) = (boxes[a].0, boxes[b].0);
+                let first = (at(alo.x.max(blo.x)), at(alo.y.max(blo.y))) == *key;
+                if first
+                    && flipped(a, b)
+                    && boxes_meet(boxes[a], boxes[b])
+                    && overlap(&geometry[a], &geometry[b])
+                {
+                    return row_major;
+                }
             }
         }
     }
