@@ -27,6 +27,10 @@ const SAMPLE_SPACING: f64 = 1.5;
 /// more sparsely than [`SAMPLE_SPACING`]).
 const MAX_SAMPLES: usize = 24;
 
+/// Most grid cells a patch's box covers in [`patch_order`], on average, before the mesh is
+/// written row-major without the test (a regular mesh's patches cover 1–4).
+const MAX_CELLS_A_PATCH: usize = 64;
+
 /// The patches of `mesh` as `(col, row)` in the order to write them: blocks of whole
 /// columns, each block's control points within `span` canvas units across in `x`, row-major
 /// within a block and the blocks left to right — when no two patches that this order puts
@@ -75,6 +79,14 @@ pub(crate) fn patch_order(mesh: &GradientMesh, span: f64) -> Vec<(usize, usize)>
     sizes.sort_unstable_by(f64::total_cmp);
     let cell = sizes.get(sizes.len() / 2).copied().unwrap_or(1.0).max(1.0);
     let at = |v: f64| (v / cell).floor() as i64;
+    // A patch far larger than the others (a wild tangent) would fill the grid: such a mesh
+    // keeps row-major order.
+    let covered: f64 = (boxes.iter())
+        .map(|(lo, hi)| ((at(hi.x) - at(lo.x) + 1) as f64) * ((at(hi.y) - at(lo.y) + 1) as f64))
+        .sum();
+    if covered > (MAX_CELLS_A_PATCH * boxes.len()) as f64 {
+        return row_major;
+    }
     let mut bins: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
     for (k, (lo, hi)) in boxes.iter().enumerate() {
         for cy in at(lo.y)..=at(hi.y) {
@@ -289,6 +301,16 @@ mod tests {
         let a_patch = mesh.patch_geometry(seam - 1, 2);
         let b_patch = mesh.patch_geometry(seam, 1);
         assert!(overlap(&a_patch, &b_patch));
+        let row_major: Vec<_> = (0..4).flat_map(|r| (0..12).map(move |c| (c, r))).collect();
+        assert_eq!(patch_order(&mesh, BLOCK_SPAN), row_major);
+    }
+
+    #[test]
+    fn a_patch_far_larger_than_the_others_keeps_row_major_order() {
+        // One tangent of 10⁷ px: its patches' boxes would cover some 10¹⁰ cells of the
+        // median patch's size (binning them did not end).
+        let mut mesh = samples::curved(12, 4, 900.0);
+        mesh.point_mut(5, 2).m_u = DVec2::new(1e7, 1e7);
         let row_major: Vec<_> = (0..4).flat_map(|r| (0..12).map(move |c| (c, r))).collect();
         assert_eq!(patch_order(&mesh, BLOCK_SPAN), row_major);
     }
