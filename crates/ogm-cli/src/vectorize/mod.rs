@@ -26,7 +26,7 @@ use ogm_mesh::pipeline::{
     SizeRefinement, StopReason, VectorizeOptions,
 };
 use ogm_mesh::{Artwork, Detail, MeshError, ObjectSource, RegionOptions};
-use ogm_mesh::{Guides, InitOptions};
+use ogm_mesh::{Guides, InitOptions, InitWarning};
 use ogm_raster::{Image, LoadOptions, Mask};
 
 use crate::export::Format;
