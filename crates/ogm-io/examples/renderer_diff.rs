@@ -17,9 +17,8 @@ use std::path::Path;
 use std::process::Command;
 
 use glam::DVec2;
-use ogm_geom::{BezierPatch, FergusonPatch};
 use ogm_io::{MeshPatch, SplitOptions};
-use ogm_mesh::{Artwork, ControlPoint, GradientMesh, RenderOptions};
+use ogm_mesh::{Artwork, GradientMesh, RenderOptions};
 use ogm_raster::{Image, Mask};
 
 type Rgb = [u8; 3];
@@ -49,36 +48,6 @@ fn load(path: &Path) -> Result<Vec<Rgb>, Box<dyn Error>> {
             [c(p[0]), c(p[1]), c(p[2])]
         })
         .collect())
-}
-
-/// One bilinear sub-patch as a 1 × 1 gradient mesh (Bézier → Ferguson geometry; the
-/// bilinear colour as Hermite data: edge differences as derivatives, `c11 − c10 − c01 + c00`
-/// as the twist, which a bicubic Hermite patch reproduces exactly).
-fn as_mesh(p: &MeshPatch) -> GradientMesh {
-    let g = FergusonPatch::from_bezier(&BezierPatch { points: p.points });
-    let c = p.colors;
-    let du = [c[0][1] - c[0][0], c[1][1] - c[1][0]];
-    let dv = [c[1][0] - c[0][0], c[1][1] - c[0][1]];
-    let tw = c[1][1] - c[1][0] - c[0][1] + c[0][0];
-    let pts = (0..4)
-        .map(|k| {
-            let (a, b) = (k % 2, k / 2);
-            let gc = g.corners[k];
-            ControlPoint {
-                pos: gc.p,
-                m_u: gc.du,
-                m_v: gc.dv,
-                alpha_u: 1.0,
-                alpha_v: 1.0,
-                color: c[b][a],
-                c_u: du[b],
-                c_v: dv[a],
-                m_uv: gc.twist,
-                c_uv: tw,
-            }
-        })
-        .collect();
-    GradientMesh::try_new(1, 1, pts).expect("4 points make a 1 x 1 mesh")
 }
 
 /// Per mesh patch that folds, the pixels its minority-sign Jacobian samples land in, and how
@@ -183,7 +152,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     };
     // The file's sub-patches rendered exactly (point samples, paint order).
     let (subs, _) = ogm_io::split_artwork(&art, &opts);
-    let meshes: Vec<GradientMesh> = subs.iter().map(as_mesh).collect();
+    let meshes: Vec<GradientMesh> = subs.iter().map(MeshPatch::to_mesh).collect();
     let ro = RenderOptions {
         antialias: false,
         ..RenderOptions::at_scale(w, h, 1.0)

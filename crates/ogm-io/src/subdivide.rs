@@ -143,6 +143,40 @@ impl MeshPatch {
         }
         .eval(u, v)
     }
+
+    /// The sub-patch as a 1 × 1 gradient mesh that draws exactly what a renderer of the file
+    /// draws: its Bézier geometry as Ferguson data, its bilinear colour as Hermite data
+    /// (the edge differences as derivatives, `c₁₁ − c₁₀ − c₀₁ + c₀₀` as the twist, which a
+    /// bicubic Hermite patch reproduces exactly). For rendering a file's own sub-patches
+    /// with ogm's renderer (`examples/renderer_diff.rs`, the paint order's tests).
+    pub fn to_mesh(&self) -> GradientMesh {
+        let g = FergusonPatch::from_bezier(&BezierPatch {
+            points: self.points,
+        });
+        let c = self.colors;
+        let du = [c[0][1] - c[0][0], c[1][1] - c[1][0]];
+        let dv = [c[1][0] - c[0][0], c[1][1] - c[0][1]];
+        let twist = c[1][1] - c[1][0] - c[0][1] + c[0][0];
+        let points = (0..4)
+            .map(|k| {
+                let (a, b) = (k % 2, k / 2);
+                let gc = g.corners[k];
+                ogm_mesh::ControlPoint {
+                    pos: gc.p,
+                    m_u: gc.du,
+                    m_v: gc.dv,
+                    alpha_u: 1.0,
+                    alpha_v: 1.0,
+                    color: c[b][a],
+                    c_u: du[b],
+                    c_v: dv[a],
+                    m_uv: gc.twist,
+                    c_uv: twist,
+                }
+            })
+            .collect();
+        GradientMesh::try_new(1, 1, points).expect("4 points make a 1 x 1 mesh")
+    }
 }
 
 /// A mesh cut into a regular grid of [`MeshPatch`]es (row-major, `cols × rows`), as one SVG
@@ -606,9 +640,19 @@ pub fn split_patches_where(
     opts: &SplitOptions,
     shown: Option<&ShownMap>,
 ) -> (Vec<MeshPatch>, SplitReport) {
+    split_patches_in_order(mesh, opts, shown, &patch_order(mesh, BLOCK_SPAN))
+}
+
+/// [`split_patches_where`] with the patches in `order` (`(col, row)`).
+fn split_patches_in_order(
+    mesh: &GradientMesh,
+    opts: &SplitOptions,
+    shown: Option<&ShownMap>,
+    order: &[(usize, usize)],
+) -> (Vec<MeshPatch>, SplitReport) {
     let mut out = Vec::new();
     let mut rep = SplitReport::default();
-    for (c, r) in patch_order(mesh, BLOCK_SPAN) {
+    for &(c, r) in order {
         {
             let (grid, one) = split_patch_where(mesh, c, r, opts, shown);
             if one_signed(&mesh.patch_geometry(c, r), 9) {
@@ -865,6 +909,62 @@ mod tests {
                 assert!(split_error(&col, k, k, 17) <= 1.5 * opts.tolerance);
             }
         }
+    }
+
+    #[test]
+    fn the_order_written_paints_what_row_major_order_paints() {
+        // Wide meshes (several column blocks) with their inner points moved at random, by up
+        // to 0.8 of a patch, so that some patches fold over their neighbours: the
+        // sub-patches rendered exactly (point samples, no anti-aliasing, each one a mesh
+        // painted in turn) in the order PDF and EPS write them and in row-major patch order
+        // give the same pixels, whether the order is in blocks or kept row-major.
+        use crate::paint_order::patch_order;
+        let opts = SplitOptions {
+            tolerance: 8.0 / 255.0,
+            min_size: 12.0,
+            ..SplitOptions::default()
+        };
+        let (cols, rows, size) = (8, 3, 600.0);
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut random = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let row_major: Vec<_> = (0..rows)
+            .flat_map(|r| (0..cols).map(move |c| (c, r)))
+            .collect();
+        let (mut blocked, mut kept) = (0, 0);
+        for _ in 0..8 {
+            let mut mesh = samples::curved(cols, rows, size);
+            let step = DVec2::new(size / cols as f64, size / rows as f64) * 0.8;
+            for j in 1..rows {
+                for i in 1..cols {
+                    let d = DVec2::new(random(), random()) * step;
+                    mesh.point_mut(i, j).pos += d;
+                }
+            }
+            let order = patch_order(&mesh, BLOCK_SPAN);
+            match order == row_major {
+                true => kept += 1,
+                false => blocked += 1,
+            }
+            let ro = ogm_mesh::RenderOptions {
+                antialias: false,
+                ..ogm_mesh::RenderOptions::at_scale(size as usize, size as usize, 1.0)
+            };
+            let draw = |order: &[(usize, usize)]| {
+                let subs = split_patches_in_order(&mesh, &opts, None, order).0;
+                let meshes: Vec<GradientMesh> = subs.iter().map(MeshPatch::to_mesh).collect();
+                ogm_mesh::render(&meshes, &ro).unwrap()
+            };
+            assert_eq!(draw(&order).data(), draw(&row_major).data());
+        }
+        assert!(
+            blocked > 0 && kept > 0,
+            "{blocked} in blocks, {kept} kept row-major"
+        );
     }
 
     #[test]
