@@ -916,8 +916,9 @@ mod tests {
         // Wide meshes (several column blocks) with their inner points moved at random, by up
         // to 0.8 of a patch, so that some patches fold over their neighbours: the
         // sub-patches rendered exactly (point samples, no anti-aliasing, each one a mesh
-        // painted in turn) in the order PDF and EPS write them and in row-major patch order
-        // give the same pixels, whether the order is in blocks or kept row-major.
+        // painted in turn) in the order PDF and EPS write them, in row-major patch order, and
+        // with each patch's sub-patches row-major, give the same pixels, whether the order is
+        // in blocks or kept row-major.
         use crate::paint_order::patch_order;
         let opts = SplitOptions {
             tolerance: 8.0 / 255.0,
@@ -935,6 +936,14 @@ mod tests {
         let row_major: Vec<_> = (0..rows)
             .flat_map(|r| (0..cols).map(move |c| (c, r)))
             .collect();
+        // The same pixels, up to the rounding of the colour of a centre on an edge that two
+        // sub-patches share (either paints it; at most 6·10⁻⁵ measured, 0.015 level).
+        let same = |a: &ogm_raster::Image, b: &ogm_raster::Image| {
+            let worst = (a.data().iter().zip(b.data()))
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0f32, f32::max);
+            assert!(worst <= 1e-4, "pixels differ by {worst}");
+        };
         let (mut blocked, mut kept) = (0, 0);
         for _ in 0..8 {
             let mut mesh = samples::curved(cols, rows, size);
@@ -959,7 +968,15 @@ mod tests {
                 let meshes: Vec<GradientMesh> = subs.iter().map(MeshPatch::to_mesh).collect();
                 ogm_mesh::render(&meshes, &ro).unwrap()
             };
-            assert_eq!(draw(&order).data(), draw(&row_major).data());
+            let written = draw(&order);
+            same(&written, &draw(&row_major));
+            // And what each patch's sub-patches in row-major order paint: the sub-rows run
+            // both ways (a boustrophedon; in a folding patch, those that do not overlap).
+            let plain: Vec<GradientMesh> = (row_major.iter())
+                .flat_map(|&(c, r)| split_patch(&mesh, c, r, &opts).0.patches)
+                .map(|p| p.to_mesh())
+                .collect();
+            same(&written, &ogm_mesh::render(&plain, &ro).unwrap());
         }
         assert!(
             blocked > 0 && kept > 0,
