@@ -33,7 +33,9 @@
 //! its lines even), fitted in full, beside the last round when a budget ends the run: the
 //! refinement never ends below the uniform grid of its budget. A target reached by the last
 //! round is also tried at the geometric mean of the last two rounds' points (refined lines
-//! and the uniform square grid, side by side), and the fewest points that reach it kept.
+//! and the uniform square grid, side by side), and the fewest points that reach it kept;
+//! then at most once more, between the fewest points known to reach it and the most known
+//! to miss it ([`FEWER_STEPS`]).
 
 use std::fmt;
 
@@ -354,26 +356,38 @@ pub(crate) fn refine(
     // round before (which missed it) and the last, at their geometric mean, the refined
     // lines and the uniform square grid are fitted in full side by side, and the one of
     // fewer points than the best that reaches the target is kept (apple: 420 points, where
-    // the uniform 16×16 reaches the target at 289; `docs/fit.md`). A candidate that fails
-    // is none; the observer does not hear of them (the mesh in hand meets the target).
+    // the uniform 16×16 reaches the target at 289; `docs/fit.md`); then once more between
+    // the fewest points known to reach it and the most known to miss it, while those are
+    // `FEWER_GAP` apart (the coffee mask at the uniform 32×32's PSNR: 650 → 506 → 460
+    // points). A candidate that fails is none; the observer does not hear of them (the mesh
+    // in hand meets the target).
     if let (StopReason::TargetReached, Some(t), [.., (n0, p0), _]) =
         (stop, options.target_psnr, &history[..])
     {
-        let n1 = best.mesh.points().len();
-        let m = ((*n0 as f64) * (n1 as f64)).sqrt().floor() as usize;
-        let (cols, rows) = knots::grid_for(&object.boundary, m);
-        let side = square_side(m);
-        let errors = (*p0 < t && (cols + 1) * (rows + 1) < n1)
+        let errors = (*p0 < t)
             .then(|| residual::profile(&object.mesh, &ku, &kv, image, mask).ok())
             .flatten();
-        if let Some(errors) = errors {
+        // The points known to miss the target and to reach it; the first step halves the gap
+        // (in `ln points`), the next ones while it is over `FEWER_GAP`.
+        let (mut lo, mut hi) = (*n0, best.mesh.points().len());
+        for step in 0..FEWER_STEPS {
+            let Some(errors) = &errors else { break };
+            if step > 0 && (hi as f64) < FEWER_GAP * lo as f64 {
+                break;
+            }
+            let m = ((lo as f64) * (hi as f64)).sqrt().floor() as usize;
+            let (cols, rows) = knots::grid_for(&object.boundary, m);
+            let side = square_side(m);
+            if (cols + 1) * (rows + 1) >= hi {
+                break;
+            }
             let p = order(&history);
-            let nu = knots::equidistribute(&object.boundary, &ku, &errors, true, cols, p);
-            let nv = knots::equidistribute(&object.boundary, &kv, &errors, false, rows, p);
+            let nu = knots::equidistribute(&object.boundary, &ku, errors, true, cols, p);
+            let nv = knots::equidistribute(&object.boundary, &kv, errors, false, rows, p);
             let refined = || fit_lines(&object.boundary, &nu, &nv, target, lines, fit_options).ok();
             let uniform = || {
                 let even = knots::even(side);
-                let fits = (side + 1) * (side + 1) < n1;
+                let fits = (side + 1) * (side + 1) < hi;
                 fits.then(|| {
                     fit_lines(&object.boundary, &even, &even, target, lines, fit_options).ok()
                 })
@@ -392,8 +406,12 @@ pub(crate) fn refine(
                     fewest = Some((fitted, q, is_uniform));
                 }
             }
-            if let Some((fitted, q, is_uniform)) = fewest {
-                (best, psnr, uniform_won) = (fitted, q, is_uniform);
+            match fewest {
+                Some((fitted, q, is_uniform)) => {
+                    hi = fitted.mesh.points().len();
+                    (best, psnr, uniform_won) = (fitted, q, is_uniform);
+                }
+                None => lo = m,
             }
         }
     }
@@ -497,6 +515,15 @@ pub(crate) fn uniform_within(
         target,
     )
 }
+
+/// Most in-between fits (each a refined and a uniform mesh side by side) between the last
+/// round, which reached a target, and the round before, which missed it: each at the
+/// geometric mean of the fewest points known to reach the target and the most known to
+/// miss it (`docs/fit.md`, Fewer points for a target).
+const FEWER_STEPS: usize = 2;
+
+/// The ratio of those two point counts under which no further in-between fit is made.
+const FEWER_GAP: f64 = 1.15;
 
 /// The order `p` of the error model `e ∝ h^p` of the equidistribution
 /// ([`knots::equidistribute`]). Measured on the fixtures against `p = 4` (flatter) and the
