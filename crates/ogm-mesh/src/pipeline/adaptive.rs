@@ -34,7 +34,7 @@
 //! refinement never ends below the uniform grid of its budget. A target reached by the last
 //! round is also tried at the geometric mean of the last two rounds' points (refined lines
 //! and the uniform square grid, side by side), and the fewest points that reach it kept;
-//! then at most once more, between the fewest points known to reach it and the most known
+//! then at most twice more, between the fewest points known to reach it and the most known
 //! to miss it ([`FEWER_STEPS`]).
 
 use std::fmt;
@@ -230,6 +230,8 @@ pub(crate) fn refine(
     let over = object.mesh.points().len() > budget;
     // (points, PSNR) of the meshes fitted so far: how fast PSNR grows with points.
     let mut history = vec![(object.mesh.points().len(), first)];
+    // Whether each entry of `history` was fitted with the full iterations (the first fit is).
+    let mut full = vec![true];
     // The best mesh so far; `object` is the last one fitted, the next round's base.
     let (mut best, mut psnr) = (object.clone(), if over { f64::NEG_INFINITY } else { first });
     // The best mesh's lines, and whether it was fitted in full.
@@ -318,6 +320,7 @@ pub(crate) fn refine(
         steps += 1;
         (object, ku, kv) = (fitted, nu, nv);
         history.push((object.mesh.points().len(), p));
+        full.push(last);
         if gain > 0.0 {
             (best, psnr) = (object.clone(), p);
             (best_lines, best_full) = ((ku.clone(), kv.clone()), last);
@@ -358,8 +361,8 @@ pub(crate) fn refine(
     // fewer points than the best that reaches the target is kept (apple: 420 points, where
     // the uniform 16×16 reaches the target at 289; `docs/fit.md`); then once more between
     // the fewest points known to reach it and the most known to miss it, while those are
-    // `FEWER_GAP` apart (the coffee mask at the uniform 32×32's PSNR: 650 → 506 → 460
-    // points). A candidate that fails is none; the observer does not hear of them (the mesh
+    // `FEWER_GAP` apart (the coffee mask at the uniform 20×20's PSNR: 441 points, then 361
+    // and 324). A candidate that fails is none; the observer does not hear of them (the mesh
     // in hand meets the target).
     if let (StopReason::TargetReached, Some(t), [.., (n0, p0), _]) =
         (stop, options.target_psnr, &history[..])
@@ -368,8 +371,16 @@ pub(crate) fn refine(
             .then(|| residual::profile(&object.mesh, &ku, &kv, image, mask).ok())
             .flatten();
         // The points known to miss the target and to reach it; the first step halves the gap
-        // (in `ln points`), the next ones while it is over `FEWER_GAP`.
-        let (mut lo, mut hi) = (*n0, best.mesh.points().len());
+        // (in `ln points`), the next ones while it is over `FEWER_GAP`. A round before the
+        // last fitted with half the iterations does not show that its points miss the target
+        // (coffee's 420-point round drew 24.53 dB for a 24.55 dB target, 25.49 in full), so
+        // then the gap starts at the round before it.
+        let k = history.len() - 2;
+        let missed = match (full[k], k.checked_sub(1)) {
+            (false, Some(j)) => history[j].0,
+            _ => *n0,
+        };
+        let (mut lo, mut hi) = (missed, best.mesh.points().len());
         for step in 0..FEWER_STEPS {
             let Some(errors) = &errors else { break };
             if step > 0 && (hi as f64) < FEWER_GAP * lo as f64 {
@@ -519,8 +530,11 @@ pub(crate) fn uniform_within(
 /// Most in-between fits (each a refined and a uniform mesh side by side) between the last
 /// round, which reached a target, and the round before, which missed it: each at the
 /// geometric mean of the fewest points known to reach the target and the most known to
-/// miss it (`docs/fit.md`, Fewer points for a target).
-const FEWER_STEPS: usize = 2;
+/// miss it (`docs/fit.md`, Fewer points for a target). Measured on the fixtures' five
+/// target rows (`cargo xtask rd-report`): one step (session 14's rule) coffee 420 / 506
+/// points at the uniform 20×20's / 32×32's PSNR, three 324 / 420, the other rows the same;
+/// a target run takes up to 1.9× the time.
+const FEWER_STEPS: usize = 3;
 
 /// The ratio of those two point counts under which no further in-between fit is made.
 const FEWER_GAP: f64 = 1.15;
