@@ -35,6 +35,7 @@ use crate::CliError;
 
 mod args;
 mod image;
+mod warnings;
 
 pub(crate) use self::args::Args;
 use self::args::{Colors, Grid};
