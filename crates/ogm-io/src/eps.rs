@@ -134,19 +134,9 @@ pub fn write_eps(
 
 #[cfg(test)]
 mod tests {
-    use std::io::Read;
-
     use super::*;
+    use crate::shading::inflate;
     use crate::subdivide::split_patches;
-
-    /// The bytes a zlib stream inflates to.
-    fn inflate(data: &[u8]) -> Vec<u8> {
-        let mut raw = Vec::new();
-        flate2::read::ZlibDecoder::new(data)
-            .read_to_end(&mut raw)
-            .unwrap();
-        raw
-    }
 
     /// Reads ASCII85 back (the inverse of [`ascii85`]), whitespace ignored.
     fn un_ascii85(text: &str) -> Vec<u8> {

@@ -17,6 +17,7 @@ use ogm_geom::{BezierPatch, FergusonPatch};
 use ogm_mesh::GradientMesh;
 
 use crate::subdivide::{control_extent, MeshPatch};
+use crate::svg::control_box;
 
 /// Largest spacing, in canvas units, of the parameter samples of a patch whose positions
 /// are tested against another patch's outline ([`overlap`]), and of the points that stand
@@ -56,7 +57,7 @@ pub(crate) fn patch_order(mesh: &GradientMesh, span: f64) -> Vec<(usize, usize)>
         .collect();
     let boxes: Vec<(DVec2, DVec2)> = row_major
         .iter()
-        .map(|&(c, r)| bounds(&mesh.patch_geometry(c, r).to_bezier().points))
+        .map(|&(c, r)| control_box(&mesh.patch_geometry(c, r).to_bezier().points))
         .collect();
     if !boxes
         .iter()
@@ -124,7 +125,7 @@ pub(crate) fn patch_order(mesh: &GradientMesh, span: f64) -> Vec<(usize, usize)>
 fn column_blocks(mesh: &GradientMesh, span: f64) -> Vec<std::ops::Range<usize>> {
     let extent = |c: usize| {
         (0..mesh.rows())
-            .map(|r| bounds(&mesh.patch_geometry(c, r).to_bezier().points))
+            .map(|r| control_box(&mesh.patch_geometry(c, r).to_bezier().points))
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (a, b)| {
                 (lo.min(a.x), hi.max(b.x))
             })
@@ -153,19 +154,11 @@ pub(crate) fn any_overlap(patches: &[MeshPatch]) -> bool {
         .iter()
         .map(|p| FergusonPatch::from_bezier(&BezierPatch { points: p.points }))
         .collect();
-    let boxes: Vec<(DVec2, DVec2)> = patches.iter().map(|p| bounds(&p.points)).collect();
+    let boxes: Vec<(DVec2, DVec2)> = patches.iter().map(|p| control_box(&p.points)).collect();
     (0..patches.len()).any(|a| {
         (a + 1..patches.len())
             .any(|b| boxes_meet(boxes[a], boxes[b]) && overlap(&geometry[a], &geometry[b]))
     })
-}
-
-/// The bounds `(lo, hi)` of a patch's 16 Bézier control points (which hold the patch).
-fn bounds(points: &[[DVec2; 4]; 4]) -> (DVec2, DVec2) {
-    points.iter().flatten().fold(
-        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
-        |(lo, hi), &p| (lo.min(p), hi.max(p)),
-    )
 }
 
 fn boxes_meet((alo, ahi): (DVec2, DVec2), (blo, bhi): (DVec2, DVec2)) -> bool {
@@ -237,7 +230,7 @@ mod tests {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for &c in cols {
             for r in 0..mesh.rows() {
-                let (a, b) = bounds(&mesh.patch_geometry(c, r).to_bezier().points);
+                let (a, b) = control_box(&mesh.patch_geometry(c, r).to_bezier().points);
                 (lo, hi) = (lo.min(a.x), hi.max(b.x));
             }
         }

@@ -159,6 +159,7 @@ pub fn write_pdf(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::shading::inflate;
     use crate::shading::shading_runs;
     use crate::subdivide::split_patches;
 
@@ -190,14 +191,12 @@ mod tests {
         );
     }
 
-    /// The bytes a zlib stream inflates to.
-    fn inflate(data: &[u8]) -> Vec<u8> {
-        use std::io::Read;
-        let mut out = Vec::new();
-        flate2::read::ZlibDecoder::new(data)
-            .read_to_end(&mut out)
-            .expect("a zlib stream");
-        out
+    /// The number after `key` in a dictionary's text.
+    fn entry(dict: &str, key: &str) -> usize {
+        (dict.split(key).nth(1))
+            .and_then(|t| t.split_whitespace().next())
+            .and_then(|t| t.parse().ok())
+            .unwrap_or_else(|| panic!("{key} in {dict}"))
     }
 
     /// The stream of the object at byte `at`: its dictionary and its data, inflated.
@@ -205,12 +204,7 @@ mod tests {
         let text = String::from_utf8_lossy(&pdf[at..]);
         let dict_end = text.find(">>\nstream\n").expect("a stream object");
         let dict = text[..dict_end].to_string();
-        let length: usize = dict
-            .split("/Length ")
-            .nth(1)
-            .and_then(|t| t.split(' ').next())
-            .and_then(|t| t.parse().ok())
-            .expect("a /Length");
+        let length = entry(&dict, "/Length ");
         let start = at + dict_end + ">>\nstream\n".len();
         (dict, inflate(&pdf[start..start + length]))
     }
@@ -237,12 +231,7 @@ mod tests {
             .expect("startxref");
         let (dict, rows) = object_stream_at(&pdf, at);
         assert!(dict.contains("/Type /XRef") && dict.contains("/W [1 4 2]"));
-        let size: usize = dict
-            .split("/Size ")
-            .nth(1)
-            .and_then(|t| t.split(' ').next())
-            .and_then(|t| t.parse().ok())
-            .expect("/Size");
+        let size = entry(&dict, "/Size ");
         assert_eq!(rows.len(), 7 * size);
         let row = |k: usize| {
             let r = &rows[7 * k..7 * k + 7];

@@ -514,6 +514,18 @@ pub(crate) fn deflate(data: &[u8]) -> Vec<u8> {
     out
 }
 
+/// The bytes a zlib stream inflates to ([`deflate`]'s inverse, for the tests that read the
+/// files back).
+#[cfg(test)]
+pub(crate) fn inflate(data: &[u8]) -> Vec<u8> {
+    use std::io::Read;
+    let mut raw = Vec::new();
+    flate2::read::ZlibDecoder::new(data)
+        .read_to_end(&mut raw)
+        .expect("a zlib stream");
+    raw
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

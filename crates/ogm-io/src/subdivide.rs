@@ -147,7 +147,7 @@ impl MeshPatch {
     /// The sub-patch as a 1 × 1 gradient mesh that draws exactly what a renderer of the file
     /// draws: its Bézier geometry as Ferguson data, its bilinear colour as Hermite data
     /// (the edge differences as derivatives, `c₁₁ − c₁₀ − c₀₁ + c₀₀` as the twist, which a
-    /// bicubic Hermite patch reproduces exactly). For rendering a file's own sub-patches
+    /// bicubic Hermite patch, paper Eq. 3, reproduces exactly). For rendering a file's own sub-patches
     /// with ogm's renderer (`examples/renderer_diff.rs`, the paint order's tests).
     pub fn to_mesh(&self) -> GradientMesh {
         let g = FergusonPatch::from_bezier(&BezierPatch {
@@ -653,34 +653,23 @@ fn split_patches_in_order(
     let mut out = Vec::new();
     let mut rep = SplitReport::default();
     for &(c, r) in order {
-        {
-            let (grid, one) = split_patch_where(mesh, c, r, opts, shown);
-            if one_signed(&mesh.patch_geometry(c, r), 9) {
-                // Sub-patches of a patch that does not fold do not overlap (short of a patch
-                // bent round onto itself, which fitted meshes do not make), so their order
-                // within it paints the same: a boustrophedon, every odd sub-row right to
-                // left, lets each sub-row start on an edge of the last one (PDF edge flags).
-                for (j, row) in grid.patches.chunks(grid.cols).enumerate() {
-                    if j % 2 == 1 {
-                        out.extend(row.iter().rev());
-                    } else {
-                        out.extend_from_slice(row);
-                    }
-                }
+        let (grid, one) = split_patch_where(mesh, c, r, opts, shown);
+        // Sub-patches of a patch that does not fold do not overlap (short of a patch bent
+        // round onto itself, which fitted meshes do not make), so their order within it
+        // paints the same: a boustrophedon, every odd sub-row right to left, lets each
+        // sub-row start on an edge of the last one (PDF edge flags). A patch that folds keeps
+        // its sub-rows in order (its fold rule, larger `v` on top, becomes paint order), but
+        // a sub-row none of whose sub-patches overlap another of it paints the same either
+        // way, so it too may run right to left.
+        let smooth = one_signed(&mesh.patch_geometry(c, r), 9);
+        for (j, row) in grid.patches.chunks(grid.cols).enumerate() {
+            if j % 2 == 1 && (smooth || !any_overlap(row)) {
+                out.extend(row.iter().rev());
             } else {
-                // A patch that folds keeps its sub-rows in order (its fold rule, larger `v`
-                // on top, becomes paint order); a sub-row none of whose sub-patches overlap
-                // another of it paints the same either way, so it too may run right to left.
-                for (j, row) in grid.patches.chunks(grid.cols).enumerate() {
-                    if j % 2 == 1 && !any_overlap(row) {
-                        out.extend(row.iter().rev());
-                    } else {
-                        out.extend_from_slice(row);
-                    }
-                }
+                out.extend_from_slice(row);
             }
-            rep.merge(&one);
         }
+        rep.merge(&one);
     }
     (out, rep)
 }

@@ -359,8 +359,8 @@ pub(crate) fn refine(
     // round before (which missed it) and the last, at their geometric mean, the refined
     // lines and the uniform square grid are fitted in full side by side, and the one of
     // fewer points than the best that reaches the target is kept (apple: 420 points, where
-    // the uniform 16×16 reaches the target at 289; `docs/fit.md`); then once more between
-    // the fewest points known to reach it and the most known to miss it, while those are
+    // the uniform 16×16 reaches the target at 289; `docs/fit.md`); then up to twice more
+    // between the fewest points known to reach it and the most known to miss it, while those are
     // `FEWER_GAP` apart (the coffee mask at the uniform 20×20's PSNR: 441 points, then 361
     // and 324). A candidate that fails is none; the observer does not hear of them (the mesh
     // in hand meets the target).

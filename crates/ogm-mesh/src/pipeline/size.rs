@@ -345,11 +345,10 @@ where
     }
     let Some((made, chosen)) = best else {
         let smallest = runs.iter().map(|r| r.size).min().unwrap_or(0);
-        let over = MeshError::OverSize { smallest, limit };
         // Split objects' parts can hold every run over a small limit: each object as one
-        // mesh may be within it.
-        if !(split_any && options.init.split) || stopped.load(Ordering::Relaxed) {
-            return Err(over);
+        // mesh may be within it (a run made with the split off splits nothing).
+        if !split_any || stopped.load(Ordering::Relaxed) {
+            return Err(MeshError::OverSize { smallest, limit });
         }
         let mut whole = options.clone();
         whole.init.split = false;
